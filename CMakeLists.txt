@@ -1,0 +1,39 @@
+cmake_minimum_required(VERSION 3.20)
+project(dispatcher VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+# Keep -O2 and assertions off; no -ffast-math: images must not depend on reassociation.
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g -DNDEBUG")
+
+find_package(MPI REQUIRED COMPONENTS CXX)
+find_package(OpenImageIO REQUIRED)
+# Debian's OpenImageIO config names /usr/include/opencv4 even without OpenCV installed.
+foreach(target OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util)
+  foreach(prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)
+    get_target_property(dirs ${target} ${prop})
+    if(dirs)
+      list(FILTER dirs EXCLUDE REGEX "opencv4")
+      set_target_properties(${target} PROPERTIES ${prop} "${dirs}")
+    endif()
+  endforeach()
+endforeach()
+find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Threads REQUIRED)
+
+add_compile_options(-Wall -Wextra)
+
+add_subdirectory(adapters)
+add_subdirectory(dispatcher)
+
+include(CTest)
+if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,116 @@
+// The Engine interface: what every renderer (built-in, POV-Ray, Blender) offers the dispatcher.
+// Engines know nothing of MPI: they are prepared once per rank and then render buckets.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace dispatcher {
+
+// A user-facing error: the message says what was wrong and where (file:line, key, value).
+class Error : public std::runtime_error {
+public:
+  using std::runtime_error::runtime_error;
+};
+
+// Pixel rectangle, top-left origin, half-open: [x0, x1) x [y0, y1).
+struct Rect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+  long long area() const { return static_cast<long long>(width()) * height(); }
+  bool operator==(const Rect&) const = default;
+};
+
+// One unit of work. Plain data: it crosses MPI as a fixed-size record.
+struct Bucket {
+  int id = 0;            // index in the partitioner's order; the film folds in this order
+  int frame = 1;         // frame number (the scene's clock follows it)
+  Rect rect;             // pixels
+  int sample_begin = 0;  // sample range [sample_begin, sample_end) of every pixel
+  int sample_end = 1;
+  int samples() const { return sample_end - sample_begin; }
+  bool operator==(const Bucket&) const = default;
+};
+
+// What an engine returns for a bucket: the mean of its samples per pixel, linear RGB,
+// row-major over bucket.rect, plus counts for the report.
+struct Tile {
+  Bucket bucket;
+  int channels = 3;
+  std::vector<float> pixels;  // rect.area() * channels
+  double seconds = 0;         // wall time the engine spent on it
+  long long bad_samples = 0;  // NaN/Inf samples dropped before they reached the film
+};
+
+// Engine-specific keys ([builtin], [povray], [blender] tables). Engines declare them; the job
+// parser validates them generically, and --help prints them.
+using OptionValue = std::variant<bool, long long, double, std::string, std::vector<std::string>>;
+
+struct OptionSpec {
+  enum class Type { Bool, Int, Float, String, StringList };
+  std::string key;
+  Type type = Type::String;
+  std::string help;
+  OptionValue default_value;
+  double min = -1e300, max = 1e300;    // for Int and Float
+  std::vector<std::string> choices;    // for String, when not empty
+};
+
+struct OptionValues {
+  std::map<std::string, OptionValue> values;
+  bool get_bool(const std::string& key) const { return std::get<bool>(values.at(key)); }
+  long long get_int(const std::string& key) const { return std::get<long long>(values.at(key)); }
+  double get_float(const std::string& key) const { return std::get<double>(values.at(key)); }
+  const std::string& get_string(const std::string& key) const {
+    return std::get<std::string>(values.at(key));
+  }
+  const std::vector<std::string>& get_list(const std::string& key) const {
+    return std::get<std::vector<std::string>>(values.at(key));
+  }
+};
+
+// What the partitioner must respect for this engine.
+struct Capabilities {
+  bool sample_ranges = false;  // can render samples [a, b) of a pixel and match the full render
+  int block_grid = 0;          // tile edges must lie on this grid (0: any edge)
+  int channels = 3;
+};
+
+// Everything an engine needs to know about the job, the same on every rank.
+struct EngineJob {
+  std::filesystem::path scene;
+  int width = 320, height = 240;
+  int spp = 16;
+  std::uint64_t seed = 0;
+  int threads = 1;
+  std::vector<int> frames{1};
+  OptionValues options;  // the engine's own table, complete with defaults
+};
+
+class Engine {
+public:
+  virtual ~Engine() = default;
+  virtual Capabilities capabilities() const = 0;
+  // Once per rank: read the scene, build what it needs. Throws Error on bad input.
+  virtual void prepare(const EngineJob& job) = 0;
+  // Many times per rank. Throws Error when the bucket cannot be rendered.
+  virtual Tile render(const Bucket& bucket) = 0;
+  // Features the scene switched on (for the report), e.g. "depth_of_field".
+  virtual std::vector<std::string> features() const { return {}; }
+  // Engine processes started on this rank so far (external engines); 1 for in-process ones.
+  virtual int starts() const { return 1; }
+};
+
+// The registry: names, option specs, and construction.
+const std::vector<std::string>& engine_names();
+const std::vector<OptionSpec>& engine_options(const std::string& engine);
+std::unique_ptr<Engine> make_engine(const std::string& engine);
+
+}  // namespace dispatcher

@@ -1,0 +1,60 @@
+// The film of one frame: tiles are copied in, sample-range partial images are added weighted by
+// their sample counts, always in bucket order, so the image never depends on which rank
+// rendered what or when it came back.
+#pragma once
+
+#include "adapters/engine.h"
+
+#include <filesystem>
+#include <map>
+#include <vector>
+
+namespace dispatcher {
+
+class Film {
+public:
+  // `buckets`: every bucket of this frame, in partition order.
+  Film(int width, int height, int channels, const std::vector<Bucket>& buckets);
+
+  // Takes one bucket's tile. Tiles of one rectangle are folded in sample order; a tile that
+  // comes before its predecessor waits here until that one arrives.
+  void add(const Tile& tile);
+  bool complete() const { return remaining_ == 0; }
+
+  int width() const { return width_; }
+  int height() const { return height_; }
+  int channels() const { return channels_; }
+  // Linear, row-major, top row first; valid once complete().
+  std::vector<float> pixels() const;
+
+private:
+  struct Group {  // the buckets that share one rectangle, in sample order
+    Rect rect;
+    std::vector<int> order;        // bucket ids sorted by sample_begin
+    size_t next = 0;               // next position of `order` to fold
+    long long samples = 0;         // samples folded so far
+    std::map<int, Tile> waiting;   // arrived early
+  };
+  void fold(Group& g, const Tile& t);
+
+  int width_, height_, channels_;
+  std::vector<double> sum_;        // sample-weighted sums
+  std::vector<long long> weight_;  // samples per pixel folded
+  std::vector<Group> groups_;
+  std::map<int, size_t> group_of_;  // bucket id -> group
+  int remaining_;
+};
+
+// Writes linear RGB(A) pixels: EXR as 32-bit float, PNG/TIFF sRGB-encoded at `bit_depth`.
+// Written to a temporary file beside `path` and renamed, so a failure never leaves a broken
+// file nor destroys an earlier one. Throws Error.
+void write_image(const std::filesystem::path& path, int width, int height, int channels,
+                 const std::vector<float>& pixels, int bit_depth);
+
+// Checks before rendering that `path` can be written (format known, directory exists).
+void check_output(const std::filesystem::path& path, const std::string& where);
+
+// sRGB transfer function of a linear value, clamped to [0, 1].
+float srgb_encode(float linear);
+
+}  // namespace dispatcher

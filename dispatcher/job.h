@@ -1,0 +1,63 @@
+// A render job: the scene, the frame, how it is cut into buckets, and the engine's own keys.
+// It comes from a TOML job file, a scene path, and command-line options (which win).
+#pragma once
+
+#include "adapters/engine.h"
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace dispatcher {
+
+enum class BucketKind { Tiles, Samples, Frames };
+
+struct Job {
+  std::filesystem::path job_file;  // empty when rendering a scene directly
+  std::filesystem::path scene;
+  std::string engine;
+  std::filesystem::path output;     // may hold a run of '#' for the frame number
+  int width = 320, height = 240;
+  std::vector<int> frames{1};
+  BucketKind bucket = BucketKind::Tiles;
+  int bucket_size = 0;              // 0: the default for the bucket kind
+  int spp = 16;
+  std::uint64_t seed = 0;
+  int prefetch = 2;
+  int threads = 0;                  // per rank; 0: the cores of the host shared among its ranks
+  int bit_depth = 8;                // 8 or 16 for PNG and TIFF; EXR is always 32-bit float
+  bool report = true;
+  OptionValues engine_options;      // the engine's table, complete with defaults
+
+  // The bucket size actually used for this job's bucket kind.
+  int effective_bucket_size() const;
+  // Output path for one frame ('#' runs replaced by the zero-padded frame number).
+  std::filesystem::path output_for_frame(int frame) const;
+  // Where the report and the maps go: beside the output.
+  std::filesystem::path report_base() const;
+};
+
+// One value as the user wrote it, with where it was written (for error messages).
+struct Setting {
+  std::string key;    // e.g. "bucket_size" or "builtin.max_depth"
+  std::string value;  // as text (command line), or the TOML value re-printed
+  std::string where;  // "job.toml:7:15" or "command line (--bucket-size)"
+};
+
+// Every top-level key: name, help text, default (for --help and the job parser).
+struct KeyDoc {
+  std::string key, value_name, help, default_text;
+};
+const std::vector<KeyDoc>& job_keys();
+
+// Builds a job from an optional job file or scene (`input`) and command-line settings.
+// Throws Error naming the file, line, key and what was expected.
+Job load_job(const std::filesystem::path& input, const std::vector<Setting>& command_line);
+
+// "1", "1-24", "1,5,9-12" -> frame numbers (sorted, no repeats). Throws Error.
+std::vector<int> parse_frames(const std::string& text, const std::string& where);
+
+std::string to_string(BucketKind kind);
+
+}  // namespace dispatcher

@@ -1,0 +1,44 @@
+#include "dispatcher/partition.h"
+
+namespace dispatcher {
+
+Partition partition(const Job& job, const Capabilities& caps) {
+  Partition p;
+  int size = job.effective_bucket_size();
+  if (job.bucket == BucketKind::Samples) {
+    if (!caps.sample_ranges)
+      throw Error("key 'bucket': engine '" + job.engine +
+                  "' cannot render sample ranges (it cannot offset its samples); use tiles or frames");
+    p.samples_per_bucket = std::min(size, job.spp);
+    p.tile_size = std::max(job.width, job.height);
+    for (int frame : job.frames)
+      for (int s = 0; s < job.spp; s += p.samples_per_bucket) {
+        Bucket b;
+        b.id = int(p.buckets.size());
+        b.frame = frame;
+        b.rect = {0, 0, job.width, job.height};
+        b.sample_begin = s;
+        b.sample_end = std::min(s + p.samples_per_bucket, job.spp);
+        p.buckets.push_back(b);
+      }
+    return p;
+  }
+  // Tiles (and frames, whose default size is the whole frame). Edges on the engine's grid.
+  if (caps.block_grid > 0) size = (size + caps.block_grid - 1) / caps.block_grid * caps.block_grid;
+  p.tile_size = size;
+  p.samples_per_bucket = job.spp;
+  for (int frame : job.frames)
+    for (int y = 0; y < job.height; y += size)
+      for (int x = 0; x < job.width; x += size) {
+        Bucket b;
+        b.id = int(p.buckets.size());
+        b.frame = frame;
+        b.rect = {x, y, std::min(x + size, job.width), std::min(y + size, job.height)};
+        b.sample_begin = 0;
+        b.sample_end = job.spp;
+        p.buckets.push_back(b);
+      }
+  return p;
+}
+
+}  // namespace dispatcher

@@ -1,0 +1,26 @@
+// Progress on stderr: one updating line on a terminal, plain lines otherwise.
+#pragma once
+
+#include <map>
+#include <string>
+
+namespace dispatcher {
+
+class Progress {
+public:
+  Progress(int total, bool enabled);
+  void bucket_done(int rank);
+  void finish();
+
+private:
+  void print(bool force);
+  int total_, done_ = 0;
+  bool enabled_, tty_;
+  double start_, last_print_ = -1e9;
+  int last_tenth_ = -1;
+  std::map<int, int> per_rank_;
+};
+
+double now_seconds();  // monotonic
+
+}  // namespace dispatcher
