@@ -6,3 +6,11 @@ target_compile_definitions(unit_tests PRIVATE
   DISPATCHER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(GoogleTest)
 gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60)
+
+# End-to-end: the real binary, alone and under mpirun.
+add_executable(e2e_tests e2e/render_e2e.cpp)
+target_link_libraries(e2e_tests PRIVATE dispatcher_core GTest::gtest_main)
+target_compile_definitions(e2e_tests PRIVATE
+  DISPATCHER_BINARY="$<TARGET_FILE:dispatcher>" DISPATCHER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(e2e_tests dispatcher)
+gtest_discover_tests(e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS e2e)
