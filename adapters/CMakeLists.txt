@@ -1,6 +1,9 @@
 # Engines. Each folder builds a static library; registry.cpp ties them to their names.
+add_library(dispatcher_process STATIC common/process.cpp)
+target_include_directories(dispatcher_process PUBLIC ${PROJECT_SOURCE_DIR})
+
 add_subdirectory(builtin)
 
 add_library(dispatcher_adapters STATIC registry.cpp)
 target_include_directories(dispatcher_adapters PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(dispatcher_adapters PUBLIC dispatcher_builtin)
+target_link_libraries(dispatcher_adapters PUBLIC dispatcher_builtin dispatcher_process)

@@ -39,11 +39,17 @@ struct Bucket {
   bool operator==(const Bucket&) const = default;
 };
 
-// What an engine returns for a bucket: the mean of its samples per pixel, linear RGB,
-// row-major over bucket.rect, plus counts for the report.
+// How a tile's values relate to the file: linear light (the film encodes it for PNG/TIFF), or
+// already encoded by the engine for the output file (the film writes it as it is, which is how a
+// merged frame can be bit-identical to the engine's own output).
+enum class Encoding { Linear, Display };
+
+// What an engine returns for a bucket: the mean of its samples per pixel, row-major over
+// bucket.rect, plus counts for the report.
 struct Tile {
   Bucket bucket;
   int channels = 3;
+  Encoding encoding = Encoding::Linear;
   std::vector<float> pixels;  // rect.area() * channels
   double seconds = 0;         // wall time the engine spent on it
   long long bad_samples = 0;  // NaN/Inf samples dropped before they reached the film
@@ -92,6 +98,10 @@ struct EngineJob {
   int threads = 1;
   std::vector<int> frames{1};
   OptionValues options;  // the engine's own table, complete with defaults
+  std::filesystem::path output;  // the job's output (pattern); engines match its format
+  int bit_depth = 8;             // of PNG/TIFF output
+  double bucket_timeout = 0;     // seconds an engine process may take per bucket (0: no limit)
+  bool trust_scene = false;      // let scenes run their own scripts (Blender), the user's decision
 };
 
 class Engine {
@@ -102,6 +112,9 @@ public:
   virtual void prepare(const EngineJob& job) = 0;
   // Many times per rank. Throws Error when the bucket cannot be rendered.
   virtual Tile render(const Bucket& bucket) = 0;
+  // The bucket this rank will render after the current one (prefetch): an engine with start-up
+  // latency may begin on it early. Optional.
+  virtual void upcoming(const Bucket&) {}
   // Features the scene switched on (for the report), e.g. "depth_of_field".
   virtual std::vector<std::string> features() const { return {}; }
   // Engine processes started on this rank so far (external engines); 1 for in-process ones.
@@ -110,6 +123,8 @@ public:
 
 // The registry: names, option specs, and construction.
 const std::vector<std::string>& engine_names();
+// Throws Error when the engine cannot run on this host (its program is not on PATH, say).
+void check_engine_installed(const std::string& engine);
 const std::vector<OptionSpec>& engine_options(const std::string& engine);
 std::unique_ptr<Engine> make_engine(const std::string& engine);
 

@@ -14,6 +14,8 @@ const std::vector<OptionSpec>& engine_options(const std::string& engine) {
   throw Error("unknown engine '" + engine + "'");
 }
 
+void check_engine_installed(const std::string&) {}
+
 std::unique_ptr<Engine> make_engine(const std::string& engine) {
   if (engine == "builtin") return builtin::make_engine();
   throw Error("unknown engine '" + engine + "' (expected one of: builtin)");

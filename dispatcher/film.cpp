@@ -34,6 +34,9 @@ void Film::add(const Tile& tile) {
     throw Error("internal: bucket " + std::to_string(tile.bucket.id) + " is not of this frame");
   if (tile.channels != channels_ || tile.pixels.size() != size_t(tile.bucket.rect.area()) * channels_)
     throw Error("bucket " + std::to_string(tile.bucket.id) + ": tile has the wrong size");
+  if (remaining_ == int(group_of_.size())) encoding_ = tile.encoding;
+  if (tile.encoding != encoding_)
+    throw Error("bucket " + std::to_string(tile.bucket.id) + ": tile encoding differs from the frame's");
   Group& g = groups_[it->second];
   g.waiting.emplace(tile.bucket.id, tile);
   while (g.next < g.order.size()) {
@@ -102,7 +105,7 @@ void check_output(const fs::path& path, const std::string& where) {
 }
 
 void write_image(const fs::path& path, int width, int height, int channels,
-                 const std::vector<float>& pixels, int bit_depth) {
+                 const std::vector<float>& pixels, int bit_depth, Encoding encoding) {
   using namespace OIIO;
   std::string ext = lower_ext(path);
   bool is_float = ext == ".exr";
@@ -110,9 +113,11 @@ void write_image(const fs::path& path, int width, int height, int channels,
   ImageSpec spec(width, height, channels, type);
   if (channels == 4) spec.alpha_channel = 3;
   std::vector<float> data = pixels;
-  if (!is_float) {
+  if (!is_float && encoding == Encoding::Linear) {
     for (size_t i = 0; i < data.size(); ++i)
       data[i] = (channels == 4 && i % 4 == 3) ? std::clamp(data[i], 0.f, 1.f) : srgb_encode(data[i]);
+  }
+  if (!is_float) {
     spec.attribute("oiio:ColorSpace", "sRGB");
   } else {
     spec.attribute("oiio:ColorSpace", "Linear");

@@ -24,6 +24,7 @@ public:
   int width() const { return width_; }
   int height() const { return height_; }
   int channels() const { return channels_; }
+  Encoding encoding() const { return encoding_; }
   // Linear, row-major, top row first; valid once complete().
   std::vector<float> pixels() const;
 
@@ -38,6 +39,7 @@ private:
   void fold(Group& g, const Tile& t);
 
   int width_, height_, channels_;
+  Encoding encoding_ = Encoding::Linear;
   std::vector<double> sum_;        // sample-weighted sums
   std::vector<long long> weight_;  // samples per pixel folded
   std::vector<Group> groups_;
@@ -45,11 +47,13 @@ private:
   int remaining_;
 };
 
-// Writes linear RGB(A) pixels: EXR as 32-bit float, PNG/TIFF sRGB-encoded at `bit_depth`.
+// Writes RGB(A) pixels: EXR as 32-bit float, PNG/TIFF at `bit_depth`, sRGB-encoded unless the
+// pixels are already encoded for the file (Encoding::Display).
 // Written to a temporary file beside `path` and renamed, so a failure never leaves a broken
 // file nor destroys an earlier one. Throws Error.
 void write_image(const std::filesystem::path& path, int width, int height, int channels,
-                 const std::vector<float>& pixels, int bit_depth);
+                 const std::vector<float>& pixels, int bit_depth,
+                 Encoding encoding = Encoding::Linear);
 
 // Checks before rendering that `path` can be written (format known, directory exists).
 void check_output(const std::filesystem::path& path, const std::string& where);

@@ -190,7 +190,11 @@ void apply(Job& job, const Raw& r, const fs::path& base) {
   else if (k == "bit_depth") {
     job.bit_depth = int(to_int(r, 8, 16, "8 or 16"));
     if (job.bit_depth != 8 && job.bit_depth != 16) fail(r, "8 or 16");
-  } else if (k == "report") job.report = to_bool(r);
+  } else if (k == "retries") job.retries = int(to_int(r, 0, 100, "an integer from 0 to 100"));
+  else if (k == "bucket_timeout")
+    job.bucket_timeout = to_float(r, 0, 1e7, "seconds (0: no limit)");
+  else if (k == "trust_scene") job.trust_scene = to_bool(r);
+  else if (k == "report") job.report = to_bool(r);
   else throw Error(r.where + ": unknown key '" + k + "'" + suggestion(k, top_level_names()));
 }
 
@@ -256,6 +260,9 @@ const std::vector<KeyDoc>& job_keys() {
       {"threads", "N", "render threads per rank (0: the host's cores shared among its ranks)",
        "0"},
       {"bit_depth", "8|16", "bits per channel for PNG and TIFF output", "8"},
+      {"retries", "N", "times a failed bucket is tried again (on another rank if there is one)", "2"},
+      {"bucket_timeout", "SECONDS", "kill an engine that takes longer on one bucket (0: no limit)", "0"},
+      {"trust_scene", "BOOL", "let the scene run scripts stored in it (Blender); off: never", "false"},
       {"report", "BOOL", "write <output>.report.json, .complexity.png and .nodes.png", "true"},
   };
   return keys;

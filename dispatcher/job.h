@@ -27,6 +27,9 @@ struct Job {
   int prefetch = 2;
   int threads = 0;                  // per rank; 0: the cores of the host shared among its ranks
   int bit_depth = 8;                // 8 or 16 for PNG and TIFF; EXR is always 32-bit float
+  int retries = 2;                  // a failed bucket is tried again this many times
+  double bucket_timeout = 0;        // seconds per bucket before the engine is killed (0: none)
+  bool trust_scene = false;         // let a scene run its own scripts (Blender): user's decision
   bool report = true;
   OptionValues engine_options;      // the engine's table, complete with defaults
 

@@ -87,6 +87,7 @@ int render(const std::string& input, const std::vector<Setting>& settings) {
   std::string error;
   try {
     job = load_job(input, settings);
+    check_engine_installed(job.engine);
     engine = make_engine(job.engine);
     part = partition(job, engine->capabilities());
     if (rank == 0)
@@ -109,6 +110,10 @@ int render(const std::string& input, const std::vector<Setting>& settings) {
   ej.threads = job.threads > 0 ? job.threads : auto_threads(MPI_COMM_WORLD);
   ej.frames = job.frames;
   ej.options = job.engine_options;
+  ej.output = job.output;
+  ej.bit_depth = job.bit_depth;
+  ej.bucket_timeout = job.bucket_timeout;
+  ej.trust_scene = job.trust_scene;
   if (rank == 0) job.threads = ej.threads;
 
   MPI_Barrier(MPI_COMM_WORLD);
@@ -155,7 +160,7 @@ int main(int argc, char** argv) {
   std::map<std::string, std::string> values;
   std::map<std::string, CLI::Option*> options;
   for (auto& k : job_keys()) {
-    if (k.key == "scene" || k.key == "report") continue;
+    if (k.key == "scene" || k.key == "report" || k.key == "trust_scene") continue;
     std::string names = "--" + dashed(k.key);
     if (k.key == "output") names = "-o," + names;
     std::string help = k.help + (k.default_text.empty() ? "" : " [default: " + k.default_text + "]");
@@ -164,6 +169,10 @@ int main(int argc, char** argv) {
   bool report = true;
   auto* report_flag =
       cmd->add_flag("--report,!--no-report", report, "write the report and maps [default: on]");
+  bool trust = false;
+  auto* trust_flag = cmd->add_flag(
+      "--trust-scene", trust,
+      "let the scene run scripts stored in it (Blender); your decision, off by default");
   std::vector<std::string> sets;
   cmd->add_option("--set", sets, "set any key, ENGINE.KEY=VALUE for an engine's key (repeatable)")
       ->type_name("KEY=VALUE");
@@ -197,6 +206,7 @@ int main(int argc, char** argv) {
   for (auto& [key, opt] : options)
     if (opt->count())
       settings.push_back({key, values[key], "command line (--" + dashed(key) + ")"});
+  if (trust_flag->count()) settings.push_back({"trust_scene", "true", "command line (--trust-scene)"});
   if (report_flag->count())
     settings.push_back({"report", report ? "true" : "false", "command line (--report)"});
 

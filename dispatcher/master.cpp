@@ -74,7 +74,7 @@ RunReport run_master(const Job& job, const Partition& partition, Link& link, int
   for (auto& b : partition.buckets) frame_buckets[b.frame].push_back(b);
   std::map<int, std::unique_ptr<Film>> films;
 
-  Schedule schedule(int(partition.buckets.size()), workers, job.prefetch);
+  Schedule schedule(int(partition.buckets.size()), workers, job.prefetch, job.retries + 1);
   report.buckets.resize(partition.buckets.size());
   Progress progress(schedule.bucket_count(), true);
 
@@ -117,7 +117,7 @@ RunReport run_master(const Job& job, const Partition& partition, Link& link, int
           if (film->complete()) {
             auto path = job.output_for_frame(f);
             write_image(path, job.width, job.height, film->channels(), film->pixels(),
-                        job.bit_depth);
+                        job.bit_depth, film->encoding());
             report.outputs.push_back(path.string());
             films.erase(f);
           }

@@ -15,7 +15,7 @@ constexpr auto kIdle = std::chrono::milliseconds(2);
 struct ResultHeader {
   int bucket[8];
   int channels;
-  int reserved;
+  int encoding;
   double seconds, start, end;
   long long bad_samples;
 };
@@ -47,6 +47,7 @@ std::vector<char> encode_result(const Message& m) {
   auto ints = encode_bucket(m.tile.bucket);
   std::copy(ints.begin(), ints.end(), h.bucket);
   h.channels = m.tile.channels;
+  h.encoding = int(m.tile.encoding);
   h.seconds = m.tile.seconds, h.start = m.start, h.end = m.end;
   h.bad_samples = m.tile.bad_samples;
   std::vector<char> bytes(sizeof h + m.tile.pixels.size() * sizeof(float));
@@ -62,6 +63,7 @@ Message decode_result(const std::vector<char>& bytes, int rank) {
   std::memcpy(&h, bytes.data(), sizeof h);
   m.tile.bucket = decode_bucket(h.bucket);
   m.tile.channels = h.channels;
+  m.tile.encoding = Encoding(h.encoding);
   m.tile.seconds = h.seconds, m.start = h.start, m.end = h.end;
   m.tile.bad_samples = h.bad_samples;
   m.tile.pixels.resize((bytes.size() - sizeof h) / sizeof(float));

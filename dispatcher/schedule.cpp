@@ -11,8 +11,15 @@ Schedule::Schedule(int bucket_count, const std::vector<int>& ranks, int prefetch
   for (int r : ranks_) held_[r];
 }
 
-void Schedule::take(int bucket, int rank) {
-  held_[rank].push_back(bucket);
+std::deque<int>::iterator Schedule::next_for(int rank) {
+  for (auto it = pending_.begin(); it != pending_.end(); ++it) {
+    auto f = failed_on_.find(*it);
+    if (f == failed_on_.end()) return it;
+    bool failed_here = std::find(f->second.begin(), f->second.end(), rank) != f->second.end();
+    bool failed_everywhere = f->second.size() >= ranks_.size();
+    if (!failed_here || failed_everywhere) return it;
+  }
+  return pending_.end();
 }
 
 std::vector<Schedule::Order> Schedule::fill(int rank) {
@@ -20,11 +27,13 @@ std::vector<Schedule::Order> Schedule::fill(int rank) {
   auto it = held_.find(rank);
   if (it == held_.end()) return orders;
   auto& mine = it->second;
-  while (int(mine.size()) < prefetch_ && !pending_.empty()) {
-    int b = pending_.front();
-    pending_.pop_front();
+  while (int(mine.size()) < prefetch_) {
+    auto next = next_for(rank);
+    if (next == pending_.end()) break;
+    int b = *next;
+    pending_.erase(next);
     ++attempts_[b];
-    take(b, rank);
+    mine.push_back(b);
     orders.push_back({b, rank});
   }
   if (!mine.empty() || !pending_.empty()) return orders;
@@ -36,7 +45,7 @@ std::vector<Schedule::Order> Schedule::fill(int rank) {
   if (victim < 0) return orders;
   int b = held_[victim].back();
   held_[victim].pop_back();
-  take(b, rank);
+  mine.push_back(b);
   orders.push_back({b, rank, victim});
   return orders;
 }
@@ -64,6 +73,8 @@ bool Schedule::fail(int rank, int bucket) {
   for (auto& [r, h] : held_)
     if (std::find(h.begin(), h.end(), bucket) != h.end()) return true;  // another rank has it
   if (attempts_[bucket] >= max_attempts_) return false;
+  auto& f = failed_on_[bucket];
+  if (std::find(f.begin(), f.end(), rank) == f.end()) f.push_back(rank);
   pending_.push_front(bucket);
   return true;
 }

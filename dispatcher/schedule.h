@@ -31,8 +31,8 @@ public:
   };
   Completion complete(int rank, int bucket);
 
-  // The bucket failed on `rank`. True: it goes back to the front of the queue; false: it has
-  // used all its attempts and the job cannot finish.
+  // The bucket failed on `rank`. True: it goes back to the front of the queue (to be given to
+  // another rank where there is one); false: it has used all its attempts.
   bool fail(int rank, int bucket);
 
   // A rank is gone: what it held goes back to the front of the queue, in bucket order.
@@ -46,13 +46,15 @@ public:
   const std::vector<int>& ranks() const { return ranks_; }
 
 private:
-  void take(int bucket, int rank);
+  // The first pending bucket for `rank`: one that has not failed there, where possible.
+  std::deque<int>::iterator next_for(int rank);
   std::vector<int> ranks_;
   int prefetch_, max_attempts_;
   std::deque<int> pending_;
   std::map<int, std::deque<int>> held_;
   std::vector<bool> done_;
   std::vector<int> attempts_;
+  std::map<int, std::vector<int>> failed_on_;  // bucket -> ranks it failed on
   int done_count_ = 0;
 };
 

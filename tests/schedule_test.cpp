@@ -110,3 +110,18 @@ TEST(Schedule, RandomRunsAcceptEveryBucketOnce) {
     for (int b = 0; b < n; ++b) ASSERT_EQ(accepted.count(b), 1u);
   }
 }
+
+TEST(Schedule, RetryGoesToAnotherRankWhenThereIsOne) {
+  Schedule s(2, {1, 2}, 1, 3);
+  s.fill(1);  // 0
+  s.fill(2);  // 1
+  EXPECT_TRUE(s.fail(1, 0));
+  EXPECT_TRUE(s.fill(1).empty());  // rank 1 does not get bucket 0 back...
+  s.complete(2, 1);
+  auto o = s.fill(2);              // ...rank 2 does
+  ASSERT_EQ(o.size(), 1u);
+  EXPECT_EQ(o[0].bucket, 0);
+  EXPECT_TRUE(s.fail(2, 0));       // failed on every rank: anyone may take it
+  EXPECT_EQ(s.fill(1).size(), 1u);
+  EXPECT_FALSE(s.fail(1, 0));      // third attempt failed: give up
+}

@@ -1,0 +1,131 @@
+#include "adapters/builtin/bvh.h"
+
+#include <algorithm>
+#include <numeric>
+
+namespace dispatcher::builtin {
+
+namespace {
+
+constexpr int kBins = 16;
+constexpr int kMaxLeaf = 4;
+constexpr int kMaxDepth = 60;  // the traversal stack holds 64 entries
+
+struct Builder {
+  const std::vector<Bounds>& bounds;
+  std::vector<Vec3> centroids;
+  std::vector<std::uint32_t>& order;  // permuted in place, range by range
+  std::vector<BVHNode>& nodes;
+
+  std::uint32_t build(std::uint32_t begin, std::uint32_t end, int depth) {
+    const std::uint32_t index = static_cast<std::uint32_t>(nodes.size());
+    nodes.emplace_back();
+    Bounds box, cbox;
+    for (std::uint32_t i = begin; i < end; ++i) {
+      box.extend(bounds[order[i]]);
+      cbox.extend(centroids[order[i]]);
+    }
+    nodes[index].bounds = box;
+    const std::uint32_t n = end - begin;
+    auto make_leaf = [&] {
+      nodes[index].offset = begin;
+      nodes[index].count = static_cast<std::uint16_t>(n);
+      return index;
+    };
+    if (n <= 1) return make_leaf();
+
+    // Split axis: the widest extent of the centroids.
+    const Vec3 extent = cbox.hi - cbox.lo;
+    int axis = 0;
+    if (extent.y > extent[axis]) axis = 1;
+    if (extent.z > extent[axis]) axis = 2;
+    if (!(extent[axis] > 0)) {
+      if (n <= kMaxLeaf) return make_leaf();
+      return split_middle(index, begin, end, axis, depth);  // all centroids coincide
+    }
+
+    // Binned SAH: cost of splitting after each bin boundary.
+    struct Bin { Bounds b; std::uint32_t count = 0; };
+    Bin bins[kBins];
+    const double scale = kBins / extent[axis];
+    auto bin_of = [&](std::uint32_t prim) {
+      const int b = static_cast<int>((centroids[prim][axis] - cbox.lo[axis]) * scale);
+      return std::clamp(b, 0, kBins - 1);
+    };
+    for (std::uint32_t i = begin; i < end; ++i) {
+      Bin& bin = bins[bin_of(order[i])];
+      bin.b.extend(bounds[order[i]]);
+      ++bin.count;
+    }
+    double cost[kBins - 1];
+    Bounds left;
+    std::uint32_t left_count = 0;
+    for (int i = 0; i < kBins - 1; ++i) {
+      left.extend(bins[i].b);
+      left_count += bins[i].count;
+      cost[i] = left_count * left.surface_area();
+    }
+    Bounds right;
+    std::uint32_t right_count = 0;
+    for (int i = kBins - 1; i > 0; --i) {
+      right.extend(bins[i].b);
+      right_count += bins[i].count;
+      cost[i - 1] += right_count * right.surface_area();
+    }
+    int best = 0;
+    for (int i = 1; i < kBins - 1; ++i) {
+      if (cost[i] < cost[best]) best = i;
+    }
+    // Relative costs: traversal 1/8 of an intersection.
+    const double split_cost = 0.125 + cost[best] / box.surface_area();
+    if (n <= kMaxLeaf && split_cost >= n) return make_leaf();
+    if (depth >= kMaxDepth) {
+      if (n <= 0xffff) return make_leaf();
+      return split_middle(index, begin, end, axis, depth);
+    }
+    auto mid_it = std::partition(order.begin() + begin, order.begin() + end,
+                                 [&](std::uint32_t p) { return bin_of(p) <= best; });
+    const std::uint32_t mid = static_cast<std::uint32_t>(mid_it - order.begin());
+    if (mid == begin || mid == end) return split_middle(index, begin, end, axis, depth);
+    return finish_interior(index, begin, mid, end, axis, depth);
+  }
+
+  std::uint32_t split_middle(std::uint32_t index, std::uint32_t begin, std::uint32_t end,
+                             int axis, int depth) {
+    const std::uint32_t mid = begin + (end - begin) / 2;
+    std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end,
+                     [&](std::uint32_t a, std::uint32_t b) {
+                       if (centroids[a][axis] != centroids[b][axis]) {
+                         return centroids[a][axis] < centroids[b][axis];
+                       }
+                       return a < b;  // deterministic order for equal keys
+                     });
+    return finish_interior(index, begin, mid, end, axis, depth);
+  }
+
+  std::uint32_t finish_interior(std::uint32_t index, std::uint32_t begin, std::uint32_t mid,
+                                std::uint32_t end, int axis, int depth) {
+    build(begin, mid, depth + 1);  // first child: right after this node
+    const std::uint32_t second = build(mid, end, depth + 1);
+    nodes[index].offset = second;
+    nodes[index].count = 0;
+    nodes[index].axis = static_cast<std::uint8_t>(axis);
+    return index;
+  }
+};
+
+}  // namespace
+
+void BVH::build(const std::vector<Bounds>& bounds, std::vector<std::uint32_t>& order) {
+  nodes_.clear();
+  order.resize(bounds.size());
+  std::iota(order.begin(), order.end(), 0u);
+  if (bounds.empty()) return;
+  Builder b{bounds, {}, order, nodes_};
+  b.centroids.reserve(bounds.size());
+  for (const Bounds& x : bounds) b.centroids.push_back(x.centroid());
+  nodes_.reserve(2 * bounds.size());
+  b.build(0, static_cast<std::uint32_t>(bounds.size()), 0);
+}
+
+}  // namespace dispatcher::builtin

@@ -1,0 +1,53 @@
+// Engine subprocesses, started with an argument vector (posix_spawn), never through a shell:
+// scenes are untrusted input. Each child leads its own process group, so a timeout kills the
+// engine and everything it started.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <sys/types.h>
+#include <vector>
+
+namespace dispatcher {
+
+struct ProcessSpec {
+  std::vector<std::string> argv;            // argv[0] is looked up on PATH
+  std::filesystem::path cwd;                // empty: inherit
+  std::map<std::string, std::string> env;   // set (or, with an empty value, unset) in the child
+  bool clear_env = false;                   // start from PATH only, plus `env`
+  std::filesystem::path stdout_file;        // empty: /dev/null
+  std::filesystem::path stderr_file;        // empty: /dev/null
+  std::vector<std::pair<int, int>> fds;     // (parent fd, child fd) to pass through
+};
+
+class Process {
+public:
+  Process() = default;
+  explicit Process(const ProcessSpec& spec);  // throws Error when it cannot start
+  Process(Process&& other) noexcept;
+  Process& operator=(Process&& other) noexcept;
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+  ~Process();  // kills the group if still running
+
+  bool running();
+  // Waits for the exit; with timeout > 0 kills the group after that many seconds and returns
+  // nothing. The exit status: 0..255 for an exit, 128 + N for signal N.
+  std::optional<int> wait(double timeout_seconds = 0);
+  void kill();
+  pid_t pid() const { return pid_; }
+
+private:
+  pid_t pid_ = -1;
+  std::optional<int> status_;
+};
+
+// The full path of `program` on PATH, or empty.
+std::filesystem::path find_on_path(const std::string& program);
+
+// The last `lines` lines of a text file (for error messages quoting an engine's stderr).
+std::string tail_of_file(const std::filesystem::path& file, int lines = 8);
+
+}  // namespace dispatcher
