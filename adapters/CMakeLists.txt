@@ -3,7 +3,10 @@ add_library(dispatcher_process STATIC common/process.cpp)
 target_include_directories(dispatcher_process PUBLIC ${PROJECT_SOURCE_DIR})
 
 add_subdirectory(builtin)
+add_subdirectory(povray)
+add_subdirectory(blender)
 
 add_library(dispatcher_adapters STATIC registry.cpp)
 target_include_directories(dispatcher_adapters PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(dispatcher_adapters PUBLIC dispatcher_builtin dispatcher_process)
+target_link_libraries(dispatcher_adapters PUBLIC
+  dispatcher_builtin dispatcher_povray dispatcher_blender dispatcher_process)

@@ -19,6 +19,12 @@ public:
   using std::runtime_error::runtime_error;
 };
 
+// An error that retrying cannot cure (a parse error in the scene): the job stops at once.
+class FatalError : public Error {
+public:
+  using Error::Error;
+};
+
 // Pixel rectangle, top-left origin, half-open: [x0, x1) x [y0, y1).
 struct Rect {
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
@@ -60,7 +66,8 @@ struct Tile {
 using OptionValue = std::variant<bool, long long, double, std::string, std::vector<std::string>>;
 
 struct OptionSpec {
-  enum class Type { Bool, Int, Float, String, StringList };
+  // FloatOrOff: a number, or the string "off" (kept as the string "off").
+  enum class Type { Bool, Int, Float, String, StringList, FloatOrOff };
   std::string key;
   Type type = Type::String;
   std::string help;
@@ -107,16 +114,26 @@ struct EngineJob {
 class Engine {
 public:
   virtual ~Engine() = default;
-  virtual Capabilities capabilities() const = 0;
+  // What the partitioner must respect for this job (may depend on the engine's options).
+  virtual Capabilities capabilities(const EngineJob& job) const = 0;
   // Once per rank: read the scene, build what it needs. Throws Error on bad input.
   virtual void prepare(const EngineJob& job) = 0;
-  // Many times per rank. Throws Error when the bucket cannot be rendered.
+  // Many times per rank. Throws Error when the bucket cannot be rendered (FatalError when
+  // no retry can help).
   virtual Tile render(const Bucket& bucket) = 0;
   // The bucket this rank will render after the current one (prefetch): an engine with start-up
   // latency may begin on it early. Optional.
   virtual void upcoming(const Bucket&) {}
   // Features the scene switched on (for the report), e.g. "depth_of_field".
   virtual std::vector<std::string> features() const { return {}; }
+  // Warnings for the user after prepare (e.g. "denoising turned off"): the master prints each
+  // distinct one once, however many ranks report it.
+  virtual std::vector<std::string> notes() const { return {}; }
+  // The frames the scene itself says to render (the job's frames = "scene"). Called on one
+  // rank, before prepare. Throws Error when the engine cannot tell.
+  virtual std::vector<int> scene_frames(const EngineJob&) {
+    throw Error("key 'frames': this engine cannot read a frame range from the scene; give one");
+  }
   // Engine processes started on this rank so far (external engines); 1 for in-process ones.
   virtual int starts() const { return 1; }
 };

@@ -174,7 +174,8 @@ void apply(Job& job, const Raw& r, const fs::path& base) {
     std::string text = std::holds_alternative<long long>(r.value)
                            ? std::to_string(std::get<long long>(r.value))
                            : to_str(r, "a frame list such as \"1\", \"1-24\" or \"1,5,9-12\"");
-    job.frames = parse_frames(text, r.where + ": key 'frames'");
+    job.frames_from_scene = text == "scene";
+    if (!job.frames_from_scene) job.frames = parse_frames(text, r.where + ": key 'frames'");
   } else if (k == "bucket") {
     std::string s = to_str(r, "tiles, samples or frames");
     if (s == "tiles") job.bucket = BucketKind::Tiles;
@@ -224,6 +225,12 @@ OptionValue convert_option(const OptionSpec& spec, const Raw& r) {
       return s;
     }
     case T::StringList: return to_list(r);
+    case T::FloatOrOff: {
+      if (auto* s = std::get_if<std::string>(&r.value); s && *s == "off") return std::string("off");
+      std::ostringstream e;
+      e << "\"off\" or a number from " << spec.min << " to " << spec.max;
+      return to_float(r, spec.min, spec.max, e.str());
+    }
   }
   fail(r, "a value");
 }
@@ -249,7 +256,7 @@ const std::vector<KeyDoc>& job_keys() {
        "<scene name>.png"},
       {"width", "PX", "image width in pixels", "320"},
       {"height", "PX", "image height in pixels", "240"},
-      {"frames", "LIST", "frames to render: 1, 1-24, 1,5,9-12", "1"},
+      {"frames", "LIST", "frames to render: 1, 1-24, 1,5,9-12, or scene (the scene's own range)", "1"},
       {"bucket", "KIND", "how a frame is cut: tiles, samples (sample ranges), frames", "tiles"},
       {"bucket_size", "N",
        "tile edge in pixels (tiles, frames x tiles), or samples per bucket (samples)",
@@ -313,6 +320,11 @@ int Job::effective_bucket_size() const {
     case BucketKind::Samples: return std::max(1, spp / 8);
   }
   return 32;
+}
+
+void Job::name_frames() {
+  if (frames.size() > 1 && output.filename().string().find('#') == std::string::npos)
+    output = output.parent_path() / (output.stem().string() + "_####" + output.extension().string());
 }
 
 fs::path Job::output_for_frame(int frame) const {
@@ -431,10 +443,7 @@ Job load_job(const fs::path& input, const std::vector<Setting>& command_line) {
   }
 
   if (job.output.empty()) job.output = fs::current_path() / (job.scene.stem().string() + ".png");
-  if (job.frames.size() > 1 && job.output.filename().string().find('#') == std::string::npos) {
-    auto o = job.output;
-    job.output = o.parent_path() / (o.stem().string() + "_####" + o.extension().string());
-  }
+  job.name_frames();
   if (job.output.parent_path().string().find('#') != std::string::npos)
     throw Error(where["output"] + ": key 'output': '#' frame placeholders belong in the file name");
   return job;

@@ -20,6 +20,7 @@ struct Job {
   std::filesystem::path output;     // may hold a run of '#' for the frame number
   int width = 320, height = 240;
   std::vector<int> frames{1};
+  bool frames_from_scene = false;   // frames = "scene": the engine reads the range from the scene
   BucketKind bucket = BucketKind::Tiles;
   int bucket_size = 0;              // 0: the default for the bucket kind
   int spp = 16;
@@ -35,6 +36,8 @@ struct Job {
 
   // The bucket size actually used for this job's bucket kind.
   int effective_bucket_size() const;
+  // Several frames and no '#' in the output's name: append "_####" before the extension.
+  void name_frames();
   // Output path for one frame ('#' runs replaced by the zero-padded frame number).
   std::filesystem::path output_for_frame(int frame) const;
   // Where the report and the maps go: beside the output.

@@ -15,6 +15,7 @@ struct WorkerHello {  // sent once the engine is prepared (or failed to be)
   std::string error;
   std::string host;
   std::vector<std::string> features;
+  std::vector<std::string> notes;
 };
 
 struct WorkerBye {  // sent when the worker stops
@@ -32,6 +33,7 @@ struct Message {
   double start = 0, end = 0;  // Result: seconds since the job's start on the rank's clock
   int bucket = -1;        // Failed
   std::string error;      // Failed
+  bool fatal = false;     // Failed: retrying cannot help
   WorkerBye bye;
 };
 

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <thread>
 
@@ -89,7 +90,6 @@ int render(const std::string& input, const std::vector<Setting>& settings) {
     job = load_job(input, settings);
     check_engine_installed(job.engine);
     engine = make_engine(job.engine);
-    part = partition(job, engine->capabilities());
     if (rank == 0)
       for (int f : job.frames) check_output(job.output_for_frame(f), "output");
   } catch (const Error& e) {
@@ -108,12 +108,42 @@ int render(const std::string& input, const std::vector<Setting>& settings) {
   ej.spp = job.spp;
   ej.seed = job.seed;
   ej.threads = job.threads > 0 ? job.threads : auto_threads(MPI_COMM_WORLD);
+  if (job.frames_from_scene) {  // rank 0 asks the engine, everyone gets the answer
+    std::vector<int> frames;
+    std::string why;
+    if (rank == 0) try {
+        frames = engine->scene_frames(ej);
+        if (frames.empty()) why = "key 'frames': the scene names no frames";
+      } catch (const Error& e) {
+        why = e.what();
+      }
+    int n = why.empty() ? int(frames.size()) : -1;
+    MPI_Bcast(&n, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    if (n < 0) {
+      say_error(why);
+      return 2;
+    }
+    frames.resize(size_t(n));
+    MPI_Bcast(frames.data(), n, MPI_INT, 0, MPI_COMM_WORLD);
+    job.frames = frames;
+    job.name_frames();
+  }
   ej.frames = job.frames;
   ej.options = job.engine_options;
   ej.output = job.output;
   ej.bit_depth = job.bit_depth;
   ej.bucket_timeout = job.bucket_timeout;
   ej.trust_scene = job.trust_scene;
+  try {
+    part = partition(job, engine->capabilities(ej));
+  } catch (const Error& e) {
+    say_error(e.what());
+    return 2;
+  }
+  if (rank == 0 && job.bucket != BucketKind::Samples && job.bucket_size > 0 &&
+      part.tile_size != job.bucket_size)
+    std::fprintf(stderr, "dispatcher: tiles of %d px (the engine's grid), %d asked for\n",
+                 part.tile_size, job.bucket_size);
   if (rank == 0) job.threads = ej.threads;
 
   MPI_Barrier(MPI_COMM_WORLD);
@@ -145,6 +175,9 @@ int render(const std::string& input, const std::vector<Setting>& settings) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Started without mpirun: a singleton that needs no daemon (nor ssh) to start.
+  if (!std::getenv("OMPI_COMM_WORLD_SIZE") && !std::getenv("PMIX_RANK"))
+    setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
   MPI_Init(&argc, &argv);
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);

@@ -53,11 +53,14 @@ RunReport run_master(const Job& job, const Partition& partition, Link& link, int
   // Every rank prepares its engine first: a bad scene fails here, before any bucket.
   std::string first_error;
   int errors = 0;
+  std::set<std::string> notes;
   for (std::set<int> waiting(workers.begin(), workers.end()); !waiting.empty();) {
     auto m = link.poll();
     if (!m || m->kind != Message::Kind::Hello) continue;
     waiting.erase(m->rank);
     ranks[m->rank].host = m->hello.host;
+    for (auto& n : m->hello.notes)
+      if (notes.insert(n).second) std::fprintf(stderr, "dispatcher: %s\n", n.c_str());
     if (!m->hello.ok) {
       if (errors++ == 0) first_error = m->hello.error;
     } else if (report.features.empty()) {
@@ -128,6 +131,7 @@ RunReport run_master(const Job& job, const Partition& partition, Link& link, int
       }
     } else if (m->kind == Message::Kind::Failed) {
       const Bucket& b = partition.buckets.at(m->bucket);
+      if (m->fatal) fail(m->error);
       if (!schedule.fail(m->rank, m->bucket))
         fail(describe(b) + " failed " + std::to_string(schedule.attempts(m->bucket)) +
              " times; last on rank " + std::to_string(m->rank) + ": " + m->error);

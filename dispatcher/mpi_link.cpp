@@ -119,6 +119,7 @@ std::optional<Message> MpiLink::poll() {
       m.hello.error = j.at("error");
       m.hello.host = j.at("host");
       m.hello.features = j.at("features").get<std::vector<std::string>>();
+      m.hello.notes = j.at("notes").get<std::vector<std::string>>();
       return m;
     }
     case kResult: {
@@ -134,6 +135,7 @@ std::optional<Message> MpiLink::poll() {
       m.rank = rank;
       m.bucket = j.at("bucket");
       m.error = j.at("error");
+      m.fatal = j.at("fatal");
       return m;
     }
     case kBye: {

@@ -39,6 +39,7 @@ WorkerHello prepare_engine(Engine& engine, const EngineJob& job) {
     engine.prepare(job);
     h.ok = true;
     h.features = engine.features();
+    h.notes = engine.notes();
   } catch (const std::exception& e) {
     h.error = e.what();
   }
@@ -56,6 +57,7 @@ Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epo
     m.kind = Message::Kind::Failed;
     m.bucket = bucket.id;
     m.error = e.what();
+    m.fatal = dynamic_cast<const FatalError*>(&e) != nullptr;
   }
   m.end = now_seconds() - epoch;
   return m;
@@ -66,7 +68,7 @@ void run_mpi_worker(Engine& engine, const EngineJob& job, MPI_Comm comm, double 
   MPI_Comm_rank(comm, &rank);
   WorkerHello hello = prepare_engine(engine, job);
   send_text(json{{"ok", hello.ok}, {"error", hello.error}, {"host", hello.host},
-                 {"features", hello.features}}.dump(),
+                 {"features", hello.features}, {"notes", hello.notes}}.dump(),
             kHello, comm);
 
   std::deque<Bucket> queue;
@@ -102,7 +104,8 @@ void run_mpi_worker(Engine& engine, const EngineJob& job, MPI_Comm comm, double 
       auto bytes = encode_result(m);
       MPI_Send(bytes.data(), int(bytes.size()), MPI_BYTE, 0, kResult, comm);
     } else {
-      send_text(json{{"bucket", m.bucket}, {"error", m.error}}.dump(), kFailed, comm);
+      send_text(json{{"bucket", m.bucket}, {"error", m.error}, {"fatal", m.fatal}}.dump(), kFailed,
+                comm);
     }
   }
   send_text(json{{"engine_starts", engine.starts()}, {"cpu_seconds", process_cpu_seconds()}}.dump(),

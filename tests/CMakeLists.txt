@@ -8,7 +8,8 @@ include(GoogleTest)
 gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60)
 
 # End-to-end: the real binary, alone and under mpirun.
-add_executable(e2e_tests e2e/render_e2e.cpp)
+file(GLOB e2e_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/*_e2e.cpp)
+add_executable(e2e_tests ${e2e_sources})
 target_link_libraries(e2e_tests PRIVATE dispatcher_core GTest::gtest_main)
 target_compile_definitions(e2e_tests PRIVATE
   DISPATCHER_BINARY="$<TARGET_FILE:dispatcher>" DISPATCHER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -12,7 +12,7 @@ Camera::Camera(const CameraSpec& spec, int width, int height)
     : width_(width), height_(height) {
   Vec3 loc = spec.location, dir = spec.direction, up = spec.up, right = spec.right;
   if (length(dir) == 0 || length(up) == 0 || length(right) == 0) {
-    throw Error("camera: direction, up and right must not be zero vectors");
+    throw Error(spec.loc.prefix() + "camera: direction, up and right must not be zero vectors");
   }
   // angle sets the direction's length so that right spans the horizontal field of view.
   if (spec.angle) {
@@ -24,11 +24,11 @@ Camera::Camera(const CameraSpec& spec, int width, int height)
     const double dl = length(dir), ul = length(up), rl = length(right);
     const double handedness = dot(cross(up, dir), right);
     const Vec3 view = *spec.look_at - loc;
-    if (length(view) == 0) throw Error("camera: look_at is the same point as location");
+    if (length(view) == 0) throw Error(spec.loc.prefix() + "camera: look_at is the same point as location");
     dir = normalize(view);
     const Vec3 r = cross(spec.sky, dir);
     if (length(r) < 1e-12 * length(spec.sky)) {
-      throw Error("camera: the sky vector is parallel to the viewing direction (look_at)");
+      throw Error(spec.loc.prefix() + "camera: the sky vector is parallel to the viewing direction (look_at)");
     }
     right = normalize(r);
     up = normalize(cross(dir, right));
@@ -47,7 +47,7 @@ Camera::Camera(const CameraSpec& spec, int width, int height)
     const Vec3 focus = t.point(spec.focal_point.value_or(Vec3(0, 0, 0)));
     focal_distance_ = dot(focus - location_, forward_);
     if (!(focal_distance_ > 0)) {
-      throw Error("camera: focal_point must lie in front of the camera");
+      throw Error(spec.loc.prefix() + "camera: focal_point must lie in front of the camera");
     }
     lens_x_ = normalize(right_);
     lens_y_ = normalize(up_);

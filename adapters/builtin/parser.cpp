@@ -1,6 +1,7 @@
 // The token stream, directives and expressions. Scene syntax is in scene_syntax.cpp.
 #include "adapters/builtin/parser.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -17,6 +18,7 @@ namespace {
 constexpr double kEpsilon = 1e-10;  // POV-Ray's tolerance for = and for truth
 constexpr long kMaxWhileIterations = 10'000'000;
 constexpr std::size_t kMaxIncludeDepth = 64;
+constexpr int kMaxNesting = 256;
 
 // Directives that need a matching #end, for skipping over nested blocks.
 bool opens_block(const std::string& d) {
@@ -137,6 +139,45 @@ Value* Parser::find_of_kind(const Token& t, Value::Kind kind) {
   if (t.kind != TokenKind::Word) return nullptr;
   const Value* v = find(t.text);
   return v && v->kind == kind ? const_cast<Value*>(v) : nullptr;
+}
+
+Parser::NestingGuard::NestingGuard(Parser& p, const Token& at) : parser(p) {
+  if (++parser.nesting_ > kMaxNesting) {
+    --parser.nesting_;
+    parser.fail(at, "nesting deeper than " + std::to_string(kMaxNesting) + " levels at " +
+                        at.describe());
+  }
+}
+
+// The declared identifier closest to a misspelt one (edit distance at most 2).
+std::string Parser::suggestion(const std::string& unknown) const {
+  auto distance = [](const std::string& a, const std::string& b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+      std::size_t diagonal = row[0];
+      row[0] = i;
+      for (std::size_t j = 1; j <= b.size(); ++j) {
+        const std::size_t up = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1])});
+        diagonal = up;
+      }
+    }
+    return row[b.size()];
+  };
+  std::string best;
+  std::size_t best_distance = 3;
+  auto consider = [&](const std::string& name) {
+    const std::size_t d = distance(unknown, name);
+    if (d < best_distance) {
+      best_distance = d;
+      best = name;
+    }
+  };
+  for (const auto& [name, v] : globals_) consider(name);
+  for (const Input& in : inputs_)
+    for (const auto& [name, v] : in.locals) consider(name);
+  return best.empty() ? "" : " (did you mean '" + best + "'?)";
 }
 
 void Parser::fail(const Token& at, const std::string& message) const {
@@ -296,8 +337,12 @@ void Parser::include(const Token& d) {
     return;
   }
   std::string looked;
+  std::vector<std::string> seen;
   for (const auto& c : candidates) {
-    looked += (looked.empty() ? "" : ", ") + c.parent_path().string();
+    const std::string dir = c.parent_path().lexically_normal().string();
+    if (std::find(seen.begin(), seen.end(), dir) != seen.end()) continue;
+    seen.push_back(dir);
+    looked += (looked.empty() ? "" : ", ") + dir;
   }
   fail(d, "cannot find include file \"" + name + "\" (looked in: " + looked + ")");
 }
@@ -607,7 +652,8 @@ Numeric Parser::parse_multiplicative() {
 Numeric Parser::parse_unary() {
   const Token& p = raw_peek();
   if (p.is("-")) {
-    raw_next();
+    const Token op = raw_next();
+    const NestingGuard guard(*this, op);
     Numeric v = parse_unary();
     for (double& c : v.c) c = -c;
     return v;
@@ -654,11 +700,13 @@ Numeric Parser::parse_primary() {
   const Token t = next();
   if (t.kind == TokenKind::Number) return make_float(t.number);
   if (t.is("(")) {
+    const NestingGuard guard(*this, t);
     Numeric v = parse_expression(false);
     expect_symbol(")", t);
     return v;
   }
   if (t.is("<")) {
+    const NestingGuard guard(*this, t);
     Numeric v;
     v.size = 0;
     for (;;) {
@@ -820,6 +868,11 @@ Numeric Parser::parse_color_body(const Token& start) {
   for (;;) {
     // raw_peek: a directive ends the colour ("#declare C = color Red #declare ...").
     const Token& p = raw_peek();
+    if (p.kind == TokenKind::Directive && !any) {  // color #if (A) Red #else Blue #end
+      const Token d = raw_next();
+      directive(d);
+      continue;
+    }
     if (p.kind == TokenKind::Word &&
         (p.text == "rgb" || p.text == "rgbf" || p.text == "rgbt" || p.text == "rgbft")) {
       const Token k = raw_next();

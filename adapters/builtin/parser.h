@@ -145,6 +145,16 @@ private:
   [[noreturn]] void fail(const Token& at, const std::string& message) const;
 
   const Value* find(const std::string& name) const;
+  std::string suggestion(const std::string& unknown) const;  // " (did you mean 'X'?)" or ""
+
+  // Bounds the recursion of nested parentheses and unions, so that a pathological scene is
+  // an error rather than a stack overflow.
+  struct NestingGuard {
+    NestingGuard(Parser& p, const Token& at);
+    ~NestingGuard() { --parser.nesting_; }
+    Parser& parser;
+  };
+  int nesting_ = 0;
   Value* find_of_kind(const Token& t, Value::Kind kind);
 
   std::vector<Input> inputs_;  // the include stack; back() is being read

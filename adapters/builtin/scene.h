@@ -58,6 +58,7 @@ struct CameraSpec {
   std::optional<Vec3> focal_point;
   int blur_samples = 0;  // accepted; the job's spp decides how many lens samples there are
   Transform transform;
+  SourceLocation loc;  // of the camera statement, for errors found when it is set up
 };
 
 struct LightSpec {

@@ -43,7 +43,9 @@ void Parser::unexpected(const Token& t, const std::string& where) const {
       fail(t, q + " (declared at " + v->where.prefix().substr(0, v->where.prefix().size() - 2) +
                   ") cannot appear " + where);
     }
-    fail(t, "unknown identifier " + q + " " + where + " (missing #declare or #include?)");
+    const std::string hint = suggestion(t.text);
+    fail(t, "unknown identifier " + q + " " + where +
+                (hint.empty() ? " (missing #declare or #include?)" : hint));
   }
   fail(t, "unexpected " + t.describe() + " " + where);
 }
@@ -67,6 +69,7 @@ void Parser::skip_comma() {
 void Parser::parse_scene_item(const Token& t) {
   if (t.is("camera")) {
     CameraSpec c;
+    c.loc = t.loc;
     parse_camera(c, t);
     scene_.camera = c;
   } else if (t.is("light_source")) {
@@ -83,6 +86,7 @@ void Parser::parse_scene_item(const Token& t) {
 }
 
 ObjectNode Parser::parse_object(const Token& keyword) {
+  const NestingGuard guard(*this, keyword);
   ObjectNode o;
   o.loc = keyword.loc;
   expect_symbol("{", keyword);

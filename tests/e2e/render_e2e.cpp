@@ -14,45 +14,13 @@ using nlohmann::json;
 
 namespace {
 
-const fs::path kBinary = DISPATCHER_BINARY;
-const fs::path kSource = DISPATCHER_SOURCE_DIR;
 const fs::path kScene = kSource / "jobs/scenes/demo.pov";
 
-std::vector<std::string> mpirun(int np) {
-  std::vector<std::string> a{"mpirun", "--oversubscribe", "-np", std::to_string(np)};
-  if (geteuid() == 0) a.push_back("--allow-run-as-root");
-  return a;
-}
-
-struct Render : ::testing::Test {
-  fs::path dir;
-  void SetUp() override {
-    dir = fs::temp_directory_path() /
-          ("e2e_" + std::to_string(getpid()) + "_" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-  void TearDown() override {
-    if (!HasFailure()) fs::remove_all(dir);
-  }
-  // dispatcher render ARGS..., under mpirun with `np` ranks (0: no mpirun at all).
-  Result render(int np, std::vector<std::string> args) {
-    std::vector<std::string> argv = np ? mpirun(np) : std::vector<std::string>{};
-    argv.push_back(kBinary.string());
-    argv.push_back("render");
-    argv.insert(argv.end(), args.begin(), args.end());
-    return run(argv, dir);
-  }
+struct Render : DispatcherTest {
   std::vector<std::string> small(const std::string& out, int spp = 4) {
     return {kScene.string(), "-o", out, "--width", "64", "--height", "48", "--spp", std::to_string(spp)};
   }
 };
-
-std::vector<std::string> operator+(std::vector<std::string> a, const std::vector<std::string>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
-}
 
 }  // namespace
 

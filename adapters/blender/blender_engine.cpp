@@ -1,0 +1,247 @@
+#include "adapters/blender/blender_engine.h"
+
+#include "adapters/blender/blender_border.h"
+#include "adapters/blender/blender_process.h"
+#include "adapters/blender/exr_tile.h"
+#include "adapters/common/process.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdlib>
+#include <unistd.h>
+
+namespace dispatcher::blender {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+double now() {
+  using namespace std::chrono;
+  return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+std::string option_string(const EngineJob& job, const std::string& key) {
+  auto it = job.options.values.find(key);
+  if (it == job.options.values.end()) return {};
+  auto* s = std::get_if<std::string>(&it->second);
+  return s ? *s : std::string();
+}
+
+int option_samples(const EngineJob& job) {
+  auto it = job.options.values.find("samples");
+  if (it == job.options.values.end()) return 0;
+  auto* v = std::get_if<long long>(&it->second);
+  return v ? int(*v) : 0;
+}
+
+std::string describe(const Bucket& b) {
+  return "frame " + std::to_string(b.frame) + ", pixels " + std::to_string(b.rect.x0) + "," +
+         std::to_string(b.rect.y0) + "-" + std::to_string(b.rect.x1) + "," +
+         std::to_string(b.rect.y1);
+}
+
+}  // namespace
+
+const std::vector<OptionSpec>& options() {
+  using T = OptionSpec::Type;
+  static const std::vector<OptionSpec> specs = {
+      {"samples", T::Int,
+       "Cycles samples per pixel (0: the job's spp); a count other than spp rules out "
+       "bucket = \"samples\"",
+       OptionValue{0LL}, 0, 1 << 24, {}},
+      {"scene", T::String, "scene of the .blend to render (empty: the file's active scene)",
+       OptionValue{std::string()}, -1e300, 1e300, {}},
+      {"camera", T::String, "camera object to render through (empty: the scene's camera)",
+       OptionValue{std::string()}, -1e300, 1e300, {}},
+      {"view_layer", T::String, "view layer to render (empty: the first one that renders)",
+       OptionValue{std::string()}, -1e300, 1e300, {}},
+      {"device", T::String, "Cycles render device (CPU only in this build)",
+       OptionValue{std::string("CPU")}, -1e300, 1e300, {"CPU"}},
+  };
+  return specs;
+}
+
+std::unique_ptr<Engine> make_engine() { return std::make_unique<BlenderEngine>(); }
+
+void check_installed() {
+  if (find_on_path("blender").empty())
+    throw Error("engine 'blender': the 'blender' program was not found on PATH (install "
+                "Blender 3.x, or add its directory to PATH)");
+}
+
+fs::path worker_script() {
+  std::vector<fs::path> candidates;
+  std::error_code ec;
+  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  // An installed (or moved) tree: <prefix>/bin/dispatcher and <prefix>/share/dispatcher/.
+  if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share/dispatcher/blender_worker.py");
+  candidates.push_back(DISPATCHER_BLENDER_WORKER_SOURCE);
+  candidates.push_back(DISPATCHER_BLENDER_WORKER_INSTALLED);
+  for (auto& c : candidates)
+    if (fs::is_regular_file(c)) return c;
+  return {};
+}
+
+BlenderEngine::BlenderEngine() = default;
+
+BlenderEngine::~BlenderEngine() {
+  blender_.reset();  // asks it to quit, before its directory goes
+  if (!scratch_.empty()) {
+    std::error_code ec;
+    fs::remove_all(scratch_, ec);
+  }
+}
+
+Capabilities BlenderEngine::capabilities(const EngineJob& job) const {
+  Capabilities c;
+  const int samples = option_samples(job);
+  // Sample ranges split the job's spp; a different Cycles count cannot be split the same way.
+  c.sample_ranges = samples == 0 || samples == job.spp;
+  c.block_grid = 0;  // border renders match the full frame at any pixel edge
+  c.channels = 4;    // RGBA, as Blender's own EXR
+  return c;
+}
+
+fs::path BlenderEngine::scratch() {
+  if (scratch_.empty()) {
+    std::string tmpl = (fs::temp_directory_path() / "dispatcher-blender-XXXXXX").string();
+    if (!mkdtemp(tmpl.data()))
+      throw Error("blender: cannot make a temporary directory in " +
+                  fs::temp_directory_path().string());
+    scratch_ = tmpl;
+  }
+  return scratch_;
+}
+
+pid_t BlenderEngine::blender_pid() const { return blender_ ? blender_->pid() : -1; }
+
+void BlenderEngine::prepare(const EngineJob& job) {
+  if (job.frames.empty()) throw FatalError("blender: the job has no frames");
+  job_ = job;
+  scene_ = option_string(job, "scene");
+  camera_ = option_string(job, "camera");
+  view_layer_ = option_string(job, "view_layer");
+  samples_ = option_samples(job);
+  notes_.clear();
+  start();
+}
+
+void BlenderEngine::start() {
+  blender_.reset();
+  fs::path script = worker_script();
+  if (script.empty())
+    throw Error("blender: the worker script blender_worker.py was not found (looked in "
+                "share/dispatcher/ beside the binary, " DISPATCHER_BLENDER_WORKER_INSTALLED
+                " and " DISPATCHER_BLENDER_WORKER_SOURCE ")");
+  Launch launch{job_.scene, script, scratch(), job_.threads, job_.trust_scene};
+  blender_ = std::make_unique<BlenderProcess>(launch);
+  ++starts_;
+
+  fs::path warmup = scratch_ / "warmup.exr";
+  json setup = {{"op", "setup"},
+                {"scene", scene_},
+                {"camera", camera_},
+                {"view_layer", view_layer_},
+                {"width", job_.width},
+                {"height", job_.height},
+                {"device", option_string(job_, "device")},
+                {"seed", job_.seed ? json(job_.seed) : json(nullptr)},
+                {"warmup_frame", job_.frames.front()},
+                {"warmup_output", warmup.string()}};
+  json answer;
+  try {
+    answer = blender_->request(setup);
+  } catch (const Error& e) {
+    blender_.reset();
+    throw Error(job_.scene.string() + ": " + e.what());
+  }
+  std::error_code ec;
+  fs::remove(warmup, ec);
+  if (answer.contains("error")) {
+    blender_.reset();
+    throw Error(job_.scene.string() + ": " + answer["error"].get<std::string>());
+  }
+  if (notes_.empty())
+    for (auto& n : answer.value("notes", json::array())) notes_.push_back(n.get<std::string>());
+}
+
+Tile BlenderEngine::render(const Bucket& bucket) {
+  if (!blender_ || !blender_->running()) {
+    if (deaths_ >= 2)
+      throw FatalError("blender died twice on this rank; not starting it a third time (last: " +
+                       last_death_ + ")");
+    try {
+      start();
+    } catch (const Error& e) {
+      throw FatalError(std::string("blender could not be started again: ") + e.what());
+    }
+  }
+
+  // Samples: the bucket's range, or all of a [blender] samples count other than spp.
+  int begin = bucket.sample_begin, end = bucket.sample_end;
+  const bool all_samples = begin == 0 && end == job_.spp;
+  if (samples_ > 0 && all_samples) end = samples_;
+  const Rect& r = bucket.rect;
+  const bool whole = all_samples && r == Rect{0, 0, job_.width, job_.height};
+  const Border border = border_for(r, job_.width, job_.height);
+  const fs::path tile = scratch_ / "tile.exr";
+  std::error_code ec;
+  fs::remove(tile, ec);  // never read a tile of an earlier bucket
+  json req = {{"op", "render"},
+              {"frame", bucket.frame},
+              {"x0", r.x0}, {"y0", r.y0}, {"x1", r.x1}, {"y1", r.y1},
+              {"border", {border.min_x, border.max_x, border.min_y, border.max_y}},
+              {"sample_begin", begin},
+              {"sample_end", end},
+              {"whole", whole},
+              {"output", tile.string()}};
+
+  const double t0 = now();
+  json answer;
+  try {
+    answer = blender_->request(req, job_.bucket_timeout);
+  } catch (const BlenderTimeout& e) {
+    blender_.reset();
+    throw Error(describe(bucket) + ": " + e.what());
+  } catch (const BlenderGone& e) {
+    blender_.reset();
+    last_death_ = e.what();
+    ++deaths_;
+    throw Error(describe(bucket) + ": " + e.what() +
+                (deaths_ < 2 ? " (it is started again for the next bucket)" : ""));
+  }
+  if (answer.contains("error"))
+    throw Error(describe(bucket) + ": blender: " + answer["error"].get<std::string>());
+
+  Tile t;
+  t.bucket = bucket;
+  t.channels = 4;
+  t.encoding = Encoding::Linear;
+  t.pixels = read_rgba_tile(tile, r.width(), r.height());
+  t.seconds = now() - t0;
+  fs::remove(tile, ec);
+  return t;
+}
+
+std::vector<int> BlenderEngine::scene_frames(const EngineJob& job) {
+  fs::path script = worker_script();
+  if (script.empty()) throw Error("blender: the worker script blender_worker.py was not found");
+  BlenderProcess probe(Launch{job.scene, script, scratch(), 1, job.trust_scene});
+  json answer;
+  try {
+    answer = probe.request({{"op", "info"}, {"scene", option_string(job, "scene")}});
+  } catch (const Error& e) {
+    throw Error(job.scene.string() + ": " + e.what());
+  }
+  if (answer.contains("error"))
+    throw Error(job.scene.string() + ": " + answer["error"].get<std::string>());
+  const int first = answer["frame_start"], last = answer["frame_end"];
+  const int step = std::max(1, answer.value("frame_step", 1));
+  std::vector<int> frames;
+  for (int f = first; f <= last; f += step) frames.push_back(f);
+  return frames;
+}
+
+}  // namespace dispatcher::blender

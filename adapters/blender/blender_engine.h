@@ -1,0 +1,61 @@
+// The Blender engine: one long-lived `blender` per rank, started in prepare with the job's
+// .blend and our worker script (worker.py), fed bucket after bucket over a socket. Cycles keeps
+// the synced scene between buckets (use_persistent_data), so a bucket costs its render time.
+// Border renders of 32-bit float EXR tiles are bit-identical to the same pixels of Blender's own
+// full-frame render; sample ranges use Cycles' sample_offset.
+#pragma once
+
+#include "adapters/engine.h"
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <sys/types.h>
+#include <vector>
+
+namespace dispatcher::blender {
+
+// The [blender] options of a job file.
+const std::vector<OptionSpec>& options();
+
+std::unique_ptr<Engine> make_engine();
+
+// Throws Error when `blender` is not on PATH (checked before any rank starts).
+void check_installed();
+
+// worker.py: beside the installed binary (share/dispatcher), else in the source tree.
+std::filesystem::path worker_script();
+
+class BlenderProcess;
+
+class BlenderEngine final : public Engine {
+public:
+  BlenderEngine();
+  ~BlenderEngine() override;
+
+  Capabilities capabilities(const EngineJob& job) const override;
+  void prepare(const EngineJob& job) override;
+  Tile render(const Bucket& bucket) override;
+  std::vector<std::string> notes() const override { return notes_; }
+  std::vector<int> scene_frames(const EngineJob& job) override;
+  int starts() const override { return starts_; }
+
+  // The running Blender's process id, or -1 (for tests that make it crash or hang).
+  pid_t blender_pid() const;
+
+private:
+  void start();  // a fresh Blender, set up for the job (throws Error)
+  std::filesystem::path scratch();  // this engine's private directory, made on first use
+
+  EngineJob job_;
+  std::string scene_, camera_, view_layer_;
+  int samples_ = 0;  // [blender] samples; 0: the job's spp
+  std::unique_ptr<BlenderProcess> blender_;
+  std::filesystem::path scratch_;
+  std::vector<std::string> notes_;
+  int starts_ = 0;
+  int deaths_ = 0;  // Blenders that died while rendering (timeouts not counted)
+  std::string last_death_;
+};
+
+}  // namespace dispatcher::blender

@@ -1,0 +1,213 @@
+# The Blender side of the dispatcher's blender engine. Blender runs it once per rank:
+#
+#   blender -b -noaudio -Y FILE.blend --python worker.py -- --fd N
+#
+# It keeps the loaded file (and, with use_persistent_data, Cycles' synced scene) for the whole
+# job and answers requests read from the socket on fd N, one JSON object per line:
+#
+#   {"op": "info", "scene": ""}            -> {"ok": true, "frame_start":, "frame_end":, ...}
+#   {"op": "setup", ...options}            -> {"ok": true, "notes": [...], ...}
+#   {"op": "render", "frame":, "x0":, "y0":, "x1":, "y1":, "border": [min_x, max_x, min_y, max_y],
+#    "sample_begin":, "sample_end":, "whole": bool, "output": PATH}  -> {"ok": true}
+#   {"op": "quit"}                         -> (exits)
+#
+# and {"error": "..."} when a request fails. Rectangles use the dispatcher's convention: pixels,
+# top-left origin, half-open. Results travel as files and answers, never through Blender's log.
+import json
+import socket
+import sys
+import time
+import traceback
+
+import bpy
+
+
+def arguments():
+    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    if len(argv) != 2 or argv[0] != "--fd":
+        raise SystemExit("worker.py: expected '-- --fd N' after the Blender arguments")
+    return int(argv[1])
+
+
+class Failure(Exception):
+    """A request that cannot be served; the message goes to the dispatcher as it is."""
+
+
+def blender_error(exc):
+    """Blender's own words for a failed operator: its report lines, without the type prefix."""
+    text = str(exc).strip()
+    return text if text.startswith("Error:") else "Error: " + text
+
+
+class Worker:
+    def __init__(self):
+        self.scene = None
+        self.layer = None
+        self.tile_output = None
+        self.scene_effects = {}  # whole-frame effects the scene had on, restored on whole frames
+        self.frame = None
+        self.camera = None  # the job's camera, set again after every frame change
+
+    def pick_scene(self, name):
+        if not name:
+            return bpy.context.scene
+        scene = bpy.data.scenes.get(name)
+        if scene is None:
+            names = ", ".join(repr(s.name) for s in bpy.data.scenes)
+            raise Failure(f"[blender] scene: the file has no scene {name!r} (it has {names})")
+        return scene
+
+    def info(self, req):
+        scene = self.pick_scene(req.get("scene", ""))
+        return {"ok": True, "scene": scene.name, "frame_start": scene.frame_start,
+                "frame_end": scene.frame_end, "frame_step": scene.frame_step}
+
+    def setup(self, req):
+        scene = self.scene = self.pick_scene(req.get("scene", ""))
+        notes = []
+        render = scene.render
+        if render.engine != "CYCLES":
+            notes.append(f"blender: the scene's render engine {render.engine} is replaced by "
+                         "Cycles (the only one that renders headless here and splits into buckets)")
+            render.engine = "CYCLES"
+
+        if req.get("camera"):
+            camera = bpy.data.objects.get(req["camera"])
+            if camera is None or camera.type != "CAMERA":
+                cams = ", ".join(repr(o.name) for o in bpy.data.objects if o.type == "CAMERA")
+                raise Failure(f"[blender] camera: the file has no camera object {req['camera']!r}"
+                              f" (cameras: {cams or 'none'})")
+            scene.camera = camera
+            self.camera = camera
+
+        layer_name = req.get("view_layer", "")
+        if layer_name:
+            if layer_name not in scene.view_layers:
+                names = ", ".join(repr(v.name) for v in scene.view_layers)
+                raise Failure(f"[blender] view_layer: scene {scene.name!r} has no view layer "
+                              f"{layer_name!r} (it has {names})")
+            self.layer = layer_name
+        else:
+            used = [v.name for v in scene.view_layers if v.use]
+            # Blender's own output file shows the first rendered layer: render only that one.
+            self.layer = used[0] if used else scene.view_layers[0].name
+
+        width, height = req["width"], req["height"]
+        own = (render.resolution_x * render.resolution_percentage // 100,
+               render.resolution_y * render.resolution_percentage // 100)
+        if own != (width, height):
+            notes.append(f"blender: rendering {width}x{height} (the job's width and height); "
+                         f"the .blend says {own[0]}x{own[1]}")
+        render.resolution_x, render.resolution_y = width, height
+        render.resolution_percentage = 100
+
+        cycles = scene.cycles
+        cycles.device = req.get("device", "CPU")
+        if req.get("seed") is not None:
+            cycles.seed = req["seed"]
+        if cycles.time_limit > 0:
+            notes.append("blender: the scene's render time limit is off (it would make a "
+                         "bucket's samples depend on the machine's speed)")
+            cycles.time_limit = 0
+
+        # Effects that look at neighbouring pixels or at the whole image: kept for buckets that
+        # are the whole frame with all its samples, off for smaller ones (they would make seams).
+        has_strips = bool(scene.sequence_editor and scene.sequence_editor.sequences_all)
+        self.scene_effects = {
+            "adaptive sampling": (cycles, "use_adaptive_sampling", cycles.use_adaptive_sampling),
+            "denoising": (cycles, "use_denoising", cycles.use_denoising),
+            "compositing": (render, "use_compositing",
+                            render.use_compositing and scene.use_nodes),
+            "the sequencer": (render, "use_sequencer", render.use_sequencer and has_strips),
+        }
+        on = [name for name, (_, _, value) in self.scene_effects.items() if value]
+        if on:
+            notes.append("blender: " + " and ".join(on) + " of the scene " +
+                         ("is" if len(on) == 1 else "are") + " off for buckets smaller than the "
+                         "frame (they would make seams); whole-frame buckets keep them")
+
+        render.use_persistent_data = True  # keep the synced scene between buckets
+        render.use_crop_to_border = True   # the tile file holds the bucket's pixels only
+        settings = render.image_settings
+        settings.file_format = "OPEN_EXR"
+        settings.color_mode = "RGBA"
+        settings.color_depth = "32"
+        settings.exr_codec = "NONE"        # the file is read back at once: no time on compression
+        settings.use_zbuffer = False
+        settings.use_preview = False
+        render.use_stamp = False
+
+        # A first render of one row: catches what only rendering finds (no camera, say)
+        # before any bucket, and syncs the scene for the first frame.
+        frame = req["warmup_frame"]
+        self.render({"frame": frame, "x0": 0, "y0": 0, "x1": width, "y1": 1,
+                     "border": [0.0, 1.0, (height - 0.5) / height, 1.0],  # the top row
+                     "sample_begin": 0, "sample_end": 1, "whole": False,
+                     "output": req["warmup_output"]})
+        return {"ok": True, "scene": scene.name, "layer": self.layer, "notes": notes}
+
+    def render(self, req):
+        if self.scene is None:
+            raise Failure("internal: render before setup")
+        scene, render, cycles = self.scene, self.scene.render, self.scene.cycles
+        frame = req["frame"]
+        if frame != self.frame:
+            scene.frame_set(frame)  # the scene's clock, drivers and camera markers follow
+            if self.camera is not None:
+                scene.camera = self.camera
+            self.frame = frame
+
+        width, height = render.resolution_x, render.resolution_y
+        x0, y0, x1, y1 = req["x0"], req["y0"], req["x1"], req["y1"]
+        if not (0 <= x0 < x1 <= width and 0 <= y0 < y1 <= height):
+            raise Failure(f"internal: rectangle {x0},{y0}-{x1},{y1} is outside the "
+                          f"{width}x{height} frame")
+        whole_rect = (x0, y0, x1, y1) == (0, 0, width, height)
+        render.use_border = not whole_rect
+        if not whole_rect:
+            # Fractions made by the dispatcher to hit the pixels exactly (bottom-left origin).
+            (render.border_min_x, render.border_max_x,
+             render.border_min_y, render.border_max_y) = req["border"]
+
+        cycles.sample_offset = req["sample_begin"]
+        cycles.samples = req["sample_end"] - req["sample_begin"]
+        for owner, prop, value in self.scene_effects.values():
+            setattr(owner, prop, value and req["whole"])
+
+        try:
+            bpy.ops.render.render(write_still=False, scene=scene.name, layer=self.layer)
+            result = bpy.data.images["Render Result"]
+            result.save_render(req["output"], scene=scene)
+        except RuntimeError as exc:
+            raise Failure(blender_error(exc)) from None
+        return {"ok": True}
+
+
+def serve(fd):
+    sock = socket.socket(fileno=fd)
+    requests = sock.makefile("rb")
+    worker = Worker()
+    handlers = {"info": worker.info, "setup": worker.setup, "render": worker.render}
+    for line in requests:
+        req = json.loads(line)
+        op = req.get("op")
+        if op == "quit":
+            break
+        started = time.perf_counter()
+        try:
+            handler = handlers.get(op)
+            if handler is None:
+                raise Failure(f"internal: unknown request {op!r}")
+            answer = handler(req)
+        except Failure as exc:
+            answer = {"error": str(exc)}
+        except Exception:  # a bug here, or bpy refusing something: say where
+            lines = traceback.format_exc().strip().splitlines()
+            answer = {"error": "Python exception in the blender worker: " + lines[-1],
+                      "traceback": "\n".join(lines)}
+        answer["seconds"] = time.perf_counter() - started
+        sock.sendall((json.dumps(answer) + "\n").encode())
+    sys.stdout.flush()
+
+
+serve(arguments())

@@ -1,0 +1,125 @@
+#include "adapters/builtin/builtin_engine.h"
+
+#include <algorithm>
+#include <thread>
+
+#include "adapters/builtin/integrator.h"
+#include "adapters/builtin/parser.h"
+#include "adapters/builtin/tile_renderer.h"
+#include "adapters/builtin/world.h"
+
+namespace dispatcher::builtin {
+
+const std::vector<OptionSpec>& options() {
+  static const std::vector<OptionSpec> specs = {
+      {"max_depth", OptionSpec::Type::Int,
+       "maximum number of surface interactions per path (1: direct light only); the scene's "
+       "global_settings max_trace_level lowers it further",
+       OptionValue{8LL}, 1, 1000, {}},
+  };
+  return specs;
+}
+
+std::unique_ptr<Engine> make_engine() { return std::make_unique<BuiltinEngine>(); }
+
+BuiltinEngine::BuiltinEngine() = default;
+BuiltinEngine::~BuiltinEngine() = default;
+
+Capabilities BuiltinEngine::capabilities(const EngineJob&) const {
+  Capabilities c;
+  c.sample_ranges = true;
+  c.block_grid = 0;
+  c.channels = 3;
+  return c;
+}
+
+double BuiltinEngine::clock_for(int frame) const {
+  if (job_.frames.empty()) return 0;
+  const auto [lo, hi] = std::minmax_element(job_.frames.begin(), job_.frames.end());
+  if (*hi == *lo) return 0;
+  return static_cast<double>(frame - *lo) / (*hi - *lo);
+}
+
+void BuiltinEngine::prepare(const EngineJob& job) {
+  if (job.width <= 0 || job.height <= 0) {
+    throw FatalError("builtin: the image size must be positive, got " + std::to_string(job.width) +
+                "x" + std::to_string(job.height));
+  }
+  if (job.frames.empty()) throw FatalError("builtin: the job has no frames");
+  job_ = job;
+  option_max_depth_ = 8;
+  if (auto it = job.options.values.find("max_depth"); it != job.options.values.end()) {
+    if (const auto* v = std::get_if<long long>(&it->second)) {
+      option_max_depth_ = static_cast<int>(std::clamp<long long>(*v, 1, 1000));
+    }
+  }
+  features_.clear();
+  notes_.clear();
+  world_.reset();
+  prepared_ = false;
+  load_frame(*std::min_element(job.frames.begin(), job.frames.end()));
+  prepared_ = true;
+}
+
+void BuiltinEngine::load_frame(int frame) {
+  Parser parser;
+  parser.set_clock(clock_for(frame));
+  parser.set_frame_number(frame);
+  parser.set_image_size(job_.width, job_.height);
+  std::unique_ptr<World> world;
+  try {
+    const Scene scene = parser.parse_file(job_.scene);
+    world = std::make_unique<World>(scene, job_.width, job_.height);
+    if (scene.camera.aperture > 0 && scene.camera.blur_samples > 0) {
+      notes_.insert("builtin: the camera's blur_samples is ignored; every one of the job's spp "
+                    "samples takes its own lens sample");
+    }
+  } catch (const FatalError&) {
+    throw;
+  } catch (const Error& e) {
+    throw FatalError(e.what());  // a bad scene stays bad on every retry
+  }
+  max_depth_ = option_max_depth_;
+  if (world->max_trace_level() > 0) max_depth_ = std::min(max_depth_, world->max_trace_level());
+  for (const std::string& f : world->features()) features_.insert(f);
+  world_ = std::move(world);
+  frame_ = frame;
+}
+
+Tile BuiltinEngine::render(const Bucket& bucket) {
+  if (!prepared_) throw Error("builtin: render() before prepare()");
+  const Rect& r = bucket.rect;
+  if (r.x0 < 0 || r.y0 < 0 || r.x1 > job_.width || r.y1 > job_.height || r.x0 > r.x1 ||
+      r.y0 > r.y1) {
+    throw FatalError("builtin: bucket " + std::to_string(bucket.id) + " rectangle [" +
+                std::to_string(r.x0) + "," + std::to_string(r.x1) + ")x[" + std::to_string(r.y0) +
+                "," + std::to_string(r.y1) + ") is not inside the " + std::to_string(job_.width) +
+                "x" + std::to_string(job_.height) + " image");
+  }
+  if (bucket.sample_begin < 0 || bucket.sample_end <= bucket.sample_begin) {
+    throw FatalError("builtin: bucket " + std::to_string(bucket.id) + " has an empty sample range [" +
+                std::to_string(bucket.sample_begin) + "," + std::to_string(bucket.sample_end) + ")");
+  }
+  if (bucket.frame != frame_) load_frame(bucket.frame);  // throws on a bad scene, as prepare
+  const World& world = *world_;
+  const std::uint64_t seed = job_.seed;
+  const int depth = max_depth_;
+  // threads <= 0: every core of this host.
+  const int threads = job_.threads > 0 ? job_.threads
+                                       : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return render_tile(bucket, threads, [&](int x, int y, int s) {
+    return render_sample(world, x, y, s, seed, depth);
+  });
+}
+
+std::vector<std::string> BuiltinEngine::notes() const {
+  return {notes_.begin(), notes_.end()};
+}
+
+std::vector<std::string> BuiltinEngine::features() const {
+  std::vector<std::string> f(features_.begin(), features_.end());
+  if (job_.frames.size() > 1) f.push_back("animation");
+  return f;
+}
+
+}  // namespace dispatcher::builtin

@@ -1,0 +1,51 @@
+// The built-in engine: a path tracer for a documented subset of POV-Ray's scene language
+// (SUBSET.md). Any rectangle and any sample range render bit-identically to the same pixels
+// of a full render, so the dispatcher may split images in both ways.
+#pragma once
+
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "adapters/engine.h"
+
+namespace dispatcher::builtin {
+
+class World;
+
+// The [builtin] options of a job file.
+const std::vector<OptionSpec>& options();
+
+std::unique_ptr<Engine> make_engine();
+
+class BuiltinEngine final : public Engine {
+public:
+  BuiltinEngine();
+  ~BuiltinEngine() override;
+
+  Capabilities capabilities(const EngineJob& job) const override;
+  void prepare(const EngineJob& job) override;
+  Tile render(const Bucket& bucket) override;
+  std::vector<std::string> features() const override;
+  std::vector<std::string> notes() const override;
+
+  // The clock value POV-Ray scenes see for `frame` of the job: 0 at the first frame, 1 at
+  // the last (0 when there is one frame).
+  double clock_for(int frame) const;
+  int max_depth() const { return max_depth_; }
+
+private:
+  void load_frame(int frame);
+
+  EngineJob job_;
+  bool prepared_ = false;
+  int option_max_depth_ = 8;
+  int max_depth_ = 8;  // option, capped by the scene's max_trace_level
+  int frame_ = 0;      // the frame world_ was built for
+  std::unique_ptr<World> world_;
+  std::set<std::string> features_;
+  std::set<std::string> notes_;
+};
+
+}  // namespace dispatcher::builtin

@@ -1,0 +1,226 @@
+#include "adapters/povray/povray_engine.h"
+
+#include "adapters/common/process.h"
+#include "adapters/povray/povray_options.h"
+#include "adapters/povray/sandbox.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <regex>
+
+namespace dispatcher::povray {
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kIncludeDir = "/usr/share/povray-3.7/include";
+
+double now() {
+  using namespace std::chrono;
+  return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+// POV-Ray's own account of a failure: its error lines, else the tail of its console. POV-Ray
+// wraps its console at 80 columns, continuing with a line that starts with one space.
+std::string povray_says(const fs::path& log) {
+  std::ifstream in(log);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) {
+    bool continues = line.size() > 1 && line[0] == ' ' && line[1] != ' ' && !lines.empty();
+    if (continues) lines.back() += line;
+    else lines.push_back(line);
+  }
+  static const std::regex error(R"((Parse Error|Fatal error|[Ee]rror:|^File '.*' line))");
+  std::string out;
+  for (auto& l : lines)
+    if (std::regex_search(l, error)) out += (out.empty() ? "" : "\n  ") + l;
+  return out.empty() ? tail_of_file(log, 6) : out;
+}
+
+class PovrayEngine : public Engine {
+public:
+  Capabilities capabilities(const EngineJob& job) const override {
+    Settings s = settings_from(job.options);
+    Capabilities caps;
+    caps.sample_ranges = false;
+    caps.block_grid = s.antialias && s.method == 1 ? s.block_size : 0;
+    caps.channels = 3;
+    return caps;
+  }
+
+  void prepare(const EngineJob& job) override {
+    job_ = job;
+    settings_ = settings_from(job.options);
+    scene_ = fs::absolute(job.scene);
+    if (!fs::is_regular_file(scene_)) throw Error(scene_.string() + ": no such scene file");
+    std::string ext = job.output.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+    exr_ = ext == ".exr";
+    sandbox_ = std::make_unique<Sandbox>(scene_.parent_path(), kIncludeDir, job.options.get_bool("sandbox"));
+    // Parse once, at the size of one pixel and quality 0, so that a broken scene stops the job
+    // here with POV-Ray's own message rather than in every bucket.
+    Bucket probe;
+    probe.id = -1;
+    probe.frame = job.frames.front();
+    probe.rect = {0, 0, job.width, job.height};
+    auto check = start(probe, true);
+    finish(check, probe, /*keep_image=*/false);
+  }
+
+  void upcoming(const Bucket& next) override {
+    hinted_ = next.id;
+    if (!running_.count(next.id)) running_.emplace(next.id, start(next, false));
+  }
+
+  Tile render(const Bucket& b) override {
+    // A bucket revoked by the master may have been started on a hint: stop what is not needed.
+    for (auto it = running_.begin(); it != running_.end();)
+      it = (it->first != b.id && it->first != hinted_) ? running_.erase(it) : std::next(it);
+    auto it = running_.find(b.id);
+    Run run = it != running_.end() ? std::move(it->second) : start(b, false);
+    if (it != running_.end()) running_.erase(it);
+    return finish(run, b, true);
+  }
+
+  std::vector<std::string> features() const override {
+    std::vector<std::string> f{"povray"};
+    if (settings_.antialias) f.push_back("antialias_method_" + std::to_string(settings_.method));
+    if (sandbox_ && sandbox_->enabled()) f.push_back("sandbox");
+    return f;
+  }
+
+  int starts() const override { return starts_; }
+
+private:
+  struct Run {
+    Process process;
+    fs::path dir;
+    double started = 0;
+  };
+
+  // POV-Ray's options for a bucket; for the probe, a one-pixel frame at quality 0.
+  std::vector<std::string> arguments(const Bucket& b, const fs::path& dir, bool probe) const {
+    const Rect& r = b.rect;
+    const int W = job_.width, H = job_.height;
+    // POV-Ray's region is 1-based and inclusive; an end of 1 means "the full width", so a
+    // region ending at the first column or row renders one more and is cropped.
+    int ec = std::max(r.x1, std::min(2, W)), er = std::max(r.y1, std::min(2, H));
+    std::vector<std::string> a{"povray", "-D", "-V", "+I" + scene_.string(),
+                               "+O" + (dir / (exr_ ? "tile.exr" : "tile.png")).string(),
+                               exr_ ? "+FE" : "+FN" + std::to_string(job_.bit_depth == 16 ? 16 : 8),
+                               "+WT" + std::to_string(std::max(1, job_.threads)),
+                               "+L" + scene_.parent_path().string(), "+L" + kIncludeDir.string()};
+    // Animation: the clock as POV-Ray's own .ini animation sets it, one frame at a time.
+    if (job_.frames.size() > 1) {
+      auto [lo, hi] = std::minmax_element(job_.frames.begin(), job_.frames.end());
+      a.insert(a.end(), {"+KFI" + std::to_string(*lo), "+KFF" + std::to_string(*hi), "+KI0",
+                         "+KF1", "+SF" + std::to_string(b.frame), "+EF" + std::to_string(b.frame)});
+    }
+    a.insert(a.end(), settings_.args.begin(), settings_.args.end());
+    if (probe) {
+      a.insert(a.end(), {"+W1", "+H1", "+Q0", "-A"});
+    } else {
+      a.insert(a.end(), {"+W" + std::to_string(W), "+H" + std::to_string(H),
+                         "+SC" + std::to_string(r.x0 + 1), "+EC" + std::to_string(ec),
+                         "+SR" + std::to_string(r.y0 + 1), "+ER" + std::to_string(er)});
+    }
+    return a;
+  }
+
+  Run start(const Bucket& b, bool probe) {
+    const Rect& r = b.rect;
+    if (r.x0 < 0 || r.y0 < 0 || r.x1 > job_.width || r.y1 > job_.height || r.x0 >= r.x1 ||
+        r.y0 >= r.y1)  // a start after the end makes POV-Ray hang: never send one
+      throw Error("invalid region for POV-Ray: " + std::to_string(r.x0) + "," +
+                  std::to_string(r.y0) + "-" + std::to_string(r.x1) + "," + std::to_string(r.y1));
+    Run run;
+    run.dir = sandbox_->private_dir() / ("b" + std::to_string(b.id) + "_" + std::to_string(++serial_));
+    fs::create_directories(run.dir);
+    ProcessSpec spec = sandbox_->wrap(arguments(b, run.dir, probe));
+    spec.stdout_file = run.dir / "console.txt";
+    spec.stderr_file = run.dir / "console.txt";
+    run.process = Process(spec);
+    run.started = now();
+    ++starts_;
+    return run;
+  }
+
+  Tile finish(Run& run, const Bucket& b, bool keep_image) {
+    const fs::path log = run.dir / "console.txt";
+    double left = job_.bucket_timeout > 0 ? std::max(0.01, job_.bucket_timeout - (now() - run.started)) : 0;
+    auto status = run.process.wait(left);
+    Tile tile;
+    tile.bucket = b;
+    tile.seconds = now() - run.started;
+    auto cleanup = [&] { std::error_code ec; fs::remove_all(run.dir, ec); };
+    if (!status) {
+      cleanup();
+      throw Error("povray took longer than bucket_timeout (" + std::to_string(job_.bucket_timeout) +
+                  " s) and was killed");
+    }
+    if (*status == 1) {  // parse or option error: no retry can help
+      std::string says = povray_says(log);
+      cleanup();
+      throw FatalError("povray could not render " + scene_.string() + ":\n  " + says);
+    }
+    fs::path image;
+    for (auto& e : fs::directory_iterator(run.dir))
+      if (e.path().extension() == (exr_ ? ".exr" : ".png")) image = e.path();
+    if (*status != 0 || (keep_image && image.empty())) {
+      std::string says = tail_of_file(log, 6);
+      cleanup();
+      throw Error("povray " + (*status != 0 ? "exited with status " + std::to_string(*status)
+                                             : std::string("wrote no image")) +
+                  ":\n  " + says);
+    }
+    if (keep_image) read_region(image, b.rect, tile);
+    cleanup();
+    return tile;
+  }
+
+  // The partial image is full size with black outside the region: crop the region.
+  void read_region(const fs::path& image, const Rect& r, Tile& tile) const {
+    auto in = OIIO::ImageInput::open(image.string());
+    if (!in) throw Error("cannot read POV-Ray's image " + image.string() + ": " + OIIO::geterror());
+    const auto& spec = in->spec();
+    if (spec.width != job_.width || spec.height != job_.height || spec.nchannels < 3)
+      throw Error("POV-Ray's image has an unexpected size or channel count");
+    std::vector<float> all(size_t(spec.width) * spec.height * spec.nchannels);
+    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, all.data()))
+      throw Error("cannot read POV-Ray's image: " + in->geterror());
+    tile.channels = 3;
+    tile.encoding = exr_ ? Encoding::Linear : Encoding::Display;
+    tile.pixels.resize(size_t(r.area()) * 3);
+    size_t i = 0;
+    for (int y = r.y0; y < r.y1; ++y)
+      for (int x = r.x0; x < r.x1; ++x)
+        for (int c = 0; c < 3; ++c)
+          tile.pixels[i++] = all[(size_t(y) * spec.width + x) * spec.nchannels + c];
+  }
+
+  EngineJob job_;
+  Settings settings_;
+  fs::path scene_;
+  bool exr_ = false;
+  std::unique_ptr<Sandbox> sandbox_;
+  std::map<int, Run> running_;  // started on a hint, not yet collected
+  int hinted_ = -2;
+  int serial_ = 0;
+  int starts_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<Engine> make_engine() { return std::make_unique<PovrayEngine>(); }
+
+void check_installed() {
+  if (find_on_path("povray").empty())
+    throw Error("engine 'povray': the povray program is not on PATH (Debian: apt-get install povray)");
+}
+
+}  // namespace dispatcher::povray

@@ -1,0 +1,117 @@
+# Writes a small Cycles test scene: a floor, a few objects with different materials, a camera,
+# a light and a cube that moves over the frame range. The tests and the benchmark generate their
+# .blend files with it, so no binary scene has to live in the repository.
+#
+#   blender -b --factory-startup -noaudio --python jobs/blender/make_scene.py -- OUT.blend \
+#       [--width 64] [--height 48] [--samples 16] [--frames 1-3] [--adaptive] [--denoise]
+#       [--no-camera] [--autoexec-marker PATH] [--detail N]
+#
+# --autoexec-marker stores a text block registered to run when the file loads (text.use_module)
+# that writes PATH: with autoexec disabled (-Y) the marker must never appear.
+# --detail N subdivides the sphere and adds N x N glossy spheres (for a heavier benchmark scene).
+import argparse
+import sys
+
+import bpy
+
+
+def parse():
+    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    p = argparse.ArgumentParser(prog="make_scene.py")
+    p.add_argument("output")
+    p.add_argument("--width", type=int, default=64)
+    p.add_argument("--height", type=int, default=48)
+    p.add_argument("--samples", type=int, default=16)
+    p.add_argument("--frames", default="1-3")
+    p.add_argument("--adaptive", action="store_true")
+    p.add_argument("--denoise", action="store_true")
+    p.add_argument("--no-camera", action="store_true")
+    p.add_argument("--autoexec-marker")
+    p.add_argument("--detail", type=int, default=0)
+    return p.parse_args(argv)
+
+
+def material(name, color, roughness=0.5, metallic=0.0, emission=None):
+    m = bpy.data.materials.new(name)
+    m.use_nodes = True
+    bsdf = m.node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Base Color"].default_value = (*color, 1.0)
+    bsdf.inputs["Roughness"].default_value = roughness
+    bsdf.inputs["Metallic"].default_value = metallic
+    if emission:
+        bsdf.inputs["Emission"].default_value = (*emission, 1.0)
+        bsdf.inputs["Emission Strength"].default_value = 4.0
+    return m
+
+
+def add(obj_op, mat, **kw):
+    obj_op(**kw)
+    obj = bpy.context.active_object
+    obj.data.materials.append(mat)
+    return obj
+
+
+def main():
+    a = parse()
+    first, _, last = a.frames.partition("-")
+    first, last = int(first), int(last or first)
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
+    scene.cycles.samples = a.samples
+    scene.cycles.use_adaptive_sampling = a.adaptive
+    scene.cycles.use_denoising = a.denoise
+    scene.render.resolution_x, scene.render.resolution_y = a.width, a.height
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_depth = "32"
+    scene.render.image_settings.color_mode = "RGBA"
+    scene.frame_start, scene.frame_end = first, last
+
+    world = bpy.data.worlds.new("World")
+    world.use_nodes = True
+    world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.05, 0.07, 0.1, 1)
+    scene.world = world
+
+    add(bpy.ops.mesh.primitive_plane_add, material("Floor", (0.6, 0.6, 0.55), 0.8), size=20)
+    add(bpy.ops.mesh.primitive_uv_sphere_add, material("Glossy", (0.8, 0.2, 0.1), 0.15),
+        location=(-1.2, 0.5, 1), radius=1, segments=32 + 32 * (a.detail > 0), ring_count=16)
+    add(bpy.ops.mesh.primitive_ico_sphere_add, material("Metal", (0.9, 0.9, 0.9), 0.25, 1.0),
+        location=(1.4, 1.2, 0.8), radius=0.8, subdivisions=3)
+    add(bpy.ops.mesh.primitive_cylinder_add, material("Lamp", (1, 1, 1), emission=(1, 0.8, 0.5)),
+        location=(2.5, -1.5, 0.3), radius=0.3, depth=0.6)
+    for i in range(a.detail):
+        for j in range(a.detail):
+            add(bpy.ops.mesh.primitive_uv_sphere_add,
+                material(f"S{i}_{j}", (0.2 + 0.6 * i / a.detail, 0.5, 0.9 - 0.6 * j / a.detail), 0.1),
+                location=(-4 + 8 * i / a.detail, 4 + 0.5 * j, 0.3), radius=0.3)
+
+    # The animated object: a cube sliding and turning over the frame range.
+    cube = add(bpy.ops.mesh.primitive_cube_add, material("Blue", (0.1, 0.3, 0.9), 0.4),
+               location=(0, -1, 0.5), size=1)
+    cube.keyframe_insert("location", frame=first)
+    cube.keyframe_insert("rotation_euler", frame=first)
+    cube.location.x += 1.5
+    cube.rotation_euler.z += 1.0
+    cube.keyframe_insert("location", frame=max(last, first + 1))
+    cube.keyframe_insert("rotation_euler", frame=max(last, first + 1))
+
+    bpy.ops.object.light_add(type="AREA", location=(-2, -3, 5))
+    bpy.context.active_object.data.energy = 600
+    bpy.context.active_object.data.size = 2
+
+    if not a.no_camera:
+        bpy.ops.object.camera_add(location=(0, -9, 3.2), rotation=(1.28, 0, 0))
+        scene.camera = bpy.context.active_object
+
+    if a.autoexec_marker:
+        text = bpy.data.texts.new("autoexec_marker.py")
+        text.write(f"open({a.autoexec_marker!r}, 'w').write('scripts ran')\n")
+        text.use_module = True  # registered: runs on load when autoexec is allowed
+
+    bpy.ops.wm.save_as_mainfile(filepath=a.output)
+
+
+main()
