@@ -433,6 +433,19 @@ TEST(BuiltinParser, UnknownIdentifiersSuggestDeclaredOnes) {
                "colours only) (did you mean 'Red'?)");
 }
 
+TEST(BuiltinParser, SuggestionsIncludeBuiltInsAndKeywords) {
+  EXPECT_EQ(parse_error("camera { right x*image_width/image_heigt }"),
+            "scene.pov:1:30: unknown identifier 'image_heigt' in an expression (did you mean "
+            "'image_height'?)");
+  EXPECT_EQ(parse_error("sphere { 0, 1 finish { reflecton 0.5 } }"),
+            "scene.pov:1:24: unknown identifier 'reflecton' in 'finish' (did you mean "
+            "'reflection'?)");
+  EXPECT_EQ(parse_error("#ifdef (A)\n#declare B = 1;\n"),
+            "scene.pov:1:1: '#ifdef' has no matching '#end' before the end of the file");
+  EXPECT_EQ(parse_error("#declare I = 0;\n#while (I < 3)\n#declare I = I + 1;\n"),
+            "scene.pov:2:1: '#while' has no matching '#end' before the end of the file");
+}
+
 TEST(BuiltinParser, PathologicalNestingIsAnErrorNotACrash) {
   const std::string parens = "#declare A = " + std::string(100000, '(') + "1" +
                              std::string(100000, ')') + ";";
@@ -442,6 +455,9 @@ TEST(BuiltinParser, PathologicalNestingIsAnErrorNotACrash) {
   EXPECT_NE(parse_error(unions).find("nesting deeper than"), std::string::npos);
   std::string minus = "#declare A = " + std::string(100000, '-') + "1;";
   EXPECT_NE(parse_error(minus).find("nesting deeper than"), std::string::npos);
+  // A directive inside the value of a directive, looping forever.
+  EXPECT_NE(parse_error("#while (1) #declare A = #end").find("nesting deeper than"),
+            std::string::npos);
   // Moderate nesting is fine.
   Parser p;
   parse("#declare A = " + std::string(100, '(') + "2" + std::string(100, ')') + ";", p);

@@ -291,6 +291,34 @@ TEST(BuiltinRender, AmbientIsEmissionAndBackgroundIsSeen) {
   EXPECT_NEAR(corner.pixels[2], 0.3, 1e-6);
 }
 
+TEST(BuiltinRender, MirrorAndFilterWeights) {
+  // Seen head on, a black mirror with reflection 0.5 shows half the background; a filter
+  // sphere with ior 1 tints the background once per crossing (twice); ior 1.5 loses light
+  // only to Fresnel reflections, which here also end in the background.
+  const auto scene = write_scene("weights.pov", "");
+  auto centre = [&](const std::string& object) {
+    std::ofstream(scene) << "camera { location <0, 0, -10> look_at 0 angle 4 }\n"
+                            "background { rgb 0.8 }\n" << object << "\n";
+    BuiltinEngine e;
+    e.prepare(job_for(scene, 9, 9, 64));
+    const Tile t = e.render(bucket({4, 4, 5, 5}, 0, 64));
+    return Color(t.pixels[0], t.pixels[1], t.pixels[2]);
+  };
+  const Color mirror = centre(
+      "sphere { 0, 1 pigment { rgb 0 } finish { ambient 0 diffuse 0 reflection 0.5 } }");
+  EXPECT_NEAR(mirror.r, 0.4, 1e-6);
+  EXPECT_NEAR(mirror.b, 0.4, 1e-6);
+  const Color tinted = centre(
+      "sphere { 0, 1 pigment { rgbf <1, 0.5, 0.25, 1> } finish { ambient 0 diffuse 0 } }");
+  EXPECT_NEAR(tinted.r, 0.8, 1e-6);
+  EXPECT_NEAR(tinted.g, 0.8 * 0.25, 1e-6);
+  EXPECT_NEAR(tinted.b, 0.8 * 0.0625, 1e-6);
+  const Color glass = centre(
+      "sphere { 0, 1 pigment { rgbf 1 } finish { ambient 0 diffuse 0 } interior { ior 1.5 } }");
+  EXPECT_NEAR(glass.r, 0.8, 0.02);  // every path still ends in the background
+  EXPECT_LE(glass.r, 0.8 + 1e-6);
+}
+
 TEST(BuiltinRender, GammaConvertsColours) {
   const auto scene = write_scene("gamma.pov", R"(
     global_settings { assumed_gamma 2.2 }
@@ -358,6 +386,17 @@ TEST(BuiltinEngine, InterfaceAndOptions) {
   EXPECT_EQ(static_cast<BuiltinEngine&>(*e).max_depth(), 8);
   EXPECT_THROW(e->render(bucket({0, 0, 33, 24}, 0, 2)), FatalError);
   EXPECT_THROW(e->render(bucket({0, 0, 4, 4}, 3, 3)), FatalError);
+}
+
+TEST(BuiltinEngine, NotesWhatItDoesNotUse) {
+  const auto scene = write_scene("blur.pov",
+                                 "camera { aperture 0.2 blur_samples 20 focal_point <0,0,5> }\n");
+  BuiltinEngine e;
+  e.prepare(job_for(scene, 4, 4, 1));
+  ASSERT_EQ(e.notes().size(), 1u);
+  EXPECT_NE(e.notes()[0].find("blur_samples"), std::string::npos);
+  const auto f = e.features();
+  EXPECT_NE(std::find(f.begin(), f.end(), "depth_of_field"), f.end());
 }
 
 TEST(BuiltinEngine, MaxTraceLevelCapsTheOption) {

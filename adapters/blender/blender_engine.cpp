@@ -36,12 +36,6 @@ int option_samples(const EngineJob& job) {
   return v ? int(*v) : 0;
 }
 
-std::string describe(const Bucket& b) {
-  return "frame " + std::to_string(b.frame) + ", pixels " + std::to_string(b.rect.x0) + "," +
-         std::to_string(b.rect.y0) + "-" + std::to_string(b.rect.x1) + "," +
-         std::to_string(b.rect.y1);
-}
-
 }  // namespace
 
 const std::vector<OptionSpec>& options() {
@@ -110,7 +104,7 @@ fs::path BlenderEngine::scratch() {
     if (!mkdtemp(tmpl.data()))
       throw Error("blender: cannot make a temporary directory in " +
                   fs::temp_directory_path().string());
-    scratch_ = tmpl;
+    scratch_ = fs::absolute(tmpl);
   }
   return scratch_;
 }
@@ -135,7 +129,8 @@ void BlenderEngine::start() {
     throw Error("blender: the worker script blender_worker.py was not found (looked in "
                 "share/dispatcher/ beside the binary, " DISPATCHER_BLENDER_WORKER_INSTALLED
                 " and " DISPATCHER_BLENDER_WORKER_SOURCE ")");
-  Launch launch{job_.scene, script, scratch(), job_.threads, job_.trust_scene};
+  // Absolute: Blender resolves a relative path against $PWD, which need not be our directory.
+  Launch launch{fs::absolute(job_.scene), script, scratch(), job_.threads, job_.trust_scene};
   blender_ = std::make_unique<BlenderProcess>(launch);
   ++starts_;
 
@@ -147,7 +142,8 @@ void BlenderEngine::start() {
                 {"width", job_.width},
                 {"height", job_.height},
                 {"device", option_string(job_, "device")},
-                {"seed", job_.seed ? json(job_.seed) : json(nullptr)},
+                // 0 keeps the .blend's own seed; Cycles takes a non-negative int.
+                {"seed", job_.seed ? json(job_.seed & 0x7fffffff) : json(nullptr)},
                 {"warmup_frame", job_.frames.front()},
                 {"warmup_output", warmup.string()}};
   json answer;
@@ -168,7 +164,12 @@ void BlenderEngine::start() {
 }
 
 Tile BlenderEngine::render(const Bucket& bucket) {
-  if (!blender_ || !blender_->running()) {
+  if (blender_ && !blender_->running()) {  // died between buckets
+    last_death_ = "blender exited while idle: " + blender_->what_blender_said();
+    ++deaths_;
+    blender_.reset();
+  }
+  if (!blender_) {
     if (deaths_ >= 2)
       throw FatalError("blender died twice on this rank; not starting it a third time (last: " +
                        last_death_ + ")");
@@ -199,21 +200,21 @@ Tile BlenderEngine::render(const Bucket& bucket) {
               {"output", tile.string()}};
 
   const double t0 = now();
+  blender_->forget_output();  // its logs then speak of this bucket only
   json answer;
   try {
     answer = blender_->request(req, job_.bucket_timeout);
-  } catch (const BlenderTimeout& e) {
-    blender_.reset();
-    throw Error(describe(bucket) + ": " + e.what());
+  } catch (const BlenderTimeout&) {
+    blender_.reset();  // killed already; the next bucket starts a new one
+    throw;
   } catch (const BlenderGone& e) {
     blender_.reset();
     last_death_ = e.what();
     ++deaths_;
-    throw Error(describe(bucket) + ": " + e.what() +
-                (deaths_ < 2 ? " (it is started again for the next bucket)" : ""));
+    throw Error(std::string(e.what()) +
+                (deaths_ < 2 ? " (a new Blender takes the next bucket)" : ""));
   }
-  if (answer.contains("error"))
-    throw Error(describe(bucket) + ": blender: " + answer["error"].get<std::string>());
+  if (answer.contains("error")) throw Error("blender: " + answer["error"].get<std::string>());
 
   Tile t;
   t.bucket = bucket;
@@ -228,7 +229,7 @@ Tile BlenderEngine::render(const Bucket& bucket) {
 std::vector<int> BlenderEngine::scene_frames(const EngineJob& job) {
   fs::path script = worker_script();
   if (script.empty()) throw Error("blender: the worker script blender_worker.py was not found");
-  BlenderProcess probe(Launch{job.scene, script, scratch(), 1, job.trust_scene});
+  BlenderProcess probe(Launch{fs::absolute(job.scene), script, scratch(), 1, job.trust_scene});
   json answer;
   try {
     answer = probe.request({{"op", "info"}, {"scene", option_string(job, "scene")}});

@@ -1,6 +1,7 @@
 #include "adapters/blender/blender_process.h"
 
 #include <cerrno>
+#include <cstdio>
 #include <chrono>
 #include <cstring>
 #include <deque>
@@ -18,21 +19,43 @@ namespace {
 
 constexpr int kChildFd = 3;  // the worker's end of the socket, as Blender sees it
 
+// Moves `fd` to a number of 10 or more, close-on-exec: handing it to the child with dup2 then
+// never lands on itself (which would keep close-on-exec set) nor on a number handed out before.
+int out_of_the_way(int fd) {
+  if (fd < 0) return fd;
+  int moved = fcntl(fd, F_DUPFD_CLOEXEC, 10);
+  close(fd);
+  return moved;
+}
+
 double now() {
   using namespace std::chrono;
   return duration<double>(steady_clock::now().time_since_epoch()).count();
 }
 
-// Lines of `file` that start with Blender's report prefix "Error:".
+// Lines of `file` that start with Blender's report prefix "Error:". A Python traceback that
+// follows "Error: Python: Traceback" is shortened to its exception and where it was raised.
 void error_lines(const fs::path& file, std::deque<std::string>& out) {
   std::ifstream in(file);
-  for (std::string line; std::getline(in, line);) {
+  auto add = [&](std::string line) {
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    if (std::find(out.begin(), out.end(), line) != out.end()) return;
+    out.push_back(line);
+    if (out.size() > 4) out.pop_front();
+  };
+  std::string line;
+  while (std::getline(in, line)) {
     auto start = line.find_first_not_of(" \t");
     if (start == std::string::npos || line.compare(start, 6, "Error:") != 0) continue;
     line = line.substr(start);
-    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
-    if (std::find(out.begin(), out.end(), line) == out.end()) out.push_back(line);
-    if (out.size() > 4) out.pop_front();
+    if (line.find("Traceback (most recent call last)") == std::string::npos) {
+      add(line);
+      continue;
+    }
+    std::string where;  // the innermost "File ..., line N" of the traceback
+    while (std::getline(in, line) && !line.empty() && (line[0] == ' ' || line[0] == '\t'))
+      if (auto f = line.find("File \""); f != std::string::npos) where = line.substr(f);
+    add("Error: Python: " + line + (where.empty() ? "" : " (" + where + ")"));
   }
 }
 
@@ -66,28 +89,45 @@ BlenderProcess::BlenderProcess(const Launch& launch)
   if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0)
     throw Error(std::string("blender: cannot make a socket pair: ") + std::strerror(errno));
   fd_ = sv[0];
-  // dup2 onto the same number would keep close-on-exec set: move the child's end out of the way.
-  int child = fcntl(sv[1], F_DUPFD_CLOEXEC, 10);
-  close(sv[1]);
+  int child = out_of_the_way(sv[1]);
   if (child < 0) {
     close(fd_);
     throw Error(std::string("blender: cannot pass a socket: ") + std::strerror(errno));
   }
+  // Logs opened for appending, so that they can be emptied between requests while Blender
+  // keeps writing (Cycles prints a few kB per render: a long job would fill the disk).
+  const int flags = O_WRONLY | O_CREAT | O_TRUNC | O_APPEND | O_CLOEXEC;
+  int out = out_of_the_way(open(out_.c_str(), flags, 0600));
+  int err = out_of_the_way(open(err_.c_str(), flags, 0600));
+  auto close_all = [&] {
+    for (int fd : {child, out, err})
+      if (fd >= 0) close(fd);
+  };
+  if (out < 0 || err < 0) {
+    close_all();
+    close(fd_);
+    throw Error("blender: cannot write its log in " + launch.logs.string() + ": " +
+                std::strerror(errno));
+  }
   ProcessSpec spec;
   spec.argv = blender_arguments(launch, kChildFd);
-  spec.stdout_file = out_;
-  spec.stderr_file = err_;
-  spec.fds = {{child, kChildFd}};
-  // Blender's own temporary files land in our directory and go with it.
+  spec.fds = {{out, 1}, {err, 2}, {child, kChildFd}};
+  // Blender's own temporary files (and crash reports) land in our directory and go with it.
   spec.env["TMPDIR"] = launch.logs.string();
   try {
     process_ = Process(spec);
   } catch (...) {
-    close(child);
+    close_all();
     close(fd_);
     throw;
   }
-  close(child);  // only Blender holds it now: its exit reads as end of file here
+  close_all();  // only Blender holds them now: its exit reads as end of file on our end
+}
+
+void BlenderProcess::forget_output() {
+  std::error_code ec;
+  fs::resize_file(out_, 0, ec);
+  fs::resize_file(err_, 0, ec);
 }
 
 BlenderProcess::~BlenderProcess() {
@@ -130,7 +170,9 @@ std::string BlenderProcess::read_line(double timeout) {
       double left = deadline - now();
       if (left <= 0) {
         process_.kill();  // the whole group
-        throw BlenderTimeout("blender did not finish within " + std::to_string(timeout) +
+        char limit[32];
+        std::snprintf(limit, sizeof limit, "%g", timeout);
+        throw BlenderTimeout(std::string("blender did not finish within ") + limit +
                              " s (bucket_timeout) and was killed");
       }
       slice = std::min(slice, int(left * 1000) + 1);

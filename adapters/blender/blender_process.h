@@ -47,6 +47,9 @@ public:
   // BlenderGone or BlenderTimeout; an answer {"error": ...} is returned as it is.
   nlohmann::json request(const nlohmann::json& req, double timeout = 0);
 
+  // Empties Blender's logs (between requests), so that they hold what it said since.
+  void forget_output();
+
   bool running() { return process_.running(); }
   pid_t pid() const { return process_.pid(); }
 

@@ -65,6 +65,9 @@ class Worker:
     def setup(self, req):
         scene = self.scene = self.pick_scene(req.get("scene", ""))
         notes = []
+        if bpy.app.autoexec_fail:
+            notes.append("blender: the scripts stored in the .blend (registered text blocks, "
+                         "Python drivers) did not run; --trust-scene runs them, at your own risk")
         render = scene.render
         if render.engine != "CYCLES":
             notes.append(f"blender: the scene's render engine {render.engine} is replaced by "
@@ -103,8 +106,13 @@ class Worker:
 
         cycles = scene.cycles
         cycles.device = req.get("device", "CPU")
-        if req.get("seed") is not None:
+        if req.get("seed") is not None and req["seed"] != cycles.seed:
+            notes.append(f"blender: Cycles seed {req['seed']} (the job's seed), the .blend says "
+                         f"{cycles.seed}")
             cycles.seed = req["seed"]
+        if render.use_multiview:
+            notes.append("blender: stereo / multi-view is off: one view is rendered")
+            render.use_multiview = False
         if cycles.time_limit > 0:
             notes.append("blender: the scene's render time limit is off (it would make a "
                          "bucket's samples depend on the machine's speed)")
@@ -119,6 +127,7 @@ class Worker:
             "compositing": (render, "use_compositing",
                             render.use_compositing and scene.use_nodes),
             "the sequencer": (render, "use_sequencer", render.use_sequencer and has_strips),
+            "the burnt-in stamp": (render, "use_stamp", render.use_stamp),
         }
         on = [name for name, (_, _, value) in self.scene_effects.items() if value]
         if on:
@@ -135,7 +144,6 @@ class Worker:
         settings.exr_codec = "NONE"        # the file is read back at once: no time on compression
         settings.use_zbuffer = False
         settings.use_preview = False
-        render.use_stamp = False
 
         # A first render of one row: catches what only rendering finds (no camera, say)
         # before any bucket, and syncs the scene for the first frame.

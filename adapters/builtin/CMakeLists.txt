@@ -3,6 +3,7 @@ add_library(dispatcher_builtin STATIC
   builtin_engine.cpp
   bvh.cpp
   camera.cpp
+  expressions.cpp
   integrator.cpp
   keywords.cpp
   parser.cpp

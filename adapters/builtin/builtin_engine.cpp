@@ -1,6 +1,7 @@
 #include "adapters/builtin/builtin_engine.h"
 
 #include <algorithm>
+#include <chrono>
 #include <thread>
 
 #include "adapters/builtin/integrator.h"
@@ -100,6 +101,7 @@ Tile BuiltinEngine::render(const Bucket& bucket) {
     throw FatalError("builtin: bucket " + std::to_string(bucket.id) + " has an empty sample range [" +
                 std::to_string(bucket.sample_begin) + "," + std::to_string(bucket.sample_end) + ")");
   }
+  const auto start = std::chrono::steady_clock::now();
   if (bucket.frame != frame_) load_frame(bucket.frame);  // throws on a bad scene, as prepare
   const World& world = *world_;
   const std::uint64_t seed = job_.seed;
@@ -107,9 +109,11 @@ Tile BuiltinEngine::render(const Bucket& bucket) {
   // threads <= 0: every core of this host.
   const int threads = job_.threads > 0 ? job_.threads
                                        : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  return render_tile(bucket, threads, [&](int x, int y, int s) {
+  Tile tile = render_tile(bucket, threads, [&](int x, int y, int s) {
     return render_sample(world, x, y, s, seed, depth);
   });
+  tile.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return tile;
 }
 
 std::vector<std::string> BuiltinEngine::notes() const {

@@ -76,8 +76,9 @@ private:
   struct Conditional {
     bool is_while = false;
     SourceLocation opened;
+    std::string directive;          // "if", "ifdef", "ifndef", "while": for messages
     std::size_t input = 0;          // #while: the file and position of its condition
-    Tokenizer::Position condition;
+    Tokenizer::Position condition = {};
     long iterations = 0;
   };
 

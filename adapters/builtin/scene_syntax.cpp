@@ -1,34 +1,21 @@
 // Scene syntax: camera, lights, objects and their modifiers, textures, global settings.
-// Expressions and directives are in parser.cpp.
+// Expressions and directives are in expressions.cpp and parser.cpp.
 #include <cmath>
 
 #include "adapters/builtin/keywords.h"
 #include "adapters/builtin/parser.h"
+#include "adapters/builtin/parser_internal.h"
 #include "adapters/engine.h"
 
 namespace dispatcher::builtin {
+
+using namespace parser_internal;
 
 namespace {
 
 bool is_object_keyword(const Token& t) {
   return t.is("sphere") || t.is("plane") || t.is("box") || t.is("triangle") || t.is("union") ||
          t.is("object");
-}
-
-// Words the subset understands somewhere; elsewhere they are misplaced, not unsupported.
-bool is_subset_keyword(const std::string& w) {
-  static const char* const words[] = {
-      "ambient", "ambient_light", "angle", "aperture", "assumed_gamma", "background",
-      "blur_samples", "box", "camera", "color", "colour", "conserve_energy", "diffuse",
-      "direction", "emission", "fade_distance", "fade_power", "filter", "finish",
-      "focal_point", "global_settings", "interior", "ior", "light_source", "location",
-      "look_at", "max_trace_level", "no_shadow", "object", "perspective", "phong",
-      "phong_size", "pigment", "plane", "reflection", "rgb", "rgbf", "rgbft", "rgbt", "right",
-      "rotate", "scale", "shadowless", "sky", "sphere", "texture", "translate", "transmit",
-      "triangle", "union", "up", "red", "green", "blue"};
-  for (const char* s : words)
-    if (w == s) return true;
-  return false;
 }
 
 }  // namespace

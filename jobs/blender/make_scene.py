@@ -4,10 +4,13 @@
 #
 #   blender -b --factory-startup -noaudio --python jobs/blender/make_scene.py -- OUT.blend \
 #       [--width 64] [--height 48] [--samples 16] [--frames 1-3] [--adaptive] [--denoise]
-#       [--no-camera] [--autoexec-marker PATH] [--detail N]
+#       [--no-camera] [--autoexec-marker PATH] [--misbehave crash|hang --marker PATH] [--detail N]
 #
 # --autoexec-marker stores a text block registered to run when the file loads (text.use_module)
 # that writes PATH: with autoexec disabled (-Y) the marker must never appear.
+# --misbehave stores such a text block too (so it needs the file trusted): it makes Blender kill
+# itself, or hang, in its third render (a worker's second bucket) unless PATH exists, which it
+# creates first. A restarted Blender then renders normally: the tests' crash and timeout.
 # --detail N subdivides the sphere and adds N x N glossy spheres (for a heavier benchmark scene).
 import argparse
 import sys
@@ -27,6 +30,8 @@ def parse():
     p.add_argument("--denoise", action="store_true")
     p.add_argument("--no-camera", action="store_true")
     p.add_argument("--autoexec-marker")
+    p.add_argument("--misbehave", choices=["crash", "hang"])
+    p.add_argument("--marker")
     p.add_argument("--detail", type=int, default=0)
     return p.parse_args(argv)
 
@@ -44,11 +49,26 @@ def material(name, color, roughness=0.5, metallic=0.0, emission=None):
     return m
 
 
-def add(obj_op, mat, **kw):
+def add(obj_op, mat, smooth=False, **kw):
     obj_op(**kw)
     obj = bpy.context.active_object
     obj.data.materials.append(mat)
+    if smooth:
+        bpy.ops.object.shade_smooth()
     return obj
+
+
+MISBEHAVE = """import os, time, bpy
+renders = [0]
+def misbehave(*args):
+    renders[0] += 1
+    if renders[0] == 3 and not os.path.exists({marker!r}):
+        open({marker!r}, "w").close()
+        if {kind!r} == "crash":
+            os.kill(os.getpid(), 9)
+        time.sleep(600)
+bpy.app.handlers.render_pre.append(misbehave)
+"""
 
 
 def main():
@@ -76,7 +96,7 @@ def main():
     scene.world = world
 
     add(bpy.ops.mesh.primitive_plane_add, material("Floor", (0.6, 0.6, 0.55), 0.8), size=20)
-    add(bpy.ops.mesh.primitive_uv_sphere_add, material("Glossy", (0.8, 0.2, 0.1), 0.15),
+    add(bpy.ops.mesh.primitive_uv_sphere_add, material("Glossy", (0.8, 0.2, 0.1), 0.15), True,
         location=(-1.2, 0.5, 1), radius=1, segments=32 + 32 * (a.detail > 0), ring_count=16)
     add(bpy.ops.mesh.primitive_ico_sphere_add, material("Metal", (0.9, 0.9, 0.9), 0.25, 1.0),
         location=(1.4, 1.2, 0.8), radius=0.8, subdivisions=3)
@@ -86,7 +106,7 @@ def main():
         for j in range(a.detail):
             add(bpy.ops.mesh.primitive_uv_sphere_add,
                 material(f"S{i}_{j}", (0.2 + 0.6 * i / a.detail, 0.5, 0.9 - 0.6 * j / a.detail), 0.1),
-                location=(-4 + 8 * i / a.detail, 4 + 0.5 * j, 0.3), radius=0.3)
+                True, location=(-4 + 8 * i / a.detail, 4 + 0.5 * j, 0.3), radius=0.3)
 
     # The animated object: a cube sliding and turning over the frame range.
     cube = add(bpy.ops.mesh.primitive_cube_add, material("Blue", (0.1, 0.3, 0.9), 0.4),
@@ -111,7 +131,13 @@ def main():
         text.write(f"open({a.autoexec_marker!r}, 'w').write('scripts ran')\n")
         text.use_module = True  # registered: runs on load when autoexec is allowed
 
-    bpy.ops.wm.save_as_mainfile(filepath=a.output)
+    if a.misbehave:
+        text = bpy.data.texts.new("misbehave.py")
+        text.write(MISBEHAVE.format(kind=a.misbehave, marker=a.marker))
+        text.use_module = True
+
+    bpy.context.preferences.filepaths.save_version = 0  # no OUT.blend1 backup beside it
+    bpy.ops.wm.save_as_mainfile(filepath=a.output, compress=True)
 
 
 main()
