@@ -108,6 +108,10 @@ int render(const std::string& input, const std::vector<Setting>& settings) {
   ej.spp = job.spp;
   ej.seed = job.seed;
   ej.threads = job.threads > 0 ? job.threads : auto_threads(MPI_COMM_WORLD);
+  ej.options = job.engine_options;
+  ej.bit_depth = job.bit_depth;
+  ej.bucket_timeout = job.bucket_timeout;
+  ej.trust_scene = job.trust_scene;
   if (job.frames_from_scene) {  // rank 0 asks the engine, everyone gets the answer
     std::vector<int> frames;
     std::string why;
@@ -129,11 +133,7 @@ int render(const std::string& input, const std::vector<Setting>& settings) {
     job.name_frames();
   }
   ej.frames = job.frames;
-  ej.options = job.engine_options;
   ej.output = job.output;
-  ej.bit_depth = job.bit_depth;
-  ej.bucket_timeout = job.bucket_timeout;
-  ej.trust_scene = job.trust_scene;
   try {
     part = partition(job, engine->capabilities(ej));
   } catch (const Error& e) {

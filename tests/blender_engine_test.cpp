@@ -128,22 +128,25 @@ TEST(BlenderLaunch, FindsItsWorkerScript) {
   EXPECT_TRUE(fs::is_regular_file(script));
 }
 
-// With the real Blender, on a scene generated once for the suite.
+// With the real Blender, on a scene generated on first use (once per process).
 class BlenderRun : public ::testing::Test {
 protected:
   static fs::path dir;
   static void SetUpTestSuite() {
     dir = fs::temp_directory_path() / ("blender_engine_test_" + std::to_string(getpid()));
     fs::create_directories(dir);
-    make_scene(dir / "scene.blend");
   }
   static void TearDownTestSuite() { fs::remove_all(dir); }
+  static fs::path scene() {
+    if (!fs::exists(dir / "scene.blend")) make_scene(dir / "scene.blend");
+    return dir / "scene.blend";
+  }
 };
 fs::path BlenderRun::dir;
 
 TEST_F(BlenderRun, RendersBucketsWithOneBlender) {
   BlenderEngine engine;
-  engine.prepare(job_for(dir / "scene.blend"));
+  engine.prepare(job_for(scene()));
   EXPECT_EQ(engine.starts(), 1);
   Tile a = engine.render(bucket(0, 0, 16, 16));
   ASSERT_EQ(a.channels, 4);
@@ -168,7 +171,7 @@ TEST_F(BlenderRun, ReadsTheScenesFrameRange) {
 
 TEST_F(BlenderRun, RestartsOnceAfterACrashThenGivesUp) {
   BlenderEngine engine;
-  engine.prepare(job_for(dir / "scene.blend"));
+  engine.prepare(job_for(scene()));
   // Dead between buckets: the next bucket simply gets a new Blender.
   pid_t pid = engine.blender_pid();
   ::kill(pid, SIGKILL);
@@ -201,7 +204,7 @@ TEST_F(BlenderRun, RestartsOnceAfterACrashThenGivesUp) {
 
 TEST_F(BlenderRun, BucketTimeoutKillsAHungBlender) {
   BlenderEngine engine;
-  EngineJob job = job_for(dir / "scene.blend");
+  EngineJob job = job_for(scene());
   job.bucket_timeout = 1;
   engine.prepare(job);
   pid_t pid = engine.blender_pid();
@@ -232,7 +235,7 @@ TEST_F(BlenderRun, SaysOnceWhichWholeFrameEffectsAreOffForBuckets) {
 
 TEST_F(BlenderRun, StartUpErrorsQuoteBlender) {
   BlenderEngine engine;
-  EngineJob job = job_for(dir / "scene.blend");
+  EngineJob job = job_for(scene());
   job.options.values["view_layer"] = std::string("Nope");
   try {
     engine.prepare(job);
@@ -255,7 +258,7 @@ TEST_F(BlenderRun, StartUpErrorsQuoteBlender) {
 TEST_F(BlenderRun, APythonExceptionInTheWorkerIsReportedWithItsMessage) {
   fs::path script = dir / "broken_worker.py";
   std::ofstream(script) << "raise RuntimeError('the worker is broken')\n";
-  BlenderProcess p(Launch{dir / "scene.blend", script, dir, 1, false});
+  BlenderProcess p(Launch{scene(), script, dir, 1, false});
   try {
     p.request({{"op", "info"}});
     ADD_FAILURE() << "a broken worker answered";

@@ -1,8 +1,9 @@
 #include "adapters/blender/blender_process.h"
 
+#include <algorithm>
 #include <cerrno>
-#include <cstdio>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <deque>
 #include <fcntl.h>
@@ -84,7 +85,7 @@ std::vector<std::string> blender_arguments(const Launch& l, int child_fd) {
 }
 
 BlenderProcess::BlenderProcess(const Launch& launch)
-    : launch_(launch), out_(launch.logs / "blender.out"), err_(launch.logs / "blender.err") {
+    : out_(launch.logs / "blender.out"), err_(launch.logs / "blender.err") {
   int sv[2];
   if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0)
     throw Error(std::string("blender: cannot make a socket pair: ") + std::strerror(errno));

@@ -60,7 +60,6 @@ private:
   std::string read_line(double timeout);
   [[noreturn]] void gone(const std::string& doing);
 
-  Launch launch_;
   std::filesystem::path out_, err_;
   Process process_;
   int fd_ = -1;         // our end of the socket pair

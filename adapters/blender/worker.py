@@ -43,7 +43,6 @@ class Worker:
     def __init__(self):
         self.scene = None
         self.layer = None
-        self.tile_output = None
         self.scene_effects = {}  # whole-frame effects the scene had on, restored on whole frames
         self.frame = None
         self.camera = None  # the job's camera, set again after every frame change

@@ -39,18 +39,14 @@ const fs::path kMakeScene = kSource / "jobs/blender/make_scene.py";
 
 class BlenderEndToEnd : public ::testing::Test {
 protected:
-  // One scene and Blender's own renders of it for the whole suite: 64x48, 16 samples, frames
-  // 1-3 with a moving cube, 32-bit float EXR.
+  // One scene for the suite, 64x48, 16 samples, frames 1-3 with a moving cube, 32-bit float EXR,
+  // and Blender's own renders of it: each made on first use (ctest runs every test in a process
+  // of its own, so a test pays only for what it compares against).
   static fs::path suite;
   static void SetUpTestSuite() {
     suite = fs::temp_directory_path() / ("blender_e2e_" + std::to_string(getpid()));
     fs::remove_all(suite);
     fs::create_directories(suite);
-    make_scene(suite / "scene.blend", {"--samples", "16"});
-    // Absolute paths: Blender resolves relative ones against $PWD, not its working directory.
-    const std::string blend = (suite / "scene.blend").string();
-    blender({"-b", "-noaudio", "-Y", blend, "-o", "//ref_#", "-F", "OPEN_EXR", "-f", "1"});
-    blender({"-b", "-noaudio", "-Y", blend, "-o", "//anim_####", "-F", "OPEN_EXR", "-a"});
   }
   static void TearDownTestSuite() {
     if (!::testing::UnitTest::GetInstance()->Failed()) fs::remove_all(suite);
@@ -64,6 +60,26 @@ protected:
     blender(std::vector<std::string>{"-b", "--factory-startup", "-noaudio", "--python",
                                      kMakeScene.string(), "--", blend.string()} + args);
     ASSERT_TRUE(fs::exists(blend));
+  }
+  static fs::path blend() {
+    fs::path b = suite / "scene.blend";
+    if (!fs::exists(b)) make_scene(b, {"--samples", "16"});
+    return b;
+  }
+  // `blender -b scene.blend -F OPEN_EXR -f 1` (the file says 32-bit float). Paths are absolute:
+  // Blender resolves relative ones against $PWD, not its working directory.
+  static Image own_frame() {
+    if (!fs::exists(suite / "own_1.exr"))
+      blender({"-b", "-noaudio", "-Y", blend().string(), "-o", (suite / "own_#").string(), "-F",
+               "OPEN_EXR", "-f", "1"});
+    return read_image(suite / "own_1.exr");
+  }
+  // `blender -b scene.blend -F OPEN_EXR -a`: frames 1-3.
+  static Image own_animation(int frame) {
+    if (!fs::exists(suite / "anim_0001.exr"))
+      blender({"-b", "-noaudio", "-Y", blend().string(), "-o", (suite / "anim_####").string(),
+               "-F", "OPEN_EXR", "-a"});
+    return read_image(suite / ("anim_000" + std::to_string(frame) + ".exr"));
   }
 
   fs::path dir;
@@ -79,8 +95,8 @@ protected:
     return run(argv + args, dir);
   }
   std::vector<std::string> scene(const std::string& out) {
-    return {(suite / "scene.blend").string(), "-o", out, "--width", "64", "--height", "48",
-            "--spp", "16", "--threads", "1"};
+    return {blend().string(), "-o", out, "--width", "64", "--height", "48", "--spp", "16",
+            "--threads", "1"};
   }
 };
 fs::path BlenderEndToEnd::suite;
@@ -88,7 +104,7 @@ fs::path BlenderEndToEnd::suite;
 }  // namespace
 
 TEST_F(BlenderEndToEnd, TilesAreBitIdenticalToBlendersOwnFrame) {
-  const Image ref = read_image(suite / "ref_1.exr");
+  const Image ref = own_frame();
   ASSERT_TRUE(ref.ok());
   struct Case { int np; std::vector<std::string> cut; };
   std::vector<Case> cases{{3, {"--bucket-size", "16"}},
@@ -107,7 +123,7 @@ TEST_F(BlenderEndToEnd, TilesAreBitIdenticalToBlendersOwnFrame) {
 TEST_F(BlenderEndToEnd, PngIsTheSrgbEncodedFrameWithoutDither) {
   Result r = render(2, scene("frame.png") + std::vector<std::string>{"--bucket-size", "16"});
   ASSERT_EQ(r.code, 0) << r.err;
-  const Image ref = read_image(suite / "ref_1.exr");
+  const Image ref = own_frame();
   auto in = OIIO::ImageInput::open((dir / "frame.png").string());
   ASSERT_TRUE(in);
   ASSERT_EQ(in->spec().nchannels, 4);
@@ -128,12 +144,12 @@ TEST_F(BlenderEndToEnd, SampleRangesAddUpToTheFullRender) {
   ASSERT_EQ(r.code, 0) << r.err;
   json rep = json::parse(slurp(dir / "samples.exr.report.json"));
   EXPECT_EQ(rep["buckets"].size(), 4u);  // [0,5) [5,10) [10,15) [15,16)
-  EXPECT_TRUE(same_pixels(read_image(dir / "samples.exr"), read_image(suite / "ref_1.exr"), 1e-6));
+  EXPECT_TRUE(same_pixels(read_image(dir / "samples.exr"), own_frame(), 1e-6));
 }
 
 TEST_F(BlenderEndToEnd, AnimationMatchesBlendersOwnAnimationRender) {
   // The frames from the .blend's own range (frames = "scene"), frame x tile buckets.
-  std::ofstream(dir / "anim.toml") << "scene = \"" << (suite / "scene.blend").string() << "\"\n"
+  std::ofstream(dir / "anim.toml") << "scene = \"" << blend().string() << "\"\n"
                                    << "output = \"out/shot_####.exr\"\n"
                                    << "width = 64\nheight = 48\nspp = 16\nthreads = 1\n"
                                    << "frames = \"scene\"\nbucket_size = 24\n";
@@ -141,9 +157,7 @@ TEST_F(BlenderEndToEnd, AnimationMatchesBlendersOwnAnimationRender) {
   ASSERT_EQ(r.code, 0) << r.err;
   for (int f = 1; f <= 3; ++f) {
     std::string name = "shot_000" + std::to_string(f) + ".exr";
-    EXPECT_TRUE(same_pixels(read_image(dir / "out" / name),
-                            read_image(suite / ("anim_000" + std::to_string(f) + ".exr"))))
-        << name;
+    EXPECT_TRUE(same_pixels(read_image(dir / "out" / name), own_animation(f))) << name;
   }
   EXPECT_FALSE(same_pixels(read_image(dir / "out/shot_0001.exr"),
                            read_image(dir / "out/shot_0003.exr")))
@@ -207,7 +221,12 @@ TEST_F(BlenderEndToEnd, ABlenderThatDiesOrHangsIsRestartedAndItsBucketRetried) {
     int retried = 0;
     for (auto& b : rep["buckets"]) retried += b["attempts"].get<int>() > 1;
     EXPECT_EQ(retried, 1) << kind;
-    EXPECT_TRUE(same_pixels(read_image(dir / (kind + ".exr")), read_image(suite / "ref_1.exr")))
+    // Blender's own frame of the same file (-Y: without the misbehaving script). Each
+    // generated file is a little different (make_scene.py is not bit-reproducible).
+    blender({"-b", "-noaudio", "-Y", blend, "-o", (dir / (kind + "_own_#")).string(), "-F",
+             "OPEN_EXR", "-f", "1"});
+    EXPECT_TRUE(same_pixels(read_image(dir / (kind + ".exr")),
+                            read_image(dir / (kind + "_own_1.exr"))))
         << kind;
   }
 }
@@ -226,7 +245,9 @@ TEST_F(BlenderEndToEnd, OneBlenderStartPerRank) {
 }
 
 TEST_F(BlenderEndToEnd, MissingBlenderIsAnErrorBeforeAnyRankStarts) {
-  Result r = run({kBinary.string(), "render", (suite / "scene.blend").string(), "-o", "m.exr"}, dir,
+  Result r = run({kBinary.string(), "render", (kSource / "jobs/blender/demo.blend").string(), "-o",
+                  "m.exr"},
+                 dir,
                  {{"PATH", "/nonexistent"}});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("'blender' program was not found on PATH"), std::string::npos) << r.err;
