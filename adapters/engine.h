@@ -121,9 +121,9 @@ public:
   // Many times per rank. Throws Error when the bucket cannot be rendered (FatalError when
   // no retry can help).
   virtual Tile render(const Bucket& bucket) = 0;
-  // The bucket this rank will render after the current one (prefetch): an engine with start-up
-  // latency may begin on it early. Optional.
-  virtual void upcoming(const Bucket&) {}
+  // The buckets this rank holds after the current one, in the order it will render them
+  // (prefetch): an engine with start-up latency may begin on them early. Optional.
+  virtual void upcoming(const std::vector<Bucket>&) {}
   // Features the scene switched on (for the report), e.g. "depth_of_field".
   virtual std::vector<std::string> features() const { return {}; }
   // Warnings for the user after prepare (e.g. "denoising turned off"): the master prints each

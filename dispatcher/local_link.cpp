@@ -27,7 +27,7 @@ std::optional<Message> LocalLink::poll() {
   if (queue_.empty()) return std::nullopt;
   Bucket b = queue_.front();
   queue_.pop_front();
-  if (!queue_.empty()) engine_.upcoming(queue_.front());
+  if (!queue_.empty()) engine_.upcoming({queue_.begin(), queue_.end()});
   return render_bucket(engine_, b, 0, epoch_);
 }
 

@@ -98,7 +98,7 @@ void run_mpi_worker(Engine& engine, const EngineJob& job, MPI_Comm comm, double 
     }
     Bucket b = queue.front();
     queue.pop_front();
-    if (!queue.empty()) engine.upcoming(queue.front());
+    if (!queue.empty()) engine.upcoming({queue.begin(), queue.end()});
     Message m = render_bucket(engine, b, rank, epoch);
     if (m.kind == Message::Kind::Result) {
       auto bytes = encode_result(m);

@@ -62,29 +62,32 @@ public:
     std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
     exr_ = ext == ".exr";
     sandbox_ = std::make_unique<Sandbox>(scene_.parent_path(), kIncludeDir, job.options.get_bool("sandbox"));
-    // Parse once, at the size of one pixel and quality 0, so that a broken scene stops the job
-    // here with POV-Ray's own message rather than in every bucket.
-    Bucket probe;
-    probe.id = -1;
-    probe.frame = job.frames.front();
-    probe.rect = {0, 0, job.width, job.height};
-    auto check = start(probe, true);
-    finish(check, probe, /*keep_image=*/false);
+    // No trial parse here: it would cost every rank a POV-Ray start-up before its first bucket.
+    // A parse error makes povray exit with 1 on the first bucket, which stops the whole job
+    // (FatalError) with POV-Ray's message instead of retrying.
   }
 
-  void upcoming(const Bucket& next) override {
-    hinted_ = next.id;
-    if (!running_.count(next.id)) running_.emplace(next.id, start(next, false));
+  // POV-Ray spends ~0.65 s of wall time starting before it renders: begin the buckets this
+  // rank holds next while the current one renders, so that start-up is hidden.
+  void upcoming(const std::vector<Bucket>& next) override {
+    hinted_.clear();
+    for (auto& b : next) {
+      hinted_.push_back(b.id);
+      if (!running_.count(b.id)) running_.emplace(b.id, start(b));
+    }
   }
 
   Tile render(const Bucket& b) override {
     // A bucket revoked by the master may have been started on a hint: stop what is not needed.
-    for (auto it = running_.begin(); it != running_.end();)
-      it = (it->first != b.id && it->first != hinted_) ? running_.erase(it) : std::next(it);
+    for (auto it = running_.begin(); it != running_.end();) {
+      bool wanted = it->first == b.id ||
+                    std::find(hinted_.begin(), hinted_.end(), it->first) != hinted_.end();
+      it = wanted ? std::next(it) : running_.erase(it);
+    }
     auto it = running_.find(b.id);
-    Run run = it != running_.end() ? std::move(it->second) : start(b, false);
+    Run run = it != running_.end() ? std::move(it->second) : start(b);
     if (it != running_.end()) running_.erase(it);
-    return finish(run, b, true);
+    return finish(run, b);
   }
 
   std::vector<std::string> features() const override {
@@ -103,8 +106,7 @@ private:
     double started = 0;
   };
 
-  // POV-Ray's options for a bucket; for the probe, a one-pixel frame at quality 0.
-  std::vector<std::string> arguments(const Bucket& b, const fs::path& dir, bool probe) const {
+  std::vector<std::string> arguments(const Bucket& b, const fs::path& dir) const {
     const Rect& r = b.rect;
     const int W = job_.width, H = job_.height;
     // POV-Ray's region is 1-based and inclusive; an end of 1 means "the full width", so a
@@ -122,17 +124,13 @@ private:
                          "+KF1", "+SF" + std::to_string(b.frame), "+EF" + std::to_string(b.frame)});
     }
     a.insert(a.end(), settings_.args.begin(), settings_.args.end());
-    if (probe) {
-      a.insert(a.end(), {"+W1", "+H1", "+Q0", "-A"});
-    } else {
-      a.insert(a.end(), {"+W" + std::to_string(W), "+H" + std::to_string(H),
-                         "+SC" + std::to_string(r.x0 + 1), "+EC" + std::to_string(ec),
-                         "+SR" + std::to_string(r.y0 + 1), "+ER" + std::to_string(er)});
-    }
+    a.insert(a.end(), {"+W" + std::to_string(W), "+H" + std::to_string(H),
+                       "+SC" + std::to_string(r.x0 + 1), "+EC" + std::to_string(ec),
+                       "+SR" + std::to_string(r.y0 + 1), "+ER" + std::to_string(er)});
     return a;
   }
 
-  Run start(const Bucket& b, bool probe) {
+  Run start(const Bucket& b) {
     const Rect& r = b.rect;
     if (r.x0 < 0 || r.y0 < 0 || r.x1 > job_.width || r.y1 > job_.height || r.x0 >= r.x1 ||
         r.y0 >= r.y1)  // a start after the end makes POV-Ray hang: never send one
@@ -141,7 +139,7 @@ private:
     Run run;
     run.dir = sandbox_->private_dir() / ("b" + std::to_string(b.id) + "_" + std::to_string(++serial_));
     fs::create_directories(run.dir);
-    ProcessSpec spec = sandbox_->wrap(arguments(b, run.dir, probe));
+    ProcessSpec spec = sandbox_->wrap(arguments(b, run.dir));
     spec.stdout_file = run.dir / "console.txt";
     spec.stderr_file = run.dir / "console.txt";
     run.process = Process(spec);
@@ -150,7 +148,7 @@ private:
     return run;
   }
 
-  Tile finish(Run& run, const Bucket& b, bool keep_image) {
+  Tile finish(Run& run, const Bucket& b) {
     const fs::path log = run.dir / "console.txt";
     double left = job_.bucket_timeout > 0 ? std::max(0.01, job_.bucket_timeout - (now() - run.started)) : 0;
     auto status = run.process.wait(left);
@@ -171,14 +169,14 @@ private:
     fs::path image;
     for (auto& e : fs::directory_iterator(run.dir))
       if (e.path().extension() == (exr_ ? ".exr" : ".png")) image = e.path();
-    if (*status != 0 || (keep_image && image.empty())) {
+    if (*status != 0 || image.empty()) {
       std::string says = tail_of_file(log, 6);
       cleanup();
       throw Error("povray " + (*status != 0 ? "exited with status " + std::to_string(*status)
                                              : std::string("wrote no image")) +
                   ":\n  " + says);
     }
-    if (keep_image) read_region(image, b.rect, tile);
+    read_region(image, b.rect, tile);
     cleanup();
     return tile;
   }
@@ -209,7 +207,7 @@ private:
   bool exr_ = false;
   std::unique_ptr<Sandbox> sandbox_;
   std::map<int, Run> running_;  // started on a hint, not yet collected
-  int hinted_ = -2;
+  std::vector<int> hinted_;  // the buckets this rank holds next
   int serial_ = 0;
   int starts_ = 0;
 };

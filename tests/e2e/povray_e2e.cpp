@@ -141,9 +141,7 @@ TEST_F(Povray, FailingBucketsAreRetriedAndTheImageIsStillRight) {
 }
 
 TEST_F(Povray, HungEngineIsKilledAtTheTimeoutAndTheJobStopsNamingTheBucket) {
-  write("bin/povray", "#!/bin/sh\n"
-                      "for a in \"$@\"; do case $a in +W1) exec /usr/bin/povray \"$@\";; esac; done\n"
-                      "sleep 30\n");
+  write("bin/povray", "#!/bin/sh\nsleep 30\n");
   chmod((dir / "bin/povray").c_str(), 0755);
   std::string path = (dir / "bin").string() + ":" + std::getenv("PATH");
   auto t0 = std::chrono::steady_clock::now();
