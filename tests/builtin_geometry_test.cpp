@@ -13,7 +13,7 @@
 namespace dispatcher::builtin {
 namespace {
 
-const std::vector<Transform> kNoTransforms;
+const Geometry kNoTransforms;
 
 Primitive sphere(Vec3 c, double r) {
   Primitive p;
@@ -213,6 +213,138 @@ TEST(BuiltinBVH, EmptyAndSingle) {
     return false;
   });
   EXPECT_TRUE(called);
+}
+
+}  // namespace
+}  // namespace dispatcher::builtin
+
+namespace dispatcher::builtin {
+namespace {
+
+World world_of(const std::string& text) {
+  Parser parser;
+  return World(parser.parse_string("camera { location <0, 0, -10> look_at 0 }\n" + text, "t.pov"), 32, 24);
+}
+
+double hit_t(const World& w, Ray r) {
+  Hit h;
+  return w.intersect(r, 0, kInfinity, h) ? h.t : kInfinity;
+}
+
+TEST(BuiltinShapes, CylinderConeDiscTorus) {
+  const World w = world_of(
+      "cylinder { <0, -1, 0>, <0, 1, 0>, 0.5 translate x*10 }\n"
+      "cylinder { <0, -1, 0>, <0, 1, 0>, 0.5 open translate x*20 }\n"
+      "cone { <0, -1, 0>, 1, <0, 1, 0>, 0 translate x*30 }\n"
+      "disc { 0, z, 1, 0.5 translate x*40 }\n"
+      "torus { 1, 0.25 rotate x*90 translate x*50 }\n");
+  // Cylinder: side and caps.
+  EXPECT_NEAR(hit_t(w, {{10, 0, -5}, {0, 0, 1}}), 4.5, 1e-12);
+  EXPECT_NEAR(hit_t(w, {{10.2, 5, 0}, {0, -1, 0}}), 4, 1e-12);
+  // Open: the ray down the axis passes through, and sees the inside wall from within.
+  EXPECT_EQ(hit_t(w, {{20, 5, 0}, {0, -1, 0}}), kInfinity);
+  EXPECT_NEAR(hit_t(w, {{20, 0, 0}, {1, 0, 0}}), 0.5, 1e-12);
+  // Cone: radius 0.5 at y = 0.
+  EXPECT_NEAR(hit_t(w, {{30, 0, -5}, {0, 0, 1}}), 4.5, 1e-12);
+  EXPECT_NEAR(hit_t(w, {{30.5, -5, 0}, {0, 1, 0}}), 4, 1e-12);  // the base cap
+  // Disc with a hole.
+  EXPECT_NEAR(hit_t(w, {{40.75, 0, -5}, {0, 0, 1}}), 5, 1e-12);
+  EXPECT_EQ(hit_t(w, {{40.25, 0, -5}, {0, 0, 1}}), kInfinity);
+  EXPECT_EQ(hit_t(w, {{41.25, 0, -5}, {0, 0, 1}}), kInfinity);
+  // Torus in the xy plane (rotated): through the tube and through the hole.
+  EXPECT_NEAR(hit_t(w, {{51, 0, -5}, {0, 0, 1}}), 4.75, 1e-9);
+  EXPECT_EQ(hit_t(w, {{50, 0, -5}, {0, 0, 1}}), kInfinity);
+  EXPECT_NEAR(hit_t(w, {{45, 0, 0}, {1, 0, 0}}), 3.75, 1e-9);  // four crossings, nearest first
+  Hit h;
+  ASSERT_TRUE(w.intersect({{51, 0, -5}, {0, 0, 1}}, 0, kInfinity, h));
+  EXPECT_NEAR(h.normal.z, -1, 1e-9);
+}
+
+// The torus solver against brute-force sampling of its implicit function along random rays.
+TEST(BuiltinShapes, TorusRootsMatchSampling) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Primitive t = [] {
+    Primitive p;
+    p.type = ShapeType::Torus;
+    p.radius = 1;
+    p.radius2 = 0.3;
+    return p;
+  }();
+  int with_hits = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Ray r{{u(rng) * 3, u(rng) * 3, -4}, normalize(Vec3(u(rng) * 0.5, u(rng) * 0.5, 1))};
+    const double got = intersect(t, kNoTransforms, r, kInfinity);
+    // First sign change of f along the ray, by fine steps.
+    auto f = [&](double s) {
+      const Vec3 p = r.o + r.d * s;
+      const double a = dot(p, p) + 1 - 0.09;
+      return a * a - 4 * (p.x * p.x + p.z * p.z);
+    };
+    double want = kInfinity;
+    for (double s = 0; s < 10; s += 1e-3) {
+      if ((f(s) < 0) != (f(s + 1e-3) < 0)) {
+        want = s;
+        break;
+      }
+    }
+    if (want == kInfinity) {
+      EXPECT_EQ(got, kInfinity) << i;
+    } else {
+      ++with_hits;
+      EXPECT_NEAR(got, want, 2e-3) << i;
+    }
+  }
+  EXPECT_GT(with_hits, 100);
+}
+
+TEST(BuiltinShapes, CsgKeepsOnlyItsSurface) {
+  const World w = world_of(
+      "difference { box { -1, 1 } sphere { 0, 1.2 } translate x*10 }\n"
+      "intersection { sphere { 0, 1 } box { <-0.5, -2, -2>, <0.5, 2, 2> } translate x*20 }\n"
+      "merge { sphere { <-0.5, 0, 0>, 1 } sphere { <0.5, 0, 0>, 1 } translate x*30 }\n"
+      "union { sphere { <-0.5, 0, 0>, 1 } sphere { <0.5, 0, 0>, 1 } translate x*40 }\n"
+      "sphere { 0, 1 inverse translate x*50 }\n"
+      "intersection { plane { y, 0 } sphere { 0, 1 } translate x*60 }\n");
+  // Difference: the box's corner remains; along the axis the sphere removed everything.
+  EXPECT_EQ(hit_t(w, {{10, 0, -5}, {0, 0, 1}}), kInfinity);
+  EXPECT_NEAR(hit_t(w, {{10.95, 0.95, -5}, {0, 0, 1}}), 4, 1e-12);
+  Hit h;
+  // Looking into the hollow from the corner's side: the inverse sphere's normal points in.
+  ASSERT_TRUE(w.intersect({{10.9, 0.9, -5}, {0, 0, 1}}, 0, kInfinity, h));
+  // Intersection: the slab clips the sphere.
+  EXPECT_NEAR(hit_t(w, {{15, 0, 0}, {1, 0, 0}}), 4.5, 1e-12);
+  EXPECT_NEAR(hit_t(w, {{20, 0, -5}, {0, 0, 1}}), 4, 1e-12);
+  // Merge has no inner surfaces: from the middle the ray leaves at the far sphere's side.
+  EXPECT_NEAR(hit_t(w, {{30, 0, 0}, {1, 0, 0}}), 1.5, 1e-12);
+  // Union keeps them: the left sphere's far side is hit first.
+  EXPECT_NEAR(hit_t(w, {{40, 0, 0}, {1, 0, 0}}), 0.5, 1e-12);
+  // Inverse: the surface is the same, its normal points inwards.
+  ASSERT_TRUE(w.intersect({{50, 0, -5}, {0, 0, 1}}, 0, kInfinity, h));
+  EXPECT_NEAR(h.t, 4, 1e-12);
+  EXPECT_NEAR(h.normal.z, 1, 1e-12);
+  // A half sphere cut by a plane (an unbounded CSG made bounded by the sphere).
+  EXPECT_EQ(hit_t(w, {{60, 0.5, -5}, {0, 0, 1}}), kInfinity);
+  EXPECT_NEAR(hit_t(w, {{60, -0.5, -5}, {0, 0, 1}}), 5 - std::sqrt(0.75), 1e-12);
+  ASSERT_TRUE(w.intersect({{60, 5, 0}, {0, -1, 0}}, 0, kInfinity, h));
+  EXPECT_NEAR(h.t, 5, 1e-12);
+  EXPECT_NEAR(h.normal.y, 1, 1e-12);
+}
+
+TEST(BuiltinShapes, MeshesSmoothNormalsAndInstances) {
+  const World w = world_of(
+      "#declare M = mesh2 { vertex_vectors { 3, <-1,-1,0>, <1,-1,0>, <0,1,0> }\n"
+      "  normal_vectors { 3, <-1,0,-1>, <1,0,-1>, <0,0,-1> }\n"
+      "  face_indices { 1, <0,1,2> } normal_indices { 1, <0,1,2> } }\n"
+      "object { M translate x*10 }\nobject { M scale 2 translate x*20 }\n");
+  Hit h;
+  ASSERT_TRUE(w.intersect({{10, -0.9, -5}, {0, 0, 1}}, 0, kInfinity, h));
+  EXPECT_NEAR(h.t, 5, 1e-12);
+  EXPECT_LT(h.normal.z, 0);
+  ASSERT_TRUE(w.intersect({{9.2, -0.9, -5}, {0, 0, 1}}, 0, kInfinity, h));
+  EXPECT_LT(h.normal.x, -0.4);  // interpolated towards the left vertex's normal
+  EXPECT_NEAR(hit_t(w, {{21.5, -1.5, -5}, {0, 0, 1}}), 5, 1e-12);  // the scaled instance
+  EXPECT_EQ(hit_t(w, {{11.5, -1.5, -5}, {0, 0, 1}}), kInfinity);
 }
 
 }  // namespace

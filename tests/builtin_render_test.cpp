@@ -474,3 +474,157 @@ TEST(BuiltinEngine, ShippedScenesParse) {
 
 }  // namespace
 }  // namespace dispatcher::builtin
+
+namespace dispatcher::builtin {
+namespace {
+
+EngineJob classic_job(const std::filesystem::path& scene, int w, int h, int spp, int threads = 1) {
+  EngineJob job = job_for(scene, w, h, spp, threads);
+  job.options.values["model"] = std::string("classic");
+  return job;
+}
+
+// Every feature the classic model has, for the split-invariance tests.
+const char* kClassicEverything = R"(
+  #version 3.7;
+  #include "colors.inc"
+  global_settings { assumed_gamma 1.0 max_trace_level 6 }
+  camera { location <0, 2, -6> look_at <0, 0.7, 0> right x*image_width/image_height angle 50 }
+  light_source { <-5, 8, -5> color White area_light <1, 0, 0>, <0, 0, 1>, 3, 3 jitter adaptive 1 }
+  light_source { <5, 4, -2> color rgb <0.3, 0.3, 0.5> spotlight point_at 0 radius 20 falloff 30 }
+  sky_sphere { pigment { gradient y color_map { [0 rgb <0.8, 0.8, 1>] [1 rgb <0.1, 0.2, 0.6>] } } }
+  plane { y, 0 pigment { checker Gray60, Gray30 } finish { reflection 0.1 } }
+  sphere { <-1.5, 0.7, 0>, 0.7 pigment { Red } finish { phong 0.6 specular 0.4 } }
+  sphere { <1.5, 0.7, 0>, 0.7 pigment { rgbf <1, 1, 1, 0.9> } interior { ior 1.5 fade_distance 1 fade_power 2 } }
+  difference { box { <-0.5, 0.01, -0.5>, <0.5, 1, 0.5> } sphere { <0, 1, 0>, 0.5 }
+               rotate y*25 translate <0.2, 0, -1.6> pigment { Blue } }
+  torus { 0.4, 0.1 translate <-0.5, 0.12, -2> pigment { Yellow } finish { metallic reflection { 0.3 metallic } } }
+)";
+
+TEST(BuiltinClassic, ModelOptionAndItsDefault) {
+  const auto& specs = options();
+  const auto it = std::find_if(specs.begin(), specs.end(), [](const OptionSpec& s) { return s.key == "model"; });
+  ASSERT_NE(it, specs.end());
+  EXPECT_EQ(it->type, OptionSpec::Type::String);
+  EXPECT_EQ(std::get<std::string>(it->default_value), "path");
+  EXPECT_EQ(it->choices, (std::vector<std::string>{"path", "classic"}));
+  const auto scene = write_scene("classic_model.pov", "global_settings { max_trace_level 9 }\n");
+  BuiltinEngine e;
+  e.prepare(classic_job(scene, 4, 4, 1));
+  EXPECT_TRUE(e.classic());
+  EXPECT_EQ(e.max_depth(), 9);  // POV-Ray's max_trace_level, not the path model's max_depth
+  const auto plain = write_scene("classic_default_level.pov", "sphere { 0, 1 }\n");
+  e.prepare(classic_job(plain, 4, 4, 1));
+  EXPECT_EQ(e.max_depth(), 5);  // POV-Ray's default
+  auto bad = classic_job(plain, 4, 4, 1);
+  bad.options.values["model"] = std::string("radiosity");
+  EXPECT_THROW(e.prepare(bad), FatalError);
+}
+
+// POV-Ray's terms at the centre of a sphere seen head on with the light behind the eye:
+// cos = 1 for diffuse, Phong and specular alike.
+TEST(BuiltinClassic, PovRaysTermsAtThePixelCentre) {
+  const auto scene = write_scene("classic_terms.pov", R"(
+    #version 3.7;
+    global_settings { assumed_gamma 1.0 ambient_light rgb <1, 0.5, 1> }
+    camera { location <0, 0, -10> look_at 0 angle 2 }
+    light_source { <0, 0, -1000>, rgb <2, 1, 0.5> }
+    sphere { 0, 1 pigment { rgb <0.5, 0.4, 0.2> }
+             finish { ambient 0.2 emission 0.1 diffuse 0.6 brilliance 3 phong 0.3 specular 0.2 } }
+  )");
+  BuiltinEngine e;
+  e.prepare(classic_job(scene, 9, 9, 1));
+  const Tile t = e.render(bucket({4, 4, 5, 5}, 0, 1));
+  const Color c{0.5, 0.4, 0.2}, light{2, 1, 0.5}, ambient_light{1, 0.5, 1};
+  const Color want = c * ambient_light * 0.2 + c * 0.1 + c * light * 0.6 + light * 0.3 + light * 0.2;
+  EXPECT_NEAR(t.pixels[0], want.r, 1e-6);
+  EXPECT_NEAR(t.pixels[1], want.g, 1e-6);
+  EXPECT_NEAR(t.pixels[2], want.b, 1e-6);
+  EXPECT_EQ(t.encoding, Encoding::Linear);
+}
+
+// A scene without #version and assumed_gamma is written as traced (POV-Ray turns gamma off):
+// such tiles are display-encoded, so the film writes them unchanged to PNG.
+TEST(BuiltinClassic, LegacyScenesAreWrittenAsTraced) {
+  const auto scene = write_scene("classic_legacy.pov", "background { rgb <0.3, 0.5, 2> }\n");
+  BuiltinEngine e;
+  EngineJob job = classic_job(scene, 4, 4, 1);
+  job.output = "out.png";
+  e.prepare(job);
+  Tile t = e.render(bucket({0, 0, 1, 1}, 0, 1));
+  EXPECT_EQ(t.encoding, Encoding::Display);
+  EXPECT_NEAR(t.pixels[0], 0.3, 1e-6);
+  EXPECT_NEAR(t.pixels[2], 1, 1e-6);  // clipped as POV-Ray clips
+  job.output = "out.exr";
+  e.prepare(job);
+  t = e.render(bucket({0, 0, 1, 1}, 0, 1));
+  EXPECT_EQ(t.encoding, Encoding::Linear);
+  EXPECT_NEAR(t.pixels[0], std::pow((0.3 + 0.055) / 1.055, 2.4), 1e-6);
+}
+
+TEST(BuiltinClassic, TilesThreadsAndSampleRangesAreBitIdentical) {
+  const auto scene = write_scene("classic_everything.pov", kClassicEverything);
+  const int w = 37, h = 23, spp = 3;
+  BuiltinEngine one;
+  one.prepare(classic_job(scene, w, h, spp, 1));
+  const std::vector<float> full = render_tiled(one, w, h, spp, w, h);
+  for (float v : full) ASSERT_TRUE(std::isfinite(v) && v >= 0);
+  BuiltinEngine three;
+  three.prepare(classic_job(scene, w, h, spp, 3));
+  const std::vector<float> tiled = render_tiled(three, w, h, spp, 5, 7);
+  EXPECT_EQ(0, std::memcmp(full.data(), tiled.data(), full.size() * sizeof(float)));
+  const Rect r{0, 0, w, h};
+  const Tile a = one.render(bucket(r, 0, 1)), b = one.render(bucket(r, 1, 3));
+  for (std::size_t i = 0; i < full.size(); ++i) {
+    const double combined = (1.0 * a.pixels[i] + 2.0 * b.pixels[i]) / 3;
+    EXPECT_NEAR(combined, full[i], 1e-5 * std::abs(full[i]) + 1e-7) << i;
+  }
+  std::set<float> distinct(full.begin(), full.end());
+  EXPECT_GT(distinct.size(), 300u);
+  const auto f = one.features();
+  const std::set<std::string> features(f.begin(), f.end());
+  for (const char* name : {"model_classic", "area_lights", "spotlights", "sky_sphere", "csg",
+                           "tori", "patterns", "refraction", "interior_fade"}) {
+    EXPECT_TRUE(features.count(name)) << name;
+  }
+}
+
+// Two facing mirrors: the trace level and adc_bailout end the recursion, as in POV-Ray.
+TEST(BuiltinClassic, TraceLevelAndAdcBailoutEndRecursion) {
+  auto mirrors = [&](const std::string& globals) {
+    const auto scene = write_scene("classic_mirrors.pov",
+                                   "#version 3.7;\nglobal_settings { assumed_gamma 1 " + globals + " }\n"
+                                   "camera { location <0, 0, -0.5> look_at <0, 0, 1> angle 10 }\n"
+                                   "background { rgb 1 }\n"
+                                   "plane { z, 1 pigment { rgb 0 } finish { ambient 0 diffuse 0 reflection 0.5 } }\n"
+                                   "plane { z, -1 pigment { rgb 0 } finish { ambient 0 diffuse 0 reflection 0.5 } }\n");
+    BuiltinEngine e;
+    e.prepare(classic_job(scene, 3, 3, 1));
+    return e.render(bucket({1, 1, 2, 2}, 0, 1)).pixels[0];
+  };
+  EXPECT_FLOAT_EQ(mirrors("max_trace_level 5"), 0);        // rays die inside; black at level 5
+  EXPECT_FLOAT_EQ(mirrors("max_trace_level 5 adc_bailout 0.2"), 0);
+  const auto open = write_scene("classic_open.pov",
+                                "#version 3.7;\nglobal_settings { assumed_gamma 1 }\n"
+                                "camera { location <0, 0, -0.5> look_at <0, 0, 1> angle 10 }\n"
+                                "background { rgb 1 }\n"
+                                "plane { z, 1 pigment { rgb 0 } finish { ambient 0 diffuse 0 reflection 0.5 } }\n");
+  BuiltinEngine e;
+  e.prepare(classic_job(open, 3, 3, 1));
+  EXPECT_NEAR(e.render(bucket({1, 1, 2, 2}, 0, 1)).pixels[0], 0.5, 1e-6);
+}
+
+// The path model reads every new shape and texture too (no NaN, no crash).
+TEST(BuiltinRender, PathModelRendersTheWholeSubset) {
+  const auto scene = write_scene("path_everything.pov", kClassicEverything);
+  BuiltinEngine e;
+  e.prepare(job_for(scene, 24, 18, 4, 2));
+  const Tile t = e.render(bucket({0, 0, 24, 18}, 0, 4));
+  EXPECT_EQ(t.bad_samples, 0);
+  double sum = 0;
+  for (float v : t.pixels) sum += v;
+  EXPECT_GT(sum, 10);
+}
+
+}  // namespace
+}  // namespace dispatcher::builtin

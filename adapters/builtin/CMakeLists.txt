@@ -1,18 +1,27 @@
-# The built-in path tracer for a subset of POV-Ray's scene language (see SUBSET.md).
+# The built-in renderer for a subset of POV-Ray's scene language (see SUBSET.md): a path
+# tracer and POV-Ray's classic illumination model over one scene description.
 add_library(dispatcher_builtin STATIC
   builtin_engine.cpp
   bvh.cpp
   camera.cpp
+  classic.cpp
+  csg.cpp
   expressions.cpp
+  image_map.cpp
   integrator.cpp
   keywords.cpp
+  macros.cpp
+  object_syntax.cpp
   parser.cpp
+  patterns.cpp
   sampling.cpp
   scene_syntax.cpp
   shapes.cpp
+  texture_syntax.cpp
   tile_renderer.cpp
   tokenizer.cpp
+  torus.cpp
   world.cpp)
 target_include_directories(dispatcher_builtin PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_features(dispatcher_builtin PUBLIC cxx_std_20)
-target_link_libraries(dispatcher_builtin PUBLIC Threads::Threads)
+target_link_libraries(dispatcher_builtin PUBLIC Threads::Threads PRIVATE OpenImageIO::OpenImageIO)

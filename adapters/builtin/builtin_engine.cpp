@@ -4,6 +4,7 @@
 #include <chrono>
 #include <thread>
 
+#include "adapters/builtin/classic.h"
 #include "adapters/builtin/integrator.h"
 #include "adapters/builtin/parser.h"
 #include "adapters/builtin/tile_renderer.h"
@@ -15,8 +16,12 @@ const std::vector<OptionSpec>& options() {
   static const std::vector<OptionSpec> specs = {
       {"max_depth", OptionSpec::Type::Int,
        "maximum number of surface interactions per path (1: direct light only); the scene's "
-       "global_settings max_trace_level lowers it further",
+       "global_settings max_trace_level lowers it further (path model only)",
        OptionValue{8LL}, 1, 1000, {}},
+      {"model", OptionSpec::Type::String,
+       "illumination model: 'path' (physically based path tracing) or 'classic' (POV-Ray's own "
+       "illumination, no global illumination; with spp = 1 it matches povray -A pixel for pixel)",
+       OptionValue{std::string("path")}, -1e300, 1e300, {"path", "classic"}},
   };
   return specs;
 }
@@ -54,6 +59,15 @@ void BuiltinEngine::prepare(const EngineJob& job) {
       option_max_depth_ = static_cast<int>(std::clamp<long long>(*v, 1, 1000));
     }
   }
+  classic_ = false;
+  if (auto it = job.options.values.find("model"); it != job.options.values.end()) {
+    if (const auto* v = std::get_if<std::string>(&it->second)) {
+      if (*v != "path" && *v != "classic") {
+        throw FatalError("builtin: key 'model': expected 'path' or 'classic', got '" + *v + "'");
+      }
+      classic_ = *v == "classic";
+    }
+  }
   features_.clear();
   notes_.clear();
   world_.reset();
@@ -82,7 +96,20 @@ void BuiltinEngine::load_frame(int frame) {
   }
   max_depth_ = option_max_depth_;
   if (world->max_trace_level() > 0) max_depth_ = std::min(max_depth_, world->max_trace_level());
+  if (classic_) max_depth_ = classic_trace_level(*world);  // POV-Ray's rule, not the option
   for (const std::string& f : world->features()) features_.insert(f);
+  if (!classic_) {
+    std::string unmodelled;
+    for (const char* f : {"metallic", "fresnel_reflection", "variable_reflection",
+                          "reflection_exponent", "caustics", "interior_fade"}) {
+      if (features_.count(f)) unmodelled += std::string(unmodelled.empty() ? "" : ", ") + f;
+    }
+    if (!unmodelled.empty()) {
+      notes_.insert("builtin: the path model does not model " + unmodelled +
+                    " (POV-Ray's classic terms); model = \"classic\" renders them");
+    }
+  }
+  features_.insert(classic_ ? "model_classic" : "model_path");
   world_ = std::move(world);
   frame_ = frame;
 }
@@ -109,9 +136,18 @@ Tile BuiltinEngine::render(const Bucket& bucket) {
   // threads <= 0: every core of this host.
   const int threads = job_.threads > 0 ? job_.threads
                                        : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  Tile tile = render_tile(bucket, threads, [&](int x, int y, int s) {
+  // A scene without gamma handling is written as traced (POV-Ray's rule): such tiles go to an
+  // 8/16-bit file as they are, so the film's sRGB encoding cannot round them differently.
+  std::string ext = job_.output.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  const bool as_written = classic_ && !world.gamma_correction() && ext != ".exr";
+  Tile tile = classic_ ? render_tile(bucket, threads, [&](int x, int y, int s) {
+    return classic_sample(world, x, y, s, seed, depth, as_written);
+  })
+                      : render_tile(bucket, threads, [&](int x, int y, int s) {
     return render_sample(world, x, y, s, seed, depth);
   });
+  if (as_written) tile.encoding = Encoding::Display;
   tile.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return tile;
 }

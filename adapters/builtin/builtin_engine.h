@@ -1,5 +1,5 @@
-// The built-in engine: a path tracer for a documented subset of POV-Ray's scene language
-// (SUBSET.md). Any rectangle and any sample range render bit-identically to the same pixels
+// The built-in engine: a documented subset of POV-Ray's scene language (SUBSET.md), rendered
+// by a path tracer (model "path") or by POV-Ray's own illumination model ("classic"). Any rectangle and any sample range render bit-identically to the same pixels
 // of a full render, so the dispatcher may split images in both ways.
 #pragma once
 
@@ -34,6 +34,7 @@ public:
   // the last (0 when there is one frame).
   double clock_for(int frame) const;
   int max_depth() const { return max_depth_; }
+  bool classic() const { return classic_; }
 
 private:
   void load_frame(int frame);
@@ -41,6 +42,7 @@ private:
   EngineJob job_;
   bool prepared_ = false;
   int option_max_depth_ = 8;
+  bool classic_ = false;  // [builtin] model = "classic"
   int max_depth_ = 8;  // option, capped by the scene's max_trace_level
   int frame_ = 0;      // the frame world_ was built for
   std::unique_ptr<World> world_;

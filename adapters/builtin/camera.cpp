@@ -14,6 +14,16 @@ Camera::Camera(const CameraSpec& spec, int width, int height)
   if (length(dir) == 0 || length(up) == 0 || length(right) == 0) {
     throw Error(spec.loc.prefix() + "camera: direction, up and right must not be zero vectors");
   }
+  orthographic_ = spec.type == CameraSpec::Type::Orthographic;
+  if (orthographic_ && spec.angle) {
+    throw Error(spec.loc.prefix() + "camera: 'angle' with 'orthographic'" +
+                " is outside the built-in engine's subset (try --engine povray); size the view "
+                "with 'right' and 'up'");
+  }
+  if (orthographic_ && spec.aperture > 0) {
+    throw Error(spec.loc.prefix() + "camera: focal blur with 'orthographic' is outside the "
+                "built-in engine's subset (try --engine povray)");
+  }
   // angle sets the direction's length so that right spans the horizontal field of view.
   if (spec.angle) {
     const double half = *spec.angle * std::numbers::pi / 360;
@@ -56,6 +66,7 @@ Camera::Camera(const CameraSpec& spec, int width, int height)
 
 Ray Camera::generate(double film_x, double film_y, double lens_u, double lens_v) const {
   const double sx = film_x / width_ - 0.5, sy = 0.5 - film_y / height_;
+  if (orthographic_) return {location_ + right_ * sx + up_ * sy, forward_};
   const Vec3 d = direction_ + right_ * sx + up_ * sy;
   if (lens_radius_ == 0) return {location_, normalize(d)};
   // Thin lens: every ray through the pixel meets at its point on the focal plane.

@@ -1,6 +1,8 @@
-// POV-Ray's perspective camera: location, direction, up, right, sky, look_at, angle, with its
-// defaults (left-handed, +y up, +z into the screen, right <1.33,0,0>), plus a thin lens when
-// aperture > 0. The image plane is direction + x*right + y*up for x, y in [-1/2, 1/2].
+// POV-Ray's perspective and orthographic cameras: location, direction, up, right, sky,
+// look_at, angle, with its defaults (left-handed, +y up, +z into the screen,
+// right <1.33,0,0>), plus a thin lens when aperture > 0. The image plane is
+// direction + x*right + y*up for x, y in [-1/2, 1/2]; an orthographic camera sends parallel
+// rays along direction from location + x*right + y*up.
 #pragma once
 
 #include "adapters/builtin/scene.h"
@@ -22,6 +24,7 @@ public:
   Vec3 location() const { return location_; }
 
 private:
+  bool orthographic_ = false;
   Vec3 location_, direction_{0, 0, 1}, right_{1.33, 0, 0}, up_{0, 1, 0};
   double width_ = 1, height_ = 1;
   double lens_radius_ = 0, focal_distance_ = 1;

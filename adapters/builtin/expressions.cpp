@@ -222,6 +222,7 @@ Numeric Parser::parse_primary() {
   if (is_function(w)) return parse_function(t);
   if (const Value* v = find(w)) {
     if (v->kind == Value::Kind::Numeric) return v->numeric;
+    if (v->kind == Value::Kind::Unsupported) fail_unsupported(t, *v);
     fail(t, "'" + w + "' is " + kind_name(v->kind) + ", not a number, vector or colour");
   }
   unexpected(t, "in an expression");
@@ -300,6 +301,12 @@ Numeric Parser::parse_function(const Token& name) {
     arity(2, 2);
     return from_vec(Transform::rotate(vec(1)).vector(vec(0)));
   }
+  if (f == "vaxis_rotate") {
+    arity(3, 3);
+    const Vec3 axis = vec(1);
+    if (length(axis) == 0) fail(name, "'vaxis_rotate' about a zero axis");
+    return from_vec(Transform::rotate_about(axis, num(2)).vector(vec(0)));
+  }
   arity(1, 1);
   if (f == "vlength") return finite(length(vec(0)));
   if (f == "vnormalize") {
@@ -313,6 +320,13 @@ Numeric Parser::parse_function(const Token& name) {
     return make_float(std::sqrt(a));
   }
   if (f == "abs") return make_float(std::abs(a));
+  if (f == "sqr") return finite(a * a);
+  if (f == "sinh") return finite(std::sinh(a));
+  if (f == "cosh") return finite(std::cosh(a));
+  if (f == "tanh") return make_float(std::tanh(a));
+  if (f == "asinh") return finite(std::asinh(a));
+  if (f == "acosh") return finite(std::acosh(a));
+  if (f == "atanh") return finite(std::atanh(a));
   if (f == "sin") return make_float(std::sin(a));
   if (f == "cos") return make_float(std::cos(a));
   if (f == "tan") return finite(std::tan(a));
@@ -336,6 +350,7 @@ Numeric Parser::parse_color_body(const Token& start) {
   c.size = 5;
   c.color = true;
   bool any = false;
+  bool whole = false;  // a whole colour was given (rgb..., or an expression): another one ends it
   for (;;) {
     // raw_peek: a directive ends the colour ("#declare C = color Red #declare ...").
     const Token& p = raw_peek();
@@ -345,20 +360,34 @@ Numeric Parser::parse_color_body(const Token& start) {
       continue;
     }
     if (p.kind == TokenKind::Word &&
-        (p.text == "rgb" || p.text == "rgbf" || p.text == "rgbt" || p.text == "rgbft")) {
+        (p.text == "rgb" || p.text == "rgbf" || p.text == "rgbt" || p.text == "rgbft" ||
+         p.text == "srgb" || p.text == "srgbf" || p.text == "srgbt" || p.text == "srgbft")) {
+      if (whole) break;  // "checker rgb 0.9 rgb 0.2" is two colours
+      whole = true;
       const Token k = raw_next();
       const Numeric v = parse_additive();
-      const int need = k.text == "rgb" ? 3 : (k.text == "rgbft" ? 5 : 4);
+      const bool srgb = k.text[0] == 's';
+      const std::string base = srgb ? k.text.substr(1) : k.text;
+      const int need = base == "rgb" ? 3 : (base == "rgbft" ? 5 : 4);
       if (!v.is_float() && v.size < need && !v.color) {
         fail(k, "'" + k.text + "' needs a vector with " + std::to_string(need) + " components");
       }
       auto comp = [&](int i) { return v.is_float() ? v.c[0] : v.c[i]; };
-      c.c[0] = comp(0);
-      c.c[1] = comp(1);
-      c.c[2] = comp(2);
-      if (k.text == "rgbf") c.c[3] = comp(3);
-      if (k.text == "rgbt") c.c[4] = comp(3);
-      if (k.text == "rgbft") {
+      // srgb: the components are sRGB-encoded; POV-Ray converts them to its working space
+      // (linear for assumed_gamma 1, the usual case; otherwise encoded with assumed_gamma).
+      auto channel = [&](int i) {
+        double x = comp(i);
+        if (!srgb) return x;
+        x = x <= 0.04045 ? x / 12.92 : std::pow((x + 0.055) / 1.055, 2.4);
+        const double g = scene_.globals.assumed_gamma.value_or(1.0);
+        return g == 1 || x <= 0 ? x : std::pow(x, 1 / g);
+      };
+      c.c[0] = channel(0);
+      c.c[1] = channel(1);
+      c.c[2] = channel(2);
+      if (base == "rgbf") c.c[3] = comp(3);
+      if (base == "rgbt") c.c[4] = comp(3);
+      if (base == "rgbft") {
         c.c[3] = comp(3);
         c.c[4] = comp(4);
       }
@@ -371,6 +400,7 @@ Numeric Parser::parse_color_body(const Token& start) {
                                       : k.text == "filter" ? 3 : 4;
       c.c[i] = v;
     } else if (!any && p.kind != TokenKind::Directive && starts_expression(p)) {
+      whole = true;
       const Token at = p;
       const Numeric e = parse_additive();
       if (e.color) {
@@ -416,7 +446,7 @@ bool Parser::starts_expression(const Token& t) {
     return true;
   }
   const Value* v = find(w);
-  return v && v->kind == Value::Kind::Numeric;
+  return v && (v->kind == Value::Kind::Numeric || v->kind == Value::Kind::Macro);
 }
 
 double Parser::to_float(const Numeric& n, const Token& at) const {
@@ -444,6 +474,11 @@ Vec3 Parser::parse_vector() {
 Color Parser::parse_color() {
   const Numeric c = parse_color_expression();
   return {c.c[0], c.c[1], c.c[2]};
+}
+
+RGBFT Parser::parse_rgbft() {
+  const Numeric c = parse_color_expression();
+  return {{c.c[0], c.c[1], c.c[2]}, c.c[3], c.c[4]};
 }
 
 }  // namespace dispatcher::builtin

@@ -14,6 +14,8 @@ namespace dispatcher::builtin {
 // kDimensionsPerBounce for each vertex of the path.
 constexpr std::uint32_t kFirstBounceDimension = 4;
 constexpr std::uint32_t kDimensionsPerBounce = 5;  // lobe, direction (2), Fresnel, roulette
+// Points on area lights: 2 per light (at most 32 lights) and vertex, far from the others.
+constexpr std::uint32_t kAreaLightDimension = 1u << 20;
 
 // Radiance arriving along `ray`. max_depth bounds the path's vertices (1: direct light only).
 Color path_radiance(const World& world, Ray ray, const PixelSampler& sampler, int max_depth);

@@ -34,14 +34,18 @@ inline const char* kind_name(Value::Kind k) {
     case Value::Kind::Interior: return "an interior";
     case Value::Kind::Camera: return "a camera";
     case Value::Kind::Macro: return "a macro";
+    case Value::Kind::Transform: return "a transform";
+    case Value::Kind::ColorMap: return "a color_map";
+    case Value::Kind::SkySphere: return "a sky_sphere";
+    case Value::Kind::Unsupported: return "a declaration outside the subset";
   }
   return "a value";
 }
 
 inline bool is_color_keyword(const std::string& w) {
   return w == "color" || w == "colour" || w == "rgb" || w == "rgbf" || w == "rgbt" ||
-         w == "rgbft" || w == "red" || w == "green" || w == "blue" || w == "filter" ||
-         w == "transmit";
+         w == "rgbft" || w == "srgb" || w == "srgbf" || w == "srgbt" || w == "srgbft" ||
+         w == "red" || w == "green" || w == "blue" || w == "filter" || w == "transmit";
 }
 
 inline bool is_function(const std::string& w) {
@@ -49,7 +53,8 @@ inline bool is_function(const std::string& w) {
       "abs",  "acos",  "asin",    "atan",    "atan2", "ceil",   "cos",     "degrees",
       "div",  "exp",   "floor",   "int",     "ln",    "log",    "max",     "min",
       "mod",  "pow",   "radians", "select",  "sin",   "sqrt",   "tan",     "vcross",
-      "vdot", "vlength", "vnormalize", "vrotate", "defined"};
+      "vdot", "vlength", "vnormalize", "vrotate", "defined", "sqr", "sinh", "cosh", "tanh",
+      "asinh", "acosh", "atanh", "vaxis_rotate"};
   for (const char* n : names)
     if (w == n) return true;
   return false;
@@ -57,14 +62,22 @@ inline bool is_function(const std::string& w) {
 
 // Words the subset understands somewhere; elsewhere they are misplaced, not unsupported.
 inline constexpr const char* kSubsetKeywords[] = {
-    "ambient", "ambient_light", "angle", "aperture", "assumed_gamma", "background",
-    "blur_samples", "box", "camera", "color", "colour", "conserve_energy", "diffuse",
-    "direction", "emission", "fade_distance", "fade_power", "filter", "finish",
-    "focal_point", "global_settings", "interior", "ior", "light_source", "location",
-    "look_at", "max_trace_level", "no_shadow", "object", "perspective", "phong",
-    "phong_size", "pigment", "plane", "reflection", "rgb", "rgbf", "rgbft", "rgbt", "right",
-    "rotate", "scale", "shadowless", "sky", "sphere", "texture", "translate", "transmit",
-    "triangle", "union", "up", "red", "green", "blue"};
+    "adaptive", "adc_bailout", "albedo", "ambient", "ambient_light", "angle", "aperture",
+    "area_light", "assumed_gamma", "background", "blue", "blur_samples", "box", "brilliance",
+    "camera", "caustics", "checker", "circular", "color", "color_map", "colour", "colour_map",
+    "cone", "conserve_energy", "cylinder", "difference", "diffuse", "direction", "disc",
+    "double_illuminate", "emission", "exponent", "face_indices", "fade_distance", "fade_power",
+    "falloff", "filter", "finish", "focal_point", "fresnel", "global_settings", "gradient",
+    "green", "hollow", "image_map", "inside_vector", "interior", "interpolate", "intersection",
+    "inverse", "ior", "jitter", "light_source", "location", "look_at", "map_type", "matrix",
+    "max_trace_level", "merge", "mesh", "mesh2", "metallic", "no_image", "no_reflection",
+    "no_shadow", "normal_indices", "normal_vectors", "object", "once", "open", "orient",
+    "orthographic", "perspective", "phong", "phong_size", "pigment", "plane", "png",
+    "point_at", "radius", "red", "reflection", "reflection_exponent", "rgb", "rgbf", "rgbft",
+    "rgbt", "right", "rotate", "roughness", "scale", "shadowless", "sky", "sky_sphere",
+    "smooth_triangle", "specular", "sphere", "spotlight", "srgb", "srgbf", "srgbft", "srgbt",
+    "sturm", "texture", "texture_list", "tightness", "torus", "transform", "translate",
+    "transmit", "triangle", "union", "up", "uv_indices", "uv_vectors", "vertex_vectors"};
 
 inline bool is_subset_keyword(const std::string& w) {
   for (const char* s : kSubsetKeywords)

@@ -1,5 +1,6 @@
-// Scene syntax: camera, lights, objects and their modifiers, textures, global settings.
-// Expressions and directives are in expressions.cpp and parser.cpp.
+// Scene syntax: the top level, camera, lights, sky, global settings and transforms. Objects
+// are in object_syntax.cpp, textures in texture_syntax.cpp, expressions in expressions.cpp,
+// directives in parser.cpp.
 #include <cmath>
 
 #include "adapters/builtin/keywords.h"
@@ -11,15 +12,6 @@ namespace dispatcher::builtin {
 
 using namespace parser_internal;
 
-namespace {
-
-bool is_object_keyword(const Token& t) {
-  return t.is("sphere") || t.is("plane") || t.is("box") || t.is("triangle") || t.is("union") ||
-         t.is("object");
-}
-
-}  // namespace
-
 void Parser::unexpected(const Token& t, const std::string& where) const {
   if (t.kind == TokenKind::End) fail(t, "unexpected end of file " + where);
   if (t.kind == TokenKind::Word) {
@@ -27,6 +19,7 @@ void Parser::unexpected(const Token& t, const std::string& where) const {
     if (is_subset_keyword(t.text)) fail(t, q + " cannot appear " + where);
     if (is_povray_keyword(t.text)) fail(t, q + outside_subset());
     if (const Value* v = find(t.text)) {
+      if (v->kind == Value::Kind::Unsupported) fail_unsupported(t, *v);
       fail(t, q + " (declared at " + v->where.prefix().substr(0, v->where.prefix().size() - 2) +
                   ") cannot appear " + where);
     }
@@ -65,6 +58,11 @@ void Parser::parse_scene_item(const Token& t) {
     scene_.objects.push_back(parse_object(t));
   } else if (t.is("background")) {
     parse_background(t);
+  } else if (t.is("sky_sphere")) {
+    parse_sky_sphere(t);
+  } else if (t.is("default")) {
+    default_directive(t);  // POV-Ray still reads the old `default { }` without '#'
+
   } else if (t.is("global_settings")) {
     parse_global_settings(t);
   } else {
@@ -72,196 +70,61 @@ void Parser::parse_scene_item(const Token& t) {
   }
 }
 
-ObjectNode Parser::parse_object(const Token& keyword) {
-  const NestingGuard guard(*this, keyword);
-  ObjectNode o;
-  o.loc = keyword.loc;
-  expect_symbol("{", keyword);
-  const std::string& k = keyword.text;
-  if (k == "sphere") {
-    o.kind = ObjectNode::Kind::Sphere;
-    o.a = parse_vector();
-    skip_comma();
+// translate, rotate, scale, matrix <12 numbers>, transform { ... } / transform Identifier.
+bool Parser::parse_transform_item(const Token& t, Transform& out) {
+  if (t.is("translate")) {
+    out = Transform::translate(parse_vector()) * out;
+  } else if (t.is("rotate")) {
+    out = Transform::rotate(parse_vector()) * out;
+  } else if (t.is("scale")) {
     const Token at = peek();
-    o.radius = parse_float();
-    if (!(o.radius > 0)) fail(at, "a sphere's radius must be positive");
-  } else if (k == "plane") {
-    o.kind = ObjectNode::Kind::Plane;
-    const Token at = peek();
-    const Vec3 n = parse_vector();
-    if (length(n) < 1e-12) fail(at, "a plane's normal must not be zero");
-    o.a = normalize(n);
-    skip_comma();
-    o.radius = parse_float();
-  } else if (k == "box") {
-    o.kind = ObjectNode::Kind::Box;
-    o.a = parse_vector();
-    skip_comma();
-    o.b = parse_vector();
-  } else if (k == "triangle") {
-    o.kind = ObjectNode::Kind::Triangle;
-    o.a = parse_vector();
-    skip_comma();
-    o.b = parse_vector();
-    skip_comma();
-    o.c = parse_vector();
-  } else if (k == "union") {
-    o.kind = ObjectNode::Kind::Union;
-  } else {  // object { Identifier modifiers }
-    const Token id = next();
-    const Value* v = find_of_kind(id, Value::Kind::Object);
-    if (!v) {
-      if (id.kind == TokenKind::Word && is_object_keyword(id)) {
-        fail(id, "'object' takes a declared object identifier; write the " + id.describe() +
-                     " directly instead");
+    const Vec3 s = parse_vector();
+    if (s.x == 0 || s.y == 0 || s.z == 0) fail(at, "'scale' by zero");
+    out = Transform::scale(s) * out;
+  } else if (t.is("matrix")) {
+    // Twelve numbers in <...>: more than a vector holds, so they are read one by one.
+    expect_symbol("<", t);
+    double v[12];
+    for (int i = 0; i < 12; ++i) {
+      v[i] = parse_float();
+      const Token sep = next();
+      if (i < 11 && !sep.is(",")) {
+        fail(sep, "'matrix' needs 12 numbers separated by ',', found " + sep.describe());
       }
-      if (id.kind == TokenKind::Word && !find(id.text) && !is_povray_keyword(id.text)) {
-        fail(id, "unknown identifier '" + id.text + "' in 'object' (missing #declare?)");
-      }
-      fail(id, "expected a declared object identifier after 'object', found " + id.describe());
+      if (i == 11 && !sep.is(">")) fail(sep, "expected '>' after the 12 numbers of 'matrix', found " + sep.describe());
     }
-    const SourceLocation loc = o.loc;
-    o = *v->object;
-    o.loc = loc;
-  }
-  parse_object_modifiers(o, keyword);
-  return o;
-}
-
-void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
-  const bool is_union = keyword.is("union");
-  const std::string where = "in " + keyword.describe();
-  for (;;) {
-    const Token t = next();
-    if (t.kind == TokenKind::End) unterminated(keyword);
-    if (t.is("}")) return;
-    if (t.is("translate")) {
-      o.transform = Transform::translate(parse_vector()) * o.transform;
-    } else if (t.is("rotate")) {
-      o.transform = Transform::rotate(parse_vector()) * o.transform;
-    } else if (t.is("scale")) {
-      const Token at = peek();
-      const Vec3 s = parse_vector();
-      if (s.x == 0 || s.y == 0 || s.z == 0) fail(at, "'scale' by zero");
-      o.transform = Transform::scale(s) * o.transform;
-    } else if (t.is("pigment")) {
-      if (!o.texture) o.texture = Texture{};
-      parse_pigment(o.texture->pigment, t);
-    } else if (t.is("finish")) {
-      if (!o.texture) o.texture = Texture{};
-      parse_finish(o.texture->finish, t);
-    } else if (t.is("texture")) {
-      Texture tex;
-      parse_texture(tex, t);
-      o.texture = tex;
-    } else if (t.is("interior")) {
-      if (!o.interior) o.interior = Interior{};
-      parse_interior(*o.interior, t);
-    } else if (t.is("no_shadow")) {
-      o.no_shadow = true;
-    } else if (is_union && is_object_keyword(t)) {
-      o.children.push_back(parse_object(t));
+    Transform m;
+    if (!Transform::from_matrix(v, m)) fail(t, "this 'matrix' cannot be inverted (it flattens space)");
+    out = m * out;
+  } else if (t.is("transform")) {
+    Transform tr;
+    if (peek().is("{")) {
+      parse_transform_block(tr, t);
     } else {
-      unexpected(t, where);
+      const Token id = next();
+      const Value* v = find_of_kind(id, Value::Kind::Transform);
+      if (!v) fail(id, "expected a declared transform or '{' after 'transform', found " + id.describe());
+      tr = v->transform;
     }
+    out = tr * out;
+  } else {
+    return false;
   }
+  return true;
 }
 
-void Parser::parse_pigment(Pigment& p, const Token& keyword) {
-  expect_symbol("{", keyword);
-  for (;;) {
-    const Token t = peek();
-    if (t.kind == TokenKind::End) unterminated(keyword);
-    if (t.is("}")) {
-      next();
-      return;
-    }
-    if (const Value* v = find_of_kind(t, Value::Kind::Pigment)) {
-      next();
-      p = v->pigment;
-    } else if (starts_color(t) || starts_expression(t)) {
-      const Numeric c = parse_color_expression();
-      p.rgb = {c.c[0], c.c[1], c.c[2]};
-      p.filter = c.c[3];
-      p.transmit = c.c[4];
-    } else {
-      unexpected(next(), "in 'pigment' (the subset has uniform colours only)");
-    }
-  }
-}
-
-void Parser::parse_finish(Finish& f, const Token& keyword) {
+void Parser::parse_transform_block(Transform& out, const Token& keyword) {
   expect_symbol("{", keyword);
   for (;;) {
     const Token t = next();
     if (t.kind == TokenKind::End) unterminated(keyword);
     if (t.is("}")) return;
-    if (const Value* v = find_of_kind(t, Value::Kind::Finish)) {
-      f = v->finish;
-    } else if (t.is("ambient")) {
-      f.ambient = parse_color();
-    } else if (t.is("diffuse")) {
-      f.diffuse = parse_float();
-    } else if (t.is("phong")) {
-      f.phong = parse_float();
-    } else if (t.is("phong_size")) {
-      const Token at = peek();
-      f.phong_size = parse_float();
-      if (!(f.phong_size > 0)) fail(at, "'phong_size' must be positive");
-    } else if (t.is("reflection")) {
-      if (peek().is("{")) {
-        next();
-        f.reflection = parse_color();
-        const Token u = next();
-        if (u.is(",")) {
-          fail(u, "variable reflection (a minimum and a maximum)" + std::string(outside_subset()));
-        }
-        if (!u.is("}")) unexpected(u, "in 'reflection'");
-      } else {
-        f.reflection = parse_color();
-      }
-    } else if (t.is("emission")) {
-      f.emission = parse_color();
-    } else if (t.is("conserve_energy")) {
-      // Accepted: the built-in mix of reflection and diffuse always conserves energy.
-    } else {
-      unexpected(t, "in 'finish'");
-    }
-  }
-}
-
-void Parser::parse_texture(Texture& tex, const Token& keyword) {
-  expect_symbol("{", keyword);
-  for (;;) {
-    const Token t = next();
-    if (t.kind == TokenKind::End) unterminated(keyword);
-    if (t.is("}")) return;
-    if (const Value* v = find_of_kind(t, Value::Kind::Texture)) {
-      tex = v->texture;
-    } else if (t.is("pigment")) {
-      parse_pigment(tex.pigment, t);
-    } else if (t.is("finish")) {
-      parse_finish(tex.finish, t);
-    } else {
-      unexpected(t, "in 'texture'");
-    }
-  }
-}
-
-void Parser::parse_interior(Interior& in, const Token& keyword) {
-  expect_symbol("{", keyword);
-  for (;;) {
-    const Token t = next();
-    if (t.kind == TokenKind::End) unterminated(keyword);
-    if (t.is("}")) return;
-    if (const Value* v = find_of_kind(t, Value::Kind::Interior)) {
-      in = v->interior;
-    } else if (t.is("ior")) {
-      const Token at = peek();
-      in.ior = parse_float();
-      if (!(in.ior > 0)) fail(at, "'ior' must be positive");
-    } else {
-      unexpected(t, "in 'interior'");
+    if (const Value* v = find_of_kind(t, Value::Kind::Transform)) {
+      out = v->transform * out;
+    } else if (t.is("inverse")) {
+      std::swap(out.fwd, out.inv);
+    } else if (!parse_transform_item(t, out)) {
+      unexpected(t, "in 'transform'");
     }
   }
 }
@@ -274,8 +137,12 @@ void Parser::parse_camera(CameraSpec& c, const Token& keyword) {
     if (t.is("}")) return;
     if (const Value* v = find_of_kind(t, Value::Kind::Camera)) {
       c = v->camera;
+    } else if (t.is("cylinder")) {
+      fail(t, "the cylinder camera" + std::string(outside_subset()));
     } else if (t.is("perspective")) {
-      // the only camera type in the subset
+      c.type = CameraSpec::Type::Perspective;
+    } else if (t.is("orthographic")) {
+      c.type = CameraSpec::Type::Orthographic;
     } else if (t.is("location")) {
       c.location = parse_vector();
     } else if (t.is("look_at")) {
@@ -305,10 +172,8 @@ void Parser::parse_camera(CameraSpec& c, const Token& keyword) {
         next();
         parse_float();
       }
-    } else if (t.is("translate")) {
-      c.transform = Transform::translate(parse_vector()) * c.transform;
-    } else if (t.is("rotate")) {
-      c.transform = Transform::rotate(parse_vector()) * c.transform;
+    } else if (t.is("translate") || t.is("rotate") || t.is("matrix") || t.is("transform")) {
+      parse_transform_item(t, c.transform);
     } else {
       unexpected(t, "in 'camera'");
     }
@@ -321,6 +186,13 @@ void Parser::parse_light(const Token& keyword) {
   l.position = parse_vector();
   skip_comma();
   bool has_color = false;
+  // Transforms act at once on what is set so far, as in POV-Ray.
+  auto transform = [&](const Transform& t) {
+    l.position = t.point(l.position);
+    l.point_at = t.point(l.point_at);
+    l.axis1 = t.vector(l.axis1);
+    l.axis2 = t.vector(l.axis2);
+  };
   for (;;) {
     const Token t = peek();
     if (t.kind == TokenKind::End) unterminated(keyword);
@@ -334,32 +206,90 @@ void Parser::parse_light(const Token& keyword) {
       continue;
     }
     next();
-    if (t.is("translate")) {
-      l.position = Transform::translate(parse_vector()).point(l.position);
-    } else if (t.is("rotate")) {
-      l.position = Transform::rotate(parse_vector()).point(l.position);
-    } else if (t.is("scale")) {
-      l.position = Transform::scale(parse_vector()).point(l.position);
+    Transform tr;
+    if (parse_transform_item(t, tr)) {
+      transform(tr);
     } else if (t.is("fade_distance")) {
       l.fade_distance = parse_float();
     } else if (t.is("fade_power")) {
       l.fade_power = parse_float();
     } else if (t.is("shadowless")) {
       l.shadowless = true;
+    } else if (t.is("spotlight")) {
+      l.spotlight = true;
+    } else if (t.is("point_at") || t.is("radius") || t.is("falloff") || t.is("tightness")) {
+      if (!l.spotlight) fail(t, "'" + t.text + "' needs 'spotlight' before it");
+      if (t.is("point_at")) {
+        l.point_at = parse_vector();
+      } else {
+        const double v = parse_float();
+        (t.is("radius") ? l.spot_radius : t.is("falloff") ? l.spot_falloff : l.tightness) = v;
+      }
+    } else if (t.is("area_light")) {
+      l.area = true;
+      l.axis1 = parse_vector();
+      skip_comma();
+      l.axis2 = parse_vector();
+      skip_comma();
+      const Token at = peek();
+      l.size1 = static_cast<int>(parse_float());
+      skip_comma();
+      l.size2 = static_cast<int>(parse_float());
+      if (l.size1 < 1 || l.size2 < 1 || l.size1 > 1024 || l.size2 > 1024) {
+        fail(at, "an 'area_light' needs 1 to 1024 lights along each axis");
+      }
+    } else if (t.is("adaptive")) {
+      l.adaptive = static_cast<int>(parse_float());
+    } else if (t.is("jitter")) {
+      l.jitter = true;
+    } else if (t.is("circular")) {
+      l.circular = true;
+    } else if (t.is("orient")) {
+      l.orient = true;
     } else {
       unexpected(t, "in 'light_source'");
     }
   }
   if (!has_color) fail(keyword, "a 'light_source' needs a colour after its position");
+  if (l.circular && l.area && (l.size1 <= 1 || l.size2 <= 1)) {
+    fail(keyword, "a circular area light needs more than 1 light along each axis");
+  }
   scene_.lights.push_back(l);
 }
 
 void Parser::parse_background(const Token& keyword) {
   expect_symbol("{", keyword);
-  scene_.background = parse_color();
+  scene_.background = parse_rgbft();
   const Token t = next();
   if (t.kind == TokenKind::End) unterminated(keyword);
   if (!t.is("}")) unexpected(t, "in 'background'");
+}
+
+void Parser::parse_sky_sphere(const Token& keyword, SkySphere* declaring) {
+  expect_symbol("{", keyword);
+  SkySphere sky;
+  for (;;) {
+    const Token t = next();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) break;
+    if (const Value* v = find_of_kind(t, Value::Kind::SkySphere)) {
+      sky = v->sky;
+    } else if (t.is("pigment")) {
+      Pigment p;
+      parse_pigment(p, t);
+      sky.pigments.push_back(p);
+    } else if (t.is("emission")) {
+      sky.emission = parse_color();
+    } else if (!parse_transform_item(t, sky.transform)) {
+      unexpected(t, "in 'sky_sphere'");
+    }
+  }
+  if (sky.pigments.empty()) fail(keyword, "a 'sky_sphere' needs a pigment");
+  if (declaring) {
+    *declaring = sky;
+    return;
+  }
+  scene_.sky_sphere = sky;
 }
 
 void Parser::parse_global_settings(const Token& keyword) {
@@ -378,8 +308,17 @@ void Parser::parse_global_settings(const Token& keyword) {
       const double m = parse_float();
       if (!(m >= 1 && m <= 1e6)) fail(at, "'max_trace_level' must be at least 1");
       scene_.globals.max_trace_level = static_cast<int>(m);
+    } else if (t.is("adc_bailout")) {
+      const Token at = peek();
+      const double a = parse_float();
+      if (!(a >= 0 && a < 1)) fail(at, "'adc_bailout' must be in [0, 1)");
+      scene_.globals.adc_bailout = a;
     } else if (t.is("ambient_light")) {
       scene_.globals.ambient_light = parse_color();
+    } else if (t.is("radiosity")) {
+      fail(t, "'radiosity'" + std::string(outside_subset()) +
+                  "; the classic model has no global illumination (the path model is all "
+                  "global illumination): remove the block, or turn radiosity off in the exporter");
     } else {
       unexpected(t, "in 'global_settings'");
     }

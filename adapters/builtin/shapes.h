@@ -1,7 +1,9 @@
-// The four shapes and their ray intersections. A Primitive is one shape instance in world
-// space, a plain struct the BVH leaves point into; intersection is a switch on its type, so
-// the inner loop has no virtual calls. Spheres and boxes under transforms that would change
-// their shape (non-uniform scale, rotated boxes) are intersected in object space.
+// The shapes and their ray intersections. A Primitive is one shape instance, a plain struct
+// the BVH leaves point into; intersection is a switch on its type, so the inner loop has no
+// virtual calls. Spheres, boxes and triangles without a shape-changing transform live in world
+// space; the other shapes are intersected in their own space through a transform. Every
+// shape can list all its crossings of a ray and say whether a point is inside it, which is
+// what CSG (csg.h) is built from.
 #pragma once
 
 #include <cmath>
@@ -28,6 +30,10 @@ struct Bounds {
     if (e.x < 0) return 0;
     return 2 * (e.x * e.y + e.y * e.z + e.z * e.x);
   }
+  bool is_finite() const {
+    return std::isfinite(lo.x) && std::isfinite(lo.y) && std::isfinite(lo.z) &&
+           std::isfinite(hi.x) && std::isfinite(hi.y) && std::isfinite(hi.z);
+  }
 };
 
 enum class ShapeType : std::uint8_t {
@@ -36,23 +42,66 @@ enum class ShapeType : std::uint8_t {
   Box,                // a = min corner, b = max corner
   TransformedBox,     // object-space corners, transform
   Triangle,           // a, b, c
+  SmoothTriangle,     // a, b, c; normals[extra .. extra + 2]
   Plane,              // a = unit normal, radius = distance: dot(a, p) = radius
+  Cylinder,           // object space: a = base, b = cap, radius; transform may be -1
+  Cone,               // object space: a = base, radius; b = cap, radius2
+  Disc,               // object space: a = centre, b = unit normal, radius, radius2 = hole
+  Torus,              // object space: radius = major, radius2 = minor, about y
+  Csg,                // geometry.csg[extra]
+};
+
+// Per-primitive flags.
+enum : std::uint8_t {
+  kCastsShadow = 1,
+  kNoImage = 2,          // invisible to camera rays
+  kNoReflection = 4,     // invisible to reflected rays
+  kInverse = 8,          // inside and outside swapped (CSG difference, `inverse`)
+  kOpen = 16,            // cylinder and cone without end caps
+  kDoubleIlluminate = 32,
 };
 
 struct Primitive {
   ShapeType type = ShapeType::Sphere;
-  bool casts_shadow = true;
-  std::uint32_t material = 0;
-  std::int32_t transform = -1;  // index into the world's transforms (Transformed* only)
+  std::uint8_t flags = kCastsShadow;
+  std::uint32_t texture = 0;    // the world's textures (and materials)
+  std::uint32_t interior = 0;   // the world's interiors
+  std::int32_t transform = -1;  // the geometry's transforms (-1: none)
+  std::uint32_t extra = 0;      // SmoothTriangle: first normal; Csg: node
   Vec3 a, b, c;
-  double radius = 0;
+  double radius = 0, radius2 = 0;
+  bool casts_shadow() const { return flags & kCastsShadow; }
+  bool inverse() const { return flags & kInverse; }
+};
+
+// A CSG node. Difference is an intersection whose later children are inverse; inverting
+// a node swaps union/merge and intersection (De Morgan), so inversion lives in the leaves.
+struct CsgNode {
+  enum class Op : std::uint8_t { Union, Merge, Intersection };
+  Op op = Op::Union;
+  std::vector<Primitive> children;
+  Bounds bounds;
+};
+
+// What primitives refer to by index.
+struct Geometry {
+  std::vector<Transform> transforms;
+  std::vector<Vec3> normals;
+  std::vector<CsgNode> csg;
 };
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
-// Nearest root of a sphere in (0, tmax), or kInfinity. d need not be unit length. The
+// A crossing of a ray with a leaf shape, from CSG evaluation.
+struct Crossing {
+  double t = kInfinity;
+  const Primitive* leaf = nullptr;
+};
+
+// Nearest root of a sphere in (tmin, tmax), or kInfinity. d need not be unit length. The
 // closest-approach form keeps precision when the sphere is far away or small (pbrt-v4).
-inline double intersect_sphere(Vec3 center, double radius, Vec3 o, Vec3 d, double tmax) {
+inline double intersect_sphere(Vec3 center, double radius, Vec3 o, Vec3 d, double tmin,
+                               double tmax) {
   const Vec3 f = o - center;
   const double a = dot(d, d);
   const double tc = -dot(f, d) / a;  // parameter of the closest approach
@@ -61,30 +110,31 @@ inline double intersect_sphere(Vec3 center, double radius, Vec3 o, Vec3 d, doubl
   if (disc < 0) return kInfinity;
   const double h = std::sqrt(disc / a);
   const double t0 = tc - h, t1 = tc + h;
-  if (t0 > 0 && t0 < tmax) return t0;
-  if (t1 > 0 && t1 < tmax) return t1;
+  if (t0 > tmin && t0 < tmax) return t0;
+  if (t1 > tmin && t1 < tmax) return t1;
   return kInfinity;
 }
 
 // Slab test; a zero direction component gives ±inf or NaN, which the comparisons ignore.
-inline double intersect_box(Vec3 lo, Vec3 hi, Vec3 o, Vec3 d, double tmax) {
-  double t0 = 0, t1 = tmax;
-  bool inside_start = true;  // t0 stayed 0: the origin is inside, the exit is the hit
+inline double intersect_box(Vec3 lo, Vec3 hi, Vec3 o, Vec3 d, double tmin, double tmax) {
+  double t0 = -kInfinity, t1 = kInfinity;
   for (int i = 0; i < 3; ++i) {
     const double inv = 1 / d[i];
     double tn = (lo[i] - o[i]) * inv, tf = (hi[i] - o[i]) * inv;
     if (tn > tf) std::swap(tn, tf);
-    if (tn > t0) { t0 = tn; inside_start = false; }
+    if (tn > t0) t0 = tn;
     if (tf < t1) t1 = tf;
     if (!(t0 <= t1)) return kInfinity;
   }
-  if (!inside_start) return t0 > 0 && t0 < tmax ? t0 : kInfinity;
-  return t1 > 0 && t1 < tmax ? t1 : kInfinity;
+  if (t0 > tmin && t0 < tmax) return t0;
+  if (t1 > tmin && t1 < tmax) return t1;
+  return kInfinity;
 }
 
 // Watertight ray/triangle intersection (Woop, Benthin and Wald 2013, as in pbrt-v4): no ray
 // slips through the shared edge of two triangles.
-inline double intersect_triangle(Vec3 p0, Vec3 p1, Vec3 p2, Vec3 o, Vec3 d, double tmax) {
+inline double intersect_triangle(Vec3 p0, Vec3 p1, Vec3 p2, Vec3 o, Vec3 d, double tmin,
+                                 double tmax) {
   // Permute so that z is the dominant direction axis, then shear the ray to +z.
   const Vec3 ad(std::abs(d.x), std::abs(d.y), std::abs(d.z));
   const int kz = ad.x > ad.y ? (ad.x > ad.z ? 0 : 2) : (ad.y > ad.z ? 1 : 2);
@@ -106,41 +156,37 @@ inline double intersect_triangle(Vec3 p0, Vec3 p1, Vec3 p2, Vec3 o, Vec3 d, doub
   if (det == 0) return kInfinity;
   const double tscaled = (e0 * a.z + e1 * b.z + e2 * c.z) * sz;
   const double t = tscaled / det;
-  return t > 0 && t < tmax ? t : kInfinity;
+  return t > tmin && t < tmax ? t : kInfinity;
 }
 
-inline double intersect_plane(Vec3 n, double dist, Vec3 o, Vec3 d, double tmax) {
+inline double intersect_plane(Vec3 n, double dist, Vec3 o, Vec3 d, double tmin, double tmax) {
   const double denom = dot(n, d);
   if (denom == 0) return kInfinity;
   const double t = (dist - dot(n, o)) / denom;
-  return t > 0 && t < tmax ? t : kInfinity;
+  return t > tmin && t < tmax ? t : kInfinity;
 }
 
-// Ray parameter of the nearest hit in (0, tmax), or kInfinity.
-inline double intersect(const Primitive& p, const std::vector<Transform>& xf, const Ray& r,
-                        double tmax) {
-  switch (p.type) {
-    case ShapeType::Sphere: return intersect_sphere(p.a, p.radius, r.o, r.d, tmax);
-    case ShapeType::Box: return intersect_box(p.a, p.b, r.o, r.d, tmax);
-    case ShapeType::Triangle: return intersect_triangle(p.a, p.b, p.c, r.o, r.d, tmax);
-    case ShapeType::Plane: return intersect_plane(p.a, p.radius, r.o, r.d, tmax);
-    case ShapeType::TransformedSphere:
-    case ShapeType::TransformedBox: {
-      // The object-space ray keeps the world ray's parameter t (its direction is not unit).
-      const Matrix34& inv = xf[p.transform].inv;
-      const Vec3 o = inv.point(r.o), d = inv.vector(r.d);
-      return p.type == ShapeType::TransformedSphere ? intersect_sphere(p.a, p.radius, o, d, tmax)
-                                                    : intersect_box(p.a, p.b, o, d, tmax);
-    }
-  }
-  return kInfinity;
+// Every root of a leaf shape along the ray (any sign, unsorted); returns how many (<= 4).
+int leaf_roots(const Primitive& p, const Geometry& g, const Ray& r, double t[4]);
+
+// Whether a point is inside a primitive (its inverse flag applied; CSG nodes recursively).
+bool inside(const Primitive& p, const Geometry& g, Vec3 point);
+
+// Ray parameter of the nearest hit in (tmin, tmax), or kInfinity; `leaf` receives the leaf
+// that was hit (the primitive itself unless it is a CSG node).
+double intersect(const Primitive& p, const Geometry& g, const Ray& r, double tmin, double tmax,
+                 const Primitive** leaf = nullptr);
+inline double intersect(const Primitive& p, const Geometry& g, const Ray& r, double tmax) {
+  return intersect(p, g, r, 0, tmax);
 }
 
-// Outward unit normal at a point on the surface (triangles: by the right-hand rule on a, b,
-// c; the integrator treats triangles and planes as two-sided).
-Vec3 surface_normal(const Primitive& p, const std::vector<Transform>& xf, Vec3 point);
+// Outward unit normal of a leaf at a point on its surface, flipped for inverse leaves
+// (triangles: by the right-hand rule on a, b, c; smooth triangles interpolate their normals).
+Vec3 surface_normal(const Primitive& leaf, const Geometry& g, Vec3 point);
+// The geometric normal, without smoothing (flipped for inverse leaves).
+Vec3 geometric_normal(const Primitive& leaf, const Geometry& g, Vec3 point);
 
-// World-space bounds of a bounded primitive.
-Bounds primitive_bounds(const Primitive& p, const std::vector<Transform>& xf);
+// World-space bounds (infinite for planes and CSG nodes that contain an unbounded part).
+Bounds primitive_bounds(const Primitive& p, const Geometry& g);
 
 }  // namespace dispatcher::builtin

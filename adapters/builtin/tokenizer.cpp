@@ -1,5 +1,6 @@
 #include "adapters/builtin/tokenizer.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cstdlib>
 
@@ -22,14 +23,21 @@ std::string Token::describe() const {
 }
 
 Tokenizer::Tokenizer(std::string file_name, std::string text)
-    : file_(std::make_shared<const std::string>(std::move(file_name))), text_(std::move(text)) {}
+    : file_(std::make_shared<const std::string>(std::move(file_name))),
+      text_(std::make_shared<const std::string>(std::move(text))),
+      end_(text_->size()) {}
+
+Tokenizer::Tokenizer(const Tokenizer& source, Position begin, std::size_t end)
+    : file_(source.file_), text_(source.text_), end_(std::min(end, source.text_->size())) {
+  restore(begin);
+}
 
 void Tokenizer::fail(const SourceLocation& at, const std::string& what) const {
   throw Error(at.prefix() + what);
 }
 
 void Tokenizer::advance() {
-  if (text_[pos_] == '\n') {
+  if ((*text_)[pos_] == '\n') {
     ++line_;
     column_ = 1;
   } else {
@@ -77,6 +85,7 @@ Token Tokenizer::next() {
   skip_space_and_comments();
   Token t;
   t.loc = here();
+  t.offset = pos_;
   const char c = peek();
   if (c == '\0') {
     t.kind = TokenKind::End;

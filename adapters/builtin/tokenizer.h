@@ -22,6 +22,7 @@ struct Token {
   std::string text;   // word, symbol ("<", "<=", ...), directive name, string contents
   double number = 0;  // for Number
   SourceLocation loc;
+  std::size_t offset = 0;  // where the token starts in its file's text (macro bodies)
   bool is(const char* symbol_or_word) const {
     return (kind == TokenKind::Symbol || kind == TokenKind::Word) && text == symbol_or_word;
   }
@@ -33,13 +34,18 @@ struct Token {
 class Tokenizer {
 public:
   Tokenizer(std::string file_name, std::string text);
-  Token next();
 
   // Where the next token starts; restoring it re-reads from there (#while loops).
   struct Position {
     std::size_t offset = 0;
     int line = 1, column = 1;
   };
+  // Reads [begin, end) of another tokenizer's text, sharing it: a macro body is re-read on
+  // every call without copying its file.
+  Tokenizer(const Tokenizer& source, Position begin, std::size_t end);
+
+  Token next();
+
   Position position() const { return {pos_, line_, column_}; }
   void restore(Position p) { pos_ = p.offset; line_ = p.line; column_ = p.column; }
   const std::shared_ptr<const std::string>& file() const { return file_; }
@@ -47,14 +53,15 @@ public:
 private:
   void skip_space_and_comments();
   char peek(std::size_t ahead = 0) const {
-    return pos_ + ahead < text_.size() ? text_[pos_ + ahead] : '\0';
+    return pos_ + ahead < end_ ? (*text_)[pos_ + ahead] : '\0';
   }
   void advance();
   SourceLocation here() const { return {file_, line_, column_}; }
   [[noreturn]] void fail(const SourceLocation& at, const std::string& what) const;
 
   std::shared_ptr<const std::string> file_;
-  std::string text_;
+  std::shared_ptr<const std::string> text_;
+  std::size_t end_ = 0;  // one past the last character this tokenizer reads
   std::size_t pos_ = 0;
   int line_ = 1, column_ = 1;
 };

@@ -124,6 +124,55 @@ struct Transform {
   static Transform rotate(Vec3 degrees) {
     return rotate_axis(2, degrees.z) * (rotate_axis(1, degrees.y) * rotate_axis(0, degrees.x));
   }
+  // Rotation by `degrees` about `axis` (vaxis_rotate; the same sense as `rotate`).
+  static Transform rotate_about(Vec3 axis, double degrees) {
+    const Vec3 k = normalize(axis);
+    const double a = degrees * std::numbers::pi / 180, c = std::cos(a), s = std::sin(a);
+    Transform r;
+    const double kk[3] = {k.x, k.y, k.z};
+    const double ks[3][3] = {{0, -k.z, k.y}, {k.z, 0, -k.x}, {-k.y, k.x, 0}};
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        const double v = (i == j ? c : 0) + s * ks[i][j] + (1 - c) * kk[i] * kk[j];
+        r.fwd.m[i][j] = v;
+        r.inv.m[j][i] = v;  // a rotation's inverse is its transpose
+      }
+    }
+    return r;
+  }
+  // POV-Ray's `matrix <v0, ..., v11>`: rows are the images of x, y, z and the translation
+  // (p' = p.x * row0 + p.y * row1 + p.z * row2 + row3). False if it cannot be inverted.
+  static bool from_matrix(const double v[12], Transform& out) {
+    Transform r;
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) r.fwd.m[i][j] = v[3 * j + i];
+      r.fwd.m[i][3] = v[9 + i];
+    }
+    const auto& m = r.fwd.m;
+    const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+                       m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                       m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    double scale = 0;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) scale = std::max(scale, std::abs(m[i][j]));
+    if (!(std::abs(det) > 1e-14 * scale * scale * scale)) return false;
+    double inv[3][3];
+    inv[0][0] = (m[1][1] * m[2][2] - m[1][2] * m[2][1]) / det;
+    inv[0][1] = (m[0][2] * m[2][1] - m[0][1] * m[2][2]) / det;
+    inv[0][2] = (m[0][1] * m[1][2] - m[0][2] * m[1][1]) / det;
+    inv[1][0] = (m[1][2] * m[2][0] - m[1][0] * m[2][2]) / det;
+    inv[1][1] = (m[0][0] * m[2][2] - m[0][2] * m[2][0]) / det;
+    inv[1][2] = (m[0][2] * m[1][0] - m[0][0] * m[1][2]) / det;
+    inv[2][0] = (m[1][0] * m[2][1] - m[1][1] * m[2][0]) / det;
+    inv[2][1] = (m[0][1] * m[2][0] - m[0][0] * m[2][1]) / det;
+    inv[2][2] = (m[0][0] * m[1][1] - m[0][1] * m[1][0]) / det;
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) r.inv.m[i][j] = inv[i][j];
+      r.inv.m[i][3] = -(inv[i][0] * m[0][3] + inv[i][1] * m[1][3] + inv[i][2] * m[2][3]);
+    }
+    out = r;
+    return true;
+  }
   friend Transform operator*(const Transform& a, const Transform& b) {
     return {a.fwd * b.fwd, b.inv * a.inv};
   }

@@ -1,0 +1,549 @@
+// The built-in engine's classic model against the real POV-Ray: the agreement corpus.
+//
+// Each scene is rendered by `povray -A` (one ray per pixel, no anti-aliasing) and by the
+// dispatcher with `--engine builtin --set builtin.model=classic --spp 1`; the two 8-bit PNGs
+// must agree to RMSE <= 1/255 with at most 0.5 % of pixels off by more than 4/255. The test
+// prints a table (scene, RMSE, pixels over 4/255, worst pixel, time of each engine). A last
+// case exports a .blend that Blender generates through its bundled render_povray add-on and
+// holds the export to the same tolerances.
+#include "harness.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+using namespace e2e;
+
+namespace {
+
+constexpr int kWidth = 128, kHeight = 96;
+constexpr double kMaxRmse = 1.0;            // in 8-bit steps: 1/255
+constexpr double kMaxOverFraction = 0.005;  // of pixels off by more than 4/255
+
+struct Scene {
+  const char* name;
+  const char* covers;
+  const char* text;
+};
+
+// Written by hand for this test: every object type, CSG, each finish term, reflection,
+// refraction, shadows, area lights, spotlights, meshes, includes, macros, loops. Objects do
+// not share surfaces (coincident faces are ambiguous in any ray tracer).
+const Scene kScenes[] = {
+    {"basic", "sphere, plane, box, point lights, phong, hard shadows",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 2, -6> look_at <0, 0.6, 0> angle 50 right x*image_width/image_height }
+light_source { <4, 6, -5> color rgb 1 }
+light_source { <-5, 3, -2> color rgb 0.4 }
+plane { y, 0 pigment { color rgb <0.8, 0.7, 0.6> } }
+sphere { <-1.3, 0.8, 0> 0.8 pigment { rgb <1,0.2,0.2> } finish { phong 0.8 } }
+box { <0.9, 0, -1.2> <2.0, 1.1, -0.1> rotate y*25 pigment { color rgb <0.2, 0.4, 1> } }
+)"},
+    {"finishes", "ambient, ambient_light, emission, diffuse, brilliance, specular, roughness, metallic, albedo, shadowless",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 ambient_light rgb <0.9,1,1.1> }
+camera { location <0, 1.5, -7> look_at <0, 0.8, 0> angle 55 right x*image_width/image_height }
+light_source { <5, 8, -6> color rgb <1, 0.95, 0.9> }
+light_source { <-6, 4, -3> color rgb <0.3, 0.35, 0.5> shadowless }
+background { rgb <0.1, 0.12, 0.2> }
+plane { y, 0 pigment { rgb 0.7 } finish { ambient 0.05 diffuse 0.7 diffuse 0.8 } }
+sphere { <-2.4, 0.7, 0> 0.7 pigment { rgb <0.9,0.3,0.2> } finish { ambient 0.2 diffuse 0.5 brilliance 3 } }
+sphere { <-0.8, 0.7, 0> 0.7 pigment { rgb <0.2,0.8,0.3> } finish { specular 0.9 roughness 0.02 } }
+sphere { <0.8, 0.7, 0> 0.7 pigment { rgb <0.3,0.3,0.9> } finish { phong 1 phong_size 120 metallic } }
+sphere { <2.4, 0.7, 0> 0.7 pigment { rgb <0.9,0.8,0.2> } finish { emission 0.3 diffuse 0.4 specular 0.6 metallic 0.7 } }
+sphere { <0, 2.2, 1.5> 0.5 pigment { rgb 0.8 } finish { diffuse albedo 0.6 brilliance 2 phong albedo 0.5 } }
+)"},
+    {"mirror", "reflection: plain, variable (falloff), metallic, exponent; checker; max_trace_level",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 max_trace_level 6 }
+camera { location <0, 2, -6> look_at <0, 0.8, 0> angle 50 right x*image_width/image_height }
+light_source { <3, 7, -5> color rgb 1 }
+background { rgb <0.3, 0.4, 0.6> }
+plane { y, 0 pigment { checker rgb 0.9 rgb 0.2 } finish { reflection 0.25 } }
+sphere { <-1.1, 1, 0.5> 1 pigment { rgb 0.1 } finish { ambient 0 diffuse 0.1 reflection 0.85 phong 1 phong_size 200 } }
+sphere { <1.2, 0.7, -0.3> 0.7 pigment { rgb <1,0.5,0.1> } finish { reflection { 0.05, 0.8 falloff 2 } } }
+sphere { <0.4, 0.35, -1.6> 0.35 pigment { rgb <0.2,0.9,0.4> } finish { reflection { rgb <0.8,0.6,0.2> metallic 0.8 exponent 0.7 } } }
+box { <-3, 0, 2> <3, 2.5, 2.2> pigment { rgb <0.6, 0.6, 0.65> } finish { reflection 0.5 } }
+)"},
+    {"glass", "refraction with ior, filter, transmit, caustics, fresnel reflection, conserve_energy, TIR",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 max_trace_level 10 }
+camera { location <0, 1.8, -6> look_at <0, 0.7, 0> angle 45 right x*image_width/image_height }
+light_source { <4, 7, -4> color rgb 1 }
+light_source { <-4, 5, -5> color rgb 0.3 }
+background { rgb <0.5, 0.6, 0.8> }
+plane { y, 0 pigment { checker rgb <0.9,0.9,0.8> rgb <0.3,0.1,0.1> scale 0.5 } }
+sphere { <-1.2, 0.9, 0> 0.9 pigment { rgbf <0.95, 0.98, 1, 0.9> } finish { ambient 0 diffuse 0.05 phong 1 phong_size 300 reflection 0.05 } interior { ior 1.5 } }
+sphere { <1.2, 0.7, 0.3> 0.7 pigment { rgbt <1, 0.6, 0.6, 0.7> } finish { ambient 0.05 diffuse 0.2 } }
+box { <-0.3, 0.02, -1.8> <0.5, 1.2, -1.4> pigment { rgbf <0.4, 1, 0.5, 0.8> } interior { ior 1.33 caustics 0.5 } }
+sphere { <1.0, 0.3, -1.2> 0.3 pigment { rgbf <1,1,1,1> } interior { ior 2.4 } finish { reflection { 0, 1 fresnel } conserve_energy } }
+)"},
+    {"arealight", "area_light (adaptive), circular, orient",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 3, -6> look_at <0, 0.5, 0> angle 50 right x*image_width/image_height }
+light_source { <2, 6, -3> color rgb 1 area_light <2, 0, 0>, <0, 0, 2>, 5, 5 adaptive 1 }
+light_source { <-4, 3, -4> color rgb 0.3 area_light <1, 0, 0>, <0, 1, 0>, 3, 3 circular orient }
+plane { y, 0 pigment { rgb 0.8 } }
+sphere { <-0.8, 0.7, 0> 0.7 pigment { rgb <1,0.4,0.3> } }
+box { <0.5, 0.01, -0.5> <1.5, 1.2, 0.5> rotate y*20 pigment { rgb <0.3,0.5,1> } }
+)"},
+    {"jitter", "area_light with jitter (random positions: noise differs from POV-Ray, within tolerance)",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 3, -6> look_at <0, 0.5, 0> angle 50 right x*image_width/image_height }
+light_source { <2, 6, -3> color rgb 1 area_light <1.5, 0, 0>, <0, 0, 1.5>, 9, 9 adaptive 2 jitter }
+light_source { <-4, 3, -4> color rgb 0.3 area_light <1, 0, 0>, <0, 1, 0>, 3, 3 circular orient }
+plane { y, 0 pigment { rgb 0.8 } }
+sphere { <-0.8, 0.7, 0> 0.7 pigment { rgb <1,0.4,0.3> } }
+box { <0.5, 0.01, -0.5> <1.5, 1.2, 0.5> rotate y*20 pigment { rgb <0.3,0.5,1> } }
+)"},
+    {"spot", "spotlight radius/falloff/tightness, fade_distance/fade_power, no_shadow",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 3, -7> look_at <0, 0.5, 0> angle 55 right x*image_width/image_height }
+light_source { <0, 6, -1> color rgb <1.5, 1.4, 1.2> spotlight point_at <0, 0, 0.5> radius 15 falloff 25 tightness 5 }
+light_source { <-5, 5, -5> color rgb 0.8 spotlight point_at <-1, 0, 0> radius 8 falloff 12 }
+light_source { <5, 2, -3> color rgb <0.4,0.5,0.9> fade_distance 3 fade_power 2 }
+light_source { <3, 4, 2> color rgb 0.6 fade_distance 0 fade_power 1 shadowless }
+plane { y, 0 pigment { rgb 0.9 } finish { ambient 0.02 } }
+sphere { <0, 0.8, 0.5> 0.8 pigment { rgb <0.9,0.9,0.3> } finish { phong 0.6 } }
+sphere { <-1.5, 0.4, -0.8> 0.4 pigment { rgb <0.3,0.9,0.9> } no_shadow }
+)"},
+    {"shapes", "cylinder (open), cone, disc with hole, torus, triangle, smooth_triangle",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 4, -8> look_at <0, 0.8, 0> angle 50 right x*image_width/image_height }
+light_source { <5, 8, -6> color rgb 1 }
+light_source { <-6, 6, -2> color rgb 0.35 }
+background { rgb <0.15, 0.15, 0.2> }
+plane { y, 0 pigment { rgb <0.6, 0.65, 0.6> } }
+cylinder { <-3, 0.01, 0>, <-3, 1.5, 0>, 0.5 pigment { rgb <0.9, 0.4, 0.3> } finish { phong 0.5 } }
+cylinder { <-1.7, 0.5, -1.5>, <-0.7, 1.3, -1.2>, 0.3 open pigment { rgb <0.9, 0.9, 0.4> } }
+cone { <-1, 0.01, 1>, 0.8, <-1, 1.8, 1>, 0.1 pigment { rgb <0.4, 0.9, 0.4> } finish { specular 0.5 } }
+cone { <0.6, 0.2, -1.5>, 0.0, <0.9, 1.2, -1.2>, 0.4 pigment { rgb <0.4, 0.5, 1> } }
+disc { <1.2, 1.0, 1.5>, <0.3, 0.2, -1>, 0.9, 0.3 pigment { rgb <1, 0.5, 0.9> } }
+torus { 0.8, 0.25 rotate x*30 translate <2.6, 1.2, 0> pigment { rgb <0.9, 0.6, 0.2> } finish { phong 0.8 phong_size 60 } }
+triangle { <-3.5, 0.01, 2>, <-2.5, 0.01, 2.5>, <-3, 2, 2.3> pigment { rgb <0.5, 0.3, 0.8> } }
+smooth_triangle { <2, 0.01, -2>, <0, 1, -0.3>, <3.2, 0.01, -1.8>, <0.5, 1, 0>, <2.6, 1.2, -1.9>, <0, 0, -1> pigment { rgb 0.9 } }
+)"},
+    {"csg", "difference, intersection, merge, union, inverse, CSG with a plane",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 3.5, -7> look_at <0, 0.8, 0> angle 50 right x*image_width/image_height }
+light_source { <4, 8, -6> color rgb 1 }
+light_source { <-5, 4, -4> color rgb 0.3 }
+plane { y, 0 pigment { checker rgb 0.85 rgb 0.55 } }
+difference {
+  box { <-1, 0, -1>, <1, 2, 1> }
+  sphere { <0, 1, 0>, 1.3 }
+  cylinder { <0, 1, -2>, <0, 1, 2>, 0.4 }
+  pigment { rgb <0.9, 0.5, 0.3> } finish { phong 0.5 }
+  translate <-2.3, 0.01, 0.5>
+}
+intersection {
+  sphere { <0, 1, 0>, 1 }
+  box { <-0.75, 0.25, -0.75>, <0.75, 1.75, 0.75> }
+  pigment { rgb <0.3, 0.7, 0.9> }
+  rotate y*30 translate <0, 0.01, 0.5>
+}
+merge {
+  sphere { <-0.4, 0.7, 0>, 0.6 }
+  sphere { <0.4, 0.7, 0>, 0.6 }
+  pigment { rgbf <0.9, 1, 0.9, 0.8> } interior { ior 1.3 }
+  translate <2.3, 0, -0.3>
+}
+union {
+  torus { 0.5, 0.15 translate y*0.2 }
+  cone { <0, 0.2, 0>, 0.4, <0, 1.2, 0>, 0 }
+  pigment { rgb <0.8, 0.8, 0.3> }
+  translate <0.8, 0, -2>
+}
+sphere { <-0.9, 0.35, -2.2>, 0.35 inverse inverse pigment { rgb <0.6, 0.3, 0.9> } }
+intersection { plane { x, 0 } sphere { 0, 0.5 } pigment { rgb <1, 0.2, 0.5> } translate <2.5, 0.5, -2> }
+)"},
+    {"mesh", "mesh with per-triangle textures, mesh2 with normals and texture_list, object instancing",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 3, -5> look_at <0, 0.6, 0> angle 50 right x*image_width/image_height }
+light_source { <3, 6, -4> color rgb 1 }
+light_source { <-4, 2, -3> color rgb 0.3 }
+plane { y, 0 pigment { rgb 0.7 } }
+#declare Red = texture { pigment { rgb <0.9, 0.2, 0.2> } finish { phong 0.4 } }
+#declare Green = texture { pigment { rgb <0.2, 0.9, 0.2> } }
+#declare Pyramid = mesh {
+  triangle { <-1, 0, -1>, <1, 0, -1>, <0, 1.5, 0> texture { Red } }
+  triangle { <1, 0, -1>, <1, 0, 1>, <0, 1.5, 0> }
+  triangle { <1, 0, 1>, <-1, 0, 1>, <0, 1.5, 0> texture { Green } }
+  triangle { <-1, 0, 1>, <-1, 0, -1>, <0, 1.5, 0> }
+  pigment { rgb <0.3, 0.4, 1> }
+}
+object { Pyramid rotate y*25 translate <-1.5, 0.01, 0.5> }
+mesh2 {
+  vertex_vectors { 6, <0,0,0>, <1,0,0>, <1,1,0>, <0,1,0>, <0.5,0.5,-0.6>, <0.5,1.4,-0.2> }
+  normal_vectors { 6, <-0.5,-0.5,-1>, <0.5,-0.5,-1>, <0.5,0.5,-1>, <-0.5,0.5,-1>, <0,0,-1>, <0,1,-1> }
+  texture_list { 2, texture { pigment { rgb <1, 0.8, 0.2> } finish { specular 0.6 } }, texture { pigment { rgb <0.3, 0.9, 0.9> } } }
+  face_indices { 6, <0,1,4>, 0, <1,2,4>, 1, <2,3,4>, 0, <3,0,4>, 1, <2,3,5>, 0, <5,1,2> 1 }
+  normal_indices { 6, <0,1,4>, <1,2,4>, <2,3,4>, <3,0,4>, <2,3,5>, <5,1,2> }
+  scale 1.4 rotate <10, -20, 0> translate <0.6, 0.3, 0>
+}
+)"},
+    {"sky", "sky_sphere with layered gradients, gradient color_map, checker of pigments",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 1.2, -5> look_at <0, 1.5, 0> angle 70 right x*image_width/image_height }
+light_source { <3, 6, -4> color rgb 1 }
+sky_sphere {
+  pigment { gradient y color_map { [0.0 rgb <0.9, 0.9, 1>] [0.3 rgb <0.4, 0.6, 1>] [1.0 rgb <0.05, 0.1, 0.5>] } }
+  pigment { gradient x color_map { [0 rgbt <1,1,1,1>] [0.5 rgbt <1,0.8,0.6,0.7>] [1 rgbt <1,1,1,1>] } scale 2 }
+}
+plane { y, 0 pigment { gradient x color_map { [0 rgb <0.8,0.2,0.2>] [0.5 rgb <0.9,0.9,0.3>] [1 rgb <0.8,0.2,0.2>] } scale 1.5 rotate y*30 } }
+sphere { <0, 1, 0>, 1 pigment { checker pigment { gradient y color_map { [0 rgb 0] [1 rgb 1] } scale 0.5 } pigment { rgb <0.2,0.5,1> } scale 0.4 } finish { reflection 0.3 } }
+)"},
+    {"imagemap", "image_map (PNG through OpenImageIO), interpolate 2",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 0, -3> look_at <0, 0, 0> angle 45 right x*image_width/image_height }
+light_source { <0, 0, -10> color rgb 1 }
+box { <0,0,0>, <1,1,0.1> pigment { image_map { png "tex.png" } } finish { ambient 0.3 diffuse 0.7 } translate <-1.1, -0.5, 0> }
+box { <0,0,0>, <1,1,0.1> pigment { image_map { png "tex.png" interpolate 2 } scale 0.5 } finish { ambient 0.3 diffuse 0.7 } translate <0.1, -0.5, 0> }
+)"},
+    {"language", "#include, #macro with parameters and recursion, #while, #for, #switch, colors.inc macros",
+     R"(#version 3.7;
+#include "colors.inc"
+#include "lang_parts.inc"
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 4, -9> look_at <0, 1, 0> angle 50 right x*image_width/image_height }
+light_source { <5, 9, -7> color White }
+light_source { <-6, 5, -5> color Gray40 }
+plane { y, 0 pigment { color CH2RGB(200) * 0.6 } }
+#macro Ring(N, Radius, Y)
+  #local I = 0;
+  #while (I < N)
+    #local A = I * 360 / N;
+    sphere { vrotate(<Radius, Y, 0>, <0, A, 0>), 0.25
+      #switch (mod(I, 3))
+        #case (0) pigment { Red } #break
+        #case (1) pigment { Green } #break
+        #else pigment { Blue }
+      #end
+    }
+    #local I = I + 1;
+  #end
+#end
+Ring(9, 3, 0.25)
+#for (K, 0, 2)
+  object { Column(<-1.5 + K * 1.5, 0, 0.5>, 1 + K * 0.5, 0.2) }
+#end
+#macro Tower(N, P)
+  sphere { P, 0.2 pigment { Orange } }
+  #if (N > 1) Tower(N - 1, P + y * 0.38) #end
+#end
+Tower(4, <-0.2, 0.2, -2.2>)
+#declare S = 0;
+#for (V, 10, 1, -3) #declare S = S + V; #end
+#if (S = 22) sphere { <2.2, 0.3, -2.2>, 0.3 pigment { HuntersGreen } } #end
+)"},
+    {"ortho", "orthographic camera, matrix, transform { } with inverse",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { orthographic location <0, 5, -5> look_at <0, 0.5, 0> right 8*x up 6*y }
+light_source { <3, 8, -2> color rgb 1 }
+plane { y, 0 pigment { checker rgb 0.9 rgb 0.4 } }
+#declare T = transform { rotate <0, 45, 0> scale <1, 0.5, 1> translate <1.5, 0.3, 0> }
+box { -0.5, 0.5 transform T pigment { rgb <0.9, 0.3, 0.3> } }
+sphere { 0, 0.6 matrix <1, 0, 0, 0.4, 1, 0, 0, 0, 1, -1.5, 0.6, 0> pigment { rgb <0.3, 0.9, 0.4> } }
+torus { 0.6, 0.2 transform { T inverse } translate <0, 0, 1.5> pigment { rgb <0.3, 0.4, 0.9> } }
+)"},
+    {"legacy", "no #version: POV-Ray 3.6 opacity and no gamma handling",
+     R"(// No #version and no assumed_gamma: POV-Ray 3.7 writes traced values without gamma handling
+// and uses POV-Ray 3.6's opacity.
+camera { location <0, 2, -5> look_at <0, 0.7, 0> angle 50 }
+light_source { <3, 6, -4> color rgb 1 }
+background { rgb <0.3, 0.4, 0.5> }
+plane { y, 0 pigment { rgb <0.6, 0.6, 0.5> } }
+sphere { <-0.9, 0.8, 0>, 0.8 pigment { rgbf <0.8, 0.3, 0.3, 0.5> } finish { phong 0.7 } }
+sphere { <0.9, 0.6, 0>, 0.6 pigment { rgb <0.2, 0.5, 0.9> } finish { reflection 0.3 } }
+)"},
+    {"gamma22", "assumed_gamma 2.2, srgb colours",
+     R"(#version 3.7;
+global_settings { assumed_gamma 2.2 }
+camera { location <0, 2, -5> look_at <0, 0.7, 0> angle 50 }
+light_source { <3, 6, -4> color rgb 1 }
+light_source { <-3, 3, -4> color srgb <0.5, 0.4, 0.3> }
+background { rgb <0.3, 0.4, 0.5> }
+plane { y, 0 pigment { srgb <0.6, 0.6, 0.5> } }
+sphere { <-0.9, 0.8, 0>, 0.8 pigment { rgbt <0.8, 0.3, 0.3, 0.4> } finish { phong 0.7 } }
+sphere { <0.9, 0.6, 0>, 0.6 pigment { rgb <0.2, 0.5, 0.9> } finish { specular 0.5 } }
+)"},
+    {"srgb", "srgb, srgbf",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 2, -5> look_at <0, 0.7, 0> angle 50 }
+light_source { <3, 6, -4> color srgb <1, 0.9, 0.8> }
+background { srgb <0.3, 0.4, 0.5> }
+plane { y, 0 pigment { srgb <0.6, 0.6, 0.5> } }
+sphere { <0, 0.8, 0>, 0.8 pigment { srgbf <0.8, 0.3, 0.3, 0.3> } interior { ior 1.2 } }
+)"},
+    {"includes", "textures.inc, metals.inc, glass.inc (interior fade)",
+     R"(#version 3.7;
+#include "colors.inc"
+#include "textures.inc"
+#include "metals.inc"
+#include "glass.inc"
+global_settings { assumed_gamma 1.0 max_trace_level 8 }
+camera { location <0, 2.2, -6> look_at <0, 0.7, 0> angle 45 right x*image_width/image_height }
+light_source { <4, 7, -5> color White }
+light_source { <-5, 4, -3> color Gray30 }
+background { color MidnightBlue }
+plane { y, 0 pigment { checker color Wheat color Tan } }
+sphere { <-1.6, 0.7, 0>, 0.7 texture { T_Chrome_4C } }
+sphere { <0, 0.7, 0.3>, 0.7 texture { T_Gold_3B } }
+sphere { <1.6, 0.7, 0>, 0.7 texture { Glass } interior { I_Glass1 } }
+box { <-0.4, 0.01, -1.9>, <0.4, 0.5, -1.3> texture { T_Copper_2A } }
+)"},
+};
+
+const char* kLangPartsInc = R"(#declare Gold = texture { pigment { rgb <0.9, 0.7, 0.2> } finish { phong 0.6 specular 0.3 } }
+#macro Column(P, H, R)
+  union {
+    cylinder { P, P + y*H, R }
+    sphere { P + y*H, R * 1.2 }
+    texture { Gold }
+  }
+#end
+)";
+
+struct Comparison {
+  bool ok = false;
+  std::string error;
+  double rmse = 0;       // 8-bit steps
+  double over = 0;       // fraction of pixels with a channel off by more than 4
+  int worst = 0, worst_x = 0, worst_y = 0;
+};
+
+Comparison compare(const fs::path& a, const fs::path& b) {
+  Comparison c;
+  const Image x = read_image(a), y = read_image(b);
+  if (!x.ok() || !y.ok()) {
+    c.error = "cannot read " + (x.ok() ? b : a).string();
+    return c;
+  }
+  if (x.width != y.width || x.height != y.height) {
+    c.error = "sizes differ";
+    return c;
+  }
+  double se = 0;
+  long over = 0, n = 0;
+  for (int j = 0; j < x.height; ++j) {
+    for (int i = 0; i < x.width; ++i) {
+      int m = 0;
+      for (int k = 0; k < 3; ++k) {
+        auto v = [&](const Image& im) {
+          const int ch = std::min(k, im.channels - 1);
+          return static_cast<int>(std::lround(im.pixels[(static_cast<size_t>(j) * im.width + i) * im.channels + ch] * 255));
+        };
+        const int d = std::abs(v(x) - v(y));
+        se += double(d) * d;
+        ++n;
+        m = std::max(m, d);
+      }
+      if (m > 4) ++over;
+      if (m > c.worst) {
+        c.worst = m;
+        c.worst_x = i;
+        c.worst_y = j;
+      }
+    }
+  }
+  c.rmse = std::sqrt(se / n);
+  c.over = double(over) / (double(x.width) * x.height);
+  c.ok = true;
+  return c;
+}
+
+struct Agreement : DispatcherTest {
+  struct Timed {
+    Result result;
+    double seconds = 0;
+  };
+  template <class F>
+  static Timed timed(F&& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    Timed t{f(), 0};
+    t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return t;
+  }
+  Timed povray(const std::string& scene, const std::string& out, int w, int h) {
+    if (!fs::exists(dir / "none.ini")) write("none.ini", "");
+    return timed([&] {
+      return run({"povray", "-D", "-V", "+I" + scene, "+O" + out, "+W" + std::to_string(w),
+                  "+H" + std::to_string(h), "-A", "+FN8", "+L/usr/share/povray-3.7/include"},
+                 dir, {{"POVINI", (dir / "none.ini").string()}});
+    });
+  }
+  Timed builtin(const std::string& scene, const std::string& out, int w, int h, int np = 0) {
+    return timed([&] {
+      return render(np, {scene, "--engine", "builtin", "--set", "builtin.model=classic", "--spp", "1",
+                         "-o", out, "--width", std::to_string(w), "--height", std::to_string(h),
+                         "--no-report", "--threads", np ? "1" : "2"});
+    });
+  }
+};
+
+bool have(const char* program) {
+  const std::string cmd = std::string("command -v ") + program + " >/dev/null 2>&1";
+  return std::system(cmd.c_str()) == 0;
+}
+
+void write_test_texture(const fs::path& p) {
+  // An 8x8 PNG with distinct, non-grey texels, so nearest and bilinear lookups show.
+  std::vector<unsigned char> px;
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 8; ++x) {
+      px.push_back(static_cast<unsigned char>((x * 37 + y * 11) % 256));
+      px.push_back(static_cast<unsigned char>((x * 19 + y * 53) % 256));
+      px.push_back((x + y) % 2 ? 128 : 32);
+    }
+  auto out = OIIO::ImageOutput::create(p.string());
+  ASSERT_TRUE(out);
+  OIIO::ImageSpec spec(8, 8, 3, OIIO::TypeDesc::UINT8);
+  ASSERT_TRUE(out->open(p.string(), spec));
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, px.data()));
+  out->close();
+}
+
+}  // namespace
+
+TEST_F(Agreement, ClassicModelMatchesPovrayOnTheCorpus) {
+  if (!have("povray")) GTEST_SKIP() << "povray is not installed";
+  write("lang_parts.inc", kLangPartsInc);
+  write_test_texture(dir / "tex.png");
+  std::printf("\n%-10s %8s %9s %7s %11s %9s %9s  %s\n", "scene", "RMSE", ">4/255", "worst", "at",
+              "povray s", "builtin s", "covers");
+  int passed = 0;
+  for (const Scene& s : kScenes) {
+    const std::string pov = std::string(s.name) + ".pov";
+    write(pov, s.text);
+    const Timed p = povray(pov, std::string(s.name) + ".povray.png", kWidth, kHeight);
+    ASSERT_EQ(p.result.code, 0) << s.name << ": povray failed: " << p.result.err;
+    const Timed b = builtin(pov, std::string(s.name) + ".builtin.png", kWidth, kHeight);
+    ASSERT_EQ(b.result.code, 0) << s.name << ": builtin failed: " << b.result.err;
+    const Comparison c = compare(dir / (std::string(s.name) + ".povray.png"),
+                                 dir / (std::string(s.name) + ".builtin.png"));
+    ASSERT_TRUE(c.ok) << s.name << ": " << c.error;
+    char at[32];
+    std::snprintf(at, sizeof at, "(%d,%d)", c.worst_x, c.worst_y);
+    std::printf("%-10s %6.3f/255 %8.3f%% %7d %11s %9.2f %9.2f  %s\n", s.name, c.rmse, 100 * c.over,
+                c.worst, at, p.seconds, b.seconds, s.covers);
+    EXPECT_LE(c.rmse, kMaxRmse) << s.name;
+    EXPECT_LE(c.over, kMaxOverFraction) << s.name;
+    if (c.rmse <= kMaxRmse && c.over <= kMaxOverFraction) ++passed;
+  }
+  std::printf("%d of %zu scenes within RMSE <= 1/255 and <= 0.5%% of pixels over 4/255\n", passed,
+              std::size(kScenes));
+  std::fflush(stdout);
+}
+
+// The classic model is split like the path model: tiles across ranks change no pixel.
+TEST_F(Agreement, ClassicModelUnderMpirunIsTheSameImage) {
+  if (!have("povray")) GTEST_SKIP() << "povray is not installed";
+  for (const Scene& s : kScenes) {
+    if (std::string(s.name) != "csg") continue;
+    write("csg.pov", s.text);
+  }
+  const Timed one = builtin("csg.pov", "one.png", kWidth, kHeight);
+  ASSERT_EQ(one.result.code, 0) << one.result.err;
+  const Timed many = timed([&] {
+    return render(3, {"csg.pov", "--engine", "builtin", "--set", "builtin.model=classic", "--spp",
+                      "1", "-o", "many.png", "--width", std::to_string(kWidth), "--height",
+                      std::to_string(kHeight), "--no-report", "--bucket-size", "19"});
+  });
+  ASSERT_EQ(many.result.code, 0) << many.result.err;
+  const Image a = read_image(dir / "one.png"), b = read_image(dir / "many.png");
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_TRUE(a.pixels == b.pixels);
+}
+
+// Blender's bundled exporter: a generated .blend (cubes, spheres, a camera, a point light,
+// coloured and mirror materials) exported to .pov, rendered by both engines.
+TEST_F(Agreement, BlenderExportRendersAndAgrees) {
+  if (!have("povray") || !have("blender")) GTEST_SKIP() << "povray or blender is not installed";
+  write("make_scene.py", R"PY(
+import bpy, sys
+import addon_utils
+out = sys.argv[sys.argv.index('--') + 1]
+bpy.ops.wm.read_factory_settings(use_empty=True)
+addon_utils.enable("render_povray", default_set=True)
+sc = bpy.context.scene
+def mat(name, color, mirror=0.0):
+    m = bpy.data.materials.new(name)
+    m.diffuse_color = color + (1,)
+    if mirror > 0:
+        m.pov_raytrace_mirror.use = True
+        m.pov_raytrace_mirror.reflect_factor = mirror
+        m.pov.mirror_color = (mirror, mirror, mirror)
+    return m
+bpy.ops.mesh.primitive_cube_add(size=2, location=(0, 0, -1.05)); fl = bpy.context.object; fl.scale = (5, 5, 0.05)
+fl.data.materials.append(mat('Floor', (0.8, 0.8, 0.75)))
+bpy.ops.mesh.primitive_cube_add(size=1, location=(-1.5, 0.2, -0.45)); bpy.context.object.rotation_euler = (0, 0, 0.4)
+bpy.context.object.data.materials.append(mat('Red', (0.8, 0.1, 0.1)))
+bpy.ops.mesh.primitive_uv_sphere_add(radius=0.6, location=(0.3, 0.5, -0.35)); bpy.ops.object.shade_smooth()
+bpy.context.object.data.materials.append(mat('Blue', (0.1, 0.2, 0.8)))
+bpy.ops.mesh.primitive_uv_sphere_add(radius=0.55, location=(1.6, -0.6, -0.4))
+bpy.context.object.data.materials.append(mat('Mirror', (0.9, 0.9, 0.9), 0.8))
+bpy.ops.object.light_add(type='POINT', location=(3, -4, 5))
+bpy.ops.object.camera_add(location=(0, -7, 2.5), rotation=(1.25, 0, 0)); sc.camera = bpy.context.object
+w = bpy.data.worlds.new("World"); sc.world = w
+w.pov.horizon_color = (0.2, 0.25, 0.4)
+w.pov.ambient_color = (0.08, 0.08, 0.08)
+# Radiosity (on by default) is global illumination: the classic model has none, so the
+# comparison switches it off in the exporter.
+sc.pov.radio_enable = False
+bpy.ops.wm.save_as_mainfile(filepath=out)
+)PY");
+  write("export.py", R"PY(
+import bpy, sys
+import addon_utils
+d = sys.argv[sys.argv.index('--') + 1]
+addon_utils.enable("render_povray", default_set=True)
+sc = bpy.context.scene
+sc.render.engine = 'POVRAY_RENDER'
+sc.pov.tempfiles_enable = False
+sc.pov.scene_path = d
+sc.pov.scene_name = "exported"
+sc.pov.deletefiles_enable = False
+sc.render.resolution_x = 160
+sc.render.resolution_y = 120
+sc.render.resolution_percentage = 100
+bpy.ops.render.render(write_still=True)
+)PY");
+  // Absolute paths: Blender resolves relative ones against $PWD, not its working directory.
+  auto r = run({"blender", "-b", "--factory-startup", "-noaudio", "--python", (dir / "make_scene.py").string(),
+                "--python-exit-code", "3", "--", (dir / "scene.blend").string()}, dir);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  ASSERT_TRUE(fs::exists(dir / "scene.blend")) << r.out << r.err;
+  r = run({"blender", "-b", "-noaudio", (dir / "scene.blend").string(), "--python", (dir / "export.py").string(),
+           "--python-exit-code", "3", "--", dir.string() + "/"}, dir);
+  ASSERT_TRUE(fs::exists(dir / "exported.pov")) << r.out << r.err;
+  const std::string pov = slurp(dir / "exported.pov");
+  EXPECT_NE(pov.find("mesh2"), std::string::npos);
+  EXPECT_NE(pov.find("matrix"), std::string::npos);
+  EXPECT_NE(pov.find("srgb"), std::string::npos);
+  EXPECT_EQ(pov.find("radiosity {\n        adc_bailout"), std::string::npos);
+  const Timed p = povray("exported.pov", "exported.povray.png", 160, 120);
+  ASSERT_EQ(p.result.code, 0) << p.result.err;
+  const Timed b = builtin("exported.pov", "exported.builtin.png", 160, 120);
+  ASSERT_EQ(b.result.code, 0) << b.result.err;
+  const Comparison c = compare(dir / "exported.povray.png", dir / "exported.builtin.png");
+  ASSERT_TRUE(c.ok) << c.error;
+  std::printf("\nblender export: RMSE %.3f/255, %.3f%% over 4/255, worst %d at (%d,%d); povray %.2f s, "
+              "builtin %.2f s\n", c.rmse, 100 * c.over, c.worst, c.worst_x, c.worst_y, p.seconds, b.seconds);
+  std::fflush(stdout);
+  EXPECT_LE(c.rmse, kMaxRmse);
+  EXPECT_LE(c.over, kMaxOverFraction);
+}
