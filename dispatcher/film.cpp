@@ -17,7 +17,7 @@ Film::Film(int width, int height, int channels, const std::vector<Bucket>& bucke
   for (auto& b : buckets) {
     auto key = std::make_tuple(b.rect.x0, b.rect.y0, b.rect.x1, b.rect.y1);
     auto [it, fresh] = by_rect.emplace(key, groups_.size());
-    if (fresh) groups_.push_back(Group{b.rect, {}, 0, 0, {}});
+    if (fresh) groups_.push_back(Group{b.rect, {}, 0, {}});
     groups_[it->second].order.push_back(b.id);
     group_of_[b.id] = it->second;
   }
@@ -42,14 +42,14 @@ void Film::add(const Tile& tile) {
   while (g.next < g.order.size()) {
     auto w = g.waiting.find(g.order[g.next]);
     if (w == g.waiting.end()) break;
-    fold(g, w->second);
+    fold(w->second);
     g.waiting.erase(w);
     ++g.next;
     --remaining_;
   }
 }
 
-void Film::fold(Group& g, const Tile& t) {
+void Film::fold(const Tile& t) {
   const Rect& r = t.bucket.rect;
   const double n = t.bucket.samples();
   for (int y = r.y0; y < r.y1; ++y)
@@ -60,7 +60,6 @@ void Film::fold(Group& g, const Tile& t) {
         sum_[p * channels_ + c] += double(t.pixels[q * channels_ + c]) * n;
       weight_[p] += t.bucket.samples();
     }
-  g.samples += t.bucket.samples();
 }
 
 std::vector<float> Film::pixels() const {

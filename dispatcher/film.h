@@ -33,10 +33,9 @@ private:
     Rect rect;
     std::vector<int> order;        // bucket ids sorted by sample_begin
     size_t next = 0;               // next position of `order` to fold
-    long long samples = 0;         // samples folded so far
     std::map<int, Tile> waiting;   // arrived early
   };
-  void fold(Group& g, const Tile& t);
+  void fold(const Tile& t);
 
   int width_, height_, channels_;
   Encoding encoding_ = Encoding::Linear;
