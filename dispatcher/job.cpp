@@ -327,29 +327,26 @@ void Job::name_frames() {
     output = output.parent_path() / (output.stem().string() + "_####" + output.extension().string());
 }
 
-fs::path Job::output_for_frame(int frame) const {
+// The output's file name with its first run of '#' replaced by `first` (or "first-last"),
+// each number zero-padded to the run's length.
+static fs::path name_with_frames(const fs::path& output, int first, int last) {
   std::string s = output.filename().string();
-  auto first = s.find('#');
-  if (first == std::string::npos) return output;
-  auto last = s.find_first_not_of('#', first);
-  size_t n = (last == std::string::npos ? s.size() : last) - first;
-  std::string digits = std::to_string(frame);
-  if (digits.size() < n) digits.insert(0, n - digits.size(), '0');
-  return output.parent_path() / (s.substr(0, first) + digits + s.substr(first + n));
-}
-
-fs::path Job::report_base() const {
-  if (frames.size() == 1) return output_for_frame(frames.front());
-  std::string s = output.filename().string();
-  auto first = s.find('#');
-  auto last = s.find_first_not_of('#', first);
-  size_t n = (last == std::string::npos ? s.size() : last) - first;
+  auto at = s.find('#');
+  if (at == std::string::npos) return output;
+  auto end = s.find_first_not_of('#', at);
+  size_t n = (end == std::string::npos ? s.size() : end) - at;
   auto pad = [n](int f) {
     std::string d = std::to_string(f);
     return d.size() < n ? std::string(n - d.size(), '0') + d : d;
   };
-  return output.parent_path() /
-         (s.substr(0, first) + pad(frames.front()) + "-" + pad(frames.back()) + s.substr(first + n));
+  std::string frames = first == last ? pad(first) : pad(first) + "-" + pad(last);
+  return output.parent_path() / (s.substr(0, at) + frames + s.substr(at + n));
+}
+
+fs::path Job::output_for_frame(int frame) const { return name_with_frames(output, frame, frame); }
+
+fs::path Job::report_base() const {
+  return name_with_frames(output, frames.front(), frames.back());
 }
 
 Job load_job(const fs::path& input, const std::vector<Setting>& command_line) {

@@ -577,9 +577,9 @@ void Parser::begin_if(const Token& d, bool condition) {
   }
 }
 
-// Skips an #if branch that is not taken, stopping after the #else or the #elseif whose
-// condition holds (its branch is then read normally) or after the matching #end.
-void Parser::skip_false_branch(const Token& opened) {
+// Reads past tokens up to the next directive of the block `opened` itself, outside any block
+// nested in it: its #end, or an #else / #elseif.
+Token Parser::next_branch_directive(const Token& opened) {
   int depth = 0;
   for (;;) {
     const Token t = skip_token(opened.loc, opened.describe());
@@ -587,9 +587,21 @@ void Parser::skip_false_branch(const Token& opened) {
     if (opens_block(t.text)) {
       ++depth;
     } else if (t.text == "end") {
-      if (depth == 0) return;
+      if (depth == 0) return t;
       --depth;
-    } else if (depth == 0 && (t.text == "else" || (t.text == "elseif" && parse_condition(t)))) {
+    } else if (depth == 0 && (t.text == "else" || t.text == "elseif")) {
+      return t;
+    }
+  }
+}
+
+// Skips an #if branch that is not taken, stopping after the #else or the #elseif whose
+// condition holds (its branch is then read normally) or after the matching #end.
+void Parser::skip_false_branch(const Token& opened) {
+  for (;;) {
+    const Token t = next_branch_directive(opened);
+    if (t.text == "end") return;
+    if (t.text == "else" || parse_condition(t)) {
       Conditional c;
       c.opened = opened.loc;
       c.directive = opened.text;
@@ -602,16 +614,9 @@ void Parser::skip_false_branch(const Token& opened) {
 // Skips to the #end matching `opened` (the rest of an #if, a false #while, a macro body) and
 // returns that #end.
 Token Parser::skip_to_end(const Token& opened) {
-  int depth = 0;
   for (;;) {
-    const Token t = skip_token(opened.loc, opened.describe());
-    if (t.kind != TokenKind::Directive) continue;
-    if (opens_block(t.text)) {
-      ++depth;
-    } else if (t.text == "end") {
-      if (depth == 0) return t;
-      --depth;
-    }
+    const Token t = next_branch_directive(opened);
+    if (t.text == "end") return t;
   }
 }
 

@@ -178,9 +178,9 @@ void World::shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&
     double best = tmax;
     const Primitive* found = nullptr;
     const Primitive* leaf = nullptr;
-    bvh_.traverse(ray, best, [&](std::uint32_t i, double& limit) {
-      const Primitive& p = primitives_[i];
-      if (!p.casts_shadow()) return false;
+    // Keeps `p` when it casts a shadow and is hit nearer than `limit`.
+    auto consider = [&](const Primitive& p, double& limit) {
+      if (!p.casts_shadow()) return;
       const Primitive* l = nullptr;
       const double t = builtin::intersect(p, geometry_, ray, from, limit, &l);
       if (t < limit) {
@@ -188,18 +188,12 @@ void World::shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&
         found = &p;
         leaf = l;
       }
+    };
+    bvh_.traverse(ray, best, [&](std::uint32_t i, double& limit) {
+      consider(primitives_[i], limit);
       return false;
     });
-    for (const Primitive& p : unbounded_) {
-      if (!p.casts_shadow()) continue;
-      const Primitive* l = nullptr;
-      const double t = builtin::intersect(p, geometry_, ray, from, best, &l);
-      if (t < best) {
-        best = t;
-        found = &p;
-        leaf = l;
-      }
-    }
+    for (const Primitive& p : unbounded_) consider(p, best);
     if (!found) return;
     h.t = best;
     h.primitive = leaf;
