@@ -61,8 +61,7 @@ Color path_radiance(const World& world, Ray ray, const PixelSampler& sampler, in
     // n: the normal on the side the ray came from (every surface is two-sided).
     const bool outside = dot(ray.d, hit.normal) < 0;
     const Vec3 n = outside ? hit.normal : -hit.normal;
-    const double eps = ray_offset(hit.point);
-    const Vec3 above = hit.point + n * eps, below = hit.point - n * eps;
+    const Vec3 above = spawn_origin(hit, n), below = spawn_origin(hit, -n);
 
     if (m.has_direct()) {
       // A point light of colour I gives irradiance pi * I * cos(theta), so with the Lambert

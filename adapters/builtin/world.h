@@ -81,6 +81,14 @@ struct Hit {
 // Distance to move a ray origin off a surface at p so it does not hit that surface again.
 inline double ray_offset(Vec3 p) { return 1e-7 * (1 + max_abs(p)); }
 
+// The origin of a ray leaving the surface at `hit` in direction w: the hit point moved off
+// the surface, to w's side of it, far enough that the new ray cannot hit the same surface
+// again. Every ray spawned from a surface (bounces, shadow rays, photons) starts here.
+inline Vec3 spawn_origin(const Hit& hit, Vec3 w) {
+  const double eps = ray_offset(hit.point);
+  return dot(w, hit.normal) >= 0 ? hit.point + hit.normal * eps : hit.point - hit.normal * eps;
+}
+
 class World {
 public:
   // Throws dispatcher::Error (degenerate camera).
