@@ -123,11 +123,10 @@ TEST(BuiltinShapes, OffsetRaysDoNotSelfIntersect) {
     const Ray in{o, normalize(c + Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * radius - o)};
     const double t = intersect(s, kNoTransforms, in, kInfinity);
     if (t == kInfinity) continue;
-    const Vec3 p = in.o + in.d * t;
-    const Vec3 n = surface_normal(s, kNoTransforms, p);
+    const Hit hit = make_hit(s, kNoTransforms, in, t);
     Vec3 d = normalize(Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5));
-    if (dot(d, n) < 0) d = -d;
-    const Ray out{p + n * ray_offset(p), d};
+    if (dot(d, hit.geometric_normal) < 0) d = -d;
+    const Ray out{spawn_origin(hit, d), d};
     EXPECT_EQ(intersect(s, kNoTransforms, out, kInfinity), kInfinity) << i;
   }
 }
@@ -258,6 +257,44 @@ TEST(BuiltinShapes, CylinderConeDiscTorus) {
   Hit h;
   ASSERT_TRUE(w.intersect({{51, 0, -5}, {0, 0, 1}}, 0, kInfinity, h));
   EXPECT_NEAR(h.normal.z, -1, 1e-9);
+}
+
+// Every shape's error bound, through the World: a ray spawned from any hit, to either side,
+// never meets the surface it starts on again (its next hit is never at the starting point).
+TEST(BuiltinShapes, SpawnedRaysLeaveEveryKindOfSurface) {
+  const World w = world_of(
+      "cylinder { <0, -1, 0>, <0, 1, 0>, 0.5 scale <1, 2, 0.5> rotate <30, 20, 10> translate x*3 }\n"
+      "cone { <0, -1, 0>, 1, <0, 1, 0>, 0.2 rotate z*40 translate -x*3 }\n"
+      "disc { 0, <1, 2, 3>, 1, 0.3 translate y*3 }\n"
+      "torus { 1, 0.25 rotate x*60 translate -y*3 }\n"
+      "plane { <0.2, 1, 0.1>, -6 }\n"
+      "difference { box { -1, 1 } sphere { 0, 1.3 } rotate y*30 translate z*3 }\n"
+      "mesh2 { vertex_vectors { 4, <-1,0,-1>, <1,0.3,-1>, <1,0,1>, <-1,0.2,1> }\n"
+      "  normal_vectors { 4, <0,1,0>, <0.3,1,0>, <0,1,0.3>, <0.2,1,0.2> }\n"
+      "  face_indices { 2, <0,1,2>, <0,2,3> } normal_indices { 2, <0,1,2>, <0,2,3> }\n"
+      "  translate -z*3 }\n");
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int spawned = 0, rehits = 0;
+  for (int i = 0; i < 40000; ++i) {
+    const Vec3 o = normalize(Vec3(u(rng), u(rng), u(rng))) * 12;
+    const Vec3 target = Vec3(u(rng), u(rng), u(rng)) * 4;
+    Hit hit;
+    if (!w.intersect(Ray{o, normalize(target - o)}, 0, kInfinity, hit)) continue;
+    for (int side = 0; side < 2; ++side) {
+      Vec3 d = normalize(Vec3(u(rng), u(rng), u(rng)));
+      if ((dot(d, hit.geometric_normal) > 0) != (side == 0)) d = -d;
+      Hit next;
+      ++spawned;
+      if (w.intersect(Ray{spawn_origin(hit, d), d}, 0, kInfinity, next) && next.t < 1e-9) {
+        ++rehits;
+        ADD_FAILURE() << "shape type " << int(hit.primitive->type) << (side ? " inward" : " outward")
+                      << ": hit again at t = " << next.t << ", error bound " << max_abs(hit.error);
+      }
+    }
+  }
+  EXPECT_GT(spawned, 20000);
+  EXPECT_EQ(rehits, 0) << "of " << spawned << " spawned rays";
 }
 
 // The torus solver against brute-force sampling of its implicit function along random rays.

@@ -41,6 +41,7 @@ inline bool hits_bounds(const Bounds& b, Vec3 o, Vec3 inv, double tmax) {
   for (int i = 0; i < 3; ++i) {
     double tn = (b.lo[i] - o[i]) * inv[i], tf = (b.hi[i] - o[i]) * inv[i];
     if (tn > tf) std::swap(tn, tf);
+    tf *= 1 + 2 * rounding_gamma(3);  // conservative: a grazing ray never skips a node (pbrt-v4)
     if (tn > t0) t0 = tn;
     if (tf < t1) t1 = tf;
     if (!(t0 <= t1)) return false;

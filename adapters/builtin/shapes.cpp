@@ -124,6 +124,20 @@ Vec3 cone_normal(Vec3 base, Vec3 cap, double r1, double r2, bool open, Vec3 p) {
   return normalize(radial / rr - w * k);  // gradient of |radial| - r(s)
 }
 
+// Outward normal (not normalised, not flipped for inverse) of a shape that is intersected in
+// its own space, at a point q of that space.
+Vec3 local_normal(const Primitive& p, Vec3 q) {
+  switch (p.type) {
+    case ShapeType::TransformedSphere: return q - p.a;
+    case ShapeType::TransformedBox: return box_normal(p.a, p.b, q);
+    case ShapeType::Cylinder: return cone_normal(p.a, p.b, p.radius, p.radius, p.flags & kOpen, q);
+    case ShapeType::Cone: return cone_normal(p.a, p.b, p.radius, p.radius2, p.flags & kOpen, q);
+    case ShapeType::Disc: return p.b;
+    case ShapeType::Torus: return torus_normal(p.radius, p.radius2, q);
+    default: return {0, 0, 1};
+  }
+}
+
 }  // namespace
 
 int leaf_roots(const Primitive& p, const Geometry& g, const Ray& r, double t[4]) {
@@ -266,6 +280,124 @@ double intersect(const Primitive& p, const Geometry& g, const Ray& r, double tmi
   }
 }
 
+namespace {
+
+// A point on a sphere (centre c, radius r) near q: q projected onto the surface along the
+// radius. Its error: gamma(5) of the radius vector (its length, one division and one product
+// per component), plus the rounding of adding the centre (pbrt-v4 re-projects the same way).
+SurfacePoint sphere_point(Vec3 c, double radius, Vec3 q) {
+  Vec3 v = q - c;
+  const double len = length(v);
+  if (len == 0) return {q, Vec3(radius)};
+  v = v * (radius / len);
+  const Vec3 p = c + v;
+  return {p, vabs(v) * rounding_gamma(5) + vabs(p) * rounding_gamma(1)};
+}
+
+// A point on a box's face: q with the coordinate of the face the ray crossed set to the
+// face's plane, so it has no error across the face. The face is the slab whose parameter is
+// t, recomputed with intersect_box's own arithmetic (so the comparison is exact); the other
+// coordinates are o + d t with t good to gamma(3).
+SurfacePoint box_point(Vec3 lo, Vec3 hi, const Ray& r, double t) {
+  const Vec3 q = r.o + r.d * t;
+  Vec3 error = (vabs(r.o) + vabs(r.d * t)) * rounding_gamma(5);
+  Vec3 p = q;
+  int face = -1;
+  for (int i = 0; i < 3 && face < 0; ++i) {
+    const double inv = 1 / r.d[i];
+    if ((lo[i] - r.o[i]) * inv == t) { p[i] = lo[i]; face = i; }
+    else if ((hi[i] - r.o[i]) * inv == t) { p[i] = hi[i]; face = i; }
+  }
+  if (face >= 0) error[face] = 0;
+  return {p, error};
+}
+
+// Distance bound from q to the surface of a leaf in its own space: the residual of the
+// shape's implicit function divided by its gradient's length (first order), plus a bound on
+// the rounding of evaluating it. Planes, discs, cylinders, cones and tori use it; it holds
+// whatever the root solver's accuracy, since it measures the point itself.
+double implicit_distance(const Primitive& p, Vec3 q) {
+  constexpr double g = rounding_gamma(8);
+  switch (p.type) {
+    case ShapeType::Plane:
+      return std::abs(dot(p.a, q) - p.radius) + g * (max_abs(q) + std::abs(p.radius));
+    case ShapeType::Disc:
+      return std::abs(dot(p.b, q - p.a)) + g * (max_abs(q) + max_abs(p.a));
+    case ShapeType::Torus: {
+      const double rho = std::sqrt(q.x * q.x + q.z * q.z) - p.radius;
+      return std::abs(std::sqrt(rho * rho + q.y * q.y) - p.radius2) +
+             g * (max_abs(q) + p.radius + p.radius2);
+    }
+    case ShapeType::Cylinder:
+    case ShapeType::Cone: {
+      const double r2 = p.type == ShapeType::Cylinder ? p.radius : p.radius2;
+      const Vec3 axis = p.b - p.a;
+      const double h = length(axis);
+      const Vec3 w = axis / h;
+      const Vec3 f = q - p.a;
+      const double s = dot(f, w);
+      const double rr = length(f - w * s);
+      const double k = (r2 - p.radius) / h;
+      // The nearest of the side and (unless open) the two cap planes.
+      double d = std::abs(rr - (p.radius + k * s)) / std::sqrt(1 + k * k);
+      if (!(p.flags & kOpen)) d = std::min({d, std::abs(s), std::abs(s - h)});
+      return d + g * (max_abs(q) + max_abs(p.a) + h + std::max(p.radius, r2));
+    }
+    default:
+      return 0;
+  }
+}
+
+}  // namespace
+
+SurfacePoint surface_point(const Primitive& p, const Geometry& g, const Ray& r, double t) {
+  const Transform* xf = p.transform >= 0 ? &g.transforms[p.transform] : nullptr;
+  auto to_world = [&](SurfacePoint local) -> SurfacePoint {
+    if (!xf) return local;
+    return {xf->fwd.point(local.point), xf->fwd.point_error(local.point, local.error)};
+  };
+  switch (p.type) {
+    case ShapeType::Sphere: return sphere_point(p.a, p.radius, r.o + r.d * t);
+    case ShapeType::Box: return box_point(p.a, p.b, r, t);
+    case ShapeType::Triangle:
+    case ShapeType::SmoothTriangle: {
+      // The barycentric interpolation of the vertices: gamma(7) of its terms (pbrt-v4).
+      TriangleCrossing x;
+      if (cross_triangle(p.a, p.b, p.c, r.o, r.d, x)) {
+        const Vec3 t0 = p.a * x.b0, t1 = p.b * x.b1, t2 = p.c * x.b2;
+        return {t0 + t1 + t2, (vabs(t0) + vabs(t1) + vabs(t2)) * rounding_gamma(7)};
+      }
+      break;
+    }
+    case ShapeType::TransformedSphere: {
+      const Ray l = local_ray(p, g, r);
+      return to_world(sphere_point(p.a, p.radius, l.o + l.d * t));
+    }
+    case ShapeType::TransformedBox: return to_world(box_point(p.a, p.b, local_ray(p, g, r), t));
+    case ShapeType::Plane: {
+      // Projected onto the plane along its normal.
+      Vec3 q = r.o + r.d * t;
+      q = q - p.a * (dot(p.a, q) - p.radius);
+      return {q, vabs(p.a) * implicit_distance(p, q)};
+    }
+    case ShapeType::Disc:
+    case ShapeType::Cylinder:
+    case ShapeType::Cone:
+    case ShapeType::Torus: {
+      const Ray l = local_ray(p, g, r);
+      const Vec3 q = l.o + l.d * t;
+      const Vec3 ln = local_normal(p, q);
+      const double len = length(ln);
+      const Vec3 n = len > 0 ? ln / len : Vec3(1);  // no normal: the bound on every axis
+      return to_world({q, vabs(n) * implicit_distance(p, q) + vabs(q) * rounding_gamma(1)});
+    }
+    case ShapeType::Csg: break;  // never a leaf
+  }
+  // Fallback: o + d t with t good to a few roundings.
+  const Vec3 q = r.o + r.d * t;
+  return {q, (vabs(r.o) + vabs(r.d * t)) * rounding_gamma(5)};
+}
+
 Vec3 geometric_normal(const Primitive& p, const Geometry& g, Vec3 point) {
   Vec3 n;
   switch (p.type) {
@@ -276,22 +408,7 @@ Vec3 geometric_normal(const Primitive& p, const Geometry& g, Vec3 point) {
     case ShapeType::Plane: n = p.a; break;
     case ShapeType::Csg: n = {0, 0, 1}; break;  // never a leaf
     default: {
-      const Vec3 q = local_point(p, g, point);
-      Vec3 ln;
-      switch (p.type) {
-        case ShapeType::TransformedSphere: ln = q - p.a; break;
-        case ShapeType::TransformedBox: ln = box_normal(p.a, p.b, q); break;
-        case ShapeType::Cylinder:
-          ln = cone_normal(p.a, p.b, p.radius, p.radius, p.flags & kOpen, q);
-          break;
-        case ShapeType::Cone:
-          ln = cone_normal(p.a, p.b, p.radius, p.radius2, p.flags & kOpen, q);
-          break;
-        case ShapeType::Disc: ln = p.b; break;
-        case ShapeType::Torus: ln = torus_normal(p.radius, p.radius2, q); break;
-        default: ln = {0, 0, 1}; break;
-      }
-      n = normalize(world_normal(p, g, ln));
+      n = normalize(world_normal(p, g, local_normal(p, local_point(p, g, point))));
       break;
     }
   }

@@ -131,10 +131,17 @@ inline double intersect_box(Vec3 lo, Vec3 hi, Vec3 o, Vec3 d, double tmin, doubl
   return kInfinity;
 }
 
+// A ray's crossing of a triangle's plane inside the triangle: the parameter, the barycentric
+// weights of the vertices and a bound on the rounding error of t.
+struct TriangleCrossing {
+  double t = kInfinity;
+  double b0 = 0, b1 = 0, b2 = 0;
+  double t_error = 0;
+};
+
 // Watertight ray/triangle intersection (Woop, Benthin and Wald 2013, as in pbrt-v4): no ray
-// slips through the shared edge of two triangles.
-inline double intersect_triangle(Vec3 p0, Vec3 p1, Vec3 p2, Vec3 o, Vec3 d, double tmin,
-                                 double tmax) {
+// slips through the shared edge of two triangles. False when the ray misses.
+inline bool cross_triangle(Vec3 p0, Vec3 p1, Vec3 p2, Vec3 o, Vec3 d, TriangleCrossing& out) {
   // Permute so that z is the dominant direction axis, then shear the ray to +z.
   const Vec3 ad(std::abs(d.x), std::abs(d.y), std::abs(d.z));
   const int kz = ad.x > ad.y ? (ad.x > ad.z ? 0 : 2) : (ad.y > ad.z ? 1 : 2);
@@ -151,12 +158,36 @@ inline double intersect_triangle(Vec3 p0, Vec3 p1, Vec3 p2, Vec3 o, Vec3 d, doub
   const double e0 = b.x * c.y - b.y * c.x;
   const double e1 = c.x * a.y - c.y * a.x;
   const double e2 = a.x * b.y - a.y * b.x;
-  if ((e0 < 0 || e1 < 0 || e2 < 0) && (e0 > 0 || e1 > 0 || e2 > 0)) return kInfinity;
+  if ((e0 < 0 || e1 < 0 || e2 < 0) && (e0 > 0 || e1 > 0 || e2 > 0)) return false;
   const double det = e0 + e1 + e2;
-  if (det == 0) return kInfinity;
-  const double tscaled = (e0 * a.z + e1 * b.z + e2 * c.z) * sz;
-  const double t = tscaled / det;
-  return t > tmin && t < tmax ? t : kInfinity;
+  if (det == 0) return false;
+  a.z *= sz; b.z *= sz; c.z *= sz;
+  const double inv_det = 1 / det;
+  out.t = (e0 * a.z + e1 * b.z + e2 * c.z) * inv_det;
+  out.b0 = e0 * inv_det;
+  out.b1 = e1 * inv_det;
+  out.b2 = e2 * inv_det;
+  // How far rounding can have moved t (pbrt-v4, section 6.8.7): from the errors of the
+  // sheared coordinates through the edge functions to t. A hit closer than that may lie
+  // behind the origin, so callers reject it.
+  const double max_z = std::max({std::abs(a.z), std::abs(b.z), std::abs(c.z)});
+  const double max_x = std::max({std::abs(a.x), std::abs(b.x), std::abs(c.x)});
+  const double max_y = std::max({std::abs(a.y), std::abs(b.y), std::abs(c.y)});
+  const double max_e = std::max({std::abs(e0), std::abs(e1), std::abs(e2)});
+  const double delta_z = rounding_gamma(3) * max_z;
+  const double delta_x = rounding_gamma(5) * (max_x + max_z);
+  const double delta_y = rounding_gamma(5) * (max_y + max_z);
+  const double delta_e = 2 * (rounding_gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+  out.t_error = 3 * (rounding_gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) *
+                std::abs(inv_det);
+  return true;
+}
+
+inline double intersect_triangle(Vec3 p0, Vec3 p1, Vec3 p2, Vec3 o, Vec3 d, double tmin,
+                                 double tmax) {
+  TriangleCrossing x;
+  if (!cross_triangle(p0, p1, p2, o, d, x)) return kInfinity;
+  return x.t > tmin && x.t > x.t_error && x.t < tmax ? x.t : kInfinity;
 }
 
 inline double intersect_plane(Vec3 n, double dist, Vec3 o, Vec3 d, double tmin, double tmax) {
@@ -179,6 +210,17 @@ double intersect(const Primitive& p, const Geometry& g, const Ray& r, double tmi
 inline double intersect(const Primitive& p, const Geometry& g, const Ray& r, double tmax) {
   return intersect(p, g, r, 0, tmax);
 }
+
+// A hit point and a bound on its absolute error per axis: the exact intersection lies within
+// point +- error. Spawned rays step off the surface by that much (world.h, spawn_origin).
+struct SurfacePoint {
+  Vec3 point, error;
+};
+
+// The point where ray r meets `leaf` at parameter t (found by intersect), refined onto the
+// surface where the shape allows it, with its error bound (SUBSET.md, "Numerical
+// robustness", lists the bound of each shape).
+SurfacePoint surface_point(const Primitive& leaf, const Geometry& g, const Ray& r, double t);
 
 // Outward unit normal of a leaf at a point on its surface, flipped for inverse leaves
 // (triangles: by the right-hand rule on a, b, c; smooth triangles interpolate their normals).

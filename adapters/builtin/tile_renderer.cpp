@@ -9,6 +9,22 @@
 
 namespace dispatcher::builtin {
 
+namespace {
+
+// Neumaier's compensated sum: the rounding error of every addition is kept in a second
+// double, so a mean over millions of samples is as exact as the double it ends in.
+struct CompensatedSum {
+  double sum = 0, compensation = 0;
+  void add(double x) {
+    const double s = sum + x;
+    compensation += std::abs(sum) >= std::abs(x) ? (sum - s) + x : (x - s) + sum;
+    sum = s;
+  }
+  double value() const { return sum + compensation; }
+};
+
+}  // namespace
+
 Tile render_tile(const Bucket& bucket, int threads, const SampleFunction& sample) {
   const auto start = std::chrono::steady_clock::now();
   Tile tile;
@@ -29,21 +45,26 @@ Tile render_tile(const Bucket& bucket, int threads, const SampleFunction& sample
         const int y = r.y0 + row;
         float* out = tile.pixels.data() + static_cast<std::size_t>(row) * width * 3;
         for (int x = r.x0; x < r.x1; ++x) {
-          double sum[3] = {0, 0, 0};
+          CompensatedSum sum[3];
           for (int s = bucket.sample_begin; s < bucket.sample_end; ++s) {
             const Color c = sample(x, y, s);
             if (!c.is_finite()) {
               ++bad[worker];
               continue;
             }
-            sum[0] += c.r;
-            sum[1] += c.g;
-            sum[2] += c.b;
+            sum[0].add(c.r);
+            sum[1].add(c.g);
+            sum[2].add(c.b);
           }
+          // Finite samples can still sum or average beyond double or float range: such a
+          // pixel is written black and counted once, so nothing infinite reaches the film.
+          bool overflow = false;
           for (int k = 0; k < 3; ++k) {
-            const float v = static_cast<float>(sum[k] / n);
-            *out++ = std::isfinite(v) ? v : 0.0f;  // a huge but finite sum can still overflow
+            const float v = static_cast<float>(sum[k].value() / n);
+            overflow = overflow || !std::isfinite(v);
+            *out++ = std::isfinite(v) ? v : 0.0f;
           }
+          if (overflow) ++bad[worker];
         }
       }
     } catch (...) {

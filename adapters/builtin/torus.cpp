@@ -30,6 +30,27 @@ int cubic_roots(double a, double b, double c, double d, double x[3]) {
   return 3;
 }
 
+// Newton steps on the signed distance to the torus along the ray. The expanded quartic is
+// only good to about 1e-14 of the torus' size near a root, more than the error bound a
+// spawned ray steps off by; the distance is good to a few eps. The steps are a polish, never
+// a search: one longer than the quartic's own uncertainty is not taken.
+double polish_root(double R, double r, Vec3 o, Vec3 d, double t) {
+  const double longest = 1e-10 * (R + r) / length(d);
+  for (int i = 0; i < 2; ++i) {
+    const Vec3 p = o + d * t;
+    const double q = std::sqrt(p.x * p.x + p.z * p.z), rho = q - R;
+    const double dist = std::sqrt(rho * rho + p.y * p.y);
+    if (q == 0 || dist == 0) break;
+    // Gradient of the distance (unit length) dotted with the direction.
+    const double slope = (rho / q * (p.x * d.x + p.z * d.z) + p.y * d.y) / dist;
+    if (!(std::abs(slope) > 1e-3 * length(d))) break;  // grazing: the quartic's root is as good
+    const double step = (dist - r) / slope;
+    if (!(std::abs(step) < longest)) break;
+    t -= step;
+  }
+  return t;
+}
+
 }  // namespace
 
 int torus_roots(double R, double r, Vec3 o, Vec3 d, double t[4]) {
@@ -79,7 +100,7 @@ int torus_roots(double R, double r, Vec3 o, Vec3 d, double t[4]) {
         hi = mid;
       }
     }
-    t[n++] = t_in + 0.5 * (lo + hi);
+    t[n++] = polish_root(R, r, o, d, t_in + 0.5 * (lo + hi));
   }
   return n;
 }

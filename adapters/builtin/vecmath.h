@@ -1,10 +1,10 @@
-// Small value types the tracer is built from: 3-vectors, RGB colours, affine transforms.
-// Everything is double: scenes are small, and doubles make self-intersection and
-// sphere/plane precision problems rare without pbrt-style error bounds.
+// Small value types the tracer is built from: 3-vectors, RGB colours, affine transforms,
+// and the rounding-error bounds (pbrt-v4's gamma(n)) that hit points carry.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace dispatcher::builtin {
@@ -31,11 +31,23 @@ inline Vec3 cross(Vec3 a, Vec3 b) {
 }
 inline double length(Vec3 a) { return std::sqrt(dot(a, a)); }
 inline Vec3 normalize(Vec3 a) { return a / length(a); }
+inline Vec3 vabs(Vec3 a) { return {std::abs(a.x), std::abs(a.y), std::abs(a.z)}; }
 inline Vec3 vmin(Vec3 a, Vec3 b) { return {std::min(a.x, b.x), std::min(a.y, b.y), std::min(a.z, b.z)}; }
 inline Vec3 vmax(Vec3 a, Vec3 b) { return {std::max(a.x, b.x), std::max(a.y, b.y), std::max(a.z, b.z)}; }
 inline double max_abs(Vec3 a) { return std::max({std::abs(a.x), std::abs(a.y), std::abs(a.z)}); }
 // Mirror direction d about normal n (both pointing either way; n unit length).
 inline Vec3 reflect(Vec3 d, Vec3 n) { return d - n * (2 * dot(d, n)); }
+
+// Bound on the relative error of n chained double operations, each rounded to nearest:
+// |fl(x) - x| <= rounding_gamma(n) * |x| (pbrt-v4's gamma(n), with the unit roundoff 2^-53).
+constexpr double rounding_gamma(int n) {
+  constexpr double u = std::numeric_limits<double>::epsilon() * 0.5;
+  return n * u / (1 - n * u);
+}
+
+// The neighbouring doubles of x (infinities stay put).
+inline double next_double_up(double x) { return std::nextafter(x, std::numeric_limits<double>::infinity()); }
+inline double next_double_down(double x) { return std::nextafter(x, -std::numeric_limits<double>::infinity()); }
 
 // Linear RGB radiance or reflectance.
 struct Color {
@@ -70,6 +82,20 @@ struct Matrix34 {
     return {m[0][0] * v.x + m[0][1] * v.y + m[0][2] * v.z,
             m[1][0] * v.x + m[1][1] * v.y + m[1][2] * v.z,
             m[2][0] * v.x + m[2][1] * v.y + m[2][2] * v.z};
+  }
+  // Absolute error bound of point(p) when p itself is only known to within +-e (pbrt-v4's
+  // rule for transforming a point with error): the rounding of the products and sums, plus e
+  // carried through the matrix.
+  Vec3 point_error(Vec3 p, Vec3 e) const {
+    constexpr double g3 = rounding_gamma(3);
+    Vec3 r;
+    for (int i = 0; i < 3; ++i) {
+      const double rounding = std::abs(m[i][0] * p.x) + std::abs(m[i][1] * p.y) +
+                              std::abs(m[i][2] * p.z) + std::abs(m[i][3]);
+      const double carried = std::abs(m[i][0]) * e.x + std::abs(m[i][1]) * e.y + std::abs(m[i][2]) * e.z;
+      r[i] = g3 * rounding + (1 + g3) * carried;
+    }
+    return r;
   }
   // Multiplies by the transpose of the linear part: with the inverse matrix this maps
   // object-space normals to world space.

@@ -563,17 +563,35 @@ bool World::intersect(const Ray& ray, double tmin, double tmax, Hit& hit, std::u
     }
   }
   if (!found) return false;
-  hit.t = best;
-  hit.primitive = found;
-  hit.point = ray.o + ray.d * best;
-  hit.normal = surface_normal(*found, geometry_, hit.point);
+  hit = make_hit(*found, geometry_, ray, best);
   return true;
+}
+
+Hit make_hit(const Primitive& leaf, const Geometry& g, const Ray& r, double t) {
+  Hit hit;
+  hit.t = t;
+  hit.primitive = &leaf;
+  const SurfacePoint sp = surface_point(leaf, g, r, t);
+  hit.point = sp.point;
+  hit.error = sp.error;
+  hit.normal = surface_normal(leaf, g, hit.point);
+  hit.geometric_normal = hit.normal;
+  if (leaf.type == ShapeType::SmoothTriangle) {
+    // Winding and vertex normals need not agree: keep it on the shading normal's side.
+    const Vec3 ng = geometric_normal(leaf, g, hit.point);
+    hit.geometric_normal = dot(ng, hit.normal) < 0 ? -ng : ng;
+  }
+  return hit;
 }
 
 Color World::visibility(Vec3 from, Vec3 to) const {
   const Vec3 d = to - from;
-  const double dist = length(d);
-  const Ray ray{from, d / dist};
+  const double length_to = length(d);
+  const Ray ray{from, d / length_to};
+  // Stop short of the target by the rounding of reaching it along the ray (the unit
+  // direction, t, and o + d t: a few roundings of |to| and the distance), so a surface that
+  // passes through the target itself does not shadow it.
+  const double dist = length_to - rounding_gamma(6) * (length_to + max_abs(to));
   if (opaque_shadows_) {
     bool blocked = false;
     double limit = dist;

@@ -76,17 +76,37 @@ struct Hit {
   double t = 0;
   const Primitive* primitive = nullptr;  // the leaf that was hit
   Vec3 point, normal;  // normal: outward (for inverse leaves too), unit length, smoothed
+  Vec3 error;             // the exact hit lies within point +- error (shapes.h, SurfacePoint)
+  Vec3 geometric_normal;  // unsmoothed, on the same side as normal
 };
 
-// Distance to move a ray origin off a surface at p so it does not hit that surface again.
+// The hit record of ray r meeting `leaf` at t: the point refined onto the surface with its
+// error bound, and the normals. World::intersect and shadow_hits fill their hits with it.
+Hit make_hit(const Primitive& leaf, const Geometry& g, const Ray& r, double t);
+
+// A scale-relative tolerance for a point p that has no error bound of its own.
 inline double ray_offset(Vec3 p) { return 1e-7 * (1 + max_abs(p)); }
+
+// pbrt-v4's OffsetRayOrigin: p moved along the geometric normal n to w's side by the extent
+// of its error box along n, then each moved coordinate one more double away from the
+// surface, so that the offset itself cannot round back into the error box.
+inline Vec3 offset_ray_origin(Vec3 p, Vec3 error, Vec3 n, Vec3 w) {
+  const double d = dot(vabs(n), error);
+  Vec3 offset = n * d;
+  if (dot(w, n) < 0) offset = -offset;
+  Vec3 o = p + offset;
+  for (int i = 0; i < 3; ++i) {
+    if (offset[i] > 0) o[i] = next_double_up(o[i]);
+    else if (offset[i] < 0) o[i] = next_double_down(o[i]);
+  }
+  return o;
+}
 
 // The origin of a ray leaving the surface at `hit` in direction w: the hit point moved off
 // the surface, to w's side of it, far enough that the new ray cannot hit the same surface
 // again. Every ray spawned from a surface (bounces, shadow rays, photons) starts here.
 inline Vec3 spawn_origin(const Hit& hit, Vec3 w) {
-  const double eps = ray_offset(hit.point);
-  return dot(w, hit.normal) >= 0 ? hit.point + hit.normal * eps : hit.point - hit.normal * eps;
+  return offset_ray_origin(hit.point, hit.error, hit.geometric_normal, w);
 }
 
 class World {
@@ -203,10 +223,7 @@ void World::shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&
     });
     for (const Primitive& p : unbounded_) consider(p, best);
     if (!found) return;
-    h.t = best;
-    h.primitive = leaf;
-    h.point = ray.o + ray.d * best;
-    h.normal = surface_normal(*leaf, geometry_, h.point);
+    h = make_hit(*leaf, geometry_, ray, best);
     if (!on_hit(h)) return;
     from = best + gap;
   }
