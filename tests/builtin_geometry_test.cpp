@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <sstream>
 
 #include "adapters/builtin/bvh.h"
 #include "adapters/builtin/parser.h"
@@ -295,6 +296,30 @@ TEST(BuiltinShapes, SpawnedRaysLeaveEveryKindOfSurface) {
   }
   EXPECT_GT(spawned, 20000);
   EXPECT_EQ(rehits, 0) << "of " << spawned << " spawned rays";
+}
+
+// Shadow rays stop short of their target by its rounding: a light sitting exactly on a
+// surface is not shadowed by that surface, near the origin or far from it; an occluder in
+// between still blocks it.
+TEST(BuiltinShapes, ShadowRaysStopShortOfTheirTarget) {
+  for (double far : {0.0, 1e5}) {
+    std::ostringstream scene;
+    scene.precision(17);
+    scene << "box { <-1, -1, -1>, <1, 0.25, 1> translate <" << far << ", 0, " << far << "> }\n"
+          << "sphere { <" << far << ", 3, " << far + 5 << ">, 0.5 }\n";
+    const World w = world_of(scene.str());
+    std::mt19937_64 rng(13);
+    std::uniform_real_distribution<double> u(-1, 1);
+    int lit = 0;
+    for (int i = 0; i < 2000; ++i) {
+      const Vec3 light{far + u(rng), 0.25, far + u(rng)};  // on the box's top face
+      const Vec3 from{far + 3 * u(rng), 1 + u(rng) * 0.5 + 0.5, far + 3 * u(rng)};
+      lit += w.visibility(from, light).is_black() ? 0 : 1;
+    }
+    EXPECT_EQ(lit, 2000) << "box at " << far;
+    // Through the sphere: blocked.
+    EXPECT_TRUE(w.visibility({far, 3, far + 3}, {far, 3, far + 7}).is_black());
+  }
 }
 
 // The torus solver against brute-force sampling of its implicit function along random rays.
