@@ -196,6 +196,29 @@ TEST(BuiltinBVH, MatchesBruteForce) {
   EXPECT_GT(hits, 500);  // the test must exercise hits, not only misses
 }
 
+// The slab test is conservative: rays aimed exactly at a node's corners and edges (where the
+// entry distance on one axis equals the exit distance on another, up to rounding) are never
+// turned away.
+TEST(BuiltinBVH, SlabTestKeepsRaysThroughCornersAndEdges) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int rejected = 0;
+  const int rays = 200000;
+  for (int i = 0; i < rays; ++i) {
+    const double scale = std::pow(10.0, 4 * u(rng));
+    Bounds b;
+    b.extend(Vec3(u(rng), u(rng), u(rng)) * scale);
+    b.extend(Vec3(u(rng), u(rng), u(rng)) * scale);
+    // A corner, or a point on an edge.
+    Vec3 target{(i & 1) ? b.hi.x : b.lo.x, (i & 2) ? b.hi.y : b.lo.y, (i & 4) ? b.hi.z : b.lo.z};
+    if (i & 8) target.x = b.lo.x + (b.hi.x - b.lo.x) * (0.5 + 0.5 * u(rng));
+    const Vec3 o = b.centroid() + normalize(Vec3(u(rng), u(rng), u(rng))) * (5 * scale);
+    const Vec3 d = normalize(target - o);
+    rejected += hits_bounds(b, o, Vec3(1 / d.x, 1 / d.y, 1 / d.z), kInfinity) ? 0 : 1;
+  }
+  EXPECT_EQ(rejected, 0) << "of " << rays << " rays through corners and edges";
+}
+
 TEST(BuiltinBVH, EmptyAndSingle) {
   BVH bvh;
   std::vector<std::uint32_t> order;
