@@ -153,6 +153,8 @@ TEST(BuiltinStability, SpawnedRaysNeverReHitTheirSurfaceAtAnyScale) {
                                      << " at scale 1e" << e << ": rays re-hit the surface";
         EXPECT_EQ(r.inward_misses, 0) << names[int(kind)] << " at scale 1e" << e;
         EXPECT_EQ(r.inward_self_hits, 0) << names[int(kind)] << " at scale 1e" << e;
+        // And the offsets stay tiny at every scale: nothing leaks through thin walls.
+        EXPECT_LT(r.largest_offset, 1e-13) << names[int(kind)] << " at scale 1e" << e;
         rays += r.rays;
         bad += r.outward_hits + r.inward_misses + r.inward_self_hits;
         largest = std::max(largest, r.largest_offset);
