@@ -283,6 +283,18 @@ TEST(BuiltinShapes, CylinderConeDiscTorus) {
   EXPECT_NEAR(h.normal.z, -1, 1e-9);
 }
 
+TEST(BuiltinVecmath, NextDoubleStepsLikeNextafter) {
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double x : {0.0, -0.0, 1.0, -1.0, 1e-310, -1e-310, 5e-324, -5e-324, 1e308, -1e308,
+                   std::numeric_limits<double>::max(), -std::numeric_limits<double>::max(), 0.1, -3e5}) {
+    EXPECT_EQ(next_double_up(x), std::nextafter(x, inf)) << x;
+    EXPECT_EQ(next_double_down(x), std::nextafter(x, -inf)) << x;
+  }
+  EXPECT_EQ(next_double_up(inf), inf);
+  EXPECT_EQ(next_double_down(-inf), -inf);
+  EXPECT_TRUE(std::isnan(next_double_up(std::nan(""))));
+}
+
 // Every shape's error bound, through the World: a ray spawned from any hit, to either side,
 // never meets the surface it starts on again (its next hit is never at the starting point).
 TEST(BuiltinShapes, SpawnedRaysLeaveEveryKindOfSurface) {

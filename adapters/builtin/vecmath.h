@@ -3,7 +3,9 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 
@@ -45,9 +47,16 @@ constexpr double rounding_gamma(int n) {
   return n * u / (1 - n * u);
 }
 
-// The neighbouring doubles of x (infinities stay put).
-inline double next_double_up(double x) { return std::nextafter(x, std::numeric_limits<double>::infinity()); }
-inline double next_double_down(double x) { return std::nextafter(x, -std::numeric_limits<double>::infinity()); }
+// The neighbouring doubles of x (infinities and NaN stay put): one step of the bit pattern,
+// which for doubles of one sign orders like the values (std::nextafter is a library call).
+inline double next_double_up(double x) {
+  if (!(x < std::numeric_limits<double>::infinity())) return x;
+  if (x == 0) return std::numeric_limits<double>::denorm_min();
+  auto bits = std::bit_cast<std::uint64_t>(x);
+  bits = x > 0 ? bits + 1 : bits - 1;
+  return std::bit_cast<double>(bits);
+}
+inline double next_double_down(double x) { return -next_double_up(-x); }
 
 // Linear RGB radiance or reflectance.
 struct Color {

@@ -92,14 +92,12 @@ inline double ray_offset(Vec3 p) { return 1e-7 * (1 + max_abs(p)); }
 // surface, so that the offset itself cannot round back into the error box.
 inline Vec3 offset_ray_origin(Vec3 p, Vec3 error, Vec3 n, Vec3 w) {
   const double d = dot(vabs(n), error);
-  Vec3 offset = n * d;
-  if (dot(w, n) < 0) offset = -offset;
-  Vec3 o = p + offset;
-  for (int i = 0; i < 3; ++i) {
-    if (offset[i] > 0) o[i] = next_double_up(o[i]);
-    else if (offset[i] < 0) o[i] = next_double_down(o[i]);
-  }
-  return o;
+  const Vec3 offset = dot(w, n) < 0 ? n * -d : n * d;
+  auto away = [](double p, double off) {
+    const double o = p + off;
+    return off > 0 ? next_double_up(o) : off < 0 ? next_double_down(o) : o;
+  };
+  return {away(p.x, offset.x), away(p.y, offset.y), away(p.z, offset.z)};
 }
 
 // The origin of a ray leaving the surface at `hit` in direction w: the hit point moved off
