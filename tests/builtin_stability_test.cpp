@@ -166,6 +166,53 @@ TEST(BuiltinStability, SpawnedRaysNeverReHitTheirSurfaceAtAnyScale) {
   }
 }
 
+// The other shapes (intersected in their own space, with residual-based bounds), at every
+// scale, placed by a transform: a spawned ray's next hit of its own shape, if any (a torus
+// is not convex), is never at its starting point.
+TEST(BuiltinStability, SpawnedRaysLeaveCurvedSurfacesAtAnyScale) {
+  const char* names[] = {"cylinder", "cone", "disc", "torus"};
+  const ShapeType types[] = {ShapeType::Cylinder, ShapeType::Cone, ShapeType::Disc, ShapeType::Torus};
+  for (int k = 0; k < 4; ++k) {
+    long long rays = 0, self_hits = 0;
+    for (int e = -6; e <= 6; ++e) {
+      const double scale = std::pow(10.0, e);
+      Case c;
+      Primitive& p = c.shape;
+      p.type = types[k];
+      p.a = types[k] == ShapeType::Disc ? Vec3(0.1, 0.2, 0.3) : Vec3(0, -0.5, 0);
+      p.b = types[k] == ShapeType::Disc ? normalize(Vec3(1, 2, 3)) : Vec3(0, 0.7, 0);
+      p.radius = types[k] == ShapeType::Torus ? 0.8 : 0.6;
+      p.radius2 = types[k] == ShapeType::Torus ? 0.25 : types[k] == ShapeType::Cone ? 0.2 : 0.1;
+      c.geometry.transforms.push_back(Transform::translate(Vec3(0.3, -0.6, 0.8) * scale) *
+                                      Transform::rotate({23, -41, 67}) *
+                                      Transform::scale(Vec3(1.0, 0.45, 1.7) * scale));
+      p.transform = 0;
+      const Bounds b = primitive_bounds(p, c.geometry);
+      c.centre = b.centroid();
+      c.extent = max_abs(b.hi - b.lo);
+      std::mt19937_64 rng(77 + e);
+      std::uniform_real_distribution<double> u(-0.5, 0.5);
+      for (int hits = 0; hits < 10000;) {
+        const Vec3 o = c.centre + uniform_sphere(rng) * (3 * c.extent);
+        const Ray in{o, normalize(c.centre + Vec3(u(rng), u(rng), u(rng)) * c.extent - o)};
+        const double t = intersect(p, c.geometry, in, 0, kInfinity);
+        if (t == kInfinity) continue;
+        ++hits;
+        const Hit hit = make_hit(p, c.geometry, in, t);
+        for (int side = 0; side < 2; ++side, ++rays) {
+          Vec3 w = uniform_sphere(rng);
+          if ((dot(w, hit.geometric_normal) > 0) != (side == 0)) w = -w;
+          const double t2 = intersect(p, c.geometry, Ray{spawn_origin(hit, w), w}, 0, kInfinity);
+          if (t2 < 1e3 * max_abs(hit.error)) ++self_hits;
+        }
+      }
+    }
+    std::printf("  re-hit %-8s transformed: %lld rays over scales 1e-6..1e6, %lld hit their "
+                "starting point\n", names[k], rays, self_hits);
+    EXPECT_EQ(self_hits, 0) << names[k];
+  }
+}
+
 // ---------------------------------------------------------------------------------------
 // 2. Watertight meshes: rays from inside a closed mesh never escape.
 

@@ -43,7 +43,7 @@ double polish_root(double R, double r, Vec3 o, Vec3 d, double t) {
     if (q == 0 || dist == 0) break;
     // Gradient of the distance (unit length) dotted with the direction.
     const double slope = (rho / q * (p.x * d.x + p.z * d.z) + p.y * d.y) / dist;
-    if (!(std::abs(slope) > 1e-3 * length(d))) break;  // grazing: the quartic's root is as good
+    if (!(std::abs(slope) > 1e-9 * length(d))) break;  // tangent: no better root to polish to
     const double step = (dist - r) / slope;
     if (!(std::abs(step) < longest)) break;
     t -= step;
@@ -91,7 +91,7 @@ int torus_roots(double R, double r, Vec3 o, Vec3 d, double t[4]) {
       continue;
     }
     if ((flo < 0) == (fhi < 0)) continue;
-    for (int it = 0; it < 100 && hi - lo > 1e-15 * (1 + hi); ++it) {
+    for (int it = 0; it < 100 && hi - lo > 1e-15 * span; ++it) {  // relative: d is not unit length
       const double mid = 0.5 * (lo + hi), fm = f(mid);
       if ((fm < 0) == (flo < 0)) {
         lo = mid;
