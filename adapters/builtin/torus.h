@@ -1,6 +1,7 @@
 // The torus about the y axis (major radius R, minor radius r): its quartic, solved by
 // bracketing every root between the critical points of the polynomial, which never misses
-// a crossing that changes sign (only exact tangents, which have no area).
+// a crossing that changes sign (only exact tangents, which have no area); each root is then
+// polished on the torus' distance function, which is better conditioned than the quartic.
 #pragma once
 
 #include "adapters/builtin/vecmath.h"
