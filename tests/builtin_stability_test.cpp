@@ -623,8 +623,9 @@ TEST(BuiltinStability, OverflowingLightsGiveAFiniteImageAndACount) {
     ASSERT_TRUE(std::isfinite(v));
     black += v == 0;
   }
-  std::printf("  overflowing lights: %lld bad samples of %d, %lld of %zu values black, the "
-              "rest the sky\n", t.bad_samples, w * h * spp, black, t.pixels.size());
+  std::printf("  overflowing lights: %lld bad samples of %d (one more per pixel whose finite "
+              "samples overflow the mean), %lld of %zu values black, none above the sky's\n",
+              t.bad_samples, w * h * spp, black, t.pixels.size());
   // The floor fills the lower part of the view and every sample that sees it overflows.
   EXPECT_GT(t.bad_samples, w * h * spp / 4);
   EXPECT_GT(black, 0);
