@@ -6,6 +6,7 @@ add_library(dispatcher_builtin STATIC
   camera.cpp
   classic.cpp
   csg.cpp
+  emitters.cpp
   expressions.cpp
   image_map.cpp
   integrator.cpp
@@ -14,6 +15,7 @@ add_library(dispatcher_builtin STATIC
   object_syntax.cpp
   parser.cpp
   patterns.cpp
+  photon_map.cpp
   sampling.cpp
   scene_syntax.cpp
   shapes.cpp
@@ -25,3 +27,10 @@ add_library(dispatcher_builtin STATIC
 target_include_directories(dispatcher_builtin PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_features(dispatcher_builtin PUBLIC cxx_std_20)
 target_link_libraries(dispatcher_builtin PUBLIC Threads::Threads PRIVATE OpenImageIO::OpenImageIO)
+
+# OFF compiles the path integrator without lens, area-light points, transparency, emitter
+# sampling, photon map and clamp (scripts/bench-features measures a plain scene against it).
+option(BUILTIN_FULL_TRANSPORT "path model with every transport feature" ON)
+if(NOT BUILTIN_FULL_TRANSPORT)
+  target_compile_definitions(dispatcher_builtin PUBLIC BUILTIN_STRIPPED_TRANSPORT)
+endif()

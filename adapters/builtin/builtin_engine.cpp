@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <thread>
 
 #include "adapters/builtin/classic.h"
@@ -22,6 +23,18 @@ const std::vector<OptionSpec>& options() {
        "illumination model: 'path' (physically based path tracing) or 'classic' (POV-Ray's own "
        "illumination, no global illumination; with spp = 1 it matches povray -A pixel for pixel)",
        OptionValue{std::string("path")}, -1e300, 1e300, {"path", "classic"}},
+      {"photons", OptionSpec::Type::Int,
+       "photons shot for the caustic map (path model); 0: no caustics. The map is built only "
+       "when a mirror or refracting object can be lit by a light",
+       OptionValue{200000LL}, 0, 100000000, {}},
+      {"photon_radius", OptionSpec::Type::Float,
+       "largest radius within which caustic photons are gathered (the nearest 50), in scene "
+       "units; 0: 1/50 of the photons' spread",
+       OptionValue{0.0}, 0, 1e30, {}},
+      {"clamp", OptionSpec::Type::FloatOrOff,
+       "firefly clamp: no sample's radiance brighter than this in its largest channel "
+       "(biased, darkens highlights), or \"off\"",
+       OptionValue{std::string("off")}, 1e-6, 1e30, {}},
   };
   return specs;
 }
@@ -68,8 +81,40 @@ void BuiltinEngine::prepare(const EngineJob& job) {
       classic_ = *v == "classic";
     }
   }
+  transport_ = TransportSettings{};
+  transport_.seed = job.seed;
+  transport_.threads = render_threads();
+  if (auto it = job.options.values.find("photons"); it != job.options.values.end()) {
+    const auto* v = std::get_if<long long>(&it->second);
+    if (!v || *v < 0) {
+      throw FatalError("builtin: key 'photons': expected a count of 0 or more" +
+                       (v ? ", got " + std::to_string(*v) : std::string()));
+    }
+    transport_.photons = *v;
+  }
+  if (auto it = job.options.values.find("photon_radius"); it != job.options.values.end()) {
+    const double* v = std::get_if<double>(&it->second);
+    if (!v || !(*v >= 0) || !std::isfinite(*v)) {
+      throw FatalError("builtin: key 'photon_radius': expected 0 (automatic) or a positive radius" +
+                       (v ? ", got " + std::to_string(*v) : std::string()));
+    }
+    transport_.photon_radius = *v;
+  }
+  if (auto it = job.options.values.find("clamp"); it != job.options.values.end()) {
+    const auto* s = std::get_if<std::string>(&it->second);
+    const double* v = std::get_if<double>(&it->second);
+    if (s && *s == "off") {
+      transport_.clamp = 0;
+    } else if (v && *v > 0 && std::isfinite(*v)) {
+      transport_.clamp = *v;
+    } else {
+      throw FatalError("builtin: key 'clamp': expected \"off\" or a positive radiance, got " +
+                       (s ? "'" + *s + "'" : v ? std::to_string(*v) : std::string("another type")));
+    }
+  }
   features_.clear();
   notes_.clear();
+  integrator_.reset();
   world_.reset();
   prepared_ = false;
   load_frame(*std::min_element(job.frames.begin(), job.frames.end()));
@@ -98,6 +143,21 @@ void BuiltinEngine::load_frame(int frame) {
   if (world->max_trace_level() > 0) max_depth_ = std::min(max_depth_, world->max_trace_level());
   if (classic_) max_depth_ = classic_trace_level(*world);  // POV-Ray's rule, not the option
   for (const std::string& f : world->features()) features_.insert(f);
+  std::unique_ptr<PathIntegrator> integrator;
+  if (!classic_) {
+    transport_.max_depth = max_depth_;
+    integrator = std::make_unique<PathIntegrator>(*world, transport_);
+    for (const std::string& f : integrator->features().names()) features_.insert(f);
+    if (const PhotonMap* map = integrator->photon_map()) {
+      notes_.insert("builtin: caustic photon map of " + std::to_string(map->size()) +
+                    " photons (" + std::to_string(transport_.photons) + " shot), gather radius " +
+                    std::to_string(map->radius()));
+    }
+    if constexpr (!kFullTransport) {
+      notes_.insert("builtin: this build has the stripped path model (BUILTIN_FULL_TRANSPORT=OFF): "
+                    "no lens, area-light points, transparency, emitter sampling, caustics or clamp");
+    }
+  }
   if (!classic_) {
     std::string unmodelled;
     for (const char* f : {"metallic", "fresnel_reflection", "variable_reflection",
@@ -110,6 +170,7 @@ void BuiltinEngine::load_frame(int frame) {
     }
   }
   features_.insert(classic_ ? "model_classic" : "model_path");
+  integrator_ = std::move(integrator);
   world_ = std::move(world);
   frame_ = frame;
 }
@@ -133,9 +194,7 @@ Tile BuiltinEngine::render(const Bucket& bucket) {
   const World& world = *world_;
   const std::uint64_t seed = job_.seed;
   const int depth = max_depth_;
-  // threads <= 0: every core of this host.
-  const int threads = job_.threads > 0 ? job_.threads
-                                       : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = render_threads();
   // A scene without gamma handling is written as traced (POV-Ray's rule): such tiles go to an
   // 8/16-bit file as they are, so the film's sRGB encoding cannot round them differently.
   std::string ext = job_.output.extension().string();
@@ -145,11 +204,17 @@ Tile BuiltinEngine::render(const Bucket& bucket) {
     return classic_sample(world, x, y, s, seed, depth, as_written);
   })
                       : render_tile(bucket, threads, [&](int x, int y, int s) {
-    return render_sample(world, x, y, s, seed, depth);
+    return integrator_->sample(x, y, s);
   });
   if (as_written) tile.encoding = Encoding::Display;
   tile.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return tile;
+}
+
+int BuiltinEngine::render_threads() const {
+  // threads <= 0: every core of this host.
+  return job_.threads > 0 ? job_.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
 std::vector<std::string> BuiltinEngine::notes() const {

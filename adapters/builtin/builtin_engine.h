@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
+#include "adapters/builtin/integrator.h"
 #include "adapters/engine.h"
 
 namespace dispatcher::builtin {
 
-class World;
 
 // The [builtin] options of a job file.
 const std::vector<OptionSpec>& options();
@@ -38,6 +38,7 @@ public:
 
 private:
   void load_frame(int frame);
+  int render_threads() const;
 
   EngineJob job_;
   bool prepared_ = false;
@@ -45,7 +46,9 @@ private:
   bool classic_ = false;  // [builtin] model = "classic"
   int max_depth_ = 8;  // option, capped by the scene's max_trace_level
   int frame_ = 0;      // the frame world_ was built for
+  TransportSettings transport_;  // path model: [builtin] photons, photon_radius, clamp
   std::unique_ptr<World> world_;
+  std::unique_ptr<PathIntegrator> integrator_;  // path model; reads world_
   std::set<std::string> features_;
   std::set<std::string> notes_;
 };

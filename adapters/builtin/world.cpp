@@ -5,6 +5,7 @@
 #include <numbers>
 #include <set>
 
+#include "adapters/builtin/sampling.h"
 #include "adapters/engine.h"
 
 namespace dispatcher::builtin {
@@ -61,6 +62,19 @@ double Light::attenuation(Vec3 to_light, double d) const {
     a *= 2 / (1 + std::pow(d / fade_distance, fade_power));
   }
   return a;
+}
+
+Vec3 Light::point(double u, double v) const {
+  if (!area || (size1 <= 1 && size2 <= 1)) return position;
+  u -= 0.5;
+  v -= 0.5;
+  if (circular) {
+    double dx, dy;
+    sample_disk(u + 0.5, v + 0.5, dx, dy);
+    u = dx * 0.5;
+    v = dy * 0.5;
+  }
+  return position + axis1 * (size1 > 1 ? u : 0) + axis2 * (size2 > 1 ? v : 0);
 }
 
 Color InteriorRecord::fade(double d, bool shadow) const {
@@ -570,7 +584,7 @@ bool World::intersect(const Ray& ray, double tmin, double tmax, Hit& hit, std::u
   return true;
 }
 
-Color World::visibility(Vec3 from, Vec3 to) const {
+Color World::visibility(Vec3 from, Vec3 to, bool refractors_block) const {
   const Vec3 d = to - from;
   const double dist = length(d);
   const Ray ray{from, d / dist};
@@ -591,7 +605,7 @@ Color World::visibility(Vec3 from, Vec3 to) const {
   Color through(1);
   shadow_hits(ray, 0, dist, 0, [&](const Hit& h) {
     const TextureRecord& t = textures_[h.primitive->texture];
-    if (t.opaque) {
+    if (t.opaque || (refractors_block && interiors_[h.primitive->interior].ior != 1)) {
       through = Color(0);
       return false;
     }

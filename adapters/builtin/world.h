@@ -70,6 +70,9 @@ struct Light {
   // POV-Ray's Attenuate_Light: spotlight cone (to_light is the unit vector from the lit point
   // to the light) times distance fading.
   double attenuation(Vec3 to_light, double d) const;
+  // A point of the light for one shadow ray or photon of the path model: uniform over an
+  // area light's rectangle (its disc when circular), u, v in [0, 1); a point light's position.
+  Vec3 point(double u, double v) const;
 };
 
 struct Hit {
@@ -107,7 +110,9 @@ public:
   // Fraction of a light's power that reaches `from` (already offset off its surface) from
   // `to` in the path model: 0 or 1 for opaque occluders; filter/transmit surfaces let light
   // through, tinted, without refraction (POV-Ray's shadows); no_shadow objects are skipped.
-  Color visibility(Vec3 from, Vec3 to) const;
+  // With `refractors_block` surfaces of ior != 1 stop the light too: a photon map carries
+  // what passes them (as caustics), and it must not arrive twice.
+  Color visibility(Vec3 from, Vec3 to, bool refractors_block = false) const;
 
   const Camera& camera() const { return camera_; }
   const std::vector<Light>& lights() const { return lights_; }
@@ -140,6 +145,9 @@ public:
   Color output_linear(Color working) const;
   const std::vector<std::string>& features() const { return features_; }
   std::size_t primitive_count() const { return primitives_.size() + unbounded_.size(); }
+  // The top-level primitives: bounded ones in BVH order, then planes and unbounded CSG.
+  const std::vector<Primitive>& bounded_primitives() const { return primitives_; }
+  const std::vector<Primitive>& unbounded_primitives() const { return unbounded_; }
   // Interiors of the objects the camera is inside (classic refraction starts from them).
   const std::vector<std::uint32_t>& camera_interiors() const { return camera_interiors_; }
 
