@@ -362,34 +362,34 @@ void PhotonMap::estimate_at_photons(int threads) {
   }
 }
 
-Color PhotonMap::estimate(Vec3 p, Vec3 n) const {
-  if (photons_.empty()) return Color(0);
+Color PhotonMap::estimate(Vec3 p, Vec3 n, std::size_t k) const {
+  if (photons_.empty() || k == 0) return Color(0);
   // The nearest photons in a max-heap on distance; once it is full, the search shrinks to it.
   struct Near {
     double d2;
     const Photon* photon;
     bool operator<(const Near& o) const { return d2 < o.d2; }
   };
-  Near heap[kGatherPhotons];
+  std::vector<Near> heap(k);
   std::size_t count = 0;
   double r2 = radius_ * radius_;
   visit(0, photons_.size(), p, r2, [&](const Photon& ph, double d2) {
     if (!same_side(ph, n)) return;  // arrived on the other side
-    if (count < kGatherPhotons) {
+    if (count < k) {
       heap[count++] = {d2, &ph};
-      std::push_heap(heap, heap + count);
+      std::push_heap(heap.begin(), heap.begin() + count);
     } else {
-      std::pop_heap(heap, heap + count);
-      heap[count - 1] = {d2, &ph};
-      std::push_heap(heap, heap + count);
+      std::pop_heap(heap.begin(), heap.end());
+      heap[k - 1] = {d2, &ph};
+      std::push_heap(heap.begin(), heap.end());
     }
-    if (count == kGatherPhotons) r2 = heap[0].d2;
+    if (count == k) r2 = heap[0].d2;
   });
   if (count == 0 || !(r2 > 0)) return Color(0);
   const double r = std::sqrt(r2);
   Color sum(0);
   // In a fixed order (nearest last), so that the sum does not depend on the search.
-  std::sort_heap(heap, heap + count);
+  std::sort_heap(heap.begin(), heap.begin() + count);
   for (std::size_t i = 0; i < count; ++i) {
     const Photon& ph = *heap[i].photon;
     const double w = 1 - std::sqrt(heap[i].d2) / r;  // cone filter (Jensen, k = 1)

@@ -53,9 +53,9 @@ public:
   // Irradiance at p on the side n faces: the estimate of the nearest photon within radius()
   // that arrived on that side.
   Color irradiance(Vec3 p, Vec3 n) const;
-  // The density estimate itself: the kGatherPhotons nearest photons within radius() that
-  // arrived on n's side, cone filtered.
-  Color estimate(Vec3 p, Vec3 n) const;
+  // The density estimate itself: the k nearest photons within radius() that arrived on n's
+  // side, cone filtered.
+  Color estimate(Vec3 p, Vec3 n, std::size_t k = kGatherPhotons) const;
 
   double radius() const { return radius_; }
   std::size_t size() const { return photons_.size(); }
