@@ -158,6 +158,7 @@ void Shooter::shoot(long long index, std::vector<Photon>& out) const {
         p.normal[1] = static_cast<float>(n.y);
         p.normal[2] = static_cast<float>(n.z);
         p.irradiance[0] = p.irradiance[1] = p.irradiance[2] = 0;
+        p.reach = 0;
         p.axis = 0;
         out.push_back(p);
       }
@@ -335,19 +336,20 @@ Color PhotonMap::irradiance(Vec3 p, Vec3 n) const {
     nearest = &ph;
     r2 = d2;
   });
-  if (!nearest) return Color(0);
+  if (!nearest || r2 >= static_cast<double>(nearest->reach) * nearest->reach) return Color(0);
   return {nearest->irradiance[0], nearest->irradiance[1], nearest->irradiance[2]};
 }
 
 void PhotonMap::estimate_at_photons(int threads) {
   std::vector<Color> e(photons_.size());
+  std::vector<double> reach(photons_.size());
   std::atomic<std::size_t> next{0};
   auto work = [&] {
     for (std::size_t c; (c = next.fetch_add(static_cast<std::size_t>(kChunk))) < photons_.size();) {
       for (std::size_t i = c; i < std::min(photons_.size(), c + static_cast<std::size_t>(kChunk)); ++i) {
         const Photon& ph = photons_[i];
         e[i] = estimate(Vec3(ph.position[0], ph.position[1], ph.position[2]),
-                        Vec3(ph.normal[0], ph.normal[1], ph.normal[2]));
+                        Vec3(ph.normal[0], ph.normal[1], ph.normal[2]), kGatherPhotons, &reach[i]);
       }
     }
   };
@@ -359,10 +361,12 @@ void PhotonMap::estimate_at_photons(int threads) {
     photons_[i].irradiance[0] = static_cast<float>(e[i].r);
     photons_[i].irradiance[1] = static_cast<float>(e[i].g);
     photons_[i].irradiance[2] = static_cast<float>(e[i].b);
+    photons_[i].reach = static_cast<float>(reach[i]);
   }
 }
 
-Color PhotonMap::estimate(Vec3 p, Vec3 n, std::size_t k) const {
+Color PhotonMap::estimate(Vec3 p, Vec3 n, std::size_t k, double* reach) const {
+  if (reach) *reach = 0;
   if (photons_.empty() || k == 0) return Color(0);
   // The nearest photons in a max-heap on distance; once it is full, the search shrinks to it.
   struct Near {
@@ -387,6 +391,7 @@ Color PhotonMap::estimate(Vec3 p, Vec3 n, std::size_t k) const {
   });
   if (count == 0 || !(r2 > 0)) return Color(0);
   const double r = std::sqrt(r2);
+  if (reach) *reach = r;
   Color sum(0);
   // In a fixed order (nearest last), so that the sum does not depend on the search.
   std::sort_heap(heap.begin(), heap.begin() + count);

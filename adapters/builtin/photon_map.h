@@ -25,6 +25,7 @@ struct Photon {
   float power[3];      // flux (linear colour)
   float normal[3];     // of the surface, on the side the photon arrived from
   float irradiance[3]; // estimated from the photon's neighbours when the map is built
+  float reach;         // the radius of that estimate: the photon stands for no point farther
   std::uint32_t axis;  // kd-tree split axis of this node
 };
 
@@ -50,12 +51,13 @@ public:
   // A map received as bytes (the photons in kd-tree order, as photons() gives them).
   PhotonMap(std::vector<Photon> tree, double radius);
 
-  // Irradiance at p on the side n faces: the estimate of the nearest photon within radius()
-  // that arrived on that side.
+  // Irradiance at p on the side n faces: the estimate of the nearest photon that arrived on
+  // that side, if p lies within the disc that estimate covered (0 outside every caustic).
   Color irradiance(Vec3 p, Vec3 n) const;
   // The density estimate itself: the k nearest photons within radius() that arrived on n's
   // side, cone filtered.
-  Color estimate(Vec3 p, Vec3 n, std::size_t k = kGatherPhotons) const;
+  // `reach` receives the radius of the disc used.
+  Color estimate(Vec3 p, Vec3 n, std::size_t k = kGatherPhotons, double* reach = nullptr) const;
 
   double radius() const { return radius_; }
   std::size_t size() const { return photons_.size(); }

@@ -27,7 +27,7 @@ box { <1, 0, -1>, <1.01, 2, 1> pigment { color rgb <0.12, 0.45, 0.09> } finish {
 // The lamp: a thin emitting panel just below the ceiling.
 box { <-0.3, 1.98, -0.3>, <0.3, 1.995, 0.3>
   pigment { color rgb 1 }
-  finish { ambient 0 diffuse 0 emission 12 }
+  finish { ambient 0 diffuse 0 emission 20 }
 }
 
 // A tall box and a short one, turned in opposite directions.
