@@ -3,7 +3,9 @@
 // Run under mpirun by scripts/bench-photons; rank 0 plays the dispatcher's master, which
 // renders nothing, so in the per-rank way only ranks 1.. build. Prints the times of every
 // round, the medians and their ratio, and checks that both ways give identical bytes.
-//   mpirun -np 3 bench_photon_map SCENE PHOTONS THREADS ROUNDS
+// THREADS is the threads of each build: a master that builds alone may use the cores the
+// workers would have used (give it their sum to compare that).
+//   mpirun -np 3 bench_photon_map SCENE PHOTONS THREADS ROUNDS [MASTER_THREADS]
 #include <mpi.h>
 
 #include <algorithm>
@@ -11,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <thread>
 #include <vector>
 
 #include "adapters/builtin/parser.h"
@@ -25,6 +28,26 @@ double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+// Waits without spinning (a blocking MPI call spins a full core, which on a machine with
+// fewer cores than ranks would slow the ranks that work), as the dispatcher waits.
+void wait(MPI_Request& request) {
+  for (int done = 0; MPI_Test(&request, &done, MPI_STATUS_IGNORE), !done;) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
+void barrier() {
+  MPI_Request r;
+  MPI_Ibarrier(MPI_COMM_WORLD, &r);
+  wait(r);
+}
+
+void broadcast_from_master(void* data, int count, MPI_Datatype type) {
+  MPI_Request r;
+  MPI_Ibcast(data, count, type, 0, MPI_COMM_WORLD, &r);
+  wait(r);
+}
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.size() % 2 ? v[v.size() / 2] : (v[v.size() / 2 - 1] + v[v.size() / 2]) / 2;
@@ -37,8 +60,10 @@ int main(int argc, char** argv) {
   int rank = 0, ranks = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
-  if (argc != 5) {
-    if (rank == 0) std::fprintf(stderr, "usage: bench_photon_map SCENE PHOTONS THREADS ROUNDS\n");
+  if (argc != 5 && argc != 6) {
+    if (rank == 0) {
+      std::fprintf(stderr, "usage: bench_photon_map SCENE PHOTONS THREADS ROUNDS [MASTER_THREADS]\n");
+    }
     MPI_Finalize();
     return 2;
   }
@@ -49,39 +74,41 @@ int main(int argc, char** argv) {
   settings.count = std::atoll(argv[2]);
   settings.threads = std::atoi(argv[3]);
   const int rounds = std::atoi(argv[4]);
+  PhotonSettings master_settings = settings;
+  master_settings.threads = argc == 6 ? std::atoi(argv[5]) : settings.threads;
 
   std::vector<double> per_rank, broadcast, build_only, bcast_only;
   bool identical = true;
   std::size_t bytes = 0, stored = 0;
   for (int round = 0; round < rounds; ++round) {
     // Every worker builds its own.
-    MPI_Barrier(MPI_COMM_WORLD);
+    barrier();
     double t0 = now();
     PhotonMap own;
     if (rank != 0 || ranks == 1) own = PhotonMap(world, settings);
-    MPI_Barrier(MPI_COMM_WORLD);
+    barrier();
     per_rank.push_back(now() - t0);
 
     // The master builds, everyone receives.
-    MPI_Barrier(MPI_COMM_WORLD);
+    barrier();
     t0 = now();
     PhotonMap master;
     std::vector<Photon> tree;
     double radius = 0;
     unsigned long long count = 0;
     if (rank == 0) {
-      master = PhotonMap(world, settings);
+      master = PhotonMap(world, master_settings);
       tree = master.photons();
       radius = master.radius();
       count = tree.size();
     }
     const double built = now() - t0;
-    MPI_Bcast(&count, 1, MPI_UNSIGNED_LONG_LONG, 0, MPI_COMM_WORLD);
-    MPI_Bcast(&radius, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    broadcast_from_master(&count, 1, MPI_UNSIGNED_LONG_LONG);
+    broadcast_from_master(&radius, 1, MPI_DOUBLE);
     tree.resize(count);
-    MPI_Bcast(tree.data(), static_cast<int>(count * sizeof(Photon)), MPI_BYTE, 0, MPI_COMM_WORLD);
+    broadcast_from_master(tree.data(), static_cast<int>(count * sizeof(Photon)), MPI_BYTE);
     const PhotonMap received = rank == 0 ? master : PhotonMap(std::move(tree), radius);
-    MPI_Barrier(MPI_COMM_WORLD);
+    barrier();
     broadcast.push_back(now() - t0);
     build_only.push_back(built);
     bcast_only.push_back(broadcast.back() - built);
@@ -95,8 +122,9 @@ int main(int argc, char** argv) {
   int same = identical ? 1 : 0, all_same = 0;
   MPI_Reduce(&same, &all_same, 1, MPI_INT, MPI_MIN, 0, MPI_COMM_WORLD);
   if (rank == 0) {
-    std::printf("%d ranks, %lld photons shot, %zu stored (%.1f MB), %d thread(s) per build\n", ranks,
-                settings.count, stored, bytes / 1e6, settings.threads);
+    std::printf("%d ranks, %lld photons shot, %zu stored (%.1f MB), %d thread(s) per worker's "
+                "build, %d for the master's\n", ranks, settings.count, stored, bytes / 1e6,
+                settings.threads, master_settings.threads);
     for (int r = 0; r < rounds; ++r) {
       std::printf("round %d: per-rank build %.3fs | master build %.3fs + broadcast %.3fs = %.3fs\n",
                   r + 1, per_rank[r], build_only[r], bcast_only[r], broadcast[r]);

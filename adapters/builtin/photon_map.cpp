@@ -376,19 +376,26 @@ Color PhotonMap::estimate(Vec3 p, Vec3 n, std::size_t k, double* reach) const {
   };
   std::vector<Near> heap(k);
   std::size_t count = 0;
-  double r2 = radius_ * radius_;
-  visit(0, photons_.size(), p, r2, [&](const Photon& ph, double d2) {
-    if (!same_side(ph, n)) return;  // arrived on the other side
-    if (count < k) {
-      heap[count++] = {d2, &ph};
-      std::push_heap(heap.begin(), heap.begin() + count);
-    } else {
-      std::pop_heap(heap.begin(), heap.end());
-      heap[k - 1] = {d2, &ph};
-      std::push_heap(heap.begin(), heap.end());
-    }
-    if (count == k) r2 = heap[0].d2;
-  });
+  double r2 = 0;
+  // A wide first search would look at far too many photons before the heap is full: start
+  // small and widen until k are found or the radius is reached. The k nearest are the same.
+  for (double trial = radius_ / 64;; trial = std::min(2 * trial, radius_)) {
+    count = 0;
+    r2 = trial * trial;
+    visit(0, photons_.size(), p, r2, [&](const Photon& ph, double d2) {
+      if (!same_side(ph, n)) return;  // arrived on the other side
+      if (count < k) {
+        heap[count++] = {d2, &ph};
+        std::push_heap(heap.begin(), heap.begin() + count);
+      } else {
+        std::pop_heap(heap.begin(), heap.end());
+        heap[k - 1] = {d2, &ph};
+        std::push_heap(heap.begin(), heap.end());
+      }
+      if (count == k) r2 = heap[0].d2;
+    });
+    if (count == k || trial >= radius_) break;
+  }
   if (count == 0 || !(r2 > 0)) return Color(0);
   const double r = std::sqrt(r2);
   if (reach) *reach = r;
