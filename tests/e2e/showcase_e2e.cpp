@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ostream>
 
 #include "harness.h"
 
@@ -19,6 +20,8 @@ struct Showcase {
   const char* name;
   int width, height;
 };
+
+void PrintTo(const Showcase& s, std::ostream* os) { *os << s.name << " " << s.width << "x" << s.height; }
 
 double rmse(const Image& a, const Image& b) {
   double sum = 0;
