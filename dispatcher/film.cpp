@@ -9,10 +9,12 @@
 namespace dispatcher {
 namespace fs = std::filesystem;
 
-Film::Film(int width, int height, int channels, const std::vector<Bucket>& buckets)
+Film::Film(int width, int height, int channels, const std::vector<Bucket>& buckets,
+           const std::vector<int>& keep_prefixes)
     : width_(width), height_(height), channels_(channels),
       sum_(size_t(width) * height * channels, 0.0), weight_(size_t(width) * height, 0),
       remaining_(int(buckets.size())) {
+  for (int k : keep_prefixes) prefixes_[k].assign(sum_.size(), 0.f);
   std::map<std::tuple<int, int, int, int>, size_t> by_rect;
   for (auto& b : buckets) {
     auto key = std::make_tuple(b.rect.x0, b.rect.y0, b.rect.x1, b.rect.y1);
@@ -42,14 +44,14 @@ void Film::add(const Tile& tile) {
   while (g.next < g.order.size()) {
     auto w = g.waiting.find(g.order[g.next]);
     if (w == g.waiting.end()) break;
-    fold(w->second);
+    fold(w->second, g);
     g.waiting.erase(w);
     ++g.next;
     --remaining_;
   }
 }
 
-void Film::fold(const Tile& t) {
+void Film::fold(const Tile& t, Group& g) {
   const Rect& r = t.bucket.rect;
   const double n = t.bucket.samples();
   for (int y = r.y0; y < r.y1; ++y)
@@ -60,6 +62,22 @@ void Film::fold(const Tile& t) {
         sum_[p * channels_ + c] += double(t.pixels[q * channels_ + c]) * n;
       weight_[p] += t.bucket.samples();
     }
+  g.folded_samples += t.bucket.samples();
+  auto kept = prefixes_.find(g.folded_samples);
+  if (kept == prefixes_.end()) return;
+  for (int y = r.y0; y < r.y1; ++y)
+    for (int x = r.x0; x < r.x1; ++x) {
+      size_t p = size_t(y) * width_ + x;
+      for (int c = 0; c < channels_; ++c)
+        kept->second[p * channels_ + c] = float(sum_[p * channels_ + c] / double(weight_[p]));
+    }
+}
+
+const std::vector<float>& Film::prefix_pixels(int samples) const {
+  auto it = prefixes_.find(samples);
+  if (it == prefixes_.end())
+    throw Error("internal: the film kept no image at " + std::to_string(samples) + " samples");
+  return it->second;
 }
 
 std::vector<float> Film::pixels() const {

@@ -13,8 +13,10 @@ namespace dispatcher {
 
 class Film {
 public:
-  // `buckets`: every bucket of this frame, in partition order.
-  Film(int width, int height, int channels, const std::vector<Bucket>& buckets);
+  // `buckets`: every bucket of this frame, in partition order. `keep_prefixes`: sample counts
+  // at which the image is also kept (each a boundary of every rectangle's sample ranges).
+  Film(int width, int height, int channels, const std::vector<Bucket>& buckets,
+       const std::vector<int>& keep_prefixes = {});
 
   // Takes one bucket's tile. Tiles of one rectangle are folded in sample order; a tile that
   // comes before its predecessor waits here until that one arrives.
@@ -27,6 +29,9 @@ public:
   Encoding encoding() const { return encoding_; }
   // Linear, row-major, top row first; valid once complete().
   std::vector<float> pixels() const;
+  // The image of the first `samples` samples of every pixel (one of keep_prefixes), as
+  // pixels() would have given after those samples alone. Throws Error for another count.
+  const std::vector<float>& prefix_pixels(int samples) const;
 
 private:
   struct Group {  // the buckets that share one rectangle, in sample order
@@ -34,8 +39,9 @@ private:
     std::vector<int> order;        // bucket ids sorted by sample_begin
     size_t next = 0;               // next position of `order` to fold
     std::map<int, Tile> waiting;   // arrived early
+    int folded_samples = 0;        // samples per pixel folded so far
   };
-  void fold(const Tile& t);
+  void fold(const Tile& t, Group& g);
 
   int width_, height_, channels_;
   Encoding encoding_ = Encoding::Linear;
@@ -43,6 +49,7 @@ private:
   std::vector<long long> weight_;  // samples per pixel folded
   std::vector<Group> groups_;
   std::map<int, size_t> group_of_;  // bucket id -> group
+  std::map<int, std::vector<float>> prefixes_;  // sample count -> image
   int remaining_;
 };
 

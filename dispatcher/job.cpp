@@ -145,6 +145,8 @@ size_t edit_distance(const std::string& a, const std::string& b) {
   return row[b.size()];
 }
 
+}  // namespace
+
 std::string suggestion(const std::string& key, const std::vector<std::string>& known) {
   std::string best;
   size_t best_d = 3;
@@ -154,6 +156,8 @@ std::string suggestion(const std::string& key, const std::vector<std::string>& k
   }
   return best.empty() ? "" : " (did you mean '" + best + "'?)";
 }
+
+namespace {
 
 std::vector<std::string> top_level_names() {
   std::vector<std::string> names;

@@ -39,7 +39,7 @@ void stop_all(Link& link, std::map<int, RankRecord>& ranks) {
 }  // namespace
 
 RunReport run_master(const Job& job, const Partition& partition, Link& link, int mpi_ranks,
-                     double epoch) {
+                     double epoch, const FrameTap* tap) {
   const double cpu_start = process_cpu_seconds();
   RunReport report;
   report.job = job;
@@ -114,7 +114,8 @@ RunReport run_master(const Job& job, const Partition& partition, Link& link, int
         int f = tile.bucket.frame;
         auto& film = films[f];
         if (!film)
-          film = std::make_unique<Film>(job.width, job.height, tile.channels, frame_buckets[f]);
+          film = std::make_unique<Film>(job.width, job.height, tile.channels, frame_buckets[f],
+                                        tap ? tap->prefix_samples : std::vector<int>{});
         try {
           film->add(tile);
           if (film->complete()) {
@@ -122,6 +123,7 @@ RunReport run_master(const Job& job, const Partition& partition, Link& link, int
             write_image(path, job.width, job.height, film->channels(), film->pixels(),
                         job.bit_depth, film->encoding());
             report.outputs.push_back(path.string());
+            if (tap && tap->frame_done) tap->frame_done(f, *film);
             films.erase(f);
           }
         } catch (const Error& e) {

@@ -6,10 +6,20 @@
 #include "dispatcher/partition.h"
 #include "dispatcher/report.h"
 
+#include <functional>
+
 namespace dispatcher {
+
+class Film;
+
+// What a caller may take from each finished frame's film before it is dropped.
+struct FrameTap {
+  std::vector<int> prefix_samples;  // the films keep the image at these sample counts
+  std::function<void(int frame, const Film& film)> frame_done;
+};
 
 // Throws Error (after stopping every worker) when the job cannot finish.
 RunReport run_master(const Job& job, const Partition& partition, Link& link, int mpi_ranks,
-                     double epoch);
+                     double epoch, const FrameTap* tap = nullptr);
 
 }  // namespace dispatcher

@@ -41,4 +41,38 @@ Partition partition(const Job& job, const Capabilities& caps) {
   return p;
 }
 
+Partition prefix_partition(const Job& job, const Capabilities& caps,
+                           const std::vector<int>& prefix_samples) {
+  if (!caps.sample_ranges)
+    throw Error("engine '" + job.engine +
+                "' cannot render sample ranges (it cannot offset its samples): no prefix sweep");
+  for (size_t i = 0; i < prefix_samples.size(); ++i)
+    if (prefix_samples[i] < 1 || (i > 0 && prefix_samples[i] <= prefix_samples[i - 1]))
+      throw Error("internal: prefix sample counts must be positive and ascending");
+  if (prefix_samples.empty() || prefix_samples.back() != job.spp)
+    throw Error("internal: the last prefix must be the job's spp");
+  Partition p;
+  const int size = job.bucket == BucketKind::Tiles ? job.effective_bucket_size()
+                                                   : std::max(job.width, job.height);
+  p.tile_size = size;
+  p.samples_per_bucket = prefix_samples.front();
+  for (int frame : job.frames) {
+    int begin = 0;
+    for (int end : prefix_samples) {
+      for (int y = 0; y < job.height; y += size)
+        for (int x = 0; x < job.width; x += size) {
+          Bucket b;
+          b.id = int(p.buckets.size());
+          b.frame = frame;
+          b.rect = {x, y, std::min(x + size, job.width), std::min(y + size, job.height)};
+          b.sample_begin = begin;
+          b.sample_end = end;
+          p.buckets.push_back(b);
+        }
+      begin = end;
+    }
+  }
+  return p;
+}
+
 }  // namespace dispatcher

@@ -1,6 +1,7 @@
 #include "dispatcher/report.h"
 
 #include "dispatcher/film.h"
+#include "dispatcher/pixel_font.h"
 
 #include <nlohmann/json.hpp>
 
@@ -26,43 +27,6 @@ json job_json(const Job& j, const Partition& p) {
           {"spp", j.spp},                    {"seed", j.seed},
           {"prefetch", j.prefetch},          {"threads", j.threads},
           {"engine_options", e}};
-}
-
-// A 3x5 pixel font, just enough for "RANK 12".
-const char* glyph(char c) {
-  switch (c) {
-    case '0': return "111101101101111";
-    case '1': return "010110010010111";
-    case '2': return "111001111100111";
-    case '3': return "111001111001111";
-    case '4': return "101101111001001";
-    case '5': return "111100111001111";
-    case '6': return "111100111101111";
-    case '7': return "111001001001001";
-    case '8': return "111101111101111";
-    case '9': return "111101111001111";
-    case 'R': return "110101110101101";
-    case 'A': return "010101111101101";
-    case 'N': return "110101101101101";
-    case 'K': return "101101110101101";
-    default: return "000000000000000";
-  }
-}
-
-void draw_text(std::vector<float>& img, int w, int h, int x, int y, const std::string& s, int scale) {
-  for (char c : s) {
-    const char* g = glyph(c);
-    for (int gy = 0; gy < 5; ++gy)
-      for (int gx = 0; gx < 3; ++gx)
-        if (g[gy * 3 + gx] == '1')
-          for (int sy = 0; sy < scale; ++sy)
-            for (int sx = 0; sx < scale; ++sx) {
-              int px = x + gx * scale + sx, py = y + gy * scale + sy;
-              if (px < w && py < h)
-                for (int k = 0; k < 3; ++k) img[(size_t(py) * w + px) * 3 + k] = 1.f;
-            }
-    x += 4 * scale;
-  }
 }
 
 // Images of the report are display-referred already: undo write_image's sRGB encoding.
@@ -182,7 +146,8 @@ std::vector<std::string> write_report(const RunReport& rr) {
     for (int yy = y; yy < std::min(H, y + 5 * scale); ++yy)
       for (int xx = x; xx < std::min(w, x + 5 * scale); ++xx)
         for (int k = 0; k < 3; ++k) nodes[(size_t(yy) * w + xx) * 3 + k] = c[k];
-    draw_text(nodes, w, H, x + 5 * scale + 4, y, "RANK " + std::to_string(ranks[i]), scale);
+    const float white[3] = {1.f, 1.f, 1.f};
+    draw_text(nodes, w, H, x + 5 * scale + 4, y, "RANK " + std::to_string(ranks[i]), scale, white);
   }
   fs::path nodes_path = base;
   nodes_path += ".nodes.png";
