@@ -402,6 +402,7 @@ int run_compare(const CompareOptions& options, MPI_Comm comm) {
     row.common_reference = p.common_reference;
     row.samples = p.spp;
     row.id = id;
+    if (!p.prefix_samples.empty()) row.id += "_" + file_safe(p.shown[0].first + "-" + p.shown[0].second);
     row.settings = shown_settings(p.shown);
     if (!p.refusal.empty()) {
       row.error = p.refusal;
