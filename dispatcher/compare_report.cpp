@@ -140,7 +140,7 @@ std::string plot_svg(const CompareResult& result) {
   auto X = [&](double s) { return L + (std::log10(s) - f.x0) / (f.x1 - f.x0) * (W - L - R); };
   auto Y = [&](double e) { return T + (f.y1 - std::log10(e)) / (f.y1 - f.y0) * (H - T - B); };
   std::ostringstream svg;
-  svg << "<svg id=\"plot\" xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H
+  svg << "<svg id=\"plot\" width=\"" << W << "\" height=\"" << H
       << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
   for (int e = int(f.x0); e <= int(f.x1); ++e) {
     double x = X(std::pow(10.0, e));
