@@ -153,6 +153,23 @@ TEST_F(Compare, AnEngineThatRefusesTheSceneGetsItsRow) {
   EXPECT_NE(r.out.find("builtin: not rendered"), std::string::npos) << r.out;
 }
 
+TEST_F(Compare, AMissingProgramIsARowAndTheOthersGoOn) {
+  write("s.pov", kScene);
+  fs::create_directories(dir / "empty-bin");
+  Result r = run({kBinary.string(), "compare", "s.pov", "--engines", "povray,builtin", "--sweep",
+                  "builtin.spp=1,2", "--width", "32", "--height", "24", "-o", "out"},
+                 dir, {{"PATH", (dir / "empty-bin").string()}});
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  json all = rows(dir / "out");
+  ASSERT_EQ(all.size(), 3u);
+  EXPECT_EQ(all[0]["engine"], "povray");
+  EXPECT_FALSE(all[0]["ok"]);
+  EXPECT_NE(all[0]["error"].get<std::string>().find("povray program is not on PATH"),
+            std::string::npos) << all[0].dump();
+  EXPECT_TRUE(all[1]["ok"]);
+  EXPECT_TRUE(all[2]["ok"]);
+}
+
 TEST_F(Compare, BuiltinPrefixImagesEqualSeparateRenders) {
   write("s.pov", kScene);
   Result r = compare(0, {"s.pov", "--engines", "builtin", "--sweep", "builtin.spp=1,2,4,8",
