@@ -1,6 +1,7 @@
 #include "dispatcher/compare.h"
 
 #include "dispatcher/blend_export.h"
+#include "dispatcher/report.h"
 #include "dispatcher/film.h"
 #include "dispatcher/render_run.h"
 
@@ -134,6 +135,53 @@ void compute_metrics(CompareResult& result, const fs::path& dir) {
     }
   }
   if (common) result.notes.push_back("common reference: " + common->engine + " " + common->settings);
+}
+
+// The rows of one finished render: one, or one per prefix with its image taken from the film
+// and its time the share of the render's bucket seconds spent on the prefix's buckets.
+std::vector<CompareRow> rows_of_run(const PlannedRender& p, const CompareRow& row,
+                                    const RenderOutcome& out, const fs::path& dir) {
+  const RunReport& report = *out.report;
+  if (p.prefix_samples.empty()) {
+    CompareRow one = row;
+    one.ok = true;
+    one.wall_seconds = report.wall_seconds;
+    one.cpu_seconds = out.cpu_seconds;
+    one.image = "images/" + row.id + ".png";
+    return {one};
+  }
+  std::vector<CompareRow> rows;
+  const std::string base = fs::path(report.job.output).stem().string();
+  double all_seconds = 0;
+  for (auto& b : report.buckets) all_seconds += b.seconds;
+  for (int k : p.prefix_samples) {
+    CompareRow pr = row;
+    pr.ok = true;
+    pr.prefix = true;
+    pr.derived_time = k != p.prefix_samples.back();
+    pr.samples = k;
+    const std::string& key = p.shown.front().first;
+    pr.settings = key + "=" + std::to_string(k);
+    for (size_t j = 1; j < p.shown.size(); ++j)
+      pr.settings += " " + p.shown[j].first + "=" + p.shown[j].second;
+    pr.id = base + "_" + key + "-" + std::to_string(k);
+    double mine = 0;
+    for (auto& b : report.buckets)
+      if (b.bucket.sample_end <= k) mine += b.seconds;
+    const double share = all_seconds > 0 ? mine / all_seconds : 1.0;
+    pr.wall_seconds = report.wall_seconds * share;
+    pr.cpu_seconds = out.cpu_seconds * share;
+    pr.image = "images/" + pr.id + ".png";
+    const auto& pixels = out.prefixes.at(k);
+    const int w = report.job.width, h = report.job.height;
+    write_image(dir / pr.image, w, h, out.channels, pixels, 8, out.encoding);
+    if (out.encoding == Encoding::Linear)  // for exact checks against separate renders
+      write_image(dir / "images" / (pr.id + ".exr"), w, h, out.channels, pixels, 32);
+    rows.push_back(pr);
+  }
+  std::error_code ec;
+  fs::remove(report.job.output, ec);  // the whole render is the last prefix's image
+  return rows;
 }
 
 }  // namespace
@@ -432,47 +480,14 @@ int run_compare(const CompareOptions& options, MPI_Comm comm) {
       result.rows.push_back(row);
       continue;
     }
-    const RunReport& report = *out.report;
-    if (p.prefix_samples.empty()) {
-      row.ok = true;
-      row.wall_seconds = report.wall_seconds;
-      row.cpu_seconds = out.cpu_seconds;
-      row.image = "images/" + id + ".png";
+    try {  // rank 0 alone from here: an error must not leave the others in the next run
+      auto rows = rows_of_run(p, row, out, dir);
+      result.rows.insert(result.rows.end(), rows.begin(), rows.end());
+      any_prefix |= !p.prefix_samples.empty();
+    } catch (const Error& e) {
+      row.error = e.what();
       result.rows.push_back(row);
-      continue;
     }
-    // One row per prefix: its image from the film, its time the share of its buckets.
-    any_prefix = true;
-    double all_seconds = 0;
-    for (auto& b : report.buckets) all_seconds += b.seconds;
-    for (int k : p.prefix_samples) {
-      CompareRow pr = row;
-      pr.ok = true;
-      pr.prefix = true;
-      pr.derived_time = k != p.prefix_samples.back();
-      pr.samples = k;
-      std::string shown_key = p.shown.front().first;
-      pr.settings = shown_key + "=" + std::to_string(k);
-      for (size_t j = 1; j < p.shown.size(); ++j)
-        pr.settings += " " + p.shown[j].first + "=" + p.shown[j].second;
-      pr.id = id + "_" + shown_key + "-" + std::to_string(k);
-      double mine = 0;
-      for (auto& b : report.buckets)
-        if (b.bucket.sample_end <= k) mine += b.seconds;
-      double share = all_seconds > 0 ? mine / all_seconds : 1.0;
-      pr.wall_seconds = report.wall_seconds * share;
-      pr.cpu_seconds = out.cpu_seconds * share;
-      pr.image = "images/" + pr.id + ".png";
-      const auto& pixels = out.prefixes.at(k);
-      write_image(dir / pr.image, report.job.width, report.job.height, out.channels, pixels, 8,
-                  out.encoding);
-      if (out.encoding == Encoding::Linear)  // for exact checks against separate renders
-        write_image(dir / "images" / (pr.id + ".exr"), report.job.width, report.job.height,
-                    out.channels, pixels, 32);
-      result.rows.push_back(pr);
-    }
-    std::error_code ec;
-    fs::remove(dir / "images" / (id + ".png"), ec);  // the last prefix's row holds it
   }
   if (rank != 0) return 0;
 
