@@ -1,13 +1,15 @@
 #include "dispatcher/compare.h"
 
 #include "dispatcher/blend_export.h"
-#include "dispatcher/report.h"
 #include "dispatcher/film.h"
 #include "dispatcher/render_run.h"
+#include "dispatcher/report.h"
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cstdio>
+#include <cstdlib>
 #include <set>
 
 namespace dispatcher {
@@ -56,7 +58,8 @@ void throw_if_rank0_failed(std::string error, MPI_Comm comm) {
 
 std::string file_safe(const std::string& s) {
   std::string out;
-  for (char c : s) out += std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' ? c : '-';
+  for (char c : s)
+    out += std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' ? c : '-';
   return out;
 }
 
@@ -124,10 +127,14 @@ void compute_metrics(CompareResult& result, const fs::path& dir) {
     if (own_id.count(r.engine) && !asked_reference) {
       const DisplayImage& ref = images[own_id[r.engine]];
       r.own_reference = r.id == own_id[r.engine];
-      r.own = compare_images(img, ref);
-      r.heat_map = "heat/" + r.id + ".png";
-      write_image(dir / r.heat_map, img.width, img.height, 3,
-                  heat_map(img, ref, result.heat_full_scale), 8, Encoding::Display);
+      if (ref.width == img.width && ref.height == img.height) {
+        r.own = compare_images(img, ref);
+        r.heat_map = "heat/" + r.id + ".png";
+        write_image(dir / r.heat_map, img.width, img.height, 3,
+                    heat_map(img, ref, result.heat_full_scale), 8, Encoding::Display);
+      } else {
+        result.notes.push_back(r.id + ": not the size of its reference, so no error");
+      }
     }
     if (common) {
       const DisplayImage& ref = images[common_id];
@@ -367,13 +374,18 @@ int run_compare(const CompareOptions& options, MPI_Comm comm) {
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   if (options.engines.empty()) throw Error("command line (--engines): no engines given");
-  for (auto& e : options.engines)
+  for (auto& e : options.engines) {
     if (std::find(engine_names().begin(), engine_names().end(), e) == engine_names().end())
       throw Error("command line (--engines): '" + e + "' is not an engine of this build" +
                   suggestion(e, engine_names()));
+    if (std::count(options.engines.begin(), options.engines.end(), e) > 1)
+      throw Error("command line (--engines): '" + e + "' is listed twice");
+  }
 
   // What scene is it? A job file names one; its other keys apply to every run.
   Job probe = load_job(options.input, options.settings);
+  if (probe.frames.size() != 1 || probe.frames_from_scene)
+    throw Error("key 'frames': compare renders one frame (give a single frame number)");
   std::string ext = probe.scene.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
   const fs::path dir = fs::absolute(options.dir);
@@ -382,7 +394,8 @@ int run_compare(const CompareOptions& options, MPI_Comm comm) {
     if (rank == 0) {
       std::error_code ec;
       fs::create_directories(dir / "images", ec);
-      if (ec) error = "command line (-o): cannot make the directory " + dir.string() + ": " + ec.message();
+      if (ec)
+        error = "command line (-o): cannot make the directory " + dir.string() + ": " + ec.message();
     }
     throw_if_rank0_failed(error, comm);
   }
