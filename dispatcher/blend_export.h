@@ -11,8 +11,8 @@ struct BlendExport {
   std::filesystem::path dir;  // where NAME.pov (and Blender's log of it) go
   std::string name;
   int width = 320, height = 240;
-  bool radiosity = true;      // false: switched off in the exporter
-  bool trust_scene = false;   // let the .blend run its own scripts
+  bool radiosity = true;     // false: switched off in the exporter
+  bool trust_scene = false;  // let the .blend run its own scripts
 };
 
 // Runs `blender` on the export script; returns the .pov's path. Throws Error quoting Blender.

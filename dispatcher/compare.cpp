@@ -18,8 +18,8 @@ namespace fs = std::filesystem;
 namespace {
 
 // Job keys that name what is compared, not how it is rendered.
-const std::set<std::string> kNotSweepable{"scene", "engine", "output", "report", "frames",
-                                          "trust_scene", "bucket"};
+const std::set<std::string> kNotSweepable{"scene",  "engine",      "output", "report",
+                                          "frames", "trust_scene", "bucket"};
 
 std::string normal_key(std::string key) {
   std::replace(key.begin(), key.end(), '-', '_');
@@ -42,8 +42,8 @@ int positive_int(const std::string& text, const std::string& where, const std::s
   int v = 0;
   auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
   if (text.empty() || ec != std::errc() || p != text.data() + text.size() || v < 1)
-    throw Error(where + ": key '" + key + "': expected a positive number of samples, got '" +
-                text + "'");
+    throw Error(where + ": key '" + key + "': expected a positive number of samples, got '" + text +
+                "'");
   return v;
 }
 
@@ -141,7 +141,8 @@ void compute_metrics(CompareResult& result, const fs::path& dir) {
       if (ref.width == img.width && ref.height == img.height) r.common = compare_images(img, ref);
     }
   }
-  if (common) result.notes.push_back("common reference: " + common->engine + " " + common->settings);
+  if (common)
+    result.notes.push_back("common reference: " + common->engine + " " + common->settings);
 }
 
 // The rows of one finished render: one, or one per prefix with its image taken from the film
@@ -232,7 +233,8 @@ SweepAxis parse_sweep(const std::string& text, const std::vector<std::string>& e
   if (axis.values.empty()) throw Error(axis.where + ": key '" + key + "': no values");
 
   // Samples per pixel: the job's spp, spelled spp or (Blender's word) samples.
-  if (key == "spp" || (key == "samples" && (axis.engine == "blender" || axis.engine == "builtin"))) {
+  if (key == "spp" ||
+      (key == "samples" && (axis.engine == "blender" || axis.engine == "builtin"))) {
     axis.setting_key = "spp";
     axis.samples = true;
     return axis;
@@ -288,8 +290,10 @@ std::vector<PlannedRender> make_plan(const CompareOptions& options,
     const SweepAxis* samples = nullptr;
     std::vector<const SweepAxis*> others;
     for (auto& a : engine_axes) {
-      if (a.samples) samples = &a;
-      else others.push_back(&a);
+      if (a.samples)
+        samples = &a;
+      else
+        others.push_back(&a);
     }
 
     // Every combination of the other keys' values; samples as a prefix sweep where it can.
@@ -301,7 +305,8 @@ std::vector<PlannedRender> make_plan(const CompareOptions& options,
       base.settings.push_back({"scene", fs::absolute(inputs.at(engine)).string(), "compare"});
       for (size_t i = 0; i < others.size(); ++i) {
         base.shown.push_back({others[i]->shown_key, others[i]->values[at[i]]});
-        base.settings.push_back({others[i]->setting_key, others[i]->values[at[i]], others[i]->where});
+        base.settings.push_back(
+            {others[i]->setting_key, others[i]->values[at[i]], others[i]->where});
       }
       if (samples) {
         std::vector<int> counts;
@@ -333,8 +338,10 @@ std::vector<PlannedRender> make_plan(const CompareOptions& options,
       }
       more = false;
       for (size_t i = 0; i < at.size() && !more; ++i) {
-        if (++at[i] < others[i]->values.size()) more = true;
-        else at[i] = 0;
+        if (++at[i] < others[i]->values.size())
+          more = true;
+        else
+          at[i] = 0;
       }
     }
   }
@@ -395,7 +402,8 @@ int run_compare(const CompareOptions& options, MPI_Comm comm) {
       std::error_code ec;
       fs::create_directories(dir / "images", ec);
       if (ec)
-        error = "command line (-o): cannot make the directory " + dir.string() + ": " + ec.message();
+        error =
+            "command line (-o): cannot make the directory " + dir.string() + ": " + ec.message();
     }
     throw_if_rank0_failed(error, comm);
   }
@@ -414,8 +422,9 @@ int run_compare(const CompareOptions& options, MPI_Comm comm) {
     if (wants("blender")) inputs["blender"] = probe.scene;
     if (wants("povray") || wants("builtin")) {
       // Rank 0 exports; every rank reads the file from DIR (a shared file system on a cluster).
-      BlendExport request{probe.scene, dir, probe.scene.stem().string(), probe.width,
-                          probe.height, !options.no_radiosity, probe.trust_scene};
+      BlendExport request{probe.scene,      dir,          probe.scene.stem().string(),
+                          probe.width,      probe.height, !options.no_radiosity,
+                          probe.trust_scene};
       std::string error;
       if (rank == 0) try {
           std::fprintf(stderr, "compare: exporting %s to POV-Ray with Blender's render_povray\n",
@@ -463,7 +472,8 @@ int run_compare(const CompareOptions& options, MPI_Comm comm) {
     row.common_reference = p.common_reference;
     row.samples = p.spp;
     row.id = id;
-    if (!p.prefix_samples.empty()) row.id += "_" + file_safe(p.shown[0].first + "-" + p.shown[0].second);
+    if (!p.prefix_samples.empty())
+      row.id += "_" + file_safe(p.shown[0].first + "-" + p.shown[0].second);
     row.settings = shown_settings(p.shown);
     if (!p.refusal.empty()) {
       row.error = p.refusal;

@@ -46,7 +46,8 @@ void write_text(const fs::path& path, const std::string& text) {
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);
-  if (ec) throw Error(path.string() + ": cannot move the finished file into place: " + ec.message());
+  if (ec)
+    throw Error(path.string() + ": cannot move the finished file into place: " + ec.message());
 }
 
 std::string slurp(const fs::path& path) {
@@ -60,11 +61,16 @@ std::string slurp(const fs::path& path) {
 std::string html_escape(const std::string& s) {
   std::string out;
   for (char c : s) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else if (c == '"') out += "&quot;";
-    else out += c;
+    if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '&')
+      out += "&amp;";
+    else if (c == '"')
+      out += "&quot;";
+    else
+      out += c;
   }
   return out;
 }
@@ -80,7 +86,8 @@ std::string engine_colour_css(size_t index) {
   float c[3];
   rank_colour(int(index) + 1, c);
   char buf[16];
-  std::snprintf(buf, sizeof buf, "#%02x%02x%02x", int(c[0] * 255), int(c[1] * 255), int(c[2] * 255));
+  std::snprintf(buf, sizeof buf, "#%02x%02x%02x", int(c[0] * 255), int(c[1] * 255),
+                int(c[2] * 255));
   return buf;
 }
 
@@ -123,7 +130,8 @@ std::vector<size_t> by_time(const std::vector<PlotPoint>& points, size_t engine)
   std::vector<size_t> idx;
   for (size_t i = 0; i < points.size(); ++i)
     if (points[i].engine == engine) idx.push_back(i);
-  std::sort(idx.begin(), idx.end(), [&](size_t a, size_t b) { return points[a].seconds < points[b].seconds; });
+  std::sort(idx.begin(), idx.end(),
+            [&](size_t a, size_t b) { return points[a].seconds < points[b].seconds; });
   return idx;
 }
 
@@ -135,13 +143,15 @@ std::string decade_label(int e) {
 // The plot as inline SVG for the page.
 std::string plot_svg(const CompareResult& result) {
   PlotFrame f = plot_frame(result);
-  if (f.empty()) return "<p>No run has a non-zero error against its own reference: nothing to plot.</p>";
+  if (f.empty())
+    return "<p>No run has a non-zero error against its own reference: nothing to plot.</p>";
   const double W = 760, H = 400, L = 70, R = 190, T = 20, B = 50;
   auto X = [&](double s) { return L + (std::log10(s) - f.x0) / (f.x1 - f.x0) * (W - L - R); };
   auto Y = [&](double e) { return T + (f.y1 - std::log10(e)) / (f.y1 - f.y0) * (H - T - B); };
   std::ostringstream svg;
   svg << "<svg id=\"plot\" width=\"" << W << "\" height=\"" << H
-      << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+      << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" "
+         "fill=\"white\"/>\n";
   for (int e = int(f.x0); e <= int(f.x1); ++e) {
     double x = X(std::pow(10.0, e));
     svg << "<line x1=\"" << x << "\" y1=\"" << T << "\" x2=\"" << x << "\" y2=\"" << H - B
@@ -156,15 +166,15 @@ std::string plot_svg(const CompareResult& result) {
   }
   double target_y = Y(result.target_rmse);
   if (target_y >= T && target_y <= H - B)
-    svg << "<line x1=\"" << L << "\" y1=\"" << target_y << "\" x2=\"" << W - R << "\" y2=\"" << target_y
-        << "\" stroke=\"#999\" stroke-dasharray=\"4 3\"/><text x=\"" << W - R - 4 << "\" y=\""
-        << target_y - 4 << "\" text-anchor=\"end\" fill=\"#666\">target</text>\n";
-  svg << "<rect x=\"" << L << "\" y=\"" << T << "\" width=\"" << W - L - R << "\" height=\"" << H - T - B
-      << "\" fill=\"none\" stroke=\"black\"/>\n";
+    svg << "<line x1=\"" << L << "\" y1=\"" << target_y << "\" x2=\"" << W - R << "\" y2=\""
+        << target_y << "\" stroke=\"#999\" stroke-dasharray=\"4 3\"/><text x=\"" << W - R - 4
+        << "\" y=\"" << target_y - 4 << "\" text-anchor=\"end\" fill=\"#666\">target</text>\n";
+  svg << "<rect x=\"" << L << "\" y=\"" << T << "\" width=\"" << W - L - R << "\" height=\""
+      << H - T - B << "\" fill=\"none\" stroke=\"black\"/>\n";
   svg << "<text x=\"" << (L + W - R) / 2 << "\" y=\"" << H - 12
-      << "\" text-anchor=\"middle\">wall seconds (log)</text>\n<text x=\"16\" y=\"" << (T + H - B) / 2
-      << "\" text-anchor=\"middle\" transform=\"rotate(-90 16 " << (T + H - B) / 2
-      << ")\">RMSE against own reference (log)</text>\n";
+      << "\" text-anchor=\"middle\">wall seconds (log)</text>\n<text x=\"16\" y=\""
+      << (T + H - B) / 2 << "\" text-anchor=\"middle\" transform=\"rotate(-90 16 "
+      << (T + H - B) / 2 << ")\">RMSE against own reference (log)</text>\n";
   for (size_t e = 0; e < result.engines.size(); ++e) {
     auto idx = by_time(f.points, e);
     if (idx.empty()) continue;
@@ -176,17 +186,19 @@ std::string plot_svg(const CompareResult& result) {
       double x = X(f.points[i].seconds), y = Y(f.points[i].rmse);
       svg << "<circle cx=\"" << x << "\" cy=\"" << y << "\" r=\"4\" fill=\"" << colour << "\"/>\n";
       if (f.points[i].pareto)
-        svg << "<circle cx=\"" << x << "\" cy=\"" << y << "\" r=\"8\" fill=\"none\" stroke=\"black\"/>\n";
+        svg << "<circle cx=\"" << x << "\" cy=\"" << y
+            << "\" r=\"8\" fill=\"none\" stroke=\"black\"/>\n";
     }
-    svg << "<text x=\"" << W - R + 12 << "\" y=\"" << T + 16 + 16 * double(e) << "\" fill=\"" << colour
-        << "\">&#9632; " << html_escape(result.engines[e]) << "</text>\n";
+    svg << "<text x=\"" << W - R + 12 << "\" y=\"" << T + 16 + 16 * double(e) << "\" fill=\""
+        << colour << "\">&#9632; " << html_escape(result.engines[e]) << "</text>\n";
   }
   svg << "<text x=\"" << W - R + 12 << "\" y=\"" << T + 16 + 16 * double(result.engines.size())
       << "\">&#9675; Pareto front</text>\n</svg>\n";
   return svg.str();
 }
 
-void fill_rect(std::vector<float>& img, int w, int h, int x0, int y0, int x1, int y1, const float c[3]) {
+void fill_rect(std::vector<float>& img, int w, int h, int x0, int y0, int x1, int y1,
+               const float c[3]) {
   for (int y = std::max(0, y0); y < std::min(h, y1); ++y)
     for (int x = std::max(0, x0); x < std::min(w, x1); ++x)
       for (int k = 0; k < 3; ++k) img[(size_t(y) * w + x) * 3 + k] = c[k];
@@ -198,7 +210,8 @@ void draw_line(std::vector<float>& img, int w, int h, double xa, double ya, doub
   for (int i = 0; i <= n; ++i) {
     double t = double(i) / n;
     int x = int(std::lround(xa + (xb - xa) * t)), y = int(std::lround(ya + (yb - ya) * t));
-    fill_rect(img, w, h, x - thick / 2, y - thick / 2, x - thick / 2 + thick, y - thick / 2 + thick, c);
+    fill_rect(img, w, h, x - thick / 2, y - thick / 2, x - thick / 2 + thick, y - thick / 2 + thick,
+              c);
   }
 }
 
@@ -285,7 +298,8 @@ void write_sheet_png(const CompareResult& result, const fs::path& dir, const fs:
         for (int x = 0; x < iw; ++x) {
           int sx = std::min(x / zoom, part.width - 1), sy = std::min(y / zoom, part.height - 1);
           for (int k = 0; k < 3; ++k)
-            img[(size_t(top + y) * W + x0 + x) * 3 + k] = part.rgb[(size_t(sy) * part.width + sx) * 3 + k];
+            img[(size_t(top + y) * W + x0 + x) * 3 + k] =
+                part.rgb[(size_t(sy) * part.width + sx) * 3 + k];
         }
     };
     blit(dir / rows[i]->image, y0);
@@ -347,18 +361,23 @@ window.addEventListener('load', function () {
 std::string page(const CompareResult& result, const fs::path& dir) {
   std::ostringstream h;
   h << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>compare: "
-    << html_escape(fs::path(result.scene).filename().string()) << "</title>\n" << kPageCheck
-    << "<style>body{font-family:sans-serif;margin:1.5em}table{border-collapse:collapse;font-size:13px}"
+    << html_escape(fs::path(result.scene).filename().string()) << "</title>\n"
+    << kPageCheck
+    << "<style>body{font-family:sans-serif;margin:1.5em}table{border-collapse:collapse;font-size:"
+       "13px}"
        "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}td.l,th.l{text-align:left}"
        ".runs{display:flex;flex-wrap:wrap;gap:12px}.run{font-size:12px}"
-       ".run img{display:block;image-rendering:pixelated;width:" << result.width * 2
-    << "px;height:" << result.height * 2 << "px}tr.failed{color:#a00}</style></head><body>\n";
-  h << "<h1>" << html_escape(fs::path(result.scene).filename().string()) << ": time against error</h1>\n";
+       ".run img{display:block;image-rendering:pixelated;width:"
+    << result.width * 2 << "px;height:" << result.height * 2
+    << "px}tr.failed{color:#a00}</style></head><body>\n";
+  h << "<h1>" << html_escape(fs::path(result.scene).filename().string())
+    << ": time against error</h1>\n";
   h << "<p>" << result.width << "x" << result.height << " pixels; target RMSE "
     << fixed(result.target_rmse * 255, 2) << "/255 against each engine's own reference.</p>\n<ul>";
   for (auto& line : summary_lines(result)) h << "<li>" << html_escape(line) << "</li>";
   h << "</ul>\n<h2>Time against error</h2>\n" << plot_svg(result);
-  h << "\n<h2>Runs</h2>\n<table><tr><th class=l>run</th><th class=l>engine</th><th class=l>settings</th>"
+  h << "\n<h2>Runs</h2>\n<table><tr><th class=l>run</th><th class=l>engine</th><th "
+       "class=l>settings</th>"
        "<th>spp</th><th>wall s</th><th>CPU s</th><th>RMSE/255</th><th>PSNR dB</th><th>rel MSE</th>"
        "<th>worst/255</th><th>% &gt;1/255</th><th>% &gt;4/255</th><th>common RMSE/255</th>"
        "<th>common PSNR</th><th class=l>notes</th></tr>\n";
@@ -389,9 +408,11 @@ std::string page(const CompareResult& result, const fs::path& dir) {
     << "<div class=runs>\n";
   for (auto& r : result.rows) {
     if (!r.ok) continue;
-    h << "<div class=run><img alt=\"" << html_escape(r.id) << "\" src=\"" << data_uri(dir / r.image) << "\">";
+    h << "<div class=run><img alt=\"" << html_escape(r.id) << "\" src=\"" << data_uri(dir / r.image)
+      << "\">";
     if (!r.heat_map.empty())
-      h << "<img alt=\"" << html_escape(r.id) << " heat map\" src=\"" << data_uri(dir / r.heat_map) << "\">";
+      h << "<img alt=\"" << html_escape(r.id) << " heat map\" src=\"" << data_uri(dir / r.heat_map)
+        << "\">";
     h << html_escape(r.engine + " " + r.settings) << "</div>\n";
   }
   h << "</div>\n<h2>Notes</h2>\n<ul>";
@@ -454,9 +475,10 @@ std::vector<std::string> summary_lines(const CompareResult& result) {
   for (size_t i = 0; i < cheapest.size(); ++i)
     for (size_t j = i + 1; j < cheapest.size(); ++j)
       if (cheapest[i].second && cheapest[j].second && cheapest[j].second->wall_seconds > 0)
-        lines.push_back("at RMSE " + target + ": " + cheapest[i].first + " takes " +
-                        fixed(cheapest[i].second->wall_seconds / cheapest[j].second->wall_seconds, 2) +
-                        "x the time of " + cheapest[j].first);
+        lines.push_back(
+            "at RMSE " + target + ": " + cheapest[i].first + " takes " +
+            fixed(cheapest[i].second->wall_seconds / cheapest[j].second->wall_seconds, 2) +
+            "x the time of " + cheapest[j].first);
   return lines;
 }
 
@@ -467,7 +489,8 @@ std::vector<std::string> write_compare_report(const CompareResult& result, const
   csv << "id,engine,settings,samples,ok,error,wall_seconds,cpu_seconds,derived_time,prefix,"
          "own_reference,common_reference,pareto";
   for (auto side : {"own", "common"})
-    for (auto m : {"rmse", "psnr", "rel_mse", "worst", "worst_x", "worst_y", "over_1_255", "over_4_255"})
+    for (auto m :
+         {"rmse", "psnr", "rel_mse", "worst", "worst_x", "worst_y", "over_1_255", "over_4_255"})
       csv << "," << side << "_" << m;
   csv << ",image,heat_map\n";
   auto metric_fields = [](const std::optional<ImageMetrics>& m) {

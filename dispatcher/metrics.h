@@ -13,13 +13,13 @@ struct DisplayImage {
 };
 
 struct ImageMetrics {
-  double rmse = 0;          // over every pixel and channel
-  double psnr = 0;          // 20 log10(1 / rmse); infinite for identical images
-  double rel_mse = 0;       // mean of (x - r)^2 / (r^2 + 0.01): errors in dark parts count more
-  double worst = 0;         // largest difference of one channel
+  double rmse = 0;     // over every pixel and channel
+  double psnr = 0;     // 20 log10(1 / rmse); infinite for identical images
+  double rel_mse = 0;  // mean of (x - r)^2 / (r^2 + 0.01): errors in dark parts count more
+  double worst = 0;    // largest difference of one channel
   int worst_x = 0, worst_y = 0;
-  double over_1 = 0;        // fraction of pixels with a channel more than 1/255 off
-  double over_4 = 0;        // ... more than 4/255 off
+  double over_1 = 0;  // fraction of pixels with a channel more than 1/255 off
+  double over_4 = 0;  // ... more than 4/255 off
 };
 
 // Reads a PNG/TIFF (its stored values) or an EXR (sRGB-encoded here); RGB of RGBA. Throws Error.

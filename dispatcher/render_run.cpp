@@ -138,8 +138,10 @@ RenderOutcome render_on_ranks(const RenderRequest& request, MPI_Comm comm) {
     };
     try {
       std::unique_ptr<Link> link;
-      if (size == 1) link = std::make_unique<LocalLink>(*engine, ej, epoch);
-      else link = std::make_unique<MpiLink>(comm);
+      if (size == 1)
+        link = std::make_unique<LocalLink>(*engine, ej, epoch);
+      else
+        link = std::make_unique<MpiLink>(comm);
       out.report = run_master(job, part, *link, size, epoch, &tap);
       if (request.verbose) {
         for (auto& o : out.report->outputs) std::printf("image: %s\n", o.c_str());
@@ -147,10 +149,10 @@ RenderOutcome render_on_ranks(const RenderRequest& request, MPI_Comm comm) {
           auto files = write_report(*out.report);
           std::printf("report: %s\n", files.front().c_str());
         }
-        std::fprintf(stderr, "%zu buckets on %d rank%s in %.2fs (master CPU %.1f%% of wall)\n",
-                     part.buckets.size(), size, size > 1 ? "s" : "", out.report->wall_seconds,
-                     100.0 * out.report->master_cpu_seconds /
-                         std::max(1e-9, out.report->wall_seconds));
+        std::fprintf(
+            stderr, "%zu buckets on %d rank%s in %.2fs (master CPU %.1f%% of wall)\n",
+            part.buckets.size(), size, size > 1 ? "s" : "", out.report->wall_seconds,
+            100.0 * out.report->master_cpu_seconds / std::max(1e-9, out.report->wall_seconds));
       }
     } catch (const Error& e) {
       out.code = 1;

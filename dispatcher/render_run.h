@@ -21,12 +21,12 @@ struct RenderRequest {
   // Non-empty: sample-range buckets ending at each of these counts (ascending, the last one the
   // job's spp), and the image of every such prefix kept (compare's sample sweeps).
   std::vector<int> prefix_samples;
-  bool verbose = true;            // print the image, report and timing lines (render)
+  bool verbose = true;  // print the image, report and timing lines (render)
 };
 
 struct RenderOutcome {
-  int code = 0;                   // 0 rendered, 2 the job or scene is bad, 1 failed on the way
-  std::string error;              // what went wrong, for every rank
+  int code = 0;                     // 0 rendered, 2 the job or scene is bad, 1 failed on the way
+  std::string error;                // what went wrong, for every rank
   std::optional<RunReport> report;  // rank 0, once rendered
   // Rank 0, with prefix_samples: linear pixels of the first frame at each sample count.
   std::map<int, std::vector<float>> prefixes;

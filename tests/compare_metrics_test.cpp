@@ -20,7 +20,9 @@ DisplayImage grey(int w, int h, float v) {
 }
 
 // Pixel value of sample i: different per sample, so prefixes differ from the whole.
-float sample_value(int x, int y, int i, int c) { return float((x * 7 + y * 3 + i * 5 + c) % 13) / 12.f; }
+float sample_value(int x, int y, int i, int c) {
+  return float((x * 7 + y * 3 + i * 5 + c) % 13) / 12.f;
+}
 
 Tile tile_for(const Bucket& b) {
   Tile t;
@@ -140,8 +142,8 @@ TEST(CompareTrade, ParetoAndCheapestWithinTarget) {
   CompareResult r;
   r.engines = {"a", "b"};
   r.target_rmse = 0.01;
-  r.rows = {row("a", 1, 0.05), row("a", 2, 0.008), row("a", 3, 0.009), row("a", 8, 0, true),
-            row("b", 4, 0.004), row("b", 9, 0, true)};
+  r.rows = {row("a", 1, 0.05),    row("a", 2, 0.008), row("a", 3, 0.009),
+            row("a", 8, 0, true), row("b", 4, 0.004), row("b", 9, 0, true)};
   mark_pareto(r);
   EXPECT_TRUE(r.rows[0].pareto);
   EXPECT_TRUE(r.rows[1].pareto);

@@ -27,7 +27,8 @@ struct ComparePlan : ::testing::Test {
     dir = fs::temp_directory_path() / ("compare_plan_" + std::to_string(getpid()));
     fs::create_directories(dir);
     scene = dir / "s.pov";
-    std::ofstream(scene) << "camera { location <0,1,-3> look_at 0 }\nsphere { 0, 1 pigment { rgb 1 } }\n";
+    std::ofstream(scene)
+        << "camera { location <0,1,-3> look_at 0 }\nsphere { 0, 1 pigment { rgb 1 } }\n";
   }
   void TearDown() override { fs::remove_all(dir); }
   CompareOptions options(std::vector<std::string> engines, std::vector<std::string> sweeps) {
@@ -44,7 +45,8 @@ struct ComparePlan : ::testing::Test {
 }  // namespace
 
 TEST(CompareSweep, SampleKeysInEitherSpelling) {
-  for (auto text : {"builtin.spp=1,4", "builtin.samples=1,4", "blender.samples=1,4", "blender.spp=1,4"}) {
+  for (auto text :
+       {"builtin.spp=1,4", "builtin.samples=1,4", "blender.samples=1,4", "blender.spp=1,4"}) {
     SweepAxis a = parse_sweep(text, kAll);
     EXPECT_EQ(a.setting_key, "spp") << text;
     EXPECT_TRUE(a.samples) << text;
@@ -62,19 +64,24 @@ TEST(CompareSweep, EngineKeysAndJobKeys) {
 }
 
 TEST(CompareSweep, ErrorsSayWhatWasWrong) {
-  EXPECT_NE(error_of([] { parse_sweep("spp=1,4", kAll); }).find("name the engine, e.g. builtin.spp"),
-            std::string::npos);
-  EXPECT_NE(error_of([] { parse_sweep("povray.antialas=0.3", kAll); }).find("did you mean 'antialias'"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of([] { parse_sweep("spp=1,4", kAll); }).find("name the engine, e.g. builtin.spp"),
+      std::string::npos);
+  EXPECT_NE(
+      error_of([] { parse_sweep("povray.antialas=0.3", kAll); }).find("did you mean 'antialias'"),
+      std::string::npos);
   EXPECT_NE(error_of([] { parse_sweep("bultin.spp=1", kAll); }).find("did you mean 'builtin'"),
             std::string::npos);
-  EXPECT_NE(error_of([] { parse_sweep("povray.antialias=0.3", {"builtin"}); }).find("add it to --engines"),
+  EXPECT_NE(error_of([] {
+              parse_sweep("povray.antialias=0.3", {"builtin"});
+            }).find("add it to --engines"),
             std::string::npos);
   EXPECT_NE(error_of([] { parse_sweep("builtin.output=a.png", kAll); }).find("cannot be swept"),
             std::string::npos);
   EXPECT_NE(error_of([] { parse_sweep("builtin.spp", kAll); }).find("expected ENGINE.KEY=V1,V2"),
             std::string::npos);
-  EXPECT_NE(error_of([] { parse_sweep("builtin.spp=,", kAll); }).find("no values"), std::string::npos);
+  EXPECT_NE(error_of([] { parse_sweep("builtin.spp=,", kAll); }).find("no values"),
+            std::string::npos);
 }
 
 TEST_F(ComparePlan, SampleSweepOfTheBuiltinEngineIsOneRenderWithPrefixes) {
@@ -85,10 +92,10 @@ TEST_F(ComparePlan, SampleSweepOfTheBuiltinEngineIsOneRenderWithPrefixes) {
 }
 
 TEST_F(ComparePlan, SweepsOfOneEngineGiveEveryCombination) {
-  auto plan = make_plan(
-      options({"builtin", "povray"}, {"povray.antialias=off,0.3", "povray.quality=5,9",
-                                      "builtin.max_depth=2,4", "builtin.spp=1,2"}),
-      {}, inputs());
+  auto plan =
+      make_plan(options({"builtin", "povray"}, {"povray.antialias=off,0.3", "povray.quality=5,9",
+                                                "builtin.max_depth=2,4", "builtin.spp=1,2"}),
+                {}, inputs());
   int povray = 0, builtin = 0;
   for (auto& p : plan) {
     if (p.engine == "povray") {
@@ -104,13 +111,15 @@ TEST_F(ComparePlan, SweepsOfOneEngineGiveEveryCombination) {
 }
 
 TEST_F(ComparePlan, BadValuesAreCaughtBeforeAnythingRenders) {
-  std::string e = error_of([&] { make_plan(options({"povray"}, {"povray.antialias=0.3,x"}), {}, inputs()); });
+  std::string e =
+      error_of([&] { make_plan(options({"povray"}, {"povray.antialias=0.3,x"}), {}, inputs()); });
   EXPECT_NE(e.find("--sweep povray.antialias=0.3,x"), std::string::npos) << e;
   EXPECT_NE(e.find("'x'"), std::string::npos) << e;
   e = error_of([&] { make_plan(options({"builtin"}, {"builtin.spp=1,0"}), {}, inputs()); });
   EXPECT_NE(e.find("positive number of samples, got '0'"), std::string::npos) << e;
-  EXPECT_NE(error_of([&] { make_plan(options({"builtin"}, {"builtin.spp=1", "builtin.samples=2"}), {}, inputs()); })
-                .find("swept twice"),
+  EXPECT_NE(error_of([&] {
+              make_plan(options({"builtin"}, {"builtin.spp=1", "builtin.samples=2"}), {}, inputs());
+            }).find("swept twice"),
             std::string::npos);
 }
 
@@ -130,10 +139,12 @@ TEST_F(ComparePlan, ReferenceIsAnExtraRender) {
   EXPECT_TRUE(plan.back().common_reference);
   EXPECT_EQ(plan.back().spp, 64);
   o.reference = "builtin:spp=0";
-  EXPECT_NE(error_of([&] { make_plan(o, {}, inputs()); }).find("expected a positive number of samples"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of([&] { make_plan(o, {}, inputs()); }).find("expected a positive number of samples"),
+      std::string::npos);
   o.reference = "blender:samples=64";
-  EXPECT_NE(error_of([&] { make_plan(o, {}, inputs()); }).find("add it to --engines"), std::string::npos);
+  EXPECT_NE(error_of([&] { make_plan(o, {}, inputs()); }).find("add it to --engines"),
+            std::string::npos);
 }
 
 TEST(CompareSplit, TrimsAndSkipsEmptyItems) {

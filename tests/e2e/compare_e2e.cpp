@@ -58,8 +58,8 @@ TEST_F(Compare, PovSceneThroughBuiltinAndPovrayOnThreeRanks) {
   if (!have("povray")) GTEST_SKIP() << "povray is not installed";
   write("s.pov", kScene);
   Result r = compare(3, {"s.pov", "--engines", "builtin,povray,blender", "--sweep",
-                         "builtin.spp=1,4,16", "--sweep", "povray.antialias=off,0.3,0.1",
-                         "--width", "64", "--height", "48", "-o", "out"});
+                         "builtin.spp=1,4,16", "--sweep", "povray.antialias=off,0.3,0.1", "--width",
+                         "64", "--height", "48", "-o", "out"});
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   for (auto f : {"compare.csv", "compare.json", "index.html", "plot.png", "sheet.png"})
     EXPECT_TRUE(fs::is_regular_file(dir / "out" / f)) << f;
@@ -112,8 +112,8 @@ TEST_F(Compare, PovSceneThroughBuiltinAndPovrayOnThreeRanks) {
 TEST_F(Compare, PageLoadsInChromiumWithEveryImage) {
   if (!have("chromium")) GTEST_SKIP() << "chromium is not installed";
   write("s.pov", kScene);
-  Result r = compare(0, {"s.pov", "--engines", "builtin", "--sweep", "builtin.spp=1,2,8",
-                         "--width", "48", "--height", "32", "-o", "out"});
+  Result r = compare(0, {"s.pov", "--engines", "builtin", "--sweep", "builtin.spp=1,2,8", "--width",
+                         "48", "--height", "32", "-o", "out"});
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   const std::string html = slurp(dir / "out/index.html");
   EXPECT_EQ(html.find("http://"), std::string::npos);  // nothing from the network
@@ -121,10 +121,11 @@ TEST_F(Compare, PageLoadsInChromiumWithEveryImage) {
   EXPECT_NE(html.find("<svg id=\"plot\""), std::string::npos);
   // Three images and three heat maps, all inline.
   const int expected = 6;
-  Result page = run({"chromium", "--headless", "--no-sandbox", "--disable-gpu",
-                     "--user-data-dir=" + (dir / "chromium").string(), "--virtual-time-budget=10000",
-                     "--dump-dom", "file://" + (dir / "out/index.html").string()},
-                    dir);
+  Result page =
+      run({"chromium", "--headless", "--no-sandbox", "--disable-gpu",
+           "--user-data-dir=" + (dir / "chromium").string(), "--virtual-time-budget=10000",
+           "--dump-dom", "file://" + (dir / "out/index.html").string()},
+          dir);
   ASSERT_EQ(page.code, 0) << page.err;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(page.out, m,
@@ -138,15 +139,17 @@ TEST_F(Compare, PageLoadsInChromiumWithEveryImage) {
 
 TEST_F(Compare, AnEngineThatRefusesTheSceneGetsItsRow) {
   if (!have("povray")) GTEST_SKIP() << "povray is not installed";
-  write("blob.pov", std::string(kScene) +
-                        "blob { threshold 0.5 sphere { <-1.5, 0.5, 0>, 0.6, 1 } pigment { rgb 1 } }\n");
+  write("blob.pov",
+        std::string(kScene) +
+            "blob { threshold 0.5 sphere { <-1.5, 0.5, 0>, 0.6, 1 } pigment { rgb 1 } }\n");
   Result r = compare(0, {"blob.pov", "--engines", "builtin,povray", "--sweep", "builtin.spp=1,4",
                          "--width", "32", "--height", "24", "-o", "out"});
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   json all = rows(dir / "out");
   ASSERT_EQ(all.size(), 2u);
   EXPECT_FALSE(all[0]["ok"]);
-  EXPECT_NE(all[0]["error"].get<std::string>().find("blob.pov:"), std::string::npos) << all[0].dump();
+  EXPECT_NE(all[0]["error"].get<std::string>().find("blob.pov:"), std::string::npos)
+      << all[0].dump();
   EXPECT_NE(all[0]["error"].get<std::string>().find("outside the built-in engine's subset"),
             std::string::npos);
   EXPECT_TRUE(all[1]["ok"]) << all[1].dump();
@@ -165,7 +168,8 @@ TEST_F(Compare, AMissingProgramIsARowAndTheOthersGoOn) {
   EXPECT_EQ(all[0]["engine"], "povray");
   EXPECT_FALSE(all[0]["ok"]);
   EXPECT_NE(all[0]["error"].get<std::string>().find("povray program is not on PATH"),
-            std::string::npos) << all[0].dump();
+            std::string::npos)
+      << all[0].dump();
   EXPECT_TRUE(all[1]["ok"]);
   EXPECT_TRUE(all[2]["ok"]);
 }
@@ -189,14 +193,14 @@ TEST_F(Compare, BuiltinPrefixImagesEqualSeparateRenders) {
 
 TEST_F(Compare, BlendThroughBlenderAndThroughItsPovrayExport) {
   if (!have("povray") || !have("blender")) GTEST_SKIP() << "povray or blender is not installed";
-  Result made = run({"blender", "-b", "--factory-startup", "-noaudio", "--python", kMakeScene.string(),
-                     "--", (dir / "scene.blend").string(), "--width", "64", "--height", "48",
-                     "--frames", "1"},
-                    dir);
+  Result made =
+      run({"blender", "-b", "--factory-startup", "-noaudio", "--python", kMakeScene.string(), "--",
+           (dir / "scene.blend").string(), "--width", "64", "--height", "48", "--frames", "1"},
+          dir);
   ASSERT_EQ(made.code, 0) << made.out << made.err;
-  Result r = compare(2, {"scene.blend", "--engines", "blender,povray,builtin", "--sweep",
-                         "blender.samples=1,4,16", "--sweep", "povray.antialias=off,0.3",
-                         "--width", "64", "--height", "48", "-o", "out"});
+  Result r = compare(
+      2, {"scene.blend", "--engines", "blender,povray,builtin", "--sweep", "blender.samples=1,4,16",
+          "--sweep", "povray.antialias=off", "--width", "64", "--height", "48", "-o", "out"});
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_TRUE(fs::is_regular_file(dir / "out/scene.pov"));  // kept for the user
   json doc = json::parse(slurp(dir / "out/compare.json"));
@@ -228,7 +232,8 @@ TEST_F(Compare, BlendThroughBlenderAndThroughItsPovrayExport) {
                             "48", "-o", name, "--no-report"});
     ASSERT_EQ(one.code, 0) << one.err;
     Image separate = read_image(dir / name);
-    Image prefix = read_image(dir / "out/images" / ("blender_samples-" + std::to_string(k) + ".exr"));
+    Image prefix =
+        read_image(dir / "out/images" / ("blender_samples-" + std::to_string(k) + ".exr"));
     ASSERT_TRUE(separate.ok() && prefix.ok());
     double most = 0, relative = 0;
     for (size_t i = 0; i < separate.pixels.size(); ++i) {
@@ -236,8 +241,10 @@ TEST_F(Compare, BlendThroughBlenderAndThroughItsPovrayExport) {
       most = std::max(most, d);
       relative = std::max(relative, d / std::max(1.0, double(std::abs(separate.pixels[i]))));
     }
-    std::printf("blender prefix of %d samples against a separate render: max difference %.3g "
-                "(relative %.3g)\n", k, most, relative);
+    std::printf(
+        "blender prefix of %d samples against a separate render: max difference %.3g "
+        "(relative %.3g)\n",
+        k, most, relative);
     EXPECT_LE(relative, 1e-5) << k << " samples";
   }
 }
