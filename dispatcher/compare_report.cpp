@@ -438,17 +438,33 @@ void mark_pareto(CompareResult& result) {
   }
 }
 
+namespace {
+
+// The fastest row of `engine` below its own reference within `rmse`, or nothing.
+const CompareRow* cheapest_within(const CompareResult& result, const std::string& engine,
+                                  double rmse) {
+  const CompareRow* best = nullptr;
+  for (auto& r : result.rows)
+    if (r.engine == engine && r.ok && r.own && !r.own_reference && r.own->rmse <= rmse &&
+        (!best || r.wall_seconds < best->wall_seconds))
+      best = &r;
+  return best;
+}
+
+// The lowest error of `engine`'s rows below its own reference (1e300 when it has none).
+double lowest_error(const CompareResult& result, const std::string& engine) {
+  double best = 1e300;
+  for (auto& r : result.rows)
+    if (r.engine == engine && r.ok && r.own && !r.own_reference) best = std::min(best, r.own->rmse);
+  return best;
+}
+
+}  // namespace
+
 std::vector<std::pair<std::string, const CompareRow*>> cheapest_within_target(
     const CompareResult& result) {
   std::vector<std::pair<std::string, const CompareRow*>> out;
-  for (auto& e : result.engines) {
-    const CompareRow* best = nullptr;
-    for (auto& r : result.rows)
-      if (r.engine == e && r.ok && r.own && !r.own_reference && r.own->rmse <= result.target_rmse &&
-          (!best || r.wall_seconds < best->wall_seconds))
-        best = &r;
-    out.push_back({e, best});
-  }
+  for (auto& e : result.engines) out.push_back({e, cheapest_within(result, e, result.target_rmse)});
   return out;
 }
 
@@ -472,13 +488,25 @@ std::vector<std::string> summary_lines(const CompareResult& result) {
                       " (RMSE " + fixed(row->own->rmse * 255, 3) + "/255)");
     }
   }
+  // Equal error between two engines: the target when both reach it, otherwise the lowest
+  // error both reach (each engine's error against its own reference).
   for (size_t i = 0; i < cheapest.size(); ++i)
-    for (size_t j = i + 1; j < cheapest.size(); ++j)
-      if (cheapest[i].second && cheapest[j].second && cheapest[j].second->wall_seconds > 0)
-        lines.push_back(
-            "at RMSE " + target + ": " + cheapest[i].first + " takes " +
-            fixed(cheapest[i].second->wall_seconds / cheapest[j].second->wall_seconds, 2) +
-            "x the time of " + cheapest[j].first);
+    for (size_t j = i + 1; j < cheapest.size(); ++j) {
+      const std::string &a = cheapest[i].first, &b = cheapest[j].first;
+      const CompareRow *ra = cheapest[i].second, *rb = cheapest[j].second;
+      std::string level = target;
+      if (!ra || !rb) {
+        double best_a = lowest_error(result, a), best_b = lowest_error(result, b);
+        if (!(best_a < 1e300 && best_b < 1e300)) continue;
+        const double both = std::max(best_a, best_b);
+        ra = cheapest_within(result, a, both), rb = cheapest_within(result, b, both);
+        level = fixed(both * 255, 2) + "/255 (the lowest error both reach)";
+      }
+      if (ra && rb && rb->wall_seconds > 0)
+        lines.push_back("at RMSE " + level + ": " + a + " (" + ra->settings + ") takes " +
+                        fixed(ra->wall_seconds / rb->wall_seconds, 2) + "x the time of " + b +
+                        " (" + rb->settings + ")");
+    }
   return lines;
 }
 

@@ -154,5 +154,16 @@ TEST(CompareTrade, ParetoAndCheapestWithinTarget) {
   EXPECT_EQ(cheapest[1].second, &r.rows[4]);
   auto lines = summary_lines(r);
   ASSERT_EQ(lines.size(), 3u);
-  EXPECT_NE(lines[2].find("a takes 0.50x the time of b"), std::string::npos) << lines[2];
+  EXPECT_NE(lines[2].find("at RMSE 2.55/255: a (s=2.000000) takes 0.50x the time of b"),
+            std::string::npos)
+      << lines[2];
+  // Below the target of neither: the ratio at the lowest error both reach.
+  r.target_rmse = 0.001;
+  lines = summary_lines(r);
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_NE(lines[0].find("no setting below its reference reaches"), std::string::npos);
+  EXPECT_NE(lines[2].find("at RMSE 2.04/255 (the lowest error both reach): a (s=2.000000) takes "
+                          "0.50x the time of b"),
+            std::string::npos)
+      << lines[2];
 }

@@ -156,6 +156,22 @@ TEST_F(Compare, AnEngineThatRefusesTheSceneGetsItsRow) {
   EXPECT_NE(r.out.find("builtin: not rendered"), std::string::npos) << r.out;
 }
 
+TEST_F(Compare, AFatalErrorOnABucketEndsThatRunOnEveryRank) {
+  if (!have("povray")) GTEST_SKIP() << "povray is not installed";
+  // POV-Ray fails on its first bucket (a parse error is fatal), the built-in engine at prepare;
+  // each becomes its row and the ranks go on to the next run.
+  write("broken.pov", std::string(kScene) + "sphere { <0, 1, 0>, 0.5 pigment { rgb 1 }\n");
+  Result r = compare(3, {"broken.pov", "--engines", "povray,builtin", "--width", "32", "--height",
+                         "24", "-o", "out"});
+  EXPECT_EQ(r.code, 1) << r.out << r.err;  // nothing rendered
+  json all = rows(dir / "out");
+  ASSERT_EQ(all.size(), 2u);
+  for (auto& row : all) {
+    EXPECT_FALSE(row["ok"]);
+    EXPECT_NE(row["error"].get<std::string>().find("broken.pov"), std::string::npos) << row.dump();
+  }
+}
+
 TEST_F(Compare, AMissingProgramIsARowAndTheOthersGoOn) {
   write("s.pov", kScene);
   fs::create_directories(dir / "empty-bin");
