@@ -2,7 +2,8 @@
 add_library(dispatcher_core STATIC
   job.cpp partition.cpp schedule.cpp film.cpp report.cpp progress.cpp
   mpi_link.cpp local_link.cpp worker.cpp master.cpp render_run.cpp
-  pixel_font.cpp metrics.cpp blend_export.cpp compare.cpp compare_report.cpp compare_plot.cpp)
+  pixel_font.cpp metrics.cpp blend_export.cpp compare_plan.cpp compare.cpp compare_report.cpp
+  compare_plot.cpp)
 target_include_directories(dispatcher_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dispatcher_core PUBLIC
   dispatcher_adapters MPI::MPI_CXX OpenImageIO::OpenImageIO tomlplusplus::tomlplusplus

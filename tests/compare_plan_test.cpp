@@ -1,5 +1,5 @@
 // The plan of `dispatcher compare`: sweep keys, their spellings and errors, prefix sweeps.
-#include "dispatcher/compare.h"
+#include "dispatcher/compare_plan.h"
 
 #include <gtest/gtest.h>
 
