@@ -149,8 +149,9 @@ Color PathIntegrator::radiance(Ray ray, const PixelSampler& sampler) const {
               const double pb = m.p_diffuse * cos_theta / kPi;
               const double weight =
                   settings_.emitters == EmitterStrategy::Mis ? power_heuristic(pl, pb) : 1;
-              // Stop just short of the emitter, so that it does not shadow itself.
-              const Vec3 end = s.point - l * (1e-6 * (1 + max_abs(s.point)));
+              // Stop just short of the emitter, so that it does not shadow itself: by more
+              // than the sampled point's rounding, and a hair of the distance (scale-free).
+              const Vec3 end = s.point - l * (rounding_gamma(16) * max_abs(s.point) + 1e-9 * dist);
               const Color seen = world_.visibility(above, end, refractors_block);
               if (!seen.is_black()) {
                 radiance += throughput * m.diffuse * s.emission * seen *

@@ -148,9 +148,9 @@ void Shooter::shoot(long long index, std::vector<Photon>& out) const {
       const Color power = base * throughput * (att * travelled * travelled);
       if (power.max() > 0 && power.is_finite()) {
         Photon p;
-        p.position[0] = static_cast<float>(hit.point.x);
-        p.position[1] = static_cast<float>(hit.point.y);
-        p.position[2] = static_cast<float>(hit.point.z);
+        p.position[0] = hit.point.x;
+        p.position[1] = hit.point.y;
+        p.position[2] = hit.point.z;
         p.power[0] = static_cast<float>(power.r);
         p.power[1] = static_cast<float>(power.g);
         p.power[2] = static_cast<float>(power.b);
@@ -201,16 +201,19 @@ double component(const Photon& p, std::uint32_t axis) { return p.position[axis];
 double auto_radius(const std::vector<Photon>& photons) {
   if (photons.empty()) return 1;
   Vec3 extent;
-  std::vector<float> v(photons.size());
+  double scale = 0;
+  std::vector<double> v(photons.size());
   for (int a = 0; a < 3; ++a) {
     for (std::size_t i = 0; i < photons.size(); ++i) v[i] = photons[i].position[a];
     const std::size_t lo = v.size() / 100, hi = v.size() - 1 - v.size() / 100;
     std::nth_element(v.begin(), v.begin() + lo, v.end());
-    const float vlo = v[lo];
+    const double vlo = v[lo];
     std::nth_element(v.begin(), v.begin() + hi, v.end());
-    extent[a] = std::max(0.0, static_cast<double>(v[hi] - vlo));
+    extent[a] = std::max(0.0, v[hi] - vlo);
+    scale = std::max({scale, std::abs(v[hi]), std::abs(vlo)});
   }
-  return std::max(length(extent) / 50, 1e-6);
+  // Never below what the positions can resolve, whatever the scene's size.
+  return std::max(length(extent) / 50, 1e-12 * scale + 1e-300);
 }
 
 }  // namespace
@@ -279,8 +282,8 @@ PhotonMap::PhotonMap(std::vector<Photon> tree, double radius)
 
 void PhotonMap::build_tree(std::size_t lo, std::size_t hi) {
   if (hi - lo <= 1) return;
-  float mn[3] = {photons_[lo].position[0], photons_[lo].position[1], photons_[lo].position[2]};
-  float mx[3] = {mn[0], mn[1], mn[2]};
+  double mn[3] = {photons_[lo].position[0], photons_[lo].position[1], photons_[lo].position[2]};
+  double mx[3] = {mn[0], mn[1], mn[2]};
   for (std::size_t i = lo; i < hi; ++i) {
     for (int a = 0; a < 3; ++a) {
       mn[a] = std::min(mn[a], photons_[i].position[a]);

@@ -21,13 +21,15 @@
 namespace dispatcher::builtin {
 
 struct Photon {
-  float position[3];
+  double position[3];  // double: a caustic far from the origin keeps its shape
   float power[3];      // flux (linear colour)
   float normal[3];     // of the surface, on the side the photon arrived from
   float irradiance[3]; // estimated from the photon's neighbours when the map is built
   float reach;         // the radius of that estimate: the photon stands for no point farther
   std::uint32_t axis;  // kd-tree split axis of this node
+  std::uint32_t unused = 0;  // no padding: maps compare and travel as plain bytes
 };
+static_assert(sizeof(Photon) == 72);
 
 // Photons in one density estimate: enough that a sparse region blurs instead of speckling.
 constexpr std::size_t kGatherPhotons = 50;
