@@ -32,6 +32,14 @@ add_compile_options(-Wall -Wextra)
 add_subdirectory(adapters)
 add_subdirectory(dispatcher)
 
+# The tracing benchmark compares our BVH with Embree's on the same rays (scripts/bench-tracer);
+# Embree is needed for it only.
+find_package(embree 3 QUIET)
+if(embree_FOUND)
+  add_executable(bench_tracer scripts/bench_tracer.cpp)
+  target_link_libraries(bench_tracer PRIVATE dispatcher_builtin embree)
+endif()
+
 include(CTest)
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)

@@ -1,11 +1,23 @@
 #include "adapters/builtin/bvh.h"
 
 #include <algorithm>
+#include <cfloat>
+#include <cmath>
 #include <numeric>
 
 namespace dispatcher::builtin {
 
+static_assert(kWidenFloat >= 1 + 2 * gamma_bound(3, FLT_EPSILON / 2),
+              "RayBoxTest::hits widens the far distance by at least 1 + 2 gamma(3)");
+
 namespace {
+
+// The binary tree the builder makes, before it is collapsed into WideNodes.
+struct BVHNode {
+  Bounds bounds;
+  std::uint32_t offset = 0;  // leaf: first primitive; interior: index of the second child
+  std::uint16_t count = 0;   // primitives in a leaf; 0 for an interior node
+};
 
 constexpr int kBins = 16;
 constexpr int kMaxLeaf = 4;
@@ -104,12 +116,65 @@ struct Builder {
   }
 
   std::uint32_t finish_interior(std::uint32_t index, std::uint32_t begin, std::uint32_t mid,
-                                std::uint32_t end, int axis, int depth) {
+                                std::uint32_t end, int, int depth) {
     build(begin, mid, depth + 1);  // first child: right after this node
     const std::uint32_t second = build(mid, end, depth + 1);
     nodes[index].offset = second;
     nodes[index].count = 0;
-    nodes[index].axis = static_cast<std::uint8_t>(axis);
+    return index;
+  }
+};
+
+// Collapses a binary tree into a 4-wide one: each wide node takes the children of its
+// binary node and keeps opening the interior child with the largest surface area until it
+// holds four (the SAH's own measure of how likely a ray is to enter it).
+struct Collapser {
+  const std::vector<BVHNode>& binary;
+  std::vector<WideNode>& wide;
+
+  std::uint32_t collapse(std::uint32_t root) {
+    const std::uint32_t index = static_cast<std::uint32_t>(wide.size());
+    wide.emplace_back();
+    std::uint32_t children[4];
+    int n = 0;
+    if (binary[root].count > 0) {
+      children[n++] = root;  // a tree that is a single leaf
+    } else {
+      children[n++] = root + 1;
+      children[n++] = binary[root].offset;
+    }
+    while (n < 4) {
+      int open = -1;
+      double largest = -1;
+      for (int i = 0; i < n; ++i) {
+        const BVHNode& c = binary[children[i]];
+        if (c.count == 0 && c.bounds.surface_area() > largest) {
+          largest = c.bounds.surface_area();
+          open = i;
+        }
+      }
+      if (open < 0) break;
+      const std::uint32_t c = children[open];
+      children[open] = c + 1;
+      children[n++] = binary[c].offset;
+    }
+    for (int i = 0; i < 4; ++i) {
+      WideNode& w = wide[index];
+      for (int a = 0; a < 3; ++a) {
+        w.lo[a][i] = i < n ? round_down(binary[children[i]].bounds.lo[a]) : INFINITY;
+        w.hi[a][i] = i < n ? round_up(binary[children[i]].bounds.hi[a]) : -INFINITY;
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      const BVHNode& c = binary[children[i]];
+      if (c.count > 0) {
+        wide[index].child[i] = c.offset;
+        wide[index].count[i] = c.count;
+      } else {
+        const std::uint32_t child = collapse(children[i]);  // may move `wide`
+        wide[index].child[i] = child;
+      }
+    }
     return index;
   }
 };
@@ -121,11 +186,41 @@ void BVH::build(const std::vector<Bounds>& bounds, std::vector<std::uint32_t>& o
   order.resize(bounds.size());
   std::iota(order.begin(), order.end(), 0u);
   if (bounds.empty()) return;
-  Builder b{bounds, {}, order, nodes_};
+  std::vector<BVHNode> binary;
+  Builder b{bounds, {}, order, binary};
   b.centroids.reserve(bounds.size());
   for (const Bounds& x : bounds) b.centroids.push_back(x.centroid());
-  nodes_.reserve(2 * bounds.size());
+  binary.reserve(2 * bounds.size());
   b.build(0, static_cast<std::uint32_t>(bounds.size()), 0);
+  nodes_.reserve(binary.size() / 3 + 1);
+  Collapser{binary, nodes_}.collapse(0);
+}
+
+void BVH::store_primitives(const std::vector<Primitive>& leaf_order) {
+  triangles_.assign(leaf_order.size(), {});
+  flags_.assign(leaf_order.size(), 0);
+  for (std::size_t i = 0; i < leaf_order.size(); ++i) {
+    const Primitive& p = leaf_order[i];
+    flags_[i] = p.flags;
+    if (p.type == ShapeType::Triangle || p.type == ShapeType::SmoothTriangle) {
+      triangles_[i] = {p.a, p.b, p.c};
+      flags_[i] |= kTriangleSlot;
+    }
+  }
+}
+
+RayBoxTest::RayBoxTest(const Ray& ray) {
+  for (int a = 0; a < 3; ++a) {
+    const double inverse = 1 / ray.d[a];
+    inv[a] = _mm_set1_ps(static_cast<float>(inverse));
+    // The entry distance must not come out late nor the exit early: with a positive
+    // direction the near plane is lo and the origin rounded up makes (lo - o) smaller.
+    const bool negative = std::signbit(inverse);
+    near_plane[a] = negative ? 1 : 0;
+    const float up = round_up(ray.o[a]), down = round_down(ray.o[a]);
+    near_origin[a] = _mm_set1_ps(negative ? down : up);
+    far_origin[a] = _mm_set1_ps(negative ? up : down);
+  }
 }
 
 }  // namespace dispatcher::builtin

@@ -1,46 +1,35 @@
-// Bounding volume hierarchy over the bounded primitives (infinite planes stay outside it),
-// built with binned SAH and stored as a flat array in depth-first order: a node's first
-// child follows it, the second child is at second_child.
+// Bounding volume hierarchy over the bounded primitives (infinite planes stay outside it).
+// Built as a binary tree with binned SAH, then collapsed into a 4-wide tree whose nodes hold
+// their children's boxes in float, rounded outwards, so one SSE slab test checks four boxes.
+// Triangles get a compact copy of their vertices in leaf order, so a leaf's triangles are
+// tested from consecutive memory with the engine's own double-precision watertight test.
 #pragma once
 
+#include <immintrin.h>
+
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "adapters/builtin/shapes.h"
 
 namespace dispatcher::builtin {
 
-struct BVHNode {
-  Bounds bounds;
-  std::uint32_t offset = 0;  // leaf: first primitive; interior: index of the second child
-  std::uint16_t count = 0;   // primitives in a leaf; 0 for an interior node
-  std::uint8_t axis = 0;     // split axis, to visit the nearer child first
-};
+// gamma(n) of floating-point error analysis (pbrt-v4): n roundings of relative error eps.
+constexpr double gamma_bound(int n, double eps) { return n * eps / (1 - n * eps); }
 
-class BVH {
-public:
-  // Builds over `bounds` (one per primitive) and returns in `order` the primitive indices in
-  // leaf order: the caller stores its primitives in that order so leaves index them directly.
-  void build(const std::vector<Bounds>& bounds, std::vector<std::uint32_t>& order);
-
-  bool empty() const { return nodes_.empty(); }
-  const std::vector<BVHNode>& nodes() const { return nodes_; }
-
-  // Calls hit(index, tmax) for every primitive whose leaf the ray reaches before tmax, nearer
-  // leaves first. hit returns true to stop early (shadow rays) and may lower tmax.
-  template <class Hit>
-  void traverse(const Ray& ray, double& tmax, Hit&& hit) const;
-
-private:
-  std::vector<BVHNode> nodes_;
-};
-
-// Slab test against a node; inv = 1 / direction (±inf components are fine, see shapes.h).
+// Slab test against a box in double; inv = 1 / direction (±inf components are fine, see
+// shapes.h). The far distance is widened by (1 + 2 gamma(3)) so that rounding in the three
+// operations per slab never culls a box the exact ray touches (pbrt-v4). The traversal uses
+// its float form (WideNode); this one is the reference it is tested against.
 inline bool hits_bounds(const Bounds& b, Vec3 o, Vec3 inv, double tmax) {
+  constexpr double widen = 1 + 2 * gamma_bound(3, std::numeric_limits<double>::epsilon() / 2);
   double t0 = 0, t1 = tmax;
   for (int i = 0; i < 3; ++i) {
     double tn = (b.lo[i] - o[i]) * inv[i], tf = (b.hi[i] - o[i]) * inv[i];
     if (tn > tf) std::swap(tn, tf);
+    tf *= widen;
     if (tn > t0) t0 = tn;
     if (tf < t1) t1 = tf;
     if (!(t0 <= t1)) return false;
@@ -48,33 +37,140 @@ inline bool hits_bounds(const Bounds& b, Vec3 o, Vec3 inv, double tmax) {
   return true;
 }
 
+// Four children's boxes, by axis, in float (lo rounded down, hi up). An unused slot has an
+// empty box (lo = +inf, hi = -inf), which no ray hits.
+struct alignas(64) WideNode {
+  float lo[3][4], hi[3][4];
+  std::uint32_t child[4] = {0, 0, 0, 0};  // interior child: node index; leaf: first primitive
+  std::uint16_t count[4] = {0, 0, 0, 0};  // primitives in a leaf child; 0: an interior child
+};
+
+// The per-ray constants of the float slab test.
+struct RayBoxTest {
+  explicit RayBoxTest(const Ray& ray);
+  // Which of a node's four boxes the ray enters before `limit` (box_test_limit), as a bit
+  // mask; their entry distances in tnear.
+  int hits(const WideNode& node, __m128 limit, __m128& tnear) const;
+  __m128 inv[3];
+  __m128 near_origin[3], far_origin[3];  // the ray origin rounded so that entry errs early
+  int near_plane[3];                     // 0: the near plane is lo (positive direction), 1: hi
+};
+
+// The nearest float at or above x, and at or below x: boxes and distances rounded outwards.
+inline float round_up(double x) {
+  const float f = static_cast<float>(x);
+  return f < x ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+}
+inline float round_down(double x) {
+  const float f = static_cast<float>(x);
+  return f > x ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
+}
+
+// (1 + 2 gamma(3)) for float, rounded up: see hits_bounds.
+constexpr float kWidenFloat = 1.00000048f;
+// A ray's tmax as RayBoxTest compares it: in float, rounded up and widened like the far
+// distances, since a computed entry distance may come out high by as much.
+inline float box_test_limit(double tmax) { return round_up(tmax * kWidenFloat); }
+
+class BVH {
+public:
+  // Builds over `bounds` (one per primitive) and returns in `order` the primitive indices in
+  // leaf order: the caller stores its primitives in that order so leaves index them directly.
+  void build(const std::vector<Bounds>& bounds, std::vector<std::uint32_t>& order);
+  // Keeps a compact copy of the triangles among `leaf_order` (the primitives in leaf order)
+  // and every primitive's flags, for intersect() and flags().
+  void store_primitives(const std::vector<Primitive>& leaf_order);
+
+  bool empty() const { return nodes_.empty(); }
+  const std::vector<WideNode>& nodes() const { return nodes_; }
+
+  // Calls hit(index, tmax) for every primitive whose leaf the ray reaches before tmax, nearer
+  // leaves first. hit returns true to stop early (shadow rays) and may lower tmax.
+  template <class Hit>
+  void traverse(const Ray& ray, double& tmax, Hit&& hit) const;
+
+  // Primitive `index` (leaf order), which is `p`: triangles are tested from the compact copy
+  // without reading `p`; anything else through builtin::intersect.
+  double intersect(std::uint32_t index, const Primitive& p, const Geometry& g, const Ray& r,
+                   double tmin, double tmax, const Primitive** leaf = nullptr) const {
+    if (flags_[index] & kTriangleSlot) {
+      if (leaf) *leaf = &p;
+      const TriangleVertices& v = triangles_[index];
+      return intersect_triangle(v.a, v.b, v.c, r.o, r.d, tmin, tmax);
+    }
+    return builtin::intersect(p, g, r, tmin, tmax, leaf);
+  }
+  // The flags of primitive `index` (leaf order), as in Primitive::flags.
+  std::uint8_t flags(std::uint32_t index) const { return flags_[index] & ~kTriangleSlot; }
+
+private:
+  struct TriangleVertices { Vec3 a, b, c; };
+  static constexpr std::uint8_t kTriangleSlot = 0x80;  // beside the Primitive flags
+
+  std::vector<WideNode> nodes_;
+  std::vector<TriangleVertices> triangles_;  // leaf order; unused for other primitives
+  std::vector<std::uint8_t> flags_;          // leaf order
+};
+
+inline int RayBoxTest::hits(const WideNode& node, __m128 limit, __m128& tnear) const {
+  const __m128 widen = _mm_set1_ps(kWidenFloat);
+  const float* planes[2] = {&node.lo[0][0], &node.hi[0][0]};
+  __m128 t0 = _mm_setzero_ps(), t1 = limit;
+  for (int a = 0; a < 3; ++a) {
+    const __m128 n = _mm_load_ps(planes[near_plane[a]] + 4 * a);
+    const __m128 f = _mm_load_ps(planes[1 - near_plane[a]] + 4 * a);
+    const __m128 tn = _mm_mul_ps(_mm_sub_ps(n, near_origin[a]), inv[a]);
+    const __m128 tf = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(f, far_origin[a]), inv[a]), widen);
+    // max/min return their second operand when the first is NaN (0 * inf): ignored.
+    t0 = _mm_max_ps(tn, t0);
+    t1 = _mm_min_ps(tf, t1);
+  }
+  tnear = t0;
+  return _mm_movemask_ps(_mm_cmple_ps(t0, t1));
+}
+
 template <class Hit>
 void BVH::traverse(const Ray& ray, double& tmax, Hit&& hit) const {
   if (nodes_.empty()) return;
-  const Vec3 inv(1 / ray.d.x, 1 / ray.d.y, 1 / ray.d.z);
-  const bool negative[3] = {inv.x < 0, inv.y < 0, inv.z < 0};
-  std::uint32_t stack[64];
+  const RayBoxTest test(ray);
+  struct Entry {
+    std::uint32_t ref;
+    std::uint32_t count;  // 0: ref is a node; otherwise a leaf of `count` primitives at ref
+    float tnear;
+  };
+  Entry stack[256];  // a collapsed tree is at most 64 levels deep, 3 entries pushed per level
   int top = 0;
-  std::uint32_t current = 0;
-  for (;;) {
-    const BVHNode& node = nodes_[current];
-    if (hits_bounds(node.bounds, ray.o, inv, tmax)) {
-      if (node.count > 0) {
-        for (std::uint32_t i = 0; i < node.count; ++i) {
-          if (hit(node.offset + i, tmax)) return;
-        }
-        if (top == 0) return;
-        current = stack[--top];
-      } else if (negative[node.axis]) {
-        stack[top++] = current + 1;
-        current = node.offset;
-      } else {
-        stack[top++] = node.offset;
-        current = current + 1;
+  stack[top++] = {0, 0, 0.0f};
+  float limit = box_test_limit(tmax);
+  while (top > 0) {
+    const Entry e = stack[--top];
+    if (e.tnear > limit) continue;  // tmax came down since this entry was pushed
+    if (e.count > 0) {
+      for (std::uint32_t i = 0; i < e.count; ++i) {
+        if (hit(e.ref + i, tmax)) return;
       }
-    } else {
-      if (top == 0) return;
-      current = stack[--top];
+      limit = box_test_limit(tmax);
+      continue;
+    }
+    const WideNode& node = nodes_[e.ref];
+    __m128 tnear;
+    int mask = test.hits(node, _mm_set1_ps(limit), tnear);
+    if (mask == 0) continue;
+    alignas(16) float t[4];
+    _mm_store_ps(t, tnear);
+    // Push the hit children sorted farthest first, so the nearest is taken next.
+    const int base = top;
+    for (; mask; mask &= mask - 1) {
+      const int c = __builtin_ctz(mask);
+      const float tc = t[c];
+      int k = top++;
+      while (k > base && stack[k - 1].tnear < tc) {
+        stack[k] = stack[k - 1];
+        --k;
+      }
+      stack[k].ref = node.child[c];
+      stack[k].count = node.count[c];
+      stack[k].tnear = tc;
     }
   }
 }

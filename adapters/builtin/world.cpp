@@ -163,6 +163,7 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
   sorted.reserve(order.size());
   for (std::uint32_t i : order) sorted.push_back(primitives_[i]);
   primitives_ = std::move(sorted);
+  bvh_.store_primitives(primitives_);
 
   // The objects the camera starts inside, in scene order (POV-Ray's container state).
   const Vec3 eye = camera_.location();
@@ -543,10 +544,9 @@ bool World::intersect(const Ray& ray, double tmin, double tmax, Hit& hit, std::u
   double best = tmax;
   const Primitive* found = nullptr;
   bvh_.traverse(ray, best, [&](std::uint32_t i, double& limit) {
-    const Primitive& p = primitives_[i];
-    if (p.flags & skip) return false;
+    if (bvh_.flags(i) & skip) return false;
     const Primitive* leaf = nullptr;
-    const double t = builtin::intersect(p, geometry_, ray, tmin, limit, &leaf);
+    const double t = bvh_.intersect(i, primitives_[i], geometry_, ray, tmin, limit, &leaf);
     if (t < limit) {
       limit = t;
       found = leaf;
@@ -578,7 +578,7 @@ Color World::visibility(Vec3 from, Vec3 to) const {
     bool blocked = false;
     double limit = dist;
     bvh_.traverse(ray, limit, [&](std::uint32_t i, double& tmax) {
-      blocked = builtin::intersect(primitives_[i], geometry_, ray, 0, tmax) < tmax;
+      blocked = bvh_.intersect(i, primitives_[i], geometry_, ray, 0, tmax) < tmax;
       return blocked;
     });
     if (blocked) return Color(0);

@@ -198,7 +198,14 @@ void World::shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&
       }
     };
     bvh_.traverse(ray, best, [&](std::uint32_t i, double& limit) {
-      consider(primitives_[i], limit);
+      if (!(bvh_.flags(i) & kCastsShadow)) return false;
+      const Primitive* l = nullptr;
+      const double t = bvh_.intersect(i, primitives_[i], geometry_, ray, from, limit, &l);
+      if (t < limit) {
+        limit = t;
+        found = &primitives_[i];
+        leaf = l;
+      }
       return false;
     });
     for (const Primitive& p : unbounded_) consider(p, best);
