@@ -109,10 +109,61 @@ double run(int threads, std::size_t count, const std::function<void(std::size_t)
   return now() - t0;
 }
 
+// Embree's BVH over our triangles as user geometry, each candidate tested with the engine's
+// double-precision watertight test on the double ray: what taking Embree's traversal while
+// keeping our intersection would give. The context carries the double ray.
+struct HybridContext {
+  RTCIntersectContext base;  // first: Embree passes &base to the callbacks
+  const Ray* ray = nullptr;
+  double tmax = kInfinity;
+};
+
+struct HybridMesh {
+  std::vector<Vec3> a, b, c;
+};
+
+void hybrid_bounds(const RTCBoundsFunctionArguments* args) {
+  const auto* mesh = static_cast<const HybridMesh*>(args->geometryUserPtr);
+  const unsigned i = args->primID;
+  Bounds box;
+  box.extend(mesh->a[i]);
+  box.extend(mesh->b[i]);
+  box.extend(mesh->c[i]);
+  RTCBounds* out = args->bounds_o;
+  out->lower_x = round_down(box.lo.x); out->lower_y = round_down(box.lo.y); out->lower_z = round_down(box.lo.z);
+  out->upper_x = round_up(box.hi.x); out->upper_y = round_up(box.hi.y); out->upper_z = round_up(box.hi.z);
+}
+
+void hybrid_intersect(const RTCIntersectFunctionNArguments* args) {
+  if (args->valid[0] != -1) return;
+  const auto* mesh = static_cast<const HybridMesh*>(args->geometryUserPtr);
+  auto* context = reinterpret_cast<HybridContext*>(args->context);
+  const unsigned i = args->primID;
+  const double t = intersect_triangle(mesh->a[i], mesh->b[i], mesh->c[i], context->ray->o,
+                                      context->ray->d, 0, context->tmax);
+  if (!(t < context->tmax)) return;
+  context->tmax = t;
+  auto* rh = reinterpret_cast<RTCRayHit*>(args->rayhit);
+  rh->ray.tfar = round_up(t);
+  rh->hit.geomID = args->geomID;
+  rh->hit.primID = i;
+}
+
+void hybrid_occluded(const RTCOccludedFunctionNArguments* args) {
+  if (args->valid[0] != -1) return;
+  const auto* mesh = static_cast<const HybridMesh*>(args->geometryUserPtr);
+  auto* context = reinterpret_cast<HybridContext*>(args->context);
+  const unsigned i = args->primID;
+  if (intersect_triangle(mesh->a[i], mesh->b[i], mesh->c[i], context->ray->o, context->ray->d, 0,
+                         context->tmax) < context->tmax) {
+    reinterpret_cast<RTCRay*>(args->ray)->tfar = -std::numeric_limits<float>::infinity();
+  }
+}
+
 struct Options {
   int cells = 710;  // 2 * 710^2 = 1,008,200 triangles
   int width = 640, height = 480;
-  int repeat = 2;
+  int repeat = 3;
 };
 
 Options parse_options(int argc, char** argv) {
@@ -189,8 +240,28 @@ int main(int argc, char** argv) {
   rtcReleaseGeometry(geometry);
   rtcCommitScene(escene);
   const double embree_build = now() - t0;
-  std::printf("build: ours %.2fs (World: triangles and BVH, 1 thread), Embree %.2fs (%d threads)\n",
-              our_build, embree_build, cores);
+
+  HybridMesh hybrid_mesh;
+  for (const MeshData::Triangle& t : mesh->triangles) {
+    hybrid_mesh.a.push_back(mesh->vertices[t.v[0]]);
+    hybrid_mesh.b.push_back(mesh->vertices[t.v[1]]);
+    hybrid_mesh.c.push_back(mesh->vertices[t.v[2]]);
+  }
+  t0 = now();
+  RTCScene hscene = rtcNewScene(device);
+  RTCGeometry user = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
+  rtcSetGeometryUserPrimitiveCount(user, static_cast<unsigned>(mesh->triangles.size()));
+  rtcSetGeometryUserData(user, &hybrid_mesh);
+  rtcSetGeometryBoundsFunction(user, hybrid_bounds, &hybrid_mesh);
+  rtcSetGeometryIntersectFunction(user, hybrid_intersect);
+  rtcSetGeometryOccludedFunction(user, hybrid_occluded);
+  rtcCommitGeometry(user);
+  rtcAttachGeometry(hscene, user);
+  rtcReleaseGeometry(user);
+  rtcCommitScene(hscene);
+  const double hybrid_build = now() - t0;
+  std::printf("build: ours %.2fs (World: triangles and BVH, 1 thread), Embree %.2fs, Embree over our "
+              "triangles %.2fs (%d threads)\n", our_build, embree_build, hybrid_build, cores);
 
   // Camera rays: a pinhole above one corner of the terrain, looking across it.
   const Vec3 eye(-11, 3.5, -11), target(2, -0.5, 2);
@@ -230,26 +301,29 @@ int main(int argc, char** argv) {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
 
-  std::printf("\n%-8s %9s %8s | %14s %14s %7s | %14s %14s %7s | %9s\n", "rays", "count", "agree",
-              "ours 1 thread", "Embree 1 thr", "ratio", "ours all", "Embree all", "ratio",
-              "scaling");
+  std::printf("\n%-8s %8s %8s | %14s %14s %6s | %14s %14s %6s | %7s | %14s %6s\n", "rays",
+              "count", "agree", "ours 1 thread", "Embree 1 thr", "ratio", "ours all", "Embree all",
+              "ratio", "scaling", "hybrid 1 thr", "ratio");
   auto report = [&](const char* name, std::size_t count, double agree,
                     const std::function<void(std::size_t)>& ours,
-                    const std::function<void(std::size_t)>& embree) {
-    double rate[2][2];  // [ours, Embree][1 thread, all cores]: the best of `repeat` runs
-    for (int who = 0; who < 2; ++who) {
+                    const std::function<void(std::size_t)>& embree,
+                    const std::function<void(std::size_t)>& hybrid) {
+    // [ours, Embree, hybrid][1 thread, all cores]: the best of `repeat` runs, taken in turns
+    // so that all see the same load from elsewhere (the hybrid on one thread only).
+    double rate[3][2] = {{0, 0}, {0, 0}, {0, 0}};
+    const std::function<void(std::size_t)>* bodies[3] = {&ours, &embree, &hybrid};
+    for (int r = 0; r < opt.repeat; ++r) {
       for (int c = 0; c < 2; ++c) {
-        double best = 0;
-        for (int r = 0; r < opt.repeat; ++r) {
-          const double s = run(c == 0 ? 1 : cores, count, who == 0 ? ours : embree);
-          best = std::max(best, count / s * 1e-6);
+        for (int who = 0; who < (c == 0 ? 3 : 2); ++who) {
+          const double s = run(c == 0 ? 1 : cores, count, *bodies[who]);
+          rate[who][c] = std::max(rate[who][c], count / s * 1e-6);
         }
-        rate[who][c] = best;
       }
     }
-    std::printf("%-8s %9zu %7.3f%% | %9.2f Mr/s %9.2f Mr/s %6.2fx | %9.2f Mr/s %9.2f Mr/s %6.2fx | %8.2fx\n",
+    std::printf("%-8s %8zu %7.3f%% | %9.2f Mr/s %9.2f Mr/s %5.2fx | %9.2f Mr/s %9.2f Mr/s %5.2fx | %6.2fx | %9.2f Mr/s %5.2fx\n",
                 name, count, 100 * agree, rate[0][0], rate[1][0], rate[0][0] / rate[1][0], rate[0][1],
-                rate[1][1], rate[0][1] / rate[1][1], rate[0][1] / rate[0][0]);
+                rate[1][1], rate[0][1] / rate[1][1], rate[0][1] / rate[0][0], rate[2][0],
+                rate[2][0] / rate[1][0]);
   };
 
   // Nearest-hit rays: agreement on hit or miss, and on the distance to 1e-4 relative.
@@ -279,6 +353,14 @@ int main(int argc, char** argv) {
              rtcInitIntersectContext(&ctx);
              RTCRayHit rh = embree_ray(rays[i], kInfinity);
              rtcIntersect1(escene, &ctx, &rh);
+             if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) sink.fetch_add(1, std::memory_order_relaxed);
+           },
+           [&](std::size_t i) {
+             HybridContext ctx;
+             rtcInitIntersectContext(&ctx.base);
+             ctx.ray = &rays[i];
+             RTCRayHit rh = embree_ray(rays[i], kInfinity);
+             rtcIntersect1(hscene, &ctx.base, &rh);
              if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) sink.fetch_add(1, std::memory_order_relaxed);
            });
   };
@@ -310,6 +392,19 @@ int main(int argc, char** argv) {
            RTCIntersectContext ctx;
            rtcInitIntersectContext(&ctx);
            if (embree_shadow(shadow_rays[i], ctx)) sink.fetch_add(1, std::memory_order_relaxed);
+         },
+         [&](std::size_t i) {
+           const ShadowRay& s = shadow_rays[i];
+           const Vec3 d = s.to - s.from;
+           const double dist = length(d);
+           const Ray ray{s.from, d / dist};
+           HybridContext ctx;
+           rtcInitIntersectContext(&ctx.base);
+           ctx.ray = &ray;
+           ctx.tmax = dist;
+           RTCRayHit rh = embree_ray(ray, dist);
+           rtcOccluded1(hscene, &ctx.base, &rh.ray);
+           if (rh.ray.tfar < 0) sink.fetch_add(1, std::memory_order_relaxed);
          });
 
   nearest("diffuse", diffuse_rays);
@@ -317,7 +412,10 @@ int main(int argc, char** argv) {
               100.0 * blocked / std::max<std::size_t>(1, shadow_rays.size()));
   std::printf("1 thread: rays per second of thread CPU time; all cores: per second of wall time\n");
   std::printf("agree: hit or miss the same and, for hits, distance within 1e-4 relative\n");
+  std::printf("hybrid: Embree's BVH over our triangles (user geometry) with our double-precision "
+              "test; ratio against Embree\n");
 
+  rtcReleaseScene(hscene);
   rtcReleaseScene(escene);
   rtcReleaseDevice(device);
   return 0;

@@ -1,4 +1,4 @@
-// The built-in engine's 4-wide BVH: its float box test never culls what the double slab test
+// The built-in engine's 8-wide BVH: its float box test never culls what the double slab test
 // keeps, the collapsed tree holds every primitive once inside boxes that contain it, and
 // traversal of a triangle mesh (compact triangle copy included) finds exactly what brute force
 // finds, nearest hits and shadow any-hits alike.
@@ -56,7 +56,7 @@ Built build(const std::vector<Primitive>& prims) {
 WideNode node_with(const Bounds& box) {
   WideNode n;
   for (int a = 0; a < 3; ++a) {
-    for (int i = 0; i < 4; ++i) {
+    for (int i = 0; i < WideNode::kWidth; ++i) {
       n.lo[a][i] = INFINITY;
       n.hi[a][i] = -INFINITY;
     }
@@ -92,7 +92,7 @@ TEST(BuiltinBVH, FloatBoxTestKeepsWhatTheDoubleTestKeeps) {
     if (!hits_bounds(box, ray.o, inv, tmax)) continue;
     ++kept;
     const RayBoxTest test(ray);
-    __m128 tnear;
+    float tnear[WideNode::kWidth];
     const int mask = test.hits(node_with(box), _mm_set1_ps(box_test_limit(tmax)), tnear);
     ASSERT_EQ(mask, 1) << "ray " << i << " grazing a box at scale " << scale
                        << " is culled by the float test";
@@ -110,7 +110,7 @@ TEST(BuiltinBVH, EveryPrimitiveInExactlyOneLeafInsideItsBoxes) {
   while (!todo.empty()) {
     const WideNode& n = nodes[todo.back()];
     todo.pop_back();
-    for (int c = 0; c < 4; ++c) {
+    for (int c = 0; c < WideNode::kWidth; ++c) {
       if (n.lo[0][c] > n.hi[0][c]) continue;  // unused slot
       if (n.count[c] == 0) {
         ASSERT_LT(n.child[c], nodes.size());
@@ -129,8 +129,9 @@ TEST(BuiltinBVH, EveryPrimitiveInExactlyOneLeafInsideItsBoxes) {
     }
   }
   for (std::size_t k = 0; k < seen.size(); ++k) EXPECT_EQ(seen[k], 1) << "primitive " << k;
-  // Four children per node make the tree much smaller than a binary one (2n - 1 nodes).
-  EXPECT_LT(nodes.size(), tris.size() / 2);
+  // Up to eight children per node: far fewer nodes than the binary tree's interior nodes
+  // (one fewer than its leaves, and leaves hold one to four primitives).
+  EXPECT_LT(nodes.size(), tris.size() / 3);
 }
 
 TEST(BuiltinBVH, MeshTraversalMatchesBruteForce) {

@@ -125,9 +125,9 @@ struct Builder {
   }
 };
 
-// Collapses a binary tree into a 4-wide one: each wide node takes the children of its
-// binary node and keeps opening the interior child with the largest surface area until it
-// holds four (the SAH's own measure of how likely a ray is to enter it).
+// Collapses a binary tree into a wide one: each wide node takes the children of its binary
+// node and keeps opening the interior child with the largest surface area until it holds
+// kWidth (the SAH's own measure of how likely a ray is to enter it).
 struct Collapser {
   const std::vector<BVHNode>& binary;
   std::vector<WideNode>& wide;
@@ -135,7 +135,8 @@ struct Collapser {
   std::uint32_t collapse(std::uint32_t root) {
     const std::uint32_t index = static_cast<std::uint32_t>(wide.size());
     wide.emplace_back();
-    std::uint32_t children[4];
+    constexpr int kWidth = WideNode::kWidth;
+    std::uint32_t children[kWidth];
     int n = 0;
     if (binary[root].count > 0) {
       children[n++] = root;  // a tree that is a single leaf
@@ -143,7 +144,7 @@ struct Collapser {
       children[n++] = root + 1;
       children[n++] = binary[root].offset;
     }
-    while (n < 4) {
+    while (n < kWidth) {
       int open = -1;
       double largest = -1;
       for (int i = 0; i < n; ++i) {
@@ -158,7 +159,7 @@ struct Collapser {
       children[open] = c + 1;
       children[n++] = binary[c].offset;
     }
-    for (int i = 0; i < 4; ++i) {
+    for (int i = 0; i < kWidth; ++i) {
       WideNode& w = wide[index];
       for (int a = 0; a < 3; ++a) {
         w.lo[a][i] = i < n ? round_down(binary[children[i]].bounds.lo[a]) : INFINITY;
@@ -192,7 +193,7 @@ void BVH::build(const std::vector<Bounds>& bounds, std::vector<std::uint32_t>& o
   for (const Bounds& x : bounds) b.centroids.push_back(x.centroid());
   binary.reserve(2 * bounds.size());
   b.build(0, static_cast<std::uint32_t>(bounds.size()), 0);
-  nodes_.reserve(binary.size() / 3 + 1);
+  nodes_.reserve(binary.size() / (WideNode::kWidth - 1) + 1);
   Collapser{binary, nodes_}.collapse(0);
 }
 

@@ -1,12 +1,14 @@
 // Bounding volume hierarchy over the bounded primitives (infinite planes stay outside it).
-// Built as a binary tree with binned SAH, then collapsed into a 4-wide tree whose nodes hold
-// their children's boxes in float, rounded outwards, so one SSE slab test checks four boxes.
+// Built as a binary tree with binned SAH, then collapsed into an 8-wide tree whose nodes hold
+// their children's boxes in float, rounded outwards, so two SSE slab tests check eight boxes
+// (fewer levels than a binary or 4-wide tree: fewer dependent memory loads per ray).
 // Triangles get a compact copy of their vertices in leaf order, so a leaf's triangles are
 // tested from consecutive memory with the engine's own double-precision watertight test.
 #pragma once
 
 #include <immintrin.h>
 
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -37,34 +39,36 @@ inline bool hits_bounds(const Bounds& b, Vec3 o, Vec3 inv, double tmax) {
   return true;
 }
 
-// Four children's boxes, by axis, in float (lo rounded down, hi up). An unused slot has an
-// empty box (lo = +inf, hi = -inf), which no ray hits.
+// Up to eight children's boxes, by axis, in float (lo rounded down, hi up). An unused slot
+// has an empty box (lo = +inf, hi = -inf), which no ray hits.
 struct alignas(64) WideNode {
-  float lo[3][4], hi[3][4];
-  std::uint32_t child[4] = {0, 0, 0, 0};  // interior child: node index; leaf: first primitive
-  std::uint16_t count[4] = {0, 0, 0, 0};  // primitives in a leaf child; 0: an interior child
+  static constexpr int kWidth = 8;
+  float lo[3][kWidth], hi[3][kWidth];
+  std::uint32_t child[kWidth] = {};  // interior child: node index; leaf: first primitive
+  std::uint16_t count[kWidth] = {};  // primitives in a leaf child; 0: an interior child
 };
 
 // The per-ray constants of the float slab test.
 struct RayBoxTest {
   explicit RayBoxTest(const Ray& ray);
-  // Which of a node's four boxes the ray enters before `limit` (box_test_limit), as a bit
-  // mask; their entry distances in tnear.
-  int hits(const WideNode& node, __m128 limit, __m128& tnear) const;
+  // Which of a node's boxes the ray enters before `limit` (box_test_limit), as a bit mask;
+  // their entry distances in tnear.
+  int hits(const WideNode& node, __m128 limit, float tnear[WideNode::kWidth]) const;
   __m128 inv[3];
   __m128 near_origin[3], far_origin[3];  // the ray origin rounded so that entry errs early
   int near_plane[3];                     // 0: the near plane is lo (positive direction), 1: hi
 };
 
 // The nearest float at or above x, and at or below x: boxes and distances rounded outwards.
+// (The next float is one step of the bit pattern; inline, as the traversal calls it often.)
 inline float round_up(double x) {
   const float f = static_cast<float>(x);
-  return f < x ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+  if (!(f < x)) return f;  // also NaN
+  if (f == 0) return std::numeric_limits<float>::denorm_min();
+  const std::uint32_t bits = std::bit_cast<std::uint32_t>(f);
+  return std::bit_cast<float>(f > 0 ? bits + 1 : bits - 1);
 }
-inline float round_down(double x) {
-  const float f = static_cast<float>(x);
-  return f > x ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
-}
+inline float round_down(double x) { return -round_up(-x); }
 
 // (1 + 2 gamma(3)) for float, rounded up: see hits_bounds.
 constexpr float kWidenFloat = 1.00000048f;
@@ -112,21 +116,25 @@ private:
   std::vector<std::uint8_t> flags_;          // leaf order
 };
 
-inline int RayBoxTest::hits(const WideNode& node, __m128 limit, __m128& tnear) const {
+inline int RayBoxTest::hits(const WideNode& node, __m128 limit, float tnear[WideNode::kWidth]) const {
   const __m128 widen = _mm_set1_ps(kWidenFloat);
   const float* planes[2] = {&node.lo[0][0], &node.hi[0][0]};
-  __m128 t0 = _mm_setzero_ps(), t1 = limit;
-  for (int a = 0; a < 3; ++a) {
-    const __m128 n = _mm_load_ps(planes[near_plane[a]] + 4 * a);
-    const __m128 f = _mm_load_ps(planes[1 - near_plane[a]] + 4 * a);
-    const __m128 tn = _mm_mul_ps(_mm_sub_ps(n, near_origin[a]), inv[a]);
-    const __m128 tf = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(f, far_origin[a]), inv[a]), widen);
-    // max/min return their second operand when the first is NaN (0 * inf): ignored.
-    t0 = _mm_max_ps(tn, t0);
-    t1 = _mm_min_ps(tf, t1);
+  int mask = 0;
+  for (int half = 0; half < WideNode::kWidth; half += 4) {
+    __m128 t0 = _mm_setzero_ps(), t1 = limit;
+    for (int a = 0; a < 3; ++a) {
+      const __m128 n = _mm_load_ps(planes[near_plane[a]] + WideNode::kWidth * a + half);
+      const __m128 f = _mm_load_ps(planes[1 - near_plane[a]] + WideNode::kWidth * a + half);
+      const __m128 tn = _mm_mul_ps(_mm_sub_ps(n, near_origin[a]), inv[a]);
+      const __m128 tf = _mm_mul_ps(_mm_mul_ps(_mm_sub_ps(f, far_origin[a]), inv[a]), widen);
+      // max/min return their second operand when the first is NaN (0 * inf): ignored.
+      t0 = _mm_max_ps(tn, t0);
+      t1 = _mm_min_ps(tf, t1);
+    }
+    _mm_storeu_ps(tnear + half, t0);
+    mask |= _mm_movemask_ps(_mm_cmple_ps(t0, t1)) << half;
   }
-  tnear = t0;
-  return _mm_movemask_ps(_mm_cmple_ps(t0, t1));
+  return mask;
 }
 
 template <class Hit>
@@ -138,7 +146,9 @@ void BVH::traverse(const Ray& ray, double& tmax, Hit&& hit) const {
     std::uint32_t count;  // 0: ref is a node; otherwise a leaf of `count` primitives at ref
     float tnear;
   };
-  Entry stack[256];  // a collapsed tree is at most 64 levels deep, 3 entries pushed per level
+  // The binary tree is at most ~80 levels deep (kMaxDepth, then splits of huge leaves), and
+  // each wide level pushes at most 7 entries more than it pops.
+  Entry stack[80 * (WideNode::kWidth - 1) + 1];
   int top = 0;
   stack[top++] = {0, 0, 0.0f};
   float limit = box_test_limit(tmax);
@@ -153,11 +163,9 @@ void BVH::traverse(const Ray& ray, double& tmax, Hit&& hit) const {
       continue;
     }
     const WideNode& node = nodes_[e.ref];
-    __m128 tnear;
-    int mask = test.hits(node, _mm_set1_ps(limit), tnear);
+    float t[WideNode::kWidth];
+    int mask = test.hits(node, _mm_set1_ps(limit), t);
     if (mask == 0) continue;
-    alignas(16) float t[4];
-    _mm_store_ps(t, tnear);
     // Push the hit children sorted farthest first, so the nearest is taken next.
     const int base = top;
     for (; mask; mask &= mask - 1) {
@@ -171,6 +179,11 @@ void BVH::traverse(const Ray& ray, double& tmax, Hit&& hit) const {
       stack[k].ref = node.child[c];
       stack[k].count = node.count[c];
       stack[k].tnear = tc;
+      // Start loading what the entry points to: on large scenes most time is memory latency.
+      const char* next = node.count[c] ? reinterpret_cast<const char*>(&triangles_[node.child[c]])
+                                       : reinterpret_cast<const char*>(&nodes_[node.child[c]]);
+      _mm_prefetch(next, _MM_HINT_T0);
+      _mm_prefetch(next + 64, _MM_HINT_T0);
     }
   }
 }
