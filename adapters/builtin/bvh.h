@@ -95,8 +95,10 @@ public:
 
   // Primitive `index` (leaf order), which is `p`: triangles are tested from the compact copy
   // without reading `p`; anything else through builtin::intersect.
-  double intersect(std::uint32_t index, const Primitive& p, const Geometry& g, const Ray& r,
-                   double tmin, double tmax, const Primitive** leaf = nullptr) const {
+  // (flatten: the triangle test is inlined here, its vertices loaded straight into registers.)
+  [[gnu::flatten]] double intersect(std::uint32_t index, const Primitive& p, const Geometry& g,
+                                    const Ray& r, double tmin, double tmax,
+                                    const Primitive** leaf = nullptr) const {
     if (flags_[index] & kTriangleSlot) {
       if (leaf) *leaf = &p;
       const TriangleVertices& v = triangles_[index];
