@@ -161,7 +161,7 @@ TEST(BuiltinBVH, MeshTraversalMatchesBruteForce) {
     double limit = reach;
     int calls_after_hit = 0;
     bool blocked = false;
-    b.bvh.traverse(ray, limit, [&](std::uint32_t k, double& tmax) {
+    b.bvh.traverse_any(ray, limit, [&](std::uint32_t k, double& tmax) {
       if (blocked) ++calls_after_hit;
       blocked = b.bvh.intersect(k, b.leaf_order[k], kNoGeometry, ray, 0, tmax) < tmax;
       return blocked;

@@ -91,7 +91,11 @@ public:
   // Calls hit(index, tmax) for every primitive whose leaf the ray reaches before tmax, nearer
   // leaves first. hit returns true to stop early (shadow rays) and may lower tmax.
   template <class Hit>
-  void traverse(const Ray& ray, double& tmax, Hit&& hit) const;
+  void traverse(const Ray& ray, double& tmax, Hit&& hit) const { walk<true>(ray, tmax, hit); }
+  // The same in whatever order the tree gives, for queries that stop at any hit (shadow
+  // rays): sorting children by distance only pays when the nearest hit is wanted.
+  template <class Hit>
+  void traverse_any(const Ray& ray, double& tmax, Hit&& hit) const { walk<false>(ray, tmax, hit); }
 
   // Primitive `index` (leaf order), which is `p`: triangles are tested from the compact copy
   // without reading `p`; anything else through builtin::intersect.
@@ -110,6 +114,9 @@ public:
   std::uint8_t flags(std::uint32_t index) const { return flags_[index] & ~kTriangleSlot; }
 
 private:
+  template <bool kNearestFirst, class Hit>
+  void walk(const Ray& ray, double& tmax, Hit& hit) const;
+
   struct TriangleVertices { Vec3 a, b, c; };
   static constexpr std::uint8_t kTriangleSlot = 0x80;  // beside the Primitive flags
 
@@ -139,8 +146,8 @@ inline int RayBoxTest::hits(const WideNode& node, __m128 limit, float tnear[Wide
   return mask;
 }
 
-template <class Hit>
-void BVH::traverse(const Ray& ray, double& tmax, Hit&& hit) const {
+template <bool kNearestFirst, class Hit>
+void BVH::walk(const Ray& ray, double& tmax, Hit& hit) const {
   if (nodes_.empty()) return;
   const RayBoxTest test(ray);
   struct Entry {
@@ -168,13 +175,13 @@ void BVH::traverse(const Ray& ray, double& tmax, Hit&& hit) const {
     float t[WideNode::kWidth];
     int mask = test.hits(node, _mm_set1_ps(limit), t);
     if (mask == 0) continue;
-    // Push the hit children sorted farthest first, so the nearest is taken next.
+    // Push the hit children (sorted farthest first, so the nearest is taken next).
     const int base = top;
     for (; mask; mask &= mask - 1) {
       const int c = __builtin_ctz(mask);
       const float tc = t[c];
       int k = top++;
-      while (k > base && stack[k - 1].tnear < tc) {
+      while (kNearestFirst && k > base && stack[k - 1].tnear < tc) {
         stack[k] = stack[k - 1];
         --k;
       }

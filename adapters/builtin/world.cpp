@@ -577,7 +577,7 @@ Color World::visibility(Vec3 from, Vec3 to) const {
   if (opaque_shadows_) {
     bool blocked = false;
     double limit = dist;
-    bvh_.traverse(ray, limit, [&](std::uint32_t i, double& tmax) {
+    bvh_.traverse_any(ray, limit, [&](std::uint32_t i, double& tmax) {
       blocked = bvh_.intersect(i, primitives_[i], geometry_, ray, 0, tmax) < tmax;
       return blocked;
     });
