@@ -86,15 +86,17 @@ double thread_cpu_seconds() {
 // Runs body(i) for i in [0, count) on `threads` threads (interleaved blocks of 256). Returns
 // seconds: one thread's CPU time (robust against other work on a shared machine), or the
 // wall time with several threads (what scaling is about).
-double run(int threads, std::size_t count, const std::function<void(std::size_t)>& body) {
-  std::atomic<std::size_t> next{0};
+double run(int threads, std::size_t count, const std::function<bool(std::size_t)>& body) {
+  std::atomic<std::size_t> next{0}, hits{0};
   auto work = [&] {
+    std::size_t mine = 0;  // counted, so that no call can be optimised away
     for (;;) {
       const std::size_t begin = next.fetch_add(256);
-      if (begin >= count) return;
+      if (begin >= count) break;
       const std::size_t end = std::min(count, begin + 256);
-      for (std::size_t i = begin; i < end; ++i) body(i);
+      for (std::size_t i = begin; i < end; ++i) mine += body(i);
     }
+    hits += mine;
   };
   if (threads == 1) {
     const double t0 = thread_cpu_seconds();
@@ -305,13 +307,13 @@ int main(int argc, char** argv) {
               "count", "agree", "ours 1 thread", "Embree 1 thr", "ratio", "ours all", "Embree all",
               "ratio", "scaling", "hybrid 1 thr", "ratio");
   auto report = [&](const char* name, std::size_t count, double agree,
-                    const std::function<void(std::size_t)>& ours,
-                    const std::function<void(std::size_t)>& embree,
-                    const std::function<void(std::size_t)>& hybrid) {
+                    const std::function<bool(std::size_t)>& ours,
+                    const std::function<bool(std::size_t)>& embree,
+                    const std::function<bool(std::size_t)>& hybrid) {
     // [ours, Embree, hybrid][1 thread, all cores]: the best of `repeat` runs, taken in turns
     // so that all see the same load from elsewhere (the hybrid on one thread only).
     double rate[3][2] = {{0, 0}, {0, 0}, {0, 0}};
-    const std::function<void(std::size_t)>* bodies[3] = {&ours, &embree, &hybrid};
+    const std::function<bool(std::size_t)>* bodies[3] = {&ours, &embree, &hybrid};
     for (int r = 0; r < opt.repeat; ++r) {
       for (int c = 0; c < 2; ++c) {
         for (int who = 0; who < (c == 0 ? 3 : 2); ++who) {
@@ -342,18 +344,17 @@ int main(int argc, char** argv) {
         agree += std::abs(ours_t[i] - embree_t[i]) <= 1e-4 * std::max(1.0, ours_t[i]);
       }
     }
-    std::atomic<std::size_t> sink{0};  // keeps the loops from being optimised away
     report(name, rays.size(), static_cast<double>(agree) / rays.size(),
            [&](std::size_t i) {
              Hit h;
-             if (world.intersect(rays[i], kInfinity, h)) sink.fetch_add(1, std::memory_order_relaxed);
+             return world.intersect(rays[i], kInfinity, h);
            },
            [&](std::size_t i) {
              RTCIntersectContext ctx;
              rtcInitIntersectContext(&ctx);
              RTCRayHit rh = embree_ray(rays[i], kInfinity);
              rtcIntersect1(escene, &ctx, &rh);
-             if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) sink.fetch_add(1, std::memory_order_relaxed);
+             return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
            },
            [&](std::size_t i) {
              HybridContext ctx;
@@ -361,7 +362,7 @@ int main(int argc, char** argv) {
              ctx.ray = &rays[i];
              RTCRayHit rh = embree_ray(rays[i], kInfinity);
              rtcIntersect1(hscene, &ctx.base, &rh);
-             if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) sink.fetch_add(1, std::memory_order_relaxed);
+             return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
            });
   };
 
@@ -381,17 +382,14 @@ int main(int argc, char** argv) {
     shadow_agree += ours == embree_shadow(s, context);
     blocked += ours;
   }
-  std::atomic<std::size_t> sink{0};
   report("shadow", shadow_rays.size(), static_cast<double>(shadow_agree) / shadow_rays.size(),
          [&](std::size_t i) {
-           if (world.visibility(shadow_rays[i].from, shadow_rays[i].to).is_black()) {
-             sink.fetch_add(1, std::memory_order_relaxed);
-           }
+           return world.visibility(shadow_rays[i].from, shadow_rays[i].to).is_black();
          },
          [&](std::size_t i) {
            RTCIntersectContext ctx;
            rtcInitIntersectContext(&ctx);
-           if (embree_shadow(shadow_rays[i], ctx)) sink.fetch_add(1, std::memory_order_relaxed);
+           return embree_shadow(shadow_rays[i], ctx);
          },
          [&](std::size_t i) {
            const ShadowRay& s = shadow_rays[i];
@@ -404,7 +402,7 @@ int main(int argc, char** argv) {
            ctx.tmax = dist;
            RTCRayHit rh = embree_ray(ray, dist);
            rtcOccluded1(hscene, &ctx.base, &rh.ray);
-           if (rh.ray.tfar < 0) sink.fetch_add(1, std::memory_order_relaxed);
+           return rh.ray.tfar < 0;
          });
 
   nearest("diffuse", diffuse_rays);
