@@ -64,6 +64,7 @@ WideNode node_with(const Bounds& box) {
     n.lo[a][0] = round_down(box.lo[a]);
     n.hi[a][0] = round_up(box.hi[a]);
   }
+  n.used = 1;
   return n;
 }
 
@@ -111,7 +112,8 @@ TEST(BuiltinBVH, EveryPrimitiveInExactlyOneLeafInsideItsBoxes) {
     const WideNode& n = nodes[todo.back()];
     todo.pop_back();
     for (int c = 0; c < WideNode::kWidth; ++c) {
-      if (n.lo[0][c] > n.hi[0][c]) continue;  // unused slot
+      EXPECT_EQ(n.lo[0][c] <= n.hi[0][c], ((n.used >> c) & 1) == 1) << "slot " << c;
+      if (!((n.used >> c) & 1)) continue;
       if (n.count[c] == 0) {
         ASSERT_LT(n.child[c], nodes.size());
         todo.push_back(n.child[c]);
@@ -171,6 +173,40 @@ TEST(BuiltinBVH, MeshTraversalMatchesBruteForce) {
   }
   EXPECT_GT(hits, 3000);
   EXPECT_LT(hits, 17000);  // and misses too
+}
+
+// Spheres at exponentially growing distances (up to 1e114, far beyond float range) make a
+// deep tree with infinite float boxes, and rays start out there too: the float slab test
+// turns into infinities and NaNs, and must still find every hit and never walk unused slots.
+TEST(BuiltinBVH, DeepTreeMatchesBruteForce) {
+  std::vector<Primitive> prims;
+  for (int i = 0; i < 3000; ++i) {
+    Primitive p;
+    p.type = ShapeType::Sphere;
+    p.a = Vec3(std::pow(1.3, i % 1000) * (i < 1000 ? 1 : -1), i < 2000 ? 0.0 : 1e-3 * i, 0);
+    p.radius = 0.4 * std::pow(1.3, i % 1000) / (1 + i % 7);
+    prims.push_back(p);
+  }
+  const Built b = build(prims);
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int hits = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const double reach = std::pow(1.3, 1 + i % 999);
+    const Ray ray{{reach * u(rng), reach * u(rng), reach * 0.5 * (1 + std::abs(u(rng)))},
+                  normalize(Vec3(0.3 * u(rng), 0.3 * u(rng), -1))};
+    double brute = kInfinity;
+    for (const Primitive& p : prims) brute = std::min(brute, intersect(p, kNoGeometry, ray, brute));
+    double best = kInfinity;
+    b.bvh.traverse(ray, best, [&](std::uint32_t k, double& tmax) {
+      const double t = b.bvh.intersect(k, b.leaf_order[k], kNoGeometry, ray, 0, tmax);
+      if (t < tmax) tmax = t;
+      return false;
+    });
+    ASSERT_EQ(best, brute) << "ray " << i;
+    hits += brute < kInfinity;
+  }
+  EXPECT_GT(hits, 100);
 }
 
 TEST(BuiltinBVH, CompactTrianglesKeepFlagsAndReportTheirPrimitive) {

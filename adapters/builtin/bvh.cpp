@@ -166,6 +166,7 @@ struct Collapser {
         w.hi[a][i] = i < n ? round_up(binary[children[i]].bounds.hi[a]) : -INFINITY;
       }
     }
+    wide[index].used = static_cast<std::uint8_t>((1u << n) - 1);
     for (int i = 0; i < n; ++i) {
       const BVHNode& c = binary[children[i]];
       if (c.count > 0) {

@@ -40,12 +40,14 @@ inline bool hits_bounds(const Bounds& b, Vec3 o, Vec3 inv, double tmax) {
 }
 
 // Up to eight children's boxes, by axis, in float (lo rounded down, hi up). An unused slot
-// has an empty box (lo = +inf, hi = -inf), which no ray hits.
+// has an empty box (lo = +inf, hi = -inf) and is left out of `used` (a ray from beyond the
+// float range would turn its slab distances into NaN, which the test ignores).
 struct alignas(64) WideNode {
   static constexpr int kWidth = 8;
   float lo[3][kWidth], hi[3][kWidth];
   std::uint32_t child[kWidth] = {};  // interior child: node index; leaf: first primitive
   std::uint16_t count[kWidth] = {};  // primitives in a leaf child; 0: an interior child
+  std::uint8_t used = 0;             // bit i: slot i holds a child
 };
 
 // The per-ray constants of the float slab test.
@@ -143,7 +145,7 @@ inline int RayBoxTest::hits(const WideNode& node, __m128 limit, float tnear[Wide
     _mm_storeu_ps(tnear + half, t0);
     mask |= _mm_movemask_ps(_mm_cmple_ps(t0, t1)) << half;
   }
-  return mask;
+  return mask & node.used;
 }
 
 template <bool kNearestFirst, class Hit>
