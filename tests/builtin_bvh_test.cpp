@@ -288,9 +288,11 @@ TEST(BuiltinBVH, WorldMeshMatchesBruteForce) {
     if (!hit) continue;
     ++hits;
     ASSERT_EQ(h.t, brute) << "ray " << i;
-    // A shadow ray from above the hit point to a light beneath the surface always crosses it.
-    const Vec3 from = spawn_origin(h, Vec3(0, 1, 0));
-    EXPECT_TRUE(world.visibility(from, Vec3(h.point.x, -5, h.point.z)).is_black()) << "ray " << i;
+    // A shadow ray from above the hit point (the mesh is a height field) to a light beneath
+    // the surface always crosses it.
+    const Vec3 above = h.point + Vec3(0, 0.01, 0);
+    EXPECT_TRUE(world.visibility(above, Vec3(h.point.x, -5, h.point.z)).is_black()) << "ray " << i;
+    const Vec3 from = spawn_origin(h, Vec3(4, 0.3, 0.2) - h.point);
     shadowed += world.visibility(from, Vec3(4, 0.3, 0.2)).is_black();  // a low light
   }
   EXPECT_GT(hits, 1000);
