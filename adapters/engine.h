@@ -109,6 +109,9 @@ struct EngineJob {
   int bit_depth = 8;             // of PNG/TIFF output
   double bucket_timeout = 0;     // seconds an engine process may take per bucket (0: no limit)
   bool trust_scene = false;      // let scenes run their own scripts (Blender), the user's decision
+  // Set on the ranks that will receive the engine's shared resource (see
+  // Engine::shared_resource) after prepare: they need not build it themselves.
+  bool shared_resource_follows = false;
 };
 
 class Engine {
@@ -136,6 +139,14 @@ public:
   }
   // Engine processes started on this rank so far (external engines); 1 for in-process ones.
   virtual int starts() const { return 1; }
+  // A read-only resource that every rank needs and that is cheaper to build once and send
+  // than to build on every rank (Mitsuba's shared resources; the built-in engine's caustic
+  // photon map, for the job's first frame). Rank 0 calls shared_resource() on an engine of
+  // its own and broadcasts the bytes (empty: nothing to share); the other ranks, prepared
+  // with EngineJob::shared_resource_follows, get them through adopt_shared_resource(), also
+  // when empty: the engine then builds whatever it still needs itself. Throws Error.
+  virtual std::vector<std::uint8_t> shared_resource(const EngineJob&) { return {}; }
+  virtual void adopt_shared_resource(const std::vector<std::uint8_t>&) {}
 };
 
 // The registry: names, option specs, and construction.

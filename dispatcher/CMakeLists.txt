@@ -1,7 +1,7 @@
 # The MPI program: job, buckets, scheduling, master, worker, film, report; and compare.
 add_library(dispatcher_core STATIC
   job.cpp partition.cpp schedule.cpp film.cpp report.cpp progress.cpp
-  mpi_link.cpp local_link.cpp worker.cpp master.cpp render_run.cpp
+  mpi_link.cpp local_link.cpp worker.cpp master.cpp render_run.cpp shared_resource.cpp
   pixel_font.cpp metrics.cpp blend_export.cpp compare_plan.cpp compare.cpp compare_report.cpp
   compare_plot.cpp)
 target_include_directories(dispatcher_core PUBLIC ${PROJECT_SOURCE_DIR})

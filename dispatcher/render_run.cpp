@@ -6,6 +6,7 @@
 #include "dispatcher/mpi_link.h"
 #include "dispatcher/partition.h"
 #include "dispatcher/progress.h"
+#include "dispatcher/shared_resource.h"
 #include "dispatcher/worker.h"
 
 #include <sys/resource.h>
@@ -126,8 +127,14 @@ RenderOutcome render_on_ranks(const RenderRequest& request, MPI_Comm comm) {
   const double epoch = now_seconds();
   RenderOutcome out;
   if (rank != 0) {
+    ej.shared_resource_follows = true;
     run_mpi_worker(*engine, ej, comm, epoch);
   } else {
+    if (size > 1) {  // with all of this host's cores: the workers wait for it
+      EngineJob builder = ej;
+      builder.threads = int(std::max(1u, std::thread::hardware_concurrency()));
+      broadcast_shared_resource(*engine, builder, comm);
+    }
     FrameTap tap;
     tap.prefix_samples = request.prefix_samples;
     tap.frame_done = [&](int frame, const Film& film) {

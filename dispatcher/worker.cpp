@@ -2,6 +2,7 @@
 
 #include "dispatcher/mpi_link.h"
 #include "dispatcher/progress.h"
+#include "dispatcher/shared_resource.h"
 
 #include <nlohmann/json.hpp>
 
@@ -67,6 +68,18 @@ void run_mpi_worker(Engine& engine, const EngineJob& job, MPI_Comm comm, double 
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   WorkerHello hello = prepare_engine(engine, job);
+  if (job.shared_resource_follows) {
+    // Every rank takes part in the broadcast, also one whose prepare failed.
+    const std::vector<std::uint8_t> shared = receive_shared_resource(comm);
+    if (hello.ok) try {
+        engine.adopt_shared_resource(shared);
+        hello.features = engine.features();
+        hello.notes = engine.notes();
+      } catch (const std::exception& e) {
+        hello.ok = false;
+        hello.error = e.what();
+      }
+  }
   send_text(json{{"ok", hello.ok}, {"error", hello.error}, {"host", hello.host},
                  {"features", hello.features}, {"notes", hello.notes}}.dump(),
             kHello, comm);

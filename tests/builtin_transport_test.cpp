@@ -155,6 +155,53 @@ TEST(PhotonMap, IdenticalWhateverTheThreads) {
               std::memcmp(other.photons().data(), first.data(), first.size() * sizeof(Photon)) != 0);
 }
 
+// The caustic map built once and adopted by the other ranks (Engine::shared_resource): a rank
+// that adopts it renders what a rank that builds its own renders, a rank to which nothing
+// came builds its own, and bytes that are no map are refused.
+TEST(SharedPhotonMap, AdoptedMapRendersLikeOwnMap) {
+  const auto dir = std::filesystem::temp_directory_path() / "builtin_transport_shared";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "slab.pov") << kSlabScene;
+  std::ofstream(dir / "plain.pov") << kEmitterScene;
+  EngineJob job;
+  job.scene = dir / "slab.pov";
+  job.width = 24;
+  job.height = 16;
+  job.options.values["photons"] = OptionValue{20000LL};
+  Bucket bucket;
+  bucket.rect = {0, 0, 24, 16};
+  bucket.sample_end = 4;
+
+  BuiltinEngine own;
+  own.prepare(job);
+  const std::vector<float> expected = own.render(bucket).pixels;
+  const std::vector<std::uint8_t> bytes = BuiltinEngine().shared_resource(job);
+  ASSERT_GT(bytes.size(), sizeof(double) + 1000 * sizeof(Photon));
+
+  EngineJob follows = job;
+  follows.shared_resource_follows = true;
+  BuiltinEngine adopter;
+  adopter.prepare(follows);
+  EXPECT_THROW(adopter.render(bucket), Error);  // no caustics before the map came
+  adopter.adopt_shared_resource(bytes);
+  EXPECT_EQ(adopter.render(bucket).pixels, expected);
+  EXPECT_EQ(adopter.features(), own.features());
+
+  BuiltinEngine alone;  // rank 0 had nothing to send
+  alone.prepare(follows);
+  alone.adopt_shared_resource({});
+  EXPECT_EQ(alone.render(bucket).pixels, expected);
+
+  BuiltinEngine refused;
+  refused.prepare(follows);
+  const std::vector<std::uint8_t> cut(bytes.begin(), bytes.end() - 1);
+  EXPECT_THROW(refused.adopt_shared_resource(cut), Error);
+
+  EngineJob plain = job;  // no caustic, nothing to share
+  plain.scene = dir / "plain.pov";
+  EXPECT_TRUE(BuiltinEngine().shared_resource(plain).empty());
+}
+
 std::vector<std::string> features_of(const std::string& scene, TransportSettings settings = {}) {
   const World world = world_of(scene);
   settings.photons = std::min<long long>(settings.photons, 2000);

@@ -117,6 +117,7 @@ void BuiltinEngine::prepare(const EngineJob& job) {
   integrator_.reset();
   world_.reset();
   prepared_ = false;
+  map_follows_ = job.shared_resource_follows;
   load_frame(*std::min_element(job.frames.begin(), job.frames.end()));
   prepared_ = true;
 }
@@ -143,16 +144,11 @@ void BuiltinEngine::load_frame(int frame) {
   if (world->max_trace_level() > 0) max_depth_ = std::min(max_depth_, world->max_trace_level());
   if (classic_) max_depth_ = classic_trace_level(*world);  // POV-Ray's rule, not the option
   for (const std::string& f : world->features()) features_.insert(f);
-  std::unique_ptr<PathIntegrator> integrator;
+  integrator_.reset();
+  world_ = std::move(world);
+  frame_ = frame;
   if (!classic_) {
-    transport_.max_depth = max_depth_;
-    integrator = std::make_unique<PathIntegrator>(*world, transport_);
-    for (const std::string& f : integrator->features().names()) features_.insert(f);
-    if (const PhotonMap* map = integrator->photon_map()) {
-      notes_.insert("builtin: caustic photon map of " + std::to_string(map->size()) +
-                    " photons (" + std::to_string(transport_.photons) + " shot), gather radius " +
-                    std::to_string(map->radius()));
-    }
+    make_integrator(nullptr);
     if constexpr (!kFullTransport) {
       notes_.insert("builtin: this build has the stripped path model (BUILTIN_FULL_TRANSPORT=OFF): "
                     "no lens, area-light points, transparency, emitter sampling, caustics or clamp");
@@ -170,13 +166,45 @@ void BuiltinEngine::load_frame(int frame) {
     }
   }
   features_.insert(classic_ ? "model_classic" : "model_path");
-  integrator_ = std::move(integrator);
-  world_ = std::move(world);
-  frame_ = frame;
+}
+
+void BuiltinEngine::make_integrator(std::unique_ptr<PhotonMap> given) {
+  TransportSettings settings = transport_;
+  settings.max_depth = max_depth_;
+  // Without a map yet while rank 0's is on its way (adopt_shared_resource finishes it).
+  if (map_follows_) settings.photons = 0;
+  const bool shared = given != nullptr;
+  integrator_ = std::make_unique<PathIntegrator>(*world_, settings, std::move(given));
+  for (const std::string& f : integrator_->features().names()) features_.insert(f);
+  if (const PhotonMap* map = integrator_->photon_map()) {
+    notes_.insert("builtin: caustic photon map of " + std::to_string(map->size()) + " photons (" +
+                  std::to_string(transport_.photons) + " shot), gather radius " +
+                  std::to_string(map->radius()) +
+                  (shared ? ", built once on rank 0 and broadcast" : ", built on every rank"));
+  }
+}
+
+std::vector<std::uint8_t> BuiltinEngine::shared_resource(const EngineJob& job) {
+  // The same preparation as every rank's, on a scratch engine: the map is the same bits.
+  BuiltinEngine builder;
+  EngineJob own = job;
+  own.shared_resource_follows = false;
+  builder.prepare(own);
+  const PhotonMap* map = builder.integrator_ ? builder.integrator_->photon_map() : nullptr;
+  return map ? map->to_bytes() : std::vector<std::uint8_t>{};
+}
+
+void BuiltinEngine::adopt_shared_resource(const std::vector<std::uint8_t>& bytes) {
+  if (!prepared_ || !map_follows_) return;
+  map_follows_ = false;
+  if (classic_) return;
+  // None came (no caustic, or rank 0 failed): build it here if the scene needs one.
+  make_integrator(bytes.empty() ? nullptr : std::make_unique<PhotonMap>(PhotonMap::from_bytes(bytes)));
 }
 
 Tile BuiltinEngine::render(const Bucket& bucket) {
   if (!prepared_) throw Error("builtin: render() before prepare()");
+  if (map_follows_) throw Error("builtin: render() before the shared photon map arrived");
   const Rect& r = bucket.rect;
   if (r.x0 < 0 || r.y0 < 0 || r.x1 > job_.width || r.y1 > job_.height || r.x0 > r.x1 ||
       r.y0 > r.y1) {

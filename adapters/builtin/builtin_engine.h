@@ -29,6 +29,9 @@ public:
   Tile render(const Bucket& bucket) override;
   std::vector<std::string> features() const override;
   std::vector<std::string> notes() const override;
+  // The caustic photon map of the first frame (path model), when the scene has one.
+  std::vector<std::uint8_t> shared_resource(const EngineJob& job) override;
+  void adopt_shared_resource(const std::vector<std::uint8_t>& bytes) override;
 
   // The clock value POV-Ray scenes see for `frame` of the job: 0 at the first frame, 1 at
   // the last (0 when there is one frame).
@@ -38,6 +41,8 @@ public:
 
 private:
   void load_frame(int frame);
+  // The path model's integrator for world_, with `given` as its photon map (or its own).
+  void make_integrator(std::unique_ptr<PhotonMap> given);
   int render_threads() const;
 
   EngineJob job_;
@@ -49,6 +54,7 @@ private:
   TransportSettings transport_;  // path model: [builtin] photons, photon_radius, clamp
   std::unique_ptr<World> world_;
   std::unique_ptr<PathIntegrator> integrator_;  // path model; reads world_
+  bool map_follows_ = false;  // the first frame's photon map is on its way from rank 0
   std::set<std::string> features_;
   std::set<std::string> notes_;
 };

@@ -20,7 +20,8 @@ double power_heuristic(double pdf, double other) {
 
 }  // namespace
 
-PathIntegrator::PathIntegrator(const World& world, const TransportSettings& settings)
+PathIntegrator::PathIntegrator(const World& world, const TransportSettings& settings,
+                               std::unique_ptr<PhotonMap> given)
     : world_(world), settings_(settings) {
   if constexpr (!kFullTransport) return;  // the stripped build: none of it
   features_.lens = world.camera().has_lens();
@@ -42,7 +43,7 @@ PathIntegrator::PathIntegrator(const World& world, const TransportSettings& sett
     ps.max_depth = settings.max_depth;
     ps.seed = settings.seed;
     ps.threads = settings.threads;
-    photon_map_ = std::make_unique<PhotonMap>(world, ps);
+    photon_map_ = given ? std::move(given) : std::make_unique<PhotonMap>(world, ps);
     features_.photon_map = true;
   }
   features_.clamp = settings.clamp > 0;

@@ -43,8 +43,10 @@ struct TransportSettings {
 
 class PathIntegrator {
 public:
-  // Reads what the scene uses and builds only that (the photon map when a caustic can form).
-  PathIntegrator(const World& world, const TransportSettings& settings);
+  // Reads what the scene uses and builds only that (the photon map when a caustic can form:
+  // `given` when it was built elsewhere, for this world and these settings).
+  PathIntegrator(const World& world, const TransportSettings& settings,
+                 std::unique_ptr<PhotonMap> given = nullptr);
 
   const TransportFeatures& features() const { return features_; }
   const PhotonMap* photon_map() const { return photon_map_.get(); }

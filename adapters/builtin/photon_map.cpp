@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <numbers>
 #include <thread>
 
 #include "adapters/builtin/sampling.h"
 #include "adapters/builtin/scattering.h"
+#include "adapters/engine.h"
 
 namespace dispatcher::builtin {
 
@@ -279,6 +281,30 @@ PhotonMap::PhotonMap(const World& world, const PhotonSettings& settings) {
 
 PhotonMap::PhotonMap(std::vector<Photon> tree, double radius)
     : photons_(std::move(tree)), radius_(radius) {}
+
+std::vector<std::uint8_t> PhotonMap::to_bytes() const {
+  std::vector<std::uint8_t> bytes(sizeof radius_ + photons_.size() * sizeof(Photon));
+  std::memcpy(bytes.data(), &radius_, sizeof radius_);
+  if (!photons_.empty()) {
+    std::memcpy(bytes.data() + sizeof radius_, photons_.data(), photons_.size() * sizeof(Photon));
+  }
+  return bytes;
+}
+
+PhotonMap PhotonMap::from_bytes(const std::vector<std::uint8_t>& bytes) {
+  double radius = 0;
+  if (bytes.size() < sizeof radius || (bytes.size() - sizeof radius) % sizeof(Photon) != 0) {
+    throw Error("builtin: a shared photon map of " + std::to_string(bytes.size()) +
+                " bytes is not a whole number of photons");
+  }
+  std::memcpy(&radius, bytes.data(), sizeof radius);
+  std::vector<Photon> tree((bytes.size() - sizeof radius) / sizeof(Photon));
+  if (!tree.empty()) std::memcpy(tree.data(), bytes.data() + sizeof radius, bytes.size() - sizeof radius);
+  if (!(radius > 0) || !std::isfinite(radius)) {
+    throw Error("builtin: a shared photon map has the gather radius " + std::to_string(radius));
+  }
+  return PhotonMap(std::move(tree), radius);
+}
 
 void PhotonMap::build_tree(std::size_t lo, std::size_t hi) {
   if (hi - lo <= 1) return;

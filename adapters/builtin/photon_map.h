@@ -52,6 +52,10 @@ public:
   PhotonMap(const World& world, const PhotonSettings& settings);
   // A map received as bytes (the photons in kd-tree order, as photons() gives them).
   PhotonMap(std::vector<Photon> tree, double radius);
+  // The map as plain bytes (the radius, then the kd-tree), and back: how it travels from the
+  // rank that built it to the others. from_bytes throws Error on bytes that are no map.
+  std::vector<std::uint8_t> to_bytes() const;
+  static PhotonMap from_bytes(const std::vector<std::uint8_t>& bytes);
 
   // Irradiance at p on the side n faces: the estimate of the nearest photon that arrived on
   // that side, if p lies within the disc that estimate covered (0 outside every caustic).

@@ -75,5 +75,21 @@ INSTANTIATE_TEST_SUITE_P(Jobs, ShowcaseJobs,
                                            Showcase{"cornell", 120, 120}),
                          [](const auto& info) { return std::string(info.param.name); });
 
+// The caustic map is built once on rank 0 and broadcast (Engine::shared_resource); the image
+// is bit for bit the one a single process renders with the map it builds itself.
+TEST_F(DispatcherTest, CausticMapFromRankZeroRendersLikeOneProcess) {
+  const fs::path job = kSource / "jobs" / "caustic.toml";
+  const std::vector<std::string> size{"--width", "80", "--height", "60", "--spp", "4"};
+  const Result shared = render(3, std::vector<std::string>{job.string(), "-o", (dir / "shared.exr").string()} + size);
+  ASSERT_EQ(shared.code, 0) << shared.err;
+  EXPECT_NE(shared.err.find("built once on rank 0 and broadcast"), std::string::npos) << shared.err;
+  const Result own = render(0, std::vector<std::string>{job.string(), "-o", (dir / "own.exr").string()} + size);
+  ASSERT_EQ(own.code, 0) << own.err;
+  EXPECT_NE(own.err.find("built on every rank"), std::string::npos) << own.err;
+  const Image a = read_image(dir / "shared.exr"), b = read_image(dir / "own.exr");
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a.pixels, b.pixels);
+}
+
 }  // namespace
 }  // namespace e2e
