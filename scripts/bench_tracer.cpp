@@ -70,7 +70,10 @@ RTCRayHit embree_ray(const Ray& r, double tmax) {
   rh.ray.dir_x = static_cast<float>(r.d.x);
   rh.ray.dir_y = static_cast<float>(r.d.y);
   rh.ray.dir_z = static_cast<float>(r.d.z);
-  rh.ray.tnear = 0;
+  // Embree traces in float: an origin rounded to float may lie a float step inside the surface
+  // it leaves, so the ray starts a few float steps out (what Embree's users do), else it
+  // would hit its own surface and stop early, which would flatter Embree's rates.
+  rh.ray.tnear = 64 * std::numeric_limits<float>::epsilon() * static_cast<float>(1 + max_abs(r.o));
   rh.ray.tfar = tmax == kInfinity ? std::numeric_limits<float>::infinity() : static_cast<float>(tmax);
   rh.ray.mask = 0xffffffffu;
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
