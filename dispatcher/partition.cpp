@@ -2,6 +2,24 @@
 
 namespace dispatcher {
 
+namespace {
+
+// Appends the tiles of one frame, each over samples [begin, end), row-major.
+void add_tiles(Partition& p, const Job& job, int frame, int size, int begin, int end) {
+  for (int y = 0; y < job.height; y += size)
+    for (int x = 0; x < job.width; x += size) {
+      Bucket b;
+      b.id = int(p.buckets.size());
+      b.frame = frame;
+      b.rect = {x, y, std::min(x + size, job.width), std::min(y + size, job.height)};
+      b.sample_begin = begin;
+      b.sample_end = end;
+      p.buckets.push_back(b);
+    }
+}
+
+}  // namespace
+
 Partition partition(const Job& job, const Capabilities& caps) {
   Partition p;
   int size = job.effective_bucket_size();
@@ -27,17 +45,7 @@ Partition partition(const Job& job, const Capabilities& caps) {
   if (caps.block_grid > 0) size = (size + caps.block_grid - 1) / caps.block_grid * caps.block_grid;
   p.tile_size = size;
   p.samples_per_bucket = job.spp;
-  for (int frame : job.frames)
-    for (int y = 0; y < job.height; y += size)
-      for (int x = 0; x < job.width; x += size) {
-        Bucket b;
-        b.id = int(p.buckets.size());
-        b.frame = frame;
-        b.rect = {x, y, std::min(x + size, job.width), std::min(y + size, job.height)};
-        b.sample_begin = 0;
-        b.sample_end = job.spp;
-        p.buckets.push_back(b);
-      }
+  for (int frame : job.frames) add_tiles(p, job, frame, size, 0, job.spp);
   return p;
 }
 
@@ -59,16 +67,7 @@ Partition prefix_partition(const Job& job, const Capabilities& caps,
   for (int frame : job.frames) {
     int begin = 0;
     for (int end : prefix_samples) {
-      for (int y = 0; y < job.height; y += size)
-        for (int x = 0; x < job.width; x += size) {
-          Bucket b;
-          b.id = int(p.buckets.size());
-          b.frame = frame;
-          b.rect = {x, y, std::min(x + size, job.width), std::min(y + size, job.height)};
-          b.sample_begin = begin;
-          b.sample_end = end;
-          p.buckets.push_back(b);
-        }
+      add_tiles(p, job, frame, size, begin, end);
       begin = end;
     }
   }

@@ -53,6 +53,23 @@ Built build(const std::vector<Primitive>& prims) {
   return b;
 }
 
+// The nearest hit by testing every primitive, and through the BVH.
+double brute_force(const std::vector<Primitive>& prims, const Ray& ray) {
+  double brute = kInfinity;
+  for (const Primitive& p : prims) brute = std::min(brute, intersect(p, kNoGeometry, ray, brute));
+  return brute;
+}
+
+double nearest(const Built& b, const Ray& ray) {
+  double best = kInfinity;
+  b.bvh.traverse(ray, best, [&](std::uint32_t k, double& tmax) {
+    const double t = b.bvh.intersect(k, b.leaf_order[k], kNoGeometry, ray, 0, tmax);
+    if (t < tmax) tmax = t;
+    return false;
+  });
+  return best;
+}
+
 WideNode node_with(const Bounds& box) {
   WideNode n;
   for (int a = 0; a < 3; ++a) {
@@ -147,14 +164,7 @@ TEST(BuiltinBVH, MeshTraversalMatchesBruteForce) {
     const Vec3 o(u(rng) * 1.5, i % 3 == 0 ? u(rng) * 0.2 : 1.5 * u(rng), u(rng) * 1.5);
     const Vec3 d = normalize(Vec3(u(rng), (i % 3 == 0 ? 0.05 : 1) * u(rng), u(rng)));
     const Ray ray{o, d};
-    double brute = kInfinity;
-    for (const Primitive& p : tris) brute = std::min(brute, intersect(p, kNoGeometry, ray, brute));
-    double best = kInfinity;
-    b.bvh.traverse(ray, best, [&](std::uint32_t k, double& tmax) {
-      const double t = b.bvh.intersect(k, b.leaf_order[k], kNoGeometry, ray, 0, tmax);
-      if (t < tmax) tmax = t;
-      return false;
-    });
+    const double brute = brute_force(tris, ray), best = nearest(b, ray);
     ASSERT_EQ(best, brute) << "ray " << i;  // the same double test: the very same distance
     if (brute < kInfinity) ++hits;
     // Shadow rays: any hit before `brute` * 1.5 exists exactly when brute found one; the
@@ -195,14 +205,7 @@ TEST(BuiltinBVH, DeepTreeMatchesBruteForce) {
     const double reach = std::pow(1.3, 1 + i % 999);
     const Ray ray{{reach * u(rng), reach * u(rng), reach * 0.5 * (1 + std::abs(u(rng)))},
                   normalize(Vec3(0.3 * u(rng), 0.3 * u(rng), -1))};
-    double brute = kInfinity;
-    for (const Primitive& p : prims) brute = std::min(brute, intersect(p, kNoGeometry, ray, brute));
-    double best = kInfinity;
-    b.bvh.traverse(ray, best, [&](std::uint32_t k, double& tmax) {
-      const double t = b.bvh.intersect(k, b.leaf_order[k], kNoGeometry, ray, 0, tmax);
-      if (t < tmax) tmax = t;
-      return false;
-    });
+    const double brute = brute_force(prims, ray), best = nearest(b, ray);
     ASSERT_EQ(best, brute) << "ray " << i;
     hits += brute < kInfinity;
   }
@@ -280,8 +283,7 @@ TEST(BuiltinBVH, WorldMeshMatchesBruteForce) {
   for (int i = 0; i < 3000; ++i) {
     const Ray ray{{u(rng) * 1.2, 1 + u(rng) * 0.5, u(rng) * 1.2 - 1.5},
                   normalize(Vec3(u(rng) * 0.5, -0.6 + 0.3 * u(rng), 1))};
-    double brute = kInfinity;
-    for (const Primitive& p : tris) brute = std::min(brute, intersect(p, kNoGeometry, ray, brute));
+    const double brute = brute_force(tris, ray);
     Hit h;
     const bool hit = world.intersect(ray, kInfinity, h);
     ASSERT_EQ(hit, brute < kInfinity) << "ray " << i;
