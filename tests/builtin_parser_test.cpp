@@ -721,7 +721,7 @@ TEST(BuiltinParser, TexturesFinishesLightsAndCamera) {
     camera { orthographic location <0, 0, -5> look_at 0 right 4*x up 3*y }
     light_source { <0, 5, 0> srgb <1, 0.5, 0.2> spotlight point_at 0 radius 10 falloff 20 tightness 2 }
     light_source { <1, 5, 0> rgb 1 area_light <1, 0, 0>, <0, 0, 1>, 4, 3 adaptive 1 jitter circular orient
-                   translate <1, 0, 0> }
+                   area_illumination on translate <1, 0, 0> }
     sky_sphere { pigment { gradient y color_map { Sky } } }
     sphere { 0, 1
       pigment { checker rgb 1, pigment { gradient x color_map { [0 rgb 0] [1 rgbt 1] } } scale 2 }
@@ -741,6 +741,8 @@ TEST(BuiltinParser, TexturesFinishesLightsAndCamera) {
   EXPECT_DOUBLE_EQ(s.lights[0].spot_radius, 10);
   EXPECT_DOUBLE_EQ(s.lights[0].tightness, 2);
   EXPECT_TRUE(s.lights[1].area && s.lights[1].jitter && s.lights[1].circular && s.lights[1].orient);
+  EXPECT_TRUE(s.lights[1].area_illumination);
+  EXPECT_FALSE(s.lights[0].area_illumination);
   EXPECT_EQ(s.lights[1].size1, 4);
   EXPECT_EQ(s.lights[1].adaptive, 1);
   EXPECT_DOUBLE_EQ(s.lights[1].position.x, 2);

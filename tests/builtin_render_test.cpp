@@ -626,5 +626,51 @@ TEST(BuiltinRender, PathModelRendersTheWholeSubset) {
   EXPECT_GT(sum, 10);
 }
 
+
+// area_illumination: nothing to change on a 1x1 area light (what Blender's exporter writes
+// for a lamp), in either model; on a larger one the path model attenuates from each sampled
+// point (a spotlight's cone seen from the lit point moves), and the classic model refuses it
+// at its place in the file.
+TEST(BuiltinEngine, AreaIllumination) {
+  const std::string lamp =
+      "camera { location <0, 2, -4> look_at 0 }\n"
+      "plane { y, 0 pigment { rgb 1 } finish { ambient 0 } }\n"
+      "light_source { <0, 3, 0> rgb 1 area_light <2, 0, 0>, <0, 0, 2>, 1, 1 ILLUM }\n";
+  auto with = [&](const std::string& illum, const std::string& model, const std::string& name) {
+    std::string text = lamp;
+    text.replace(text.find("ILLUM"), 5, illum);
+    EngineJob job = job_for(write_scene(name, text), 16, 12, 4);
+    job.options.values["model"] = model;
+    BuiltinEngine e;
+    e.prepare(job);
+    return e.render(bucket({0, 0, 16, 12}, 0, 4)).pixels;
+  };
+  for (const char* model : {"path", "classic"}) {
+    EXPECT_EQ(with("area_illumination", model, "illum_on.pov"), with("", model, "illum_off.pov")) << model;
+  }
+  const std::string spot =
+      "camera { location <0, 2, -4> look_at 0 }\n"
+      "plane { y, 0 pigment { rgb 1 } finish { ambient 0 } }\n"
+      "light_source { <0, 3, 0> rgb 1 spotlight point_at 0 radius 10 falloff 15\n"
+      "  area_light <6, 0, 0>, <0, 0, 6>, 5, 5 ILLUM }\n";
+  auto spot_with = [&](const std::string& illum, const std::string& model) {
+    std::string text = spot;
+    text.replace(text.find("ILLUM"), 5, illum);
+    EngineJob job = job_for(write_scene("spot.pov", text), 16, 12, 8);
+    job.options.values["model"] = model;
+    BuiltinEngine e;
+    e.prepare(job);
+    return e.render(bucket({0, 0, 16, 12}, 0, 8)).pixels;
+  };
+  EXPECT_NE(spot_with("area_illumination", "path"), spot_with("", "path"));
+  try {
+    spot_with("area_illumination on", "classic");
+    ADD_FAILURE() << "the classic model rendered area_illumination on a 5x5 light";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("spot.pov:4:41: 'area_illumination' on an area light"),
+              std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace dispatcher::builtin

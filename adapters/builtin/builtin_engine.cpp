@@ -130,6 +130,13 @@ void BuiltinEngine::load_frame(int frame) {
   std::unique_ptr<World> world;
   try {
     const Scene scene = parser.parse_file(job_.scene);
+    for (const LightSpec& l : scene.lights) {
+      if (classic_ && l.area && l.area_illumination && (l.size1 > 1 || l.size2 > 1)) {
+        throw Error(l.area_illumination_at.prefix() +
+                    "'area_illumination' on an area light of more than one point is outside the "
+                    "classic model (model = \"path\" renders it; or try --engine povray)");
+      }
+    }
     world = std::make_unique<World>(scene, job_.width, job_.height);
     if (scene.camera.aperture > 0 && scene.camera.blur_samples > 0) {
       notes_.insert("builtin: the camera's blur_samples is ignored; every one of the job's spp "

@@ -114,7 +114,10 @@ Color PathIntegrator::radiance(Ray ray, const PixelSampler& sampler) const {
         const Vec3 l = to / dist;
         const double cos_theta = dot(n, l);
         if (cos_theta <= 0) continue;
-        const double att = light.attenuation(normalize(light.position - hit.point), dist);
+        // POV-Ray aims the light from its centre unless each point illuminates on its own.
+        const double att = light.area_illumination
+                               ? light.attenuation(l, dist)
+                               : light.attenuation(normalize(light.position - hit.point), dist);
         if (att <= 0) continue;
         const double shade = finish.brilliance == 1 ? cos_theta : std::pow(cos_theta, finish.brilliance);
         Color f = m.diffuse * shade;

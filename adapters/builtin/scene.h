@@ -151,6 +151,10 @@ struct LightSpec {
   int size1 = 0, size2 = 0;
   int adaptive = 100;  // POV-Ray's default: subdivide to the full grid
   bool jitter = false, circular = false, orient = false;
+  // Each point of the area light aims and attenuates its own light (POV-Ray 3.7's
+  // area_illumination), instead of the light's centre doing it for all.
+  bool area_illumination = false;
+  SourceLocation area_illumination_at;
 };
 
 struct SkySphere {

@@ -246,6 +246,9 @@ void Parser::parse_light(const Token& keyword) {
       l.circular = true;
     } else if (t.is("orient")) {
       l.orient = true;
+    } else if (t.is("area_illumination")) {
+      l.area_illumination = starts_expression(peek()) ? parse_float() != 0 : true;
+      l.area_illumination_at = t.loc;
     } else {
       unexpected(t, "in 'light_source'");
     }

@@ -151,6 +151,9 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
       light.jitter = l.jitter;
       light.circular = l.circular;
       light.orient = l.orient;
+      // With one point there is nothing to aim differently.
+      light.area_illumination = l.area_illumination && (l.size1 > 1 || l.size2 > 1);
+      if (light.area_illumination) features.insert("area_illumination");
       features.insert("area_lights");
     }
     lights_.push_back(light);

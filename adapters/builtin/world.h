@@ -67,6 +67,7 @@ struct Light {
   Vec3 axis1, axis2;
   int size1 = 1, size2 = 1, adaptive = 100;
   bool jitter = false, circular = false, orient = false;
+  bool area_illumination = false;  // each point of the area aims and attenuates its own light
   // POV-Ray's Attenuate_Light: spotlight cone (to_light is the unit vector from the lit point
   // to the light) times distance fading.
   double attenuation(Vec3 to_light, double d) const;

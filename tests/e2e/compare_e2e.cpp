@@ -216,7 +216,8 @@ TEST_F(Compare, BlendThroughBlenderAndThroughItsPovrayExport) {
   ASSERT_EQ(made.code, 0) << made.out << made.err;
   Result r = compare(
       2, {"scene.blend", "--engines", "blender,povray,builtin", "--sweep", "blender.samples=1,4,16",
-          "--sweep", "povray.antialias=off", "--width", "64", "--height", "48", "-o", "out"});
+          "--sweep", "povray.antialias=off", "--width", "64", "--height", "48", "--no-radiosity",
+          "-o", "out"});
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_TRUE(fs::is_regular_file(dir / "out/scene.pov"));  // kept for the user
   json doc = json::parse(slurp(dir / "out/compare.json"));
@@ -232,13 +233,13 @@ TEST_F(Compare, BlendThroughBlenderAndThroughItsPovrayExport) {
   ASSERT_TRUE(p);
   EXPECT_TRUE((*p)["ok"]) << p->dump();
   EXPECT_FALSE((*p)["common"].is_null());  // against Blender's reference
-  // The export keeps Blender's radiosity, which the built-in engine refuses: its row says so.
+  // With radiosity off in the export, the built-in engine renders it too (all three engines).
   const json* builtin = nullptr;
   for (auto& row : all)
     if (row["engine"] == "builtin") builtin = &row;
   ASSERT_TRUE(builtin);
-  EXPECT_FALSE((*builtin)["ok"]);
-  EXPECT_NE((*builtin)["error"].get<std::string>().find("radiosity"), std::string::npos);
+  EXPECT_TRUE((*builtin)["ok"]) << builtin->dump();
+  EXPECT_FALSE((*builtin)["common"].is_null());  // against Blender's reference
 
   // Blender's prefixes against separate renders at each count: measured, printed, and held to
   // float rounding (Cycles' sample_offset continues the same sample sequence).
