@@ -130,10 +130,13 @@ RenderOutcome render_on_ranks(const RenderRequest& request, MPI_Comm comm) {
     ej.shared_resource_follows = true;
     run_mpi_worker(*engine, ej, comm, epoch);
   } else {
+    double shared_cpu = 0;  // rank 0's CPU building the shared resource, part of its share
     if (size > 1) {  // with all of this host's cores: the workers wait for it
       EngineJob builder = ej;
       builder.threads = int(std::max(1u, std::thread::hardware_concurrency()));
+      const double cpu_start = process_cpu_seconds();
       broadcast_shared_resource(*engine, builder, comm);
+      shared_cpu = process_cpu_seconds() - cpu_start;
     }
     FrameTap tap;
     tap.prefix_samples = request.prefix_samples;
@@ -150,6 +153,7 @@ RenderOutcome render_on_ranks(const RenderRequest& request, MPI_Comm comm) {
       else
         link = std::make_unique<MpiLink>(comm);
       out.report = run_master(job, part, *link, size, epoch, &tap);
+      out.report->master_cpu_seconds += shared_cpu;
       if (request.verbose) {
         for (auto& o : out.report->outputs) std::printf("image: %s\n", o.c_str());
         if (job.report) {
