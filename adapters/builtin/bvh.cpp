@@ -217,7 +217,7 @@ RayBoxTest::RayBoxTest(const Ray& ray) {
     inv[a] = _mm_set1_ps(static_cast<float>(inverse));
     // The entry distance must not come out late nor the exit early: with a positive
     // direction the near plane is lo and the origin rounded up makes (lo - o) smaller.
-    const bool negative = std::signbit(inverse);
+    const bool negative = std::signbit(ray.d[a]);  // that of the inverse; no wait for it
     near_plane[a] = negative ? 1 : 0;
     const float up = round_up(ray.o[a]), down = round_down(ray.o[a]);
     near_origin[a] = _mm_set1_ps(negative ? down : up);
