@@ -4,6 +4,7 @@
 #include "dispatcher/film.h"
 #include "dispatcher/render_run.h"
 #include "dispatcher/report.h"
+#include "dispatcher/shared_resource.h"
 
 #include <algorithm>
 #include <cctype>
@@ -17,10 +18,7 @@ namespace {
 
 // The message of rank 0 on every rank; throws it when it is not empty.
 void throw_if_rank0_failed(std::string error, MPI_Comm comm) {
-  int n = int(error.size());
-  MPI_Bcast(&n, 1, MPI_INT, 0, comm);
-  error.resize(size_t(n));
-  MPI_Bcast(error.data(), n, MPI_CHAR, 0, comm);
+  broadcast_text(error, comm);
   if (!error.empty()) throw Error(error);
 }
 

@@ -45,10 +45,7 @@ int auto_threads(MPI_Comm comm) {
 void share_outcome(RenderOutcome& out, MPI_Comm comm) {
   int code = out.code;
   MPI_Bcast(&code, 1, MPI_INT, 0, comm);
-  int n = int(out.error.size());
-  MPI_Bcast(&n, 1, MPI_INT, 0, comm);
-  out.error.resize(size_t(n));
-  MPI_Bcast(out.error.data(), n, MPI_CHAR, 0, comm);
+  broadcast_text(out.error, comm);
   out.code = code;
 }
 

@@ -45,6 +45,13 @@ std::size_t broadcast_shared_resource(Engine& engine, const EngineJob& job, MPI_
   return bytes.size();
 }
 
+void broadcast_text(std::string& text, MPI_Comm comm) {
+  int n = static_cast<int>(text.size());
+  broadcast(&n, 1, MPI_INT, comm);
+  text.resize(static_cast<std::size_t>(n));
+  broadcast(text.data(), n, MPI_CHAR, comm);
+}
+
 std::vector<std::uint8_t> receive_shared_resource(MPI_Comm comm) {
   std::vector<std::uint8_t> bytes;
   broadcast_bytes(bytes, comm);

@@ -18,15 +18,12 @@
 
 namespace dispatcher::builtin {
 
-// gamma(n) of floating-point error analysis (pbrt-v4): n roundings of relative error eps.
-constexpr double gamma_bound(int n, double eps) { return n * eps / (1 - n * eps); }
-
 // Slab test against a box in double; inv = 1 / direction (±inf components are fine, see
 // shapes.h). The far distance is widened by (1 + 2 gamma(3)) so that rounding in the three
 // operations per slab never culls a box the exact ray touches (pbrt-v4). The traversal uses
 // its float form (WideNode); this one is the reference it is tested against.
 inline bool hits_bounds(const Bounds& b, Vec3 o, Vec3 inv, double tmax) {
-  constexpr double widen = 1 + 2 * gamma_bound(3, std::numeric_limits<double>::epsilon() / 2);
+  constexpr double widen = 1 + 2 * rounding_gamma(3);
   double t0 = 0, t1 = tmax;
   for (int i = 0; i < 3; ++i) {
     double tn = (b.lo[i] - o[i]) * inv[i], tf = (b.hi[i] - o[i]) * inv[i];

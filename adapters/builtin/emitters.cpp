@@ -16,10 +16,7 @@ double sampleable_area(const Primitive& p) {
     case ShapeType::Sphere: return 4 * std::numbers::pi * p.radius * p.radius;
     case ShapeType::Triangle:
     case ShapeType::SmoothTriangle: return 0.5 * length(cross(p.b - p.a, p.c - p.a));
-    case ShapeType::Box: {
-      const Vec3 e = p.b - p.a;
-      return 2 * (e.x * e.y + e.y * e.z + e.z * e.x);
-    }
+    case ShapeType::Box: return Bounds{p.a, p.b}.surface_area();
     case ShapeType::Disc:
       if (p.transform >= 0) return 0;
       return std::numbers::pi * (p.radius * p.radius - p.radius2 * p.radius2);

@@ -223,11 +223,14 @@ Color PathIntegrator::sample(int x, int y, int sample) const {
                              static_cast<std::uint32_t>(sample), settings_.seed);
   const double fx = x + sampler.get(0), fy = y + sampler.get(1);
   const Camera& camera = world_.camera();
-  Ray ray = camera.generate(fx, fy, 0.5, 0.5);  // the lens centre, if there is a lens
+  double lens_u = 0.5, lens_v = 0.5;  // the lens centre, if there is a lens
   if constexpr (kFullTransport) {
-    if (features_.lens) ray = camera.generate(fx, fy, sampler.get(2), sampler.get(3));
+    if (features_.lens) {
+      lens_u = sampler.get(2);
+      lens_v = sampler.get(3);
+    }
   }
-  Color c = radiance(ray, sampler);
+  Color c = radiance(camera.generate(fx, fy, lens_u, lens_v), sampler);
   if constexpr (kFullTransport) {
     if (features_.clamp) {
       const double peak = c.max();

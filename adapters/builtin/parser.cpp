@@ -578,8 +578,8 @@ void Parser::begin_if(const Token& d, bool condition) {
 }
 
 // Reads past tokens up to the next directive of the block `opened` itself, outside any block
-// nested in it: its #end, or an #else / #elseif.
-Token Parser::next_branch_directive(const Token& opened) {
+// nested in it: its #end, or an #else / #elseif, and with `cases` a #case / #range (#switch).
+Token Parser::next_branch_directive(const Token& opened, bool cases) {
   int depth = 0;
   for (;;) {
     const Token t = skip_token(opened.loc, opened.describe());
@@ -589,7 +589,8 @@ Token Parser::next_branch_directive(const Token& opened) {
     } else if (t.text == "end") {
       if (depth == 0) return t;
       --depth;
-    } else if (depth == 0 && (t.text == "else" || t.text == "elseif")) {
+    } else if (depth == 0 && (t.text == "else" || t.text == "elseif" ||
+                              (cases && (t.text == "case" || t.text == "range")))) {
       return t;
     }
   }
@@ -751,23 +752,14 @@ bool Parser::case_matches(const Token& d, double value) {
 }
 
 void Parser::skip_to_case(const Token& opened, double value) {
-  int depth = 0;
   for (;;) {
-    const Token t = skip_token(opened.loc, opened.describe());
-    if (t.kind != TokenKind::Directive) continue;
-    if (opens_block(t.text)) {
-      ++depth;
-    } else if (t.text == "end") {
-      if (depth == 0) {
-        conditionals_.pop_back();
-        return;
-      }
-      --depth;
-    } else if (depth == 0 && t.text == "else") {
+    const Token t = next_branch_directive(opened, true);
+    if (t.text == "end") {
+      conditionals_.pop_back();
       return;
-    } else if (depth == 0 && (t.text == "case" || t.text == "range")) {
-      if (case_matches(t, value)) return;
     }
+    if (t.text == "else") return;
+    if (t.text != "elseif" && case_matches(t, value)) return;  // #case or #range
   }
 }
 

@@ -134,7 +134,7 @@ private:
   Value declared_value(const Token& d, const Token& name);
   void set_variable(const std::string& name, Value v, bool local);
   void begin_if(const Token& d, bool condition);
-  Token next_branch_directive(const Token& opened);
+  Token next_branch_directive(const Token& opened, bool cases = false);
   void skip_false_branch(const Token& opened);
   Token skip_to_end(const Token& opened);
   void end_directive(const Token& d);

@@ -40,11 +40,12 @@ inline double max_abs(Vec3 a) { return std::max({std::abs(a.x), std::abs(a.y), s
 // Mirror direction d about normal n (both pointing either way; n unit length).
 inline Vec3 reflect(Vec3 d, Vec3 n) { return d - n * (2 * dot(d, n)); }
 
-// Bound on the relative error of n chained double operations, each rounded to nearest:
-// |fl(x) - x| <= rounding_gamma(n) * |x| (pbrt-v4's gamma(n), with the unit roundoff 2^-53).
+// Bound on the relative error of n chained operations, each rounded to nearest with unit
+// roundoff u (pbrt-v4's gamma(n)); rounding_gamma is it for doubles (u = 2^-53):
+// |fl(x) - x| <= rounding_gamma(n) * |x|.
+constexpr double gamma_bound(int n, double u) { return n * u / (1 - n * u); }
 constexpr double rounding_gamma(int n) {
-  constexpr double u = std::numeric_limits<double>::epsilon() * 0.5;
-  return n * u / (1 - n * u);
+  return gamma_bound(n, std::numeric_limits<double>::epsilon() * 0.5);
 }
 
 // The neighbouring doubles of x (infinities and NaN stay put): one step of the bit pattern,

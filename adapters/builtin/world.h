@@ -88,9 +88,6 @@ struct Hit {
 // error bound, and the normals. World::intersect and shadow_hits fill their hits with it.
 Hit make_hit(const Primitive& leaf, const Geometry& g, const Ray& r, double t);
 
-// A scale-relative tolerance for a point p that has no error bound of its own.
-inline double ray_offset(Vec3 p) { return 1e-7 * (1 + max_abs(p)); }
-
 // pbrt-v4's OffsetRayOrigin: p moved along the geometric normal n to w's side by the extent
 // of its error box along n, then each moved coordinate one more double away from the
 // surface, so that the offset itself cannot round back into the error box.
