@@ -36,7 +36,7 @@ add_subdirectory(dispatcher)
 # Embree is needed for it only.
 find_package(embree 3 QUIET)
 if(embree_FOUND)
-  add_executable(bench_tracer scripts/bench_tracer.cpp)
+  add_executable(bench_tracer tests/bench/bench_tracer.cpp)
   target_link_libraries(bench_tracer PRIVATE dispatcher_builtin embree)
 endif()
 

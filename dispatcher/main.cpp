@@ -1,9 +1,9 @@
 // dispatcher: renders a frame, or many, across MPI ranks.
 //   dispatcher render SCENE_OR_JOB [options]
 //   dispatcher compare SCENE_OR_JOB --engines A,B [--sweep ENGINE.KEY=V1,V2]... -o DIR
-#include "dispatcher/compare.h"
-#include "dispatcher/job.h"
-#include "dispatcher/render_run.h"
+#include "dispatcher/compare/compare.h"
+#include "dispatcher/run/job.h"
+#include "dispatcher/run/render_run.h"
 
 #include <CLI/CLI.hpp>
 #include <mpi.h>

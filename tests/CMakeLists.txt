@@ -1,5 +1,5 @@
-# One GoogleTest binary for every *_test.cpp here; end-to-end cases run the real mpirun.
-file(GLOB unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+# One GoogleTest binary for every *_test.cpp in the folders that mirror the source tree; end-to-end cases run the real mpirun.
+file(GLOB_RECURSE unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(unit_tests ${unit_sources})
 target_link_libraries(unit_tests PRIVATE dispatcher_core dispatcher_adapters GTest::gtest_main)
 target_compile_definitions(unit_tests PRIVATE

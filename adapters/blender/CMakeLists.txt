@@ -2,6 +2,7 @@
 include(GNUInstallDirs)
 
 add_library(dispatcher_blender STATIC
+  blend_export.cpp
   blender_border.cpp
   blender_engine.cpp
   blender_process.cpp
@@ -14,6 +15,9 @@ target_link_libraries(dispatcher_blender PUBLIC
 # time), then the source tree (a build tree), then the configured install prefix.
 target_compile_definitions(dispatcher_blender PRIVATE
   DISPATCHER_BLENDER_WORKER_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}/worker.py"
-  DISPATCHER_BLENDER_WORKER_INSTALLED="${CMAKE_INSTALL_FULL_DATADIR}/dispatcher/blender_worker.py")
+  DISPATCHER_BLENDER_WORKER_INSTALLED="${CMAKE_INSTALL_FULL_DATADIR}/dispatcher/blender_worker.py"
+  DISPATCHER_EXPORT_SCRIPT_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}/blend_to_pov.py"
+  DISPATCHER_EXPORT_SCRIPT_INSTALLED="${CMAKE_INSTALL_FULL_DATADIR}/dispatcher/blend_to_pov.py")
 
 install(FILES worker.py DESTINATION ${CMAKE_INSTALL_DATADIR}/dispatcher RENAME blender_worker.py)
+install(FILES blend_to_pov.py DESTINATION ${CMAKE_INSTALL_DATADIR}/dispatcher)

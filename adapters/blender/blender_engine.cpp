@@ -3,7 +3,7 @@
 #include "adapters/blender/blender_border.h"
 #include "adapters/blender/blender_process.h"
 #include "adapters/blender/exr_tile.h"
-#include "adapters/common/process.h"
+#include "adapters/process/process.h"
 
 #include <nlohmann/json.hpp>
 

@@ -3,7 +3,7 @@
 // stdout and stderr go to files, read only to quote Blender's own error lines in messages.
 #pragma once
 
-#include "adapters/common/process.h"
+#include "adapters/process/process.h"
 #include "adapters/engine.h"
 
 #include <nlohmann/json.hpp>

@@ -2,28 +2,28 @@
 # tracer and POV-Ray's classic illumination model over one scene description.
 add_library(dispatcher_builtin STATIC
   builtin_engine.cpp
-  bvh.cpp
-  camera.cpp
-  classic.cpp
-  csg.cpp
-  emitters.cpp
-  expressions.cpp
-  image_map.cpp
-  integrator.cpp
-  keywords.cpp
-  macros.cpp
-  object_syntax.cpp
-  parser.cpp
-  patterns.cpp
-  photon_map.cpp
-  sampling.cpp
-  scene_syntax.cpp
-  shapes.cpp
-  texture_syntax.cpp
-  tile_renderer.cpp
-  tokenizer.cpp
-  torus.cpp
-  world.cpp)
+  geometry/bvh.cpp
+  render/camera.cpp
+  render/classic.cpp
+  geometry/csg.cpp
+  render/emitters.cpp
+  sdl/expressions.cpp
+  render/image_map.cpp
+  render/integrator.cpp
+  sdl/keywords.cpp
+  sdl/macros.cpp
+  sdl/object_syntax.cpp
+  sdl/parser.cpp
+  render/patterns.cpp
+  render/photon_map.cpp
+  render/sampling.cpp
+  sdl/scene_syntax.cpp
+  geometry/shapes.cpp
+  sdl/texture_syntax.cpp
+  render/tile_renderer.cpp
+  sdl/tokenizer.cpp
+  geometry/torus.cpp
+  render/world.cpp)
 target_include_directories(dispatcher_builtin PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_features(dispatcher_builtin PUBLIC cxx_std_20)
 target_link_libraries(dispatcher_builtin PUBLIC Threads::Threads PRIVATE OpenImageIO::OpenImageIO)
@@ -37,5 +37,5 @@ endif()
 
 # scripts/bench-photons: the caustic map built on every rank against broadcast from the master
 # (a benchmark, not part of the engine, which knows nothing of MPI).
-add_executable(bench_photon_map EXCLUDE_FROM_ALL ${PROJECT_SOURCE_DIR}/scripts/bench_photon_map.cpp)
+add_executable(bench_photon_map EXCLUDE_FROM_ALL ${PROJECT_SOURCE_DIR}/tests/bench/bench_photon_map.cpp)
 target_link_libraries(bench_photon_map PRIVATE dispatcher_builtin MPI::MPI_CXX)

@@ -5,11 +5,11 @@
 #include <cmath>
 #include <thread>
 
-#include "adapters/builtin/classic.h"
-#include "adapters/builtin/integrator.h"
-#include "adapters/builtin/parser.h"
-#include "adapters/builtin/tile_renderer.h"
-#include "adapters/builtin/world.h"
+#include "adapters/builtin/render/classic.h"
+#include "adapters/builtin/render/integrator.h"
+#include "adapters/builtin/sdl/parser.h"
+#include "adapters/builtin/render/tile_renderer.h"
+#include "adapters/builtin/render/world.h"
 
 namespace dispatcher::builtin {
 

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "adapters/builtin/integrator.h"
+#include "adapters/builtin/render/integrator.h"
 #include "adapters/engine.h"
 
 namespace dispatcher::builtin {

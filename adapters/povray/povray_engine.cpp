@@ -1,8 +1,8 @@
 #include "adapters/povray/povray_engine.h"
 
-#include "adapters/common/process.h"
+#include "adapters/process/process.h"
 #include "adapters/povray/povray_options.h"
-#include "adapters/povray/sandbox.h"
+#include "adapters/process/sandbox.h"
 
 #include <OpenImageIO/imageio.h>
 

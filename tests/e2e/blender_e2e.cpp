@@ -2,7 +2,7 @@
 // Blender's own renders of the same .blend, which the tests generate with make_scene.py.
 #include "harness.h"
 
-#include "dispatcher/film.h"
+#include "dispatcher/run/film.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -1,6 +1,6 @@
 // `dispatcher compare` end to end: the real binary under mpirun, the real povray, blender and
 // chromium, on tiny scenes the tests write (64x48, few samples).
-#include "adapters/common/process.h"
+#include "adapters/process/process.h"
 #include "harness.h"
 
 #include <nlohmann/json.hpp>

@@ -1,7 +1,7 @@
 // End-to-end: the real dispatcher binary, alone and under the real mpirun.
 #include "harness.h"
 
-#include "dispatcher/report.h"
+#include "dispatcher/run/report.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -1,0 +1,70 @@
+#include "adapters/blender/blend_export.h"
+
+#include "adapters/process/process.h"
+#include "adapters/engine.h"
+
+#include <string>
+#include <vector>
+
+namespace dispatcher {
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path export_script() {
+  std::vector<fs::path> candidates;
+  std::error_code ec;
+  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec)
+    candidates.push_back(exe.parent_path().parent_path() / "share/dispatcher/blend_to_pov.py");
+  candidates.push_back(DISPATCHER_EXPORT_SCRIPT_SOURCE);
+  candidates.push_back(DISPATCHER_EXPORT_SCRIPT_INSTALLED);
+  for (auto& c : candidates)
+    if (fs::is_regular_file(c)) return c;
+  return {};
+}
+
+}  // namespace
+
+fs::path export_blend_to_pov(const BlendExport& r) {
+  if (find_on_path("blender").empty())
+    throw Error("exporting " + r.blend.string() + " to POV-Ray needs 'blender' on PATH");
+  fs::path script = export_script();
+  if (script.empty()) throw Error("the export script blend_to_pov.py was not found");
+  fs::path dir = fs::absolute(r.dir);
+  fs::path pov = dir / (r.name + ".pov");
+  fs::path log = dir / (r.name + ".export.log");
+  std::error_code ec;
+  fs::remove(pov, ec);
+  ProcessSpec spec;
+  // Blender resolves relative paths against $PWD: give it absolute ones.
+  spec.argv = {"blender",
+               "-b",
+               "-noaudio",
+               r.trust_scene ? "-y" : "-Y",
+               fs::absolute(r.blend).string(),
+               "--python",
+               script.string(),
+               "--python-exit-code",
+               "3",
+               "--",
+               dir.string() + "/",
+               r.name,
+               std::to_string(r.width),
+               std::to_string(r.height),
+               r.radiosity ? "on" : "off"};
+  spec.cwd = dir;
+  spec.stdout_file = log;
+  spec.stderr_file = log;
+  Process blender(spec);
+  auto status = blender.wait(600);
+  if (!status)
+    throw Error(r.blend.string() +
+                ": the POV-Ray export did not finish in 600 s (log: " + log.string() + ")");
+  if (*status != 0 || !fs::is_regular_file(pov))
+    throw Error(r.blend.string() + ": the POV-Ray export failed (blender exit " +
+                std::to_string(*status) + "): " + tail_of_file(log, 6));
+  return pov;
+}
+
+}  // namespace dispatcher

@@ -1,0 +1,431 @@
+#include "adapters/builtin/render/classic.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "adapters/builtin/render/sampling.h"
+
+namespace dispatcher::builtin {
+
+namespace {
+
+// POV-Ray's tolerances (configcore.h): hits nearer than kMinIsectDepth are ignored; shadow
+// rays ignore what lies within kShadowTolerance of either end.
+constexpr double kMinIsectDepth = 1e-4;
+constexpr double kShadowTolerance = 1e-3;
+constexpr double kMaxDistance = 1e7;
+constexpr double kEpsilon = 1e-10;
+
+constexpr std::uint32_t kFirstRandomDimension = 4;  // 0-1 pixel position, 2-3 lens
+
+double greyscale(Color c) { return 0.297 * c.r + 0.589 * c.g + 0.114 * c.b; }
+double max_abs(Color c) { return std::max({std::abs(c.r), std::abs(c.g), std::abs(c.b)}); }
+bool near_zero(Color c) {
+  return std::abs(c.r) < kEpsilon && std::abs(c.g) < kEpsilon && std::abs(c.b) < kEpsilon;
+}
+Color pow_color(Color c, double e) {
+  auto f = [&](double v) { return v > 0 ? std::pow(v, e) : v; };
+  return {f(c.r), f(c.g), f(c.b)};
+}
+
+// The interiors a ray is in, innermost last (POV-Ray's ray interior list).
+struct Interiors {
+  static constexpr int kMax = 16;
+  std::uint32_t v[kMax];
+  int n = 0;
+  bool empty() const { return n == 0; }
+  std::uint32_t back() const { return v[n - 1]; }
+  void append(std::uint32_t i) {
+    if (n == kMax) {  // deeper nesting than any sane scene: forget the outermost
+      std::copy(v + 1, v + kMax, v);
+      --n;
+    }
+    v[n++] = i;
+  }
+  bool remove(std::uint32_t i) {
+    for (int k = 0; k < n; ++k) {
+      if (v[k] == i) {
+        std::copy(v + k + 1, v + n, v + k);
+        --n;
+        return true;
+      }
+    }
+    return false;
+  }
+  bool contains(std::uint32_t i) const { return std::find(v, v + n, i) != v + n; }
+};
+
+// Fresnel reflectance for unpolarised light (POV-Ray's ComputeFresnel), blending rmin..rmax.
+Color fresnel(Color rmax, Color rmin, double cos_angle, double ior) {
+  const double sqx = ior * ior + cos_angle * cos_angle - 1;
+  if (sqx <= 0) return rmax;
+  const double g = std::sqrt(sqx);
+  double f = 0.5 * ((g - cos_angle) * (g - cos_angle)) / ((g + cos_angle) * (g + cos_angle));
+  const double a = cos_angle * (g + cos_angle) - 1, b = cos_angle * (g - cos_angle) + 1;
+  f *= 1 + (a * a) / (b * b);
+  f = std::clamp(f, 0.0, 1.0);
+  return rmax * f + rmin * (1 - f);
+}
+
+// POV-Ray's empirical metallic tint: between white and the pigment by an angle term.
+void metallic(Color& c, double amount, Color pigment, double cos_angle) {
+  if (amount == 0) return;
+  const double x = std::abs(std::acos(std::clamp(cos_angle, -1.0, 1.0))) / (std::numbers::pi / 2);
+  double f = 0.014567225 / ((x - 1.12) * (x - 1.12)) - 0.011612903;
+  f = std::clamp(f, 0.0, 1.0);
+  c *= Color(1) + (pigment - Color(1)) * (amount * (1 - f));
+}
+
+class Tracer {
+public:
+  Tracer(const World& w, const PixelSampler& s, int max_level)
+      : world_(w), sampler_(s), max_level_(max_level), adc_(w.adc_bailout()) {}
+
+  Color trace(const Ray& ray, const Interiors& interiors, double weight, int level,
+              bool continued, std::uint8_t skip) {
+    if (level >= max_level_ || weight < adc_) return Color(0);
+    Hit hit;
+    if (!world_.intersect(ray, kMinIsectDepth, kMaxDistance, hit, skip)) {
+      return world_.sky_raw(ray.d);
+    }
+    return shade(ray, hit, interiors, weight, continued ? level : level + 1);
+  }
+
+private:
+  double random() { return sampler_.get(dimension_++); }
+
+  Color shade(const Ray& ray, const Hit& hit, const Interiors& interiors, double weight, int level);
+  Color diffuse_light(const Ray& ray, const Hit& hit, Vec3 n, const RGBFT& pigment,
+                      const Finish& finish, double att, int level, const Interiors& interiors);
+  void shadow(const Light& light, Vec3 point, int level, const Interiors& interiors, Color& colour);
+  void point_shadow(Vec3 from, Vec3 to, Interiors interiors, Color& colour);
+  Color area_subset(const Light& light, Vec3 point, const Interiors& interiors,
+                    const Color& incoming, int u1, int v1, int u2, int v2, int depth, Vec3 axis1,
+                    Vec3 axis2, std::vector<Color>& grid, std::vector<char>& valid);
+  Color reflect(const Ray& ray, const Hit& hit, Vec3 n, const Interiors& interiors, double weight,
+                int level);
+  bool refract(const Ray& ray, const Hit& hit, Vec3 n, const Interiors& interiors, double weight,
+               int level, Color& out);
+  double relative_ior(const Interiors& interiors, std::uint32_t interior) const;
+
+  const World& world_;
+  const PixelSampler& sampler_;
+  int max_level_;
+  double adc_;
+  std::uint32_t dimension_ = kFirstRandomDimension;
+};
+
+double Tracer::relative_ior(const Interiors& in, std::uint32_t interior) const {
+  auto ior_of = [&](std::uint32_t i) { return world_.ior(i); };
+  if (in.empty()) return ior_of(interior);
+  if (in.contains(interior)) return in.n == 1 ? 1 / ior_of(interior) : ior_of(in.back()) / ior_of(interior);
+  return ior_of(interior) / ior_of(in.back());
+}
+
+Color Tracer::shade(const Ray& ray, const Hit& hit, const Interiors& interiors, double weight,
+                    int level) {
+  const Primitive& leaf = *hit.primitive;
+  const TextureRecord& tex = world_.texture(leaf);
+  const Finish& fin = tex.finish;
+  // The normal faces the ray (POV-Ray shades the side it sees).
+  Vec3 n = hit.normal;
+  if (dot(n, ray.d) > 0) n = -n;
+  const RGBFT pg = world_.pigment_at(leaf, hit.point);
+  const Color c = pg.rgb;
+
+  // Reflectivity: the weight of the reflected ray and the colour it is mixed in with.
+  const double cos_incidence = -dot(ray.d, n);
+  double reflect_weight = weight;
+  Color reflectivity;
+  if (!fin.fresnel_reflection) {
+    reflect_weight *= std::max(fin.reflection.max(), fin.reflection_min.max());
+    const double frac = std::abs(fin.reflection_falloff - 1) > kEpsilon
+                            ? std::pow(1 - cos_incidence, fin.reflection_falloff)
+                            : 1 - cos_incidence;
+    if (std::abs(frac) < kEpsilon) {
+      reflectivity = fin.reflection_min;
+    } else if (std::abs(frac - 1) < kEpsilon) {
+      reflectivity = fin.reflection;
+    } else {
+      reflectivity = fin.reflection * frac + fin.reflection_min * (1 - frac);
+    }
+  } else {
+    reflectivity = fresnel(fin.reflection, fin.reflection_min, cos_incidence,
+                           relative_ior(interiors, leaf.interior));
+    reflect_weight *= reflectivity.max();
+  }
+  metallic(reflectivity, fin.reflect_metallic, c, cos_incidence);
+
+  // A transparent surface shows less of its own colour.
+  const double att = world_.legacy_opacity() ? 1 - (pg.filter * c.max() + pg.transmit)
+                                             : 1 - pg.filter - pg.transmit;
+  Color result = c * fin.ambient * world_.ambient_light() * att + c * fin.emission * att;
+  if (fin.diffuse != 0 || fin.diffuse_back != 0 || fin.specular != 0 || fin.phong != 0) {
+    result += diffuse_light(ray, hit, n, pg, fin, att, level, interiors);
+  }
+
+  Color filter = c * pg.filter + Color(pg.transmit);
+  if (fin.conserve_energy) {
+    const Color keep = Color(1) - reflectivity;
+    filter *= Color(std::min(keep.r, 1.0), std::min(keep.g, 1.0), std::min(keep.b, 1.0));
+  }
+  const double trans = std::min(1.0, std::abs(greyscale(filter)));
+
+  bool tir = false;
+  if (trans > adc_) {
+    Color refracted;
+    tir = refract(ray, hit, n, interiors, weight * max_abs(filter), level, refracted);
+    // Light from beyond a surface the ray leaves fades with the way it came inside.
+    if (interiors.contains(leaf.interior)) refracted *= world_.interior(leaf.interior).fade(hit.t, false);
+    result += tir ? refracted : refracted * filter;
+  }
+  if (!tir && !reflectivity.is_black()) {
+    const Color r = reflect(ray, hit, n, interiors, reflect_weight, level);
+    result += reflectivity * (fin.reflection_exponent != 1 ? pow_color(r, fin.reflection_exponent) : r);
+  }
+  return result;
+}
+
+Color Tracer::diffuse_light(const Ray& ray, const Hit& hit, Vec3 n, const RGBFT& pg,
+                            const Finish& fin, double att, int level, const Interiors& interiors) {
+  Color total(0);
+  const bool double_illuminate = hit.primitive->flags & kDoubleIlluminate;
+  for (const Light& light : world_.lights()) {
+    Vec3 l = light.position - hit.point;
+    const double dist = length(l);
+    if (dist == 0) continue;
+    l = l / dist;
+    Color colour = light.raw * light.attenuation(l, dist);
+    if (near_zero(colour)) continue;  // outside a spotlight's cone
+    bool backside = false;
+    if (!double_illuminate && dot(n, l) < kEpsilon) {
+      if (fin.diffuse_back == 0) continue;
+      backside = true;
+    }
+    // The shadow ray starts with the interiors of the ray that reached the point (POV-Ray
+    // copies that ray).
+    if (!light.shadowless) shadow(light, hit.point, level, interiors, colour);
+    if (near_zero(colour)) continue;
+    Color tmp(0);
+    const double diffuse = (backside ? fin.diffuse_back : fin.diffuse) * fin.brilliance_adjust;
+    if (diffuse > 0) {
+      const double cos_angle = dot(n, l);
+      double intensity = fin.brilliance != 1 ? std::pow(std::abs(cos_angle), fin.brilliance)
+                                             : std::abs(cos_angle);
+      intensity *= diffuse * att;
+      tmp += pg.rgb * colour * intensity;
+    }
+    // Fill lights (shadowless) and light from behind give no highlights.
+    if (!light.shadowless && !backside) {
+      if (fin.phong > 0) {
+        const Vec3 r = ray.d + n * (-2 * dot(ray.d, n));
+        const double c = dot(r, l);
+        if (c > 0 && (fin.phong_size < 60 || c > 0.0008)) {
+          Color cs(1);
+          metallic(cs, fin.metallic, pg.rgb, dot(n, l));
+          tmp += colour * cs * (fin.phong * std::pow(c, fin.phong_size));
+        }
+      }
+      if (fin.specular > 0) {
+        const Vec3 h = (l - ray.d) * 0.5;
+        const double hl = length(h);
+        if (hl > 0) {
+          const double c = dot(h, n) / hl;
+          if (c > 0) {
+            Color cs(1);
+            metallic(cs, fin.metallic, pg.rgb, dot(h, l) / hl);
+            tmp += colour * cs * (fin.specular * std::pow(c, 1 / fin.roughness));
+          }
+        }
+      }
+    }
+    total += tmp;
+  }
+  return total;
+}
+
+// POV-Ray's TracePointLightShadowRay: from the lit point towards the light, every surface in
+// between multiplies the light by its transmitted colour; an opaque one ends it.
+void Tracer::point_shadow(Vec3 from, Vec3 to, Interiors interiors, Color& colour) {
+  Vec3 d = to - from;
+  const double dist = length(d);
+  if (dist == 0) return;
+  d = d / dist;
+  const Ray ray{from, d};
+  double last = 0;  // where the previous surface was: fading counts from there
+  world_.shadow_hits(ray, kShadowTolerance, dist - kShadowTolerance, kShadowTolerance, [&](const Hit& h) {
+    const TextureRecord& t = world_.texture(*h.primitive);
+    if (t.opaque) {
+      colour = Color(0);
+      return false;
+    }
+    const RGBFT pg = world_.pigment_at(*h.primitive, h.point);
+    Color f = pg.rgb * pg.filter + Color(pg.transmit);
+    const std::uint32_t interior = h.primitive->interior;
+    const InteriorRecord& in = world_.interior(interior);
+    if (in.caustics != 0) {
+      Vec3 n = h.normal;
+      if (dot(n, d) > 0) n = -n;
+      f *= 1 + std::pow(std::abs(dot(n, d)), in.caustics);
+    }
+    if (interiors.contains(interior)) f *= in.fade(h.t - last, true);
+    last = h.t;
+    // Entering or leaving the object, for the fading at its far side.
+    if (interiors.empty() || !interiors.remove(interior)) interiors.append(interior);
+    if ((std::abs(f.r) + std::abs(f.g) + std::abs(f.b)) / 3 < adc_) {
+      colour = Color(0);
+      return true;  // POV-Ray goes on looking; the light stays black
+    }
+    colour *= f;
+    return true;
+  });
+}
+
+void Tracer::shadow(const Light& light, Vec3 point, int level, const Interiors& interiors,
+                    Color& colour) {
+  if (level > max_level_) {
+    colour = Color(0);
+    return;
+  }
+  if (!light.area) {
+    point_shadow(point, light.position, interiors, colour);
+    return;
+  }
+  Vec3 axis1 = light.axis1, axis2 = light.axis2;
+  if (light.orient) {
+    // Turn the area light to face the point, keeping it square.
+    const Vec3 l = normalize(light.position - point);
+    const double len = length(axis1);
+    const Vec3 up = std::abs(std::abs(l.z) - 1) < 0.01 ? Vec3(0, 1, 0) : Vec3(0, 0, 1);
+    axis1 = normalize(cross(l, up)) * len;
+    axis2 = normalize(cross(l, normalize(axis1))) * len;
+  }
+  std::vector<Color> grid(static_cast<std::size_t>(light.size1) * light.size2);
+  std::vector<char> valid(grid.size(), 0);
+  colour = area_subset(light, point, interiors, colour, 0, 0, light.size1 - 1, light.size2 - 1, 0,
+                       axis1, axis2, grid, valid);
+}
+
+// POV-Ray's adaptive area light sampling: the four corners of a region of the light grid,
+// subdivided while the level is below `adaptive` or neighbouring corners see different light.
+Color Tracer::area_subset(const Light& light, Vec3 point, const Interiors& interiors,
+                          const Color& incoming, int u1, int v1, int u2, int v2, int depth,
+                          Vec3 axis1, Vec3 axis2, std::vector<Color>& grid,
+                          std::vector<char>& valid) {
+  Color corner[4];
+  for (int i = 0; i < 4; ++i) {
+    const int u = (i & 1) ? u2 : u1, v = (i & 2) ? v2 : v1;
+    const std::size_t cell = static_cast<std::size_t>(u) * light.size2 + v;
+    if (valid[cell]) {
+      corner[i] = grid[cell];
+      continue;
+    }
+    double ju = u, jv = v;
+    if (light.jitter) {
+      ju += random() - 0.5;
+      jv += random() - 0.5;
+    }
+    Vec3 offset;
+    if (light.circular) {
+      ju = ju / (light.size1 - 1) - 0.5 + 0.001;
+      jv = jv / (light.size2 - 1) - 0.5 + 0.001;
+      const double scale = std::max(std::abs(ju), std::abs(jv)) / std::sqrt(ju * ju + jv * jv);
+      offset = axis1 * (ju * scale) + axis2 * (jv * scale);
+    } else {
+      if (light.size1 > 1) offset = offset + axis1 * (ju / (light.size1 - 1) - 0.5);
+      if (light.size2 > 1) offset = offset + axis2 * (jv / (light.size2 - 1) - 0.5);
+    }
+    Color c = incoming;
+    point_shadow(point, light.position + offset, interiors, c);
+    grid[cell] = c;
+    valid[cell] = 1;
+    corner[i] = c;
+  }
+  auto distance = [](Color a, Color b) {
+    return std::abs(a.r - b.r) + std::abs(a.g - b.g) + std::abs(a.b - b.b);
+  };
+  if ((u2 - u1 > 1 || v2 - v1 > 1) &&
+      (depth < light.adaptive || distance(corner[0], corner[1]) > 0.1 ||
+       distance(corner[1], corner[3]) > 0.1 || distance(corner[3], corner[2]) > 0.1 ||
+       distance(corner[2], corner[0]) > 0.1)) {
+    const int ul = static_cast<int>(std::floor((u1 + u2) / 2.0)), uh = static_cast<int>(std::ceil((u1 + u2) / 2.0));
+    const int vl = static_cast<int>(std::floor((v1 + v2) / 2.0)), vh = static_cast<int>(std::ceil((v1 + v2) / 2.0));
+    corner[0] = area_subset(light, point, interiors, incoming, u1, v1, ul, vl, depth + 1, axis1, axis2, grid, valid);
+    corner[1] = area_subset(light, point, interiors, incoming, uh, v1, u2, vl, depth + 1, axis1, axis2, grid, valid);
+    corner[2] = area_subset(light, point, interiors, incoming, u1, vh, ul, v2, depth + 1, axis1, axis2, grid, valid);
+    corner[3] = area_subset(light, point, interiors, incoming, uh, vh, u2, v2, depth + 1, axis1, axis2, grid, valid);
+  }
+  return (corner[0] + corner[1] + corner[2] + corner[3]) * 0.25;
+}
+
+Color Tracer::reflect(const Ray& ray, const Hit& hit, Vec3 n, const Interiors& interiors,
+                      double weight, int level) {
+  const Vec3 d = normalize(ray.d + n * (-2 * dot(ray.d, n)));
+  return trace(Ray{hit.point, d}, interiors, weight, level, false, kNoReflection);
+}
+
+// POV-Ray's ComputeRefraction: the ratio of iors from the interiors the ray leaves and
+// enters; a ratio of 1 continues the ray (not a new trace level); otherwise Heckbert's
+// refraction, or total internal reflection.
+bool Tracer::refract(const Ray& ray, const Hit& hit, Vec3 n, const Interiors& interiors,
+                     double weight, int level, Color& out) {
+  const std::uint32_t interior = hit.primitive->interior;
+  auto ior_of = [&](std::uint32_t i) { return world_.ior(i); };
+  Interiors next = interiors;
+  double ior;
+  if (next.empty()) {
+    next.append(interior);
+    ior = 1 / ior_of(interior);
+  } else if (interior == next.back()) {
+    next.remove(interior);
+    ior = next.empty() ? ior_of(interior) : ior_of(interior) / ior_of(next.back());
+  } else if (next.remove(interior)) {
+    ior = 1;  // leaving the overlap of two objects
+  } else {
+    ior = ior_of(next.back()) / ior_of(interior);
+    next.append(interior);
+  }
+  if (std::abs(ior - 1) < kEpsilon) {
+    out = trace(Ray{hit.point, ray.d}, next, weight, level, true, 0);
+    return false;
+  }
+  const double c = -dot(ray.d, n);  // n faces the ray
+  const double t = 1 + ior * ior * (c * c - 1);
+  if (t < 0) {
+    out = reflect(ray, hit, n, interiors, weight, level);
+    return true;
+  }
+  const Vec3 d = ray.d * ior + n * (ior * c - std::sqrt(t));
+  out = trace(Ray{hit.point, d}, next, weight, level, false, 0);
+  return false;
+}
+
+}  // namespace
+
+int classic_trace_level(const World& world) {
+  return world.max_trace_level() > 0 ? world.max_trace_level() : 5;
+}
+
+Color classic_sample(const World& world, int x, int y, int sample, std::uint64_t seed,
+                     int max_trace_level, bool as_written) {
+  const PixelSampler sampler(static_cast<std::uint32_t>(x), static_cast<std::uint32_t>(y),
+                             static_cast<std::uint32_t>(sample), seed);
+  // Sample 0 is the pixel's centre, POV-Ray's ray without anti-aliasing.
+  const double fx = x + (sample == 0 ? 0.5 : sampler.get(0));
+  const double fy = y + (sample == 0 ? 0.5 : sampler.get(1));
+  const Camera& camera = world.camera();
+  const Ray ray = camera.has_lens() ? camera.generate(fx, fy, sampler.get(2), sampler.get(3))
+                                    : camera.generate(fx, fy, 0, 0);
+  Interiors interiors;
+  for (std::uint32_t i : world.camera_interiors()) interiors.append(i);
+  Tracer tracer(world, sampler, max_trace_level);
+  const Color c = tracer.trace(ray, interiors, 1.0, 0, false, kNoImage);
+  if (as_written) {
+    return {std::clamp(c.r, 0.0, 1.0), std::clamp(c.g, 0.0, 1.0), std::clamp(c.b, 0.0, 1.0)};
+  }
+  return world.output_linear(c);
+}
+
+}  // namespace dispatcher::builtin

@@ -1,0 +1,99 @@
+#include "adapters/builtin/render/image_map.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <map>
+#include <mutex>
+
+namespace dispatcher::builtin {
+
+namespace {
+std::mutex cache_mutex;
+std::map<std::string, std::shared_ptr<const ImageMap>> cache;  // by path, without gamma
+
+std::shared_ptr<ImageMap> read(const std::filesystem::path& p, std::string& error) {
+  auto in = OIIO::ImageInput::open(p.string());
+  if (!in) {
+    error = "cannot read image \"" + p.string() + "\": " + OIIO::geterror();
+    return nullptr;
+  }
+  const OIIO::ImageSpec& spec = in->spec();
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels < 1 ||
+      static_cast<long long>(spec.width) * spec.height > 64LL * 1024 * 1024) {
+    error = "image \"" + p.string() + "\" has an unusable size";
+    return nullptr;
+  }
+  std::vector<float> pixels(static_cast<std::size_t>(spec.width) * spec.height * spec.nchannels);
+  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.data())) {
+    error = "cannot read image \"" + p.string() + "\": " + in->geterror();
+    return nullptr;
+  }
+  auto img = std::make_shared<ImageMap>();
+  img->path = p.string();
+  img->width = spec.width;
+  img->height = spec.height;
+  const int n = spec.nchannels;
+  img->has_alpha = n == 2 || n >= 4;
+  img->linear_file = spec.format.basetype == OIIO::TypeDesc::FLOAT ||
+                     spec.format.basetype == OIIO::TypeDesc::HALF;
+  img->rgba.resize(static_cast<std::size_t>(spec.width) * spec.height * 4);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(spec.width) * spec.height; ++i) {
+    const float* s = &pixels[i * n];
+    float* d = &img->rgba[i * 4];
+    if (n <= 2) {
+      d[0] = d[1] = d[2] = s[0];
+      d[3] = n == 2 ? s[1] : 1.0f;
+    } else {
+      d[0] = s[0];
+      d[1] = s[1];
+      d[2] = s[2];
+      d[3] = n >= 4 ? s[3] : 1.0f;
+    }
+  }
+  return img;
+}
+}  // namespace
+
+std::shared_ptr<const ImageMap> load_image_map(const std::string& name,
+                                               const std::vector<std::filesystem::path>& directories,
+                                               std::optional<double> gamma, std::string& error) {
+  std::filesystem::path found;
+  const std::filesystem::path p(name);
+  std::error_code ec;
+  if (p.is_absolute()) {
+    if (std::filesystem::is_regular_file(p, ec)) found = p;
+  } else {
+    for (const auto& d : directories) {
+      if (std::filesystem::is_regular_file(d / p, ec)) {
+        found = d / p;
+        break;
+      }
+    }
+  }
+  if (found.empty()) {
+    error = "cannot find image file \"" + name + "\"";
+    return nullptr;
+  }
+  // Keyed by path and modification time: a file rewritten between two parses is read anew.
+  const auto stamp = std::filesystem::last_write_time(found, ec).time_since_epoch().count();
+  const std::string key =
+      std::filesystem::absolute(found, ec).lexically_normal().string() + "@" + std::to_string(stamp);
+  std::shared_ptr<const ImageMap> base;
+  {
+    std::lock_guard<std::mutex> lock(cache_mutex);
+    auto it = cache.find(key);
+    if (it != cache.end()) base = it->second;
+  }
+  if (!base) {
+    std::shared_ptr<ImageMap> img = read(found, error);
+    if (!img) return nullptr;
+    std::lock_guard<std::mutex> lock(cache_mutex);
+    base = cache.emplace(key, std::move(img)).first->second;
+  }
+  if (!gamma) return base;
+  auto copy = std::make_shared<ImageMap>(*base);
+  copy->gamma = gamma;
+  return copy;
+}
+
+}  // namespace dispatcher::builtin

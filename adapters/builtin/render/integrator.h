@@ -1,0 +1,69 @@
+// The path model: path tracing with next-event estimation. POV-Ray's lights (point, spot,
+// area) are invisible to rays, as in POV-Ray, so they are only ever sampled: one shadow ray
+// per light at every vertex with a diffuse or highlight term. Emitting shapes that can be
+// sampled by area (emitters.h) are sampled too, and where a diffuse bounce hits one its
+// emission is weighed against that sampling with the power heuristic (multiple importance
+// sampling). Caustics come from a photon map (photon_map.h). Russian roulette ends paths
+// that carry little; a thin lens gives depth of field. Only what the scene uses is switched
+// on (TransportFeatures).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "adapters/builtin/render/emitters.h"
+#include "adapters/builtin/render/photon_map.h"
+#include "adapters/builtin/render/sampling.h"
+#include "adapters/builtin/render/transport_features.h"
+#include "adapters/builtin/render/world.h"
+
+namespace dispatcher::builtin {
+
+// Random dimensions of one sample: 0-1 the position in the pixel, 2-3 the lens, then
+// kDimensionsPerBounce for each vertex of the path.
+constexpr std::uint32_t kFirstBounceDimension = 4;
+constexpr std::uint32_t kDimensionsPerBounce = 5;  // lobe, direction (2), Fresnel, roulette
+// Points on area lights: 2 per light (at most 32 lights) and vertex, far from the others.
+constexpr std::uint32_t kAreaLightDimension = 1u << 20;
+// Emitter samples: 3 per vertex (which emitter, the point on it).
+constexpr std::uint32_t kEmitterDimension = 1u << 21;
+
+// How emitting shapes are estimated. Mis is the engine's; the others exist to compare with.
+enum class EmitterStrategy { Mis, LightOnly, BsdfOnly };
+
+struct TransportSettings {
+  int max_depth = 8;          // vertices per path (1: direct light only)
+  double clamp = 0;           // > 0: no sample brighter than this (its largest channel)
+  long long photons = 200000; // caustic photons shot; 0: no photon map
+  double photon_radius = 0;   // 0: from the photons' spread
+  std::uint64_t seed = 0;
+  int threads = 1;            // for building the photon map
+  EmitterStrategy emitters = EmitterStrategy::Mis;
+};
+
+class PathIntegrator {
+public:
+  // Reads what the scene uses and builds only that (the photon map when a caustic can form:
+  // `given` when it was built elsewhere, for this world and these settings).
+  PathIntegrator(const World& world, const TransportSettings& settings,
+                 std::unique_ptr<PhotonMap> given = nullptr);
+
+  const TransportFeatures& features() const { return features_; }
+  const PhotonMap* photon_map() const { return photon_map_.get(); }
+  const EmitterSet& emitters() const { return emitters_; }
+
+  // Radiance arriving along `ray`.
+  Color radiance(Ray ray, const PixelSampler& sampler) const;
+  // One sample of pixel (x, y): box filter (uniform jitter in the pixel), camera ray, path,
+  // firefly clamp.
+  Color sample(int x, int y, int sample) const;
+
+private:
+  const World& world_;
+  TransportSettings settings_;
+  TransportFeatures features_;
+  EmitterSet emitters_;
+  std::unique_ptr<PhotonMap> photon_map_;
+};
+
+}  // namespace dispatcher::builtin

@@ -1,0 +1,26 @@
+// Pigment evaluation: uniform colours and the patterns of the subset (checker, gradient with
+// a color_map, planar image_map), with POV-Ray's formulas, so that a pattern's edges and
+// colours land where POV-Ray puts them.
+#pragma once
+
+#include "adapters/builtin/sdl/scene.h"
+
+namespace dispatcher::builtin {
+
+// How colours read from image files become scene colours: POV-Ray 3.7 decodes them to linear
+// and then to the scene's working space (assumed_gamma); with gamma handling off it uses the
+// file's values as they are.
+struct ColorSpace {
+  bool gamma_correction = true;
+  double assumed_gamma = 1;
+};
+
+// The pigment at point `p` given in the pigment's own pattern space (its `transform` already
+// undone). Checker entries have their own transforms, relative to this space.
+RGBFT evaluate_pigment(const Pigment& pigment, Vec3 p, const ColorSpace& space);
+
+// True when no point of the pigment can be filtering or transmitting (POV-Ray's opaque flag:
+// shadow rays stop at such objects).
+bool pigment_is_opaque(const Pigment& pigment);
+
+}  // namespace dispatcher::builtin

@@ -1,0 +1,443 @@
+#include "adapters/builtin/render/photon_map.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <numbers>
+#include <thread>
+
+#include "adapters/builtin/render/sampling.h"
+#include "adapters/builtin/render/scattering.h"
+#include "adapters/engine.h"
+
+namespace dispatcher::builtin {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr std::uint64_t kPhotonSeed = 0x70686f746f6e73ULL;  // keeps photons apart from pixels
+constexpr long long kChunk = 4096;  // photons per unit of work: fixed, so threads do not matter
+constexpr std::size_t kMaxCasters = 64;
+
+// A bounding sphere of something that can cast a caustic; unbounded ones (mirror planes)
+// are seen from every light in every direction.
+struct Caster {
+  Vec3 centre;
+  double radius = 0;
+  bool unbounded = false;
+};
+
+bool is_specular(const World& world, const Primitive& p) {
+  if (p.type == ShapeType::Csg) {
+    for (const Primitive& c : world.geometry().csg[p.extra].children) {
+      if (is_specular(world, c)) return true;
+    }
+    return false;
+  }
+  const TextureRecord& t = world.texture(p);
+  return t.finish.reflection.max() > 0 || (!t.opaque && world.interior(p).ior != 1);
+}
+
+std::vector<Caster> find_casters(const World& world) {
+  std::vector<Caster> casters;
+  Bounds all;
+  for (const Primitive& p : world.bounded_primitives()) {
+    if (!is_specular(world, p)) continue;
+    const Bounds b = primitive_bounds(p, world.geometry());
+    all.extend(b);
+    casters.push_back({b.centroid(), 0.5 * length(b.hi - b.lo), false});
+  }
+  if (casters.size() > kMaxCasters) {  // many small ones (a glass mesh): one sphere round all
+    casters = {{all.centroid(), 0.5 * length(all.hi - all.lo), false}};
+  }
+  for (const Primitive& p : world.unbounded_primitives()) {
+    if (is_specular(world, p)) casters.push_back({Vec3(0), 0, true});
+  }
+  return casters;
+}
+
+// Can light from `light` reach the caster at all (spotlight cones)?
+bool lights(const Light& light, const Caster& c) {
+  if (light.shadowless) return false;  // its light passes every object already
+  if (!light.spotlight || c.unbounded) return true;
+  const Vec3 to = c.centre - light.position;
+  const double d = length(to);
+  if (d <= c.radius) return true;
+  const double centre_angle = std::acos(std::clamp(dot(to / d, light.direction), -1.0, 1.0));
+  const double half_width = std::asin(std::min(1.0, c.radius / d));
+  const double edge = light.cos_radius > 0 ? std::acos(std::max(0.0, light.cos_falloff))
+                                           : kPi / 2;
+  return centre_angle - half_width < edge;
+}
+
+// The cone of directions from `from` toward a caster: cos of its half angle (-1: all).
+double cone_cos(const Caster& c, Vec3 from) {
+  if (c.unbounded) return -1;
+  const double d = length(c.centre - from);
+  if (d <= c.radius) return -1;
+  const double s = c.radius / d;
+  return std::sqrt(std::max(0.0, 1 - s * s));
+}
+
+struct Shooter {
+  const World& world;
+  const PhotonSettings& settings;
+  std::vector<Caster> casters;
+  std::vector<std::size_t> light_of;       // photon-emitting lights, by index into lights()
+  std::vector<long long> first_photon;     // per emitting light; with a final total
+
+  void shoot(long long index, std::vector<Photon>& out) const;
+};
+
+void Shooter::shoot(long long index, std::vector<Photon>& out) const {
+  const std::size_t k =
+      std::upper_bound(first_photon.begin(), first_photon.end(), index) - first_photon.begin() - 1;
+  const Light& light = world.lights()[light_of[k]];
+  const long long n_light = first_photon[k + 1] - first_photon[k];
+  const PixelSampler rng(static_cast<std::uint32_t>(index), static_cast<std::uint32_t>(index >> 32),
+                         0, settings.seed ^ kPhotonSeed);
+  const Vec3 origin = light.point(rng.get(0), rng.get(1));
+
+  // Directions: choose a caster's cone by its solid angle, then uniformly inside it. Cones
+  // may overlap, so the density of a direction counts every cone that holds it.
+  std::vector<double> cos_max(casters.size());
+  double total = 0;
+  for (std::size_t c = 0; c < casters.size(); ++c) {
+    cos_max[c] = lights(light, casters[c]) ? cone_cos(casters[c], origin) : 1;
+    total += 2 * kPi * (1 - cos_max[c]);
+  }
+  if (total <= 0) return;
+  double pick = rng.get(2) * total;
+  std::size_t chosen = 0;
+  for (; chosen + 1 < casters.size(); ++chosen) {
+    pick -= 2 * kPi * (1 - cos_max[chosen]);
+    if (pick < 0) break;
+  }
+  const Vec3 axis = casters[chosen].unbounded || cos_max[chosen] == -1
+                        ? Vec3(0, 1, 0)
+                        : normalize(casters[chosen].centre - origin);
+  const double cos_t = 1 - rng.get(3) * (1 - cos_max[chosen]);
+  const double sin_t = std::sqrt(std::max(0.0, 1 - cos_t * cos_t));
+  const double phi = 2 * kPi * rng.get(4);
+  Vec3 s, t;
+  orthonormal_basis(axis, s, t);
+  const Vec3 dir = normalize(s * (sin_t * std::cos(phi)) + t * (sin_t * std::sin(phi)) + axis * cos_t);
+  int covering = 0;
+  for (std::size_t c = 0; c < casters.size(); ++c) {
+    if (cos_max[c] < 1 &&
+        (cos_max[c] == -1 || dot(dir, normalize(casters[c].centre - origin)) >= cos_max[c])) {
+      ++covering;
+    }
+  }
+  if (covering == 0) covering = 1;  // on the rim of its own cone, by rounding
+  const double pdf = covering / total;
+  const Color base = light.color * (kPi / (static_cast<double>(n_light) * pdf));
+
+  Ray ray{origin, dir};
+  Color throughput(1);
+  double travelled = 0;
+  int specular = 0;
+  for (int depth = 0; depth < settings.max_depth; ++depth) {
+    Hit hit;
+    if (!world.intersect(ray, 0, kInfinity, hit)) return;
+    travelled += hit.t;
+    const Material m = world.material_at(*hit.primitive, hit.point);
+    const bool outside = dot(ray.d, hit.normal) < 0;
+    const Vec3 n = outside ? hit.normal : -hit.normal;
+    if (specular > 0 && !m.diffuse.is_black()) {
+      const double att = light.attenuation(-dir, travelled);
+      const Color power = base * throughput * (att * travelled * travelled);
+      if (power.max() > 0 && power.is_finite()) {
+        Photon p;
+        p.position[0] = hit.point.x;
+        p.position[1] = hit.point.y;
+        p.position[2] = hit.point.z;
+        p.power[0] = static_cast<float>(power.r);
+        p.power[1] = static_cast<float>(power.g);
+        p.power[2] = static_cast<float>(power.b);
+        p.normal[0] = static_cast<float>(n.x);
+        p.normal[1] = static_cast<float>(n.y);
+        p.normal[2] = static_cast<float>(n.z);
+        p.irradiance[0] = p.irradiance[1] = p.irradiance[2] = 0;
+        p.reach = 0;
+        p.axis = 0;
+        out.push_back(p);
+      }
+    }
+    const std::uint32_t dim = 5 + 3 * static_cast<std::uint32_t>(depth);
+    switch (choose_lobe(m, rng.get(dim))) {
+      case Lobe::Diffuse:
+      case Lobe::None:
+        return;  // diffuse light is the camera paths' business
+      case Lobe::Mirror:
+        throughput *= m.mirror / m.p_mirror;
+        ray = {spawn_origin(hit, n), reflect(ray.d, n)};
+        ++specular;
+        break;
+      case Lobe::Transmission: {
+        throughput *= m.transmission / m.p_transmission;
+        if (m.ior == 1) {  // straight through, tinted: shadow rays carry that light already
+          ray.o = spawn_origin(hit, ray.d);
+          break;
+        }
+        const Refraction r = refract_dielectric(ray.d, n, outside ? 1 / m.ior : m.ior);
+        const Vec3 next = rng.get(dim + 1) < r.reflectance ? reflect(ray.d, n) : r.refracted;
+        ray = {spawn_origin(hit, next), next};
+        ++specular;
+        break;
+      }
+    }
+    const double q = std::max(0.0, 1 - throughput.max());
+    if (depth >= 2 && q > 0) {
+      if (rng.get(dim + 2) < q) return;
+      throughput = throughput / (1 - q);
+    }
+  }
+}
+
+double component(const Photon& p, std::uint32_t axis) { return p.position[axis]; }
+
+// The largest gather radius, from the photons' spread: 1/50 of the diagonal of the box that
+// holds the middle 98 % of them along each axis (a few photons fly far along a plane).
+double auto_radius(const std::vector<Photon>& photons) {
+  if (photons.empty()) return 1;
+  Vec3 extent;
+  double scale = 0;
+  std::vector<double> v(photons.size());
+  for (int a = 0; a < 3; ++a) {
+    for (std::size_t i = 0; i < photons.size(); ++i) v[i] = photons[i].position[a];
+    const std::size_t lo = v.size() / 100, hi = v.size() - 1 - v.size() / 100;
+    std::nth_element(v.begin(), v.begin() + lo, v.end());
+    const double vlo = v[lo];
+    std::nth_element(v.begin(), v.begin() + hi, v.end());
+    extent[a] = std::max(0.0, v[hi] - vlo);
+    scale = std::max({scale, std::abs(v[hi]), std::abs(vlo)});
+  }
+  // Never below what the positions can resolve, whatever the scene's size.
+  return std::max(length(extent) / 50, 1e-12 * scale + 1e-300);
+}
+
+}  // namespace
+
+bool scene_has_caustics(const World& world) {
+  const std::vector<Caster> casters = find_casters(world);
+  for (const Light& l : world.lights()) {
+    for (const Caster& c : casters) {
+      if (lights(l, c)) return true;
+    }
+  }
+  return false;
+}
+
+PhotonMap::PhotonMap(const World& world, const PhotonSettings& settings) {
+  Shooter shooter{world, settings, find_casters(world), {}, {}};
+  // Photons per light in proportion to its brightness, among the lights that reach a caster.
+  std::vector<double> weight;
+  double total = 0;
+  for (std::size_t i = 0; i < world.lights().size(); ++i) {
+    const Light& l = world.lights()[i];
+    bool reaches = false;
+    for (const Caster& c : shooter.casters) reaches = reaches || lights(l, c);
+    if (!reaches || !(l.color.average() > 0)) continue;
+    shooter.light_of.push_back(i);
+    weight.push_back(l.color.average());
+    total += l.color.average();
+  }
+  long long given = 0;
+  for (std::size_t k = 0; k < weight.size(); ++k) {
+    shooter.first_photon.push_back(given);
+    given = k + 1 == weight.size()
+                ? settings.count
+                : given + static_cast<long long>(settings.count * (weight[k] / total));
+  }
+  shooter.first_photon.push_back(given);
+  if (weight.empty() || settings.count <= 0) {
+    radius_ = settings.radius > 0 ? settings.radius : 1;
+    return;
+  }
+  // Fixed chunks, taken by any thread, joined in chunk order.
+  const long long chunks = (settings.count + kChunk - 1) / kChunk;
+  std::vector<std::vector<Photon>> parts(static_cast<std::size_t>(chunks));
+  std::atomic<long long> next{0};
+  auto work = [&] {
+    for (long long c; (c = next.fetch_add(1)) < chunks;) {
+      std::vector<Photon>& out = parts[static_cast<std::size_t>(c)];
+      for (long long i = c * kChunk; i < std::min(settings.count, (c + 1) * kChunk); ++i) {
+        shooter.shoot(i, out);
+      }
+    }
+  };
+  const int threads = std::clamp<long long>(settings.threads, 1, chunks);
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  for (const auto& part : parts) photons_.insert(photons_.end(), part.begin(), part.end());
+  radius_ = settings.radius > 0 ? settings.radius : auto_radius(photons_);
+  build_tree(0, photons_.size());
+  estimate_at_photons(threads);
+}
+
+PhotonMap::PhotonMap(std::vector<Photon> tree, double radius)
+    : photons_(std::move(tree)), radius_(radius) {}
+
+std::vector<std::uint8_t> PhotonMap::to_bytes() const {
+  std::vector<std::uint8_t> bytes(sizeof radius_ + photons_.size() * sizeof(Photon));
+  std::memcpy(bytes.data(), &radius_, sizeof radius_);
+  if (!photons_.empty()) {
+    std::memcpy(bytes.data() + sizeof radius_, photons_.data(), photons_.size() * sizeof(Photon));
+  }
+  return bytes;
+}
+
+PhotonMap PhotonMap::from_bytes(const std::vector<std::uint8_t>& bytes) {
+  double radius = 0;
+  if (bytes.size() < sizeof radius || (bytes.size() - sizeof radius) % sizeof(Photon) != 0) {
+    throw Error("builtin: a shared photon map of " + std::to_string(bytes.size()) +
+                " bytes is not a whole number of photons");
+  }
+  std::memcpy(&radius, bytes.data(), sizeof radius);
+  std::vector<Photon> tree((bytes.size() - sizeof radius) / sizeof(Photon));
+  if (!tree.empty()) std::memcpy(tree.data(), bytes.data() + sizeof radius, bytes.size() - sizeof radius);
+  if (!(radius > 0) || !std::isfinite(radius)) {
+    throw Error("builtin: a shared photon map has the gather radius " + std::to_string(radius));
+  }
+  return PhotonMap(std::move(tree), radius);
+}
+
+void PhotonMap::build_tree(std::size_t lo, std::size_t hi) {
+  if (hi - lo <= 1) return;
+  double mn[3] = {photons_[lo].position[0], photons_[lo].position[1], photons_[lo].position[2]};
+  double mx[3] = {mn[0], mn[1], mn[2]};
+  for (std::size_t i = lo; i < hi; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      mn[a] = std::min(mn[a], photons_[i].position[a]);
+      mx[a] = std::max(mx[a], photons_[i].position[a]);
+    }
+  }
+  std::uint32_t axis = 0;
+  for (std::uint32_t a = 1; a < 3; ++a) {
+    if (mx[a] - mn[a] > mx[axis] - mn[axis]) axis = a;
+  }
+  const std::size_t mid = lo + (hi - lo) / 2;
+  std::nth_element(photons_.begin() + lo, photons_.begin() + mid, photons_.begin() + hi,
+                   [axis](const Photon& a, const Photon& b) {
+                     return component(a, axis) < component(b, axis);
+                   });
+  photons_[mid].axis = axis;
+  build_tree(lo, mid);
+  build_tree(mid + 1, hi);
+}
+
+template <class F>
+void PhotonMap::visit(std::size_t lo, std::size_t hi, Vec3 p, double& r2, F&& f) const {
+  if (hi <= lo) return;
+  const std::size_t mid = lo + (hi - lo) / 2;
+  const Photon& ph = photons_[mid];
+  const Vec3 q(ph.position[0], ph.position[1], ph.position[2]);
+  const double delta = p[static_cast<int>(ph.axis)] - q[static_cast<int>(ph.axis)];
+  // The near side first: the search may shrink before the far side is looked at.
+  if (delta < 0) {
+    visit(lo, mid, p, r2, f);
+    if (delta * delta < r2) visit(mid + 1, hi, p, r2, f);
+  } else {
+    visit(mid + 1, hi, p, r2, f);
+    if (delta * delta < r2) visit(lo, mid, p, r2, f);
+  }
+  const Vec3 d = q - p;
+  if (dot(d, d) < r2) f(ph, dot(d, d));
+}
+
+namespace {
+
+bool same_side(const Photon& ph, Vec3 n) {
+  return ph.normal[0] * n.x + ph.normal[1] * n.y + ph.normal[2] * n.z > 0;
+}
+
+}  // namespace
+
+Color PhotonMap::irradiance(Vec3 p, Vec3 n) const {
+  const Photon* nearest = nullptr;
+  double r2 = radius_ * radius_;
+  visit(0, photons_.size(), p, r2, [&](const Photon& ph, double d2) {
+    if (!same_side(ph, n)) return;
+    nearest = &ph;
+    r2 = d2;
+  });
+  if (!nearest || r2 >= static_cast<double>(nearest->reach) * nearest->reach) return Color(0);
+  return {nearest->irradiance[0], nearest->irradiance[1], nearest->irradiance[2]};
+}
+
+void PhotonMap::estimate_at_photons(int threads) {
+  std::vector<Color> e(photons_.size());
+  std::vector<double> reach(photons_.size());
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t c; (c = next.fetch_add(static_cast<std::size_t>(kChunk))) < photons_.size();) {
+      for (std::size_t i = c; i < std::min(photons_.size(), c + static_cast<std::size_t>(kChunk)); ++i) {
+        const Photon& ph = photons_[i];
+        e[i] = estimate(Vec3(ph.position[0], ph.position[1], ph.position[2]),
+                        Vec3(ph.normal[0], ph.normal[1], ph.normal[2]), kGatherPhotons, &reach[i]);
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  for (std::size_t i = 0; i < photons_.size(); ++i) {
+    photons_[i].irradiance[0] = static_cast<float>(e[i].r);
+    photons_[i].irradiance[1] = static_cast<float>(e[i].g);
+    photons_[i].irradiance[2] = static_cast<float>(e[i].b);
+    photons_[i].reach = static_cast<float>(reach[i]);
+  }
+}
+
+Color PhotonMap::estimate(Vec3 p, Vec3 n, std::size_t k, double* reach) const {
+  if (reach) *reach = 0;
+  if (photons_.empty() || k == 0) return Color(0);
+  // The nearest photons in a max-heap on distance; once it is full, the search shrinks to it.
+  struct Near {
+    double d2;
+    const Photon* photon;
+    bool operator<(const Near& o) const { return d2 < o.d2; }
+  };
+  std::vector<Near> heap(k);
+  std::size_t count = 0;
+  double r2 = 0;
+  // A wide first search would look at far too many photons before the heap is full: start
+  // small and widen until k are found or the radius is reached. The k nearest are the same.
+  for (double trial = radius_ / 64;; trial = std::min(2 * trial, radius_)) {
+    count = 0;
+    r2 = trial * trial;
+    visit(0, photons_.size(), p, r2, [&](const Photon& ph, double d2) {
+      if (!same_side(ph, n)) return;  // arrived on the other side
+      if (count < k) {
+        heap[count++] = {d2, &ph};
+        std::push_heap(heap.begin(), heap.begin() + count);
+      } else {
+        std::pop_heap(heap.begin(), heap.end());
+        heap[k - 1] = {d2, &ph};
+        std::push_heap(heap.begin(), heap.end());
+      }
+      if (count == k) r2 = heap[0].d2;
+    });
+    if (count == k || trial >= radius_) break;
+  }
+  if (count == 0 || !(r2 > 0)) return Color(0);
+  const double r = std::sqrt(r2);
+  if (reach) *reach = r;
+  Color sum(0);
+  // In a fixed order (nearest last), so that the sum does not depend on the search.
+  std::sort_heap(heap.begin(), heap.begin() + count);
+  for (std::size_t i = 0; i < count; ++i) {
+    const Photon& ph = *heap[i].photon;
+    const double w = 1 - std::sqrt(heap[i].d2) / r;  // cone filter (Jensen, k = 1)
+    sum += Color(ph.power[0], ph.power[1], ph.power[2]) * w;
+  }
+  // The cone filter's integral over the disc is pi r^2 / 3.
+  return sum * (3 / (kPi * r2));
+}
+
+}  // namespace dispatcher::builtin

@@ -1,0 +1,82 @@
+// Photon-mapped caustics (Jensen): photons leave the lights toward the specular objects
+// (mirrors and refractors), follow their specular bounces and are stored where they first
+// meet a diffuse surface after at least one; camera paths gather them there with a cone
+// filter over the nearest kGatherPhotons photons (a wider disc where photons are sparse, up
+// to the radius). Shooting is a fixed hash sequence of the photon index and the seed, cut into
+// fixed chunks whatever the thread count, so every rank builds the same map, bit for bit.
+//
+// Power follows the path model's light convention (no 1/d^2): a photon that leaves a light
+// of colour I in a solid angle dw and travels a path of length L carries the flux
+// pi * I * L^2 * dw, which is exactly what the direct term pi * I * cos would deposit on
+// the area the bundle covers if it had gone straight. A caustic's irradiance therefore
+// agrees with the direct light it replaces.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "adapters/builtin/render/world.h"
+
+namespace dispatcher::builtin {
+
+struct Photon {
+  double position[3];  // double: a caustic far from the origin keeps its shape
+  float power[3];      // flux (linear colour)
+  float normal[3];     // of the surface, on the side the photon arrived from
+  float irradiance[3]; // estimated from the photon's neighbours when the map is built
+  float reach;         // the radius of that estimate: the photon stands for no point farther
+  std::uint32_t axis;  // kd-tree split axis of this node
+  std::uint32_t unused = 0;  // no padding: maps compare and travel as plain bytes
+};
+static_assert(sizeof(Photon) == 72);
+
+// Photons in one density estimate: enough that a sparse region blurs instead of speckling.
+constexpr std::size_t kGatherPhotons = 50;
+
+struct PhotonSettings {
+  long long count = 200000;  // photons shot (over all lights)
+  double radius = 0;         // largest gather radius; 0: from the photons' spread
+  int max_depth = 8;         // surface interactions per photon path
+  std::uint64_t seed = 0;
+  int threads = 1;
+};
+
+// True when some specular object (mirror, or transmission with ior != 1) can be lit by a
+// light that casts shadows: only then is there a caustic to map.
+bool scene_has_caustics(const World& world);
+
+class PhotonMap {
+public:
+  PhotonMap() = default;
+  PhotonMap(const World& world, const PhotonSettings& settings);
+  // A map received as bytes (the photons in kd-tree order, as photons() gives them).
+  PhotonMap(std::vector<Photon> tree, double radius);
+  // The map as plain bytes (the radius, then the kd-tree), and back: how it travels from the
+  // rank that built it to the others. from_bytes throws Error on bytes that are no map.
+  std::vector<std::uint8_t> to_bytes() const;
+  static PhotonMap from_bytes(const std::vector<std::uint8_t>& bytes);
+
+  // Irradiance at p on the side n faces: the estimate of the nearest photon that arrived on
+  // that side, if p lies within the disc that estimate covered (0 outside every caustic).
+  Color irradiance(Vec3 p, Vec3 n) const;
+  // The density estimate itself: the k nearest photons within radius() that arrived on n's
+  // side, cone filtered.
+  // `reach` receives the radius of the disc used.
+  Color estimate(Vec3 p, Vec3 n, std::size_t k = kGatherPhotons, double* reach = nullptr) const;
+
+  double radius() const { return radius_; }
+  std::size_t size() const { return photons_.size(); }
+  const std::vector<Photon>& photons() const { return photons_; }
+
+private:
+  // Calls f(photon, squared distance) for photons nearer than sqrt(r2); f may shrink r2.
+  template <class F> void visit(std::size_t lo, std::size_t hi, Vec3 p, double& r2, F&& f) const;
+  void build_tree(std::size_t lo, std::size_t hi);
+  void estimate_at_photons(int threads);
+
+  std::vector<Photon> photons_;  // a balanced kd-tree: the median of [lo, hi) at its middle
+  double radius_ = 0;
+};
+
+}  // namespace dispatcher::builtin

@@ -1,0 +1,88 @@
+#include "adapters/builtin/render/tile_renderer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <thread>
+#include <vector>
+
+namespace dispatcher::builtin {
+
+namespace {
+
+// Neumaier's compensated sum: the rounding error of every addition is kept in a second
+// double, so a mean over millions of samples is as exact as the double it ends in.
+struct CompensatedSum {
+  double sum = 0, compensation = 0;
+  void add(double x) {
+    const double s = sum + x;
+    compensation += std::abs(sum) >= std::abs(x) ? (sum - s) + x : (x - s) + sum;
+    sum = s;
+  }
+  double value() const { return sum + compensation; }
+};
+
+}  // namespace
+
+Tile render_tile(const Bucket& bucket, int threads, const SampleFunction& sample) {
+  const auto start = std::chrono::steady_clock::now();
+  Tile tile;
+  tile.bucket = bucket;
+  tile.channels = 3;
+  const Rect& r = bucket.rect;
+  const int width = std::max(0, r.width()), height = std::max(0, r.height());
+  tile.pixels.assign(static_cast<std::size_t>(width) * height * 3, 0.0f);
+  const int n = bucket.samples();
+  const int workers = std::clamp(threads, 1, std::max(1, height));
+
+  std::vector<long long> bad(workers, 0);
+  std::vector<std::exception_ptr> errors(workers);
+  auto work = [&](int worker) {
+    try {
+      // Interleaved rows balance the load; which thread renders a row does not matter.
+      for (int row = worker; row < height; row += workers) {
+        const int y = r.y0 + row;
+        float* out = tile.pixels.data() + static_cast<std::size_t>(row) * width * 3;
+        for (int x = r.x0; x < r.x1; ++x) {
+          CompensatedSum sum[3];
+          for (int s = bucket.sample_begin; s < bucket.sample_end; ++s) {
+            const Color c = sample(x, y, s);
+            if (!c.is_finite()) {
+              ++bad[worker];
+              continue;
+            }
+            sum[0].add(c.r);
+            sum[1].add(c.g);
+            sum[2].add(c.b);
+          }
+          // Finite samples can still sum or average beyond double or float range: such a
+          // pixel is written black and counted once, so nothing infinite reaches the film.
+          bool overflow = false;
+          for (int k = 0; k < 3; ++k) {
+            const float v = static_cast<float>(sum[k].value() / n);
+            overflow = overflow || !std::isfinite(v);
+            *out++ = std::isfinite(v) ? v : 0.0f;
+          }
+          if (overflow) ++bad[worker];
+        }
+      }
+    } catch (...) {
+      errors[worker] = std::current_exception();
+    }
+  };
+  if (n > 0) {
+    std::vector<std::thread> pool;
+    for (int w = 1; w < workers; ++w) pool.emplace_back(work, w);
+    work(0);
+    for (std::thread& t : pool) t.join();
+  }
+  for (const auto& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+  for (long long b : bad) tile.bad_samples += b;
+  tile.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return tile;
+}
+
+}  // namespace dispatcher::builtin

@@ -1,0 +1,664 @@
+#include "adapters/builtin/render/world.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <set>
+
+#include "adapters/builtin/render/sampling.h"
+#include "adapters/engine.h"
+
+namespace dispatcher::builtin {
+
+namespace {
+
+Color clamp01(Color c) {
+  return {std::clamp(c.r, 0.0, 1.0), std::clamp(c.g, 0.0, 1.0), std::clamp(c.b, 0.0, 1.0)};
+}
+
+// Uniform scale times rotation (plus translation): a sphere stays a sphere of radius r*s.
+bool is_similarity(const Matrix34& m, double& s) {
+  const Vec3 c0(m.m[0][0], m.m[1][0], m.m[2][0]);
+  const Vec3 c1(m.m[0][1], m.m[1][1], m.m[2][1]);
+  const Vec3 c2(m.m[0][2], m.m[1][2], m.m[2][2]);
+  const double s2 = dot(c0, c0), tol = 1e-12 * s2;
+  if (std::abs(dot(c1, c1) - s2) > tol || std::abs(dot(c2, c2) - s2) > tol) return false;
+  if (std::abs(dot(c0, c1)) > tol || std::abs(dot(c1, c2)) > tol || std::abs(dot(c0, c2)) > tol) {
+    return false;
+  }
+  s = std::sqrt(s2);
+  return true;
+}
+
+bool is_axis_aligned(const Matrix34& m) {
+  return m.m[0][1] == 0 && m.m[0][2] == 0 && m.m[1][0] == 0 && m.m[1][2] == 0 &&
+         m.m[2][0] == 0 && m.m[2][1] == 0;
+}
+
+double srgb_decode(double v) {
+  return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4);
+}
+
+// POV-Ray's spotlight edge: 0 below `low`, 1 above `high`, a smooth cubic between.
+double cubic_spline(double low, double high, double pos) {
+  if (pos < low) return 0;
+  if (pos >= high) return 1;
+  pos = (pos - low) / (high - low);
+  return (3 - 2 * pos) * pos * pos;
+}
+
+}  // namespace
+
+double Light::attenuation(Vec3 to_light, double d) const {
+  double a = 1;
+  if (spotlight) {
+    const double c = -dot(to_light, direction);
+    if (c <= 0) return 0;
+    a = std::pow(c, tightness);
+    if (cos_radius > 0 && c < cos_radius) a *= cubic_spline(cos_falloff, cos_radius, c);
+  }
+  // POV-Ray 3.7.0 fades only when both are set (a fade_distance of 0 means no fading).
+  if (a > 0 && fade_power > 0 && std::abs(fade_distance) >= 1e-10) {
+    a *= 2 / (1 + std::pow(d / fade_distance, fade_power));
+  }
+  return a;
+}
+
+Vec3 Light::point(double u, double v) const {
+  if (!area || (size1 <= 1 && size2 <= 1)) return position;
+  u -= 0.5;
+  v -= 0.5;
+  if (circular) {
+    double dx, dy;
+    sample_disk(u + 0.5, v + 0.5, dx, dy);
+    u = dx * 0.5;
+    v = dy * 0.5;
+  }
+  return position + axis1 * (size1 > 1 ? u : 0) + axis2 * (size2 > 1 ? v : 0);
+}
+
+Color InteriorRecord::fade(double d, bool shadow) const {
+  // Refracted rays fade whenever a distance is set; shadow rays also need a power (POV-Ray).
+  if (!(std::abs(fade_distance) > 1e-10) || (shadow && !(fade_power > 0))) return Color(1);
+  if (fade_power >= 1000) {
+    const Color k = (Color(1) - fade_colour) * (-d / fade_distance);
+    return {std::exp(k.r), std::exp(k.g), std::exp(k.b)};
+  }
+  const double att = 1 + std::pow(d / fade_distance, fade_power);
+  return fade_colour + (Color(1) - fade_colour) / att;
+}
+
+// What a child inherits from the objects around it.
+struct World::Inherited {
+  const Texture* texture = nullptr;  // with its pigment placed by `texture_world`
+  Transform texture_world;
+  std::int64_t interior = -1;        // index into interiors_, -1: none yet
+  std::uint8_t flags = kCastsShadow;
+  bool invert = false;
+  bool in_csg = false;               // inside an intersection, difference or merge
+};
+
+World::World(const Scene& scene, int width, int height) : camera_(scene.camera, width, height) {
+  std::set<std::string> features;
+  gamma_correction_ = scene.gamma_correction();
+  // Without any #version POV-Ray 3.7 renders as 3.6 did (and says so).
+  legacy_ = !scene.version_given || scene.version < 3.7 - 1e-9;
+  if (scene.globals.assumed_gamma && *scene.globals.assumed_gamma != 1) {
+    gamma_ = *scene.globals.assumed_gamma;
+    features.insert("assumed_gamma");
+  }
+  color_space_.gamma_correction = gamma_correction_;
+  color_space_.assumed_gamma = scene.globals.assumed_gamma.value_or(1.0);
+  ambient_light_ = scene.globals.ambient_light;
+  max_trace_level_ = scene.globals.max_trace_level.value_or(0);
+  adc_bailout_ = scene.globals.adc_bailout.value_or(1.0 / 255);
+  background_raw_ = scene.background;
+  background_ = linear(scene.background.rgb);
+  if (scene.sky_sphere) {
+    sky_ = scene.sky_sphere;
+    for (const Pigment& p : sky_->pigments) {
+      sky_to_pattern_.push_back((sky_->transform * p.transform).inv);
+    }
+    features.insert("sky_sphere");
+  }
+  if (scene.camera.aperture > 0) features.insert("depth_of_field");
+  if (scene.camera.type == CameraSpec::Type::Orthographic) features.insert("orthographic");
+  for (const LightSpec& l : scene.lights) {
+    Light light;
+    light.position = l.position;
+    light.raw = l.color;
+    light.color = linear(l.color);
+    light.fade_distance = l.fade_distance;
+    light.fade_power = l.fade_power;
+    light.shadowless = l.shadowless;
+    light.spotlight = l.spotlight;
+    if (l.spotlight) {
+      const Vec3 d = l.point_at - l.position;
+      if (length(d) > 1e-10) light.direction = normalize(d);
+      const double deg = std::numbers::pi / 180;
+      light.cos_radius = std::cos(l.spot_radius * deg);
+      light.cos_falloff = std::cos(l.spot_falloff * deg);
+      light.tightness = l.tightness;
+      features.insert("spotlights");
+    }
+    if (l.area) {
+      light.area = true;
+      light.axis1 = l.axis1;
+      light.axis2 = l.axis2;
+      light.size1 = l.size1;
+      light.size2 = l.size2;
+      light.adaptive = l.adaptive;
+      light.jitter = l.jitter;
+      light.circular = l.circular;
+      light.orient = l.orient;
+      // With one point there is nothing to aim differently.
+      light.area_illumination = l.area_illumination && (l.size1 > 1 || l.size2 > 1);
+      if (light.area_illumination) features.insert("area_illumination");
+      features.insert("area_lights");
+    }
+    lights_.push_back(light);
+    features.insert("point_lights");
+    if (l.fade_power > 0) features.insert("light_fade");
+    if (l.shadowless) features.insert("shadowless_lights");
+  }
+
+  for (const ObjectNode& o : scene.objects) {
+    Inherited in;
+    if (!o.texture) {
+      in.texture = &scene.default_texture;
+      in.texture_world = scene.default_texture.pigment.transform;
+    }
+    add_object(o, Transform{}, in, nullptr);
+  }
+
+  std::vector<Bounds> bounds;
+  bounds.reserve(primitives_.size());
+  for (const Primitive& p : primitives_) bounds.push_back(primitive_bounds(p, geometry_));
+  std::vector<std::uint32_t> order;
+  bvh_.build(bounds, order);
+  std::vector<Primitive> sorted;
+  sorted.reserve(order.size());
+  for (std::uint32_t i : order) sorted.push_back(primitives_[i]);
+  primitives_ = std::move(sorted);
+  bvh_.store_primitives(primitives_);
+
+  // The objects the camera starts inside, in scene order (POV-Ray's container state).
+  const Vec3 eye = camera_.location();
+  for (const auto* list : {&primitives_, &unbounded_}) {
+    for (const Primitive& p : *list) {
+      if (inside(p, geometry_, eye) &&
+          std::find(camera_interiors_.begin(), camera_interiors_.end(), p.interior) == camera_interiors_.end()) {
+        camera_interiors_.push_back(p.interior);
+      }
+    }
+  }
+
+  auto describe = [&](const Primitive& p, auto&& self) -> void {
+    switch (p.type) {
+      case ShapeType::Sphere: features.insert("spheres"); break;
+      case ShapeType::TransformedSphere: features.insert("spheres"); features.insert("transforms"); break;
+      case ShapeType::Box: features.insert("boxes"); break;
+      case ShapeType::TransformedBox: features.insert("boxes"); features.insert("transforms"); break;
+      case ShapeType::Triangle: features.insert("triangles"); break;
+      case ShapeType::SmoothTriangle: features.insert("smooth_triangles"); break;
+      case ShapeType::Plane: features.insert("planes"); break;
+      case ShapeType::Cylinder: features.insert("cylinders"); break;
+      case ShapeType::Cone: features.insert("cones"); break;
+      case ShapeType::Disc: features.insert("discs"); break;
+      case ShapeType::Torus: features.insert("tori"); break;
+      case ShapeType::Csg:
+        features.insert("csg");
+        for (const Primitive& c : geometry_.csg[p.extra].children) self(c, self);
+        return;
+    }
+    const TextureRecord& t = textures_[p.texture];
+    const Finish& f = t.finish;
+    if (!p.casts_shadow()) features.insert("no_shadow");
+    if (!p.casts_shadow() || !t.opaque) opaque_shadows_ = false;
+    if (f.reflection.max() > 0) features.insert("reflection");
+    if (f.phong > 0) features.insert("phong");
+    if (f.specular > 0) features.insert("specular");
+    if (f.ambient.max() > 0 || f.emission.max() > 0) features.insert("ambient");
+    if (!t.solid) features.insert("patterns");
+    // Classic terms the path model does not model (the engine notes them for path jobs).
+    if (f.metallic != 0 || f.reflect_metallic != 0) features.insert("metallic");
+    if (f.fresnel_reflection) features.insert("fresnel_reflection");
+    if (f.reflection_min.r != f.reflection.r || f.reflection_min.g != f.reflection.g ||
+        f.reflection_min.b != f.reflection.b) {
+      features.insert("variable_reflection");
+    }
+    if (f.reflection_exponent != 1) features.insert("reflection_exponent");
+    if (interiors_[p.interior].caustics != 0) features.insert("caustics");
+    if (interiors_[p.interior].fade_distance != 0) features.insert("interior_fade");
+    if (!t.opaque) features.insert(interiors_[p.interior].ior != 1 ? "refraction" : "transparency");
+  };
+  for (const auto* list : {&primitives_, &unbounded_})
+    for (const Primitive& p : *list) describe(p, describe);
+  features_.assign(features.begin(), features.end());
+}
+
+// POV-Ray's assumed_gamma: colours in the file are gamma-encoded with it; the path tracer is
+// linear.
+Color World::linear(Color c) const {
+  if (gamma_ == 1) return c;
+  auto f = [&](double v) { return v > 0 ? std::pow(v, gamma_) : v; };
+  return {f(c.r), f(c.g), f(c.b)};
+}
+
+Color World::output_linear(Color w) const {
+  auto f = [&](double v) {
+    if (!(v > 0)) return 0.0;
+    if (!gamma_correction_) return srgb_decode(std::min(v, 1.0));  // written as it is
+    return gamma_ == 1 ? v : std::pow(v, gamma_);
+  };
+  return {f(w.r), f(w.g), f(w.b)};
+}
+
+std::uint32_t World::texture_for(const Texture& texture, const Transform& world_pigment) {
+  TextureRecord r;
+  r.pigment = texture.pigment;
+  r.to_pattern = world_pigment.inv;
+  r.finish = texture.finish;
+  r.solid = texture.pigment.is_solid();
+  r.opaque = pigment_is_opaque(texture.pigment);
+  textures_.push_back(r);
+  const InteriorRecord none;
+  materials_.push_back(r.solid ? make_material({texture.pigment.rgb, texture.pigment.filter,
+                                                texture.pigment.transmit},
+                                               texture.finish, none)
+                               : Material{});
+  return static_cast<std::uint32_t>(textures_.size() - 1);
+}
+
+std::uint32_t World::interior_for(const Interior* interior) {
+  if (interior) {
+    if (auto it = interior_index_.find(interior); it != interior_index_.end()) return it->second;
+  }
+  InteriorRecord r;
+  if (interior) {
+    r.ior = interior->ior;
+    r.caustics = interior->caustics;
+    r.fade_distance = interior->fade_distance;
+    r.fade_power = interior->fade_power;
+    r.fade_colour = interior->fade_colour;
+  }
+  interiors_.push_back(r);
+  const auto index = static_cast<std::uint32_t>(interiors_.size() - 1);
+  if (interior) interior_index_[interior] = index;
+  return index;
+}
+
+RGBFT World::pigment_at(const Primitive& p, Vec3 point) const {
+  const TextureRecord& t = textures_[p.texture];
+  if (t.solid) return {t.pigment.rgb, t.pigment.filter, t.pigment.transmit};
+  return evaluate_pigment(t.pigment, t.to_pattern.point(point), color_space_);
+}
+
+Material World::material_at(const Primitive& p, Vec3 point) const {
+  const TextureRecord& t = textures_[p.texture];
+  Material m = t.solid ? materials_[p.texture] : make_material(pigment_at(p, point), t.finish, {});
+  m.ior = interiors_[p.interior].ior;
+  return m;
+}
+
+// The path model's reading of a POV-Ray texture (SUBSET.md, "Material mapping").
+Material World::make_material(const RGBFT& pg, const Finish& fin, const InteriorRecord& in) const {
+  const Color rgb = linear(pg.rgb);
+  const double filter = std::clamp(pg.filter, 0.0, 1.0);
+  const double transmit = std::clamp(pg.transmit, 0.0, 1.0 - filter);
+  const double opacity = 1 - filter - transmit;
+  const Color r = clamp01(fin.reflection);
+  const Color keep = Color(1) - r;  // what reflection leaves for the other lobes
+  // Reflection is mixed in first, with weight r; the rest splits by filter and transmit
+  // into the opaque part (diffuse) and the transmitted part. Emission and the highlights
+  // are added as POV-Ray adds them: ambient fades with transparency, highlights do not
+  // (glass keeps its highlights), and neither is reduced by reflection.
+  Material m;
+  m.emission = rgb * (fin.ambient * ambient_light_ + fin.emission) * opacity;
+  m.diffuse = rgb * keep * (std::max(0.0, fin.diffuse * fin.brilliance_adjust) * opacity);
+  m.phong = Color(std::max(0.0, fin.phong));
+  m.phong_size = fin.phong_size;
+  m.specular = Color(std::max(0.0, fin.specular));
+  m.specular_exponent = 1 / fin.roughness;
+  m.mirror = r;
+  m.transmission = (rgb * filter + Color(transmit)) * keep;
+  m.ior = in.ior;
+  const double wd = m.diffuse.average(), wm = m.mirror.average(), wt = m.transmission.average();
+  const double sum = wd + wm + wt;
+  if (sum > 0) {
+    m.p_diffuse = wd / sum;
+    m.p_mirror = wm / sum;
+    m.p_transmission = wt / sum;
+  }
+  return m;
+}
+
+void World::add_object(const ObjectNode& o, const Transform& parent, const Inherited& from,
+                       std::vector<Primitive>* into) {
+  const Transform xf = parent * o.transform;
+  Inherited in = from;
+  // A CSG's texture and interior apply to the children that have none of their own.
+  if (o.texture) {
+    in.texture = &*o.texture;
+    in.texture_world = parent * o.texture->pigment.transform;
+  }
+  if (o.interior) {
+    in.interior = interior_for(&*o.interior);
+  } else if (in.interior < 0) {
+    in.interior = interior_for(nullptr);  // every object has an interior in POV-Ray
+  }
+  if (o.no_shadow) in.flags &= ~kCastsShadow;
+  if (o.no_image) in.flags |= kNoImage;
+  if (o.no_reflection) in.flags |= kNoReflection;
+  if (o.double_illuminate) in.flags |= kDoubleIlluminate;
+  if (o.inverse) in.invert = !in.invert;
+
+  auto emit = [&](Primitive p) {
+    if (in.invert) p.flags |= kInverse;
+    if (into) {
+      into->push_back(p);
+    } else if (primitive_bounds(p, geometry_).is_finite()) {
+      primitives_.push_back(p);
+    } else {
+      unbounded_.push_back(p);
+    }
+  };
+  auto leaf = [&](const Texture* tex, const Transform& tex_world) {
+    Primitive p;
+    p.flags = in.flags & ~kInverse;
+    p.texture = texture_for(*tex, tex_world);
+    p.interior = static_cast<std::uint32_t>(in.interior);
+    return p;
+  };
+  auto keep_transform = [&](Primitive& p) {
+    if (xf.is_identity()) return;
+    geometry_.transforms.push_back(xf);
+    p.transform = static_cast<std::int32_t>(geometry_.transforms.size() - 1);
+  };
+
+  if (o.is_csg()) {
+    // Unions outside other CSG are flattened into the BVH; everything else becomes a node.
+    if (o.kind == ObjectNode::Kind::Union && !in.in_csg && !in.invert) {
+      for (const ObjectNode& c : o.children) add_object(c, xf, in, into);
+      return;
+    }
+    CsgNode node;
+    switch (o.kind) {
+      case ObjectNode::Kind::Union: node.op = CsgNode::Op::Union; break;
+      case ObjectNode::Kind::Merge: node.op = CsgNode::Op::Merge; break;
+      default: node.op = CsgNode::Op::Intersection; break;
+    }
+    if (in.invert) {  // De Morgan: the complement of a union is the intersection of complements
+      node.op = node.op == CsgNode::Op::Intersection ? CsgNode::Op::Merge : CsgNode::Op::Intersection;
+    }
+    Inherited child = in;
+    child.in_csg = true;
+    for (std::size_t i = 0; i < o.children.size(); ++i) {
+      Inherited c = child;
+      if (o.kind == ObjectNode::Kind::Difference && i > 0) c.invert = !c.invert;
+      add_object(o.children[i], xf, c, &node.children);
+    }
+    // Bounds: a union's covers its children; an intersection lies inside each child.
+    Bounds b;
+    if (node.op == CsgNode::Op::Intersection) {
+      b.extend(Vec3(-kInfinity));
+      b.extend(Vec3(kInfinity));
+      for (const Primitive& c : node.children) {
+        const Bounds cb = primitive_bounds(c, geometry_);
+        b.lo = vmax(b.lo, cb.lo);
+        b.hi = vmin(b.hi, cb.hi);
+      }
+    } else {
+      for (const Primitive& c : node.children) b.extend(primitive_bounds(c, geometry_));
+    }
+    node.bounds = b;
+    geometry_.csg.push_back(std::move(node));
+    Primitive p;
+    p.type = ShapeType::Csg;
+    p.flags = in.flags & ~kInverse;
+    p.texture = 0;  // never read: hits report the leaf
+    p.interior = static_cast<std::uint32_t>(in.interior);
+    p.extra = static_cast<std::uint32_t>(geometry_.csg.size() - 1);
+    // The node carries no inversion of its own: it was pushed into the leaves.
+    if (into) into->push_back(p);
+    else if (b.is_finite()) primitives_.push_back(p);
+    else unbounded_.push_back(p);
+    return;
+  }
+
+  if (o.kind == ObjectNode::Kind::Mesh) {
+    // Inside CSG a mesh is one child (a union of its triangles), so that the other children
+    // test against the whole mesh.
+    CsgNode group;
+    std::vector<Primitive>* out = in.in_csg ? &group.children : into;
+    const MeshData& mesh = *o.mesh;
+    std::vector<std::int64_t> records(mesh.textures.size(), -1);
+    std::int64_t own = -1;
+    for (const MeshData::Triangle& t : mesh.triangles) {
+      Primitive p;
+      p.flags = in.flags & ~kInverse;
+      p.interior = static_cast<std::uint32_t>(in.interior);
+      if (t.texture >= 0) {
+        std::int64_t& r = records[t.texture];
+        if (r < 0) {
+          const Texture& tex = mesh.textures[t.texture];
+          r = texture_for(tex, xf * tex.pigment.transform);
+        }
+        p.texture = static_cast<std::uint32_t>(r);
+      } else {
+        if (own < 0) own = texture_for(*in.texture, in.texture_world);
+        p.texture = static_cast<std::uint32_t>(own);
+      }
+      p.a = xf.point(mesh.vertices[t.v[0]]);
+      p.b = xf.point(mesh.vertices[t.v[1]]);
+      p.c = xf.point(mesh.vertices[t.v[2]]);
+      if (length(cross(p.b - p.a, p.c - p.a)) == 0) continue;
+      if (t.n[0] >= 0) {
+        p.type = ShapeType::SmoothTriangle;
+        p.extra = static_cast<std::uint32_t>(geometry_.normals.size());
+        for (int k = 0; k < 3; ++k) {
+          const Vec3 n = xf.normal(mesh.normals[t.n[k]]);
+          geometry_.normals.push_back(length(n) > 0 ? normalize(n) : n);
+        }
+      } else {
+        p.type = ShapeType::Triangle;
+      }
+      if (in.invert) p.flags |= kInverse;
+      if (out) {
+        out->push_back(p);
+      } else {
+        primitives_.push_back(p);
+      }
+    }
+    if (in.in_csg && !group.children.empty()) {
+      for (const Primitive& c : group.children) group.bounds.extend(primitive_bounds(c, geometry_));
+      geometry_.csg.push_back(std::move(group));
+      Primitive p;
+      p.type = ShapeType::Csg;
+      p.flags = in.flags & ~kInverse;
+      p.interior = static_cast<std::uint32_t>(in.interior);
+      p.extra = static_cast<std::uint32_t>(geometry_.csg.size() - 1);
+      into->push_back(p);
+    }
+    return;
+  }
+
+  Primitive p = leaf(in.texture, in.texture_world);
+  switch (o.kind) {
+    case ObjectNode::Kind::Sphere: {
+      double s = 1;
+      if (is_similarity(xf.fwd, s)) {
+        p.type = ShapeType::Sphere;
+        p.a = xf.point(o.a);
+        p.radius = o.radius * s;
+      } else {
+        p.type = ShapeType::TransformedSphere;
+        p.a = o.a;
+        p.radius = o.radius;
+        keep_transform(p);
+      }
+      break;
+    }
+    case ObjectNode::Kind::Box: {
+      const Vec3 lo = vmin(o.a, o.b), hi = vmax(o.a, o.b);
+      if (is_axis_aligned(xf.fwd)) {
+        p.type = ShapeType::Box;
+        const Vec3 a = xf.point(lo), b = xf.point(hi);
+        p.a = vmin(a, b);
+        p.b = vmax(a, b);
+      } else {
+        p.type = ShapeType::TransformedBox;
+        p.a = lo;
+        p.b = hi;
+        keep_transform(p);
+      }
+      break;
+    }
+    case ObjectNode::Kind::Triangle:
+    case ObjectNode::Kind::SmoothTriangle: {
+      p.type = o.kind == ObjectNode::Kind::Triangle ? ShapeType::Triangle : ShapeType::SmoothTriangle;
+      p.a = xf.point(o.a);
+      p.b = xf.point(o.b);
+      p.c = xf.point(o.c);
+      if (length(cross(p.b - p.a, p.c - p.a)) == 0) return;  // degenerate: dropped
+      if (p.type == ShapeType::SmoothTriangle) {
+        p.extra = static_cast<std::uint32_t>(geometry_.normals.size());
+        for (Vec3 n : {o.na, o.nb, o.nc}) {
+          const Vec3 w = xf.normal(n);
+          geometry_.normals.push_back(length(w) > 0 ? normalize(w) : Vec3(1, 0, 0));
+        }
+      }
+      break;
+    }
+    case ObjectNode::Kind::Plane: {
+      p.type = ShapeType::Plane;
+      p.a = normalize(xf.normal(o.a));
+      p.radius = dot(p.a, xf.point(o.a * o.radius));
+      break;
+    }
+    case ObjectNode::Kind::Cylinder:
+    case ObjectNode::Kind::Cone:
+    case ObjectNode::Kind::Disc:
+    case ObjectNode::Kind::Torus:
+      p.type = o.kind == ObjectNode::Kind::Cylinder ? ShapeType::Cylinder
+               : o.kind == ObjectNode::Kind::Cone   ? ShapeType::Cone
+               : o.kind == ObjectNode::Kind::Disc   ? ShapeType::Disc
+                                                    : ShapeType::Torus;
+      p.a = o.a;
+      p.b = o.b;
+      p.radius = o.radius;
+      p.radius2 = o.radius2;
+      if (o.open) p.flags |= kOpen;
+      keep_transform(p);
+      break;
+    default:
+      return;
+  }
+  emit(p);
+}
+
+bool World::intersect(const Ray& ray, double tmin, double tmax, Hit& hit, std::uint8_t skip) const {
+  double best = tmax;
+  const Primitive* found = nullptr;
+  bvh_.traverse(ray, best, [&](std::uint32_t i, double& limit) {
+    if (bvh_.flags(i) & skip) return false;
+    const Primitive* leaf = nullptr;
+    const double t = bvh_.intersect(i, primitives_[i], geometry_, ray, tmin, limit, &leaf);
+    if (t < limit) {
+      limit = t;
+      found = leaf;
+    }
+    return false;
+  });
+  for (const Primitive& p : unbounded_) {
+    if (p.flags & skip) continue;
+    const Primitive* leaf = nullptr;
+    const double t = builtin::intersect(p, geometry_, ray, tmin, best, &leaf);
+    if (t < best) {
+      best = t;
+      found = leaf;
+    }
+  }
+  if (!found) return false;
+  hit = make_hit(*found, geometry_, ray, best);
+  return true;
+}
+
+Hit make_hit(const Primitive& leaf, const Geometry& g, const Ray& r, double t) {
+  Hit hit;
+  hit.t = t;
+  hit.primitive = &leaf;
+  const SurfacePoint sp = surface_point(leaf, g, r, t);
+  hit.point = sp.point;
+  hit.error = sp.error;
+  hit.normal = surface_normal(leaf, g, hit.point);
+  hit.geometric_normal = hit.normal;
+  if (leaf.type == ShapeType::SmoothTriangle) {
+    // Winding and vertex normals need not agree: keep it on the shading normal's side.
+    const Vec3 ng = geometric_normal(leaf, g, hit.point);
+    hit.geometric_normal = dot(ng, hit.normal) < 0 ? -ng : ng;
+  }
+  return hit;
+}
+
+Color World::visibility(Vec3 from, Vec3 to, bool refractors_block) const {
+  const Vec3 d = to - from;
+  const double length_to = length(d);
+  const Ray ray{from, d / length_to};
+  // Stop short of the target by the rounding of reaching it along the ray (the unit
+  // direction, t, and o + d t: a few roundings of |to| and the distance), so a surface that
+  // passes through the target itself does not shadow it.
+  const double dist = length_to - rounding_gamma(6) * (length_to + max_abs(to));
+  if (opaque_shadows_) {
+    bool blocked = false;
+    double limit = dist;
+    bvh_.traverse_any(ray, limit, [&](std::uint32_t i, double& tmax) {
+      blocked = bvh_.intersect(i, primitives_[i], geometry_, ray, 0, tmax) < tmax;
+      return blocked;
+    });
+    if (blocked) return Color(0);
+    for (const Primitive& p : unbounded_) {
+      if (builtin::intersect(p, geometry_, ray, 0, dist) < dist) return Color(0);
+    }
+    return Color(1);
+  }
+  // Walk through the surfaces between the two points, attenuating at each.
+  Color through(1);
+  shadow_hits(ray, 0, dist, 0, [&](const Hit& h) {
+    const TextureRecord& t = textures_[h.primitive->texture];
+    if (t.opaque || (refractors_block && interiors_[h.primitive->interior].ior != 1)) {
+      through = Color(0);
+      return false;
+    }
+    const RGBFT c = pigment_at(*h.primitive, h.point);
+    const Color rgb = linear(c.rgb);
+    const double f = std::clamp(c.filter, 0.0, 1.0);
+    const double tr = std::clamp(c.transmit, 0.0, 1.0 - f);
+    through *= (rgb * f + Color(tr)) * (Color(1) - clamp01(t.finish.reflection));
+    return !through.is_black();
+  });
+  return through;
+}
+
+Color World::escape_radiance(Vec3 d) const {
+  return sky_ ? linear(sky_raw(d)) : background_;
+}
+
+Color World::sky_raw(Vec3 d) const {
+  // POV-Ray 3.7: sky_sphere pigments are layers (the last written is the outermost), then the
+  // background as one more layer; filter and transmit let the layers behind show through.
+  Color col(0), fil(1);
+  if (sky_) {
+    for (std::size_t i = sky_->pigments.size(); i-- > 0;) {
+      const Pigment& p = sky_->pigments[i];
+      const RGBFT c = evaluate_pigment(p, sky_to_pattern_[i].point(d), color_space_);
+      const double att = 1 - c.filter - c.transmit;
+      col += c.rgb * fil * sky_->emission * att;
+      fil *= c.rgb * c.filter + Color(c.transmit);
+    }
+  }
+  col += background_raw_.rgb * fil;  // the background's own filter/transmit only matter for alpha
+  return col;
+}
+
+}  // namespace dispatcher::builtin

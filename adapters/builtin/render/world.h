@@ -1,0 +1,243 @@
+// The render-ready form of a Scene: flat primitive arrays in BVH order (CSG nodes as single
+// primitives), textures in world space, lights, camera, sky. Built once per frame; read-only
+// while rendering, so any number of threads may trace in it. Both models read it: the path
+// tracer (integrator.h) through materials, POV-Ray's classic model (classic.h) through
+// textures and finishes.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "adapters/builtin/geometry/bvh.h"
+#include "adapters/builtin/render/camera.h"
+#include "adapters/builtin/render/patterns.h"
+#include "adapters/builtin/sdl/scene.h"
+#include "adapters/builtin/geometry/shapes.h"
+
+namespace dispatcher::builtin {
+
+// How the path model lets a POV-Ray texture scatter light (SUBSET.md, "Materials", explains
+// the mapping). diffuse + mirror + transmission <= 1 per channel, so no path gains energy.
+struct Material {
+  Color emission;      // pigment * (ambient * ambient_light + emission), times opacity
+  Color diffuse;       // Lambertian reflectance
+  Color phong;         // highlight weight; the highlight has the light's colour
+  double phong_size = 40;
+  Color specular;      // Blinn highlight weight (POV-Ray's `specular`)
+  double specular_exponent = 20;
+  Color mirror;        // perfect specular reflection
+  Color transmission;  // light passing the surface: refracted when ior != 1
+  double ior = 1;
+  // Probabilities of continuing a path by the diffuse, mirror, transmission lobe.
+  double p_diffuse = 0, p_mirror = 0, p_transmission = 0;
+  bool has_direct() const {
+    return !diffuse.is_black() || !phong.is_black() || !specular.is_black();
+  }
+};
+
+// A texture placed in the world: its pigment evaluated in pattern space.
+struct TextureRecord {
+  Pigment pigment;
+  Matrix34 to_pattern;  // world point -> the pigment's pattern space
+  Finish finish;
+  bool solid = true;    // a uniform colour: evaluating it needs no point
+  bool opaque = true;   // POV-Ray's opaque flag: no filter or transmit anywhere
+};
+
+struct InteriorRecord {
+  double ior = 1;
+  double caustics = 0;
+  double fade_distance = 0, fade_power = 0;
+  Color fade_colour{0};
+  // POV-Ray's attenuation of light that travelled `d` inside (1: no fading).
+  Color fade(double d, bool shadow) const;
+};
+
+struct Light {
+  Vec3 position;
+  Color color;  // linear (path model)
+  Color raw;    // as written in the scene (classic model: POV-Ray's working space)
+  double fade_distance = 0, fade_power = 0;
+  bool shadowless = false;
+  bool spotlight = false;
+  Vec3 direction{0, 0, 1};               // spotlight: towards point_at
+  double cos_radius = 1, cos_falloff = 1, tightness = 0;
+  bool area = false;
+  Vec3 axis1, axis2;
+  int size1 = 1, size2 = 1, adaptive = 100;
+  bool jitter = false, circular = false, orient = false;
+  bool area_illumination = false;  // each point of the area aims and attenuates its own light
+  // POV-Ray's Attenuate_Light: spotlight cone (to_light is the unit vector from the lit point
+  // to the light) times distance fading.
+  double attenuation(Vec3 to_light, double d) const;
+  // A point of the light for one shadow ray or photon of the path model: uniform over an
+  // area light's rectangle (its disc when circular), u, v in [0, 1); a point light's position.
+  Vec3 point(double u, double v) const;
+};
+
+struct Hit {
+  double t = 0;
+  const Primitive* primitive = nullptr;  // the leaf that was hit
+  Vec3 point, normal;  // normal: outward (for inverse leaves too), unit length, smoothed
+  Vec3 error;             // the exact hit lies within point +- error (shapes.h, SurfacePoint)
+  Vec3 geometric_normal;  // unsmoothed, on the same side as normal
+};
+
+// The hit record of ray r meeting `leaf` at t: the point refined onto the surface with its
+// error bound, and the normals. World::intersect and shadow_hits fill their hits with it.
+Hit make_hit(const Primitive& leaf, const Geometry& g, const Ray& r, double t);
+
+// pbrt-v4's OffsetRayOrigin: p moved along the geometric normal n to w's side by the extent
+// of its error box along n, then each moved coordinate one more double away from the
+// surface, so that the offset itself cannot round back into the error box.
+inline Vec3 offset_ray_origin(Vec3 p, Vec3 error, Vec3 n, Vec3 w) {
+  const double d = dot(vabs(n), error);
+  const Vec3 offset = dot(w, n) < 0 ? n * -d : n * d;
+  auto away = [](double p, double off) {
+    const double o = p + off;
+    return off > 0 ? next_double_up(o) : off < 0 ? next_double_down(o) : o;
+  };
+  return {away(p.x, offset.x), away(p.y, offset.y), away(p.z, offset.z)};
+}
+
+// The origin of a ray leaving the surface at `hit` in direction w: the hit point moved off
+// the surface, to w's side of it, far enough that the new ray cannot hit the same surface
+// again. Every ray spawned from a surface (bounces, shadow rays, photons) starts here.
+inline Vec3 spawn_origin(const Hit& hit, Vec3 w) {
+  return offset_ray_origin(hit.point, hit.error, hit.geometric_normal, w);
+}
+
+class World {
+public:
+  // Throws dispatcher::Error (degenerate camera).
+  World(const Scene& scene, int width, int height);
+
+  // Nearest hit in (tmin, tmax); primitives with any of `skip` flags are passed over
+  // (kNoImage for camera rays, kNoReflection for reflected rays).
+  bool intersect(const Ray& ray, double tmin, double tmax, Hit& hit, std::uint8_t skip = 0) const;
+  bool intersect(const Ray& ray, double tmax, Hit& hit) const { return intersect(ray, 0, tmax, hit); }
+  // The hits of primitives that cast shadows in (tmin, tmax), nearest first, each at least
+  // `gap` beyond the one before (POV-Ray moves its shadow ray to each hit and ignores what is
+  // nearer than its tolerance); `on_hit` returns false to stop.
+  template <class F>
+  void shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&& on_hit) const;
+
+  // Fraction of a light's power that reaches `from` (already offset off its surface) from
+  // `to` in the path model: 0 or 1 for opaque occluders; filter/transmit surfaces let light
+  // through, tinted, without refraction (POV-Ray's shadows); no_shadow objects are skipped.
+  // With `refractors_block` surfaces of ior != 1 stop the light too: a photon map carries
+  // what passes them (as caustics), and it must not arrive twice.
+  Color visibility(Vec3 from, Vec3 to, bool refractors_block = false) const;
+
+  const Camera& camera() const { return camera_; }
+  const std::vector<Light>& lights() const { return lights_; }
+  const Geometry& geometry() const { return geometry_; }
+  const TextureRecord& texture(const Primitive& p) const { return textures_[p.texture]; }
+  const InteriorRecord& interior(const Primitive& p) const { return interiors_[p.interior]; }
+  double ior(std::uint32_t interior) const { return interiors_[interior].ior; }
+  const InteriorRecord& interior(std::uint32_t interior) const { return interiors_[interior]; }
+  // The pigment of a leaf at a world point, in the scene's own colour values.
+  RGBFT pigment_at(const Primitive& p, Vec3 point) const;
+  // The path model's material at a hit (colours linear).
+  Material material_at(const Primitive& p, Vec3 point) const;
+  const Material& material(const Primitive& p) const { return materials_[p.texture]; }
+  // Background radiance in the path model (linear).
+  Color background() const { return background_; }
+  // What an escaping ray brings back in the path model: the sky_sphere (linear) or background.
+  Color escape_radiance(Vec3 d) const;
+  // What a ray escaping in direction d sees in the classic model (sky_sphere over background).
+  Color sky_raw(Vec3 d) const;
+  bool has_sky_sphere() const { return sky_.has_value(); }
+  Color linear(Color c) const;  // scene colour -> linear, as the path model reads it
+
+  int max_trace_level() const { return max_trace_level_; }  // 0: not set by the scene
+  double adc_bailout() const { return adc_bailout_; }
+  Color ambient_light() const { return ambient_light_; }
+  const ColorSpace& color_space() const { return color_space_; }
+  bool legacy_opacity() const { return legacy_; }  // scenes before 3.7: POV-Ray 3.6's opacity
+  bool gamma_correction() const { return gamma_correction_; }
+  // Classic model: traced values in the working space -> linear light for the film.
+  Color output_linear(Color working) const;
+  const std::vector<std::string>& features() const { return features_; }
+  std::size_t primitive_count() const { return primitives_.size() + unbounded_.size(); }
+  // The top-level primitives: bounded ones in BVH order, then planes and unbounded CSG.
+  const std::vector<Primitive>& bounded_primitives() const { return primitives_; }
+  const std::vector<Primitive>& unbounded_primitives() const { return unbounded_; }
+  // Interiors of the objects the camera is inside (classic refraction starts from them).
+  const std::vector<std::uint32_t>& camera_interiors() const { return camera_interiors_; }
+
+private:
+  struct Inherited;
+  void add_object(const ObjectNode& o, const Transform& parent, const Inherited& in,
+                  std::vector<Primitive>* into);
+  std::uint32_t texture_for(const Texture& texture, const Transform& world_pigment);
+  std::uint32_t interior_for(const Interior* interior);
+  Material make_material(const RGBFT& pigment, const Finish& finish, const InteriorRecord& in) const;
+
+  Camera camera_;
+  std::vector<Light> lights_;
+  std::vector<TextureRecord> textures_;
+  std::vector<Material> materials_;  // per texture, for solid pigments
+  std::vector<InteriorRecord> interiors_;
+  std::map<const Interior*, std::uint32_t> interior_index_;
+  std::vector<Primitive> primitives_;  // bounded, in BVH leaf order
+  std::vector<Primitive> unbounded_;   // planes and unbounded CSG: tested one by one
+  Geometry geometry_;
+  BVH bvh_;
+  Color background_;
+  RGBFT background_raw_;
+  std::optional<SkySphere> sky_;
+  std::vector<Matrix34> sky_to_pattern_;
+  double gamma_ = 1;
+  bool gamma_correction_ = true;
+  bool legacy_ = false;
+  ColorSpace color_space_;
+  Color ambient_light_{1};
+  int max_trace_level_ = 0;
+  double adc_bailout_ = 1.0 / 255;
+  bool opaque_shadows_ = true;  // no filter/transmit/no_shadow: any hit blocks the light
+  std::vector<std::uint32_t> camera_interiors_;
+  std::vector<std::string> features_;
+};
+
+template <class F>
+void World::shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&& on_hit) const {
+  // Successive nearest hits: a shadow ray rarely crosses more than a few surfaces.
+  double from = tmin;
+  for (int crossings = 0; crossings < 256; ++crossings) {
+    Hit h;
+    double best = tmax;
+    const Primitive* found = nullptr;
+    const Primitive* leaf = nullptr;
+    // Keeps `p` when it casts a shadow and is hit nearer than `limit`.
+    auto consider = [&](const Primitive& p, double& limit) {
+      if (!p.casts_shadow()) return;
+      const Primitive* l = nullptr;
+      const double t = builtin::intersect(p, geometry_, ray, from, limit, &l);
+      if (t < limit) {
+        limit = t;
+        found = &p;
+        leaf = l;
+      }
+    };
+    bvh_.traverse(ray, best, [&](std::uint32_t i, double& limit) {
+      if (!(bvh_.flags(i) & kCastsShadow)) return false;
+      const Primitive* l = nullptr;
+      const double t = bvh_.intersect(i, primitives_[i], geometry_, ray, from, limit, &l);
+      if (t < limit) {
+        limit = t;
+        found = &primitives_[i];
+        leaf = l;
+      }
+      return false;
+    });
+    for (const Primitive& p : unbounded_) consider(p, best);
+    if (!found) return;
+    h = make_hit(*leaf, geometry_, ray, best);
+    if (!on_hit(h)) return;
+    from = best + gap;
+  }
+}
+
+}  // namespace dispatcher::builtin

@@ -1,0 +1,421 @@
+// Object syntax: shapes, CSG, meshes, object { Identifier }, and the object modifiers.
+#include <cmath>
+
+#include "adapters/builtin/sdl/keywords.h"
+#include "adapters/builtin/sdl/limits.h"
+#include "adapters/builtin/sdl/parser.h"
+#include "adapters/builtin/sdl/parser_internal.h"
+#include "adapters/engine.h"
+
+namespace dispatcher::builtin {
+
+using namespace parser_internal;
+
+bool Parser::is_object_keyword(const Token& t) {
+  static const char* const words[] = {"sphere", "plane", "box", "triangle", "smooth_triangle",
+                                      "cylinder", "cone", "disc", "torus", "mesh", "mesh2",
+                                      "union", "merge", "intersection", "difference", "object"};
+  if (t.kind != TokenKind::Word) return false;
+  for (const char* w : words)
+    if (t.text == w) return true;
+  return false;
+}
+
+// Transforms move an object and the textures it already has (those given later are not
+// moved: POV-Ray's rule).
+void Parser::apply_transform(ObjectNode& o, const Transform& t) {
+  o.transform = t * o.transform;
+  if (o.texture) o.texture->pigment.transform = t * o.texture->pigment.transform;
+}
+
+ObjectNode Parser::parse_object(const Token& keyword) {
+  const NestingGuard guard(*this, keyword);
+  if (++primitives_ > limits.objects) {
+    fail(keyword, "the scene has more than " + std::to_string(limits.objects) +
+                      " objects (the limit; a runaway loop or macro?)");
+  }
+  ObjectNode o;
+  o.loc = keyword.loc;
+  expect_symbol("{", keyword);
+  const std::string& k = keyword.text;
+  auto positive = [&](const char* what) {
+    const Token at = peek();
+    const double v = parse_float();
+    if (!(v > 0)) fail(at, std::string(what) + " must be positive");
+    return v;
+  };
+  if (k == "sphere") {
+    o.kind = ObjectNode::Kind::Sphere;
+    o.a = parse_vector();
+    skip_comma();
+    o.radius = positive("a sphere's radius");
+  } else if (k == "plane") {
+    o.kind = ObjectNode::Kind::Plane;
+    const Token at = peek();
+    const Vec3 n = parse_vector();
+    if (length(n) < 1e-12) fail(at, "a plane's normal must not be zero");
+    o.a = normalize(n);
+    skip_comma();
+    o.radius = parse_float();
+  } else if (k == "box") {
+    o.kind = ObjectNode::Kind::Box;
+    o.a = parse_vector();
+    skip_comma();
+    o.b = parse_vector();
+  } else if (k == "triangle") {
+    o.kind = ObjectNode::Kind::Triangle;
+    o.a = parse_vector();
+    skip_comma();
+    o.b = parse_vector();
+    skip_comma();
+    o.c = parse_vector();
+  } else if (k == "smooth_triangle") {
+    o.kind = ObjectNode::Kind::SmoothTriangle;
+    Vec3* v[6] = {&o.a, &o.na, &o.b, &o.nb, &o.c, &o.nc};
+    for (int i = 0; i < 6; ++i) {
+      *v[i] = parse_vector();
+      if (i < 5) skip_comma();
+    }
+  } else if (k == "cylinder") {
+    o.kind = ObjectNode::Kind::Cylinder;
+    const Token at = peek();
+    o.a = parse_vector();
+    skip_comma();
+    o.b = parse_vector();
+    skip_comma();
+    o.radius = positive("a cylinder's radius");
+    if (length(o.b - o.a) < 1e-12) fail(at, "a cylinder's two end points must differ");
+  } else if (k == "cone") {
+    o.kind = ObjectNode::Kind::Cone;
+    const Token at = peek();
+    o.a = parse_vector();
+    skip_comma();
+    o.radius = parse_float();
+    skip_comma();
+    o.b = parse_vector();
+    skip_comma();
+    o.radius2 = parse_float();
+    if (length(o.b - o.a) < 1e-12) fail(at, "a cone's two end points must differ");
+    if (o.radius < 0 || o.radius2 < 0 || (o.radius == 0 && o.radius2 == 0)) {
+      fail(at, "a cone's radii must not be negative, and not both zero");
+    }
+  } else if (k == "disc") {
+    o.kind = ObjectNode::Kind::Disc;
+    o.a = parse_vector();
+    skip_comma();
+    const Token at = peek();
+    const Vec3 n = parse_vector();
+    if (length(n) < 1e-12) fail(at, "a disc's normal must not be zero");
+    o.b = normalize(n);
+    skip_comma();
+    o.radius = positive("a disc's radius");
+    if (peek().is(",")) next();
+    if (starts_expression(peek())) {
+      const Token hat = peek();
+      o.radius2 = parse_float();
+      if (o.radius2 < 0 || o.radius2 >= o.radius) fail(hat, "a disc's hole must be smaller than the disc");
+    }
+  } else if (k == "torus") {
+    o.kind = ObjectNode::Kind::Torus;
+    o.radius = positive("a torus's major radius");
+    skip_comma();
+    o.radius2 = positive("a torus's minor radius");
+  } else if (k == "mesh") {
+    parse_mesh(o, keyword);
+    return o;  // parse_mesh reads the modifiers too (they follow the triangles)
+  } else if (k == "mesh2") {
+    parse_mesh2(o, keyword);
+    return o;
+  } else if (k == "union") {
+    o.kind = ObjectNode::Kind::Union;
+  } else if (k == "merge") {
+    o.kind = ObjectNode::Kind::Merge;
+  } else if (k == "intersection") {
+    o.kind = ObjectNode::Kind::Intersection;
+  } else if (k == "difference") {
+    o.kind = ObjectNode::Kind::Difference;
+  } else {  // object { Identifier modifiers } or object { sphere { ... } modifiers }
+    const Token id = next();
+    const Value* v = find_of_kind(id, Value::Kind::Object);
+    if (!v && is_object_keyword(id)) {
+      const SourceLocation loc = o.loc;
+      o = parse_object(id);
+      o.loc = loc;
+      parse_object_modifiers(o, keyword);
+      return o;
+    }
+    if (!v) {
+      if (const Value* u = find(id.text); u && u->kind == Value::Kind::Unsupported) fail_unsupported(id, *u);
+      if (id.kind == TokenKind::Word && !find(id.text) && !is_povray_keyword(id.text)) {
+        fail(id, "unknown identifier '" + id.text + "' in 'object' (missing #declare?)");
+      }
+      fail(id, "expected a declared object identifier after 'object', found " + id.describe());
+    }
+    const SourceLocation loc = o.loc;
+    o = *v->object;
+    o.loc = loc;
+  }
+  parse_object_modifiers(o, keyword);
+  if (o.is_csg() && o.children.empty()) {
+    fail(keyword, "'" + k + "' needs at least one object inside");
+  }
+  return o;
+}
+
+void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
+  const bool is_csg = o.is_csg() && !keyword.is("object");
+  const std::string where = "in " + keyword.describe();
+  for (;;) {
+    const Token t = next();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) return;
+    Transform tr;
+    if (parse_transform_item(t, tr)) {
+      apply_transform(o, tr);
+    } else if (t.is("pigment")) {
+      if (!o.texture) o.texture = default_texture_;
+      // A pigment added later is not moved by the object's earlier transforms.
+      parse_pigment(o.texture->pigment, t);
+    } else if (t.is("finish")) {
+      if (!o.texture) o.texture = default_texture_;
+      parse_finish(o.texture->finish, t);
+    } else if (t.is("texture")) {
+      Texture tex = default_texture_;
+      parse_texture(tex, t);
+      o.texture = tex;
+      if (peek().is("texture")) fail(peek(), "layered textures" + std::string(outside_subset()));
+    } else if (t.is("interior")) {
+      if (!o.interior) o.interior = Interior{};
+      parse_interior(*o.interior, t);
+    } else if (t.is("no_shadow")) {
+      o.no_shadow = true;
+    } else if (t.is("no_image")) {
+      o.no_image = true;
+    } else if (t.is("no_reflection")) {
+      o.no_reflection = true;
+    } else if (t.is("double_illuminate")) {
+      o.double_illuminate = true;
+    } else if (t.is("inverse")) {
+      o.inverse = !o.inverse;
+    } else if (t.is("radiosity")) {
+      // radiosity { importance N }: only matters to radiosity, which the subset refuses.
+      expect_symbol("{", t);
+      for (;;) {
+        const Token m = next();
+        if (m.kind == TokenKind::End) unterminated(t);
+        if (m.is("}")) break;
+        if (!m.is("importance")) unexpected(m, "in an object's 'radiosity'");
+        parse_float();
+      }
+    } else if (t.is("hollow")) {
+      // Only media care whether an object is hollow, and media are outside the subset.
+      if (starts_expression(peek())) parse_float();
+    } else if (t.is("open") && (o.kind == ObjectNode::Kind::Cylinder || o.kind == ObjectNode::Kind::Cone)) {
+      o.open = true;
+    } else if (t.is("sturm") && o.kind == ObjectNode::Kind::Torus) {
+      // The torus is always solved to full precision.
+    } else if (is_csg && is_object_keyword(t)) {
+      o.children.push_back(parse_object(t));
+    } else if (is_csg && t.is("light_source")) {
+      fail(t, "a 'light_source' inside an object" + std::string(outside_subset()));
+    } else {
+      unexpected(t, where);
+    }
+  }
+}
+
+namespace {
+// A triangle whose corners are (nearly) in a line has no area: POV-Ray drops it.
+bool degenerate(Vec3 a, Vec3 b, Vec3 c) {
+  const Vec3 n = cross(b - a, c - a);
+  return dot(n, n) < 1e-20;
+}
+}  // namespace
+
+// mesh { triangle { a, b, c [texture { T }] } smooth_triangle { ... } ... [inside_vector v]
+//        modifiers }
+void Parser::parse_mesh(ObjectNode& o, const Token& keyword) {
+  o.kind = ObjectNode::Kind::Mesh;
+  auto mesh = std::make_shared<MeshData>();
+  for (;;) {
+    const Token t = peek();
+    if (!(t.is("triangle") || t.is("smooth_triangle") || t.is("inside_vector"))) break;
+    next();
+    if (t.is("inside_vector")) {
+      parse_vector();  // only media and CSG care; a mesh has no inside in the subset
+      continue;
+    }
+    const bool smooth = t.is("smooth_triangle");
+    expect_symbol("{", t);
+    Vec3 p[3], n[3];
+    for (int i = 0; i < 3; ++i) {
+      p[i] = parse_vector();
+      skip_comma();
+      if (smooth) {
+        n[i] = parse_vector();
+        skip_comma();
+      }
+    }
+    int texture = -1;
+    for (;;) {
+      const Token m = next();
+      if (m.is("}")) break;
+      if (m.is("texture")) {
+        Texture tex = default_texture_;
+        parse_texture(tex, m);
+        mesh->textures.push_back(tex);
+        texture = static_cast<int>(mesh->textures.size() - 1);
+      } else {
+        unexpected(m, "in a mesh " + t.describe());
+      }
+    }
+    if (degenerate(p[0], p[1], p[2])) continue;
+    if (++triangles_ > limits.mesh_triangles) {
+      fail(t, "the scene has more than " + std::to_string(limits.mesh_triangles) + " mesh triangles");
+    }
+    MeshData::Triangle tri;
+    for (int i = 0; i < 3; ++i) {
+      tri.v[i] = static_cast<int>(mesh->vertices.size());
+      mesh->vertices.push_back(p[i]);
+      if (smooth) {
+        tri.n[i] = static_cast<int>(mesh->normals.size());
+        mesh->normals.push_back(length(n[i]) > 0 ? normalize(n[i]) : Vec3(1, 0, 0));
+      }
+    }
+    tri.texture = texture;
+    mesh->triangles.push_back(tri);
+  }
+  if (mesh->triangles.empty()) fail(keyword, "a mesh needs at least one triangle");
+  o.mesh = std::move(mesh);
+  parse_object_modifiers(o, keyword);
+}
+
+// mesh2 { vertex_vectors { n, v... } [normal_vectors { n, v... }] [uv_vectors { n, uv... }]
+//         [texture_list { n, texture {...}... }] face_indices { n, <a,b,c> [, t [, t, t]]... }
+//         [normal_indices { n, <a,b,c>... }] [uv_indices { ... }] [inside_vector v] modifiers }
+void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
+  o.kind = ObjectNode::Kind::Mesh;
+  auto mesh = std::make_shared<MeshData>();
+  std::vector<std::array<int, 3>> faces, normal_faces;
+  std::vector<int> face_textures;
+  auto count = [&](const Token& block) {
+    const Token at = peek();
+    const double n = parse_float();
+    if (!(n >= 0 && n <= static_cast<double>(limits.mesh_triangles) * 3)) {
+      fail(at, "bad element count in '" + block.text + "'");
+    }
+    return static_cast<long long>(n);
+  };
+  auto index_vector = [&](const Token& block, std::array<int, 3>& out) {
+    skip_comma();
+    const Token at = peek();
+    const Vec3 v = parse_vector();
+    for (int i = 0; i < 3; ++i) {
+      const double x = v[i];
+      if (!(x >= 0 && x < 1e9) || x != std::floor(x)) {
+        fail(at, "'" + block.text + "' needs non-negative whole numbers");
+      }
+      out[i] = static_cast<int>(x);
+    }
+  };
+  for (;;) {
+    const Token t = peek();
+    if (t.is("vertex_vectors") || t.is("normal_vectors") || t.is("uv_vectors")) {
+      next();
+      expect_symbol("{", t);
+      const long long n = count(t);
+      std::vector<Vec3>* out = t.is("vertex_vectors") ? &mesh->vertices
+                               : t.is("normal_vectors") ? &mesh->normals : nullptr;
+      for (long long i = 0; i < n; ++i) {
+        skip_comma();
+        const Vec3 v = parse_vector();  // uv vectors are read, not used (no uv_mapping)
+        if (out) out->push_back(out == &mesh->normals && length(v) > 0 ? normalize(v) : v);
+      }
+      expect_symbol("}", t);
+    } else if (t.is("texture_list")) {
+      next();
+      expect_symbol("{", t);
+      const long long n = count(t);
+      for (long long i = 0; i < n; ++i) {
+        skip_comma();
+        const Token k = next();
+        if (!k.is("texture")) fail(k, "expected 'texture' in 'texture_list', found " + k.describe());
+        Texture tex = default_texture_;
+        parse_texture(tex, k);
+        mesh->textures.push_back(tex);
+      }
+      expect_symbol("}", t);
+    } else if (t.is("face_indices") || t.is("normal_indices") || t.is("uv_indices")) {
+      next();
+      expect_symbol("{", t);
+      const long long n = count(t);
+      if (t.is("face_indices") && (triangles_ += n) > limits.mesh_triangles) {
+        fail(t, "the scene has more than " + std::to_string(limits.mesh_triangles) + " mesh triangles");
+      }
+      for (long long i = 0; i < n; ++i) {
+        std::array<int, 3> f{};
+        index_vector(t, f);
+        if (t.is("face_indices")) {
+          faces.push_back(f);
+          // Optional texture indices: one, or three (one per corner).
+          int tex[3] = {-1, -1, -1};
+          int given = 0;
+          for (; given < 3; ++given) {
+            if (peek().is(",")) next();  // commas are optional, also before the next face
+            if (!starts_expression(peek()) || peek().is("<")) break;
+            const Token at = peek();
+            const double x = parse_float();
+            if (!(x >= 0) || x != std::floor(x)) fail(at, "a texture index must be a whole number");
+            tex[given] = static_cast<int>(x);
+          }
+          if (given == 3 && (tex[1] != tex[0] || tex[2] != tex[0])) {
+            fail(t, "a face with a different texture at each corner (texture interpolation)" +
+                        std::string(outside_subset()));
+          }
+          face_textures.push_back(tex[0]);
+        } else if (t.is("normal_indices")) {
+          normal_faces.push_back(f);
+        }
+      }
+      expect_symbol("}", t);
+    } else if (t.is("inside_vector")) {
+      next();
+      parse_vector();
+    } else {
+      break;
+    }
+  }
+  if (faces.empty()) fail(keyword, "a mesh2 needs face_indices");
+  if (!normal_faces.empty() && normal_faces.size() != faces.size()) {
+    fail(keyword, "'normal_indices' must have one entry per face (" + std::to_string(faces.size()) + ")");
+  }
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    MeshData::Triangle tri;
+    for (int k = 0; k < 3; ++k) {
+      if (faces[i][k] >= static_cast<int>(mesh->vertices.size())) {
+        fail(keyword, "face " + std::to_string(i) + " uses vertex " + std::to_string(faces[i][k]) +
+                          " of " + std::to_string(mesh->vertices.size()));
+      }
+      tri.v[k] = faces[i][k];
+      if (!normal_faces.empty()) {
+        if (normal_faces[i][k] >= static_cast<int>(mesh->normals.size())) {
+          fail(keyword, "face " + std::to_string(i) + " uses normal " +
+                            std::to_string(normal_faces[i][k]) + " of " + std::to_string(mesh->normals.size()));
+        }
+        tri.n[k] = normal_faces[i][k];
+      }
+    }
+    tri.texture = face_textures[i];
+    if (tri.texture >= static_cast<int>(mesh->textures.size())) {
+      fail(keyword, "face " + std::to_string(i) + " uses texture " + std::to_string(tri.texture) +
+                        " of " + std::to_string(mesh->textures.size()));
+    }
+    if (degenerate(mesh->vertices[tri.v[0]], mesh->vertices[tri.v[1]], mesh->vertices[tri.v[2]])) continue;
+    mesh->triangles.push_back(tri);
+  }
+  if (mesh->triangles.empty()) fail(keyword, "a mesh2 needs at least one triangle with an area");
+  o.mesh = std::move(mesh);
+  parse_object_modifiers(o, keyword);
+}
+
+}  // namespace dispatcher::builtin

@@ -1,0 +1,240 @@
+// Reads a scene in the built-in subset of POV-Ray's scene language into a Scene.
+//
+// Directives (#include, #declare, #if, #while, #for, #switch, #macro, ...) are handled in the
+// token stream, so they may appear anywhere between tokens, as in POV-Ray; a macro call is
+// read there too, by pushing its body like an included file. Every error is a
+// dispatcher::Error whose message starts with "file:line:column: " and names the offending
+// token. The limits that keep malformed or hostile input bounded are in limits.h.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "adapters/builtin/sdl/limits.h"
+#include "adapters/builtin/sdl/scene.h"
+#include "adapters/builtin/sdl/tokenizer.h"
+
+namespace dispatcher::builtin {
+
+// A number, a vector of 2..5 components, or a colour (always 5: r, g, b, filter, transmit).
+struct Numeric {
+  std::array<double, 5> c{};
+  int size = 1;  // 1: float
+  bool color = false;
+  bool is_float() const { return size == 1 && !color; }
+};
+
+// A #macro: where its body is, and its parameters.
+struct MacroDef {
+  std::string name;
+  std::vector<std::string> parameters;
+  std::shared_ptr<const class Tokenizer> source;  // the defining file (its text is shared)
+  Tokenizer::Position body;                        // just after the parameter list
+  std::size_t body_end = 0;                        // where its #end starts
+  std::filesystem::path directory;                 // for #include inside the body
+};
+
+// What an identifier can stand for.
+struct Value {
+  enum class Kind {
+    Numeric, String, Object, Pigment, Finish, Texture, Interior, Camera, Macro, Transform,
+    ColorMap, SkySphere,
+    Unsupported  // declared with something outside the subset: an error where it is used
+  };
+  Kind kind = Kind::Numeric;
+  Numeric numeric;
+  std::string string;
+  std::shared_ptr<const ObjectNode> object;
+  Pigment pigment;
+  Finish finish;
+  Texture texture;
+  Interior interior;
+  CameraSpec camera;
+  Transform transform;
+  std::shared_ptr<const MacroDef> macro;
+  std::vector<ColorMapEntry> color_map;
+  SkySphere sky;
+  std::string unsupported;  // Unsupported: the error its declaration met
+  // A macro parameter given as a bare identifier refers to the caller's variable (POV-Ray):
+  // #declare of the parameter changes that too. `alias_scope` is the input that holds it
+  // (-1: global).
+  std::string alias_of;
+  long alias_scope = -1;
+  SourceLocation where;     // of the declaration
+};
+
+class Parser {
+public:
+  Parser();
+
+  // Searched after the including file's directory and the scene's directory.
+  std::vector<std::filesystem::path> include_paths{"/usr/share/povray-3.7/include"};
+  // Bounds on runaway input (limits.h).
+  ParserLimits limits;
+
+  // Job-defined identifiers; defaults: clock 0, frame_number 1, image 320x240.
+  void set_clock(double clock) { builtins_["clock"] = clock; }
+  void set_frame_number(int frame) { builtins_["frame_number"] = frame; }
+  void set_image_size(int width, int height) {
+    builtins_["image_width"] = width;
+    builtins_["image_height"] = height;
+  }
+
+  Scene parse_file(const std::filesystem::path& file);
+  // `name` appears in error messages; `directory` resolves #include like a scene's own.
+  Scene parse_string(const std::string& text, const std::string& name = "<string>",
+                     const std::filesystem::path& directory = ".");
+
+  // A #declare'd (or top-level #local) identifier after parsing, for tests and tools.
+  const Value* lookup(const std::string& name) const;
+
+private:
+  // One file or macro body being read; #local identifiers live here and die with it.
+  struct Input {
+    std::shared_ptr<Tokenizer> tokenizer;
+    std::filesystem::path directory;
+    std::size_t conditionals_at_start = 0;  // #if/#while must close in the file that opened them
+    std::map<std::string, Value> locals;
+    std::shared_ptr<const MacroDef> macro;  // set while a macro body is read
+  };
+  // An open #if branch, a running #while or #for loop, or a #switch.
+  struct Conditional {
+    enum class Type { If, While, For, Switch };
+    Type type = Type::If;
+    SourceLocation opened;
+    std::string directive;          // "if", "ifdef", "ifndef", "while", ...: for messages
+    std::size_t input = 0;          // loops: the file and position to go back to
+    Tokenizer::Position condition = {};
+    long iterations = 0;
+    std::string variable;           // #for
+    double end = 0, step = 1;       // #for
+    bool is_while() const { return type == Type::While || type == Type::For; }
+  };
+
+  Scene run(std::shared_ptr<Tokenizer> tokenizer, const std::filesystem::path& directory);
+
+  // Token stream. raw_* do not act on directives; next()/peek() run them (and macro calls)
+  // and return the first ordinary token.
+  Token raw_next();
+  const Token& raw_peek();
+  Token next();
+  const Token& peek();
+  Token skip_token(const SourceLocation& opened, const std::string& what);
+  void count_token(const Token& at);
+
+  // Directives.
+  void directive(const Token& d);
+  void include(const Token& d);
+  void declare(const Token& d, bool local);
+  Value declared_value(const Token& d, const Token& name);
+  void set_variable(const std::string& name, Value v, bool local);
+  void begin_if(const Token& d, bool condition);
+  Token next_branch_directive(const Token& opened, bool cases = false);
+  void skip_false_branch(const Token& opened);
+  Token skip_to_end(const Token& opened);
+  void end_directive(const Token& d);
+  void begin_while(const Token& d, std::size_t input, const Tokenizer::Position& at);
+  void begin_for(const Token& d);
+  void begin_switch(const Token& d);
+  void skip_to_case(const Token& opened, double value);
+  bool case_matches(const Token& d, double value);
+  void default_directive(const Token& d);
+  void define_macro(const Token& d);
+  void call_macro(const Token& name, std::shared_ptr<const MacroDef> macro);
+  bool parse_condition(const Token& d);
+  std::string parse_string_expression();
+
+  // Expressions.
+  Numeric parse_expression(bool in_vector = false);
+  Numeric parse_ternary(bool in_vector);
+  Numeric parse_or(bool in_vector);
+  Numeric parse_and(bool in_vector);
+  Numeric parse_comparison(bool in_vector);
+  Numeric parse_additive();
+  Numeric parse_multiplicative();
+  Numeric parse_unary();
+  Numeric parse_postfix();
+  Numeric parse_primary();
+  Numeric parse_function(const Token& name);
+  Numeric parse_color_body(const Token& start);
+  Numeric parse_color_expression();
+  bool starts_expression(const Token& t);
+  bool starts_color(const Token& t) const;
+  double parse_float();
+  Vec3 parse_vector();
+  Color parse_color();
+  RGBFT parse_rgbft();
+  double to_float(const Numeric& n, const Token& at) const;
+
+  // Scene syntax (scene_syntax.cpp).
+  void parse_scene_item(const Token& t);
+  void expect_symbol(const char* symbol, const Token& after);
+  void skip_comma();
+  void parse_camera(CameraSpec& camera, const Token& keyword);
+  void parse_light(const Token& keyword);
+  void parse_global_settings(const Token& keyword);
+  void parse_background(const Token& keyword);
+  void parse_sky_sphere(const Token& keyword, SkySphere* declaring = nullptr);
+  // Transforms: translate, rotate, scale, matrix, transform; false if `t` is none of them.
+  bool parse_transform_item(const Token& t, Transform& out);
+  void parse_transform_block(Transform& out, const Token& keyword);
+
+  // Objects (object_syntax.cpp).
+  static bool is_object_keyword(const Token& t);
+  ObjectNode parse_object(const Token& keyword);
+  void parse_object_modifiers(ObjectNode& object, const Token& keyword);
+  void parse_mesh(ObjectNode& o, const Token& keyword);
+  void parse_mesh2(ObjectNode& o, const Token& keyword);
+  void apply_transform(ObjectNode& o, const Transform& t);
+
+  // Textures (texture_syntax.cpp).
+  void parse_pigment(Pigment& pigment, const Token& keyword);
+  void parse_finish(Finish& finish, const Token& keyword);
+  void parse_texture(Texture& texture, const Token& keyword);
+  void parse_interior(Interior& interior, const Token& keyword);
+  void parse_color_map(std::vector<ColorMapEntry>& map, const Token& keyword);
+  void parse_image_map(Pigment& p, const Token& keyword);
+  Pigment parse_checker_entry(const Token& at);
+  Texture default_texture() const { return default_texture_; }
+
+  // Throws the most helpful error for a token that cannot appear at this place.
+  [[noreturn]] void unexpected(const Token& t, const std::string& where) const;
+  [[noreturn]] void unterminated(const Token& keyword) const;
+  [[noreturn]] void fail(const Token& at, const std::string& message) const;
+  [[noreturn]] void fail_unsupported(const Token& at, const Value& v) const;
+  void skip_value(const Token& first);
+
+  const Value* find(const std::string& name) const;
+  std::string suggestion(const std::string& unknown) const;  // " (did you mean 'X'?)" or ""
+
+  // Bounds the recursion of nested parentheses and objects, so that a pathological scene is
+  // an error rather than a stack overflow.
+  struct NestingGuard {
+    NestingGuard(Parser& p, const Token& at);
+    ~NestingGuard() { --parser.nesting_; }
+    Parser& parser;
+  };
+  int nesting_ = 0;
+  Value* find_of_kind(const Token& t, Value::Kind kind);
+
+  std::vector<Input> inputs_;  // the include and macro stack; back() is being read
+  std::optional<Token> lookahead_;
+  std::vector<Conditional> conditionals_;
+  std::map<std::string, Value> globals_;
+  std::map<std::string, double> builtins_;
+  std::filesystem::path scene_directory_;
+  double version_ = 3.7;
+  bool version_given_ = false;
+  Texture default_texture_;
+  long long tokens_ = 0;      // read so far, against limits.tokens
+  long long primitives_ = 0;  // objects created so far, against limits.objects
+  long long triangles_ = 0;   // mesh triangles so far, against limits.mesh_triangles
+  Scene scene_;
+};
+
+}  // namespace dispatcher::builtin

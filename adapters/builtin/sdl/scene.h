@@ -1,0 +1,190 @@
+// What a parsed scene file says, in POV-Ray's own terms (pigment, finish, camera vectors).
+// The parser produces it; world.cpp turns it into the flat arrays the tracers read.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "adapters/builtin/sdl/tokenizer.h"
+#include "adapters/builtin/geometry/vecmath.h"
+
+namespace dispatcher::builtin {
+
+// A colour with POV-Ray's filter (tinted transmission) and transmit (untinted transmission).
+struct RGBFT {
+  Color rgb;
+  double filter = 0, transmit = 0;
+};
+
+struct ImageMap;  // patterns.h: decoded pixels of an image_map
+
+struct Pigment;
+// An entry of a color_map: at `value` the pattern shows `colour`.
+struct ColorMapEntry {
+  double value = 0;
+  RGBFT colour;
+};
+
+// A pigment: a uniform colour or one of the patterns of the subset. Patterns are evaluated in
+// pattern space; `transform` maps pattern space to the space of the object it is attached to
+// (the pigment's own transforms, then those of its texture and of the object that came after).
+struct Pigment {
+  enum class Pattern { Solid, Checker, Gradient, ImageMap };
+  Pattern pattern = Pattern::Solid;
+  // Solid: the colour (the default pigment is black).
+  Color rgb;
+  double filter = 0, transmit = 0;
+  // Checker: the two pigments it alternates between (colours are solid pigments).
+  std::vector<Pigment> checker;
+  // Gradient: the direction; the value is the fractional part of dot(p, gradient).
+  Vec3 gradient{0, 1, 0};
+  std::vector<ColorMapEntry> color_map;  // Gradient (empty: POV-Ray's grey ramp)
+  // ImageMap: planar projection of the unit square onto x, y.
+  std::shared_ptr<const ImageMap> image;
+  bool once = false;
+  int interpolate = 0;                   // 0: nearest pixel; 2: bilinear; 4: normalised
+  double image_filter_all = 0, image_transmit_all = 0;
+  Transform transform;
+  bool is_solid() const { return pattern == Pattern::Solid; }
+};
+
+// POV-Ray's defaults. reflection_min/max with falloff give variable reflection.
+struct Finish {
+  Color ambient{0.1};
+  Color emission{0};
+  double diffuse = 0.6, diffuse_back = 0;
+  double brilliance = 1;
+  double brilliance_adjust = 1;  // `diffuse albedo`: (brilliance + 1) / 2
+  double phong = 0, phong_size = 40;
+  double specular = 0, roughness = 0.05;
+  double metallic = 0;  // tints highlights with the pigment
+  Color reflection{0};  // the maximum (the only value of `reflection R`)
+  Color reflection_min{0};
+  double reflection_falloff = 1, reflection_exponent = 1;
+  double reflect_metallic = 0;
+  bool fresnel_reflection = false;
+  bool conserve_energy = false;
+};
+
+struct Texture {
+  Pigment pigment;
+  Finish finish;
+};
+
+struct Interior {
+  double ior = 1;
+  double caustics = 0;  // POV-Ray's faked caustics in shadows of transparent objects
+  // Light travelling inside fades with distance d: fade_colour + (1 - fade_colour) /
+  // (1 + (d / fade_distance)^fade_power); off unless fade_distance != 0.
+  double fade_distance = 0, fade_power = 0;
+  Color fade_colour{0};
+};
+
+// Triangles of a mesh or mesh2, shared by every instance of a declared mesh.
+struct MeshData {
+  struct Triangle {
+    int v[3] = {0, 0, 0};
+    int n[3] = {-1, -1, -1};  // -1: flat (the face normal)
+    int texture = -1;          // index into textures; -1: the mesh's own texture
+  };
+  std::vector<Vec3> vertices, normals;
+  std::vector<Triangle> triangles;
+  std::vector<Texture> textures;
+};
+
+struct ObjectNode {
+  enum class Kind {
+    Sphere, Plane, Box, Triangle, SmoothTriangle, Cylinder, Cone, Disc, Torus, Mesh,
+    Union, Merge, Intersection, Difference
+  };
+  Kind kind = Kind::Sphere;
+  SourceLocation loc;
+  // sphere: a = centre, radius; plane: a = normal (unit), radius = distance along it;
+  // box: a, b = corners; triangle: a, b, c (smooth_triangle: normals na, nb, nc);
+  // cylinder: a = base, b = cap, radius; cone: a, radius = base, b, radius2 = cap;
+  // disc: a = centre, b = normal (unit), radius, radius2 = hole radius;
+  // torus: radius = major, radius2 = minor, about the y axis.
+  Vec3 a, b, c, na, nb, nc;
+  double radius = 0, radius2 = 0;
+  bool open = false;  // cylinder, cone: no end caps
+  std::shared_ptr<const MeshData> mesh;
+  std::vector<ObjectNode> children;  // union, merge, intersection, difference
+  Transform transform;               // object -> parent, in the order the modifiers came
+  std::optional<Texture> texture;    // unset: inherited from the enclosing CSG, or default
+  std::optional<Interior> interior;
+  bool no_shadow = false, no_image = false, no_reflection = false;
+  bool inverse = false;
+  bool double_illuminate = false;
+  bool is_csg() const {
+    return kind == Kind::Union || kind == Kind::Merge || kind == Kind::Intersection ||
+           kind == Kind::Difference;
+  }
+};
+
+struct CameraSpec {
+  enum class Type { Perspective, Orthographic };
+  Type type = Type::Perspective;
+  Vec3 location{0, 0, 0}, direction{0, 0, 1}, up{0, 1, 0}, right{1.33, 0, 0}, sky{0, 1, 0};
+  std::optional<Vec3> look_at;
+  std::optional<double> angle;  // horizontal field of view, degrees
+  double aperture = 0;
+  std::optional<Vec3> focal_point;
+  int blur_samples = 0;  // accepted; the job's spp decides how many lens samples there are
+  Transform transform;
+  SourceLocation loc;  // of the camera statement, for errors found when it is set up
+};
+
+struct LightSpec {
+  Vec3 position;
+  Color color{1};
+  double fade_distance = 0, fade_power = 0;  // POV-Ray's attenuation, off unless power > 0
+  bool shadowless = false;
+  // spotlight: radius and falloff in degrees, tightness the exponent of cos
+  bool spotlight = false;
+  Vec3 point_at{0, 0, 1};
+  double spot_radius = 30, spot_falloff = 45, tightness = 0;
+  // area_light: axis1 x axis2 spanned by size1 x size2 lights
+  bool area = false;
+  Vec3 axis1{0, 0, 1}, axis2{0, 1, 0};
+  int size1 = 0, size2 = 0;
+  int adaptive = 100;  // POV-Ray's default: subdivide to the full grid
+  bool jitter = false, circular = false, orient = false;
+  // Each point of the area light aims and attenuates its own light (POV-Ray 3.7's
+  // area_illumination), instead of the light's centre doing it for all.
+  bool area_illumination = false;
+  SourceLocation area_illumination_at;
+};
+
+struct SkySphere {
+  std::vector<Pigment> pigments;  // outermost last, as written
+  Color emission{1};
+  Transform transform;
+};
+
+struct GlobalSettings {
+  std::optional<double> assumed_gamma;
+  std::optional<int> max_trace_level;
+  std::optional<double> adc_bailout;
+  Color ambient_light{1};
+};
+
+struct Scene {
+  CameraSpec camera;
+  std::vector<LightSpec> lights;
+  std::vector<ObjectNode> objects;
+  RGBFT background;
+  std::optional<SkySphere> sky_sphere;
+  Texture default_texture;      // #default, for objects that have no texture
+  GlobalSettings globals;
+  double version = 3.7;         // the #version in force at the end of the scene
+  bool version_given = false;   // whether the scene said #version at all
+  // POV-Ray 3.7 turns gamma handling off for scenes without assumed_gamma that are older
+  // than 3.7 or say no #version: the traced values are then written to the file as they are.
+  bool gamma_correction() const {
+    return globals.assumed_gamma.has_value() || (version_given && version >= 3.7);
+  }
+};
+
+}  // namespace dispatcher::builtin

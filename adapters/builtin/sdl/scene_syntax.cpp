@@ -1,0 +1,331 @@
+// Scene syntax: the top level, camera, lights, sky, global settings and transforms. Objects
+// are in object_syntax.cpp, textures in texture_syntax.cpp, expressions in expressions.cpp,
+// directives in parser.cpp.
+#include <cmath>
+
+#include "adapters/builtin/sdl/keywords.h"
+#include "adapters/builtin/sdl/parser.h"
+#include "adapters/builtin/sdl/parser_internal.h"
+#include "adapters/engine.h"
+
+namespace dispatcher::builtin {
+
+using namespace parser_internal;
+
+void Parser::unexpected(const Token& t, const std::string& where) const {
+  if (t.kind == TokenKind::End) fail(t, "unexpected end of file " + where);
+  if (t.kind == TokenKind::Word) {
+    const std::string q = "'" + t.text + "'";
+    if (is_subset_keyword(t.text)) fail(t, q + " cannot appear " + where);
+    if (is_povray_keyword(t.text)) fail(t, q + outside_subset());
+    if (const Value* v = find(t.text)) {
+      if (v->kind == Value::Kind::Unsupported) fail_unsupported(t, *v);
+      fail(t, q + " (declared at " + v->where.prefix().substr(0, v->where.prefix().size() - 2) +
+                  ") cannot appear " + where);
+    }
+    const std::string hint = suggestion(t.text);
+    fail(t, "unknown identifier " + q + " " + where +
+                (hint.empty() ? " (missing #declare or #include?)" : hint));
+  }
+  fail(t, "unexpected " + t.describe() + " " + where);
+}
+
+void Parser::unterminated(const Token& keyword) const {
+  fail(keyword, "unterminated " + keyword.describe() + " block: missing '}'");
+}
+
+void Parser::expect_symbol(const char* symbol, const Token& after) {
+  const Token t = next();
+  if (!t.is(symbol)) {
+    fail(t, std::string("expected '") + symbol + "' after " + after.describe() + ", found " +
+                t.describe());
+  }
+}
+
+void Parser::skip_comma() {
+  if (peek().is(",")) next();
+}
+
+void Parser::parse_scene_item(const Token& t) {
+  if (t.is("camera")) {
+    CameraSpec c;
+    c.loc = t.loc;
+    parse_camera(c, t);
+    scene_.camera = c;
+  } else if (t.is("light_source")) {
+    parse_light(t);
+  } else if (is_object_keyword(t)) {
+    scene_.objects.push_back(parse_object(t));
+  } else if (t.is("background")) {
+    parse_background(t);
+  } else if (t.is("sky_sphere")) {
+    parse_sky_sphere(t);
+  } else if (t.is("default")) {
+    default_directive(t);  // POV-Ray still reads the old `default { }` without '#'
+
+  } else if (t.is("global_settings")) {
+    parse_global_settings(t);
+  } else {
+    unexpected(t, "at the top level of the scene");
+  }
+}
+
+// translate, rotate, scale, matrix <12 numbers>, transform { ... } / transform Identifier.
+bool Parser::parse_transform_item(const Token& t, Transform& out) {
+  if (t.is("translate")) {
+    out = Transform::translate(parse_vector()) * out;
+  } else if (t.is("rotate")) {
+    out = Transform::rotate(parse_vector()) * out;
+  } else if (t.is("scale")) {
+    const Token at = peek();
+    const Vec3 s = parse_vector();
+    if (s.x == 0 || s.y == 0 || s.z == 0) fail(at, "'scale' by zero");
+    out = Transform::scale(s) * out;
+  } else if (t.is("matrix")) {
+    // Twelve numbers in <...>: more than a vector holds, so they are read one by one.
+    expect_symbol("<", t);
+    double v[12];
+    for (int i = 0; i < 12; ++i) {
+      v[i] = parse_float();
+      const Token sep = next();
+      if (i < 11 && !sep.is(",")) {
+        fail(sep, "'matrix' needs 12 numbers separated by ',', found " + sep.describe());
+      }
+      if (i == 11 && !sep.is(">")) fail(sep, "expected '>' after the 12 numbers of 'matrix', found " + sep.describe());
+    }
+    Transform m;
+    if (!Transform::from_matrix(v, m)) fail(t, "this 'matrix' cannot be inverted (it flattens space)");
+    out = m * out;
+  } else if (t.is("transform")) {
+    Transform tr;
+    if (peek().is("{")) {
+      parse_transform_block(tr, t);
+    } else {
+      const Token id = next();
+      const Value* v = find_of_kind(id, Value::Kind::Transform);
+      if (!v) fail(id, "expected a declared transform or '{' after 'transform', found " + id.describe());
+      tr = v->transform;
+    }
+    out = tr * out;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+void Parser::parse_transform_block(Transform& out, const Token& keyword) {
+  expect_symbol("{", keyword);
+  for (;;) {
+    const Token t = next();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) return;
+    if (const Value* v = find_of_kind(t, Value::Kind::Transform)) {
+      out = v->transform * out;
+    } else if (t.is("inverse")) {
+      std::swap(out.fwd, out.inv);
+    } else if (!parse_transform_item(t, out)) {
+      unexpected(t, "in 'transform'");
+    }
+  }
+}
+
+void Parser::parse_camera(CameraSpec& c, const Token& keyword) {
+  expect_symbol("{", keyword);
+  for (;;) {
+    const Token t = next();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) return;
+    if (const Value* v = find_of_kind(t, Value::Kind::Camera)) {
+      c = v->camera;
+    } else if (t.is("cylinder")) {
+      fail(t, "the cylinder camera" + std::string(outside_subset()));
+    } else if (t.is("perspective")) {
+      c.type = CameraSpec::Type::Perspective;
+    } else if (t.is("orthographic")) {
+      c.type = CameraSpec::Type::Orthographic;
+    } else if (t.is("location")) {
+      c.location = parse_vector();
+    } else if (t.is("look_at")) {
+      c.look_at = parse_vector();
+    } else if (t.is("right")) {
+      c.right = parse_vector();
+    } else if (t.is("up")) {
+      c.up = parse_vector();
+    } else if (t.is("direction")) {
+      c.direction = parse_vector();
+    } else if (t.is("sky")) {
+      c.sky = parse_vector();
+    } else if (t.is("angle")) {
+      const Token at = peek();
+      const double a = parse_float();
+      if (!(a > 0 && a < 180)) fail(at, "the camera 'angle' must be between 0 and 180 degrees");
+      c.angle = a;
+    } else if (t.is("aperture")) {
+      const Token at = peek();
+      c.aperture = parse_float();
+      if (c.aperture < 0) fail(at, "'aperture' must not be negative");
+    } else if (t.is("focal_point")) {
+      c.focal_point = parse_vector();
+    } else if (t.is("blur_samples")) {
+      c.blur_samples = static_cast<int>(parse_float());
+      if (peek().is(",")) {  // blur_samples min, max
+        next();
+        parse_float();
+      }
+    } else if (t.is("translate") || t.is("rotate") || t.is("matrix") || t.is("transform")) {
+      parse_transform_item(t, c.transform);
+    } else {
+      unexpected(t, "in 'camera'");
+    }
+  }
+}
+
+void Parser::parse_light(const Token& keyword) {
+  expect_symbol("{", keyword);
+  LightSpec l;
+  l.position = parse_vector();
+  skip_comma();
+  bool has_color = false;
+  // Transforms act at once on what is set so far, as in POV-Ray.
+  auto transform = [&](const Transform& t) {
+    l.position = t.point(l.position);
+    l.point_at = t.point(l.point_at);
+    l.axis1 = t.vector(l.axis1);
+    l.axis2 = t.vector(l.axis2);
+  };
+  for (;;) {
+    const Token t = peek();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) {
+      next();
+      break;
+    }
+    if (starts_color(t) || (!has_color && starts_expression(t))) {
+      l.color = parse_color();
+      has_color = true;
+      continue;
+    }
+    next();
+    Transform tr;
+    if (parse_transform_item(t, tr)) {
+      transform(tr);
+    } else if (t.is("fade_distance")) {
+      l.fade_distance = parse_float();
+    } else if (t.is("fade_power")) {
+      l.fade_power = parse_float();
+    } else if (t.is("shadowless")) {
+      l.shadowless = true;
+    } else if (t.is("spotlight")) {
+      l.spotlight = true;
+    } else if (t.is("point_at") || t.is("radius") || t.is("falloff") || t.is("tightness")) {
+      if (!l.spotlight) fail(t, "'" + t.text + "' needs 'spotlight' before it");
+      if (t.is("point_at")) {
+        l.point_at = parse_vector();
+      } else {
+        const double v = parse_float();
+        (t.is("radius") ? l.spot_radius : t.is("falloff") ? l.spot_falloff : l.tightness) = v;
+      }
+    } else if (t.is("area_light")) {
+      l.area = true;
+      l.axis1 = parse_vector();
+      skip_comma();
+      l.axis2 = parse_vector();
+      skip_comma();
+      const Token at = peek();
+      l.size1 = static_cast<int>(parse_float());
+      skip_comma();
+      l.size2 = static_cast<int>(parse_float());
+      if (l.size1 < 1 || l.size2 < 1 || l.size1 > 1024 || l.size2 > 1024) {
+        fail(at, "an 'area_light' needs 1 to 1024 lights along each axis");
+      }
+    } else if (t.is("adaptive")) {
+      l.adaptive = static_cast<int>(parse_float());
+    } else if (t.is("jitter")) {
+      l.jitter = true;
+    } else if (t.is("circular")) {
+      l.circular = true;
+    } else if (t.is("orient")) {
+      l.orient = true;
+    } else if (t.is("area_illumination")) {
+      l.area_illumination = starts_expression(peek()) ? parse_float() != 0 : true;
+      l.area_illumination_at = t.loc;
+    } else {
+      unexpected(t, "in 'light_source'");
+    }
+  }
+  if (!has_color) fail(keyword, "a 'light_source' needs a colour after its position");
+  if (l.circular && l.area && (l.size1 <= 1 || l.size2 <= 1)) {
+    fail(keyword, "a circular area light needs more than 1 light along each axis");
+  }
+  scene_.lights.push_back(l);
+}
+
+void Parser::parse_background(const Token& keyword) {
+  expect_symbol("{", keyword);
+  scene_.background = parse_rgbft();
+  const Token t = next();
+  if (t.kind == TokenKind::End) unterminated(keyword);
+  if (!t.is("}")) unexpected(t, "in 'background'");
+}
+
+void Parser::parse_sky_sphere(const Token& keyword, SkySphere* declaring) {
+  expect_symbol("{", keyword);
+  SkySphere sky;
+  for (;;) {
+    const Token t = next();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) break;
+    if (const Value* v = find_of_kind(t, Value::Kind::SkySphere)) {
+      sky = v->sky;
+    } else if (t.is("pigment")) {
+      Pigment p;
+      parse_pigment(p, t);
+      sky.pigments.push_back(p);
+    } else if (t.is("emission")) {
+      sky.emission = parse_color();
+    } else if (!parse_transform_item(t, sky.transform)) {
+      unexpected(t, "in 'sky_sphere'");
+    }
+  }
+  if (sky.pigments.empty()) fail(keyword, "a 'sky_sphere' needs a pigment");
+  if (declaring) {
+    *declaring = sky;
+    return;
+  }
+  scene_.sky_sphere = sky;
+}
+
+void Parser::parse_global_settings(const Token& keyword) {
+  expect_symbol("{", keyword);
+  for (;;) {
+    const Token t = next();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) return;
+    if (t.is("assumed_gamma")) {
+      const Token at = peek();
+      const double g = parse_float();
+      if (!(g > 0)) fail(at, "'assumed_gamma' must be positive");
+      scene_.globals.assumed_gamma = g;
+    } else if (t.is("max_trace_level")) {
+      const Token at = peek();
+      const double m = parse_float();
+      if (!(m >= 1 && m <= 1e6)) fail(at, "'max_trace_level' must be at least 1");
+      scene_.globals.max_trace_level = static_cast<int>(m);
+    } else if (t.is("adc_bailout")) {
+      const Token at = peek();
+      const double a = parse_float();
+      if (!(a >= 0 && a < 1)) fail(at, "'adc_bailout' must be in [0, 1)");
+      scene_.globals.adc_bailout = a;
+    } else if (t.is("ambient_light")) {
+      scene_.globals.ambient_light = parse_color();
+    } else if (t.is("radiosity")) {
+      fail(t, "'radiosity'" + std::string(outside_subset()) +
+                  "; the classic model has no global illumination (the path model is all "
+                  "global illumination): remove the block, or turn radiosity off in the exporter");
+    } else {
+      unexpected(t, "in 'global_settings'");
+    }
+  }
+}
+
+}  // namespace dispatcher::builtin

@@ -1,0 +1,361 @@
+// Texture syntax: pigment (colours, checker, gradient with color_map, image_map), finish,
+// texture, interior.
+#include <cmath>
+
+#include "adapters/builtin/render/image_map.h"
+#include "adapters/builtin/sdl/keywords.h"
+#include "adapters/builtin/sdl/parser.h"
+#include "adapters/builtin/sdl/parser_internal.h"
+#include "adapters/engine.h"
+
+namespace dispatcher::builtin {
+
+using namespace parser_internal;
+
+namespace {
+Pigment solid(Color c, double filter = 0, double transmit = 0) {
+  Pigment p;
+  p.rgb = c;
+  p.filter = filter;
+  p.transmit = transmit;
+  return p;
+}
+}  // namespace
+
+// One side of a checker: a colour (with or without `color`) or a pigment { ... }.
+Pigment Parser::parse_checker_entry(const Token& at) {
+  const Token t = peek();
+  if (t.is("pigment")) {
+    Pigment p = default_texture_.pigment;
+    parse_pigment(p, next());
+    return p;
+  }
+  if (const Value* v = find_of_kind(t, Value::Kind::Pigment)) {
+    next();
+    return v->pigment;
+  }
+  if (!(starts_color(t) || starts_expression(t))) {
+    unexpected(next(), "after " + at.describe() + " (expected a colour or pigment)");
+  }
+  const RGBFT c = parse_rgbft();
+  return solid(c.rgb, c.filter, c.transmit);
+}
+
+void Parser::parse_pigment(Pigment& p, const Token& keyword) {
+  expect_symbol("{", keyword);
+  bool first = true;
+  for (;;) {
+    const Token t = peek();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) {
+      next();
+      return;
+    }
+    if (const Value* v = find_of_kind(t, Value::Kind::Pigment); v && first) {
+      next();
+      p = v->pigment;
+    } else if (t.is("checker")) {
+      next();
+      Pigment c;
+      c.pattern = Pigment::Pattern::Checker;
+      c.transform = p.transform;
+      const Token& n = peek();
+      if (n.is("pigment") || starts_color(n) || starts_expression(n) ||
+          find_of_kind(n, Value::Kind::Pigment)) {
+        c.checker.push_back(parse_checker_entry(t));
+        skip_comma();
+        c.checker.push_back(parse_checker_entry(t));
+      } else {
+        // POV-Ray's default checker colours.
+        c.checker = {solid({0, 0, 1}), solid({0, 1, 0})};
+      }
+      p = c;
+    } else if (t.is("gradient")) {
+      next();
+      const Token at = peek();
+      const Vec3 g = parse_vector();
+      if (length(g) == 0) fail(at, "a 'gradient' direction must not be zero");
+      Pigment c;
+      c.pattern = Pigment::Pattern::Gradient;
+      c.gradient = g;
+      c.transform = p.transform;
+      p = c;
+    } else if (t.is("color_map") || t.is("colour_map")) {
+      if (p.pattern != Pigment::Pattern::Gradient) {
+        fail(t, "'" + t.text + "' needs a pattern before it (the subset has 'gradient')");
+      }
+      parse_color_map(p.color_map, next());
+    } else if (t.is("image_map")) {
+      Pigment c;
+      c.transform = p.transform;
+      parse_image_map(c, next());
+      p = c;
+    } else if (t.is("quick_color") || t.is("quick_colour")) {
+      next();
+      parse_color();  // only used by POV-Ray at +Q5 and lower
+    } else if (t.is("frequency") || t.is("phase") || t.is("turbulence") || t.is("warp") ||
+               t.is("octaves") || t.is("lambda") || t.is("omega")) {
+      fail(t, "'" + t.text + "'" + outside_subset());
+    } else if (t.is("translate") || t.is("rotate") || t.is("scale") || t.is("matrix") ||
+               t.is("transform")) {
+      next();
+      parse_transform_item(t, p.transform);
+    } else if (starts_color(t) || starts_expression(t)) {
+      const Numeric c = parse_color_expression();
+      const Transform keep = p.transform;
+      p = solid({c.c[0], c.c[1], c.c[2]}, c.c[3], c.c[4]);
+      p.transform = keep;
+    } else {
+      unexpected(next(), "in 'pigment'");
+    }
+    first = false;
+  }
+}
+
+void Parser::parse_color_map(std::vector<ColorMapEntry>& map, const Token& keyword) {
+  expect_symbol("{", keyword);
+  map.clear();
+  for (;;) {
+    const Token t = next();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) break;
+    if (const Value* v = find_of_kind(t, Value::Kind::ColorMap); v && map.empty()) {
+      map = v->color_map;
+      continue;
+    }
+    if (!t.is("[")) fail(t, "expected '[' or '}' in '" + keyword.text + "', found " + t.describe());
+    ColorMapEntry e;
+    e.value = parse_float();
+    skip_comma();
+    if (!(starts_color(peek()) || starts_expression(peek()))) {
+      unexpected(next(), "in a '" + keyword.text + "' entry (expected a colour)");
+    }
+    e.colour = parse_rgbft();
+    const Token close = next();
+    if (!close.is("]")) {
+      fail(close, close.is("color") || close.is("colour") || starts_expression(close)
+                      ? "a color_map entry with two colours (the old range syntax)" + std::string(outside_subset())
+                      : "expected ']' after the colour, found " + close.describe());
+    }
+    if (!map.empty() && e.value < map.back().value) {
+      fail(t, "color_map values must not decrease");
+    }
+    map.push_back(e);
+    if (map.size() > 256) fail(t, "a color_map has at most 256 entries");
+  }
+  if (map.empty()) fail(keyword, "a '" + keyword.text + "' needs at least one entry");
+}
+
+// image_map { [png|jpeg|tga|ppm|pgm|tiff|exr|hdr] "file" [map_type 0] [once] [interpolate n]
+//             [filter all F] [transmit all T] [gamma g] }
+void Parser::parse_image_map(Pigment& p, const Token& keyword) {
+  expect_symbol("{", keyword);
+  p.pattern = Pigment::Pattern::ImageMap;
+  Token t = peek();
+  static const char* const types[] = {"png", "jpeg", "tga", "ppm", "pgm", "tiff", "exr", "hdr"};
+  for (const char* type : types) {
+    if (t.is(type)) {
+      next();
+      t = peek();
+      break;
+    }
+  }
+  if (t.is("gif") || t.is("iff") || t.is("sys") || t.is("bmp") || t.is("function")) {
+    fail(t, "image type '" + t.text + "'" + outside_subset());
+  }
+  const Token at = peek();
+  const std::string name = parse_string_expression();
+  std::optional<double> gamma;
+  for (;;) {
+    const Token m = next();
+    if (m.kind == TokenKind::End) unterminated(keyword);
+    if (m.is("}")) break;
+    if (m.is("map_type")) {
+      const Token v = peek();
+      if (parse_float() != 0) fail(v, "image_map map_type other than 0 (planar)" + std::string(outside_subset()));
+    } else if (m.is("once")) {
+      p.once = true;
+    } else if (m.is("interpolate")) {
+      const Token v = peek();
+      const int i = static_cast<int>(parse_float());
+      if (i != 0 && i != 2 && i != 4) fail(v, "interpolate " + std::to_string(i) + std::string(outside_subset()) + " (0, 2 and 4 are in it)");
+      p.interpolate = i;
+    } else if (m.is("filter") || m.is("transmit")) {
+      const Token a = next();
+      if (!a.is("all")) fail(a, "'" + m.text + "' for single palette entries" + std::string(outside_subset()) + " (use '" + m.text + " all')");
+      (m.is("filter") ? p.image_filter_all : p.image_transmit_all) = parse_float();
+    } else if (m.is("gamma")) {
+      const Token v = peek();
+      const double g = parse_float();
+      if (!(g > 0)) fail(v, "an image 'gamma' must be positive");
+      gamma = g;
+    } else {
+      unexpected(m, "in 'image_map'");
+    }
+  }
+  // Found like an include file: next to the file that names it, the scene, the library path.
+  std::vector<std::filesystem::path> dirs{inputs_.back().directory, scene_directory_};
+  for (const auto& d : include_paths) dirs.push_back(d);
+  std::string error;
+  p.image = load_image_map(name, dirs, gamma, error);
+  if (!p.image) fail(at, error);
+}
+
+void Parser::parse_finish(Finish& f, const Token& keyword) {
+  expect_symbol("{", keyword);
+  bool diffuse_albedo = false, phong_albedo = false, specular_albedo = false;
+  for (;;) {
+    const Token t = next();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) break;
+    auto albedo = [&](bool& flag) {
+      if (peek().is("albedo")) {
+        next();
+        flag = true;
+      }
+    };
+    if (const Value* v = find_of_kind(t, Value::Kind::Finish)) {
+      f = v->finish;
+    } else if (t.is("ambient")) {
+      f.ambient = parse_color();
+    } else if (t.is("emission")) {
+      f.emission = parse_color();
+    } else if (t.is("diffuse")) {
+      albedo(diffuse_albedo);
+      f.diffuse = parse_float();
+      if (peek().is(",")) {
+        next();
+        f.diffuse_back = parse_float();
+      }
+    } else if (t.is("brilliance")) {
+      f.brilliance = parse_float();
+      if (peek().is(",")) fail(peek(), "brilliance with a second value (brilliance_out)" + std::string(outside_subset()));
+    } else if (t.is("phong")) {
+      albedo(phong_albedo);
+      f.phong = parse_float();
+    } else if (t.is("phong_size")) {
+      const Token at = peek();
+      f.phong_size = parse_float();
+      if (!(f.phong_size > 0)) fail(at, "'phong_size' must be positive");
+    } else if (t.is("specular")) {
+      albedo(specular_albedo);
+      f.specular = parse_float();
+    } else if (t.is("roughness")) {
+      const Token at = peek();
+      f.roughness = parse_float();
+      if (!(f.roughness > 0)) fail(at, "'roughness' must be positive");
+    } else if (t.is("metallic")) {
+      f.metallic = starts_expression(peek()) ? parse_float() : 1.0;
+    } else if (t.is("reflection")) {
+      if (peek().is("{")) {
+        next();
+        // reflection { [min,] max [fresnel] [falloff F] [exponent E] [metallic M] }
+        f.reflection_min = parse_color();
+        skip_comma();
+        bool second = false;
+        if (starts_color(peek()) || starts_expression(peek())) {
+          f.reflection = parse_color();
+          second = true;
+        } else {
+          f.reflection = f.reflection_min;
+        }
+        for (;;) {
+          const Token m = next();
+          if (m.kind == TokenKind::End) unterminated(t);
+          if (m.is("}")) break;
+          if (m.is("fresnel")) {
+            f.fresnel_reflection = starts_expression(peek()) ? parse_float() != 0 : true;
+            if (f.fresnel_reflection && !second) f.reflection_min = Color(0);
+          } else if (m.is("falloff")) {
+            f.reflection_falloff = parse_float();
+          } else if (m.is("exponent")) {
+            const Token at = peek();
+            const double e = parse_float();
+            if (!(e > 0)) fail(at, "a reflection 'exponent' must be positive");
+            f.reflection_exponent = 1 / e;
+          } else if (m.is("metallic")) {
+            f.reflect_metallic = starts_expression(peek()) ? parse_float() : 1.0;
+          } else {
+            unexpected(m, "in 'reflection'");
+          }
+        }
+      } else {
+        f.reflection = parse_color();
+        f.reflection_min = f.reflection;
+        f.reflection_falloff = 1;
+        f.fresnel_reflection = false;
+      }
+    } else if (t.is("reflection_exponent")) {
+      const Token at = peek();
+      const double e = parse_float();
+      if (!(e > 0)) fail(at, "'reflection_exponent' must be positive");
+      f.reflection_exponent = 1 / e;
+    } else if (t.is("conserve_energy")) {
+      f.conserve_energy = true;
+    } else {
+      unexpected(t, "in 'finish'");
+    }
+  }
+  // POV-Ray's `albedo` keywords rescale so that 1 means all light comes back.
+  f.brilliance_adjust = diffuse_albedo ? (f.brilliance + 1) / 2 : 1;
+  if (phong_albedo) f.phong *= (f.phong_size + 1) / 2;
+  if (specular_albedo) {
+    const double r = 1 / f.roughness;
+    f.specular *= (r + 2) / (4 * (2 - std::pow(2.0, -r / 2)));
+  }
+}
+
+void Parser::parse_texture(Texture& tex, const Token& keyword) {
+  expect_symbol("{", keyword);
+  bool first = true;
+  for (;;) {
+    const Token t = next();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) return;
+    if (const Value* v = find_of_kind(t, Value::Kind::Texture); v && first) {
+      tex = v->texture;
+    } else if (t.is("pigment")) {
+      parse_pigment(tex.pigment, t);
+    } else if (t.is("finish")) {
+      parse_finish(tex.finish, t);
+    } else if (t.is("translate") || t.is("rotate") || t.is("scale") || t.is("matrix") ||
+               t.is("transform")) {
+      Transform tr;
+      parse_transform_item(t, tr);
+      tex.pigment.transform = tr * tex.pigment.transform;
+    } else if (t.is("checker") || t.is("gradient") || t.is("image_map")) {
+      fail(t, "texture patterns ('texture { " + t.text + " ... }')" + std::string(outside_subset()));
+    } else {
+      unexpected(t, "in 'texture'");
+    }
+    first = false;
+  }
+}
+
+void Parser::parse_interior(Interior& in, const Token& keyword) {
+  expect_symbol("{", keyword);
+  for (;;) {
+    const Token t = next();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) return;
+    if (const Value* v = find_of_kind(t, Value::Kind::Interior)) {
+      in = v->interior;
+    } else if (t.is("ior")) {
+      const Token at = peek();
+      in.ior = parse_float();
+      if (!(in.ior > 0)) fail(at, "'ior' must be positive");
+    } else if (t.is("caustics")) {
+      in.caustics = parse_float() * 45;  // POV-Ray keeps it as the exponent of its cos term
+    } else if (t.is("fade_distance")) {
+      in.fade_distance = parse_float();
+    } else if (t.is("fade_power")) {
+      in.fade_power = parse_float();
+    } else if (t.is("fade_color") || t.is("fade_colour")) {
+      in.fade_colour = parse_color();
+    } else {
+      unexpected(t, "in 'interior'");
+    }
+  }
+}
+
+}  // namespace dispatcher::builtin

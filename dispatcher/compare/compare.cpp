@@ -1,0 +1,319 @@
+#include "dispatcher/compare/compare.h"
+
+#include "adapters/blender/blend_export.h"
+#include "dispatcher/run/film.h"
+#include "dispatcher/run/render_run.h"
+#include "dispatcher/run/report.h"
+#include "dispatcher/mpi/shared_resource.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <cstdlib>
+
+namespace dispatcher {
+namespace fs = std::filesystem;
+
+namespace {
+
+// The message of rank 0 on every rank; throws it when it is not empty.
+void throw_if_rank0_failed(std::string error, MPI_Comm comm) {
+  broadcast_text(error, comm);
+  if (!error.empty()) throw Error(error);
+}
+
+std::string file_safe(const std::string& s) {
+  std::string out;
+  for (char c : s)
+    out += std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' ? c : '-';
+  return out;
+}
+
+// Each engine's own reference: the most samples, then the lowest POV-Ray anti-aliasing
+// threshold (off is the least work), then the longest time.
+bool less_expensive(const CompareRow& a, const CompareRow& b) {
+  auto aa = [](const CompareRow& r) {
+    auto at = r.settings.find("antialias=");
+    if (at == std::string::npos) return 0.0;
+    std::string v = r.settings.substr(at + 10, r.settings.find(' ', at) - at - 10);
+    if (v == "off") return 0.0;
+    double t = std::atof(v.c_str());
+    return t > 0 ? 1.0 / t : 0.0;
+  };
+  return std::make_tuple(a.samples, aa(a), a.wall_seconds) <
+         std::make_tuple(b.samples, aa(b), b.wall_seconds);
+}
+
+void compute_metrics(CompareResult& result, const fs::path& dir) {
+  std::map<std::string, DisplayImage> images;
+  for (auto& r : result.rows)
+    if (r.ok) images[r.id] = read_display_image(dir / r.image);
+  // Own references.
+  std::map<std::string, const CompareRow*> own;
+  for (auto& r : result.rows)
+    if (r.ok && !r.common_reference) {
+      auto& best = own[r.engine];
+      if (!best || less_expensive(*best, r)) best = &r;
+    }
+  // The common reference: the --reference run, or the first engine's own reference.
+  const CompareRow* common = nullptr;
+  for (auto& r : result.rows)
+    if (r.ok && r.common_reference) common = &r;
+  bool asked_for = std::any_of(result.rows.begin(), result.rows.end(),
+                               [](auto& r) { return r.common_reference; });
+  if (!common && !asked_for)
+    for (auto& e : result.engines)
+      if (own.count(e)) {
+        common = own[e];
+        break;
+      }
+  if (!common) result.notes.push_back("no common reference rendered: no cross-engine error");
+  std::string common_id = common ? common->id : "";
+  std::map<std::string, std::string> own_id;
+  for (auto& [e, r] : own) own_id[e] = r->id;
+
+  fs::create_directories(dir / "heat");
+  for (auto& r : result.rows) {
+    if (!r.ok) continue;
+    const DisplayImage& img = images[r.id];
+    const bool asked_reference = r.common_reference;  // the --reference render, no sweep's
+    r.common_reference = r.id == common_id;
+    if (own_id.count(r.engine) && !asked_reference) {
+      const DisplayImage& ref = images[own_id[r.engine]];
+      r.own_reference = r.id == own_id[r.engine];
+      if (ref.width == img.width && ref.height == img.height) {
+        r.own = compare_images(img, ref);
+        r.heat_map = "heat/" + r.id + ".png";
+        write_image(dir / r.heat_map, img.width, img.height, 3,
+                    heat_map(img, ref, result.heat_full_scale), 8, Encoding::Display);
+      } else {
+        result.notes.push_back(r.id + ": not the size of its reference, so no error");
+      }
+    }
+    if (common) {
+      const DisplayImage& ref = images[common_id];
+      if (ref.width == img.width && ref.height == img.height) r.common = compare_images(img, ref);
+    }
+  }
+  if (common)
+    result.notes.push_back("common reference: " + common->engine + " " + common->settings);
+}
+
+// The rows of one finished render: one, or one per prefix with its image taken from the film
+// and its time the share of the render's bucket seconds spent on the prefix's buckets.
+std::vector<CompareRow> rows_of_run(const PlannedRender& p, const CompareRow& row,
+                                    const RenderOutcome& out, const fs::path& dir) {
+  const RunReport& report = *out.report;
+  if (p.prefix_samples.empty()) {
+    CompareRow one = row;
+    one.ok = true;
+    one.wall_seconds = report.wall_seconds;
+    one.cpu_seconds = out.cpu_seconds;
+    one.image = "images/" + row.id + ".png";
+    return {one};
+  }
+  std::vector<CompareRow> rows;
+  const std::string base = fs::path(report.job.output).stem().string();
+  double all_seconds = 0;
+  for (auto& b : report.buckets) all_seconds += b.seconds;
+  for (int k : p.prefix_samples) {
+    CompareRow pr = row;
+    pr.ok = true;
+    pr.prefix = true;
+    pr.derived_time = k != p.prefix_samples.back();
+    pr.samples = k;
+    const std::string& key = p.shown.front().first;
+    pr.settings = key + "=" + std::to_string(k);
+    for (size_t j = 1; j < p.shown.size(); ++j)
+      pr.settings += " " + p.shown[j].first + "=" + p.shown[j].second;
+    pr.id = base + "_" + key + "-" + std::to_string(k);
+    double mine = 0;
+    for (auto& b : report.buckets)
+      if (b.bucket.sample_end <= k) mine += b.seconds;
+    const double share = all_seconds > 0 ? mine / all_seconds : 1.0;
+    pr.wall_seconds = report.wall_seconds * share;
+    pr.cpu_seconds = out.cpu_seconds * share;
+    pr.image = "images/" + pr.id + ".png";
+    const auto& pixels = out.prefixes.at(k);
+    const int w = report.job.width, h = report.job.height;
+    write_image(dir / pr.image, w, h, out.channels, pixels, 8, out.encoding);
+    if (out.encoding == Encoding::Linear)  // for exact checks against separate renders
+      write_image(dir / "images" / (pr.id + ".exr"), w, h, out.channels, pixels, 32);
+    rows.push_back(pr);
+  }
+  std::error_code ec;
+  fs::remove(report.job.output, ec);  // the whole render is the last prefix's image
+  return rows;
+}
+
+}  // namespace
+
+int run_compare(const CompareOptions& options, MPI_Comm comm) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  if (options.engines.empty()) throw Error("command line (--engines): no engines given");
+  for (auto& e : options.engines) {
+    if (std::find(engine_names().begin(), engine_names().end(), e) == engine_names().end())
+      throw Error("command line (--engines): '" + e + "' is not an engine of this build" +
+                  suggestion(e, engine_names()));
+    if (std::count(options.engines.begin(), options.engines.end(), e) > 1)
+      throw Error("command line (--engines): '" + e + "' is listed twice");
+  }
+
+  // What scene is it? A job file names one; its other keys apply to every run.
+  Job probe = load_job(options.input, options.settings);
+  if (probe.frames.size() != 1 || probe.frames_from_scene)
+    throw Error("key 'frames': compare renders one frame (give a single frame number)");
+  std::string ext = probe.scene.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  const fs::path dir = fs::absolute(options.dir);
+  {
+    std::string error;
+    if (rank == 0) {
+      std::error_code ec;
+      fs::create_directories(dir / "images", ec);
+      if (ec)
+        error =
+            "command line (-o): cannot make the directory " + dir.string() + ": " + ec.message();
+    }
+    throw_if_rank0_failed(error, comm);
+  }
+
+  std::map<std::string, std::string> refusals;
+  std::map<std::string, fs::path> inputs;
+  CompareResult result;
+  result.scene = probe.scene.string();
+  result.width = probe.width, result.height = probe.height;
+  result.target_rmse = options.target_rmse;
+  result.engines = options.engines;
+  auto wants = [&](const std::string& e) {
+    return std::find(options.engines.begin(), options.engines.end(), e) != options.engines.end();
+  };
+  if (ext == ".blend") {
+    if (wants("blender")) inputs["blender"] = probe.scene;
+    if (wants("povray") || wants("builtin")) {
+      // Rank 0 exports; every rank reads the file from DIR (a shared file system on a cluster).
+      BlendExport request{probe.scene,      dir,          probe.scene.stem().string(),
+                          probe.width,      probe.height, !options.no_radiosity,
+                          probe.trust_scene};
+      std::string error;
+      if (rank == 0) try {
+          std::fprintf(stderr, "compare: exporting %s to POV-Ray with Blender's render_povray\n",
+                       probe.scene.c_str());
+          export_blend_to_pov(request);
+        } catch (const Error& e) {
+          error = e.what();
+        }
+      try {
+        throw_if_rank0_failed(error, comm);
+        fs::path pov = dir / (request.name + ".pov");
+        result.exported_pov = pov.filename().string();
+        for (auto e : {"povray", "builtin"})
+          if (wants(e)) inputs[e] = pov;
+      } catch (const Error& e) {
+        for (auto e2 : {"povray", "builtin"})
+          if (wants(e2)) refusals[e2] = e.what();
+      }
+    }
+  } else if (ext == ".pov") {
+    for (auto e : {"povray", "builtin"})
+      if (wants(e)) inputs[e] = probe.scene;
+    if (wants("blender"))
+      refusals["blender"] = "Blender renders .blend scenes; there is no Blender form of a .pov";
+  } else {
+    throw Error(probe.scene.string() + ": compare takes .pov and .blend scenes");
+  }
+
+  std::vector<PlannedRender> plan = make_plan(options, refusals, inputs);
+
+  bool any_prefix = false;
+  for (size_t i = 0; i < plan.size(); ++i) {
+    const PlannedRender& p = plan[i];
+    // The file-safe name: engine and swept values (a prefix sweep's rows add their count).
+    std::string id = (p.common_reference ? "reference_" : "") + p.engine;
+    for (size_t j = p.prefix_samples.empty() ? 0 : 1; j < p.shown.size(); ++j)
+      id += "_" + file_safe(p.shown[j].first + "-" + p.shown[j].second);
+    if (p.shown.empty()) id += "_defaults";
+    if (rank == 0)
+      std::fprintf(stderr, "compare: run %zu of %zu: %s %s%s\n", i + 1, plan.size(),
+                   p.engine.c_str(), shown_settings(p.shown).c_str(),
+                   p.prefix_samples.empty() ? "" : " (one render, every prefix kept)");
+    CompareRow row;
+    row.engine = p.engine;
+    row.common_reference = p.common_reference;
+    row.samples = p.spp;
+    row.id = id;
+    if (!p.prefix_samples.empty())
+      row.id += "_" + file_safe(p.shown[0].first + "-" + p.shown[0].second);
+    row.settings = shown_settings(p.shown);
+    if (!p.refusal.empty()) {
+      row.error = p.refusal;
+      if (rank == 0) std::fprintf(stderr, "compare: %s: %s\n", p.engine.c_str(), row.error.c_str());
+      result.rows.push_back(row);
+      continue;
+    }
+    RenderRequest request;
+    request.input = p.input;
+    request.settings = options.settings;
+    request.settings.push_back({"engine", p.engine, "command line (--engines)"});
+    request.settings.insert(request.settings.end(), p.settings.begin(), p.settings.end());
+    request.settings.push_back({"output", (dir / "images" / (id + ".png")).string(), "compare"});
+    request.settings.push_back({"report", "false", "compare"});
+    request.prefix_samples = p.prefix_samples;
+    request.verbose = false;
+    MPI_Comm run_comm;  // a communicator of its own: nothing of one run reaches the next
+    MPI_Comm_dup(comm, &run_comm);
+    RenderOutcome out = render_job(request, run_comm);
+    MPI_Comm_free(&run_comm);
+    if (rank != 0) continue;
+
+    if (out.code != 0) {
+      row.error = out.error;
+      std::fprintf(stderr, "compare: %s %s: %s\n", p.engine.c_str(), row.settings.c_str(),
+                   row.error.c_str());
+      result.rows.push_back(row);
+      continue;
+    }
+    try {  // rank 0 alone from here: an error must not leave the others in the next run
+      auto rows = rows_of_run(p, row, out, dir);
+      result.rows.insert(result.rows.end(), rows.begin(), rows.end());
+      any_prefix |= !p.prefix_samples.empty();
+    } catch (const Error& e) {
+      row.error = e.what();
+      result.rows.push_back(row);
+    }
+  }
+  if (rank != 0) return 0;
+
+  result.notes.push_back(
+      "error on display-referred values: RGB in [0, 1] as written to 8-bit PNG (sRGB), so "
+      "1/255 is one 8-bit step; relative MSE is the mean of (x - r)^2 / (r^2 + 0.01)");
+  result.notes.push_back(
+      "own reference: each engine's most expensive run (most samples, then the lowest "
+      "anti-aliasing threshold, then the longest time)");
+  if (any_prefix)
+    result.notes.push_back(
+        "sample sweeps of engines that render sample ranges are one render: buckets end at "
+        "every swept count and the film keeps each prefix, which is the image of a render with "
+        "that many samples (no re-rendering); a prefix's wall and CPU seconds are derived: the "
+        "whole render's seconds times the share of its bucket seconds spent on the prefix's "
+        "buckets");
+  if (!result.exported_pov.empty())
+    result.notes.push_back("POV-Ray and the built-in engine rendered " + result.exported_pov +
+                           ", the export of Blender's render_povray add-on" +
+                           (options.no_radiosity ? " (radiosity off in the exporter)" : ""));
+  try {
+    compute_metrics(result, dir);
+    mark_pareto(result);
+    auto files = write_compare_report(result, dir);
+    for (auto& line : summary_lines(result)) std::printf("%s\n", line.c_str());
+    for (auto& f : files) std::printf("wrote %s\n", f.c_str());
+  } catch (const Error& e) {
+    std::fprintf(stderr, "dispatcher: error: %s\n", e.what());
+    return 1;
+  }
+  bool any_ok = std::any_of(result.rows.begin(), result.rows.end(), [](auto& r) { return r.ok; });
+  return any_ok ? 0 : 1;
+}
+
+}  // namespace dispatcher

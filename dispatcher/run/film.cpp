@@ -1,0 +1,170 @@
+#include "dispatcher/run/film.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <unistd.h>
+
+namespace dispatcher {
+namespace fs = std::filesystem;
+
+Film::Film(int width, int height, int channels, const std::vector<Bucket>& buckets,
+           const std::vector<int>& keep_prefixes)
+    : width_(width), height_(height), channels_(channels),
+      sum_(size_t(width) * height * channels, 0.0), weight_(size_t(width) * height, 0),
+      remaining_(int(buckets.size())) {
+  for (int k : keep_prefixes) prefixes_[k].assign(sum_.size(), 0.f);
+  std::map<std::tuple<int, int, int, int>, size_t> by_rect;
+  for (auto& b : buckets) {
+    auto key = std::make_tuple(b.rect.x0, b.rect.y0, b.rect.x1, b.rect.y1);
+    auto [it, fresh] = by_rect.emplace(key, groups_.size());
+    if (fresh) groups_.push_back(Group{b.rect, {}, 0, {}});
+    groups_[it->second].order.push_back(b.id);
+    group_of_[b.id] = it->second;
+  }
+  std::map<int, int> begin_of;
+  for (auto& b : buckets) begin_of[b.id] = b.sample_begin;
+  for (auto& g : groups_)
+    std::stable_sort(g.order.begin(), g.order.end(),
+                     [&](int a, int b) { return begin_of[a] < begin_of[b]; });
+}
+
+void Film::add(const Tile& tile) {
+  auto it = group_of_.find(tile.bucket.id);
+  if (it == group_of_.end())
+    throw Error("internal: bucket " + std::to_string(tile.bucket.id) + " is not of this frame");
+  if (tile.channels != channels_ || tile.pixels.size() != size_t(tile.bucket.rect.area()) * channels_)
+    throw Error("bucket " + std::to_string(tile.bucket.id) + ": tile has the wrong size");
+  if (remaining_ == int(group_of_.size())) encoding_ = tile.encoding;
+  if (tile.encoding != encoding_)
+    throw Error("bucket " + std::to_string(tile.bucket.id) + ": tile encoding differs from the frame's");
+  Group& g = groups_[it->second];
+  g.waiting.emplace(tile.bucket.id, tile);
+  while (g.next < g.order.size()) {
+    auto w = g.waiting.find(g.order[g.next]);
+    if (w == g.waiting.end()) break;
+    fold(w->second, g);
+    g.waiting.erase(w);
+    ++g.next;
+    --remaining_;
+  }
+}
+
+void Film::fold(const Tile& t, Group& g) {
+  const Rect& r = t.bucket.rect;
+  const double n = t.bucket.samples();
+  for (int y = r.y0; y < r.y1; ++y)
+    for (int x = r.x0; x < r.x1; ++x) {
+      size_t p = size_t(y) * width_ + x;
+      size_t q = size_t(y - r.y0) * r.width() + (x - r.x0);
+      for (int c = 0; c < channels_; ++c)
+        sum_[p * channels_ + c] += double(t.pixels[q * channels_ + c]) * n;
+      weight_[p] += t.bucket.samples();
+    }
+  g.folded_samples += t.bucket.samples();
+  auto kept = prefixes_.find(g.folded_samples);
+  if (kept == prefixes_.end()) return;
+  for (int y = r.y0; y < r.y1; ++y)
+    for (int x = r.x0; x < r.x1; ++x) {
+      size_t p = size_t(y) * width_ + x;
+      for (int c = 0; c < channels_; ++c)
+        kept->second[p * channels_ + c] = float(sum_[p * channels_ + c] / double(weight_[p]));
+    }
+}
+
+const std::vector<float>& Film::prefix_pixels(int samples) const {
+  auto it = prefixes_.find(samples);
+  if (it == prefixes_.end())
+    throw Error("internal: the film kept no image at " + std::to_string(samples) + " samples");
+  return it->second;
+}
+
+std::vector<float> Film::pixels() const {
+  std::vector<float> out(sum_.size(), 0.f);
+  for (size_t p = 0; p < weight_.size(); ++p)
+    if (weight_[p] > 0)
+      for (int c = 0; c < channels_; ++c)
+        out[p * channels_ + c] = float(sum_[p * channels_ + c] / double(weight_[p]));
+  return out;
+}
+
+float srgb_encode(float v) {
+  if (!(v > 0.f)) return 0.f;  // also NaN
+  if (v >= 1.f) return 1.f;
+  return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.f / 2.4f) - 0.055f;
+}
+
+namespace {
+std::string lower_ext(const fs::path& p) {
+  std::string e = p.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), ::tolower);
+  return e;
+}
+}  // namespace
+
+void check_output(const fs::path& path, const std::string& where) {
+  std::string ext = lower_ext(path);
+  static const std::vector<std::string> known{".png", ".exr", ".tif", ".tiff"};
+  if (std::find(known.begin(), known.end(), ext) == known.end())
+    throw Error(where + ": key 'output': '" + path.string() +
+                "' has no image extension this tool writes (expected .png, .tif or .exr)");
+  // Missing directories are made when the image is written; the nearest existing one must
+  // be a writable directory.
+  fs::path dir = fs::absolute(path).parent_path();
+  while (!fs::exists(dir) && dir.has_parent_path() && dir != dir.parent_path()) dir = dir.parent_path();
+  if (!fs::is_directory(dir))
+    throw Error(where + ": key 'output': '" + dir.string() + "' is not a directory");
+  if (access(dir.c_str(), W_OK) != 0)
+    throw Error(where + ": key 'output': directory '" + dir.string() + "' is not writable");
+  if (fs::is_directory(path))
+    throw Error(where + ": key 'output': '" + path.string() + "' is a directory");
+}
+
+void write_image(const fs::path& path, int width, int height, int channels,
+                 const std::vector<float>& pixels, int bit_depth, Encoding encoding) {
+  using namespace OIIO;
+  std::string ext = lower_ext(path);
+  bool is_float = ext == ".exr";
+  TypeDesc type = is_float ? TypeDesc::FLOAT : (bit_depth == 16 ? TypeDesc::UINT16 : TypeDesc::UINT8);
+  ImageSpec spec(width, height, channels, type);
+  if (channels == 4) spec.alpha_channel = 3;
+  std::vector<float> data = pixels;
+  if (!is_float && encoding == Encoding::Linear) {
+    for (size_t i = 0; i < data.size(); ++i)
+      data[i] = (channels == 4 && i % 4 == 3) ? std::clamp(data[i], 0.f, 1.f) : srgb_encode(data[i]);
+  }
+  if (!is_float) {
+    spec.attribute("oiio:ColorSpace", "sRGB");
+  } else {
+    spec.attribute("oiio:ColorSpace", "Linear");
+    spec.attribute("compression", "zip");
+  }
+  if (!path.parent_path().empty()) {
+    std::error_code ec;
+    fs::create_directories(path.parent_path(), ec);
+    if (ec) throw Error(path.parent_path().string() + ": cannot make the directory: " + ec.message());
+  }
+  fs::path tmp = path.parent_path() /
+                 ("." + path.stem().string() + ".partial-" + std::to_string(getpid()) + ext);
+  auto out = ImageOutput::create(tmp.string());
+  if (!out) throw Error(path.string() + ": cannot write this format: " + OIIO::geterror());
+  // Float -> integer conversion in OIIO rounds to nearest, which is what we want.
+  bool ok = out->open(tmp.string(), spec) && out->write_image(TypeDesc::FLOAT, data.data()) &&
+            out->close();
+  if (!ok) {
+    std::string msg = out->geterror();
+    out.reset();
+    fs::remove(tmp);
+    throw Error(path.string() + ": writing the image failed: " + msg);
+  }
+  out.reset();
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp);
+    throw Error(path.string() + ": cannot move the finished image into place: " + ec.message());
+  }
+}
+
+}  // namespace dispatcher

@@ -1,0 +1,159 @@
+#include "dispatcher/run/report.h"
+
+#include "dispatcher/run/film.h"
+#include "dispatcher/compare/pixel_font.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <unistd.h>
+
+namespace dispatcher {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+json job_json(const Job& j, const Partition& p) {
+  json e;
+  for (auto& [k, v] : j.engine_options.values) std::visit([&](auto& x) { e[k] = x; }, v);
+  return {{"job_file", j.job_file.string()}, {"scene", j.scene.string()},
+          {"engine", j.engine},              {"output", j.output.string()},
+          {"width", j.width},                {"height", j.height},
+          {"frames", j.frames},              {"bucket", to_string(j.bucket)},
+          {"tile_size", p.tile_size},        {"samples_per_bucket", p.samples_per_bucket},
+          {"spp", j.spp},                    {"seed", j.seed},
+          {"prefetch", j.prefetch},          {"threads", j.threads},
+          {"engine_options", e}};
+}
+
+// Images of the report are display-referred already: undo write_image's sRGB encoding.
+float linear(float srgb) {
+  return srgb <= 0.04045f ? srgb / 12.92f : std::pow((srgb + 0.055f) / 1.055f, 2.4f);
+}
+
+void write_display_png(const fs::path& path, int w, int h, std::vector<float> img) {
+  for (auto& v : img) v = linear(v);
+  write_image(path, w, h, 3, img, 8);
+}
+
+}  // namespace
+
+void rank_colour(int rank, float rgb[3]) {
+  double hue = std::fmod(rank * 0.618033988749895, 1.0) * 6.0;
+  double s = 0.75, v = 0.95;
+  int i = int(hue);
+  double f = hue - i, p = v * (1 - s), q = v * (1 - s * f), t = v * (1 - s * (1 - f));
+  double r[6] = {v, q, p, p, t, v}, g[6] = {t, v, v, q, p, p}, b[6] = {p, p, t, v, v, q};
+  rgb[0] = float(r[i % 6]), rgb[1] = float(g[i % 6]), rgb[2] = float(b[i % 6]);
+}
+
+std::vector<std::string> write_report(const RunReport& rr) {
+  const Job& job = rr.job;
+  fs::path base = rr.job.report_base();
+  std::vector<std::string> written;
+
+  // JSON.
+  json buckets = json::array();
+  for (auto& b : rr.buckets)
+    buckets.push_back({{"id", b.bucket.id},
+                       {"frame", b.bucket.frame},
+                       {"rect", {b.bucket.rect.x0, b.bucket.rect.y0, b.bucket.rect.x1, b.bucket.rect.y1}},
+                       {"samples", {b.bucket.sample_begin, b.bucket.sample_end}},
+                       {"rank", b.rank},
+                       {"seconds", b.seconds},
+                       {"start", b.start},
+                       {"end", b.end},
+                       {"attempts", b.attempts},
+                       {"bad_samples", b.bad_samples}});
+  json workers = json::array();
+  long long bad = 0;
+  for (auto& b : rr.buckets) bad += b.bad_samples;
+  for (auto& w : rr.workers)
+    workers.push_back({{"rank", w.rank},
+                       {"host", w.host},
+                       {"engine_starts", w.engine_starts},
+                       {"cpu_seconds", w.cpu_seconds},
+                       {"buckets", w.buckets},
+                       {"busy_seconds", w.busy_seconds}});
+  json doc = {{"job", job_json(job, rr.partition)},
+              {"ranks", rr.ranks},
+              {"wall_seconds", rr.wall_seconds},
+              {"master_cpu_seconds", rr.master_cpu_seconds},
+              {"master_cpu_share", rr.wall_seconds > 0 ? rr.master_cpu_seconds / rr.wall_seconds : 0},
+              {"features", rr.features},
+              {"bad_samples", bad},
+              {"outputs", rr.outputs},
+              {"workers", workers},
+              {"buckets", buckets}};
+  fs::path json_path = base;
+  json_path += ".report.json";
+  fs::path tmp = json_path;
+  tmp += ".partial-" + std::to_string(getpid());
+  {
+    std::ofstream out(tmp);
+    out << doc.dump(2) << "\n";
+    if (!out) throw Error(json_path.string() + ": cannot write the report");
+  }
+  fs::rename(tmp, json_path);
+  written.push_back(json_path.string());
+
+  // Complexity map: seconds per pixel, summed over frames and sample ranges, as grey.
+  int w = job.width, h = job.height;
+  std::vector<double> cost(size_t(w) * h, 0.0);
+  std::vector<double> colour(size_t(w) * h * 3, 0.0), colour_weight(size_t(w) * h, 0.0);
+  for (auto& b : rr.buckets) {
+    const Rect& r = b.bucket.rect;
+    double per_pixel = b.seconds / double(std::max(1LL, r.area()));
+    float c[3];
+    rank_colour(b.rank, c);
+    for (int y = r.y0; y < r.y1; ++y)
+      for (int x = r.x0; x < r.x1; ++x) {
+        size_t p = size_t(y) * w + x;
+        cost[p] += per_pixel;
+        for (int k = 0; k < 3; ++k) colour[p * 3 + k] += c[k] * b.bucket.samples();
+        colour_weight[p] += b.bucket.samples();
+      }
+  }
+  double most = *std::max_element(cost.begin(), cost.end());
+  std::vector<float> grey(size_t(w) * h * 3);
+  for (size_t p = 0; p < cost.size(); ++p)
+    for (int k = 0; k < 3; ++k) grey[p * 3 + k] = most > 0 ? float(cost[p] / most) : 0.f;
+  fs::path complexity = base;
+  complexity += ".complexity.png";
+  write_display_png(complexity, w, h, grey);
+  written.push_back(complexity.string());
+
+  // Node map: which rank rendered each pixel (a blend where several shared it), and a legend.
+  std::vector<int> ranks;
+  for (auto& b : rr.buckets) ranks.push_back(b.rank);
+  std::sort(ranks.begin(), ranks.end());
+  ranks.erase(std::unique(ranks.begin(), ranks.end()), ranks.end());
+  const int scale = 2, entry_w = 4 * scale * 8 + 14, row_h = 7 * scale + 6;
+  int per_row = std::max(1, w / entry_w);
+  int legend_h = int((ranks.size() + per_row - 1) / per_row) * row_h + 4;
+  int H = h + legend_h;
+  std::vector<float> nodes(size_t(w) * H * 3, 0.08f);
+  for (size_t p = 0; p < colour_weight.size(); ++p)
+    for (int k = 0; k < 3; ++k)
+      nodes[p * 3 + k] = colour_weight[p] > 0 ? float(colour[p * 3 + k] / colour_weight[p]) : 0.f;
+  for (size_t i = 0; i < ranks.size(); ++i) {
+    int x = int(i % per_row) * entry_w + 4, y = h + 4 + int(i / per_row) * row_h;
+    float c[3];
+    rank_colour(ranks[i], c);
+    for (int yy = y; yy < std::min(H, y + 5 * scale); ++yy)
+      for (int xx = x; xx < std::min(w, x + 5 * scale); ++xx)
+        for (int k = 0; k < 3; ++k) nodes[(size_t(yy) * w + xx) * 3 + k] = c[k];
+    const float white[3] = {1.f, 1.f, 1.f};
+    draw_text(nodes, w, H, x + 5 * scale + 4, y, "RANK " + std::to_string(ranks[i]), scale, white);
+  }
+  fs::path nodes_path = base;
+  nodes_path += ".nodes.png";
+  write_display_png(nodes_path, w, H, nodes);
+  written.push_back(nodes_path.string());
+  return written;
+}
+
+}  // namespace dispatcher

@@ -1,0 +1,306 @@
+// The built-in engine's 8-wide BVH: its float box test never culls what the double slab test
+// keeps, the collapsed tree holds every primitive once inside boxes that contain it, and
+// traversal of a triangle mesh (compact triangle copy included) finds exactly what brute force
+// finds, nearest hits and shadow any-hits alike.
+#include <gtest/gtest.h>
+
+#include <cfloat>
+#include <cmath>
+#include <random>
+
+#include "adapters/builtin/geometry/bvh.h"
+#include "adapters/builtin/sdl/parser.h"
+#include "adapters/builtin/render/world.h"
+
+namespace dispatcher::builtin {
+namespace {
+
+const Geometry kNoGeometry;
+
+// A bumpy height field of cells x cells quads, two triangles each, over [-1, 1]^2.
+std::vector<Primitive> height_field(int cells, double bump) {
+  auto height = [&](int i, int j) { return bump * std::sin(1.7 * i) * std::cos(2.3 * j); };
+  std::vector<Primitive> tris;
+  for (int j = 0; j < cells; ++j) {
+    for (int i = 0; i < cells; ++i) {
+      auto v = [&](int a, int b) {
+        return Vec3(2.0 * a / cells - 1, height(a, b), 2.0 * b / cells - 1);
+      };
+      Primitive t;
+      t.type = ShapeType::Triangle;
+      t.a = v(i, j); t.b = v(i, j + 1); t.c = v(i + 1, j);
+      tris.push_back(t);
+      t.a = v(i + 1, j); t.b = v(i, j + 1); t.c = v(i + 1, j + 1);
+      tris.push_back(t);
+    }
+  }
+  return tris;
+}
+
+struct Built {
+  BVH bvh;
+  std::vector<Primitive> leaf_order;
+};
+
+Built build(const std::vector<Primitive>& prims) {
+  Built b;
+  std::vector<Bounds> bounds;
+  for (const Primitive& p : prims) bounds.push_back(primitive_bounds(p, kNoGeometry));
+  std::vector<std::uint32_t> order;
+  b.bvh.build(bounds, order);
+  for (std::uint32_t i : order) b.leaf_order.push_back(prims[i]);
+  b.bvh.store_primitives(b.leaf_order);
+  return b;
+}
+
+// The nearest hit by testing every primitive, and through the BVH.
+double brute_force(const std::vector<Primitive>& prims, const Ray& ray) {
+  double brute = kInfinity;
+  for (const Primitive& p : prims) brute = std::min(brute, intersect(p, kNoGeometry, ray, brute));
+  return brute;
+}
+
+double nearest(const Built& b, const Ray& ray) {
+  double best = kInfinity;
+  b.bvh.traverse(ray, best, [&](std::uint32_t k, double& tmax) {
+    const double t = b.bvh.intersect(k, b.leaf_order[k], kNoGeometry, ray, 0, tmax);
+    if (t < tmax) tmax = t;
+    return false;
+  });
+  return best;
+}
+
+WideNode node_with(const Bounds& box) {
+  WideNode n;
+  for (int a = 0; a < 3; ++a) {
+    for (int i = 0; i < WideNode::kWidth; ++i) {
+      n.lo[a][i] = INFINITY;
+      n.hi[a][i] = -INFINITY;
+    }
+    // Rounded outwards, as the builder stores a box.
+    n.lo[a][0] = round_down(box.lo[a]);
+    n.hi[a][0] = round_up(box.hi[a]);
+  }
+  n.used = 1;
+  return n;
+}
+
+TEST(BuiltinBVH, FloatBoxTestKeepsWhatTheDoubleTestKeeps) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int kept = 0;
+  for (int i = 0; i < 200000; ++i) {
+    // Small boxes far from the origin and rays that graze them: where float rounding bites.
+    const double scale = std::pow(10.0, static_cast<int>(i % 5));
+    const Vec3 centre = Vec3(u(rng), u(rng), u(rng)) * scale * 100;
+    const Vec3 half = Vec3(std::abs(u(rng)), std::abs(u(rng)), std::abs(u(rng))) * (1e-3 * scale) +
+                      Vec3(1e-9);
+    const Bounds box{centre - half, centre + half};
+    Vec3 d = normalize(Vec3(u(rng), u(rng), u(rng)));
+    if (i % 7 == 0) d[i % 3] = 0;  // axis-parallel rays: infinite inverse components
+    if (!(length(d) > 0)) continue;
+    d = normalize(d);
+    // Aim at a corner or an edge of the box, from some way off.
+    const Vec3 corner(i & 1 ? box.hi.x : box.lo.x, i & 2 ? box.hi.y : box.lo.y,
+                      i & 4 ? box.hi.z : box.lo.z);
+    const double back = scale * (1 + std::abs(u(rng))) * 10;
+    const Ray ray{corner - d * back, d};
+    const Vec3 inv(1 / d.x, 1 / d.y, 1 / d.z);
+    const double tmax = i % 3 == 0 ? back : kInfinity;  // ending at the corner, or not at all
+    if (!hits_bounds(box, ray.o, inv, tmax)) continue;
+    ++kept;
+    const RayBoxTest test(ray);
+    float tnear[WideNode::kWidth];
+    const int mask = test.hits(node_with(box), _mm_set1_ps(box_test_limit(tmax)), tnear);
+    ASSERT_EQ(mask, 1) << "ray " << i << " grazing a box at scale " << scale
+                       << " is culled by the float test";
+  }
+  EXPECT_GT(kept, 50000);
+}
+
+TEST(BuiltinBVH, EveryPrimitiveInExactlyOneLeafInsideItsBoxes) {
+  const std::vector<Primitive> tris = height_field(30, 0.2);
+  const Built b = build(tris);
+  std::vector<int> seen(tris.size(), 0);
+  const std::vector<WideNode>& nodes = b.bvh.nodes();
+  ASSERT_FALSE(nodes.empty());
+  std::vector<std::uint32_t> todo{0};
+  while (!todo.empty()) {
+    const WideNode& n = nodes[todo.back()];
+    todo.pop_back();
+    for (int c = 0; c < WideNode::kWidth; ++c) {
+      EXPECT_EQ(n.lo[0][c] <= n.hi[0][c], ((n.used >> c) & 1) == 1) << "slot " << c;
+      if (!((n.used >> c) & 1)) continue;
+      if (n.count[c] == 0) {
+        ASSERT_LT(n.child[c], nodes.size());
+        todo.push_back(n.child[c]);
+        continue;
+      }
+      for (std::uint32_t k = n.child[c]; k < n.child[c] + n.count[c]; ++k) {
+        ASSERT_LT(k, seen.size());
+        ++seen[k];
+        const Bounds pb = primitive_bounds(b.leaf_order[k], kNoGeometry);
+        for (int a = 0; a < 3; ++a) {
+          EXPECT_LE(n.lo[a][c], pb.lo[a]);
+          EXPECT_GE(n.hi[a][c], pb.hi[a]);
+        }
+      }
+    }
+  }
+  for (std::size_t k = 0; k < seen.size(); ++k) EXPECT_EQ(seen[k], 1) << "primitive " << k;
+  // Up to eight children per node: far fewer nodes than the binary tree's interior nodes
+  // (one fewer than its leaves, and leaves hold one to four primitives).
+  EXPECT_LT(nodes.size(), tris.size() / 3);
+}
+
+TEST(BuiltinBVH, MeshTraversalMatchesBruteForce) {
+  const std::vector<Primitive> tris = height_field(40, 0.15);
+  const Built b = build(tris);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int hits = 0;
+  for (int i = 0; i < 20000; ++i) {
+    // From above, from below and nearly parallel to the surface (deep traversals).
+    const Vec3 o(u(rng) * 1.5, i % 3 == 0 ? u(rng) * 0.2 : 1.5 * u(rng), u(rng) * 1.5);
+    const Vec3 d = normalize(Vec3(u(rng), (i % 3 == 0 ? 0.05 : 1) * u(rng), u(rng)));
+    const Ray ray{o, d};
+    const double brute = brute_force(tris, ray), best = nearest(b, ray);
+    ASSERT_EQ(best, brute) << "ray " << i;  // the same double test: the very same distance
+    if (brute < kInfinity) ++hits;
+    // Shadow rays: any hit before `brute` * 1.5 exists exactly when brute found one; the
+    // traversal stops at the first.
+    const double reach = brute < kInfinity ? brute * 1.5 : 3.0;
+    double limit = reach;
+    int calls_after_hit = 0;
+    bool blocked = false;
+    b.bvh.traverse_any(ray, limit, [&](std::uint32_t k, double& tmax) {
+      if (blocked) ++calls_after_hit;
+      blocked = b.bvh.intersect(k, b.leaf_order[k], kNoGeometry, ray, 0, tmax) < tmax;
+      return blocked;
+    });
+    ASSERT_EQ(blocked, brute < reach) << "ray " << i;
+    ASSERT_EQ(calls_after_hit, 0);
+  }
+  EXPECT_GT(hits, 3000);
+  EXPECT_LT(hits, 17000);  // and misses too
+}
+
+// Spheres at exponentially growing distances (up to 1e114, far beyond float range) make a
+// deep tree with infinite float boxes, and rays start out there too: the float slab test
+// turns into infinities and NaNs, and must still find every hit and never walk unused slots.
+TEST(BuiltinBVH, DeepTreeMatchesBruteForce) {
+  std::vector<Primitive> prims;
+  for (int i = 0; i < 3000; ++i) {
+    Primitive p;
+    p.type = ShapeType::Sphere;
+    p.a = Vec3(std::pow(1.3, i % 1000) * (i < 1000 ? 1 : -1), i < 2000 ? 0.0 : 1e-3 * i, 0);
+    p.radius = 0.4 * std::pow(1.3, i % 1000) / (1 + i % 7);
+    prims.push_back(p);
+  }
+  const Built b = build(prims);
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int hits = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const double reach = std::pow(1.3, 1 + i % 999);
+    const Ray ray{{reach * u(rng), reach * u(rng), reach * 0.5 * (1 + std::abs(u(rng)))},
+                  normalize(Vec3(0.3 * u(rng), 0.3 * u(rng), -1))};
+    const double brute = brute_force(prims, ray), best = nearest(b, ray);
+    ASSERT_EQ(best, brute) << "ray " << i;
+    hits += brute < kInfinity;
+  }
+  EXPECT_GT(hits, 100);
+}
+
+TEST(BuiltinBVH, CompactTrianglesKeepFlagsAndReportTheirPrimitive) {
+  std::vector<Primitive> prims = height_field(4, 0.1);
+  prims[3].flags = kNoImage;  // not casting shadows, invisible to the camera
+  Primitive s;
+  s.type = ShapeType::Sphere;
+  s.a = Vec3(0, 2, 0);
+  s.radius = 0.5;
+  s.flags = kCastsShadow | kNoReflection;
+  prims.push_back(s);
+  const Built b = build(prims);
+  int spheres = 0, hidden = 0;
+  for (std::uint32_t k = 0; k < b.leaf_order.size(); ++k) {
+    EXPECT_EQ(b.bvh.flags(k), b.leaf_order[k].flags);
+    if (b.leaf_order[k].type == ShapeType::Sphere) {
+      ++spheres;
+      const Ray down{{0, 5, 0}, {0, -1, 0}};
+      const Primitive* leaf = nullptr;
+      EXPECT_DOUBLE_EQ(b.bvh.intersect(k, b.leaf_order[k], kNoGeometry, down, 0, kInfinity, &leaf), 2.5);
+      EXPECT_EQ(leaf, &b.leaf_order[k]);
+    }
+    hidden += b.bvh.flags(k) == kNoImage;
+  }
+  EXPECT_EQ(spheres, 1);
+  EXPECT_EQ(hidden, 1);
+}
+
+// The World over a parsed mesh2: nearest hits and shadows the same as testing every triangle.
+TEST(BuiltinBVH, WorldMeshMatchesBruteForce) {
+  std::string vertices, faces;
+  const int n = 24;
+  for (int j = 0; j <= n; ++j) {
+    for (int i = 0; i <= n; ++i) {
+      const double x = 2.0 * i / n - 1, z = 2.0 * j / n - 1;
+      vertices += (vertices.empty() ? "<" : ",\n<") + std::to_string(x) + ", " + std::to_string(0.2 * std::sin(5 * x) * std::cos(4 * z)) +
+                  ", " + std::to_string(z) + ">";
+    }
+  }
+  int count = 0;
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      const int v = j * (n + 1) + i;
+      faces += (faces.empty() ? "<" : ",\n<") + std::to_string(v) + "," + std::to_string(v + n + 1) + "," +
+               std::to_string(v + 1) + ">, ";
+      faces += "<" + std::to_string(v + 1) + "," + std::to_string(v + n + 1) + "," + std::to_string(v + n + 2) + ">";
+      count += 2;
+    }
+  }
+  const std::string text = "camera { location <0, 2, -3> look_at 0 }\nlight_source { <2, 4, -2> rgb 1 }\n"
+                           "mesh2 { vertex_vectors { " + std::to_string((n + 1) * (n + 1)) + ",\n" + vertices +
+                           "} face_indices { " + std::to_string(count) + ",\n" + faces +
+                           "} pigment { rgb 1 } }\n";
+  Parser parser;
+  const Scene scene = parser.parse_string(text, "mesh.pov");
+  const World world(scene, 32, 24);
+  ASSERT_EQ(world.primitive_count(), static_cast<std::size_t>(count));
+  std::vector<Primitive> tris;
+  const MeshData& mesh = *scene.objects.at(0).mesh;
+  for (const MeshData::Triangle& t : mesh.triangles) {
+    Primitive p;
+    p.type = ShapeType::Triangle;
+    p.a = mesh.vertices[t.v[0]];
+    p.b = mesh.vertices[t.v[1]];
+    p.c = mesh.vertices[t.v[2]];
+    tris.push_back(p);
+  }
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int hits = 0, shadowed = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const Ray ray{{u(rng) * 1.2, 1 + u(rng) * 0.5, u(rng) * 1.2 - 1.5},
+                  normalize(Vec3(u(rng) * 0.5, -0.6 + 0.3 * u(rng), 1))};
+    const double brute = brute_force(tris, ray);
+    Hit h;
+    const bool hit = world.intersect(ray, kInfinity, h);
+    ASSERT_EQ(hit, brute < kInfinity) << "ray " << i;
+    if (!hit) continue;
+    ++hits;
+    ASSERT_EQ(h.t, brute) << "ray " << i;
+    // A shadow ray from above the hit point (the mesh is a height field) to a light beneath
+    // the surface always crosses it.
+    const Vec3 above = h.point + Vec3(0, 0.01, 0);
+    EXPECT_TRUE(world.visibility(above, Vec3(h.point.x, -5, h.point.z)).is_black()) << "ray " << i;
+    const Vec3 from = spawn_origin(h, Vec3(4, 0.3, 0.2) - h.point);
+    shadowed += world.visibility(from, Vec3(4, 0.3, 0.2)).is_black();  // a low light
+  }
+  EXPECT_GT(hits, 1000);
+  EXPECT_GT(shadowed, 0);  // the bumps shade some of the surface from the low light
+  EXPECT_LT(shadowed, hits);
+}
+
+}  // namespace
+}  // namespace dispatcher::builtin

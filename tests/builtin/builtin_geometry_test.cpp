@@ -1,0 +1,448 @@
+// The built-in engine's shapes and BVH: hits, normals, no self-intersection after offsetting,
+// watertight triangle edges, and the BVH finding exactly what brute force finds.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <sstream>
+
+#include "adapters/builtin/geometry/bvh.h"
+#include "adapters/builtin/sdl/parser.h"
+#include "adapters/builtin/geometry/shapes.h"
+#include "adapters/builtin/render/world.h"
+
+namespace dispatcher::builtin {
+namespace {
+
+const Geometry kNoTransforms;
+
+Primitive sphere(Vec3 c, double r) {
+  Primitive p;
+  p.type = ShapeType::Sphere;
+  p.a = c;
+  p.radius = r;
+  return p;
+}
+
+Primitive box(Vec3 lo, Vec3 hi) {
+  Primitive p;
+  p.type = ShapeType::Box;
+  p.a = lo;
+  p.b = hi;
+  return p;
+}
+
+Primitive triangle(Vec3 a, Vec3 b, Vec3 c) {
+  Primitive p;
+  p.type = ShapeType::Triangle;
+  p.a = a;
+  p.b = b;
+  p.c = c;
+  return p;
+}
+
+void expect_vec(Vec3 got, Vec3 want, double tol = 1e-12) {
+  EXPECT_NEAR(got.x, want.x, tol);
+  EXPECT_NEAR(got.y, want.y, tol);
+  EXPECT_NEAR(got.z, want.z, tol);
+}
+
+TEST(BuiltinShapes, Sphere) {
+  const Primitive s = sphere({0, 0, 5}, 1);
+  const Ray r{{0, 0, 0}, {0, 0, 1}};
+  EXPECT_DOUBLE_EQ(intersect(s, kNoTransforms, r, kInfinity), 4);
+  EXPECT_EQ(intersect(s, kNoTransforms, r, 3.9), kInfinity);  // beyond tmax
+  expect_vec(surface_normal(s, kNoTransforms, {0, 0, 4}), {0, 0, -1});
+  // From inside: the far side.
+  const Ray inside{{0, 0, 5}, {1, 0, 0}};
+  EXPECT_DOUBLE_EQ(intersect(s, kNoTransforms, inside, kInfinity), 1);
+  // Miss.
+  EXPECT_EQ(intersect(s, kNoTransforms, Ray{{0, 2, 0}, {0, 0, 1}}, kInfinity), kInfinity);
+  // Behind the origin.
+  EXPECT_EQ(intersect(s, kNoTransforms, Ray{{0, 0, 10}, {0, 0, 1}}, kInfinity), kInfinity);
+}
+
+TEST(BuiltinShapes, BoxFacesAndInside) {
+  const Primitive b = box({-1, -1, -1}, {1, 2, 3});
+  const Ray r{{0, 0, -5}, {0, 0, 1}};
+  EXPECT_DOUBLE_EQ(intersect(b, kNoTransforms, r, kInfinity), 4);
+  expect_vec(surface_normal(b, kNoTransforms, {0, 0, -1}), {0, 0, -1});
+  expect_vec(surface_normal(b, kNoTransforms, {0.5, 2, 1}), {0, 1, 0});
+  const Ray inside{{0, 0, 0}, {1, 0, 0}};
+  EXPECT_DOUBLE_EQ(intersect(b, kNoTransforms, inside, kInfinity), 1);
+  // Axis-parallel ray outside the slab: no NaN trouble.
+  EXPECT_EQ(intersect(b, kNoTransforms, Ray{{5, 0, -5}, {0, 0, 1}}, kInfinity), kInfinity);
+  // Ray along a face plane's direction starting on the boundary value of another axis.
+  EXPECT_DOUBLE_EQ(intersect(b, kNoTransforms, Ray{{-1, 0, -5}, {0, 0, 1}}, kInfinity), 4);
+}
+
+TEST(BuiltinShapes, TriangleAndPlane) {
+  const Primitive t = triangle({0, 0, 1}, {1, 0, 1}, {0, 1, 1});
+  EXPECT_DOUBLE_EQ(intersect(t, kNoTransforms, Ray{{0.2, 0.2, 0}, {0, 0, 1}}, kInfinity), 1);
+  EXPECT_EQ(intersect(t, kNoTransforms, Ray{{0.8, 0.8, 0}, {0, 0, 1}}, kInfinity), kInfinity);
+  expect_vec(surface_normal(t, kNoTransforms, {0.2, 0.2, 1}), {0, 0, 1});
+  Primitive p;
+  p.type = ShapeType::Plane;
+  p.a = {0, 1, 0};
+  p.radius = -2;
+  const Ray down{{0, 3, 0}, normalize(Vec3{1, -1, 0})};
+  EXPECT_NEAR(intersect(p, kNoTransforms, down, kInfinity), 5 * std::sqrt(2.0), 1e-12);
+  EXPECT_EQ(intersect(p, kNoTransforms, Ray{{0, 3, 0}, {1, 0, 0}}, kInfinity), kInfinity);
+}
+
+// Two triangles sharing an edge: rays through points on the edge hit at least one of them.
+TEST(BuiltinShapes, TrianglesAreWatertight) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int i = 0; i < 2000; ++i) {
+    // Nearly planar, facing the rays: c and d lie on opposite sides of the edge a-b as
+    // seen from every ray origin, so no ray may pass between the two.
+    auto z = [&] { return 0.2 * u(rng) - 0.1; };
+    const Vec3 a{u(rng) - 1, 0.3 * u(rng), z()}, b{u(rng) + 0.5, 0.3 * u(rng), z()};
+    const Vec3 c{u(rng), 1 + u(rng), z()}, d{u(rng), -1 - u(rng), z()};
+    const Primitive t1 = triangle(a, b, c), t2 = triangle(b, a, d);
+    const double s = u(rng);
+    const Vec3 on_edge = a + (b - a) * s;
+    const Vec3 o{u(rng) * 4 - 2, u(rng) * 4 - 2, -5};
+    const Ray r{o, normalize(on_edge - o)};
+    const bool hit = intersect(t1, kNoTransforms, r, kInfinity) < kInfinity ||
+                     intersect(t2, kNoTransforms, r, kInfinity) < kInfinity;
+    EXPECT_TRUE(hit) << "ray " << i << " slipped through the shared edge";
+  }
+}
+
+// pbrt-v4's re-intersection test: leave a surface, offset as the integrator does, and never
+// hit the same surface again on the way out.
+TEST(BuiltinShapes, OffsetRaysDoNotSelfIntersect) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int i = 0; i < 5000; ++i) {
+    const Vec3 c{u(rng) * 2000 - 1000, u(rng) * 2000 - 1000, u(rng) * 2000 - 1000};
+    const double radius = std::pow(10.0, u(rng) * 6 - 3);
+    const Primitive s = sphere(c, radius);
+    const Vec3 o{c.x + radius * 4, c.y + u(rng), c.z - radius * 3};
+    const Ray in{o, normalize(c + Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * radius - o)};
+    const double t = intersect(s, kNoTransforms, in, kInfinity);
+    if (t == kInfinity) continue;
+    const Hit hit = make_hit(s, kNoTransforms, in, t);
+    Vec3 d = normalize(Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5));
+    if (dot(d, hit.geometric_normal) < 0) d = -d;
+    const Ray out{spawn_origin(hit, d), d};
+    EXPECT_EQ(intersect(s, kNoTransforms, out, kInfinity), kInfinity) << i;
+  }
+}
+
+TEST(BuiltinShapes, TransformedSphereAndBoxThroughTheWorld) {
+  Parser parser;
+  const Scene scene = parser.parse_string(
+      "camera { location <0, 0, -10> look_at 0 }\n"
+      "sphere { 0, 1 scale <2, 1, 1> }\n"          // ellipsoid: x in [-2, 2]
+      "box { -1, 1 rotate z*45 translate y*5 }\n",  // a diamond around y = 5
+      "t.pov");
+  const World w(scene, 64, 48);
+  Hit h;
+  ASSERT_TRUE(w.intersect(Ray{{-10, 0, 0}, {1, 0, 0}}, kInfinity, h));
+  EXPECT_NEAR(h.t, 8, 1e-12);
+  expect_vec(h.normal, {-1, 0, 0});
+  ASSERT_TRUE(w.intersect(Ray{{0, 0, -10}, {0, 0, 1}}, kInfinity, h));
+  EXPECT_NEAR(h.t, 9, 1e-12);
+  // The rotated box's corner points down at y = 5 - sqrt(2).
+  ASSERT_TRUE(w.intersect(Ray{{0, 2, 0.5}, {0, 1, 0}}, kInfinity, h));
+  EXPECT_NEAR(h.t, 3 - std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(h.normal.y, -std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(std::abs(h.normal.x), std::sqrt(0.5), 1e-12);
+  // From inside the ellipsoid: its far side, with the outward normal.
+  ASSERT_TRUE(w.intersect(Ray{{0, 0, 0.5}, {0, 1, 0}}, kInfinity, h));
+  EXPECT_NEAR(h.t, std::sqrt(0.75), 1e-12);
+  EXPECT_GT(h.normal.y, 0);
+}
+
+TEST(BuiltinBVH, MatchesBruteForce) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-10, 10), r(0.05, 1.0);
+  std::vector<Primitive> prims;
+  for (int i = 0; i < 600; ++i) prims.push_back(sphere({u(rng), u(rng), u(rng)}, r(rng)));
+  for (int i = 0; i < 100; ++i) {
+    const Vec3 lo{u(rng), u(rng), u(rng)};
+    prims.push_back(box(lo, lo + Vec3(r(rng), r(rng), r(rng))));
+    const Vec3 a{u(rng), u(rng), u(rng)};
+    prims.push_back(triangle(a, a + Vec3(r(rng), 0, 0), a + Vec3(0, r(rng), r(rng))));
+  }
+  // Many primitives with the same centroid must still build.
+  for (int i = 0; i < 20; ++i) prims.push_back(sphere({3, 3, 3}, 0.1 + 0.01 * i));
+  std::vector<Bounds> bounds;
+  for (const Primitive& p : prims) bounds.push_back(primitive_bounds(p, kNoTransforms));
+  BVH bvh;
+  std::vector<std::uint32_t> order;
+  bvh.build(bounds, order);
+  ASSERT_EQ(order.size(), prims.size());
+  std::vector<Primitive> sorted;
+  for (std::uint32_t i : order) sorted.push_back(prims[i]);
+  int hits = 0;
+  for (int i = 0; i < 4000; ++i) {
+    const Ray ray{{u(rng) * 2, u(rng) * 2, u(rng) * 2},
+                  normalize(Vec3(u(rng), u(rng), u(rng)))};
+    double brute = kInfinity;
+    for (const Primitive& p : prims) brute = std::min(brute, intersect(p, kNoTransforms, ray, brute));
+    double best = kInfinity;
+    bvh.traverse(ray, best, [&](std::uint32_t k, double& tmax) {
+      const double t = intersect(sorted[k], kNoTransforms, ray, tmax);
+      if (t < tmax) tmax = t;
+      return false;
+    });
+    EXPECT_EQ(best, brute) << "ray " << i;
+    if (brute < kInfinity) ++hits;
+  }
+  EXPECT_GT(hits, 500);  // the test must exercise hits, not only misses
+}
+
+// The slab test is conservative: rays aimed exactly at a node's corners and edges (where the
+// entry distance on one axis equals the exit distance on another, up to rounding) are never
+// turned away.
+TEST(BuiltinBVH, SlabTestKeepsRaysThroughCornersAndEdges) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int rejected = 0;
+  const int rays = 200000;
+  for (int i = 0; i < rays; ++i) {
+    const double scale = std::pow(10.0, 4 * u(rng));
+    Bounds b;
+    b.extend(Vec3(u(rng), u(rng), u(rng)) * scale);
+    b.extend(Vec3(u(rng), u(rng), u(rng)) * scale);
+    // A corner, or a point on an edge.
+    Vec3 target{(i & 1) ? b.hi.x : b.lo.x, (i & 2) ? b.hi.y : b.lo.y, (i & 4) ? b.hi.z : b.lo.z};
+    if (i & 8) target.x = b.lo.x + (b.hi.x - b.lo.x) * (0.5 + 0.5 * u(rng));
+    const Vec3 o = b.centroid() + normalize(Vec3(u(rng), u(rng), u(rng))) * (5 * scale);
+    const Vec3 d = normalize(target - o);
+    rejected += hits_bounds(b, o, Vec3(1 / d.x, 1 / d.y, 1 / d.z), kInfinity) ? 0 : 1;
+  }
+  EXPECT_EQ(rejected, 0) << "of " << rays << " rays through corners and edges";
+}
+
+TEST(BuiltinBVH, EmptyAndSingle) {
+  BVH bvh;
+  std::vector<std::uint32_t> order;
+  bvh.build({}, order);
+  double t = kInfinity;
+  bool called = false;
+  bvh.traverse(Ray{{0, 0, 0}, {0, 0, 1}}, t, [&](std::uint32_t, double&) {
+    called = true;
+    return false;
+  });
+  EXPECT_FALSE(called);
+  bvh.build({primitive_bounds(sphere({0, 0, 5}, 1), kNoTransforms)}, order);
+  bvh.traverse(Ray{{0, 0, 0}, {0, 0, 1}}, t, [&](std::uint32_t k, double&) {
+    called = k == 0;
+    return false;
+  });
+  EXPECT_TRUE(called);
+}
+
+}  // namespace
+}  // namespace dispatcher::builtin
+
+namespace dispatcher::builtin {
+namespace {
+
+World world_of(const std::string& text) {
+  Parser parser;
+  return World(parser.parse_string("camera { location <0, 0, -10> look_at 0 }\n" + text, "t.pov"), 32, 24);
+}
+
+double hit_t(const World& w, Ray r) {
+  Hit h;
+  return w.intersect(r, 0, kInfinity, h) ? h.t : kInfinity;
+}
+
+TEST(BuiltinShapes, CylinderConeDiscTorus) {
+  const World w = world_of(
+      "cylinder { <0, -1, 0>, <0, 1, 0>, 0.5 translate x*10 }\n"
+      "cylinder { <0, -1, 0>, <0, 1, 0>, 0.5 open translate x*20 }\n"
+      "cone { <0, -1, 0>, 1, <0, 1, 0>, 0 translate x*30 }\n"
+      "disc { 0, z, 1, 0.5 translate x*40 }\n"
+      "torus { 1, 0.25 rotate x*90 translate x*50 }\n");
+  // Cylinder: side and caps.
+  EXPECT_NEAR(hit_t(w, {{10, 0, -5}, {0, 0, 1}}), 4.5, 1e-12);
+  EXPECT_NEAR(hit_t(w, {{10.2, 5, 0}, {0, -1, 0}}), 4, 1e-12);
+  // Open: the ray down the axis passes through, and sees the inside wall from within.
+  EXPECT_EQ(hit_t(w, {{20, 5, 0}, {0, -1, 0}}), kInfinity);
+  EXPECT_NEAR(hit_t(w, {{20, 0, 0}, {1, 0, 0}}), 0.5, 1e-12);
+  // Cone: radius 0.5 at y = 0.
+  EXPECT_NEAR(hit_t(w, {{30, 0, -5}, {0, 0, 1}}), 4.5, 1e-12);
+  EXPECT_NEAR(hit_t(w, {{30.5, -5, 0}, {0, 1, 0}}), 4, 1e-12);  // the base cap
+  // Disc with a hole.
+  EXPECT_NEAR(hit_t(w, {{40.75, 0, -5}, {0, 0, 1}}), 5, 1e-12);
+  EXPECT_EQ(hit_t(w, {{40.25, 0, -5}, {0, 0, 1}}), kInfinity);
+  EXPECT_EQ(hit_t(w, {{41.25, 0, -5}, {0, 0, 1}}), kInfinity);
+  // Torus in the xy plane (rotated): through the tube and through the hole.
+  EXPECT_NEAR(hit_t(w, {{51, 0, -5}, {0, 0, 1}}), 4.75, 1e-9);
+  EXPECT_EQ(hit_t(w, {{50, 0, -5}, {0, 0, 1}}), kInfinity);
+  EXPECT_NEAR(hit_t(w, {{45, 0, 0}, {1, 0, 0}}), 3.75, 1e-9);  // four crossings, nearest first
+  Hit h;
+  ASSERT_TRUE(w.intersect({{51, 0, -5}, {0, 0, 1}}, 0, kInfinity, h));
+  EXPECT_NEAR(h.normal.z, -1, 1e-9);
+}
+
+TEST(BuiltinVecmath, NextDoubleStepsLikeNextafter) {
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double x : {0.0, -0.0, 1.0, -1.0, 1e-310, -1e-310, 5e-324, -5e-324, 1e308, -1e308,
+                   std::numeric_limits<double>::max(), -std::numeric_limits<double>::max(), 0.1, -3e5}) {
+    EXPECT_EQ(next_double_up(x), std::nextafter(x, inf)) << x;
+    EXPECT_EQ(next_double_down(x), std::nextafter(x, -inf)) << x;
+  }
+  EXPECT_EQ(next_double_up(inf), inf);
+  EXPECT_EQ(next_double_down(-inf), -inf);
+  EXPECT_TRUE(std::isnan(next_double_up(std::nan(""))));
+}
+
+// Every shape's error bound, through the World: a ray spawned from any hit, to either side,
+// never meets the surface it starts on again (its next hit is never at the starting point).
+TEST(BuiltinShapes, SpawnedRaysLeaveEveryKindOfSurface) {
+  const World w = world_of(
+      "cylinder { <0, -1, 0>, <0, 1, 0>, 0.5 scale <1, 2, 0.5> rotate <30, 20, 10> translate x*3 }\n"
+      "cone { <0, -1, 0>, 1, <0, 1, 0>, 0.2 rotate z*40 translate -x*3 }\n"
+      "disc { 0, <1, 2, 3>, 1, 0.3 translate y*3 }\n"
+      "torus { 1, 0.25 rotate x*60 translate -y*3 }\n"
+      "plane { <0.2, 1, 0.1>, -6 }\n"
+      "difference { box { -1, 1 } sphere { 0, 1.3 } rotate y*30 translate z*3 }\n"
+      "mesh2 { vertex_vectors { 4, <-1,0,-1>, <1,0.3,-1>, <1,0,1>, <-1,0.2,1> }\n"
+      "  normal_vectors { 4, <0,1,0>, <0.3,1,0>, <0,1,0.3>, <0.2,1,0.2> }\n"
+      "  face_indices { 2, <0,1,2>, <0,2,3> } normal_indices { 2, <0,1,2>, <0,2,3> }\n"
+      "  translate -z*3 }\n");
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int spawned = 0, rehits = 0;
+  for (int i = 0; i < 40000; ++i) {
+    const Vec3 o = normalize(Vec3(u(rng), u(rng), u(rng))) * 12;
+    const Vec3 target = Vec3(u(rng), u(rng), u(rng)) * 4;
+    Hit hit;
+    if (!w.intersect(Ray{o, normalize(target - o)}, 0, kInfinity, hit)) continue;
+    for (int side = 0; side < 2; ++side) {
+      Vec3 d = normalize(Vec3(u(rng), u(rng), u(rng)));
+      if ((dot(d, hit.geometric_normal) > 0) != (side == 0)) d = -d;
+      Hit next;
+      ++spawned;
+      if (w.intersect(Ray{spawn_origin(hit, d), d}, 0, kInfinity, next) && next.t < 1e-9) {
+        ++rehits;
+        ADD_FAILURE() << "shape type " << int(hit.primitive->type) << (side ? " inward" : " outward")
+                      << ": hit again at t = " << next.t << ", error bound " << max_abs(hit.error);
+      }
+    }
+  }
+  EXPECT_GT(spawned, 20000);
+  EXPECT_EQ(rehits, 0) << "of " << spawned << " spawned rays";
+}
+
+// Shadow rays stop short of their target by its rounding: a light sitting exactly on a
+// surface is not shadowed by that surface, near the origin or far from it; an occluder in
+// between still blocks it.
+TEST(BuiltinShapes, ShadowRaysStopShortOfTheirTarget) {
+  for (double far : {0.0, 1e5}) {
+    std::ostringstream scene;
+    scene.precision(17);
+    scene << "box { <-1, -1, -1>, <1, 0.25, 1> translate <" << far << ", 0, " << far << "> }\n"
+          << "sphere { <" << far << ", 3, " << far + 5 << ">, 0.5 }\n";
+    const World w = world_of(scene.str());
+    std::mt19937_64 rng(13);
+    std::uniform_real_distribution<double> u(-1, 1);
+    int lit = 0;
+    for (int i = 0; i < 2000; ++i) {
+      const Vec3 light{far + u(rng), 0.25, far + u(rng)};  // on the box's top face
+      const Vec3 from{far + 3 * u(rng), 1 + u(rng) * 0.5 + 0.5, far + 3 * u(rng)};
+      lit += w.visibility(from, light).is_black() ? 0 : 1;
+    }
+    EXPECT_EQ(lit, 2000) << "box at " << far;
+    // Through the sphere: blocked.
+    EXPECT_TRUE(w.visibility({far, 3, far + 3}, {far, 3, far + 7}).is_black());
+  }
+}
+
+// The torus solver against brute-force sampling of its implicit function along random rays.
+TEST(BuiltinShapes, TorusRootsMatchSampling) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Primitive t = [] {
+    Primitive p;
+    p.type = ShapeType::Torus;
+    p.radius = 1;
+    p.radius2 = 0.3;
+    return p;
+  }();
+  int with_hits = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Ray r{{u(rng) * 3, u(rng) * 3, -4}, normalize(Vec3(u(rng) * 0.5, u(rng) * 0.5, 1))};
+    const double got = intersect(t, kNoTransforms, r, kInfinity);
+    // First sign change of f along the ray, by fine steps.
+    auto f = [&](double s) {
+      const Vec3 p = r.o + r.d * s;
+      const double a = dot(p, p) + 1 - 0.09;
+      return a * a - 4 * (p.x * p.x + p.z * p.z);
+    };
+    double want = kInfinity;
+    for (double s = 0; s < 10; s += 1e-3) {
+      if ((f(s) < 0) != (f(s + 1e-3) < 0)) {
+        want = s;
+        break;
+      }
+    }
+    if (want == kInfinity) {
+      EXPECT_EQ(got, kInfinity) << i;
+    } else {
+      ++with_hits;
+      EXPECT_NEAR(got, want, 2e-3) << i;
+    }
+  }
+  EXPECT_GT(with_hits, 100);
+}
+
+TEST(BuiltinShapes, CsgKeepsOnlyItsSurface) {
+  const World w = world_of(
+      "difference { box { -1, 1 } sphere { 0, 1.2 } translate x*10 }\n"
+      "intersection { sphere { 0, 1 } box { <-0.5, -2, -2>, <0.5, 2, 2> } translate x*20 }\n"
+      "merge { sphere { <-0.5, 0, 0>, 1 } sphere { <0.5, 0, 0>, 1 } translate x*30 }\n"
+      "union { sphere { <-0.5, 0, 0>, 1 } sphere { <0.5, 0, 0>, 1 } translate x*40 }\n"
+      "sphere { 0, 1 inverse translate x*50 }\n"
+      "intersection { plane { y, 0 } sphere { 0, 1 } translate x*60 }\n");
+  // Difference: the box's corner remains; along the axis the sphere removed everything.
+  EXPECT_EQ(hit_t(w, {{10, 0, -5}, {0, 0, 1}}), kInfinity);
+  EXPECT_NEAR(hit_t(w, {{10.95, 0.95, -5}, {0, 0, 1}}), 4, 1e-12);
+  Hit h;
+  // Looking into the hollow from the corner's side: the inverse sphere's normal points in.
+  ASSERT_TRUE(w.intersect({{10.9, 0.9, -5}, {0, 0, 1}}, 0, kInfinity, h));
+  // Intersection: the slab clips the sphere.
+  EXPECT_NEAR(hit_t(w, {{15, 0, 0}, {1, 0, 0}}), 4.5, 1e-12);
+  EXPECT_NEAR(hit_t(w, {{20, 0, -5}, {0, 0, 1}}), 4, 1e-12);
+  // Merge has no inner surfaces: from the middle the ray leaves at the far sphere's side.
+  EXPECT_NEAR(hit_t(w, {{30, 0, 0}, {1, 0, 0}}), 1.5, 1e-12);
+  // Union keeps them: the left sphere's far side is hit first.
+  EXPECT_NEAR(hit_t(w, {{40, 0, 0}, {1, 0, 0}}), 0.5, 1e-12);
+  // Inverse: the surface is the same, its normal points inwards.
+  ASSERT_TRUE(w.intersect({{50, 0, -5}, {0, 0, 1}}, 0, kInfinity, h));
+  EXPECT_NEAR(h.t, 4, 1e-12);
+  EXPECT_NEAR(h.normal.z, 1, 1e-12);
+  // A half sphere cut by a plane (an unbounded CSG made bounded by the sphere).
+  EXPECT_EQ(hit_t(w, {{60, 0.5, -5}, {0, 0, 1}}), kInfinity);
+  EXPECT_NEAR(hit_t(w, {{60, -0.5, -5}, {0, 0, 1}}), 5 - std::sqrt(0.75), 1e-12);
+  ASSERT_TRUE(w.intersect({{60, 5, 0}, {0, -1, 0}}, 0, kInfinity, h));
+  EXPECT_NEAR(h.t, 5, 1e-12);
+  EXPECT_NEAR(h.normal.y, 1, 1e-12);
+}
+
+TEST(BuiltinShapes, MeshesSmoothNormalsAndInstances) {
+  const World w = world_of(
+      "#declare M = mesh2 { vertex_vectors { 3, <-1,-1,0>, <1,-1,0>, <0,1,0> }\n"
+      "  normal_vectors { 3, <-1,0,-1>, <1,0,-1>, <0,0,-1> }\n"
+      "  face_indices { 1, <0,1,2> } normal_indices { 1, <0,1,2> } }\n"
+      "object { M translate x*10 }\nobject { M scale 2 translate x*20 }\n");
+  Hit h;
+  ASSERT_TRUE(w.intersect({{10, -0.9, -5}, {0, 0, 1}}, 0, kInfinity, h));
+  EXPECT_NEAR(h.t, 5, 1e-12);
+  EXPECT_LT(h.normal.z, 0);
+  ASSERT_TRUE(w.intersect({{9.2, -0.9, -5}, {0, 0, 1}}, 0, kInfinity, h));
+  EXPECT_LT(h.normal.x, -0.4);  // interpolated towards the left vertex's normal
+  EXPECT_NEAR(hit_t(w, {{21.5, -1.5, -5}, {0, 0, 1}}), 5, 1e-12);  // the scaled instance
+  EXPECT_EQ(hit_t(w, {{11.5, -1.5, -5}, {0, 0, 1}}), kInfinity);
+}
+
+}  // namespace
+}  // namespace dispatcher::builtin

@@ -1,0 +1,794 @@
+// The built-in engine's tokenizer and parser: numbers, vectors, colours, directives, the real
+// colors.inc, scene syntax, and errors that carry file:line:column and the offending token.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "adapters/builtin/sdl/parser.h"
+#include "adapters/builtin/sdl/tokenizer.h"
+#include "adapters/engine.h"
+
+namespace dispatcher::builtin {
+namespace {
+
+Scene parse(const std::string& text, Parser& p) { return p.parse_string(text, "scene.pov"); }
+
+// The message of the Error that parsing `text` throws ("" when it parses).
+std::string parse_error(const std::string& text) {
+  Parser p;
+  try {
+    p.parse_string(text, "scene.pov");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+Numeric declared(const Parser& p, const std::string& name) {
+  const Value* v = p.lookup(name);
+  EXPECT_NE(v, nullptr) << name;
+  if (!v) return {};
+  EXPECT_EQ(v->kind, Value::Kind::Numeric) << name;
+  return v->numeric;
+}
+
+double declared_float(const Parser& p, const std::string& name) {
+  const Numeric n = declared(p, name);
+  EXPECT_TRUE(n.is_float()) << name;
+  return n.c[0];
+}
+
+void expect_components(const Numeric& n, std::initializer_list<double> want, double tol = 1e-12) {
+  int i = 0;
+  for (double w : want) {
+    EXPECT_NEAR(n.c[i], w, tol) << "component " << i;
+    ++i;
+  }
+}
+
+std::filesystem::path temp_dir(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() / ("builtin_parser_test_" + name);
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+void write(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream(p) << text;
+}
+
+TEST(BuiltinTokenizer, NumbersWordsSymbolsAndLocations) {
+  Tokenizer t("f.pov", "sphere 1 2.5 .5 1e3 2.5E-2 <= \"s\\\"q\" #declare\n  x");
+  Token a = t.next();
+  EXPECT_EQ(a.kind, TokenKind::Word);
+  EXPECT_EQ(a.text, "sphere");
+  EXPECT_EQ(a.loc.line, 1);
+  EXPECT_EQ(a.loc.column, 1);
+  for (double want : {1.0, 2.5, 0.5, 1000.0, 0.025}) {
+    Token n = t.next();
+    ASSERT_EQ(n.kind, TokenKind::Number);
+    EXPECT_DOUBLE_EQ(n.number, want);
+  }
+  EXPECT_EQ(t.next().text, "<=");
+  Token s = t.next();
+  EXPECT_EQ(s.kind, TokenKind::String);
+  EXPECT_EQ(s.text, "s\"q");
+  Token d = t.next();
+  EXPECT_EQ(d.kind, TokenKind::Directive);
+  EXPECT_EQ(d.text, "declare");
+  Token x = t.next();
+  EXPECT_EQ(x.text, "x");
+  EXPECT_EQ(x.loc.line, 2);
+  EXPECT_EQ(x.loc.column, 3);
+  EXPECT_EQ(x.loc.prefix(), "f.pov:2:3: ");
+  EXPECT_EQ(t.next().kind, TokenKind::End);
+}
+
+TEST(BuiltinTokenizer, CommentsNest) {
+  Tokenizer t("f.pov", "a // line\n/* outer /* inner */ still */ b");
+  EXPECT_EQ(t.next().text, "a");
+  Token b = t.next();
+  EXPECT_EQ(b.text, "b");
+  EXPECT_EQ(b.loc.line, 2);
+  EXPECT_EQ(t.next().kind, TokenKind::End);
+}
+
+TEST(BuiltinTokenizer, Errors) {
+  auto error = [](const std::string& text) {
+    Tokenizer t("f.pov", text);
+    try {
+      while (t.next().kind != TokenKind::End) {}
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error("a\n  /* never /* closed */"), "f.pov:2:3: unterminated comment '/*' (missing '*/')");
+  EXPECT_EQ(error("x 1e+"), "f.pov:1:3: bad number '1e+' (exponent without digits)");
+  EXPECT_EQ(error("12abc"), "f.pov:1:1: bad number '12abc'");
+  EXPECT_EQ(error("\"open"), "f.pov:1:1: unterminated string (missing '\"')");
+  EXPECT_EQ(error("a $"), "f.pov:1:3: unexpected character '$'");
+}
+
+TEST(BuiltinParser, FloatAndVectorExpressions) {
+  Parser p;
+  parse(R"(
+    #declare A = 1 + 2 * 3;
+    #declare B = -(A - 1) / 2;
+    #declare V = <1, 2, 3> * 2 - x;
+    #declare W = <1, 2, 3> + 1;
+    #declare F = sqrt(16) + pow(2, 3) + max(1, 5, 3) + min(4, 2) + mod(7, 3) + abs(-1);
+    #declare G = vlength(<3, 4, 0>) + vdot(x, <5, 6, 7>);
+    #declare C = vcross(x, y);
+    #declare N = vnormalize(<0, 0, 9>);
+    #declare R = degrees(radians(90)) + sin(0) + cos(0) + tan(0);
+    #declare M = V.y + C.z;
+    #declare T = (1 < 2) + (2 <= 2) + (3 = 3) + (3 != 3) + (1 > 2) + (2 >= 3);
+    #declare Q = (A > 5 ? 10 : 20);
+    #declare P = pi;
+  )", p);
+  EXPECT_DOUBLE_EQ(declared_float(p, "A"), 7);
+  EXPECT_DOUBLE_EQ(declared_float(p, "B"), -3);
+  expect_components(declared(p, "V"), {1, 4, 6});
+  EXPECT_EQ(declared(p, "V").size, 3);
+  expect_components(declared(p, "W"), {2, 3, 4});
+  EXPECT_DOUBLE_EQ(declared_float(p, "F"), 4 + 8 + 5 + 2 + 1 + 1);
+  EXPECT_DOUBLE_EQ(declared_float(p, "G"), 10);
+  expect_components(declared(p, "C"), {0, 0, 1});
+  expect_components(declared(p, "N"), {0, 0, 1});
+  EXPECT_NEAR(declared_float(p, "R"), 91, 1e-12);
+  EXPECT_DOUBLE_EQ(declared_float(p, "M"), 5);
+  EXPECT_DOUBLE_EQ(declared_float(p, "T"), 3);
+  EXPECT_DOUBLE_EQ(declared_float(p, "Q"), 10);
+  EXPECT_DOUBLE_EQ(declared_float(p, "P"), 3.14159265358979323846);
+}
+
+TEST(BuiltinParser, Colours) {
+  Parser p;
+  parse(R"(
+    #declare A = rgb <1, 0.5, 0>;
+    #declare B = rgb 1;
+    #declare C = rgbf <0.1, 0.2, 0.3, 0.4>;
+    #declare D = rgbt <0.1, 0.2, 0.3, 0.4>;
+    #declare E = rgbft <0.1, 0.2, 0.3, 0.4, 0.5>;
+    #declare F = color red 0.3 green 0.2 blue 0.1;
+    #declare G = colour B * 0.25;
+    #declare H = color rgb <1, 1, 1> filter 0.5;
+    #declare I = A * 0.5 + B * 0.5;
+    #declare J = color red 0.5 blue 1.0;
+  )", p);
+  expect_components(declared(p, "A"), {1, 0.5, 0, 0, 0});
+  EXPECT_TRUE(declared(p, "A").color);
+  expect_components(declared(p, "B"), {1, 1, 1, 0, 0});
+  expect_components(declared(p, "C"), {0.1, 0.2, 0.3, 0.4, 0});
+  expect_components(declared(p, "D"), {0.1, 0.2, 0.3, 0, 0.4});
+  expect_components(declared(p, "E"), {0.1, 0.2, 0.3, 0.4, 0.5});
+  expect_components(declared(p, "F"), {0.3, 0.2, 0.1, 0, 0});
+  expect_components(declared(p, "G"), {0.25, 0.25, 0.25, 0, 0});
+  expect_components(declared(p, "H"), {1, 1, 1, 0.5, 0});
+  expect_components(declared(p, "I"), {1, 0.75, 0.5, 0, 0});
+  expect_components(declared(p, "J"), {0.5, 0, 1, 0, 0});
+}
+
+TEST(BuiltinParser, RealColorsIncLoads) {
+  ASSERT_TRUE(std::filesystem::exists("/usr/share/povray-3.7/include/colors.inc"));
+  Parser p;
+  parse("#include \"colors.inc\"\n", p);
+  expect_components(declared(p, "Red"), {1, 0, 0, 0, 0});
+  expect_components(declared(p, "Gray50"), {0.5, 0.5, 0.5, 0, 0});
+  expect_components(declared(p, "DimGray"), {0.329412, 0.329412, 0.329412, 0, 0});
+  expect_components(declared(p, "Clear"), {1, 1, 1, 1, 0});
+  expect_components(declared(p, "MediumSlateBlue"), {0.498039, 0, 1, 0, 0});
+  // Its macros are defined (and skipped with their nested #switch/#if), not callable.
+  const Value* m = p.lookup("CH2RGB");
+  ASSERT_NE(m, nullptr);
+  EXPECT_EQ(m->kind, Value::Kind::Macro);
+  // #version inside it is restored.
+  parse("#include \"colors.inc\"\n#declare V = version;\n", p);
+  EXPECT_DOUBLE_EQ(declared_float(p, "V"), 3.7);
+  // Including it twice is harmless (#ifndef guard).
+  parse("#include \"colors.inc\"\n#include \"colors.inc\"\n#declare X = Gray50;", p);
+  expect_components(declared(p, "X"), {0.5, 0.5, 0.5});
+}
+
+TEST(BuiltinParser, MacrosTakeParametersAndMayRecurse) {
+  Parser p;
+  // colors.inc's own macros (#local, #switch / #range / #break inside) are callable.
+  parse("#include \"colors.inc\"\n#declare C = CH2RGB(120);\n#declare D = CH2RGB(300);\n", p);
+  expect_components(declared(p, "C"), {0, 1, 0});
+  expect_components(declared(p, "D"), {1, 0, 1});
+  parse(R"(
+    #macro Twice(X) (2 * X) #end
+    #macro Fact(N) #if (N <= 1) 1 #else N * Fact(N - 1) #end #end
+    #macro Ball(P, R) sphere { P, R } #end
+    #declare A = Twice(3) + 1;
+    #declare F = Fact(5);
+    #declare S = Ball(<1, 2, 3>, Twice(0.25));
+    #macro Pair() sphere { 0, 1 } sphere { x, 1 } #end
+    Pair()
+    #declare Outer = 7;
+    #macro Shadow(Outer) #declare Seen = Outer; #end
+    Shadow(2)
+  )", p);
+  EXPECT_DOUBLE_EQ(declared_float(p, "A"), 7);
+  EXPECT_DOUBLE_EQ(declared_float(p, "F"), 120);
+  const Value* s = p.lookup("S");
+  ASSERT_NE(s, nullptr);
+  ASSERT_EQ(s->kind, Value::Kind::Object);
+  EXPECT_DOUBLE_EQ(s->object->radius, 0.5);
+  EXPECT_DOUBLE_EQ(s->object->a.z, 3);
+  EXPECT_DOUBLE_EQ(declared_float(p, "Seen"), 2);    // the parameter, not the global
+  EXPECT_DOUBLE_EQ(declared_float(p, "Outer"), 7);   // untouched
+  // A bare identifier argument is passed by reference (POV-Ray's macro2.pov relies on it);
+  // an expression is a value.
+  parse(R"(
+    #macro Bump(V) #declare V = V + 1; #end
+    #macro Twice(W) Bump(W) Bump(W) #end
+    #declare N = 1;
+    Bump(N)
+    Twice(N)
+    Bump(N + 0)
+    #declare Thing = sphere { 0, 1 }
+    #macro Move(Stuff) #declare Stuff = object { Stuff translate x } #end
+    Move(Thing)
+    #declare Copy = Thing;
+  )", p);
+  EXPECT_DOUBLE_EQ(declared_float(p, "N"), 4);
+  EXPECT_DOUBLE_EQ(p.lookup("Thing")->object->transform.point({0, 0, 0}).x, 1);
+  EXPECT_EQ(parse_error("#macro M(A, B) A #end\n#declare X = M(1);"),
+            "scene.pov:2:17: macro 'M' takes 2 arguments, got 1");
+  EXPECT_EQ(parse_error("#macro M(A) A #end\n#declare X = M(1, 2);"),
+            "scene.pov:2:17: macro 'M' takes 1 argument, got more");
+  EXPECT_EQ(parse_error("#macro M() 1 #end\n#declare X = M(2);"),
+            "scene.pov:2:16: macro 'M' takes no arguments, found '2'");
+}
+
+TEST(BuiltinParser, LoopsAndSwitch) {
+  Parser p;
+  parse(R"(
+    #declare S = 0;
+    #for (I, 1, 10) #declare S = S + I; #end
+    #declare T = 0;
+    #for (J, 10, 1, -3) #declare T = T + J; #end     // 10 7 4 1
+    #declare U = 0;
+    #for (K, 5, 1) #declare U = 1; #end              // never runs
+    #macro Kind(V)
+      #switch (V)
+        #case (1) 10 #break
+        #range (2, 4) 20 #break
+        #case (5)                                     // falls through into #else
+        #else 30
+      #end
+    #end
+    #declare K1 = Kind(1);
+    #declare K3 = Kind(3);
+    #declare K5 = Kind(5);
+    #declare K9 = Kind(9);
+    #declare B = 0;
+    #while (1) #declare B = B + 1; #if (B = 3) #break #end #end
+  )", p);
+  EXPECT_DOUBLE_EQ(declared_float(p, "S"), 55);
+  EXPECT_DOUBLE_EQ(declared_float(p, "T"), 22);
+  EXPECT_DOUBLE_EQ(declared_float(p, "U"), 0);
+  EXPECT_DOUBLE_EQ(declared_float(p, "K1"), 10);
+  EXPECT_DOUBLE_EQ(declared_float(p, "K3"), 20);
+  EXPECT_DOUBLE_EQ(declared_float(p, "K5"), 30);
+  EXPECT_DOUBLE_EQ(declared_float(p, "K9"), 30);
+  EXPECT_DOUBLE_EQ(declared_float(p, "B"), 3);
+}
+
+// Malformed or hostile input ends with an error in bounded time and memory (limits.h). The
+// defaults are checked where that is quick; the rest with small limits, same mechanism.
+TEST(BuiltinParser, RunawayInputHitsDocumentedLimits) {
+  const ParserLimits defaults;
+  EXPECT_EQ(defaults.include_depth, 64u);
+  EXPECT_EQ(defaults.macro_depth, 200u);
+  EXPECT_EQ(defaults.loop_iterations, 1'000'000);
+  EXPECT_EQ(defaults.tokens, 50'000'000);
+  EXPECT_EQ(defaults.objects, 200'000);
+  EXPECT_EQ(defaults.mesh_triangles, 4'000'000);
+  EXPECT_NE(parse_error("#macro R(N) R(N + 1) #end\nR(0)").find("macro calls nested more than 200 deep"),
+            std::string::npos);
+  const auto dir = temp_dir("self_include");
+  write(dir / "self.pov", "#include \"self.pov\"\n");
+  {
+    Parser p;
+    try {
+      p.parse_file(dir / "self.pov");
+      FAIL() << "no error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("nested more than 64 files deep"), std::string::npos) << e.what();
+    }
+  }
+  auto limited = [](const std::string& text, auto&& set) {
+    Parser p;
+    set(p.limits);
+    try {
+      p.parse_string(text, "scene.pov");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(limited("#while (1)\n#end", [](ParserLimits& l) { l.loop_iterations = 1000; }),
+            "scene.pov:1:1: '#while' loop ran 1000 times (the limit; is its condition ever false?)");
+  EXPECT_EQ(limited("#for (I, 0, 1e12) #end", [](ParserLimits& l) { l.loop_iterations = 1000; }),
+            "scene.pov:1:1: '#for' loop ran 1000 times (the limit; is its condition ever false?)");
+  EXPECT_EQ(limited("#declare I = 0; #while (1) sphere { 0, 1 } #declare I = I + 1; #end",
+                    [](ParserLimits& l) { l.objects = 100; }),
+            "scene.pov:1:28: the scene has more than 100 objects (the limit; a runaway loop or macro?)");
+  EXPECT_NE(limited("#macro M(N) #if (N > 0) M(N - 1) M(N - 1) #end #end\nM(30)",
+                    [](ParserLimits& l) { l.tokens = 100000; })
+                .find("reads more than 100000 tokens (a runaway loop or macro?)"),
+            std::string::npos);
+  EXPECT_NE(limited("#declare I = 0; #while (1) mesh { triangle { 0, x, y } } #declare I = I + 1; #end",
+                    [](ParserLimits& l) { l.mesh_triangles = 50; })
+                .find("the scene has more than 50 mesh triangles"),
+            std::string::npos);
+  EXPECT_NE(parse_error("#macro M(A) M(concat(A, A)) #end\nM(\"x\")").find("a string longer than"),
+            std::string::npos);
+  EXPECT_EQ(parse_error("sphere { 0, 1"), "scene.pov:1:1: unterminated 'sphere' block: missing '}'");
+  EXPECT_EQ(parse_error("union { sphere { 0, 1 } } }"), "scene.pov:1:27: unexpected '}' at the top level of the scene");
+  EXPECT_EQ(parse_error("sphere { <0, 1, 0>, 1 pigment { rgb <1, 0, 0 } }"),
+            "scene.pov:1:46: expected ',' or '>' in a vector, found '}'");
+  // Truncated anywhere: always an error with a location, never a crash.
+  const std::string full = R"(#version 3.7;
+#include "colors.inc"
+#macro Ring(N) #local I = 0; #while (I < N) sphere { <I, 0, 0>, 0.4 pigment { Red } } #local I = I + 1; #end #end
+camera { location <0, 2, -5> look_at 0 }
+light_source { <2, 4, -3> color White area_light x, z, 2, 2 }
+difference { box { -1, 1 } sphere { 0, 1.2 } texture { pigment { checker Red, Blue } finish { phong 1 } } }
+mesh2 { vertex_vectors { 3, <0,0,0>, <1,0,0>, <0,1,0> } face_indices { 1, <0,1,2> } }
+Ring(3)
+)";
+  for (std::size_t n = 0; n < full.size(); n += 3) {
+    const std::string e = parse_error(full.substr(0, n));
+    if (!e.empty()) {
+      EXPECT_EQ(e.rfind("scene.pov:", 0), 0u) << n << ": " << e;
+    }
+  }
+}
+
+TEST(BuiltinParser, Conditionals) {
+  Parser p;
+  parse(R"(
+    #declare A = 2;
+    #if (A > 1) #declare R1 = 1; #else #declare R1 = 2; #end
+    #if (A > 5) #declare R2 = 1; #elseif (A = 2) #declare R2 = 2; #else #declare R2 = 3; #end
+    #if (0) #declare R3 = 1; #elseif (0) #declare R3 = 2; #else #declare R3 = 3; #end
+    #if (0)
+      #if (1) #declare Bad = 1; #end   // nested inside a skipped branch
+      #macro M() #if (1) #end #end
+      isosurface { }                    // not parsed: skipped
+    #end
+    #ifdef (A) #declare R4 = 1; #end
+    #ifndef (Undefined) #declare R5 = 1; #end
+    #ifdef (Undefined) #declare R6 = 1; #end
+    #local L = 4;
+    #declare S = 0;
+    #declare I = 1;
+    #while (I <= 10) #declare S = S + I; #declare I = I + 1; #end
+    #undef I
+  )", p);
+  EXPECT_DOUBLE_EQ(declared_float(p, "R1"), 1);
+  EXPECT_DOUBLE_EQ(declared_float(p, "R2"), 2);
+  EXPECT_DOUBLE_EQ(declared_float(p, "R3"), 3);
+  EXPECT_EQ(p.lookup("Bad"), nullptr);
+  EXPECT_DOUBLE_EQ(declared_float(p, "R4"), 1);
+  EXPECT_DOUBLE_EQ(declared_float(p, "R5"), 1);
+  EXPECT_EQ(p.lookup("R6"), nullptr);
+  EXPECT_DOUBLE_EQ(declared_float(p, "L"), 4);
+  EXPECT_DOUBLE_EQ(declared_float(p, "S"), 55);
+  EXPECT_EQ(p.lookup("I"), nullptr);
+}
+
+TEST(BuiltinParser, JobIdentifiers) {
+  Parser p;
+  p.set_clock(0.25);
+  p.set_frame_number(7);
+  p.set_image_size(640, 480);
+  parse("#declare C = clock; #declare F = frame_number; #declare A = image_width/image_height;"
+        "#declare T = t; #declare V = version;", p);
+  EXPECT_DOUBLE_EQ(declared_float(p, "C"), 0.25);
+  EXPECT_DOUBLE_EQ(declared_float(p, "F"), 7);
+  EXPECT_DOUBLE_EQ(declared_float(p, "A"), 640.0 / 480.0);
+  expect_components(declared(p, "T"), {0, 0, 0, 1});
+  EXPECT_DOUBLE_EQ(declared_float(p, "V"), 3.7);
+}
+
+TEST(BuiltinParser, SceneSyntaxAndDefaults) {
+  Parser p;
+  p.set_image_size(400, 200);
+  const Scene s = parse(R"(
+    #include "colors.inc"
+    global_settings { assumed_gamma 1.0 max_trace_level 5 }
+    camera { location <0, 1, -3> look_at <0, 1, 0> right x*image_width/image_height angle 60 }
+    light_source { <1, 2, 3> color White*0.5 fade_distance 2 fade_power 1 }
+    light_source { <0, 0, 0>, rgb <1, 0, 0> translate <0, 5, 0> shadowless }
+    background { color Gray20 }
+    sphere { <0, 1, 2>, 0.5 }
+    plane { <0, 2, 0>, -1 pigment { Red } }
+    box { <1, 1, 1>, <-1, -1, -1> scale 2 rotate y*90 translate x }
+    triangle { <0, 0, 0>, <1, 0, 0>, <0, 1, 0> no_shadow }
+    union {
+      sphere { 0, 1 pigment { Blue } }
+      sphere { x, 1 }
+      pigment { rgbf <1, 1, 1, 0.9> }
+      finish { phong 1 phong_size 80 reflection 0.25 ambient 0 diffuse 0.5 }
+      interior { ior 1.5 }
+    }
+  )", p);
+  EXPECT_DOUBLE_EQ(*s.globals.assumed_gamma, 1.0);
+  EXPECT_EQ(*s.globals.max_trace_level, 5);
+  EXPECT_DOUBLE_EQ(s.camera.location.y, 1);
+  EXPECT_DOUBLE_EQ(s.camera.right.x, 2.0);
+  EXPECT_DOUBLE_EQ(*s.camera.angle, 60);
+  ASSERT_EQ(s.lights.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.lights[0].color.g, 0.5);
+  EXPECT_DOUBLE_EQ(s.lights[0].fade_distance, 2);
+  EXPECT_DOUBLE_EQ(s.lights[1].position.y, 5);
+  EXPECT_DOUBLE_EQ(s.lights[1].color.r, 1);
+  EXPECT_TRUE(s.lights[1].shadowless);
+  EXPECT_DOUBLE_EQ(s.background.rgb.r, 0.2);
+  ASSERT_EQ(s.objects.size(), 5u);
+  const ObjectNode& sphere = s.objects[0];
+  EXPECT_EQ(sphere.kind, ObjectNode::Kind::Sphere);
+  EXPECT_FALSE(sphere.texture.has_value());  // default texture applies
+  const ObjectNode& plane = s.objects[1];
+  EXPECT_DOUBLE_EQ(plane.a.y, 1);  // the normal is normalised, the distance is not scaled
+  EXPECT_DOUBLE_EQ(plane.radius, -1);
+  EXPECT_DOUBLE_EQ(plane.texture->pigment.rgb.r, 1);
+  EXPECT_DOUBLE_EQ(plane.texture->finish.ambient.r, 0.1);  // POV-Ray defaults
+  EXPECT_DOUBLE_EQ(plane.texture->finish.diffuse, 0.6);
+  EXPECT_DOUBLE_EQ(plane.texture->finish.phong_size, 40);
+  // scale 2, rotate y*90 (x -> -z), translate x: object point <1,0,0> -> <1,0,-2>.
+  const Vec3 q = s.objects[2].transform.point({1, 0, 0});
+  EXPECT_NEAR(q.x, 1, 1e-12);
+  EXPECT_NEAR(q.y, 0, 1e-12);
+  EXPECT_NEAR(q.z, -2, 1e-12);
+  EXPECT_TRUE(s.objects[3].no_shadow);
+  const ObjectNode& u = s.objects[4];
+  ASSERT_EQ(u.children.size(), 2u);
+  EXPECT_DOUBLE_EQ(u.children[0].texture->pigment.rgb.b, 1);
+  EXPECT_FALSE(u.children[1].texture.has_value());
+  EXPECT_DOUBLE_EQ(u.texture->pigment.filter, 0.9);
+  EXPECT_DOUBLE_EQ(u.texture->finish.phong, 1);
+  EXPECT_DOUBLE_EQ(u.texture->finish.reflection.g, 0.25);
+  EXPECT_DOUBLE_EQ(u.texture->finish.ambient.r, 0);
+  EXPECT_DOUBLE_EQ(u.interior->ior, 1.5);
+}
+
+TEST(BuiltinParser, RotationOrderIsXThenYThenZ) {
+  Parser p;
+  const Scene s = parse("sphere { 0, 1 rotate <90, 90, 0> }", p);
+  // x first: y -> z; then y: z -> x.
+  const Vec3 v = s.objects[0].transform.vector({0, 1, 0});
+  EXPECT_NEAR(v.x, 1, 1e-12);
+  EXPECT_NEAR(v.y, 0, 1e-12);
+  EXPECT_NEAR(v.z, 0, 1e-12);
+}
+
+TEST(BuiltinParser, DeclaredObjectsAndTextures) {
+  Parser p;
+  const Scene s = parse(R"(
+    #declare Shiny = finish { phong 0.7 }
+    #declare Tex = texture { pigment { rgb <0, 1, 0> } finish { Shiny diffuse 0.9 } }
+    #declare Ball = sphere { 0, 2 texture { Tex } }
+    #declare Pig = pigment { color rgb 0.5 }
+    #declare Glass = interior { ior 1.33 }
+    object { Ball translate y }
+    object { Ball pigment { Pig } interior { Glass } }
+  )", p);
+  ASSERT_EQ(s.objects.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.objects[0].radius, 2);
+  EXPECT_DOUBLE_EQ(s.objects[0].transform.point({0, 0, 0}).y, 1);
+  EXPECT_DOUBLE_EQ(s.objects[0].texture->finish.phong, 0.7);
+  EXPECT_DOUBLE_EQ(s.objects[0].texture->finish.diffuse, 0.9);
+  EXPECT_DOUBLE_EQ(s.objects[0].texture->pigment.rgb.g, 1);
+  EXPECT_DOUBLE_EQ(s.objects[1].texture->pigment.rgb.g, 0.5);  // pigment replaced ...
+  EXPECT_DOUBLE_EQ(s.objects[1].texture->finish.phong, 0.7);   // ... finish kept
+  EXPECT_DOUBLE_EQ(s.objects[1].interior->ior, 1.33);
+}
+
+TEST(BuiltinParser, IncludeSearchOrderAndExtraPaths) {
+  const auto dir = temp_dir("include");
+  std::filesystem::create_directories(dir / "sub" / "deeper");
+  std::filesystem::create_directories(dir / "extra");
+  write(dir / "scene.pov", "#include \"sub/a.inc\"\n#include \"mine.inc\"\n");
+  write(dir / "sub" / "a.inc", "#include \"b.inc\"\n");  // next to a.inc
+  write(dir / "sub" / "b.inc", "#declare FromB = 2;\n#include \"top.inc\"\n");
+  write(dir / "top.inc", "#declare FromTop = 3;\n");  // found in the scene's directory
+  write(dir / "extra" / "mine.inc", "#declare FromExtra = 4;\n");
+  Parser p;
+  p.include_paths.push_back(dir / "extra");
+  p.parse_file(dir / "scene.pov");
+  EXPECT_DOUBLE_EQ(declared_float(p, "FromB"), 2);
+  EXPECT_DOUBLE_EQ(declared_float(p, "FromTop"), 3);
+  EXPECT_DOUBLE_EQ(declared_float(p, "FromExtra"), 4);
+}
+
+TEST(BuiltinParser, ErrorsInIncludedFilesNameThatFile) {
+  const auto dir = temp_dir("include_error");
+  write(dir / "scene.pov", "#include \"bad.inc\"\n");
+  write(dir / "bad.inc", "\n  #declare X = 1 + ;\n");
+  Parser p;
+  try {
+    p.parse_file(dir / "scene.pov");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    const std::string want = (dir / "bad.inc").lexically_normal().string() + ":2:20: ";
+    EXPECT_EQ(std::string(e.what()).rfind(want, 0), 0u) << e.what();
+  }
+}
+
+TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
+  struct Case {
+    std::string scene, want;
+  };
+  const Case cases[] = {
+      {"sphere { 0, 1 }\n    isosurface { }",
+       "scene.pov:2:5: 'isosurface' is outside the built-in engine's subset (try --engine povray)"},
+      {"sphere { 0, 1 pigment { bozo } }",
+       "scene.pov:1:25: 'bozo' is outside the built-in engine's subset (try --engine povray)"},
+      {"sphere { 0, 1 normal { bumps } }",
+       "scene.pov:1:15: 'normal' is outside the built-in engine's subset (try --engine povray)"},
+      {"sphere { 0, Radius }", "scene.pov:1:13: unknown identifier 'Radius' in an expression "
+                               "(missing #declare or #include?)"},
+      {"sphere { 0, 1 pigment { Redd } }",
+       "scene.pov:1:25: unknown identifier 'Redd' in 'pigment' (missing #declare or #include?)"},
+      {"sphere <0, 0, 0>, 1 }", "scene.pov:1:8: expected '{' after 'sphere', found '<'"},
+      {"\n  sphere { <0, 0, 0>, 1\n", "scene.pov:2:3: unterminated 'sphere' block: missing '}'"},
+      {"#if (1)\nsphere { 0, 1 }\n", "scene.pov:1:1: '#if' has no matching '#end' before the end of the file"},
+      {"#if (0)\nsphere { 0, 1 }\n", "scene.pov:1:1: '#if' has no matching '#end' before the end of the file"},
+      {"#end", "scene.pov:1:1: '#end' without an open '#if', '#while', '#for' or '#switch'"},
+      {"#include \"no_such_file.inc\"",
+       "scene.pov:1:1: cannot find include file \"no_such_file.inc\" (looked in: ., "
+       "/usr/share/povray-3.7/include)"},
+      {"#declare A = 1 / 0;", "scene.pov:1:16: division by zero"},
+      {"#declare A = <1, 2;", "scene.pov:1:19: expected ',' or '>' in a vector, found ';'"},
+      {"#fopen F \"f.txt\" read", "scene.pov:1:1: '#fopen' is outside the built-in engine's subset (try --engine povray)"},
+      {"#frobnicate", "scene.pov:1:1: unknown directive '#frobnicate'"},
+      {"sphere { 0, 1 phong 1 }", "scene.pov:1:15: 'phong' cannot appear in 'sphere'"},
+      {"sphere { 0, -1 }", "scene.pov:1:13: a sphere's radius must be positive"},
+      {"camera { fisheye }", "scene.pov:1:10: 'fisheye' is outside the built-in engine's subset (try --engine povray)"},
+      {"light_source { <0, 0, 0> rgb 1 parallel }", "scene.pov:1:32: 'parallel' is outside the built-in engine's subset (try --engine povray)"},
+      {"light_source { <0, 0, 0> rgb 1 radius 5 }", "scene.pov:1:32: 'radius' needs 'spotlight' before it"},
+      {"#error \"stop here\"", "scene.pov:1:1: #error: stop here"},
+      {"#declare sphere = 1;", "scene.pov:1:10: cannot #declare 'sphere': it is a POV-Ray keyword"},
+      {"#declare A = sqrt(-1);", "scene.pov:1:14: 'sqrt' of a negative number"},
+      {"#switch (2) #case (1) #end #case (2) #end", "scene.pov:1:28: '#case' outside a '#switch'"},
+      {"cylinder { 0, 0, 1 }", "scene.pov:1:12: a cylinder's two end points must differ"},
+      {"sphere { 0, 1 matrix <1,0,0, 0,1,0, 0,0,0, 0,0,0> }",
+       "scene.pov:1:15: this 'matrix' cannot be inverted (it flattens space)"},
+      {"mesh2 { vertex_vectors { 2, <0,0,0>, <1,0,0> } face_indices { 1, <0,1,2> } }",
+       "scene.pov:1:1: face 0 uses vertex 2 of 2"},
+      {"global_settings { radiosity { } }",
+       "scene.pov:1:19: 'radiosity' is outside the built-in engine's subset (try --engine povray); the "
+       "classic model has no global illumination (the path model is all global illumination): remove "
+       "the block, or turn radiosity off in the exporter"},
+  };
+  for (const Case& c : cases) {
+    EXPECT_EQ(parse_error(c.scene), c.want) << c.scene;
+  }
+}
+
+TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
+  for (const char* s : {"sphere { 0, 1 normal { bumps } }", "fog { }", "isosurface { }",
+                        "sphere { 0, 1 interior { media { } } }", "text { ttf \"a.ttf\" \"A\" 1, 0 }",
+                        "sphere { 0, 1 finish { irid { 0.3 } } }", "sphere { 0, 1 pigment { bozo } }",
+                        "sphere { 0, 1 pigment { gradient y turbulence 0.5 } }", "camera { fisheye }",
+                        "light_source { 0, 1 parallel }", "#declare A = array[3];",
+                        "sphere { 0, 1 texture { pigment { rgb 1 } } texture { pigment { rgbt 0.5 } } }",
+                        "blob { }", "sphere { 0, 1 clipped_by { plane { y, 0 } } }",
+                        "sphere { 0, 1 bounded_by { box { -1, 1 } } }", "rainbow { }",
+                        "light_source { 0, 1 looks_like { sphere { 0, 1 } } }",
+                        "sphere { 0, 1 pigment { image_map { png \"x.png\" map_type 1 } } }",
+                        "sphere { 0, 1 finish { brilliance 1, 2 } }", "sphere { 0, 1 material { } }",
+                        "sphere { 0, 1 interior { dispersion 1.1 } }", "#declare R = rand(seed(1));",
+                        "sphere { 0, 1 photons { target } }"}) {
+    const std::string e = parse_error(s);
+    EXPECT_NE(e.find("outside the built-in engine's subset (try --engine povray)"),
+              std::string::npos)
+        << s << " -> " << e;
+    EXPECT_EQ(e.rfind("scene.pov:1:", 0), 0u) << e;
+  }
+}
+
+TEST(BuiltinParser, UnknownIdentifiersSuggestDeclaredOnes) {
+  const std::string e = parse_error("#include \"colors.inc\"\nsphere { 0, 1 pigment { Redd } }");
+  EXPECT_EQ(e, "scene.pov:2:25: unknown identifier 'Redd' in 'pigment' (did you mean 'Red'?)");
+}
+
+TEST(BuiltinParser, SuggestionsIncludeBuiltInsAndKeywords) {
+  EXPECT_EQ(parse_error("camera { right x*image_width/image_heigt }"),
+            "scene.pov:1:30: unknown identifier 'image_heigt' in an expression (did you mean "
+            "'image_height'?)");
+  EXPECT_EQ(parse_error("sphere { 0, 1 finish { reflecton 0.5 } }"),
+            "scene.pov:1:24: unknown identifier 'reflecton' in 'finish' (did you mean "
+            "'reflection'?)");
+  EXPECT_EQ(parse_error("#ifdef (A)\n#declare B = 1;\n"),
+            "scene.pov:1:1: '#ifdef' has no matching '#end' before the end of the file");
+  EXPECT_EQ(parse_error("#declare I = 0;\n#while (I < 3)\n#declare I = I + 1;\n"),
+            "scene.pov:2:1: '#while' has no matching '#end' before the end of the file");
+}
+
+TEST(BuiltinParser, PathologicalNestingIsAnErrorNotACrash) {
+  const std::string parens = "#declare A = " + std::string(100000, '(') + "1" +
+                             std::string(100000, ')') + ";";
+  EXPECT_NE(parse_error(parens).find("nesting deeper than"), std::string::npos);
+  std::string unions;
+  for (int i = 0; i < 100000; ++i) unions += "union { ";
+  EXPECT_NE(parse_error(unions).find("nesting deeper than"), std::string::npos);
+  std::string minus = "#declare A = " + std::string(100000, '-') + "1;";
+  EXPECT_NE(parse_error(minus).find("nesting deeper than"), std::string::npos);
+  // A directive inside the value of a directive, looping forever.
+  EXPECT_NE(parse_error("#while (1) #declare A = #end").find("nesting deeper than"),
+            std::string::npos);
+  // Moderate nesting is fine.
+  Parser p;
+  parse("#declare A = " + std::string(100, '(') + "2" + std::string(100, ')') + ";", p);
+  EXPECT_DOUBLE_EQ(declared_float(p, "A"), 2);
+}
+
+TEST(BuiltinParser, DirectivesMayAppearBetweenAnyTokens) {
+  Parser p;
+  const Scene s = parse(R"(
+    #declare Warm = 1;
+    sphere { 0,
+      #if (Warm) 2 #else 3 #end
+      pigment { color #if (Warm) rgb <1, 0, 0> #else rgb <0, 0, 1> #end }
+      #declare Inner = 5;
+    }
+  )", p);
+  ASSERT_EQ(s.objects.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.objects[0].radius, 2);
+  EXPECT_DOUBLE_EQ(s.objects[0].texture->pigment.rgb.r, 1);
+  EXPECT_DOUBLE_EQ(declared_float(p, "Inner"), 5);
+}
+
+TEST(BuiltinParser, CommasAreOptionalBetweenVectors) {
+  Parser p;
+  const Scene s = parse("box { <0, 0, 0> <1, 2, 3> } triangle { <0,0,0> <1,0,0> <0,1,0> }", p);
+  ASSERT_EQ(s.objects.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.objects[0].b.z, 3);
+  EXPECT_DOUBLE_EQ(s.objects[1].c.y, 1);
+}
+
+TEST(BuiltinParser, MissingSceneFile) {
+  Parser p;
+  EXPECT_THROW(p.parse_file("/nonexistent/scene.pov"), Error);
+}
+
+}  // namespace
+}  // namespace dispatcher::builtin
+
+namespace dispatcher::builtin {
+namespace {
+
+TEST(BuiltinParser, ShapesCsgAndMeshes) {
+  Parser p;
+  const Scene s = parse(R"(
+    cylinder { <0, 0, 0>, <0, 2, 0>, 0.5 open }
+    cone { 0, 1, y, 0.25 }
+    disc { <1, 2, 3>, <0, 2, 0>, 1.5, 0.5 }
+    torus { 2, 0.5 sturm }
+    smooth_triangle { <0,0,0>, <0,0,-1>, <1,0,0>, <0,0,-1>, <0,1,0>, <0,0,-1> }
+    difference { box { -1, 1 } sphere { 0, 1.2 } inverse hollow }
+    object { sphere { 0, 1 } translate x }
+    mesh { triangle { 0, x, y } triangle { 0, x, x } inside_vector z }
+    mesh2 {
+      vertex_vectors { 4, <0,0,0>, <1,0,0>, <1,1,0>, <0,1,0> }
+      normal_vectors { 1, <0,0,-2> }
+      texture_list { 2, texture { pigment { rgb 1 } } texture { pigment { rgb 0.5 } } }
+      face_indices { 2, <0,1,2>, 1, <0,2,3> 0 }
+      normal_indices { 2, <0,0,0>, <0,0,0> }
+    }
+  )", p);
+  ASSERT_EQ(s.objects.size(), 9u);
+  EXPECT_EQ(s.objects[0].kind, ObjectNode::Kind::Cylinder);
+  EXPECT_TRUE(s.objects[0].open);
+  EXPECT_EQ(s.objects[1].kind, ObjectNode::Kind::Cone);
+  EXPECT_DOUBLE_EQ(s.objects[1].radius2, 0.25);
+  EXPECT_EQ(s.objects[2].kind, ObjectNode::Kind::Disc);
+  EXPECT_DOUBLE_EQ(s.objects[2].b.y, 1);  // the normal is unit length
+  EXPECT_DOUBLE_EQ(s.objects[2].radius2, 0.5);
+  EXPECT_EQ(s.objects[3].kind, ObjectNode::Kind::Torus);
+  EXPECT_EQ(s.objects[4].kind, ObjectNode::Kind::SmoothTriangle);
+  EXPECT_EQ(s.objects[5].kind, ObjectNode::Kind::Difference);
+  EXPECT_TRUE(s.objects[5].inverse);
+  EXPECT_EQ(s.objects[5].children.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.objects[6].transform.point({0, 0, 0}).x, 1);
+  ASSERT_EQ(s.objects[7].kind, ObjectNode::Kind::Mesh);
+  EXPECT_EQ(s.objects[7].mesh->triangles.size(), 1u);  // the degenerate one is dropped
+  const MeshData& m = *s.objects[8].mesh;
+  ASSERT_EQ(m.triangles.size(), 2u);
+  EXPECT_EQ(m.triangles[0].texture, 1);
+  EXPECT_EQ(m.triangles[1].texture, 0);
+  EXPECT_EQ(m.triangles[1].v[2], 3);
+  EXPECT_EQ(m.triangles[0].n[1], 0);
+  EXPECT_DOUBLE_EQ(m.normals[0].z, -1);
+  EXPECT_EQ(m.textures.size(), 2u);
+}
+
+TEST(BuiltinParser, TexturesFinishesLightsAndCamera) {
+  Parser p;
+  const Scene s = parse(R"(
+    #version 3.7;
+    global_settings { assumed_gamma 1 adc_bailout 0.01 max_trace_level 7 }
+    #default { finish { ambient 0 } }
+    #declare Sky = color_map { [0 rgb 0] [1 rgb <0, 0, 1>] }
+    camera { orthographic location <0, 0, -5> look_at 0 right 4*x up 3*y }
+    light_source { <0, 5, 0> srgb <1, 0.5, 0.2> spotlight point_at 0 radius 10 falloff 20 tightness 2 }
+    light_source { <1, 5, 0> rgb 1 area_light <1, 0, 0>, <0, 0, 1>, 4, 3 adaptive 1 jitter circular orient
+                   area_illumination on translate <1, 0, 0> }
+    sky_sphere { pigment { gradient y color_map { Sky } } }
+    sphere { 0, 1
+      pigment { checker rgb 1, pigment { gradient x color_map { [0 rgb 0] [1 rgbt 1] } } scale 2 }
+      finish { diffuse albedo 0.7, 0.2 brilliance 3 specular albedo 0.5 roughness 0.01 metallic
+               reflection { 0.1, 0.8 fresnel falloff 2 exponent 0.5 metallic } conserve_energy }
+      interior { ior 1.5 caustics 0.5 fade_distance 2 fade_power 1001 fade_colour rgb <1, 0, 0> }
+      no_image no_reflection double_illuminate
+    }
+    box { 0, 1 matrix <1, 0, 0, 0, 2, 0, 0, 0, 1, 3, 0, 0> transform { rotate y*90 inverse } }
+  )", p);
+  EXPECT_DOUBLE_EQ(*s.globals.adc_bailout, 0.01);
+  EXPECT_EQ(*s.globals.max_trace_level, 7);
+  EXPECT_EQ(s.camera.type, CameraSpec::Type::Orthographic);
+  ASSERT_EQ(s.lights.size(), 2u);
+  EXPECT_TRUE(s.lights[0].spotlight);
+  EXPECT_NEAR(s.lights[0].color.g, 0.214041, 1e-6);  // srgb 0.5 in linear
+  EXPECT_DOUBLE_EQ(s.lights[0].spot_radius, 10);
+  EXPECT_DOUBLE_EQ(s.lights[0].tightness, 2);
+  EXPECT_TRUE(s.lights[1].area && s.lights[1].jitter && s.lights[1].circular && s.lights[1].orient);
+  EXPECT_TRUE(s.lights[1].area_illumination);
+  EXPECT_FALSE(s.lights[0].area_illumination);
+  EXPECT_EQ(s.lights[1].size1, 4);
+  EXPECT_EQ(s.lights[1].adaptive, 1);
+  EXPECT_DOUBLE_EQ(s.lights[1].position.x, 2);
+  ASSERT_TRUE(s.sky_sphere.has_value());
+  EXPECT_EQ(s.sky_sphere->pigments[0].color_map.size(), 2u);
+  const ObjectNode& o = s.objects[0];
+  const Pigment& pg = o.texture->pigment;
+  EXPECT_EQ(pg.pattern, Pigment::Pattern::Checker);
+  ASSERT_EQ(pg.checker.size(), 2u);
+  EXPECT_EQ(pg.checker[1].pattern, Pigment::Pattern::Gradient);
+  EXPECT_DOUBLE_EQ(pg.transform.point({1, 0, 0}).x, 2);
+  const Finish& f = o.texture->finish;
+  EXPECT_DOUBLE_EQ(f.ambient.r, 0);  // from #default
+  EXPECT_DOUBLE_EQ(f.diffuse_back, 0.2);
+  EXPECT_DOUBLE_EQ(f.brilliance_adjust, 2);
+  EXPECT_DOUBLE_EQ(f.metallic, 1);
+  EXPECT_TRUE(f.fresnel_reflection);
+  EXPECT_DOUBLE_EQ(f.reflection_min.r, 0.1);
+  EXPECT_DOUBLE_EQ(f.reflection.r, 0.8);
+  EXPECT_DOUBLE_EQ(f.reflection_exponent, 2);
+  EXPECT_DOUBLE_EQ(f.reflect_metallic, 1);
+  EXPECT_TRUE(f.conserve_energy);
+  EXPECT_DOUBLE_EQ(o.interior->caustics, 0.5 * 45);
+  EXPECT_DOUBLE_EQ(o.interior->fade_power, 1001);
+  EXPECT_TRUE(o.no_image && o.no_reflection && o.double_illuminate);
+  const Vec3 q = s.objects[1].transform.point({1, 1, 0});  // matrix, then rotate y*90 inverted
+  EXPECT_NEAR(q.x, 0, 1e-12);
+  EXPECT_NEAR(q.y, 2, 1e-12);
+  EXPECT_NEAR(q.z, 4, 1e-12);
+}
+
+// Library include files declare much that is outside the subset (patterns, layered
+// textures, materials); they load, and only using such a declaration is an error.
+TEST(BuiltinParser, LibraryIncludesLoadAndUnsupportedDeclarationsFailWhereUsed) {
+  Parser p;
+  parse("#include \"colors.inc\"\n#include \"textures.inc\"\n#include \"metals.inc\"\n"
+        "#include \"glass.inc\"\n#include \"woods.inc\"\n"
+        "sphere { 0, 1 texture { T_Chrome_4C } }\nsphere { 0, 1 texture { Glass } interior { I_Glass1 } }\n",
+        p);
+  const Value* jade = p.lookup("Jade");
+  ASSERT_NE(jade, nullptr);
+  EXPECT_EQ(jade->kind, Value::Kind::Unsupported);
+  const std::string e = parse_error("#include \"textures.inc\"\nsphere { 0, 1 pigment { Jade } }");
+  EXPECT_EQ(e.rfind("scene.pov:2:25: 'Jade' (declared at /usr/share/povray-3.7/include/textures.inc:", 0), 0u) << e;
+  EXPECT_NE(e.find("outside the built-in engine's subset (try --engine povray)"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace dispatcher::builtin

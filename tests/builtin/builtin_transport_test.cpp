@@ -1,0 +1,340 @@
+// The built-in path model's light transport: multiple importance sampling of emitters
+// against either strategy alone, the photon map's caustic against its closed form and its
+// independence of threads, the features a scene switches on, the firefly clamp, and the
+// validation of the [builtin] transport keys.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+
+#include "adapters/builtin/builtin_engine.h"
+#include "adapters/builtin/render/integrator.h"
+#include "adapters/builtin/sdl/parser.h"
+#include "adapters/builtin/render/world.h"
+#include "dispatcher/run/job.h"
+
+namespace dispatcher::builtin {
+namespace {
+
+World world_of(const std::string& text, int w = 32, int h = 24) {
+  Parser parser;
+  parser.set_image_size(w, h);
+  return World(parser.parse_string(text), w, h);
+}
+
+// Mean and variance of the samples of a block of pixels.
+struct Estimate {
+  double mean = 0, variance = 0;
+};
+
+Estimate estimate(const PathIntegrator& integrator, int w, int h, int spp) {
+  double sum = 0, sum2 = 0;
+  long long n = 0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      for (int s = 0; s < spp; ++s) {
+        const double v = integrator.sample(x, y, s).average();
+        sum += v;
+        sum2 += v * v;
+        ++n;
+      }
+    }
+  }
+  Estimate e;
+  e.mean = sum / n;
+  e.variance = sum2 / n - e.mean * e.mean;
+  return e;
+}
+
+// A floor under a large emitting sphere, nothing else: all light is the sphere's emission.
+const char* kEmitterScene = R"(
+  global_settings { assumed_gamma 1.0 }
+  camera { location <0, 3, -4> look_at <0, 0, 0> angle 50 }
+  background { color rgb 0 }
+  plane { y, 0 pigment { color rgb 0.8 } finish { ambient 0 diffuse 1 } }
+  sphere { <0, 1.3, 0>, 0.9 pigment { color rgb 1 } finish { ambient 0 diffuse 0 emission 2 } }
+)";
+
+TEST(Mis, AgreesWithLightAndBsdfSamplingWithLessVariance) {
+  const World world = world_of(kEmitterScene);
+  TransportSettings settings;
+  settings.max_depth = 2;  // the floor and the emitter: direct light only
+  settings.seed = 7;
+  Estimate e[3];
+  const EmitterStrategy strategies[3] = {EmitterStrategy::Mis, EmitterStrategy::LightOnly,
+                                         EmitterStrategy::BsdfOnly};
+  const int w = 32, h = 24, spp = 64;
+  for (int i = 0; i < 3; ++i) {
+    settings.emitters = strategies[i];
+    const PathIntegrator integrator(world, settings);
+    EXPECT_EQ(integrator.features().emitter_sampling, i != 2);
+    e[i] = estimate(integrator, w, h, spp);
+  }
+  const double n = static_cast<double>(w) * h * spp;
+  for (int i = 1; i < 3; ++i) {
+    // Same mean within 4 standard errors of the difference.
+    const double se = std::sqrt(e[0].variance / n + e[i].variance / n);
+    EXPECT_NEAR(e[0].mean, e[i].mean, 4 * se) << "strategy " << i;
+    EXPECT_LT(e[0].variance, e[i].variance) << "strategy " << i;
+  }
+  std::printf("emitter scene: mean MIS %.5f light %.5f bsdf %.5f; variance MIS %.5f light %.5f "
+              "bsdf %.5f\n", e[0].mean, e[1].mean, e[2].mean, e[0].variance, e[1].variance,
+              e[2].variance);
+}
+
+// A point light over a thin flat glass slab above a white floor.
+const char* kSlabScene = R"(
+  global_settings { assumed_gamma 1.0 }
+  camera { location <0, 3, -4> look_at <0, 0, 0> }
+  light_source { <0, 4, 0> color rgb 1 }
+  plane { y, 0 pigment { color rgb 1 } finish { ambient 0 diffuse 1 } }
+  box { <-0.5, 1, -0.5>, <0.5, 1.01, 0.5>
+    pigment { color rgbt <1, 1, 1, 1> } finish { ambient 0 diffuse 0 } interior { ior 1.5 } }
+)";
+
+TEST(PhotonMap, SlabCausticIsTheDirectLightTimesFresnelTransmission) {
+  const World world = world_of(kSlabScene);
+  PhotonSettings settings;
+  settings.count = 400000;
+  settings.radius = 0.3;
+  settings.threads = 2;
+  const PhotonMap map(world, settings);
+  ASSERT_GT(map.size(), 100000u);
+  // The direct light at a floor point p: pi * I * cos(theta), I = 1. Through the slab both
+  // faces transmit 1 - F at normal incidence (near it: the light is 3 units above).
+  const double f = std::pow((1.5 - 1) / (1.5 + 1), 2);
+  const Vec3 up(0, 1, 0), light(0, 4, 0);
+  double ratio = 0;
+  const Vec3 points[] = {{0, 0, 0}, {0.3, 0, 0}, {-0.3, 0, 0}, {0, 0, 0.3}, {0, 0, -0.3}};
+  for (Vec3 p : points) {
+    const double direct = std::numbers::pi * dot(normalize(light - p), up);
+    // Many photons, for a precise estimate; the renderer's gather uses kGatherPhotons.
+    const Color e = map.estimate(p, up, 8000);
+    EXPECT_NEAR(e.g, e.r, 1e-9 + 1e-6 * e.r);
+    ratio += e.r / direct / std::size(points);
+    // The other side of the floor has no caustic.
+    EXPECT_EQ(map.irradiance(p, -up).r, 0);
+  }
+  std::printf("slab caustic / direct light: %.4f, (1 - F)^2 = %.4f\n", ratio, std::pow(1 - f, 2));
+  EXPECT_NEAR(ratio / std::pow(1 - f, 2), 1, 0.03);
+  // The renderer's lookup agrees with the estimate, within its noise (50 photons).
+  EXPECT_NEAR(map.irradiance(Vec3(0, 0, 0), up).r / (std::numbers::pi * std::pow(1 - f, 2)), 1, 0.4);
+  // Well outside the slab's shadow nothing went through glass.
+  EXPECT_EQ(map.estimate(Vec3(3, 0, 3), up).r, 0);
+  // With the map on, the slab stops shadow rays; without, they pass it (POV-Ray's shadows).
+  const Vec3 floor(0, 1e-6, 0);
+  EXPECT_EQ(world.visibility(floor, light, true).r, 0);
+  EXPECT_GT(world.visibility(floor, light, false).r, 0.9);
+}
+
+TEST(PhotonMap, IdenticalWhateverTheThreads) {
+  const World world = world_of(kSlabScene);
+  PhotonSettings settings;
+  settings.count = 50000;
+  settings.seed = 3;
+  std::vector<Photon> first;
+  for (int threads : {1, 2, 5}) {
+    settings.threads = threads;
+    const PhotonMap map(world, settings);
+    ASSERT_GT(map.size(), 0u);
+    if (first.empty()) {
+      first = map.photons();
+      continue;
+    }
+    ASSERT_EQ(map.photons().size(), first.size());
+    EXPECT_EQ(std::memcmp(map.photons().data(), first.data(), first.size() * sizeof(Photon)), 0)
+        << threads << " threads";
+  }
+  settings.seed = 4;  // another seed: another map
+  settings.threads = 1;
+  const PhotonMap other(world, settings);
+  EXPECT_TRUE(other.photons().size() != first.size() ||
+              std::memcmp(other.photons().data(), first.data(), first.size() * sizeof(Photon)) != 0);
+}
+
+// The caustic map built once and adopted by the other ranks (Engine::shared_resource): a rank
+// that adopts it renders what a rank that builds its own renders, a rank to which nothing
+// came builds its own, and bytes that are no map are refused.
+TEST(SharedPhotonMap, AdoptedMapRendersLikeOwnMap) {
+  const auto dir = std::filesystem::temp_directory_path() / "builtin_transport_shared";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "slab.pov") << kSlabScene;
+  std::ofstream(dir / "plain.pov") << kEmitterScene;
+  EngineJob job;
+  job.scene = dir / "slab.pov";
+  job.width = 24;
+  job.height = 16;
+  job.options.values["photons"] = OptionValue{20000LL};
+  Bucket bucket;
+  bucket.rect = {0, 0, 24, 16};
+  bucket.sample_end = 4;
+
+  BuiltinEngine own;
+  own.prepare(job);
+  const std::vector<float> expected = own.render(bucket).pixels;
+  const std::vector<std::uint8_t> bytes = BuiltinEngine().shared_resource(job);
+  ASSERT_GT(bytes.size(), sizeof(double) + 1000 * sizeof(Photon));
+
+  EngineJob follows = job;
+  follows.shared_resource_follows = true;
+  BuiltinEngine adopter;
+  adopter.prepare(follows);
+  EXPECT_THROW(adopter.render(bucket), Error);  // no caustics before the map came
+  adopter.adopt_shared_resource(bytes);
+  EXPECT_EQ(adopter.render(bucket).pixels, expected);
+  EXPECT_EQ(adopter.features(), own.features());
+
+  BuiltinEngine alone;  // rank 0 had nothing to send
+  alone.prepare(follows);
+  alone.adopt_shared_resource({});
+  EXPECT_EQ(alone.render(bucket).pixels, expected);
+
+  BuiltinEngine refused;
+  refused.prepare(follows);
+  const std::vector<std::uint8_t> cut(bytes.begin(), bytes.end() - 1);
+  EXPECT_THROW(refused.adopt_shared_resource(cut), Error);
+
+  EngineJob plain = job;  // no caustic, nothing to share
+  plain.scene = dir / "plain.pov";
+  EXPECT_TRUE(BuiltinEngine().shared_resource(plain).empty());
+}
+
+std::vector<std::string> features_of(const std::string& scene, TransportSettings settings = {}) {
+  const World world = world_of(scene);
+  settings.photons = std::min<long long>(settings.photons, 2000);
+  return PathIntegrator(world, settings).features().names();
+}
+
+using Names = std::vector<std::string>;
+
+TEST(Features, OnlyWhatTheSceneUses) {
+  const std::string camera = "camera { location <0, 1, -4> look_at <0, 0.5, 0> }\n";
+  const std::string floor = "plane { y, 0 pigment { color rgb 0.8 } finish { ambient 0 } }\n";
+  const std::string ball = "sphere { <0, 0.5, 0>, 0.5 pigment { color rgb 0.5 } }\n";
+  const std::string glass = "sphere { <0, 0.5, 0>, 0.5 pigment { color rgbt 1 } interior { ior 1.5 } }\n";
+  const std::string light = "light_source { <2, 4, -3> color rgb 1 }\n";
+  const std::string fill = "light_source { <2, 4, -3> color rgb 1 shadowless }\n";
+  if constexpr (!kFullTransport) GTEST_SKIP() << "the stripped build switches nothing on";
+  EXPECT_EQ(features_of(camera + floor + ball + light), Names{"transport_shadow_rays"});
+  EXPECT_EQ(features_of(camera + floor + ball + fill), Names{});
+  EXPECT_EQ(features_of("camera { location <0, 1, -4> look_at <0, 0.5, 0> aperture 0.2 "
+                        "focal_point <0, 0.5, 0> }\n" + floor + ball + fill),
+            Names{"transport_lens"});
+  EXPECT_EQ(features_of(camera + floor + ball +
+                        "light_source { <2, 4, -3> color rgb 1 area_light x, z, 3, 3 }\n"),
+            (Names{"transport_area_light_sampling", "transport_shadow_rays"}));
+  EXPECT_EQ(features_of(camera + floor + glass + light),
+            (Names{"transport_shadow_rays", "transport_transmission", "transport_photon_map"}));
+  // Glass lit only by a fill light casts no caustic; photons = 0 turns the map off.
+  EXPECT_EQ(features_of(camera + floor + glass + fill), Names{"transport_transmission"});
+  TransportSettings no_photons;
+  no_photons.photons = 0;
+  EXPECT_EQ(features_of(camera + floor + glass + light, no_photons),
+            (Names{"transport_shadow_rays", "transport_transmission"}));
+  // A mirror is enough for a caustic; an ior 1 filter is not.
+  EXPECT_EQ(features_of(camera + floor + light +
+                        "sphere { 0, 1 pigment { color rgb 1 } finish { reflection 0.9 } }\n"),
+            (Names{"transport_shadow_rays", "transport_photon_map"}));
+  EXPECT_EQ(features_of(camera + floor + light + "sphere { 0, 1 pigment { color rgbf 0.9 } }\n"),
+            (Names{"transport_shadow_rays", "transport_transmission"}));
+  // Emitters: explicit emission is sampled, the default ambient glow is not.
+  EXPECT_EQ(features_of(camera + floor + fill +
+                        "sphere { 0, 1 pigment { color rgb 1 } finish { emission 1 } }\n"),
+            Names{"transport_emitter_mis"});
+  EXPECT_EQ(features_of(camera + fill + "sphere { 0, 1 pigment { color rgb 1 } }\n"), Names{});
+  TransportSettings clamped;
+  clamped.clamp = 4;
+  EXPECT_EQ(features_of(camera + floor + ball + fill, clamped), Names{"transport_clamp"});
+}
+
+TEST(Clamp, NoSampleAboveIt) {
+  const World world = world_of(kEmitterScene);
+  TransportSettings settings;
+  settings.max_depth = 3;
+  const PathIntegrator free(world, settings);
+  settings.clamp = 0.5;
+  const PathIntegrator clamped(world, settings);
+  double peak_free = 0, peak_clamped = 0;
+  for (int y = 0; y < 24; y += 2) {
+    for (int x = 0; x < 32; x += 2) {
+      for (int s = 0; s < 8; ++s) {
+        const Color a = free.sample(x, y, s), b = clamped.sample(x, y, s);
+        peak_free = std::max(peak_free, a.max());
+        peak_clamped = std::max(peak_clamped, b.max());
+        // A clamped sample is the free one scaled down, hue kept.
+        if (a.max() <= 0.5) {
+          EXPECT_EQ(a.r, b.r);
+        } else {
+          EXPECT_NEAR(b.max(), 0.5, 1e-12);
+          EXPECT_NEAR(b.r / b.max(), a.r / a.max(), 1e-9);
+        }
+      }
+    }
+  }
+  EXPECT_GT(peak_free, 0.5);  // the scene has samples to clamp
+  EXPECT_LE(peak_clamped, 0.5 + 1e-12);
+}
+
+// The engine's own check (a job built by a program) and the job file's.
+std::string prepare_error(const std::string& key, OptionValue value) {
+  const auto dir = std::filesystem::temp_directory_path() / "builtin_transport_test";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "s.pov") << "sphere { 0, 1 pigment { color rgb 1 } }\n";
+  EngineJob job;
+  job.scene = dir / "s.pov";
+  job.width = 8;
+  job.height = 8;
+  job.options.values[key] = value;
+  BuiltinEngine engine;
+  try {
+    engine.prepare(job);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+std::string job_error(const std::string& line) {
+  const auto dir = std::filesystem::temp_directory_path() / "builtin_transport_test";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "s.pov") << "sphere { 0, 1 pigment { color rgb 1 } }\n";
+  std::ofstream(dir / "job.toml") << "scene = \"s.pov\"\n[builtin]\n" << line << "\n";
+  try {
+    load_job(dir / "job.toml", {});
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(TransportKeys, BadValuesAreNamed) {
+  std::string e = prepare_error("photons", -5LL);
+  EXPECT_NE(e.find("'photons'"), std::string::npos) << e;
+  EXPECT_NE(e.find("-5"), std::string::npos) << e;
+  e = prepare_error("photon_radius", -0.5);
+  EXPECT_NE(e.find("'photon_radius'"), std::string::npos) << e;
+  e = prepare_error("clamp", std::string("sometimes"));
+  EXPECT_NE(e.find("'clamp'"), std::string::npos) << e;
+  EXPECT_NE(e.find("sometimes"), std::string::npos) << e;
+  e = prepare_error("clamp", -1.0);
+  EXPECT_NE(e.find("'clamp'"), std::string::npos) << e;
+  EXPECT_EQ(prepare_error("clamp", std::string("off")), "(no error)");
+  EXPECT_EQ(prepare_error("clamp", 10.0), "(no error)");
+
+  e = job_error("photons = -1");
+  EXPECT_NE(e.find("job.toml:3:"), std::string::npos) << e;
+  EXPECT_NE(e.find("photons"), std::string::npos) << e;
+  e = job_error("photon_radius = \"wide\"");
+  EXPECT_NE(e.find("photon_radius"), std::string::npos) << e;
+  e = job_error("clamp = 0");
+  EXPECT_NE(e.find("clamp"), std::string::npos) << e;
+  EXPECT_NE(e.find("off"), std::string::npos) << e;
+  EXPECT_EQ(job_error("clamp = \"off\""), "(no error)");
+  EXPECT_EQ(job_error("photons = 0"), "(no error)");
+}
+
+}  // namespace
+}  // namespace dispatcher::builtin
