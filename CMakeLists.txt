@@ -26,8 +26,14 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
+find_package(fmt REQUIRED)
 
 add_compile_options(-Wall -Wextra)
+
+# The shared vocabulary (dispatcher/core): used by the engines and the dispatcher alike.
+add_library(dispatcher_base STATIC dispatcher/core/core.cpp)
+target_include_directories(dispatcher_base PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(dispatcher_base PUBLIC fmt::fmt Threads::Threads)
 
 add_subdirectory(adapters)
 add_subdirectory(dispatcher)

@@ -2,6 +2,7 @@
 # Engine subprocesses (posix_spawn, never a shell) and the bubblewrap sandbox.
 add_library(dispatcher_process STATIC process/process.cpp process/sandbox.cpp)
 target_include_directories(dispatcher_process PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(dispatcher_process PUBLIC dispatcher_base)
 
 add_subdirectory(builtin)
 add_subdirectory(povray)

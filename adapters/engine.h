@@ -2,92 +2,18 @@
 // Engines know nothing of MPI: they are prepared once per rank and then render buckets.
 #pragma once
 
+#include "dispatcher/core/bucket.h"
+#include "dispatcher/core/errors.h"
+#include "dispatcher/core/options.h"
+
 #include <cstdint>
 #include <filesystem>
 #include <map>
 #include <memory>
-#include <stdexcept>
 #include <string>
-#include <variant>
 #include <vector>
 
 namespace dispatcher {
-
-// A user-facing error: the message says what was wrong and where (file:line, key, value).
-class Error : public std::runtime_error {
-public:
-  using std::runtime_error::runtime_error;
-};
-
-// An error that retrying cannot cure (a parse error in the scene): the job stops at once.
-class FatalError : public Error {
-public:
-  using Error::Error;
-};
-
-// Pixel rectangle, top-left origin, half-open: [x0, x1) x [y0, y1).
-struct Rect {
-  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
-  int width() const { return x1 - x0; }
-  int height() const { return y1 - y0; }
-  long long area() const { return static_cast<long long>(width()) * height(); }
-  bool operator==(const Rect&) const = default;
-};
-
-// One unit of work. Plain data: it crosses MPI as a fixed-size record.
-struct Bucket {
-  int id = 0;            // index in the partitioner's order; the film folds in this order
-  int frame = 1;         // frame number (the scene's clock follows it)
-  Rect rect;             // pixels
-  int sample_begin = 0;  // sample range [sample_begin, sample_end) of every pixel
-  int sample_end = 1;
-  int samples() const { return sample_end - sample_begin; }
-  bool operator==(const Bucket&) const = default;
-};
-
-// How a tile's values relate to the file: linear light (the film encodes it for PNG/TIFF), or
-// already encoded by the engine for the output file (the film writes it as it is, which is how a
-// merged frame can be bit-identical to the engine's own output).
-enum class Encoding { Linear, Display };
-
-// What an engine returns for a bucket: the mean of its samples per pixel, row-major over
-// bucket.rect, plus counts for the report.
-struct Tile {
-  Bucket bucket;
-  int channels = 3;
-  Encoding encoding = Encoding::Linear;
-  std::vector<float> pixels;  // rect.area() * channels
-  double seconds = 0;         // wall time the engine spent on it
-  long long bad_samples = 0;  // NaN/Inf samples dropped before they reached the film
-};
-
-// Engine-specific keys ([builtin], [povray], [blender] tables). Engines declare them; the job
-// parser validates them generically, and --help prints them.
-using OptionValue = std::variant<bool, long long, double, std::string, std::vector<std::string>>;
-
-struct OptionSpec {
-  // FloatOrOff: a number, or the string "off" (kept as the string "off").
-  enum class Type { Bool, Int, Float, String, StringList, FloatOrOff };
-  std::string key;
-  Type type = Type::String;
-  std::string help;
-  OptionValue default_value;
-  double min = -1e300, max = 1e300;    // for Int and Float
-  std::vector<std::string> choices;    // for String, when not empty
-};
-
-struct OptionValues {
-  std::map<std::string, OptionValue> values;
-  bool get_bool(const std::string& key) const { return std::get<bool>(values.at(key)); }
-  long long get_int(const std::string& key) const { return std::get<long long>(values.at(key)); }
-  double get_float(const std::string& key) const { return std::get<double>(values.at(key)); }
-  const std::string& get_string(const std::string& key) const {
-    return std::get<std::string>(values.at(key));
-  }
-  const std::vector<std::string>& get_list(const std::string& key) const {
-    return std::get<std::vector<std::string>>(values.at(key));
-  }
-};
 
 // What the partitioner must respect for this engine.
 struct Capabilities {
@@ -109,9 +35,19 @@ struct EngineJob {
   int bit_depth = 8;             // of PNG/TIFF output
   double bucket_timeout = 0;     // seconds an engine process may take per bucket (0: no limit)
   bool trust_scene = false;      // let scenes run their own scripts (Blender), the user's decision
-  // Set on the ranks that will receive the engine's shared resource (see
-  // Engine::shared_resource) after prepare: they need not build it themselves.
-  bool shared_resource_follows = false;
+};
+
+// Named read-only resources that every rank needs and that are cheaper to build once and send
+// than to build on every rank (Mitsuba's shared resources: the built-in engine's caustic photon
+// map). The dispatcher decides who builds them and how they travel; engines only build and
+// consume them.
+struct Resources {
+  std::map<std::string, std::vector<std::uint8_t>> items;
+  // The resource's bytes, or nullptr when the dispatcher has none (the engine builds its own).
+  const std::vector<std::uint8_t>* find(const std::string& name) const {
+    auto it = items.find(name);
+    return it == items.end() ? nullptr : &it->second;
+  }
 };
 
 class Engine {
@@ -119,8 +55,17 @@ public:
   virtual ~Engine() = default;
   // What the partitioner must respect for this job (may depend on the engine's options).
   virtual Capabilities capabilities(const EngineJob& job) const = 0;
-  // Once per rank: read the scene, build what it needs. Throws Error on bad input.
-  virtual void prepare(const EngineJob& job) = 0;
+  // The resources this engine can build for the job (names), for the dispatcher to build once
+  // and hand to every rank's prepare.
+  virtual std::vector<std::string> resource_names(const EngineJob&) const { return {}; }
+  // Builds one of them (empty bytes: the job needs none of it). Throws Error.
+  virtual std::vector<std::uint8_t> build_resource(const std::string& name, const EngineJob&) {
+    throw Error("engine has no resource '" + name + "'");
+  }
+  // Once per rank: read the scene, build what it needs (taking what `resources` holds instead
+  // of building it). Throws Error on bad input.
+  virtual void prepare(const EngineJob& job, const Resources& resources) = 0;
+  void prepare(const EngineJob& job) { prepare(job, Resources{}); }
   // Many times per rank. Throws Error when the bucket cannot be rendered (FatalError when
   // no retry can help).
   virtual Tile render(const Bucket& bucket) = 0;
@@ -139,14 +84,6 @@ public:
   }
   // Engine processes started on this rank so far (external engines); 1 for in-process ones.
   virtual int starts() const { return 1; }
-  // A read-only resource that every rank needs and that is cheaper to build once and send
-  // than to build on every rank (Mitsuba's shared resources; the built-in engine's caustic
-  // photon map, for the job's first frame). Rank 0 calls shared_resource() on an engine of
-  // its own and broadcasts the bytes (empty: nothing to share); the other ranks, prepared
-  // with EngineJob::shared_resource_follows, get them through adopt_shared_resource(), also
-  // when empty: the engine then builds whatever it still needs itself. Throws Error.
-  virtual std::vector<std::uint8_t> shared_resource(const EngineJob&) { return {}; }
-  virtual void adopt_shared_resource(const std::vector<std::uint8_t>&) {}
 };
 
 // The registry: names, option specs, and construction.

@@ -2,13 +2,14 @@
 # report), mpi (the only code that speaks MPI), compare (engine comparison).
 add_library(dispatcher_core STATIC
   run/job.cpp run/partition.cpp run/schedule.cpp run/film.cpp run/report.cpp run/progress.cpp
-  run/local_link.cpp run/worker.cpp run/master.cpp run/render_run.cpp
-  mpi/mpi_link.cpp mpi/shared_resource.cpp
+  run/wire.cpp run/local_link.cpp run/worker.cpp run/frame_assembler.cpp run/master.cpp
+  run/render_run.cpp
+  mpi/communicator.cpp
   compare/pixel_font.cpp compare/metrics.cpp compare/compare_plan.cpp compare/compare.cpp
   compare/compare_report.cpp compare/compare_plot.cpp)
 target_include_directories(dispatcher_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dispatcher_core PUBLIC
-  dispatcher_adapters MPI::MPI_CXX OpenImageIO::OpenImageIO tomlplusplus::tomlplusplus
+  dispatcher_base dispatcher_adapters MPI::MPI_CXX OpenImageIO::OpenImageIO tomlplusplus::tomlplusplus
   nlohmann_json::nlohmann_json Threads::Threads)
 
 add_executable(dispatcher main.cpp)

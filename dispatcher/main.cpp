@@ -6,7 +6,6 @@
 #include "dispatcher/run/render_run.h"
 
 #include <CLI/CLI.hpp>
-#include <mpi.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -47,13 +46,13 @@ std::string engine_keys_help() {
   return out;
 }
 
-int render(const std::string& input, const std::vector<Setting>& settings) {
-  int rank = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+int render(const std::string& input, const std::vector<Setting>& settings,
+           const Communicator& world) {
+  const int rank = world.rank();
   RenderRequest request;
   request.input = input;
   request.settings = settings;
-  RenderOutcome out = render_job(request, MPI_COMM_WORLD);
+  RenderOutcome out = render_job(request, world);
   if (out.code != 0 && rank == 0) std::fprintf(stderr, "dispatcher: error: %s\n", out.error.c_str());
   return rank == 0 ? out.code : 0;
 }
@@ -111,12 +110,9 @@ struct JobOptions {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Started without mpirun: a singleton that needs no daemon (nor ssh) to start.
-  if (!std::getenv("OMPI_COMM_WORLD_SIZE") && !std::getenv("PMIX_RANK"))
-    setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
-  MPI_Init(&argc, &argv);
-  int rank = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MpiSession mpi(argc, argv);
+  const Communicator world = Communicator::world();
+  const int rank = world.rank();
 
   CLI::App app{"dispatcher: renders a frame, or many, across MPI ranks.\n"
                "Run it alone, or under mpirun: rank 0 hands out buckets, the others render them."};
@@ -164,25 +160,26 @@ int main(int argc, char** argv) {
     int code = 0;
     if (rank == 0) code = app.exit(e);
     else code = e.get_exit_code();
-    MPI_Finalize();
     return code == 0 ? 0 : 2;
   }
 
   int rc = 0;
   try {
     if (cmd->parsed()) {
-      rc = render(input, render_options.settings());
+      rc = render(input, render_options.settings(), world);
     } else {
       compare.input = compare_input;
       compare.dir = dir;
       compare.settings = compare_options.settings();
       compare.engines = split_list(engines);
-      rc = run_compare(compare, MPI_COMM_WORLD);
+      rc = run_compare(compare, world);
     }
   } catch (const Error& e) {  // the same on every rank: the command line is the same
     if (rank == 0) std::fprintf(stderr, "dispatcher: error: %s\n", e.what());
     rc = 2;
+  } catch (const std::exception& e) {  // a file system or library error on the way
+    std::fprintf(stderr, "dispatcher: error: rank %d: %s\n", rank, e.what());
+    rc = 1;
   }
-  MPI_Finalize();
   return rc;
 }

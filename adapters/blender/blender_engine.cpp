@@ -111,7 +111,7 @@ fs::path BlenderEngine::scratch() {
 
 pid_t BlenderEngine::blender_pid() const { return blender_ ? blender_->pid() : -1; }
 
-void BlenderEngine::prepare(const EngineJob& job) {
+void BlenderEngine::prepare(const EngineJob& job, const Resources&) {
   if (job.frames.empty()) throw FatalError("blender: the job has no frames");
   job_ = job;
   scene_ = option_string(job, "scene");

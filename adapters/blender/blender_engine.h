@@ -34,7 +34,8 @@ public:
   ~BlenderEngine() override;
 
   Capabilities capabilities(const EngineJob& job) const override;
-  void prepare(const EngineJob& job) override;
+  using Engine::prepare;
+  void prepare(const EngineJob& job, const Resources& resources) override;
   Tile render(const Bucket& bucket) override;
   std::vector<std::string> notes() const override { return notes_; }
   std::vector<int> scene_frames(const EngineJob& job) override;

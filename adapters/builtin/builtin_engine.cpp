@@ -1,5 +1,6 @@
 #include "adapters/builtin/builtin_engine.h"
 
+#include "dispatcher/core/files.h"
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -59,7 +60,7 @@ double BuiltinEngine::clock_for(int frame) const {
   return static_cast<double>(frame - *lo) / (*hi - *lo);
 }
 
-void BuiltinEngine::prepare(const EngineJob& job) {
+void BuiltinEngine::prepare(const EngineJob& job, const Resources& resources) {
   if (job.width <= 0 || job.height <= 0) {
     throw FatalError("builtin: the image size must be positive, got " + std::to_string(job.width) +
                 "x" + std::to_string(job.height));
@@ -117,8 +118,11 @@ void BuiltinEngine::prepare(const EngineJob& job) {
   integrator_.reset();
   world_.reset();
   prepared_ = false;
-  map_follows_ = job.shared_resource_follows;
+  // The first frame's caustic map, when the dispatcher built it once for every rank.
+  const std::vector<std::uint8_t>* shared = resources.find(kCausticMap);
+  given_map_ = shared && !shared->empty() ? shared : nullptr;
   load_frame(*std::min_element(job.frames.begin(), job.frames.end()));
+  given_map_ = nullptr;
   prepared_ = true;
 }
 
@@ -155,7 +159,8 @@ void BuiltinEngine::load_frame(int frame) {
   world_ = std::move(world);
   frame_ = frame;
   if (!classic_) {
-    make_integrator(nullptr);
+    make_integrator(given_map_ ? std::make_unique<PhotonMap>(PhotonMap::from_bytes(*given_map_))
+                               : nullptr);
     if constexpr (!kFullTransport) {
       notes_.insert("builtin: this build has the stripped path model (BUILTIN_FULL_TRANSPORT=OFF): "
                     "no lens, area-light points, transparency, emitter sampling, caustics or clamp");
@@ -178,8 +183,6 @@ void BuiltinEngine::load_frame(int frame) {
 void BuiltinEngine::make_integrator(std::unique_ptr<PhotonMap> given) {
   TransportSettings settings = transport_;
   settings.max_depth = max_depth_;
-  // Without a map yet while rank 0's is on its way (adopt_shared_resource finishes it).
-  if (map_follows_) settings.photons = 0;
   const bool shared = given != nullptr;
   integrator_ = std::make_unique<PathIntegrator>(*world_, settings, std::move(given));
   for (const std::string& f : integrator_->features().names()) features_.insert(f);
@@ -191,27 +194,22 @@ void BuiltinEngine::make_integrator(std::unique_ptr<PhotonMap> given) {
   }
 }
 
-std::vector<std::uint8_t> BuiltinEngine::shared_resource(const EngineJob& job) {
+std::vector<std::string> BuiltinEngine::resource_names(const EngineJob&) const {
+  return {kCausticMap};
+}
+
+std::vector<std::uint8_t> BuiltinEngine::build_resource(const std::string& name,
+                                                        const EngineJob& job) {
+  if (name != kCausticMap) throw Error("builtin: no resource '" + name + "'");
   // The same preparation as every rank's, on a scratch engine: the map is the same bits.
   BuiltinEngine builder;
-  EngineJob own = job;
-  own.shared_resource_follows = false;
-  builder.prepare(own);
+  builder.prepare(job);
   const PhotonMap* map = builder.integrator_ ? builder.integrator_->photon_map() : nullptr;
   return map ? map->to_bytes() : std::vector<std::uint8_t>{};
 }
 
-void BuiltinEngine::adopt_shared_resource(const std::vector<std::uint8_t>& bytes) {
-  if (!prepared_ || !map_follows_) return;
-  map_follows_ = false;
-  if (classic_) return;
-  // None came (no caustic, or rank 0 failed): build it here if the scene needs one.
-  make_integrator(bytes.empty() ? nullptr : std::make_unique<PhotonMap>(PhotonMap::from_bytes(bytes)));
-}
-
 Tile BuiltinEngine::render(const Bucket& bucket) {
   if (!prepared_) throw Error("builtin: render() before prepare()");
-  if (map_follows_) throw Error("builtin: render() before the shared photon map arrived");
   const Rect& r = bucket.rect;
   if (r.x0 < 0 || r.y0 < 0 || r.x1 > job_.width || r.y1 > job_.height || r.x0 > r.x1 ||
       r.y0 > r.y1) {
@@ -232,9 +230,8 @@ Tile BuiltinEngine::render(const Bucket& bucket) {
   const int threads = render_threads();
   // A scene without gamma handling is written as traced (POV-Ray's rule): such tiles go to an
   // 8/16-bit file as they are, so the film's sRGB encoding cannot round them differently.
-  std::string ext = job_.output.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-  const bool as_written = classic_ && !world.gamma_correction() && ext != ".exr";
+  const bool as_written =
+      classic_ && !world.gamma_correction() && lower_extension(job_.output) != ".exr";
   Tile tile = classic_ ? render_tile(bucket, threads, [&](int x, int y, int s) {
     return classic_sample(world, x, y, s, seed, depth, as_written);
   })

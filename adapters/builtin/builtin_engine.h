@@ -25,13 +25,16 @@ public:
   ~BuiltinEngine() override;
 
   Capabilities capabilities(const EngineJob& job) const override;
-  void prepare(const EngineJob& job) override;
+  using Engine::prepare;
+  void prepare(const EngineJob& job, const Resources& resources) override;
   Tile render(const Bucket& bucket) override;
   std::vector<std::string> features() const override;
   std::vector<std::string> notes() const override;
-  // The caustic photon map of the first frame (path model), when the scene has one.
-  std::vector<std::uint8_t> shared_resource(const EngineJob& job) override;
-  void adopt_shared_resource(const std::vector<std::uint8_t>& bytes) override;
+  // "caustic_map": the caustic photon map of the first frame (path model; empty when the
+  // scene has no caustic).
+  static constexpr const char* kCausticMap = "caustic_map";
+  std::vector<std::string> resource_names(const EngineJob& job) const override;
+  std::vector<std::uint8_t> build_resource(const std::string& name, const EngineJob& job) override;
 
   // The clock value POV-Ray scenes see for `frame` of the job: 0 at the first frame, 1 at
   // the last (0 when there is one frame).
@@ -54,7 +57,7 @@ private:
   TransportSettings transport_;  // path model: [builtin] photons, photon_radius, clamp
   std::unique_ptr<World> world_;
   std::unique_ptr<PathIntegrator> integrator_;  // path model; reads world_
-  bool map_follows_ = false;  // the first frame's photon map is on its way from rank 0
+  const std::vector<std::uint8_t>* given_map_ = nullptr;  // during prepare: the shared map
   std::set<std::string> features_;
   std::set<std::string> notes_;
 };

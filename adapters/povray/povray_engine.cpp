@@ -1,5 +1,6 @@
 #include "adapters/povray/povray_engine.h"
 
+#include "dispatcher/core/files.h"
 #include "adapters/process/process.h"
 #include "adapters/povray/povray_options.h"
 #include "adapters/process/sandbox.h"
@@ -53,14 +54,12 @@ public:
     return caps;
   }
 
-  void prepare(const EngineJob& job) override {
+  void prepare(const EngineJob& job, const Resources&) override {
     job_ = job;
     settings_ = settings_from(job.options);
     scene_ = fs::absolute(job.scene);
     if (!fs::is_regular_file(scene_)) throw Error(scene_.string() + ": no such scene file");
-    std::string ext = job.output.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-    exr_ = ext == ".exr";
+    exr_ = lower_extension(job.output) == ".exr";
     sandbox_ = std::make_unique<Sandbox>(scene_.parent_path(), kIncludeDir, job.options.get_bool("sandbox"));
     // No trial parse here: it would cost every rank a POV-Ray start-up before its first bucket.
     // A parse error makes povray exit with 1 on the first bucket, which stops the whole job

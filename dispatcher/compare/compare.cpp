@@ -1,10 +1,10 @@
 #include "dispatcher/compare/compare.h"
 
+#include "dispatcher/core/files.h"
 #include "adapters/blender/blend_export.h"
 #include "dispatcher/run/film.h"
 #include "dispatcher/run/render_run.h"
 #include "dispatcher/run/report.h"
-#include "dispatcher/mpi/shared_resource.h"
 
 #include <algorithm>
 #include <cctype>
@@ -17,8 +17,8 @@ namespace fs = std::filesystem;
 namespace {
 
 // The message of rank 0 on every rank; throws it when it is not empty.
-void throw_if_rank0_failed(std::string error, MPI_Comm comm) {
-  broadcast_text(error, comm);
+void throw_if_rank0_failed(std::string error, const Communicator& comm) {
+  comm.broadcast(error);
   if (!error.empty()) throw Error(error);
 }
 
@@ -148,9 +148,8 @@ std::vector<CompareRow> rows_of_run(const PlannedRender& p, const CompareRow& ro
 
 }  // namespace
 
-int run_compare(const CompareOptions& options, MPI_Comm comm) {
-  int rank = 0;
-  MPI_Comm_rank(comm, &rank);
+int run_compare(const CompareOptions& options, const Communicator& comm) {
+  const int rank = comm.rank();
   if (options.engines.empty()) throw Error("command line (--engines): no engines given");
   for (auto& e : options.engines) {
     if (std::find(engine_names().begin(), engine_names().end(), e) == engine_names().end())
@@ -164,8 +163,7 @@ int run_compare(const CompareOptions& options, MPI_Comm comm) {
   Job probe = load_job(options.input, options.settings);
   if (probe.frames.size() != 1 || probe.frames_from_scene)
     throw Error("key 'frames': compare renders one frame (give a single frame number)");
-  std::string ext = probe.scene.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  const std::string ext = lower_extension(probe.scene);
   const fs::path dir = fs::absolute(options.dir);
   {
     std::string error;
@@ -261,10 +259,8 @@ int run_compare(const CompareOptions& options, MPI_Comm comm) {
     request.settings.push_back({"report", "false", "compare"});
     request.prefix_samples = p.prefix_samples;
     request.verbose = false;
-    MPI_Comm run_comm;  // a communicator of its own: nothing of one run reaches the next
-    MPI_Comm_dup(comm, &run_comm);
-    RenderOutcome out = render_job(request, run_comm);
-    MPI_Comm_free(&run_comm);
+    // A communicator of its own: nothing of one run reaches the next.
+    RenderOutcome out = render_job(request, comm.duplicate());
     if (rank != 0) continue;
 
     if (out.code != 0) {

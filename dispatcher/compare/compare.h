@@ -6,7 +6,7 @@
 #include "dispatcher/compare/compare_plan.h"
 #include "dispatcher/compare/compare_report.h"
 
-#include <mpi.h>
+#include "dispatcher/mpi/communicator.h"
 
 #include <filesystem>
 #include <map>
@@ -17,6 +17,6 @@ namespace dispatcher {
 
 // Runs the comparison on every rank of `comm`; rank 0 writes the report. Returns the exit code.
 // Throws Error (on every rank alike) for bad options.
-int run_compare(const CompareOptions& options, MPI_Comm comm);
+int run_compare(const CompareOptions& options, const Communicator& comm);
 
 }  // namespace dispatcher

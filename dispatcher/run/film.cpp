@@ -1,5 +1,7 @@
 #include "dispatcher/run/film.h"
 
+#include "dispatcher/core/files.h"
+
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -95,16 +97,8 @@ float srgb_encode(float v) {
   return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.f / 2.4f) - 0.055f;
 }
 
-namespace {
-std::string lower_ext(const fs::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), ::tolower);
-  return e;
-}
-}  // namespace
-
 void check_output(const fs::path& path, const std::string& where) {
-  std::string ext = lower_ext(path);
+  std::string ext = lower_extension(path);
   static const std::vector<std::string> known{".png", ".exr", ".tif", ".tiff"};
   if (std::find(known.begin(), known.end(), ext) == known.end())
     throw Error(where + ": key 'output': '" + path.string() +
@@ -124,7 +118,7 @@ void check_output(const fs::path& path, const std::string& where) {
 void write_image(const fs::path& path, int width, int height, int channels,
                  const std::vector<float>& pixels, int bit_depth, Encoding encoding) {
   using namespace OIIO;
-  std::string ext = lower_ext(path);
+  std::string ext = lower_extension(path);
   bool is_float = ext == ".exr";
   TypeDesc type = is_float ? TypeDesc::FLOAT : (bit_depth == 16 ? TypeDesc::UINT16 : TypeDesc::UINT8);
   ImageSpec spec(width, height, channels, type);
@@ -140,31 +134,14 @@ void write_image(const fs::path& path, int width, int height, int channels,
     spec.attribute("oiio:ColorSpace", "Linear");
     spec.attribute("compression", "zip");
   }
-  if (!path.parent_path().empty()) {
-    std::error_code ec;
-    fs::create_directories(path.parent_path(), ec);
-    if (ec) throw Error(path.parent_path().string() + ": cannot make the directory: " + ec.message());
-  }
-  fs::path tmp = path.parent_path() /
-                 ("." + path.stem().string() + ".partial-" + std::to_string(getpid()) + ext);
-  auto out = ImageOutput::create(tmp.string());
-  if (!out) throw Error(path.string() + ": cannot write this format: " + OIIO::geterror());
-  // Float -> integer conversion in OIIO rounds to nearest, which is what we want.
-  bool ok = out->open(tmp.string(), spec) && out->write_image(TypeDesc::FLOAT, data.data()) &&
-            out->close();
-  if (!ok) {
-    std::string msg = out->geterror();
-    out.reset();
-    fs::remove(tmp);
-    throw Error(path.string() + ": writing the image failed: " + msg);
-  }
-  out.reset();
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp);
-    throw Error(path.string() + ": cannot move the finished image into place: " + ec.message());
-  }
+  write_atomically(path, [&](const fs::path& tmp) {
+    auto out = ImageOutput::create(tmp.string());
+    if (!out) throw Error(path.string() + ": cannot write this format: " + OIIO::geterror());
+    // Float -> integer conversion in OIIO rounds to nearest, which is what we want.
+    bool ok = out->open(tmp.string(), spec) && out->write_image(TypeDesc::FLOAT, data.data()) &&
+              out->close();
+    if (!ok) throw Error(path.string() + ": writing the image failed: " + out->geterror());
+  });
 }
 
 }  // namespace dispatcher

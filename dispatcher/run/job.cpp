@@ -1,5 +1,6 @@
 #include "dispatcher/run/job.h"
 
+#include "dispatcher/core/files.h"
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -130,32 +131,9 @@ Raw from_toml(const std::string& key, const toml::node& node, const fs::path& fi
   return r;
 }
 
-size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<size_t> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    size_t diag = row[0];
-    row[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
-      diag = up;
-    }
-  }
-  return row[b.size()];
-}
 
 }  // namespace
 
-std::string suggestion(const std::string& key, const std::vector<std::string>& known) {
-  std::string best;
-  size_t best_d = 3;
-  for (auto& k : known) {
-    size_t d = edit_distance(key, k);
-    if (d < best_d) best_d = d, best = k;
-  }
-  return best.empty() ? "" : " (did you mean '" + best + "'?)";
-}
 
 namespace {
 
@@ -358,8 +336,7 @@ Job load_job(const fs::path& input, const std::vector<Setting>& command_line) {
   std::map<std::string, std::string> where;  // key -> where it was last set
   std::vector<Raw> engine_raws;               // "engine.key" settings, applied once engine known
 
-  auto ext = input.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  const std::string ext = lower_extension(input);
   if (!fs::exists(input)) throw Error(input.string() + ": no such file");
   if (ext == ".toml") {
     job.job_file = input;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "adapters/engine.h"
+#include "dispatcher/core/suggest.h"
 
 #include <filesystem>
 #include <optional>
@@ -66,7 +67,5 @@ std::vector<int> parse_frames(const std::string& text, const std::string& where)
 
 std::string to_string(BucketKind kind);
 
-// " (did you mean 'x'?)" for the known name nearest to `key`, or empty when none is near.
-std::string suggestion(const std::string& key, const std::vector<std::string>& known);
 
 }  // namespace dispatcher

@@ -1,5 +1,6 @@
-// How the master talks to its workers. Two links implement it: MPI ranks (mpi_link.cpp) and a
-// worker inside the master's own process (local_link.cpp). A simulator can be a third.
+// How the master talks to its workers: orders go out, messages come back. Links implement it
+// for MPI ranks (dispatcher/mpi/mpi_link.*), for a worker thread in the master's own process
+// (local_link.*), and for the simulator's virtual ranks.
 #pragma once
 
 #include "adapters/engine.h"
@@ -9,6 +10,17 @@
 #include <vector>
 
 namespace dispatcher {
+
+// Master -> worker.
+struct Order {
+  enum class Kind { Bucket, Revoke, Stop };
+  Kind kind = Kind::Stop;
+  Bucket bucket;       // Bucket
+  int bucket_id = -1;  // Revoke
+  static Order render(const Bucket& b) { return {Kind::Bucket, b, b.id}; }
+  static Order revoke(int id) { return {Kind::Revoke, {}, id}; }
+  static Order stop() { return {Kind::Stop, {}, -1}; }
+};
 
 struct WorkerHello {  // sent once the engine is prepared (or failed to be)
   bool ok = false;
@@ -23,17 +35,18 @@ struct WorkerBye {  // sent when the worker stops
   double cpu_seconds = 0;
 };
 
+// Worker -> master.
 struct Message {
   enum class Kind { Hello, Result, Failed, Bye };
-  explicit Message(Kind k) : kind(k) {}
+  explicit Message(Kind k = Kind::Bye) : kind(k) {}
   Kind kind;
   int rank = 0;
   WorkerHello hello;
-  Tile tile;              // Result
-  double start = 0, end = 0;  // Result: seconds since the job's start on the rank's clock
-  int bucket = -1;        // Failed
-  std::string error;      // Failed
-  bool fatal = false;     // Failed: retrying cannot help
+  Tile tile;                  // Result
+  double start = 0, end = 0;  // Result, Failed: seconds since the job's start on the rank's clock
+  int bucket = -1;            // Failed
+  std::string error;          // Failed
+  bool fatal = false;         // Failed: retrying cannot help
   WorkerBye bye;
 };
 
@@ -41,11 +54,19 @@ class Link {
 public:
   virtual ~Link() = default;
   virtual std::vector<int> workers() const = 0;
-  virtual void send_bucket(int rank, const Bucket& bucket) = 0;
-  virtual void send_revoke(int rank, int bucket_id) = 0;
-  virtual void send_stop(int rank) = 0;
+  virtual void send(int rank, const Order& order) = 0;
   // The next message, or nothing after a short idle wait (never a busy spin).
   virtual std::optional<Message> poll() = 0;
+};
+
+// The worker's end: what the worker loop (worker.h) reads orders from and sends messages to.
+class WorkerPort {
+public:
+  virtual ~WorkerPort() = default;
+  // The next order; with `wait`, waits for one (without spinning), else nothing when none is
+  // queued.
+  virtual std::optional<Order> receive(bool wait) = 0;
+  virtual void send(const Message& message) = 0;
 };
 
 }  // namespace dispatcher

@@ -2,33 +2,60 @@
 
 #include "dispatcher/run/worker.h"
 
-#include <algorithm>
-
 namespace dispatcher {
 
-void LocalLink::send_revoke(int, int bucket_id) {
-  std::erase_if(queue_, [bucket_id](const Bucket& b) { return b.id == bucket_id; });
+template <class T>
+void LocalLink::Queue<T>::push(T item) {
+  {
+    std::lock_guard lock(mutex);
+    items.push_back(std::move(item));
+  }
+  ready.notify_one();
 }
 
+template <class T>
+std::optional<T> LocalLink::Queue<T>::pop(bool wait, std::chrono::milliseconds bound) {
+  std::unique_lock lock(mutex);
+  if (wait) ready.wait_for(lock, bound, [&] { return !items.empty(); });
+  if (items.empty()) return std::nullopt;
+  T item = std::move(items.front());
+  items.pop_front();
+  return item;
+}
+
+class LocalLink::Port : public WorkerPort {
+public:
+  explicit Port(LocalLink& link) : link_(link) {}
+  std::optional<Order> receive(bool wait) override {
+    for (;;) {  // the worker waits for as long as it takes; the bound only avoids lost wake-ups
+      auto o = link_.orders_.pop(wait, std::chrono::milliseconds(50));
+      if (o || !wait) return o;
+    }
+  }
+  void send(const Message& m) override { link_.messages_.push(m); }
+
+private:
+  LocalLink& link_;
+};
+
+LocalLink::LocalLink(Engine& engine, const EngineJob& job, const Resources& resources,
+                     double epoch) {
+  worker_ = std::thread([this, &engine, job, resources, epoch] {
+    Port port(*this);
+    run_worker(engine, job, resources, port, 0, epoch);
+  });
+}
+
+LocalLink::~LocalLink() {
+  if (!worker_.joinable()) return;
+  orders_.push(Order::stop());  // harmless when the master already stopped it
+  worker_.join();
+}
+
+void LocalLink::send(int, const Order& order) { orders_.push(order); }
+
 std::optional<Message> LocalLink::poll() {
-  if (!greeted_) {
-    greeted_ = true;
-    Message m(Message::Kind::Hello);
-    m.hello = prepare_engine(engine_, job_);
-    return m;
-  }
-  if (stopped_) {
-    if (said_bye_) return std::nullopt;
-    said_bye_ = true;
-    Message m(Message::Kind::Bye);
-    m.bye = {engine_.starts(), process_cpu_seconds()};
-    return m;
-  }
-  if (queue_.empty()) return std::nullopt;
-  Bucket b = queue_.front();
-  queue_.pop_front();
-  if (!queue_.empty()) engine_.upcoming({queue_.begin(), queue_.end()});
-  return render_bucket(engine_, b, 0, epoch_);
+  return messages_.pop(true, std::chrono::milliseconds(2));
 }
 
 }  // namespace dispatcher

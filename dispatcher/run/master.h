@@ -1,25 +1,26 @@
-// The master: hands buckets out as workers ask, merges what comes back, writes the frames and
-// the report. Algorithm 1 of the paper, with prefetch and tail stealing from Schedule.
+// The master, the paper's Algorithm 1: give each rank work; while buckets are unfinished, wait
+// for a finished bucket, add it to the image, give that rank the next bucket; then "stop".
+// Prefetch, retries and tail stealing come from Schedule. It runs over any Link and any Clock:
+// MPI ranks in real time, a worker thread, or the simulator's virtual ranks and time.
 #pragma once
 
+#include "dispatcher/core/clock.h"
+#include "dispatcher/run/frame_assembler.h"
 #include "dispatcher/run/link.h"
 #include "dispatcher/run/partition.h"
 #include "dispatcher/run/report.h"
 
-#include <functional>
-
 namespace dispatcher {
 
-class Film;
-
-// What a caller may take from each finished frame's film before it is dropped.
-struct FrameTap {
-  std::vector<int> prefix_samples;  // the films keep the image at these sample counts
-  std::function<void(int frame, const Film& film)> frame_done;
+struct MasterOptions {
+  int mpi_ranks = 1;         // for the report
+  bool progress = true;      // the progress line on stderr
+  bool write_frames = true;  // false: the simulator, which has no pixels
+  double epoch = -1;         // the job's start on `clock` (< 0: when the master starts)
 };
 
 // Throws Error (after stopping every worker) when the job cannot finish.
-RunReport run_master(const Job& job, const Partition& partition, Link& link, int mpi_ranks,
-                     double epoch, const FrameTap* tap = nullptr);
+RunReport run_master(const Job& job, const Partition& partition, Link& link, const Clock& clock,
+                     const MasterOptions& options, const FrameTap* tap = nullptr);
 
 }  // namespace dispatcher

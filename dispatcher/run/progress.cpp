@@ -1,15 +1,12 @@
 #include "dispatcher/run/progress.h"
 
+#include "dispatcher/core/clock.h"
+
 #include <chrono>
 #include <cstdio>
 #include <unistd.h>
 
 namespace dispatcher {
-
-double now_seconds() {
-  using namespace std::chrono;
-  return duration<double>(steady_clock::now().time_since_epoch()).count();
-}
 
 Progress::Progress(int total, bool enabled)
     : total_(total), enabled_(enabled), tty_(isatty(STDERR_FILENO)), start_(now_seconds()) {}

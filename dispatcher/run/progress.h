@@ -21,6 +21,4 @@ private:
   std::map<int, int> per_rank_;
 };
 
-double now_seconds();  // monotonic
-
 }  // namespace dispatcher

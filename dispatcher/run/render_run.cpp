@@ -1,53 +1,24 @@
 #include "dispatcher/run/render_run.h"
 
+#include "dispatcher/core/clock.h"
 #include "dispatcher/run/film.h"
 #include "dispatcher/run/local_link.h"
 #include "dispatcher/run/master.h"
-#include "dispatcher/mpi/mpi_link.h"
 #include "dispatcher/run/partition.h"
-#include "dispatcher/run/progress.h"
-#include "dispatcher/mpi/shared_resource.h"
 #include "dispatcher/run/worker.h"
 
-#include <sys/resource.h>
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <sstream>
 #include <thread>
 
 namespace dispatcher {
 
 namespace {
 
-// Threads per rank when the job says 0: the host's cores shared among the ranks that render.
-int auto_threads(MPI_Comm comm) {
-  int rank = 0, size = 1;
-  MPI_Comm_rank(comm, &rank);
-  MPI_Comm_size(comm, &size);
-  MPI_Comm local;
-  MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &local);
-  int local_size = 1;
-  MPI_Comm_size(local, &local_size);
-  MPI_Group world_group, local_group;
-  MPI_Comm_group(comm, &world_group);
-  MPI_Comm_group(local, &local_group);
-  int zero = 0, master_here = MPI_UNDEFINED;
-  MPI_Group_translate_ranks(world_group, 1, &zero, local_group, &master_here);
-  MPI_Group_free(&world_group);
-  MPI_Group_free(&local_group);
-  MPI_Comm_free(&local);
-  int renderers = local_size - (size > 1 && master_here != MPI_UNDEFINED ? 1 : 0);
-  int cores = int(std::max(1u, std::thread::hardware_concurrency()));
-  return std::max(1, cores / std::max(1, renderers));
-}
-
-// Rank 0's code and message, on every rank.
-void share_outcome(RenderOutcome& out, MPI_Comm comm) {
-  int code = out.code;
-  MPI_Bcast(&code, 1, MPI_INT, 0, comm);
-  broadcast_text(out.error, comm);
-  out.code = code;
-}
+int host_cores() { return int(std::max(1u, std::thread::hardware_concurrency())); }
 
 RenderOutcome failed(int code, const std::string& why) {
   RenderOutcome out;
@@ -56,117 +27,181 @@ RenderOutcome failed(int code, const std::string& why) {
   return out;
 }
 
-RenderOutcome render_on_ranks(const RenderRequest& request, MPI_Comm comm) {
-  int rank = 0, size = 1;
-  MPI_Comm_rank(comm, &rank);
-  MPI_Comm_size(comm, &size);
+// Rank 0's code and message, on every rank.
+void share_outcome(RenderOutcome& out, const Communicator& comm) {
+  comm.broadcast(out.code);
+  comm.broadcast(out.error);
+}
 
-  // Every rank reads the same job. Rank 0 alone checks the output path.
+// What every rank knows once the collective steps below have run.
+struct Setup {
   Job job;
   std::unique_ptr<Engine> engine;
+  EngineJob engine_job;
+  Partition partition;
+};
+
+// Step 1, every rank: read the job and make the engine; rank 0 alone checks the output path.
+// A problem seen anywhere stops every rank, with rank 0's message where only it saw one.
+std::optional<RenderOutcome> load_everywhere(const RenderRequest& request,
+                                             const Communicator& comm, Setup& s) {
   std::string error;
   try {
-    job = load_job(request.input, request.settings);
-    check_engine_installed(job.engine);
-    engine = make_engine(job.engine);
-    if (rank == 0)
-      for (int f : job.frames) check_output(job.output_for_frame(f), "output");
-  } catch (const Error& e) {
+    s.job = load_job(request.input, request.settings);
+    check_engine_installed(s.job.engine);
+    s.engine = make_engine(s.job.engine);
+    if (comm.rank() == 0)
+      for (int f : s.job.frames) check_output(s.job.output_for_frame(f), "output");
+  } catch (const std::exception& e) {
     error = e.what();
   }
-  int bad = !error.empty();
-  MPI_Allreduce(MPI_IN_PLACE, &bad, 1, MPI_INT, MPI_MAX, comm);
-  if (bad) {
-    RenderOutcome out = failed(2, error.empty() ? "the job is invalid" : error);
-    share_outcome(out, comm);  // rank 0's message where only rank 0 saw the problem
-    return out;
-  }
+  if (!comm.max(!error.empty())) return std::nullopt;
+  RenderOutcome out = failed(2, error.empty() ? "the job is invalid" : error);
+  share_outcome(out, comm);
+  return out;
+}
 
-  EngineJob ej = engine_job(job, job.threads > 0 ? job.threads : auto_threads(comm));
-  if (job.frames_from_scene) {  // rank 0 asks the engine, everyone gets the answer
+// Step 2: threads per rank, and the frames (rank 0 asks the engine for the scene's own range
+// when the job says frames = "scene", everyone gets the answer).
+std::optional<RenderOutcome> agree_on_frames(const Communicator& comm, Setup& s) {
+  const int threads =
+      s.job.threads > 0 ? s.job.threads
+                        : std::max(1, host_cores() / std::max(1, comm.renderers_on_this_host()));
+  s.engine_job = engine_job(s.job, threads);
+  if (s.job.frames_from_scene) {
     std::vector<int> frames;
     std::string why;
-    if (rank == 0) try {
-        frames = engine->scene_frames(ej);
+    if (comm.rank() == 0) try {
+        frames = s.engine->scene_frames(s.engine_job);
         if (frames.empty()) why = "key 'frames': the scene names no frames";
-      } catch (const Error& e) {
+      } catch (const std::exception& e) {
         why = e.what();
       }
-    int n = why.empty() ? int(frames.size()) : -1;
-    MPI_Bcast(&n, 1, MPI_INT, 0, comm);
-    if (n < 0) {
+    int bad = !why.empty();
+    comm.broadcast(bad);
+    if (bad) {
       RenderOutcome out = failed(2, why);
       share_outcome(out, comm);
       return out;
     }
-    frames.resize(size_t(n));
-    MPI_Bcast(frames.data(), n, MPI_INT, 0, comm);
-    job.frames = frames;
-    job.name_frames();
+    comm.broadcast(frames);
+    s.job.frames = frames;
+    s.job.name_frames();
   }
-  ej.frames = job.frames;
-  ej.output = job.output;
-  Partition part;
-  try {  // the same on every rank: a pure function of the job
-    part = request.prefix_samples.empty()
-               ? partition(job, engine->capabilities(ej))
-               : prefix_partition(job, engine->capabilities(ej), request.prefix_samples);
+  s.engine_job.frames = s.job.frames;
+  s.engine_job.output = s.job.output;
+  if (comm.rank() == 0) s.job.threads = s.engine_job.threads;
+  return std::nullopt;
+}
+
+// Step 3, every rank alike: the partition is a pure function of the job.
+std::optional<RenderOutcome> partition_everywhere(const RenderRequest& request, Setup& s) {
+  try {
+    const Capabilities caps = s.engine->capabilities(s.engine_job);
+    s.partition = request.prefix_samples.empty()
+                      ? partition(s.job, caps)
+                      : prefix_partition(s.job, caps, request.prefix_samples);
   } catch (const Error& e) {
     return failed(2, e.what());
   }
-  if (rank == 0 && request.verbose && job.bucket != BucketKind::Samples && job.bucket_size > 0 &&
-      part.tile_size != job.bucket_size)
-    std::fprintf(stderr, "dispatcher: tiles of %d px (the engine's grid), %d asked for\n",
-                 part.tile_size, job.bucket_size);
-  if (rank == 0) job.threads = ej.threads;
+  return std::nullopt;
+}
 
-  MPI_Barrier(comm);
-  const double epoch = now_seconds();
-  RenderOutcome out;
-  if (rank != 0) {
-    ej.shared_resource_follows = true;
-    run_mpi_worker(*engine, ej, comm, epoch);
-  } else {
-    double shared_cpu = 0;  // rank 0's CPU building the shared resource, part of its share
-    if (size > 1) {  // with all of this host's cores: the workers wait for it
-      EngineJob builder = ej;
-      builder.threads = int(std::max(1u, std::thread::hardware_concurrency()));
-      const double cpu_start = process_cpu_seconds();
-      broadcast_shared_resource(*engine, builder, comm);
-      shared_cpu = process_cpu_seconds() - cpu_start;
-    }
-    FrameTap tap;
-    tap.prefix_samples = request.prefix_samples;
-    tap.frame_done = [&](int frame, const Film& film) {
-      out.channels = film.channels();
-      out.encoding = film.encoding();
-      if (frame == job.frames.front())
-        for (int k : request.prefix_samples) out.prefixes[k] = film.prefix_pixels(k);
-    };
-    try {
-      std::unique_ptr<Link> link;
-      if (size == 1)
-        link = std::make_unique<LocalLink>(*engine, ej, epoch);
-      else
-        link = std::make_unique<MpiLink>(comm);
-      out.report = run_master(job, part, *link, size, epoch, &tap);
-      out.report->master_cpu_seconds += shared_cpu;
-      if (request.verbose) {
-        for (auto& o : out.report->outputs) std::printf("image: %s\n", o.c_str());
-        if (job.report) {
-          auto files = write_report(*out.report);
-          std::printf("report: %s\n", files.front().c_str());
-        }
-        std::fprintf(
-            stderr, "%zu buckets on %d rank%s in %.2fs (master CPU %.1f%% of wall)\n",
-            part.buckets.size(), size, size > 1 ? "s" : "", out.report->wall_seconds,
-            100.0 * out.report->master_cpu_seconds / std::max(1e-9, out.report->wall_seconds));
+// Step 4: the engine's resources, built once on rank 0 (with all of this host's cores: the
+// workers wait for them) and broadcast. One process builds its own in prepare, the same bits.
+// Returns rank 0's CPU seconds spent building.
+double share_resources(const Communicator& comm, Setup& s, Resources& resources) {
+  if (comm.size() == 1) return 0;
+  const double cpu_start = process_cpu_seconds();
+  std::string names;
+  if (comm.rank() == 0) {
+    std::ostringstream joined;
+    for (const auto& n : s.engine->resource_names(s.engine_job)) joined << n << '\n';
+    names = joined.str();
+  }
+  comm.broadcast(names);
+  EngineJob builder = s.engine_job;
+  builder.threads = host_cores();
+  std::istringstream in(names);
+  for (std::string name; std::getline(in, name);) {
+    std::vector<std::uint8_t> bytes;
+    if (comm.rank() == 0) try {
+        bytes = s.engine->build_resource(name, builder);
+      } catch (const std::exception&) {
+        bytes.clear();  // the workers meet the same problem in prepare and say what it is
       }
-    } catch (const Error& e) {
-      out.code = 1;
-      out.error = e.what();
-      out.report.reset();
+    comm.broadcast(bytes);
+    resources.items[name] = std::move(bytes);
+  }
+  return comm.rank() == 0 ? process_cpu_seconds() - cpu_start : 0;
+}
+
+// Rank 0: the master over the workers' link (or a worker thread of its own when alone).
+RenderOutcome master_rank(const RenderRequest& request, const Communicator& comm, Setup& s,
+                          const Resources& resources, double epoch, double resource_cpu) {
+  RenderOutcome out;
+  FrameTap tap;
+  tap.prefix_samples = request.prefix_samples;
+  tap.frame_done = [&](int frame, const Film& film) {
+    out.channels = film.channels();
+    out.encoding = film.encoding();
+    if (frame == s.job.frames.front())
+      for (int k : request.prefix_samples) out.prefixes[k] = film.prefix_pixels(k);
+  };
+  try {
+    std::unique_ptr<Link> link;
+    if (comm.size() == 1)
+      link = std::make_unique<LocalLink>(*s.engine, s.engine_job, resources, epoch);
+    else
+      link = comm.master_link();
+    const SteadyClock clock;
+    MasterOptions options;
+    options.mpi_ranks = comm.size();
+    options.epoch = epoch;
+    out.report = run_master(s.job, s.partition, *link, clock, options, &tap);
+    out.report->master_cpu_seconds += resource_cpu;
+    if (request.verbose) {
+      for (auto& o : out.report->outputs) std::printf("image: %s\n", o.c_str());
+      if (s.job.report) {
+        auto files = write_report(*out.report);
+        std::printf("report: %s\n", files.front().c_str());
+      }
+      std::fprintf(
+          stderr, "%zu buckets on %d rank%s in %.2fs (master CPU %.1f%% of wall)\n",
+          s.partition.buckets.size(), comm.size(), comm.size() > 1 ? "s" : "",
+          out.report->wall_seconds,
+          100.0 * out.report->master_cpu_seconds / std::max(1e-9, out.report->wall_seconds));
     }
+  } catch (const std::exception& e) {
+    out.code = 1;
+    out.error = e.what();
+    out.report.reset();
+  }
+  return out;
+}
+
+// Every rank takes the same path through the collective steps; rank 0 then runs the master,
+// the others the worker loop.
+RenderOutcome render_on_ranks(const RenderRequest& request, const Communicator& comm) {
+  Setup s;
+  if (auto bad = load_everywhere(request, comm, s)) return *bad;
+  if (auto bad = agree_on_frames(comm, s)) return *bad;
+  if (auto bad = partition_everywhere(request, s)) return *bad;
+  if (comm.rank() == 0 && request.verbose && s.job.bucket != BucketKind::Samples &&
+      s.job.bucket_size > 0 && s.partition.tile_size != s.job.bucket_size)
+    std::fprintf(stderr, "dispatcher: tiles of %d px (the engine's grid), %d asked for\n",
+                 s.partition.tile_size, s.job.bucket_size);
+
+  comm.barrier();
+  const double epoch = now_seconds();
+  Resources resources;
+  const double resource_cpu = share_resources(comm, s, resources);
+  RenderOutcome out;
+  if (comm.rank() == 0) {
+    out = master_rank(request, comm, s, resources, epoch, resource_cpu);
+  } else {
+    auto port = comm.worker_port();
+    run_worker(*s.engine, s.engine_job, resources, *port, comm.rank(), epoch);
   }
   share_outcome(out, comm);
   return out;
@@ -190,22 +225,11 @@ EngineJob engine_job(const Job& job, int threads) {
   return ej;
 }
 
-double cpu_seconds_with_children() {
-  rusage self{}, children{};
-  getrusage(RUSAGE_SELF, &self);
-  getrusage(RUSAGE_CHILDREN, &children);
-  auto seconds = [](const timeval& t) { return double(t.tv_sec) + 1e-6 * double(t.tv_usec); };
-  return seconds(self.ru_utime) + seconds(self.ru_stime) + seconds(children.ru_utime) +
-         seconds(children.ru_stime);
-}
-
-RenderOutcome render_job(const RenderRequest& request, MPI_Comm comm) {
+RenderOutcome render_job(const RenderRequest& request, const Communicator& comm) {
   // Measured around the whole run, after the engine (and any process it keeps) is gone.
   const double cpu_before = cpu_seconds_with_children();
   RenderOutcome out = render_on_ranks(request, comm);
-  double cpu = cpu_seconds_with_children() - cpu_before, total = 0;
-  MPI_Reduce(&cpu, &total, 1, MPI_DOUBLE, MPI_SUM, 0, comm);
-  out.cpu_seconds = total;
+  out.cpu_seconds = comm.sum_at_root(cpu_seconds_with_children() - cpu_before);
   return out;
 }
 

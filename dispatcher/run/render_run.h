@@ -6,7 +6,7 @@
 #include "dispatcher/run/job.h"
 #include "dispatcher/run/report.h"
 
-#include <mpi.h>
+#include "dispatcher/mpi/communicator.h"
 
 #include <map>
 #include <optional>
@@ -37,12 +37,10 @@ struct RenderOutcome {
 };
 
 // Never throws for a bad job or engine failure: the outcome says so, the same on every rank.
-RenderOutcome render_job(const RenderRequest& request, MPI_Comm comm);
+RenderOutcome render_job(const RenderRequest& request, const Communicator& comm);
 
 // The engine's view of a job (threads already resolved).
 EngineJob engine_job(const Job& job, int threads);
 
-// CPU seconds of this process plus its finished (reaped) children.
-double cpu_seconds_with_children();
 
 }  // namespace dispatcher

@@ -1,5 +1,7 @@
 #include "dispatcher/run/report.h"
 
+#include "dispatcher/core/files.h"
+
 #include "dispatcher/run/film.h"
 #include "dispatcher/compare/pixel_font.h"
 
@@ -90,14 +92,7 @@ std::vector<std::string> write_report(const RunReport& rr) {
               {"buckets", buckets}};
   fs::path json_path = base;
   json_path += ".report.json";
-  fs::path tmp = json_path;
-  tmp += ".partial-" + std::to_string(getpid());
-  {
-    std::ofstream out(tmp);
-    out << doc.dump(2) << "\n";
-    if (!out) throw Error(json_path.string() + ": cannot write the report");
-  }
-  fs::rename(tmp, json_path);
+  write_text_atomically(json_path, doc.dump(2) + "\n");
   written.push_back(json_path.string());
 
   // Complexity map: seconds per pixel, summed over frames and sample ranges, as grey.

@@ -16,6 +16,7 @@ struct BucketRecord {
   double start = 0, end = 0;    // seconds since the job started, as the rank measured them
   int attempts = 0;
   long long bad_samples = 0;
+  double cpu_seconds = 0;       // the engine's CPU time for it
 };
 
 struct RankRecord {

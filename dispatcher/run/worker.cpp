@@ -1,25 +1,14 @@
 #include "dispatcher/run/worker.h"
 
-#include "dispatcher/mpi/mpi_link.h"
-#include "dispatcher/run/progress.h"
-#include "dispatcher/mpi/shared_resource.h"
+#include "dispatcher/core/clock.h"
 
-#include <nlohmann/json.hpp>
-
-#include <algorithm>
-#include <ctime>
-#include <deque>
-#include <thread>
+#include <sys/resource.h>
 #include <unistd.h>
 
-namespace dispatcher {
-using nlohmann::json;
+#include <algorithm>
+#include <deque>
 
-double process_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
+namespace dispatcher {
 
 namespace {
 std::string host_name() {
@@ -27,17 +16,22 @@ std::string host_name() {
   gethostname(buf, sizeof buf - 1);
   return buf;
 }
-
-void send_text(const std::string& s, int tag, MPI_Comm comm) {
-  MPI_Send(s.data(), int(s.size()), MPI_CHAR, 0, tag, comm);
-}
 }  // namespace
 
-WorkerHello prepare_engine(Engine& engine, const EngineJob& job) {
+double cpu_seconds_with_children() {
+  rusage self{}, children{};
+  getrusage(RUSAGE_SELF, &self);
+  getrusage(RUSAGE_CHILDREN, &children);
+  auto seconds = [](const timeval& t) { return double(t.tv_sec) + 1e-6 * double(t.tv_usec); };
+  return seconds(self.ru_utime) + seconds(self.ru_stime) + seconds(children.ru_utime) +
+         seconds(children.ru_stime);
+}
+
+WorkerHello prepare_engine(Engine& engine, const EngineJob& job, const Resources& resources) {
   WorkerHello h;
   h.host = host_name();
   try {
-    engine.prepare(job);
+    engine.prepare(job, resources);
     h.ok = true;
     h.features = engine.features();
     h.notes = engine.notes();
@@ -50,13 +44,15 @@ WorkerHello prepare_engine(Engine& engine, const EngineJob& job) {
 Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epoch) {
   Message m(Message::Kind::Result);
   m.rank = rank;
+  m.bucket = bucket.id;
   m.start = now_seconds() - epoch;
+  const double cpu_before = cpu_seconds_with_children();
   try {
     m.tile = engine.render(bucket);
     m.tile.bucket = bucket;
+    if (m.tile.cpu_seconds <= 0) m.tile.cpu_seconds = cpu_seconds_with_children() - cpu_before;
   } catch (const std::exception& e) {
     m.kind = Message::Kind::Failed;
-    m.bucket = bucket.id;
     m.error = e.what();
     m.fatal = dynamic_cast<const FatalError*>(&e) != nullptr;
   }
@@ -64,65 +60,33 @@ Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epo
   return m;
 }
 
-void run_mpi_worker(Engine& engine, const EngineJob& job, MPI_Comm comm, double epoch) {
-  int rank = 0;
-  MPI_Comm_rank(comm, &rank);
-  WorkerHello hello = prepare_engine(engine, job);
-  if (job.shared_resource_follows) {
-    // Every rank takes part in the broadcast, also one whose prepare failed.
-    const std::vector<std::uint8_t> shared = receive_shared_resource(comm);
-    if (hello.ok) try {
-        engine.adopt_shared_resource(shared);
-        hello.features = engine.features();
-        hello.notes = engine.notes();
-      } catch (const std::exception& e) {
-        hello.ok = false;
-        hello.error = e.what();
-      }
-  }
-  send_text(json{{"ok", hello.ok}, {"error", hello.error}, {"host", hello.host},
-                 {"features", hello.features}, {"notes", hello.notes}}.dump(),
-            kHello, comm);
+void run_worker(Engine& engine, const EngineJob& job, const Resources& resources,
+                WorkerPort& port, int rank, double epoch) {
+  Message hello(Message::Kind::Hello);
+  hello.rank = rank;
+  hello.hello = prepare_engine(engine, job, resources);
+  port.send(hello);
 
   std::deque<Bucket> queue;
   for (bool stop = false; !stop;) {
-    // Take every message waiting: new buckets, revocations, stop.
-    for (int flag = 1; flag;) {
-      MPI_Status st;
-      MPI_Iprobe(0, MPI_ANY_TAG, comm, &flag, &st);
-      if (!flag) break;
-      if (st.MPI_TAG == kBucket) {
-        int v[8];
-        MPI_Recv(v, 8, MPI_INT, 0, kBucket, comm, MPI_STATUS_IGNORE);
-        queue.push_back(decode_bucket(v));
-      } else if (st.MPI_TAG == kRevoke) {
-        int id = -1;
-        MPI_Recv(&id, 1, MPI_INT, 0, kRevoke, comm, MPI_STATUS_IGNORE);
-        std::erase_if(queue, [id](const Bucket& b) { return b.id == id; });
-      } else {
-        MPI_Recv(nullptr, 0, MPI_INT, 0, st.MPI_TAG, comm, MPI_STATUS_IGNORE);
-        if (st.MPI_TAG == kStop) stop = true;
-      }
+    // Take every order waiting; wait for one when there is nothing to render.
+    while (auto order = port.receive(queue.empty())) {
+      if (order->kind == Order::Kind::Bucket) queue.push_back(order->bucket);
+      if (order->kind == Order::Kind::Revoke)
+        std::erase_if(queue, [&](const Bucket& b) { return b.id == order->bucket_id; });
+      if (order->kind == Order::Kind::Stop) stop = true;
+      if (stop) break;
     }
-    if (stop) break;
-    if (queue.empty()) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));
-      continue;
-    }
-    Bucket b = queue.front();
+    if (stop || queue.empty()) continue;
+    const Bucket bucket = queue.front();
     queue.pop_front();
     if (!queue.empty()) engine.upcoming({queue.begin(), queue.end()});
-    Message m = render_bucket(engine, b, rank, epoch);
-    if (m.kind == Message::Kind::Result) {
-      auto bytes = encode_result(m);
-      MPI_Send(bytes.data(), int(bytes.size()), MPI_BYTE, 0, kResult, comm);
-    } else {
-      send_text(json{{"bucket", m.bucket}, {"error", m.error}, {"fatal", m.fatal}}.dump(), kFailed,
-                comm);
-    }
+    port.send(render_bucket(engine, bucket, rank, epoch));
   }
-  send_text(json{{"engine_starts", engine.starts()}, {"cpu_seconds", process_cpu_seconds()}}.dump(),
-            kBye, comm);
+  Message bye(Message::Kind::Bye);
+  bye.rank = rank;
+  bye.bye = {engine.starts(), process_cpu_seconds()};
+  port.send(bye);
 }
 
 }  // namespace dispatcher

@@ -1,21 +1,24 @@
-// The worker's side: prepare the engine once, then render what the master sends.
+// The render node's loop, the paper's Algorithm 2, written once: take orders (bucket, revoke,
+// stop), render the next bucket, hint the engine about what is queued behind it, send the
+// result or the failure. It knows no transport: MPI ranks and the in-process worker are thin
+// ports around it.
 #pragma once
 
 #include "dispatcher/run/link.h"
 
-#include <mpi.h>
-
 namespace dispatcher {
 
 // Prepares the engine and says how it went (never throws).
-WorkerHello prepare_engine(Engine& engine, const EngineJob& job);
+WorkerHello prepare_engine(Engine& engine, const EngineJob& job, const Resources& resources);
 
 // Renders one bucket into a Result or Failed message (never throws). `epoch`: the job's start.
 Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epoch);
 
-double process_cpu_seconds();
+// Prepares the engine, says hello, renders what the master orders until it says stop, says bye.
+void run_worker(Engine& engine, const EngineJob& job, const Resources& resources,
+                WorkerPort& port, int rank, double epoch);
 
-// The worker loop of a rank under mpirun (rank 0 is the master).
-void run_mpi_worker(Engine& engine, const EngineJob& job, MPI_Comm comm, double epoch);
+// CPU seconds of this process plus its finished (reaped) children.
+double cpu_seconds_with_children();
 
 }  // namespace dispatcher

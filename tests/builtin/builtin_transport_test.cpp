@@ -175,31 +175,33 @@ TEST(SharedPhotonMap, AdoptedMapRendersLikeOwnMap) {
   BuiltinEngine own;
   own.prepare(job);
   const std::vector<float> expected = own.render(bucket).pixels;
-  const std::vector<std::uint8_t> bytes = BuiltinEngine().shared_resource(job);
+  ASSERT_EQ(own.resource_names(job), std::vector<std::string>{BuiltinEngine::kCausticMap});
+  const std::vector<std::uint8_t> bytes =
+      BuiltinEngine().build_resource(BuiltinEngine::kCausticMap, job);
   ASSERT_GT(bytes.size(), sizeof(double) + 1000 * sizeof(Photon));
 
-  EngineJob follows = job;
-  follows.shared_resource_follows = true;
+  Resources shared;
+  shared.items[BuiltinEngine::kCausticMap] = bytes;
   BuiltinEngine adopter;
-  adopter.prepare(follows);
-  EXPECT_THROW(adopter.render(bucket), Error);  // no caustics before the map came
-  adopter.adopt_shared_resource(bytes);
+  adopter.prepare(job, shared);
   EXPECT_EQ(adopter.render(bucket).pixels, expected);
   EXPECT_EQ(adopter.features(), own.features());
 
   BuiltinEngine alone;  // rank 0 had nothing to send
-  alone.prepare(follows);
-  alone.adopt_shared_resource({});
+  Resources empty;
+  empty.items[BuiltinEngine::kCausticMap] = {};
+  alone.prepare(job, empty);
   EXPECT_EQ(alone.render(bucket).pixels, expected);
 
   BuiltinEngine refused;
-  refused.prepare(follows);
-  const std::vector<std::uint8_t> cut(bytes.begin(), bytes.end() - 1);
-  EXPECT_THROW(refused.adopt_shared_resource(cut), Error);
+  Resources cut;
+  cut.items[BuiltinEngine::kCausticMap] = {bytes.begin(), bytes.end() - 1};
+  EXPECT_THROW(refused.prepare(job, cut), Error);
 
   EngineJob plain = job;  // no caustic, nothing to share
   plain.scene = dir / "plain.pov";
-  EXPECT_TRUE(BuiltinEngine().shared_resource(plain).empty());
+  EXPECT_TRUE(BuiltinEngine().build_resource(BuiltinEngine::kCausticMap, plain).empty());
+  EXPECT_THROW(BuiltinEngine().build_resource("radiosity", plain), Error);
 }
 
 std::vector<std::string> features_of(const std::string& scene, TransportSettings settings = {}) {

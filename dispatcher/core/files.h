@@ -1,0 +1,20 @@
+// Small file-system helpers shared by every writer.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+namespace dispatcher {
+
+// The extension in lower case, with its dot (".png"), or empty.
+std::string lower_extension(const std::filesystem::path& path);
+
+// Writes `path` through `write` (which gets a temporary name beside it) and renames it into
+// place, so a failure never leaves a broken file nor destroys an earlier one. Makes missing
+// directories. Throws Error naming the path.
+void write_atomically(const std::filesystem::path& path,
+                      const std::function<void(const std::filesystem::path& tmp)>& write);
+void write_text_atomically(const std::filesystem::path& path, const std::string& text);
+
+}  // namespace dispatcher

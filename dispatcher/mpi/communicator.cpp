@@ -1,0 +1,211 @@
+#include "dispatcher/mpi/communicator.h"
+
+#include "dispatcher/run/wire.h"
+
+#include <fmt/format.h>
+#include <mpi.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <thread>
+
+namespace dispatcher {
+
+struct Communicator::Handle {
+  MPI_Comm comm;
+  bool owned;
+  ~Handle() {
+    if (owned) MPI_Comm_free(&comm);
+  }
+};
+
+namespace {
+
+constexpr int kWireTag = 17;  // every message, in the one wire format
+constexpr auto kIdle = std::chrono::milliseconds(2);
+
+void wait(MPI_Request& request) {
+  for (int done = 0;;) {
+    MPI_Test(&request, &done, MPI_STATUS_IGNORE);
+    if (done) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
+void bcast(void* data, int count, MPI_Datatype type, MPI_Comm comm) {
+  MPI_Request request;
+  MPI_Ibcast(data, count, type, 0, comm, &request);
+  wait(request);
+}
+
+// Receives the message `status` announced (a probe found it) as bytes.
+std::vector<std::uint8_t> receive_bytes(MPI_Comm comm, const MPI_Status& status) {
+  int n = 0;
+  MPI_Get_count(&status, MPI_BYTE, &n);
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(std::max(0, n)));
+  MPI_Recv(bytes.data(), n, MPI_BYTE, status.MPI_SOURCE, status.MPI_TAG, comm, MPI_STATUS_IGNORE);
+  return bytes;
+}
+
+void send_bytes(const std::vector<std::uint8_t>& bytes, int rank, MPI_Comm comm) {
+  MPI_Send(bytes.data(), int(bytes.size()), MPI_BYTE, rank, kWireTag, comm);
+}
+
+class MpiLink : public Link {
+public:
+  MpiLink(MPI_Comm comm, int size) : comm_(comm), size_(size) {}
+  std::vector<int> workers() const override {
+    std::vector<int> w;
+    for (int r = 1; r < size_; ++r) w.push_back(r);
+    return w;
+  }
+  void send(int rank, const Order& order) override { send_bytes(encode(order), rank, comm_); }
+  std::optional<Message> poll() override {
+    int flag = 0;
+    MPI_Status st;
+    MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, comm_, &flag, &st);
+    if (!flag) {
+      std::this_thread::sleep_for(kIdle);
+      return std::nullopt;
+    }
+    const auto bytes = receive_bytes(comm_, st);
+    if (st.MPI_TAG != kWireTag) return std::nullopt;  // not ours: dropped, it cannot block
+    try {
+      return decode_message(bytes.data(), bytes.size(), st.MPI_SOURCE);
+    } catch (const Error& e) {  // a corrupt message is reported, never merged
+      std::fprintf(stderr, "dispatcher: rank %d: %s (dropped)\n", st.MPI_SOURCE, e.what());
+      return std::nullopt;
+    }
+  }
+
+private:
+  MPI_Comm comm_;
+  int size_;
+};
+
+class MpiPort : public WorkerPort {
+public:
+  explicit MpiPort(MPI_Comm comm) : comm_(comm) {}
+  std::optional<Order> receive(bool wait) override {
+    for (;;) {
+      int flag = 0;
+      MPI_Status st;
+      MPI_Iprobe(0, MPI_ANY_TAG, comm_, &flag, &st);
+      if (flag) {
+        const auto bytes = receive_bytes(comm_, st);
+        if (st.MPI_TAG == kWireTag) return decode_order(bytes.data(), bytes.size());
+        continue;
+      }
+      if (!wait) return std::nullopt;
+      std::this_thread::sleep_for(kIdle);
+    }
+  }
+  void send(const Message& m) override { send_bytes(encode(m), 0, comm_); }
+
+private:
+  MPI_Comm comm_;
+};
+
+}  // namespace
+
+MpiSession::MpiSession(int& argc, char**& argv) {
+  if (!std::getenv("OMPI_COMM_WORLD_SIZE") && !std::getenv("PMIX_RANK"))
+    setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
+  MPI_Init(&argc, &argv);
+}
+
+MpiSession::~MpiSession() { MPI_Finalize(); }
+
+Communicator::Communicator(std::unique_ptr<Handle> handle) : handle_(std::move(handle)) {
+  MPI_Comm_rank(handle_->comm, &rank_);
+  MPI_Comm_size(handle_->comm, &size_);
+}
+Communicator::Communicator(Communicator&&) noexcept = default;
+Communicator::~Communicator() = default;
+
+Communicator Communicator::world() {
+  return Communicator(std::unique_ptr<Handle>(new Handle{MPI_COMM_WORLD, false}));
+}
+
+Communicator Communicator::duplicate() const {
+  MPI_Comm dup;
+  MPI_Comm_dup(handle_->comm, &dup);
+  return Communicator(std::unique_ptr<Handle>(new Handle{dup, true}));
+}
+
+void Communicator::barrier() const {
+  MPI_Request request;
+  MPI_Ibarrier(handle_->comm, &request);
+  wait(request);
+}
+
+int Communicator::max(int value) const {
+  MPI_Request request;
+  int out = value;
+  MPI_Iallreduce(&value, &out, 1, MPI_INT, MPI_MAX, handle_->comm, &request);
+  wait(request);
+  return out;
+}
+
+double Communicator::sum_at_root(double value) const {
+  MPI_Request request;
+  double out = 0;
+  MPI_Ireduce(&value, &out, 1, MPI_DOUBLE, MPI_SUM, 0, handle_->comm, &request);
+  wait(request);
+  return out;
+}
+
+void Communicator::broadcast(int& value) const { bcast(&value, 1, MPI_INT, handle_->comm); }
+
+void Communicator::broadcast(std::string& text) const {
+  int n = static_cast<int>(text.size());
+  broadcast(n);
+  text.resize(static_cast<std::size_t>(n));
+  bcast(text.data(), n, MPI_CHAR, handle_->comm);
+}
+
+void Communicator::broadcast(std::vector<int>& values) const {
+  int n = static_cast<int>(values.size());
+  broadcast(n);
+  values.resize(static_cast<std::size_t>(n));
+  bcast(values.data(), n, MPI_INT, handle_->comm);
+}
+
+void Communicator::broadcast(std::vector<std::uint8_t>& bytes) const {
+  unsigned long long size = bytes.size();
+  bcast(&size, 1, MPI_UNSIGNED_LONG_LONG, handle_->comm);
+  bytes.resize(size);
+  constexpr std::size_t kPiece = std::size_t(1) << 30;  // MPI counts are ints
+  for (std::size_t at = 0; at < size; at += kPiece) {
+    const int n = static_cast<int>(std::min<std::size_t>(kPiece, size - at));
+    bcast(bytes.data() + at, n, MPI_BYTE, handle_->comm);
+  }
+}
+
+int Communicator::renderers_on_this_host() const {
+  MPI_Comm local;
+  MPI_Comm_split_type(handle_->comm, MPI_COMM_TYPE_SHARED, rank_, MPI_INFO_NULL, &local);
+  int local_size = 1;
+  MPI_Comm_size(local, &local_size);
+  MPI_Group world_group, local_group;
+  MPI_Comm_group(handle_->comm, &world_group);
+  MPI_Comm_group(local, &local_group);
+  int zero = 0, master_here = MPI_UNDEFINED;
+  MPI_Group_translate_ranks(world_group, 1, &zero, local_group, &master_here);
+  MPI_Group_free(&world_group);
+  MPI_Group_free(&local_group);
+  MPI_Comm_free(&local);
+  return local_size - (size_ > 1 && master_here != MPI_UNDEFINED ? 1 : 0);
+}
+
+std::unique_ptr<Link> Communicator::master_link() const {
+  return std::make_unique<MpiLink>(handle_->comm, size_);
+}
+
+std::unique_ptr<WorkerPort> Communicator::worker_port() const {
+  return std::make_unique<MpiPort>(handle_->comm);
+}
+
+}  // namespace dispatcher
