@@ -51,3 +51,7 @@ if(BUILD_TESTING)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()
+
+# scripts/bench-master: the master's cost per event at 10 to 10^4 simulated ranks.
+add_executable(bench_master EXCLUDE_FROM_ALL tests/bench/bench_master.cpp)
+target_link_libraries(bench_master PRIVATE dispatcher_core)
