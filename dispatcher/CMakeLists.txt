@@ -2,7 +2,7 @@
 # report), mpi (the only code that speaks MPI), compare (engine comparison).
 add_library(dispatcher_core STATIC
   run/job.cpp run/partition.cpp run/schedule.cpp run/film.cpp run/report.cpp run/progress.cpp
-  run/wire.cpp run/local_link.cpp run/worker.cpp run/frame_assembler.cpp run/master.cpp
+  run/wire.cpp run/journal.cpp run/local_link.cpp run/worker.cpp run/frame_assembler.cpp run/master.cpp
   run/render_run.cpp
   mpi/communicator.cpp
   simulate/simulated_link.cpp

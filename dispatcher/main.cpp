@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <unistd.h>
 #include <iostream>
 #include <map>
 
@@ -54,6 +55,11 @@ int render(const std::string& input, const std::vector<Setting>& settings,
   request.settings = settings;
   RenderOutcome out = render_job(request, world);
   if (out.code != 0 && rank == 0) std::fprintf(stderr, "dispatcher: error: %s\n", out.error.c_str());
+  if (out.abandon_mpi) {  // MPI_Finalize would wait for the dead rank forever (ENGINE-FACTS)
+    std::fflush(stdout);
+    std::fflush(stderr);
+    _exit(rank == 0 ? out.code : 0);
+  }
   return rank == 0 ? out.code : 0;
 }
 
@@ -63,13 +69,18 @@ struct JobOptions {
   std::map<std::string, std::string> values;
   std::map<std::string, CLI::Option*> options;
   std::vector<std::string> sets;
-  bool report = true, trust = false;
+  bool report = true, trust = false, resume = false, fresh = false, journal = true;
   CLI::Option* report_flag = nullptr;
   CLI::Option* trust_flag = nullptr;
+  CLI::Option* resume_flag = nullptr;
+  CLI::Option* fresh_flag = nullptr;
+  CLI::Option* journal_flag = nullptr;
 
   void add_to(CLI::App* cmd, const std::vector<std::string>& skip) {
     for (auto& k : job_keys()) {
-      if (k.key == "scene" || k.key == "report" || k.key == "trust_scene") continue;
+      if (k.key == "scene" || k.key == "report" || k.key == "trust_scene" || k.key == "resume" ||
+          k.key == "fresh" || k.key == "journal")
+        continue;
       if (std::find(skip.begin(), skip.end(), k.key) != skip.end()) continue;
       std::string names = "--" + dashed(k.key);
       if (k.key == "output") names = "-o," + names;
@@ -82,6 +93,11 @@ struct JobOptions {
     trust_flag = cmd->add_flag(
         "--trust-scene", trust,
         "let the scene run scripts stored in it (Blender); your decision, off by default");
+    resume_flag = cmd->add_flag("--resume", resume,
+                                "finish an interrupted job: render only what its journal lacks");
+    fresh_flag = cmd->add_flag("--fresh", fresh, "discard the journal of an earlier run of the job");
+    journal_flag = cmd->add_flag("--journal,!--no-journal", journal,
+                                 "keep finished buckets in <output>.journal [default: on]");
     cmd->add_option("--set", sets, "set any key, ENGINE.KEY=VALUE for an engine's key (repeatable)")
         ->type_name("KEY=VALUE");
   }
@@ -101,6 +117,10 @@ struct JobOptions {
       if (opt->count())
         out.push_back({key, values.at(key), "command line (--" + dashed(key) + ")"});
     if (trust_flag->count()) out.push_back({"trust_scene", "true", "command line (--trust-scene)"});
+    if (resume_flag->count()) out.push_back({"resume", "true", "command line (--resume)"});
+    if (fresh_flag->count()) out.push_back({"fresh", "true", "command line (--fresh)"});
+    if (journal_flag->count())
+      out.push_back({"journal", journal ? "true" : "false", "command line (--journal)"});
     if (report_flag && report_flag->count())
       out.push_back({"report", report ? "true" : "false", "command line (--report)"});
     return out;

@@ -257,6 +257,7 @@ int run_compare(const CompareOptions& options, const Communicator& comm) {
     request.settings.insert(request.settings.end(), p.settings.begin(), p.settings.end());
     request.settings.push_back({"output", (dir / "images" / (id + ".png")).string(), "compare"});
     request.settings.push_back({"report", "false", "compare"});
+    request.settings.push_back({"journal", "false", "compare"});
     request.prefix_samples = p.prefix_samples;
     request.verbose = false;
     // A communicator of its own: nothing of one run reaches the next.

@@ -9,6 +9,8 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <condition_variable>
+#include <mutex>
 #include <thread>
 
 namespace dispatcher {
@@ -23,7 +25,8 @@ struct Communicator::Handle {
 
 namespace {
 
-constexpr int kWireTag = 17;  // every message, in the one wire format
+constexpr int kWireTag = 17;
+bool threads_ok = false;  // MPI_THREAD_MULTIPLE was granted  // every message, in the one wire format
 constexpr auto kIdle = std::chrono::milliseconds(2);
 
 void wait(MPI_Request& request) {
@@ -85,9 +88,20 @@ private:
   int size_;
 };
 
+// The worker's end. A heartbeat thread says "alive" every second while the loop renders, so
+// the master can tell a slow bucket from a dead rank (MPI_THREAD_MULTIPLE).
 class MpiPort : public WorkerPort {
 public:
-  explicit MpiPort(MPI_Comm comm) : comm_(comm) {}
+  explicit MpiPort(MPI_Comm comm) : comm_(comm) {
+    if (!threads_ok) return;
+    heartbeat_ = std::thread([this] {
+      const auto beat = encode(Message(Message::Kind::Heartbeat));
+      std::unique_lock lock(mutex_);
+      while (!quiet_.wait_for(lock, std::chrono::seconds(1), [this] { return stopping_; }))
+        send_bytes(beat, 0, comm_);
+    });
+  }
+  ~MpiPort() override { silence(); }
   std::optional<Order> receive(bool wait) override {
     for (;;) {
       int flag = 0;
@@ -102,10 +116,25 @@ public:
       std::this_thread::sleep_for(kIdle);
     }
   }
-  void send(const Message& m) override { send_bytes(encode(m), 0, comm_); }
+  void send(const Message& m) override {
+    if (m.kind == Message::Kind::Bye) silence();  // the farewell is the last message
+    send_bytes(encode(m), 0, comm_);
+  }
 
 private:
+  void silence() {
+    {
+      std::lock_guard lock(mutex_);
+      stopping_ = true;
+    }
+    quiet_.notify_all();
+    if (heartbeat_.joinable()) heartbeat_.join();
+  }
   MPI_Comm comm_;
+  std::mutex mutex_;
+  std::condition_variable quiet_;
+  bool stopping_ = false;
+  std::thread heartbeat_;
 };
 
 }  // namespace
@@ -113,7 +142,13 @@ private:
 MpiSession::MpiSession(int& argc, char**& argv) {
   if (!std::getenv("OMPI_COMM_WORLD_SIZE") && !std::getenv("PMIX_RANK"))
     setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
-  MPI_Init(&argc, &argv);
+  int provided = 0;  // the worker's heartbeat thread sends while the loop renders
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_MULTIPLE, &provided);
+  threads_ok = provided >= MPI_THREAD_MULTIPLE;
+  if (!threads_ok)
+    std::fprintf(stderr, "dispatcher: this MPI library gives no MPI_THREAD_MULTIPLE (level %d): "
+                         "no heartbeats, so keep rank_timeout above the longest bucket\n",
+                 provided);
 }
 
 MpiSession::~MpiSession() { MPI_Finalize(); }

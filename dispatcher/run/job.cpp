@@ -177,6 +177,13 @@ void apply(Job& job, const Raw& r, const fs::path& base) {
   else if (k == "bucket_timeout")
     job.bucket_timeout = to_float(r, 0, 1e7, "seconds (0: no limit)");
   else if (k == "trust_scene") job.trust_scene = to_bool(r);
+  else if (k == "rank_timeout")
+    job.rank_timeout = to_float(r, 3, 1e7, "seconds (at least 3) without a word from a rank");
+  else if (k == "max_rank_failures")
+    job.max_rank_failures = int(to_int(r, 1, 1000000, "a count of 1 or more"));
+  else if (k == "journal") job.journal = to_bool(r);
+  else if (k == "resume") job.resume = to_bool(r);
+  else if (k == "fresh") job.fresh = to_bool(r);
   else if (k == "report") job.report = to_bool(r);
   else throw Error(r.where + ": unknown key '" + k + "'" + suggestion(k, top_level_names()));
 }
@@ -252,6 +259,17 @@ const std::vector<KeyDoc>& job_keys() {
       {"retries", "N", "times a failed bucket is tried again (on another rank if there is one)", "2"},
       {"bucket_timeout", "SECONDS", "kill an engine that takes longer on one bucket (0: no limit)", "0"},
       {"trust_scene", "BOOL", "let the scene run scripts stored in it (Blender); off: never", "false"},
+      {"rank_timeout", "SECONDS",
+       "a rank not heard from for this long (no result, no heartbeat) is lost; its buckets go "
+       "to the others",
+       "60"},
+      {"max_rank_failures", "N",
+       "a rank whose engine failed this many buckets gets no more (blocklisted)", "3"},
+      {"journal", "BOOL",
+       "keep every finished bucket in <output>.journal until the frame is written (--resume)",
+       "true"},
+      {"resume", "BOOL", "render only the buckets the journal does not hold", "false"},
+      {"fresh", "BOOL", "discard a journal left by an earlier run of the job", "false"},
       {"report", "BOOL", "write <output>.report.json, .complexity.png and .nodes.png", "true"},
   };
   return keys;
@@ -329,6 +347,12 @@ fs::path Job::output_for_frame(int frame) const { return name_with_frames(output
 
 fs::path Job::report_base() const {
   return name_with_frames(output, frames.front(), frames.back());
+}
+
+fs::path Job::journal_path() const {
+  fs::path p = report_base();
+  p += ".journal";
+  return p;
 }
 
 Job load_job(const fs::path& input, const std::vector<Setting>& command_line) {

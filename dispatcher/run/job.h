@@ -33,6 +33,11 @@ struct Job {
   double bucket_timeout = 0;        // seconds per bucket before the engine is killed (0: none)
   bool trust_scene = false;         // let a scene run its own scripts (Blender): user's decision
   bool report = true;
+  double rank_timeout = 60;         // seconds without a word from a rank before it is lost
+  int max_rank_failures = 3;        // failed buckets before a rank is blocklisted
+  bool journal = true;              // keep finished buckets on disk until the frame is written
+  bool resume = false;              // render only what the journal does not hold
+  bool fresh = false;               // discard an earlier run's journal
   OptionValues engine_options;      // the engine's table, complete with defaults
 
   // The bucket size actually used for this job's bucket kind.
@@ -43,6 +48,8 @@ struct Job {
   std::filesystem::path output_for_frame(int frame) const;
   // Where the report and the maps go: beside the output.
   std::filesystem::path report_base() const;
+  // The journal of finished buckets: beside the output.
+  std::filesystem::path journal_path() const;
 };
 
 // One value as the user wrote it, with where it was written (for error messages).

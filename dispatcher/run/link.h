@@ -17,9 +17,10 @@ struct Order {
   Kind kind = Kind::Stop;
   Bucket bucket;       // Bucket
   int bucket_id = -1;  // Revoke
-  static Order render(const Bucket& b) { return {Kind::Bucket, b, b.id}; }
-  static Order revoke(int id) { return {Kind::Revoke, {}, id}; }
-  static Order stop() { return {Kind::Stop, {}, -1}; }
+  bool peers_lost = false;  // Stop: a rank died, so the job ends without MPI_Finalize
+  static Order render(const Bucket& b) { return {Kind::Bucket, b, b.id, false}; }
+  static Order revoke(int id) { return {Kind::Revoke, {}, id, false}; }
+  static Order stop(bool peers_lost = false) { return {Kind::Stop, {}, -1, peers_lost}; }
 };
 
 struct WorkerHello {  // sent once the engine is prepared (or failed to be)
@@ -37,7 +38,7 @@ struct WorkerBye {  // sent when the worker stops
 
 // Worker -> master.
 struct Message {
-  enum class Kind { Hello, Result, Failed, Bye };
+  enum class Kind { Hello, Result, Failed, Bye, Heartbeat };
   explicit Message(Kind k = Kind::Bye) : kind(k) {}
   Kind kind;
   int rank = 0;
@@ -57,6 +58,8 @@ public:
   virtual void send(int rank, const Order& order) = 0;
   // The next message, or nothing after a short idle wait (never a busy spin).
   virtual std::optional<Message> poll() = 0;
+  // True when no message can ever arrive again (a simulation with no events left).
+  virtual bool idle() const { return false; }
 };
 
 // The worker's end: what the worker loop (worker.h) reads orders from and sends messages to.

@@ -1,10 +1,12 @@
 #include "dispatcher/run/master.h"
 
+#include "dispatcher/run/journal.h"
 #include "dispatcher/run/progress.h"
 #include "dispatcher/run/schedule.h"
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <map>
 #include <set>
 
@@ -34,12 +36,19 @@ public:
 
   // Algorithm 1.
   RunReport run() {
-    const double start = clock_.now(), cpu_start = process_cpu_seconds();
+    const double start = start_ = clock_.now(), cpu_start = process_cpu_seconds();
+    for (int r : workers_) last_heard_[r] = start;
     collect_hellos();  // every rank prepares its engine first: a bad scene fails before any bucket
+    resume();          // what an earlier run finished is not rendered again
     for (int r : workers_) dispatch(schedule_.fill(r));  // give each rank its first buckets
     while (!schedule_.finished()) {
       auto m = link_.poll();  // wait for a finished bucket
-      if (!m) continue;
+      housekeeping();         // the journal's flush, ranks gone silent
+      if (!m) {
+        if (link_.idle()) fail("no rank can finish the job: nothing is left in flight");
+        continue;
+      }
+      heard(m->rank);
       if (m->kind == Message::Kind::Result)
         on_result(*m);  // add it to the image
       else if (m->kind == Message::Kind::Failed)
@@ -51,6 +60,7 @@ public:
     }
     progress_.finish();
     stop_all();  // "stop"
+    if (options_.journal) options_.journal->remove();  // every frame is written
     report_.wall_seconds = clock_.now() - (options_.epoch >= 0 ? options_.epoch : start);
     report_.master_cpu_seconds = process_cpu_seconds() - cpu_start;
     for (auto& [r, rec] : ranks_) report_.workers.push_back(rec);
@@ -64,6 +74,7 @@ private:
     std::set<std::string> notes;
     for (std::set<int> waiting(workers_.begin(), workers_.end()); !waiting.empty();) {
       auto m = link_.poll();
+      if (m) heard(m->rank);
       if (!m || m->kind != Message::Kind::Hello || !waiting.erase(m->rank)) continue;
       ranks_[m->rank].host = m->hello.host;
       for (auto& n : m->hello.notes)
@@ -87,25 +98,128 @@ private:
     }
   }
 
+  // What is wrong with a result, or empty: an untrusted result is never merged.
+  std::string check(const Message& m) const {
+    const Tile& t = m.tile;
+    const int id = t.bucket.id;
+    if (id < 0 || id >= schedule_.bucket_count() || !(t.bucket == partition_.buckets[id]))
+      return "a bucket it was not given";
+    if (!options_.write_frames) return {};  // a simulation: no pixels
+    if (t.channels != 3 && t.channels != 4)
+      return fmt::format("{} channels for bucket {}", t.channels, id);
+    if (t.pixels.size() != std::size_t(t.bucket.rect.area()) * std::size_t(t.channels))
+      return fmt::format("{} values for bucket {} of {} pixels x {} channels", t.pixels.size(),
+                         id, t.bucket.rect.area(), t.channels);
+    return {};
+  }
+
   void on_result(const Message& m) {
+    if (auto wrong = check(m); !wrong.empty()) {
+      ++report_.rejected_results;
+      const int id = m.tile.bucket.id;
+      std::fprintf(stderr, "dispatcher: rank %d returned %s: rejected\n", m.rank, wrong.c_str());
+      if (id >= 0 && id < schedule_.bucket_count() && !schedule_.done(id)) {
+        Message failed(Message::Kind::Failed);
+        failed.rank = m.rank, failed.bucket = id, failed.error = "returned " + wrong;
+        on_failure(failed);
+      }
+      return;
+    }
     const Tile& tile = m.tile;
     const int id = tile.bucket.id;
-    if (id < 0 || id >= schedule_.bucket_count() || !(tile.bucket == partition_.buckets[id]))
-      fail(fmt::format("rank {} returned a bucket it was not given", m.rank));
     auto c = schedule_.complete(m.rank, id);
     for (int r : c.revoke_ranks) link_.send(r, Order::revoke(id));
-    if (!c.accepted) return;  // a late duplicate
-    report_.buckets[id] = {tile.bucket, m.rank, tile.seconds, m.start, m.end,
-                           schedule_.attempts(id), tile.bad_samples, tile.cpu_seconds};
+    if (!c.accepted) {  // a late duplicate
+      ++report_.duplicate_results;
+      return;
+    }
+    try {  // on disk before it counts
+      if (options_.journal) options_.journal->append(m);
+    } catch (const Error& e) {
+      fail(e.what());
+    }
+    accept(m, schedule_.attempts(id));
     auto& rank = ranks_[m.rank];
     rank.buckets++;
     rank.busy_seconds += tile.seconds;
-    if (options_.write_frames) try {
-        if (auto written = frames_.add(tile); !written.empty()) report_.outputs.push_back(written);
+    progress_.bucket_done(m.rank);
+  }
+
+  // Records a result and adds it to its frame (writing the frame when it is complete).
+  void accept(const Message& m, int attempts) {
+    const Tile& tile = m.tile;
+    report_.buckets[tile.bucket.id] = {tile.bucket, m.rank,  tile.seconds,     m.start,
+                                       m.end,       attempts, tile.bad_samples, tile.cpu_seconds};
+    if (!options_.write_frames) return;
+    try {
+      if (auto written = frames_.add(tile); !written.empty()) {
+        report_.outputs.push_back(written);
+        if (options_.journal) options_.journal->frame_written(tile.bucket.frame);
+      }
+    } catch (const Error& e) {
+      fail(e.what());
+    }
+  }
+
+  // Buckets an earlier run finished: merged from its journal, never rendered again; frames it
+  // wrote are skipped whole.
+  void resume() {
+    const std::set<int> written(options_.frames_done.begin(), options_.frames_done.end());
+    for (const auto& b : partition_.buckets)
+      if (written.count(b.frame)) {
+        schedule_.mark_done(b.id);
+        report_.buckets[b.id].bucket = b;
+        report_.buckets[b.id].rank = -1;
+      }
+    for (const Message& m : options_.resumed) {
+      const int id = m.tile.bucket.id;
+      if (!check(m).empty() || schedule_.done(id)) continue;
+      schedule_.mark_done(id);
+      ++report_.resumed_buckets;
+      accept(m, 0);
+      report_.buckets[id].rank = -1;  // from the journal
+      progress_.bucket_done(-1);
+    }
+  }
+
+  void heard(int rank) {
+    if (rank >= 0) last_heard_[rank] = clock_.now();
+  }
+
+  void housekeeping() {
+    const double now = clock_.now();
+    if (options_.journal) try {
+        options_.journal->tick(now);
       } catch (const Error& e) {
         fail(e.what());
       }
-    progress_.bucket_done(m.rank);
+    if (now - last_check_ < 0.5) return;
+    last_check_ = now;
+    for (int r : workers_) {
+      if (lost_.count(r) || now - last_heard_[r] <= job_.rank_timeout) continue;
+      lose(r, now);
+    }
+  }
+
+  // A rank gone silent: its buckets go to the others; the job goes on without it.
+  void lose(int rank, double now) {
+    lost_.insert(rank);
+    if (options_.peers_lost) *options_.peers_lost = true;
+    RankExit e{rank, ranks_[rank].host, now - start_time(), schedule_.remove_rank(rank),
+               fmt::format("no word for {:.0f} s (rank_timeout)", now - last_heard_[rank])};
+    std::fprintf(stderr, "dispatcher: rank %d (%s) lost: %s; its %zu bucket(s) go to the others\n",
+                 rank, e.host.c_str(), e.reason.c_str(), e.held.size());
+    report_.lost_ranks.push_back(e);
+    if (schedule_.active_count() == 0) fail("every rank was lost or blocklisted" + last_errors());
+    dispatch(schedule_.fill_hungry());
+  }
+
+  double start_time() const { return options_.epoch >= 0 ? options_.epoch : start_; }
+
+  std::string last_errors() const {
+    std::string s;
+    for (auto& e : recent_errors_) s += "\n  " + e;
+    return s.empty() ? s : "; the last errors:" + s;
   }
 
   void on_failure(const Message& m) {
@@ -114,11 +228,23 @@ private:
                        m.bucket));
     const Bucket& b = partition_.buckets[m.bucket];
     if (m.fatal) fail(m.error);
+    recent_errors_.push_back(fmt::format("rank {}: {}", m.rank, m.error));
+    if (recent_errors_.size() > 3) recent_errors_.erase(recent_errors_.begin());
     if (!schedule_.fail(m.rank, m.bucket))
       fail(fmt::format("{} failed {} times; last on rank {}: {}", describe(b),
                        schedule_.attempts(m.bucket), m.rank, m.error));
     std::fprintf(stderr, "%s failed on rank %d, retrying: %s\n", describe(b).c_str(), m.rank,
                  m.error.c_str());
+    if (++failures_[m.rank] >= job_.max_rank_failures && schedule_.active(m.rank)) {
+      RankExit e{m.rank, ranks_[m.rank].host, clock_.now() - start_time(),
+                 schedule_.remove_rank(m.rank),
+                 fmt::format("{} failed buckets; the last: {}", failures_[m.rank], m.error)};
+      std::fprintf(stderr, "dispatcher: rank %d (%s) blocklisted for this job: %s\n", m.rank,
+                   e.host.c_str(), e.reason.c_str());
+      report_.blocklisted.push_back(e);
+      if (schedule_.active_count() == 0)
+        fail("every rank was blocklisted" + last_errors());
+    }
   }
 
   [[noreturn]] void fail(const std::string& why) {
@@ -128,15 +254,22 @@ private:
   }
 
   // Stops every worker and collects their farewells (engine starts, CPU time).
+  // Lost ranks are not waited for, and a rank that dies now is not waited for past rank_timeout.
   void stop_all() {
     std::set<int> waiting;
     for (int r : workers_) {
-      link_.send(r, Order::stop());
+      if (lost_.count(r)) continue;
+      link_.send(r, Order::stop(!lost_.empty()));
       waiting.insert(r);
     }
-    while (!waiting.empty()) {
+    const double since = clock_.now();
+    while (!waiting.empty() && clock_.now() - since <= job_.rank_timeout) {
       auto m = link_.poll();
-      if (!m || m->kind != Message::Kind::Bye) continue;  // late results of revoked buckets
+      if (!m) {
+        if (link_.idle()) break;  // nothing can arrive any more (a simulation)
+        continue;
+      }
+      if (m->kind != Message::Kind::Bye) continue;  // late results of revoked buckets
       ranks_[m->rank].engine_starts = m->bye.engine_starts;
       ranks_[m->rank].cpu_seconds = m->bye.cpu_seconds;
       waiting.erase(m->rank);
@@ -154,6 +287,11 @@ private:
   Progress progress_;
   RunReport report_;
   std::map<int, RankRecord> ranks_;
+  std::map<int, double> last_heard_;
+  std::map<int, int> failures_;
+  std::set<int> lost_;
+  std::vector<std::string> recent_errors_;
+  double start_ = 0, last_check_ = 0;
 };
 
 }  // namespace

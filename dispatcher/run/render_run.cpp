@@ -2,6 +2,7 @@
 
 #include "dispatcher/core/clock.h"
 #include "dispatcher/run/film.h"
+#include "dispatcher/run/journal.h"
 #include "dispatcher/run/local_link.h"
 #include "dispatcher/run/master.h"
 #include "dispatcher/run/partition.h"
@@ -15,6 +16,7 @@
 #include <thread>
 
 namespace dispatcher {
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -39,7 +41,43 @@ struct Setup {
   std::unique_ptr<Engine> engine;
   EngineJob engine_job;
   Partition partition;
+  std::unique_ptr<Journal> journal;  // rank 0
+  std::vector<Message> resumed;      // rank 0: from the journal of an earlier run
+  std::vector<int> frames_done;      // rank 0: frames that run wrote
 };
+
+// Rank 0: the journal of an earlier run of this job, read back under --resume, refused
+// without it (nothing is overwritten silently), discarded with --fresh; then opened for this
+// run. Throws Error.
+void open_journal(Setup& s) {
+  const Job& job = s.job;
+  const fs::path path = job.journal_path();
+  const nlohmann::json identity = job_identity(job);
+  std::size_t keep = 0;
+  if (fs::exists(path) && job.fresh) fs::remove(path);
+  if (fs::exists(path)) {
+    const Journal::Contents c = Journal::read(path);
+    const std::string differs = identity_difference(c.identity, identity);
+    if (!differs.empty())
+      throw Error(fmt::format("{}: a journal of another job ({}); --fresh discards it",
+                              path.string(), differs));
+    if (!job.resume)
+      throw Error(fmt::format("{}: an earlier run of this job left {} finished bucket(s) here; "
+                              "--resume finishes it, --fresh discards it",
+                              path.string(), c.results.size()));
+    s.resumed = c.results;
+    for (int f : c.frames_written)
+      if (fs::exists(job.output_for_frame(f))) s.frames_done.push_back(f);
+    keep = c.good_bytes;
+    std::fprintf(stderr, "dispatcher: resuming from %s: %zu bucket(s)%s, %zu frame(s) written\n",
+                 path.string().c_str(), c.results.size(),
+                 c.torn ? " (a torn last record dropped)" : "", s.frames_done.size());
+  } else if (job.resume) {
+    std::fprintf(stderr, "dispatcher: no journal at %s: rendering everything\n",
+                 path.string().c_str());
+  }
+  s.journal = std::make_unique<Journal>(path, identity, keep);
+}
 
 // Step 1, every rank: read the job and make the engine; rank 0 alone checks the output path.
 // A problem seen anywhere stops every rank, with rank 0's message where only it saw one.
@@ -107,7 +145,22 @@ std::optional<RenderOutcome> partition_everywhere(const RenderRequest& request, 
   return std::nullopt;
 }
 
-// Step 4: the engine's resources, built once on rank 0 (with all of this host's cores: the
+// Step 4: rank 0 opens the journal (reading an earlier run's under --resume); a refusal stops
+// every rank.
+std::optional<RenderOutcome> journal_on_rank0(const Communicator& comm, Setup& s) {
+  std::string error;
+  if (comm.rank() == 0 && s.job.journal) try {
+      open_journal(s);
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  if (!comm.max(!error.empty())) return std::nullopt;
+  RenderOutcome out = failed(2, error);
+  share_outcome(out, comm);
+  return out;
+}
+
+// Step 5: the engine's resources, built once on rank 0 (with all of this host's cores: the
 // workers wait for them) and broadcast. One process builds its own in prepare, the same bits.
 // Returns rank 0's CPU seconds spent building.
 double share_resources(const Communicator& comm, Setup& s, Resources& resources) {
@@ -158,6 +211,10 @@ RenderOutcome master_rank(const RenderRequest& request, const Communicator& comm
     MasterOptions options;
     options.mpi_ranks = comm.size();
     options.epoch = epoch;
+    options.journal = s.journal.get();
+    options.resumed = std::move(s.resumed);
+    options.frames_done = s.frames_done;
+    options.peers_lost = &out.abandon_mpi;
     out.report = run_master(s.job, s.partition, *link, clock, options, &tap);
     out.report->master_cpu_seconds += resource_cpu;
     if (request.verbose) {
@@ -192,6 +249,8 @@ RenderOutcome render_on_ranks(const RenderRequest& request, const Communicator& 
     std::fprintf(stderr, "dispatcher: tiles of %d px (the engine's grid), %d asked for\n",
                  s.partition.tile_size, s.job.bucket_size);
 
+  if (auto bad = journal_on_rank0(comm, s)) return *bad;
+
   comm.barrier();
   const double epoch = now_seconds();
   Resources resources;
@@ -201,8 +260,9 @@ RenderOutcome render_on_ranks(const RenderRequest& request, const Communicator& 
     out = master_rank(request, comm, s, resources, epoch, resource_cpu);
   } else {
     auto port = comm.worker_port();
-    run_worker(*s.engine, s.engine_job, resources, *port, comm.rank(), epoch);
+    out.abandon_mpi = run_worker(*s.engine, s.engine_job, resources, *port, comm.rank(), epoch);
   }
+  if (out.abandon_mpi) return out;  // a dead rank cannot take part in a collective
   share_outcome(out, comm);
   return out;
 }
@@ -229,6 +289,7 @@ RenderOutcome render_job(const RenderRequest& request, const Communicator& comm)
   // Measured around the whole run, after the engine (and any process it keeps) is gone.
   const double cpu_before = cpu_seconds_with_children();
   RenderOutcome out = render_on_ranks(request, comm);
+  if (out.abandon_mpi) return out;
   out.cpu_seconds = comm.sum_at_root(cpu_seconds_with_children() - cpu_before);
   return out;
 }

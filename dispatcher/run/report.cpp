@@ -69,7 +69,15 @@ std::vector<std::string> write_report(const RunReport& rr) {
                        {"start", b.start},
                        {"end", b.end},
                        {"attempts", b.attempts},
-                       {"bad_samples", b.bad_samples}});
+                       {"bad_samples", b.bad_samples},
+                       {"cpu_seconds", b.cpu_seconds}});
+  auto exits = [](const std::vector<RankExit>& v) {
+    json a = json::array();
+    for (auto& e : v)
+      a.push_back({{"rank", e.rank}, {"host", e.host}, {"at", e.at}, {"held", e.held},
+                   {"reason", e.reason}});
+    return a;
+  };
   json workers = json::array();
   long long bad = 0;
   for (auto& b : rr.buckets) bad += b.bad_samples;
@@ -88,6 +96,11 @@ std::vector<std::string> write_report(const RunReport& rr) {
               {"features", rr.features},
               {"bad_samples", bad},
               {"outputs", rr.outputs},
+              {"resumed_buckets", rr.resumed_buckets},
+              {"rejected_results", rr.rejected_results},
+              {"duplicate_results", rr.duplicate_results},
+              {"lost_ranks", exits(rr.lost_ranks)},
+              {"blocklisted", exits(rr.blocklisted)},
               {"workers", workers},
               {"buckets", buckets}};
   fs::path json_path = base;

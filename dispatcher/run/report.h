@@ -28,6 +28,15 @@ struct RankRecord {
   double busy_seconds = 0;
 };
 
+// A rank that left the job: lost (no word within rank_timeout) or blocklisted.
+struct RankExit {
+  int rank = 0;
+  std::string host;
+  double at = 0;            // seconds since the job's start
+  std::vector<int> held;    // buckets it held, given to the others
+  std::string reason;
+};
+
 struct RunReport {
   Job job;
   Partition partition;          // for the bucket sizes actually used
@@ -38,6 +47,10 @@ struct RunReport {
   std::vector<BucketRecord> buckets;  // in bucket order
   std::vector<RankRecord> workers;
   std::vector<std::string> outputs;   // images written
+  int resumed_buckets = 0;            // taken from the journal of an earlier run
+  int rejected_results = 0;           // results that did not match their bucket: never merged
+  int duplicate_results = 0;          // late copies of buckets already done
+  std::vector<RankExit> lost_ranks, blocklisted;
 };
 
 // Writes <base>.report.json, <base>.complexity.png and <base>.nodes.png; returns the paths.

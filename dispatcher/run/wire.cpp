@@ -142,6 +142,7 @@ std::vector<std::uint8_t> encode(const Order& o) {
   Writer w;
   if (o.kind == Order::Kind::Bucket) w.bucket(o.bucket);
   if (o.kind == Order::Kind::Revoke) w.put<std::int32_t>(o.bucket_id);
+  if (o.kind == Order::Kind::Stop) w.put<std::uint8_t>(o.peers_lost);
   return framed(kOrder, int(o.kind), w);
 }
 
@@ -151,6 +152,7 @@ Order decode_order(const std::uint8_t* data, std::size_t size) {
   o.kind = Order::Kind(unframe(r, size, kOrder, 3));
   if (o.kind == Order::Kind::Bucket) o.bucket = r.bucket(), o.bucket_id = o.bucket.id;
   if (o.kind == Order::Kind::Revoke) o.bucket_id = r.get<std::int32_t>();
+  if (o.kind == Order::Kind::Stop) o.peers_lost = r.get<std::uint8_t>() != 0;
   r.done();
   return o;
 }
@@ -187,13 +189,15 @@ std::vector<std::uint8_t> encode(const Message& m) {
       w.put<std::int32_t>(m.bye.engine_starts);
       w.put<double>(m.bye.cpu_seconds);
       break;
+    case Message::Kind::Heartbeat:
+      break;
   }
   return framed(kMessage, int(m.kind), w);
 }
 
 Message decode_message(const std::uint8_t* data, std::size_t size, int rank) {
   Reader r(data, size);
-  Message m(Message::Kind(unframe(r, size, kMessage, 4)));
+  Message m(Message::Kind(unframe(r, size, kMessage, 5)));
   m.rank = rank;
   switch (m.kind) {
     case Message::Kind::Hello:
@@ -228,6 +232,8 @@ Message decode_message(const std::uint8_t* data, std::size_t size, int rank) {
     case Message::Kind::Bye:
       m.bye.engine_starts = r.get<std::int32_t>();
       m.bye.cpu_seconds = r.get<double>();
+      break;
+    case Message::Kind::Heartbeat:
       break;
   }
   r.done();

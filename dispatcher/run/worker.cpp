@@ -60,7 +60,7 @@ Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epo
   return m;
 }
 
-void run_worker(Engine& engine, const EngineJob& job, const Resources& resources,
+bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources,
                 WorkerPort& port, int rank, double epoch) {
   Message hello(Message::Kind::Hello);
   hello.rank = rank;
@@ -68,13 +68,14 @@ void run_worker(Engine& engine, const EngineJob& job, const Resources& resources
   port.send(hello);
 
   std::deque<Bucket> queue;
+  bool peers_lost = false;
   for (bool stop = false; !stop;) {
     // Take every order waiting; wait for one when there is nothing to render.
     while (auto order = port.receive(queue.empty())) {
       if (order->kind == Order::Kind::Bucket) queue.push_back(order->bucket);
       if (order->kind == Order::Kind::Revoke)
         std::erase_if(queue, [&](const Bucket& b) { return b.id == order->bucket_id; });
-      if (order->kind == Order::Kind::Stop) stop = true;
+      if (order->kind == Order::Kind::Stop) stop = true, peers_lost = order->peers_lost;
       if (stop) break;
     }
     if (stop || queue.empty()) continue;
@@ -87,6 +88,7 @@ void run_worker(Engine& engine, const EngineJob& job, const Resources& resources
   bye.rank = rank;
   bye.bye = {engine.starts(), process_cpu_seconds()};
   port.send(bye);
+  return peers_lost;
 }
 
 }  // namespace dispatcher

@@ -15,7 +15,8 @@ WorkerHello prepare_engine(Engine& engine, const EngineJob& job, const Resources
 Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epoch);
 
 // Prepares the engine, says hello, renders what the master orders until it says stop, says bye.
-void run_worker(Engine& engine, const EngineJob& job, const Resources& resources,
+// Returns the stop order's peers_lost: a rank died, so the job ends without MPI_Finalize.
+bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources,
                 WorkerPort& port, int rank, double epoch);
 
 // CPU seconds of this process plus its finished (reaped) children.

@@ -54,6 +54,7 @@ public:
   std::vector<int> workers() const override;
   void send(int rank, const Order& order) override;
   std::optional<Message> poll() override;
+  bool idle() const override { return events_.empty(); }
 
   long long messages() const { return messages_; }
   double busy_seconds(int rank) const;
