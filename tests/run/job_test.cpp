@@ -132,3 +132,15 @@ TEST(Frames, Lists) {
   EXPECT_THROW(parse_frames("1,1", "x"), Error);
   EXPECT_THROW(parse_frames("-3", "x"), Error);
 }
+
+// A canary: values lowered while testing must not ship.
+TEST_F(JobFiles, FaultHandlingDefaultsArePinned) {
+  Job job = load_job(dir / "scenes" / "s.pov", {});
+  EXPECT_EQ(job.retries, 2);
+  EXPECT_EQ(job.bucket_timeout, 0);
+  EXPECT_EQ(job.rank_timeout, 60);
+  EXPECT_EQ(job.max_rank_failures, 3);
+  EXPECT_TRUE(job.journal);
+  EXPECT_FALSE(job.resume);
+  EXPECT_FALSE(job.fresh);
+}
