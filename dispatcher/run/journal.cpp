@@ -200,6 +200,7 @@ Journal::~Journal() {
 }
 
 void Journal::write_record(std::uint8_t kind, const std::vector<std::uint8_t>& payload) {
+  const double t0 = now_seconds();
   std::vector<std::uint8_t> rec(1 + 8 + payload.size() + 8);
   rec[0] = kind;
   const std::uint64_t size = payload.size(), sum = fnv1a(payload.data(), payload.size());
@@ -216,6 +217,7 @@ void Journal::write_record(std::uint8_t kind, const std::vector<std::uint8_t>& p
     done += std::size_t(n);
   }
   dirty_ = true;
+  seconds_ += now_seconds() - t0;
 }
 
 void Journal::append(const Message& result) { write_record(kResult, encode(result)); }
@@ -237,7 +239,10 @@ void Journal::tick(double now) {
 
 void Journal::sync() {
   if (!dirty_) return;
-  if (::fsync(fd_) != 0)
+  const double t0 = now_seconds();
+  const int rc = ::fsync(fd_);
+  seconds_ += now_seconds() - t0;
+  if (rc != 0)
     throw Error(fmt::format("{}: cannot flush the journal to disk: {}", path_.string(),
                             std::strerror(errno)));
   dirty_ = false;

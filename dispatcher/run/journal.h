@@ -51,6 +51,7 @@ public:
   void sync();
   void remove();  // the job is done
   const std::filesystem::path& path() const { return path_; }
+  double seconds() const { return seconds_; }  // spent writing and flushing, for the report
 
 private:
   void write_record(std::uint8_t kind, const std::vector<std::uint8_t>& payload);
@@ -58,6 +59,7 @@ private:
   int fd_ = -1;
   double last_sync_ = 0;
   bool dirty_ = false;
+  double seconds_ = 0;
 };
 
 // What differs between two identities, for the user ("settings.spp: 16 -> 64"), or empty.

@@ -60,7 +60,10 @@ public:
     }
     progress_.finish();
     stop_all();  // "stop"
-    if (options_.journal) options_.journal->remove();  // every frame is written
+    if (options_.journal) {  // every frame is written
+      report_.journal_seconds = options_.journal->seconds();
+      options_.journal->remove();
+    }
     report_.wall_seconds = clock_.now() - (options_.epoch >= 0 ? options_.epoch : start);
     report_.master_cpu_seconds = process_cpu_seconds() - cpu_start;
     for (auto& [r, rec] : ranks_) report_.workers.push_back(rec);

@@ -96,6 +96,7 @@ std::vector<std::string> write_report(const RunReport& rr) {
               {"features", rr.features},
               {"bad_samples", bad},
               {"outputs", rr.outputs},
+              {"journal_seconds", rr.journal_seconds},
               {"resumed_buckets", rr.resumed_buckets},
               {"rejected_results", rr.rejected_results},
               {"duplicate_results", rr.duplicate_results},

@@ -47,6 +47,7 @@ struct RunReport {
   std::vector<BucketRecord> buckets;  // in bucket order
   std::vector<RankRecord> workers;
   std::vector<std::string> outputs;   // images written
+  double journal_seconds = 0;         // the master's time writing and flushing the journal
   int resumed_buckets = 0;            // taken from the journal of an earlier run
   int rejected_results = 0;           // results that did not match their bucket: never merged
   int duplicate_results = 0;          // late copies of buckets already done
