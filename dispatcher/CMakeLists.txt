@@ -5,7 +5,7 @@ add_library(dispatcher_core STATIC
   run/wire.cpp run/journal.cpp run/local_link.cpp run/worker.cpp run/frame_assembler.cpp run/master.cpp
   run/render_run.cpp
   mpi/communicator.cpp
-  simulate/simulated_link.cpp
+  simulate/simulated_link.cpp simulate/simulate.cpp
   compare/pixel_font.cpp compare/metrics.cpp compare/compare_plan.cpp compare/compare.cpp
   compare/compare_report.cpp compare/compare_plot.cpp)
 target_include_directories(dispatcher_core PUBLIC ${PROJECT_SOURCE_DIR})

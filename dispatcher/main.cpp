@@ -4,6 +4,7 @@
 #include "dispatcher/compare/compare.h"
 #include "dispatcher/run/job.h"
 #include "dispatcher/run/render_run.h"
+#include "dispatcher/simulate/simulate.h"
 
 #include <CLI/CLI.hpp>
 
@@ -172,6 +173,26 @@ int main(int argc, char** argv) {
   JobOptions compare_options;
   compare_options.add_to(cmp, {"output", "engine", "report"});
   cmp->footer(engine_keys_help());
+  auto* sim = app.add_subcommand(
+      "simulate", "replay a report's recorded costs over the real master for another cluster");
+  SimulateOptions simulate_options;
+  std::string speeds;
+  sim->add_option("REPORT", simulate_options.report, "a report (<output>.report.json)")->required();
+  sim->add_option("--ranks", simulate_options.ranks, "worker ranks [default: as recorded]");
+  sim->add_option("--speeds", speeds, "relative speed per worker rank, e.g. 1,0.5,2")
+      ->type_name("LIST");
+  sim->add_option("--bucket", simulate_options.bucket, "tiles, samples, frames [default: as recorded]");
+  sim->add_option("--bucket-size", simulate_options.bucket_size, "[default: as recorded]");
+  sim->add_option("--width", simulate_options.width, "pixels; costs scale [default: as recorded]");
+  sim->add_option("--height", simulate_options.height, "pixels [default: as recorded]");
+  sim->add_option("--prefetch", simulate_options.prefetch, "[default: as recorded]");
+  sim->add_option("--latency", simulate_options.latency, "seconds per message [default: 5e-5]");
+  sim->add_option("--bandwidth", simulate_options.bandwidth, "bytes per second [default: 1e9]");
+  sim->add_option("--master-cost", simulate_options.master_cost,
+                  "the master's seconds per message [default: 2e-5]");
+  sim->add_option("--startup", simulate_options.startup, "engine start-up per rank, seconds [default: as recorded]");
+  sim->add_option("--per-bucket", simulate_options.per_bucket, "engine overhead per bucket, seconds");
+  sim->add_flag("--json", simulate_options.json, "print JSON (makespan_seconds, efficiency, ...)");
   app.footer("Run 'dispatcher render --help' for every key.");
 
   try {
@@ -187,6 +208,14 @@ int main(int argc, char** argv) {
   try {
     if (cmd->parsed()) {
       rc = render(input, render_options.settings(), world);
+    } else if (sim->parsed()) {
+      for (auto& v : split_list(speeds)) {
+        char* end = nullptr;
+        const double x = std::strtod(v.c_str(), &end);
+        if (*end || !(x > 0)) throw Error("command line (--speeds): '" + v + "' is not a positive speed");
+        simulate_options.speeds.push_back(x);
+      }
+      rc = rank == 0 ? run_simulate(simulate_options) : 0;
     } else {
       compare.input = compare_input;
       compare.dir = dir;

@@ -184,6 +184,16 @@ void apply(Job& job, const Raw& r, const fs::path& base) {
   else if (k == "journal") job.journal = to_bool(r);
   else if (k == "resume") job.resume = to_bool(r);
   else if (k == "fresh") job.fresh = to_bool(r);
+  else if (k == "emulate_speeds") {
+    job.emulate_speeds.clear();
+    for (const std::string& item : to_list(r)) {
+      char* end = nullptr;
+      const double v = std::strtod(item.c_str(), &end);
+      if (item.empty() || *end || !(v > 0) || v > 1e6)
+        fail(r, "a list of positive relative speeds, one per worker rank (e.g. 1,0.5,0.25)");
+      job.emulate_speeds.push_back(v);
+    }
+  }
   else if (k == "report") job.report = to_bool(r);
   else throw Error(r.where + ": unknown key '" + k + "'" + suggestion(k, top_level_names()));
 }
@@ -269,6 +279,10 @@ const std::vector<KeyDoc>& job_keys() {
        "keep every finished bucket in <output>.journal until the frame is written (--resume)",
        "true"},
       {"resume", "BOOL", "render only the buckets the journal does not hold", "false"},
+      {"emulate_speeds", "LIST",
+       "benchmarking aid: one relative speed per worker rank; a bucket takes F x its CPU cost / "
+       "speed (F fits the ranks' demand to the cores)",
+       ""},
       {"fresh", "BOOL", "discard a journal left by an earlier run of the job", "false"},
       {"report", "BOOL", "write <output>.report.json, .complexity.png and .nodes.png", "true"},
   };

@@ -38,6 +38,7 @@ struct Job {
   bool journal = true;              // keep finished buckets on disk until the frame is written
   bool resume = false;              // render only what the journal does not hold
   bool fresh = false;               // discard an earlier run's journal
+  std::vector<double> emulate_speeds;  // benchmarking: a relative speed per worker rank
   OptionValues engine_options;      // the engine's table, complete with defaults
 
   // The bucket size actually used for this job's bucket kind.

@@ -39,10 +39,10 @@ private:
 };
 
 LocalLink::LocalLink(Engine& engine, const EngineJob& job, const Resources& resources,
-                     double epoch) {
-  worker_ = std::thread([this, &engine, job, resources, epoch] {
+                     double epoch, const Pacing& pacing) {
+  worker_ = std::thread([this, &engine, job, resources, epoch, pacing] {
     Port port(*this);
-    run_worker(engine, job, resources, port, 0, epoch);
+    run_worker(engine, job, resources, port, 0, epoch, pacing);
   });
 }
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "dispatcher/run/link.h"
+#include "dispatcher/run/worker.h"
 
 #include <condition_variable>
 #include <deque>
@@ -13,7 +14,8 @@ namespace dispatcher {
 
 class LocalLink : public Link {
 public:
-  LocalLink(Engine& engine, const EngineJob& job, const Resources& resources, double epoch);
+  LocalLink(Engine& engine, const EngineJob& job, const Resources& resources, double epoch,
+            const Pacing& pacing);
   ~LocalLink() override;  // waits for the worker thread, which ends once stopped
   std::vector<int> workers() const override { return {0}; }
   void send(int rank, const Order& order) override;

@@ -80,6 +80,7 @@ private:
       if (m) heard(m->rank);
       if (!m || m->kind != Message::Kind::Hello || !waiting.erase(m->rank)) continue;
       ranks_[m->rank].host = m->hello.host;
+      ranks_[m->rank].ready_seconds = clock_.now() - start_time();
       for (auto& n : m->hello.notes)
         if (notes.insert(n).second) std::fprintf(stderr, "dispatcher: %s\n", n.c_str());
       if (!m->hello.ok) {

@@ -44,7 +44,30 @@ struct Setup {
   std::unique_ptr<Journal> journal;  // rank 0
   std::vector<Message> resumed;      // rank 0: from the journal of an earlier run
   std::vector<int> frames_done;      // rank 0: frames that run wrote
+  Pacing pacing;                     // emulated node speed of this rank
 };
+
+// Emulated speeds (a benchmarking aid): one per worker rank; the common factor F makes the
+// ranks' CPU demand, sum(speed) / F cores, fit this host's cores, so that contention does
+// not decide the result. Throws Error.
+Pacing emulation(const Job& job, const Communicator& comm) {
+  if (job.emulate_speeds.empty()) return {};
+  const int workers = std::max(1, comm.size() - 1);
+  if (int(job.emulate_speeds.size()) != workers)
+    throw Error(fmt::format("key 'emulate_speeds': {} speed(s) for {} worker rank(s); give one "
+                            "per worker rank, in rank order",
+                            job.emulate_speeds.size(), workers));
+  double sum = 0;
+  for (double v : job.emulate_speeds) sum += v;
+  const int cores = host_cores();  // the master waits without spinning: a few % of one core
+  if (cores < 1) throw Error("key 'emulate_speeds': no core left for the workers");
+  const double factor = std::max(1.0, sum / cores);
+  if (comm.rank() == 0)
+    std::fprintf(stderr, "dispatcher: emulated speeds: factor F = %.3f, CPU demand %.2f of %d "
+                         "core(s)\n", factor, sum / factor, cores);
+  const int rank = std::max(0, comm.rank() - 1);
+  return {factor, job.emulate_speeds[size_t(std::min(rank, workers - 1))]};
+}
 
 // Rank 0: the journal of an earlier run of this job, read back under --resume, refused
 // without it (nothing is overwritten silently), discarded with --fresh; then opened for this
@@ -88,6 +111,8 @@ std::optional<RenderOutcome> load_everywhere(const RenderRequest& request,
     s.job = load_job(request.input, request.settings);
     check_engine_installed(s.job.engine);
     s.engine = make_engine(s.job.engine);
+    s.pacing = emulation(s.job, comm);
+    if (s.pacing.factor > 0 && s.job.threads == 0) s.job.threads = 1;  // one core's cost
     if (comm.rank() == 0)
       for (int f : s.job.frames) check_output(s.job.output_for_frame(f), "output");
   } catch (const std::exception& e) {
@@ -204,7 +229,7 @@ RenderOutcome master_rank(const RenderRequest& request, const Communicator& comm
   try {
     std::unique_ptr<Link> link;
     if (comm.size() == 1)
-      link = std::make_unique<LocalLink>(*s.engine, s.engine_job, resources, epoch);
+      link = std::make_unique<LocalLink>(*s.engine, s.engine_job, resources, epoch, s.pacing);
     else
       link = comm.master_link();
     const SteadyClock clock;
@@ -260,7 +285,8 @@ RenderOutcome render_on_ranks(const RenderRequest& request, const Communicator& 
     out = master_rank(request, comm, s, resources, epoch, resource_cpu);
   } else {
     auto port = comm.worker_port();
-    out.abandon_mpi = run_worker(*s.engine, s.engine_job, resources, *port, comm.rank(), epoch);
+    out.abandon_mpi =
+        run_worker(*s.engine, s.engine_job, resources, *port, comm.rank(), epoch, s.pacing);
   }
   if (out.abandon_mpi) return out;  // a dead rank cannot take part in a collective
   share_outcome(out, comm);

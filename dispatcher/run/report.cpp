@@ -87,7 +87,8 @@ std::vector<std::string> write_report(const RunReport& rr) {
                        {"engine_starts", w.engine_starts},
                        {"cpu_seconds", w.cpu_seconds},
                        {"buckets", w.buckets},
-                       {"busy_seconds", w.busy_seconds}});
+                       {"busy_seconds", w.busy_seconds},
+                       {"ready_seconds", w.ready_seconds}});
   json doc = {{"job", job_json(job, rr.partition)},
               {"ranks", rr.ranks},
               {"wall_seconds", rr.wall_seconds},

@@ -26,6 +26,7 @@ struct RankRecord {
   double cpu_seconds = 0;
   int buckets = 0;
   double busy_seconds = 0;
+  double ready_seconds = 0;  // from the job's start to its hello (engine prepared)
 };
 
 // A rank that left the job: lost (no word within rank_timeout) or blocklisted.

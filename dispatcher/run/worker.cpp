@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <deque>
+#include <thread>
 
 namespace dispatcher {
 
@@ -41,7 +42,8 @@ WorkerHello prepare_engine(Engine& engine, const EngineJob& job, const Resources
   return h;
 }
 
-Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epoch) {
+Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epoch,
+                      const Pacing& pacing) {
   Message m(Message::Kind::Result);
   m.rank = rank;
   m.bucket = bucket.id;
@@ -57,11 +59,18 @@ Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epo
     m.fatal = dynamic_cast<const FatalError*>(&e) != nullptr;
   }
   m.end = now_seconds() - epoch;
+  if (pacing.factor > 0 && m.kind == Message::Kind::Result) {
+    const double target = pacing.factor * m.tile.cpu_seconds / pacing.speed;
+    if (target > m.end - m.start)
+      std::this_thread::sleep_for(std::chrono::duration<double>(target - (m.end - m.start)));
+    m.end = now_seconds() - epoch;
+    m.tile.seconds = m.end - m.start;
+  }
   return m;
 }
 
 bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources,
-                WorkerPort& port, int rank, double epoch) {
+                WorkerPort& port, int rank, double epoch, const Pacing& pacing) {
   Message hello(Message::Kind::Hello);
   hello.rank = rank;
   hello.hello = prepare_engine(engine, job, resources);
@@ -82,7 +91,7 @@ bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources
     const Bucket bucket = queue.front();
     queue.pop_front();
     if (!queue.empty()) engine.upcoming({queue.begin(), queue.end()});
-    port.send(render_bucket(engine, bucket, rank, epoch));
+    port.send(render_bucket(engine, bucket, rank, epoch, pacing));
   }
   Message bye(Message::Kind::Bye);
   bye.rank = rank;

@@ -11,13 +11,20 @@ namespace dispatcher {
 // Prepares the engine and says how it went (never throws).
 WorkerHello prepare_engine(Engine& engine, const EngineJob& job, const Resources& resources);
 
+// Emulated node speed (a benchmarking aid): a bucket of CPU cost c takes factor x c / speed,
+// the difference waited out after the engine is done. factor 0: off.
+struct Pacing {
+  double factor = 0, speed = 1;
+};
+
 // Renders one bucket into a Result or Failed message (never throws). `epoch`: the job's start.
-Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epoch);
+Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epoch,
+                      const Pacing& pacing = {});
 
 // Prepares the engine, says hello, renders what the master orders until it says stop, says bye.
 // Returns the stop order's peers_lost: a rank died, so the job ends without MPI_Finalize.
 bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources,
-                WorkerPort& port, int rank, double epoch);
+                WorkerPort& port, int rank, double epoch, const Pacing& pacing = {});
 
 // CPU seconds of this process plus its finished (reaped) children.
 double cpu_seconds_with_children();
