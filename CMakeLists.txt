@@ -55,3 +55,8 @@ endif()
 # scripts/bench-master: the master's cost per event at 10 to 10^4 simulated ranks.
 add_executable(bench_master EXCLUDE_FROM_ALL tests/bench/bench_master.cpp)
 target_link_libraries(bench_master PRIVATE dispatcher_core)
+
+# scripts/bench-photons: the caustic map built on every rank against broadcast from the master
+# (a benchmark, not part of the engine, which knows nothing of MPI).
+add_executable(bench_photon_map EXCLUDE_FROM_ALL tests/bench/bench_photon_map.cpp)
+target_link_libraries(bench_photon_map PRIVATE dispatcher_builtin MPI::MPI_CXX)

@@ -56,7 +56,7 @@ int render(const std::string& input, const std::vector<Setting>& settings,
   request.settings = settings;
   RenderOutcome out = render_job(request, world);
   if (out.code != 0 && rank == 0) std::fprintf(stderr, "dispatcher: error: %s\n", out.error.c_str());
-  if (out.abandon_mpi) {  // MPI_Finalize would wait for the dead rank forever (ENGINE-FACTS)
+  if (out.abandon_mpi) {  // finalizing MPI would wait for the dead rank forever (ENGINE-FACTS)
     std::fflush(stdout);
     std::fflush(stderr);
     _exit(rank == 0 ? out.code : 0);

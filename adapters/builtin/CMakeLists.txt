@@ -34,8 +34,3 @@ option(BUILTIN_FULL_TRANSPORT "path model with every transport feature" ON)
 if(NOT BUILTIN_FULL_TRANSPORT)
   target_compile_definitions(dispatcher_builtin PUBLIC BUILTIN_STRIPPED_TRANSPORT)
 endif()
-
-# scripts/bench-photons: the caustic map built on every rank against broadcast from the master
-# (a benchmark, not part of the engine, which knows nothing of MPI).
-add_executable(bench_photon_map EXCLUDE_FROM_ALL ${PROJECT_SOURCE_DIR}/tests/bench/bench_photon_map.cpp)
-target_link_libraries(bench_photon_map PRIVATE dispatcher_builtin MPI::MPI_CXX)

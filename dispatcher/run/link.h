@@ -17,7 +17,7 @@ struct Order {
   Kind kind = Kind::Stop;
   Bucket bucket;       // Bucket
   int bucket_id = -1;  // Revoke
-  bool peers_lost = false;  // Stop: a rank died, so the job ends without MPI_Finalize
+  bool peers_lost = false;  // Stop: a rank died, so the job ends without finalizing MPI
   static Order render(const Bucket& b) { return {Kind::Bucket, b, b.id, false}; }
   static Order revoke(int id) { return {Kind::Revoke, {}, id, false}; }
   static Order stop(bool peers_lost = false) { return {Kind::Stop, {}, -1, peers_lost}; }

@@ -27,7 +27,7 @@ struct RenderRequest {
 struct RenderOutcome {
   int code = 0;                     // 0 rendered, 2 the job or scene is bad, 1 failed on the way
   // A rank died: the job ended without the closing collectives, and the process must exit
-  // without MPI_Finalize (which would wait for the dead rank forever).
+  // without finalizing MPI (which would wait for the dead rank forever).
   bool abandon_mpi = false;
   std::string error;                // what went wrong, for every rank
   std::optional<RunReport> report;  // rank 0, once rendered

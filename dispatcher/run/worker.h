@@ -22,7 +22,7 @@ Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epo
                       const Pacing& pacing = {});
 
 // Prepares the engine, says hello, renders what the master orders until it says stop, says bye.
-// Returns the stop order's peers_lost: a rank died, so the job ends without MPI_Finalize.
+// Returns the stop order's peers_lost: a rank died, so the job ends without finalizing MPI.
 bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources,
                 WorkerPort& port, int rank, double epoch, const Pacing& pacing = {});
 
