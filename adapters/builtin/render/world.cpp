@@ -336,6 +336,17 @@ Material World::make_material(const RGBFT& pg, const Finish& fin, const Interior
 void World::add_object(const ObjectNode& o, const Transform& parent, const Inherited& from,
                        std::vector<Primitive>* into) {
   const Transform xf = parent * o.transform;
+  const Inherited in = inherit(o, parent, from);
+  if (o.is_csg()) {
+    add_csg(o, xf, in, into);
+  } else if (o.kind == ObjectNode::Kind::Mesh) {
+    add_mesh(*o.mesh, xf, in, into);
+  } else {
+    add_leaf(o, xf, in, into);
+  }
+}
+
+World::Inherited World::inherit(const ObjectNode& o, const Transform& parent, const Inherited& from) {
   Inherited in = from;
   // A CSG's texture and interior apply to the children that have none of their own.
   if (o.texture) {
@@ -352,138 +363,134 @@ void World::add_object(const ObjectNode& o, const Transform& parent, const Inher
   if (o.no_reflection) in.flags |= kNoReflection;
   if (o.double_illuminate) in.flags |= kDoubleIlluminate;
   if (o.inverse) in.invert = !in.invert;
+  return in;
+}
 
-  auto emit = [&](Primitive p) {
-    if (in.invert) p.flags |= kInverse;
-    if (into) {
-      into->push_back(p);
-    } else if (primitive_bounds(p, geometry_).is_finite()) {
-      primitives_.push_back(p);
-    } else {
-      unbounded_.push_back(p);
+void World::add_csg(const ObjectNode& o, const Transform& xf, const Inherited& in,
+                    std::vector<Primitive>* into) {
+  // Unions outside other CSG are flattened into the BVH; everything else becomes a node.
+  if (o.kind == ObjectNode::Kind::Union && !in.in_csg && !in.invert) {
+    for (const ObjectNode& c : o.children) add_object(c, xf, in, into);
+    return;
+  }
+  CsgNode node;
+  switch (o.kind) {
+    case ObjectNode::Kind::Union: node.op = CsgNode::Op::Union; break;
+    case ObjectNode::Kind::Merge: node.op = CsgNode::Op::Merge; break;
+    default: node.op = CsgNode::Op::Intersection; break;
+  }
+  if (in.invert) {  // De Morgan: the complement of a union is the intersection of complements
+    node.op = node.op == CsgNode::Op::Intersection ? CsgNode::Op::Merge : CsgNode::Op::Intersection;
+  }
+  Inherited child = in;
+  child.in_csg = true;
+  for (std::size_t i = 0; i < o.children.size(); ++i) {
+    Inherited c = child;
+    if (o.kind == ObjectNode::Kind::Difference && i > 0) c.invert = !c.invert;
+    add_object(o.children[i], xf, c, &node.children);
+  }
+  add_csg_node(std::move(node), in, into);
+}
+
+void World::add_csg_node(CsgNode node, const Inherited& in, std::vector<Primitive>* into) {
+  // Bounds: a union's covers its children; an intersection lies inside each child.
+  Bounds b;
+  if (node.op == CsgNode::Op::Intersection) {
+    b.extend(Vec3(-kInfinity));
+    b.extend(Vec3(kInfinity));
+    for (const Primitive& c : node.children) {
+      const Bounds cb = primitive_bounds(c, geometry_);
+      b.lo = vmax(b.lo, cb.lo);
+      b.hi = vmin(b.hi, cb.hi);
     }
-  };
-  auto leaf = [&](const Texture* tex, const Transform& tex_world) {
+  } else {
+    for (const Primitive& c : node.children) b.extend(primitive_bounds(c, geometry_));
+  }
+  node.bounds = b;
+  geometry_.csg.push_back(std::move(node));
+  Primitive p;
+  p.type = ShapeType::Csg;
+  p.flags = in.flags & ~kInverse;
+  p.texture = 0;  // never read: hits report the leaf
+  p.interior = static_cast<std::uint32_t>(in.interior);
+  p.extra = static_cast<std::uint32_t>(geometry_.csg.size() - 1);
+  // The node carries no inversion of its own: it was pushed into the leaves.
+  if (into) into->push_back(p);
+  else if (b.is_finite()) primitives_.push_back(p);
+  else unbounded_.push_back(p);
+}
+
+void World::add_mesh(const MeshData& mesh, const Transform& xf, const Inherited& in,
+                     std::vector<Primitive>* into) {
+  // Inside CSG a mesh is one child (a union of its triangles), so that the other children
+  // test against the whole mesh.
+  CsgNode group;
+  std::vector<Primitive>* out = in.in_csg ? &group.children : into;
+  std::vector<std::int64_t> records(mesh.textures.size(), -1);
+  std::int64_t own = -1;
+  for (const MeshData::Triangle& t : mesh.triangles) {
     Primitive p;
     p.flags = in.flags & ~kInverse;
-    p.texture = texture_for(*tex, tex_world);
     p.interior = static_cast<std::uint32_t>(in.interior);
-    return p;
-  };
-  auto keep_transform = [&](Primitive& p) {
+    if (t.texture >= 0) {
+      std::int64_t& r = records[t.texture];
+      if (r < 0) {
+        const Texture& tex = mesh.textures[t.texture];
+        r = texture_for(tex, xf * tex.pigment.transform);
+      }
+      p.texture = static_cast<std::uint32_t>(r);
+    } else {
+      if (own < 0) own = texture_for(*in.texture, in.texture_world);
+      p.texture = static_cast<std::uint32_t>(own);
+    }
+    p.a = xf.point(mesh.vertices[t.v[0]]);
+    p.b = xf.point(mesh.vertices[t.v[1]]);
+    p.c = xf.point(mesh.vertices[t.v[2]]);
+    if (length(cross(p.b - p.a, p.c - p.a)) == 0) continue;
+    if (t.n[0] >= 0) {
+      p.type = ShapeType::SmoothTriangle;
+      p.extra = static_cast<std::uint32_t>(geometry_.normals.size());
+      for (int k = 0; k < 3; ++k) {
+        const Vec3 n = xf.normal(mesh.normals[t.n[k]]);
+        geometry_.normals.push_back(length(n) > 0 ? normalize(n) : n);
+      }
+    } else {
+      p.type = ShapeType::Triangle;
+    }
+    if (in.invert) p.flags |= kInverse;
+    if (out) {
+      out->push_back(p);
+    } else {
+      primitives_.push_back(p);
+    }
+  }
+  if (in.in_csg && !group.children.empty()) add_csg_node(std::move(group), in, into);
+}
+
+void World::add_leaf(const ObjectNode& o, const Transform& xf, const Inherited& in,
+                     std::vector<Primitive>* into) {
+  Primitive p;
+  p.flags = in.flags & ~kInverse;
+  p.texture = texture_for(*in.texture, in.texture_world);
+  p.interior = static_cast<std::uint32_t>(in.interior);
+  if (!leaf_shape(o, xf, p)) return;
+  if (in.invert) p.flags |= kInverse;
+  if (into) {
+    into->push_back(p);
+  } else if (primitive_bounds(p, geometry_).is_finite()) {
+    primitives_.push_back(p);
+  } else {
+    unbounded_.push_back(p);
+  }
+}
+
+bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
+  // Shapes that cannot fold the transform into their parameters keep it.
+  auto keep_transform = [&] {
     if (xf.is_identity()) return;
     geometry_.transforms.push_back(xf);
     p.transform = static_cast<std::int32_t>(geometry_.transforms.size() - 1);
   };
-
-  if (o.is_csg()) {
-    // Unions outside other CSG are flattened into the BVH; everything else becomes a node.
-    if (o.kind == ObjectNode::Kind::Union && !in.in_csg && !in.invert) {
-      for (const ObjectNode& c : o.children) add_object(c, xf, in, into);
-      return;
-    }
-    CsgNode node;
-    switch (o.kind) {
-      case ObjectNode::Kind::Union: node.op = CsgNode::Op::Union; break;
-      case ObjectNode::Kind::Merge: node.op = CsgNode::Op::Merge; break;
-      default: node.op = CsgNode::Op::Intersection; break;
-    }
-    if (in.invert) {  // De Morgan: the complement of a union is the intersection of complements
-      node.op = node.op == CsgNode::Op::Intersection ? CsgNode::Op::Merge : CsgNode::Op::Intersection;
-    }
-    Inherited child = in;
-    child.in_csg = true;
-    for (std::size_t i = 0; i < o.children.size(); ++i) {
-      Inherited c = child;
-      if (o.kind == ObjectNode::Kind::Difference && i > 0) c.invert = !c.invert;
-      add_object(o.children[i], xf, c, &node.children);
-    }
-    // Bounds: a union's covers its children; an intersection lies inside each child.
-    Bounds b;
-    if (node.op == CsgNode::Op::Intersection) {
-      b.extend(Vec3(-kInfinity));
-      b.extend(Vec3(kInfinity));
-      for (const Primitive& c : node.children) {
-        const Bounds cb = primitive_bounds(c, geometry_);
-        b.lo = vmax(b.lo, cb.lo);
-        b.hi = vmin(b.hi, cb.hi);
-      }
-    } else {
-      for (const Primitive& c : node.children) b.extend(primitive_bounds(c, geometry_));
-    }
-    node.bounds = b;
-    geometry_.csg.push_back(std::move(node));
-    Primitive p;
-    p.type = ShapeType::Csg;
-    p.flags = in.flags & ~kInverse;
-    p.texture = 0;  // never read: hits report the leaf
-    p.interior = static_cast<std::uint32_t>(in.interior);
-    p.extra = static_cast<std::uint32_t>(geometry_.csg.size() - 1);
-    // The node carries no inversion of its own: it was pushed into the leaves.
-    if (into) into->push_back(p);
-    else if (b.is_finite()) primitives_.push_back(p);
-    else unbounded_.push_back(p);
-    return;
-  }
-
-  if (o.kind == ObjectNode::Kind::Mesh) {
-    // Inside CSG a mesh is one child (a union of its triangles), so that the other children
-    // test against the whole mesh.
-    CsgNode group;
-    std::vector<Primitive>* out = in.in_csg ? &group.children : into;
-    const MeshData& mesh = *o.mesh;
-    std::vector<std::int64_t> records(mesh.textures.size(), -1);
-    std::int64_t own = -1;
-    for (const MeshData::Triangle& t : mesh.triangles) {
-      Primitive p;
-      p.flags = in.flags & ~kInverse;
-      p.interior = static_cast<std::uint32_t>(in.interior);
-      if (t.texture >= 0) {
-        std::int64_t& r = records[t.texture];
-        if (r < 0) {
-          const Texture& tex = mesh.textures[t.texture];
-          r = texture_for(tex, xf * tex.pigment.transform);
-        }
-        p.texture = static_cast<std::uint32_t>(r);
-      } else {
-        if (own < 0) own = texture_for(*in.texture, in.texture_world);
-        p.texture = static_cast<std::uint32_t>(own);
-      }
-      p.a = xf.point(mesh.vertices[t.v[0]]);
-      p.b = xf.point(mesh.vertices[t.v[1]]);
-      p.c = xf.point(mesh.vertices[t.v[2]]);
-      if (length(cross(p.b - p.a, p.c - p.a)) == 0) continue;
-      if (t.n[0] >= 0) {
-        p.type = ShapeType::SmoothTriangle;
-        p.extra = static_cast<std::uint32_t>(geometry_.normals.size());
-        for (int k = 0; k < 3; ++k) {
-          const Vec3 n = xf.normal(mesh.normals[t.n[k]]);
-          geometry_.normals.push_back(length(n) > 0 ? normalize(n) : n);
-        }
-      } else {
-        p.type = ShapeType::Triangle;
-      }
-      if (in.invert) p.flags |= kInverse;
-      if (out) {
-        out->push_back(p);
-      } else {
-        primitives_.push_back(p);
-      }
-    }
-    if (in.in_csg && !group.children.empty()) {
-      for (const Primitive& c : group.children) group.bounds.extend(primitive_bounds(c, geometry_));
-      geometry_.csg.push_back(std::move(group));
-      Primitive p;
-      p.type = ShapeType::Csg;
-      p.flags = in.flags & ~kInverse;
-      p.interior = static_cast<std::uint32_t>(in.interior);
-      p.extra = static_cast<std::uint32_t>(geometry_.csg.size() - 1);
-      into->push_back(p);
-    }
-    return;
-  }
-
-  Primitive p = leaf(in.texture, in.texture_world);
   switch (o.kind) {
     case ObjectNode::Kind::Sphere: {
       double s = 1;
@@ -495,9 +502,9 @@ void World::add_object(const ObjectNode& o, const Transform& parent, const Inher
         p.type = ShapeType::TransformedSphere;
         p.a = o.a;
         p.radius = o.radius;
-        keep_transform(p);
+        keep_transform();
       }
-      break;
+      return true;
     }
     case ObjectNode::Kind::Box: {
       const Vec3 lo = vmin(o.a, o.b), hi = vmax(o.a, o.b);
@@ -510,9 +517,9 @@ void World::add_object(const ObjectNode& o, const Transform& parent, const Inher
         p.type = ShapeType::TransformedBox;
         p.a = lo;
         p.b = hi;
-        keep_transform(p);
+        keep_transform();
       }
-      break;
+      return true;
     }
     case ObjectNode::Kind::Triangle:
     case ObjectNode::Kind::SmoothTriangle: {
@@ -520,7 +527,7 @@ void World::add_object(const ObjectNode& o, const Transform& parent, const Inher
       p.a = xf.point(o.a);
       p.b = xf.point(o.b);
       p.c = xf.point(o.c);
-      if (length(cross(p.b - p.a, p.c - p.a)) == 0) return;  // degenerate: dropped
+      if (length(cross(p.b - p.a, p.c - p.a)) == 0) return false;  // degenerate: dropped
       if (p.type == ShapeType::SmoothTriangle) {
         p.extra = static_cast<std::uint32_t>(geometry_.normals.size());
         for (Vec3 n : {o.na, o.nb, o.nc}) {
@@ -528,14 +535,13 @@ void World::add_object(const ObjectNode& o, const Transform& parent, const Inher
           geometry_.normals.push_back(length(w) > 0 ? normalize(w) : Vec3(1, 0, 0));
         }
       }
-      break;
+      return true;
     }
-    case ObjectNode::Kind::Plane: {
+    case ObjectNode::Kind::Plane:
       p.type = ShapeType::Plane;
       p.a = normalize(xf.normal(o.a));
       p.radius = dot(p.a, xf.point(o.a * o.radius));
-      break;
-    }
+      return true;
     case ObjectNode::Kind::Cylinder:
     case ObjectNode::Kind::Cone:
     case ObjectNode::Kind::Disc:
@@ -549,12 +555,11 @@ void World::add_object(const ObjectNode& o, const Transform& parent, const Inher
       p.radius = o.radius;
       p.radius2 = o.radius2;
       if (o.open) p.flags |= kOpen;
-      keep_transform(p);
-      break;
+      keep_transform();
+      return true;
     default:
-      return;
+      return false;
   }
-  emit(p);
 }
 
 bool World::intersect(const Ray& ray, double tmin, double tmax, Hit& hit, std::uint8_t skip) const {

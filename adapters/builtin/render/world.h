@@ -169,8 +169,21 @@ public:
 
 private:
   struct Inherited;
+  // A scene object as primitives, into `into` (a CSG node's children) or, when it is null,
+  // into the BVH's list or the unbounded one.
   void add_object(const ObjectNode& o, const Transform& parent, const Inherited& in,
                   std::vector<Primitive>* into);
+  Inherited inherit(const ObjectNode& o, const Transform& parent, const Inherited& from);
+  void add_csg(const ObjectNode& o, const Transform& xf, const Inherited& in,
+               std::vector<Primitive>* into);
+  // One primitive for a node whose children are in it: bounds from them, the node stored.
+  void add_csg_node(CsgNode node, const Inherited& in, std::vector<Primitive>* into);
+  void add_mesh(const MeshData& mesh, const Transform& xf, const Inherited& in,
+                std::vector<Primitive>* into);
+  void add_leaf(const ObjectNode& o, const Transform& xf, const Inherited& in,
+                std::vector<Primitive>* into);
+  // The shape of a leaf in world space; false when there is none (a degenerate triangle).
+  bool leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p);
   std::uint32_t texture_for(const Texture& texture, const Transform& world_pigment);
   std::uint32_t interior_for(const Interior* interior);
   Material make_material(const RGBFT& pigment, const Finish& finish, const InteriorRecord& in) const;
