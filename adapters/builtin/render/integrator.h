@@ -59,6 +59,22 @@ public:
   Color sample(int x, int y, int sample) const;
 
 private:
+  struct Path;
+  struct Vertex;
+  // The steps of radiance(). Those that gather light add their terms to `radiance` one by
+  // one, each as throughput * term: the order of that sum is part of the image.
+  // The weight of an emitter that the path hit, against sampling it from the last vertex.
+  double emission_weight(const Hit& hit, const Path& path) const;
+  // pbrt-v4's SampleLd: a shadow ray to every light, then one emitter sample.
+  void sample_direct_light(const Vertex& v, const PixelSampler& sampler, const Color& throughput,
+                           Color& radiance) const;
+  void sample_emitter(const Vertex& v, const PixelSampler& sampler, const Color& throughput,
+                      Color& radiance) const;
+  void gather_caustics(const Vertex& v, const Color& throughput, Color& radiance) const;
+  // The next ray of the path from the lobe that scatters it; false when the surface absorbs it.
+  bool sample_bounce(const Vertex& v, const PixelSampler& sampler, std::uint32_t dim,
+                     Path& path) const;
+
   const World& world_;
   TransportSettings settings_;
   TransportFeatures features_;
