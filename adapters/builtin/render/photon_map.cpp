@@ -1,15 +1,14 @@
 #include "adapters/builtin/render/photon_map.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <numbers>
-#include <thread>
 
 #include "adapters/builtin/render/sampling.h"
 #include "adapters/builtin/render/scattering.h"
 #include "adapters/engine.h"
+#include "dispatcher/core/parallel.h"
 
 namespace dispatcher::builtin {
 
@@ -259,20 +258,13 @@ PhotonMap::PhotonMap(const World& world, const PhotonSettings& settings) {
   // Fixed chunks, taken by any thread, joined in chunk order.
   const long long chunks = (settings.count + kChunk - 1) / kChunk;
   std::vector<std::vector<Photon>> parts(static_cast<std::size_t>(chunks));
-  std::atomic<long long> next{0};
-  auto work = [&] {
-    for (long long c; (c = next.fetch_add(1)) < chunks;) {
-      std::vector<Photon>& out = parts[static_cast<std::size_t>(c)];
-      for (long long i = c * kChunk; i < std::min(settings.count, (c + 1) * kChunk); ++i) {
-        shooter.shoot(i, out);
-      }
-    }
-  };
   const int threads = std::clamp<long long>(settings.threads, 1, chunks);
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  parallel_for(chunks, threads, [&](long long c, int) {
+    std::vector<Photon>& out = parts[static_cast<std::size_t>(c)];
+    for (long long i = c * kChunk; i < std::min(settings.count, (c + 1) * kChunk); ++i) {
+      shooter.shoot(i, out);
+    }
+  });
   for (const auto& part : parts) photons_.insert(photons_.end(), part.begin(), part.end());
   radius_ = settings.radius > 0 ? settings.radius : auto_radius(photons_);
   build_tree(0, photons_.size());
@@ -372,20 +364,16 @@ Color PhotonMap::irradiance(Vec3 p, Vec3 n) const {
 void PhotonMap::estimate_at_photons(int threads) {
   std::vector<Color> e(photons_.size());
   std::vector<double> reach(photons_.size());
-  std::atomic<std::size_t> next{0};
-  auto work = [&] {
-    for (std::size_t c; (c = next.fetch_add(static_cast<std::size_t>(kChunk))) < photons_.size();) {
-      for (std::size_t i = c; i < std::min(photons_.size(), c + static_cast<std::size_t>(kChunk)); ++i) {
-        const Photon& ph = photons_[i];
-        e[i] = estimate(Vec3(ph.position[0], ph.position[1], ph.position[2]),
-                        Vec3(ph.normal[0], ph.normal[1], ph.normal[2]), kGatherPhotons, &reach[i]);
-      }
+  const std::size_t chunk = static_cast<std::size_t>(kChunk);
+  const auto chunks = static_cast<long long>((photons_.size() + chunk - 1) / chunk);
+  parallel_for(chunks, threads, [&](long long c, int) {
+    const std::size_t begin = static_cast<std::size_t>(c) * chunk;
+    for (std::size_t i = begin; i < std::min(photons_.size(), begin + chunk); ++i) {
+      const Photon& ph = photons_[i];
+      e[i] = estimate(Vec3(ph.position[0], ph.position[1], ph.position[2]),
+                      Vec3(ph.normal[0], ph.normal[1], ph.normal[2]), kGatherPhotons, &reach[i]);
     }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  });
   for (std::size_t i = 0; i < photons_.size(); ++i) {
     photons_[i].irradiance[0] = static_cast<float>(e[i].r);
     photons_[i].irradiance[1] = static_cast<float>(e[i].g);

@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <exception>
-#include <thread>
 #include <vector>
+
+#include "dispatcher/core/parallel.h"
 
 namespace dispatcher::builtin {
 
@@ -36,50 +36,36 @@ Tile render_tile(const Bucket& bucket, int threads, const SampleFunction& sample
   const int n = bucket.samples();
   const int workers = std::clamp(threads, 1, std::max(1, height));
 
-  std::vector<long long> bad(workers, 0);
-  std::vector<std::exception_ptr> errors(workers);
-  auto work = [&](int worker) {
-    try {
-      // Interleaved rows balance the load; which thread renders a row does not matter.
-      for (int row = worker; row < height; row += workers) {
-        const int y = r.y0 + row;
-        float* out = tile.pixels.data() + static_cast<std::size_t>(row) * width * 3;
-        for (int x = r.x0; x < r.x1; ++x) {
-          CompensatedSum sum[3];
-          for (int s = bucket.sample_begin; s < bucket.sample_end; ++s) {
-            const Color c = sample(x, y, s);
-            if (!c.is_finite()) {
-              ++bad[worker];
-              continue;
-            }
-            sum[0].add(c.r);
-            sum[1].add(c.g);
-            sum[2].add(c.b);
-          }
-          // Finite samples can still sum or average beyond double or float range: such a
-          // pixel is written black and counted once, so nothing infinite reaches the film.
-          bool overflow = false;
-          for (int k = 0; k < 3; ++k) {
-            const float v = static_cast<float>(sum[k].value() / n);
-            overflow = overflow || !std::isfinite(v);
-            *out++ = std::isfinite(v) ? v : 0.0f;
-          }
-          if (overflow) ++bad[worker];
+  std::vector<long long> bad(workers, 0);  // per thread: summed after, in any order
+  // Which thread renders a row does not matter: every sample is a function of its pixel.
+  auto render_row = [&](long long row_index, int thread) {
+    const int row = static_cast<int>(row_index);
+    const int y = r.y0 + row;
+    float* out = tile.pixels.data() + static_cast<std::size_t>(row) * width * 3;
+    for (int x = r.x0; x < r.x1; ++x) {
+      CompensatedSum sum[3];
+      for (int s = bucket.sample_begin; s < bucket.sample_end; ++s) {
+        const Color c = sample(x, y, s);
+        if (!c.is_finite()) {
+          ++bad[thread];
+          continue;
         }
+        sum[0].add(c.r);
+        sum[1].add(c.g);
+        sum[2].add(c.b);
       }
-    } catch (...) {
-      errors[worker] = std::current_exception();
+      // Finite samples can still sum or average beyond double or float range: such a
+      // pixel is written black and counted once, so nothing infinite reaches the film.
+      bool overflow = false;
+      for (int k = 0; k < 3; ++k) {
+        const float v = static_cast<float>(sum[k].value() / n);
+        overflow = overflow || !std::isfinite(v);
+        *out++ = std::isfinite(v) ? v : 0.0f;
+      }
+      if (overflow) ++bad[thread];
     }
   };
-  if (n > 0) {
-    std::vector<std::thread> pool;
-    for (int w = 1; w < workers; ++w) pool.emplace_back(work, w);
-    work(0);
-    for (std::thread& t : pool) t.join();
-  }
-  for (const auto& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
+  if (n > 0) parallel_for(height, workers, render_row);
   for (long long b : bad) tile.bad_samples += b;
   tile.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return tile;
