@@ -1,8 +1,8 @@
 #include "dispatcher/compare/compare_plot.h"
 
 #include "adapters/engine.h"
+#include "dispatcher/core/labels.h"
 #include "dispatcher/run/film.h"
-#include "dispatcher/compare/pixel_font.h"
 #include "dispatcher/run/report.h"
 
 #include <algorithm>
@@ -141,124 +141,145 @@ std::string plot_svg(const CompareResult& result) {
 
 namespace {
 
-void fill_rect(std::vector<float>& img, int w, int h, int x0, int y0, int x1, int y1,
-               const float c[3]) {
-  for (int y = std::max(0, y0); y < std::min(h, y1); ++y)
-    for (int x = std::max(0, x0); x < std::min(w, x1); ++x)
-      for (int k = 0; k < 3; ++k) img[(size_t(y) * w + x) * 3 + k] = c[k];
+namespace IBA = OIIO::ImageBufAlgo;
+
+// An RGB image drawn straight into `pixels` (display-referred, as write_image takes them).
+OIIO::ImageBuf wrap(std::vector<float>& pixels, int w, int h) {
+  return OIIO::ImageBuf(OIIO::ImageSpec(w, h, 3, OIIO::TypeDesc::FLOAT), pixels.data());
 }
 
-void draw_line(std::vector<float>& img, int w, int h, double xa, double ya, double xb, double yb,
-               const float c[3], int thick) {
-  int n = int(std::max(std::abs(xb - xa), std::abs(yb - ya))) + 1;
-  for (int i = 0; i <= n; ++i) {
-    double t = double(i) / n;
-    int x = int(std::lround(xa + (xb - xa) * t)), y = int(std::lround(ya + (yb - ya) * t));
-    fill_rect(img, w, h, x - thick / 2, y - thick / 2, x - thick / 2 + thick, y - thick / 2 + thick,
-              c);
-  }
+void check(bool ok, const OIIO::ImageBuf& img, const fs::path& path) {
+  if (!ok) throw Error(path.string() + ": cannot draw the picture: " + img.geterror());
 }
 
 }  // namespace
 
-// The same plot as a PNG, drawn pixel by pixel.
-void write_plot_png(const CompareResult& result, const fs::path& path) {
-  const int W = 760, H = 400, L = 70, R = 190, T = 20, B = 50;
-  std::vector<float> img(size_t(W) * H * 3, 1.f);
-  const float black[3] = {0, 0, 0}, grey[3] = {0.85f, 0.85f, 0.85f}, dark[3] = {0.4f, 0.4f, 0.4f};
+// The same plot as a PNG.
+void write_plot_png(const CompareResult& result, const fs::path& path, const fs::path& font) {
+  const int W = 760, H = 400, L = 70, R = 190, T = 20, B = 50, size = 13;
+  std::vector<float> pixels(size_t(W) * H * 3, 1.f);
+  OIIO::ImageBuf img = wrap(pixels, W, H);
+  const float black[3] = {0, 0, 0}, grey[3] = {0.85f, 0.85f, 0.85f}, dark[3] = {0.4f, 0.4f, 0.4f},
+              white[3] = {1, 1, 1};
+  auto line = [&](double xa, double ya, double xb, double yb, const float c[3]) {
+    check(IBA::render_line(img, int(std::lround(xa)), int(std::lround(ya)), int(std::lround(xb)),
+                           int(std::lround(yb)), {c, 3}),
+          img, path);
+  };
+  auto box = [&](int x0, int y0, int x1, int y1, const float c[3], bool fill) {
+    check(IBA::render_box(img, x0, y0, x1, y1, {c, 3}, fill), img, path);
+  };
   PlotFrame f = plot_frame(result);
   if (f.empty()) {
-    draw_text(img, W, H, 20, 20, "NO RUN HAS A NON-ZERO ERROR: NOTHING TO PLOT", 2, black);
-    write_image(path, W, H, 3, img, 8, Encoding::Display);
+    draw_label(img, 20, 20, "No run has a non-zero error against its own reference: nothing to plot.",
+               size, black, font);
+    write_image(path, W, H, 3, pixels, 8, Encoding::Display);
     return;
   }
   auto X = [&](double s) { return L + (std::log10(s) - f.x0) / (f.x1 - f.x0) * (W - L - R); };
   auto Y = [&](double e) { return T + (f.y1 - std::log10(e)) / (f.y1 - f.y0) * (H - T - B); };
   for (int e = int(f.x0); e <= int(f.x1); ++e) {
-    double x = X(std::pow(10.0, e));
-    draw_line(img, W, H, x, T, x, H - B, grey, 1);
-    std::string label = decade_label(e);
-    draw_text(img, W, H, int(x) - text_width(label, 2) / 2, H - B + 8, label, 2, black);
+    const double x = X(std::pow(10.0, e));
+    line(x, T, x, H - B, grey);
+    draw_label(img, int(std::lround(x)), H - B + 6, decade_label(e), size, black, font,
+               TextAlignX::Center);
   }
   for (int e = int(f.y0); e <= int(f.y1); ++e) {
-    double y = Y(std::pow(10.0, e));
-    draw_line(img, W, H, L, y, W - R, y, grey, 1);
-    std::string label = decade_label(e);
-    draw_text(img, W, H, L - 6 - text_width(label, 2), int(y) - 5, label, 2, black);
+    const double y = Y(std::pow(10.0, e));
+    line(L, y, W - R, y, grey);
+    draw_label(img, L - 6, int(std::lround(y)), decade_label(e), size, black, font,
+               TextAlignX::Right, TextAlignY::Center);
   }
-  double ty = Y(result.target_rmse);
-  if (ty >= T && ty <= H - B)
-    for (int x = L; x < W - R; x += 8) draw_line(img, W, H, x, ty, x + 4, ty, dark, 1);
-  draw_line(img, W, H, L, T, W - R, T, black, 1);
-  draw_line(img, W, H, L, H - B, W - R, H - B, black, 1);
-  draw_line(img, W, H, L, T, L, H - B, black, 1);
-  draw_line(img, W, H, W - R, T, W - R, H - B, black, 1);
-  const std::string xlabel = "WALL SECONDS (LOG)";
-  draw_text(img, W, H, (L + W - R - text_width(xlabel, 2)) / 2, H - 18, xlabel, 2, black);
-  draw_text(img, W, H, 4, 4, "RMSE VS OWN REFERENCE (LOG)", 2, black);
+  const double ty = Y(result.target_rmse);
+  if (ty >= T && ty <= H - B) {
+    for (int x = L; x < W - R; x += 8) line(x, ty, x + 4, ty, dark);
+    draw_label(img, W - R - 4, int(ty) - 3, "target", size, dark, font, TextAlignX::Right,
+               TextAlignY::Bottom);
+  }
+  box(L, T, W - R, H - B, black, false);
+  draw_label(img, (L + W - R) / 2, H - 6, "wall seconds (log)", size, black, font,
+             TextAlignX::Center, TextAlignY::Bottom);
+  {  // the y axis' title runs upwards beside it, as on the page
+    const std::string title = "RMSE against own reference (log)";
+    const int tw = label_width(title, size, font) + 4, th = size + 6;
+    std::vector<float> strip(size_t(tw) * th * 3, 1.f);
+    OIIO::ImageBuf across = wrap(strip, tw, th);
+    draw_label(across, 2, 2, title, size, black, font);
+    const OIIO::ImageBuf up = IBA::rotate270(across);
+    check(IBA::paste(img, 8, (T + H - B - up.spec().height) / 2, 0, 0, up), img, path);
+  }
   for (size_t e = 0; e < result.engines.size(); ++e) {
     auto idx = by_time(f.points, e);
     if (idx.empty()) continue;
     float c[3];
     rank_colour(int(e) + 1, c);
-    for (size_t j = 1; j < idx.size(); ++j)
-      draw_line(img, W, H, X(f.points[idx[j - 1]].seconds), Y(f.points[idx[j - 1]].rmse),
-                X(f.points[idx[j]].seconds), Y(f.points[idx[j]].rmse), c, 2);
-    for (size_t i : idx) {
-      int x = int(X(f.points[i].seconds)), y = int(Y(f.points[i].rmse));
-      if (f.points[i].pareto) {  // a black ring: a hollow square around the point
-        fill_rect(img, W, H, x - 8, y - 8, x + 9, y + 9, black);
-        const float white[3] = {1, 1, 1};
-        fill_rect(img, W, H, x - 6, y - 6, x + 7, y + 7, white);
-      }
-      fill_rect(img, W, H, x - 4, y - 4, x + 5, y + 5, c);
+    for (size_t j = 1; j < idx.size(); ++j) {
+      const double xa = X(f.points[idx[j - 1]].seconds), ya = Y(f.points[idx[j - 1]].rmse);
+      const double xb = X(f.points[idx[j]].seconds), yb = Y(f.points[idx[j]].rmse);
+      for (int d = 0; d < 4; ++d) line(xa + d % 2, ya + d / 2, xb + d % 2, yb + d / 2, c);  // 2 px
     }
-    int ly = T + 10 + 16 * int(e);
-    fill_rect(img, W, H, W - R + 12, ly, W - R + 22, ly + 10, c);
-    draw_text(img, W, H, W - R + 28, ly, result.engines[e], 2, black);
+    for (size_t i : idx) {
+      const int x = int(X(f.points[i].seconds)), y = int(Y(f.points[i].rmse));
+      if (f.points[i].pareto) {  // a black ring round the point
+        box(x - 8, y - 8, x + 8, y + 8, black, true);
+        box(x - 6, y - 6, x + 6, y + 6, white, true);
+      }
+      box(x - 4, y - 4, x + 4, y + 4, c, true);
+    }
+    const int ly = T + 10 + 18 * int(e);
+    box(W - R + 12, ly, W - R + 22, ly + 10, c, true);
+    draw_label(img, W - R + 28, ly + 5, result.engines[e], size, black, font, TextAlignX::Left,
+               TextAlignY::Center);
   }
-  int ly = T + 10 + 16 * int(result.engines.size());
-  fill_rect(img, W, H, W - R + 12, ly, W - R + 22, ly + 10, black);
-  draw_text(img, W, H, W - R + 28, ly, "PARETO (RINGED)", 2, black);
-  write_image(path, W, H, 3, img, 8, Encoding::Display);
+  const int ly = T + 10 + 18 * int(result.engines.size());
+  box(W - R + 11, ly - 1, W - R + 23, ly + 11, black, false);
+  box(W - R + 12, ly, W - R + 22, ly + 10, black, false);
+  draw_label(img, W - R + 28, ly + 5, "Pareto front (ringed)", size, black, font, TextAlignX::Left,
+             TextAlignY::Center);
+  write_image(path, W, H, 3, pixels, 8, Encoding::Display);
 }
 
 // Every run's image above its heat map, all at one integer scale, labelled.
-void write_sheet_png(const CompareResult& result, const fs::path& dir, const fs::path& path) {
+void write_sheet_png(const CompareResult& result, const fs::path& dir, const fs::path& path,
+                     const fs::path& font) {
   std::vector<const CompareRow*> rows;
   for (auto& r : result.rows)
     if (r.ok) rows.push_back(&r);
   const int zoom = std::max(1, 160 / std::max(1, result.width));
-  const int iw = result.width * zoom, ih = result.height * zoom, pad = 10, line = 14;
+  const int iw = result.width * zoom, ih = result.height * zoom, pad = 10, size = 12, line = 16;
   const int cols = int(std::min<size_t>(std::max<size_t>(rows.size(), 1), 6));
-  const int cell_w = std::max(iw, 4 * 2 * 20) + pad, cell_h = 2 * ih + 2 + 3 * line + 2 * pad;
+  const int cell_w = std::max(iw, 160) + pad, cell_h = 2 * ih + 2 + 3 * line + 2 * pad;
   const int W = cols * cell_w + pad;
   const int H = std::max(1, int((rows.size() + cols - 1) / cols) * cell_h + pad);
-  std::vector<float> img(size_t(W) * H * 3, 0.15f);
+  std::vector<float> pixels(size_t(W) * H * 3, 0.15f);
+  OIIO::ImageBuf sheet = wrap(pixels, W, H);
   const float white[3] = {1, 1, 1};
+  // An image at the sheet's scale (pixels repeated: a box filter zoom wide), cut to its cell.
+  auto place = [&](const fs::path& file, int x0, int y0) {
+    DisplayImage part = read_display_image(file);
+    OIIO::ImageBuf image = wrap(part.rgb, part.width, part.height);
+    if (zoom > 1) {
+      image = IBA::resize(image, "box", float(zoom),
+                          OIIO::ROI(0, part.width * zoom, 0, part.height * zoom, 0, 1, 0, 3));
+      check(!image.has_error(), image, file);
+    }
+    const OIIO::ROI cell(0, std::min(iw, image.spec().width), 0, std::min(ih, image.spec().height),
+                         0, 1, 0, 3);
+    check(IBA::paste(sheet, x0, y0, 0, 0, image, cell), sheet, path);
+  };
   for (size_t i = 0; i < rows.size(); ++i) {
-    int x0 = pad + int(i % cols) * cell_w, y0 = pad + int(i / cols) * cell_h;
-    auto blit = [&](const fs::path& file, int top) {
-      DisplayImage part = read_display_image(file);
-      for (int y = 0; y < ih; ++y)
-        for (int x = 0; x < iw; ++x) {
-          int sx = std::min(x / zoom, part.width - 1), sy = std::min(y / zoom, part.height - 1);
-          for (int k = 0; k < 3; ++k)
-            img[(size_t(top + y) * W + x0 + x) * 3 + k] =
-                part.rgb[(size_t(sy) * part.width + sx) * 3 + k];
-        }
-    };
-    blit(dir / rows[i]->image, y0);
-    if (!rows[i]->heat_map.empty()) blit(dir / rows[i]->heat_map, y0 + ih + 2);
+    const int x0 = pad + int(i % cols) * cell_w, y0 = pad + int(i / cols) * cell_h;
+    place(dir / rows[i]->image, x0, y0);
+    if (!rows[i]->heat_map.empty()) place(dir / rows[i]->heat_map, x0, y0 + ih + 2);
     std::string error = rows[i]->own ? "RMSE " + fixed(rows[i]->own->rmse * 255, 2) + "/255" : "";
-    if (rows[i]->own_reference) error = "OWN REFERENCE";
-    const size_t fits = size_t(cell_w - pad) / 8;
-    int ty = y0 + 2 * ih + 2 + 6;
-    draw_text(img, W, H, x0, ty, rows[i]->engine.substr(0, fits), 2, white);
-    draw_text(img, W, H, x0, ty + line, rows[i]->settings.substr(0, fits), 2, white);
-    draw_text(img, W, H, x0, ty + 2 * line, error.substr(0, fits), 2, white);
+    if (rows[i]->own_reference) error = "own reference";
+    const int ty = y0 + 2 * ih + 2 + 4, fits = cell_w - pad;
+    draw_label(sheet, x0, ty, fit_label(rows[i]->engine, fits, size, font), size, white, font);
+    draw_label(sheet, x0, ty + line, fit_label(rows[i]->settings, fits, size, font), size, white,
+               font);
+    draw_label(sheet, x0, ty + 2 * line, fit_label(error, fits, size, font), size, white, font);
   }
-  write_image(path, W, H, 3, img, 8, Encoding::Display);
+  write_image(path, W, H, 3, pixels, 8, Encoding::Display);
 }
 
 }  // namespace dispatcher

@@ -11,10 +11,12 @@
 namespace dispatcher {
 
 std::string plot_svg(const CompareResult& result);
-// Both throw Error when the PNG cannot be written (or an image read back).
-void write_plot_png(const CompareResult& result, const std::filesystem::path& path);
+// Both draw their labels with `font` (a TrueType file) and throw Error when it is missing,
+// when the PNG cannot be written or an image read back.
+void write_plot_png(const CompareResult& result, const std::filesystem::path& path,
+                    const std::filesystem::path& font);
 void write_sheet_png(const CompareResult& result, const std::filesystem::path& dir,
-                     const std::filesystem::path& path);
+                     const std::filesystem::path& path, const std::filesystem::path& font);
 
 // `v` with `digits` decimals ("inf" for infinity).
 std::string fixed(double v, int digits);

@@ -3,6 +3,7 @@
 #include "dispatcher/compare/compare_plot.h"
 
 #include "adapters/engine.h"
+#include "dispatcher/core/labels.h"
 #include "dispatcher/run/film.h"
 
 #include <OpenImageIO/strutil.h>
@@ -332,9 +333,9 @@ std::vector<std::string> write_compare_report(const CompareResult& result, const
   write_text(dir / "compare.json", doc.dump(2) + "\n");
   written.push_back((dir / "compare.json").string());
 
-  write_plot_png(result, dir / "plot.png");
+  write_plot_png(result, dir / "plot.png", kLabelFont);
   written.push_back((dir / "plot.png").string());
-  write_sheet_png(result, dir, dir / "sheet.png");
+  write_sheet_png(result, dir, dir / "sheet.png", kLabelFont);
   written.push_back((dir / "sheet.png").string());
   write_text(dir / "index.html", page(result, dir));
   written.push_back((dir / "index.html").string());

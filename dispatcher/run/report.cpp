@@ -1,7 +1,7 @@
 #include "dispatcher/run/report.h"
 
 #include "dispatcher/run/film.h"
-#include "dispatcher/compare/pixel_font.h"
+#include "dispatcher/core/labels.h"
 
 #include <nlohmann/json.hpp>
 
@@ -131,7 +131,12 @@ std::vector<std::string> write_report(const RunReport& rr) {
   for (auto& b : rr.buckets) ranks.push_back(b.rank);
   std::sort(ranks.begin(), ranks.end());
   ranks.erase(std::unique(ranks.begin(), ranks.end()), ranks.end());
-  const int scale = 2, entry_w = 4 * scale * 8 + 14, row_h = 7 * scale + 6;
+  // The legend: a swatch and "rank N" per rank, as many to a row as the width takes.
+  const int text = 12, swatch = 10;
+  int label_w = 0;
+  for (int r : ranks)
+    label_w = std::max(label_w, label_width("rank " + std::to_string(r), text, kLabelFont));
+  const int entry_w = swatch + 4 + label_w + 10, row_h = text + 8;
   int per_row = std::max(1, w / entry_w);
   int legend_h = int((ranks.size() + per_row - 1) / per_row) * row_h + 4;
   int H = h + legend_h;
@@ -139,15 +144,16 @@ std::vector<std::string> write_report(const RunReport& rr) {
   for (size_t p = 0; p < colour_weight.size(); ++p)
     for (int k = 0; k < 3; ++k)
       nodes[p * 3 + k] = colour_weight[p] > 0 ? float(colour[p * 3 + k] / colour_weight[p]) : 0.f;
+  OIIO::ImageBuf legend(OIIO::ImageSpec(w, H, 3, OIIO::TypeDesc::FLOAT), nodes.data());
   for (size_t i = 0; i < ranks.size(); ++i) {
     int x = int(i % per_row) * entry_w + 4, y = h + 4 + int(i / per_row) * row_h;
     float c[3];
     rank_colour(ranks[i], c);
-    for (int yy = y; yy < std::min(H, y + 5 * scale); ++yy)
-      for (int xx = x; xx < std::min(w, x + 5 * scale); ++xx)
-        for (int k = 0; k < 3; ++k) nodes[(size_t(yy) * w + xx) * 3 + k] = c[k];
+    const int top = y + (row_h - swatch) / 2;
+    OIIO::ImageBufAlgo::render_box(legend, x, top, x + swatch - 1, top + swatch - 1, {c, 3}, true);
     const float white[3] = {1.f, 1.f, 1.f};
-    draw_text(nodes, w, H, x + 5 * scale + 4, y, "RANK " + std::to_string(ranks[i]), scale, white);
+    draw_label(legend, x + swatch + 4, y + row_h / 2, "rank " + std::to_string(ranks[i]), text,
+               white, kLabelFont, TextAlignX::Left, TextAlignY::Center);
   }
   fs::path nodes_path = base;
   nodes_path += ".nodes.png";
