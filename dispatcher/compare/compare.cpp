@@ -146,51 +146,55 @@ std::vector<CompareRow> rows_of_run(const PlannedRender& p, const CompareRow& ro
   return rows;
 }
 
-}  // namespace
-
-int run_compare(const CompareOptions& options, MPI_Comm comm) {
-  int rank = 0;
-  MPI_Comm_rank(comm, &rank);
-  if (options.engines.empty()) throw Error("command line (--engines): no engines given");
-  for (auto& e : options.engines) {
+// Every engine named is one of this build, and named once.
+void check_engines(const std::vector<std::string>& engines) {
+  if (engines.empty()) throw Error("command line (--engines): no engines given");
+  for (auto& e : engines) {
     if (std::find(engine_names().begin(), engine_names().end(), e) == engine_names().end())
       throw Error("command line (--engines): '" + e + "' is not an engine of this build" +
                   suggestion(e, engine_names()));
-    if (std::count(options.engines.begin(), options.engines.end(), e) > 1)
+    if (std::count(engines.begin(), engines.end(), e) > 1)
       throw Error("command line (--engines): '" + e + "' is listed twice");
   }
+}
 
-  // What scene is it? A job file names one; its other keys apply to every run.
+// What scene is it? A job file names one; its other keys apply to every run.
+Job probe_job(const CompareOptions& options) {
   Job probe = load_job(options.input, options.settings);
   if (probe.frames.size() != 1 || probe.frames_from_scene)
     throw Error("key 'frames': compare renders one frame (give a single frame number)");
+  return probe;
+}
+
+// DIR/images, made by rank 0; its failure is every rank's.
+void make_output_dir(const fs::path& dir, int rank, MPI_Comm comm) {
+  std::string error;
+  if (rank == 0) {
+    std::error_code ec;
+    fs::create_directories(dir / "images", ec);
+    if (ec)
+      error = "command line (-o): cannot make the directory " + dir.string() + ": " + ec.message();
+  }
+  throw_if_rank0_failed(error, comm);
+}
+
+// Per engine, the scene it renders or why it cannot take the scene.
+struct EngineInputs {
+  std::map<std::string, fs::path> scenes;
+  std::map<std::string, std::string> refusals;
+  std::string exported_pov;  // a .blend's POV-Ray export, relative to DIR
+};
+
+EngineInputs engine_inputs(const CompareOptions& options, const Job& probe, const fs::path& dir,
+                           int rank, MPI_Comm comm) {
   std::string ext = probe.scene.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-  const fs::path dir = fs::absolute(options.dir);
-  {
-    std::string error;
-    if (rank == 0) {
-      std::error_code ec;
-      fs::create_directories(dir / "images", ec);
-      if (ec)
-        error =
-            "command line (-o): cannot make the directory " + dir.string() + ": " + ec.message();
-    }
-    throw_if_rank0_failed(error, comm);
-  }
-
-  std::map<std::string, std::string> refusals;
-  std::map<std::string, fs::path> inputs;
-  CompareResult result;
-  result.scene = probe.scene.string();
-  result.width = probe.width, result.height = probe.height;
-  result.target_rmse = options.target_rmse;
-  result.engines = options.engines;
+  EngineInputs in;
   auto wants = [&](const std::string& e) {
     return std::find(options.engines.begin(), options.engines.end(), e) != options.engines.end();
   };
   if (ext == ".blend") {
-    if (wants("blender")) inputs["blender"] = probe.scene;
+    if (wants("blender")) in.scenes["blender"] = probe.scene;
     if (wants("povray") || wants("builtin")) {
       // Rank 0 exports; every rank reads the file from DIR (a shared file system on a cluster).
       BlendExport request{probe.scene,      dir,          probe.scene.stem().string(),
@@ -207,84 +211,86 @@ int run_compare(const CompareOptions& options, MPI_Comm comm) {
       try {
         throw_if_rank0_failed(error, comm);
         fs::path pov = dir / (request.name + ".pov");
-        result.exported_pov = pov.filename().string();
+        in.exported_pov = pov.filename().string();
         for (auto e : {"povray", "builtin"})
-          if (wants(e)) inputs[e] = pov;
+          if (wants(e)) in.scenes[e] = pov;
       } catch (const Error& e) {
         for (auto e2 : {"povray", "builtin"})
-          if (wants(e2)) refusals[e2] = e.what();
+          if (wants(e2)) in.refusals[e2] = e.what();
       }
     }
   } else if (ext == ".pov") {
     for (auto e : {"povray", "builtin"})
-      if (wants(e)) inputs[e] = probe.scene;
+      if (wants(e)) in.scenes[e] = probe.scene;
     if (wants("blender"))
-      refusals["blender"] = "Blender renders .blend scenes; there is no Blender form of a .pov";
+      in.refusals["blender"] = "Blender renders .blend scenes; there is no Blender form of a .pov";
   } else {
     throw Error(probe.scene.string() + ": compare takes .pov and .blend scenes");
   }
+  return in;
+}
 
-  std::vector<PlannedRender> plan = make_plan(options, refusals, inputs);
+// The file-safe name of a run's render: engine and swept values (without the swept sample
+// count of a prefix sweep, whose rows add their own).
+std::string run_id(const PlannedRender& p) {
+  std::string id = (p.common_reference ? "reference_" : "") + p.engine;
+  for (size_t j = p.prefix_samples.empty() ? 0 : 1; j < p.shown.size(); ++j)
+    id += "_" + file_safe(p.shown[j].first + "-" + p.shown[j].second);
+  if (p.shown.empty()) id += "_defaults";
+  return id;
+}
 
-  bool any_prefix = false;
-  for (size_t i = 0; i < plan.size(); ++i) {
-    const PlannedRender& p = plan[i];
-    // The file-safe name: engine and swept values (a prefix sweep's rows add their count).
-    std::string id = (p.common_reference ? "reference_" : "") + p.engine;
-    for (size_t j = p.prefix_samples.empty() ? 0 : 1; j < p.shown.size(); ++j)
-      id += "_" + file_safe(p.shown[j].first + "-" + p.shown[j].second);
-    if (p.shown.empty()) id += "_defaults";
-    if (rank == 0)
-      std::fprintf(stderr, "compare: run %zu of %zu: %s %s%s\n", i + 1, plan.size(),
-                   p.engine.c_str(), shown_settings(p.shown).c_str(),
-                   p.prefix_samples.empty() ? "" : " (one render, every prefix kept)");
-    CompareRow row;
-    row.engine = p.engine;
-    row.common_reference = p.common_reference;
-    row.samples = p.spp;
-    row.id = id;
-    if (!p.prefix_samples.empty())
-      row.id += "_" + file_safe(p.shown[0].first + "-" + p.shown[0].second);
-    row.settings = shown_settings(p.shown);
-    if (!p.refusal.empty()) {
-      row.error = p.refusal;
-      if (rank == 0) std::fprintf(stderr, "compare: %s: %s\n", p.engine.c_str(), row.error.c_str());
-      result.rows.push_back(row);
-      continue;
-    }
-    RenderRequest request;
-    request.input = p.input;
-    request.settings = options.settings;
-    request.settings.push_back({"engine", p.engine, "command line (--engines)"});
-    request.settings.insert(request.settings.end(), p.settings.begin(), p.settings.end());
-    request.settings.push_back({"output", (dir / "images" / (id + ".png")).string(), "compare"});
-    request.settings.push_back({"report", "false", "compare"});
-    request.prefix_samples = p.prefix_samples;
-    request.verbose = false;
-    MPI_Comm run_comm;  // a communicator of its own: nothing of one run reaches the next
-    MPI_Comm_dup(comm, &run_comm);
-    RenderOutcome out = render_job(request, run_comm);
-    MPI_Comm_free(&run_comm);
-    if (rank != 0) continue;
+// The row of a run before it renders.
+CompareRow planned_row(const PlannedRender& p) {
+  CompareRow row;
+  row.engine = p.engine;
+  row.common_reference = p.common_reference;
+  row.samples = p.spp;
+  row.id = run_id(p);
+  if (!p.prefix_samples.empty())
+    row.id += "_" + file_safe(p.shown[0].first + "-" + p.shown[0].second);
+  row.settings = shown_settings(p.shown);
+  return row;
+}
 
-    if (out.code != 0) {
-      row.error = out.error;
-      std::fprintf(stderr, "compare: %s %s: %s\n", p.engine.c_str(), row.settings.c_str(),
-                   row.error.c_str());
-      result.rows.push_back(row);
-      continue;
-    }
-    try {  // rank 0 alone from here: an error must not leave the others in the next run
-      auto rows = rows_of_run(p, row, out, dir);
-      result.rows.insert(result.rows.end(), rows.begin(), rows.end());
-      any_prefix |= !p.prefix_samples.empty();
-    } catch (const Error& e) {
-      row.error = e.what();
-      result.rows.push_back(row);
-    }
+// An ordinary render of the run's settings over the common ones, into DIR/images.
+RenderRequest render_request(const CompareOptions& options, const PlannedRender& p,
+                             const fs::path& dir) {
+  RenderRequest request;
+  request.input = p.input;
+  request.settings = options.settings;
+  request.settings.push_back({"engine", p.engine, "command line (--engines)"});
+  request.settings.insert(request.settings.end(), p.settings.begin(), p.settings.end());
+  request.settings.push_back({"output", (dir / "images" / (run_id(p) + ".png")).string(), "compare"});
+  request.settings.push_back({"report", "false", "compare"});
+  request.prefix_samples = p.prefix_samples;
+  request.verbose = false;
+  return request;
+}
+
+// Rank 0: the rows of a finished run (its error when it failed). True when they are prefixes.
+bool add_rows(CompareResult& result, const PlannedRender& p, CompareRow row,
+              const RenderOutcome& out, const fs::path& dir) {
+  if (out.code != 0) {
+    row.error = out.error;
+    std::fprintf(stderr, "compare: %s %s: %s\n", p.engine.c_str(), row.settings.c_str(),
+                 row.error.c_str());
+    result.rows.push_back(row);
+    return false;
   }
-  if (rank != 0) return 0;
+  try {  // rank 0 alone from here: an error must not leave the others in the next run
+    auto rows = rows_of_run(p, row, out, dir);
+    result.rows.insert(result.rows.end(), rows.begin(), rows.end());
+    return !p.prefix_samples.empty();
+  } catch (const Error& e) {
+    row.error = e.what();
+    result.rows.push_back(row);
+    return false;
+  }
+}
 
+// How the numbers were made, for the page.
+void add_notes(CompareResult& result, const CompareOptions& options, bool any_prefix) {
   result.notes.push_back(
       "error on display-referred values: RGB in [0, 1] as written to 8-bit PNG (sRGB), so "
       "1/255 is one 8-bit step; relative MSE is the mean of (x - r)^2 / (r^2 + 0.01)");
@@ -302,12 +308,70 @@ int run_compare(const CompareOptions& options, MPI_Comm comm) {
     result.notes.push_back("POV-Ray and the built-in engine rendered " + result.exported_pov +
                            ", the export of Blender's render_povray add-on" +
                            (options.no_radiosity ? " (radiosity off in the exporter)" : ""));
+}
+
+// Error against the references, then each engine's Pareto front.
+void measure(CompareResult& result, const fs::path& dir) {
+  compute_metrics(result, dir);
+  mark_pareto(result);
+}
+
+// Each engine's cheapest setting within the target and the ratio of times, then the files.
+void print_trade(const CompareResult& result, const std::vector<std::string>& files) {
+  for (auto& line : summary_lines(result)) std::printf("%s\n", line.c_str());
+  for (auto& f : files) std::printf("wrote %s\n", f.c_str());
+}
+
+}  // namespace
+
+int run_compare(const CompareOptions& options, MPI_Comm comm) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  check_engines(options.engines);
+  const Job probe = probe_job(options);
+  const fs::path dir = fs::absolute(options.dir);
+  make_output_dir(dir, rank, comm);
+
+  CompareResult result;
+  result.scene = probe.scene.string();
+  result.width = probe.width, result.height = probe.height;
+  result.target_rmse = options.target_rmse;
+  result.engines = options.engines;
+  // Plan: the scene each engine takes, then every run (the same list on every rank).
+  const EngineInputs inputs = engine_inputs(options, probe, dir, rank, comm);
+  result.exported_pov = inputs.exported_pov;
+  const std::vector<PlannedRender> plan = make_plan(options, inputs.refusals, inputs.scenes);
+
+  // Run each as an ordinary render over all ranks; rank 0 keeps its rows.
+  bool any_prefix = false;
+  for (size_t i = 0; i < plan.size(); ++i) {
+    const PlannedRender& p = plan[i];
+    if (rank == 0)
+      std::fprintf(stderr, "compare: run %zu of %zu: %s %s%s\n", i + 1, plan.size(),
+                   p.engine.c_str(), shown_settings(p.shown).c_str(),
+                   p.prefix_samples.empty() ? "" : " (one render, every prefix kept)");
+    CompareRow row = planned_row(p);
+    if (!p.refusal.empty()) {
+      row.error = p.refusal;
+      if (rank == 0) std::fprintf(stderr, "compare: %s: %s\n", p.engine.c_str(), row.error.c_str());
+      result.rows.push_back(row);
+      continue;
+    }
+    RenderRequest request = render_request(options, p, dir);
+    MPI_Comm run_comm;  // a communicator of its own: nothing of one run reaches the next
+    MPI_Comm_dup(comm, &run_comm);
+    RenderOutcome out = render_job(request, run_comm);
+    MPI_Comm_free(&run_comm);
+    if (rank != 0) continue;
+    any_prefix |= add_rows(result, p, row, out, dir);
+  }
+  if (rank != 0) return 0;
+
+  add_notes(result, options, any_prefix);
   try {
-    compute_metrics(result, dir);
-    mark_pareto(result);
-    auto files = write_compare_report(result, dir);
-    for (auto& line : summary_lines(result)) std::printf("%s\n", line.c_str());
-    for (auto& f : files) std::printf("wrote %s\n", f.c_str());
+    measure(result, dir);
+    const std::vector<std::string> files = write_compare_report(result, dir);
+    print_trade(result, files);
   } catch (const Error& e) {
     std::fprintf(stderr, "dispatcher: error: %s\n", e.what());
     return 1;
