@@ -1,12 +1,13 @@
 # The MPI program: core (shared vocabulary), run (job, buckets, schedule, master, worker, film,
 # report), mpi (the only code that speaks MPI), compare (engine comparison).
 add_library(dispatcher_core STATIC
+  core/labels.cpp
   run/job.cpp run/partition.cpp run/schedule.cpp run/film.cpp run/report.cpp run/progress.cpp
   run/wire.cpp run/journal.cpp run/local_link.cpp run/worker.cpp run/frame_assembler.cpp run/master.cpp
   run/render_run.cpp
   mpi/communicator.cpp
   simulate/simulated_link.cpp simulate/simulate.cpp
-  compare/pixel_font.cpp compare/metrics.cpp compare/compare_plan.cpp compare/compare.cpp
+  compare/metrics.cpp compare/compare_plan.cpp compare/compare.cpp
   compare/compare_report.cpp compare/compare_plot.cpp)
 target_include_directories(dispatcher_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dispatcher_core PUBLIC
