@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <variant>
@@ -114,6 +115,36 @@ struct EngineJob {
   bool shared_resource_follows = false;
 };
 
+// How a scene's linear frame becomes a display-referred image (PNG, TIFF): an OpenColorIO
+// display/view transform with a look, exposure and gamma, as Blender's colour management
+// applies them. EXR output stays linear.
+struct DisplayTransform {
+  std::string config;   // the OCIO config file (Blender's colormanagement/config.ocio)
+  std::string display;  // display device, e.g. "sRGB"
+  std::string view;     // view transform, e.g. "Filmic"
+  std::string look;     // empty: none
+  float exposure = 0;   // stops: linear values are scaled by 2^exposure before the view
+  float gamma = 1;      // display values are raised to 1/gamma after the view
+  float dither = 0;     // the scene's dither of 8-bit output, not applied (a note says so)
+  bool operator==(const DisplayTransform&) const = default;
+};
+
+// What a scene file says about keys the job left at their defaults (Engine::scene_defaults).
+struct SceneDefaults {
+  std::optional<int> width, height;    // pixels (Blender: resolution x percentage)
+  std::optional<int> spp;
+  std::optional<int> bit_depth;        // of PNG/TIFF output
+  std::optional<int> frame;            // the scene's current frame
+  std::vector<int> frames;             // its own range (frames = "scene"); empty: none
+  std::optional<DisplayTransform> display;  // empty: linear values sRGB-encoded
+  // Non-empty: why display-referred output cannot look as the scene says (the job then
+  // refuses PNG and TIFF output; EXR is fine).
+  std::string display_refusal;
+  // Job key -> what in the file the value came from, e.g. "render.resolution_x 1920 at 50 %".
+  std::map<std::string, std::string> property;
+  std::vector<std::string> notes;      // shown once, by rank 0
+};
+
 class Engine {
 public:
   virtual ~Engine() = default;
@@ -132,11 +163,14 @@ public:
   // Warnings for the user after prepare (e.g. "denoising turned off"): the master prints each
   // distinct one once, however many ranks report it.
   virtual std::vector<std::string> notes() const { return {}; }
-  // The frames the scene itself says to render (the job's frames = "scene"). Called on one
-  // rank, before prepare. Throws Error when the engine cannot tell.
-  virtual std::vector<int> scene_frames(const EngineJob&) {
-    throw Error("key 'frames': this engine cannot read a frame range from the scene; give one");
-  }
+  // Called on every rank first: an engine that is slow to start may start now, for the
+  // scene_defaults() or prepare() that follows. Never throws (those report any failure).
+  virtual void start_early(const EngineJob&) {}
+  // What the scene says about the job's defaulted keys (resolution, samples, frames, colour
+  // management). Called on rank 0 before partitioning; the answer goes to every rank.
+  // `prepare_follows`: this engine is prepared next on this rank (one process), so it may keep
+  // what it started. Throws Error.
+  virtual SceneDefaults scene_defaults(const EngineJob&, bool /*prepare_follows*/) { return {}; }
   // Engine processes started on this rank so far (external engines); 1 for in-process ones.
   virtual int starts() const { return 1; }
   // A read-only resource that every rank needs and that is cheaper to build once and send

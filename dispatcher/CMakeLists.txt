@@ -1,7 +1,8 @@
 # The MPI program: core (shared vocabulary), run (job, buckets, schedule, master, worker, film,
 # report), mpi (the only code that speaks MPI), compare (engine comparison).
 add_library(dispatcher_core STATIC
-  run/job.cpp run/partition.cpp run/schedule.cpp run/film.cpp run/report.cpp run/progress.cpp
+  run/job.cpp run/partition.cpp run/schedule.cpp run/film.cpp run/display.cpp run/report.cpp
+  run/progress.cpp run/scene_defaults.cpp
   run/local_link.cpp run/worker.cpp run/master.cpp run/render_run.cpp
   mpi/mpi_link.cpp mpi/shared_resource.cpp
   compare/pixel_font.cpp compare/metrics.cpp compare/compare_plan.cpp compare/compare.cpp

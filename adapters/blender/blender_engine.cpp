@@ -53,6 +53,10 @@ const std::vector<OptionSpec>& options() {
        OptionValue{std::string()}, -1e300, 1e300, {}},
       {"device", T::String, "Cycles render device (CPU only in this build)",
        OptionValue{std::string("CPU")}, -1e300, 1e300, {"CPU"}},
+      {"color_management", T::String,
+       "PNG/TIFF through the .blend's view transform, look, exposure and gamma (scene), or "
+       "the linear frame sRGB-encoded as the other engines write it (srgb)",
+       OptionValue{std::string("scene")}, -1e300, 1e300, {"scene", "srgb"}},
   };
   return specs;
 }
@@ -122,18 +126,42 @@ void BlenderEngine::prepare(const EngineJob& job) {
   start();
 }
 
-void BlenderEngine::start() {
+namespace {
+std::string launch_key(const EngineJob& job) {
+  return fs::absolute(job.scene).string() + "\n" + std::to_string(job.threads) + "\n" +
+         (job.trust_scene ? "trusted" : "untrusted");
+}
+}  // namespace
+
+void BlenderEngine::launch(const EngineJob& job) {
   blender_.reset();
+  set_up_ = false;
   fs::path script = worker_script();
   if (script.empty())
     throw Error("blender: the worker script blender_worker.py was not found (looked in "
                 "share/dispatcher/ beside the binary, " DISPATCHER_BLENDER_WORKER_INSTALLED
                 " and " DISPATCHER_BLENDER_WORKER_SOURCE ")");
   // Absolute: Blender resolves a relative path against $PWD, which need not be our directory.
-  Launch launch{fs::absolute(job_.scene), script, scratch(), job_.threads, job_.trust_scene};
+  Launch launch{fs::absolute(job.scene), script, scratch(), job.threads, job.trust_scene};
   blender_ = std::make_unique<BlenderProcess>(launch);
+  launched_ = launch_key(job);
   ++starts_;
+}
 
+void BlenderEngine::start_early(const EngineJob& job) {
+  if (blender_) return;
+  try {  // Blender loads the file while the dispatcher reads the scene's defaults
+    launch(job);
+  } catch (const Error&) {
+    blender_.reset();  // prepare or scene_defaults starts one and reports why it cannot
+  }
+}
+
+void BlenderEngine::start() {
+  // The Blender started early (or for scene_defaults) when it was started for this job; one
+  // that died loading the file tells why in the request below.
+  if (!blender_ || set_up_ || launched_ != launch_key(job_)) launch(job_);
+  set_up_ = true;
   fs::path warmup = scratch_ / "warmup.exr";
   json setup = {{"op", "setup"},
                 {"scene", scene_},
@@ -226,23 +254,79 @@ Tile BlenderEngine::render(const Bucket& bucket) {
   return t;
 }
 
-std::vector<int> BlenderEngine::scene_frames(const EngineJob& job) {
-  fs::path script = worker_script();
-  if (script.empty()) throw Error("blender: the worker script blender_worker.py was not found");
-  BlenderProcess probe(Launch{fs::absolute(job.scene), script, scratch(), 1, job.trust_scene});
+SceneDefaults BlenderEngine::scene_defaults(const EngineJob& job, bool prepare_follows) {
+  if (!blender_ || set_up_ || launched_ != launch_key(job)) launch(job);
   json answer;
   try {
-    answer = probe.request({{"op", "info"}, {"scene", option_string(job, "scene")}});
+    answer = blender_->request({{"op", "info"},
+                                {"scene", option_string(job, "scene")},
+                                {"camera", option_string(job, "camera")},
+                                {"view_layer", option_string(job, "view_layer")}});
   } catch (const Error& e) {
+    blender_.reset();
     throw Error(job.scene.string() + ": " + e.what());
   }
+  if (!prepare_follows) blender_.reset();  // rank 0 of several: it renders nothing
   if (answer.contains("error"))
     throw Error(job.scene.string() + ": " + answer["error"].get<std::string>());
+
+  SceneDefaults d;
+  const json& res = answer["resolution"];
+  d.width = answer["width"].get<int>(), d.height = answer["height"].get<int>();
+  const std::string size = "render.resolution " + std::to_string(res[0].get<int>()) + "x" +
+                           std::to_string(res[1].get<int>()) + " at " +
+                           std::to_string(res[2].get<int>()) + " %";
+  d.property["width"] = d.property["height"] = size;
+  if (*d.width < 1 || *d.height < 1)
+    throw Error(job.scene.string() + ": the .blend renders " + std::to_string(*d.width) + "x" +
+                std::to_string(*d.height) + " pixels (" + size + "); give --width and --height");
+  d.spp = std::max(1, answer["samples"].get<int>());
+  d.property["spp"] = "cycles.samples";
+  if (answer["color_depth"] == "16") {  // Blender writes 16-bit PNG and TIFF then
+    d.bit_depth = 16;
+    d.property["bit_depth"] = "image_settings.color_depth 16";
+  }
+  d.frame = answer["frame_current"].get<int>();
+  d.property["frame"] = "frame_current";
   const int first = answer["frame_start"], last = answer["frame_end"];
   const int step = std::max(1, answer.value("frame_step", 1));
-  std::vector<int> frames;
-  for (int f = first; f <= last; f += step) frames.push_back(f);
-  return frames;
+  for (int f = first; f <= last; f += step) d.frames.push_back(f);
+  d.property["frames"] = "frame_start " + std::to_string(first) + " to frame_end " +
+                         std::to_string(last) + (step > 1 ? ", step " + std::to_string(step) : "");
+
+  const std::string scene = answer["scene"], camera = answer["camera"];
+  d.notes.push_back("blender: scene '" + scene + "', camera '" + camera + "'" +
+                    (option_string(job, "camera").empty() ? " (the scene's)" : "") +
+                    ", view layer '" + answer["view_layer"].get<std::string>() + "'" +
+                    (option_string(job, "view_layer").empty() ? " (the first that renders)" : ""));
+  const std::string mode = answer["color_mode"];
+  if (mode == "BW")
+    d.notes.push_back("blender: the .blend writes grey images (image_settings.color_mode BW); "
+                      "the dispatcher writes colour (RGBA)");
+  else if (mode == "RGB" && answer["film_transparent"].get<bool>())
+    d.notes.push_back("blender: the .blend writes RGB over black (image_settings.color_mode "
+                      "RGB, transparent film); the dispatcher writes RGBA");
+
+  if (option_string(job, "color_management") == "srgb") return d;
+  const json& c = answer["color"];
+  const std::string where = c["override"].get<bool>() ? "image_settings" : "scene";
+  if (c["curve_mapping"].get<bool>()) {
+    d.display_refusal = where + ".view_settings.use_curve_mapping is on, a curve that the "
+                        "dispatcher cannot apply to PNG/TIFF output ([blender] color_management "
+                        "= \"srgb\" writes plain sRGB instead)";
+    return d;
+  }
+  if (c["config"].get<std::string>().empty()) {
+    d.display_refusal = "Blender's OpenColorIO config (datafiles/colormanagement/config.ocio) "
+                        "was not found, so its view transform cannot be applied";
+    return d;
+  }
+  d.display = DisplayTransform{c["config"],          c["display"],
+                               c["view"],            c["look"] == "None" ? "" : c["look"],
+                               c["exposure"].get<float>(), c["gamma"].get<float>(),
+                               answer["dither"].get<float>()};
+  d.property["display"] = where + ".view_settings and display_settings";
+  return d;
 }
 
 }  // namespace dispatcher::blender

@@ -37,20 +37,24 @@ public:
   void prepare(const EngineJob& job) override;
   Tile render(const Bucket& bucket) override;
   std::vector<std::string> notes() const override { return notes_; }
-  std::vector<int> scene_frames(const EngineJob& job) override;
+  void start_early(const EngineJob& job) override;
+  SceneDefaults scene_defaults(const EngineJob& job, bool prepare_follows) override;
   int starts() const override { return starts_; }
 
   // The running Blender's process id, or -1 (for tests that make it crash or hang).
   pid_t blender_pid() const;
 
 private:
-  void start();  // a fresh Blender, set up for the job (throws Error)
+  void launch(const EngineJob& job);  // a fresh Blender with the file loaded (throws Error)
+  void start();  // a Blender set up for the job: the one launched early, or a fresh one
   std::filesystem::path scratch();  // this engine's private directory, made on first use
 
   EngineJob job_;
   std::string scene_, camera_, view_layer_;
   int samples_ = 0;  // [blender] samples; 0: the job's spp
   std::unique_ptr<BlenderProcess> blender_;
+  bool set_up_ = false;     // blender_ has had its setup request
+  std::string launched_;    // what blender_ was started with (file, threads, trust)
   std::filesystem::path scratch_;
   std::vector<std::string> notes_;
   int starts_ = 0;

@@ -5,7 +5,9 @@
 # It keeps the loaded file (and, with use_persistent_data, Cycles' synced scene) for the whole
 # job and answers requests read from the socket on fd N, one JSON object per line:
 #
-#   {"op": "info", "scene": ""}            -> {"ok": true, "frame_start":, "frame_end":, ...}
+#   {"op": "info", "scene":, "camera":, "view_layer":}
+#                                          -> {"ok": true, "width":, "height":, "samples":,
+#                                              "frame_current":, "frame_start":, ..., "color":}
 #   {"op": "setup", ...options}            -> {"ok": true, "notes": [...], ...}
 #   {"op": "render", "frame":, "x0":, "y0":, "x1":, "y1":, "border": [min_x, max_x, min_y, max_y],
 #    "sample_begin":, "sample_end":, "whole": bool, "output": PATH}  -> {"ok": true}
@@ -14,6 +16,7 @@
 # and {"error": "..."} when a request fails. Rectangles use the dispatcher's convention: pixels,
 # top-left origin, half-open. Results travel as files and answers, never through Blender's log.
 import json
+import os
 import socket
 import sys
 import time
@@ -56,10 +59,56 @@ class Worker:
             raise Failure(f"[blender] scene: the file has no scene {name!r} (it has {names})")
         return scene
 
+    def pick_camera(self, scene, name):
+        if not name:
+            return scene.camera
+        camera = bpy.data.objects.get(name)
+        if camera is None or camera.type != "CAMERA":
+            cams = ", ".join(repr(o.name) for o in bpy.data.objects if o.type == "CAMERA")
+            raise Failure(f"[blender] camera: the file has no camera object {name!r}"
+                          f" (cameras: {cams or 'none'})")
+        return camera
+
+    def pick_layer(self, scene, name):
+        if name:
+            if name not in scene.view_layers:
+                names = ", ".join(repr(v.name) for v in scene.view_layers)
+                raise Failure(f"[blender] view_layer: scene {scene.name!r} has no view layer "
+                              f"{name!r} (it has {names})")
+            return name
+        used = [v.name for v in scene.view_layers if v.use]
+        # Blender's own output file shows the first rendered layer: render only that one.
+        return used[0] if used else scene.view_layers[0].name
+
     def info(self, req):
+        """What the file says: the dispatcher's defaults for the keys the job leaves alone."""
         scene = self.pick_scene(req.get("scene", ""))
-        return {"ok": True, "scene": scene.name, "frame_start": scene.frame_start,
-                "frame_end": scene.frame_end, "frame_step": scene.frame_step}
+        render, image = scene.render, scene.render.image_settings
+        camera = self.pick_camera(scene, req.get("camera", ""))
+        layer = self.pick_layer(scene, req.get("view_layer", ""))
+        pct = render.resolution_percentage
+        # Image output may override the scene's colour management (Blender 3.4's
+        # image_settings.color_management); Blender writes render output through it.
+        override = image.color_management == "OVERRIDE"
+        managed = image if override else scene
+        view, display = managed.view_settings, managed.display_settings
+        return {"ok": True, "scene": scene.name,
+                "frame_start": scene.frame_start, "frame_end": scene.frame_end,
+                "frame_step": scene.frame_step, "frame_current": scene.frame_current,
+                "resolution": [render.resolution_x, render.resolution_y, pct],
+                # Blender's own rounding of the percentage (BKE_render_resolution).
+                "width": render.resolution_x * pct // 100,
+                "height": render.resolution_y * pct // 100,
+                "samples": scene.cycles.samples,
+                "camera": camera.name if camera else "",
+                "view_layer": layer,
+                "file_format": image.file_format, "color_depth": image.color_depth,
+                "color_mode": image.color_mode, "film_transparent": render.film_transparent,
+                "dither": render.dither_intensity,
+                "color": {"config": ocio_config(), "override": override,
+                          "display": display.display_device, "view": view.view_transform,
+                          "look": view.look, "exposure": view.exposure, "gamma": view.gamma,
+                          "curve_mapping": view.use_curve_mapping}}
 
     def setup(self, req):
         scene = self.scene = self.pick_scene(req.get("scene", ""))
@@ -74,34 +123,20 @@ class Worker:
             render.engine = "CYCLES"
 
         if req.get("camera"):
-            camera = bpy.data.objects.get(req["camera"])
-            if camera is None or camera.type != "CAMERA":
-                cams = ", ".join(repr(o.name) for o in bpy.data.objects if o.type == "CAMERA")
-                raise Failure(f"[blender] camera: the file has no camera object {req['camera']!r}"
-                              f" (cameras: {cams or 'none'})")
-            scene.camera = camera
-            self.camera = camera
+            self.camera = scene.camera = self.pick_camera(scene, req["camera"])
+        self.layer = self.pick_layer(scene, req.get("view_layer", ""))
+        # Only that layer renders. Not render(layer=...): from its second call on, Blender 3.4
+        # renders a layer with another layer's material override (measured).
+        for layer in scene.view_layers:
+            layer.use = layer.name == self.layer
 
-        layer_name = req.get("view_layer", "")
-        if layer_name:
-            if layer_name not in scene.view_layers:
-                names = ", ".join(repr(v.name) for v in scene.view_layers)
-                raise Failure(f"[blender] view_layer: scene {scene.name!r} has no view layer "
-                              f"{layer_name!r} (it has {names})")
-            self.layer = layer_name
-        else:
-            used = [v.name for v in scene.view_layers if v.use]
-            # Blender's own output file shows the first rendered layer: render only that one.
-            self.layer = used[0] if used else scene.view_layers[0].name
-
+        # The job's size: the file's own unless the job gave one (the dispatcher's notes say).
         width, height = req["width"], req["height"]
-        own = (render.resolution_x * render.resolution_percentage // 100,
-               render.resolution_y * render.resolution_percentage // 100)
-        if own != (width, height):
-            notes.append(f"blender: rendering {width}x{height} (the job's width and height); "
-                         f"the .blend says {own[0]}x{own[1]}")
         render.resolution_x, render.resolution_y = width, height
         render.resolution_percentage = 100
+        if render.use_border:
+            notes.append("blender: the .blend's render border is not used: the dispatcher "
+                         "renders the whole frame")
 
         cycles = scene.cycles
         cycles.device = req.get("device", "CPU")
@@ -182,12 +217,25 @@ class Worker:
             setattr(owner, prop, value and req["whole"])
 
         try:
-            bpy.ops.render.render(write_still=False, scene=scene.name, layer=self.layer)
+            bpy.ops.render.render(write_still=False, scene=scene.name)
             result = bpy.data.images["Render Result"]
             result.save_render(req["output"], scene=scene)
         except RuntimeError as exc:
             raise Failure(blender_error(exc)) from None
         return {"ok": True}
+
+
+def ocio_config():
+    """The OpenColorIO config Blender uses: $OCIO, else its datafiles' colormanagement."""
+    env = os.environ.get("OCIO", "")
+    if env and os.path.isfile(env):
+        return os.path.abspath(env)
+    for kind in ("USER", "LOCAL", "SYSTEM"):
+        path = os.path.join(bpy.utils.resource_path(kind), "datafiles", "colormanagement",
+                            "config.ocio")
+        if os.path.isfile(path):
+            return path
+    return ""
 
 
 def serve(fd):

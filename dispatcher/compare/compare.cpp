@@ -254,7 +254,21 @@ int run_compare(const CompareOptions& options, MPI_Comm comm) {
     }
     RenderRequest request;
     request.input = p.input;
-    request.settings = options.settings;
+    // One size, sample count and frame for every engine (a .blend would give Blender its own),
+    // and every image sRGB-encoded, so that errors compare rendering, not view transforms.
+    const std::map<std::string, int> pinned{{"width", probe.width},
+                                            {"height", probe.height},
+                                            {"spp", probe.spp},
+                                            {"bit_depth", probe.bit_depth}};
+    for (auto& [key, value] : pinned)
+      if (!probe.is_set(key))
+        request.settings.push_back({key, std::to_string(value), "compare (the same for every engine)"});
+    if (!probe.is_set("frames"))
+      request.settings.push_back({"frames", std::to_string(probe.frames.front()),
+                                  "compare (the same for every engine)"});
+    request.settings.push_back({"blender.color_management", "srgb", "compare (sRGB for every engine)"});
+    request.settings.insert(request.settings.end(), options.settings.begin(),
+                            options.settings.end());
     request.settings.push_back({"engine", p.engine, "command line (--engines)"});
     request.settings.insert(request.settings.end(), p.settings.begin(), p.settings.end());
     request.settings.push_back({"output", (dir / "images" / (id + ".png")).string(), "compare"});

@@ -54,12 +54,13 @@ private:
 };
 
 // Writes RGB(A) pixels: EXR as 32-bit float, PNG/TIFF at `bit_depth`, sRGB-encoded unless the
-// pixels are already encoded for the file (Encoding::Display).
+// pixels are already encoded for the file (Encoding::Display), or through `display` (linear
+// pixels: the scene's colour management, see display.h) when it is given.
 // Written to a temporary file beside `path` and renamed, so a failure never leaves a broken
 // file nor destroys an earlier one. Throws Error.
 void write_image(const std::filesystem::path& path, int width, int height, int channels,
                  const std::vector<float>& pixels, int bit_depth,
-                 Encoding encoding = Encoding::Linear);
+                 Encoding encoding = Encoding::Linear, const DisplayTransform* display = nullptr);
 
 // Checks before rendering that `path` can be written (format known, directory exists).
 void check_output(const std::filesystem::path& path, const std::string& where);

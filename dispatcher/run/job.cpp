@@ -316,6 +316,13 @@ std::vector<int> parse_frames(const std::string& text, const std::string& where)
   return {frames.begin(), frames.end()};
 }
 
+std::string Job::origin_of(const std::string& key) const {
+  if (auto it = set_at.find(key); it != set_at.end()) return it->second;
+  if (auto it = from_scene.find(key); it != from_scene.end())
+    return scene.filename().string() + " (" + it->second + ")";
+  return "default";
+}
+
 int Job::effective_bucket_size() const {
   if (bucket_size > 0) return bucket_size;
   switch (bucket) {
@@ -443,6 +450,7 @@ Job load_job(const fs::path& input, const std::vector<Setting>& command_line) {
     if (table == job.engine) job.engine_options.values[key] = v;
   }
 
+  job.set_at = where;
   if (job.output.empty()) job.output = fs::current_path() / (job.scene.stem().string() + ".png");
   job.name_frames();
   if (job.output.parent_path().string().find('#') != std::string::npos)

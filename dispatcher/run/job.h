@@ -5,6 +5,7 @@
 #include "adapters/engine.h"
 
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -33,6 +34,17 @@ struct Job {
   bool trust_scene = false;         // let a scene run its own scripts (Blender): user's decision
   bool report = true;
   OptionValues engine_options;      // the engine's table, complete with defaults
+  // Where each top-level key the user gave was set: "job.toml:7:15", "command line (--spp)".
+  std::map<std::string, std::string> set_at;
+  // Keys the user left alone that the engine read from the scene file (scene_defaults.h), with
+  // what the file says, e.g. "render.resolution_x 1920 at 50 %".
+  std::map<std::string, std::string> from_scene;
+  // The scene's colour management for PNG/TIFF output (from the engine); none: sRGB.
+  std::optional<DisplayTransform> display;
+
+  bool is_set(const std::string& key) const { return set_at.count(key) > 0; }
+  // "job.toml:7:15", "command line (--spp)", "scene.blend (cycles.samples)" or "default".
+  std::string origin_of(const std::string& key) const;
 
   // The bucket size actually used for this job's bucket kind.
   int effective_bucket_size() const;

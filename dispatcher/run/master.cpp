@@ -121,7 +121,7 @@ RunReport run_master(const Job& job, const Partition& partition, Link& link, int
           if (film->complete()) {
             auto path = job.output_for_frame(f);
             write_image(path, job.width, job.height, film->channels(), film->pixels(),
-                        job.bit_depth, film->encoding());
+                        job.bit_depth, film->encoding(), job.display ? &*job.display : nullptr);
             report.outputs.push_back(path.string());
             if (tap && tap->frame_done) tap->frame_done(f, *film);
             films.erase(f);

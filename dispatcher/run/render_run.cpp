@@ -6,6 +6,7 @@
 #include "dispatcher/mpi/mpi_link.h"
 #include "dispatcher/run/partition.h"
 #include "dispatcher/run/progress.h"
+#include "dispatcher/run/scene_defaults.h"
 #include "dispatcher/mpi/shared_resource.h"
 #include "dispatcher/run/worker.h"
 
@@ -83,29 +84,11 @@ RenderOutcome render_on_ranks(const RenderRequest& request, MPI_Comm comm) {
   }
 
   EngineJob ej = engine_job(job, job.threads > 0 ? job.threads : auto_threads(comm));
-  if (job.frames_from_scene) {  // rank 0 asks the engine, everyone gets the answer
-    std::vector<int> frames;
-    std::string why;
-    if (rank == 0) try {
-        frames = engine->scene_frames(ej);
-        if (frames.empty()) why = "key 'frames': the scene names no frames";
-      } catch (const Error& e) {
-        why = e.what();
-      }
-    int n = why.empty() ? int(frames.size()) : -1;
-    MPI_Bcast(&n, 1, MPI_INT, 0, comm);
-    if (n < 0) {
-      RenderOutcome out = failed(2, why);
-      share_outcome(out, comm);
-      return out;
-    }
-    frames.resize(size_t(n));
-    MPI_Bcast(frames.data(), n, MPI_INT, 0, comm);
-    job.frames = frames;
-    job.name_frames();
-  }
-  ej.frames = job.frames;
-  ej.output = job.output;
+  // The keys the user left alone, from the scene file (Blender's resolution, samples, frames,
+  // colour management): rank 0 asks the engine, everyone gets the same job.
+  if (std::string why = adopt_scene_defaults(job, ej, *engine, comm, request.verbose);
+      !why.empty())
+    return failed(2, why);
   Partition part;
   try {  // the same on every rank: a pure function of the job
     part = request.prefix_samples.empty()

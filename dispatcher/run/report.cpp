@@ -19,6 +19,14 @@ namespace {
 json job_json(const Job& j, const Partition& p) {
   json e;
   for (auto& [k, v] : j.engine_options.values) std::visit([&](auto& x) { e[k] = x; }, v);
+  // Where the values the scene can supply came from: the user, the scene file, or defaults.
+  json origins;
+  for (auto* k : {"width", "height", "spp", "frames", "bit_depth"}) origins[k] = j.origin_of(k);
+  json display = nullptr;  // PNG/TIFF through the scene's colour management
+  if (j.display)
+    display = {{"config", j.display->config}, {"display", j.display->display},
+               {"view", j.display->view},     {"look", j.display->look},
+               {"exposure", j.display->exposure}, {"gamma", j.display->gamma}};
   return {{"job_file", j.job_file.string()}, {"scene", j.scene.string()},
           {"engine", j.engine},              {"output", j.output.string()},
           {"width", j.width},                {"height", j.height},
@@ -26,7 +34,8 @@ json job_json(const Job& j, const Partition& p) {
           {"tile_size", p.tile_size},        {"samples_per_bucket", p.samples_per_bucket},
           {"spp", j.spp},                    {"seed", j.seed},
           {"prefetch", j.prefetch},          {"threads", j.threads},
-          {"engine_options", e}};
+          {"bit_depth", j.bit_depth},        {"origins", origins},
+          {"display_transform", display},    {"engine_options", e}};
 }
 
 // Images of the report are display-referred already: undo write_image's sRGB encoding.

@@ -5,6 +5,16 @@
 #   blender -b --factory-startup -noaudio --python jobs/blender/make_scene.py -- OUT.blend \
 #       [--width 64] [--height 48] [--samples 16] [--frames 1-3] [--adaptive] [--denoise]
 #       [--no-camera] [--autoexec-marker PATH] [--misbehave crash|hang --marker PATH] [--detail N]
+#       [--percentage 100] [--frame-current N] [--cameras N] [--view-layers N]
+#       [--first-layer-off] [--format OPEN_EXR|PNG|TIFF] [--color-depth 8|16|32]
+#       [--view Filmic] [--look NAME] [--exposure 0] [--gamma 1] [--curve-mapping]
+#       [--dither 1] [--transparent]
+#
+# The output settings default to 32-bit float EXR; the colour management to Blender's own
+# defaults for a new file (view Filmic, no look, dither 1).
+# --cameras N adds N - 1 cameras elsewhere and makes the last one the scene's camera.
+# --view-layers N adds view layers whose objects wear one flat colour each (a material
+# override); --first-layer-off leaves the first layer out of the render.
 #
 # --autoexec-marker stores a text block registered to run when the file loads (text.use_module)
 # that writes PATH: with autoexec disabled (-Y) the marker must never appear.
@@ -33,6 +43,20 @@ def parse():
     p.add_argument("--misbehave", choices=["crash", "hang"])
     p.add_argument("--marker")
     p.add_argument("--detail", type=int, default=0)
+    p.add_argument("--percentage", type=int, default=100)
+    p.add_argument("--frame-current", type=int)
+    p.add_argument("--cameras", type=int, default=1)
+    p.add_argument("--view-layers", type=int, default=1)
+    p.add_argument("--first-layer-off", action="store_true")
+    p.add_argument("--format", default="OPEN_EXR", choices=["OPEN_EXR", "PNG", "TIFF"])
+    p.add_argument("--color-depth", default="32", choices=["8", "16", "32"])
+    p.add_argument("--view")
+    p.add_argument("--look")
+    p.add_argument("--exposure", type=float)
+    p.add_argument("--gamma", type=float)
+    p.add_argument("--curve-mapping", action="store_true")
+    p.add_argument("--dither", type=float)
+    p.add_argument("--transparent", action="store_true")
     return p.parse_args(argv)
 
 
@@ -84,11 +108,27 @@ def main():
     scene.cycles.use_adaptive_sampling = a.adaptive
     scene.cycles.use_denoising = a.denoise
     scene.render.resolution_x, scene.render.resolution_y = a.width, a.height
-    scene.render.resolution_percentage = 100
-    scene.render.image_settings.file_format = "OPEN_EXR"
-    scene.render.image_settings.color_depth = "32"
-    scene.render.image_settings.color_mode = "RGBA"
+    scene.render.resolution_percentage = a.percentage
+    settings = scene.render.image_settings
+    settings.file_format = a.format
+    # PNG and TIFF take 8 or 16 bits.
+    settings.color_depth = a.color_depth if a.format == "OPEN_EXR" or a.color_depth == "16" else "8"
+    settings.color_mode = "RGBA"
     scene.frame_start, scene.frame_end = first, last
+    scene.frame_current = a.frame_current if a.frame_current is not None else first
+    scene.render.film_transparent = a.transparent
+    view = scene.view_settings
+    if a.view:
+        view.view_transform = a.view
+    if a.look:
+        view.look = a.look
+    if a.exposure is not None:
+        view.exposure = a.exposure
+    if a.gamma is not None:
+        view.gamma = a.gamma
+    view.use_curve_mapping = a.curve_mapping
+    if a.dither is not None:
+        scene.render.dither_intensity = a.dither
 
     world = bpy.data.worlds.new("World")
     world.use_nodes = True
@@ -123,8 +163,22 @@ def main():
     bpy.context.active_object.data.size = 2
 
     if not a.no_camera:
-        bpy.ops.object.camera_add(location=(0, -9, 3.2), rotation=(1.28, 0, 0))
-        scene.camera = bpy.context.active_object
+        for i in range(a.cameras):  # the first as always, the others from further left
+            bpy.ops.object.camera_add(location=(-3 * i, -9 + i, 3.2 + 0.5 * i),
+                                      rotation=(1.28, 0, -0.3 * i))
+            bpy.context.active_object.name = "Camera" if i == 0 else f"Camera.{i}"
+            scene.camera = bpy.context.active_object
+
+    colours = [(0.9, 0.3, 0.1), (0.1, 0.8, 0.3), (0.2, 0.3, 0.9)]
+    for i in range(1, a.view_layers):
+        layer = scene.view_layers.new(f"Layer {i}")
+        flat = bpy.data.materials.new(f"Flat {i}")
+        flat.use_nodes = True
+        bsdf = flat.node_tree.nodes["Principled BSDF"]
+        bsdf.inputs["Base Color"].default_value = (*colours[(i - 1) % len(colours)], 1.0)
+        layer.material_override = flat
+    if a.first_layer_off:
+        scene.view_layers[0].use = False
 
     if a.autoexec_marker:
         text = bpy.data.texts.new("autoexec_marker.py")

@@ -166,7 +166,8 @@ TEST_F(BlenderRun, RendersBucketsWithOneBlender) {
 TEST_F(BlenderRun, ReadsTheScenesFrameRange) {
   make_scene(dir / "range.blend", {"--frames", "4-9"});
   BlenderEngine engine;
-  EXPECT_EQ(engine.scene_frames(job_for(dir / "range.blend")), (std::vector<int>{4, 5, 6, 7, 8, 9}));
+  EXPECT_EQ(engine.scene_defaults(job_for(dir / "range.blend"), false).frames,
+            (std::vector<int>{4, 5, 6, 7, 8, 9}));
 }
 
 TEST_F(BlenderRun, RestartsOnceAfterACrashThenGivesUp) {

@@ -120,8 +120,12 @@ TEST_F(BlenderEndToEnd, TilesAreBitIdenticalToBlendersOwnFrame) {
   }
 }
 
-TEST_F(BlenderEndToEnd, PngIsTheSrgbEncodedFrameWithoutDither) {
-  Result r = render(2, scene("frame.png") + std::vector<std::string>{"--bucket-size", "16"});
+// [blender] color_management = "srgb": the linear frame sRGB-encoded, as the other engines.
+// (The .blend's own view transform is blender_corpus_e2e.cpp's.)
+TEST_F(BlenderEndToEnd, PngWithSrgbColorManagementIsTheSrgbEncodedFrame) {
+  Result r = render(2, scene("frame.png") + std::vector<std::string>{
+                                                "--bucket-size", "16", "--set",
+                                                "blender.color_management=srgb"});
   ASSERT_EQ(r.code, 0) << r.err;
   const Image ref = own_frame();
   auto in = OIIO::ImageInput::open((dir / "frame.png").string());
@@ -179,7 +183,9 @@ TEST_F(BlenderEndToEnd, ScriptsInTheFileRunOnlyWhenTrusted) {
   EXPECT_TRUE(fs::exists(marker)) << "--trust-scene did not let the file's script run";
 }
 
-TEST_F(BlenderEndToEnd, ACorruptFileFailsOnEveryRankBeforeAnyBucket) {
+// Rank 0 reads the file's defaults first (resolution, samples, colour management), so it is
+// the one that finds the file unreadable, before any worker prepares.
+TEST_F(BlenderEndToEnd, ACorruptFileFailsBeforeAnyBucket) {
   {
     std::ofstream f(dir / "corrupt.blend", std::ios::binary);
     std::mt19937 rng(1);
@@ -189,7 +195,6 @@ TEST_F(BlenderEndToEnd, ACorruptFileFailsOnEveryRankBeforeAnyBucket) {
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.err.find("corrupt.blend"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("Error: File format is not supported"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("on 2 ranks"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "c.exr"));
   EXPECT_FALSE(fs::exists(dir / "c.exr.report.json"));
 }
