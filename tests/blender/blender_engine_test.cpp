@@ -71,7 +71,7 @@ bool alive(pid_t pid) { return pid > 0 && ::kill(pid, 0) == 0; }
 TEST(BlenderOptions, DeclaresTheBlenderTable) {
   std::vector<std::string> keys;
   for (auto& s : options()) keys.push_back(s.key);
-  for (auto* k : {"samples", "scene", "camera", "view_layer", "device"})
+  for (auto* k : {"samples", "scene", "camera", "view_layer", "device", "color_management"})
     EXPECT_NE(std::find(keys.begin(), keys.end(), k), keys.end()) << k;
   auto device = std::find_if(options().begin(), options().end(),
                              [](auto& s) { return s.key == "device"; });
@@ -168,6 +168,70 @@ TEST_F(BlenderRun, ReadsTheScenesFrameRange) {
   BlenderEngine engine;
   EXPECT_EQ(engine.scene_defaults(job_for(dir / "range.blend"), false).frames,
             (std::vector<int>{4, 5, 6, 7, 8, 9}));
+}
+
+TEST_F(BlenderRun, ReadsWhatTheFileSaysAboutItsRenderAndKeepsThatBlender) {
+  make_scene(dir / "own.blend", {"--width", "101", "--height", "77", "--percentage", "63",
+                                 "--frame-current", "2", "--format", "PNG", "--color-depth",
+                                 "16", "--view", "Standard", "--look", "High Contrast",
+                                 "--exposure", "0.5", "--gamma", "1.25", "--cameras", "2"});
+  BlenderEngine engine;
+  EngineJob job = job_for(dir / "own.blend");
+  engine.start_early(job);
+  SceneDefaults d = engine.scene_defaults(job, /*prepare_follows=*/true);
+  EXPECT_EQ(d.width, 63);   // 101 x 63 %, rounded down as Blender does
+  EXPECT_EQ(d.height, 48);  // 77 x 63 %
+  EXPECT_EQ(d.property["width"], "render.resolution 101x77 at 63 %");
+  EXPECT_EQ(d.spp, 8);
+  EXPECT_EQ(d.frame, 2);
+  EXPECT_EQ(d.frames, (std::vector<int>{1, 2, 3}));
+  EXPECT_EQ(d.bit_depth, 16);
+  ASSERT_TRUE(d.display);
+  EXPECT_EQ(d.display->display, "sRGB");
+  EXPECT_EQ(d.display->view, "Standard");
+  EXPECT_EQ(d.display->look, "High Contrast");
+  EXPECT_FLOAT_EQ(d.display->exposure, 0.5f);
+  EXPECT_FLOAT_EQ(d.display->gamma, 1.25f);
+  EXPECT_FLOAT_EQ(d.display->dither, 1.f);  // Blender's default for a new file
+  EXPECT_TRUE(fs::exists(d.display->config)) << d.display->config;
+  EXPECT_TRUE(d.display_refusal.empty());
+  bool camera_noted = false;
+  for (auto& n : d.notes) camera_noted |= n.find("camera 'Camera.1' (the scene's)") != std::string::npos;
+  EXPECT_TRUE(camera_noted);
+  // The Blender that answered renders: one start.
+  job.width = 63, job.height = 48;
+  engine.prepare(job);
+  EXPECT_EQ(engine.starts(), 1);
+  EXPECT_EQ(engine.render(bucket(0, 0, 8, 8)).pixels.size(), 8u * 8 * 4);
+
+  job.options.values["color_management"] = std::string("srgb");
+  BlenderEngine plain;
+  EXPECT_FALSE(plain.scene_defaults(job, false).display);
+}
+
+TEST_F(BlenderRun, ABadCameraOrViewLayerIsAnErrorWhenTheFileIsRead) {
+  BlenderEngine engine;
+  EngineJob job = job_for(scene());
+  job.options.values["camera"] = std::string("Nope");
+  try {
+    engine.scene_defaults(job, false);
+    ADD_FAILURE() << "a missing camera went unnoticed";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("[blender] camera: the file has no camera object 'Nope' "
+                                         "(cameras: 'Camera')"),
+              std::string::npos)
+        << e.what();
+  }
+  job.options.values["camera"] = std::string();
+  job.options.values["view_layer"] = std::string("Nope");
+  try {
+    engine.scene_defaults(job, false);
+    ADD_FAILURE() << "a missing view layer went unnoticed";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("has no view layer 'Nope' (it has 'ViewLayer')"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST_F(BlenderRun, RestartsOnceAfterACrashThenGivesUp) {

@@ -132,3 +132,14 @@ TEST(Frames, Lists) {
   EXPECT_THROW(parse_frames("1,1", "x"), Error);
   EXPECT_THROW(parse_frames("-3", "x"), Error);
 }
+
+TEST_F(JobFiles, RemembersWhereEachKeyWasSet) {
+  auto job = load_job(write("scene = \"scenes/s.pov\"\nwidth = 64\n"),
+                      {{"spp", "4", "command line (--spp)"}});
+  EXPECT_TRUE(job.is_set("width"));
+  EXPECT_TRUE(job.is_set("spp"));
+  EXPECT_FALSE(job.is_set("height"));
+  EXPECT_EQ(job.origin_of("width"), "job.toml:2:9");
+  EXPECT_EQ(job.origin_of("spp"), "command line (--spp)");
+  EXPECT_EQ(job.origin_of("height"), "default");
+}
