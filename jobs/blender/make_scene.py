@@ -8,13 +8,15 @@
 #       [--percentage 100] [--frame-current N] [--cameras N] [--view-layers N]
 #       [--first-layer-off] [--format OPEN_EXR|PNG|TIFF] [--color-depth 8|16|32]
 #       [--view Filmic] [--look NAME] [--exposure 0] [--gamma 1] [--curve-mapping]
-#       [--dither 1] [--transparent]
+#       [--dither 1] [--transparent] [--output-view VIEW]
 #
 # The output settings default to 32-bit float EXR; the colour management to Blender's own
 # defaults for a new file (view Filmic, no look, dither 1).
 # --cameras N adds N - 1 cameras elsewhere and makes the last one the scene's camera.
 # --view-layers N adds view layers whose objects wear one flat colour each (a material
 # override); --first-layer-off leaves the first layer out of the render.
+# --output-view makes the output override the scene's colour management with that view
+# (image_settings.color_management OVERRIDE).
 #
 # --autoexec-marker stores a text block registered to run when the file loads (text.use_module)
 # that writes PATH: with autoexec disabled (-Y) the marker must never appear.
@@ -57,6 +59,7 @@ def parse():
     p.add_argument("--curve-mapping", action="store_true")
     p.add_argument("--dither", type=float)
     p.add_argument("--transparent", action="store_true")
+    p.add_argument("--output-view")
     return p.parse_args(argv)
 
 
@@ -129,6 +132,9 @@ def main():
     view.use_curve_mapping = a.curve_mapping
     if a.dither is not None:
         scene.render.dither_intensity = a.dither
+    if a.output_view:
+        settings.color_management = "OVERRIDE"
+        settings.view_settings.view_transform = a.output_view
 
     world = bpy.data.worlds.new("World")
     world.use_nodes = True

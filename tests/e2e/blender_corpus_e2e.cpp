@@ -1,7 +1,7 @@
 // A corpus of .blend files (made by make_scene.py) that exercise what a .blend says about its
-// own render: Filmic and Standard views, looks, exposure and gamma, the resolution percentage,
-// several cameras and view layers, the current frame and the frame range, a transparent film,
-// 16-bit PNG and TIFF. For each, `dispatcher render X.blend -o X.png` under `mpirun -np 3`,
+// own render: Filmic and Standard views, looks, exposure and gamma, the output's override of
+// the view, the resolution percentage, several cameras and view layers, the current frame and
+// the frame range, a transparent film, 16-bit PNG and TIFF. For each, `dispatcher render X.blend -o X.png` under `mpirun -np 3`,
 // with no other option, against `blender -b X.blend -F PNG -f N`: the same integers in the file.
 // The corpus files set render.dither_intensity to 0 (Blender's dither is its own noise).
 #include "harness.h"
@@ -85,10 +85,11 @@ const std::vector<Entry>& corpus() {
       {"filmic_exposure_gamma", {"--exposure", "1.25", "--gamma", "1.5"}},
       {"standard_look_exposure_gamma",
        {"--view", "Standard", "--look", "Low Contrast", "--exposure", "-0.7", "--gamma", "0.6"}},
-      {"false_color", {"--view", "False Color"}},
-      {"percentage_half", {"--width", "128", "--height", "96", "--percentage", "50"}},
-      {"percentage_odd", {"--width", "101", "--height", "77", "--percentage", "63"}},
-      {"third_camera", {"--cameras", "3"}},
+      {"output_override", {"--output-view", "Standard", "--exposure", "0.4"}},
+      {"percentage_odd_false_color",
+       {"--width", "101", "--height", "77", "--percentage", "63", "--view", "False Color"}},
+      {"percentage_half_third_camera",
+       {"--width", "128", "--height", "96", "--percentage", "50", "--cameras", "3"}},
       {"view_layers", {"--view-layers", "3", "--first-layer-off"}},
       {"current_frame", {"--frames", "1-3", "--frame-current", "3"}, 3},
       {"transparent", {"--transparent", "--look", "Medium Contrast"}},
