@@ -254,10 +254,23 @@ CompareRow planned_row(const PlannedRender& p) {
 
 // An ordinary render of the run's settings over the common ones, into DIR/images.
 RenderRequest render_request(const CompareOptions& options, const PlannedRender& p,
-                             const fs::path& dir) {
+                             const fs::path& dir, const Job& probe) {
   RenderRequest request;
   request.input = p.input;
-  request.settings = options.settings;
+  // One size, sample count and frame for every engine (a .blend would give Blender its own),
+  // and every image sRGB-encoded, so that errors compare rendering, not view transforms.
+  const std::map<std::string, int> pinned{{"width", probe.width},
+                                          {"height", probe.height},
+                                          {"spp", probe.spp},
+                                          {"bit_depth", probe.bit_depth}};
+  for (auto& [key, value] : pinned)
+    if (!probe.is_set(key))
+      request.settings.push_back({key, std::to_string(value), "compare (the same for every engine)"});
+  if (!probe.is_set("frames"))
+    request.settings.push_back(
+        {"frames", std::to_string(probe.frames.front()), "compare (the same for every engine)"});
+  request.settings.push_back({"blender.color_management", "srgb", "compare (sRGB for every engine)"});
+  request.settings.insert(request.settings.end(), options.settings.begin(), options.settings.end());
   request.settings.push_back({"engine", p.engine, "command line (--engines)"});
   request.settings.insert(request.settings.end(), p.settings.begin(), p.settings.end());
   request.settings.push_back({"output", (dir / "images" / (run_id(p) + ".png")).string(), "compare"});
@@ -356,7 +369,7 @@ int run_compare(const CompareOptions& options, const Communicator& comm) {
       result.rows.push_back(row);
       continue;
     }
-    RenderRequest request = render_request(options, p, dir);
+    RenderRequest request = render_request(options, p, dir, probe);
     // A communicator of its own: nothing of one run reaches the next.
     RenderOutcome out = render_job(request, comm.duplicate());
     if (rank != 0) continue;

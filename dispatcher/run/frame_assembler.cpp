@@ -17,7 +17,7 @@ std::string FrameAssembler::add(const Tile& tile) {
   if (!film->complete()) return {};
   const auto path = job_.output_for_frame(f);
   write_image(path, job_.width, job_.height, film->channels(), film->pixels(), job_.bit_depth,
-              film->encoding());
+              film->encoding(), job_.display ? &*job_.display : nullptr);
   if (tap_ && tap_->frame_done) tap_->frame_done(f, *film);
   films_.erase(f);
   return path.string();

@@ -253,19 +253,21 @@ const std::vector<KeyDoc>& job_keys() {
       {"engine", "NAME", "builtin, povray or blender", "from the scene's extension"},
       {"output", "PATH", "image to write (.png, .tif, .exr); '#' runs become the frame number",
        "<scene name>.png"},
-      {"width", "PX", "image width in pixels", "320"},
-      {"height", "PX", "image height in pixels", "240"},
-      {"frames", "LIST", "frames to render: 1, 1-24, 1,5,9-12, or scene (the scene's own range)", "1"},
+      {"width", "PX", "image width in pixels", "320; a .blend's own (resolution x percentage)"},
+      {"height", "PX", "image height in pixels", "240; a .blend's own"},
+      {"frames", "LIST", "frames to render: 1, 1-24, 1,5,9-12, or scene (the scene's own range)",
+       "1; a .blend's current frame"},
       {"bucket", "KIND", "how a frame is cut: tiles, samples (sample ranges), frames", "tiles"},
       {"bucket_size", "N",
        "tile edge in pixels (tiles, frames x tiles), or samples per bucket (samples)",
        "32 for tiles, whole frame for frames, spp/8 for samples"},
-      {"spp", "N", "samples per pixel", "16"},
+      {"spp", "N", "samples per pixel", "16; a .blend's cycles.samples"},
       {"seed", "N", "random seed; the image is a function of it", "0"},
       {"prefetch", "K", "buckets a worker holds, so it never waits for a round trip", "2"},
       {"threads", "N", "render threads per rank (0: the host's cores shared among its ranks)",
        "0"},
-      {"bit_depth", "8|16", "bits per channel for PNG and TIFF output", "8"},
+      {"bit_depth", "8|16", "bits per channel for PNG and TIFF output",
+       "8; 16 for a .blend whose output is 16-bit"},
       {"retries", "N", "times a failed bucket is tried again (on another rank if there is one)", "2"},
       {"bucket_timeout", "SECONDS", "kill an engine that takes longer on one bucket (0: no limit)", "0"},
       {"trust_scene", "BOOL", "let the scene run scripts stored in it (Blender); off: never", "false"},
@@ -324,6 +326,13 @@ std::vector<int> parse_frames(const std::string& text, const std::string& where)
   }
   if (frames.empty()) throw bad("no frames");
   return {frames.begin(), frames.end()};
+}
+
+std::string Job::origin_of(const std::string& key) const {
+  if (auto it = set_at.find(key); it != set_at.end()) return it->second;
+  if (auto it = from_scene.find(key); it != from_scene.end())
+    return scene.filename().string() + " (" + it->second + ")";
+  return "default";
 }
 
 int Job::effective_bucket_size() const {
@@ -458,6 +467,7 @@ Job load_job(const fs::path& input, const std::vector<Setting>& command_line) {
     if (table == job.engine) job.engine_options.values[key] = v;
   }
 
+  job.set_at = where;
   if (job.output.empty()) job.output = fs::current_path() / (job.scene.stem().string() + ".png");
   job.name_frames();
   if (job.output.parent_path().string().find('#') != std::string::npos)

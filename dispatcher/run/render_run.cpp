@@ -6,6 +6,7 @@
 #include "dispatcher/run/local_link.h"
 #include "dispatcher/run/master.h"
 #include "dispatcher/run/partition.h"
+#include "dispatcher/run/scene_defaults.h"
 #include "dispatcher/run/worker.h"
 
 #include <fmt/format.h>
@@ -124,33 +125,20 @@ std::optional<RenderOutcome> load_everywhere(const RenderRequest& request,
   return out;
 }
 
-// Step 2: threads per rank, and the frames (rank 0 asks the engine for the scene's own range
-// when the job says frames = "scene", everyone gets the answer).
-std::optional<RenderOutcome> agree_on_frames(const Communicator& comm, Setup& s) {
+// Step 2: threads per rank, and the keys the scene file fills (rank 0 asks the engine, everyone
+// gets the answer).
+std::optional<RenderOutcome> agree_on_scene(const RenderRequest& request,
+                                            const Communicator& comm, Setup& s) {
   const int threads =
       s.job.threads > 0 ? s.job.threads
                         : std::max(1, host_cores() / std::max(1, comm.renderers_on_this_host()));
   s.engine_job = engine_job(s.job, threads);
-  if (s.job.frames_from_scene) {
-    std::vector<int> frames;
-    std::string why;
-    if (comm.rank() == 0) try {
-        frames = s.engine->scene_frames(s.engine_job);
-        if (frames.empty()) why = "key 'frames': the scene names no frames";
-      } catch (const std::exception& e) {
-        why = e.what();
-      }
-    int bad = !why.empty();
-    comm.broadcast(bad);
-    if (bad) {
-      RenderOutcome out = failed(2, why);
-      share_outcome(out, comm);
-      return out;
-    }
-    comm.broadcast(frames);
-    s.job.frames = frames;
-    s.job.name_frames();
-  }
+  // The keys the user left alone, from the scene file (Blender's resolution, samples, frames,
+  // colour management): rank 0 asks the engine, everyone gets the same job.
+  if (std::string why =
+          adopt_scene_defaults(s.job, s.engine_job, *s.engine, comm, request.verbose);
+      !why.empty())
+    return failed(2, why);
   s.engine_job.frames = s.job.frames;
   s.engine_job.output = s.job.output;
   if (comm.rank() == 0) s.job.threads = s.engine_job.threads;
@@ -267,7 +255,7 @@ RenderOutcome master_rank(const RenderRequest& request, const Communicator& comm
 RenderOutcome render_on_ranks(const RenderRequest& request, const Communicator& comm) {
   Setup s;
   if (auto bad = load_everywhere(request, comm, s)) return *bad;
-  if (auto bad = agree_on_frames(comm, s)) return *bad;
+  if (auto bad = agree_on_scene(request, comm, s)) return *bad;
   if (auto bad = partition_everywhere(request, s)) return *bad;
   if (comm.rank() == 0 && request.verbose && s.job.bucket != BucketKind::Samples &&
       s.job.bucket_size > 0 && s.partition.tile_size != s.job.bucket_size)

@@ -155,7 +155,7 @@ TEST(PhotonMap, IdenticalWhateverTheThreads) {
               std::memcmp(other.photons().data(), first.data(), first.size() * sizeof(Photon)) != 0);
 }
 
-// The caustic map built once and adopted by the other ranks (Engine::shared_resource): a rank
+// The caustic map built once and adopted by the other ranks (Engine::build_resource): a rank
 // that adopts it renders what a rank that builds its own renders, a rank to which nothing
 // came builds its own, and bytes that are no map are refused.
 TEST(SharedPhotonMap, AdoptedMapRendersLikeOwnMap) {

@@ -75,7 +75,7 @@ INSTANTIATE_TEST_SUITE_P(Jobs, ShowcaseJobs,
                                            Showcase{"cornell", 120, 120}),
                          [](const auto& info) { return std::string(info.param.name); });
 
-// The caustic map is built once on rank 0 and broadcast (Engine::shared_resource); the image
+// The caustic map is built once on rank 0 and broadcast (Engine::build_resource); the image
 // is bit for bit the one a single process renders with the map it builds itself.
 TEST_F(DispatcherTest, CausticMapFromRankZeroRendersLikeOneProcess) {
   const fs::path job = kSource / "jobs" / "caustic.toml";
