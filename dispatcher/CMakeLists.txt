@@ -3,7 +3,7 @@
 add_library(dispatcher_core STATIC
   run/job.cpp run/partition.cpp run/schedule.cpp run/film.cpp run/report.cpp run/progress.cpp
   run/local_link.cpp run/worker.cpp run/master.cpp run/render_run.cpp
-  mpi/mpi_link.cpp mpi/shared_resource.cpp
+  mpi/mpi_link.cpp mpi/shared_resource.cpp mpi/launch_check.cpp
   compare/pixel_font.cpp compare/metrics.cpp compare/compare_plan.cpp compare/compare.cpp
   compare/compare_report.cpp compare/compare_plot.cpp)
 target_include_directories(dispatcher_core PUBLIC ${PROJECT_SOURCE_DIR})

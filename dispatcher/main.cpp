@@ -2,6 +2,7 @@
 //   dispatcher render SCENE_OR_JOB [options]
 //   dispatcher compare SCENE_OR_JOB --engines A,B [--sweep ENGINE.KEY=V1,V2]... -o DIR
 #include "dispatcher/compare/compare.h"
+#include "dispatcher/mpi/launch_check.h"
 #include "dispatcher/run/job.h"
 #include "dispatcher/run/render_run.h"
 
@@ -111,12 +112,7 @@ struct JobOptions {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Started without mpirun: a singleton that needs no daemon (nor ssh) to start.
-  if (!std::getenv("OMPI_COMM_WORLD_SIZE") && !std::getenv("PMIX_RANK"))
-    setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
-  MPI_Init(&argc, &argv);
-  int rank = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  int rank = init_mpi(&argc, &argv);  // also refuses a launch that would make singletons
 
   CLI::App app{"dispatcher: renders a frame, or many, across MPI ranks.\n"
                "Run it alone, or under mpirun: rank 0 hands out buckets, the others render them."};

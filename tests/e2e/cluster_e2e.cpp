@@ -2,6 +2,7 @@
 // behind a bridge, an sshd in each under its own host name), and mpirun, run on the first,
 // spreads the ranks over them with --hostfile. The scenes are on the file system every
 // namespace sees, as on a cluster with a shared file system.
+#include "cluster.h"
 #include "harness.h"
 
 #include <gtest/gtest.h>
@@ -9,7 +10,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <functional>
 #include <set>
 
 using namespace e2e;
@@ -17,55 +17,31 @@ using nlohmann::json;
 
 namespace {
 
-const fs::path kCluster = kSource / "scripts/cluster";
-
-std::string trimmed(std::string s) {
-  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
-  return s;
-}
-
 struct Cluster : DispatcherTest {
-  // The same state dir for the same test of the same tree: a run that died before its
-  // TearDown is cleaned up by the next `up` (which first tears down a stale state dir).
-  fs::path state;
-  std::string net, agent;
-  fs::path hostfile;
+  Hosts hosts;
 
   void SetUp() override {
     DispatcherTest::SetUp();
-    const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    state = fs::temp_directory_path() /
-            ("dispatcher-cluster-" + std::to_string(std::hash<std::string>{}(kSource.string()) % 100000) +
-             "-" + name);
-    auto t0 = std::chrono::steady_clock::now();
-    Result r = run({kCluster.string(), "up", "3", state.string()}, dir);
-    double up = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    ASSERT_EQ(r.code, 0) << r.out << r.err;
-    std::printf("%scluster up 3: %.2f s\n", r.err.c_str(), up);
-    net = trimmed(slurp(state / "net"));
-    agent = trimmed(slurp(state / "agent"));
-    hostfile = state / "hostfile";
-    ASSERT_FALSE(net.empty());
+    ASSERT_TRUE(hosts.up(3, ::testing::UnitTest::GetInstance()->current_test_info()->name(), dir));
+    std::printf("%scluster up 3: %.2f s\n", hosts.up_log.c_str(), hosts.up_seconds);
   }
   void TearDown() override {
-    Result r = run({kCluster.string(), "down", state.string()}, dir);
-    EXPECT_EQ(r.code, 0) << r.err;
-    EXPECT_FALSE(fs::exists(state));
+    EXPECT_TRUE(hosts.down(dir));
     DispatcherTest::TearDown();
   }
 
-  // mpirun on the first host over `hosts` (--host) or the hostfile; bounded, so a hung
+  // mpirun on the first host over `only` (--host) or the hostfile; bounded, so a hung
   // launch fails the test instead of the suite.
   Result mpirun_on_cluster(const std::vector<std::string>& command, int np,
-                           const std::string& hosts = "") {
-    std::vector<std::string> argv{kCluster.string(), "exec", state.string(), "timeout", "-k", "5",
-                                  "150", "mpirun", "--allow-run-as-root", "-np",
-                                  std::to_string(np)};
-    if (hosts.empty()) argv = argv + std::vector<std::string>{"--hostfile", hostfile.string()};
-    else argv = argv + std::vector<std::string>{"--host", hosts};
-    argv = argv + std::vector<std::string>{"--mca", "plm_rsh_agent", agent, "--mca", "btl",
-                                           "tcp,self", "--mca", "btl_tcp_if_include", net,
-                                           "--mca", "oob_tcp_if_include", net};
+                           const std::string& only = "") {
+    std::vector<std::string> argv =
+        hosts.on_first() + std::vector<std::string>{"timeout", "-k", "5", "150", "mpirun",
+                                                    "--allow-run-as-root", "-np", std::to_string(np)};
+    if (only.empty()) argv = argv + std::vector<std::string>{"--hostfile", hosts.hostfile.string()};
+    else argv = argv + std::vector<std::string>{"--host", only};
+    argv = argv + std::vector<std::string>{"--mca", "plm_rsh_agent", hosts.agent, "--mca", "btl",
+                                           "tcp,self", "--mca", "btl_tcp_if_include", hosts.net,
+                                           "--mca", "oob_tcp_if_include", hosts.net};
     return run(argv + command, dir);
   }
   Result render_on_cluster(const std::vector<std::string>& args) {
@@ -89,13 +65,13 @@ struct Cluster : DispatcherTest {
 
     json rep = json::parse(slurp(dir / ("cluster." + ext + ".report.json")));
     EXPECT_EQ(rep["ranks"], 3);
-    std::set<std::string> hosts;
+    std::set<std::string> names;
     for (auto& w : rep["workers"]) {
       std::string host = w["host"];
       EXPECT_TRUE(host == "node1" || host == "node2" || host == "node3") << host;
-      hosts.insert(host);
+      names.insert(host);
     }
-    EXPECT_GE(hosts.size(), 2u) << rep["workers"].dump();
+    EXPECT_GE(names.size(), 2u) << rep["workers"].dump();
   }
 };
 
@@ -112,15 +88,13 @@ box { <0.9, 0, -1.2> <2.0, 1.1, -0.1> rotate y*25 pigment { color rgb <0.2, 0.4,
 // Each rank runs on the host the hostfile gives it, under that host's name. Prints what a
 // launch costs: one host (no ssh) against three (ssh logins and daemons on two more).
 TEST_F(Cluster, EveryHostRunsARankUnderItsOwnName) {
-  auto timed = [&](int np, const std::string& hosts, Result& r) {
+  auto timed = [&](int np, const std::string& only, Result& r) {
     auto t0 = std::chrono::steady_clock::now();
-    r = mpirun_on_cluster({"hostname"}, np, hosts);
+    r = mpirun_on_cluster({"hostname"}, np, only);
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
-  std::string first = slurp(hostfile);
-  first = first.substr(0, first.find(' '));
   Result local, all;
-  double t1 = timed(1, first + ":1", local);
+  double t1 = timed(1, hosts.addresses[0] + ":1", local);
   ASSERT_EQ(local.code, 0) << local.err;
   EXPECT_EQ(trimmed(local.out), "node1");
   double t3 = timed(3, "", all);

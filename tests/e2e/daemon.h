@@ -1,0 +1,73 @@
+// A long-running process a test starts (argument vector, no shell) and stops by its own PID,
+// also when the test fails: the destructor stops it.
+#pragma once
+
+#include "harness.h"
+
+#include <signal.h>
+
+#include <chrono>
+#include <thread>
+
+namespace e2e {
+
+class Daemon {
+public:
+  Daemon() = default;
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+  ~Daemon() { stop(); }
+
+  // Starts argv in cwd, stdout and stderr to `log`. False if it could not be started.
+  bool start(const std::vector<std::string>& argv, const fs::path& cwd, const fs::path& log) {
+    log_ = log;
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    std::vector<char*> args;
+    for (auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    fs::path old = fs::current_path();
+    fs::current_path(cwd);
+    int rc = posix_spawnp(&pid_, args[0], &fa, nullptr, args.data(), environ);
+    fs::current_path(old);
+    posix_spawn_file_actions_destroy(&fa);
+    if (rc != 0) pid_ = -1;
+    return pid_ > 0;
+  }
+
+  pid_t pid() const { return pid_; }
+  std::string log() const { return slurp(log_); }
+
+  bool running() {
+    if (pid_ <= 0) return false;
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {
+      pid_ = -1;
+      return false;
+    }
+    return true;
+  }
+
+  // SIGTERM, then SIGKILL after `grace`; reaps it.
+  void stop(std::chrono::milliseconds grace = std::chrono::seconds(10)) {
+    if (!running()) return;
+    kill(pid_, SIGTERM);
+    auto until = std::chrono::steady_clock::now() + grace;
+    while (running() && std::chrono::steady_clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (running()) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+      pid_ = -1;
+    }
+  }
+
+private:
+  pid_t pid_ = -1;
+  fs::path log_;
+};
+
+}  // namespace e2e
