@@ -11,6 +11,13 @@ endif()
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g -DNDEBUG")
 
 find_package(MPI REQUIRED COMPONENTS CXX)
+# Open MPI (build/) or MPICH (build-mpich/, `scripts/setup --mpi mpich`: -DMPI_CXX_COMPILER=mpicxx.mpich).
+if(MPI_CXX_LIB_NAMES MATCHES "mpich" OR MPI_CXX_COMPILER MATCHES "mpich")
+  set(DISPATCHER_MPI mpich)
+else()
+  set(DISPATCHER_MPI openmpi)
+endif()
+message(STATUS "MPI: ${DISPATCHER_MPI}, ${MPIEXEC_EXECUTABLE}")
 find_package(OpenImageIO REQUIRED)
 # Debian's OpenImageIO config names /usr/include/opencv4 even without OpenCV installed.
 foreach(target OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util)

@@ -1,17 +1,35 @@
 # One GoogleTest binary for every *_test.cpp in the folders that mirror the source tree; end-to-end cases run the real mpirun.
-file(GLOB_RECURSE unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-add_executable(unit_tests ${unit_sources})
-target_link_libraries(unit_tests PRIVATE dispatcher_core dispatcher_adapters GTest::gtest_main)
-target_compile_definitions(unit_tests PRIVATE
-  DISPATCHER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(GoogleTest)
-gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60)
+if(DISPATCHER_MPI STREQUAL "mpich")
+  # The MPICH build runs a handful of end-to-end tests only (scripts/test): the others do not
+  # depend on the MPI library, and mpich_e2e.cpp compares with the Open MPI build's images.
+  set(DISPATCHER_OPENMPI_BINARY "${PROJECT_SOURCE_DIR}/build/dispatcher/dispatcher" CACHE FILEPATH
+      "the Open MPI build's dispatcher, for the MPICH build's comparison")
+  set(e2e_sources e2e/render_e2e.cpp e2e/slurm_e2e.cpp e2e/mpich_e2e.cpp)
+  set(e2e_filter "Render.ReportAndMapsSayWhoRenderedWhat:Mpich.*:Slurm.SrunWithPmi*:Slurm.PlainSrunIsRefusedWithAdvice")
+  set(e2e_labels e2e mpich)
+else()
+  file(GLOB_RECURSE unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+  add_executable(unit_tests ${unit_sources})
+  target_link_libraries(unit_tests PRIVATE dispatcher_core dispatcher_adapters GTest::gtest_main)
+  target_compile_definitions(unit_tests PRIVATE
+    DISPATCHER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60)
+  file(GLOB e2e_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/*_e2e.cpp)
+  list(FILTER e2e_sources EXCLUDE REGEX "mpich_e2e")
+  set(e2e_filter "*")
+  set(e2e_labels e2e)
+endif()
 
-# End-to-end: the real binary, alone and under mpirun.
-file(GLOB e2e_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/*_e2e.cpp)
+# End-to-end: the real binary, alone and under mpirun (mpiexec.mpich in the MPICH build).
 add_executable(e2e_tests ${e2e_sources})
 target_link_libraries(e2e_tests PRIVATE dispatcher_core GTest::gtest_main)
 target_compile_definitions(e2e_tests PRIVATE
   DISPATCHER_BINARY="$<TARGET_FILE:dispatcher>" DISPATCHER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(DISPATCHER_MPI STREQUAL "mpich")
+  target_compile_definitions(e2e_tests PRIVATE E2E_MPICH=1 E2E_MPIEXEC="${MPIEXEC_EXECUTABLE}"
+    DISPATCHER_OPENMPI_BINARY="${DISPATCHER_OPENMPI_BINARY}")
+endif()
 add_dependencies(e2e_tests dispatcher)
-gtest_discover_tests(e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS e2e)
+gtest_discover_tests(e2e_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${e2e_filter}"
+  PROPERTIES TIMEOUT 300 LABELS "${e2e_labels}")

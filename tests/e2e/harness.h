@@ -95,9 +95,13 @@ const fs::path kBinary = DISPATCHER_BINARY;
 const fs::path kSource = DISPATCHER_SOURCE_DIR;
 
 inline std::vector<std::string> mpirun(int np) {
+#ifdef E2E_MPICH  // MPICH's Hydra oversubscribes and runs as root as it is
+  return {E2E_MPIEXEC, "-n", std::to_string(np)};
+#else
   std::vector<std::string> a{"mpirun", "--oversubscribe", "-np", std::to_string(np)};
   if (geteuid() == 0) a.push_back("--allow-run-as-root");
   return a;
+#endif
 }
 
 inline std::vector<std::string> operator+(std::vector<std::string> a,

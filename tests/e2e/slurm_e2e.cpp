@@ -23,6 +23,12 @@ using nlohmann::json;
 namespace {
 
 const fs::path kSbatch = kSource / "jobs/slurm/render.sbatch";
+// srun's MPI plugin: Open MPI's ranks speak PMIx, MPICH's PMI-2.
+#ifdef E2E_MPICH
+const std::string kSrunMpi = "pmi2";
+#else
+const std::string kSrunMpi = "pmix";
+#endif
 
 using Env = std::vector<std::pair<std::string, std::string>>;
 
@@ -130,8 +136,8 @@ struct Slurm : DispatcherTest {
 
 }  // namespace
 
-TEST_F(Slurm, SrunWithPmixMakesOneWorldOfAllTasks) {
-  Result r = client(std::vector<std::string>{"srun", "--mpi=pmix", "-n", "3", "-O",
+TEST_F(Slurm, SrunWithPmiMakesOneWorldOfAllTasks) {
+  Result r = client(std::vector<std::string>{"srun", "--mpi=" + kSrunMpi, "-n", "3", "-O",
                                              kBinary.string(), "render"} +
                     job("srun.exr"));
   ASSERT_EQ(r.code, 0) << r.out << r.err;
@@ -145,7 +151,7 @@ TEST_F(Slurm, SbatchOfTheExampleRenders) {
   Result r = client(std::vector<std::string>{"sbatch", "--wait", "--output=" + (dir / "job.out").string(),
                                              kSbatch.string()} +
                         job("sbatch.exr"),
-                    {{"DISPATCHER", kBinary.string()}});
+                    {{"DISPATCHER", kBinary.string()}, {"SRUN_MPI", kSrunMpi}});
   std::string out = slurp(dir / "job.out");
   ASSERT_EQ(r.code, 0) << r.out << r.err << out;
   // The script prints SLURM_NTASKS; the report says how many ranks MPI saw.
@@ -158,12 +164,13 @@ TEST_F(Slurm, SbatchOfTheExampleRenders) {
   expect_like_one_process("sbatch.exr");
 }
 
-// Open MPI under a plain srun (no PMIx) would make every task a world of its own.
+// A plain srun (no PMI plugin) would make every task a world of its own: Open MPI's abort in
+// MPI_Init, MPICH's singletons.
 TEST_F(Slurm, PlainSrunIsRefusedWithAdvice) {
   Result r = client(std::vector<std::string>{"srun", "-n", "2", "-O", kBinary.string(), "render"} +
                     job("plain.exr"));
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.err.find("Slurm started 2 tasks"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("srun --mpi=pmix"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("srun --mpi=" + kSrunMpi), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "plain.exr"));
 }
