@@ -4,9 +4,10 @@
 #   sbatch jobs/slurm/render.sbatch                       # jobs/demo.toml
 #   sbatch -n 33 jobs/slurm/render.sbatch jobs/demo.toml --spp 256 -o out/demo.png
 #
-# The arguments are `dispatcher render`'s. sbatch starts the script in the directory it was
-# submitted from, so relative paths are the repository's; the scene, what it includes and the
-# output must be on a file system that every node sees under the same path.
+# The arguments are `dispatcher render`'s. Submit it from the repository: the script runs in
+# the directory it was submitted from, and relative paths are taken from there. The scene,
+# what it includes and the output must be on a file system that every node sees under the
+# same path.
 #
 # Options given to sbatch win over these:
 #SBATCH --job-name=dispatcher
@@ -15,8 +16,7 @@
 #SBATCH --output=dispatcher-%j.out
 #
 # --ntasks is 1 master + the workers: the master mostly waits, hence --overcommit (more tasks
-# than CPUs). Each task renders with the cores Slurm leaves it (--threads 0 shares a node's
-# cores among the tasks on it; --cpus-per-task with --threads N also works).
+# than CPUs). With --threads 0 (the default) the tasks on a node share its cores.
 set -euo pipefail
 
 # The binary: on PATH, or the build tree's; DISPATCHER=... overrides.
