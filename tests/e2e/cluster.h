@@ -23,14 +23,18 @@ struct Hosts {
   std::string up_log;  // scripts/cluster's start-up per host
   double up_seconds = 0;
 
-  // The same state dir for the same test of the same tree: a run that died before its
+  // The same state dir for the same test of the same build: a run that died before its
   // TearDown is cleaned up by the next `up` (which first tears down a stale state dir).
-  ::testing::AssertionResult up(int n, const std::string& name, const fs::path& cwd) {
+  // `ssh`: false for hosts that need only an address and a name (no sshd).
+  ::testing::AssertionResult up(int n, const std::string& name, const fs::path& cwd,
+                                bool ssh = true) {
     state = fs::temp_directory_path() /
             ("dispatcher-cluster-" +
-             std::to_string(std::hash<std::string>{}(kSource.string()) % 100000) + "-" + name);
+             std::to_string(std::hash<std::string>{}(kBinary.string()) % 100000) + "-" + name);
     auto t0 = std::chrono::steady_clock::now();
-    Result r = run({kClusterScript.string(), "up", std::to_string(n), state.string()}, cwd);
+    std::vector<std::string> argv{kClusterScript.string(), "up", std::to_string(n), state.string()};
+    if (!ssh) argv.push_back("--no-ssh");
+    Result r = run(argv, cwd);
     up_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     up_log = r.err;
     if (r.code != 0) return ::testing::AssertionFailure() << "cluster up: " << r.out << r.err;

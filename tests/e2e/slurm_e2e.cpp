@@ -1,7 +1,7 @@
 // End-to-end under Slurm: a one-node Slurm of the test's own (munged, slurmctld -D, slurmd -D,
 // a slurm.conf in the test's directory: the system's /etc/slurm and /etc/munge are not used).
 // The daemons run on a host that scripts/cluster makes (a network namespace with its own
-// address and host name), so their ports meet nothing else on this machine, and the test
+// address and host name, no sshd), so their ports meet nothing else on this machine, and the test
 // stops them by their PIDs, also when it fails.
 #include "cluster.h"
 #include "daemon.h"
@@ -41,7 +41,7 @@ struct Slurm : DispatcherTest {
     DispatcherTest::SetUp();
     ASSERT_TRUE(hosts.up(1, std::string("slurm-") +
                                 ::testing::UnitTest::GetInstance()->current_test_info()->name(),
-                         dir));
+                         dir, /*ssh=*/false));
     auto t0 = std::chrono::steady_clock::now();
     fs::path s = dir / "s";  // short: Slurm's socket paths below it must fit in sun_path
     for (auto sub : {"ctld", "d", "pmix"}) fs::create_directories(s / sub);
@@ -106,6 +106,12 @@ struct Slurm : DispatcherTest {
   }
 
   void TearDown() override {
+    // Jobs a failed test left are Slurm's to end (their slurmstepd are not slurmd's children).
+    if (slurmctld.running()) {
+      client({"scancel", "--partition=debug"});
+      for (int i = 0; i < 50 && !trimmed(client({"squeue", "-h"}).out).empty(); ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
     slurmd.stop();
     slurmctld.stop();
     munged.stop();
