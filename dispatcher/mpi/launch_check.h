@@ -17,9 +17,9 @@ enum class MpiFlavour { open_mpi, mpich };
 bool launched_by_mpi(const Getenv& env);
 
 // Why this start is wrong, or "" when it is fine. Slurm started several tasks
-// (SLURM_STEP_NUM_TASKS, or SLURM_NTASKS in a batch script) but MPI sees a world of 1: srun
-// without an MPI plugin, or the program run straight from a batch script. Every task would
-// render the whole job alone.
+// (SLURM_STEP_NUM_TASKS, or SLURM_NTASKS in a batch script) but MPI sees a world of 1 that no
+// launcher made: srun without an MPI plugin, or the program run straight from a batch
+// script. Every task would render the whole job alone.
 std::string launch_error(int world_size, const Getenv& env, MpiFlavour flavour);
 
 // Open MPI under a plain srun aborts inside MPI_Init with advice about rebuilding Slurm;

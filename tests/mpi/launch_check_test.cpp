@@ -70,3 +70,11 @@ TEST(LaunchCheck, OpenMpiUnderPlainSrunIsCaughtBeforeMpiInit) {
   }
   EXPECT_FALSE(launched_by_mpi(plain_srun().get()));
 }
+
+// mpirun -np 1 inside an allocation: the launcher's world of 1 is what was asked for.
+TEST(LaunchCheck, ALaunchersWorldOfOneIsFine) {
+  Env env{{{"SLURM_NTASKS", "3"}, {"SLURM_STEP_NUM_TASKS", "2"}, {"SLURM_STEP_ID", "0"},
+           {"OMPI_COMM_WORLD_SIZE", "1"}}};
+  EXPECT_EQ(launch_error(1, env.get(), MpiFlavour::open_mpi), "");
+  EXPECT_EQ(launch_error_before_init(env.get(), MpiFlavour::open_mpi), "");
+}
