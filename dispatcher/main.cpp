@@ -2,6 +2,7 @@
 //   dispatcher render SCENE_OR_JOB [options]
 //   dispatcher compare SCENE_OR_JOB --engines A,B [--sweep ENGINE.KEY=V1,V2]... -o DIR
 #include "dispatcher/compare/compare.h"
+#include "dispatcher/mpi/launch_check.h"
 #include "dispatcher/run/job.h"
 #include "dispatcher/run/render_run.h"
 #include "dispatcher/simulate/simulate.h"
