@@ -1,5 +1,6 @@
 #include "dispatcher/mpi/communicator.h"
 
+#include "dispatcher/mpi/launch_check.h"
 #include "dispatcher/run/wire.h"
 
 #include <fmt/format.h>
@@ -140,10 +141,9 @@ private:
 }  // namespace
 
 MpiSession::MpiSession(int& argc, char**& argv) {
-  if (!std::getenv("OMPI_COMM_WORLD_SIZE") && !std::getenv("PMIX_RANK"))
-    setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
-  int provided = 0;  // the worker's heartbeat thread sends while the loop renders
-  MPI_Init_thread(&argc, &argv, MPI_THREAD_MULTIPLE, &provided);
+  init_mpi(&argc, &argv);  // also refuses a launch that would make singletons
+  int provided = 0;
+  MPI_Query_thread(&provided);
   threads_ok = provided >= MPI_THREAD_MULTIPLE;
   if (!threads_ok)
     std::fprintf(stderr, "dispatcher: this MPI library gives no MPI_THREAD_MULTIPLE (level %d): "

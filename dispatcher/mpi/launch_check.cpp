@@ -75,7 +75,8 @@ int init_mpi(int* argc, char*** argv) {
   if (std::string e = launch_error_before_init(env, this_flavour()); !e.empty()) fail(e, env, false);
   // Started without a launcher: a singleton that needs no daemon (nor ssh) to start.
   if (!launched_by_mpi(env)) setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
-  MPI_Init(argc, argv);
+  int provided = 0;  // the worker's heartbeat thread sends while the loop renders
+  MPI_Init_thread(argc, argv, MPI_THREAD_MULTIPLE, &provided);
   int rank = 0, size = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);
