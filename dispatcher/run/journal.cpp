@@ -220,7 +220,10 @@ void Journal::write_record(std::uint8_t kind, const std::vector<std::uint8_t>& p
   seconds_ += now_seconds() - t0;
 }
 
-void Journal::append(const Message& result) { write_record(kResult, encode(result)); }
+void Journal::append(const Message& result) {
+  write_record(kResult, encode(result));
+  ++appended_;
+}
 
 void Journal::frame_written(int frame) {
   std::vector<std::uint8_t> p(4);

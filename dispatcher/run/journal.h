@@ -51,7 +51,8 @@ public:
   void sync();
   void remove();  // the job is done
   const std::filesystem::path& path() const { return path_; }
-  double seconds() const { return seconds_; }  // spent writing and flushing, for the report
+  double seconds() const { return seconds_; }
+  int appended() const { return appended_; }  // results written by this run  // spent writing and flushing, for the report
 
 private:
   void write_record(std::uint8_t kind, const std::vector<std::uint8_t>& payload);
@@ -60,6 +61,7 @@ private:
   double last_sync_ = 0;
   bool dirty_ = false;
   double seconds_ = 0;
+  int appended_ = 0;
 };
 
 // What differs between two identities, for the user ("settings.spp: 16 -> 64"), or empty.

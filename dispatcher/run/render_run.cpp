@@ -81,6 +81,11 @@ void open_journal(Setup& s) {
   if (fs::exists(path) && job.fresh) fs::remove(path);
   if (fs::exists(path)) {
     const Journal::Contents c = Journal::read(path);
+    if (c.results.empty() && c.frames_written.empty()) {  // an earlier run finished nothing
+      fs::remove(path);
+      s.journal = std::make_unique<Journal>(path, identity, 0);
+      return;
+    }
     const std::string differs = identity_difference(c.identity, identity);
     if (!differs.empty())
       throw Error(fmt::format("{}: a journal of another job ({}); --fresh discards it",
@@ -206,6 +211,7 @@ double share_resources(const Communicator& comm, Setup& s, Resources& resources)
 RenderOutcome master_rank(const RenderRequest& request, const Communicator& comm, Setup& s,
                           const Resources& resources, double epoch, double resource_cpu) {
   RenderOutcome out;
+  bool resuming = false;  // the journal holds an earlier run's buckets: it stays
   FrameTap tap;
   tap.prefix_samples = request.prefix_samples;
   tap.frame_done = [&](int frame, const Film& film) {
@@ -225,6 +231,7 @@ RenderOutcome master_rank(const RenderRequest& request, const Communicator& comm
     options.mpi_ranks = comm.size();
     options.epoch = epoch;
     options.journal = s.journal.get();
+    resuming = !s.resumed.empty() || !s.frames_done.empty();
     options.resumed = std::move(s.resumed);
     options.frames_done = s.frames_done;
     options.peers_lost = &out.abandon_mpi;
@@ -246,6 +253,8 @@ RenderOutcome master_rank(const RenderRequest& request, const Communicator& comm
     out.code = 1;
     out.error = e.what();
     out.report.reset();
+    // A run that failed before finishing any bucket leaves no journal: nothing to resume.
+    if (s.journal && s.journal->appended() == 0 && !resuming) s.journal->remove();
   }
   return out;
 }
