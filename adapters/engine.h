@@ -116,6 +116,12 @@ public:
   // `prepare_follows`: this engine is prepared next on this rank (one process), so it may keep
   // what it started. Throws Error.
   virtual SceneDefaults scene_defaults(const EngineJob&, bool /*prepare_follows*/) { return {}; }
+  // Every file the scene reads (absolute paths: the scene, its includes, images, libraries),
+  // for staging it on hosts that cannot see it. Files every installation of the engine has
+  // (POV-Ray's include library) are left out. Called on rank 0 only. Throws Error.
+  virtual std::vector<std::filesystem::path> scene_files(const EngineJob& job) {
+    return {std::filesystem::absolute(job.scene)};
+  }
   // Engine processes started on this rank so far (external engines); 1 for in-process ones.
   virtual int starts() const { return 1; }
 };

@@ -4,7 +4,7 @@ add_library(dispatcher_core STATIC
   core/labels.cpp
   run/job.cpp run/partition.cpp run/schedule.cpp run/film.cpp run/display.cpp run/report.cpp run/scene_defaults.cpp run/progress.cpp
   run/wire.cpp run/journal.cpp run/local_link.cpp run/worker.cpp run/frame_assembler.cpp run/master.cpp
-  run/render_run.cpp
+  run/render_run.cpp run/staging.cpp
   mpi/communicator.cpp mpi/launch_check.cpp
   simulate/simulated_link.cpp simulate/simulate.cpp
   compare/metrics.cpp compare/compare_plan.cpp compare/compare.cpp

@@ -71,17 +71,18 @@ struct JobOptions {
   std::map<std::string, std::string> values;
   std::map<std::string, CLI::Option*> options;
   std::vector<std::string> sets;
-  bool report = true, trust = false, resume = false, fresh = false, journal = true;
+  bool report = true, trust = false, resume = false, fresh = false, journal = true, stage = false;
   CLI::Option* report_flag = nullptr;
   CLI::Option* trust_flag = nullptr;
   CLI::Option* resume_flag = nullptr;
   CLI::Option* fresh_flag = nullptr;
   CLI::Option* journal_flag = nullptr;
+  CLI::Option* stage_flag = nullptr;
 
   void add_to(CLI::App* cmd, const std::vector<std::string>& skip) {
     for (auto& k : job_keys()) {
       if (k.key == "scene" || k.key == "report" || k.key == "trust_scene" || k.key == "resume" ||
-          k.key == "fresh" || k.key == "journal")
+          k.key == "fresh" || k.key == "journal" || k.key == "stage")
         continue;
       if (std::find(skip.begin(), skip.end(), k.key) != skip.end()) continue;
       std::string names = "--" + dashed(k.key);
@@ -100,6 +101,9 @@ struct JobOptions {
     fresh_flag = cmd->add_flag("--fresh", fresh, "discard the journal of an earlier run of the job");
     journal_flag = cmd->add_flag("--journal,!--no-journal", journal,
                                  "keep finished buckets in <output>.journal [default: on]");
+    stage_flag = cmd->add_flag("--stage,!--no-stage", stage,
+                               "send the scene's files to every host / to none [default: to "
+                               "hosts whose ranks cannot read the scene]");
     cmd->add_option("--set", sets, "set any key, ENGINE.KEY=VALUE for an engine's key (repeatable)")
         ->type_name("KEY=VALUE");
   }
@@ -123,6 +127,9 @@ struct JobOptions {
     if (fresh_flag->count()) out.push_back({"fresh", "true", "command line (--fresh)"});
     if (journal_flag->count())
       out.push_back({"journal", journal ? "true" : "false", "command line (--journal)"});
+    if (stage_flag->count())
+      out.push_back({"stage", stage ? "true" : "false",
+                     stage ? "command line (--stage)" : "command line (--no-stage)"});
     if (report_flag && report_flag->count())
       out.push_back({"report", report ? "true" : "false", "command line (--report)"});
     return out;

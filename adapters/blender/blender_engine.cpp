@@ -254,6 +254,22 @@ Tile BlenderEngine::render(const Bucket& bucket) {
   return t;
 }
 
+std::vector<fs::path> BlenderEngine::scene_files(const EngineJob& job) {
+  if (!blender_ || set_up_ || launched_ != launch_key(job)) launch(job);
+  json answer;
+  try {
+    answer = blender_->request({{"op", "files"}});
+  } catch (const Error& e) {
+    blender_.reset();
+    throw Error(job.scene.string() + ": " + e.what());
+  }
+  if (answer.contains("error"))
+    throw Error(job.scene.string() + ": " + answer["error"].get<std::string>());
+  std::vector<fs::path> files;
+  for (const auto& f : answer["files"]) files.emplace_back(f.get<std::string>());
+  return files;
+}
+
 SceneDefaults BlenderEngine::scene_defaults(const EngineJob& job, bool prepare_follows) {
   if (!blender_ || set_up_ || launched_ != launch_key(job)) launch(job);
   json answer;

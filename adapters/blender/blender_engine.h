@@ -36,6 +36,8 @@ public:
   Capabilities capabilities(const EngineJob& job) const override;
   using Engine::prepare;
   void prepare(const EngineJob& job, const Resources& resources) override;
+  // The .blend and what Blender says it uses (bpy.utils.blend_paths), for staging.
+  std::vector<std::filesystem::path> scene_files(const EngineJob& job) override;
   Tile render(const Bucket& bucket) override;
   std::vector<std::string> notes() const override { return notes_; }
   void start_early(const EngineJob& job) override;

@@ -8,6 +8,7 @@
 #   {"op": "info", "scene":, "camera":, "view_layer":}
 #                                          -> {"ok": true, "width":, "height":, "samples":,
 #                                              "frame_current":, "frame_start":, ..., "color":}
+#   {"op": "files"}                        -> {"ok": true, "files": [absolute paths]}
 #   {"op": "setup", ...options}            -> {"ok": true, "notes": [...], ...}
 #   {"op": "render", "frame":, "x0":, "y0":, "x1":, "y1":, "border": [min_x, max_x, min_y, max_y],
 #    "sample_begin":, "sample_end":, "whole": bool, "output": PATH}  -> {"ok": true}
@@ -109,6 +110,13 @@ class Worker:
                           "display": display.display_device, "view": view.view_transform,
                           "look": view.look, "exposure": view.exposure, "gamma": view.gamma,
                           "curve_mapping": view.use_curve_mapping}}
+
+    def files(self, req):
+        """The file and every external file it uses (images, linked libraries, caches)."""
+        used = [bpy.data.filepath]
+        used += bpy.utils.blend_paths(absolute=True, packed=False, local=False)
+        return {"ok": True, "files": sorted({os.path.normpath(p) for p in used
+                                             if os.path.isfile(p)})}
 
     def setup(self, req):
         scene = self.scene = self.pick_scene(req.get("scene", ""))
@@ -242,7 +250,8 @@ def serve(fd):
     sock = socket.socket(fileno=fd)
     requests = sock.makefile("rb")
     worker = Worker()
-    handlers = {"info": worker.info, "setup": worker.setup, "render": worker.render}
+    handlers = {"info": worker.info, "files": worker.files, "setup": worker.setup,
+                "render": worker.render}
     for line in requests:
         req = json.loads(line)
         op = req.get("op")

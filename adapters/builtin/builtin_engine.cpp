@@ -53,11 +53,31 @@ Capabilities BuiltinEngine::capabilities(const EngineJob&) const {
   return c;
 }
 
-double BuiltinEngine::clock_for(int frame) const {
-  if (job_.frames.empty()) return 0;
-  const auto [lo, hi] = std::minmax_element(job_.frames.begin(), job_.frames.end());
+double BuiltinEngine::clock_of(const std::vector<int>& frames, int frame) {
+  if (frames.empty()) return 0;
+  const auto [lo, hi] = std::minmax_element(frames.begin(), frames.end());
   if (*hi == *lo) return 0;
   return static_cast<double>(frame - *lo) / (*hi - *lo);
+}
+
+std::vector<std::filesystem::path> BuiltinEngine::scene_files(const EngineJob& job) {
+  namespace fs = std::filesystem;
+  std::set<fs::path> files;
+  for (int frame : job.frames) {  // a scene may #include by clock or frame_number
+    Parser parser;
+    parser.set_clock(clock_of(job.frames, frame));
+    parser.set_frame_number(frame);
+    parser.set_image_size(job.width, job.height);
+    parser.parse_file(job.scene);
+    for (const fs::path& f : parser.files_read()) {
+      const fs::path file = fs::absolute(f).lexically_normal();
+      const bool library =
+          std::any_of(parser.include_paths.begin(), parser.include_paths.end(),
+                      [&](const fs::path& dir) { return is_within(file, dir); });
+      if (!library) files.insert(file);
+    }
+  }
+  return {files.begin(), files.end()};
 }
 
 void BuiltinEngine::prepare(const EngineJob& job, const Resources& resources) {

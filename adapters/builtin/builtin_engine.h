@@ -35,10 +35,13 @@ public:
   static constexpr const char* kCausticMap = "caustic_map";
   std::vector<std::string> resource_names(const EngineJob& job) const override;
   std::vector<std::uint8_t> build_resource(const std::string& name, const EngineJob& job) override;
+  // What the parser reads for every frame of the job, but for POV-Ray's include library.
+  std::vector<std::filesystem::path> scene_files(const EngineJob& job) override;
 
   // The clock value POV-Ray scenes see for `frame` of the job: 0 at the first frame, 1 at
   // the last (0 when there is one frame).
-  double clock_for(int frame) const;
+  double clock_for(int frame) const { return clock_of(job_.frames, frame); }
+  static double clock_of(const std::vector<int>& frames, int frame);
   int max_depth() const { return max_depth_; }
   bool classic() const { return classic_; }
 

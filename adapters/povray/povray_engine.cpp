@@ -13,6 +13,7 @@
 #include <fstream>
 #include <map>
 #include <regex>
+#include <set>
 
 namespace dispatcher::povray {
 namespace fs = std::filesystem;
@@ -20,6 +21,9 @@ namespace fs = std::filesystem;
 namespace {
 
 const fs::path kIncludeDir = "/usr/share/povray-3.7/include";
+// What every host has of its own: programs, libraries, POV-Ray's include library.
+const char* const kSystemDirs[] = {"/usr", "/etc", "/lib", "/lib32", "/lib64", "/bin", "/sbin",
+                                   "/proc", "/sys", "/dev", "/run"};
 
 double now() {
   using namespace std::chrono;
@@ -98,6 +102,41 @@ public:
 
   int starts() const override { return starts_; }
 
+  // POV-Ray itself says what it reads: one pixel of the first frame, rendered as a bucket is
+  // (in the sandbox), under strace, and every file it opened for reading outside the system's
+  // folders and its own private one.
+  std::vector<fs::path> scene_files(const EngineJob& job) override {
+    if (find_on_path("strace").empty())
+      throw Error("engine 'povray': staging a scene finds the files POV-Ray reads with strace "
+                  "(Debian: apt-get install strace)");
+    prepare(job, {});
+    Bucket one;
+    one.frame = job.frames.front();
+    one.rect = {0, 0, 1, 1};
+    const fs::path trace = sandbox_->private_dir() / "files.strace";
+    Run run = start(one, trace);
+    finish(run, one);  // a scene that does not parse stops here with POV-Ray's message
+    std::set<fs::path> files{scene_};
+    std::ifstream in(trace);
+    static const std::regex open(R"re(open(?:at)?\((?:AT_FDCWD, )?"([^"]+)", ([A-Z_|]+))re");
+    std::smatch m;
+    for (std::string line; std::getline(in, line);) {
+      if (!std::regex_search(line, m, open) || m[2].str().find("O_RDONLY") == std::string::npos ||
+          line.find("AT_FDCWD") == std::string::npos)
+        continue;
+      fs::path file = fs::path(m[1].str());
+      if (file.is_relative()) file = sandbox_->private_dir() / file;  // POV-Ray's working dir
+      file = file.lexically_normal();
+      std::error_code ec;
+      const bool system = std::any_of(
+          std::begin(kSystemDirs), std::end(kSystemDirs),
+          [&](const char* dir) { return is_within(file, dir); });
+      if (!system && !is_within(file, sandbox_->private_dir()) && fs::is_regular_file(file, ec))
+        files.insert(file);
+    }
+    return {files.begin(), files.end()};
+  }
+
 private:
   struct Run {
     Process process;
@@ -129,7 +168,8 @@ private:
     return a;
   }
 
-  Run start(const Bucket& b) {
+  // `trace`: run POV-Ray under strace, its file opens written there (scene_files).
+  Run start(const Bucket& b, const fs::path& trace = {}) {
     const Rect& r = b.rect;
     if (r.x0 < 0 || r.y0 < 0 || r.x1 > job_.width || r.y1 > job_.height || r.x0 >= r.x1 ||
         r.y0 >= r.y1)  // a start after the end makes POV-Ray hang: never send one
@@ -139,6 +179,9 @@ private:
     run.dir = sandbox_->private_dir() / ("b" + std::to_string(b.id) + "_" + std::to_string(++serial_));
     fs::create_directories(run.dir);
     ProcessSpec spec = sandbox_->wrap(arguments(b, run.dir));
+    if (!trace.empty())
+      spec.argv.insert(spec.argv.begin(), {"strace", "-f", "-qq", "-e", "trace=open,openat", "-e",
+                                           "status=successful", "-o", trace.string()});
     spec.stdout_file = run.dir / "console.txt";
     spec.stderr_file = run.dir / "console.txt";
     run.process = Process(spec);

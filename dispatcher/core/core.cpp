@@ -31,6 +31,11 @@ double cpu_clock(clockid_t id) {
 double process_cpu_seconds() { return cpu_clock(CLOCK_PROCESS_CPUTIME_ID); }
 double thread_cpu_seconds() { return cpu_clock(CLOCK_THREAD_CPUTIME_ID); }
 
+bool is_within(const std::filesystem::path& path, const std::filesystem::path& dir) {
+  const auto rel = path.lexically_relative(dir);
+  return !rel.empty() && *rel.begin() != "..";
+}
+
 std::string lower_extension(const fs::path& path) {
   std::string e = path.extension().string();
   std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });

@@ -10,6 +10,10 @@ namespace dispatcher {
 // The extension in lower case, with its dot (".png"), or empty.
 std::string lower_extension(const std::filesystem::path& path);
 
+// True when `path` lies inside the directory `dir` (lexically: both should be absolute and
+// normal).
+bool is_within(const std::filesystem::path& path, const std::filesystem::path& dir);
+
 // Writes `path` through `write` (which gets a temporary name beside it) and renames it into
 // place, so a failure never leaves a broken file nor destroys an earlier one. Makes missing
 // directories. Throws Error naming the path.

@@ -26,8 +26,9 @@ struct Communicator::Handle {
 
 namespace {
 
-constexpr int kWireTag = 17;
-bool threads_ok = false;  // MPI_THREAD_MULTIPLE was granted  // every message, in the one wire format
+constexpr int kWireTag = 17;   // every message, in the one wire format
+constexpr int kStageTag = 18;  // files staged before the job starts
+bool threads_ok = false;       // MPI_THREAD_MULTIPLE was granted
 constexpr auto kIdle = std::chrono::milliseconds(2);
 
 void wait(MPI_Request& request) {
@@ -219,20 +220,82 @@ void Communicator::broadcast(std::vector<std::uint8_t>& bytes) const {
   }
 }
 
-int Communicator::renderers_on_this_host() const {
+std::vector<std::string> Communicator::gather(const std::string& text) const {
+  int n = static_cast<int>(text.size());
+  std::vector<int> sizes(rank_ == 0 ? size_ : 0), offsets(sizes.size());
+  MPI_Request request;
+  MPI_Igather(&n, 1, MPI_INT, sizes.data(), 1, MPI_INT, 0, handle_->comm, &request);
+  wait(request);
+  std::string all;
+  if (rank_ == 0) {
+    for (int r = 1; r < size_; ++r) offsets[r] = offsets[r - 1] + sizes[r - 1];
+    all.resize(size_ ? std::size_t(offsets.back() + sizes.back()) : 0);
+  }
+  MPI_Igatherv(text.data(), n, MPI_CHAR, all.data(), sizes.data(), offsets.data(), MPI_CHAR, 0,
+               handle_->comm, &request);
+  wait(request);
+  std::vector<std::string> out;
+  for (int r = 0; r < int(sizes.size()); ++r) out.push_back(all.substr(offsets[r], sizes[r]));
+  return out;
+}
+
+void Communicator::send(int rank, const std::vector<std::uint8_t>& bytes) const {
+  unsigned long long size = bytes.size();
+  MPI_Request request;
+  MPI_Isend(&size, 1, MPI_UNSIGNED_LONG_LONG, rank, kStageTag, handle_->comm, &request);
+  wait(request);
+  constexpr std::size_t kPiece = std::size_t(1) << 30;  // MPI counts are ints
+  for (std::size_t at = 0; at < bytes.size(); at += kPiece) {
+    const int n = static_cast<int>(std::min<std::size_t>(kPiece, bytes.size() - at));
+    MPI_Isend(bytes.data() + at, n, MPI_BYTE, rank, kStageTag, handle_->comm, &request);
+    wait(request);
+  }
+}
+
+std::vector<std::uint8_t> Communicator::receive_from(int rank) const {
+  unsigned long long size = 0;
+  MPI_Request request;
+  MPI_Irecv(&size, 1, MPI_UNSIGNED_LONG_LONG, rank, kStageTag, handle_->comm, &request);
+  wait(request);
+  std::vector<std::uint8_t> bytes(size);
+  constexpr std::size_t kPiece = std::size_t(1) << 30;
+  for (std::size_t at = 0; at < bytes.size(); at += kPiece) {
+    const int n = static_cast<int>(std::min<std::size_t>(kPiece, bytes.size() - at));
+    MPI_Irecv(bytes.data() + at, n, MPI_BYTE, rank, kStageTag, handle_->comm, &request);
+    wait(request);
+  }
+  return bytes;
+}
+
+namespace {
+// This host's ranks (MPI's shared-memory split): how many, and which world ranks.
+std::vector<int> ranks_on_this_host(MPI_Comm comm, int rank) {
   MPI_Comm local;
-  MPI_Comm_split_type(handle_->comm, MPI_COMM_TYPE_SHARED, rank_, MPI_INFO_NULL, &local);
+  MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &local);
   int local_size = 1;
   MPI_Comm_size(local, &local_size);
   MPI_Group world_group, local_group;
-  MPI_Comm_group(handle_->comm, &world_group);
+  MPI_Comm_group(comm, &world_group);
   MPI_Comm_group(local, &local_group);
-  int zero = 0, master_here = MPI_UNDEFINED;
-  MPI_Group_translate_ranks(world_group, 1, &zero, local_group, &master_here);
+  std::vector<int> local_ranks(static_cast<std::size_t>(local_size)), world(local_ranks.size());
+  for (int i = 0; i < local_size; ++i) local_ranks[i] = i;
+  MPI_Group_translate_ranks(local_group, local_size, local_ranks.data(), world_group, world.data());
   MPI_Group_free(&world_group);
   MPI_Group_free(&local_group);
   MPI_Comm_free(&local);
-  return local_size - (size_ > 1 && master_here != MPI_UNDEFINED ? 1 : 0);
+  return world;
+}
+}  // namespace
+
+int Communicator::renderers_on_this_host() const {
+  const std::vector<int> here = ranks_on_this_host(handle_->comm, rank_);
+  const bool master_here = std::find(here.begin(), here.end(), 0) != here.end();
+  return int(here.size()) - (size_ > 1 && master_here ? 1 : 0);
+}
+
+int Communicator::first_rank_on_this_host() const {
+  const std::vector<int> here = ranks_on_this_host(handle_->comm, rank_);
+  return *std::min_element(here.begin(), here.end());
 }
 
 std::unique_ptr<Link> Communicator::master_link() const {

@@ -43,8 +43,16 @@ public:
   void broadcast(std::vector<int>& values) const;
   void broadcast(std::vector<std::uint8_t>& bytes) const;
 
+  // Every rank's text, in rank order, on rank 0 (empty elsewhere).
+  std::vector<std::string> gather(const std::string& text) const;
+  // Point to point, outside the master's wire (staging files before the job starts).
+  void send(int rank, const std::vector<std::uint8_t>& bytes) const;
+  std::vector<std::uint8_t> receive_from(int rank) const;
+
   // Ranks that render on this host (the master's rank excluded when there are workers).
   int renderers_on_this_host() const;
+  // The lowest rank on this host: the one that receives what the host is sent.
+  int first_rank_on_this_host() const;
 
   std::unique_ptr<Link> master_link() const;        // rank 0's end
   std::unique_ptr<WorkerPort> worker_port() const;  // the other ranks' end

@@ -184,7 +184,12 @@ void apply(Job& job, const Raw& r, const fs::path& base) {
   else if (k == "journal") job.journal = to_bool(r);
   else if (k == "resume") job.resume = to_bool(r);
   else if (k == "fresh") job.fresh = to_bool(r);
-  else if (k == "emulate_speeds") {
+  else if (k == "stage") {
+    const auto* s = std::get_if<std::string>(&r.value);
+    job.stage = s && *s == "auto" ? StageMode::Auto
+                : to_bool(r)      ? StageMode::Always
+                                  : StageMode::Never;
+  } else if (k == "emulate_speeds") {
     job.emulate_speeds.clear();
     for (const std::string& item : to_list(r)) {
       char* end = nullptr;
@@ -286,6 +291,10 @@ const std::vector<KeyDoc>& job_keys() {
        "speed (F fits the ranks' demand to the cores)",
        ""},
       {"fresh", "BOOL", "discard a journal left by an earlier run of the job", "false"},
+      {"stage", "auto|BOOL",
+       "send the scene and the files it reads to hosts without them (no shared file system); "
+       "auto: where a rank cannot read the scene",
+       "auto"},
       {"report", "BOOL", "write <output>.report.json, .complexity.png and .nodes.png", "true"},
   };
   return keys;

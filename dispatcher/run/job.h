@@ -14,6 +14,8 @@
 namespace dispatcher {
 
 enum class BucketKind { Tiles, Samples, Frames };
+// Sending the scene's files to hosts that cannot read them (staging.h).
+enum class StageMode { Auto, Always, Never };
 
 struct Job {
   std::filesystem::path job_file;  // empty when rendering a scene directly
@@ -39,6 +41,7 @@ struct Job {
   bool journal = true;              // keep finished buckets on disk until the frame is written
   bool resume = false;              // render only what the journal does not hold
   bool fresh = false;               // discard an earlier run's journal
+  StageMode stage = StageMode::Auto;  // auto: where a rank cannot read the scene
   std::vector<double> emulate_speeds;  // benchmarking: a relative speed per worker rank
   OptionValues engine_options;      // the engine's table, complete with defaults
   // Where each top-level key the user gave was set: "job.toml:7:15", "command line (--spp)".

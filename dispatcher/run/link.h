@@ -27,6 +27,8 @@ struct WorkerHello {  // sent once the engine is prepared (or failed to be)
   bool ok = false;
   std::string error;
   std::string host;
+  int cores = 0;              // of the host
+  double load_average = 0;    // the host's over the last minute, when the engine was ready
   std::vector<std::string> features;
   std::vector<std::string> notes;
 };
@@ -34,6 +36,7 @@ struct WorkerHello {  // sent once the engine is prepared (or failed to be)
 struct WorkerBye {  // sent when the worker stops
   int engine_starts = 0;
   double cpu_seconds = 0;
+  double load_average = 0;  // the host's over the last minute, at the end
 };
 
 // Worker -> master.

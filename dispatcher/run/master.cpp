@@ -67,6 +67,7 @@ public:
     report_.wall_seconds = clock_.now() - (options_.epoch >= 0 ? options_.epoch : start);
     report_.master_cpu_seconds = process_cpu_seconds() - cpu_start;
     for (auto& [r, rec] : ranks_) report_.workers.push_back(rec);
+    progress_.nodes(report_.workers);
     return std::move(report_);
   }
 
@@ -80,11 +81,14 @@ private:
       if (m) heard(m->rank);
       if (!m || m->kind != Message::Kind::Hello || !waiting.erase(m->rank)) continue;
       ranks_[m->rank].host = m->hello.host;
+      ranks_[m->rank].cores = m->hello.cores;
+      ranks_[m->rank].load_start = m->hello.load_average;
       ranks_[m->rank].ready_seconds = clock_.now() - start_time();
       for (auto& n : m->hello.notes)
         if (notes.insert(n).second) std::fprintf(stderr, "dispatcher: %s\n", n.c_str());
       if (!m->hello.ok) {
-        if (errors++ == 0) first_error = m->hello.error;
+        if (errors++ == 0)
+          first_error = fmt::format("rank {} on host {}: {}", m->rank, m->hello.host, m->hello.error);
       } else if (report_.features.empty()) {
         report_.features = m->hello.features;
       }
@@ -276,6 +280,7 @@ private:
       if (m->kind != Message::Kind::Bye) continue;  // late results of revoked buckets
       ranks_[m->rank].engine_starts = m->bye.engine_starts;
       ranks_[m->rank].cpu_seconds = m->bye.cpu_seconds;
+      ranks_[m->rank].load_end = m->bye.load_average;
       waiting.erase(m->rank);
     }
   }

@@ -39,4 +39,12 @@ void Progress::finish() {
   if (enabled_ && tty_) std::fprintf(stderr, "\n");
 }
 
+void Progress::nodes(const std::vector<RankRecord>& workers) {
+  if (!enabled_) return;
+  for (const RankRecord& w : workers)
+    std::fprintf(stderr, "  rank %d on %s: %d core(s), load %.2f -> %.2f, %d bucket(s), %.1f s CPU\n",
+                 w.rank, w.host.empty() ? "?" : w.host.c_str(), w.cores, w.load_start, w.load_end,
+                 w.buckets, w.cpu_seconds);
+}
+
 }  // namespace dispatcher

@@ -1,8 +1,11 @@
 // Progress on stderr: one updating line on a terminal, plain lines otherwise.
 #pragma once
 
+#include "dispatcher/run/report.h"
+
 #include <map>
 #include <string>
+#include <vector>
 
 namespace dispatcher {
 
@@ -11,6 +14,8 @@ public:
   Progress(int total, bool enabled);
   void bucket_done(int rank);
   void finish();
+  // The closing summary, a line per worker: its host, cores, load average, buckets, CPU.
+  void nodes(const std::vector<RankRecord>& workers);
 
 private:
   void print(bool force);

@@ -7,6 +7,7 @@
 #include "dispatcher/run/master.h"
 #include "dispatcher/run/partition.h"
 #include "dispatcher/run/scene_defaults.h"
+#include "dispatcher/run/staging.h"
 #include "dispatcher/run/worker.h"
 
 #include <fmt/format.h>
@@ -124,10 +125,9 @@ std::optional<RenderOutcome> load_everywhere(const RenderRequest& request,
   } catch (const std::exception& e) {
     error = e.what();
   }
-  if (!comm.max(!error.empty())) return std::nullopt;
-  RenderOutcome out = failed(2, error.empty() ? "the job is invalid" : error);
-  share_outcome(out, comm);
-  return out;
+  error = rank_error(comm, error);
+  if (error.empty()) return std::nullopt;
+  return failed(2, error);
 }
 
 // Step 2: threads per rank, and the keys the scene file fills (rank 0 asks the engine, everyone
@@ -261,8 +261,16 @@ RenderOutcome master_rank(const RenderRequest& request, const Communicator& comm
 
 // Every rank takes the same path through the collective steps; rank 0 then runs the master,
 // the others the worker loop.
-RenderOutcome render_on_ranks(const RenderRequest& request, const Communicator& comm) {
+RenderOutcome render_on_ranks(RenderRequest request, const Communicator& comm) {
   Setup s;
+  StageReport staging;
+  if (std::string why = stage_scene(request.input, request.settings, comm, staging); !why.empty())
+    return failed(2, why);
+  if (comm.rank() == 0 && request.verbose && staging.staged)
+    std::fprintf(stderr, "dispatcher: staged %d file(s), %llu bytes, to %d host(s) in %.2f s: "
+                         "%llu bytes sent, %d file(s) already there\n",
+                 staging.files, (unsigned long long)staging.scene_bytes, staging.hosts,
+                 staging.seconds, (unsigned long long)staging.sent_bytes, staging.files_kept);
   if (auto bad = load_everywhere(request, comm, s)) return *bad;
   if (auto bad = agree_on_scene(request, comm, s)) return *bad;
   if (auto bad = partition_everywhere(request, s)) return *bad;
@@ -291,6 +299,20 @@ RenderOutcome render_on_ranks(const RenderRequest& request, const Communicator& 
 }
 
 }  // namespace
+
+std::string rank_error(const Communicator& comm, const std::string& error) {
+  std::string first;
+  if (comm.max(!error.empty())) {
+    const std::vector<std::string> said = comm.gather(host_name() + "\n" + error);
+    for (int r = 0; r < int(said.size()) && first.empty(); ++r) {
+      const auto nl = said[r].find('\n');
+      const std::string host = said[r].substr(0, nl), what = said[r].substr(nl + 1);
+      if (!what.empty()) first = r == 0 ? what : fmt::format("rank {} on host {}: {}", r, host, what);
+    }
+    comm.broadcast(first);
+  }
+  return first;
+}
 
 EngineJob engine_job(const Job& job, int threads) {
   EngineJob ej;

@@ -42,6 +42,10 @@ struct RenderOutcome {
 // Never throws for a bad job or engine failure: the outcome says so, the same on every rank.
 RenderOutcome render_job(const RenderRequest& request, const Communicator& comm);
 
+// Every rank: the first error any rank met, the same on every rank: rank 0's own, else
+// "rank R on host H: error" of the lowest rank that met one; empty when none did.
+std::string rank_error(const Communicator& comm, const std::string& error);
+
 // The engine's view of a job (threads already resolved).
 EngineJob engine_job(const Job& job, int threads);
 

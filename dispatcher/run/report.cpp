@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <map>
 #include <cmath>
 #include <fstream>
 #include <unistd.h>
@@ -93,6 +94,8 @@ std::vector<std::string> write_report(const RunReport& rr) {
   for (auto& w : rr.workers)
     workers.push_back({{"rank", w.rank},
                        {"host", w.host},
+                       {"cores", w.cores},
+                       {"load_average", {w.load_start, w.load_end}},
                        {"engine_starts", w.engine_starts},
                        {"cpu_seconds", w.cpu_seconds},
                        {"buckets", w.buckets},
@@ -150,11 +153,14 @@ std::vector<std::string> write_report(const RunReport& rr) {
   for (auto& b : rr.buckets) ranks.push_back(b.rank);
   std::sort(ranks.begin(), ranks.end());
   ranks.erase(std::unique(ranks.begin(), ranks.end()), ranks.end());
-  // The legend: a swatch and "rank N" per rank, as many to a row as the width takes.
+  // The legend: a swatch and "rank N on HOST" per rank, as many to a row as the width takes.
+  std::map<int, std::string> labels;
+  for (int r : ranks) labels[r] = "rank " + std::to_string(r);
+  for (const RankRecord& w : rr.workers)
+    if (labels.count(w.rank) && !w.host.empty()) labels[w.rank] += " on " + w.host;
   const int text = 12, swatch = 10;
   int label_w = 0;
-  for (int r : ranks)
-    label_w = std::max(label_w, label_width("rank " + std::to_string(r), text, kLabelFont));
+  for (int r : ranks) label_w = std::max(label_w, label_width(labels[r], text, kLabelFont));
   const int entry_w = swatch + 4 + label_w + 10, row_h = text + 8;
   int per_row = std::max(1, w / entry_w);
   int legend_h = int((ranks.size() + per_row - 1) / per_row) * row_h + 4;
@@ -171,7 +177,7 @@ std::vector<std::string> write_report(const RunReport& rr) {
     const int top = y + (row_h - swatch) / 2;
     OIIO::ImageBufAlgo::render_box(legend, x, top, x + swatch - 1, top + swatch - 1, {c, 3}, true);
     const float white[3] = {1.f, 1.f, 1.f};
-    draw_label(legend, x + swatch + 4, y + row_h / 2, "rank " + std::to_string(ranks[i]), text,
+    draw_label(legend, x + swatch + 4, y + row_h / 2, labels[ranks[i]], text,
                white, kLabelFont, TextAlignX::Left, TextAlignY::Center);
   }
   fs::path nodes_path = base;

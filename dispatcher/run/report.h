@@ -22,6 +22,8 @@ struct BucketRecord {
 struct RankRecord {
   int rank = 0;
   std::string host;
+  int cores = 0;                     // of its host
+  double load_start = 0, load_end = 0;  // its host's load average when ready and at the end
   int engine_starts = 0;
   double cpu_seconds = 0;
   int buckets = 0;

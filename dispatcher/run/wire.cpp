@@ -164,6 +164,8 @@ std::vector<std::uint8_t> encode(const Message& m) {
       w.put<std::uint8_t>(m.hello.ok);
       w.str(m.hello.error);
       w.str(m.hello.host);
+      w.put<std::int32_t>(m.hello.cores);
+      w.put<double>(m.hello.load_average);
       w.strs(m.hello.features);
       w.strs(m.hello.notes);
       break;
@@ -188,6 +190,7 @@ std::vector<std::uint8_t> encode(const Message& m) {
     case Message::Kind::Bye:
       w.put<std::int32_t>(m.bye.engine_starts);
       w.put<double>(m.bye.cpu_seconds);
+      w.put<double>(m.bye.load_average);
       break;
     case Message::Kind::Heartbeat:
       break;
@@ -204,6 +207,8 @@ Message decode_message(const std::uint8_t* data, std::size_t size, int rank) {
       m.hello.ok = r.get<std::uint8_t>() != 0;
       m.hello.error = r.str();
       m.hello.host = r.str();
+      m.hello.cores = r.get<std::int32_t>();
+      m.hello.load_average = r.get<double>();
       m.hello.features = r.strs();
       m.hello.notes = r.strs();
       break;
@@ -232,6 +237,7 @@ Message decode_message(const std::uint8_t* data, std::size_t size, int rank) {
     case Message::Kind::Bye:
       m.bye.engine_starts = r.get<std::int32_t>();
       m.bye.cpu_seconds = r.get<double>();
+      m.bye.load_average = r.get<double>();
       break;
     case Message::Kind::Heartbeat:
       break;

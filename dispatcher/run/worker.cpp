@@ -6,18 +6,22 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <deque>
 #include <thread>
 
 namespace dispatcher {
 
-namespace {
 std::string host_name() {
   char buf[256] = {};
   gethostname(buf, sizeof buf - 1);
   return buf;
 }
-}  // namespace
+
+double load_average() {
+  double one = 0;
+  return getloadavg(&one, 1) == 1 ? one : 0;
+}
 
 double cpu_seconds_with_children() {
   rusage self{}, children{};
@@ -31,9 +35,11 @@ double cpu_seconds_with_children() {
 WorkerHello prepare_engine(Engine& engine, const EngineJob& job, const Resources& resources) {
   WorkerHello h;
   h.host = host_name();
+  h.cores = int(std::max(1u, std::thread::hardware_concurrency()));
   try {
     engine.prepare(job, resources);
     h.ok = true;
+    h.load_average = load_average();
     h.features = engine.features();
     h.notes = engine.notes();
   } catch (const std::exception& e) {
@@ -95,7 +101,7 @@ bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources
   }
   Message bye(Message::Kind::Bye);
   bye.rank = rank;
-  bye.bye = {engine.starts(), process_cpu_seconds()};
+  bye.bye = {engine.starts(), process_cpu_seconds(), load_average()};
   port.send(bye);
   return peers_lost;
 }

@@ -28,5 +28,9 @@ bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources
 
 // CPU seconds of this process plus its finished (reaped) children.
 double cpu_seconds_with_children();
+// This host's load average over the last minute (0 when unknown).
+double load_average();
+// This machine's host name.
+std::string host_name();
 
 }  // namespace dispatcher

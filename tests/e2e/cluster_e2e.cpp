@@ -4,6 +4,7 @@
 // namespace sees, as on a cluster with a shared file system.
 #include "cluster.h"
 #include "harness.h"
+#include "running.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -11,6 +12,7 @@
 #include <chrono>
 #include <cstdio>
 #include <set>
+#include <thread>
 
 using namespace e2e;
 using nlohmann::json;
@@ -30,19 +32,9 @@ struct Cluster : DispatcherTest {
     DispatcherTest::TearDown();
   }
 
-  // mpirun on the first host over `only` (--host) or the hostfile; bounded, so a hung
-  // launch fails the test instead of the suite.
   Result mpirun_on_cluster(const std::vector<std::string>& command, int np,
                            const std::string& only = "") {
-    std::vector<std::string> argv =
-        hosts.on_first() + std::vector<std::string>{"timeout", "-k", "5", "150", "mpirun",
-                                                    "--allow-run-as-root", "-np", std::to_string(np)};
-    if (only.empty()) argv = argv + std::vector<std::string>{"--hostfile", hosts.hostfile.string()};
-    else argv = argv + std::vector<std::string>{"--host", only};
-    argv = argv + std::vector<std::string>{"--mca", "plm_rsh_agent", hosts.agent, "--mca", "btl",
-                                           "tcp,self", "--mca", "btl_tcp_if_include", hosts.net,
-                                           "--mca", "oob_tcp_if_include", hosts.net};
-    return run(argv + command, dir);
+    return run(hosts.mpirun(np, only) + command, dir);
   }
   Result render_on_cluster(const std::vector<std::string>& args) {
     return mpirun_on_cluster(std::vector<std::string>{kBinary.string(), "render"} + args, 3);
@@ -125,4 +117,68 @@ TEST_F(Cluster, BlenderRendersLikeOneProcess) {
   expect_like_one_process({(kSource / "jobs/blender/demo.blend").string(), "--width", "64",
                            "--height", "48", "--spp", "4", "--bucket-size", "16", "--threads", "1"},
                           "exr");
+}
+
+// A host cut off mid-job (its link down, its processes killed). Open MPI 4.1 either keeps the
+// job alive across it (the rank is lost, its buckets go to the others; mpirun then exits 255 for
+// the daemon it lost, once ssh's keep-alive gives up on the host) or ends the job; then
+// the journal holds what was finished and --resume on the hosts left finishes the frame. Either
+// way the frame is bit-identical to one process's and nothing finished is rendered twice.
+TEST_F(Cluster, AHostCutMidJobLosesOnlyItsBuckets) {
+  const std::vector<std::string> job{(kSource / "jobs/scenes/demo.pov").string(), "--width", "160",
+                                     "--height", "120", "--spp", "32", "--bucket-size", "16",
+                                     "--threads", "1", "--rank-timeout", "4"};
+  ASSERT_EQ(render(0, job + std::vector<std::string>{"-o", "ref.exr", "--no-journal"}).code, 0);
+  auto argv = hosts.mpirun(3) + std::vector<std::string>{"--mca", "orte_enable_recovery", "1",
+                                                        kBinary.string(), "render"} +
+              job + std::vector<std::string>{"-o", "cut.exr"};
+  Running r = start(argv, dir, dir / "cut.log");
+  int killed = -1;
+  auto cut_at = std::chrono::steady_clock::now();
+  for (int i = 0; i < 1200 && killed < 0; ++i) {
+    std::error_code ec;
+    if (fs::file_size(dir / "cut.exr.journal", ec) >= 4000 && !ec) {
+      cut_at = std::chrono::steady_clock::now();
+      killed = hosts.cut(3, dir);
+    }
+    if (waitpid(r.pid, nullptr, WNOHANG) == r.pid) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_GT(killed, 0) << "the job ended before the host could be cut: " << slurp(dir / "cut.log");
+  const int code = r.wait();
+  const double ended = std::chrono::duration<double>(std::chrono::steady_clock::now() - cut_at).count();
+  const std::string log = slurp(dir / "cut.log");
+  std::string outcome;
+  if (fs::exists(dir / "cut.exr")) {  // mpirun may still report the lost daemon (exit 255)
+    outcome = "survived (mpirun exit " + std::to_string(code) + ")";
+    json rep = json::parse(slurp(dir / "cut.exr.report.json"));
+    ASSERT_EQ(rep["lost_ranks"].size(), 1u) << log;
+    EXPECT_EQ(rep["lost_ranks"][0]["host"], "node3");
+    EXPECT_FALSE(fs::exists(dir / "cut.exr.journal"));
+  } else {
+    outcome = "ended with exit " + std::to_string(code) + ", resumed";
+    ASSERT_TRUE(fs::exists(dir / "cut.exr.journal")) << log;
+    EXPECT_FALSE(fs::exists(dir / "cut.exr"));
+    auto t0 = std::chrono::steady_clock::now();
+    Result resumed = mpirun_on_cluster(
+        std::vector<std::string>{kBinary.string(), "render"} + job +
+            std::vector<std::string>{"-o", "cut.exr", "--resume"},
+        2, hosts.addresses[0] + ":1," + hosts.addresses[1] + ":1");
+    ASSERT_EQ(resumed.code, 0) << resumed.err;
+    const double resume_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    json rep = json::parse(slurp(dir / "cut.exr.report.json"));
+    const int total = int(rep["buckets"].size()), from_journal = rep["resumed_buckets"];
+    int rendered = 0;
+    for (auto& w : rep["workers"]) rendered += w["buckets"].get<int>();
+    EXPECT_GT(from_journal, 0);
+    EXPECT_EQ(from_journal + rendered, total);
+    outcome += " (" + std::to_string(from_journal) + " of " + std::to_string(total) +
+               " buckets from the journal, resume " + std::to_string(resume_s) + " s)";
+  }
+  Image a = read_image(dir / "ref.exr"), b = read_image(dir / "cut.exr");
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_TRUE(a.pixels == b.pixels) << "the frame differs from one process's";
+  std::printf("host cut: %d process(es) killed on node3; the job %s; mpirun returned %.2f s "
+              "after the cut\n",
+              killed, outcome.c_str(), ended);
 }

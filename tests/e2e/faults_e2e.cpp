@@ -1,6 +1,7 @@
 // Nothing lost: faults forced on real runs (real mpirun, real engines; stand-in engine programs
 // where a fault must be forced). Every test checks the image against an uninterrupted run.
 #include "harness.h"
+#include "running.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -24,34 +25,6 @@ plane { y, 0 pigment { checker color rgb 0.9 color rgb 0.2 scale 0.7 } }
 sphere { <-1.3, 0.8, 0> 0.8 pigment { Red } finish { phong 0.8 } }
 box { <0.9, 0, -1.2> <2.0, 1.1, -0.1> rotate y*25 pigment { color rgb <0.2, 0.4, 1> } }
 )";
-
-// A child started without waiting, so the test can kill one of its ranks.
-struct Running {
-  pid_t pid = -1;
-  int wait() {
-    int status = 0;
-    waitpid(pid, &status, 0);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  }
-};
-
-Running start(const std::vector<std::string>& argv, const fs::path& cwd, const fs::path& log) {
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  std::vector<char*> args;
-  for (auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  fs::path old = fs::current_path();
-  fs::current_path(cwd);
-  Running r;
-  posix_spawnp(&r.pid, args[0], &fa, nullptr, args.data(), environ);
-  fs::current_path(old);
-  posix_spawn_file_actions_destroy(&fa);
-  return r;
-}
 
 // The dispatcher process of MPI rank `rank` whose command line names `marker`, or -1.
 pid_t rank_pid(int rank, const std::string& marker) {

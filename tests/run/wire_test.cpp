@@ -26,7 +26,7 @@ TEST(Wire, OrdersRoundTrip) {
 
 TEST(Wire, EveryMessageKindRoundTrips) {
   Message hello(Message::Kind::Hello);
-  hello.hello = {true, "", "node7", {"transport_lens"}, {"a note", "another"}};
+  hello.hello = {true, "", "node7", 2, 1.5, {"transport_lens"}, {"a note", "another"}};
   Message result(Message::Kind::Result);
   result.tile.bucket = bucket();
   result.tile.channels = 4;
@@ -37,7 +37,7 @@ TEST(Wire, EveryMessageKindRoundTrips) {
   Message failed(Message::Kind::Failed);
   failed.bucket = 9, failed.error = "povray exited with 1", failed.fatal = true;
   Message bye(Message::Kind::Bye);
-  bye.bye = {3, 12.5};
+  bye.bye = {3, 12.5, 0.75};
   for (const Message& m : {hello, result, failed, bye}) {
     auto bytes = encode(m);
     Message back = decode_message(bytes.data(), bytes.size(), 5);
@@ -57,6 +57,9 @@ TEST(Wire, EveryMessageKindRoundTrips) {
     EXPECT_EQ(back.fatal, m.fatal);
     EXPECT_EQ(back.bye.engine_starts, m.bye.engine_starts);
     EXPECT_EQ(back.bye.cpu_seconds, m.bye.cpu_seconds);
+    EXPECT_EQ(back.bye.load_average, m.bye.load_average);
+    EXPECT_EQ(back.hello.cores, m.hello.cores);
+    EXPECT_EQ(back.hello.load_average, m.hello.load_average);
   }
 }
 

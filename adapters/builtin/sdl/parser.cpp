@@ -53,6 +53,7 @@ Scene Parser::parse_file(const std::filesystem::path& file) {
   if (!read_text(file, text)) {
     throw Error(file.string() + ":1:1: cannot read the scene file");
   }
+  files_read_.push_back(file);
   std::filesystem::path dir = file.parent_path();
   if (dir.empty()) dir = ".";
   return run(std::make_shared<Tokenizer>(file.string(), std::move(text)), dir);
@@ -367,6 +368,7 @@ void Parser::include(const Token& d) {
     }
     std::string text;
     if (!read_text(c, text)) fail(d, "cannot read include file \"" + c.string() + "\"");
+    files_read_.push_back(c);
     std::filesystem::path dir = c.parent_path();
     if (dir.empty()) dir = ".";
     inputs_.push_back(Input{

@@ -90,6 +90,9 @@ public:
   Scene parse_string(const std::string& text, const std::string& name = "<string>",
                      const std::filesystem::path& directory = ".");
 
+  // Every file the parses so far read: scenes, #include files, image maps (as found).
+  const std::vector<std::filesystem::path>& files_read() const { return files_read_; }
+
   // A #declare'd (or top-level #local) identifier after parsing, for tests and tools.
   const Value* lookup(const std::string& name) const;
 
@@ -228,6 +231,7 @@ private:
   std::map<std::string, Value> globals_;
   std::map<std::string, double> builtins_;
   std::filesystem::path scene_directory_;
+  std::vector<std::filesystem::path> files_read_;
   double version_ = 3.7;
   bool version_given_ = false;
   Texture default_texture_;

@@ -199,6 +199,7 @@ void Parser::parse_image_map(Pigment& p, const Token& keyword) {
   std::string error;
   p.image = load_image_map(name, dirs, gamma, error);
   if (!p.image) fail(at, error);
+  files_read_.push_back(p.image->path);
 }
 
 void Parser::parse_finish(Finish& f, const Token& keyword) {
