@@ -15,6 +15,7 @@
 #include <unistd.h>
 #include <iostream>
 #include <map>
+#include <fmt/format.h>
 
 using namespace dispatcher;
 
@@ -36,7 +37,7 @@ std::string engine_keys_help() {
             if constexpr (std::is_same_v<T, bool>) return v ? "true" : "false";
             else if constexpr (std::is_same_v<T, std::string>) return "\"" + v + "\"";
             else if constexpr (std::is_same_v<T, std::vector<std::string>>) return "[]";
-            else return std::to_string(v);
+            else return fmt::format("{}", v);
           },
           spec.default_value);
       char line[512];

@@ -5,6 +5,7 @@
 
 #include <string>
 #include <vector>
+#include <fmt/format.h>
 
 namespace dispatcher {
 namespace fs = std::filesystem;
@@ -62,8 +63,8 @@ fs::path export_blend_to_pov(const BlendExport& r) {
     throw Error(r.blend.string() +
                 ": the POV-Ray export did not finish in 600 s (log: " + log.string() + ")");
   if (*status != 0 || !fs::is_regular_file(pov))
-    throw Error(r.blend.string() + ": the POV-Ray export failed (blender exit " +
-                std::to_string(*status) + "): " + tail_of_file(log, 6));
+    throw Error(fmt::format("{}: the POV-Ray export failed (blender exit {}): {}", r.blend.string(),
+                            *status, tail_of_file(log, 6)));
   return pov;
 }
 

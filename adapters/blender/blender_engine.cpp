@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <unistd.h>
+#include <fmt/format.h>
 
 namespace dispatcher::blender {
 namespace fs = std::filesystem;
@@ -273,13 +274,12 @@ SceneDefaults BlenderEngine::scene_defaults(const EngineJob& job, bool prepare_f
   SceneDefaults d;
   const json& res = answer["resolution"];
   d.width = answer["width"].get<int>(), d.height = answer["height"].get<int>();
-  const std::string size = "render.resolution " + std::to_string(res[0].get<int>()) + "x" +
-                           std::to_string(res[1].get<int>()) + " at " +
-                           std::to_string(res[2].get<int>()) + " %";
+  const std::string size = fmt::format("render.resolution {}x{} at {} %", res[0].get<int>(),
+                                       res[1].get<int>(), res[2].get<int>());
   d.property["width"] = d.property["height"] = size;
   if (*d.width < 1 || *d.height < 1)
-    throw Error(job.scene.string() + ": the .blend renders " + std::to_string(*d.width) + "x" +
-                std::to_string(*d.height) + " pixels (" + size + "); give --width and --height");
+    throw Error(fmt::format("{}: the .blend renders {}x{} pixels ({}); give --width and --height",
+                            job.scene.string(), *d.width, *d.height, size));
   d.spp = std::max(1, answer["samples"].get<int>());
   d.property["spp"] = "cycles.samples";
   if (answer["color_depth"] == "16") {  // Blender writes 16-bit PNG and TIFF then
@@ -291,8 +291,8 @@ SceneDefaults BlenderEngine::scene_defaults(const EngineJob& job, bool prepare_f
   const int first = answer["frame_start"], last = answer["frame_end"];
   const int step = std::max(1, answer.value("frame_step", 1));
   for (int f = first; f <= last; f += step) d.frames.push_back(f);
-  d.property["frames"] = "frame_start " + std::to_string(first) + " to frame_end " +
-                         std::to_string(last) + (step > 1 ? ", step " + std::to_string(step) : "");
+  d.property["frames"] = fmt::format("frame_start {} to frame_end {}{}", first, last,
+                                     step > 1 ? fmt::format(", step {}", step) : "");
 
   const std::string scene = answer["scene"], camera = answer["camera"];
   d.notes.push_back("blender: scene '" + scene + "', camera '" + camera + "'" +

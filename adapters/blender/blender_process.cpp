@@ -11,6 +11,7 @@
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
+#include <fmt/format.h>
 
 namespace dispatcher::blender {
 namespace fs = std::filesystem;
@@ -62,8 +63,8 @@ void error_lines(const fs::path& file, std::deque<std::string>& out) {
 
 std::string describe_exit(int status) {
   if (status == 3) return "stopped on a Python exception in the worker script";
-  if (status > 128) return "was killed by signal " + std::to_string(status - 128);
-  return "exited with status " + std::to_string(status);
+  if (status > 128) return fmt::format("was killed by signal {}", status - 128);
+  return fmt::format("exited with status {}", status);
 }
 
 }  // namespace

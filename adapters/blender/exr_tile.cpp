@@ -5,6 +5,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
+#include <fmt/format.h>
 
 namespace dispatcher::blender {
 
@@ -14,9 +15,8 @@ std::vector<float> read_rgba_tile(const std::filesystem::path& file, int width, 
                        OIIO::geterror());
   const OIIO::ImageSpec& spec = in->spec();
   if (spec.width != width || spec.height != height)
-    throw Error("blender: the tile is " + std::to_string(spec.width) + "x" +
-                std::to_string(spec.height) + ", expected " + std::to_string(width) + "x" +
-                std::to_string(height));
+    throw Error(fmt::format("blender: the tile is {}x{}, expected {}x{}", spec.width, spec.height,
+                            width, height));
   // EXR stores channels by name (Blender writes A, B, G, R): pick them by name.
   const auto& names = spec.channelnames;
   auto index = [&](const char* n) {

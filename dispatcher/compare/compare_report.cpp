@@ -16,6 +16,7 @@
 #include <map>
 #include <sstream>
 #include <unistd.h>
+#include <fmt/format.h>
 
 namespace dispatcher {
 namespace fs = std::filesystem;
@@ -94,8 +95,8 @@ std::string data_uri(const fs::path& png) {
 std::string metric_cells(const std::optional<ImageMetrics>& m) {
   if (!m) return "<td></td><td></td><td></td><td></td><td></td><td></td>";
   return "<td>" + fixed(m->rmse * 255, 3) + "</td><td>" + general(m->psnr) + "</td><td>" +
-         general(m->rel_mse) + "</td><td>" + fixed(m->worst * 255, 1) + " at (" +
-         std::to_string(m->worst_x) + "," + std::to_string(m->worst_y) + ")</td><td>" +
+         general(m->rel_mse) + "</td><td>" + fixed(m->worst * 255, 1) +
+         fmt::format(" at ({},{})</td><td>", m->worst_x, m->worst_y) +
          fixed(100 * m->over_1, 2) + "</td><td>" + fixed(100 * m->over_4, 2) + "</td>";
 }
 
@@ -285,7 +286,7 @@ std::vector<std::string> write_compare_report(const CompareResult& result, const
   auto metric_fields = [](const std::optional<ImageMetrics>& m) {
     if (!m) return std::string(",,,,,,,,");
     return "," + general(m->rmse) + "," + general(m->psnr) + "," + general(m->rel_mse) + "," +
-           general(m->worst) + "," + std::to_string(m->worst_x) + "," + std::to_string(m->worst_y) +
+           general(m->worst) + fmt::format(",{},{}", m->worst_x, m->worst_y) +
            "," + general(m->over_1) + "," + general(m->over_4);
   };
   for (auto& r : result.rows)

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <fmt/format.h>
 
 namespace dispatcher {
 namespace fs = std::filesystem;
@@ -19,8 +20,8 @@ DisplayImage read_display_image(const fs::path& path) {
   if (!in) throw Error(path.string() + ": cannot read the image: " + OIIO::geterror());
   const OIIO::ImageSpec& spec = in->spec();
   if (spec.nchannels < 3)
-    throw Error(path.string() + ": expected an RGB image, it has " +
-                std::to_string(spec.nchannels) + " channel(s)");
+    throw Error(fmt::format("{}: expected an RGB image, it has {} channel(s)", path.string(),
+                            spec.nchannels));
   DisplayImage img;
   img.width = spec.width, img.height = spec.height;
   std::vector<float> all(size_t(spec.width) * spec.height * spec.nchannels);
@@ -38,9 +39,8 @@ DisplayImage read_display_image(const fs::path& path) {
 
 ImageMetrics compare_images(const DisplayImage& image, const DisplayImage& reference) {
   if (image.width != reference.width || image.height != reference.height)
-    throw Error("cannot compare a " + std::to_string(image.width) + "x" +
-                std::to_string(image.height) + " image with a " + std::to_string(reference.width) +
-                "x" + std::to_string(reference.height) + " reference");
+    throw Error(fmt::format("cannot compare a {}x{} image with a {}x{} reference", image.width,
+                            image.height, reference.width, reference.height));
   OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::FLOAT);
   OIIO::ImageBuf a(spec, const_cast<float*>(image.rgb.data()));
   OIIO::ImageBuf b(spec, const_cast<float*>(reference.rgb.data()));

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <fmt/format.h>
 
 namespace dispatcher {
 
@@ -57,7 +58,7 @@ std::string launch_error(int world_size, const Getenv& env, MpiFlavour flavour) 
   long tasks = slurm_tasks(env);
   // A launcher's world is what was asked for (mpirun -np 1 inside an allocation, say).
   if (world_size != 1 || tasks <= 1 || launched_by_mpi(env)) return "";
-  return "Slurm started " + std::to_string(tasks) +
+  return fmt::format("Slurm started {}", tasks) +
          " tasks but MPI sees a world of 1 process in each (srun without an MPI plugin, or the "
          "program run straight from a batch script), so every task would render the whole job "
          "alone: " + advice(flavour);

@@ -13,6 +13,7 @@
 #include <memory>
 #include <mutex>
 #include <regex>
+#include <fmt/format.h>
 
 namespace dispatcher {
 namespace fs = std::filesystem;
@@ -106,8 +107,9 @@ void check_display_transform(const DisplayTransform& t) {
                   joined(looks) + ")");
   }
   if (!std::isfinite(t.exposure) || !std::isfinite(t.gamma) || t.gamma <= 0)
-    throw Error("colour management: exposure " + std::to_string(t.exposure) + " and gamma " +
-                std::to_string(t.gamma) + " are not usable (gamma must be positive)");
+    throw Error(fmt::format(
+        "colour management: exposure {} and gamma {} are not usable (gamma must be positive)",
+        t.exposure, t.gamma));
 }
 
 std::vector<float> display_values(const DisplayTransform& t, int width, int height, int channels,

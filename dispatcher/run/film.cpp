@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <unistd.h>
+#include <fmt/format.h>
 
 namespace dispatcher {
 namespace fs = std::filesystem;
@@ -36,12 +37,12 @@ Film::Film(int width, int height, int channels, const std::vector<Bucket>& bucke
 void Film::add(const Tile& tile) {
   auto it = group_of_.find(tile.bucket.id);
   if (it == group_of_.end())
-    throw Error("internal: bucket " + std::to_string(tile.bucket.id) + " is not of this frame");
+    throw Error(fmt::format("internal: bucket {} is not of this frame", tile.bucket.id));
   if (tile.channels != channels_ || tile.pixels.size() != size_t(tile.bucket.rect.area()) * channels_)
-    throw Error("bucket " + std::to_string(tile.bucket.id) + ": tile has the wrong size");
+    throw Error(fmt::format("bucket {}: tile has the wrong size", tile.bucket.id));
   if (remaining_ == int(group_of_.size())) encoding_ = tile.encoding;
   if (tile.encoding != encoding_)
-    throw Error("bucket " + std::to_string(tile.bucket.id) + ": tile encoding differs from the frame's");
+    throw Error(fmt::format("bucket {}: tile encoding differs from the frame's", tile.bucket.id));
   Group& g = groups_[it->second];
   g.waiting.emplace(tile.bucket.id, tile);
   while (g.next < g.order.size()) {
@@ -79,7 +80,7 @@ void Film::fold(const Tile& t, Group& g) {
 const std::vector<float>& Film::prefix_pixels(int samples) const {
   auto it = prefixes_.find(samples);
   if (it == prefixes_.end())
-    throw Error("internal: the film kept no image at " + std::to_string(samples) + " samples");
+    throw Error(fmt::format("internal: the film kept no image at {} samples", samples));
   return it->second;
 }
 

@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <sstream>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 
 namespace dispatcher {
 namespace fs = std::filesystem;
@@ -25,11 +27,9 @@ std::string frames_text(const std::vector<int>& f) {
   if (f.empty()) return "none";
   bool run = true;
   for (size_t i = 1; i < f.size(); ++i) run &= f[i] == f[i - 1] + 1;
-  if (f.size() == 1) return std::to_string(f[0]);
-  if (run) return std::to_string(f.front()) + "-" + std::to_string(f.back());
-  std::string s;
-  for (int x : f) s += (s.empty() ? "" : ",") + std::to_string(x);
-  return s;
+  if (f.size() == 1) return fmt::format("{}", f[0]);
+  if (run) return fmt::format("{}-{}", f.front(), f.back());
+  return fmt::format("{}", fmt::join(f, ","));
 }
 
 std::string number(double v) {
@@ -96,16 +96,16 @@ std::vector<std::string> apply_scene_defaults(Job& job, const SceneDefaults& d) 
     if (!job.is_set(key)) {
       value = *from_file;
       job.from_scene[key] = d.property.count(key) ? d.property.at(key) : "the file";
-      taken.push_back(key + " " + std::to_string(value) + property(key));
+      taken.push_back(fmt::format("{} {}{}", key, value, property(key)));
     } else if (value != *from_file) {
-      kept.push_back(key + " " + std::to_string(value) + " (" + job.set_at.at(key) +
-                     "; the file says " + std::to_string(*from_file) + ")");
+      kept.push_back(
+          fmt::format("{} {} ({}; the file says {})", key, value, job.set_at.at(key), *from_file));
     }
   };
   fill("width", job.width, d.width);
   fill("height", job.height, d.height);
   if (taken.size() == 2 && job.from_scene["width"] == job.from_scene["height"])  // one entry
-    taken = {std::to_string(job.width) + "x" + std::to_string(job.height) + property("width")};
+    taken = {fmt::format("{}x{}{}", job.width, job.height, property("width"))};
   fill("spp", job.spp, d.spp);
   fill("bit_depth", job.bit_depth, d.bit_depth);
 
@@ -121,10 +121,10 @@ std::vector<std::string> apply_scene_defaults(Job& job, const SceneDefaults& d) 
     if (!job.is_set("frames")) {
       job.frames = {*d.frame};
       job.from_scene["frames"] = d.property.count("frame") ? d.property.at("frame") : "its frame";
-      taken.push_back("frame " + std::to_string(*d.frame) + property("frame"));
+      taken.push_back(fmt::format("frame {}{}", *d.frame, property("frame")));
     } else if (job.frames != std::vector<int>{*d.frame}) {
-      kept.push_back("frames " + frames_text(job.frames) + " (" + job.set_at.at("frames") +
-                     "; the file's current frame is " + std::to_string(*d.frame) + ")");
+      kept.push_back(fmt::format("frames {} ({}; the file's current frame is {})",
+                                 frames_text(job.frames), job.set_at.at("frames"), *d.frame));
     }
   }
   job.name_frames();

@@ -5,12 +5,12 @@
 #include <cstdlib>
 
 #include "adapters/engine.h"
+#include <fmt/format.h>
 
 namespace dispatcher::builtin {
 
 std::string SourceLocation::prefix() const {
-  return (file ? *file : std::string("<input>")) + ":" + std::to_string(line) + ":" +
-         std::to_string(column) + ": ";
+  return fmt::format("{}:{}:{}: ", file ? *file : std::string("<input>"), line, column);
 }
 
 std::string Token::describe() const {
