@@ -145,7 +145,7 @@ TEST(Master, AFailedHelloStopsTheJobBeforeAnyBucket) {
     });
     FAIL();
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), "scene.pov:3:1: unknown keyword");
+    EXPECT_EQ(std::string(e.what()), "rank 2 on host sim: scene.pov:3:1: unknown keyword");
   }
   EXPECT_EQ(rendered, 0);
 }
