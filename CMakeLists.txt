@@ -62,6 +62,9 @@ endif()
 # scripts/bench-master: the master's cost per event at 10 to 10^4 simulated ranks.
 add_executable(bench_master EXCLUDE_FROM_ALL tests/bench/bench_master.cpp)
 target_link_libraries(bench_master PRIVATE dispatcher_core)
+# ... and under mpirun, with an engine that does nothing: buckets per second.
+add_executable(bench_master_mpi EXCLUDE_FROM_ALL tests/bench/bench_master_mpi.cpp)
+target_link_libraries(bench_master_mpi PRIVATE dispatcher_core)
 
 # scripts/bench-photons: the caustic map built on every rank against broadcast from the master
 # (a benchmark, not part of the engine, which knows nothing of MPI).

@@ -2,11 +2,11 @@
 # report), mpi (the only code that speaks MPI), compare (engine comparison).
 add_library(dispatcher_core STATIC
   core/labels.cpp
-  run/job.cpp run/partition.cpp run/schedule.cpp run/film.cpp run/display.cpp run/report.cpp run/scene_defaults.cpp run/progress.cpp
+  run/job.cpp run/partition.cpp run/schedule.cpp run/costs.cpp run/film.cpp run/display.cpp run/report.cpp run/report_charts.cpp run/scene_defaults.cpp run/progress.cpp
   run/wire.cpp run/journal.cpp run/local_link.cpp run/worker.cpp run/frame_assembler.cpp run/master.cpp
   run/render_run.cpp
   mpi/communicator.cpp mpi/launch_check.cpp
-  simulate/simulated_link.cpp simulate/simulate.cpp
+  simulate/simulated_link.cpp simulate/simulate.cpp simulate/advise.cpp
   compare/metrics.cpp compare/compare_plan.cpp compare/compare.cpp
   compare/compare_report.cpp compare/compare_plot.cpp)
 target_include_directories(dispatcher_core PUBLIC ${PROJECT_SOURCE_DIR})

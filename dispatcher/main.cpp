@@ -15,6 +15,7 @@
 #include <unistd.h>
 #include <iostream>
 #include <map>
+#include <sstream>
 
 using namespace dispatcher;
 
@@ -193,7 +194,26 @@ int main(int argc, char** argv) {
                   "the master's seconds per message [default: 2e-5]");
   sim->add_option("--startup", simulate_options.startup, "engine start-up per rank, seconds [default: as recorded]");
   sim->add_option("--per-bucket", simulate_options.per_bucket, "engine overhead per bucket, seconds");
+  sim->add_option("--schedule", simulate_options.schedule,
+                  "sequential, cost, split, duplicate [default: as recorded]");
+  sim->add_option("--report-out", simulate_options.report_out,
+                  "write the simulated run's report and charts as <PATH>.report.json, ...");
   sim->add_flag("--json", simulate_options.json, "print JSON (makespan_seconds, efficiency, ...)");
+  AdviseOptions advise;
+  bool advising = false;
+  std::string ranks_range, sizes, schedules;
+  sim->add_flag("--advise", advising,
+                "sweep rank counts, bucket sizes and schedules: the best settings, the rank count "
+                "past which efficiency falls under --threshold, a plot (PNG) and a page (HTML)");
+  sim->add_option("--ranks-range", ranks_range, "with --advise: rank counts A-B [default: 16-4096]")
+      ->type_name("A-B");
+  sim->add_option("--bucket-sizes", sizes, "with --advise: sizes to try [default: 16,32,64,128]")
+      ->type_name("LIST");
+  sim->add_option("--schedules", schedules, "with --advise: schedules to try [default: all]")
+      ->type_name("LIST");
+  sim->add_option("--threshold", advise.threshold, "with --advise: efficiency [default: 0.9]");
+  sim->add_option("--advice-out", advise.out,
+                  "with --advise: <PATH>.png and <PATH>.html [default: beside the report]");
   app.footer("Run 'dispatcher render --help' for every key.");
 
   try {
@@ -216,7 +236,26 @@ int main(int argc, char** argv) {
         if (*end || !(x > 0)) throw Error("command line (--speeds): '" + v + "' is not a positive speed");
         simulate_options.speeds.push_back(x);
       }
-      rc = rank == 0 ? run_simulate(simulate_options) : 0;
+      if (advising) {
+        if (!ranks_range.empty()) {
+          char dash = 0;
+          std::istringstream in(ranks_range);
+          if (!(in >> advise.ranks_from >> dash >> advise.ranks_to) || dash != '-' || !in.eof())
+            throw Error("command line (--ranks-range): '" + ranks_range + "' is not A-B");
+        }
+        for (auto& v : split_list(sizes)) {
+          char* end = nullptr;
+          const long x = std::strtol(v.c_str(), &end, 10);
+          if (*end || x < 1) throw Error("command line (--bucket-sizes): '" + v + "' is not a size");
+          advise.sizes.push_back(int(x));
+        }
+        advise.schedules = split_list(schedules);
+        for (auto& p : advise.schedules)
+          if (SchedulePolicy x; !parse_policy(p, x))
+            throw Error("command line (--schedules): '" + p + "' is not sequential, cost, split or duplicate");
+        advise.base = simulate_options;
+      }
+      rc = rank != 0 ? 0 : advising ? run_advise(advise) : run_simulate(simulate_options);
     } else {
       compare.input = compare_input;
       compare.dir = dir;

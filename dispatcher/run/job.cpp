@@ -194,6 +194,11 @@ void apply(Job& job, const Raw& r, const fs::path& base) {
       job.emulate_speeds.push_back(v);
     }
   }
+  else if (k == "emulate_factor")
+    job.emulate_factor = to_float(r, 1, 1e6, "a factor F of 1 or more (seconds of wait per CPU second)");
+  else if (k == "schedule") {
+    if (!parse_policy(to_str(r), job.schedule)) fail(r, "sequential, cost, split or duplicate");
+  } else if (k == "costs_from") job.costs_from = base / to_str(r, "a path to a report");
   else if (k == "report") job.report = to_bool(r);
   else throw Error(r.where + ": unknown key '" + k + "'" + suggestion(k, top_level_names()));
 }
@@ -285,6 +290,19 @@ const std::vector<KeyDoc>& job_keys() {
        "benchmarking aid: one relative speed per worker rank; a bucket takes F x its CPU cost / "
        "speed (F fits the ranks' demand to the cores)",
        ""},
+      {"emulate_factor", "F",
+       "benchmarking aid: the factor F of emulate_speeds, refused when the ranks' demand "
+       "(sum of speeds / F) exceeds the cores",
+       "sum of speeds / cores, at least 1"},
+      {"schedule", "POLICY",
+       "bucket order and tail: sequential (partition order), cost (most expensive first), split "
+       "(cost, and the last buckets cut in parts), duplicate (cost, and a straggler's bucket "
+       "rendered again by an idle rank; the first result wins); the pixels are the same",
+       "sequential"},
+      {"costs_from", "PATH",
+       "a report of an earlier run whose per-pixel costs predict the buckets' (cost, split, "
+       "duplicate); later frames also learn from the frame before",
+       "this job's report from its last run, if any"},
       {"fresh", "BOOL", "discard a journal left by an earlier run of the job", "false"},
       {"report", "BOOL", "write <output>.report.json, .complexity.png and .nodes.png", "true"},
   };

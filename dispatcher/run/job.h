@@ -4,6 +4,7 @@
 
 #include "adapters/engine.h"
 #include "dispatcher/core/suggest.h"
+#include "dispatcher/run/schedule.h"
 
 #include <filesystem>
 #include <map>
@@ -40,6 +41,9 @@ struct Job {
   bool resume = false;              // render only what the journal does not hold
   bool fresh = false;               // discard an earlier run's journal
   std::vector<double> emulate_speeds;  // benchmarking: a relative speed per worker rank
+  double emulate_factor = 0;        // benchmarking: F itself (0: fitted to the cores)
+  SchedulePolicy schedule = SchedulePolicy::Sequential;
+  std::filesystem::path costs_from;  // a report whose costs order the buckets (empty: this job's)
   OptionValues engine_options;      // the engine's table, complete with defaults
   // Where each top-level key the user gave was set: "job.toml:7:15", "command line (--spp)".
   std::map<std::string, std::string> set_at;

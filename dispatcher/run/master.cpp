@@ -1,5 +1,6 @@
 #include "dispatcher/run/master.h"
 
+#include "dispatcher/run/costs.h"
 #include "dispatcher/run/journal.h"
 #include "dispatcher/run/progress.h"
 #include "dispatcher/run/schedule.h"
@@ -8,6 +9,7 @@
 
 #include <algorithm>
 #include <map>
+#include <optional>
 #include <set>
 
 namespace dispatcher {
@@ -19,13 +21,34 @@ std::string describe(const Bucket& b) {
                      b.rect.x0, b.rect.y0, b.rect.x1, b.rect.y1, b.sample_begin, b.sample_end);
 }
 
+// The per-pixel costs that order the buckets: the report named by costs_from (an error when it
+// cannot be read), else this job's own report from its last run when it is of the same scene.
+std::optional<CostMap> load_costs(const Job& job, std::string& error) {
+  if (job.schedule == SchedulePolicy::Sequential) return std::nullopt;
+  std::filesystem::path path = job.costs_from;
+  if (path.empty()) {
+    path = job.report_base();
+    path += ".report.json";
+    if (!std::filesystem::exists(path)) return std::nullopt;
+  }
+  try {
+    const auto report = CostMap::read_report(path);
+    if (job.costs_from.empty() && report.at("job").value("scene", "") != job.scene.string())
+      return std::nullopt;
+    return CostMap::from_report(report, path.string());
+  } catch (const std::exception& e) {
+    if (!job.costs_from.empty()) error = std::string("key 'costs_from': ") + e.what();
+    return std::nullopt;
+  }
+}
+
 class Master {
 public:
   Master(const Job& job, const Partition& partition, Link& link, const Clock& clock,
          const MasterOptions& options, const FrameTap* tap)
       : job_(job), partition_(partition), link_(link), clock_(clock), options_(options),
-        workers_(link.workers()),
-        schedule_(int(partition.buckets.size()), workers_, job.prefetch, job.retries + 1),
+        workers_(link.workers()), buckets_(partition.buckets), costs_(load_costs(job, costs_error_)),
+        schedule_(int(partition.buckets.size()), workers_, job.prefetch, job.retries + 1, plan()),
         frames_(job, partition, tap), progress_(schedule_.bucket_count(), options.progress) {
     report_.job = job;
     report_.partition = partition;
@@ -39,10 +62,13 @@ public:
     const double start = start_ = clock_.now(), cpu_start = process_cpu_seconds();
     for (int r : workers_) last_heard_[r] = start;
     collect_hellos();  // every rank prepares its engine first: a bad scene fails before any bucket
+    if (!costs_error_.empty()) fail(costs_error_);
     resume();          // what an earlier run finished is not rendered again
+    schedule_.set_time(clock_.now());
     for (int r : workers_) dispatch(schedule_.fill(r));  // give each rank its first buckets
     while (!schedule_.finished()) {
       auto m = link_.poll();  // wait for a finished bucket
+      schedule_.set_time(clock_.now());
       housekeeping();         // the journal's flush, ranks gone silent
       if (!m) {
         if (link_.idle()) fail("no rank can finish the job: nothing is left in flight");
@@ -59,6 +85,7 @@ public:
       dispatch(schedule_.fill_hungry());  // and any rank a retry or a lost rank left room for
     }
     progress_.finish();
+    report_.frames_seconds = clock_.now() - start_time();
     stop_all();  // "stop"
     if (options_.journal) {  // every frame is written
       report_.journal_seconds = options_.journal->seconds();
@@ -71,6 +98,51 @@ public:
   }
 
 private:
+  // The schedule's policy, the buckets' predicted costs (from the cost map, else their pixels
+  // times samples), their frames, and how a bucket is cut at the tail.
+  ScheduleOptions plan() {
+    ScheduleOptions o;
+    o.policy = job_.schedule;
+    std::map<int, int> frame_index;
+    for (int f : job_.frames) frame_index.emplace(f, int(frame_index.size()));
+    for (const Bucket& b : buckets_) {
+      predicted_.push_back(predict(b));
+      o.group.push_back(frame_index.count(b.frame) ? frame_index[b.frame] : 0);
+    }
+    o.cost = predicted_;
+    o.split = [this](int b, int first) {
+      std::vector<double> costs;
+      if (first != int(buckets_.size())) return costs;
+      for (const Bucket& p : split_bucket(buckets_[b], partition_.block_grid, first)) {
+        buckets_.push_back(p);
+        costs.push_back(costs_ ? predict(p)
+                               : predicted_[b] * double(p.rect.area()) / double(buckets_[b].rect.area()));
+        predicted_.push_back(costs.back());
+      }
+      report_.buckets.resize(buckets_.size());
+      report_.buckets[b].parts = int(costs.size());
+      return costs;
+    };
+    return o;
+  }
+
+  double predict(const Bucket& b) const {
+    return costs_ ? costs_->cost(b, job_.width, job_.height)
+                  : double(b.rect.area()) * double(b.samples());
+  }
+
+  // The next frame's bucket on the same tile learns this one's cost (in the predictions' unit).
+  void learn(int id, const Tile& tile) {
+    const double measured = tile.cpu_seconds > 0 ? tile.cpu_seconds : tile.seconds;
+    if (!(measured > 0) || schedule_.parent(id) >= 0) return;
+    predicted_sum_ += predicted_[id], measured_sum_ += measured;
+    const size_t frames = job_.frames.size(), n = partition_.buckets.size();
+    if (frames < 2 || n % frames || job_.schedule == SchedulePolicy::Sequential) return;
+    const size_t next = size_t(id) + n / frames;
+    if (next < n && buckets_[next].rect == buckets_[id].rect)
+      schedule_.predict(int(next), measured * predicted_sum_ / measured_sum_);
+  }
+
   void collect_hellos() {
     std::string first_error;
     int errors = 0;
@@ -98,7 +170,7 @@ private:
   void dispatch(const std::vector<Schedule::Order>& orders) {
     for (const auto& o : orders) {
       if (o.revoke_from >= 0) link_.send(o.revoke_from, Order::revoke(o.bucket));
-      link_.send(o.rank, Order::render(partition_.buckets[o.bucket]));
+      link_.send(o.rank, Order::render(buckets_[o.bucket]));
     }
   }
 
@@ -106,7 +178,7 @@ private:
   std::string check(const Message& m) const {
     const Tile& t = m.tile;
     const int id = t.bucket.id;
-    if (id < 0 || id >= schedule_.bucket_count() || !(t.bucket == partition_.buckets[id]))
+    if (id < 0 || id >= int(buckets_.size()) || !(t.bucket == buckets_[id]))
       return "a bucket it was not given";
     if (!options_.write_frames) return {};  // a simulation: no pixels
     if (t.channels != 3 && t.channels != 4)
@@ -133,27 +205,83 @@ private:
     const int id = tile.bucket.id;
     auto c = schedule_.complete(m.rank, id);
     for (int r : c.revoke_ranks) link_.send(r, Order::revoke(id));
-    if (!c.accepted) {  // a late duplicate
-      ++report_.duplicate_results;
+    auto& rank = ranks_[m.rank];
+    rank.busy_seconds += tile.seconds;
+    rank.transfer_seconds += std::max(0.0, clock_.now() - start_time() - m.end);
+    if (!c.accepted) return dropped(m);  // rendered twice: the first result won
+    rank.buckets++;
+    if (const int whole = schedule_.parent(id); whole >= 0) {
+      report_.buckets[id] = record(m, schedule_.attempts(id));
+      report_.buckets[id].part_of = whole;
+      if (auto assembled = assemble(m, whole, c.whole == whole)) merge(*assembled, whole);
       return;
     }
+    learn(id, tile);
+    merge(m, id);
+  }
+
+  // A part's pixels go into its whole bucket's tile; the whole, once every part is in.
+  std::optional<Message> assemble(const Message& part, int whole, bool last) {
+    auto [it, fresh] = parts_.try_emplace(whole, Message::Kind::Result);
+    Message& w = it->second;
+    const Tile& t = part.tile;
+    const Bucket& b = buckets_[whole];
+    if (fresh) {
+      w.rank = part.rank, w.bucket = whole, w.start = part.start, w.end = part.end;
+      w.tile.bucket = b, w.tile.channels = t.channels, w.tile.encoding = t.encoding;
+      if (options_.write_frames) w.tile.pixels.assign(size_t(b.rect.area()) * t.channels, 0.f);
+    }
+    w.start = std::min(w.start, part.start), w.end = std::max(w.end, part.end);
+    w.tile.seconds += t.seconds, w.tile.cpu_seconds += t.cpu_seconds;
+    w.tile.bad_samples += t.bad_samples;
+    if (options_.write_frames) {
+      if (t.channels != w.tile.channels || t.encoding != w.tile.encoding)
+        fail(fmt::format("the parts of {} differ in channels or encoding", describe(b)));
+      const Rect& r = t.bucket.rect;
+      for (int y = r.y0; y < r.y1; ++y)
+        std::copy_n(t.pixels.begin() + long(y - r.y0) * r.width() * t.channels,
+                    size_t(r.width()) * t.channels,
+                    w.tile.pixels.begin() + (long(y - b.rect.y0) * b.rect.width() + (r.x0 - b.rect.x0)) * t.channels);
+    }
+    if (!last) return std::nullopt;
+    Message done = std::move(w);
+    parts_.erase(it);
+    return done;
+  }
+
+  // An accepted whole bucket: the journal, the report, its frame, the progress line.
+  void merge(const Message& m, int id) {
     try {  // on disk before it counts
       if (options_.journal) options_.journal->append(m);
     } catch (const Error& e) {
       fail(e.what());
     }
+    const int parts = report_.buckets[id].parts;
     accept(m, schedule_.attempts(id));
-    auto& rank = ranks_[m.rank];
-    rank.buckets++;
-    rank.busy_seconds += tile.seconds;
+    if (schedule_.attempts(id) == 0) {  // cut in parts: their records hold the time
+      report_.buckets[id].seconds = report_.buckets[id].cpu_seconds = 0;
+      report_.buckets[id].parts = parts;
+    }
     progress_.bucket_done(m.rank);
+  }
+
+  void dropped(const Message& m) {
+    ++report_.duplicate_results;
+    auto& rank = ranks_[m.rank];
+    ++rank.dropped;
+    rank.dropped_seconds += m.tile.seconds;
+    report_.dropped.push_back(record(m, schedule_.attempts(m.tile.bucket.id)));
+  }
+
+  BucketRecord record(const Message& m, int attempts) const {
+    const Tile& t = m.tile;
+    return {t.bucket, m.rank, t.seconds, m.start, m.end, attempts, t.bad_samples, t.cpu_seconds};
   }
 
   // Records a result and adds it to its frame (writing the frame when it is complete).
   void accept(const Message& m, int attempts) {
     const Tile& tile = m.tile;
-    report_.buckets[tile.bucket.id] = {tile.bucket, m.rank,  tile.seconds,     m.start,
-                                       m.end,       attempts, tile.bad_samples, tile.cpu_seconds};
+    report_.buckets[tile.bucket.id] = record(m, attempts);
     if (!options_.write_frames) return;
     try {
       if (auto written = frames_.add(tile); !written.empty()) {
@@ -230,7 +358,7 @@ private:
     if (m.bucket < 0 || m.bucket >= schedule_.bucket_count())
       fail(fmt::format("rank {} reported a failure of bucket {}, which it was not given", m.rank,
                        m.bucket));
-    const Bucket& b = partition_.buckets[m.bucket];
+    const Bucket& b = buckets_[m.bucket];
     if (m.fatal) fail(m.error);
     recent_errors_.push_back(fmt::format("rank {}: {}", m.rank, m.error));
     if (recent_errors_.size() > 3) recent_errors_.erase(recent_errors_.begin());
@@ -273,7 +401,13 @@ private:
         if (link_.idle()) break;  // nothing can arrive any more (a simulation)
         continue;
       }
-      if (m->kind != Message::Kind::Bye) continue;  // late results of revoked buckets
+      if (m->kind == Message::Kind::Result && m->tile.bucket.id >= 0 &&
+          m->tile.bucket.id < int(buckets_.size())) {  // a copy that came second
+        auto& rank = ranks_[m->rank];
+        rank.busy_seconds += m->tile.seconds;
+        dropped(*m);
+      }
+      if (m->kind != Message::Kind::Bye) continue;
       ranks_[m->rank].engine_starts = m->bye.engine_starts;
       ranks_[m->rank].cpu_seconds = m->bye.cpu_seconds;
       waiting.erase(m->rank);
@@ -286,6 +420,12 @@ private:
   const Clock& clock_;
   MasterOptions options_;
   std::vector<int> workers_;
+  std::vector<Bucket> buckets_;  // the partition's, then the parts of buckets cut at the tail
+  std::string costs_error_;
+  std::optional<CostMap> costs_;
+  std::vector<double> predicted_;  // by bucket
+  double predicted_sum_ = 0, measured_sum_ = 0;
+  std::map<int, Message> parts_;   // whole buckets being assembled from their parts
   Schedule schedule_;
   FrameAssembler frames_;
   Progress progress_;

@@ -1,5 +1,7 @@
 #include "dispatcher/run/partition.h"
 
+#include <algorithm>
+
 namespace dispatcher {
 
 namespace {
@@ -45,8 +47,35 @@ Partition partition(const Job& job, const Capabilities& caps) {
   if (caps.block_grid > 0) size = (size + caps.block_grid - 1) / caps.block_grid * caps.block_grid;
   p.tile_size = size;
   p.samples_per_bucket = job.spp;
+  p.block_grid = caps.block_grid;
   for (int frame : job.frames) add_tiles(p, job, frame, size, 0, job.spp);
   return p;
+}
+
+std::vector<Bucket> split_bucket(const Bucket& b, int grid, int first_id, int min_edge) {
+  const int step = std::max(1, grid), least = std::max(min_edge, step);
+  // Where an edge of `length` pixels from `origin` is cut: its middle on the grid, or nowhere.
+  auto cut = [&](int origin, int length) {
+    if (length < 2 * least) return -1;
+    const int mid = (origin + length / 2 + step - 1) / step * step;
+    return mid - origin >= least && origin + length - mid >= least ? mid : -1;
+  };
+  const Rect& r = b.rect;
+  const int mx = cut(r.x0, r.width()), my = cut(r.y0, r.height());
+  if (mx < 0 && my < 0) return {};
+  std::vector<int> xs{r.x0}, ys{r.y0};
+  if (mx >= 0) xs.push_back(mx);
+  if (my >= 0) ys.push_back(my);
+  xs.push_back(r.x1), ys.push_back(r.y1);
+  std::vector<Bucket> parts;
+  for (size_t j = 0; j + 1 < ys.size(); ++j)
+    for (size_t i = 0; i + 1 < xs.size(); ++i) {
+      Bucket p = b;
+      p.id = first_id + int(parts.size());
+      p.rect = {xs[i], ys[j], xs[i + 1], ys[j + 1]};
+      parts.push_back(p);
+    }
+  return parts;
 }
 
 Partition prefix_partition(const Job& job, const Capabilities& caps,

@@ -11,7 +11,13 @@ struct Partition {
   std::vector<Bucket> buckets;  // ids are indices; frame-major, then row-major tiles
   int tile_size = 0;            // tile edge actually used (after snapping to the engine's grid)
   int samples_per_bucket = 0;   // samples per bucket actually used
+  int block_grid = 0;           // the engine's grid that tile edges keep to (0: none)
 };
+
+// The parts a bucket is cut into at the tail (the split schedule): its rectangle halved in
+// each direction that stays at least `min_edge` pixels (and on `grid`), the same frame and
+// samples, ids from `first_id`. Empty when it cannot be cut.
+std::vector<Bucket> split_bucket(const Bucket& b, int grid, int first_id, int min_edge = 8);
 
 // Throws Error when the engine cannot take the bucket kind (sample ranges it cannot offset).
 Partition partition(const Job& job, const Capabilities& caps);

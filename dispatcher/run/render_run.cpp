@@ -62,7 +62,12 @@ Pacing emulation(const Job& job, const Communicator& comm) {
   for (double v : job.emulate_speeds) sum += v;
   const int cores = host_cores();  // the master waits without spinning: a few % of one core
   if (cores < 1) throw Error("key 'emulate_speeds': no core left for the workers");
-  const double factor = std::max(1.0, sum / cores);
+  const double factor = job.emulate_factor > 0 ? job.emulate_factor : std::max(1.0, sum / cores);
+  if (sum / factor > cores + 1e-9)
+    throw Error(fmt::format("key 'emulate_factor': F = {} makes the ranks' CPU demand {:.2f} "
+                            "cores (sum of speeds {} / F), more than this host's {}; F must be "
+                            "at least {:.3f}",
+                            factor, sum / factor, sum, cores, sum / cores));
   if (comm.rank() == 0)
     std::fprintf(stderr, "dispatcher: emulated speeds: factor F = %.3f, CPU demand %.2f of %d "
                          "core(s)\n", factor, sum / factor, cores);

@@ -4,6 +4,7 @@
 
 #include "dispatcher/run/film.h"
 #include "dispatcher/core/labels.h"
+#include "dispatcher/run/report_charts.h"
 
 #include <nlohmann/json.hpp>
 
@@ -36,18 +37,32 @@ json job_json(const Job& j, const Partition& p) {
           {"tile_size", p.tile_size},        {"samples_per_bucket", p.samples_per_bucket},
           {"spp", j.spp},                    {"seed", j.seed},
           {"prefetch", j.prefetch},          {"threads", j.threads},
+          {"schedule", to_string(j.schedule)},
           {"bit_depth", j.bit_depth},        {"origins", origins},
           {"display_transform", display},    {"engine_options", e}};
 }
 
-// Images of the report are display-referred already: undo write_image's sRGB encoding.
-float linear(float srgb) {
-  return srgb <= 0.04045f ? srgb / 12.92f : std::pow((srgb + 0.055f) / 1.055f, 2.4f);
+json bucket_json(const BucketRecord& b) {
+  json j = {{"id", b.bucket.id},
+            {"frame", b.bucket.frame},
+            {"rect", {b.bucket.rect.x0, b.bucket.rect.y0, b.bucket.rect.x1, b.bucket.rect.y1}},
+            {"samples", {b.bucket.sample_begin, b.bucket.sample_end}},
+            {"rank", b.rank},
+            {"seconds", b.seconds},
+            {"start", b.start},
+            {"end", b.end},
+            {"attempts", b.attempts},
+            {"bad_samples", b.bad_samples},
+            {"cpu_seconds", b.cpu_seconds}};
+  if (b.parts) j["parts"] = b.parts;
+  if (b.part_of >= 0) j["part_of"] = b.part_of;
+  return j;
 }
 
-void write_display_png(const fs::path& path, int w, int h, std::vector<float> img) {
-  for (auto& v : img) v = linear(v);
-  write_image(path, w, h, 3, img, 8);
+fs::path beside(const fs::path& base, const char* suffix) {
+  fs::path p = base;
+  p += suffix;
+  return p;
 }
 
 }  // namespace
@@ -66,20 +81,12 @@ std::vector<std::string> write_report(const RunReport& rr) {
   fs::path base = rr.job.report_base();
   std::vector<std::string> written;
 
-  // JSON.
-  json buckets = json::array();
-  for (auto& b : rr.buckets)
-    buckets.push_back({{"id", b.bucket.id},
-                       {"frame", b.bucket.frame},
-                       {"rect", {b.bucket.rect.x0, b.bucket.rect.y0, b.bucket.rect.x1, b.bucket.rect.y1}},
-                       {"samples", {b.bucket.sample_begin, b.bucket.sample_end}},
-                       {"rank", b.rank},
-                       {"seconds", b.seconds},
-                       {"start", b.start},
-                       {"end", b.end},
-                       {"attempts", b.attempts},
-                       {"bad_samples", b.bad_samples},
-                       {"cpu_seconds", b.cpu_seconds}});
+  const fs::path json_path = beside(base, ".report.json"),
+                 complexity = beside(base, ".complexity.png"), nodes_path = beside(base, ".nodes.png"),
+                 timeline = beside(base, ".timeline.png"), bars = beside(base, ".buckets.png");
+  json buckets = json::array(), dropped = json::array();
+  for (auto& b : rr.buckets) buckets.push_back(bucket_json(b));
+  for (auto& b : rr.dropped) dropped.push_back(bucket_json(b));
   auto exits = [](const std::vector<RankExit>& v) {
     json a = json::array();
     for (auto& e : v)
@@ -90,17 +97,27 @@ std::vector<std::string> write_report(const RunReport& rr) {
   json workers = json::array();
   long long bad = 0;
   for (auto& b : rr.buckets) bad += b.bad_samples;
+  // Where each rank's time went: engine start-up, rendering, results in transit, and waiting
+  // for work (the rest of the run's wall time).
   for (auto& w : rr.workers)
-    workers.push_back({{"rank", w.rank},
-                       {"host", w.host},
-                       {"engine_starts", w.engine_starts},
-                       {"cpu_seconds", w.cpu_seconds},
-                       {"buckets", w.buckets},
-                       {"busy_seconds", w.busy_seconds},
-                       {"ready_seconds", w.ready_seconds}});
+    workers.push_back(
+        {{"rank", w.rank},
+         {"host", w.host},
+         {"engine_starts", w.engine_starts},
+         {"cpu_seconds", w.cpu_seconds},
+         {"buckets", w.buckets},
+         {"busy_seconds", w.busy_seconds},
+         {"ready_seconds", w.ready_seconds},
+         {"startup_seconds", w.ready_seconds},
+         {"transfer_seconds", w.transfer_seconds},
+         {"waiting_seconds",
+          std::max(0.0, rr.wall_seconds - w.ready_seconds - w.busy_seconds - w.transfer_seconds)},
+         {"dropped", w.dropped},
+         {"dropped_seconds", w.dropped_seconds}});
   json doc = {{"job", job_json(job, rr.partition)},
               {"ranks", rr.ranks},
               {"wall_seconds", rr.wall_seconds},
+              {"frames_seconds", rr.frames_seconds},
               {"master_cpu_seconds", rr.master_cpu_seconds},
               {"master_cpu_share", rr.wall_seconds > 0 ? rr.master_cpu_seconds / rr.wall_seconds : 0},
               {"features", rr.features},
@@ -112,11 +129,11 @@ std::vector<std::string> write_report(const RunReport& rr) {
               {"duplicate_results", rr.duplicate_results},
               {"lost_ranks", exits(rr.lost_ranks)},
               {"blocklisted", exits(rr.blocklisted)},
+              {"images", {{"complexity", complexity.string()}, {"nodes", nodes_path.string()},
+                          {"timeline", timeline.string()}, {"buckets_per_rank", bars.string()}}},
               {"workers", workers},
-              {"buckets", buckets}};
-  fs::path json_path = base;
-  json_path += ".report.json";
-  write_text_atomically(json_path, doc.dump(2) + "\n");
+              {"buckets", buckets},
+              {"dropped", dropped}};
   written.push_back(json_path.string());
 
   // Complexity map: seconds per pixel, summed over frames and sample ranges, as grey.
@@ -124,6 +141,7 @@ std::vector<std::string> write_report(const RunReport& rr) {
   std::vector<double> cost(size_t(w) * h, 0.0);
   std::vector<double> colour(size_t(w) * h * 3, 0.0), colour_weight(size_t(w) * h, 0.0);
   for (auto& b : rr.buckets) {
+    if (b.parts > 0) continue;  // its parts hold its time and its ranks
     const Rect& r = b.bucket.rect;
     double per_pixel = b.seconds / double(std::max(1LL, r.area()));
     float c[3];
@@ -140,14 +158,13 @@ std::vector<std::string> write_report(const RunReport& rr) {
   std::vector<float> grey(size_t(w) * h * 3);
   for (size_t p = 0; p < cost.size(); ++p)
     for (int k = 0; k < 3; ++k) grey[p * 3 + k] = most > 0 ? float(cost[p] / most) : 0.f;
-  fs::path complexity = base;
-  complexity += ".complexity.png";
   write_display_png(complexity, w, h, grey);
   written.push_back(complexity.string());
 
   // Node map: which rank rendered each pixel (a blend where several shared it), and a legend.
   std::vector<int> ranks;
-  for (auto& b : rr.buckets) ranks.push_back(b.rank);
+  for (auto& b : rr.buckets)
+    if (b.parts == 0) ranks.push_back(b.rank);
   std::sort(ranks.begin(), ranks.end());
   ranks.erase(std::unique(ranks.begin(), ranks.end()), ranks.end());
   // The legend: a swatch and "rank N" per rank, as many to a row as the width takes.
@@ -174,10 +191,15 @@ std::vector<std::string> write_report(const RunReport& rr) {
     draw_label(legend, x + swatch + 4, y + row_h / 2, "rank " + std::to_string(ranks[i]), text,
                white, kLabelFont, TextAlignX::Left, TextAlignY::Center);
   }
-  fs::path nodes_path = base;
-  nodes_path += ".nodes.png";
   write_display_png(nodes_path, w, H, nodes);
   written.push_back(nodes_path.string());
+
+  write_timeline(timeline, rr);
+  written.push_back(timeline.string());
+  write_bucket_bars(bars, rr);
+  written.push_back(bars.string());
+  // The JSON last, naming the images: a page that shows it finds them there.
+  write_text_atomically(json_path, doc.dump(2) + "\n");
   return written;
 }
 

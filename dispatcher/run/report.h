@@ -17,6 +17,8 @@ struct BucketRecord {
   int attempts = 0;
   long long bad_samples = 0;
   double cpu_seconds = 0;       // the engine's CPU time for it
+  int parts = 0;                // cut into this many parts at the tail (their records follow)
+  int part_of = -1;             // a part: the bucket it was cut from
 };
 
 struct RankRecord {
@@ -27,6 +29,9 @@ struct RankRecord {
   int buckets = 0;
   double busy_seconds = 0;
   double ready_seconds = 0;  // from the job's start to its hello (engine prepared)
+  double transfer_seconds = 0;  // from its results' ends to the master's receipt of them
+  int dropped = 0;              // its results that came second (a duplicate): not used
+  double dropped_seconds = 0;   // the time it spent on them (part of busy_seconds)
 };
 
 // A rank that left the job: lost (no word within rank_timeout) or blocklisted.
@@ -42,10 +47,12 @@ struct RunReport {
   Job job;
   Partition partition;          // for the bucket sizes actually used
   int ranks = 1;                // MPI ranks, master included
-  double wall_seconds = 0;
+  double wall_seconds = 0;      // to the workers' farewells
+  double frames_seconds = 0;    // to the last bucket in (every frame written): the makespan
   double master_cpu_seconds = 0;
   std::vector<std::string> features;
-  std::vector<BucketRecord> buckets;  // in bucket order
+  std::vector<BucketRecord> buckets;  // in bucket order (the parts of cut buckets after them)
+  std::vector<BucketRecord> dropped;  // results that came second: rendered, not used
   std::vector<RankRecord> workers;
   std::vector<std::string> outputs;   // images written
   double journal_seconds = 0;         // the master's time writing and flushing the journal

@@ -1,6 +1,7 @@
 #include "dispatcher/run/schedule.h"
 
 #include <algorithm>
+#include <limits>
 
 namespace dispatcher {
 
@@ -13,15 +14,43 @@ void erase_one(std::vector<int>& v, int x) {
 }
 }  // namespace
 
-Schedule::Schedule(int bucket_count, const std::vector<int>& ranks, int prefetch, int max_attempts)
-    : prefetch_(std::max(1, prefetch)), max_attempts_(max_attempts),
-      by_count_(size_t(prefetch_) + 2), holders_(size_t(bucket_count)),
-      failed_on_(size_t(bucket_count)), done_(size_t(bucket_count), false),
-      attempts_(size_t(bucket_count), 0) {
-  for (int b = 0; b < bucket_count; ++b) pending_.push_back(b);
+std::string to_string(SchedulePolicy p) {
+  switch (p) {
+    case SchedulePolicy::Sequential: return "sequential";
+    case SchedulePolicy::Cost: return "cost";
+    case SchedulePolicy::Split: return "split";
+    case SchedulePolicy::Duplicate: return "duplicate";
+  }
+  return "?";
+}
+
+bool parse_policy(const std::string& text, SchedulePolicy& policy) {
+  for (auto p : {SchedulePolicy::Sequential, SchedulePolicy::Cost, SchedulePolicy::Split,
+                 SchedulePolicy::Duplicate})
+    if (text == to_string(p)) {
+      policy = p;
+      return true;
+    }
+  return false;
+}
+
+Schedule::Schedule(int bucket_count, const std::vector<int>& ranks, int prefetch, int max_attempts,
+                   ScheduleOptions options)
+    : policy_(options.policy), split_(std::move(options.split)), prefetch_(std::max(1, prefetch)),
+      max_attempts_(max_attempts), whole_count_(bucket_count), by_count_(size_t(prefetch_) + 3) {
+  for (int b = 0; b < bucket_count; ++b) {
+    const double c = b < int(options.cost.size()) ? options.cost[b] : 0;
+    add_bucket(-1, b < int(options.group.size()) ? options.group[b] : 0, c);
+    pending_.push_back(b);
+  }
   int top = ranks.empty() ? -1 : *std::max_element(ranks.begin(), ranks.end());
   held_.resize(size_t(top + 1));
   active_.resize(size_t(top + 1), 0);
+  head_.assign(size_t(top + 1), -1);
+  head_since_.assign(size_t(top + 1), 0);
+  head_key_.assign(size_t(top + 1), 0);
+  rank_cost_.assign(size_t(top + 1), 0);
+  rank_time_.assign(size_t(top + 1), 0);
   for (int r : ranks) {
     if (active_[r]) continue;
     active_[r] = 1;
@@ -30,13 +59,43 @@ Schedule::Schedule(int bucket_count, const std::vector<int>& ranks, int prefetch
   }
 }
 
+void Schedule::add_bucket(int parent, int group, double c) {
+  holders_.emplace_back();
+  failed_on_.emplace_back();
+  done_.push_back(false);
+  attempts_.push_back(0);
+  cost_.push_back(c);
+  group_.push_back(group);
+  parent_.push_back(parent);
+  parts_left_.push_back(0);
+}
+
 const std::deque<int>& Schedule::held(int rank) const {
   return rank >= 0 && rank < int(held_.size()) ? held_[rank] : kNothing;
+}
+
+double Schedule::rate(int rank) const {
+  if (rank_time_[rank] > 0) return rank_cost_[rank] / rank_time_[rank];
+  return all_time_ > 0 ? all_cost_ / all_time_ : 0;
+}
+
+void Schedule::track_head(int rank) {
+  const int front = held_[rank].empty() ? -1 : held_[rank].front();
+  if (front == head_[rank]) return;
+  if (policy_ == SchedulePolicy::Duplicate && head_[rank] >= 0)
+    heads_.erase({head_key_[rank], rank});
+  head_[rank] = front;
+  head_since_[rank] = now_;
+  if (front < 0 || policy_ != SchedulePolicy::Duplicate) return;
+  const double r = rate(rank);
+  head_key_[rank] = r > 0 ? now_ + cost(front) / r : std::numeric_limits<double>::infinity();
+  heads_.insert({head_key_[rank], rank});
 }
 
 void Schedule::counted(int rank, int before) {
   by_count_[size_t(before)].erase(rank);
   if (active_[rank]) by_count_[held_[rank].size()].insert(rank);
+  track_head(rank);
 }
 
 void Schedule::hold(int rank, int bucket) {
@@ -56,46 +115,118 @@ void Schedule::release(int rank, int bucket) {
   counted(rank, before);
 }
 
-std::deque<int>::iterator Schedule::next_for(int rank) {
-  for (auto it = pending_.begin(); it != pending_.end(); ++it) {
-    const auto& f = failed_on_[*it];
-    if (f.empty() || !contains(f, rank) || int(f.size()) >= active_count_) return it;
+std::deque<int>* Schedule::next_for(int rank, std::deque<int>::iterator& found) {
+  for (auto* q : {&retry_, &pending_})
+    for (auto it = q->begin(); it != q->end(); ++it) {
+      const auto& f = failed_on_[*it];
+      if (f.empty() || !contains(f, rank) || int(f.size()) >= active_count_) {
+        found = it;
+        return q;
+      }
+    }
+  return nullptr;
+}
+
+void Schedule::predict(int bucket, double c) {
+  if (bucket < 0 || bucket >= int(cost_.size())) return;
+  cost_[bucket] = c;
+  ordered_groups_.erase(group_[bucket]);
+}
+
+// Most expensive first among the pending buckets of the frame at the front of the queue (they
+// are contiguous: the queue is in frame order, and a frame is ordered before it starts).
+void Schedule::order_front_group() {
+  if (policy_ == SchedulePolicy::Sequential || pending_.empty()) return;
+  const int g = group_[pending_.front()];
+  if (!ordered_groups_.insert(g).second) return;
+  auto end = std::find_if(pending_.begin(), pending_.end(), [&](int b) { return group_[b] != g; });
+  std::stable_sort(pending_.begin(), end, [&](int a, int b) { return cost_[a] > cost_[b]; });
+}
+
+// Once, when fewer buckets are pending than the ranks can hold: each pending bucket is replaced
+// by its parts, in its place, most expensive first.
+void Schedule::split_tail() {
+  if (policy_ != SchedulePolicy::Split || split_done_ || !split_) return;
+  if (int(pending_.size()) >= active_count_ * prefetch_) return;
+  split_done_ = true;
+  std::deque<int> cut;
+  for (int b : pending_) {
+    const std::vector<double> parts =
+        parent_[b] < 0 ? split_(b, int(done_.size())) : std::vector<double>{};
+    if (parts.empty()) {
+      cut.push_back(b);
+      continue;
+    }
+    const int first = int(done_.size());
+    for (double c : parts) add_bucket(b, group_[b], c);
+    parts_left_[b] = int(parts.size());
+    std::vector<int> ids;
+    for (int i = 0; i < int(parts.size()); ++i) ids.push_back(first + i);
+    std::stable_sort(ids.begin(), ids.end(), [&](int x, int y) { return cost_[x] > cost_[y]; });
+    cut.insert(cut.end(), ids.begin(), ids.end());
   }
-  return pending_.end();
+  pending_ = std::move(cut);
+}
+
+// The in-flight bucket expected to finish last, when `rank` (idle) would finish it sooner than
+// the rank rendering it; -1 otherwise.
+int Schedule::duplicate_for(int rank) {
+  if (policy_ != SchedulePolicy::Duplicate) return -1;
+  const double mine = rate(rank);
+  if (!(mine > 0)) return -1;
+  for (auto it = heads_.rbegin(); it != heads_.rend(); ++it) {
+    const int holder = it->second, b = head_[holder];
+    if (holder == rank || b < 0 || done_[b] || holders_[b].size() != 1) continue;
+    // Overdue: assume it is half done.
+    const double expected = it->first >= now_ ? it->first : now_ + (now_ - head_since_[holder]);
+    return now_ + cost(b) / mine < expected ? b : -1;
+  }
+  return -1;
 }
 
 std::vector<Schedule::Order> Schedule::fill(int rank) {
   std::vector<Order> orders;
   if (!active(rank)) return orders;
+  split_tail();
   while (int(held_[rank].size()) < prefetch_) {
-    auto next = next_for(rank);
-    if (next == pending_.end()) break;
+    order_front_group();
+    std::deque<int>::iterator next;
+    auto* queue = next_for(rank, next);
+    if (!queue) break;
     const int b = *next;
-    pending_.erase(next);
+    queue->erase(next);
     ++attempts_[b];
     hold(rank, b);
     orders.push_back({b, rank});
+    split_tail();
   }
-  if (!held_[rank].empty() || !pending_.empty()) return orders;
+  if (!held_[rank].empty() || waiting()) return orders;
   // Tail: take the last queued (not yet started) bucket of the rank holding the most (the
   // lowest such rank), when it holds more than the one it renders.
   int victim = -1;
   for (size_t k = by_count_.size() - 1; k >= 2 && victim < 0; --k)
     if (!by_count_[k].empty()) victim = *by_count_[k].begin();
-  if (victim < 0) return orders;
-  const int b = held_[victim].back();
-  release(victim, b);
-  hold(rank, b);
-  orders.push_back({b, rank, victim});
+  if (victim >= 0) {
+    const int b = held_[victim].back();
+    release(victim, b);
+    hold(rank, b);
+    orders.push_back({b, rank, victim});
+    return orders;
+  }
+  if (const int b = duplicate_for(rank); b >= 0) {
+    ++attempts_[b];
+    hold(rank, b);
+    orders.push_back({b, rank});
+  }
   return orders;
 }
 
 std::vector<Schedule::Order> Schedule::fill_hungry() {
   std::vector<Order> orders;
-  for (size_t k = 0; k < size_t(prefetch_) && !pending_.empty(); ++k) {
+  for (size_t k = 0; k < size_t(prefetch_) && waiting(); ++k) {
     const std::vector<int> ranks(by_count_[k].begin(), by_count_[k].end());
     for (int r : ranks) {
-      if (pending_.empty()) break;
+      if (!waiting()) break;
       auto o = fill(r);
       orders.insert(orders.end(), o.begin(), o.end());
     }
@@ -105,22 +236,39 @@ std::vector<Schedule::Order> Schedule::fill_hungry() {
 
 Schedule::Completion Schedule::complete(int rank, int bucket) {
   Completion c;
+  if (rank >= 0 && rank < int(head_.size()) && head_[rank] == bucket && !done_[bucket]) {
+    const double took = now_ - head_since_[rank];
+    if (took > 0) {
+      rank_time_[rank] += took, rank_cost_[rank] += cost(bucket);
+      all_time_ += took, all_cost_ += cost(bucket);
+    }
+  }
   const std::vector<int> holding = holders_[bucket];
   for (int r : holding) {
     release(r, bucket);
     if (r != rank) c.revoke_ranks.push_back(r);
   }
-  if (done_[bucket]) return {false, {}};
+  if (done_[bucket]) return {false, {}, -1};
   done_[bucket] = true;
-  ++done_count_;
   c.accepted = true;
+  const int p = parent_[bucket];
+  if (p < 0) {
+    ++done_count_;
+    c.whole = bucket;
+  } else if (--parts_left_[p] == 0) {
+    done_[p] = true;
+    ++done_count_;
+    c.whole = p;
+  }
   return c;
 }
 
 void Schedule::mark_done(int bucket) {
   if (done_[bucket]) return;
-  auto it = std::find(pending_.begin(), pending_.end(), bucket);
-  if (it != pending_.end()) pending_.erase(it);
+  for (auto* q : {&retry_, &pending_}) {
+    auto it = std::find(q->begin(), q->end(), bucket);
+    if (it != q->end()) q->erase(it);
+  }
   done_[bucket] = true;
   ++done_count_;
 }
@@ -131,7 +279,7 @@ bool Schedule::fail(int rank, int bucket) {
   if (!holders_[bucket].empty()) return true;  // another rank has it
   if (attempts_[bucket] >= max_attempts_) return false;
   if (!contains(failed_on_[bucket], rank)) failed_on_[bucket].push_back(rank);
-  pending_.push_front(bucket);
+  retry_.push_front(bucket);
   return true;
 }
 
@@ -144,7 +292,7 @@ std::vector<int> Schedule::remove_rank(int rank) {
   --active_count_;
   std::sort(back.rbegin(), back.rend());
   for (int b : back)
-    if (!done_[b] && holders_[b].empty()) pending_.push_front(b);
+    if (!done_[b] && holders_[b].empty()) retry_.push_front(b);
   std::sort(back.begin(), back.end());
   return back;
 }

@@ -1,30 +1,60 @@
-// Which bucket goes to which rank next. Pure logic, no MPI, no clock: the same code runs under
-// mpirun, in single-process renders, in unit tests and in the simulator of large clusters.
+// Which bucket goes to which rank next. Pure logic, no MPI, no clock of its own (the master
+// tells it the time): the same code runs under mpirun, in single-process renders, in unit
+// tests and in the simulator of large clusters.
 //
 // Pull-based, as in the paper: a rank that finishes a bucket gets the next one. Each rank holds
 // up to `prefetch` buckets (the one it renders and the ones queued behind it), so it never waits
 // for a round trip. At the tail, when nothing is pending, an idle rank takes over a bucket that
 // another rank holds but has not started (the master revokes it there).
 //
+// Policies (the order and the tail; the pixels never depend on them):
+//   sequential  the partition's order (the paper's)
+//   cost        most expensive first within each frame, by predicted cost (an earlier run's
+//               report, or the same tile of the frame before)
+//   split       cost order; when fewer buckets are pending than the ranks can hold, each one
+//               pending is cut into parts (once), so that no rank waits for one large bucket
+//   duplicate   cost order; an idle rank at the tail renders again the bucket expected to
+//               finish last, when it would finish it sooner; the first result wins and the
+//               other rank's copy is dropped when it arrives
+//
 // Every event costs O(prefetch + log ranks): no call walks all ranks or all queues, so the
-// master stays fast at 10^4 simulated ranks.
+// master stays fast at 10^4 simulated ranks (the split pass walks the pending buckets once).
 #pragma once
 
 #include <deque>
+#include <functional>
 #include <set>
+#include <string>
 #include <vector>
 
 namespace dispatcher {
 
+enum class SchedulePolicy { Sequential, Cost, Split, Duplicate };
+std::string to_string(SchedulePolicy policy);
+// "sequential", "cost", "split", "duplicate"; false for anything else.
+bool parse_policy(const std::string& text, SchedulePolicy& policy);
+
+struct ScheduleOptions {
+  SchedulePolicy policy = SchedulePolicy::Sequential;
+  std::vector<double> cost;  // predicted cost per bucket (empty or 0: unknown, all alike)
+  std::vector<int> group;    // per bucket: its frame's position; the cost order stays within it
+  // Split: the predicted costs of the parts bucket `b` is cut into (their ids are first_part,
+  // first_part + 1, ...), or nothing when it cannot be cut.
+  std::function<std::vector<double>(int b, int first_part)> split;
+};
+
 class Schedule {
 public:
-  Schedule(int bucket_count, const std::vector<int>& ranks, int prefetch, int max_attempts = 3);
+  Schedule(int bucket_count, const std::vector<int>& ranks, int prefetch, int max_attempts = 3,
+           ScheduleOptions options = {});
 
   struct Order {
     int bucket;
     int rank;
     int revoke_from = -1;  // >= 0: this rank held the bucket and must drop it
   };
+  // The time now (seconds, any origin): the duplicate policy's estimates use it.
+  void set_time(double now) { now_ = now; }
   // Buckets to send to `rank` now.
   std::vector<Order> fill(int rank);
   // Buckets to send to every rank with room for more, while buckets are pending (after a
@@ -34,6 +64,7 @@ public:
   struct Completion {
     bool accepted = false;          // false: a duplicate of a bucket already done
     std::vector<int> revoke_ranks;  // other ranks still holding the bucket: tell them to drop it
+    int whole = -1;                 // the partition's bucket this completed (a part's parent)
   };
   Completion complete(int rank, int bucket);
 
@@ -45,11 +76,16 @@ public:
   // bucket order, and it gets nothing more. Returns what it held.
   std::vector<int> remove_rank(int rank);
 
-  bool finished() const { return done_count_ == int(done_.size()); }
+  // A better prediction of a bucket's cost (the same tile, measured in the frame before). A
+  // frame whose buckets have not started is ordered again when its turn comes.
+  void predict(int bucket, double cost);
+
+  bool finished() const { return done_count_ == whole_count_; }
   int done_count() const { return done_count_; }
-  int bucket_count() const { return int(done_.size()); }
+  int bucket_count() const { return int(done_.size()); }  // parts included
   int attempts(int bucket) const { return attempts_[bucket]; }
   bool done(int bucket) const { return done_[bucket]; }
+  int parent(int bucket) const { return parent_[bucket]; }  // -1: a bucket of the partition
   const std::deque<int>& held(int rank) const;
   const std::vector<int>& holders(int bucket) const { return holders_[bucket]; }
   bool active(int rank) const { return rank >= 0 && rank < int(active_.size()) && active_[rank]; }
@@ -58,14 +94,25 @@ public:
   void mark_done(int bucket);
 
 private:
-  // The first pending bucket for `rank`: one that has not failed there, where possible.
-  std::deque<int>::iterator next_for(int rank);
+  // The first waiting bucket for `rank` (retries first): one that has not failed there, where
+  // possible.
+  std::deque<int>* next_for(int rank, std::deque<int>::iterator& it);
+  bool waiting() const { return !retry_.empty() || !pending_.empty(); }
   void hold(int rank, int bucket);
   void release(int rank, int bucket);
   void counted(int rank, int before);  // re-files `rank` after its held count changed
+  void order_front_group();            // cost order for the frame about to start
+  void split_tail();
+  int duplicate_for(int rank);  // the bucket `rank` should render again, or -1
+  double cost(int bucket) const { return cost_[bucket] > 0 ? cost_[bucket] : 1.0; }
+  double rate(int rank) const;  // cost per second, as measured so far
+  void track_head(int rank);    // the bucket at the front of the rank's queue: started now
+  void add_bucket(int parent, int group, double cost);
 
-  int prefetch_, max_attempts_;
-  std::deque<int> pending_;
+  SchedulePolicy policy_;
+  std::function<std::vector<double>(int, int)> split_;
+  int prefetch_, max_attempts_, whole_count_;
+  std::deque<int> retry_, pending_;
   std::vector<std::deque<int>> held_;            // by rank id
   std::vector<char> active_;                     // by rank id
   int active_count_ = 0;
@@ -74,7 +121,16 @@ private:
   std::vector<std::vector<int>> failed_on_;      // by bucket: ranks it failed on
   std::vector<bool> done_;
   std::vector<int> attempts_;
+  std::vector<double> cost_;
+  std::vector<int> group_, parent_, parts_left_;
+  std::set<int> ordered_groups_;  // groups in cost order since their last prediction
+  bool split_done_ = false;
   int done_count_ = 0;
+  // Time: when each rank's front bucket started, and what each rank did per second.
+  double now_ = 0, all_cost_ = 0, all_time_ = 0;
+  std::vector<int> head_;                    // by rank: the bucket at the front, or -1
+  std::vector<double> head_since_, head_key_, rank_cost_, rank_time_;
+  std::set<std::pair<double, int>> heads_;   // (expected finish, rank): duplicate policy
 };
 
 }  // namespace dispatcher

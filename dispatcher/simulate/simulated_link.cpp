@@ -40,13 +40,25 @@ void SimulatedLink::push(Event e) {
 
 void SimulatedLink::arrive(int rank, Message m, double at) {
   m.rank = rank;
-  const std::size_t bytes = 64 + m.tile.pixels.size() * sizeof(float);
+  // A result without pixels (recorded costs only) weighs what float RGBA would.
+  const std::size_t values = m.kind != Message::Kind::Result || !m.tile.pixels.empty()
+                                 ? m.tile.pixels.size()
+                                 : std::size_t(m.tile.bucket.rect.area()) * 4;
+  const std::size_t bytes = 64 + values * sizeof(float);
   Event e{at + transfer(bytes), 0, rank, Event::What::Arrive, {}, {}, std::move(m)};
   push(std::move(e));
 }
 
 void SimulatedLink::send(int rank, const Order& order) {
   push({clock_.now() + transfer(64), 0, rank, Event::What::Deliver, order, {}, Message()});
+}
+
+void SimulatedLink::bye(State& s) {
+  if (!s.stopped || s.rendering || s.said_bye) return;
+  s.said_bye = true;
+  Message m(Message::Kind::Bye);
+  m.bye = {1, s.busy};
+  arrive(s.spec.rank, m, clock_.now());
 }
 
 void SimulatedLink::start_next(State& s) {
@@ -74,9 +86,7 @@ std::optional<Message> SimulatedLink::poll() {
           std::erase_if(s.queue, [&](const Bucket& b) { return b.id == e.order.bucket_id; });
         if (e.order.kind == Order::Kind::Stop) {
           s.stopped = true;
-          Message bye(Message::Kind::Bye);
-          bye.bye = {1, s.busy};
-          arrive(e.rank, bye, clock_.now());
+          bye(s);
         }
         start_next(s);
         break;
@@ -98,6 +108,7 @@ std::optional<Message> SimulatedLink::poll() {
         }
         arrive(e.rank, std::move(m), clock_.now());
         start_next(s);
+        bye(s);
         break;
       }
       case Event::What::Arrive:

@@ -73,13 +73,14 @@ private:
   struct State {
     SimulatedRank spec;
     std::vector<Bucket> queue;
-    bool rendering = false, stopped = false;
+    bool rendering = false, stopped = false, said_bye = false;
     double busy = 0;
   };
   void push(Event e);
   void start_next(State& s);
   double transfer(std::size_t bytes) const;
   void arrive(int rank, Message m, double at);
+  void bye(State& s);  // once stopped and done with the bucket it renders, as a worker does
 
   std::map<int, State> ranks_;
   SimulatedNetwork network_;

@@ -171,3 +171,33 @@ TEST(Master, AResultThatDoesNotFitItsBucketIsAnError) {
                Error);
   EXPECT_FALSE(fs::exists(f.job.output));
 }
+
+// The schedules change the order and the tail, never the pixels: a slow rank, buckets of
+// unequal cost, each policy; the same image bit for bit, and the tail as the policy says.
+TEST(Master, EveryScheduleGivesTheSameImage) {
+  std::vector<float> first;
+  for (auto policy : {SchedulePolicy::Sequential, SchedulePolicy::Cost, SchedulePolicy::Split,
+                      SchedulePolicy::Duplicate}) {
+    Fixture f(BucketKind::Tiles, 16);
+    f.job.schedule = policy;
+    VirtualClock clock;
+    auto cost = [](const Bucket& b) { return 1e-3 * double(b.rect.area()) * (1 + b.rect.x0 % 3); };
+    SimulatedLink link(f.ranks(3, 0.1), {}, cost, clock,
+                       [](const Bucket& b, int) { return fake_tile(b); });
+    MasterOptions options;
+    options.progress = false;
+    RunReport rep = run_master(f.job, f.part, link, clock, options);
+    const std::vector<float> img = f.image();
+    if (first.empty()) first = img;
+    EXPECT_TRUE(img == first) << to_string(policy) << " gives another image";
+    int cut = 0, again = 0;
+    for (auto& b : rep.buckets) cut += b.parts > 0, again += b.attempts > 1;
+    EXPECT_EQ(cut > 0, policy == SchedulePolicy::Split) << to_string(policy);
+    if (policy == SchedulePolicy::Duplicate) EXPECT_GT(again, 0);
+    if (policy == SchedulePolicy::Split) {
+      std::size_t whole = 0;
+      for (auto& b : rep.buckets) whole += b.part_of < 0;
+      EXPECT_EQ(whole, f.part.buckets.size());
+    }
+  }
+}

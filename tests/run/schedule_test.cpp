@@ -125,3 +125,164 @@ TEST(Schedule, RetryGoesToAnotherRankWhenThereIsOne) {
   EXPECT_EQ(s.fill(1).size(), 1u);
   EXPECT_FALSE(s.fail(1, 0));      // third attempt failed: give up
 }
+
+using dispatcher::ScheduleOptions;
+using dispatcher::SchedulePolicy;
+
+TEST(SchedulePolicies, NamesRoundTrip) {
+  for (auto p : {SchedulePolicy::Sequential, SchedulePolicy::Cost, SchedulePolicy::Split,
+                 SchedulePolicy::Duplicate}) {
+    SchedulePolicy q = SchedulePolicy::Sequential;
+    ASSERT_TRUE(dispatcher::parse_policy(dispatcher::to_string(p), q));
+    EXPECT_EQ(p, q);
+  }
+  SchedulePolicy q;
+  EXPECT_FALSE(dispatcher::parse_policy("fastest", q));
+}
+
+TEST(SchedulePolicies, CostOrderIsMostExpensiveFirstWithinEachFrame) {
+  ScheduleOptions o;
+  o.policy = SchedulePolicy::Cost;
+  o.cost = {1, 5, 3, 9, 2, 7};
+  o.group = {0, 0, 0, 1, 1, 1};  // two frames of three buckets
+  Schedule s(6, {1}, 1, 3, o);
+  std::vector<int> order;
+  while (!s.finished()) {
+    auto f = s.fill(1);
+    ASSERT_EQ(f.size(), 1u);
+    order.push_back(f[0].bucket);
+    s.complete(1, f[0].bucket);
+  }
+  EXPECT_EQ(order, (std::vector<int>{1, 2, 0, 3, 5, 4}));
+}
+
+TEST(SchedulePolicies, ALaterFrameIsOrderedByWhatTheFrameBeforeMeasured) {
+  ScheduleOptions o;
+  o.policy = SchedulePolicy::Cost;
+  o.group = {0, 0, 1, 1};
+  Schedule s(4, {1}, 1, 3, o);
+  auto f = s.fill(1);
+  ASSERT_EQ(f[0].bucket, 0);
+  s.predict(2, 1.0);  // bucket 0's tile was cheap...
+  s.complete(1, 0);
+  f = s.fill(1);
+  ASSERT_EQ(f[0].bucket, 1);
+  s.predict(3, 4.0);  // ...bucket 1's expensive
+  s.complete(1, 1);
+  f = s.fill(1);
+  EXPECT_EQ(f[0].bucket, 3);
+}
+
+TEST(SchedulePolicies, SplitCutsThePendingBucketsOnceAtTheTail) {
+  ScheduleOptions o;
+  o.policy = SchedulePolicy::Split;
+  std::vector<std::pair<int, int>> asked;  // (bucket, first part id)
+  o.split = [&](int b, int first) {
+    asked.push_back({b, first});
+    return std::vector<double>{1, 3, 2};
+  };
+  Schedule s(4, {1, 2, 3}, 1, 3, o);
+  EXPECT_EQ(s.fill(1)[0].bucket, 0);
+  // Rank 2's fill leaves 2 pending, fewer than the ranks hold (3 x 1): they are cut.
+  EXPECT_EQ(s.fill(2)[0].bucket, 1);
+  ASSERT_EQ(asked.size(), 2u);
+  EXPECT_EQ(asked[0], std::make_pair(2, 4));
+  EXPECT_EQ(asked[1], std::make_pair(3, 7));
+  EXPECT_EQ(s.bucket_count(), 10);
+  EXPECT_EQ(s.parent(5), 2);
+  s.complete(1, 0);
+  std::vector<int> given;
+  int whole_done = 0;
+  for (int rank = 1; !s.finished(); rank = 3 - rank) {
+    for (auto& f : s.fill(rank)) given.push_back(f.bucket);
+    if (s.held(rank).empty()) continue;
+    auto c = s.complete(rank, s.held(rank).front());
+    if (c.whole == 2 || c.whole == 3) ++whole_done;
+  }
+  EXPECT_EQ(whole_done, 2);  // each cut bucket completes once, with its last part
+  // The parts, most expensive first within each bucket: 5 (3), 6 (2), 4 (1); then 8, 9, 7.
+  std::erase(given, 1);
+  EXPECT_EQ(given, (std::vector<int>{5, 6, 4, 8, 9, 7}));
+  EXPECT_TRUE(s.done(2) && s.done(3));
+}
+
+TEST(SchedulePolicies, AnIdleRankRendersTheStragglersBucketAgainAndTheFirstResultWins) {
+  ScheduleOptions o;
+  o.policy = SchedulePolicy::Duplicate;
+  Schedule s(3, {1, 2}, 1, 3, o);
+  s.set_time(0);
+  EXPECT_EQ(s.fill(1)[0].bucket, 0);
+  EXPECT_EQ(s.fill(2)[0].bucket, 1);
+  s.set_time(1);  // rank 1 does a bucket a second
+  s.complete(1, 0);
+  EXPECT_EQ(s.fill(1)[0].bucket, 2);
+  s.set_time(2);
+  s.complete(1, 2);
+  // Rank 2 has had bucket 1 for 2 s; rank 1 would take 1 s: it renders it again.
+  auto d = s.fill(1);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].bucket, 1);
+  EXPECT_EQ(d[0].revoke_from, -1);  // rank 2 goes on: its copy is dropped if it comes second
+  EXPECT_EQ(s.holders(1).size(), 2u);
+  EXPECT_EQ(s.attempts(1), 2);
+  EXPECT_TRUE(s.fill(2).empty());  // never a third copy
+  s.set_time(3);
+  auto c = s.complete(1, 1);
+  EXPECT_TRUE(c.accepted);
+  EXPECT_EQ(c.revoke_ranks, std::vector<int>{2});
+  EXPECT_FALSE(s.complete(2, 1).accepted);
+  EXPECT_TRUE(s.finished());
+}
+
+TEST(SchedulePolicies, NoDuplicateWhenTheIdleRankWouldNotFinishSooner) {
+  ScheduleOptions o;
+  o.policy = SchedulePolicy::Duplicate;
+  Schedule s(3, {1, 2}, 1, 3, o);
+  s.set_time(0);
+  s.fill(1), s.fill(2);
+  s.set_time(1);  // rank 1: a bucket a second
+  s.complete(1, 0);
+  EXPECT_EQ(s.fill(1)[0].bucket, 2);
+  s.set_time(8);  // rank 2: 8 s a bucket
+  s.complete(2, 1);
+  // Rank 1 is overdue with bucket 2 (started at 1): assumed half done, so done at 15; rank 2
+  // would need 8 s, done at 16: no copy.
+  EXPECT_TRUE(s.fill(2).empty());
+  EXPECT_EQ(s.holders(2).size(), 1u);
+}
+
+// Every policy, random completion orders and races: every bucket of the partition completes
+// exactly once, parts included.
+TEST(SchedulePolicies, RandomRunsCompleteEveryBucketOnce) {
+  std::mt19937 rng(11);
+  for (auto policy : {SchedulePolicy::Cost, SchedulePolicy::Split, SchedulePolicy::Duplicate})
+    for (int trial = 0; trial < 100; ++trial) {
+      int n = 1 + int(rng() % 30), ranks = 1 + int(rng() % 5), k = 1 + int(rng() % 3);
+      std::vector<int> ids;
+      for (int r = 1; r <= ranks; ++r) ids.push_back(r);
+      ScheduleOptions o;
+      o.policy = policy;
+      for (int b = 0; b < n; ++b) o.cost.push_back(1 + rng() % 7);
+      o.split = [&](int b, int) { return b % 3 ? std::vector<double>{1, 1} : std::vector<double>{}; };
+      Schedule s(n, ids, k, 3, o);
+      std::vector<std::pair<int, int>> inflight;
+      double now = 0;
+      for (int r : ids)
+        for (auto& f : s.fill(r)) inflight.push_back({f.rank, f.bucket});
+      std::multiset<int> whole;
+      for (int steps = 0; !s.finished() && steps < 10000; ++steps) {
+        ASSERT_FALSE(inflight.empty());
+        size_t i = rng() % inflight.size();
+        auto [rank, bucket] = inflight[i];
+        inflight.erase(inflight.begin() + long(i));
+        s.set_time(now += 0.1 + (rng() % 10) * 0.1);
+        auto c = s.complete(rank, bucket);
+        if (c.whole >= 0) whole.insert(c.whole);
+        for (int r : ids)
+          for (auto& f : s.fill(r)) inflight.push_back({f.rank, f.bucket});
+      }
+      ASSERT_TRUE(s.finished());
+      ASSERT_EQ(whole.size(), size_t(n));
+      for (int b = 0; b < n; ++b) ASSERT_EQ(whole.count(b), 1u);
+    }
+}
