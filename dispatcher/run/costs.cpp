@@ -65,7 +65,7 @@ double CostMap::cost(const Bucket& b, int width, int height) const {
   const int x0 = lo(b.rect.x0, sx, width_), y0 = lo(b.rect.y0, sy, height_);
   const int x1 = hi(b.rect.x1, sx, x0, width_), y1 = hi(b.rect.y1, sy, y0, height_);
   const double recorded = at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0);
-  const double per_pixel = recorded / (double(x1 - x0) * (y1 - y0)) * sx * sy;
+  const double per_pixel = recorded / (double(x1 - x0) * (y1 - y0));
   return per_pixel * double(b.rect.area()) * double(b.samples()) / double(spp_);
 }
 

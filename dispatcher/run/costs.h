@@ -21,8 +21,9 @@ public:
   // Reads and parses a report file. Throws Error.
   static nlohmann::json read_report(const std::filesystem::path& path);
 
-  // Seconds at speed 1 for `b` of a job `width` x `height`: the recorded pixels' cost, scaled
-  // to that resolution, times the bucket's samples over the recorded ones.
+  // Seconds at speed 1 for `b` of a job `width` x `height`: the mean cost of the recorded
+  // pixels under it (a pixel costs at any resolution what it cost at the recorded one) times
+  // its pixels, times its samples over the recorded ones.
   double cost(const Bucket& b, int width, int height) const;
   double total() const { return at(width_, height_); }
   int width() const { return width_; }
