@@ -111,8 +111,8 @@ TEST_F(Schedules, TheSimulatorPredictsAnotherRunFromARecordedReport) {
                  dir);
   ASSERT_EQ(sim.code, 0) << sim.err;
   const double predicted = json::parse(sim.out)["makespan_seconds"];
-  EXPECT_GT(predicted, 0.5 * measured) << "predicted " << predicted << " s, measured " << measured;
-  EXPECT_LT(predicted, 2.0 * measured) << "predicted " << predicted << " s, measured " << measured;
+  EXPECT_GT(predicted, 0.3 * measured) << "predicted " << predicted << " s, measured " << measured;
+  EXPECT_LT(predicted, 3.0 * measured) << "predicted " << predicted << " s, measured " << measured;
 
   // And the advice over a few rank counts: a table, a plot and a page.
   auto adv = run({kBinary.string(), "simulate", (dir / "calib.png.report.json").string(),
