@@ -188,9 +188,9 @@ void PathIntegrator::sample_direct_light(const Vertex& v, const PixelSampler& sa
 void PathIntegrator::sample_emitter(const Vertex& v, const PixelSampler& sampler,
                                     const Color& throughput, Color& radiance) const {
   // One point on one emitter, weighed against the diffuse bounce that could hit it.
-  const std::uint32_t dim = kEmitterDimension + 3 * static_cast<std::uint32_t>(v.depth);
-  const EmitterSample s = emitters_.sample(sampler.get(dim), sampler.get(dim + 1),
-                                           sampler.get(dim + 2));
+  const std::uint32_t dim = kEmitterDimension + 4 * static_cast<std::uint32_t>(v.depth);
+  const EmitterSample s = emitters_.sample(sampler.get(dim + 2), sampler.get(dim),
+                                           sampler.get(dim + 1));
   const Vec3 to = s.point - v.hit.point;
   const double dist = length(to);
   if (!(dist > 0 && s.pdf_area > 0 && !s.emission.is_black())) return;
@@ -218,11 +218,11 @@ bool PathIntegrator::sample_bounce(const Vertex& v, const PixelSampler& sampler,
   const Material& m = v.m;
   Ray& ray = path.ray;
   path.bounce_pdf = 0;
-  switch (choose_lobe(m, sampler.get(dim))) {
+  switch (choose_lobe(m, sampler.get(dim + 2))) {
     case Lobe::Diffuse:
       // Cosine sampling: BRDF * cos / pdf = diffuse.
       path.throughput *= m.diffuse / m.p_diffuse;
-      ray = {v.above, sample_cosine_hemisphere(v.n, sampler.get(dim + 1), sampler.get(dim + 2))};
+      ray = {v.above, sample_cosine_hemisphere(v.n, sampler.get(dim), sampler.get(dim + 1))};
       path.bounce_pdf = m.p_diffuse * std::max(0.0, dot(v.n, ray.d)) / kPi;
       path.bounce_from = v.hit.point;
       path.skip = 0;

@@ -20,12 +20,13 @@
 namespace dispatcher::builtin {
 
 // Random dimensions of one sample: 0-1 the position in the pixel, 2-3 the lens, then
-// kDimensionsPerBounce for each vertex of the path.
+// kDimensionsPerBounce for each vertex of the path. Two-dimensional draws start on an even
+// dimension, so they take one stratified pair of the sampler (sampling.h).
 constexpr std::uint32_t kFirstBounceDimension = 4;
-constexpr std::uint32_t kDimensionsPerBounce = 5;  // lobe, direction (2), Fresnel, roulette
+constexpr std::uint32_t kDimensionsPerBounce = 6;  // direction (2), lobe, Fresnel, roulette
 // Points on area lights: 2 per light (at most 32 lights) and vertex, far from the others.
 constexpr std::uint32_t kAreaLightDimension = 1u << 20;
-// Emitter samples: 3 per vertex (which emitter, the point on it).
+// Emitter samples: 4 per vertex (the point on it, which emitter, one unused).
 constexpr std::uint32_t kEmitterDimension = 1u << 21;
 
 // How emitting shapes are estimated. Mis is the engine's; the others exist to compare with.

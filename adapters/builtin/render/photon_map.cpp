@@ -94,7 +94,7 @@ void Shooter::shoot(long long index, std::vector<Photon>& out) const {
       std::upper_bound(first_photon.begin(), first_photon.end(), index) - first_photon.begin() - 1;
   const Light& light = world.lights()[light_of[k]];
   const long long n_light = first_photon[k + 1] - first_photon[k];
-  const PixelSampler rng(static_cast<std::uint32_t>(index), static_cast<std::uint32_t>(index >> 32),
+  const WhiteNoise rng(static_cast<std::uint32_t>(index), static_cast<std::uint32_t>(index >> 32),
                          0, settings.seed ^ kPhotonSeed);
   const Vec3 origin = light.point(rng.get(0), rng.get(1));
 

@@ -1,9 +1,106 @@
 #include "adapters/builtin/render/sampling.h"
 
+#include <array>
 #include <cmath>
 #include <numbers>
 
 namespace dispatcher::builtin {
+
+namespace {
+
+struct ByteReversal {
+  std::array<std::uint32_t, 256> table{};
+  constexpr ByteReversal() {
+    for (std::uint32_t v = 0; v < 256; ++v) {
+      for (int bit = 0; bit < 8; ++bit) table[v] |= ((v >> bit) & 1u) << (7 - bit);
+    }
+  }
+};
+constexpr ByteReversal kReversed;
+
+std::uint32_t reverse_bits(std::uint32_t v) {
+  return (kReversed.table[v & 0xff] << 24) | (kReversed.table[(v >> 8) & 0xff] << 16) |
+         (kReversed.table[(v >> 16) & 0xff] << 8) | kReversed.table[v >> 24];
+}
+
+// The Owen scramble on reversed bits, where the most significant bit of the fraction is bit 0:
+// each step changes bit k by a function of bits 0..k-1 only -- adding a constant (carries move
+// up), multiplying by an odd number, v ^= v * even (the product's bit k depends on the bits
+// below k). Their composition is a nested scramble, its flips drawn from the seed.
+std::uint32_t scramble_reversed(std::uint32_t v, std::uint32_t seed) {
+  v += seed;
+  v ^= v * 0x6a09e666u;
+  v *= (seed >> 7) | 1u;
+  v ^= v * 0x9e3779b8u;
+  return v;
+}
+
+// The second Sobol' dimension on reversed bits: point j's value, reversed, from j reversed.
+// Its generator matrix is Pascal's triangle mod 2 (the column of index bit k is the column of
+// bit k-1 xor itself shifted by one); the product with an index is the xor of the columns of
+// its set bits, read here a byte at a time.
+struct Sobol1Tables {
+  std::array<std::array<std::uint32_t, 256>, 4> byte{};
+  constexpr Sobol1Tables() {
+    std::uint32_t column[32]{};  // of index bit k, as a fraction (bit 31 the first digit)
+    column[0] = 1u << 31;
+    for (int k = 1; k < 32; ++k) column[k] = column[k - 1] ^ (column[k - 1] >> 1);
+    for (int b = 0; b < 4; ++b) {
+      for (std::uint32_t v = 0; v < 256; ++v) {
+        for (int bit = 0; bit < 8; ++bit) {
+          // Bit `bit` of byte b of the reversed index is index bit 31 - (8b + bit); the
+          // column goes into the result reversed.
+          if (!(v & (1u << bit))) continue;
+          std::uint32_t c = column[31 - (8 * b + bit)], reversed = 0;
+          for (int i = 0; i < 32; ++i) reversed |= ((c >> i) & 1u) << (31 - i);
+          byte[b][v] ^= reversed;
+        }
+      }
+    }
+  }
+};
+constexpr Sobol1Tables kSobol1;
+
+std::uint32_t sobol_1_reversed(std::uint32_t r) {
+  return kSobol1.byte[0][r & 0xff] ^ kSobol1.byte[1][(r >> 8) & 0xff] ^
+         kSobol1.byte[2][(r >> 16) & 0xff] ^ kSobol1.byte[3][r >> 24];
+}
+
+}  // namespace
+
+std::uint32_t owen_scramble(std::uint32_t bits, std::uint32_t seed) {
+  return reverse_bits(scramble_reversed(reverse_bits(bits), seed));
+}
+
+std::uint32_t sobol_0(std::uint32_t index) { return reverse_bits(index); }
+
+std::uint32_t sobol_1(std::uint32_t index) {
+  return reverse_bits(sobol_1_reversed(reverse_bits(index)));
+}
+
+PixelSampler::PixelSampler(std::uint32_t x, std::uint32_t y, std::uint32_t sample,
+                           std::uint64_t seed)
+    : pixel_(mix64(mix64(seed + 0x9e3779b97f4a7c15ULL) ^ ((std::uint64_t{x} << 32) | y))),
+      reversed_sample_(reverse_bits(sample)) {}
+
+double PixelSampler::get(std::uint32_t dimension) const {
+  // Three 32-bit seeds per pair of dimensions: the sample order and each value's scramble.
+  const std::uint64_t order = mix64(pixel_ ^ ((dimension / 2 + 1ULL) * 0xd1b54a32d192ed03ULL));
+  const std::uint64_t values = mix64(order);
+  // The pair's index j = owen_scramble(sample), here still reversed. Dimension 0 of the
+  // sequence is j reversed, so its value reversed is j itself.
+  const std::uint32_t j_reversed =
+      scramble_reversed(reversed_sample_, static_cast<std::uint32_t>(order));
+  const bool first = dimension % 2 == 0;
+  const std::uint32_t value_reversed =
+      first ? reverse_bits(j_reversed) : sobol_1_reversed(j_reversed);
+  const std::uint32_t bits = reverse_bits(
+      scramble_reversed(value_reversed, static_cast<std::uint32_t>(first ? values : values >> 32)));
+  // The 32 bits of the sequence, then 21 more from the hash so that every double in [0, 1)
+  // can occur.
+  return (static_cast<double>(bits) + static_cast<double>((order >> 32) >> 11) * 0x1.0p-21) *
+         0x1.0p-32;
+}
 
 void sample_disk(double u1, double u2, double& dx, double& dy) {
   const double a = 2 * u1 - 1, b = 2 * u2 - 1;

@@ -1,6 +1,6 @@
-// Random numbers as pure functions: every value is a hash of (pixel x, pixel y, sample index,
-// dimension, seed) and nothing else -- not of the rank, thread, bucket or order of work. Any
-// split of an image into tiles and sample ranges therefore reproduces the same pixels.
+// Random numbers as pure functions: every value is a function of (pixel x, pixel y, sample
+// index, dimension, seed) and nothing else -- not of the rank, thread, bucket or order of work.
+// Any split of an image into tiles and sample ranges therefore reproduces the same pixels.
 #pragma once
 
 #include <cstdint>
@@ -16,11 +16,11 @@ inline std::uint64_t mix64(std::uint64_t z) {
   return z ^ (z >> 31);
 }
 
-// The random stream of one sample of one pixel. Constructing it hashes the four fixed
-// coordinates once; get(dim) adds the fifth.
-class PixelSampler {
+// Independent uniform numbers: a hash of four fixed coordinates and the dimension. For streams
+// that are not pixels' samples (photons).
+class WhiteNoise {
 public:
-  PixelSampler(std::uint32_t x, std::uint32_t y, std::uint32_t sample, std::uint64_t seed)
+  WhiteNoise(std::uint32_t x, std::uint32_t y, std::uint32_t sample, std::uint64_t seed)
       : key_(mix64(mix64(mix64(seed + 0x9e3779b97f4a7c15ULL) ^
                          ((std::uint64_t{x} << 32) | y)) ^ sample)) {}
   // Uniform in [0, 1).
@@ -31,6 +31,38 @@ public:
 
 private:
   std::uint64_t key_;
+};
+
+// An Owen scramble of 32 bits read as a binary fraction: bit k is flipped by a function of the
+// seed and of the bits above it only, so every dyadic interval [j 2^-m, (j+1) 2^-m) maps onto
+// another one whole. Applied to an index it permutes each aligned block of 2^m indices among
+// itself and moves the block [0, 2^m) onto one aligned block.
+std::uint32_t owen_scramble(std::uint32_t bits, std::uint32_t seed);
+
+// Point `index` of the two-dimensional Sobol' sequence (a (0,2)-sequence: every aligned block
+// of 2^m consecutive points has exactly one point in each dyadic box of area 2^-m), as 32-bit
+// binary fractions.
+std::uint32_t sobol_0(std::uint32_t index);
+std::uint32_t sobol_1(std::uint32_t index);
+
+// The samples of one pixel: a low-discrepancy sequence, the same for any split of the work.
+// Dimensions come in pairs (2k, 2k+1): each pair is the two-dimensional Sobol' sequence with
+// its own Owen scramble of the values and of the sample order, both hashed from (pixel, pair,
+// seed). So every power-of-two prefix of a pixel's samples is stratified in every pair
+// (exactly one point per dyadic box) and in every single dimension, the pairs are decorrelated
+// from each other, and pixels are independent of their neighbours. Sample i never depends on
+// how many samples the pixel gets: a render with fewer samples is a prefix of one with more.
+// Callers put two-dimensional draws (pixel position, lens, directions, points on lights) on a
+// pair 2k, 2k+1.
+class PixelSampler {
+public:
+  PixelSampler(std::uint32_t x, std::uint32_t y, std::uint32_t sample, std::uint64_t seed);
+  // Uniform in [0, 1).
+  double get(std::uint32_t dimension) const;
+
+private:
+  std::uint64_t pixel_;
+  std::uint32_t reversed_sample_;
 };
 
 // The same number without a sampler object.
