@@ -84,21 +84,25 @@ PixelSampler::PixelSampler(std::uint32_t x, std::uint32_t y, std::uint32_t sampl
       reversed_sample_(reverse_bits(sample)) {}
 
 double PixelSampler::get(std::uint32_t dimension) const {
-  // Three 32-bit seeds per pair of dimensions: the sample order and each value's scramble.
-  const std::uint64_t order = mix64(pixel_ ^ ((dimension / 2 + 1ULL) * 0xd1b54a32d192ed03ULL));
-  const std::uint64_t values = mix64(order);
-  // The pair's index j = owen_scramble(sample), here still reversed. Dimension 0 of the
-  // sequence is j reversed, so its value reversed is j itself.
-  const std::uint32_t j_reversed =
-      scramble_reversed(reversed_sample_, static_cast<std::uint32_t>(order));
+  const std::uint32_t pair = dimension / 2;
+  if (pair != pair_) {  // draws come in pairs: the second one reuses the first's work
+    // Three 32-bit seeds per pair: the sample order and each value's scramble.
+    const std::uint64_t order = mix64(pixel_ ^ ((pair + 1ULL) * 0xd1b54a32d192ed03ULL));
+    values_ = mix64(order);
+    // The pair's index j = owen_scramble(sample), here still reversed.
+    j_reversed_ = scramble_reversed(reversed_sample_, static_cast<std::uint32_t>(order));
+    pair_ = pair;
+  }
+  // Dimension 0 of the sequence is j reversed, so its value reversed is j itself.
   const bool first = dimension % 2 == 0;
   const std::uint32_t value_reversed =
-      first ? reverse_bits(j_reversed) : sobol_1_reversed(j_reversed);
-  const std::uint32_t bits = reverse_bits(
-      scramble_reversed(value_reversed, static_cast<std::uint32_t>(first ? values : values >> 32)));
+      first ? reverse_bits(j_reversed_) : sobol_1_reversed(j_reversed_);
+  const auto seed = static_cast<std::uint32_t>(first ? values_ : values_ >> 32);
+  const std::uint32_t bits = reverse_bits(scramble_reversed(value_reversed, seed));
   // The 32 bits of the sequence, then 21 more from the hash so that every double in [0, 1)
   // can occur.
-  return (static_cast<double>(bits) + static_cast<double>((order >> 32) >> 11) * 0x1.0p-21) *
+  return (static_cast<double>(bits) +
+          static_cast<double>((values_ >> (first ? 11 : 43)) & 0x1fffff) * 0x1.0p-21) *
          0x1.0p-32;
 }
 

@@ -63,6 +63,10 @@ public:
 private:
   std::uint64_t pixel_;
   std::uint32_t reversed_sample_;
+  // The last pair drawn from, and its seeds: only a cache, the values are the same without.
+  mutable std::uint32_t pair_ = ~0u;
+  mutable std::uint32_t j_reversed_ = 0;
+  mutable std::uint64_t values_ = 0;
 };
 
 // The same number without a sampler object.
