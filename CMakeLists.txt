@@ -34,6 +34,10 @@ find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
 find_package(fmt REQUIRED)
+# The live page's HTTP server (--serve): Debian's libcpp-httplib-dev, a compiled library whose
+# flags (TLS, compression) must match the ones it was built with, so they come from pkg-config.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 add_compile_options(-Wall -Wextra)
 

@@ -172,7 +172,7 @@ int main(int argc, char** argv) {
                 "a .blend's POV-Ray export without radiosity (the built-in engine has none)");
   cmp->add_option("-o,--output", dir, "directory for the images and the report")->required();
   JobOptions compare_options;
-  compare_options.add_to(cmp, {"output", "engine", "report"});
+  compare_options.add_to(cmp, {"output", "engine", "report", "serve"});
   cmp->footer(engine_keys_help());
   auto* sim = app.add_subcommand(
       "simulate", "replay a report's recorded costs over the real master for another cluster");

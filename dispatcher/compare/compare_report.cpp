@@ -3,10 +3,10 @@
 #include "dispatcher/compare/compare_plot.h"
 
 #include "adapters/engine.h"
+#include "dispatcher/core/html.h"
 #include "dispatcher/core/labels.h"
 #include "dispatcher/run/film.h"
 
-#include <OpenImageIO/strutil.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -44,31 +44,6 @@ void write_text(const fs::path& path, const std::string& text) {
     throw Error(path.string() + ": cannot move the finished file into place: " + ec.message());
 }
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path.string() + ": cannot read it back for the page");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string html_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '<')
-      out += "&lt;";
-    else if (c == '>')
-      out += "&gt;";
-    else if (c == '&')
-      out += "&amp;";
-    else if (c == '"')
-      out += "&quot;";
-    else
-      out += c;
-  }
-  return out;
-}
-
 std::string csv_field(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
   std::string out = "\"";
@@ -87,10 +62,6 @@ json metrics_json(const std::optional<ImageMetrics>& m) {
           {"over_4_255", m->over_4}};
 }
 
-std::string data_uri(const fs::path& png) {
-  return "data:image/png;base64," + OIIO::Strutil::base64_encode(slurp(png));
-}
-
 std::string metric_cells(const std::optional<ImageMetrics>& m) {
   if (!m) return "<td></td><td></td><td></td><td></td><td></td><td></td>";
   return "<td>" + fixed(m->rmse * 255, 3) + "</td><td>" + general(m->psnr) + "</td><td>" +
@@ -99,31 +70,11 @@ std::string metric_cells(const std::optional<ImageMetrics>& m) {
          fixed(100 * m->over_1, 2) + "</td><td>" + fixed(100 * m->over_4, 2) + "</td>";
 }
 
-const char* kPageCheck = R"JS(
-<script>
-// Checks that every image loaded and no script failed; the result is the #page-check element.
-var pageErrors = [];
-window.onerror = function (message) { pageErrors.push(String(message)); };
-window.addEventListener('load', function () {
-  var images = document.getElementsByTagName('img'), loaded = 0;
-  for (var i = 0; i < images.length; ++i)
-    if (images[i].complete && images[i].naturalWidth > 0) ++loaded;
-    else pageErrors.push('image ' + (images[i].alt || i) + ' did not load');
-  var check = document.getElementById('page-check');
-  check.setAttribute('data-images', images.length);
-  check.setAttribute('data-loaded', loaded);
-  check.setAttribute('data-errors', pageErrors.length);
-  check.textContent = 'images loaded: ' + loaded + ' of ' + images.length + '; errors: ' +
-      (pageErrors.length ? pageErrors.join('; ') : 'none');
-});
-</script>
-)JS";
-
 std::string page(const CompareResult& result, const fs::path& dir) {
   std::ostringstream h;
   h << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>compare: "
     << html_escape(fs::path(result.scene).filename().string()) << "</title>\n"
-    << kPageCheck
+    << kPageCheckScript
     << "<style>body{font-family:sans-serif;margin:1.5em}table{border-collapse:collapse;font-size:"
        "13px}"
        "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}td.l,th.l{text-align:left}"
@@ -169,16 +120,16 @@ std::string page(const CompareResult& result, const fs::path& dir) {
     << "<div class=runs>\n";
   for (auto& r : result.rows) {
     if (!r.ok) continue;
-    h << "<div class=run><img alt=\"" << html_escape(r.id) << "\" src=\"" << data_uri(dir / r.image)
+    h << "<div class=run><img alt=\"" << html_escape(r.id) << "\" src=\"" << data_uri_of_file(dir / r.image)
       << "\">";
     if (!r.heat_map.empty())
-      h << "<img alt=\"" << html_escape(r.id) << " heat map\" src=\"" << data_uri(dir / r.heat_map)
+      h << "<img alt=\"" << html_escape(r.id) << " heat map\" src=\"" << data_uri_of_file(dir / r.heat_map)
         << "\">";
     h << html_escape(r.engine + " " + r.settings) << "</div>\n";
   }
   h << "</div>\n<h2>Notes</h2>\n<ul>";
   for (auto& n : result.notes) h << "<li>" << html_escape(n) << "</li>";
-  h << "</ul>\n<p id=\"page-check\">the page check did not run</p>\n</body></html>\n";
+  h << "</ul>\n" << kPageCheckElement << "</body></html>\n";
   return h.str();
 }
 

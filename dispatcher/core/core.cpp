@@ -73,6 +73,18 @@ void write_text_atomically(const fs::path& path, const std::string& text) {
   });
 }
 
+std::string display_path(const fs::path& path) {
+  std::error_code ec;
+  const fs::path full = fs::weakly_canonical(fs::absolute(path), ec);
+  if (ec) return path.lexically_normal().string();
+  const fs::path here = fs::weakly_canonical(fs::current_path(), ec);
+  if (!ec) {
+    const fs::path inside = full.lexically_relative(here);
+    if (!inside.empty() && *inside.begin() != "..") return inside.string();
+  }
+  return full.string();
+}
+
 std::size_t edit_distance(const std::string& a, const std::string& b) {
   std::vector<std::size_t> row(b.size() + 1);
   for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;

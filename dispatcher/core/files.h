@@ -17,4 +17,8 @@ void write_atomically(const std::filesystem::path& path,
                       const std::function<void(const std::filesystem::path& tmp)>& write);
 void write_text_atomically(const std::filesystem::path& path, const std::string& text);
 
+// A path as a user should read it: relative to the current directory when it lies inside it
+// ("out/demo.png", not "jobs/../out/demo.png"), else absolute; symbolic links are followed.
+std::string display_path(const std::filesystem::path& path);
+
 }  // namespace dispatcher

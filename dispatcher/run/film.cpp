@@ -3,6 +3,7 @@
 #include "dispatcher/core/files.h"
 #include "dispatcher/run/display.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -114,6 +115,17 @@ void check_output(const fs::path& path, const std::string& where) {
     throw Error(where + ": key 'output': directory '" + dir.string() + "' is not writable");
   if (fs::is_directory(path))
     throw Error(where + ": key 'output': '" + path.string() + "' is a directory");
+}
+
+std::string png_bytes(int width, int height, const std::vector<unsigned char>& rgb) {
+  OIIO::Filesystem::IOVecOutput out;
+  auto png = OIIO::ImageOutput::create("png");
+  OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
+  spec.attribute("png:compressionLevel", 3);  // fast: the live page asks a few times a second
+  if (!png || !png->set_ioproxy(&out) || !png->open("page.png", spec) ||
+      !png->write_image(OIIO::TypeDesc::UINT8, rgb.data()) || !png->close())
+    throw Error("cannot encode a PNG for the page: " + OIIO::geterror());
+  return std::string(out.buffer().begin(), out.buffer().end());
 }
 
 void write_image(const fs::path& path, int width, int height, int channels,

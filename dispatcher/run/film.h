@@ -62,6 +62,9 @@ void write_image(const std::filesystem::path& path, int width, int height, int c
                  const std::vector<float>& pixels, int bit_depth,
                  Encoding encoding = Encoding::Linear, const DisplayTransform* display = nullptr);
 
+// An 8-bit RGB image (row-major, top row first) as PNG bytes, in memory: for pages. Throws Error.
+std::string png_bytes(int width, int height, const std::vector<unsigned char>& rgb);
+
 // Checks before rendering that `path` can be written (format known, directory exists).
 void check_output(const std::filesystem::path& path, const std::string& where);
 

@@ -9,6 +9,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 namespace dispatcher {
 namespace fs = std::filesystem;
@@ -195,6 +196,12 @@ void apply(Job& job, const Raw& r, const fs::path& base) {
     }
   }
   else if (k == "report") job.report = to_bool(r);
+  else if (k == "serve") {
+    const std::string text = std::holds_alternative<long long>(r.value)
+                                 ? std::to_string(std::get<long long>(r.value))
+                                 : to_str(r, "[ADDR:]PORT, e.g. 8080 or 0.0.0.0:8080");
+    std::tie(job.serve_host, job.serve_port) = parse_serve_address(text, r.where + ": key 'serve'");
+  }
   else throw Error(r.where + ": unknown key '" + k + "'" + suggestion(k, top_level_names()));
 }
 
@@ -286,7 +293,12 @@ const std::vector<KeyDoc>& job_keys() {
        "speed (F fits the ranks' demand to the cores)",
        ""},
       {"fresh", "BOOL", "discard a journal left by an earlier run of the job", "false"},
-      {"report", "BOOL", "write <output>.report.json, .complexity.png and .nodes.png", "true"},
+      {"report", "BOOL",
+       "write <output>.report.json, .report.html, .complexity.png and .nodes.png", "true"},
+      {"serve", "[ADDR:]PORT",
+       "serve a read-only page of the render while it runs, at http://ADDR:PORT/ (/status: "
+       "JSON); port 0 takes any free one",
+       "off; ADDR 127.0.0.1"},
   };
   return keys;
 }
@@ -326,6 +338,26 @@ std::vector<int> parse_frames(const std::string& text, const std::string& where)
   }
   if (frames.empty()) throw bad("no frames");
   return {frames.begin(), frames.end()};
+}
+
+std::pair<std::string, int> parse_serve_address(const std::string& text, const std::string& where) {
+  auto bad = [&](const std::string& why) {
+    return Error(where + ": '" + text + "': " + why +
+                 " (expected [ADDR:]PORT, e.g. 8080, 0.0.0.0:8080 or [::1]:8080)");
+  };
+  std::string host = "127.0.0.1", port = text;
+  if (const auto colon = text.rfind(':'); colon != std::string::npos) {
+    host = text.substr(0, colon), port = text.substr(colon + 1);
+    if (host.size() >= 2 && host.front() == '[' && host.back() == ']')
+      host = host.substr(1, host.size() - 2);
+    if (host.empty()) throw bad("no address before the ':'");
+    if (host.find_first_of(" /[]") != std::string::npos) throw bad("'" + host + "' is not an address");
+  }
+  int n = -1;
+  auto [p, ec] = std::from_chars(port.data(), port.data() + port.size(), n);
+  if (port.empty() || ec != std::errc() || p != port.data() + port.size() || n < 0 || n > 65535)
+    throw bad("'" + port + "' is not a port (0 to 65535)");
+  return {host, n};
 }
 
 std::string Job::origin_of(const std::string& key) const {

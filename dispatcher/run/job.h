@@ -9,6 +9,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace dispatcher {
@@ -40,6 +41,8 @@ struct Job {
   bool resume = false;              // render only what the journal does not hold
   bool fresh = false;               // discard an earlier run's journal
   std::vector<double> emulate_speeds;  // benchmarking: a relative speed per worker rank
+  std::string serve_host;           // --serve: the live page's address (port < 0: not served)
+  int serve_port = -1;
   OptionValues engine_options;      // the engine's table, complete with defaults
   // Where each top-level key the user gave was set: "job.toml:7:15", "command line (--spp)".
   std::map<std::string, std::string> set_at;
@@ -86,6 +89,10 @@ Job load_job(const std::filesystem::path& input, const std::vector<Setting>& com
 std::vector<int> parse_frames(const std::string& text, const std::string& where);
 
 std::string to_string(BucketKind kind);
+
+// "[ADDR:]PORT" (ADDR defaults to 127.0.0.1; "[::1]:PORT" for IPv6) -> host and port (0: any
+// free port). Throws Error saying what is wrong, prefixed by `where`.
+std::pair<std::string, int> parse_serve_address(const std::string& text, const std::string& where);
 
 
 }  // namespace dispatcher

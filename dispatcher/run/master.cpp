@@ -1,6 +1,7 @@
 #include "dispatcher/run/master.h"
 
 #include "dispatcher/run/journal.h"
+#include "dispatcher/run/live_view.h"
 #include "dispatcher/run/progress.h"
 #include "dispatcher/run/schedule.h"
 
@@ -31,6 +32,7 @@ public:
     report_.partition = partition;
     report_.ranks = options.mpi_ranks;
     report_.buckets.resize(partition.buckets.size());
+    bucket_failures_.resize(partition.buckets.size());
     for (int r : workers_) ranks_[r].rank = r;
   }
 
@@ -40,10 +42,11 @@ public:
     for (int r : workers_) last_heard_[r] = start;
     collect_hellos();  // every rank prepares its engine first: a bad scene fails before any bucket
     resume();          // what an earlier run finished is not rendered again
+    rendering_since_ = clock_.now() - start_time();
     for (int r : workers_) dispatch(schedule_.fill(r));  // give each rank its first buckets
     while (!schedule_.finished()) {
       auto m = link_.poll();  // wait for a finished bucket
-      housekeeping();         // the journal's flush, ranks gone silent
+      housekeeping();         // the journal's flush, ranks gone silent, the live page
       if (!m) {
         if (link_.idle()) fail("no rank can finish the job: nothing is left in flight");
         continue;
@@ -59,6 +62,7 @@ public:
       dispatch(schedule_.fill_hungry());  // and any rank a retry or a lost rank left room for
     }
     progress_.finish();
+    watch("done", {}, true);
     stop_all();  // "stop"
     if (options_.journal) {  // every frame is written
       report_.journal_seconds = options_.journal->seconds();
@@ -77,12 +81,16 @@ private:
     std::set<std::string> notes;
     for (std::set<int> waiting(workers_.begin(), workers_.end()); !waiting.empty();) {
       auto m = link_.poll();
+      watch("starting");
       if (m) heard(m->rank);
       if (!m || m->kind != Message::Kind::Hello || !waiting.erase(m->rank)) continue;
       ranks_[m->rank].host = m->hello.host;
       ranks_[m->rank].ready_seconds = clock_.now() - start_time();
       for (auto& n : m->hello.notes)
-        if (notes.insert(n).second) std::fprintf(stderr, "dispatcher: %s\n", n.c_str());
+        if (notes.insert(n).second) {
+          std::fprintf(stderr, "dispatcher: %s\n", n.c_str());
+          report_.notes.push_back(n);
+        }
       if (!m->hello.ok) {
         if (errors++ == 0) first_error = m->hello.error;
       } else if (report_.features.empty()) {
@@ -155,6 +163,7 @@ private:
     report_.buckets[tile.bucket.id] = {tile.bucket, m.rank,  tile.seconds,     m.start,
                                        m.end,       attempts, tile.bad_samples, tile.cpu_seconds};
     if (!options_.write_frames) return;
+    if (options_.live) options_.live->add_tile(tile);
     try {
       if (auto written = frames_.add(tile); !written.empty()) {
         report_.outputs.push_back(written);
@@ -197,6 +206,7 @@ private:
       } catch (const Error& e) {
         fail(e.what());
       }
+    watch("rendering");
     if (now - last_check_ < 0.5) return;
     last_check_ = now;
     for (int r : workers_) {
@@ -232,6 +242,9 @@ private:
                        m.bucket));
     const Bucket& b = partition_.buckets[m.bucket];
     if (m.fatal) fail(m.error);
+    ++bucket_failures_[m.bucket];
+    report_.failures.push_back({m.bucket, b.frame, m.rank, ranks_[m.rank].host,
+                                clock_.now() - start_time(), m.error});
     recent_errors_.push_back(fmt::format("rank {}: {}", m.rank, m.error));
     if (recent_errors_.size() > 3) recent_errors_.erase(recent_errors_.begin());
     if (!schedule_.fail(m.rank, m.bucket))
@@ -253,8 +266,54 @@ private:
 
   [[noreturn]] void fail(const std::string& why) {
     progress_.finish();
+    watch("failed", why, true);
     stop_all();
     throw Error(why);
+  }
+
+  // The live page's snapshot, when one is due: every bucket's state, one row per rank. The
+  // bucket a rank renders is the first it holds: it renders them in the order they were sent.
+  void watch(const char* phase, const std::string& error = {}, bool last = false) {
+    const double now = clock_.now();
+    if (!options_.live || (!last && !options_.live->due(now))) return;
+    LiveStatus s;
+    s.phase = phase, s.error = error;
+    s.elapsed = now - start_time();
+    s.rendering_since = rendering_since_;
+    s.resumed = report_.resumed_buckets;
+    s.outputs = report_.outputs;
+    const int n = schedule_.bucket_count();
+    s.states.assign(n, BucketState::Queued);
+    s.ranks.assign(n, -1);
+    s.attempts.resize(n);
+    for (int b = 0; b < n; ++b) {
+      s.attempts[b] = schedule_.attempts(b);
+      if (schedule_.done(b)) {
+        s.states[b] = s.attempts[b] > 1 ? BucketState::Retried : BucketState::Done;
+        s.ranks[b] = report_.buckets[b].rank;
+      } else if (bucket_failures_[b] > 0) {
+        s.states[b] = BucketState::Failed;
+      }
+    }
+    for (auto& [r, rec] : ranks_) {
+      LiveRank row;
+      row.rank = r, row.host = rec.host, row.ready_seconds = rec.ready_seconds;
+      row.buckets = rec.buckets, row.busy_seconds = rec.busy_seconds;
+      const auto& held = schedule_.held(r);
+      row.held = int(held.size());
+      row.current = held.empty() ? -1 : held.front();
+      for (size_t i = 0; i < held.size(); ++i) {
+        s.states[held[i]] = i == 0 ? BucketState::Rendering : BucketState::Held;
+        s.ranks[held[i]] = r;
+      }
+      row.failures = failures_.count(r) ? failures_.at(r) : 0;
+      for (const RankExit& e : report_.lost_ranks)
+        if (e.rank == r) row.left = "lost", row.reason = e.reason;
+      for (const RankExit& e : report_.blocklisted)
+        if (e.rank == r) row.left = "blocklisted", row.reason = e.reason;
+      s.workers.push_back(std::move(row));
+    }
+    options_.live->publish(std::move(s), now, last);
   }
 
   // Stops every worker and collects their farewells (engine starts, CPU time).
@@ -293,6 +352,8 @@ private:
   std::map<int, RankRecord> ranks_;
   std::map<int, double> last_heard_;
   std::map<int, int> failures_;
+  std::vector<int> bucket_failures_;  // by bucket: how often it failed
+  double rendering_since_ = -1;       // since the job's start: when buckets were first handed out
   std::set<int> lost_;
   std::vector<std::string> recent_errors_;
   double start_ = 0, last_check_ = 0;

@@ -13,6 +13,7 @@
 namespace dispatcher {
 
 class Journal;
+class LiveView;
 
 struct MasterOptions {
   int mpi_ranks = 1;         // for the report
@@ -23,6 +24,7 @@ struct MasterOptions {
   std::vector<Message> resumed;     // results from an earlier run's journal
   std::vector<int> frames_done;     // frames an earlier run wrote: nothing to render
   bool* peers_lost = nullptr;       // set when a rank is lost (also when the job then fails)
+  LiveView* live = nullptr;         // --serve: snapshots for the live page, a few a second
 };
 
 // Throws Error (after stopping every worker) when the job cannot finish.

@@ -1,8 +1,10 @@
 #include "dispatcher/run/render_run.h"
 
 #include "dispatcher/core/clock.h"
+#include "dispatcher/core/files.h"
 #include "dispatcher/run/film.h"
 #include "dispatcher/run/journal.h"
+#include "dispatcher/run/live_server.h"
 #include "dispatcher/run/local_link.h"
 #include "dispatcher/run/master.h"
 #include "dispatcher/run/partition.h"
@@ -43,6 +45,8 @@ struct Setup {
   EngineJob engine_job;
   Partition partition;
   std::unique_ptr<Journal> journal;  // rank 0
+  std::unique_ptr<LiveView> live;    // rank 0, with --serve: what the page shows
+  std::unique_ptr<LiveServer> server;
   std::vector<Message> resumed;      // rank 0: from the journal of an earlier run
   std::vector<int> frames_done;      // rank 0: frames that run wrote
   Pacing pacing;                     // emulated node speed of this rank
@@ -163,12 +167,20 @@ std::optional<RenderOutcome> partition_everywhere(const RenderRequest& request, 
   return std::nullopt;
 }
 
-// Step 4: rank 0 opens the journal (reading an earlier run's under --resume); a refusal stops
-// every rank.
-std::optional<RenderOutcome> journal_on_rank0(const Communicator& comm, Setup& s) {
+// Rank 0, with --serve: the live page, on threads of its own. Throws Error.
+void start_serving(const Communicator& comm, Setup& s) {
+  s.live = std::make_unique<LiveView>(s.job, s.partition, comm.size());
+  s.server = std::make_unique<LiveServer>(*s.live, s.job.serve_host, s.job.serve_port);
+  std::fprintf(stderr, "dispatcher: watch the render at %s\n", s.server->url().c_str());
+}
+
+// Step 4: rank 0 opens the journal (reading an earlier run's under --resume) and starts the
+// live page; a refusal stops every rank.
+std::optional<RenderOutcome> open_on_rank0(const Communicator& comm, Setup& s) {
   std::string error;
-  if (comm.rank() == 0 && s.job.journal) try {
-      open_journal(s);
+  if (comm.rank() == 0) try {
+      if (s.job.journal) open_journal(s);
+      if (s.job.serve_port >= 0) start_serving(comm, s);
     } catch (const std::exception& e) {
       error = e.what();
     }
@@ -235,13 +247,15 @@ RenderOutcome master_rank(const RenderRequest& request, const Communicator& comm
     options.resumed = std::move(s.resumed);
     options.frames_done = s.frames_done;
     options.peers_lost = &out.abandon_mpi;
+    options.live = s.live.get();
     out.report = run_master(s.job, s.partition, *link, clock, options, &tap);
     out.report->master_cpu_seconds += resource_cpu;
     if (request.verbose) {
-      for (auto& o : out.report->outputs) std::printf("image: %s\n", o.c_str());
+      for (auto& o : out.report->outputs) std::printf("image: %s\n", display_path(o).c_str());
       if (s.job.report) {
-        auto files = write_report(*out.report);
-        std::printf("report: %s\n", files.front().c_str());
+        const auto files = write_report(*out.report);  // the JSON first, the page last
+        std::printf("report: %s\n", display_path(files.front()).c_str());
+        std::printf("page: %s\n", display_path(files.back()).c_str());
       }
       std::fprintf(
           stderr, "%zu buckets on %d rank%s in %.2fs (master CPU %.1f%% of wall)\n",
@@ -271,7 +285,7 @@ RenderOutcome render_on_ranks(const RenderRequest& request, const Communicator& 
     std::fprintf(stderr, "dispatcher: tiles of %d px (the engine's grid), %d asked for\n",
                  s.partition.tile_size, s.job.bucket_size);
 
-  if (auto bad = journal_on_rank0(comm, s)) return *bad;
+  if (auto bad = open_on_rank0(comm, s)) return *bad;
 
   comm.barrier();
   const double epoch = now_seconds();

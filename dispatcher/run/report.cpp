@@ -3,8 +3,10 @@
 #include "dispatcher/core/files.h"
 
 #include "dispatcher/run/film.h"
+#include "dispatcher/run/report_page.h"
 #include "dispatcher/core/labels.h"
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -61,6 +63,13 @@ void rank_colour(int rank, float rgb[3]) {
   rgb[0] = float(r[i % 6]), rgb[1] = float(g[i % 6]), rgb[2] = float(b[i % 6]);
 }
 
+std::string rank_colour_hex(int rank) {
+  float c[3];
+  rank_colour(rank, c);
+  return fmt::format("#{:02x}{:02x}{:02x}", int(c[0] * 255 + 0.5f), int(c[1] * 255 + 0.5f),
+                     int(c[2] * 255 + 0.5f));
+}
+
 std::vector<std::string> write_report(const RunReport& rr) {
   const Job& job = rr.job;
   fs::path base = rr.job.report_base();
@@ -98,12 +107,18 @@ std::vector<std::string> write_report(const RunReport& rr) {
                        {"buckets", w.buckets},
                        {"busy_seconds", w.busy_seconds},
                        {"ready_seconds", w.ready_seconds}});
+  json failures = json::array();
+  for (auto& f : rr.failures)
+    failures.push_back({{"bucket", f.bucket}, {"frame", f.frame}, {"rank", f.rank},
+                        {"host", f.host}, {"at", f.at}, {"error", f.error}});
   json doc = {{"job", job_json(job, rr.partition)},
               {"ranks", rr.ranks},
               {"wall_seconds", rr.wall_seconds},
               {"master_cpu_seconds", rr.master_cpu_seconds},
               {"master_cpu_share", rr.wall_seconds > 0 ? rr.master_cpu_seconds / rr.wall_seconds : 0},
               {"features", rr.features},
+              {"notes", rr.notes},
+              {"failures", failures},
               {"bad_samples", bad},
               {"outputs", rr.outputs},
               {"journal_seconds", rr.journal_seconds},
@@ -114,8 +129,12 @@ std::vector<std::string> write_report(const RunReport& rr) {
               {"blocklisted", exits(rr.blocklisted)},
               {"workers", workers},
               {"buckets", buckets}};
-  fs::path json_path = base;
+  fs::path json_path = base, complexity = base, nodes_path = base;
   json_path += ".report.json";
+  complexity += ".complexity.png";
+  nodes_path += ".nodes.png";
+  // The report's images, by name: the page shows every one listed.
+  doc["images"] = {{"complexity", complexity.string()}, {"nodes", nodes_path.string()}};
   write_text_atomically(json_path, doc.dump(2) + "\n");
   written.push_back(json_path.string());
 
@@ -140,8 +159,6 @@ std::vector<std::string> write_report(const RunReport& rr) {
   std::vector<float> grey(size_t(w) * h * 3);
   for (size_t p = 0; p < cost.size(); ++p)
     for (int k = 0; k < 3; ++k) grey[p * 3 + k] = most > 0 ? float(cost[p] / most) : 0.f;
-  fs::path complexity = base;
-  complexity += ".complexity.png";
   write_display_png(complexity, w, h, grey);
   written.push_back(complexity.string());
 
@@ -174,10 +191,10 @@ std::vector<std::string> write_report(const RunReport& rr) {
     draw_label(legend, x + swatch + 4, y + row_h / 2, "rank " + std::to_string(ranks[i]), text,
                white, kLabelFont, TextAlignX::Left, TextAlignY::Center);
   }
-  fs::path nodes_path = base;
-  nodes_path += ".nodes.png";
   write_display_png(nodes_path, w, H, nodes);
   written.push_back(nodes_path.string());
+
+  written.push_back(write_report_page(doc, base).string());
   return written;
 }
 

@@ -38,6 +38,14 @@ struct RankExit {
   std::string reason;
 };
 
+// One failed attempt at a bucket (it was retried, or ended the job).
+struct FailureRecord {
+  int bucket = 0, frame = 0, rank = 0;
+  std::string host;
+  double at = 0;  // seconds since the job's start
+  std::string error;
+};
+
 struct RunReport {
   Job job;
   Partition partition;          // for the bucket sizes actually used
@@ -45,6 +53,8 @@ struct RunReport {
   double wall_seconds = 0;
   double master_cpu_seconds = 0;
   std::vector<std::string> features;
+  std::vector<std::string> notes;      // the engines' warnings, each once
+  std::vector<FailureRecord> failures;
   std::vector<BucketRecord> buckets;  // in bucket order
   std::vector<RankRecord> workers;
   std::vector<std::string> outputs;   // images written
@@ -55,10 +65,12 @@ struct RunReport {
   std::vector<RankExit> lost_ranks, blocklisted;
 };
 
-// Writes <base>.report.json, <base>.complexity.png and <base>.nodes.png; returns the paths.
+// Writes <base>.report.json, <base>.complexity.png, <base>.nodes.png and, last, the page that
+// shows them all, <base>.report.html; returns the paths (the JSON first, the page last).
 std::vector<std::string> write_report(const RunReport& report);
 
 // A colour per rank, distinct for neighbours (golden-ratio hues).
 void rank_colour(int rank, float rgb[3]);
+std::string rank_colour_hex(int rank);  // the same as "#rrggbb", for pages
 
 }  // namespace dispatcher

@@ -18,8 +18,10 @@ public:
   Daemon& operator=(const Daemon&) = delete;
   ~Daemon() { stop(); }
 
-  // Starts argv in cwd, stdout and stderr to `log`. False if it could not be started.
-  bool start(const std::vector<std::string>& argv, const fs::path& cwd, const fs::path& log) {
+  // Starts argv in cwd, stdout and stderr to `log`, with `env` set (as run() does). False if it
+  // could not be started.
+  bool start(const std::vector<std::string>& argv, const fs::path& cwd, const fs::path& log,
+             const Environment& env = {}) {
     log_ = log;
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
@@ -29,9 +31,13 @@ public:
     std::vector<char*> args;
     for (auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
+    std::vector<std::string> vars = child_environment(env);
+    std::vector<char*> envp;
+    for (auto& v : vars) envp.push_back(v.data());
+    envp.push_back(nullptr);
     fs::path old = fs::current_path();
     fs::current_path(cwd);
-    int rc = posix_spawnp(&pid_, args[0], &fa, nullptr, args.data(), environ);
+    int rc = posix_spawnp(&pid_, args[0], &fa, nullptr, args.data(), envp.data());
     fs::current_path(old);
     posix_spawn_file_actions_destroy(&fa);
     if (rc != 0) pid_ = -1;
@@ -46,9 +52,18 @@ public:
     int status = 0;
     if (waitpid(pid_, &status, WNOHANG) == pid_) {
       pid_ = -1;
+      code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
       return false;
     }
     return true;
+  }
+
+  // Waits up to `limit` for it to end by itself; its exit code, or -1 (still running).
+  int wait(std::chrono::milliseconds limit) {
+    auto until = std::chrono::steady_clock::now() + limit;
+    while (running() && std::chrono::steady_clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    return running() ? -1 : code_;
   }
 
   // SIGTERM, then SIGKILL after `grace`; reaps it.
@@ -67,6 +82,7 @@ public:
 
 private:
   pid_t pid_ = -1;
+  int code_ = -1;
   fs::path log_;
 };
 

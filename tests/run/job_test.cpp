@@ -155,3 +155,24 @@ TEST_F(JobFiles, RemembersWhereEachKeyWasSet) {
   EXPECT_EQ(job.origin_of("spp"), "command line (--spp)");
   EXPECT_EQ(job.origin_of("height"), "default");
 }
+
+TEST_F(JobFiles, ServeTakesAPortOrAnAddressAndAPort) {
+  auto job = load_job(write("scene = \"scenes/s.pov\"\nserve = 8080\n"), {});
+  EXPECT_EQ(job.serve_host, "127.0.0.1");  // never reachable from elsewhere unless asked
+  EXPECT_EQ(job.serve_port, 8080);
+  EXPECT_EQ(load_job(write("scene = \"scenes/s.pov\"\n"), {}).serve_port, -1);  // off
+  job = load_job(write("scene = \"scenes/s.pov\"\n"),
+                 {{"serve", "0.0.0.0:0", "command line (--serve)"}});
+  EXPECT_EQ(job.serve_host, "0.0.0.0");
+  EXPECT_EQ(job.serve_port, 0);
+  EXPECT_EQ(parse_serve_address("[::1]:9000", "x"), std::make_pair(std::string("::1"), 9000));
+  const std::string bad = error_of("scene = \"scenes/s.pov\"\nserve = \"localhost:80a\"\n");
+  EXPECT_NE(bad.find("job.toml:2:9: key 'serve': 'localhost:80a': '80a' is not a port"),
+            std::string::npos)
+      << bad;
+  EXPECT_NE(error_of("scene = \"scenes/s.pov\"\n", {{"serve", ":80", "command line (--serve)"}})
+                .find("command line (--serve): key 'serve': ':80': no address before the ':'"),
+            std::string::npos);
+  EXPECT_NE(error_of("scene = \"scenes/s.pov\"\nserve = 70000\n").find("is not a port (0 to 65535)"),
+            std::string::npos);
+}
