@@ -4,6 +4,8 @@
 
 #include <httplib.h>
 
+#include <chrono>
+
 namespace dispatcher {
 
 LiveServer::LiveServer(LiveView& view, const std::string& host, int port)
@@ -60,7 +62,13 @@ LiveServer::LiveServer(LiveView& view, const std::string& host, int port)
     throw Error("key 'serve': cannot listen on " + host + ":" + std::to_string(port) +
                 " (the port is taken, or the address is not one of this host's); give another "
                 "port, or 0 for any free one");
-  thread_ = std::thread([this] { server_->listen_after_bind(); });
+  thread_ = std::thread([this] {
+    server_->listen_after_bind();
+    stopped_ = true;
+  });
+  // Serving before the address is printed, and before stop() could miss a loop not yet begun.
+  while (!server_->is_running() && !stopped_)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
 }
 
 LiveServer::~LiveServer() {

@@ -6,6 +6,7 @@
 
 #include "dispatcher/run/live_view.h"
 
+#include <atomic>
 #include <memory>
 #include <string>
 #include <thread>
@@ -34,6 +35,7 @@ private:
   int port_ = 0;
   std::unique_ptr<httplib::Server> server_;
   std::thread thread_;
+  std::atomic<bool> stopped_{false};  // the listening loop has returned
 };
 
 // The live page: self-contained HTML (its script and style inline), reading /status.

@@ -18,10 +18,8 @@ public:
   Daemon& operator=(const Daemon&) = delete;
   ~Daemon() { stop(); }
 
-  // Starts argv in cwd, stdout and stderr to `log`, with `env` set (as run() does). False if it
-  // could not be started.
-  bool start(const std::vector<std::string>& argv, const fs::path& cwd, const fs::path& log,
-             const Environment& env = {}) {
+  // Starts argv in cwd, stdout and stderr to `log`. False if it could not be started.
+  bool start(const std::vector<std::string>& argv, const fs::path& cwd, const fs::path& log) {
     log_ = log;
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
@@ -31,13 +29,9 @@ public:
     std::vector<char*> args;
     for (auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
-    std::vector<std::string> vars = child_environment(env);
-    std::vector<char*> envp;
-    for (auto& v : vars) envp.push_back(v.data());
-    envp.push_back(nullptr);
     fs::path old = fs::current_path();
     fs::current_path(cwd);
-    int rc = posix_spawnp(&pid_, args[0], &fa, nullptr, args.data(), envp.data());
+    int rc = posix_spawnp(&pid_, args[0], &fa, nullptr, args.data(), environ);
     fs::current_path(old);
     posix_spawn_file_actions_destroy(&fa);
     if (rc != 0) pid_ = -1;

@@ -30,22 +30,6 @@ inline std::string slurp(const fs::path& p) {
   return s.str();
 }
 
-using Environment = std::vector<std::pair<std::string, std::string>>;
-
-// This process's environment with `env`'s entries set (an empty value unsets).
-inline std::vector<std::string> child_environment(const Environment& env) {
-  std::vector<std::string> vars;
-  for (char** e = environ; *e; ++e) {
-    std::string kv = *e;
-    bool replaced = false;
-    for (auto& [k, v] : env) replaced |= kv.rfind(k + "=", 0) == 0;
-    if (!replaced) vars.push_back(kv);
-  }
-  for (auto& [k, v] : env)
-    if (!v.empty()) vars.push_back(k + "=" + v);
-  return vars;
-}
-
 // Runs argv in cwd; `env` entries are set (an empty value unsets) for the child.
 inline Result run(const std::vector<std::string>& argv, const fs::path& cwd,
                   const std::vector<std::pair<std::string, std::string>>& env = {}) {
@@ -60,7 +44,15 @@ inline Result run(const std::vector<std::string>& argv, const fs::path& cwd,
   std::vector<char*> args;
   for (auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
-  std::vector<std::string> vars = child_environment(env);
+  std::vector<std::string> vars;
+  for (char** e = environ; *e; ++e) {
+    std::string kv = *e;
+    bool replaced = false;
+    for (auto& [k, v] : env) replaced |= kv.rfind(k + "=", 0) == 0;
+    if (!replaced) vars.push_back(kv);
+  }
+  for (auto& [k, v] : env)
+    if (!v.empty()) vars.push_back(k + "=" + v);
   std::vector<char*> envp;
   for (auto& v : vars) envp.push_back(v.data());
   envp.push_back(nullptr);

@@ -69,12 +69,13 @@ TEST_F(Watch, TheLivePageDuringARunAndTheReportPageAfterIt) {
   const std::string path = (dir / "bin").string() + ":" + std::getenv("PATH");
 
   Daemon job;
+  // `env` sets PATH for mpirun and the ranks it starts.
   ASSERT_TRUE(job.start(
-      mpirun(3) + std::vector<std::string>{kBinary.string(), "render", "scene.pov", "--engine",
-                                           "povray", "--set", "povray.sandbox=false", "--width",
-                                           "128", "--height", "64", "--bucket-size", "32", "-o",
-                                           "out.png", "--serve", "0"},
-      dir, dir / "job.log", {{"PATH", path}}));
+      std::vector<std::string>{"env", "PATH=" + path} + mpirun(3) +
+          std::vector<std::string>{kBinary.string(), "render", "scene.pov", "--engine", "povray",
+                                   "--set", "povray.sandbox=false", "--width", "128", "--height",
+                                   "64", "--bucket-size", "32", "-o", "out.png", "--serve", "0"},
+      dir, dir / "job.log"));
   // The master says where it serves (port 0: a free one).
   int port = 0;
   const std::regex where("watch the render at http://127\\.0\\.0\\.1:(\\d+)/");

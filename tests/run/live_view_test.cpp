@@ -179,11 +179,10 @@ TEST_F(Watched, TheServerAnswersReadOnlyOverLoopback) {
   EXPECT_EQ(client.Get("/frame.png?frame=7")->status, 404);
   EXPECT_EQ(client.Get("/frame.png?frame=x")->status, 404);
   // Nothing changes anything.
-  for (auto res : {client.Post("/status", "", "text/plain"), client.Put("/", "", "text/plain"),
-                   client.Delete("/status")}) {
-    ASSERT_TRUE(res);
-    EXPECT_EQ(res->status, 405);
-  }
+  auto refused = [](const httplib::Result& res) { return res && res->status == 405; };
+  EXPECT_TRUE(refused(client.Post("/status", "", "text/plain")));
+  EXPECT_TRUE(refused(client.Put("/", "", "text/plain")));
+  EXPECT_TRUE(refused(client.Delete("/status")));
   EXPECT_EQ(client.Get("/status")->body, status->body);
 }
 
