@@ -67,6 +67,6 @@ window.addEventListener('load', window.pageCheck);
 )JS";
 
 const char* const kPageCheckElement =
-    "<p id=\"page-check\" class=\"page-check\">the page check did not run</p>\n";
+    "<p id=\"page-check\">the page check did not run</p>\n";
 
 }  // namespace dispatcher

@@ -29,7 +29,7 @@ vertical-align:-1px;border:1px solid #0004}
 .images{display:flex;flex-wrap:wrap;gap:14px;align-items:flex-start}
 figure{margin:0;font-size:12px;color:#444;max-width:100%}figure img{display:block;max-width:100%;
 image-rendering:pixelated;border:1px solid #ccc;background:#222}
-.bad{color:#a00}.page-check{color:#888;font-size:11px;margin-top:2em}
+.bad{color:#a00}#page-check{color:#888;font-size:11px;margin-top:2em}
 ul{margin:.2em 0;padding-left:1.4em;font-size:13px}
 </style>
 )CSS";
