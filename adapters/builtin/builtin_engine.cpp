@@ -141,6 +141,12 @@ void BuiltinEngine::load_frame(int frame) {
                     "classic model (model = \"path\" renders it; or try --engine povray)");
       }
     }
+    if (scene.globals.radiosity) {
+      notes_.insert("builtin: " + scene.globals.radiosity->prefix() +
+                    "the scene's radiosity block is rendered as the path model's global illumination" +
+                    (classic_ ? ", not with the classic model, which has none" : ""));
+      classic_ = false;
+    }
     world = std::make_unique<World>(scene, job_.width, job_.height);
     if (scene.camera.aperture > 0 && scene.camera.blur_samples > 0) {
       notes_.insert("builtin: the camera's blur_samples is ignored; every one of the job's spp "
@@ -169,7 +175,7 @@ void BuiltinEngine::load_frame(int frame) {
   if (!classic_) {
     std::string unmodelled;
     for (const char* f : {"metallic", "fresnel_reflection", "variable_reflection",
-                          "reflection_exponent", "caustics", "interior_fade"}) {
+                          "reflection_exponent", "caustics", "interior_fade", "normal_patterns"}) {
       if (features_.count(f)) unmodelled += std::string(unmodelled.empty() ? "" : ", ") + f;
     }
     if (!unmodelled.empty()) {

@@ -563,10 +563,7 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
        "scene.pov:1:15: this 'matrix' cannot be inverted (it flattens space)"},
       {"mesh2 { vertex_vectors { 2, <0,0,0>, <1,0,0> } face_indices { 1, <0,1,2> } }",
        "scene.pov:1:1: face 0 uses vertex 2 of 2"},
-      {"global_settings { radiosity { } }",
-       "scene.pov:1:19: 'radiosity' is outside the built-in engine's subset (try --engine povray); the "
-       "classic model has no global illumination (the path model is all global illumination): remove "
-       "the block, or turn radiosity off in the exporter"},
+      {"global_settings { radiosity { count 100 ", "scene.pov:1:19: unterminated 'radiosity' block: missing '}'"},
   };
   for (const Case& c : cases) {
     EXPECT_EQ(parse_error(c.scene), c.want) << c.scene;
@@ -653,6 +650,30 @@ TEST(BuiltinParser, CommasAreOptionalBetweenVectors) {
   ASSERT_EQ(s.objects.size(), 2u);
   EXPECT_DOUBLE_EQ(s.objects[0].b.z, 3);
   EXPECT_DOUBLE_EQ(s.objects[1].c.y, 1);
+}
+
+TEST(BuiltinParser, CommasAreOptionalInsideVectors) {
+  // POV-Ray's quilt1.pov writes `area_light <4 0 0> <0 0 4> 10 10`.
+  Parser p;
+  const Scene s = parse("light_source { 0, 1 area_light <4 0 0> <0 0 4> 10 10 }\n"
+                        "#declare V = <1 -3 2*2>;", p);
+  ASSERT_EQ(s.lights.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.lights[0].axis1.x, 4);
+  EXPECT_DOUBLE_EQ(s.lights[0].axis2.z, 4);
+  const Value* v = p.lookup("V");
+  ASSERT_TRUE(v);
+  EXPECT_EQ(v->numeric.size, 2);  // 1 - 3, then 2 * 2: as POV-Ray reads it
+  EXPECT_DOUBLE_EQ(v->numeric.c[0], -2);
+  EXPECT_DOUBLE_EQ(v->numeric.c[1], 4);
+}
+
+TEST(BuiltinParser, RadiosityBlockIsARequestForGlobalIllumination) {
+  Parser p;
+  const Scene s = parse("global_settings { assumed_gamma 1 radiosity { count 100 #if (1) "
+                        "pretrace_end 0.01 #end media off } max_trace_level 3 }", p);
+  ASSERT_TRUE(s.globals.radiosity.has_value());
+  EXPECT_EQ(s.globals.radiosity->line, 1);
+  EXPECT_EQ(s.globals.max_trace_level.value_or(0), 3);
 }
 
 TEST(BuiltinParser, MissingSceneFile) {

@@ -313,7 +313,7 @@ std::filesystem::path write_scene(const std::string& name, const std::string& te
 }
 
 EngineJob job_for(const std::filesystem::path& scene, int w, int h, int spp, std::uint64_t seed,
-                  int max_depth = 4) {
+                  int max_depth = 4, const char* model = "path") {
   EngineJob job;
   job.scene = scene;
   job.width = w;
@@ -322,6 +322,7 @@ EngineJob job_for(const std::filesystem::path& scene, int w, int h, int spp, std
   job.seed = seed;
   job.threads = 1;
   job.options.values["max_depth"] = static_cast<long long>(max_depth);
+  job.options.values["model"] = std::string(model);
   return job;
 }
 
@@ -360,9 +361,10 @@ std::string scaled_scene(const std::string& scale, const std::string& offset) {
 }
 
 std::vector<float> render_scene(const std::string& name, const std::string& text,
-                                std::uint64_t seed, int w, int h, int spp) {
+                                std::uint64_t seed, int w, int h, int spp,
+                                const char* model = "path") {
   BuiltinEngine e;
-  e.prepare(job_for(write_scene(name, text), w, h, spp, seed));
+  e.prepare(job_for(write_scene(name, text), w, h, spp, seed, 4, model));
   return e.render(whole(w, h, 0, spp)).pixels;
 }
 
@@ -395,6 +397,26 @@ TEST(BuiltinStability, ScaledAndMovedScenesRenderTheSameImage) {
                 "%d of %zu values differ by more than 1e-3\n",
                 c.scale, c.offset, diff, diff / noise, changed, img.size());
     EXPECT_LT(diff, 0.25 * noise) << "scale " << c.scale << " translate " << c.offset;
+  }
+}
+
+// The classic model, one ray through each pixel centre (as `povray -A`): POV-Ray's fixed
+// tolerances would lose every shadow at 1e-4; scaled to the scene's size they do not.
+TEST(BuiltinStability, ClassicModelRendersScaledAndMovedScenesTheSame) {
+  const int w = 80, h = 60;
+  const std::vector<float> base = render_scene("unit.pov", scaled_scene("1", "0"), 1, w, h, 1, "classic");
+  const struct { const char* scale; const char* offset; } cases[] = {
+      {"1e-4", "0"}, {"1e5", "0"}, {"1", "<1e5, 1e5, 1e5>"}, {"1e-4", "<1e5, 0, 0>"}};
+  for (const auto& c : cases) {
+    const std::vector<float> img =
+        render_scene("scaled.pov", scaled_scene(c.scale, c.offset), 1, w, h, 1, "classic");
+    ASSERT_EQ(img.size(), base.size());
+    double se = 0;
+    for (std::size_t i = 0; i < img.size(); ++i) se += (double(img[i]) - base[i]) * (double(img[i]) - base[i]);
+    const double rmse = std::sqrt(se / img.size());
+    std::printf("  classic, scale %-5s translate %-16s: RMSE %.5f against scale 1\n", c.scale,
+                c.offset, rmse);
+    EXPECT_LE(rmse, 0.002) << "scale " << c.scale << " translate " << c.offset;
   }
 }
 

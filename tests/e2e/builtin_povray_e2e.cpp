@@ -449,6 +449,44 @@ TEST_F(Agreement, ClassicModelMatchesPovrayOnTheCorpus) {
   std::fflush(stdout);
 }
 
+// POV-Ray's own example scenes (package povray-examples): a fixed selection from the corpus
+// that scripts/pov-corpus measures, at a small size, each held to the bound that script
+// measured for it (RMSE in 8-bit steps against `povray -A`). Closed-form scenes agree to
+// within rounding; scenes with noise patterns (our own noise, not POV-Ray's tables) or
+// jittered area lights get the looser bound their differences need.
+struct Example {
+  const char* path;  // under /usr/share/doc/povray/examples
+  double max_rmse;
+  const char* why;
+};
+const Example kExamples[] = {
+    EXAMPLES_HERE
+};
+
+TEST_F(Agreement, PovRaysOwnExampleScenesAgreeWithinTheirBounds) {
+  if (!have("povray")) GTEST_SKIP() << "povray is not installed";
+  const fs::path root = "/usr/share/doc/povray/examples";
+  if (!fs::exists(dir / "none.ini")) write("none.ini", "");
+  std::printf("\n%-44s %10s %10s  %s\n", "example", "RMSE", "bound", "why");
+  for (const Example& e : kExamples) {
+    const fs::path scene = root / e.path;
+    ASSERT_TRUE(fs::exists(scene)) << scene << " (package povray-examples)";
+    const std::string name = fs::path(e.path).stem().string();
+    const Result p = run({"povray", "-D", "-V", "+I" + scene.string(), "+O" + name + ".povray.png",
+                          "+W80", "+H60", "-A", "+FN8", "+L" + scene.parent_path().string(),
+                          "+L/usr/share/povray-3.7/include"},
+                         dir, {{"POVINI", (dir / "none.ini").string()}});
+    ASSERT_EQ(p.code, 0) << e.path << ": povray failed: " << p.err;
+    const Timed b = builtin(scene.string(), name + ".builtin.png", 80, 60);
+    ASSERT_EQ(b.result.code, 0) << e.path << ": " << b.result.err;
+    const Comparison c = compare(dir / (name + ".povray.png"), dir / (name + ".builtin.png"));
+    ASSERT_TRUE(c.ok) << e.path << ": " << c.error;
+    std::printf("%-44s %6.3f/255 %6.3f/255  %s\n", e.path, c.rmse, e.max_rmse, e.why);
+    EXPECT_LE(c.rmse, e.max_rmse) << e.path;
+  }
+  std::fflush(stdout);
+}
+
 // The classic model is split like the path model: tiles across ranks change no pixel.
 TEST_F(Agreement, ClassicModelUnderMpirunIsTheSameImage) {
   if (!have("povray")) GTEST_SKIP() << "povray is not installed";

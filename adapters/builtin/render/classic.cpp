@@ -12,7 +12,11 @@ namespace dispatcher::builtin {
 namespace {
 
 // POV-Ray's tolerances (configcore.h): hits nearer than kMinIsectDepth are ignored; shadow
-// rays ignore what lies within kShadowTolerance of either end.
+// rays ignore what lies within kShadowTolerance of either end; nothing is hit beyond
+// kMaxDistance. They are absolute lengths, made for scenes of a few units: in a scene smaller
+// than a unit the tolerances shrink with it (else every shadow within a millimetre of its
+// caster is lost), and in one larger than a unit the distance grows with it, so a scene
+// renders the same at any scale while scenes of ordinary size keep POV-Ray's exact values.
 constexpr double kMinIsectDepth = 1e-4;
 constexpr double kShadowTolerance = 1e-3;
 constexpr double kMaxDistance = 1e7;
@@ -81,13 +85,16 @@ void metallic(Color& c, double amount, Color pigment, double cos_angle) {
 class Tracer {
 public:
   Tracer(const World& w, const PixelSampler& s, int max_level)
-      : world_(w), sampler_(s), max_level_(max_level), adc_(w.adc_bailout()) {}
+      : world_(w), sampler_(s), max_level_(max_level), adc_(w.adc_bailout()),
+        min_depth_(kMinIsectDepth * std::min(1.0, w.extent())),
+        shadow_tolerance_(kShadowTolerance * std::min(1.0, w.extent())),
+        max_distance_(kMaxDistance * std::max(1.0, w.extent())) {}
 
   Color trace(const Ray& ray, const Interiors& interiors, double weight, int level,
               bool continued, std::uint8_t skip) {
     if (level >= max_level_ || weight < adc_) return Color(0);
     Hit hit;
-    if (!world_.intersect(ray, kMinIsectDepth, kMaxDistance, hit, skip)) {
+    if (!world_.intersect(ray, min_depth_, max_distance_, hit, skip)) {
       return world_.sky_raw(ray.d);
     }
     return shade(ray, hit, interiors, weight, continued ? level : level + 1);
@@ -114,6 +121,7 @@ private:
   const PixelSampler& sampler_;
   int max_level_;
   double adc_;
+  double min_depth_, shadow_tolerance_, max_distance_;  // POV-Ray's, for the scene's size
   std::uint32_t dimension_ = kFirstRandomDimension;
 };
 
@@ -132,6 +140,7 @@ Color Tracer::shade(const Ray& ray, const Hit& hit, const Interiors& interiors, 
   // The normal faces the ray (POV-Ray shades the side it sees).
   Vec3 n = hit.normal;
   if (dot(n, ray.d) > 0) n = -n;
+  n = world_.shading_normal(leaf, hit.point, n);
   const RGBFT pg = world_.pigment_at(leaf, hit.point);
   const Color c = pg.rgb;
 
@@ -255,7 +264,7 @@ void Tracer::point_shadow(Vec3 from, Vec3 to, Interiors interiors, Color& colour
   d = d / dist;
   const Ray ray{from, d};
   double last = 0;  // where the previous surface was: fading counts from there
-  world_.shadow_hits(ray, kShadowTolerance, dist - kShadowTolerance, kShadowTolerance, [&](const Hit& h) {
+  world_.shadow_hits(ray, shadow_tolerance_, dist - shadow_tolerance_, shadow_tolerance_, [&](const Hit& h) {
     const TextureRecord& t = world_.texture(*h.primitive);
     if (t.opaque) {
       colour = Color(0);

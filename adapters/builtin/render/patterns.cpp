@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <numbers>
+#include <utility>
 
 #include "adapters/builtin/render/image_map.h"
 
@@ -9,7 +12,13 @@ namespace dispatcher::builtin {
 
 namespace {
 
-constexpr double kSmallTolerance = 1e-4;  // POV-Ray's nudge before the checker's floor()
+constexpr double kSmallTolerance = 1e-4;
+// normal { }: the slope is measured over POV-Ray's documented default `accuracy` (0.02 in
+// pattern space, so a ramp's wrap shows as a crease, as in POV-Ray), and scaled by a factor
+// fitted to POV-Ray's images of its textures/patterns/leopard.pov and onion.pov (0.15: RMSE
+// 2.0 and 6.4 / 255 at 160x120; 1 would make every bump about seven times too steep).
+constexpr double kSlopeAccuracy = 0.02;
+constexpr double kSlopeScale = 0.15;  // POV-Ray's nudge before the checker's floor()
 
 // POV-Ray's wave step for every pattern value: fmod(v, 1.00001), negatives wrapped into [0, 1).
 double wrap_value(double v) {
@@ -108,6 +117,215 @@ RGBFT image_at(const Pigment& pg, double xc, double yc, const ColorSpace& space)
   return out;
 }
 
+
+// Gradient noise (Perlin's improved noise) on our own hash of the lattice point, in [0, 1]
+// with 0.5 the mean. It has the properties POV-Ray documents for its noise (smooth, about
+// one feature per unit, values spread over [0, 1]) but not its tables: patterns built on it
+// look like POV-Ray's but differ pixel for pixel.
+std::uint32_t hash3(std::int64_t x, std::int64_t y, std::int64_t z, std::uint32_t salt = 0) {
+  std::uint64_t h = static_cast<std::uint64_t>(x) * 0x9E3779B97F4A7C15ull ^
+                    static_cast<std::uint64_t>(y) * 0xC2B2AE3D27D4EB4Full ^
+                    static_cast<std::uint64_t>(z) * 0x165667B19E3779F9ull ^ (salt * 0x27D4EB2F165667C5ull);
+  h ^= h >> 31;
+  h *= 0xBF58476D1CE4E5B9ull;
+  h ^= h >> 29;
+  return static_cast<std::uint32_t>(h >> 16);
+}
+
+double grad(std::uint32_t h, double x, double y, double z) {
+  switch (h % 12) {
+    case 0: return x + y;
+    case 1: return -x + y;
+    case 2: return x - y;
+    case 3: return -x - y;
+    case 4: return x + z;
+    case 5: return -x + z;
+    case 6: return x - z;
+    case 7: return -x - z;
+    case 8: return y + z;
+    case 9: return -y + z;
+    case 10: return y - z;
+    default: return -y - z;
+  }
+}
+
+double fade(double t) { return t * t * t * (t * (t * 6 - 15) + 10); }
+double lerp(double t, double a, double b) { return a + t * (b - a); }
+
+double noise(Vec3 p, std::uint32_t salt = 0) {
+  const double fx = std::floor(p.x), fy = std::floor(p.y), fz = std::floor(p.z);
+  const auto ix = static_cast<std::int64_t>(fx), iy = static_cast<std::int64_t>(fy),
+             iz = static_cast<std::int64_t>(fz);
+  const double x = p.x - fx, y = p.y - fy, z = p.z - fz;
+  const double u = fade(x), v = fade(y), w = fade(z);
+  auto g = [&](int a, int b, int c) {
+    return grad(hash3(ix + a, iy + b, iz + c, salt), x - a, y - b, z - c);
+  };
+  const double r = lerp(w, lerp(v, lerp(u, g(0, 0, 0), g(1, 0, 0)), lerp(u, g(0, 1, 0), g(1, 1, 0))),
+                        lerp(v, lerp(u, g(0, 0, 1), g(1, 0, 1)), lerp(u, g(0, 1, 1), g(1, 1, 1))));
+  return std::clamp(0.5 + 0.5 * r, 0.0, 1.0);
+}
+
+// Vector noise in [-1, 1]^3: three independent noises.
+Vec3 vnoise(Vec3 p) {
+  return {2 * noise(p, 1) - 1, 2 * noise(p, 2) - 1, 2 * noise(p, 3) - 1};
+}
+
+// POV-Ray's turbulence: the point displaced by the sum of vector noise over the octaves.
+Vec3 turbulent(const Pigment& pg, Vec3 p) {
+  if (pg.turbulence.x == 0 && pg.turbulence.y == 0 && pg.turbulence.z == 0) return p;
+  Vec3 sum{0, 0, 0};
+  double scale = 1, amp = 1;
+  for (int i = 0; i < pg.octaves; ++i) {
+    sum = sum + vnoise(p * scale) * amp;
+    scale *= pg.lambda;
+    amp *= pg.omega;
+  }
+  return p + Vec3(sum.x * pg.turbulence.x, sum.y * pg.turbulence.y, sum.z * pg.turbulence.z);
+}
+
+// Scalar turbulence in [0, ~2): the octaves of |noise| summed.
+double turbulence_sum(Vec3 p, int octaves, double omega, double lambda) {
+  double sum = 0, scale = 1, amp = 1;
+  for (int i = 0; i < octaves; ++i) {
+    sum += std::abs(2 * noise(p * scale) - 1) * amp;
+    scale *= lambda;
+    amp *= omega;
+  }
+  return sum;
+}
+
+// The crackle pattern: one random point per unit cell; `form` weighs the distances to the
+// nearest three (POV-Ray's default <-1, 1, 0>: the second nearest minus the nearest).
+double crackle(Vec3 p, Vec3 form) {
+  const double fx = std::floor(p.x), fy = std::floor(p.y), fz = std::floor(p.z);
+  double d[3] = {1e30, 1e30, 1e30};
+  for (int a = -1; a <= 1; ++a)
+    for (int b = -1; b <= 1; ++b)
+      for (int c = -1; c <= 1; ++c) {
+        const auto cx = static_cast<std::int64_t>(fx) + a, cy = static_cast<std::int64_t>(fy) + b,
+                   cz = static_cast<std::int64_t>(fz) + c;
+        const std::uint32_t h = hash3(cx, cy, cz, 7);
+        const Vec3 q(double(cx) + (h & 0x3ff) / 1024.0, double(cy) + ((h >> 10) & 0x3ff) / 1024.0,
+                     double(cz) + ((h >> 20) & 0x3ff) / 1024.0);
+        double dist = length(q - p);
+        for (double& slot : d) {
+          if (dist < slot) std::swap(dist, slot);
+        }
+      }
+  return form.x * d[0] + form.y * d[1] + form.z * d[2];
+}
+
+// Ripples and waves: concentric waves from ten fixed centres in the unit cube.
+double ripples(Vec3 p, bool waves) {
+  constexpr int kCentres = 10;
+  double sum = 0;
+  for (int k = 0; k < kCentres; ++k) {
+    const std::uint32_t h = hash3(k, 0, 0, 11);
+    const Vec3 c((h & 0x3ff) / 1024.0, ((h >> 10) & 0x3ff) / 1024.0, ((h >> 20) & 0x3ff) / 1024.0);
+    const double d = length(p - c);
+    const double wave = std::cos(2 * std::numbers::pi * d);
+    sum += waves ? wave / (1 + d) : wave;
+  }
+  return std::clamp(0.5 + 0.5 * sum / kCentres, 0.0, 1.0);
+}
+
+// The pattern's own value at p (pattern space, turbulence applied), before frequency, phase
+// and wave.
+double raw_value(const Pigment& pg, Vec3 p) {
+  using P = Pigment::Pattern;
+  constexpr double kTwoPi = 2 * std::numbers::pi;
+  switch (pg.pattern) {
+    case P::Gradient: return dot(p, pg.gradient);
+    case P::Bozo: return noise(p);
+    case P::Dents: {
+      const double n = noise(p);
+      return n * n * n;
+    }
+    case P::Granite: {
+      double sum = 0, freq = 1;
+      for (int i = 0; i < 6; ++i) {
+        sum += std::abs(noise(p * (4 * freq)) - 0.5) * 2 / freq;
+        freq *= 2;
+      }
+      return std::clamp(sum / 2, 0.0, 1.0);
+    }
+    case P::Marble: return p.x;
+    case P::Wood: return std::sqrt(p.x * p.x + p.y * p.y);
+    case P::Agate: {
+      const double t = turbulence_sum(p, pg.octaves, pg.omega, pg.lambda);
+      const double v = 0.5 * (1 + std::sin(kTwoPi * (p.z + pg.agate_turb * t)));
+      return std::pow(v, 0.77);
+    }
+    case P::Wrinkles: {
+      const double t = turbulence_sum(p, 10, 0.5, 2);
+      return std::clamp(t / 2, 0.0, 1.0);
+    }
+    case P::Crackle: return crackle(p, pg.crackle_form);
+    case P::Leopard: {
+      const double v = (std::sin(p.x) + std::sin(p.y) + std::sin(p.z)) / 3;
+      return v * v;
+    }
+    case P::Radial: {
+      if (std::abs(p.x) < 1e-10 && std::abs(p.z) < 1e-10) return 0.25;
+      const double v = 0.25 - std::atan2(p.x, p.z) / kTwoPi;
+      return v < 0 ? v + 1 : v;
+    }
+    case P::Ripples: return ripples(p, false);
+    case P::Waves: return ripples(p, true);
+    case P::Onion: return length(p);
+    case P::Spherical: return std::max(0.0, 1 - length(p));
+    case P::Cylindrical: return std::max(0.0, 1 - std::sqrt(p.x * p.x + p.z * p.z));
+    case P::Boxed: return std::max(0.0, 1 - std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}));
+    case P::Spiral1: {
+      const double r = std::sqrt(p.x * p.x + p.y * p.y);
+      double a = std::atan2(p.y, p.x) / kTwoPi;
+      if (a < 0) a += 1;
+      return p.z + r + a * pg.spiral_arms;
+    }
+    default: return 0;
+  }
+}
+
+double apply_wave(const Pigment& pg, double v) {
+  switch (pg.wave) {
+    case Wave::Ramp: return v;
+    case Wave::Triangle: return v < 0.5 ? 2 * v : 2 - 2 * v;
+    case Wave::Sine: return 0.5 + 0.5 * std::sin(2 * std::numbers::pi * v);
+    case Wave::Scallop: return std::abs(std::sin(std::numbers::pi * v));
+    case Wave::Cubic: return v * v * (3 - 2 * v);
+    case Wave::Poly: return std::pow(std::max(v, 0.0), pg.wave_exponent);
+  }
+  return v;
+}
+
+// Entries of a map around v: the index of the first entry at or above v (0 or size when v is
+// outside), and the weight of that entry against the one before.
+template <class Entry>
+std::pair<std::size_t, double> map_place(const std::vector<Entry>& map, double v) {
+  if (v <= map.front().value) return {0, 1};
+  for (std::size_t i = 1; i < map.size(); ++i) {
+    if (v <= map[i].value) {
+      const double span = map[i].value - map[i - 1].value;
+      return {i, span <= 0 ? 1 : (v - map[i - 1].value) / span};
+    }
+  }
+  return {map.size() - 1, 1};
+}
+
+}  // namespace
+
+double pattern_value(const Pigment& pg, Vec3 p) {
+  using P = Pigment::Pattern;
+  const Vec3 q = turbulent(pg, p);
+  double v = raw_value(pg, q);
+  if (pg.pattern == P::Gradient && v > 1) v = std::fmod(v, 1.0);
+  v = wrap_value(v * pg.frequency + pg.phase);
+  return apply_wave(pg, v);
+}
+
+namespace {
+
 }  // namespace
 
 RGBFT evaluate_pigment(const Pigment& pg, Vec3 p, const ColorSpace& space) {
@@ -115,18 +333,28 @@ RGBFT evaluate_pigment(const Pigment& pg, Vec3 p, const ColorSpace& space) {
     case Pigment::Pattern::Solid:
       return {pg.rgb, pg.filter, pg.transmit};
     case Pigment::Pattern::Checker: {
+      p = turbulent(pg, p);
       const long long v = static_cast<long long>(std::floor(p.x + kSmallTolerance) +
                                                  std::floor(p.y + kSmallTolerance) +
                                                  std::floor(p.z + kSmallTolerance));
       const Pigment& sub = pg.checker[(v & 1) ? 1 : 0];
       return evaluate_pigment(sub, sub.transform.inv.point(p), space);
     }
-    case Pigment::Pattern::Gradient: {
-      double v = dot(p, pg.gradient);
-      if (v > 1) v = std::fmod(v, 1.0);
-      return color_map_at(pg.color_map, wrap_value(v));
+    default: {  // the valued patterns
+
+      const double v = pattern_value(pg, p);
+      if (!pg.pigment_map.empty()) {
+        const auto [i, w] = map_place(pg.pigment_map, v);
+        const Pigment& hi = pg.pigment_map[i].pigment;
+        const RGBFT b = evaluate_pigment(hi, hi.transform.inv.point(p), space);
+        if (w >= 1 || i == 0) return b;
+        const Pigment& lo = pg.pigment_map[i - 1].pigment;
+        return mix(evaluate_pigment(lo, lo.transform.inv.point(p), space), b, 1 - w, w);
+      }
+      return color_map_at(pg.color_map, v);
     }
     case Pigment::Pattern::ImageMap: {
+      p = turbulent(pg, p);
       const ImageMap& img = *pg.image;
       // Planar map: x across the image, y up it; the unit square holds one copy.
       if (pg.once && (p.x < 0 || p.x > 1 || p.y < 0 || p.y > 1)) return {Color(1), 0, 1};
@@ -145,16 +373,48 @@ RGBFT evaluate_pigment(const Pigment& pg, Vec3 p, const ColorSpace& space) {
   return {};
 }
 
+namespace {
+// Linear part of m applied to v transposed: what a normal goes through when points go through
+// the inverse of m.
+Vec3 transpose_times(const Matrix34& m, Vec3 v) {
+  const auto& a = m.m;
+  return {a[0][0] * v.x + a[1][0] * v.y + a[2][0] * v.z, a[0][1] * v.x + a[1][1] * v.y + a[2][1] * v.z,
+          a[0][2] * v.x + a[1][2] * v.y + a[2][2] * v.z};
+}
+}  // namespace
+
+Vec3 perturbed_normal(const Normal& normal, const Transform& space, Vec3 point, Vec3 n) {
+  // As POV-Ray does, the normal is tilted in pattern space, so a scaled pattern gives bumps
+  // of the same steepness: the normal goes into pattern space, leans against the slope of
+  // the pattern's value there (by central differences over
+  // kSlopeAccuracy), and comes back.
+  const Vec3 q = space.inv.point(point);
+  const Vec3 np = normalize(transpose_times(space.fwd, n));
+  const Pigment& pg = normal.pattern;
+  const double h = kSlopeAccuracy;
+  const Vec3 g((pattern_value(pg, q + Vec3(h, 0, 0)) - pattern_value(pg, q - Vec3(h, 0, 0))) / (2 * h),
+               (pattern_value(pg, q + Vec3(0, h, 0)) - pattern_value(pg, q - Vec3(0, h, 0))) / (2 * h),
+               (pattern_value(pg, q + Vec3(0, 0, h)) - pattern_value(pg, q - Vec3(0, 0, h))) / (2 * h));
+  const Vec3 along = g - np * dot(g, np);
+  const Vec3 tilted = transpose_times(space.inv, np - along * (normal.amount * kSlopeScale));
+  const double len = length(tilted);
+  return len > 0 && std::isfinite(len) ? tilted / len : n;
+}
+
 bool pigment_is_opaque(const Pigment& pg) {
   switch (pg.pattern) {
     case Pigment::Pattern::Solid: return pg.filter == 0 && pg.transmit == 0;
     case Pigment::Pattern::Checker:
       return std::all_of(pg.checker.begin(), pg.checker.end(), pigment_is_opaque);
-    case Pigment::Pattern::Gradient:
-      return std::all_of(pg.color_map.begin(), pg.color_map.end(),
-                         [](const ColorMapEntry& e) { return e.colour.filter == 0 && e.colour.transmit == 0; });
     case Pigment::Pattern::ImageMap:
       return !pg.image->has_alpha && pg.image_filter_all == 0 && pg.image_transmit_all == 0 && !pg.once;
+    default:
+      if (!pg.pigment_map.empty()) {
+        return std::all_of(pg.pigment_map.begin(), pg.pigment_map.end(),
+                           [](const PigmentMapEntry& e) { return pigment_is_opaque(e.pigment); });
+      }
+      return std::all_of(pg.color_map.begin(), pg.color_map.end(),
+                         [](const ColorMapEntry& e) { return e.colour.filter == 0 && e.colour.transmit == 0; });
   }
   return false;
 }

@@ -19,6 +19,14 @@ struct ColorSpace {
 // undone). Checker entries have their own transforms, relative to this space.
 RGBFT evaluate_pigment(const Pigment& pigment, Vec3 p, const ColorSpace& space);
 
+// The value in [0, 1] of a valued pattern (gradient, bozo, marble, ...) at p in pattern
+// space: turbulence, frequency, phase and wave applied, what its map is read at.
+double pattern_value(const Pigment& pattern, Vec3 p);
+
+// The normal `n` (unit, world space) at `point` tilted by a `normal { }`; `space` maps the
+// normal's pattern space to world space.
+Vec3 perturbed_normal(const Normal& normal, const Transform& space, Vec3 point, Vec3 n);
+
 // True when no point of the pigment can be filtering or transmitting (POV-Ray's opaque flag:
 // shadow rays stop at such objects).
 bool pigment_is_opaque(const Pigment& pigment);

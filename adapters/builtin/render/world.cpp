@@ -181,6 +181,14 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
   for (std::uint32_t i : order) sorted.push_back(primitives_[i]);
   primitives_ = std::move(sorted);
   bvh_.store_primitives(primitives_);
+  if (!bounds.empty()) {
+    Bounds all;
+    for (const Bounds& b : bounds) all.extend(b);
+    all.extend(camera_.location());
+    const Vec3 side = all.hi - all.lo;
+    const double largest = std::max({side.x, side.y, side.z});
+    if (std::isfinite(largest) && largest > 0) extent_ = largest;
+  }
 
   // The objects the camera starts inside, in scene order (POV-Ray's container state).
   const Vec3 eye = camera_.location();
@@ -234,6 +242,7 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
   };
   for (const auto* list : {&primitives_, &unbounded_})
     for (const Primitive& p : *list) describe(p, describe);
+  if (has_normals_) features.insert("normal_patterns");
   features_.assign(features.begin(), features.end());
 }
 
@@ -261,6 +270,14 @@ std::uint32_t World::texture_for(const Texture& texture, const Transform& world_
   r.finish = texture.finish;
   r.solid = texture.pigment.is_solid();
   r.opaque = pigment_is_opaque(texture.pigment);
+  if (texture.normal) {
+    // The normal's transforms relative to the pigment's, on top of where the pigment went.
+    const Transform& own = texture.pigment.transform;
+    const Transform undo_pigment{own.inv, own.fwd};
+    r.normal = texture.normal;
+    r.normal_space = world_pigment * undo_pigment * texture.normal->pattern.transform;
+    has_normals_ = true;
+  }
   textures_.push_back(r);
   const InteriorRecord none;
   materials_.push_back(r.solid ? make_material({texture.pigment.rgb, texture.pigment.filter,
@@ -292,6 +309,11 @@ RGBFT World::pigment_at(const Primitive& p, Vec3 point) const {
   const TextureRecord& t = textures_[p.texture];
   if (t.solid) return {t.pigment.rgb, t.pigment.filter, t.pigment.transmit};
   return evaluate_pigment(t.pigment, t.to_pattern.point(point), color_space_);
+}
+
+Vec3 World::shading_normal(const Primitive& p, Vec3 point, Vec3 n) const {
+  const TextureRecord& t = textures_[p.texture];
+  return t.normal ? perturbed_normal(*t.normal, t.normal_space, point, n) : n;
 }
 
 Material World::material_at(const Primitive& p, Vec3 point) const {

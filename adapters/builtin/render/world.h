@@ -43,6 +43,8 @@ struct TextureRecord {
   Finish finish;
   bool solid = true;    // a uniform colour: evaluating it needs no point
   bool opaque = true;   // POV-Ray's opaque flag: no filter or transmit anywhere
+  std::optional<Normal> normal;  // a `normal { }` that tilts the shading normal
+  Transform normal_space;        // the normal's pattern space -> world
 };
 
 struct InteriorRecord {
@@ -139,6 +141,8 @@ public:
   const InteriorRecord& interior(std::uint32_t interior) const { return interiors_[interior]; }
   // The pigment of a leaf at a world point, in the scene's own colour values.
   RGBFT pigment_at(const Primitive& p, Vec3 point) const;
+  // The shading normal at a hit: `n` (unit, either side) tilted by the texture's `normal { }`.
+  Vec3 shading_normal(const Primitive& p, Vec3 point, Vec3 n) const;
   // The path model's material at a hit (colours linear).
   Material material_at(const Primitive& p, Vec3 point) const;
   const Material& material(const Primitive& p) const { return materials_[p.texture]; }
@@ -153,6 +157,10 @@ public:
 
   int max_trace_level() const { return max_trace_level_; }  // 0: not set by the scene
   double adc_bailout() const { return adc_bailout_; }
+  // The size of the scene: the largest side of the box around the bounded objects and the
+  // camera (1 when there is nothing bounded). The classic model scales POV-Ray's fixed
+  // tolerances by it for scenes smaller than a unit.
+  double extent() const { return extent_; }
   Color ambient_light() const { return ambient_light_; }
   const ColorSpace& color_space() const { return color_space_; }
   bool legacy_opacity() const { return legacy_; }  // scenes before 3.7: POV-Ray 3.6's opacity
@@ -209,6 +217,8 @@ private:
   Color ambient_light_{1};
   int max_trace_level_ = 0;
   double adc_bailout_ = 1.0 / 255;
+  double extent_ = 1;
+  bool has_normals_ = false;  // some texture has a normal { }
   bool opaque_shadows_ = true;  // no filter/transmit/no_shadow: any hit blocks the light
   std::vector<std::uint32_t> camera_interiors_;
   std::vector<std::string> features_;

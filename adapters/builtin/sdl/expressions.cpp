@@ -1,6 +1,7 @@
 // Expressions: floats, vectors and colours, with POV-Ray's precedence and promotion rules.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
 #include "adapters/builtin/sdl/keywords.h"
@@ -186,6 +187,11 @@ Numeric Parser::parse_primary() {
       if (!c.is_float()) fail(at, "a vector's components must be numbers");
       if (v.size == 5) fail(at, "a vector has at most 5 components");
       v.c[v.size++] = c.c[0];
+      // POV-Ray's commas between components are optional: `<4 0 0>` is `<4, 0, 0>` (and
+      // `<4 -1>` is `<3>`, as the expression reads on).
+      if (const Token& ahead = peek(); !ahead.is(",") && !ahead.is(">") && starts_expression(ahead)) {
+        continue;
+      }
       const Token sep = next();
       if (sep.is(">")) break;
       if (!sep.is(",")) fail(sep, "expected ',' or '>' in a vector, found " + sep.describe());
@@ -235,6 +241,21 @@ Numeric Parser::parse_function(const Token& name) {
     const Token id = raw_next();
     expect_symbol(")", name);
     return make_float(id.kind == TokenKind::Word && find(id.text) ? 1 : 0);
+  }
+  if (f == "rand") {
+    // rand(S): the next number in [0, 1] of the stream S that seed() made, which it advances.
+    // The generator is our own (a 32-bit linear congruential one), not POV-Ray's: scenes
+    // that place things at random place them elsewhere than POV-Ray does.
+    const Token id = next();
+    Value* stream = find_of_kind(id, Value::Kind::Numeric);
+    if (!stream || !stream->numeric.is_float()) {
+      fail(id, "'rand' needs a stream made by seed(), found " + id.describe());
+    }
+    expect_symbol(")", name);
+    const auto state = static_cast<std::uint32_t>(
+        static_cast<std::uint64_t>(std::abs(stream->numeric.c[0])) * 1664525u + 1013904223u);
+    stream->numeric.c[0] = state;
+    return make_float(state / 4294967295.0);
   }
   std::vector<Numeric> args;
   std::vector<Token> where;
@@ -315,6 +336,16 @@ Numeric Parser::parse_function(const Token& name) {
     return from_vec(normalize(v));
   }
   const double a = num(0);
+  if (f == "seed") {
+    // A stream's state: the seed mixed, so nearby seeds start far apart.
+    std::uint32_t h = static_cast<std::uint32_t>(static_cast<std::int64_t>(std::floor(a)));
+    h = (h ^ 61u) ^ (h >> 16);
+    h *= 9u;
+    h ^= h >> 4;
+    h *= 0x27d4eb2du;
+    h ^= h >> 15;
+    return make_float(h);
+  }
   if (f == "sqrt") {
     if (a < 0) fail(name, "'sqrt' of a negative number");
     return make_float(std::sqrt(a));

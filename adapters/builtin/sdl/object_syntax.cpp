@@ -25,7 +25,7 @@ bool Parser::is_object_keyword(const Token& t) {
 // moved: POV-Ray's rule).
 void Parser::apply_transform(ObjectNode& o, const Transform& t) {
   o.transform = t * o.transform;
-  if (o.texture) o.texture->pigment.transform = t * o.texture->pigment.transform;
+  if (o.texture) o.texture->transform_by(t);
 }
 
 ObjectNode Parser::parse_object(const Token& keyword) {
@@ -179,6 +179,10 @@ void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
     } else if (t.is("finish")) {
       if (!o.texture) o.texture = default_texture_;
       parse_finish(o.texture->finish, t);
+    } else if (t.is("normal")) {
+      if (!o.texture) o.texture = default_texture_;
+      if (!o.texture->normal) o.texture->normal = Normal{};
+      parse_normal(*o.texture->normal, t);
     } else if (t.is("texture")) {
       Texture tex = default_texture_;
       parse_texture(tex, t);

@@ -518,6 +518,9 @@ Value Parser::declared_value(const Token& d, const Token& name) {
     v.kind = Value::Kind::Pigment;
     v.pigment = default_texture_.pigment;
     parse_pigment(v.pigment, next());
+  } else if (t.is("normal")) {
+    v.kind = Value::Kind::Normal;
+    parse_normal(v.normal, next());
   } else if (t.is("finish")) {
     v.kind = Value::Kind::Finish;
     v.finish = default_texture_.finish;

@@ -43,7 +43,7 @@ struct MacroDef {
 struct Value {
   enum class Kind {
     Numeric, String, Object, Pigment, Finish, Texture, Interior, Camera, Macro, Transform,
-    ColorMap, SkySphere,
+    ColorMap, SkySphere, Normal,
     Unsupported  // declared with something outside the subset: an error where it is used
   };
   Kind kind = Kind::Numeric;
@@ -52,6 +52,7 @@ struct Value {
   std::shared_ptr<const ObjectNode> object;
   Pigment pigment;
   Finish finish;
+  Normal normal;
   Texture texture;
   Interior interior;
   CameraSpec camera;
@@ -194,6 +195,14 @@ private:
 
   // Textures (texture_syntax.cpp).
   void parse_pigment(Pigment& pigment, const Token& keyword);
+  // The items of a pigment up to `close` ("}" or, in a pigment_map entry, "]").
+  void parse_pigment_items(Pigment& pigment, const Token& keyword, const char* close);
+  // A pattern keyword with its arguments, or a pattern modifier (turbulence, octaves, omega,
+  // lambda, frequency, phase, waves, warp, transforms); false if `t` is none of them (and
+  // nothing was read).
+  bool parse_pattern_item(const Token& t, Pigment& pattern);
+  void parse_pigment_map(Pigment& pigment, const Token& keyword);
+  void parse_normal(Normal& normal, const Token& keyword);
   void parse_finish(Finish& finish, const Token& keyword);
   void parse_texture(Texture& texture, const Token& keyword);
   void parse_interior(Interior& interior, const Token& keyword);

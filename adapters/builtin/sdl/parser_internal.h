@@ -37,6 +37,7 @@ inline const char* kind_name(Value::Kind k) {
     case Value::Kind::Transform: return "a transform";
     case Value::Kind::ColorMap: return "a color_map";
     case Value::Kind::SkySphere: return "a sky_sphere";
+    case Value::Kind::Normal: return "a normal";
     case Value::Kind::Unsupported: return "a declaration outside the subset";
   }
   return "a value";
@@ -54,7 +55,7 @@ inline bool is_function(const std::string& w) {
       "div",  "exp",   "floor",   "int",     "ln",    "log",    "max",     "min",
       "mod",  "pow",   "radians", "select",  "sin",   "sqrt",   "tan",     "vcross",
       "vdot", "vlength", "vnormalize", "vrotate", "defined", "sqr", "sinh", "cosh", "tanh",
-      "asinh", "acosh", "atanh", "vaxis_rotate"};
+      "asinh", "acosh", "atanh", "vaxis_rotate", "seed", "rand"};
   for (const char* n : names)
     if (w == n) return true;
   return false;
@@ -62,7 +63,12 @@ inline bool is_function(const std::string& w) {
 
 // Words the subset understands somewhere; elsewhere they are misplaced, not unsupported.
 inline constexpr const char* kSubsetKeywords[] = {
-    "adaptive", "adc_bailout", "albedo", "ambient", "ambient_light", "angle", "aperture",
+    "adaptive", "adc_bailout", "agate", "agate_turb", "boxed", "bozo", "bump_size", "bumps",
+    "crackle", "cubic_wave", "cylindrical", "dents", "form", "frequency", "granite", "lambda",
+    "leopard", "marble", "metric", "normal", "octaves", "omega", "onion", "phase",
+    "pigment_map", "poly_wave", "radial", "ramp_wave", "ripples", "scallop_wave", "sine_wave",
+    "spherical", "spiral1", "spotted", "triangle_wave", "turbulence", "warp", "waves", "wood",
+    "wrinkles", "albedo", "ambient", "ambient_light", "angle", "aperture",
     "area_light", "assumed_gamma", "background", "blue", "blur_samples", "box", "brilliance",
     "camera", "caustics", "checker", "circular", "color", "color_map", "colour", "colour_map",
     "cone", "conserve_energy", "cylinder", "difference", "diffuse", "direction", "disc",

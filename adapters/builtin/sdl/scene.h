@@ -26,12 +26,24 @@ struct ColorMapEntry {
   double value = 0;
   RGBFT colour;
 };
+// An entry of a pigment_map: at `value` the pattern shows that pigment.
+struct PigmentMapEntry;
+
+// POV-Ray's wave types: how a pattern's value (after frequency and phase) becomes the index
+// into its map.
+enum class Wave { Ramp, Triangle, Sine, Scallop, Cubic, Poly };
 
 // A pigment: a uniform colour or one of the patterns of the subset. Patterns are evaluated in
 // pattern space; `transform` maps pattern space to the space of the object it is attached to
 // (the pigment's own transforms, then those of its texture and of the object that came after).
+// The same description serves a `normal`'s pattern (Normal below).
 struct Pigment {
-  enum class Pattern { Solid, Checker, Gradient, ImageMap };
+  enum class Pattern {
+    Solid, Checker, Gradient, ImageMap,
+    // Patterns with a value in [0, 1], read through the color_map or pigment_map:
+    Bozo, Granite, Marble, Wood, Agate, Wrinkles, Crackle, Leopard, Radial, Ripples, Waves,
+    Onion, Spherical, Cylindrical, Boxed, Dents, Spiral1
+  };
   Pattern pattern = Pattern::Solid;
   // Solid: the colour (the default pigment is black).
   Color rgb;
@@ -40,7 +52,20 @@ struct Pigment {
   std::vector<Pigment> checker;
   // Gradient: the direction; the value is the fractional part of dot(p, gradient).
   Vec3 gradient{0, 1, 0};
-  std::vector<ColorMapEntry> color_map;  // Gradient (empty: POV-Ray's grey ramp)
+  std::vector<ColorMapEntry> color_map;  // (empty: POV-Ray's grey ramp, or its own per pattern)
+  std::vector<PigmentMapEntry> pigment_map;  // instead of color_map
+  // Modifiers of the valued patterns: turbulence (a displacement of the point by vector
+  // noise over `octaves`, each `lambda` times finer and `omega` times weaker), frequency and
+  // phase, the wave, the crackle form, the agate turbulence, spiral arms.
+  Vec3 turbulence{0, 0, 0};
+  int octaves = 6;
+  double omega = 0.5, lambda = 2;
+  double frequency = 1, phase = 0;
+  Wave wave = Wave::Ramp;
+  double wave_exponent = 1;  // poly_wave
+  double agate_turb = 1;
+  Vec3 crackle_form{-1, 1, 0};
+  int spiral_arms = 1;
   // ImageMap: planar projection of the unit square onto x, y.
   std::shared_ptr<const ImageMap> image;
   bool once = false;
@@ -48,6 +73,18 @@ struct Pigment {
   double image_filter_all = 0, image_transmit_all = 0;
   Transform transform;
   bool is_solid() const { return pattern == Pattern::Solid; }
+};
+
+struct PigmentMapEntry {
+  double value = 0;
+  Pigment pigment;
+};
+
+// A `normal { pattern [amount] ... }`: the surface normal tilted along the pattern's slope
+// (its gradient in pattern space), `amount` the bump height (POV-Ray's bump_size).
+struct Normal {
+  Pigment pattern;  // the pattern, its modifiers and its transform; colours unused
+  double amount = 0.5;
 };
 
 // POV-Ray's defaults. reflection_min/max with falloff give variable reflection.
@@ -71,6 +108,12 @@ struct Finish {
 struct Texture {
   Pigment pigment;
   Finish finish;
+  std::optional<Normal> normal;
+  // Moves the texture's patterns (a transform of the texture or of its object).
+  void transform_by(const Transform& t) {
+    pigment.transform = t * pigment.transform;
+    if (normal) normal->pattern.transform = t * normal->pattern.transform;
+  }
 };
 
 struct Interior {
@@ -168,6 +211,8 @@ struct GlobalSettings {
   std::optional<int> max_trace_level;
   std::optional<double> adc_bailout;
   Color ambient_light{1};
+  // Where a `radiosity { }` block asked for global illumination (the path model gives it).
+  std::optional<SourceLocation> radiosity;
 };
 
 struct Scene {

@@ -319,9 +319,16 @@ void Parser::parse_global_settings(const Token& keyword) {
     } else if (t.is("ambient_light")) {
       scene_.globals.ambient_light = parse_color();
     } else if (t.is("radiosity")) {
-      fail(t, "'radiosity'" + std::string(outside_subset()) +
-                  "; the classic model has no global illumination (the path model is all "
-                  "global illumination): remove the block, or turn radiosity off in the exporter");
+      // A request for global illumination: the path model is nothing else, so its settings
+      // (POV-Ray's sampling of the irradiance cache) have no meaning here and are skipped.
+      scene_.globals.radiosity = t.loc;
+      expect_symbol("{", t);
+      for (int depth = 1; depth > 0;) {
+        const Token b = next();
+        if (b.kind == TokenKind::End) unterminated(t);
+        if (b.is("{")) ++depth;
+        if (b.is("}")) --depth;
+      }
     } else {
       unexpected(t, "in 'global_settings'");
     }

@@ -1,6 +1,8 @@
 // Texture syntax: pigment (colours, checker, gradient with color_map, image_map), finish,
 // texture, interior.
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 
 #include "adapters/builtin/render/image_map.h"
 #include "adapters/builtin/sdl/keywords.h"
@@ -41,13 +43,146 @@ Pigment Parser::parse_checker_entry(const Token& at) {
   return solid(c.rgb, c.filter, c.transmit);
 }
 
+namespace {
+struct PatternWord {
+  const char* word;
+  Pigment::Pattern pattern;
+  Wave wave;
+};
+// POV-Ray's valued patterns in the subset; bumps and spotted are bozo's noise under other
+// names, marble and wood default to the triangle wave (POV-Ray's documented defaults).
+constexpr PatternWord kPatternWords[] = {
+    {"bozo", Pigment::Pattern::Bozo, Wave::Ramp},
+    {"spotted", Pigment::Pattern::Bozo, Wave::Ramp},
+    {"bumps", Pigment::Pattern::Bozo, Wave::Ramp},
+    {"granite", Pigment::Pattern::Granite, Wave::Ramp},
+    {"marble", Pigment::Pattern::Marble, Wave::Triangle},
+    {"wood", Pigment::Pattern::Wood, Wave::Triangle},
+    {"agate", Pigment::Pattern::Agate, Wave::Ramp},
+    {"wrinkles", Pigment::Pattern::Wrinkles, Wave::Ramp},
+    {"crackle", Pigment::Pattern::Crackle, Wave::Ramp},
+    {"leopard", Pigment::Pattern::Leopard, Wave::Ramp},
+    {"radial", Pigment::Pattern::Radial, Wave::Ramp},
+    {"ripples", Pigment::Pattern::Ripples, Wave::Ramp},
+    {"waves", Pigment::Pattern::Waves, Wave::Ramp},
+    {"onion", Pigment::Pattern::Onion, Wave::Ramp},
+    {"spherical", Pigment::Pattern::Spherical, Wave::Ramp},
+    {"cylindrical", Pigment::Pattern::Cylindrical, Wave::Ramp},
+    {"boxed", Pigment::Pattern::Boxed, Wave::Ramp},
+    {"dents", Pigment::Pattern::Dents, Wave::Ramp},
+    {"spiral1", Pigment::Pattern::Spiral1, Wave::Ramp},
+};
+
+bool valued(const Pigment& p) {
+  return p.pattern != Pigment::Pattern::Solid && p.pattern != Pigment::Pattern::Checker &&
+         p.pattern != Pigment::Pattern::ImageMap;
+}
+}  // namespace
+
+bool Parser::parse_pattern_item(const Token& t, Pigment& p) {
+  for (const PatternWord& w : kPatternWords) {
+    if (!t.is(w.word)) continue;
+    next();
+    Pigment c;
+    c.pattern = w.pattern;
+    c.wave = w.wave;
+    c.transform = p.transform;
+    if (w.pattern == Pigment::Pattern::Spiral1) {
+      c.spiral_arms = static_cast<int>(parse_float());
+    }
+    p = c;
+    return true;
+  }
+  auto needs_pattern = [&] {
+    if (!valued(p)) fail(t, "'" + t.text + "' needs a pattern before it (bozo, marble, ...)");
+  };
+  if (t.is("gradient")) {
+    next();
+    const Token at = peek();
+    const Vec3 g = parse_vector();
+    if (length(g) == 0) fail(at, "a 'gradient' direction must not be zero");
+    Pigment c;
+    c.pattern = Pigment::Pattern::Gradient;
+    c.gradient = g;
+    c.transform = p.transform;
+    p = c;
+  } else if (t.is("turbulence")) {
+    next();
+    p.turbulence = parse_vector();
+  } else if (t.is("octaves")) {
+    next();
+    const Token at = peek();
+    const double o = parse_float();
+    if (!(o >= 1 && o <= 10)) fail(at, "'octaves' must be from 1 to 10");
+    p.octaves = static_cast<int>(o);
+  } else if (t.is("omega")) {
+    next();
+    p.omega = parse_float();
+  } else if (t.is("lambda")) {
+    next();
+    p.lambda = parse_float();
+  } else if (t.is("frequency")) {
+    next();
+    p.frequency = parse_float();
+  } else if (t.is("phase")) {
+    next();
+    p.phase = parse_float();
+  } else if (t.is("ramp_wave") || t.is("triangle_wave") || t.is("sine_wave") ||
+             t.is("scallop_wave") || t.is("cubic_wave") || t.is("poly_wave")) {
+    next();
+    p.wave = t.is("ramp_wave") ? Wave::Ramp : t.is("triangle_wave") ? Wave::Triangle
+           : t.is("sine_wave") ? Wave::Sine : t.is("scallop_wave") ? Wave::Scallop
+           : t.is("cubic_wave") ? Wave::Cubic : Wave::Poly;
+    if (p.wave == Wave::Poly) p.wave_exponent = starts_expression(peek()) ? parse_float() : 1;
+  } else if (t.is("agate_turb")) {
+    next();
+    p.agate_turb = parse_float();
+  } else if (t.is("form")) {
+    next();
+    needs_pattern();
+    p.crackle_form = parse_vector();
+  } else if (t.is("metric")) {
+    next();
+    const Token at = peek();
+    if (parse_float() != 2) fail(at, "a crackle 'metric' other than 2" + std::string(outside_subset()));
+  } else if (t.is("warp")) {
+    // warp { turbulence ... [octaves omega lambda] }: the turbulence warp.
+    next();
+    expect_symbol("{", t);
+    for (;;) {
+      const Token m = peek();
+      if (m.kind == TokenKind::End) unterminated(t);
+      if (m.is("}")) {
+        next();
+        break;
+      }
+      if (!(m.is("turbulence") || m.is("octaves") || m.is("omega") || m.is("lambda"))) {
+        fail(m, "'warp { " + m.text + " }'" + std::string(outside_subset()) +
+                    " (the subset has the turbulence warp)");
+      }
+      parse_pattern_item(m, p);
+    }
+  } else if (t.is("translate") || t.is("rotate") || t.is("scale") || t.is("matrix") ||
+             t.is("transform")) {
+    next();
+    parse_transform_item(t, p.transform);
+  } else {
+    return false;
+  }
+  return true;
+}
+
 void Parser::parse_pigment(Pigment& p, const Token& keyword) {
   expect_symbol("{", keyword);
+  parse_pigment_items(p, keyword, "}");
+}
+
+void Parser::parse_pigment_items(Pigment& p, const Token& keyword, const char* close) {
   bool first = true;
   for (;;) {
     const Token t = peek();
     if (t.kind == TokenKind::End) unterminated(keyword);
-    if (t.is("}")) {
+    if (t.is(close)) {
       next();
       return;
     }
@@ -70,21 +205,15 @@ void Parser::parse_pigment(Pigment& p, const Token& keyword) {
         c.checker = {solid({0, 0, 1}), solid({0, 1, 0})};
       }
       p = c;
-    } else if (t.is("gradient")) {
-      next();
-      const Token at = peek();
-      const Vec3 g = parse_vector();
-      if (length(g) == 0) fail(at, "a 'gradient' direction must not be zero");
-      Pigment c;
-      c.pattern = Pigment::Pattern::Gradient;
-      c.gradient = g;
-      c.transform = p.transform;
-      p = c;
     } else if (t.is("color_map") || t.is("colour_map")) {
-      if (p.pattern != Pigment::Pattern::Gradient) {
-        fail(t, "'" + t.text + "' needs a pattern before it (the subset has 'gradient')");
+      if (!valued(p)) {
+        fail(t, "'" + t.text + "' needs a pattern before it (gradient, bozo, marble, ...)");
       }
       parse_color_map(p.color_map, next());
+      p.pigment_map.clear();
+    } else if (t.is("pigment_map")) {
+      if (!valued(p)) fail(t, "'pigment_map' needs a pattern before it (gradient, bozo, marble, ...)");
+      parse_pigment_map(p, next());
     } else if (t.is("image_map")) {
       Pigment c;
       c.transform = p.transform;
@@ -93,13 +222,8 @@ void Parser::parse_pigment(Pigment& p, const Token& keyword) {
     } else if (t.is("quick_color") || t.is("quick_colour")) {
       next();
       parse_color();  // only used by POV-Ray at +Q5 and lower
-    } else if (t.is("frequency") || t.is("phase") || t.is("turbulence") || t.is("warp") ||
-               t.is("octaves") || t.is("lambda") || t.is("omega")) {
-      fail(t, "'" + t.text + "'" + outside_subset());
-    } else if (t.is("translate") || t.is("rotate") || t.is("scale") || t.is("matrix") ||
-               t.is("transform")) {
-      next();
-      parse_transform_item(t, p.transform);
+    } else if (parse_pattern_item(t, p)) {
+      // read
     } else if (starts_color(t) || starts_expression(t)) {
       const Numeric c = parse_color_expression();
       const Transform keep = p.transform;
@@ -110,6 +234,65 @@ void Parser::parse_pigment(Pigment& p, const Token& keyword) {
     }
     first = false;
   }
+}
+
+// pigment_map { [value pigment-items] ... }: each entry is what a pigment { } holds.
+void Parser::parse_pigment_map(Pigment& p, const Token& keyword) {
+  expect_symbol("{", keyword);
+  p.pigment_map.clear();
+  for (;;) {
+    const Token t = next();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) break;
+    if (!t.is("[")) fail(t, "expected '[' or '}' in 'pigment_map', found " + t.describe());
+    PigmentMapEntry e;
+    e.value = parse_float();
+    skip_comma();
+    e.pigment = default_texture_.pigment;
+    parse_pigment_items(e.pigment, t, "]");
+    if (!p.pigment_map.empty() && e.value < p.pigment_map.back().value) {
+      fail(t, "pigment_map values must not decrease");
+    }
+    p.pigment_map.push_back(std::move(e));
+    if (p.pigment_map.size() > 256) fail(t, "a pigment_map has at most 256 entries");
+  }
+  if (p.pigment_map.empty()) fail(keyword, "a 'pigment_map' needs at least one entry");
+  p.color_map.clear();
+}
+
+// normal { [Identifier] pattern [amount] [bump_size B] modifiers... }
+void Parser::parse_normal(Normal& n, const Token& keyword) {
+  expect_symbol("{", keyword);
+  bool first = true;
+  for (;;) {
+    const Token t = peek();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) {
+      next();
+      break;
+    }
+    if (const Value* v = find_of_kind(t, Value::Kind::Normal); v && first) {
+      next();
+      n = v->normal;
+    } else if (t.is("bump_size")) {
+      next();
+      n.amount = parse_float();
+    } else if (t.is("checker") || t.is("image_map")) {
+      fail(t, "'normal { " + t.text + " }'" + std::string(outside_subset()));
+    } else if (parse_pattern_item(t, n.pattern)) {
+      // A pattern keyword may be followed by the bump height.
+      const bool pattern_word = std::any_of(std::begin(kPatternWords), std::end(kPatternWords),
+                                            [&](const PatternWord& w) { return t.is(w.word); });
+      if ((pattern_word || t.is("gradient")) && starts_expression(peek())) {
+        skip_comma();
+        n.amount = parse_float();
+      }
+    } else {
+      unexpected(next(), "in 'normal'");
+    }
+    first = false;
+  }
+  if (!valued(n.pattern)) fail(keyword, "a 'normal' needs a pattern (bumps, dents, wrinkles, ...)");
 }
 
 void Parser::parse_color_map(std::vector<ColorMapEntry>& map, const Token& keyword) {
@@ -130,17 +313,24 @@ void Parser::parse_color_map(std::vector<ColorMapEntry>& map, const Token& keywo
     if (!(starts_color(peek()) || starts_expression(peek()))) {
       unexpected(next(), "in a '" + keyword.text + "' entry (expected a colour)");
     }
+    const Token colour_at = peek();
     e.colour = parse_rgbft();
+    // POV-Ray's old range syntax, [v1, v2 colour1 colour2]: what was read is v2.
+    std::optional<ColorMapEntry> second;
+    if (!peek().is("]") && (starts_color(peek()) || starts_expression(peek()))) {
+      if (starts_color(colour_at)) fail(peek(), "expected ']' after the colour, found " + peek().describe());
+      second = ColorMapEntry{e.colour.rgb.r, {}};
+      e.colour = parse_rgbft();
+      skip_comma();
+      second->colour = parse_rgbft();
+    }
     const Token close = next();
-    if (!close.is("]")) {
-      fail(close, close.is("color") || close.is("colour") || starts_expression(close)
-                      ? "a color_map entry with two colours (the old range syntax)" + std::string(outside_subset())
-                      : "expected ']' after the colour, found " + close.describe());
+    if (!close.is("]")) fail(close, "expected ']' after the colour, found " + close.describe());
+    for (const std::optional<ColorMapEntry>& entry : {std::optional<ColorMapEntry>(e), second}) {
+      if (!entry) continue;
+      if (!map.empty() && entry->value < map.back().value) fail(t, "color_map values must not decrease");
+      map.push_back(*entry);
     }
-    if (!map.empty() && e.value < map.back().value) {
-      fail(t, "color_map values must not decrease");
-    }
-    map.push_back(e);
     if (map.size() > 256) fail(t, "a color_map has at most 256 entries");
   }
   if (map.empty()) fail(keyword, "a '" + keyword.text + "' needs at least one entry");
@@ -318,11 +508,14 @@ void Parser::parse_texture(Texture& tex, const Token& keyword) {
       parse_pigment(tex.pigment, t);
     } else if (t.is("finish")) {
       parse_finish(tex.finish, t);
+    } else if (t.is("normal")) {
+      if (!tex.normal) tex.normal = Normal{};
+      parse_normal(*tex.normal, t);
     } else if (t.is("translate") || t.is("rotate") || t.is("scale") || t.is("matrix") ||
                t.is("transform")) {
       Transform tr;
       parse_transform_item(t, tr);
-      tex.pigment.transform = tr * tex.pigment.transform;
+      tex.transform_by(tr);
     } else if (t.is("checker") || t.is("gradient") || t.is("image_map")) {
       fail(t, "texture patterns ('texture { " + t.text + " ... }')" + std::string(outside_subset()));
     } else {
