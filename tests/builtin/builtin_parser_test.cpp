@@ -529,10 +529,10 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
   const Case cases[] = {
       {"sphere { 0, 1 }\n    isosurface { }",
        "scene.pov:2:5: 'isosurface' is outside the built-in engine's subset (try --engine povray)"},
-      {"sphere { 0, 1 pigment { bozo } }",
-       "scene.pov:1:25: 'bozo' is outside the built-in engine's subset (try --engine povray)"},
-      {"sphere { 0, 1 normal { bumps } }",
-       "scene.pov:1:15: 'normal' is outside the built-in engine's subset (try --engine povray)"},
+      {"sphere { 0, 1 pigment { brick } }",
+       "scene.pov:1:25: 'brick' is outside the built-in engine's subset (try --engine povray)"},
+      {"sphere { 0, 1 normal { bumps normal_map { } } }",
+       "scene.pov:1:30: 'normal_map' is outside the built-in engine's subset (try --engine povray)"},
       {"sphere { 0, Radius }", "scene.pov:1:13: unknown identifier 'Radius' in an expression "
                                "(missing #declare or #include?)"},
       {"sphere { 0, 1 pigment { Redd } }",
@@ -571,10 +571,10 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
 }
 
 TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
-  for (const char* s : {"sphere { 0, 1 normal { bumps } }", "fog { }", "isosurface { }",
+  for (const char* s : {"sphere { 0, 1 normal { bumps bump_map { } } }", "fog { }", "isosurface { }",
                         "sphere { 0, 1 interior { media { } } }", "text { ttf \"a.ttf\" \"A\" 1, 0 }",
-                        "sphere { 0, 1 finish { irid { 0.3 } } }", "sphere { 0, 1 pigment { bozo } }",
-                        "sphere { 0, 1 pigment { gradient y turbulence 0.5 } }", "camera { fisheye }",
+                        "sphere { 0, 1 finish { irid { 0.3 } } }", "sphere { 0, 1 pigment { hexagon } }",
+                        "sphere { 0, 1 pigment { gradient y warp { repeat x } } }", "camera { fisheye }",
                         "light_source { 0, 1 parallel }", "#declare A = array[3];",
                         "sphere { 0, 1 texture { pigment { rgb 1 } } texture { pigment { rgbt 0.5 } } }",
                         "blob { }", "sphere { 0, 1 clipped_by { plane { y, 0 } } }",
@@ -582,7 +582,7 @@ TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
                         "light_source { 0, 1 looks_like { sphere { 0, 1 } } }",
                         "sphere { 0, 1 pigment { image_map { png \"x.png\" map_type 1 } } }",
                         "sphere { 0, 1 finish { brilliance 1, 2 } }", "sphere { 0, 1 material { } }",
-                        "sphere { 0, 1 interior { dispersion 1.1 } }", "#declare R = rand(seed(1));",
+                        "sphere { 0, 1 interior { dispersion 1.1 } }", "#declare R = spline { };",
                         "sphere { 0, 1 photons { target } }"}) {
     const std::string e = parse_error(s);
     EXPECT_NE(e.find("outside the built-in engine's subset (try --engine povray)"),
@@ -803,11 +803,13 @@ TEST(BuiltinParser, LibraryIncludesLoadAndUnsupportedDeclarationsFailWhereUsed) 
         "#include \"glass.inc\"\n#include \"woods.inc\"\n"
         "sphere { 0, 1 texture { T_Chrome_4C } }\nsphere { 0, 1 texture { Glass } interior { I_Glass1 } }\n",
         p);
-  const Value* jade = p.lookup("Jade");
-  ASSERT_NE(jade, nullptr);
-  EXPECT_EQ(jade->kind, Value::Kind::Unsupported);
-  const std::string e = parse_error("#include \"textures.inc\"\nsphere { 0, 1 pigment { Jade } }");
-  EXPECT_EQ(e.rfind("scene.pov:2:25: 'Jade' (declared at /usr/share/povray-3.7/include/textures.inc:", 0), 0u) << e;
+  // PinkAlabaster is a layered texture.
+  const Value* layered = p.lookup("PinkAlabaster");
+  ASSERT_NE(layered, nullptr);
+  EXPECT_EQ(layered->kind, Value::Kind::Unsupported);
+  EXPECT_EQ(p.lookup("Jade")->kind, Value::Kind::Pigment);  // a marble: in the subset
+  const std::string e = parse_error("#include \"textures.inc\"\nsphere { 0, 1 texture { PinkAlabaster } }");
+  EXPECT_EQ(e.rfind("scene.pov:2:25: 'PinkAlabaster' (declared at /usr/share/povray-3.7/include/textures.inc:", 0), 0u) << e;
   EXPECT_NE(e.find("outside the built-in engine's subset (try --engine povray)"), std::string::npos) << e;
 }
 

@@ -460,7 +460,13 @@ struct Example {
   const char* why;
 };
 const Example kExamples[] = {
-    EXAMPLES_HERE
+    {"advanced/sombrero.pov", 1.0, "measured 0.000: a grid of spheres from nested #while loops, exact"},
+    {"lights/arealit2.pov", 1.0, "measured 0.313: area lights, exact but for rounding"},
+    {"advanced/bwstripe.pov", 3.0, "measured 2.122: a gradient pigment behind a transmitting sphere"},
+    {"textures/patterns/leopard.pov", 3.0,
+     "measured 2.109: leopard pigments are exact; its normals use our fitted slope scale"},
+    {"textures/patterns/onion.pov", 7.0,
+     "measured 5.514: onion pigments are exact; the creases of its normals differ in width"},
 };
 
 TEST_F(Agreement, PovRaysOwnExampleScenesAgreeWithinTheirBounds) {

@@ -219,15 +219,16 @@ double crackle(Vec3 p, Vec3 form) {
 // Ripples and waves: concentric waves from ten fixed centres in the unit cube.
 double ripples(Vec3 p, bool waves) {
   constexpr int kCentres = 10;
-  double sum = 0;
+  double sum = 0, weights = 0;
   for (int k = 0; k < kCentres; ++k) {
     const std::uint32_t h = hash3(k, 0, 0, 11);
     const Vec3 c((h & 0x3ff) / 1024.0, ((h >> 10) & 0x3ff) / 1024.0, ((h >> 20) & 0x3ff) / 1024.0);
     const double d = length(p - c);
-    const double wave = std::cos(2 * std::numbers::pi * d);
-    sum += waves ? wave / (1 + d) : wave;
+    const double weight = waves ? 1 / (1 + d) : 1;  // waves: nearer centres count more
+    sum += weight * std::cos(2 * std::numbers::pi * d);
+    weights += weight;
   }
-  return std::clamp(0.5 + 0.5 * sum / kCentres, 0.0, 1.0);
+  return std::clamp(0.5 + 0.5 * sum / weights, 0.0, 1.0);
 }
 
 // The pattern's own value at p (pattern space, turbulence applied), before frequency, phase

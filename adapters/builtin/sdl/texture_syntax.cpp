@@ -250,9 +250,6 @@ void Parser::parse_pigment_map(Pigment& p, const Token& keyword) {
     skip_comma();
     e.pigment = default_texture_.pigment;
     parse_pigment_items(e.pigment, t, "]");
-    if (!p.pigment_map.empty() && e.value < p.pigment_map.back().value) {
-      fail(t, "pigment_map values must not decrease");
-    }
     p.pigment_map.push_back(std::move(e));
     if (p.pigment_map.size() > 256) fail(t, "a pigment_map has at most 256 entries");
   }
@@ -326,9 +323,10 @@ void Parser::parse_color_map(std::vector<ColorMapEntry>& map, const Token& keywo
     }
     const Token close = next();
     if (!close.is("]")) fail(close, "expected ']' after the colour, found " + close.describe());
+    // Values may decrease (woods.inc has one that does): as in POV-Ray the map is searched in
+    // order for the first entry at or above the value.
     for (const std::optional<ColorMapEntry>& entry : {std::optional<ColorMapEntry>(e), second}) {
       if (!entry) continue;
-      if (!map.empty() && entry->value < map.back().value) fail(t, "color_map values must not decrease");
       map.push_back(*entry);
     }
     if (map.size() > 256) fail(t, "a color_map has at most 256 entries");
