@@ -145,8 +145,9 @@ TEST_F(Watch, TheLivePageDuringARunAndTheReportPageAfterIt) {
   EXPECT_EQ(html.find("http://"), std::string::npos);  // nothing from the network
   EXPECT_EQ(html.find("https://"), std::string::npos);
   Page report = open("file://" + (dir / "out.png.report.html").string());
-  EXPECT_EQ(report.images, 3) << tail(report.dom);  // the image, the complexity and node maps
-  EXPECT_EQ(report.loaded, 3) << tail(report.dom);
+  // The image, the complexity and node maps, the timeline and the buckets-per-rank chart.
+  EXPECT_EQ(report.images, 5) << tail(report.dom);
+  EXPECT_EQ(report.loaded, 5) << tail(report.dom);
   EXPECT_EQ(report.errors, 0) << tail(report.dom);
   EXPECT_EQ(report.console, "");
 }
