@@ -10,6 +10,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace dispatcher {
@@ -44,6 +45,8 @@ struct Job {
   bool fresh = false;               // discard an earlier run's journal
   StageMode stage = StageMode::Auto;  // auto: where a rank cannot read the scene
   std::vector<double> emulate_speeds;  // benchmarking: a relative speed per worker rank
+  std::string serve_host;           // --serve: the live page's address (port < 0: not served)
+  int serve_port = -1;
   double emulate_factor = 0;        // benchmarking: F itself (0: fitted to the cores)
   SchedulePolicy schedule = SchedulePolicy::Sequential;
   std::filesystem::path costs_from;  // a report whose costs order the buckets (empty: this job's)
@@ -93,6 +96,10 @@ Job load_job(const std::filesystem::path& input, const std::vector<Setting>& com
 std::vector<int> parse_frames(const std::string& text, const std::string& where);
 
 std::string to_string(BucketKind kind);
+
+// "[ADDR:]PORT" (ADDR defaults to 127.0.0.1; "[::1]:PORT" for IPv6) -> host and port (0: any
+// free port). Throws Error saying what is wrong, prefixed by `where`.
+std::pair<std::string, int> parse_serve_address(const std::string& text, const std::string& where);
 
 
 }  // namespace dispatcher

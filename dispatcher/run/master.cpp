@@ -2,6 +2,7 @@
 
 #include "dispatcher/run/costs.h"
 #include "dispatcher/run/journal.h"
+#include "dispatcher/run/live_view.h"
 #include "dispatcher/run/progress.h"
 #include "dispatcher/run/schedule.h"
 
@@ -54,6 +55,7 @@ public:
     report_.partition = partition;
     report_.ranks = options.mpi_ranks;
     report_.buckets.resize(partition.buckets.size());
+    bucket_failures_.resize(partition.buckets.size());
     for (int r : workers_) ranks_[r].rank = r;
   }
 
@@ -64,12 +66,13 @@ public:
     collect_hellos();  // every rank prepares its engine first: a bad scene fails before any bucket
     if (!costs_error_.empty()) fail(costs_error_);
     resume();          // what an earlier run finished is not rendered again
+    rendering_since_ = clock_.now() - start_time();
     schedule_.set_time(clock_.now());
     for (int r : workers_) dispatch(schedule_.fill(r));  // give each rank its first buckets
     while (!schedule_.finished()) {
       auto m = link_.poll();  // wait for a finished bucket
       schedule_.set_time(clock_.now());
-      housekeeping();         // the journal's flush, ranks gone silent
+      housekeeping();         // the journal's flush, ranks gone silent, the live page
       if (!m) {
         if (link_.idle()) fail("no rank can finish the job: nothing is left in flight");
         continue;
@@ -86,6 +89,7 @@ public:
     }
     progress_.finish();
     report_.frames_seconds = clock_.now() - start_time();
+    watch("done", {}, true);
     stop_all();  // "stop"
     if (options_.journal) {  // every frame is written
       report_.journal_seconds = options_.journal->seconds();
@@ -150,6 +154,7 @@ private:
     std::set<std::string> notes;
     for (std::set<int> waiting(workers_.begin(), workers_.end()); !waiting.empty();) {
       auto m = link_.poll();
+      watch("starting");
       if (m) heard(m->rank);
       if (!m || m->kind != Message::Kind::Hello || !waiting.erase(m->rank)) continue;
       ranks_[m->rank].host = m->hello.host;
@@ -157,7 +162,10 @@ private:
       ranks_[m->rank].load_start = m->hello.load_average;
       ranks_[m->rank].ready_seconds = clock_.now() - start_time();
       for (auto& n : m->hello.notes)
-        if (notes.insert(n).second) std::fprintf(stderr, "dispatcher: %s\n", n.c_str());
+        if (notes.insert(n).second) {
+          std::fprintf(stderr, "dispatcher: %s\n", n.c_str());
+          report_.notes.push_back(n);
+        }
       if (!m->hello.ok) {
         if (errors++ == 0)
           first_error = fmt::format("rank {} on host {}: {}", m->rank, m->hello.host, m->hello.error);
@@ -287,6 +295,7 @@ private:
     const Tile& tile = m.tile;
     report_.buckets[tile.bucket.id] = record(m, attempts);
     if (!options_.write_frames) return;
+    if (options_.live) options_.live->add_tile(tile);
     try {
       if (auto written = frames_.add(tile); !written.empty()) {
         report_.outputs.push_back(written);
@@ -329,6 +338,7 @@ private:
       } catch (const Error& e) {
         fail(e.what());
       }
+    watch("rendering");
     if (now - last_check_ < 0.5) return;
     last_check_ = now;
     for (int r : workers_) {
@@ -364,6 +374,9 @@ private:
                        m.bucket));
     const Bucket& b = buckets_[m.bucket];
     if (m.fatal) fail(m.error);
+    ++bucket_failures_[m.bucket];
+    report_.failures.push_back({m.bucket, b.frame, m.rank, ranks_[m.rank].host,
+                                clock_.now() - start_time(), m.error});
     recent_errors_.push_back(fmt::format("rank {}: {}", m.rank, m.error));
     if (recent_errors_.size() > 3) recent_errors_.erase(recent_errors_.begin());
     if (!schedule_.fail(m.rank, m.bucket))
@@ -385,8 +398,54 @@ private:
 
   [[noreturn]] void fail(const std::string& why) {
     progress_.finish();
+    watch("failed", why, true);
     stop_all();
     throw Error(why);
+  }
+
+  // The live page's snapshot, when one is due: every bucket's state, one row per rank. The
+  // bucket a rank renders is the first it holds: it renders them in the order they were sent.
+  void watch(const char* phase, const std::string& error = {}, bool last = false) {
+    const double now = clock_.now();
+    if (!options_.live || (!last && !options_.live->due(now))) return;
+    LiveStatus s;
+    s.phase = phase, s.error = error;
+    s.elapsed = now - start_time();
+    s.rendering_since = rendering_since_;
+    s.resumed = report_.resumed_buckets;
+    s.outputs = report_.outputs;
+    const int n = schedule_.bucket_count();
+    s.states.assign(n, BucketState::Queued);
+    s.ranks.assign(n, -1);
+    s.attempts.resize(n);
+    for (int b = 0; b < n; ++b) {
+      s.attempts[b] = schedule_.attempts(b);
+      if (schedule_.done(b)) {
+        s.states[b] = s.attempts[b] > 1 ? BucketState::Retried : BucketState::Done;
+        s.ranks[b] = report_.buckets[b].rank;
+      } else if (bucket_failures_[b] > 0) {
+        s.states[b] = BucketState::Failed;
+      }
+    }
+    for (auto& [r, rec] : ranks_) {
+      LiveRank row;
+      row.rank = r, row.host = rec.host, row.ready_seconds = rec.ready_seconds;
+      row.buckets = rec.buckets, row.busy_seconds = rec.busy_seconds;
+      const auto& held = schedule_.held(r);
+      row.held = int(held.size());
+      row.current = held.empty() ? -1 : held.front();
+      for (size_t i = 0; i < held.size(); ++i) {
+        s.states[held[i]] = i == 0 ? BucketState::Rendering : BucketState::Held;
+        s.ranks[held[i]] = r;
+      }
+      row.failures = failures_.count(r) ? failures_.at(r) : 0;
+      for (const RankExit& e : report_.lost_ranks)
+        if (e.rank == r) row.left = "lost", row.reason = e.reason;
+      for (const RankExit& e : report_.blocklisted)
+        if (e.rank == r) row.left = "blocklisted", row.reason = e.reason;
+      s.workers.push_back(std::move(row));
+    }
+    options_.live->publish(std::move(s), now, last);
   }
 
   // Stops every worker and collects their farewells (engine starts, CPU time).
@@ -438,6 +497,8 @@ private:
   std::map<int, RankRecord> ranks_;
   std::map<int, double> last_heard_;
   std::map<int, int> failures_;
+  std::vector<int> bucket_failures_;  // by bucket: how often it failed
+  double rendering_since_ = -1;       // since the job's start: when buckets were first handed out
   std::set<int> lost_;
   std::vector<std::string> recent_errors_;
   double start_ = 0, last_check_ = 0;

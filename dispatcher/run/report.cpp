@@ -3,9 +3,11 @@
 #include "dispatcher/core/files.h"
 
 #include "dispatcher/run/film.h"
+#include "dispatcher/run/report_page.h"
 #include "dispatcher/core/labels.h"
 #include "dispatcher/run/report_charts.h"
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -77,6 +79,13 @@ void rank_colour(int rank, float rgb[3]) {
   rgb[0] = float(r[i % 6]), rgb[1] = float(g[i % 6]), rgb[2] = float(b[i % 6]);
 }
 
+std::string rank_colour_hex(int rank) {
+  float c[3];
+  rank_colour(rank, c);
+  return fmt::format("#{:02x}{:02x}{:02x}", int(c[0] * 255 + 0.5f), int(c[1] * 255 + 0.5f),
+                     int(c[2] * 255 + 0.5f));
+}
+
 std::vector<std::string> write_report(const RunReport& rr) {
   const Job& job = rr.job;
   fs::path base = rr.job.report_base();
@@ -117,6 +126,10 @@ std::vector<std::string> write_report(const RunReport& rr) {
           std::max(0.0, rr.wall_seconds - w.ready_seconds - w.busy_seconds - w.transfer_seconds)},
          {"dropped", w.dropped},
          {"dropped_seconds", w.dropped_seconds}});
+  json failures = json::array();
+  for (auto& f : rr.failures)
+    failures.push_back({{"bucket", f.bucket}, {"frame", f.frame}, {"rank", f.rank},
+                        {"host", f.host}, {"at", f.at}, {"error", f.error}});
   json doc = {{"job", job_json(job, rr.partition)},
               {"ranks", rr.ranks},
               {"wall_seconds", rr.wall_seconds},
@@ -124,6 +137,8 @@ std::vector<std::string> write_report(const RunReport& rr) {
               {"master_cpu_seconds", rr.master_cpu_seconds},
               {"master_cpu_share", rr.wall_seconds > 0 ? rr.master_cpu_seconds / rr.wall_seconds : 0},
               {"features", rr.features},
+              {"notes", rr.notes},
+              {"failures", failures},
               {"bad_samples", bad},
               {"outputs", rr.outputs},
               {"journal_seconds", rr.journal_seconds},
@@ -204,8 +219,9 @@ std::vector<std::string> write_report(const RunReport& rr) {
   written.push_back(timeline.string());
   write_bucket_bars(bars, rr);
   written.push_back(bars.string());
-  // The JSON last, naming the images: a page that shows it finds them there.
+  // The JSON after the images, naming them: a page that shows it finds them there.
   write_text_atomically(json_path, doc.dump(2) + "\n");
+  written.push_back(write_report_page(doc, base).string());
   return written;
 }
 

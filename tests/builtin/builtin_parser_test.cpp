@@ -529,10 +529,10 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
   const Case cases[] = {
       {"sphere { 0, 1 }\n    isosurface { }",
        "scene.pov:2:5: 'isosurface' is outside the built-in engine's subset (try --engine povray)"},
-      {"sphere { 0, 1 pigment { bozo } }",
-       "scene.pov:1:25: 'bozo' is outside the built-in engine's subset (try --engine povray)"},
-      {"sphere { 0, 1 normal { bumps } }",
-       "scene.pov:1:15: 'normal' is outside the built-in engine's subset (try --engine povray)"},
+      {"sphere { 0, 1 pigment { brick } }",
+       "scene.pov:1:25: 'brick' is outside the built-in engine's subset (try --engine povray)"},
+      {"sphere { 0, 1 normal { bumps normal_map { } } }",
+       "scene.pov:1:30: 'normal_map' is outside the built-in engine's subset (try --engine povray)"},
       {"sphere { 0, Radius }", "scene.pov:1:13: unknown identifier 'Radius' in an expression "
                                "(missing #declare or #include?)"},
       {"sphere { 0, 1 pigment { Redd } }",
@@ -563,10 +563,7 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
        "scene.pov:1:15: this 'matrix' cannot be inverted (it flattens space)"},
       {"mesh2 { vertex_vectors { 2, <0,0,0>, <1,0,0> } face_indices { 1, <0,1,2> } }",
        "scene.pov:1:1: face 0 uses vertex 2 of 2"},
-      {"global_settings { radiosity { } }",
-       "scene.pov:1:19: 'radiosity' is outside the built-in engine's subset (try --engine povray); the "
-       "classic model has no global illumination (the path model is all global illumination): remove "
-       "the block, or turn radiosity off in the exporter"},
+      {"global_settings { radiosity { count 100 ", "scene.pov:1:19: unterminated 'radiosity' block: missing '}'"},
   };
   for (const Case& c : cases) {
     EXPECT_EQ(parse_error(c.scene), c.want) << c.scene;
@@ -574,10 +571,10 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
 }
 
 TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
-  for (const char* s : {"sphere { 0, 1 normal { bumps } }", "fog { }", "isosurface { }",
+  for (const char* s : {"sphere { 0, 1 normal { bumps bump_map { } } }", "fog { }", "isosurface { }",
                         "sphere { 0, 1 interior { media { } } }", "text { ttf \"a.ttf\" \"A\" 1, 0 }",
-                        "sphere { 0, 1 finish { irid { 0.3 } } }", "sphere { 0, 1 pigment { bozo } }",
-                        "sphere { 0, 1 pigment { gradient y turbulence 0.5 } }", "camera { fisheye }",
+                        "sphere { 0, 1 finish { irid { 0.3 } } }", "sphere { 0, 1 pigment { hexagon } }",
+                        "sphere { 0, 1 pigment { gradient y warp { repeat x } } }", "camera { fisheye }",
                         "light_source { 0, 1 parallel }", "#declare A = array[3];",
                         "sphere { 0, 1 texture { pigment { rgb 1 } } texture { pigment { rgbt 0.5 } } }",
                         "blob { }", "sphere { 0, 1 clipped_by { plane { y, 0 } } }",
@@ -585,7 +582,7 @@ TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
                         "light_source { 0, 1 looks_like { sphere { 0, 1 } } }",
                         "sphere { 0, 1 pigment { image_map { png \"x.png\" map_type 1 } } }",
                         "sphere { 0, 1 finish { brilliance 1, 2 } }", "sphere { 0, 1 material { } }",
-                        "sphere { 0, 1 interior { dispersion 1.1 } }", "#declare R = rand(seed(1));",
+                        "sphere { 0, 1 interior { dispersion 1.1 } }", "#declare R = spline { };",
                         "sphere { 0, 1 photons { target } }"}) {
     const std::string e = parse_error(s);
     EXPECT_NE(e.find("outside the built-in engine's subset (try --engine povray)"),
@@ -653,6 +650,30 @@ TEST(BuiltinParser, CommasAreOptionalBetweenVectors) {
   ASSERT_EQ(s.objects.size(), 2u);
   EXPECT_DOUBLE_EQ(s.objects[0].b.z, 3);
   EXPECT_DOUBLE_EQ(s.objects[1].c.y, 1);
+}
+
+TEST(BuiltinParser, CommasAreOptionalInsideVectors) {
+  // POV-Ray's quilt1.pov writes `area_light <4 0 0> <0 0 4> 10 10`.
+  Parser p;
+  const Scene s = parse("light_source { 0, 1 area_light <4 0 0> <0 0 4> 10 10 }\n"
+                        "#declare V = <1 -3 2*2>;", p);
+  ASSERT_EQ(s.lights.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.lights[0].axis1.x, 4);
+  EXPECT_DOUBLE_EQ(s.lights[0].axis2.z, 4);
+  const Value* v = p.lookup("V");
+  ASSERT_TRUE(v);
+  EXPECT_EQ(v->numeric.size, 2);  // 1 - 3, then 2 * 2: as POV-Ray reads it
+  EXPECT_DOUBLE_EQ(v->numeric.c[0], -2);
+  EXPECT_DOUBLE_EQ(v->numeric.c[1], 4);
+}
+
+TEST(BuiltinParser, RadiosityBlockIsARequestForGlobalIllumination) {
+  Parser p;
+  const Scene s = parse("global_settings { assumed_gamma 1 radiosity { count 100 #if (1) "
+                        "pretrace_end 0.01 #end media off } max_trace_level 3 }", p);
+  ASSERT_TRUE(s.globals.radiosity.has_value());
+  EXPECT_EQ(s.globals.radiosity->line, 1);
+  EXPECT_EQ(s.globals.max_trace_level.value_or(0), 3);
 }
 
 TEST(BuiltinParser, MissingSceneFile) {
@@ -782,11 +803,13 @@ TEST(BuiltinParser, LibraryIncludesLoadAndUnsupportedDeclarationsFailWhereUsed) 
         "#include \"glass.inc\"\n#include \"woods.inc\"\n"
         "sphere { 0, 1 texture { T_Chrome_4C } }\nsphere { 0, 1 texture { Glass } interior { I_Glass1 } }\n",
         p);
-  const Value* jade = p.lookup("Jade");
-  ASSERT_NE(jade, nullptr);
-  EXPECT_EQ(jade->kind, Value::Kind::Unsupported);
-  const std::string e = parse_error("#include \"textures.inc\"\nsphere { 0, 1 pigment { Jade } }");
-  EXPECT_EQ(e.rfind("scene.pov:2:25: 'Jade' (declared at /usr/share/povray-3.7/include/textures.inc:", 0), 0u) << e;
+  // PinkAlabaster is a layered texture.
+  const Value* layered = p.lookup("PinkAlabaster");
+  ASSERT_NE(layered, nullptr);
+  EXPECT_EQ(layered->kind, Value::Kind::Unsupported);
+  EXPECT_EQ(p.lookup("Jade")->kind, Value::Kind::Pigment);  // a marble: in the subset
+  const std::string e = parse_error("#include \"textures.inc\"\nsphere { 0, 1 texture { PinkAlabaster } }");
+  EXPECT_EQ(e.rfind("scene.pov:2:25: 'PinkAlabaster' (declared at /usr/share/povray-3.7/include/textures.inc:", 0), 0u) << e;
   EXPECT_NE(e.find("outside the built-in engine's subset (try --engine povray)"), std::string::npos) << e;
 }
 

@@ -46,9 +46,18 @@ public:
     int status = 0;
     if (waitpid(pid_, &status, WNOHANG) == pid_) {
       pid_ = -1;
+      code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
       return false;
     }
     return true;
+  }
+
+  // Waits up to `limit` for it to end by itself; its exit code, or -1 (still running).
+  int wait(std::chrono::milliseconds limit) {
+    auto until = std::chrono::steady_clock::now() + limit;
+    while (running() && std::chrono::steady_clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    return running() ? -1 : code_;
   }
 
   // SIGTERM, then SIGKILL after `grace`; reaps it.
@@ -67,6 +76,7 @@ public:
 
 private:
   pid_t pid_ = -1;
+  int code_ = -1;
   fs::path log_;
 };
 
