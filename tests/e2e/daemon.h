@@ -3,6 +3,7 @@
 #pragma once
 
 #include "harness.h"
+#include "running.h"
 
 #include <signal.h>
 
@@ -21,20 +22,7 @@ public:
   // Starts argv in cwd, stdout and stderr to `log`. False if it could not be started.
   bool start(const std::vector<std::string>& argv, const fs::path& cwd, const fs::path& log) {
     log_ = log;
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    std::vector<char*> args;
-    for (auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    fs::path old = fs::current_path();
-    fs::current_path(cwd);
-    int rc = posix_spawnp(&pid_, args[0], &fa, nullptr, args.data(), environ);
-    fs::current_path(old);
-    posix_spawn_file_actions_destroy(&fa);
-    if (rc != 0) pid_ = -1;
+    pid_ = e2e::start(argv, cwd, log).pid;
     return pid_ > 0;
   }
 

@@ -16,6 +16,7 @@ struct Running {
   }
 };
 
+// Starts argv in cwd (no shell), stdout and stderr to `log`; pid -1 if it could not start.
 inline Running start(const std::vector<std::string>& argv, const fs::path& cwd, const fs::path& log) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
@@ -28,7 +29,7 @@ inline Running start(const std::vector<std::string>& argv, const fs::path& cwd, 
   fs::path old = fs::current_path();
   fs::current_path(cwd);
   Running r;
-  posix_spawnp(&r.pid, args[0], &fa, nullptr, args.data(), environ);
+  if (posix_spawnp(&r.pid, args[0], &fa, nullptr, args.data(), environ) != 0) r.pid = -1;
   fs::current_path(old);
   posix_spawn_file_actions_destroy(&fa);
   return r;
