@@ -31,7 +31,7 @@ struct EngineJob {
   std::uint64_t seed = 0;
   int threads = 1;
   std::vector<int> frames{1};
-  OptionValues options;  // the engine's own table, complete with defaults
+  OptionValues options;          // the engine's own table, complete with defaults
   std::filesystem::path output;  // the job's output (pattern); engines match its format
   int bit_depth = 8;             // of PNG/TIFF output
   double bucket_timeout = 0;     // seconds an engine process may take per bucket (0: no limit)
@@ -67,18 +67,18 @@ struct DisplayTransform {
 
 // What a scene file says about keys the job left at their defaults (Engine::scene_defaults).
 struct SceneDefaults {
-  std::optional<int> width, height;    // pixels (Blender: resolution x percentage)
+  std::optional<int> width, height;  // pixels (Blender: resolution x percentage)
   std::optional<int> spp;
-  std::optional<int> bit_depth;        // of PNG/TIFF output
-  std::optional<int> frame;            // the scene's current frame
-  std::vector<int> frames;             // its own range (frames = "scene"); empty: none
+  std::optional<int> bit_depth;             // of PNG/TIFF output
+  std::optional<int> frame;                 // the scene's current frame
+  std::vector<int> frames;                  // its own range (frames = "scene"); empty: none
   std::optional<DisplayTransform> display;  // empty: linear values sRGB-encoded
   // Non-empty: why display-referred output cannot look as the scene says (the job then
   // refuses PNG and TIFF output; EXR is fine).
   std::string display_refusal;
   // Job key -> what in the file the value came from, e.g. "render.resolution_x 1920 at 50 %".
   std::map<std::string, std::string> property;
-  std::vector<std::string> notes;      // shown once, by rank 0
+  std::vector<std::string> notes;  // shown once, by rank 0
 };
 
 class Engine {

@@ -1,8 +1,7 @@
 // Engine names, their option tables and their constructors.
-#include "adapters/engine.h"
-
 #include "adapters/blender/blender_engine.h"
 #include "adapters/builtin/builtin_engine.h"
+#include "adapters/engine.h"
 #include "adapters/povray/povray_engine.h"
 
 namespace dispatcher {

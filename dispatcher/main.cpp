@@ -8,15 +8,16 @@
 #include "dispatcher/simulate/simulate.h"
 
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <unistd.h>
 #include <iostream>
 #include <map>
 #include <sstream>
-#include <fmt/format.h>
 
 using namespace dispatcher;
 
@@ -28,17 +29,23 @@ std::string dashed(std::string key) {
 }
 
 std::string engine_keys_help() {
-  std::string out = "\nEngine keys (tables [builtin], [povray], [blender] of a job file, or --set ENGINE.KEY=VALUE):\n";
+  std::string out =
+      "\nEngine keys (tables [builtin], [povray], [blender] of a job file, or --set "
+      "ENGINE.KEY=VALUE):\n";
   for (auto& e : engine_names()) {
     out += "  [" + e + "]\n";
     for (auto& spec : engine_options(e)) {
       std::string def = std::visit(
           [](auto& v) -> std::string {
             using T = std::decay_t<decltype(v)>;
-            if constexpr (std::is_same_v<T, bool>) return v ? "true" : "false";
-            else if constexpr (std::is_same_v<T, std::string>) return "\"" + v + "\"";
-            else if constexpr (std::is_same_v<T, std::vector<std::string>>) return "[]";
-            else return fmt::format("{}", v);
+            if constexpr (std::is_same_v<T, bool>)
+              return v ? "true" : "false";
+            else if constexpr (std::is_same_v<T, std::string>)
+              return "\"" + v + "\"";
+            else if constexpr (std::is_same_v<T, std::vector<std::string>>)
+              return "[]";
+            else
+              return fmt::format("{}", v);
           },
           spec.default_value);
       char line[512];
@@ -58,7 +65,8 @@ int render(const std::string& input, const std::vector<Setting>& settings,
   request.input = input;
   request.settings = settings;
   RenderOutcome out = render_job(request, world);
-  if (out.code != 0 && rank == 0) std::fprintf(stderr, "dispatcher: error: %s\n", out.error.c_str());
+  if (out.code != 0 && rank == 0)
+    std::fprintf(stderr, "dispatcher: error: %s\n", out.error.c_str());
   if (out.abandon_mpi) {  // finalizing MPI would wait for the dead rank forever (ENGINE-FACTS)
     std::fflush(stdout);
     std::fflush(stderr);
@@ -89,7 +97,8 @@ struct JobOptions {
       if (std::find(skip.begin(), skip.end(), k.key) != skip.end()) continue;
       std::string names = "--" + dashed(k.key);
       if (k.key == "output") names = "-o," + names;
-      std::string help = k.help + (k.default_text.empty() ? "" : " [default: " + k.default_text + "]");
+      std::string help =
+          k.help + (k.default_text.empty() ? "" : " [default: " + k.default_text + "]");
       options[k.key] = cmd->add_option(names, values[k.key], help)->type_name(k.value_name);
     }
     if (std::find(skip.begin(), skip.end(), "report") == skip.end())
@@ -100,7 +109,8 @@ struct JobOptions {
         "let the scene run scripts stored in it (Blender); your decision, off by default");
     resume_flag = cmd->add_flag("--resume", resume,
                                 "finish an interrupted job: render only what its journal lacks");
-    fresh_flag = cmd->add_flag("--fresh", fresh, "discard the journal of an earlier run of the job");
+    fresh_flag =
+        cmd->add_flag("--fresh", fresh, "discard the journal of an earlier run of the job");
     journal_flag = cmd->add_flag("--journal,!--no-journal", journal,
                                  "keep finished buckets in <output>.journal [default: on]");
     stage_flag = cmd->add_flag("--stage,!--no-stage", stage,
@@ -145,8 +155,9 @@ int main(int argc, char** argv) {
   const Communicator world = Communicator::world();
   const int rank = world.rank();
 
-  CLI::App app{"dispatcher: renders a frame, or many, across MPI ranks.\n"
-               "Run it alone, or under mpirun: rank 0 hands out buckets, the others render them."};
+  CLI::App app{
+      "dispatcher: renders a frame, or many, across MPI ranks.\n"
+      "Run it alone, or under mpirun: rank 0 hands out buckets, the others render them."};
   app.require_subcommand(1);
   auto* cmd = app.add_subcommand("render", "render a scene (.pov) or a job file (.toml)");
   std::string input;
@@ -191,7 +202,8 @@ int main(int argc, char** argv) {
   sim->add_option("--ranks", simulate_options.ranks, "worker ranks [default: as recorded]");
   sim->add_option("--speeds", speeds, "relative speed per worker rank, e.g. 1,0.5,2")
       ->type_name("LIST");
-  sim->add_option("--bucket", simulate_options.bucket, "tiles, samples, frames [default: as recorded]");
+  sim->add_option("--bucket", simulate_options.bucket,
+                  "tiles, samples, frames [default: as recorded]");
   sim->add_option("--bucket-size", simulate_options.bucket_size, "[default: as recorded]");
   sim->add_option("--width", simulate_options.width, "pixels; costs scale [default: as recorded]");
   sim->add_option("--height", simulate_options.height, "pixels [default: as recorded]");
@@ -200,8 +212,10 @@ int main(int argc, char** argv) {
   sim->add_option("--bandwidth", simulate_options.bandwidth, "bytes per second [default: 1e9]");
   sim->add_option("--master-cost", simulate_options.master_cost,
                   "the master's seconds per message [default: 2e-5]");
-  sim->add_option("--startup", simulate_options.startup, "engine start-up per rank, seconds [default: as recorded]");
-  sim->add_option("--per-bucket", simulate_options.per_bucket, "engine overhead per bucket, seconds");
+  sim->add_option("--startup", simulate_options.startup,
+                  "engine start-up per rank, seconds [default: as recorded]");
+  sim->add_option("--per-bucket", simulate_options.per_bucket,
+                  "engine overhead per bucket, seconds");
   sim->add_option("--schedule", simulate_options.schedule,
                   "sequential, cost, split, duplicate [default: as recorded]");
   sim->add_option("--report-out", simulate_options.report_out,
@@ -228,8 +242,10 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     int code = 0;
-    if (rank == 0) code = app.exit(e);
-    else code = e.get_exit_code();
+    if (rank == 0)
+      code = app.exit(e);
+    else
+      code = e.get_exit_code();
     return code == 0 ? 0 : 2;
   }
 
@@ -241,7 +257,8 @@ int main(int argc, char** argv) {
       for (auto& v : split_list(speeds)) {
         char* end = nullptr;
         const double x = std::strtod(v.c_str(), &end);
-        if (*end || !(x > 0)) throw Error("command line (--speeds): '" + v + "' is not a positive speed");
+        if (*end || !(x > 0))
+          throw Error("command line (--speeds): '" + v + "' is not a positive speed");
         simulate_options.speeds.push_back(x);
       }
       if (advising) {
@@ -254,13 +271,15 @@ int main(int argc, char** argv) {
         for (auto& v : split_list(sizes)) {
           char* end = nullptr;
           const long x = std::strtol(v.c_str(), &end, 10);
-          if (*end || x < 1) throw Error("command line (--bucket-sizes): '" + v + "' is not a size");
+          if (*end || x < 1)
+            throw Error("command line (--bucket-sizes): '" + v + "' is not a size");
           advise.sizes.push_back(int(x));
         }
         advise.schedules = split_list(schedules);
         for (auto& p : advise.schedules)
           if (SchedulePolicy x; !parse_policy(p, x))
-            throw Error("command line (--schedules): '" + p + "' is not sequential, cost, split or duplicate");
+            throw Error("command line (--schedules): '" + p +
+                        "' is not sequential, cost, split or duplicate");
         advise.base = simulate_options;
       }
       rc = rank != 0 ? 0 : advising ? run_advise(advise) : run_simulate(simulate_options);

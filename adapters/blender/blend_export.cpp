@@ -1,11 +1,12 @@
 #include "adapters/blender/blend_export.h"
 
-#include "adapters/process/process.h"
 #include "adapters/engine.h"
+#include "adapters/process/process.h"
+
+#include <fmt/format.h>
 
 #include <string>
 #include <vector>
-#include <fmt/format.h>
 
 namespace dispatcher {
 namespace fs = std::filesystem;

@@ -5,12 +5,13 @@
 #include "adapters/blender/exr_tile.h"
 #include "adapters/process/process.h"
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
+
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
-#include <unistd.h>
-#include <fmt/format.h>
 
 namespace dispatcher::blender {
 namespace fs = std::filesystem;
@@ -42,22 +43,50 @@ int option_samples(const EngineJob& job) {
 const std::vector<OptionSpec>& options() {
   using T = OptionSpec::Type;
   static const std::vector<OptionSpec> specs = {
-      {"samples", T::Int,
+      {"samples",
+       T::Int,
        "Cycles samples per pixel (0: the job's spp); a count other than spp rules out "
        "bucket = \"samples\"",
-       OptionValue{0LL}, 0, 1 << 24, {}},
-      {"scene", T::String, "scene of the .blend to render (empty: the file's active scene)",
-       OptionValue{std::string()}, -1e300, 1e300, {}},
-      {"camera", T::String, "camera object to render through (empty: the scene's camera)",
-       OptionValue{std::string()}, -1e300, 1e300, {}},
-      {"view_layer", T::String, "view layer to render (empty: the first one that renders)",
-       OptionValue{std::string()}, -1e300, 1e300, {}},
-      {"device", T::String, "Cycles render device (CPU only in this build)",
-       OptionValue{std::string("CPU")}, -1e300, 1e300, {"CPU"}},
-      {"color_management", T::String,
+       OptionValue{0LL},
+       0,
+       1 << 24,
+       {}},
+      {"scene",
+       T::String,
+       "scene of the .blend to render (empty: the file's active scene)",
+       OptionValue{std::string()},
+       -1e300,
+       1e300,
+       {}},
+      {"camera",
+       T::String,
+       "camera object to render through (empty: the scene's camera)",
+       OptionValue{std::string()},
+       -1e300,
+       1e300,
+       {}},
+      {"view_layer",
+       T::String,
+       "view layer to render (empty: the first one that renders)",
+       OptionValue{std::string()},
+       -1e300,
+       1e300,
+       {}},
+      {"device",
+       T::String,
+       "Cycles render device (CPU only in this build)",
+       OptionValue{std::string("CPU")},
+       -1e300,
+       1e300,
+       {"CPU"}},
+      {"color_management",
+       T::String,
        "PNG/TIFF through the .blend's view transform, look, exposure and gamma (scene), or "
        "the linear frame sRGB-encoded as the other engines write it (srgb)",
-       OptionValue{std::string("scene")}, -1e300, 1e300, {"scene", "srgb"}},
+       OptionValue{std::string("scene")},
+       -1e300,
+       1e300,
+       {"scene", "srgb"}},
   };
   return specs;
 }
@@ -66,8 +95,9 @@ std::unique_ptr<Engine> make_engine() { return std::make_unique<BlenderEngine>()
 
 void check_installed() {
   if (find_on_path("blender").empty())
-    throw Error("engine 'blender': the 'blender' program was not found on PATH (install "
-                "Blender 3.x, or add its directory to PATH)");
+    throw Error(
+        "engine 'blender': the 'blender' program was not found on PATH (install "
+        "Blender 3.x, or add its directory to PATH)");
 }
 
 fs::path worker_script() {
@@ -75,7 +105,8 @@ fs::path worker_script() {
   std::error_code ec;
   fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   // An installed (or moved) tree: <prefix>/bin/dispatcher and <prefix>/share/dispatcher/.
-  if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share/dispatcher/blender_worker.py");
+  if (!ec)
+    candidates.push_back(exe.parent_path().parent_path() / "share/dispatcher/blender_worker.py");
   candidates.push_back(DISPATCHER_BLENDER_WORKER_SOURCE);
   candidates.push_back(DISPATCHER_BLENDER_WORKER_INSTALLED);
   for (auto& c : candidates)
@@ -139,9 +170,10 @@ void BlenderEngine::launch(const EngineJob& job) {
   set_up_ = false;
   fs::path script = worker_script();
   if (script.empty())
-    throw Error("blender: the worker script blender_worker.py was not found (looked in "
-                "share/dispatcher/ beside the binary, " DISPATCHER_BLENDER_WORKER_INSTALLED
-                " and " DISPATCHER_BLENDER_WORKER_SOURCE ")");
+    throw Error(
+        "blender: the worker script blender_worker.py was not found (looked in "
+        "share/dispatcher/ beside the binary, " DISPATCHER_BLENDER_WORKER_INSTALLED
+        " and " DISPATCHER_BLENDER_WORKER_SOURCE ")");
   // Absolute: Blender resolves a relative path against $PWD, which need not be our directory.
   Launch launch{fs::absolute(job.scene), script, scratch(), job.threads, job.trust_scene};
   blender_ = std::make_unique<BlenderProcess>(launch);
@@ -221,7 +253,10 @@ Tile BlenderEngine::render(const Bucket& bucket) {
   fs::remove(tile, ec);  // never read a tile of an earlier bucket
   json req = {{"op", "render"},
               {"frame", bucket.frame},
-              {"x0", r.x0}, {"y0", r.y0}, {"x1", r.x1}, {"y1", r.y1},
+              {"x0", r.x0},
+              {"y0", r.y0},
+              {"x1", r.x1},
+              {"y1", r.y1},
               {"border", {border.min_x, border.max_x, border.min_y, border.max_y}},
               {"sample_begin", begin},
               {"sample_end", end},
@@ -317,29 +352,36 @@ SceneDefaults BlenderEngine::scene_defaults(const EngineJob& job, bool prepare_f
                     (option_string(job, "view_layer").empty() ? " (the first that renders)" : ""));
   const std::string mode = answer["color_mode"];
   if (mode == "BW")
-    d.notes.push_back("blender: the .blend writes grey images (image_settings.color_mode BW); "
-                      "the dispatcher writes colour (RGBA)");
+    d.notes.push_back(
+        "blender: the .blend writes grey images (image_settings.color_mode BW); "
+        "the dispatcher writes colour (RGBA)");
   else if (mode == "RGB" && answer["film_transparent"].get<bool>())
-    d.notes.push_back("blender: the .blend writes RGB over black (image_settings.color_mode "
-                      "RGB, transparent film); the dispatcher writes RGBA");
+    d.notes.push_back(
+        "blender: the .blend writes RGB over black (image_settings.color_mode "
+        "RGB, transparent film); the dispatcher writes RGBA");
 
   if (option_string(job, "color_management") == "srgb") return d;
   const json& c = answer["color"];
   const std::string where = c["override"].get<bool>() ? "image_settings" : "scene";
   if (c["curve_mapping"].get<bool>()) {
-    d.display_refusal = where + ".view_settings.use_curve_mapping is on, a curve that the "
+    d.display_refusal = where +
+                        ".view_settings.use_curve_mapping is on, a curve that the "
                         "dispatcher cannot apply to PNG/TIFF output ([blender] color_management "
                         "= \"srgb\" writes plain sRGB instead)";
     return d;
   }
   if (c["config"].get<std::string>().empty()) {
-    d.display_refusal = "Blender's OpenColorIO config (datafiles/colormanagement/config.ocio) "
-                        "was not found, so its view transform cannot be applied";
+    d.display_refusal =
+        "Blender's OpenColorIO config (datafiles/colormanagement/config.ocio) "
+        "was not found, so its view transform cannot be applied";
     return d;
   }
-  d.display = DisplayTransform{c["config"],          c["display"],
-                               c["view"],            c["look"] == "None" ? "" : c["look"],
-                               c["exposure"].get<float>(), c["gamma"].get<float>(),
+  d.display = DisplayTransform{c["config"],
+                               c["display"],
+                               c["view"],
+                               c["look"] == "None" ? "" : c["look"],
+                               c["exposure"].get<float>(),
+                               c["gamma"].get<float>(),
                                answer["dither"].get<float>()};
   d.property["display"] = where + ".view_settings and display_settings";
   return d;

@@ -7,10 +7,11 @@
 
 #include "adapters/engine.h"
 
+#include <sys/types.h>
+
 #include <filesystem>
 #include <memory>
 #include <string>
-#include <sys/types.h>
 #include <vector>
 
 namespace dispatcher::blender {
@@ -56,8 +57,8 @@ private:
   std::string scene_, camera_, view_layer_;
   int samples_ = 0;  // [blender] samples; 0: the job's spp
   std::unique_ptr<BlenderProcess> blender_;
-  bool set_up_ = false;     // blender_ has had its setup request
-  std::string launched_;    // what blender_ was started with (file, threads, trust)
+  bool set_up_ = false;   // blender_ has had its setup request
+  std::string launched_;  // what blender_ was started with (file, threads, trust)
   std::filesystem::path scratch_;
   std::vector<std::string> notes_;
   int starts_ = 0;

@@ -1,17 +1,19 @@
 #include "adapters/blender/blender_process.h"
 
+#include <fmt/format.h>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <deque>
-#include <fcntl.h>
 #include <fstream>
-#include <poll.h>
-#include <sys/socket.h>
-#include <unistd.h>
-#include <fmt/format.h>
 
 namespace dispatcher::blender {
 namespace fs = std::filesystem;
@@ -70,19 +72,15 @@ std::string describe_exit(int status) {
 }  // namespace
 
 std::vector<std::string> blender_arguments(const Launch& l, int child_fd) {
-  return {"blender",
-          "-b",
-          "-noaudio",
+  return {"blender", "-b", "-noaudio",
           // The user's preferences and add-ons differ from host to host; renders must not.
           "--factory-startup",
           // Some builds (Debian's) already default to -Y; say it either way.
           l.trust_scene ? "-y" : "-Y",
           // Before --python, so that it applies to the worker script.
-          "--python-exit-code", "3",
-          "-t", std::to_string(l.threads),
+          "--python-exit-code", "3", "-t", std::to_string(l.threads),
           l.blend.string(),  // after the options above, before --python: arguments run in order
-          "--python", l.script.string(),
-          "--", "--fd", std::to_string(child_fd)};
+          "--python", l.script.string(), "--", "--fd", std::to_string(child_fd)};
 }
 
 BlenderProcess::BlenderProcess(const Launch& launch)
@@ -184,8 +182,10 @@ std::string BlenderProcess::read_line(double timeout) {
     if (r < 0 && errno != EINTR) gone("while waiting for its answer");
     if (r > 0) {
       ssize_t n = read(fd_, chunk, sizeof chunk);
-      if (n > 0) buffer_.append(chunk, size_t(n));
-      else if (n == 0 || errno != EINTR) gone("before it answered");
+      if (n > 0)
+        buffer_.append(chunk, size_t(n));
+      else if (n == 0 || errno != EINTR)
+        gone("before it answered");
     } else if (!process_.running()) {
       gone("before it answered");
     }

@@ -3,8 +3,8 @@
 // stdout and stderr go to files, read only to quote Blender's own error lines in messages.
 #pragma once
 
-#include "adapters/process/process.h"
 #include "adapters/engine.h"
+#include "adapters/process/process.h"
 
 #include <nlohmann/json.hpp>
 
@@ -18,7 +18,7 @@ struct Launch {
   std::filesystem::path script;  // worker.py
   std::filesystem::path logs;    // directory for blender.out / blender.err
   int threads = 1;
-  bool trust_scene = false;      // let the file's scripts and drivers run (the user's decision)
+  bool trust_scene = false;  // let the file's scripts and drivers run (the user's decision)
 };
 
 // The argument vector for `launch`, with the worker's end of the socket on `child_fd`.

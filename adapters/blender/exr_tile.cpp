@@ -3,16 +3,17 @@
 #include "adapters/engine.h"
 
 #include <OpenImageIO/imageio.h>
+#include <fmt/format.h>
 
 #include <algorithm>
-#include <fmt/format.h>
 
 namespace dispatcher::blender {
 
 std::vector<float> read_rgba_tile(const std::filesystem::path& file, int width, int height) {
   auto in = OIIO::ImageInput::open(file.string());
-  if (!in) throw Error("blender: cannot read the tile it wrote (" + file.string() + "): " +
-                       OIIO::geterror());
+  if (!in)
+    throw Error("blender: cannot read the tile it wrote (" + file.string() +
+                "): " + OIIO::geterror());
   const OIIO::ImageSpec& spec = in->spec();
   if (spec.width != width || spec.height != height)
     throw Error(fmt::format("blender: the tile is {}x{}, expected {}x{}", spec.width, spec.height,
@@ -25,7 +26,8 @@ std::vector<float> read_rgba_tile(const std::filesystem::path& file, int width, 
   };
   const int rgba[4] = {index("R"), index("G"), index("B"), index("A")};
   for (int c = 0; c < 3; ++c)
-    if (rgba[c] < 0) throw Error("blender: the tile " + file.string() + " has no R, G and B channels");
+    if (rgba[c] < 0)
+      throw Error("blender: the tile " + file.string() + " has no R, G and B channels");
 
   std::vector<float> all(size_t(width) * height * spec.nchannels);
   if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, all.data()))

@@ -1,41 +1,61 @@
 #include "adapters/builtin/builtin_engine.h"
 
+#include "adapters/builtin/render/classic.h"
+#include "adapters/builtin/render/integrator.h"
+#include "adapters/builtin/render/tile_renderer.h"
+#include "adapters/builtin/render/world.h"
+#include "adapters/builtin/sdl/parser.h"
 #include "dispatcher/core/files.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <thread>
 
-#include "adapters/builtin/render/classic.h"
-#include "adapters/builtin/render/integrator.h"
-#include "adapters/builtin/sdl/parser.h"
-#include "adapters/builtin/render/tile_renderer.h"
-#include "adapters/builtin/render/world.h"
-
 namespace dispatcher::builtin {
 
 const std::vector<OptionSpec>& options() {
   static const std::vector<OptionSpec> specs = {
-      {"max_depth", OptionSpec::Type::Int,
+      {"max_depth",
+       OptionSpec::Type::Int,
        "maximum number of surface interactions per path (1: direct light only); the scene's "
        "global_settings max_trace_level lowers it further (path model only)",
-       OptionValue{8LL}, 1, 1000, {}},
-      {"model", OptionSpec::Type::String,
+       OptionValue{8LL},
+       1,
+       1000,
+       {}},
+      {"model",
+       OptionSpec::Type::String,
        "illumination model: 'path' (physically based path tracing) or 'classic' (POV-Ray's own "
        "illumination, no global illumination; with spp = 1 it matches povray -A pixel for pixel)",
-       OptionValue{std::string("path")}, -1e300, 1e300, {"path", "classic"}},
-      {"photons", OptionSpec::Type::Int,
+       OptionValue{std::string("path")},
+       -1e300,
+       1e300,
+       {"path", "classic"}},
+      {"photons",
+       OptionSpec::Type::Int,
        "photons shot for the caustic map (path model); 0: no caustics. The map is built only "
        "when a mirror or refracting object can be lit by a light",
-       OptionValue{200000LL}, 0, 100000000, {}},
-      {"photon_radius", OptionSpec::Type::Float,
+       OptionValue{200000LL},
+       0,
+       100000000,
+       {}},
+      {"photon_radius",
+       OptionSpec::Type::Float,
        "largest radius within which caustic photons are gathered (the nearest 50), in scene "
        "units; 0: 1/50 of the photons' spread",
-       OptionValue{0.0}, 0, 1e30, {}},
-      {"clamp", OptionSpec::Type::FloatOrOff,
+       OptionValue{0.0},
+       0,
+       1e30,
+       {}},
+      {"clamp",
+       OptionSpec::Type::FloatOrOff,
        "firefly clamp: no sample's radiance brighter than this in its largest channel "
        "(biased, darkens highlights), or \"off\"",
-       OptionValue{std::string("off")}, 1e-6, 1e30, {}},
+       OptionValue{std::string("off")},
+       1e-6,
+       1e30,
+       {}},
   };
   return specs;
 }
@@ -71,9 +91,8 @@ std::vector<std::filesystem::path> BuiltinEngine::scene_files(const EngineJob& j
     parser.parse_file(job.scene);
     for (const fs::path& f : parser.files_read()) {
       const fs::path file = fs::absolute(f).lexically_normal();
-      const bool library =
-          std::any_of(parser.include_paths.begin(), parser.include_paths.end(),
-                      [&](const fs::path& dir) { return is_within(file, dir); });
+      const bool library = std::any_of(parser.include_paths.begin(), parser.include_paths.end(),
+                                       [&](const fs::path& dir) { return is_within(file, dir); });
       if (!library) files.insert(file);
     }
   }
@@ -83,7 +102,7 @@ std::vector<std::filesystem::path> BuiltinEngine::scene_files(const EngineJob& j
 void BuiltinEngine::prepare(const EngineJob& job, const Resources& resources) {
   if (job.width <= 0 || job.height <= 0) {
     throw FatalError("builtin: the image size must be positive, got " + std::to_string(job.width) +
-                "x" + std::to_string(job.height));
+                     "x" + std::to_string(job.height));
   }
   if (job.frames.empty()) throw FatalError("builtin: the job has no frames");
   job_ = job;
@@ -130,7 +149,9 @@ void BuiltinEngine::prepare(const EngineJob& job, const Resources& resources) {
       transport_.clamp = *v;
     } else {
       throw FatalError("builtin: key 'clamp': expected \"off\" or a positive radiance, got " +
-                       (s ? "'" + *s + "'" : v ? std::to_string(*v) : std::string("another type")));
+                       (s   ? "'" + *s + "'"
+                        : v ? std::to_string(*v)
+                            : std::string("another type")));
     }
   }
   features_.clear();
@@ -162,15 +183,17 @@ void BuiltinEngine::load_frame(int frame) {
       }
     }
     if (scene.globals.radiosity) {
-      notes_.insert("builtin: " + scene.globals.radiosity->prefix() +
-                    "the scene's radiosity block is rendered as the path model's global illumination" +
-                    (classic_ ? ", not with the classic model, which has none" : ""));
+      notes_.insert(
+          "builtin: " + scene.globals.radiosity->prefix() +
+          "the scene's radiosity block is rendered as the path model's global illumination" +
+          (classic_ ? ", not with the classic model, which has none" : ""));
       classic_ = false;
     }
     world = std::make_unique<World>(scene, job_.width, job_.height);
     if (scene.camera.aperture > 0 && scene.camera.blur_samples > 0) {
-      notes_.insert("builtin: the camera's blur_samples is ignored; every one of the job's spp "
-                    "samples takes its own lens sample");
+      notes_.insert(
+          "builtin: the camera's blur_samples is ignored; every one of the job's spp "
+          "samples takes its own lens sample");
     }
   } catch (const FatalError&) {
     throw;
@@ -188,8 +211,9 @@ void BuiltinEngine::load_frame(int frame) {
     make_integrator(given_map_ ? std::make_unique<PhotonMap>(PhotonMap::from_bytes(*given_map_))
                                : nullptr);
     if constexpr (!kFullTransport) {
-      notes_.insert("builtin: this build has the stripped path model (BUILTIN_FULL_TRANSPORT=OFF): "
-                    "no lens, area-light points, transparency, emitter sampling, caustics or clamp");
+      notes_.insert(
+          "builtin: this build has the stripped path model (BUILTIN_FULL_TRANSPORT=OFF): "
+          "no lens, area-light points, transparency, emitter sampling, caustics or clamp");
     }
   }
   if (!classic_) {
@@ -240,13 +264,14 @@ Tile BuiltinEngine::render(const Bucket& bucket) {
   if (r.x0 < 0 || r.y0 < 0 || r.x1 > job_.width || r.y1 > job_.height || r.x0 > r.x1 ||
       r.y0 > r.y1) {
     throw FatalError("builtin: bucket " + std::to_string(bucket.id) + " rectangle [" +
-                std::to_string(r.x0) + "," + std::to_string(r.x1) + ")x[" + std::to_string(r.y0) +
-                "," + std::to_string(r.y1) + ") is not inside the " + std::to_string(job_.width) +
-                "x" + std::to_string(job_.height) + " image");
+                     std::to_string(r.x0) + "," + std::to_string(r.x1) + ")x[" +
+                     std::to_string(r.y0) + "," + std::to_string(r.y1) + ") is not inside the " +
+                     std::to_string(job_.width) + "x" + std::to_string(job_.height) + " image");
   }
   if (bucket.sample_begin < 0 || bucket.sample_end <= bucket.sample_begin) {
-    throw FatalError("builtin: bucket " + std::to_string(bucket.id) + " has an empty sample range [" +
-                std::to_string(bucket.sample_begin) + "," + std::to_string(bucket.sample_end) + ")");
+    throw FatalError("builtin: bucket " + std::to_string(bucket.id) +
+                     " has an empty sample range [" + std::to_string(bucket.sample_begin) + "," +
+                     std::to_string(bucket.sample_end) + ")");
   }
   const auto start = std::chrono::steady_clock::now();
   if (bucket.frame != frame_) load_frame(bucket.frame);  // throws on a bad scene, as prepare
@@ -258,12 +283,13 @@ Tile BuiltinEngine::render(const Bucket& bucket) {
   // 8/16-bit file as they are, so the film's sRGB encoding cannot round them differently.
   const bool as_written =
       classic_ && !world.gamma_correction() && lower_extension(job_.output) != ".exr";
-  Tile tile = classic_ ? render_tile(bucket, threads, [&](int x, int y, int s) {
-    return classic_sample(world, x, y, s, seed, depth, as_written);
-  })
-                      : render_tile(bucket, threads, [&](int x, int y, int s) {
-    return integrator_->sample(x, y, s);
-  });
+  Tile tile = classic_
+                  ? render_tile(bucket, threads,
+                                [&](int x, int y, int s) {
+                                  return classic_sample(world, x, y, s, seed, depth, as_written);
+                                })
+                  : render_tile(bucket, threads,
+                                [&](int x, int y, int s) { return integrator_->sample(x, y, s); });
   if (as_written) tile.encoding = Encoding::Display;
   tile.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return tile;
@@ -275,9 +301,7 @@ int BuiltinEngine::render_threads() const {
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
-std::vector<std::string> BuiltinEngine::notes() const {
-  return {notes_.begin(), notes_.end()};
-}
+std::vector<std::string> BuiltinEngine::notes() const { return {notes_.begin(), notes_.end()}; }
 
 std::vector<std::string> BuiltinEngine::features() const {
   std::vector<std::string> f(features_.begin(), features_.end());

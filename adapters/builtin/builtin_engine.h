@@ -1,18 +1,18 @@
 // The built-in engine: a documented subset of POV-Ray's scene language (SUBSET.md), rendered
-// by a path tracer (model "path") or by POV-Ray's own illumination model ("classic"). Any rectangle and any sample range render bit-identically to the same pixels
-// of a full render, so the dispatcher may split images in both ways.
+// by a path tracer (model "path") or by POV-Ray's own illumination model ("classic"). Any rectangle
+// and any sample range render bit-identically to the same pixels of a full render, so the
+// dispatcher may split images in both ways.
 #pragma once
+
+#include "adapters/builtin/render/integrator.h"
+#include "adapters/engine.h"
 
 #include <memory>
 #include <set>
 #include <string>
 #include <vector>
 
-#include "adapters/builtin/render/integrator.h"
-#include "adapters/engine.h"
-
 namespace dispatcher::builtin {
-
 
 // The [builtin] options of a job file.
 const std::vector<OptionSpec>& options();
@@ -54,12 +54,12 @@ private:
   EngineJob job_;
   bool prepared_ = false;
   int option_max_depth_ = 8;
-  bool classic_ = false;  // [builtin] model = "classic"
-  int max_depth_ = 8;  // option, capped by the scene's max_trace_level
-  int frame_ = 0;      // the frame world_ was built for
+  bool classic_ = false;         // [builtin] model = "classic"
+  int max_depth_ = 8;            // option, capped by the scene's max_trace_level
+  int frame_ = 0;                // the frame world_ was built for
   TransportSettings transport_;  // path model: [builtin] photons, photon_radius, clamp
   std::unique_ptr<World> world_;
-  std::unique_ptr<PathIntegrator> integrator_;  // path model; reads world_
+  std::unique_ptr<PathIntegrator> integrator_;            // path model; reads world_
   const std::vector<std::uint8_t>* given_map_ = nullptr;  // during prepare: the shared map
   std::set<std::string> features_;
   std::set<std::string> notes_;

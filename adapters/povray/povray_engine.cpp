@@ -1,9 +1,9 @@
 #include "adapters/povray/povray_engine.h"
 
-#include "dispatcher/core/files.h"
-#include "adapters/process/process.h"
 #include "adapters/povray/povray_options.h"
+#include "adapters/process/process.h"
 #include "adapters/process/sandbox.h"
+#include "dispatcher/core/files.h"
 
 #include <OpenImageIO/imageio.h>
 
@@ -22,8 +22,8 @@ namespace {
 
 const fs::path kIncludeDir = "/usr/share/povray-3.7/include";
 // What every host has of its own: programs, libraries, POV-Ray's include library.
-const char* const kSystemDirs[] = {"/usr", "/etc", "/lib", "/lib32", "/lib64", "/bin", "/sbin",
-                                   "/proc", "/sys", "/dev", "/run"};
+const char* const kSystemDirs[] = {"/usr",  "/etc",  "/lib", "/lib32", "/lib64", "/bin",
+                                   "/sbin", "/proc", "/sys", "/dev",   "/run"};
 
 double now() {
   using namespace std::chrono;
@@ -37,8 +37,10 @@ std::string povray_says(const fs::path& log) {
   std::vector<std::string> lines;
   for (std::string line; std::getline(in, line);) {
     bool continues = line.size() > 1 && line[0] == ' ' && line[1] != ' ' && !lines.empty();
-    if (continues) lines.back() += line;
-    else lines.push_back(line);
+    if (continues)
+      lines.back() += line;
+    else
+      lines.push_back(line);
   }
   static const std::regex error(R"((Parse Error|Fatal error|[Ee]rror:|^File '.*' line))");
   std::string out;
@@ -64,7 +66,8 @@ public:
     scene_ = fs::absolute(job.scene);
     if (!fs::is_regular_file(scene_)) throw Error(scene_.string() + ": no such scene file");
     exr_ = lower_extension(job.output) == ".exr";
-    sandbox_ = std::make_unique<Sandbox>(scene_.parent_path(), kIncludeDir, job.options.get_bool("sandbox"));
+    sandbox_ = std::make_unique<Sandbox>(scene_.parent_path(), kIncludeDir,
+                                         job.options.get_bool("sandbox"));
     // No trial parse here: it would cost every rank a POV-Ray start-up before its first bucket.
     // A parse error makes povray exit with 1 on the first bucket, which stops the whole job
     // (FatalError) with POV-Ray's message instead of retrying.
@@ -107,8 +110,9 @@ public:
   // folders and its own private one.
   std::vector<fs::path> scene_files(const EngineJob& job) override {
     if (find_on_path("strace").empty())
-      throw Error("engine 'povray': staging a scene finds the files POV-Ray reads with strace "
-                  "(Debian: apt-get install strace)");
+      throw Error(
+          "engine 'povray': staging a scene finds the files POV-Ray reads with strace "
+          "(Debian: apt-get install strace)");
     prepare(job, {});
     Bucket one;
     one.frame = job.frames.front();
@@ -128,9 +132,8 @@ public:
       if (file.is_relative()) file = sandbox_->private_dir() / file;  // POV-Ray's working dir
       file = file.lexically_normal();
       std::error_code ec;
-      const bool system = std::any_of(
-          std::begin(kSystemDirs), std::end(kSystemDirs),
-          [&](const char* dir) { return is_within(file, dir); });
+      const bool system = std::any_of(std::begin(kSystemDirs), std::end(kSystemDirs),
+                                      [&](const char* dir) { return is_within(file, dir); });
       if (!system && !is_within(file, sandbox_->private_dir()) && fs::is_regular_file(file, ec))
         files.insert(file);
     }
@@ -150,16 +153,20 @@ private:
     // POV-Ray's region is 1-based and inclusive; an end of 1 means "the full width", so a
     // region ending at the first column or row renders one more and is cropped.
     int ec = std::max(r.x1, std::min(2, W)), er = std::max(r.y1, std::min(2, H));
-    std::vector<std::string> a{"povray", "-D", "-V", "+I" + scene_.string(),
+    std::vector<std::string> a{"povray",
+                               "-D",
+                               "-V",
+                               "+I" + scene_.string(),
                                "+O" + (dir / (exr_ ? "tile.exr" : "tile.png")).string(),
                                exr_ ? "+FE" : "+FN" + std::to_string(job_.bit_depth == 16 ? 16 : 8),
                                "+WT" + std::to_string(std::max(1, job_.threads)),
-                               "+L" + scene_.parent_path().string(), "+L" + kIncludeDir.string()};
+                               "+L" + scene_.parent_path().string(),
+                               "+L" + kIncludeDir.string()};
     // Animation: the clock as POV-Ray's own .ini animation sets it, one frame at a time.
     if (job_.frames.size() > 1) {
       auto [lo, hi] = std::minmax_element(job_.frames.begin(), job_.frames.end());
-      a.insert(a.end(), {"+KFI" + std::to_string(*lo), "+KFF" + std::to_string(*hi), "+KI0",
-                         "+KF1", "+SF" + std::to_string(b.frame), "+EF" + std::to_string(b.frame)});
+      a.insert(a.end(), {"+KFI" + std::to_string(*lo), "+KFF" + std::to_string(*hi), "+KI0", "+KF1",
+                         "+SF" + std::to_string(b.frame), "+EF" + std::to_string(b.frame)});
     }
     a.insert(a.end(), settings_.args.begin(), settings_.args.end());
     a.insert(a.end(), {"+W" + std::to_string(W), "+H" + std::to_string(H),
@@ -176,7 +183,8 @@ private:
       throw Error("invalid region for POV-Ray: " + std::to_string(r.x0) + "," +
                   std::to_string(r.y0) + "-" + std::to_string(r.x1) + "," + std::to_string(r.y1));
     Run run;
-    run.dir = sandbox_->private_dir() / ("b" + std::to_string(b.id) + "_" + std::to_string(++serial_));
+    run.dir =
+        sandbox_->private_dir() / ("b" + std::to_string(b.id) + "_" + std::to_string(++serial_));
     fs::create_directories(run.dir);
     ProcessSpec spec = sandbox_->wrap(arguments(b, run.dir));
     if (!trace.empty())
@@ -192,12 +200,16 @@ private:
 
   Tile finish(Run& run, const Bucket& b) {
     const fs::path log = run.dir / "console.txt";
-    double left = job_.bucket_timeout > 0 ? std::max(0.01, job_.bucket_timeout - (now() - run.started)) : 0;
+    double left =
+        job_.bucket_timeout > 0 ? std::max(0.01, job_.bucket_timeout - (now() - run.started)) : 0;
     auto status = run.process.wait(left);
     Tile tile;
     tile.bucket = b;
     tile.seconds = now() - run.started;
-    auto cleanup = [&] { std::error_code ec; fs::remove_all(run.dir, ec); };
+    auto cleanup = [&] {
+      std::error_code ec;
+      fs::remove_all(run.dir, ec);
+    };
     if (!status) {
       cleanup();
       throw Error("povray took longer than bucket_timeout (" + std::to_string(job_.bucket_timeout) +
@@ -214,8 +226,9 @@ private:
     if (*status != 0 || image.empty()) {
       std::string says = tail_of_file(log, 6);
       cleanup();
-      throw Error("povray " + (*status != 0 ? "exited with status " + std::to_string(*status)
-                                             : std::string("wrote no image")) +
+      throw Error("povray " +
+                  (*status != 0 ? "exited with status " + std::to_string(*status)
+                                : std::string("wrote no image")) +
                   ":\n  " + says);
     }
     read_region(image, b.rect, tile);
@@ -249,7 +262,7 @@ private:
   bool exr_ = false;
   std::unique_ptr<Sandbox> sandbox_;
   std::map<int, Run> running_;  // started on a hint, not yet collected
-  std::vector<int> hinted_;  // the buckets this rank holds next
+  std::vector<int> hinted_;     // the buckets this rank holds next
   int serial_ = 0;
   int starts_ = 0;
 };
@@ -260,7 +273,8 @@ std::unique_ptr<Engine> make_engine() { return std::make_unique<PovrayEngine>();
 
 void check_installed() {
   if (find_on_path("povray").empty())
-    throw Error("engine 'povray': the povray program is not on PATH (Debian: apt-get install povray)");
+    throw Error(
+        "engine 'povray': the povray program is not on PATH (Debian: apt-get install povray)");
 }
 
 }  // namespace dispatcher::povray

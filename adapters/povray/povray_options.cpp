@@ -9,20 +9,40 @@ namespace dispatcher::povray {
 const std::vector<OptionSpec>& options() {
   using T = OptionSpec::Type;
   static const std::vector<OptionSpec> specs{
-      {"antialias", T::FloatOrOff, "anti-aliasing threshold (+A), or \"off\"", std::string("off"), 0, 3, {}},
-      {"antialias_method", T::Int, "sampling method (+AM): 1 non-recursive, 2 recursive, 3 adaptive",
-       1LL, 1, 3, {}},
+      {"antialias",
+       T::FloatOrOff,
+       "anti-aliasing threshold (+A), or \"off\"",
+       std::string("off"),
+       0,
+       3,
+       {}},
+      {"antialias_method",
+       T::Int,
+       "sampling method (+AM): 1 non-recursive, 2 recursive, 3 adaptive",
+       1LL,
+       1,
+       3,
+       {}},
       {"antialias_depth", T::Int, "anti-aliasing depth (+R)", 3LL, 1, 9, {}},
       {"jitter", T::Bool, "jitter anti-aliasing samples (+J)", true, 0, 0, {}},
       {"quality", T::Int, "render quality (+Q)", 9LL, 0, 11, {}},
-      {"options", T::StringList,
-       "other POV-Ray options for every bucket, e.g. [\"+UL\", \"Declare=Detail=2\"]; output, region, "
+      {"options",
+       T::StringList,
+       "other POV-Ray options for every bucket, e.g. [\"+UL\", \"Declare=Detail=2\"]; output, "
+       "region, "
        "size, display, thread and animation options are the dispatcher's",
-       std::vector<std::string>{}, 0, 0, {}},
-      {"sandbox", T::Bool,
+       std::vector<std::string>{},
+       0,
+       0,
+       {}},
+      {"sandbox",
+       T::Bool,
        "run povray in a bubblewrap sandbox that only sees the scene, the include files and a "
        "private directory (POV-Ray 3.7 does not enforce povray.conf's file restrictions)",
-       true, 0, 0, {}},
+       true,
+       0,
+       0,
+       {}},
   };
   return specs;
 }
@@ -37,15 +57,16 @@ std::string lower(std::string s) {
 bool starts_with(const std::string& s, const std::string& p) { return s.rfind(p, 0) == 0; }
 
 // Switches (after + or -) that make sense per bucket, longest first.
-const std::vector<std::string> kSwitches{"am", "bs", "mb", "mv", "ul", "uv", "su", "ur",
-                                         "q",  "a",  "r",  "j"};
+const std::vector<std::string> kSwitches{"am", "bs", "mb", "mv", "ul", "uv",
+                                         "su", "ur", "q",  "a",  "r",  "j"};
 // Key=value options that make sense per bucket (lower case).
-const std::vector<std::string> kKeys{
-    "quality",        "antialias",        "antialias_threshold", "antialias_depth",
-    "sampling_method", "jitter",          "jitter_amount",       "antialias_gamma",
-    "declare",        "bounding",         "bounding_method",     "bounding_threshold",
-    "light_buffer",   "vista_buffer",     "split_unions",        "remove_bounds",
-    "version",        "render_block_size", "file_gamma"};
+const std::vector<std::string> kKeys{"quality",         "antialias",       "antialias_threshold",
+                                     "antialias_depth", "sampling_method", "jitter",
+                                     "jitter_amount",   "antialias_gamma", "declare",
+                                     "bounding",        "bounding_method", "bounding_threshold",
+                                     "light_buffer",    "vista_buffer",    "split_unions",
+                                     "remove_bounds",   "version",         "render_block_size",
+                                     "file_gamma"};
 
 bool truthy(const std::string& v) {
   std::string s = lower(v);
@@ -56,8 +77,8 @@ bool truthy(const std::string& v) {
   std::string keys;
   for (auto& k : kKeys) keys += (keys.empty() ? "" : ", ") + k;
   throw Error("key 'povray.options': '" + opt + "' " + why +
-              " (allowed: +/-Q A AM R J BS MB MV UL UV SU UR, or Key=value with key one of " + keys +
-              ")");
+              " (allowed: +/-Q A AM R J BS MB MV UL UV SU UR, or Key=value with key one of " +
+              keys + ")");
 }
 
 // Applies one option's effect on the settings that decide the bucket grid.
@@ -101,8 +122,9 @@ Settings settings_from(const OptionValues& v) {
                              [&](auto& sw) { return starts_with(body, sw); });
       if (it == kSwitches.end()) {
         if (!body.empty() && std::string("oiwhfdpvxcksel").find(body[0]) != std::string::npos)
-          refuse(opt, "is an output, input, size, region, display, thread or animation option, "
-                      "which the dispatcher sets per bucket");
+          refuse(opt,
+                 "is an output, input, size, region, display, thread or animation option, "
+                 "which the dispatcher sets per bucket");
         refuse(opt, "is not an option the dispatcher passes to POV-Ray");
       }
       // "+AM2" is AM, not A with value "M2": the longest switch wins by list order.

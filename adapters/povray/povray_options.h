@@ -13,8 +13,8 @@ const std::vector<OptionSpec>& options();
 // What the options add up to, as far as cutting the frame is concerned.
 struct Settings {
   bool antialias = false;
-  int method = 1;          // +AM
-  int block_size = 32;     // +BS: the render-block grid regions must snap to under method 1
+  int method = 1;                 // +AM
+  int block_size = 32;            // +BS: the render-block grid regions must snap to under method 1
   std::vector<std::string> args;  // POV-Ray options for every bucket (quality, AA, user's own)
 };
 

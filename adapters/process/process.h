@@ -3,23 +3,24 @@
 // engine and everything it started.
 #pragma once
 
+#include <sys/types.h>
+
 #include <filesystem>
 #include <map>
 #include <optional>
 #include <string>
-#include <sys/types.h>
 #include <vector>
 
 namespace dispatcher {
 
 struct ProcessSpec {
-  std::vector<std::string> argv;            // argv[0] is looked up on PATH
-  std::filesystem::path cwd;                // empty: inherit
-  std::map<std::string, std::string> env;   // set (or, with an empty value, unset) in the child
-  bool clear_env = false;                   // start from PATH only, plus `env`
-  std::filesystem::path stdout_file;        // empty: /dev/null
-  std::filesystem::path stderr_file;        // empty: /dev/null
-  std::vector<std::pair<int, int>> fds;     // (parent fd, child fd) to pass through
+  std::vector<std::string> argv;           // argv[0] is looked up on PATH
+  std::filesystem::path cwd;               // empty: inherit
+  std::map<std::string, std::string> env;  // set (or, with an empty value, unset) in the child
+  bool clear_env = false;                  // start from PATH only, plus `env`
+  std::filesystem::path stdout_file;       // empty: /dev/null
+  std::filesystem::path stderr_file;       // empty: /dev/null
+  std::vector<std::pair<int, int>> fds;    // (parent fd, child fd) to pass through
 };
 
 class Process {

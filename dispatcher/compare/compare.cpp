@@ -1,10 +1,10 @@
 #include "dispatcher/compare/compare.h"
 
 #include "adapters/blender/blend_export.h"
+#include "dispatcher/core/files.h"
 #include "dispatcher/run/film.h"
 #include "dispatcher/run/render_run.h"
 #include "dispatcher/run/report.h"
-#include "dispatcher/core/files.h"
 
 #include <algorithm>
 #include <cctype>
@@ -265,15 +265,18 @@ RenderRequest render_request(const CompareOptions& options, const PlannedRender&
                                           {"bit_depth", probe.bit_depth}};
   for (auto& [key, value] : pinned)
     if (!probe.is_set(key))
-      request.settings.push_back({key, std::to_string(value), "compare (the same for every engine)"});
+      request.settings.push_back(
+          {key, std::to_string(value), "compare (the same for every engine)"});
   if (!probe.is_set("frames"))
     request.settings.push_back(
         {"frames", std::to_string(probe.frames.front()), "compare (the same for every engine)"});
-  request.settings.push_back({"blender.color_management", "srgb", "compare (sRGB for every engine)"});
+  request.settings.push_back(
+      {"blender.color_management", "srgb", "compare (sRGB for every engine)"});
   request.settings.insert(request.settings.end(), options.settings.begin(), options.settings.end());
   request.settings.push_back({"engine", p.engine, "command line (--engines)"});
   request.settings.insert(request.settings.end(), p.settings.begin(), p.settings.end());
-  request.settings.push_back({"output", (dir / "images" / (run_id(p) + ".png")).string(), "compare"});
+  request.settings.push_back(
+      {"output", (dir / "images" / (run_id(p) + ".png")).string(), "compare"});
   request.settings.push_back({"report", "false", "compare"});
   request.settings.push_back({"journal", "false", "compare"});
   request.prefix_samples = p.prefix_samples;

@@ -5,7 +5,6 @@
 
 #include "dispatcher/compare/compare_plan.h"
 #include "dispatcher/compare/compare_report.h"
-
 #include "dispatcher/mpi/communicator.h"
 
 #include <filesystem>

@@ -171,8 +171,9 @@ void write_plot_png(const CompareResult& result, const fs::path& path, const fs:
   };
   PlotFrame f = plot_frame(result);
   if (f.empty()) {
-    draw_label(img, 20, 20, "No run has a non-zero error against its own reference: nothing to plot.",
-               size, black, font);
+    draw_label(img, 20, 20,
+               "No run has a non-zero error against its own reference: nothing to plot.", size,
+               black, font);
     write_image(path, W, H, 3, pixels, 8, Encoding::Display);
     return;
   }

@@ -1,13 +1,15 @@
 #include "dispatcher/compare/compare_report.h"
 
-#include "dispatcher/compare/compare_plot.h"
-
 #include "adapters/engine.h"
+#include "dispatcher/compare/compare_plot.h"
 #include "dispatcher/core/html.h"
 #include "dispatcher/core/labels.h"
 #include "dispatcher/run/film.h"
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
+
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -15,8 +17,6 @@
 #include <fstream>
 #include <map>
 #include <sstream>
-#include <unistd.h>
-#include <fmt/format.h>
 
 namespace dispatcher {
 namespace fs = std::filesystem;
@@ -67,8 +67,8 @@ std::string metric_cells(const std::optional<ImageMetrics>& m) {
   if (!m) return "<td></td><td></td><td></td><td></td><td></td><td></td>";
   return "<td>" + fixed(m->rmse * 255, 3) + "</td><td>" + general(m->psnr) + "</td><td>" +
          general(m->rel_mse) + "</td><td>" + fixed(m->worst * 255, 1) +
-         fmt::format(" at ({},{})</td><td>", m->worst_x, m->worst_y) +
-         fixed(100 * m->over_1, 2) + "</td><td>" + fixed(100 * m->over_4, 2) + "</td>";
+         fmt::format(" at ({},{})</td><td>", m->worst_x, m->worst_y) + fixed(100 * m->over_1, 2) +
+         "</td><td>" + fixed(100 * m->over_4, 2) + "</td>";
 }
 
 std::string page(const CompareResult& result, const fs::path& dir) {
@@ -121,11 +121,11 @@ std::string page(const CompareResult& result, const fs::path& dir) {
     << "<div class=runs>\n";
   for (auto& r : result.rows) {
     if (!r.ok) continue;
-    h << "<div class=run><img alt=\"" << html_escape(r.id) << "\" src=\"" << data_uri_of_file(dir / r.image)
-      << "\">";
+    h << "<div class=run><img alt=\"" << html_escape(r.id) << "\" src=\""
+      << data_uri_of_file(dir / r.image) << "\">";
     if (!r.heat_map.empty())
-      h << "<img alt=\"" << html_escape(r.id) << " heat map\" src=\"" << data_uri_of_file(dir / r.heat_map)
-        << "\">";
+      h << "<img alt=\"" << html_escape(r.id) << " heat map\" src=\""
+        << data_uri_of_file(dir / r.heat_map) << "\">";
     h << html_escape(r.engine + " " + r.settings) << "</div>\n";
   }
   h << "</div>\n<h2>Notes</h2>\n<ul>";
@@ -237,8 +237,8 @@ std::vector<std::string> write_compare_report(const CompareResult& result, const
   auto metric_fields = [](const std::optional<ImageMetrics>& m) {
     if (!m) return std::string(",,,,,,,,");
     return "," + general(m->rmse) + "," + general(m->psnr) + "," + general(m->rel_mse) + "," +
-           general(m->worst) + fmt::format(",{},{}", m->worst_x, m->worst_y) +
-           "," + general(m->over_1) + "," + general(m->over_4);
+           general(m->worst) + fmt::format(",{},{}", m->worst_x, m->worst_y) + "," +
+           general(m->over_1) + "," + general(m->over_4);
   };
   for (auto& r : result.rows)
     csv << csv_field(r.id) << "," << r.engine << "," << csv_field(r.settings) << "," << r.samples

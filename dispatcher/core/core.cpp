@@ -4,6 +4,7 @@
 #include "dispatcher/core/suggest.h"
 
 #include <fmt/format.h>
+
 #include <unistd.h>
 
 #include <algorithm>

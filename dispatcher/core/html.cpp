@@ -66,7 +66,6 @@ window.addEventListener('load', window.pageCheck);
 </script>
 )JS";
 
-const char* const kPageCheckElement =
-    "<p id=\"page-check\">the page check did not run</p>\n";
+const char* const kPageCheckElement = "<p id=\"page-check\">the page check did not run</p>\n";
 
 }  // namespace dispatcher

@@ -8,9 +8,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
-#include <condition_variable>
 #include <mutex>
 #include <thread>
 
@@ -147,8 +147,9 @@ MpiSession::MpiSession(int& argc, char**& argv) {
   MPI_Query_thread(&provided);
   threads_ok = provided >= MPI_THREAD_MULTIPLE;
   if (!threads_ok)
-    std::fprintf(stderr, "dispatcher: this MPI library gives no MPI_THREAD_MULTIPLE (level %d): "
-                         "no heartbeats, so keep rank_timeout above the longest bucket\n",
+    std::fprintf(stderr,
+                 "dispatcher: this MPI library gives no MPI_THREAD_MULTIPLE (level %d): "
+                 "no heartbeats, so keep rank_timeout above the longest bucket\n",
                  provided);
 }
 

@@ -35,7 +35,7 @@ public:
   Communicator duplicate() const;
 
   void barrier() const;
-  int max(int value) const;              // on every rank
+  int max(int value) const;                // on every rank
   double sum_at_root(double value) const;  // on rank 0
   // Rank 0's value on every rank.
   void broadcast(int& value) const;

@@ -1,11 +1,11 @@
 #include "dispatcher/mpi/launch_check.h"
 
+#include <fmt/format.h>
 #include <mpi.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <string>
-#include <fmt/format.h>
 
 namespace dispatcher {
 
@@ -41,7 +41,8 @@ MpiFlavour this_flavour() {
 
 [[noreturn]] void fail(const std::string& error, const Getenv& env, bool initialized) {
   // Every task fails; one message is enough.
-  if (env_number(env, "SLURM_PROCID") == 0) std::fprintf(stderr, "dispatcher: error: %s\n", error.c_str());
+  if (env_number(env, "SLURM_PROCID") == 0)
+    std::fprintf(stderr, "dispatcher: error: %s\n", error.c_str());
   if (initialized) MPI_Finalize();
   std::exit(2);
 }
@@ -61,7 +62,8 @@ std::string launch_error(int world_size, const Getenv& env, MpiFlavour flavour) 
   return fmt::format("Slurm started {}", tasks) +
          " tasks but MPI sees a world of 1 process in each (srun without an MPI plugin, or the "
          "program run straight from a batch script), so every task would render the whole job "
-         "alone: " + advice(flavour);
+         "alone: " +
+         advice(flavour);
 }
 
 std::string launch_error_before_init(const Getenv& env, MpiFlavour flavour) {
@@ -73,7 +75,8 @@ std::string launch_error_before_init(const Getenv& env, MpiFlavour flavour) {
 
 int init_mpi(int* argc, char*** argv) {
   const Getenv env = [](const char* name) { return std::getenv(name); };
-  if (std::string e = launch_error_before_init(env, this_flavour()); !e.empty()) fail(e, env, false);
+  if (std::string e = launch_error_before_init(env, this_flavour()); !e.empty())
+    fail(e, env, false);
   // Started without a launcher: a singleton that needs no daemon (nor ssh) to start.
   if (!launched_by_mpi(env)) setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
   int provided = 0;  // the worker's heartbeat thread sends while the loop renders

@@ -3,6 +3,7 @@
 #include <OpenImageIO/color.h>
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <cfloat>
@@ -13,7 +14,6 @@
 #include <memory>
 #include <mutex>
 #include <regex>
-#include <fmt/format.h>
 
 namespace dispatcher {
 namespace fs = std::filesystem;
@@ -67,7 +67,8 @@ std::string look_process_space(const std::string& config, const std::string& loo
   std::ifstream in(config);
   if (!in) throw Error("colour management: cannot read the OpenColorIO config '" + config + "'");
   // The `looks:` list, in block style (`name:` and `process_space:` lines) or flow style.
-  static const std::regex name_re(R"(\bname:\s*([^,}]+))"), space_re(R"(\bprocess_space:\s*([^,}]+))");
+  static const std::regex name_re(R"(\bname:\s*([^,}]+))"),
+      space_re(R"(\bprocess_space:\s*([^,}]+))");
   bool in_looks = false;
   std::string name, space;
   auto found = [&] { return trim(name) == look; };

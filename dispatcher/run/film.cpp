@@ -5,19 +5,23 @@
 
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
+#include <fmt/format.h>
+
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <unistd.h>
-#include <fmt/format.h>
 
 namespace dispatcher {
 namespace fs = std::filesystem;
 
 Film::Film(int width, int height, int channels, const std::vector<Bucket>& buckets,
            const std::vector<int>& keep_prefixes)
-    : width_(width), height_(height), channels_(channels),
-      sum_(size_t(width) * height * channels, 0.0), weight_(size_t(width) * height, 0),
+    : width_(width),
+      height_(height),
+      channels_(channels),
+      sum_(size_t(width) * height * channels, 0.0),
+      weight_(size_t(width) * height, 0),
       remaining_(int(buckets.size())) {
   for (int k : keep_prefixes) prefixes_[k].assign(sum_.size(), 0.f);
   std::map<std::tuple<int, int, int, int>, size_t> by_rect;
@@ -39,7 +43,8 @@ void Film::add(const Tile& tile) {
   auto it = group_of_.find(tile.bucket.id);
   if (it == group_of_.end())
     throw Error(fmt::format("internal: bucket {} is not of this frame", tile.bucket.id));
-  if (tile.channels != channels_ || tile.pixels.size() != size_t(tile.bucket.rect.area()) * channels_)
+  if (tile.channels != channels_ ||
+      tile.pixels.size() != size_t(tile.bucket.rect.area()) * channels_)
     throw Error(fmt::format("bucket {}: tile has the wrong size", tile.bucket.id));
   if (remaining_ == int(group_of_.size())) encoding_ = tile.encoding;
   if (tile.encoding != encoding_)
@@ -109,7 +114,8 @@ void check_output(const fs::path& path, const std::string& where) {
   // Missing directories are made when the image is written; the nearest existing one must
   // be a writable directory.
   fs::path dir = fs::absolute(path).parent_path();
-  while (!fs::exists(dir) && dir.has_parent_path() && dir != dir.parent_path()) dir = dir.parent_path();
+  while (!fs::exists(dir) && dir.has_parent_path() && dir != dir.parent_path())
+    dir = dir.parent_path();
   if (!fs::is_directory(dir))
     throw Error(where + ": key 'output': '" + dir.string() + "' is not a directory");
   if (access(dir.c_str(), W_OK) != 0)
@@ -135,7 +141,8 @@ void write_image(const fs::path& path, int width, int height, int channels,
   using namespace OIIO;
   std::string ext = lower_extension(path);
   bool is_float = ext == ".exr";
-  TypeDesc type = is_float ? TypeDesc::FLOAT : (bit_depth == 16 ? TypeDesc::UINT16 : TypeDesc::UINT8);
+  TypeDesc type =
+      is_float ? TypeDesc::FLOAT : (bit_depth == 16 ? TypeDesc::UINT16 : TypeDesc::UINT8);
   ImageSpec spec(width, height, channels, type);
   if (channels == 4) spec.alpha_channel = 3;
   std::vector<float> data = pixels;
@@ -150,7 +157,8 @@ void write_image(const fs::path& path, int width, int height, int channels,
     if (channels == 4 && !img.associated_alpha) spec.attribute("oiio:UnassociatedAlpha", 1);
   } else if (!is_float && encoding == Encoding::Linear) {
     for (size_t i = 0; i < data.size(); ++i)
-      data[i] = (channels == 4 && i % 4 == 3) ? std::clamp(data[i], 0.f, 1.f) : srgb_encode(data[i]);
+      data[i] =
+          (channels == 4 && i % 4 == 3) ? std::clamp(data[i], 0.f, 1.f) : srgb_encode(data[i]);
   }
   if (!is_float) {
     spec.attribute("oiio:ColorSpace", "sRGB");

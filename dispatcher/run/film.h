@@ -36,10 +36,10 @@ public:
 private:
   struct Group {  // the buckets that share one rectangle, in sample order
     Rect rect;
-    std::vector<int> order;        // bucket ids sorted by sample_begin
-    size_t next = 0;               // next position of `order` to fold
-    std::map<int, Tile> waiting;   // arrived early
-    int folded_samples = 0;        // samples per pixel folded so far
+    std::vector<int> order;       // bucket ids sorted by sample_begin
+    size_t next = 0;              // next position of `order` to fold
+    std::map<int, Tile> waiting;  // arrived early
+    int folded_samples = 0;       // samples per pixel folded so far
   };
   void fold(const Tile& t, Group& g);
 
@@ -48,7 +48,7 @@ private:
   std::vector<double> sum_;        // sample-weighted sums
   std::vector<long long> weight_;  // samples per pixel folded
   std::vector<Group> groups_;
-  std::map<int, size_t> group_of_;  // bucket id -> group
+  std::map<int, size_t> group_of_;              // bucket id -> group
   std::map<int, std::vector<float>> prefixes_;  // sample count -> image
   int remaining_;
 };

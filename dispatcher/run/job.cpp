@@ -1,6 +1,7 @@
 #include "dispatcher/run/job.h"
 
 #include "dispatcher/core/files.h"
+
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -112,16 +113,21 @@ std::string where_of(const fs::path& file, const toml::source_region& src) {
 
 Raw from_toml(const std::string& key, const toml::node& node, const fs::path& file) {
   Raw r{key, std::string{}, false, where_of(file, node.source())};
-  if (auto v = node.value_exact<bool>()) r.value = *v;
-  else if (auto v = node.value_exact<int64_t>()) r.value = static_cast<long long>(*v);
-  else if (auto v = node.value_exact<double>()) r.value = *v;
-  else if (auto v = node.value_exact<std::string>()) r.value = *v;
+  if (auto v = node.value_exact<bool>())
+    r.value = *v;
+  else if (auto v = node.value_exact<int64_t>())
+    r.value = static_cast<long long>(*v);
+  else if (auto v = node.value_exact<double>())
+    r.value = *v;
+  else if (auto v = node.value_exact<std::string>())
+    r.value = *v;
   else if (auto* arr = node.as_array()) {
     std::vector<std::string> items;
     for (auto& item : *arr) {
       auto s = item.value_exact<std::string>();
-      if (!s) throw Error(where_of(file, item.source()) + ": key '" + key +
-                          "': expected a list of strings");
+      if (!s)
+        throw Error(where_of(file, item.source()) + ": key '" + key +
+                    "': expected a list of strings");
       items.push_back(*s);
     }
     r.value = items;
@@ -132,9 +138,7 @@ Raw from_toml(const std::string& key, const toml::node& node, const fs::path& fi
   return r;
 }
 
-
 }  // namespace
-
 
 namespace {
 
@@ -148,11 +152,16 @@ std::vector<std::string> top_level_names() {
 void apply(Job& job, const Raw& r, const fs::path& base) {
   const std::string& k = r.key;
   const long long big = 1 << 20;
-  if (k == "scene") job.scene = base / to_str(r, "a path");
-  else if (k == "engine") job.engine = to_str(r, "an engine name");
-  else if (k == "output") job.output = base / to_str(r, "a path");
-  else if (k == "width") job.width = int(to_int(r, 1, big, "a positive integer (pixels)"));
-  else if (k == "height") job.height = int(to_int(r, 1, big, "a positive integer (pixels)"));
+  if (k == "scene")
+    job.scene = base / to_str(r, "a path");
+  else if (k == "engine")
+    job.engine = to_str(r, "an engine name");
+  else if (k == "output")
+    job.output = base / to_str(r, "a path");
+  else if (k == "width")
+    job.width = int(to_int(r, 1, big, "a positive integer (pixels)"));
+  else if (k == "height")
+    job.height = int(to_int(r, 1, big, "a positive integer (pixels)"));
   else if (k == "frames") {
     std::string text = std::holds_alternative<long long>(r.value)
                            ? std::to_string(std::get<long long>(r.value))
@@ -161,30 +170,43 @@ void apply(Job& job, const Raw& r, const fs::path& base) {
     if (!job.frames_from_scene) job.frames = parse_frames(text, r.where + ": key 'frames'");
   } else if (k == "bucket") {
     std::string s = to_str(r, "tiles, samples or frames");
-    if (s == "tiles") job.bucket = BucketKind::Tiles;
-    else if (s == "samples") job.bucket = BucketKind::Samples;
-    else if (s == "frames") job.bucket = BucketKind::Frames;
-    else fail(r, "tiles, samples or frames");
+    if (s == "tiles")
+      job.bucket = BucketKind::Tiles;
+    else if (s == "samples")
+      job.bucket = BucketKind::Samples;
+    else if (s == "frames")
+      job.bucket = BucketKind::Frames;
+    else
+      fail(r, "tiles, samples or frames");
   } else if (k == "bucket_size") {
     job.bucket_size = int(to_int(r, 1, big, "a positive integer (pixels, or samples)"));
-  } else if (k == "spp") job.spp = int(to_int(r, 1, 1 << 30, "a positive number of samples"));
-  else if (k == "seed") job.seed = std::uint64_t(to_int(r, 0, INT64_MAX, "a non-negative integer"));
-  else if (k == "prefetch") job.prefetch = int(to_int(r, 1, 64, "an integer from 1 to 64"));
-  else if (k == "threads") job.threads = int(to_int(r, 0, 4096, "0 (auto) or a thread count"));
+  } else if (k == "spp")
+    job.spp = int(to_int(r, 1, 1 << 30, "a positive number of samples"));
+  else if (k == "seed")
+    job.seed = std::uint64_t(to_int(r, 0, INT64_MAX, "a non-negative integer"));
+  else if (k == "prefetch")
+    job.prefetch = int(to_int(r, 1, 64, "an integer from 1 to 64"));
+  else if (k == "threads")
+    job.threads = int(to_int(r, 0, 4096, "0 (auto) or a thread count"));
   else if (k == "bit_depth") {
     job.bit_depth = int(to_int(r, 8, 16, "8 or 16"));
     if (job.bit_depth != 8 && job.bit_depth != 16) fail(r, "8 or 16");
-  } else if (k == "retries") job.retries = int(to_int(r, 0, 100, "an integer from 0 to 100"));
+  } else if (k == "retries")
+    job.retries = int(to_int(r, 0, 100, "an integer from 0 to 100"));
   else if (k == "bucket_timeout")
     job.bucket_timeout = to_float(r, 0, 1e7, "seconds (0: no limit)");
-  else if (k == "trust_scene") job.trust_scene = to_bool(r);
+  else if (k == "trust_scene")
+    job.trust_scene = to_bool(r);
   else if (k == "rank_timeout")
     job.rank_timeout = to_float(r, 3, 1e7, "seconds (at least 3) without a word from a rank");
   else if (k == "max_rank_failures")
     job.max_rank_failures = int(to_int(r, 1, 1000000, "a count of 1 or more"));
-  else if (k == "journal") job.journal = to_bool(r);
-  else if (k == "resume") job.resume = to_bool(r);
-  else if (k == "fresh") job.fresh = to_bool(r);
+  else if (k == "journal")
+    job.journal = to_bool(r);
+  else if (k == "resume")
+    job.resume = to_bool(r);
+  else if (k == "fresh")
+    job.fresh = to_bool(r);
   else if (k == "stage") {
     const auto* s = std::get_if<std::string>(&r.value);
     job.stage = s && *s == "auto" ? StageMode::Auto
@@ -199,26 +221,29 @@ void apply(Job& job, const Raw& r, const fs::path& base) {
         fail(r, "a list of positive relative speeds, one per worker rank (e.g. 1,0.5,0.25)");
       job.emulate_speeds.push_back(v);
     }
-  }
-  else if (k == "emulate_factor")
-    job.emulate_factor = to_float(r, 1, 1e6, "a factor F of 1 or more (seconds of wait per CPU second)");
+  } else if (k == "emulate_factor")
+    job.emulate_factor =
+        to_float(r, 1, 1e6, "a factor F of 1 or more (seconds of wait per CPU second)");
   else if (k == "schedule") {
     if (!parse_policy(to_str(r), job.schedule)) fail(r, "sequential, cost, split or duplicate");
-  } else if (k == "costs_from") job.costs_from = base / to_str(r, "a path to a report");
-  else if (k == "report") job.report = to_bool(r);
+  } else if (k == "costs_from")
+    job.costs_from = base / to_str(r, "a path to a report");
+  else if (k == "report")
+    job.report = to_bool(r);
   else if (k == "serve") {
     const std::string text = std::holds_alternative<long long>(r.value)
                                  ? std::to_string(std::get<long long>(r.value))
                                  : to_str(r, "[ADDR:]PORT, e.g. 8080 or 0.0.0.0:8080");
     std::tie(job.serve_host, job.serve_port) = parse_serve_address(text, r.where + ": key 'serve'");
-  }
-  else throw Error(r.where + ": unknown key '" + k + "'" + suggestion(k, top_level_names()));
+  } else
+    throw Error(r.where + ": unknown key '" + k + "'" + suggestion(k, top_level_names()));
 }
 
 OptionValue convert_option(const OptionSpec& spec, const Raw& r) {
   using T = OptionSpec::Type;
   switch (spec.type) {
-    case T::Bool: return to_bool(r);
+    case T::Bool:
+      return to_bool(r);
     case T::Int: {
       std::ostringstream e;
       e << "an integer from " << (long long)spec.min << " to " << (long long)spec.max;
@@ -240,7 +265,8 @@ OptionValue convert_option(const OptionSpec& spec, const Raw& r) {
       }
       return s;
     }
-    case T::StringList: return to_list(r);
+    case T::StringList:
+      return to_list(r);
     case T::FloatOrOff: {
       if (auto* s = std::get_if<std::string>(&r.value); s && *s == "off") return std::string("off");
       std::ostringstream e;
@@ -281,13 +307,15 @@ const std::vector<KeyDoc>& job_keys() {
       {"spp", "N", "samples per pixel", "16; a .blend's cycles.samples"},
       {"seed", "N", "random seed; the image is a function of it", "0"},
       {"prefetch", "K", "buckets a worker holds, so it never waits for a round trip", "2"},
-      {"threads", "N", "render threads per rank (0: the host's cores shared among its ranks)",
-       "0"},
+      {"threads", "N", "render threads per rank (0: the host's cores shared among its ranks)", "0"},
       {"bit_depth", "8|16", "bits per channel for PNG and TIFF output",
        "8; 16 for a .blend whose output is 16-bit"},
-      {"retries", "N", "times a failed bucket is tried again (on another rank if there is one)", "2"},
-      {"bucket_timeout", "SECONDS", "kill an engine that takes longer on one bucket (0: no limit)", "0"},
-      {"trust_scene", "BOOL", "let the scene run scripts stored in it (Blender); off: never", "false"},
+      {"retries", "N", "times a failed bucket is tried again (on another rank if there is one)",
+       "2"},
+      {"bucket_timeout", "SECONDS", "kill an engine that takes longer on one bucket (0: no limit)",
+       "0"},
+      {"trust_scene", "BOOL", "let the scene run scripts stored in it (Blender); off: never",
+       "false"},
       {"rank_timeout", "SECONDS",
        "a rank not heard from for this long (no result, no heartbeat) is lost; its buckets go "
        "to the others",
@@ -320,8 +348,8 @@ const std::vector<KeyDoc>& job_keys() {
        "send the scene and the files it reads to hosts without them (no shared file system); "
        "auto: where a rank cannot read the scene",
        "auto"},
-      {"report", "BOOL",
-       "write <output>.report.json, .report.html, .complexity.png and .nodes.png", "true"},
+      {"report", "BOOL", "write <output>.report.json, .report.html, .complexity.png and .nodes.png",
+       "true"},
       {"serve", "[ADDR:]PORT",
        "serve a read-only page of the render while it runs, at http://ADDR:PORT/ (/status: "
        "JSON); port 0 takes any free one",
@@ -332,9 +360,12 @@ const std::vector<KeyDoc>& job_keys() {
 
 std::string to_string(BucketKind kind) {
   switch (kind) {
-    case BucketKind::Tiles: return "tiles";
-    case BucketKind::Samples: return "samples";
-    case BucketKind::Frames: return "frames";
+    case BucketKind::Tiles:
+      return "tiles";
+    case BucketKind::Samples:
+      return "samples";
+    case BucketKind::Frames:
+      return "frames";
   }
   return "?";
 }
@@ -378,7 +409,8 @@ std::pair<std::string, int> parse_serve_address(const std::string& text, const s
     if (host.size() >= 2 && host.front() == '[' && host.back() == ']')
       host = host.substr(1, host.size() - 2);
     if (host.empty()) throw bad("no address before the ':'");
-    if (host.find_first_of(" /[]") != std::string::npos) throw bad("'" + host + "' is not an address");
+    if (host.find_first_of(" /[]") != std::string::npos)
+      throw bad("'" + host + "' is not an address");
   }
   int n = -1;
   auto [p, ec] = std::from_chars(port.data(), port.data() + port.size(), n);
@@ -397,16 +429,20 @@ std::string Job::origin_of(const std::string& key) const {
 int Job::effective_bucket_size() const {
   if (bucket_size > 0) return bucket_size;
   switch (bucket) {
-    case BucketKind::Tiles: return 32;
-    case BucketKind::Frames: return std::max(width, height);
-    case BucketKind::Samples: return std::max(1, spp / 8);
+    case BucketKind::Tiles:
+      return 32;
+    case BucketKind::Frames:
+      return std::max(width, height);
+    case BucketKind::Samples:
+      return std::max(1, spp / 8);
   }
   return 32;
 }
 
 void Job::name_frames() {
   if (frames.size() > 1 && output.filename().string().find('#') == std::string::npos)
-    output = output.parent_path() / (output.stem().string() + "_####" + output.extension().string());
+    output =
+        output.parent_path() / (output.stem().string() + "_####" + output.extension().string());
 }
 
 // The output's file name with its first run of '#' replaced by `first` (or "first-last"),
@@ -440,7 +476,7 @@ fs::path Job::journal_path() const {
 Job load_job(const fs::path& input, const std::vector<Setting>& command_line) {
   Job job;
   std::map<std::string, std::string> where;  // key -> where it was last set
-  std::vector<Raw> engine_raws;               // "engine.key" settings, applied once engine known
+  std::vector<Raw> engine_raws;              // "engine.key" settings, applied once engine known
 
   const std::string ext = lower_extension(input);
   if (!fs::exists(input)) throw Error(input.string() + ": no such file");
@@ -472,7 +508,8 @@ Job load_job(const fs::path& input, const std::vector<Setting>& command_line) {
       apply(job, r, base);
       where[key] = r.where;
     }
-    if (job.scene.empty()) throw Error(input.string() + ": key 'scene' is missing (the scene file to render)");
+    if (job.scene.empty())
+      throw Error(input.string() + ": key 'scene' is missing (the scene file to render)");
   } else {
     job.scene = input;
   }
@@ -490,16 +527,18 @@ Job load_job(const fs::path& input, const std::vector<Setting>& command_line) {
   // The engine: named, or from the scene's extension.
   auto scene_ext = job.scene.extension().string();
   if (job.engine.empty()) {
-    if (scene_ext == ".pov") job.engine = "builtin";
-    else if (scene_ext == ".blend") job.engine = "blender";
+    if (scene_ext == ".pov")
+      job.engine = "builtin";
+    else if (scene_ext == ".blend")
+      job.engine = "blender";
     else
       throw Error(job.scene.string() + ": cannot tell the engine from the extension '" + scene_ext +
                   "' (give --engine " + engine_list() + ")");
   }
   if (!is_engine(job.engine))
     throw Error((where.count("engine") ? where["engine"] : "command line") + ": key 'engine': '" +
-                job.engine + "' is not an engine of this build (expected one of: " +
-                engine_list() + ")" + suggestion(job.engine, engine_names()));
+                job.engine + "' is not an engine of this build (expected one of: " + engine_list() +
+                ")" + suggestion(job.engine, engine_names()));
   if (!fs::is_regular_file(job.scene))
     throw Error((where.count("scene") ? where["scene"] + ": key 'scene': " : "") +
                 job.scene.string() + ": no such scene file");
@@ -514,8 +553,8 @@ Job load_job(const fs::path& input, const std::vector<Setting>& command_line) {
       throw Error(r.where + ": key '" + r.key + "': '" + table +
                   "' is not an engine of this build (engines: " + engine_list() + ")");
     const auto& table_specs = engine_options(table);
-    auto it = std::find_if(table_specs.begin(), table_specs.end(),
-                           [&](auto& s) { return s.key == key; });
+    auto it =
+        std::find_if(table_specs.begin(), table_specs.end(), [&](auto& s) { return s.key == key; });
     if (it == table_specs.end()) {
       std::vector<std::string> known;
       for (auto& s : table_specs) known.push_back(s.key);

@@ -23,34 +23,34 @@ struct Job {
   std::filesystem::path job_file;  // empty when rendering a scene directly
   std::filesystem::path scene;
   std::string engine;
-  std::filesystem::path output;     // may hold a run of '#' for the frame number
+  std::filesystem::path output;  // may hold a run of '#' for the frame number
   int width = 320, height = 240;
   std::vector<int> frames{1};
-  bool frames_from_scene = false;   // frames = "scene": the engine reads the range from the scene
+  bool frames_from_scene = false;  // frames = "scene": the engine reads the range from the scene
   BucketKind bucket = BucketKind::Tiles;
-  int bucket_size = 0;              // 0: the default for the bucket kind
+  int bucket_size = 0;  // 0: the default for the bucket kind
   int spp = 16;
   std::uint64_t seed = 0;
   int prefetch = 2;
-  int threads = 0;                  // per rank; 0: the cores of the host shared among its ranks
-  int bit_depth = 8;                // 8 or 16 for PNG and TIFF; EXR is always 32-bit float
-  int retries = 2;                  // a failed bucket is tried again this many times
-  double bucket_timeout = 0;        // seconds per bucket before the engine is killed (0: none)
-  bool trust_scene = false;         // let a scene run its own scripts (Blender): user's decision
+  int threads = 0;            // per rank; 0: the cores of the host shared among its ranks
+  int bit_depth = 8;          // 8 or 16 for PNG and TIFF; EXR is always 32-bit float
+  int retries = 2;            // a failed bucket is tried again this many times
+  double bucket_timeout = 0;  // seconds per bucket before the engine is killed (0: none)
+  bool trust_scene = false;   // let a scene run its own scripts (Blender): user's decision
   bool report = true;
-  double rank_timeout = 60;         // seconds without a word from a rank before it is lost
-  int max_rank_failures = 3;        // failed buckets before a rank is blocklisted
-  bool journal = true;              // keep finished buckets on disk until the frame is written
-  bool resume = false;              // render only what the journal does not hold
-  bool fresh = false;               // discard an earlier run's journal
-  StageMode stage = StageMode::Auto;  // auto: where a rank cannot read the scene
+  double rank_timeout = 60;            // seconds without a word from a rank before it is lost
+  int max_rank_failures = 3;           // failed buckets before a rank is blocklisted
+  bool journal = true;                 // keep finished buckets on disk until the frame is written
+  bool resume = false;                 // render only what the journal does not hold
+  bool fresh = false;                  // discard an earlier run's journal
+  StageMode stage = StageMode::Auto;   // auto: where a rank cannot read the scene
   std::vector<double> emulate_speeds;  // benchmarking: a relative speed per worker rank
-  std::string serve_host;           // --serve: the live page's address (port < 0: not served)
+  std::string serve_host;              // --serve: the live page's address (port < 0: not served)
   int serve_port = -1;
-  double emulate_factor = 0;        // benchmarking: F itself (0: fitted to the cores)
+  double emulate_factor = 0;  // benchmarking: F itself (0: fitted to the cores)
   SchedulePolicy schedule = SchedulePolicy::Sequential;
   std::filesystem::path costs_from;  // a report whose costs order the buckets (empty: this job's)
-  OptionValues engine_options;      // the engine's table, complete with defaults
+  OptionValues engine_options;       // the engine's table, complete with defaults
   // Where each top-level key the user gave was set: "job.toml:7:15", "command line (--spp)".
   std::map<std::string, std::string> set_at;
   // Keys the user left alone that the engine read from the scene file (scene_defaults.h), with
@@ -100,6 +100,5 @@ std::string to_string(BucketKind kind);
 // "[ADDR:]PORT" (ADDR defaults to 127.0.0.1; "[::1]:PORT" for IPv6) -> host and port (0: any
 // free port). Throws Error saying what is wrong, prefixed by `where`.
 std::pair<std::string, int> parse_serve_address(const std::string& text, const std::string& where);
-
 
 }  // namespace dispatcher

@@ -4,8 +4,9 @@
 #include "dispatcher/core/errors.h"
 #include "dispatcher/run/wire.h"
 
-#include <fcntl.h>
 #include <fmt/format.h>
+
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -57,13 +58,16 @@ std::string option_text(const OptionValue& v) {
   return std::visit(
       [](const auto& x) -> std::string {
         using T = std::decay_t<decltype(x)>;
-        if constexpr (std::is_same_v<T, std::string>) return x;
-        else if constexpr (std::is_same_v<T, bool>) return x ? "true" : "false";
+        if constexpr (std::is_same_v<T, std::string>)
+          return x;
+        else if constexpr (std::is_same_v<T, bool>)
+          return x ? "true" : "false";
         else if constexpr (std::is_same_v<T, std::vector<std::string>>) {
           std::string s;
           for (auto& e : x) s += (s.empty() ? "" : ",") + e;
           return s;
-        } else return fmt::format("{}", x);
+        } else
+          return fmt::format("{}", x);
       },
       v);
 }
@@ -114,8 +118,10 @@ std::string identity_difference(const json& was, const json& now) {
   std::vector<std::string> diffs;
   for (auto& [k, v] : b) {
     auto it = a.find(k);
-    if (it == a.end()) diffs.push_back(fmt::format("{}: (none) -> {}", k, v));
-    else if (it->second != v) diffs.push_back(fmt::format("{}: {} -> {}", k, it->second, v));
+    if (it == a.end())
+      diffs.push_back(fmt::format("{}: (none) -> {}", k, v));
+    else if (it->second != v)
+      diffs.push_back(fmt::format("{}: {} -> {}", k, it->second, v));
   }
   for (auto& [k, v] : a)
     if (!b.count(k)) diffs.push_back(fmt::format("{}: {} -> (none)", k, v));
@@ -176,15 +182,16 @@ Journal::Journal(const fs::path& path, const json& identity, std::size_t keep) :
   if (!path.parent_path().empty()) fs::create_directories(path.parent_path());
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC | (keep ? 0 : O_TRUNC), 0644);
   if (fd_ < 0)
-    throw Error(fmt::format("{}: cannot open the journal: {}", path.string(), std::strerror(errno)));
+    throw Error(
+        fmt::format("{}: cannot open the journal: {}", path.string(), std::strerror(errno)));
   if (keep) {  // drop a torn tail, append after the last whole record
     if (::ftruncate(fd_, off_t(keep)) != 0 || ::lseek(fd_, 0, SEEK_END) < 0)
       throw Error(fmt::format("{}: cannot cut the journal's torn tail: {}", path.string(),
                               std::strerror(errno)));
   } else {
     if (::write(fd_, kMagic, sizeof kMagic) != ssize_t(sizeof kMagic))
-      throw Error(fmt::format("{}: cannot write the journal: {}", path.string(),
-                              std::strerror(errno)));
+      throw Error(
+          fmt::format("{}: cannot write the journal: {}", path.string(), std::strerror(errno)));
     const std::string text = identity.dump();
     write_record(kHeader, {text.begin(), text.end()});
     sync();

@@ -32,8 +32,8 @@ public:
     nlohmann::json identity;
     std::vector<Message> results;  // accepted buckets, in the order they were accepted
     std::vector<int> frames_written;
-    std::size_t good_bytes = 0;    // up to the last whole record
-    bool torn = false;             // a partial or corrupt record followed
+    std::size_t good_bytes = 0;  // up to the last whole record
+    bool torn = false;           // a partial or corrupt record followed
   };
   // Reads a journal; throws Error when it is not one.
   static Contents read(const std::filesystem::path& path);
@@ -52,7 +52,9 @@ public:
   void remove();  // the job is done
   const std::filesystem::path& path() const { return path_; }
   double seconds() const { return seconds_; }
-  int appended() const { return appended_; }  // results written by this run  // spent writing and flushing, for the report
+  int appended() const {
+    return appended_;
+  }  // results written by this run  // spent writing and flushing, for the report
 
 private:
   void write_record(std::uint8_t kind, const std::vector<std::uint8_t>& payload);

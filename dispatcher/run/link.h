@@ -15,8 +15,8 @@ namespace dispatcher {
 struct Order {
   enum class Kind { Bucket, Revoke, Stop };
   Kind kind = Kind::Stop;
-  Bucket bucket;       // Bucket
-  int bucket_id = -1;  // Revoke
+  Bucket bucket;            // Bucket
+  int bucket_id = -1;       // Revoke
   bool peers_lost = false;  // Stop: a rank died, so the job ends without finalizing MPI
   static Order render(const Bucket& b) { return {Kind::Bucket, b, b.id, false}; }
   static Order revoke(int id) { return {Kind::Revoke, {}, id, false}; }
@@ -27,8 +27,8 @@ struct WorkerHello {  // sent once the engine is prepared (or failed to be)
   bool ok = false;
   std::string error;
   std::string host;
-  int cores = 0;              // of the host
-  double load_average = 0;    // the host's over the last minute, when the engine was ready
+  int cores = 0;            // of the host
+  double load_average = 0;  // the host's over the last minute, when the engine was ready
   std::vector<std::string> features;
   std::vector<std::string> notes;
 };

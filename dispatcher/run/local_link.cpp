@@ -38,8 +38,8 @@ private:
   LocalLink& link_;
 };
 
-LocalLink::LocalLink(Engine& engine, const EngineJob& job, const Resources& resources,
-                     double epoch, const Pacing& pacing) {
+LocalLink::LocalLink(Engine& engine, const EngineJob& job, const Resources& resources, double epoch,
+                     const Pacing& pacing) {
   worker_ = std::thread([this, &engine, job, resources, epoch, pacing] {
     Port port(*this);
     run_worker(engine, job, resources, port, 0, epoch, pacing);

@@ -47,10 +47,17 @@ class Master {
 public:
   Master(const Job& job, const Partition& partition, Link& link, const Clock& clock,
          const MasterOptions& options, const FrameTap* tap)
-      : job_(job), partition_(partition), link_(link), clock_(clock), options_(options),
-        workers_(link.workers()), buckets_(partition.buckets), costs_(load_costs(job, costs_error_)),
+      : job_(job),
+        partition_(partition),
+        link_(link),
+        clock_(clock),
+        options_(options),
+        workers_(link.workers()),
+        buckets_(partition.buckets),
+        costs_(load_costs(job, costs_error_)),
         schedule_(int(partition.buckets.size()), workers_, job.prefetch, job.retries + 1, plan()),
-        frames_(job, partition, tap), progress_(schedule_.bucket_count(), options.progress) {
+        frames_(job, partition, tap),
+        progress_(schedule_.bucket_count(), options.progress) {
     report_.job = job;
     report_.partition = partition;
     report_.ranks = options.mpi_ranks;
@@ -65,14 +72,14 @@ public:
     for (int r : workers_) last_heard_[r] = start;
     collect_hellos();  // every rank prepares its engine first: a bad scene fails before any bucket
     if (!costs_error_.empty()) fail(costs_error_);
-    resume();          // what an earlier run finished is not rendered again
+    resume();  // what an earlier run finished is not rendered again
     rendering_since_ = clock_.now() - start_time();
     schedule_.set_time(clock_.now());
     for (int r : workers_) dispatch(schedule_.fill(r));  // give each rank its first buckets
     while (!schedule_.finished()) {
       auto m = link_.poll();  // wait for a finished bucket
       schedule_.set_time(clock_.now());
-      housekeeping();         // the journal's flush, ranks gone silent, the live page
+      housekeeping();  // the journal's flush, ranks gone silent, the live page
       if (!m) {
         if (link_.idle()) fail("no rank can finish the job: nothing is left in flight");
         continue;
@@ -90,7 +97,7 @@ public:
     progress_.finish();
     report_.frames_seconds = clock_.now() - start_time();
     watch("done", {}, true);
-    stop_all();  // "stop"
+    stop_all();              // "stop"
     if (options_.journal) {  // every frame is written
       report_.journal_seconds = options_.journal->seconds();
       options_.journal->remove();
@@ -121,7 +128,8 @@ private:
       for (const Bucket& p : split_bucket(buckets_[b], partition_.block_grid, first)) {
         buckets_.push_back(p);
         costs.push_back(costs_ ? predict(p)
-                               : predicted_[b] * double(p.rect.area()) / double(buckets_[b].rect.area()));
+                               : predicted_[b] * double(p.rect.area()) /
+                                     double(buckets_[b].rect.area()));
         predicted_.push_back(costs.back());
       }
       report_.buckets.resize(buckets_.size());
@@ -168,7 +176,8 @@ private:
         }
       if (!m->hello.ok) {
         if (errors++ == 0)
-          first_error = fmt::format("rank {} on host {}: {}", m->rank, m->hello.host, m->hello.error);
+          first_error =
+              fmt::format("rank {} on host {}: {}", m->rank, m->hello.host, m->hello.error);
       } else if (report_.features.empty()) {
         report_.features = m->hello.features;
       }
@@ -196,8 +205,8 @@ private:
     if (t.channels != 3 && t.channels != 4)
       return fmt::format("{} channels for bucket {}", t.channels, id);
     if (t.pixels.size() != std::size_t(t.bucket.rect.area()) * std::size_t(t.channels))
-      return fmt::format("{} values for bucket {} of {} pixels x {} channels", t.pixels.size(),
-                         id, t.bucket.rect.area(), t.channels);
+      return fmt::format("{} values for bucket {} of {} pixels x {} channels", t.pixels.size(), id,
+                         t.bucket.rect.area(), t.channels);
     return {};
   }
 
@@ -253,7 +262,8 @@ private:
       for (int y = r.y0; y < r.y1; ++y)
         std::copy_n(t.pixels.begin() + long(y - r.y0) * r.width() * t.channels,
                     size_t(r.width()) * t.channels,
-                    w.tile.pixels.begin() + (long(y - b.rect.y0) * b.rect.width() + (r.x0 - b.rect.x0)) * t.channels);
+                    w.tile.pixels.begin() +
+                        (long(y - b.rect.y0) * b.rect.width() + (r.x0 - b.rect.x0)) * t.channels);
     }
     if (!last) return std::nullopt;
     Message done = std::move(w);
@@ -375,8 +385,8 @@ private:
     const Bucket& b = buckets_[m.bucket];
     if (m.fatal) fail(m.error);
     ++bucket_failures_[m.bucket];
-    report_.failures.push_back({m.bucket, b.frame, m.rank, ranks_[m.rank].host,
-                                clock_.now() - start_time(), m.error});
+    report_.failures.push_back(
+        {m.bucket, b.frame, m.rank, ranks_[m.rank].host, clock_.now() - start_time(), m.error});
     recent_errors_.push_back(fmt::format("rank {}: {}", m.rank, m.error));
     if (recent_errors_.size() > 3) recent_errors_.erase(recent_errors_.begin());
     if (!schedule_.fail(m.rank, m.bucket))
@@ -391,8 +401,7 @@ private:
       std::fprintf(stderr, "dispatcher: rank %d (%s) blocklisted for this job: %s\n", m.rank,
                    e.host.c_str(), e.reason.c_str());
       report_.blocklisted.push_back(e);
-      if (schedule_.active_count() == 0)
-        fail("every rank was blocklisted" + last_errors());
+      if (schedule_.active_count() == 0) fail("every rank was blocklisted" + last_errors());
     }
   }
 
@@ -489,7 +498,7 @@ private:
   std::optional<CostMap> costs_;
   std::vector<double> predicted_;  // by bucket
   double predicted_sum_ = 0, measured_sum_ = 0;
-  std::map<int, Message> parts_;   // whole buckets being assembled from their parts
+  std::map<int, Message> parts_;  // whole buckets being assembled from their parts
   Schedule schedule_;
   FrameAssembler frames_;
   Progress progress_;

@@ -16,15 +16,15 @@ class Journal;
 class LiveView;
 
 struct MasterOptions {
-  int mpi_ranks = 1;         // for the report
-  bool progress = true;      // the progress line on stderr
-  bool write_frames = true;  // false: the simulator, which has no pixels
-  double epoch = -1;         // the job's start on `clock` (< 0: when the master starts)
-  Journal* journal = nullptr;       // every accepted bucket goes here before it counts
-  std::vector<Message> resumed;     // results from an earlier run's journal
-  std::vector<int> frames_done;     // frames an earlier run wrote: nothing to render
-  bool* peers_lost = nullptr;       // set when a rank is lost (also when the job then fails)
-  LiveView* live = nullptr;         // --serve: snapshots for the live page, a few a second
+  int mpi_ranks = 1;             // for the report
+  bool progress = true;          // the progress line on stderr
+  bool write_frames = true;      // false: the simulator, which has no pixels
+  double epoch = -1;             // the job's start on `clock` (< 0: when the master starts)
+  Journal* journal = nullptr;    // every accepted bucket goes here before it counts
+  std::vector<Message> resumed;  // results from an earlier run's journal
+  std::vector<int> frames_done;  // frames an earlier run wrote: nothing to render
+  bool* peers_lost = nullptr;    // set when a rank is lost (also when the job then fails)
+  LiveView* live = nullptr;      // --serve: snapshots for the live page, a few a second
 };
 
 // Throws Error (after stopping every worker) when the job cannot finish.

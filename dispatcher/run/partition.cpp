@@ -27,8 +27,9 @@ Partition partition(const Job& job, const Capabilities& caps) {
   int size = job.effective_bucket_size();
   if (job.bucket == BucketKind::Samples) {
     if (!caps.sample_ranges)
-      throw Error("key 'bucket': engine '" + job.engine +
-                  "' cannot render sample ranges (it cannot offset its samples); use tiles or frames");
+      throw Error(
+          "key 'bucket': engine '" + job.engine +
+          "' cannot render sample ranges (it cannot offset its samples); use tiles or frames");
     p.samples_per_bucket = std::min(size, job.spp);
     p.tile_size = std::max(job.width, job.height);
     for (int frame : job.frames)

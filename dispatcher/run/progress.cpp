@@ -2,9 +2,10 @@
 
 #include "dispatcher/core/clock.h"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
-#include <unistd.h>
 
 namespace dispatcher {
 
@@ -42,7 +43,8 @@ void Progress::finish() {
 void Progress::nodes(const std::vector<RankRecord>& workers) {
   if (!enabled_) return;
   for (const RankRecord& w : workers)
-    std::fprintf(stderr, "  rank %d on %s: %d core(s), load %.2f -> %.2f, %d bucket(s), %.1f s CPU\n",
+    std::fprintf(stderr,
+                 "  rank %d on %s: %d core(s), load %.2f -> %.2f, %d bucket(s), %.1f s CPU\n",
                  w.rank, w.host.empty() ? "?" : w.host.c_str(), w.cores, w.load_start, w.load_end,
                  w.buckets, w.cpu_seconds);
 }

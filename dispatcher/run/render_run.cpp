@@ -48,9 +48,9 @@ struct Setup {
   std::unique_ptr<Journal> journal;  // rank 0
   std::unique_ptr<LiveView> live;    // rank 0, with --serve: what the page shows
   std::unique_ptr<LiveServer> server;
-  std::vector<Message> resumed;      // rank 0: from the journal of an earlier run
-  std::vector<int> frames_done;      // rank 0: frames that run wrote
-  Pacing pacing;                     // emulated node speed of this rank
+  std::vector<Message> resumed;  // rank 0: from the journal of an earlier run
+  std::vector<int> frames_done;  // rank 0: frames that run wrote
+  Pacing pacing;                 // emulated node speed of this rank
 };
 
 // Emulated speeds (a benchmarking aid): one per worker rank; the common factor F makes the
@@ -60,22 +60,26 @@ Pacing emulation(const Job& job, const Communicator& comm) {
   if (job.emulate_speeds.empty()) return {};
   const int workers = std::max(1, comm.size() - 1);
   if (int(job.emulate_speeds.size()) != workers)
-    throw Error(fmt::format("key 'emulate_speeds': {} speed(s) for {} worker rank(s); give one "
-                            "per worker rank, in rank order",
-                            job.emulate_speeds.size(), workers));
+    throw Error(
+        fmt::format("key 'emulate_speeds': {} speed(s) for {} worker rank(s); give one "
+                    "per worker rank, in rank order",
+                    job.emulate_speeds.size(), workers));
   double sum = 0;
   for (double v : job.emulate_speeds) sum += v;
   const int cores = host_cores();  // the master waits without spinning: a few % of one core
   if (cores < 1) throw Error("key 'emulate_speeds': no core left for the workers");
   const double factor = job.emulate_factor > 0 ? job.emulate_factor : std::max(1.0, sum / cores);
   if (sum / factor > cores + 1e-9)
-    throw Error(fmt::format("key 'emulate_factor': F = {} makes the ranks' CPU demand {:.2f} "
-                            "cores (sum of speeds {} / F), more than this host's {}; F must be "
-                            "at least {:.3f}",
-                            factor, sum / factor, sum, cores, sum / cores));
+    throw Error(
+        fmt::format("key 'emulate_factor': F = {} makes the ranks' CPU demand {:.2f} "
+                    "cores (sum of speeds {} / F), more than this host's {}; F must be "
+                    "at least {:.3f}",
+                    factor, sum / factor, sum, cores, sum / cores));
   if (comm.rank() == 0)
-    std::fprintf(stderr, "dispatcher: emulated speeds: factor F = %.3f, CPU demand %.2f of %d "
-                         "core(s)\n", factor, sum / factor, cores);
+    std::fprintf(stderr,
+                 "dispatcher: emulated speeds: factor F = %.3f, CPU demand %.2f of %d "
+                 "core(s)\n",
+                 factor, sum / factor, cores);
   const int rank = std::max(0, comm.rank() - 1);
   return {factor, job.emulate_speeds[size_t(std::min(rank, workers - 1))]};
 }
@@ -101,9 +105,10 @@ void open_journal(Setup& s) {
       throw Error(fmt::format("{}: a journal of another job ({}); --fresh discards it",
                               path.string(), differs));
     if (!job.resume)
-      throw Error(fmt::format("{}: an earlier run of this job left {} finished bucket(s) here; "
-                              "--resume finishes it, --fresh discards it",
-                              path.string(), c.results.size()));
+      throw Error(
+          fmt::format("{}: an earlier run of this job left {} finished bucket(s) here; "
+                      "--resume finishes it, --fresh discards it",
+                      path.string(), c.results.size()));
     s.resumed = c.results;
     for (int f : c.frames_written)
       if (fs::exists(job.output_for_frame(f))) s.frames_done.push_back(f);
@@ -120,8 +125,8 @@ void open_journal(Setup& s) {
 
 // Step 1, every rank: read the job and make the engine; rank 0 alone checks the output path.
 // A problem seen anywhere stops every rank, with rank 0's message where only it saw one.
-std::optional<RenderOutcome> load_everywhere(const RenderRequest& request,
-                                             const Communicator& comm, Setup& s) {
+std::optional<RenderOutcome> load_everywhere(const RenderRequest& request, const Communicator& comm,
+                                             Setup& s) {
   std::string error;
   try {
     s.job = load_job(request.input, request.settings);
@@ -141,16 +146,15 @@ std::optional<RenderOutcome> load_everywhere(const RenderRequest& request,
 
 // Step 2: threads per rank, and the keys the scene file fills (rank 0 asks the engine, everyone
 // gets the answer).
-std::optional<RenderOutcome> agree_on_scene(const RenderRequest& request,
-                                            const Communicator& comm, Setup& s) {
-  const int threads =
-      s.job.threads > 0 ? s.job.threads
-                        : std::max(1, host_cores() / std::max(1, comm.renderers_on_this_host()));
+std::optional<RenderOutcome> agree_on_scene(const RenderRequest& request, const Communicator& comm,
+                                            Setup& s) {
+  const int threads = s.job.threads > 0
+                          ? s.job.threads
+                          : std::max(1, host_cores() / std::max(1, comm.renderers_on_this_host()));
   s.engine_job = engine_job(s.job, threads);
   // The keys the user left alone, from the scene file (Blender's resolution, samples, frames,
   // colour management): rank 0 asks the engine, everyone gets the same job.
-  if (std::string why =
-          adopt_scene_defaults(s.job, s.engine_job, *s.engine, comm, request.verbose);
+  if (std::string why = adopt_scene_defaults(s.job, s.engine_job, *s.engine, comm, request.verbose);
       !why.empty())
     return failed(2, why);
   s.engine_job.frames = s.job.frames;
@@ -286,8 +290,9 @@ RenderOutcome render_on_ranks(RenderRequest request, const Communicator& comm) {
   if (std::string why = stage_scene(request.input, request.settings, comm, staging); !why.empty())
     return failed(2, why);
   if (comm.rank() == 0 && request.verbose && staging.staged)
-    std::fprintf(stderr, "dispatcher: staged %d file(s), %llu bytes, to %d host(s) in %.2f s: "
-                         "%llu bytes sent, %d file(s) already there\n",
+    std::fprintf(stderr,
+                 "dispatcher: staged %d file(s), %llu bytes, to %d host(s) in %.2f s: "
+                 "%llu bytes sent, %d file(s) already there\n",
                  staging.files, (unsigned long long)staging.scene_bytes, staging.hosts,
                  staging.seconds, (unsigned long long)staging.sent_bytes, staging.files_kept);
   if (auto bad = load_everywhere(request, comm, s)) return *bad;
@@ -326,7 +331,8 @@ std::string rank_error(const Communicator& comm, const std::string& error) {
     for (int r = 0; r < int(said.size()) && first.empty(); ++r) {
       const auto nl = said[r].find('\n');
       const std::string host = said[r].substr(0, nl), what = said[r].substr(nl + 1);
-      if (!what.empty()) first = r == 0 ? what : fmt::format("rank {} on host {}: {}", r, host, what);
+      if (!what.empty())
+        first = r == 0 ? what : fmt::format("rank {} on host {}: {}", r, host, what);
     }
     comm.broadcast(first);
   }

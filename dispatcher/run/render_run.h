@@ -3,10 +3,9 @@
 // request; rank 0 is the master, the others render (one process renders alone).
 #pragma once
 
+#include "dispatcher/mpi/communicator.h"
 #include "dispatcher/run/job.h"
 #include "dispatcher/run/report.h"
-
-#include "dispatcher/mpi/communicator.h"
 
 #include <map>
 #include <optional>
@@ -25,7 +24,7 @@ struct RenderRequest {
 };
 
 struct RenderOutcome {
-  int code = 0;                     // 0 rendered, 2 the job or scene is bad, 1 failed on the way
+  int code = 0;  // 0 rendered, 2 the job or scene is bad, 1 failed on the way
   // A rank died: the job ended without the closing collectives, and the process must exit
   // without finalizing MPI (which would wait for the dead rank forever).
   bool abandon_mpi = false;
@@ -48,6 +47,5 @@ std::string rank_error(const Communicator& comm, const std::string& error);
 
 // The engine's view of a job (threads already resolved).
 EngineJob engine_job(const Job& job, int threads);
-
 
 }  // namespace dispatcher

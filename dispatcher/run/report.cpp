@@ -1,20 +1,20 @@
 #include "dispatcher/run/report.h"
 
 #include "dispatcher/core/files.h"
-
-#include "dispatcher/run/film.h"
-#include "dispatcher/run/report_page.h"
 #include "dispatcher/core/labels.h"
+#include "dispatcher/run/film.h"
 #include "dispatcher/run/report_charts.h"
+#include "dispatcher/run/report_page.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
 #include <algorithm>
-#include <map>
 #include <cmath>
 #include <fstream>
-#include <unistd.h>
+#include <map>
 
 namespace dispatcher {
 namespace fs = std::filesystem;
@@ -30,19 +30,28 @@ json job_json(const Job& j, const Partition& p) {
   for (auto* k : {"width", "height", "spp", "frames", "bit_depth"}) origins[k] = j.origin_of(k);
   json display = nullptr;  // PNG/TIFF through the scene's colour management
   if (j.display)
-    display = {{"config", j.display->config}, {"display", j.display->display},
-               {"view", j.display->view},     {"look", j.display->look},
+    display = {{"config", j.display->config},     {"display", j.display->display},
+               {"view", j.display->view},         {"look", j.display->look},
                {"exposure", j.display->exposure}, {"gamma", j.display->gamma}};
-  return {{"job_file", j.job_file.string()}, {"scene", j.scene.string()},
-          {"engine", j.engine},              {"output", j.output.string()},
-          {"width", j.width},                {"height", j.height},
-          {"frames", j.frames},              {"bucket", to_string(j.bucket)},
-          {"tile_size", p.tile_size},        {"samples_per_bucket", p.samples_per_bucket},
-          {"spp", j.spp},                    {"seed", j.seed},
-          {"prefetch", j.prefetch},          {"threads", j.threads},
+  return {{"job_file", j.job_file.string()},
+          {"scene", j.scene.string()},
+          {"engine", j.engine},
+          {"output", j.output.string()},
+          {"width", j.width},
+          {"height", j.height},
+          {"frames", j.frames},
+          {"bucket", to_string(j.bucket)},
+          {"tile_size", p.tile_size},
+          {"samples_per_bucket", p.samples_per_bucket},
+          {"spp", j.spp},
+          {"seed", j.seed},
+          {"prefetch", j.prefetch},
+          {"threads", j.threads},
           {"schedule", to_string(j.schedule)},
-          {"bit_depth", j.bit_depth},        {"origins", origins},
-          {"display_transform", display},    {"engine_options", e}};
+          {"bit_depth", j.bit_depth},
+          {"origins", origins},
+          {"display_transform", display},
+          {"engine_options", e}};
 }
 
 json bucket_json(const BucketRecord& b) {
@@ -92,15 +101,19 @@ std::vector<std::string> write_report(const RunReport& rr) {
   std::vector<std::string> written;
 
   const fs::path json_path = beside(base, ".report.json"),
-                 complexity = beside(base, ".complexity.png"), nodes_path = beside(base, ".nodes.png"),
-                 timeline = beside(base, ".timeline.png"), bars = beside(base, ".buckets.png");
+                 complexity = beside(base, ".complexity.png"),
+                 nodes_path = beside(base, ".nodes.png"), timeline = beside(base, ".timeline.png"),
+                 bars = beside(base, ".buckets.png");
   json buckets = json::array(), dropped = json::array();
   for (auto& b : rr.buckets) buckets.push_back(bucket_json(b));
   for (auto& b : rr.dropped) dropped.push_back(bucket_json(b));
   auto exits = [](const std::vector<RankExit>& v) {
     json a = json::array();
     for (auto& e : v)
-      a.push_back({{"rank", e.rank}, {"host", e.host}, {"at", e.at}, {"held", e.held},
+      a.push_back({{"rank", e.rank},
+                   {"host", e.host},
+                   {"at", e.at},
+                   {"held", e.held},
                    {"reason", e.reason}});
     return a;
   };
@@ -110,48 +123,55 @@ std::vector<std::string> write_report(const RunReport& rr) {
   // Where each rank's time went: engine start-up, rendering, results in transit, and waiting
   // for work (the rest of the run's wall time).
   for (auto& w : rr.workers)
-    workers.push_back(
-        {{"rank", w.rank},
-         {"host", w.host},
-         {"cores", w.cores},
-         {"load_average", {w.load_start, w.load_end}},
-         {"engine_starts", w.engine_starts},
-         {"cpu_seconds", w.cpu_seconds},
-         {"buckets", w.buckets},
-         {"busy_seconds", w.busy_seconds},
-         {"ready_seconds", w.ready_seconds},
-         {"startup_seconds", w.ready_seconds},
-         {"transfer_seconds", w.transfer_seconds},
-         {"waiting_seconds",
-          std::max(0.0, rr.wall_seconds - w.ready_seconds - w.busy_seconds - w.transfer_seconds)},
-         {"dropped", w.dropped},
-         {"dropped_seconds", w.dropped_seconds}});
+    workers.push_back({{"rank", w.rank},
+                       {"host", w.host},
+                       {"cores", w.cores},
+                       {"load_average", {w.load_start, w.load_end}},
+                       {"engine_starts", w.engine_starts},
+                       {"cpu_seconds", w.cpu_seconds},
+                       {"buckets", w.buckets},
+                       {"busy_seconds", w.busy_seconds},
+                       {"ready_seconds", w.ready_seconds},
+                       {"startup_seconds", w.ready_seconds},
+                       {"transfer_seconds", w.transfer_seconds},
+                       {"waiting_seconds", std::max(0.0, rr.wall_seconds - w.ready_seconds -
+                                                             w.busy_seconds - w.transfer_seconds)},
+                       {"dropped", w.dropped},
+                       {"dropped_seconds", w.dropped_seconds}});
   json failures = json::array();
   for (auto& f : rr.failures)
-    failures.push_back({{"bucket", f.bucket}, {"frame", f.frame}, {"rank", f.rank},
-                        {"host", f.host}, {"at", f.at}, {"error", f.error}});
-  json doc = {{"job", job_json(job, rr.partition)},
-              {"ranks", rr.ranks},
-              {"wall_seconds", rr.wall_seconds},
-              {"frames_seconds", rr.frames_seconds},
-              {"master_cpu_seconds", rr.master_cpu_seconds},
-              {"master_cpu_share", rr.wall_seconds > 0 ? rr.master_cpu_seconds / rr.wall_seconds : 0},
-              {"features", rr.features},
-              {"notes", rr.notes},
-              {"failures", failures},
-              {"bad_samples", bad},
-              {"outputs", rr.outputs},
-              {"journal_seconds", rr.journal_seconds},
-              {"resumed_buckets", rr.resumed_buckets},
-              {"rejected_results", rr.rejected_results},
-              {"duplicate_results", rr.duplicate_results},
-              {"lost_ranks", exits(rr.lost_ranks)},
-              {"blocklisted", exits(rr.blocklisted)},
-              {"images", {{"complexity", complexity.string()}, {"nodes", nodes_path.string()},
-                          {"timeline", timeline.string()}, {"buckets_per_rank", bars.string()}}},
-              {"workers", workers},
-              {"buckets", buckets},
-              {"dropped", dropped}};
+    failures.push_back({{"bucket", f.bucket},
+                        {"frame", f.frame},
+                        {"rank", f.rank},
+                        {"host", f.host},
+                        {"at", f.at},
+                        {"error", f.error}});
+  json doc = {
+      {"job", job_json(job, rr.partition)},
+      {"ranks", rr.ranks},
+      {"wall_seconds", rr.wall_seconds},
+      {"frames_seconds", rr.frames_seconds},
+      {"master_cpu_seconds", rr.master_cpu_seconds},
+      {"master_cpu_share", rr.wall_seconds > 0 ? rr.master_cpu_seconds / rr.wall_seconds : 0},
+      {"features", rr.features},
+      {"notes", rr.notes},
+      {"failures", failures},
+      {"bad_samples", bad},
+      {"outputs", rr.outputs},
+      {"journal_seconds", rr.journal_seconds},
+      {"resumed_buckets", rr.resumed_buckets},
+      {"rejected_results", rr.rejected_results},
+      {"duplicate_results", rr.duplicate_results},
+      {"lost_ranks", exits(rr.lost_ranks)},
+      {"blocklisted", exits(rr.blocklisted)},
+      {"images",
+       {{"complexity", complexity.string()},
+        {"nodes", nodes_path.string()},
+        {"timeline", timeline.string()},
+        {"buckets_per_rank", bars.string()}}},
+      {"workers", workers},
+      {"buckets", buckets},
+      {"dropped", dropped}};
   written.push_back(json_path.string());
 
   // Complexity map: seconds per pixel, summed over frames and sample ranges, as grey.
@@ -209,8 +229,8 @@ std::vector<std::string> write_report(const RunReport& rr) {
     const int top = y + (row_h - swatch) / 2;
     OIIO::ImageBufAlgo::render_box(legend, x, top, x + swatch - 1, top + swatch - 1, {c, 3}, true);
     const float white[3] = {1.f, 1.f, 1.f};
-    draw_label(legend, x + swatch + 4, y + row_h / 2, labels[ranks[i]], text,
-               white, kLabelFont, TextAlignX::Left, TextAlignY::Center);
+    draw_label(legend, x + swatch + 4, y + row_h / 2, labels[ranks[i]], text, white, kLabelFont,
+               TextAlignX::Left, TextAlignY::Center);
   }
   write_display_png(nodes_path, w, H, nodes);
   written.push_back(nodes_path.string());

@@ -31,7 +31,9 @@ std::vector<int> ranks_of(const RunReport& r) {
 }  // namespace
 
 Picture::Picture(int width, int height)
-    : w(width), h(height), pixels(size_t(width) * height * 3, 0.08f),
+    : w(width),
+      h(height),
+      pixels(size_t(width) * height * 3, 0.08f),
       buf(OIIO::ImageSpec(width, height, 3, OIIO::TypeDesc::FLOAT), pixels.data()) {}
 
 void Picture::box(int x0, int y0, int x1, int y1, const float c[3]) {
@@ -75,7 +77,9 @@ void write_timeline(const fs::path& path, const RunReport& r) {
   std::map<int, int> row_of;
   for (int i = 0; i < int(ranks.size()); ++i) row_of[ranks[i]] = i;
   const double span = std::max(1e-9, r.wall_seconds);
-  auto X = [&](double t) { return left + int(std::lround(std::clamp(t / span, 0.0, 1.0) * plot_w)); };
+  auto X = [&](double t) {
+    return left + int(std::lround(std::clamp(t / span, 0.0, 1.0) * plot_w));
+  };
   const bool by_frame = r.job.frames.size() > 1;
   std::map<int, int> frame_index;
   for (int f : r.job.frames) frame_index.emplace(f, int(frame_index.size()));
@@ -91,8 +95,10 @@ void write_timeline(const fs::path& path, const RunReport& r) {
     const int y = top + row_of[b.rank] * row;
     float fc[3];
     if (!colour) {
-      if (by_frame) rank_colour(frame_index[b.bucket.frame] + 1, fc);
-      else std::copy_n(b.attempts > 1 ? again : first, 3, fc);
+      if (by_frame)
+        rank_colour(frame_index[b.bucket.frame] + 1, fc);
+      else
+        std::copy_n(b.attempts > 1 ? again : first, 3, fc);
       colour = fc;
     }
     // A gap of one pixel between neighbouring boxes, where there is room for it.
@@ -102,7 +108,8 @@ void write_timeline(const fs::path& path, const RunReport& r) {
   for (auto& b : r.buckets) draw(b, nullptr);
   for (auto& b : r.dropped) draw(b, dropped);
   if (left > 8)
-    for (auto& [rank, i] : row_of) c.text(left - 6, top + i * row + row / 2, fmt::format("rank {}", rank), TextAlignX::Right);
+    for (auto& [rank, i] : row_of)
+      c.text(left - 6, top + i * row + row / 2, fmt::format("rank {}", rank), TextAlignX::Right);
   const float tick[3] = {0.7f, 0.7f, 0.7f};
   const double step = nice_step(span, 8);
   const int axis_y = top + n * row + 2;
@@ -134,8 +141,10 @@ void write_bucket_bars(const fs::path& path, const RunReport& r) {
     rank_colour(rank, colour);
     c.box(x0, top + plot_h - h, x0 + bar - 1, top + plot_h - 1, colour);
     if (!labels) continue;
-    c.text(x0 + bar / 2, top + plot_h - h - 3, std::to_string(k), TextAlignX::Center, TextAlignY::Bottom);
-    c.text(x0 + bar / 2, top + plot_h + 4, std::to_string(rank), TextAlignX::Center, TextAlignY::Top);
+    c.text(x0 + bar / 2, top + plot_h - h - 3, std::to_string(k), TextAlignX::Center,
+           TextAlignY::Bottom);
+    c.text(x0 + bar / 2, top + plot_h + 4, std::to_string(rank), TextAlignX::Center,
+           TextAlignY::Top);
   }
   if (!labels) c.text(4, 10, fmt::format("buckets per rank (most: {})", most));
   c.write(path);

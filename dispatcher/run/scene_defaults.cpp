@@ -3,13 +3,13 @@
 #include "dispatcher/run/display.h"
 #include "dispatcher/run/render_run.h"
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cstdio>
 #include <sstream>
-#include <fmt/format.h>
-#include <fmt/ranges.h>
 
 namespace dispatcher {
 namespace fs = std::filesystem;
@@ -55,8 +55,8 @@ std::string to_text(const SceneDefaults& d) {
   put(j, "bit_depth", d.bit_depth), put(j, "frame", d.frame);
   j["frames"] = d.frames;
   if (d.display)
-    j["display"] = {{"config", d.display->config},   {"display", d.display->display},
-                    {"view", d.display->view},       {"look", d.display->look},
+    j["display"] = {{"config", d.display->config},     {"display", d.display->display},
+                    {"view", d.display->view},         {"look", d.display->look},
                     {"exposure", d.display->exposure}, {"gamma", d.display->gamma},
                     {"dither", d.display->dither}};
   j["display_refusal"] = d.display_refusal;
@@ -73,8 +73,12 @@ SceneDefaults scene_defaults_from_text(const std::string& text) {
   d.frames = j.value("frames", std::vector<int>{});
   if (j.contains("display")) {
     const json& t = j["display"];
-    d.display = DisplayTransform{t["config"], t["display"], t["view"], t["look"],
-                                 t["exposure"].get<float>(), t["gamma"].get<float>(),
+    d.display = DisplayTransform{t["config"],
+                                 t["display"],
+                                 t["view"],
+                                 t["look"],
+                                 t["exposure"].get<float>(),
+                                 t["gamma"].get<float>(),
                                  t.value("dither", 0.f)};
   }
   d.display_refusal = j.value("display_refusal", "");
@@ -132,7 +136,8 @@ std::vector<std::string> apply_scene_defaults(Job& job, const SceneDefaults& d) 
   job.display.reset();
   if (display_referred(job.output)) {
     if (!d.display_refusal.empty())
-      throw Error(file + ": " + d.display_refusal + "; write .exr (linear, no view transform) or "
+      throw Error(file + ": " + d.display_refusal +
+                  "; write .exr (linear, no view transform) or "
                   "change the setting in the file");
     if (d.display) {
       job.display = d.display;

@@ -3,9 +3,8 @@
 // colour management). Only a job file's key or a command-line option wins over the file.
 #pragma once
 
-#include "dispatcher/run/job.h"
-
 #include "dispatcher/mpi/communicator.h"
+#include "dispatcher/run/job.h"
 
 #include <string>
 #include <vector>

@@ -7,7 +7,9 @@ namespace dispatcher {
 
 namespace {
 const std::deque<int> kNothing;
-bool contains(const std::vector<int>& v, int x) { return std::find(v.begin(), v.end(), x) != v.end(); }
+bool contains(const std::vector<int>& v, int x) {
+  return std::find(v.begin(), v.end(), x) != v.end();
+}
 void erase_one(std::vector<int>& v, int x) {
   auto it = std::find(v.begin(), v.end(), x);
   if (it != v.end()) v.erase(it);
@@ -16,10 +18,14 @@ void erase_one(std::vector<int>& v, int x) {
 
 std::string to_string(SchedulePolicy p) {
   switch (p) {
-    case SchedulePolicy::Sequential: return "sequential";
-    case SchedulePolicy::Cost: return "cost";
-    case SchedulePolicy::Split: return "split";
-    case SchedulePolicy::Duplicate: return "duplicate";
+    case SchedulePolicy::Sequential:
+      return "sequential";
+    case SchedulePolicy::Cost:
+      return "cost";
+    case SchedulePolicy::Split:
+      return "split";
+    case SchedulePolicy::Duplicate:
+      return "duplicate";
   }
   return "?";
 }
@@ -36,8 +42,12 @@ bool parse_policy(const std::string& text, SchedulePolicy& policy) {
 
 Schedule::Schedule(int bucket_count, const std::vector<int>& ranks, int prefetch, int max_attempts,
                    ScheduleOptions options)
-    : policy_(options.policy), split_(std::move(options.split)), prefetch_(std::max(1, prefetch)),
-      max_attempts_(max_attempts), whole_count_(bucket_count), by_count_(size_t(prefetch_) + 3) {
+    : policy_(options.policy),
+      split_(std::move(options.split)),
+      prefetch_(std::max(1, prefetch)),
+      max_attempts_(max_attempts),
+      whole_count_(bucket_count),
+      by_count_(size_t(prefetch_) + 3) {
   for (int b = 0; b < bucket_count; ++b) {
     const double c = b < int(options.cost.size()) ? options.cost[b] : 0;
     add_bucket(-1, b < int(options.group.size()) ? options.group[b] : 0, c);

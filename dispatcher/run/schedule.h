@@ -113,12 +113,12 @@ private:
   std::function<std::vector<double>(int, int)> split_;
   int prefetch_, max_attempts_, whole_count_;
   std::deque<int> retry_, pending_;
-  std::vector<std::deque<int>> held_;            // by rank id
-  std::vector<char> active_;                     // by rank id
+  std::vector<std::deque<int>> held_;  // by rank id
+  std::vector<char> active_;           // by rank id
   int active_count_ = 0;
-  std::vector<std::set<int>> by_count_;          // ranks holding exactly k buckets
-  std::vector<std::vector<int>> holders_;        // by bucket: ranks holding it
-  std::vector<std::vector<int>> failed_on_;      // by bucket: ranks it failed on
+  std::vector<std::set<int>> by_count_;      // ranks holding exactly k buckets
+  std::vector<std::vector<int>> holders_;    // by bucket: ranks holding it
+  std::vector<std::vector<int>> failed_on_;  // by bucket: ranks it failed on
   std::vector<bool> done_;
   std::vector<int> attempts_;
   std::vector<double> cost_;
@@ -128,9 +128,9 @@ private:
   int done_count_ = 0;
   // Time: when each rank's front bucket started, and what each rank did per second.
   double now_ = 0, all_cost_ = 0, all_time_ = 0;
-  std::vector<int> head_;                    // by rank: the bucket at the front, or -1
+  std::vector<int> head_;  // by rank: the bucket at the front, or -1
   std::vector<double> head_since_, head_key_, rank_cost_, rank_time_;
-  std::set<std::pair<double, int>> heads_;   // (expected finish, rank): duplicate policy
+  std::set<std::pair<double, int>> heads_;  // (expected finish, rank): duplicate policy
 };
 
 }  // namespace dispatcher

@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -60,7 +61,8 @@ Manifest Manifest::decode(const std::string& text) {
   Manifest m;
   try {
     for (const auto& f : json::parse(text))
-      m.files.push_back({f[0].get<std::string>(), f[1].get<std::uint64_t>(), f[2].get<std::string>()});
+      m.files.push_back(
+          {f[0].get<std::string>(), f[1].get<std::uint64_t>(), f[2].get<std::string>()});
   } catch (const json::exception& e) {
     throw Error(std::string("staging: a damaged list of files (") + e.what() + ")");
   }
@@ -120,7 +122,8 @@ std::vector<std::size_t> StageStore::missing(const Manifest& m) const {
 
 void StageStore::put(const StagedFile& file, const std::vector<std::uint8_t>& bytes) const {
   if (bytes.size() != file.size || hash_of(bytes) != file.hash)
-    throw Error(file.path.string() + ": the copy that arrived differs from the original "
+    throw Error(file.path.string() +
+                ": the copy that arrived differs from the original "
                 "(changed while it was sent?)");
   const fs::path obj = object(file), tmp = beside(obj);
   {
@@ -216,7 +219,8 @@ std::string stage_scene(fs::path& input, std::vector<Setting>& settings, const C
   const Manifest manifest = Manifest::decode(manifest_text);
 
   // Each receiving host says what it lacks; rank 0 sends just that.
-  const bool receiving = std::find(receivers.begin(), receivers.end(), comm.rank()) != receivers.end();
+  const bool receiving =
+      std::find(receivers.begin(), receivers.end(), comm.rank()) != receivers.end();
   std::optional<StageStore> store;
   std::string lacks;
   if (receiving) try {

@@ -18,7 +18,7 @@ namespace dispatcher {
 struct StagedFile {
   std::filesystem::path path;  // the original, absolute
   std::uint64_t size = 0;
-  std::string hash;            // of the contents (FNV-1a 64, hex)
+  std::string hash;  // of the contents (FNV-1a 64, hex)
 };
 
 // What one job sends: every file, with its size and hash. Its id names the copy.
@@ -56,12 +56,12 @@ private:
 // What staging did, measured on rank 0.
 struct StageReport {
   bool staged = false;
-  int hosts = 0;                 // hosts that received a copy
-  int files = 0;                 // in the manifest
+  int hosts = 0;                  // hosts that received a copy
+  int files = 0;                  // in the manifest
   std::uint64_t scene_bytes = 0;  // the manifest's total size
   std::uint64_t sent_bytes = 0;   // what went over the network
-  int files_kept = 0;            // files hosts already had (by hash), summed over hosts
-  double seconds = 0;            // from the first check to the last host's copy in place
+  int files_kept = 0;             // files hosts already had (by hash), summed over hosts
+  double seconds = 0;             // from the first check to the last host's copy in place
 };
 
 // Every rank: when a rank cannot read the job's input or scene (or `stage` is true), sends

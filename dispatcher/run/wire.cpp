@@ -37,8 +37,8 @@ public:
     bytes.insert(bytes.end(), p, p + v.size() * sizeof(float));
   }
   void bucket(const Bucket& b) {
-    for (int v : {b.id, b.frame, b.rect.x0, b.rect.y0, b.rect.x1, b.rect.y1, b.sample_begin,
-                  b.sample_end})
+    for (int v :
+         {b.id, b.frame, b.rect.x0, b.rect.y0, b.rect.x1, b.rect.y1, b.sample_begin, b.sample_end})
       put<std::int32_t>(v);
   }
   std::vector<std::uint8_t> bytes;
@@ -114,17 +114,18 @@ std::vector<std::uint8_t> framed(Family family, int kind, const Writer& payload)
 // Checks the header; returns the kind and leaves `r` on the payload.
 int unframe(Reader& r, std::size_t size, Family family, int kinds) {
   if (size < kHeader)
-    throw Error(fmt::format("malformed message: {} bytes, shorter than its {}-byte header", size,
-                            kHeader));
+    throw Error(
+        fmt::format("malformed message: {} bytes, shorter than its {}-byte header", size, kHeader));
   if (size > kWireMaxBytes)
-    throw Error(fmt::format("malformed message: {} bytes, more than the {} allowed", size,
-                            kWireMaxBytes));
+    throw Error(
+        fmt::format("malformed message: {} bytes, more than the {} allowed", size, kWireMaxBytes));
   if (r.get<std::uint32_t>() != kMagic) throw Error("malformed message: not a dispatcher message");
   const auto version = r.get<std::uint16_t>();
   if (version != kWireVersion)
-    throw Error(fmt::format("message of wire version {}, this build speaks {}: run the same "
-                            "dispatcher build on every rank",
-                            version, kWireVersion));
+    throw Error(
+        fmt::format("message of wire version {}, this build speaks {}: run the same "
+                    "dispatcher build on every rank",
+                    version, kWireVersion));
   const auto fam = r.get<std::uint8_t>();
   const int kind = r.get<std::uint8_t>();
   const auto payload = r.get<std::uint64_t>();

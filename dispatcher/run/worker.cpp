@@ -75,8 +75,8 @@ Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epo
   return m;
 }
 
-bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources,
-                WorkerPort& port, int rank, double epoch, const Pacing& pacing) {
+bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources, WorkerPort& port,
+                int rank, double epoch, const Pacing& pacing) {
   Message hello(Message::Kind::Hello);
   hello.rank = rank;
   hello.hello = prepare_engine(engine, job, resources);

@@ -23,8 +23,8 @@ Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epo
 
 // Prepares the engine, says hello, renders what the master orders until it says stop, says bye.
 // Returns the stop order's peers_lost: a rank died, so the job ends without finalizing MPI.
-bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources,
-                WorkerPort& port, int rank, double epoch, const Pacing& pacing = {});
+bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources, WorkerPort& port,
+                int rank, double epoch, const Pacing& pacing = {});
 
 // CPU seconds of this process plus its finished (reaped) children.
 double cpu_seconds_with_children();

@@ -25,7 +25,8 @@ struct Series {  // one bucket kind and size: the best schedule's result at each
 };
 
 std::vector<int> rank_counts(int from, int to) {
-  if (from < 1 || to < from) throw Error(fmt::format("--ranks-range: {}-{} is not a range of rank counts", from, to));
+  if (from < 1 || to < from)
+    throw Error(fmt::format("--ranks-range: {}-{} is not a range of rank counts", from, to));
   std::vector<int> n{from};
   for (long long p = 1; p <= to; p *= 2)
     if (p > from && p < to) n.push_back(int(p));
@@ -41,17 +42,21 @@ void plot(const fs::path& path, const std::vector<Series>& series, const std::ve
   const int legend = 20 * int(series.size()) + 10;
   Picture c(left + pw + gap + pw + 20, top + ph + bottom + legend);
   const float axis[3] = {0.7f, 0.7f, 0.7f}, faint[3] = {0.25f, 0.25f, 0.25f};
-  const double lx0 = std::log2(ranks.front()), lx1 = std::log2(std::max(ranks.back(), ranks.front() + 1));
+  const double lx0 = std::log2(ranks.front()),
+               lx1 = std::log2(std::max(ranks.back(), ranks.front() + 1));
   double lo = 1e300, hi = 0;
   for (auto& s : series)
     for (auto& r : s.best) lo = std::min(lo, r.makespan), hi = std::max(hi, r.makespan);
-  const double ly0 = std::floor(std::log10(std::max(1e-9, lo))), ly1 = std::ceil(std::log10(std::max(hi, lo * 1.01)));
+  const double ly0 = std::floor(std::log10(std::max(1e-9, lo))),
+               ly1 = std::ceil(std::log10(std::max(hi, lo * 1.01)));
   auto X = [&](int panel, int n) {
     return left + panel * (pw + gap) + int(std::lround((std::log2(n) - lx0) / (lx1 - lx0) * pw));
   };
   auto Yeff = [&](double e) { return top + ph - int(std::lround(std::clamp(e, 0.0, 1.0) * ph)); };
   auto Ymk = [&](double m) {
-    return top + ph - int(std::lround((std::log10(std::max(m, 1e-12)) - ly0) / std::max(1e-9, ly1 - ly0) * ph));
+    return top + ph -
+           int(std::lround((std::log10(std::max(m, 1e-12)) - ly0) / std::max(1e-9, ly1 - ly0) *
+                           ph));
   };
   for (int panel = 0; panel < 2; ++panel) {
     const int x0 = left + panel * (pw + gap);
@@ -70,7 +75,8 @@ void plot(const fs::path& path, const std::vector<Series>& series, const std::ve
     c.text(left - 6, Yeff(e), fmt::format("{:.1f}", e), TextAlignX::Right);
   }
   const float dash[3] = {0.9f, 0.9f, 0.9f};
-  for (int x = left; x < left + pw; x += 8) c.line(x, Yeff(threshold), x + 3, Yeff(threshold), dash);
+  for (int x = left; x < left + pw; x += 8)
+    c.line(x, Yeff(threshold), x + 3, Yeff(threshold), dash);
   const int mx0 = left + pw + gap;
   c.text(mx0, 12, "makespan (seconds)");
   for (double d = ly0; d <= ly1 + 1e-9; d += 1) {
@@ -83,8 +89,10 @@ void plot(const fs::path& path, const std::vector<Series>& series, const std::ve
     rank_colour(int(i) + 1, col);
     const auto& s = series[i];
     for (size_t k = 1; k < s.best.size(); ++k) {
-      c.line(X(0, ranks[k - 1]), Yeff(s.best[k - 1].efficiency), X(0, ranks[k]), Yeff(s.best[k].efficiency), col);
-      c.line(X(1, ranks[k - 1]), Ymk(s.best[k - 1].makespan), X(1, ranks[k]), Ymk(s.best[k].makespan), col);
+      c.line(X(0, ranks[k - 1]), Yeff(s.best[k - 1].efficiency), X(0, ranks[k]),
+             Yeff(s.best[k].efficiency), col);
+      c.line(X(1, ranks[k - 1]), Ymk(s.best[k - 1].makespan), X(1, ranks[k]),
+             Ymk(s.best[k].makespan), col);
     }
     const int ly = top + ph + bottom + 10 + 20 * int(i);
     c.box(left, ly - 4, left + 18, ly + 4, col);
@@ -95,7 +103,8 @@ void plot(const fs::path& path, const std::vector<Series>& series, const std::ve
 
 std::string html_escape(const std::string& s) {
   std::string o;
-  for (char ch : s) o += ch == '<' ? "&lt;" : ch == '>' ? "&gt;" : ch == '&' ? "&amp;" : std::string(1, ch);
+  for (char ch : s)
+    o += ch == '<' ? "&lt;" : ch == '>' ? "&gt;" : ch == '&' ? "&amp;" : std::string(1, ch);
   return o;
 }
 
@@ -105,10 +114,13 @@ int run_advise(const AdviseOptions& a) {
   const std::vector<int> ranks = rank_counts(a.ranks_from, a.ranks_to);
   std::vector<std::pair<std::string, int>> kinds;
   const std::string base_kind = a.base.bucket.empty() ? "tiles" : a.base.bucket;
-  for (int s : a.sizes.empty() ? std::vector<int>{16, 32, 64, 128} : a.sizes) kinds.push_back({base_kind, s});
+  for (int s : a.sizes.empty() ? std::vector<int>{16, 32, 64, 128} : a.sizes)
+    kinds.push_back({base_kind, s});
   const std::vector<std::string> schedules =
-      a.schedules.empty() ? std::vector<std::string>{"sequential", "cost", "split", "duplicate"} : a.schedules;
-  if (!(a.threshold > 0 && a.threshold <= 1)) throw Error(fmt::format("--threshold: {} is not in (0, 1]", a.threshold));
+      a.schedules.empty() ? std::vector<std::string>{"sequential", "cost", "split", "duplicate"}
+                          : a.schedules;
+  if (!(a.threshold > 0 && a.threshold <= 1))
+    throw Error(fmt::format("--threshold: {} is not in (0, 1]", a.threshold));
 
   std::vector<Series> series;
   std::vector<SimulateResult> best_at(ranks.size());
@@ -137,8 +149,9 @@ int run_advise(const AdviseOptions& a) {
   int knee = -1;
   for (size_t i = 0; i < ranks.size(); ++i)
     if (best_at[i].efficiency >= a.threshold) knee = int(i);
-  std::string table = fmt::format("{:>6} {:>14} {:>11} {:>11} {:>10} {:>8} {:>10}\n", "ranks", "bucket",
-                                  "schedule", "makespan_s", "ideal_s", "effic.", "master_%");
+  std::string table =
+      fmt::format("{:>6} {:>14} {:>11} {:>11} {:>10} {:>8} {:>10}\n", "ranks", "bucket", "schedule",
+                  "makespan_s", "ideal_s", "effic.", "master_%");
   for (size_t i = 0; i < ranks.size(); ++i) {
     const auto& r = best_at[i];
     table += fmt::format("{:>6} {:>14} {:>11} {:>11.3f} {:>10.3f} {:>8.3f} {:>10.1f}\n", ranks[i],
@@ -147,30 +160,36 @@ int run_advise(const AdviseOptions& a) {
   }
   std::string advice;
   if (knee < 0)
-    advice = fmt::format("no rank count from {} reaches efficiency {:.2f}: the frame is too small "
-                         "for {} ranks, or the master or the network is the limit",
-                         ranks.front(), a.threshold, ranks.front());
+    advice = fmt::format(
+        "no rank count from {} reaches efficiency {:.2f}: the frame is too small "
+        "for {} ranks, or the master or the network is the limit",
+        ranks.front(), a.threshold, ranks.front());
   else
-    advice = fmt::format("advice: {} buckets, schedule {}; up to {} worker ranks (efficiency {:.3f}); "
-                         "past that the efficiency falls under {:.2f}",
-                         best_kind[size_t(knee)], best_at[size_t(knee)].schedule, ranks[size_t(knee)],
-                         best_at[size_t(knee)].efficiency, a.threshold);
+    advice = fmt::format(
+        "advice: {} buckets, schedule {}; up to {} worker ranks (efficiency {:.3f}); "
+        "past that the efficiency falls under {:.2f}",
+        best_kind[size_t(knee)], best_at[size_t(knee)].schedule, ranks[size_t(knee)],
+        best_at[size_t(knee)].efficiency, a.threshold);
   std::printf("%s%s\n", table.c_str(), advice.c_str());
 
   fs::path out = a.out;
   if (out.empty()) {
     std::string name = a.base.report.string();
     const std::string suffix = ".report.json";
-    if (name.size() > suffix.size() && name.ends_with(suffix)) name.resize(name.size() - suffix.size());
+    if (name.size() > suffix.size() && name.ends_with(suffix))
+      name.resize(name.size() - suffix.size());
     out = name + ".advice";
   }
   fs::path png = out, html = out;
   png += ".png", html += ".html";
   plot(png, series, ranks, a.threshold);
-  std::string page = "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>Cluster advice</title></head><body>\n";
+  std::string page =
+      "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>Cluster "
+      "advice</title></head><body>\n";
   page += "<h1>Cluster advice for " + html_escape(a.base.report.string()) + "</h1>\n";
   page += "<p>" + html_escape(advice) + "</p>\n";
-  page += "<img src=\"" + html_escape(png.filename().string()) + "\" alt=\"efficiency and makespan against ranks\">\n";
+  page += "<img src=\"" + html_escape(png.filename().string()) +
+          "\" alt=\"efficiency and makespan against ranks\">\n";
   page += "<pre>" + html_escape(table) + "</pre>\n</body></html>\n";
   write_text_atomically(html, page);
   std::printf("plot: %s\npage: %s\n", png.string().c_str(), html.string().c_str());

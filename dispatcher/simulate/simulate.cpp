@@ -26,17 +26,22 @@ Job simulated_job(const SimulateOptions& o, const json& report, const CostMap& c
     job.spp = costs.spp();
     job.frames = j.at("frames").get<std::vector<int>>();
     const std::string kind = o.bucket.empty() ? j.at("bucket").get<std::string>() : o.bucket;
-    if (kind == "tiles") job.bucket = BucketKind::Tiles;
-    else if (kind == "samples") job.bucket = BucketKind::Samples;
-    else if (kind == "frames") job.bucket = BucketKind::Frames;
-    else throw Error(fmt::format("--bucket: '{}' is not tiles, samples or frames", kind));
-    job.bucket_size = o.bucket_size ? o.bucket_size
+    if (kind == "tiles")
+      job.bucket = BucketKind::Tiles;
+    else if (kind == "samples")
+      job.bucket = BucketKind::Samples;
+    else if (kind == "frames")
+      job.bucket = BucketKind::Frames;
+    else
+      throw Error(fmt::format("--bucket: '{}' is not tiles, samples or frames", kind));
+    job.bucket_size = o.bucket_size                       ? o.bucket_size
                       : job.bucket == BucketKind::Samples ? j.at("samples_per_bucket").get<int>()
                                                           : j.at("tile_size").get<int>();
     job.prefetch = o.prefetch ? o.prefetch : j.at("prefetch").get<int>();
     const std::string policy = o.schedule.empty() ? j.value("schedule", "sequential") : o.schedule;
     if (!parse_policy(policy, job.schedule))
-      throw Error(fmt::format("--schedule: '{}' is not sequential, cost, split or duplicate", policy));
+      throw Error(
+          fmt::format("--schedule: '{}' is not sequential, cost, split or duplicate", policy));
   } catch (const json::exception& e) {
     throw Error(fmt::format("{}: a report without what the simulation needs: {}", where, e.what()));
   }
@@ -58,7 +63,7 @@ SimulateResult simulate(const SimulateOptions& o) {
   const Partition part = partition(job, caps);
 
   std::vector<double> speeds = o.speeds.empty() ? std::vector<double>{1.0} : o.speeds;
-  const int ranks = o.ranks          ? o.ranks
+  const int ranks = o.ranks           ? o.ranks
                     : o.speeds.size() ? int(o.speeds.size())
                                       : int(report.at("workers").size());
   if (ranks < 1) throw Error("--ranks: at least one worker rank");
@@ -141,10 +146,11 @@ int run_simulate(const SimulateOptions& o) {
                             .c_str());
     return 0;
   }
-  std::printf("%d ranks, %d buckets (tile %d px), %s: makespan %.3f s, ideal %.3f s, "
-              "efficiency %.3f, idle tail %.3f s\n",
-              r.ranks, r.buckets, r.tile_size, r.schedule.c_str(), r.makespan, r.ideal,
-              r.efficiency, r.idle_tail);
+  std::printf(
+      "%d ranks, %d buckets (tile %d px), %s: makespan %.3f s, ideal %.3f s, "
+      "efficiency %.3f, idle tail %.3f s\n",
+      r.ranks, r.buckets, r.tile_size, r.schedule.c_str(), r.makespan, r.ideal, r.efficiency,
+      r.idle_tail);
   return 0;
 }
 

@@ -16,18 +16,18 @@ namespace dispatcher {
 
 struct SimulateOptions {
   std::filesystem::path report;
-  int ranks = 0;                // worker ranks (0: as many as speeds, or as recorded)
-  std::vector<double> speeds;   // relative, per worker rank, repeated over the ranks (empty: all 1)
-  std::string bucket;           // tiles, samples, frames (empty: as recorded)
-  int bucket_size = 0;          // 0: as recorded
-  int width = 0, height = 0;    // 0: as recorded (costs scale with the pixels)
-  int prefetch = 0;             // 0: as recorded
-  std::string schedule;         // sequential, cost, split, duplicate (empty: as recorded)
-  double latency = 50e-6;       // seconds per message
-  double bandwidth = 1e9;       // bytes per second
-  double master_cost = 20e-6;   // master's seconds per message it handles
-  double per_bucket = 0;        // engine overhead per bucket, seconds
-  double startup = -1;          // engine start-up per rank, seconds (< 0: as recorded)
+  int ranks = 0;               // worker ranks (0: as many as speeds, or as recorded)
+  std::vector<double> speeds;  // relative, per worker rank, repeated over the ranks (empty: all 1)
+  std::string bucket;          // tiles, samples, frames (empty: as recorded)
+  int bucket_size = 0;         // 0: as recorded
+  int width = 0, height = 0;   // 0: as recorded (costs scale with the pixels)
+  int prefetch = 0;            // 0: as recorded
+  std::string schedule;        // sequential, cost, split, duplicate (empty: as recorded)
+  double latency = 50e-6;      // seconds per message
+  double bandwidth = 1e9;      // bytes per second
+  double master_cost = 20e-6;  // master's seconds per message it handles
+  double per_bucket = 0;       // engine overhead per bucket, seconds
+  double startup = -1;         // engine start-up per rank, seconds (< 0: as recorded)
   std::filesystem::path report_out;  // write the simulated run's report (and charts) here
   bool json = false;
 };
@@ -48,12 +48,12 @@ SimulateResult simulate(const SimulateOptions& options);
 int run_simulate(const SimulateOptions& options);  // prints the result; returns the exit code
 
 struct AdviseOptions {
-  SimulateOptions base;               // the cluster's speeds, the frame, the network
+  SimulateOptions base;                  // the cluster's speeds, the frame, the network
   int ranks_from = 16, ranks_to = 4096;  // rank counts: powers of two between (and the ends)
-  std::vector<int> sizes;             // bucket sizes to try (empty: 16, 32, 64, 128 for tiles)
-  std::vector<std::string> schedules;  // empty: all four
-  double threshold = 0.9;             // efficiency under which adding ranks stops paying
-  std::filesystem::path out;          // <out>.png and <out>.html (empty: beside the report)
+  std::vector<int> sizes;                // bucket sizes to try (empty: 16, 32, 64, 128 for tiles)
+  std::vector<std::string> schedules;    // empty: all four
+  double threshold = 0.9;                // efficiency under which adding ranks stops paying
+  std::filesystem::path out;             // <out>.png and <out>.html (empty: beside the report)
 };
 int run_advise(const AdviseOptions& options);
 

@@ -4,8 +4,8 @@
 
 namespace dispatcher {
 
-SimulatedLink::SimulatedLink(std::vector<SimulatedRank> ranks, SimulatedNetwork network,
-                             Cost cost, VirtualClock& clock, Render render)
+SimulatedLink::SimulatedLink(std::vector<SimulatedRank> ranks, SimulatedNetwork network, Cost cost,
+                             VirtualClock& clock, Render render)
     : network_(network), cost_(std::move(cost)), render_(std::move(render)), clock_(clock) {
   for (auto& r : ranks) {
     State& s = ranks_[r.rank];

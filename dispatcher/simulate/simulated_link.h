@@ -27,18 +27,18 @@ private:
 
 struct SimulatedRank {
   int rank = 1;
-  double speed = 1;            // relative: a bucket takes cost / speed
-  double startup = 0;          // seconds before its hello (engine preparation)
-  double per_bucket = 0;       // fixed seconds per bucket (engine overhead)
+  double speed = 1;       // relative: a bucket takes cost / speed
+  double startup = 0;     // seconds before its hello (engine preparation)
+  double per_bucket = 0;  // fixed seconds per bucket (engine overhead)
   bool hello_ok = true;
   std::string hello_error;
-  double dies_at = -1;         // >= 0: the rank stops answering at this time
+  double dies_at = -1;  // >= 0: the rank stops answering at this time
   std::string host = "sim";
 };
 
 struct SimulatedNetwork {
-  double latency = 0;      // seconds per message
-  double bandwidth = 0;    // bytes per second (0: infinite)
+  double latency = 0;             // seconds per message
+  double bandwidth = 0;           // bytes per second (0: infinite)
   double master_per_message = 0;  // master's own seconds per message it receives
 };
 

@@ -22,7 +22,8 @@ int main() {
       sim.push_back(s);
     }
     VirtualClock clock;
-    SimulatedLink link(sim, {}, [](const Bucket&) { return 1.0; }, clock);
+    SimulatedLink link(
+        sim, {}, [](const Bucket&) { return 1.0; }, clock);
     MasterOptions options;
     options.progress = false, options.write_frames = false;
     const auto t0 = std::chrono::steady_clock::now();

@@ -7,11 +7,12 @@
 #include "dispatcher/run/master.h"
 #include "dispatcher/run/worker.h"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <unistd.h>
 
 using namespace dispatcher;
 
@@ -35,7 +36,8 @@ int main(int argc, char** argv) {
   MpiSession session(argc, argv);
   Communicator comm = Communicator::world().duplicate();
   const int wanted = argc > 1 ? std::atoi(argv[1]) : 4000;
-  const auto dir = std::filesystem::temp_directory_path() / ("bench_master_" + std::to_string(getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("bench_master_" + std::to_string(getpid()));
   if (comm.rank() == 0) {
     std::filesystem::create_directories(dir);
     std::printf("%d worker ranks, float RGBA tiles, the master's own limit\n", comm.size() - 1);

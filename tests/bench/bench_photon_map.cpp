@@ -6,6 +6,10 @@
 // THREADS is the threads of each build: a master that builds alone may use the cores the
 // workers would have used (give it their sum to compare that).
 //   mpirun -np 3 bench_photon_map SCENE PHOTONS THREADS ROUNDS [MASTER_THREADS]
+#include "adapters/builtin/render/photon_map.h"
+#include "adapters/builtin/render/world.h"
+#include "adapters/builtin/sdl/parser.h"
+
 #include <mpi.h>
 
 #include <algorithm>
@@ -15,10 +19,6 @@
 #include <cstring>
 #include <thread>
 #include <vector>
-
-#include "adapters/builtin/sdl/parser.h"
-#include "adapters/builtin/render/photon_map.h"
-#include "adapters/builtin/render/world.h"
 
 using namespace dispatcher::builtin;
 
@@ -62,7 +62,8 @@ int main(int argc, char** argv) {
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
   if (argc != 5 && argc != 6) {
     if (rank == 0) {
-      std::fprintf(stderr, "usage: bench_photon_map SCENE PHOTONS THREADS ROUNDS [MASTER_THREADS]\n");
+      std::fprintf(stderr,
+                   "usage: bench_photon_map SCENE PHOTONS THREADS ROUNDS [MASTER_THREADS]\n");
     }
     MPI_Finalize();
     return 2;
@@ -122,9 +123,10 @@ int main(int argc, char** argv) {
   int same = identical ? 1 : 0, all_same = 0;
   MPI_Reduce(&same, &all_same, 1, MPI_INT, MPI_MIN, 0, MPI_COMM_WORLD);
   if (rank == 0) {
-    std::printf("%d ranks, %lld photons shot, %zu stored (%.1f MB), %d thread(s) per worker's "
-                "build, %d for the master's\n", ranks, settings.count, stored, bytes / 1e6,
-                settings.threads, master_settings.threads);
+    std::printf(
+        "%d ranks, %lld photons shot, %zu stored (%.1f MB), %d thread(s) per worker's "
+        "build, %d for the master's\n",
+        ranks, settings.count, stored, bytes / 1e6, settings.threads, master_settings.threads);
     for (int r = 0; r < rounds; ++r) {
       std::printf("round %d: per-rank build %.3fs | master build %.3fs + broadcast %.3fs = %.3fs\n",
                   r + 1, per_rank[r], build_only[r], bcast_only[r], broadcast[r]);

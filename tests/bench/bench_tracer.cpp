@@ -3,6 +3,9 @@
 // diffuse rays from the camera hits (incoherent), one thread and all cores. Prints Mrays/s,
 // the ratio ours/Embree, build times and how often the two agree on hit, miss and distance.
 //   bench_tracer [--cells N] [--width W] [--height H] [--repeat R]
+#include "adapters/builtin/render/sampling.h"
+#include "adapters/builtin/render/world.h"
+
 #include <embree3/rtcore.h>
 
 #include <algorithm>
@@ -18,9 +21,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-#include "adapters/builtin/render/sampling.h"
-#include "adapters/builtin/render/world.h"
 
 using namespace dispatcher::builtin;
 
@@ -41,7 +41,8 @@ std::shared_ptr<MeshData> make_terrain(int cells) {
       const double x = 20.0 * i / cells - 10, z = 20.0 * j / cells - 10;
       double h = 0, amplitude = 1.5, frequency = 0.35;
       for (int octave = 0; octave < 5; ++octave) {
-        h += amplitude * std::sin(frequency * x + 1.7 * octave) * std::cos(frequency * 1.3 * z - 0.6 * octave);
+        h += amplitude * std::sin(frequency * x + 1.7 * octave) *
+             std::cos(frequency * 1.3 * z - 0.6 * octave);
         amplitude *= 0.5;
         frequency *= 2.1;
       }
@@ -53,8 +54,12 @@ std::shared_ptr<MeshData> make_terrain(int cells) {
     for (int i = 0; i < cells; ++i) {
       const int v00 = j * n + i, v10 = v00 + 1, v01 = v00 + n, v11 = v01 + 1;
       MeshData::Triangle a, b;
-      a.v[0] = v00; a.v[1] = v01; a.v[2] = v10;
-      b.v[0] = v10; b.v[1] = v01; b.v[2] = v11;
+      a.v[0] = v00;
+      a.v[1] = v01;
+      a.v[2] = v10;
+      b.v[0] = v10;
+      b.v[1] = v01;
+      b.v[2] = v11;
       mesh->triangles.push_back(a);
       mesh->triangles.push_back(b);
     }
@@ -74,7 +79,8 @@ RTCRayHit embree_ray(const Ray& r, double tmax) {
   // it leaves, so the ray starts a few float steps out (what Embree's users do), else it
   // would hit its own surface and stop early, which would flatter Embree's rates.
   rh.ray.tnear = 64 * std::numeric_limits<float>::epsilon() * static_cast<float>(1 + max_abs(r.o));
-  rh.ray.tfar = tmax == kInfinity ? std::numeric_limits<float>::infinity() : static_cast<float>(tmax);
+  rh.ray.tfar =
+      tmax == kInfinity ? std::numeric_limits<float>::infinity() : static_cast<float>(tmax);
   rh.ray.mask = 0xffffffffu;
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   return rh;
@@ -135,8 +141,12 @@ void hybrid_bounds(const RTCBoundsFunctionArguments* args) {
   box.extend(mesh->b[i]);
   box.extend(mesh->c[i]);
   RTCBounds* out = args->bounds_o;
-  out->lower_x = round_down(box.lo.x); out->lower_y = round_down(box.lo.y); out->lower_z = round_down(box.lo.z);
-  out->upper_x = round_up(box.hi.x); out->upper_y = round_up(box.hi.y); out->upper_z = round_up(box.hi.z);
+  out->lower_x = round_down(box.lo.x);
+  out->lower_y = round_down(box.lo.y);
+  out->lower_z = round_down(box.lo.z);
+  out->upper_x = round_up(box.hi.x);
+  out->upper_y = round_up(box.hi.y);
+  out->upper_z = round_up(box.hi.z);
 }
 
 void hybrid_intersect(const RTCIntersectFunctionNArguments* args) {
@@ -186,12 +196,17 @@ Options parse_options(int argc, char** argv) {
                    key.c_str(), argv[i]);
       std::exit(2);
     }
-    if (key == "--cells") o.cells = static_cast<int>(v);
-    else if (key == "--width") o.width = static_cast<int>(v);
-    else if (key == "--height") o.height = static_cast<int>(v);
-    else if (key == "--repeat") o.repeat = static_cast<int>(v);
+    if (key == "--cells")
+      o.cells = static_cast<int>(v);
+    else if (key == "--width")
+      o.width = static_cast<int>(v);
+    else if (key == "--height")
+      o.height = static_cast<int>(v);
+    else if (key == "--repeat")
+      o.repeat = static_cast<int>(v);
     else {
-      std::fprintf(stderr, "bench_tracer: unknown option %s (--cells, --width, --height, --repeat)\n",
+      std::fprintf(stderr,
+                   "bench_tracer: unknown option %s (--cells, --width, --height, --repeat)\n",
                    key.c_str());
       std::exit(2);
     }
@@ -222,21 +237,24 @@ int main(int argc, char** argv) {
   // Embree: the same vertices (in float) and indices, default build quality.
   RTCDevice device = rtcNewDevice(nullptr);
   if (!device) {
-    std::fprintf(stderr, "bench_tracer: Embree: rtcNewDevice failed (error %d)\n", rtcGetDeviceError(nullptr));
+    std::fprintf(stderr, "bench_tracer: Embree: rtcNewDevice failed (error %d)\n",
+                 rtcGetDeviceError(nullptr));
     return 1;
   }
   t0 = now();
   RTCScene escene = rtcNewScene(device);
   RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
-      geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh->vertices.size()));
+  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                               RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                               mesh->vertices.size()));
   for (std::size_t i = 0; i < mesh->vertices.size(); ++i) {
     vertices[3 * i] = static_cast<float>(mesh->vertices[i].x);
     vertices[3 * i + 1] = static_cast<float>(mesh->vertices[i].y);
     vertices[3 * i + 2] = static_cast<float>(mesh->vertices[i].z);
   }
-  auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-      geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), mesh->triangles.size()));
+  auto* indices = static_cast<unsigned*>(
+      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                              3 * sizeof(unsigned), mesh->triangles.size()));
   for (std::size_t i = 0; i < mesh->triangles.size(); ++i) {
     for (int k = 0; k < 3; ++k) indices[3 * i + k] = static_cast<unsigned>(mesh->triangles[i].v[k]);
   }
@@ -265,8 +283,10 @@ int main(int argc, char** argv) {
   rtcReleaseGeometry(user);
   rtcCommitScene(hscene);
   const double hybrid_build = now() - t0;
-  std::printf("build: ours %.2fs (World: triangles and BVH, 1 thread), Embree %.2fs, Embree over our "
-              "triangles %.2fs (%d threads)\n", our_build, embree_build, hybrid_build, cores);
+  std::printf(
+      "build: ours %.2fs (World: triangles and BVH, 1 thread), Embree %.2fs, Embree over our "
+      "triangles %.2fs (%d threads)\n",
+      our_build, embree_build, hybrid_build, cores);
 
   // Camera rays: a pinhole above one corner of the terrain, looking across it.
   const Vec3 eye(-11, 3.5, -11), target(2, -0.5, 2);
@@ -290,7 +310,9 @@ int main(int argc, char** argv) {
     camera_hit[i] = world.intersect(camera_rays[i], kInfinity, camera_hits[i]);
   }
   const Vec3 light(-30, 14, 8);
-  struct ShadowRay { Vec3 from, to; };
+  struct ShadowRay {
+    Vec3 from, to;
+  };
   std::vector<ShadowRay> shadow_rays;
   std::vector<Ray> diffuse_rays;
   for (std::size_t i = 0; i < camera_rays.size(); ++i) {
@@ -298,17 +320,19 @@ int main(int argc, char** argv) {
     const Hit& h = camera_hits[i];
     const Vec3 n = dot(h.normal, camera_rays[i].d) < 0 ? h.normal : -h.normal;  // facing the eye
     shadow_rays.push_back({spawn_origin(h, light - h.point), light});
-    const std::uint32_t x = static_cast<std::uint32_t>(i % opt.width), y = static_cast<std::uint32_t>(i / opt.width);
-    const Vec3 w = sample_cosine_hemisphere(n, sample_uniform(x, y, 0, 0, 7), sample_uniform(x, y, 0, 1, 7));
+    const std::uint32_t x = static_cast<std::uint32_t>(i % opt.width),
+                        y = static_cast<std::uint32_t>(i / opt.width);
+    const Vec3 w =
+        sample_cosine_hemisphere(n, sample_uniform(x, y, 0, 0, 7), sample_uniform(x, y, 0, 1, 7));
     diffuse_rays.push_back({spawn_origin(h, w), w});
   }
 
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
 
-  std::printf("\n%-8s %8s %8s | %14s %14s %6s | %14s %14s %6s | %7s | %14s %6s\n", "rays",
-              "count", "agree", "ours 1 thread", "Embree 1 thr", "ratio", "ours all", "Embree all",
-              "ratio", "scaling", "hybrid 1 thr", "ratio");
+  std::printf("\n%-8s %8s %8s | %14s %14s %6s | %14s %14s %6s | %7s | %14s %6s\n", "rays", "count",
+              "agree", "ours 1 thread", "Embree 1 thr", "ratio", "ours all", "Embree all", "ratio",
+              "scaling", "hybrid 1 thr", "ratio");
   auto report = [&](const char* name, std::size_t count, double agree,
                     const std::function<bool(std::size_t)>& ours,
                     const std::function<bool(std::size_t)>& embree,
@@ -325,10 +349,12 @@ int main(int argc, char** argv) {
         }
       }
     }
-    std::printf("%-8s %8zu %7.3f%% | %9.2f Mr/s %9.2f Mr/s %5.2fx | %9.2f Mr/s %9.2f Mr/s %5.2fx | %6.2fx | %9.2f Mr/s %5.2fx\n",
-                name, count, 100 * agree, rate[0][0], rate[1][0], rate[0][0] / rate[1][0], rate[0][1],
-                rate[1][1], rate[0][1] / rate[1][1], rate[0][1] / rate[0][0], rate[2][0],
-                rate[2][0] / rate[1][0]);
+    std::printf(
+        "%-8s %8zu %7.3f%% | %9.2f Mr/s %9.2f Mr/s %5.2fx | %9.2f Mr/s %9.2f Mr/s %5.2fx | %6.2fx "
+        "| %9.2f Mr/s %5.2fx\n",
+        name, count, 100 * agree, rate[0][0], rate[1][0], rate[0][0] / rate[1][0], rate[0][1],
+        rate[1][1], rate[0][1] / rate[1][1], rate[0][1] / rate[0][0], rate[2][0],
+        rate[2][0] / rate[1][0]);
   };
 
   // Nearest-hit rays: agreement on hit or miss, and on the distance to 1e-4 relative.
@@ -347,26 +373,27 @@ int main(int argc, char** argv) {
         agree += std::abs(ours_t[i] - embree_t[i]) <= 1e-4 * std::max(1.0, ours_t[i]);
       }
     }
-    report(name, rays.size(), static_cast<double>(agree) / rays.size(),
-           [&](std::size_t i) {
-             Hit h;
-             return world.intersect(rays[i], kInfinity, h);
-           },
-           [&](std::size_t i) {
-             RTCIntersectContext ctx;
-             rtcInitIntersectContext(&ctx);
-             RTCRayHit rh = embree_ray(rays[i], kInfinity);
-             rtcIntersect1(escene, &ctx, &rh);
-             return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-           },
-           [&](std::size_t i) {
-             HybridContext ctx;
-             rtcInitIntersectContext(&ctx.base);
-             ctx.ray = &rays[i];
-             RTCRayHit rh = embree_ray(rays[i], kInfinity);
-             rtcIntersect1(hscene, &ctx.base, &rh);
-             return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-           });
+    report(
+        name, rays.size(), static_cast<double>(agree) / rays.size(),
+        [&](std::size_t i) {
+          Hit h;
+          return world.intersect(rays[i], kInfinity, h);
+        },
+        [&](std::size_t i) {
+          RTCIntersectContext ctx;
+          rtcInitIntersectContext(&ctx);
+          RTCRayHit rh = embree_ray(rays[i], kInfinity);
+          rtcIntersect1(escene, &ctx, &rh);
+          return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+        },
+        [&](std::size_t i) {
+          HybridContext ctx;
+          rtcInitIntersectContext(&ctx.base);
+          ctx.ray = &rays[i];
+          RTCRayHit rh = embree_ray(rays[i], kInfinity);
+          rtcIntersect1(hscene, &ctx.base, &rh);
+          return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+        });
   };
 
   nearest("camera", camera_rays);
@@ -385,36 +412,40 @@ int main(int argc, char** argv) {
     shadow_agree += ours == embree_shadow(s, context);
     blocked += ours;
   }
-  report("shadow", shadow_rays.size(), static_cast<double>(shadow_agree) / shadow_rays.size(),
-         [&](std::size_t i) {
-           return world.visibility(shadow_rays[i].from, shadow_rays[i].to).is_black();
-         },
-         [&](std::size_t i) {
-           RTCIntersectContext ctx;
-           rtcInitIntersectContext(&ctx);
-           return embree_shadow(shadow_rays[i], ctx);
-         },
-         [&](std::size_t i) {
-           const ShadowRay& s = shadow_rays[i];
-           const Vec3 d = s.to - s.from;
-           const double dist = length(d);
-           const Ray ray{s.from, d / dist};
-           HybridContext ctx;
-           rtcInitIntersectContext(&ctx.base);
-           ctx.ray = &ray;
-           ctx.tmax = dist;
-           RTCRayHit rh = embree_ray(ray, dist);
-           rtcOccluded1(hscene, &ctx.base, &rh.ray);
-           return rh.ray.tfar < 0;
-         });
+  report(
+      "shadow", shadow_rays.size(), static_cast<double>(shadow_agree) / shadow_rays.size(),
+      [&](std::size_t i) {
+        return world.visibility(shadow_rays[i].from, shadow_rays[i].to).is_black();
+      },
+      [&](std::size_t i) {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        return embree_shadow(shadow_rays[i], ctx);
+      },
+      [&](std::size_t i) {
+        const ShadowRay& s = shadow_rays[i];
+        const Vec3 d = s.to - s.from;
+        const double dist = length(d);
+        const Ray ray{s.from, d / dist};
+        HybridContext ctx;
+        rtcInitIntersectContext(&ctx.base);
+        ctx.ray = &ray;
+        ctx.tmax = dist;
+        RTCRayHit rh = embree_ray(ray, dist);
+        rtcOccluded1(hscene, &ctx.base, &rh.ray);
+        return rh.ray.tfar < 0;
+      });
 
   nearest("diffuse", diffuse_rays);
-  std::printf("\nshadow rays blocked: %.1f%%; ratio = ours / Embree (Mrays/s), scaling = ours all cores / 1 thread\n",
-              100.0 * blocked / std::max<std::size_t>(1, shadow_rays.size()));
+  std::printf(
+      "\nshadow rays blocked: %.1f%%; ratio = ours / Embree (Mrays/s), scaling = ours all cores / "
+      "1 thread\n",
+      100.0 * blocked / std::max<std::size_t>(1, shadow_rays.size()));
   std::printf("1 thread: rays per second of thread CPU time; all cores: per second of wall time\n");
   std::printf("agree: hit or miss the same and, for hits, distance within 1e-4 relative\n");
-  std::printf("hybrid: Embree's BVH over our triangles (user geometry) with our double-precision "
-              "test; ratio against Embree\n");
+  std::printf(
+      "hybrid: Embree's BVH over our triangles (user geometry) with our double-precision "
+      "test; ratio against Embree\n");
 
   rtcReleaseScene(hscene);
   rtcReleaseScene(escene);

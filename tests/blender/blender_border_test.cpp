@@ -28,7 +28,7 @@ TEST(BlenderBorder, FarEdgesAreExactlyOneAndRowsCountFromTheBottom) {
   EXPECT_EQ(b.max_x, 1.f);
   EXPECT_EQ(b.max_y, 1.f);
   EXPECT_EQ(blender_pixel(b.min_x, 64), 16);
-  EXPECT_EQ(blender_pixel(b.min_y, 48), 32);  // rows 32..47 from the bottom
+  EXPECT_EQ(blender_pixel(b.min_y, 48), 32);       // rows 32..47 from the bottom
   Border c = border_for({0, 32, 37, 48}, 64, 48);  // the bottom-left corner
   EXPECT_EQ(c.min_x, 0.f);
   EXPECT_EQ(c.min_y, 0.f);

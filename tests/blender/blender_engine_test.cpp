@@ -2,18 +2,20 @@
 // Blender with, and, with the real `blender`, buckets, restarts after a crash, timeouts and
 // start-up errors.
 #include "adapters/blender/blender_engine.h"
+
 #include "adapters/blender/blender_process.h"
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
 #include <algorithm>
 #include <chrono>
 #include <csignal>
-#include <fcntl.h>
 #include <cstdlib>
 #include <fstream>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <thread>
 
 using namespace dispatcher;
@@ -26,9 +28,11 @@ const fs::path kSource = DISPATCHER_SOURCE_DIR;
 
 // Runs make_scene.py; the scene is 64x48, 8 samples, frames 1-3 unless `args` say otherwise.
 void make_scene(const fs::path& blend, std::vector<std::string> args = {}) {
-  std::vector<std::string> argv{"blender", "-b", "--factory-startup", "-noaudio", "--python",
-                                (kSource / "jobs/blender/make_scene.py").string(), "--",
-                                blend.string(), "--samples", "8"};
+  std::vector<std::string> argv{
+      "blender",  "-b",           "--factory-startup",
+      "-noaudio", "--python",     (kSource / "jobs/blender/make_scene.py").string(),
+      "--",       blend.string(), "--samples",
+      "8"};
   argv.insert(argv.end(), args.begin(), args.end());
   std::vector<char*> p;
   for (auto& a : argv) p.push_back(a.data());
@@ -73,8 +77,8 @@ TEST(BlenderOptions, DeclaresTheBlenderTable) {
   for (auto& s : options()) keys.push_back(s.key);
   for (auto* k : {"samples", "scene", "camera", "view_layer", "device", "color_management"})
     EXPECT_NE(std::find(keys.begin(), keys.end(), k), keys.end()) << k;
-  auto device = std::find_if(options().begin(), options().end(),
-                             [](auto& s) { return s.key == "device"; });
+  auto device =
+      std::find_if(options().begin(), options().end(), [](auto& s) { return s.key == "device"; });
   EXPECT_EQ(std::get<std::string>(device->default_value), "CPU");
 }
 
@@ -113,7 +117,7 @@ TEST(BlenderLaunch, ScriptsStayOffUnlessTrustedAndArgumentsComeInOrder) {
   EXPECT_LT(at("-Y"), at("shot.blend"));
   EXPECT_EQ(at("-y"), long(a.size()));
   EXPECT_LT(at("--python-exit-code"), at("--python"));  // must be set before the script runs
-  EXPECT_LT(at("shot.blend"), at("--python"));            // arguments apply in order
+  EXPECT_LT(at("shot.blend"), at("--python"));          // arguments apply in order
   EXPECT_EQ(a[at("-t") + 1], "3");
   EXPECT_EQ(a[at("--") + 1], "--fd");
   l.trust_scene = true;
@@ -171,10 +175,12 @@ TEST_F(BlenderRun, ReadsTheScenesFrameRange) {
 }
 
 TEST_F(BlenderRun, ReadsWhatTheFileSaysAboutItsRenderAndKeepsThatBlender) {
-  make_scene(dir / "own.blend", {"--width", "101", "--height", "77", "--percentage", "63",
-                                 "--frame-current", "2", "--format", "PNG", "--color-depth",
-                                 "16", "--view", "Standard", "--look", "High Contrast",
-                                 "--exposure", "0.5", "--gamma", "1.25", "--cameras", "2"});
+  make_scene(dir / "own.blend", {"--width",      "101",      "--height",        "77",
+                                 "--percentage", "63",       "--frame-current", "2",
+                                 "--format",     "PNG",      "--color-depth",   "16",
+                                 "--view",       "Standard", "--look",          "High Contrast",
+                                 "--exposure",   "0.5",      "--gamma",         "1.25",
+                                 "--cameras",    "2"});
   BlenderEngine engine;
   EngineJob job = job_for(dir / "own.blend");
   engine.start_early(job);
@@ -196,7 +202,8 @@ TEST_F(BlenderRun, ReadsWhatTheFileSaysAboutItsRenderAndKeepsThatBlender) {
   EXPECT_TRUE(fs::exists(d.display->config)) << d.display->config;
   EXPECT_TRUE(d.display_refusal.empty());
   bool camera_noted = false;
-  for (auto& n : d.notes) camera_noted |= n.find("camera 'Camera.1' (the scene's)") != std::string::npos;
+  for (auto& n : d.notes)
+    camera_noted |= n.find("camera 'Camera.1' (the scene's)") != std::string::npos;
   EXPECT_TRUE(camera_noted);
   // The Blender that answered renders: one start.
   job.width = 63, job.height = 48;

@@ -2,15 +2,15 @@
 // keeps, the collapsed tree holds every primitive once inside boxes that contain it, and
 // traversal of a triangle mesh (compact triangle copy included) finds exactly what brute force
 // finds, nearest hits and shadow any-hits alike.
+#include "adapters/builtin/geometry/bvh.h"
+#include "adapters/builtin/render/world.h"
+#include "adapters/builtin/sdl/parser.h"
+
 #include <gtest/gtest.h>
 
 #include <cfloat>
 #include <cmath>
 #include <random>
-
-#include "adapters/builtin/geometry/bvh.h"
-#include "adapters/builtin/sdl/parser.h"
-#include "adapters/builtin/render/world.h"
 
 namespace dispatcher::builtin {
 namespace {
@@ -28,9 +28,13 @@ std::vector<Primitive> height_field(int cells, double bump) {
       };
       Primitive t;
       t.type = ShapeType::Triangle;
-      t.a = v(i, j); t.b = v(i, j + 1); t.c = v(i + 1, j);
+      t.a = v(i, j);
+      t.b = v(i, j + 1);
+      t.c = v(i + 1, j);
       tris.push_back(t);
-      t.a = v(i + 1, j); t.b = v(i, j + 1); t.c = v(i + 1, j + 1);
+      t.a = v(i + 1, j);
+      t.b = v(i, j + 1);
+      t.c = v(i + 1, j + 1);
       tris.push_back(t);
     }
   }
@@ -93,8 +97,8 @@ TEST(BuiltinBVH, FloatBoxTestKeepsWhatTheDoubleTestKeeps) {
     // Small boxes far from the origin and rays that graze them: where float rounding bites.
     const double scale = std::pow(10.0, static_cast<int>(i % 5));
     const Vec3 centre = Vec3(u(rng), u(rng), u(rng)) * scale * 100;
-    const Vec3 half = Vec3(std::abs(u(rng)), std::abs(u(rng)), std::abs(u(rng))) * (1e-3 * scale) +
-                      Vec3(1e-9);
+    const Vec3 half =
+        Vec3(std::abs(u(rng)), std::abs(u(rng)), std::abs(u(rng))) * (1e-3 * scale) + Vec3(1e-9);
     const Bounds box{centre - half, centre + half};
     Vec3 d = normalize(Vec3(u(rng), u(rng), u(rng)));
     if (i % 7 == 0) d[i % 3] = 0;  // axis-parallel rays: infinite inverse components
@@ -229,7 +233,8 @@ TEST(BuiltinBVH, CompactTrianglesKeepFlagsAndReportTheirPrimitive) {
       ++spheres;
       const Ray down{{0, 5, 0}, {0, -1, 0}};
       const Primitive* leaf = nullptr;
-      EXPECT_DOUBLE_EQ(b.bvh.intersect(k, b.leaf_order[k], kNoGeometry, down, 0, kInfinity, &leaf), 2.5);
+      EXPECT_DOUBLE_EQ(b.bvh.intersect(k, b.leaf_order[k], kNoGeometry, down, 0, kInfinity, &leaf),
+                       2.5);
       EXPECT_EQ(leaf, &b.leaf_order[k]);
     }
     hidden += b.bvh.flags(k) == kNoImage;
@@ -245,24 +250,27 @@ TEST(BuiltinBVH, WorldMeshMatchesBruteForce) {
   for (int j = 0; j <= n; ++j) {
     for (int i = 0; i <= n; ++i) {
       const double x = 2.0 * i / n - 1, z = 2.0 * j / n - 1;
-      vertices += (vertices.empty() ? "<" : ",\n<") + std::to_string(x) + ", " + std::to_string(0.2 * std::sin(5 * x) * std::cos(4 * z)) +
-                  ", " + std::to_string(z) + ">";
+      vertices += (vertices.empty() ? "<" : ",\n<") + std::to_string(x) + ", " +
+                  std::to_string(0.2 * std::sin(5 * x) * std::cos(4 * z)) + ", " +
+                  std::to_string(z) + ">";
     }
   }
   int count = 0;
   for (int j = 0; j < n; ++j) {
     for (int i = 0; i < n; ++i) {
       const int v = j * (n + 1) + i;
-      faces += (faces.empty() ? "<" : ",\n<") + std::to_string(v) + "," + std::to_string(v + n + 1) + "," +
-               std::to_string(v + 1) + ">, ";
-      faces += "<" + std::to_string(v + 1) + "," + std::to_string(v + n + 1) + "," + std::to_string(v + n + 2) + ">";
+      faces += (faces.empty() ? "<" : ",\n<") + std::to_string(v) + "," +
+               std::to_string(v + n + 1) + "," + std::to_string(v + 1) + ">, ";
+      faces += "<" + std::to_string(v + 1) + "," + std::to_string(v + n + 1) + "," +
+               std::to_string(v + n + 2) + ">";
       count += 2;
     }
   }
-  const std::string text = "camera { location <0, 2, -3> look_at 0 }\nlight_source { <2, 4, -2> rgb 1 }\n"
-                           "mesh2 { vertex_vectors { " + std::to_string((n + 1) * (n + 1)) + ",\n" + vertices +
-                           "} face_indices { " + std::to_string(count) + ",\n" + faces +
-                           "} pigment { rgb 1 } }\n";
+  const std::string text =
+      "camera { location <0, 2, -3> look_at 0 }\nlight_source { <2, 4, -2> rgb 1 }\n"
+      "mesh2 { vertex_vectors { " +
+      std::to_string((n + 1) * (n + 1)) + ",\n" + vertices + "} face_indices { " +
+      std::to_string(count) + ",\n" + faces + "} pigment { rgb 1 } }\n";
   Parser parser;
   const Scene scene = parser.parse_string(text, "mesh.pov");
   const World world(scene, 32, 24);

@@ -1,15 +1,15 @@
 // The built-in engine's shapes and BVH: hits, normals, no self-intersection after offsetting,
 // watertight triangle edges, and the BVH finding exactly what brute force finds.
+#include "adapters/builtin/geometry/bvh.h"
+#include "adapters/builtin/geometry/shapes.h"
+#include "adapters/builtin/render/world.h"
+#include "adapters/builtin/sdl/parser.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 #include <sstream>
-
-#include "adapters/builtin/geometry/bvh.h"
-#include "adapters/builtin/sdl/parser.h"
-#include "adapters/builtin/geometry/shapes.h"
-#include "adapters/builtin/render/world.h"
 
 namespace dispatcher::builtin {
 namespace {
@@ -136,7 +136,7 @@ TEST(BuiltinShapes, TransformedSphereAndBoxThroughTheWorld) {
   Parser parser;
   const Scene scene = parser.parse_string(
       "camera { location <0, 0, -10> look_at 0 }\n"
-      "sphere { 0, 1 scale <2, 1, 1> }\n"          // ellipsoid: x in [-2, 2]
+      "sphere { 0, 1 scale <2, 1, 1> }\n"           // ellipsoid: x in [-2, 2]
       "box { -1, 1 rotate z*45 translate y*5 }\n",  // a diamond around y = 5
       "t.pov");
   const World w(scene, 64, 48);
@@ -180,10 +180,10 @@ TEST(BuiltinBVH, MatchesBruteForce) {
   for (std::uint32_t i : order) sorted.push_back(prims[i]);
   int hits = 0;
   for (int i = 0; i < 4000; ++i) {
-    const Ray ray{{u(rng) * 2, u(rng) * 2, u(rng) * 2},
-                  normalize(Vec3(u(rng), u(rng), u(rng)))};
+    const Ray ray{{u(rng) * 2, u(rng) * 2, u(rng) * 2}, normalize(Vec3(u(rng), u(rng), u(rng)))};
     double brute = kInfinity;
-    for (const Primitive& p : prims) brute = std::min(brute, intersect(p, kNoTransforms, ray, brute));
+    for (const Primitive& p : prims)
+      brute = std::min(brute, intersect(p, kNoTransforms, ray, brute));
     double best = kInfinity;
     bvh.traverse(ray, best, [&](std::uint32_t k, double& tmax) {
       const double t = intersect(sorted[k], kNoTransforms, ray, tmax);
@@ -246,7 +246,8 @@ namespace {
 
 World world_of(const std::string& text) {
   Parser parser;
-  return World(parser.parse_string("camera { location <0, 0, -10> look_at 0 }\n" + text, "t.pov"), 32, 24);
+  return World(parser.parse_string("camera { location <0, 0, -10> look_at 0 }\n" + text, "t.pov"),
+               32, 24);
 }
 
 double hit_t(const World& w, Ray r) {
@@ -285,8 +286,9 @@ TEST(BuiltinShapes, CylinderConeDiscTorus) {
 
 TEST(BuiltinVecmath, NextDoubleStepsLikeNextafter) {
   const double inf = std::numeric_limits<double>::infinity();
-  for (double x : {0.0, -0.0, 1.0, -1.0, 1e-310, -1e-310, 5e-324, -5e-324, 1e308, -1e308,
-                   std::numeric_limits<double>::max(), -std::numeric_limits<double>::max(), 0.1, -3e5}) {
+  for (double x :
+       {0.0, -0.0, 1.0, -1.0, 1e-310, -1e-310, 5e-324, -5e-324, 1e308, -1e308,
+        std::numeric_limits<double>::max(), -std::numeric_limits<double>::max(), 0.1, -3e5}) {
     EXPECT_EQ(next_double_up(x), std::nextafter(x, inf)) << x;
     EXPECT_EQ(next_double_down(x), std::nextafter(x, -inf)) << x;
   }
@@ -299,7 +301,8 @@ TEST(BuiltinVecmath, NextDoubleStepsLikeNextafter) {
 // never meets the surface it starts on again (its next hit is never at the starting point).
 TEST(BuiltinShapes, SpawnedRaysLeaveEveryKindOfSurface) {
   const World w = world_of(
-      "cylinder { <0, -1, 0>, <0, 1, 0>, 0.5 scale <1, 2, 0.5> rotate <30, 20, 10> translate x*3 }\n"
+      "cylinder { <0, -1, 0>, <0, 1, 0>, 0.5 scale <1, 2, 0.5> rotate <30, 20, 10> translate x*3 "
+      "}\n"
       "cone { <0, -1, 0>, 1, <0, 1, 0>, 0.2 rotate z*40 translate -x*3 }\n"
       "disc { 0, <1, 2, 3>, 1, 0.3 translate y*3 }\n"
       "torus { 1, 0.25 rotate x*60 translate -y*3 }\n"
@@ -324,8 +327,9 @@ TEST(BuiltinShapes, SpawnedRaysLeaveEveryKindOfSurface) {
       ++spawned;
       if (w.intersect(Ray{spawn_origin(hit, d), d}, 0, kInfinity, next) && next.t < 1e-9) {
         ++rehits;
-        ADD_FAILURE() << "shape type " << int(hit.primitive->type) << (side ? " inward" : " outward")
-                      << ": hit again at t = " << next.t << ", error bound " << max_abs(hit.error);
+        ADD_FAILURE() << "shape type " << int(hit.primitive->type)
+                      << (side ? " inward" : " outward") << ": hit again at t = " << next.t
+                      << ", error bound " << max_abs(hit.error);
       }
     }
   }

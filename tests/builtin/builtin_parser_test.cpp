@@ -1,13 +1,13 @@
 // The built-in engine's tokenizer and parser: numbers, vectors, colours, directives, the real
 // colors.inc, scene syntax, and errors that carry file:line:column and the offending token.
+#include "adapters/builtin/sdl/parser.h"
+#include "adapters/builtin/sdl/tokenizer.h"
+#include "adapters/engine.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
-
-#include "adapters/builtin/sdl/parser.h"
-#include "adapters/builtin/sdl/tokenizer.h"
-#include "adapters/engine.h"
 
 namespace dispatcher::builtin {
 namespace {
@@ -54,9 +54,7 @@ std::filesystem::path temp_dir(const std::string& name) {
   return d;
 }
 
-void write(const std::filesystem::path& p, const std::string& text) {
-  std::ofstream(p) << text;
-}
+void write(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
 
 TEST(BuiltinTokenizer, NumbersWordsSymbolsAndLocations) {
   Tokenizer t("f.pov", "sphere 1 2.5 .5 1e3 2.5E-2 <= \"s\\\"q\" #declare\n  x");
@@ -98,13 +96,15 @@ TEST(BuiltinTokenizer, Errors) {
   auto error = [](const std::string& text) {
     Tokenizer t("f.pov", text);
     try {
-      while (t.next().kind != TokenKind::End) {}
+      while (t.next().kind != TokenKind::End) {
+      }
     } catch (const Error& e) {
       return std::string(e.what());
     }
     return std::string();
   };
-  EXPECT_EQ(error("a\n  /* never /* closed */"), "f.pov:2:3: unterminated comment '/*' (missing '*/')");
+  EXPECT_EQ(error("a\n  /* never /* closed */"),
+            "f.pov:2:3: unterminated comment '/*' (missing '*/')");
   EXPECT_EQ(error("x 1e+"), "f.pov:1:3: bad number '1e+' (exponent without digits)");
   EXPECT_EQ(error("12abc"), "f.pov:1:1: bad number '12abc'");
   EXPECT_EQ(error("\"open"), "f.pov:1:1: unterminated string (missing '\"')");
@@ -127,7 +127,8 @@ TEST(BuiltinParser, FloatAndVectorExpressions) {
     #declare T = (1 < 2) + (2 <= 2) + (3 = 3) + (3 != 3) + (1 > 2) + (2 >= 3);
     #declare Q = (A > 5 ? 10 : 20);
     #declare P = pi;
-  )", p);
+  )",
+        p);
   EXPECT_DOUBLE_EQ(declared_float(p, "A"), 7);
   EXPECT_DOUBLE_EQ(declared_float(p, "B"), -3);
   expect_components(declared(p, "V"), {1, 4, 6});
@@ -157,7 +158,8 @@ TEST(BuiltinParser, Colours) {
     #declare H = color rgb <1, 1, 1> filter 0.5;
     #declare I = A * 0.5 + B * 0.5;
     #declare J = color red 0.5 blue 1.0;
-  )", p);
+  )",
+        p);
   expect_components(declared(p, "A"), {1, 0.5, 0, 0, 0});
   EXPECT_TRUE(declared(p, "A").color);
   expect_components(declared(p, "B"), {1, 1, 1, 0, 0});
@@ -210,7 +212,8 @@ TEST(BuiltinParser, MacrosTakeParametersAndMayRecurse) {
     #declare Outer = 7;
     #macro Shadow(Outer) #declare Seen = Outer; #end
     Shadow(2)
-  )", p);
+  )",
+        p);
   EXPECT_DOUBLE_EQ(declared_float(p, "A"), 7);
   EXPECT_DOUBLE_EQ(declared_float(p, "F"), 120);
   const Value* s = p.lookup("S");
@@ -218,8 +221,8 @@ TEST(BuiltinParser, MacrosTakeParametersAndMayRecurse) {
   ASSERT_EQ(s->kind, Value::Kind::Object);
   EXPECT_DOUBLE_EQ(s->object->radius, 0.5);
   EXPECT_DOUBLE_EQ(s->object->a.z, 3);
-  EXPECT_DOUBLE_EQ(declared_float(p, "Seen"), 2);    // the parameter, not the global
-  EXPECT_DOUBLE_EQ(declared_float(p, "Outer"), 7);   // untouched
+  EXPECT_DOUBLE_EQ(declared_float(p, "Seen"), 2);   // the parameter, not the global
+  EXPECT_DOUBLE_EQ(declared_float(p, "Outer"), 7);  // untouched
   // A bare identifier argument is passed by reference (POV-Ray's macro2.pov relies on it);
   // an expression is a value.
   parse(R"(
@@ -233,7 +236,8 @@ TEST(BuiltinParser, MacrosTakeParametersAndMayRecurse) {
     #macro Move(Stuff) #declare Stuff = object { Stuff translate x } #end
     Move(Thing)
     #declare Copy = Thing;
-  )", p);
+  )",
+        p);
   EXPECT_DOUBLE_EQ(declared_float(p, "N"), 4);
   EXPECT_DOUBLE_EQ(p.lookup("Thing")->object->transform.point({0, 0, 0}).x, 1);
   EXPECT_EQ(parse_error("#macro M(A, B) A #end\n#declare X = M(1);"),
@@ -267,7 +271,8 @@ TEST(BuiltinParser, LoopsAndSwitch) {
     #declare K9 = Kind(9);
     #declare B = 0;
     #while (1) #declare B = B + 1; #if (B = 3) #break #end #end
-  )", p);
+  )",
+        p);
   EXPECT_DOUBLE_EQ(declared_float(p, "S"), 55);
   EXPECT_DOUBLE_EQ(declared_float(p, "T"), 22);
   EXPECT_DOUBLE_EQ(declared_float(p, "U"), 0);
@@ -288,8 +293,9 @@ TEST(BuiltinParser, RunawayInputHitsDocumentedLimits) {
   EXPECT_EQ(defaults.tokens, 50'000'000);
   EXPECT_EQ(defaults.objects, 200'000);
   EXPECT_EQ(defaults.mesh_triangles, 4'000'000);
-  EXPECT_NE(parse_error("#macro R(N) R(N + 1) #end\nR(0)").find("macro calls nested more than 200 deep"),
-            std::string::npos);
+  EXPECT_NE(
+      parse_error("#macro R(N) R(N + 1) #end\nR(0)").find("macro calls nested more than 200 deep"),
+      std::string::npos);
   const auto dir = temp_dir("self_include");
   write(dir / "self.pov", "#include \"self.pov\"\n");
   {
@@ -298,7 +304,8 @@ TEST(BuiltinParser, RunawayInputHitsDocumentedLimits) {
       p.parse_file(dir / "self.pov");
       FAIL() << "no error";
     } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("nested more than 64 files deep"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("nested more than 64 files deep"), std::string::npos)
+          << e.what();
     }
   }
   auto limited = [](const std::string& text, auto&& set) {
@@ -311,25 +318,30 @@ TEST(BuiltinParser, RunawayInputHitsDocumentedLimits) {
     }
     return std::string();
   };
-  EXPECT_EQ(limited("#while (1)\n#end", [](ParserLimits& l) { l.loop_iterations = 1000; }),
-            "scene.pov:1:1: '#while' loop ran 1000 times (the limit; is its condition ever false?)");
+  EXPECT_EQ(
+      limited("#while (1)\n#end", [](ParserLimits& l) { l.loop_iterations = 1000; }),
+      "scene.pov:1:1: '#while' loop ran 1000 times (the limit; is its condition ever false?)");
   EXPECT_EQ(limited("#for (I, 0, 1e12) #end", [](ParserLimits& l) { l.loop_iterations = 1000; }),
             "scene.pov:1:1: '#for' loop ran 1000 times (the limit; is its condition ever false?)");
-  EXPECT_EQ(limited("#declare I = 0; #while (1) sphere { 0, 1 } #declare I = I + 1; #end",
-                    [](ParserLimits& l) { l.objects = 100; }),
-            "scene.pov:1:28: the scene has more than 100 objects (the limit; a runaway loop or macro?)");
+  EXPECT_EQ(
+      limited("#declare I = 0; #while (1) sphere { 0, 1 } #declare I = I + 1; #end",
+              [](ParserLimits& l) { l.objects = 100; }),
+      "scene.pov:1:28: the scene has more than 100 objects (the limit; a runaway loop or macro?)");
   EXPECT_NE(limited("#macro M(N) #if (N > 0) M(N - 1) M(N - 1) #end #end\nM(30)",
                     [](ParserLimits& l) { l.tokens = 100000; })
                 .find("reads more than 100000 tokens (a runaway loop or macro?)"),
             std::string::npos);
-  EXPECT_NE(limited("#declare I = 0; #while (1) mesh { triangle { 0, x, y } } #declare I = I + 1; #end",
-                    [](ParserLimits& l) { l.mesh_triangles = 50; })
-                .find("the scene has more than 50 mesh triangles"),
-            std::string::npos);
+  EXPECT_NE(
+      limited("#declare I = 0; #while (1) mesh { triangle { 0, x, y } } #declare I = I + 1; #end",
+              [](ParserLimits& l) { l.mesh_triangles = 50; })
+          .find("the scene has more than 50 mesh triangles"),
+      std::string::npos);
   EXPECT_NE(parse_error("#macro M(A) M(concat(A, A)) #end\nM(\"x\")").find("a string longer than"),
             std::string::npos);
-  EXPECT_EQ(parse_error("sphere { 0, 1"), "scene.pov:1:1: unterminated 'sphere' block: missing '}'");
-  EXPECT_EQ(parse_error("union { sphere { 0, 1 } } }"), "scene.pov:1:27: unexpected '}' at the top level of the scene");
+  EXPECT_EQ(parse_error("sphere { 0, 1"),
+            "scene.pov:1:1: unterminated 'sphere' block: missing '}'");
+  EXPECT_EQ(parse_error("union { sphere { 0, 1 } } }"),
+            "scene.pov:1:27: unexpected '}' at the top level of the scene");
   EXPECT_EQ(parse_error("sphere { <0, 1, 0>, 1 pigment { rgb <1, 0, 0 } }"),
             "scene.pov:1:46: expected ',' or '>' in a vector, found '}'");
   // Truncated anywhere: always an error with a location, never a crash.
@@ -370,7 +382,8 @@ TEST(BuiltinParser, Conditionals) {
     #declare I = 1;
     #while (I <= 10) #declare S = S + I; #declare I = I + 1; #end
     #undef I
-  )", p);
+  )",
+        p);
   EXPECT_DOUBLE_EQ(declared_float(p, "R1"), 1);
   EXPECT_DOUBLE_EQ(declared_float(p, "R2"), 2);
   EXPECT_DOUBLE_EQ(declared_float(p, "R3"), 3);
@@ -388,8 +401,10 @@ TEST(BuiltinParser, JobIdentifiers) {
   p.set_clock(0.25);
   p.set_frame_number(7);
   p.set_image_size(640, 480);
-  parse("#declare C = clock; #declare F = frame_number; #declare A = image_width/image_height;"
-        "#declare T = t; #declare V = version;", p);
+  parse(
+      "#declare C = clock; #declare F = frame_number; #declare A = image_width/image_height;"
+      "#declare T = t; #declare V = version;",
+      p);
   EXPECT_DOUBLE_EQ(declared_float(p, "C"), 0.25);
   EXPECT_DOUBLE_EQ(declared_float(p, "F"), 7);
   EXPECT_DOUBLE_EQ(declared_float(p, "A"), 640.0 / 480.0);
@@ -418,7 +433,8 @@ TEST(BuiltinParser, SceneSyntaxAndDefaults) {
       finish { phong 1 phong_size 80 reflection 0.25 ambient 0 diffuse 0.5 }
       interior { ior 1.5 }
     }
-  )", p);
+  )",
+                        p);
   EXPECT_DOUBLE_EQ(*s.globals.assumed_gamma, 1.0);
   EXPECT_EQ(*s.globals.max_trace_level, 5);
   EXPECT_DOUBLE_EQ(s.camera.location.y, 1);
@@ -479,7 +495,8 @@ TEST(BuiltinParser, DeclaredObjectsAndTextures) {
     #declare Glass = interior { ior 1.33 }
     object { Ball translate y }
     object { Ball pigment { Pig } interior { Glass } }
-  )", p);
+  )",
+                        p);
   ASSERT_EQ(s.objects.size(), 2u);
   EXPECT_DOUBLE_EQ(s.objects[0].radius, 2);
   EXPECT_DOUBLE_EQ(s.objects[0].transform.point({0, 0, 0}).y, 1);
@@ -532,28 +549,36 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
       {"sphere { 0, 1 pigment { brick } }",
        "scene.pov:1:25: 'brick' is outside the built-in engine's subset (try --engine povray)"},
       {"sphere { 0, 1 normal { bumps normal_map { } } }",
-       "scene.pov:1:30: 'normal_map' is outside the built-in engine's subset (try --engine povray)"},
-      {"sphere { 0, Radius }", "scene.pov:1:13: unknown identifier 'Radius' in an expression "
-                               "(missing #declare or #include?)"},
+       "scene.pov:1:30: 'normal_map' is outside the built-in engine's subset (try --engine "
+       "povray)"},
+      {"sphere { 0, Radius }",
+       "scene.pov:1:13: unknown identifier 'Radius' in an expression "
+       "(missing #declare or #include?)"},
       {"sphere { 0, 1 pigment { Redd } }",
        "scene.pov:1:25: unknown identifier 'Redd' in 'pigment' (missing #declare or #include?)"},
       {"sphere <0, 0, 0>, 1 }", "scene.pov:1:8: expected '{' after 'sphere', found '<'"},
       {"\n  sphere { <0, 0, 0>, 1\n", "scene.pov:2:3: unterminated 'sphere' block: missing '}'"},
-      {"#if (1)\nsphere { 0, 1 }\n", "scene.pov:1:1: '#if' has no matching '#end' before the end of the file"},
-      {"#if (0)\nsphere { 0, 1 }\n", "scene.pov:1:1: '#if' has no matching '#end' before the end of the file"},
+      {"#if (1)\nsphere { 0, 1 }\n",
+       "scene.pov:1:1: '#if' has no matching '#end' before the end of the file"},
+      {"#if (0)\nsphere { 0, 1 }\n",
+       "scene.pov:1:1: '#if' has no matching '#end' before the end of the file"},
       {"#end", "scene.pov:1:1: '#end' without an open '#if', '#while', '#for' or '#switch'"},
       {"#include \"no_such_file.inc\"",
        "scene.pov:1:1: cannot find include file \"no_such_file.inc\" (looked in: ., "
        "/usr/share/povray-3.7/include)"},
       {"#declare A = 1 / 0;", "scene.pov:1:16: division by zero"},
       {"#declare A = <1, 2;", "scene.pov:1:19: expected ',' or '>' in a vector, found ';'"},
-      {"#fopen F \"f.txt\" read", "scene.pov:1:1: '#fopen' is outside the built-in engine's subset (try --engine povray)"},
+      {"#fopen F \"f.txt\" read",
+       "scene.pov:1:1: '#fopen' is outside the built-in engine's subset (try --engine povray)"},
       {"#frobnicate", "scene.pov:1:1: unknown directive '#frobnicate'"},
       {"sphere { 0, 1 phong 1 }", "scene.pov:1:15: 'phong' cannot appear in 'sphere'"},
       {"sphere { 0, -1 }", "scene.pov:1:13: a sphere's radius must be positive"},
-      {"camera { fisheye }", "scene.pov:1:10: 'fisheye' is outside the built-in engine's subset (try --engine povray)"},
-      {"light_source { <0, 0, 0> rgb 1 parallel }", "scene.pov:1:32: 'parallel' is outside the built-in engine's subset (try --engine povray)"},
-      {"light_source { <0, 0, 0> rgb 1 radius 5 }", "scene.pov:1:32: 'radius' needs 'spotlight' before it"},
+      {"camera { fisheye }",
+       "scene.pov:1:10: 'fisheye' is outside the built-in engine's subset (try --engine povray)"},
+      {"light_source { <0, 0, 0> rgb 1 parallel }",
+       "scene.pov:1:32: 'parallel' is outside the built-in engine's subset (try --engine povray)"},
+      {"light_source { <0, 0, 0> rgb 1 radius 5 }",
+       "scene.pov:1:32: 'radius' needs 'spotlight' before it"},
       {"#error \"stop here\"", "scene.pov:1:1: #error: stop here"},
       {"#declare sphere = 1;", "scene.pov:1:10: cannot #declare 'sphere': it is a POV-Ray keyword"},
       {"#declare A = sqrt(-1);", "scene.pov:1:14: 'sqrt' of a negative number"},
@@ -563,7 +588,8 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
        "scene.pov:1:15: this 'matrix' cannot be inverted (it flattens space)"},
       {"mesh2 { vertex_vectors { 2, <0,0,0>, <1,0,0> } face_indices { 1, <0,1,2> } }",
        "scene.pov:1:1: face 0 uses vertex 2 of 2"},
-      {"global_settings { radiosity { count 100 ", "scene.pov:1:19: unterminated 'radiosity' block: missing '}'"},
+      {"global_settings { radiosity { count 100 ",
+       "scene.pov:1:19: unterminated 'radiosity' block: missing '}'"},
   };
   for (const Case& c : cases) {
     EXPECT_EQ(parse_error(c.scene), c.want) << c.scene;
@@ -571,19 +597,30 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
 }
 
 TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
-  for (const char* s : {"sphere { 0, 1 normal { bumps bump_map { } } }", "fog { }", "isosurface { }",
-                        "sphere { 0, 1 interior { media { } } }", "text { ttf \"a.ttf\" \"A\" 1, 0 }",
-                        "sphere { 0, 1 finish { irid { 0.3 } } }", "sphere { 0, 1 pigment { hexagon } }",
-                        "sphere { 0, 1 pigment { gradient y warp { repeat x } } }", "camera { fisheye }",
-                        "light_source { 0, 1 parallel }", "#declare A = array[3];",
-                        "sphere { 0, 1 texture { pigment { rgb 1 } } texture { pigment { rgbt 0.5 } } }",
-                        "blob { }", "sphere { 0, 1 clipped_by { plane { y, 0 } } }",
-                        "sphere { 0, 1 bounded_by { box { -1, 1 } } }", "rainbow { }",
-                        "light_source { 0, 1 looks_like { sphere { 0, 1 } } }",
-                        "sphere { 0, 1 pigment { image_map { png \"x.png\" map_type 1 } } }",
-                        "sphere { 0, 1 finish { brilliance 1, 2 } }", "sphere { 0, 1 material { } }",
-                        "sphere { 0, 1 interior { dispersion 1.1 } }", "#declare R = spline { };",
-                        "sphere { 0, 1 photons { target } }"}) {
+  for (const char* s :
+       {"sphere { 0, 1 normal { bumps bump_map { } } }",
+        "fog { }",
+        "isosurface { }",
+        "sphere { 0, 1 interior { media { } } }",
+        "text { ttf \"a.ttf\" \"A\" 1, 0 }",
+        "sphere { 0, 1 finish { irid { 0.3 } } }",
+        "sphere { 0, 1 pigment { hexagon } }",
+        "sphere { 0, 1 pigment { gradient y warp { repeat x } } }",
+        "camera { fisheye }",
+        "light_source { 0, 1 parallel }",
+        "#declare A = array[3];",
+        "sphere { 0, 1 texture { pigment { rgb 1 } } texture { pigment { rgbt 0.5 } } }",
+        "blob { }",
+        "sphere { 0, 1 clipped_by { plane { y, 0 } } }",
+        "sphere { 0, 1 bounded_by { box { -1, 1 } } }",
+        "rainbow { }",
+        "light_source { 0, 1 looks_like { sphere { 0, 1 } } }",
+        "sphere { 0, 1 pigment { image_map { png \"x.png\" map_type 1 } } }",
+        "sphere { 0, 1 finish { brilliance 1, 2 } }",
+        "sphere { 0, 1 material { } }",
+        "sphere { 0, 1 interior { dispersion 1.1 } }",
+        "#declare R = spline { };",
+        "sphere { 0, 1 photons { target } }"}) {
     const std::string e = parse_error(s);
     EXPECT_NE(e.find("outside the built-in engine's subset (try --engine povray)"),
               std::string::npos)
@@ -611,8 +648,8 @@ TEST(BuiltinParser, SuggestionsIncludeBuiltInsAndKeywords) {
 }
 
 TEST(BuiltinParser, PathologicalNestingIsAnErrorNotACrash) {
-  const std::string parens = "#declare A = " + std::string(100000, '(') + "1" +
-                             std::string(100000, ')') + ";";
+  const std::string parens =
+      "#declare A = " + std::string(100000, '(') + "1" + std::string(100000, ')') + ";";
   EXPECT_NE(parse_error(parens).find("nesting deeper than"), std::string::npos);
   std::string unions;
   for (int i = 0; i < 100000; ++i) unions += "union { ";
@@ -637,7 +674,8 @@ TEST(BuiltinParser, DirectivesMayAppearBetweenAnyTokens) {
       pigment { color #if (Warm) rgb <1, 0, 0> #else rgb <0, 0, 1> #end }
       #declare Inner = 5;
     }
-  )", p);
+  )",
+                        p);
   ASSERT_EQ(s.objects.size(), 1u);
   EXPECT_DOUBLE_EQ(s.objects[0].radius, 2);
   EXPECT_DOUBLE_EQ(s.objects[0].texture->pigment.rgb.r, 1);
@@ -655,8 +693,10 @@ TEST(BuiltinParser, CommasAreOptionalBetweenVectors) {
 TEST(BuiltinParser, CommasAreOptionalInsideVectors) {
   // POV-Ray's quilt1.pov writes `area_light <4 0 0> <0 0 4> 10 10`.
   Parser p;
-  const Scene s = parse("light_source { 0, 1 area_light <4 0 0> <0 0 4> 10 10 }\n"
-                        "#declare V = <1 -3 2*2>;", p);
+  const Scene s = parse(
+      "light_source { 0, 1 area_light <4 0 0> <0 0 4> 10 10 }\n"
+      "#declare V = <1 -3 2*2>;",
+      p);
   ASSERT_EQ(s.lights.size(), 1u);
   EXPECT_DOUBLE_EQ(s.lights[0].axis1.x, 4);
   EXPECT_DOUBLE_EQ(s.lights[0].axis2.z, 4);
@@ -669,8 +709,10 @@ TEST(BuiltinParser, CommasAreOptionalInsideVectors) {
 
 TEST(BuiltinParser, RadiosityBlockIsARequestForGlobalIllumination) {
   Parser p;
-  const Scene s = parse("global_settings { assumed_gamma 1 radiosity { count 100 #if (1) "
-                        "pretrace_end 0.01 #end media off } max_trace_level 3 }", p);
+  const Scene s = parse(
+      "global_settings { assumed_gamma 1 radiosity { count 100 #if (1) "
+      "pretrace_end 0.01 #end media off } max_trace_level 3 }",
+      p);
   ASSERT_TRUE(s.globals.radiosity.has_value());
   EXPECT_EQ(s.globals.radiosity->line, 1);
   EXPECT_EQ(s.globals.max_trace_level.value_or(0), 3);
@@ -705,7 +747,8 @@ TEST(BuiltinParser, ShapesCsgAndMeshes) {
       face_indices { 2, <0,1,2>, 1, <0,2,3> 0 }
       normal_indices { 2, <0,0,0>, <0,0,0> }
     }
-  )", p);
+  )",
+                        p);
   ASSERT_EQ(s.objects.size(), 9u);
   EXPECT_EQ(s.objects[0].kind, ObjectNode::Kind::Cylinder);
   EXPECT_TRUE(s.objects[0].open);
@@ -752,7 +795,8 @@ TEST(BuiltinParser, TexturesFinishesLightsAndCamera) {
       no_image no_reflection double_illuminate
     }
     box { 0, 1 matrix <1, 0, 0, 0, 2, 0, 0, 0, 1, 3, 0, 0> transform { rotate y*90 inverse } }
-  )", p);
+  )",
+                        p);
   EXPECT_DOUBLE_EQ(*s.globals.adc_bailout, 0.01);
   EXPECT_EQ(*s.globals.max_trace_level, 7);
   EXPECT_EQ(s.camera.type, CameraSpec::Type::Orthographic);
@@ -799,18 +843,26 @@ TEST(BuiltinParser, TexturesFinishesLightsAndCamera) {
 // textures, materials); they load, and only using such a declaration is an error.
 TEST(BuiltinParser, LibraryIncludesLoadAndUnsupportedDeclarationsFailWhereUsed) {
   Parser p;
-  parse("#include \"colors.inc\"\n#include \"textures.inc\"\n#include \"metals.inc\"\n"
-        "#include \"glass.inc\"\n#include \"woods.inc\"\n"
-        "sphere { 0, 1 texture { T_Chrome_4C } }\nsphere { 0, 1 texture { Glass } interior { I_Glass1 } }\n",
-        p);
+  parse(
+      "#include \"colors.inc\"\n#include \"textures.inc\"\n#include \"metals.inc\"\n"
+      "#include \"glass.inc\"\n#include \"woods.inc\"\n"
+      "sphere { 0, 1 texture { T_Chrome_4C } }\nsphere { 0, 1 texture { Glass } interior { "
+      "I_Glass1 } }\n",
+      p);
   // PinkAlabaster is a layered texture.
   const Value* layered = p.lookup("PinkAlabaster");
   ASSERT_NE(layered, nullptr);
   EXPECT_EQ(layered->kind, Value::Kind::Unsupported);
   EXPECT_EQ(p.lookup("Jade")->kind, Value::Kind::Pigment);  // a marble: in the subset
-  const std::string e = parse_error("#include \"textures.inc\"\nsphere { 0, 1 texture { PinkAlabaster } }");
-  EXPECT_EQ(e.rfind("scene.pov:2:25: 'PinkAlabaster' (declared at /usr/share/povray-3.7/include/textures.inc:", 0), 0u) << e;
-  EXPECT_NE(e.find("outside the built-in engine's subset (try --engine povray)"), std::string::npos) << e;
+  const std::string e =
+      parse_error("#include \"textures.inc\"\nsphere { 0, 1 texture { PinkAlabaster } }");
+  EXPECT_EQ(e.rfind("scene.pov:2:25: 'PinkAlabaster' (declared at "
+                    "/usr/share/povray-3.7/include/textures.inc:",
+                    0),
+            0u)
+      << e;
+  EXPECT_NE(e.find("outside the built-in engine's subset (try --engine povray)"), std::string::npos)
+      << e;
 }
 
 }  // namespace

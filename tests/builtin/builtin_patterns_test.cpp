@@ -3,16 +3,16 @@
 // smooth, deterministic and spread over [0, 1]; pigment_map blends pigments; turbulence
 // moves the point; a `normal { }` tilts the shading normal along its pattern's slope; and the
 // parser reads all of it, with refusals for what stays outside.
+#include "adapters/builtin/render/patterns.h"
+#include "adapters/builtin/sdl/parser.h"
+#include "adapters/engine.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 #include <numbers>
 #include <string>
-
-#include "adapters/builtin/render/patterns.h"
-#include "adapters/builtin/sdl/parser.h"
-#include "adapters/engine.h"
 
 namespace dispatcher::builtin {
 namespace {
@@ -58,7 +58,8 @@ TEST(BuiltinPatterns, ClosedFormPatternsHavePovRaysValues) {
 }
 
 TEST(BuiltinPatterns, NoisePatternsAreSmoothDeterministicAndSpread) {
-  for (const char* name : {"bozo", "granite", "agate", "wrinkles", "crackle", "ripples", "waves", "dents"}) {
+  for (const char* name :
+       {"bozo", "granite", "agate", "wrinkles", "crackle", "ripples", "waves", "dents"}) {
     const Pigment pg = pattern_of(name);
     double lo = 1, hi = 0, sum = 0, jump = 0;
     const int n = 4000;
@@ -150,15 +151,18 @@ TEST(BuiltinPatterns, WhatStaysOutsideIsRefusedWithItsPlace) {
   EXPECT_EQ(parse_error("sphere { 0, 1 pigment { bozo warp { repeat x } } }"),
             "scene.pov:1:37: 'warp { repeat }' is outside the built-in engine's subset (try "
             "--engine povray) (the subset has the turbulence warp)");
-  EXPECT_EQ(parse_error("sphere { 0, 1 pigment { hexagon } }"),
-            "scene.pov:1:25: 'hexagon' is outside the built-in engine's subset (try --engine povray)");
+  EXPECT_EQ(
+      parse_error("sphere { 0, 1 pigment { hexagon } }"),
+      "scene.pov:1:25: 'hexagon' is outside the built-in engine's subset (try --engine povray)");
   EXPECT_EQ(parse_error("sphere { 0, 1 pigment { rgb 1 color_map { [0 rgb 0] } } }"),
             "scene.pov:1:31: 'color_map' needs a pattern before it (gradient, bozo, marble, ...)");
-  EXPECT_EQ(parse_error("sphere { 0, 1 normal { bumps slope_map { [0 <0, 1>] } } }"),
-            "scene.pov:1:30: 'slope_map' is outside the built-in engine's subset (try --engine povray)");
-  EXPECT_EQ(parse_error("sphere { 0, 1 pigment { crackle metric 1 } }"),
-            "scene.pov:1:40: a crackle 'metric' other than 2 is outside the built-in engine's subset "
-            "(try --engine povray)");
+  EXPECT_EQ(
+      parse_error("sphere { 0, 1 normal { bumps slope_map { [0 <0, 1>] } } }"),
+      "scene.pov:1:30: 'slope_map' is outside the built-in engine's subset (try --engine povray)");
+  EXPECT_EQ(
+      parse_error("sphere { 0, 1 pigment { crackle metric 1 } }"),
+      "scene.pov:1:40: a crackle 'metric' other than 2 is outside the built-in engine's subset "
+      "(try --engine povray)");
 }
 
 }  // namespace

@@ -1,6 +1,10 @@
 // The built-in engine's rendering: random numbers as pure functions, bit-identical pixels
 // however an image is split (tiles, threads, sample ranges), the closed-form radiance of
 // jobs/scenes/analytic.pov, the NaN guard, and the Engine interface.
+#include "adapters/builtin/builtin_engine.h"
+#include "adapters/builtin/render/sampling.h"
+#include "adapters/builtin/render/tile_renderer.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,10 +13,6 @@
 #include <fstream>
 #include <numbers>
 #include <set>
-
-#include "adapters/builtin/builtin_engine.h"
-#include "adapters/builtin/render/sampling.h"
-#include "adapters/builtin/render/tile_renderer.h"
 
 namespace dispatcher::builtin {
 namespace {
@@ -120,7 +120,8 @@ TEST(BuiltinSampling, CosineHemisphereStaysAboveTheNormal) {
   double mean_cos = 0;
   const int count = 20000;
   for (int i = 0; i < count; ++i) {
-    const Vec3 d = sample_cosine_hemisphere(n, sample_uniform(i, 0, 0, 0, 3), sample_uniform(i, 0, 0, 1, 3));
+    const Vec3 d =
+        sample_cosine_hemisphere(n, sample_uniform(i, 0, 0, 0, 3), sample_uniform(i, 0, 0, 1, 3));
     EXPECT_NEAR(length(d), 1, 1e-12);
     EXPECT_GE(dot(d, n), -1e-12);
     mean_cos += dot(d, n);
@@ -159,9 +160,9 @@ TEST(BuiltinRender, TilesAndThreadsGiveBitIdenticalPixels) {
     const auto f = one.features();
     return std::set<std::string>(f.begin(), f.end());
   }();
-  for (const char* f : {"point_lights", "reflection", "refraction", "transparency", "phong",
-                        "depth_of_field", "triangles", "boxes", "spheres", "planes",
-                        "transforms", "light_fade", "no_shadow"}) {
+  for (const char* f :
+       {"point_lights", "reflection", "refraction", "transparency", "phong", "depth_of_field",
+        "triangles", "boxes", "spheres", "planes", "transforms", "light_fade", "no_shadow"}) {
     EXPECT_TRUE(features.count(f)) << f;
   }
 }
@@ -298,18 +299,19 @@ TEST(BuiltinRender, MirrorAndFilterWeights) {
   const auto scene = write_scene("weights.pov", "");
   auto centre = [&](const std::string& object) {
     std::ofstream(scene) << "camera { location <0, 0, -10> look_at 0 angle 4 }\n"
-                            "background { rgb 0.8 }\n" << object << "\n";
+                            "background { rgb 0.8 }\n"
+                         << object << "\n";
     BuiltinEngine e;
     e.prepare(job_for(scene, 9, 9, 64));
     const Tile t = e.render(bucket({4, 4, 5, 5}, 0, 64));
     return Color(t.pixels[0], t.pixels[1], t.pixels[2]);
   };
-  const Color mirror = centre(
-      "sphere { 0, 1 pigment { rgb 0 } finish { ambient 0 diffuse 0 reflection 0.5 } }");
+  const Color mirror =
+      centre("sphere { 0, 1 pigment { rgb 0 } finish { ambient 0 diffuse 0 reflection 0.5 } }");
   EXPECT_NEAR(mirror.r, 0.4, 1e-6);
   EXPECT_NEAR(mirror.b, 0.4, 1e-6);
-  const Color tinted = centre(
-      "sphere { 0, 1 pigment { rgbf <1, 0.5, 0.25, 1> } finish { ambient 0 diffuse 0 } }");
+  const Color tinted =
+      centre("sphere { 0, 1 pigment { rgbf <1, 0.5, 0.25, 1> } finish { ambient 0 diffuse 0 } }");
   EXPECT_NEAR(tinted.r, 0.8, 1e-6);
   EXPECT_NEAR(tinted.g, 0.8 * 0.25, 1e-6);
   EXPECT_NEAR(tinted.b, 0.8 * 0.0625, 1e-6);
@@ -346,7 +348,10 @@ TEST(BuiltinTileRenderer, DropsNaNAndInfinitySamples) {
         int good = 0;
         for (int s = 0; s < 10; ++s) {
           const int k = (x + 3 * y + s) % 7;
-          if (k <= 1) ++bad; else ++good;
+          if (k <= 1)
+            ++bad;
+          else
+            ++good;
         }
         const float* px = &t.pixels[((y - 3) * 5 + (x - 2)) * 3];
         EXPECT_FLOAT_EQ(px[0], good / 10.0f);
@@ -389,8 +394,8 @@ TEST(BuiltinEngine, InterfaceAndOptions) {
 }
 
 TEST(BuiltinEngine, NotesWhatItDoesNotUse) {
-  const auto scene = write_scene("blur.pov",
-                                 "camera { aperture 0.2 blur_samples 20 focal_point <0,0,5> }\n");
+  const auto scene =
+      write_scene("blur.pov", "camera { aperture 0.2 blur_samples 20 focal_point <0,0,5> }\n");
   BuiltinEngine e;
   e.prepare(job_for(scene, 4, 4, 1));
   ASSERT_EQ(e.notes().size(), 1u);
@@ -417,8 +422,9 @@ TEST(BuiltinEngine, BadScenesAreFatalErrorsWithLocation) {
     e.prepare(job_for(scene, 4, 4, 1));
     FAIL() << "no error";
   } catch (const FatalError& err) {
-    EXPECT_EQ(std::string(err.what()), scene.string() + ":2:1: 'isosurface' is outside the "
-                                                        "built-in engine's subset (try --engine povray)");
+    EXPECT_EQ(std::string(err.what()), scene.string() +
+                                           ":2:1: 'isosurface' is outside the "
+                                           "built-in engine's subset (try --engine povray)");
   }
 }
 
@@ -503,7 +509,8 @@ const char* kClassicEverything = R"(
 
 TEST(BuiltinClassic, ModelOptionAndItsDefault) {
   const auto& specs = options();
-  const auto it = std::find_if(specs.begin(), specs.end(), [](const OptionSpec& s) { return s.key == "model"; });
+  const auto it = std::find_if(specs.begin(), specs.end(),
+                               [](const OptionSpec& s) { return s.key == "model"; });
   ASSERT_NE(it, specs.end());
   EXPECT_EQ(it->type, OptionSpec::Type::String);
   EXPECT_EQ(std::get<std::string>(it->default_value), "path");
@@ -536,7 +543,8 @@ TEST(BuiltinClassic, PovRaysTermsAtThePixelCentre) {
   e.prepare(classic_job(scene, 9, 9, 1));
   const Tile t = e.render(bucket({4, 4, 5, 5}, 0, 1));
   const Color c{0.5, 0.4, 0.2}, light{2, 1, 0.5}, ambient_light{1, 0.5, 1};
-  const Color want = c * ambient_light * 0.2 + c * 0.1 + c * light * 0.6 + light * 0.3 + light * 0.2;
+  const Color want =
+      c * ambient_light * 0.2 + c * 0.1 + c * light * 0.6 + light * 0.3 + light * 0.2;
   EXPECT_NEAR(t.pixels[0], want.r, 1e-6);
   EXPECT_NEAR(t.pixels[1], want.g, 1e-6);
   EXPECT_NEAR(t.pixels[2], want.b, 1e-6);
@@ -592,23 +600,26 @@ TEST(BuiltinClassic, TilesThreadsAndSampleRangesAreBitIdentical) {
 // Two facing mirrors: the trace level and adc_bailout end the recursion, as in POV-Ray.
 TEST(BuiltinClassic, TraceLevelAndAdcBailoutEndRecursion) {
   auto mirrors = [&](const std::string& globals) {
-    const auto scene = write_scene("classic_mirrors.pov",
-                                   "#version 3.7;\nglobal_settings { assumed_gamma 1 " + globals + " }\n"
-                                   "camera { location <0, 0, -0.5> look_at <0, 0, 1> angle 10 }\n"
-                                   "background { rgb 1 }\n"
-                                   "plane { z, 1 pigment { rgb 0 } finish { ambient 0 diffuse 0 reflection 0.5 } }\n"
-                                   "plane { z, -1 pigment { rgb 0 } finish { ambient 0 diffuse 0 reflection 0.5 } }\n");
+    const auto scene = write_scene(
+        "classic_mirrors.pov",
+        "#version 3.7;\nglobal_settings { assumed_gamma 1 " + globals +
+            " }\n"
+            "camera { location <0, 0, -0.5> look_at <0, 0, 1> angle 10 }\n"
+            "background { rgb 1 }\n"
+            "plane { z, 1 pigment { rgb 0 } finish { ambient 0 diffuse 0 reflection 0.5 } }\n"
+            "plane { z, -1 pigment { rgb 0 } finish { ambient 0 diffuse 0 reflection 0.5 } }\n");
     BuiltinEngine e;
     e.prepare(classic_job(scene, 3, 3, 1));
     return e.render(bucket({1, 1, 2, 2}, 0, 1)).pixels[0];
   };
-  EXPECT_FLOAT_EQ(mirrors("max_trace_level 5"), 0);        // rays die inside; black at level 5
+  EXPECT_FLOAT_EQ(mirrors("max_trace_level 5"), 0);  // rays die inside; black at level 5
   EXPECT_FLOAT_EQ(mirrors("max_trace_level 5 adc_bailout 0.2"), 0);
-  const auto open = write_scene("classic_open.pov",
-                                "#version 3.7;\nglobal_settings { assumed_gamma 1 }\n"
-                                "camera { location <0, 0, -0.5> look_at <0, 0, 1> angle 10 }\n"
-                                "background { rgb 1 }\n"
-                                "plane { z, 1 pigment { rgb 0 } finish { ambient 0 diffuse 0 reflection 0.5 } }\n");
+  const auto open = write_scene(
+      "classic_open.pov",
+      "#version 3.7;\nglobal_settings { assumed_gamma 1 }\n"
+      "camera { location <0, 0, -0.5> look_at <0, 0, 1> angle 10 }\n"
+      "background { rgb 1 }\n"
+      "plane { z, 1 pigment { rgb 0 } finish { ambient 0 diffuse 0 reflection 0.5 } }\n");
   BuiltinEngine e;
   e.prepare(classic_job(open, 3, 3, 1));
   EXPECT_NEAR(e.render(bucket({1, 1, 2, 2}, 0, 1)).pixels[0], 0.5, 1e-6);
@@ -625,7 +636,6 @@ TEST(BuiltinRender, PathModelRendersTheWholeSubset) {
   for (float v : t.pixels) sum += v;
   EXPECT_GT(sum, 10);
 }
-
 
 // area_illumination: nothing to change on a 1x1 area light (what Blender's exporter writes
 // for a lamp), in either model; on a larger one the path model attenuates from each sampled
@@ -646,7 +656,8 @@ TEST(BuiltinEngine, AreaIllumination) {
     return e.render(bucket({0, 0, 16, 12}, 0, 4)).pixels;
   };
   for (const char* model : {"path", "classic"}) {
-    EXPECT_EQ(with("area_illumination", model, "illum_on.pov"), with("", model, "illum_off.pov")) << model;
+    EXPECT_EQ(with("area_illumination", model, "illum_on.pov"), with("", model, "illum_off.pov"))
+        << model;
   }
   const std::string spot =
       "camera { location <0, 2, -4> look_at 0 }\n"
@@ -668,7 +679,8 @@ TEST(BuiltinEngine, AreaIllumination) {
     ADD_FAILURE() << "the classic model rendered area_illumination on a 5x5 light";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("spot.pov:4:41: 'area_illumination' on an area light"),
-              std::string::npos) << e.what();
+              std::string::npos)
+        << e.what();
   }
 }
 

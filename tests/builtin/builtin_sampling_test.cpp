@@ -1,14 +1,14 @@
 // The pixel sampler's low-discrepancy guarantees: stratified power-of-two prefixes in every
 // dimension pair, decorrelated pairs, independent pixels, faster convergence than independent
 // random numbers on smooth integrands.
+#include "adapters/builtin/render/sampling.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdint>
 #include <set>
 #include <vector>
-
-#include "adapters/builtin/render/sampling.h"
 
 namespace dispatcher::builtin {
 namespace {

@@ -3,26 +3,26 @@
 // scene is scaled or moved far from the origin, grazing rays hit where they should,
 // accumulation over millions of samples does not drift, and NaN or infinite samples never
 // reach the film. Each test prints the numbers it measured.
+#include "adapters/builtin/builtin_engine.h"
+#include "adapters/builtin/geometry/shapes.h"
+#include "adapters/builtin/render/sampling.h"
+#include "adapters/builtin/render/tile_renderer.h"
+#include "adapters/builtin/render/world.h"
+#include "adapters/builtin/sdl/parser.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <numbers>
 #include <random>
 #include <sstream>
 #include <string>
-
-#include "adapters/builtin/builtin_engine.h"
-#include "adapters/builtin/sdl/parser.h"
-#include "adapters/builtin/render/sampling.h"
-#include "adapters/builtin/geometry/shapes.h"
-#include "adapters/builtin/render/tile_renderer.h"
-#include "adapters/builtin/render/world.h"
 
 namespace dispatcher::builtin {
 namespace {
@@ -159,9 +159,10 @@ TEST(BuiltinStability, SpawnedRaysNeverReHitTheirSurfaceAtAnyScale) {
         bad += r.outward_hits + r.inward_misses + r.inward_self_hits;
         largest = std::max(largest, r.largest_offset);
       }
-      std::printf("  re-hit %-8s %-11s: %lld rays over scales 1e-6..1e6, %lld re-hits, "
-                  "largest origin offset %.2g x size\n",
-                  names[int(kind)], transformed ? "transformed" : "plain", rays, bad, largest);
+      std::printf(
+          "  re-hit %-8s %-11s: %lld rays over scales 1e-6..1e6, %lld re-hits, "
+          "largest origin offset %.2g x size\n",
+          names[int(kind)], transformed ? "transformed" : "plain", rays, bad, largest);
     }
   }
 }
@@ -171,7 +172,8 @@ TEST(BuiltinStability, SpawnedRaysNeverReHitTheirSurfaceAtAnyScale) {
 // is not convex), is never at its starting point.
 TEST(BuiltinStability, SpawnedRaysLeaveCurvedSurfacesAtAnyScale) {
   const char* names[] = {"cylinder", "cone", "disc", "torus"};
-  const ShapeType types[] = {ShapeType::Cylinder, ShapeType::Cone, ShapeType::Disc, ShapeType::Torus};
+  const ShapeType types[] = {ShapeType::Cylinder, ShapeType::Cone, ShapeType::Disc,
+                             ShapeType::Torus};
   for (int k = 0; k < 4; ++k) {
     long long rays = 0, self_hits = 0;
     for (int e = -6; e <= 6; ++e) {
@@ -207,8 +209,10 @@ TEST(BuiltinStability, SpawnedRaysLeaveCurvedSurfacesAtAnyScale) {
         }
       }
     }
-    std::printf("  re-hit %-8s transformed: %lld rays over scales 1e-6..1e6, %lld hit their "
-                "starting point\n", names[k], rays, self_hits);
+    std::printf(
+        "  re-hit %-8s transformed: %lld rays over scales 1e-6..1e6, %lld hit their "
+        "starting point\n",
+        names[k], rays, self_hits);
     EXPECT_EQ(self_hits, 0) << names[k];
   }
 }
@@ -221,12 +225,13 @@ TEST(BuiltinStability, SpawnedRaysLeaveCurvedSurfacesAtAnyScale) {
 std::string icosphere_mesh2(int levels, std::vector<Vec3>& vertices,
                             std::vector<std::array<int, 3>>& faces) {
   const double phi = (1 + std::sqrt(5.0)) / 2;
-  vertices = {{-1, phi, 0}, {1, phi, 0}, {-1, -phi, 0}, {1, -phi, 0}, {0, -1, phi}, {0, 1, phi},
-              {0, -1, -phi}, {0, 1, -phi}, {phi, 0, -1}, {phi, 0, 1}, {-phi, 0, -1}, {-phi, 0, 1}};
+  vertices = {{-1, phi, 0}, {1, phi, 0}, {-1, -phi, 0}, {1, -phi, 0},
+              {0, -1, phi}, {0, 1, phi}, {0, -1, -phi}, {0, 1, -phi},
+              {phi, 0, -1}, {phi, 0, 1}, {-phi, 0, -1}, {-phi, 0, 1}};
   for (Vec3& v : vertices) v = normalize(v);
-  faces = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-           {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-           {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  faces = {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+           {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+           {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
   for (int level = 0; level < levels; ++level) {
     std::map<std::pair<int, int>, int> middle;
     auto mid = [&](int a, int b) {
@@ -261,8 +266,8 @@ TEST(BuiltinStability, RaysFromInsideAClosedMeshNeverEscape) {
   std::vector<std::array<int, 3>> faces;
   const std::string mesh = icosphere_mesh2(5, vertices, faces);
   Parser parser;
-  const Scene scene = parser.parse_string(
-      "camera { location <0, 0, -5> look_at 0 }\n" + mesh, "icosphere.pov");
+  const Scene scene =
+      parser.parse_string("camera { location <0, 0, -5> look_at 0 }\n" + mesh, "icosphere.pov");
   const World world(scene, 8, 8);
   ASSERT_EQ(world.primitive_count(), faces.size());
 
@@ -277,13 +282,17 @@ TEST(BuiltinStability, RaysFromInsideAClosedMeshNeverEscape) {
     const auto& f = faces[std::min(faces.size() - 1, std::size_t(u(rng) * faces.size()))];
     Vec3 target;
     switch (i % 3) {
-      case 0: target = vertices[f[i / 3 % 3]]; break;
+      case 0:
+        target = vertices[f[i / 3 % 3]];
+        break;
       case 1: {
         const double s = u(rng);
         target = vertices[f[0]] * s + vertices[f[1]] * (1 - s);
         break;
       }
-      default: target = o + uniform_sphere(rng); break;
+      default:
+        target = o + uniform_sphere(rng);
+        break;
     }
     const Ray ray{o, normalize(target - o)};
     Hit hit;
@@ -294,9 +303,10 @@ TEST(BuiltinStability, RaysFromInsideAClosedMeshNeverEscape) {
     const double r = length(hit.point);
     if (r > 1 + 1e-12 || r < 0.999) ++off_surface;  // an inscribed facet is within 0.1 %
   }
-  std::printf("  watertight: %d rays from inside a %zu-triangle icosphere (1/3 through "
-              "vertices, 1/3 through edges): %d escaped, %d hit off the surface\n",
-              rays, faces.size(), escapes, off_surface);
+  std::printf(
+      "  watertight: %d rays from inside a %zu-triangle icosphere (1/3 through "
+      "vertices, 1/3 through edges): %d escaped, %d hit off the surface\n",
+      rays, faces.size(), escapes, off_surface);
   EXPECT_EQ(escapes, 0);
   EXPECT_EQ(off_surface, 0);
 }
@@ -341,9 +351,13 @@ std::string scaled_scene(const std::string& scale, const std::string& offset) {
   const std::string xf = " scale S translate T ";
   return "#version 3.7;\n"
          "global_settings { assumed_gamma 1 }\n"
-         "#declare S = " + scale + ";\n#declare T = " + offset + ";\n"
+         "#declare S = " +
+         scale + ";\n#declare T = " + offset +
+         ";\n"
          "camera { location <0, 1.6, -4> * S + T look_at <0, 0.6, 0> * S + T angle 50 }\n"
-         "light_source { <-3, 5, -4>, rgb 1" + xf + "}\n"
+         "light_source { <-3, 5, -4>, rgb 1" +
+         xf +
+         "}\n"
          "background { rgb <0.3, 0.4, 0.5> }\n"
          "union {\n"
          "  plane { y, 0 pigment { rgb 0.7 } finish { ambient 0 diffuse 1 } }\n"
@@ -354,10 +368,12 @@ std::string scaled_scene(const std::string& scale, const std::string& offset) {
          "           finish { ambient 0 reflection 0.5 } }\n"
          "  triangle { <-2, 0, 2>, <2, 0, 2.5>, <0, 2, 2> pigment { rgb <0.8, 0.8, 0.2> }\n"
          "             finish { ambient 0 } }\n"
-         "  cylinder { <1.8, 0, -0.6>, <1.8, 1, -0.6>, 0.25 pigment { rgb 0.6 } finish { ambient 0 } }\n"
-         "  torus { 0.4, 0.1 translate <-1.8, 0.1, -0.8> pigment { rgb 0.5 } finish { ambient 0 } }\n"
-         "  disc { <0, 1.5, 1.2>, <0, 0, -1>, 0.3 pigment { rgb 1 } finish { ambient 0 } }\n"
-         + xf + "}\n";
+         "  cylinder { <1.8, 0, -0.6>, <1.8, 1, -0.6>, 0.25 pigment { rgb 0.6 } finish { ambient 0 "
+         "} }\n"
+         "  torus { 0.4, 0.1 translate <-1.8, 0.1, -0.8> pigment { rgb 0.5 } finish { ambient 0 } "
+         "}\n"
+         "  disc { <0, 1.5, 1.2>, <0, 0, -1>, 0.3 pigment { rgb 1 } finish { ambient 0 } }\n" +
+         xf + "}\n";
 }
 
 std::vector<float> render_scene(const std::string& name, const std::string& text,
@@ -378,24 +394,30 @@ TEST(BuiltinStability, ScaledAndMovedScenesRenderTheSameImage) {
   const int w = 40, h = 30, spp = 8;
   const std::vector<float> base = render_scene("unit.pov", scaled_scene("1", "0"), 1, w, h, spp);
   // The noise: the same scene with other random numbers.
-  const std::vector<float> reseeded = render_scene("unit.pov", scaled_scene("1", "0"), 2, w, h, spp);
+  const std::vector<float> reseeded =
+      render_scene("unit.pov", scaled_scene("1", "0"), 2, w, h, spp);
   const double noise = mean_abs_difference(base, reseeded);
   double mean = 0;
   for (float v : base) mean += v;
   mean /= base.size();
   ASSERT_GT(mean, 0.05);
   std::printf("  scale invariance: mean pixel %.4f, noise (another seed) %.5f\n", mean, noise);
-  const struct { const char* scale; const char* offset; } cases[] = {
-      {"1e-4", "0"}, {"1e5", "0"}, {"1", "<1e5, 1e5, 1e5>"}, {"1e-4", "<1e5, 0, 0>"}};
+  const struct {
+    const char* scale;
+    const char* offset;
+  } cases[] = {{"1e-4", "0"}, {"1e5", "0"}, {"1", "<1e5, 1e5, 1e5>"}, {"1e-4", "<1e5, 0, 0>"}};
   for (const auto& c : cases) {
-    const std::vector<float> img = render_scene("scaled.pov", scaled_scene(c.scale, c.offset), 1, w, h, spp);
+    const std::vector<float> img =
+        render_scene("scaled.pov", scaled_scene(c.scale, c.offset), 1, w, h, spp);
     ASSERT_EQ(img.size(), base.size());
     const double diff = mean_abs_difference(img, base);
     int changed = 0;
-    for (std::size_t i = 0; i < img.size(); ++i) changed += std::abs(double(img[i]) - base[i]) > 1e-3;
-    std::printf("  scale %-5s translate %-16s: mean |difference| %.3g (%.2g of the noise), "
-                "%d of %zu values differ by more than 1e-3\n",
-                c.scale, c.offset, diff, diff / noise, changed, img.size());
+    for (std::size_t i = 0; i < img.size(); ++i)
+      changed += std::abs(double(img[i]) - base[i]) > 1e-3;
+    std::printf(
+        "  scale %-5s translate %-16s: mean |difference| %.3g (%.2g of the noise), "
+        "%d of %zu values differ by more than 1e-3\n",
+        c.scale, c.offset, diff, diff / noise, changed, img.size());
     EXPECT_LT(diff, 0.25 * noise) << "scale " << c.scale << " translate " << c.offset;
   }
 }
@@ -404,15 +426,19 @@ TEST(BuiltinStability, ScaledAndMovedScenesRenderTheSameImage) {
 // tolerances would lose every shadow at 1e-4; scaled to the scene's size they do not.
 TEST(BuiltinStability, ClassicModelRendersScaledAndMovedScenesTheSame) {
   const int w = 80, h = 60;
-  const std::vector<float> base = render_scene("unit.pov", scaled_scene("1", "0"), 1, w, h, 1, "classic");
-  const struct { const char* scale; const char* offset; } cases[] = {
-      {"1e-4", "0"}, {"1e5", "0"}, {"1", "<1e5, 1e5, 1e5>"}, {"1e-4", "<1e5, 0, 0>"}};
+  const std::vector<float> base =
+      render_scene("unit.pov", scaled_scene("1", "0"), 1, w, h, 1, "classic");
+  const struct {
+    const char* scale;
+    const char* offset;
+  } cases[] = {{"1e-4", "0"}, {"1e5", "0"}, {"1", "<1e5, 1e5, 1e5>"}, {"1e-4", "<1e5, 0, 0>"}};
   for (const auto& c : cases) {
     const std::vector<float> img =
         render_scene("scaled.pov", scaled_scene(c.scale, c.offset), 1, w, h, 1, "classic");
     ASSERT_EQ(img.size(), base.size());
     double se = 0;
-    for (std::size_t i = 0; i < img.size(); ++i) se += (double(img[i]) - base[i]) * (double(img[i]) - base[i]);
+    for (std::size_t i = 0; i < img.size(); ++i)
+      se += (double(img[i]) - base[i]) * (double(img[i]) - base[i]);
     const double rmse = std::sqrt(se / img.size());
     std::printf("  classic, scale %-5s translate %-16s: RMSE %.5f against scale 1\n", c.scale,
                 c.offset, rmse);
@@ -427,7 +453,8 @@ TEST(BuiltinStability, ClassicModelRendersScaledAndMovedScenesTheSame) {
 double point_error(const Ray& ray, long double t, Vec3 p) {
   double worst = 0;
   for (int k = 0; k < 3; ++k)
-    worst = std::max(worst, double(std::abs((long double)ray.o[k] + (long double)ray.d[k] * t - p[k])));
+    worst =
+        std::max(worst, double(std::abs((long double)ray.o[k] + (long double)ray.d[k] * t - p[k])));
   return worst;
 }
 
@@ -531,9 +558,11 @@ TEST(BuiltinStability, GrazingRaysHitWhereTheyShould) {
         worst_quad = std::max(worst_quad, double(std::abs(hit.t - tref) / 2e4) / kEps);
       }
     }
-    std::printf("  grazing %.0e rad: t and point errors: plane <= %.1f eps (|n.o|+|dist|)/|n.d|, sphere <= %.2f eps r/angle, "
-                "flat mesh <= %.1f eps size; %d misses, %d points outside their error bound\n",
-                angle, worst_plane, worst_sphere, worst_quad, misses, outside_bound);
+    std::printf(
+        "  grazing %.0e rad: t and point errors: plane <= %.1f eps (|n.o|+|dist|)/|n.d|, sphere <= "
+        "%.2f eps r/angle, "
+        "flat mesh <= %.1f eps size; %d misses, %d points outside their error bound\n",
+        angle, worst_plane, worst_sphere, worst_quad, misses, outside_bound);
     EXPECT_EQ(misses, 0) << angle;
     EXPECT_EQ(outside_bound, 0) << angle;
     EXPECT_LT(worst_plane, 8) << angle;
@@ -552,9 +581,10 @@ TEST(BuiltinStability, MillionSamplesOfAConstantAreExactlyThatConstant) {
     // What a plain double sum would have given, for comparison.
     double naive = 0;
     for (int s = 0; s < b.sample_end; ++s) naive += c;
-    std::printf("  constant %.6g over 1e6 samples: pixel %.9g (float of it %.9g), plain double "
-                "sum off by %.2g relative\n",
-                c, t.pixels[0], double(float(c)), std::abs(naive / b.sample_end - c) / c);
+    std::printf(
+        "  constant %.6g over 1e6 samples: pixel %.9g (float of it %.9g), plain double "
+        "sum off by %.2g relative\n",
+        c, t.pixels[0], double(float(c)), std::abs(naive / b.sample_end - c) / c);
     EXPECT_EQ(t.pixels[0], static_cast<float>(c));
     EXPECT_EQ(t.pixels[1], static_cast<float>(2 * c));
     EXPECT_EQ(t.pixels[2], static_cast<float>(c / 7));
@@ -578,12 +608,13 @@ TEST(BuiltinStability, MillionSamplesOfAKnownIntegralConverge) {
   // (b) Through the engine: a white-sky gradient L(d) = d.y over a Lambertian floor of albedo
   // 0.5 (no lights, nothing else). The floor reflects albedo * integral of L cos / pi over the
   // hemisphere = 0.5 * 2/3.
-  const auto scene = write_scene("sky.pov",
-      "#version 3.7;\n"
-      "global_settings { assumed_gamma 1 }\n"
-      "camera { location <0, 1, -1> look_at 0 angle 10 }\n"
-      "sky_sphere { pigment { gradient y color_map { [0 rgb 0] [1 rgb 1] } } }\n"
-      "plane { y, 0 pigment { rgb 0.5 } finish { ambient 0 diffuse 1 } }\n");
+  const auto scene =
+      write_scene("sky.pov",
+                  "#version 3.7;\n"
+                  "global_settings { assumed_gamma 1 }\n"
+                  "camera { location <0, 1, -1> look_at 0 angle 10 }\n"
+                  "sky_sphere { pigment { gradient y color_map { [0 rgb 0] [1 rgb 1] } } }\n"
+                  "plane { y, 0 pigment { rgb 0.5 } finish { ambient 0 diffuse 1 } }\n");
   const double expected = 0.5 * 2.0 / 3;
   // Each sample is 0.5 * cos(theta) under cosine sampling: sigma = 0.5 * sqrt(1/2 - 4/9).
   const double sigma = 0.5 * std::sqrt(1.0 / 2 - 4.0 / 9);
@@ -593,8 +624,10 @@ TEST(BuiltinStability, MillionSamplesOfAKnownIntegralConverge) {
   for (int n : {10000, 100000, 1000000}) {
     const Tile t = e.render(whole(1, 1, 0, n));
     const double err = std::abs(t.pixels[0] - expected);
-    std::printf("  sky over a diffuse floor, %7d samples: %.7f (analytic %.7f), error %.2g "
-                "(%.2f sigma)\n", n, t.pixels[0], expected, err, err / (sigma / std::sqrt(n)));
+    std::printf(
+        "  sky over a diffuse floor, %7d samples: %.7f (analytic %.7f), error %.2g "
+        "(%.2f sigma)\n",
+        n, t.pixels[0], expected, err, err / (sigma / std::sqrt(n)));
     EXPECT_LT(err, 4 * sigma / std::sqrt(n)) << n;
     EXPECT_EQ(t.bad_samples, 0);
     last_error = err;
@@ -619,23 +652,25 @@ TEST(BuiltinStability, NaNAndInfiniteSamplesAreCountedAndDropped) {
     EXPECT_FLOAT_EQ(t.pixels[i], last_column ? 0.5f * 799 / 1000 : 0.5f * 800 / 1000) << i;
   }
   // Finite samples whose mean does not fit a float: written black, counted once.
-  const Tile big = render_tile(whole(1, 1, 0, 4), 1, [](int, int, int) { return Color(1e300, 1, 1); });
+  const Tile big =
+      render_tile(whole(1, 1, 0, 4), 1, [](int, int, int) { return Color(1e300, 1, 1); });
   EXPECT_EQ(big.pixels[0], 0.0f);
   EXPECT_EQ(big.bad_samples, 1);
 }
 
 TEST(BuiltinStability, OverflowingLightsGiveAFiniteImageAndACount) {
   // Four lights of rgb 1e308 on a white floor: each light alone is finite, their sum is not.
-  const auto scene = write_scene("overflow.pov",
-      "#version 3.7;\n"
-      "global_settings { assumed_gamma 1 }\n"
-      "camera { location <0, 1, -2> look_at 0 }\n"
-      "light_source { <0, 10, 0>, rgb 1e308 }\n"
-      "light_source { <1, 10, 0>, rgb 1e308 }\n"
-      "light_source { <0, 10, 1>, rgb 1e308 }\n"
-      "light_source { <-1, 10, 0>, rgb 1e308 }\n"
-      "background { rgb 0.25 }\n"
-      "plane { y, 0 pigment { rgb 1 } finish { ambient 0 diffuse 1 } }\n");
+  const auto scene =
+      write_scene("overflow.pov",
+                  "#version 3.7;\n"
+                  "global_settings { assumed_gamma 1 }\n"
+                  "camera { location <0, 1, -2> look_at 0 }\n"
+                  "light_source { <0, 10, 0>, rgb 1e308 }\n"
+                  "light_source { <1, 10, 0>, rgb 1e308 }\n"
+                  "light_source { <0, 10, 1>, rgb 1e308 }\n"
+                  "light_source { <-1, 10, 0>, rgb 1e308 }\n"
+                  "background { rgb 0.25 }\n"
+                  "plane { y, 0 pigment { rgb 1 } finish { ambient 0 diffuse 1 } }\n");
   const int w = 8, h = 8, spp = 4;
   BuiltinEngine e;
   e.prepare(job_for(scene, w, h, spp, 1));
@@ -645,9 +680,10 @@ TEST(BuiltinStability, OverflowingLightsGiveAFiniteImageAndACount) {
     ASSERT_TRUE(std::isfinite(v));
     black += v == 0;
   }
-  std::printf("  overflowing lights: %lld bad samples of %d (one more per pixel whose finite "
-              "samples overflow the mean), %lld of %zu values black, none above the sky's\n",
-              t.bad_samples, w * h * spp, black, t.pixels.size());
+  std::printf(
+      "  overflowing lights: %lld bad samples of %d (one more per pixel whose finite "
+      "samples overflow the mean), %lld of %zu values black, none above the sky's\n",
+      t.bad_samples, w * h * spp, black, t.pixels.size());
   // The floor fills the lower part of the view and every sample that sees it overflows.
   EXPECT_GT(t.bad_samples, w * h * spp / 4);
   EXPECT_GT(black, 0);

@@ -2,6 +2,12 @@
 // against either strategy alone, the photon map's caustic against its closed form and its
 // independence of threads, the features a scene switches on, the firefly clamp, and the
 // validation of the [builtin] transport keys.
+#include "adapters/builtin/builtin_engine.h"
+#include "adapters/builtin/render/integrator.h"
+#include "adapters/builtin/render/world.h"
+#include "adapters/builtin/sdl/parser.h"
+#include "dispatcher/run/job.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,12 +15,6 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
-
-#include "adapters/builtin/builtin_engine.h"
-#include "adapters/builtin/render/integrator.h"
-#include "adapters/builtin/sdl/parser.h"
-#include "adapters/builtin/render/world.h"
-#include "dispatcher/run/job.h"
 
 namespace dispatcher::builtin {
 namespace {
@@ -80,9 +80,10 @@ TEST(Mis, AgreesWithLightAndBsdfSamplingWithLessVariance) {
     EXPECT_NEAR(e[0].mean, e[i].mean, 4 * se) << "strategy " << i;
     EXPECT_LT(e[0].variance, e[i].variance) << "strategy " << i;
   }
-  std::printf("emitter scene: mean MIS %.5f light %.5f bsdf %.5f; variance MIS %.5f light %.5f "
-              "bsdf %.5f\n", e[0].mean, e[1].mean, e[2].mean, e[0].variance, e[1].variance,
-              e[2].variance);
+  std::printf(
+      "emitter scene: mean MIS %.5f light %.5f bsdf %.5f; variance MIS %.5f light %.5f "
+      "bsdf %.5f\n",
+      e[0].mean, e[1].mean, e[2].mean, e[0].variance, e[1].variance, e[2].variance);
 }
 
 // A point light over a thin flat glass slab above a white floor.
@@ -121,7 +122,8 @@ TEST(PhotonMap, SlabCausticIsTheDirectLightTimesFresnelTransmission) {
   std::printf("slab caustic / direct light: %.4f, (1 - F)^2 = %.4f\n", ratio, std::pow(1 - f, 2));
   EXPECT_NEAR(ratio / std::pow(1 - f, 2), 1, 0.03);
   // The renderer's lookup agrees with the estimate, within its noise (50 photons).
-  EXPECT_NEAR(map.irradiance(Vec3(0, 0, 0), up).r / (std::numbers::pi * std::pow(1 - f, 2)), 1, 0.4);
+  EXPECT_NEAR(map.irradiance(Vec3(0, 0, 0), up).r / (std::numbers::pi * std::pow(1 - f, 2)), 1,
+              0.4);
   // Well outside the slab's shadow nothing went through glass.
   EXPECT_EQ(map.estimate(Vec3(3, 0, 3), up).r, 0);
   // With the map on, the slab stops shadow rays; without, they pass it (POV-Ray's shadows).
@@ -152,7 +154,8 @@ TEST(PhotonMap, IdenticalWhateverTheThreads) {
   settings.threads = 1;
   const PhotonMap other(world, settings);
   EXPECT_TRUE(other.photons().size() != first.size() ||
-              std::memcmp(other.photons().data(), first.data(), first.size() * sizeof(Photon)) != 0);
+              std::memcmp(other.photons().data(), first.data(), first.size() * sizeof(Photon)) !=
+                  0);
 }
 
 // The caustic map built once and adopted by the other ranks (Engine::build_resource): a rank
@@ -216,14 +219,16 @@ TEST(Features, OnlyWhatTheSceneUses) {
   const std::string camera = "camera { location <0, 1, -4> look_at <0, 0.5, 0> }\n";
   const std::string floor = "plane { y, 0 pigment { color rgb 0.8 } finish { ambient 0 } }\n";
   const std::string ball = "sphere { <0, 0.5, 0>, 0.5 pigment { color rgb 0.5 } }\n";
-  const std::string glass = "sphere { <0, 0.5, 0>, 0.5 pigment { color rgbt 1 } interior { ior 1.5 } }\n";
+  const std::string glass =
+      "sphere { <0, 0.5, 0>, 0.5 pigment { color rgbt 1 } interior { ior 1.5 } }\n";
   const std::string light = "light_source { <2, 4, -3> color rgb 1 }\n";
   const std::string fill = "light_source { <2, 4, -3> color rgb 1 shadowless }\n";
   if constexpr (!kFullTransport) GTEST_SKIP() << "the stripped build switches nothing on";
   EXPECT_EQ(features_of(camera + floor + ball + light), Names{"transport_shadow_rays"});
   EXPECT_EQ(features_of(camera + floor + ball + fill), Names{});
   EXPECT_EQ(features_of("camera { location <0, 1, -4> look_at <0, 0.5, 0> aperture 0.2 "
-                        "focal_point <0, 0.5, 0> }\n" + floor + ball + fill),
+                        "focal_point <0, 0.5, 0> }\n" +
+                        floor + ball + fill),
             Names{"transport_lens"});
   EXPECT_EQ(features_of(camera + floor + ball +
                         "light_source { <2, 4, -3> color rgb 1 area_light x, z, 3, 3 }\n"),

@@ -1,7 +1,7 @@
 // Image error, prefix films and the trade summary of `dispatcher compare`.
 #include "dispatcher/compare/compare_report.h"
-#include "dispatcher/run/film.h"
 #include "dispatcher/compare/metrics.h"
+#include "dispatcher/run/film.h"
 #include "dispatcher/run/partition.h"
 
 #include <gtest/gtest.h>

@@ -1,9 +1,10 @@
 // A corpus of .blend files (made by make_scene.py) that exercise what a .blend says about its
 // own render: Filmic and Standard views, looks, exposure and gamma, the output's override of
 // the view, the resolution percentage, several cameras and view layers, the current frame and
-// the frame range, a transparent film, 16-bit PNG and TIFF. For each, `dispatcher render X.blend -o X.png` under `mpirun -np 3`,
-// with no other option, against `blender -b X.blend -F PNG -f N`: the same integers in the file.
-// The corpus files set render.dither_intensity to 0 (Blender's dither is its own noise).
+// the frame range, a transparent film, 16-bit PNG and TIFF. For each, `dispatcher render X.blend -o
+// X.png` under `mpirun -np 3`, with no other option, against `blender -b X.blend -F PNG -f N`: the
+// same integers in the file. The corpus files set render.dither_intensity to 0 (Blender's dither is
+// its own noise).
 #include "harness.h"
 
 #include <gtest/gtest.h>
@@ -51,8 +52,8 @@ RawImage read_raw(const fs::path& p) {
       got.bits != own.bits)
     return ::testing::AssertionFailure()
            << "dispatcher " << got.width << "x" << got.height << "x" << got.channels << " at "
-           << got.bits << " bit, Blender " << own.width << "x" << own.height << "x"
-           << own.channels << " at " << own.bits << " bit";
+           << got.bits << " bit, Blender " << own.width << "x" << own.height << "x" << own.channels
+           << " at " << own.bits << " bit";
   if (got.unassociated != own.unassociated)
     return ::testing::AssertionFailure() << "the alpha association differs";
   long long differ = 0;
@@ -100,8 +101,8 @@ const std::vector<Entry>& corpus() {
   return entries;
 }
 
-// The corpus' own settings: small, fast, no dither, no adaptive sampling nor denoising (make_scene's
-// defaults), the file's output format.
+// The corpus' own settings: small, fast, no dither, no adaptive sampling nor denoising
+// (make_scene's defaults), the file's output format.
 std::vector<std::string> corpus_args(const Entry& e) {
   std::vector<std::string> a{"--samples", "4"};
   if (std::find(e.args.begin(), e.args.end(), "--format") == e.args.end())
@@ -118,7 +119,8 @@ struct CorpusTest : DispatcherTest {
   fs::path make_scene(const std::string& name, const std::vector<std::string>& args) {
     fs::path blend = dir / (name + ".blend");
     blender(std::vector<std::string>{"-b", "--factory-startup", "-noaudio", "--python",
-                                     kMakeScene.string(), "--", blend.string()} + args);
+                                     kMakeScene.string(), "--", blend.string()} +
+            args);
     EXPECT_TRUE(fs::exists(blend));
     return blend;
   }
@@ -142,7 +144,8 @@ TEST_P(BlenderCorpus, DefaultRenderIsBlendersOwnImage) {
   Result r = render(3, {blend.string(), "-o", out});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(same_values(read_raw(dir / out), read_raw(own(blend, e.format, e.frame))))
-      << e.name << "\n" << r.err;
+      << e.name << "\n"
+      << r.err;
 
   // Every defaulted value came from the file, and the report says so.
   json job = json::parse(slurp(dir / (out + ".report.json")))["job"];
@@ -160,13 +163,13 @@ INSTANTIATE_TEST_SUITE_P(Files, BlenderCorpus, ::testing::ValuesIn(corpus()),
 
 // --frames scene: the file's range, each frame Blender's own (`-a`).
 TEST_F(CorpusTest, SceneRangeIsBlendersOwnAnimation) {
-  const fs::path blend = make_scene(
-      "anim", {"--samples", "4", "--format", "PNG", "--dither", "0", "--frames", "2-4",
-               "--frame-current", "3", "--look", "High Contrast"});
+  const fs::path blend =
+      make_scene("anim", {"--samples", "4", "--format", "PNG", "--dither", "0", "--frames", "2-4",
+                          "--frame-current", "3", "--look", "High Contrast"});
   Result r = render(3, {blend.string(), "--frames", "scene", "-o", "shot_#.png"});
   ASSERT_EQ(r.code, 0) << r.err;
-  blender({"-b", "-noaudio", "-Y", "-t", "1", blend.string(), "-o", (dir / "own_#").string(),
-           "-F", "PNG", "-a"});
+  blender({"-b", "-noaudio", "-Y", "-t", "1", blend.string(), "-o", (dir / "own_#").string(), "-F",
+           "PNG", "-a"});
   for (int f = 2; f <= 4; ++f)
     EXPECT_TRUE(same_values(read_raw(dir / ("shot_" + std::to_string(f) + ".png")),
                             read_raw(dir / ("own_" + std::to_string(f) + ".png"))))
@@ -177,8 +180,8 @@ TEST_F(CorpusTest, SceneRangeIsBlendersOwnAnimation) {
 
 // A job's own values win over the file's, and a note says so.
 TEST_F(CorpusTest, TheJobsOwnValuesWin) {
-  const fs::path blend = make_scene("half", {"--samples", "4", "--format", "PNG", "--width",
-                                             "128", "--height", "96", "--percentage", "50"});
+  const fs::path blend = make_scene("half", {"--samples", "4", "--format", "PNG", "--width", "128",
+                                             "--height", "96", "--percentage", "50"});
   write("job.toml", "scene = \"half.blend\"\nwidth = 40\n");
   Result r = render(3, {"job.toml", "--height", "30", "--spp", "2", "-o", "small.png"});
   ASSERT_EQ(r.code, 0) << r.err;

@@ -1,8 +1,7 @@
 // End-to-end with the real Blender: the dispatcher binary under the real mpirun against
 // Blender's own renders of the same .blend, which the tests generate with make_scene.py.
-#include "harness.h"
-
 #include "dispatcher/run/film.h"
+#include "harness.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -33,7 +32,8 @@ const fs::path kMakeScene = kSource / "jobs/blender/make_scene.py";
       if (d > tolerance || (tolerance == 0 && x != y)) ++differ;
       worst = std::max(worst, d);
     }
-  if (differ) return ::testing::AssertionFailure() << differ << " values differ, worst by " << worst;
+  if (differ)
+    return ::testing::AssertionFailure() << differ << " values differ, worst by " << worst;
   return ::testing::AssertionSuccess();
 }
 
@@ -58,7 +58,8 @@ protected:
   }
   static void make_scene(const fs::path& blend, const std::vector<std::string>& args) {
     blender(std::vector<std::string>{"-b", "--factory-startup", "-noaudio", "--python",
-                                     kMakeScene.string(), "--", blend.string()} + args);
+                                     kMakeScene.string(), "--", blend.string()} +
+            args);
     ASSERT_TRUE(fs::exists(blend));
   }
   static fs::path blend() {
@@ -77,8 +78,8 @@ protected:
   // `blender -b scene.blend -F OPEN_EXR -a`: frames 1-3.
   static Image own_animation(int frame) {
     if (!fs::exists(suite / "anim_0001.exr"))
-      blender({"-b", "-noaudio", "-Y", blend().string(), "-o", (suite / "anim_####").string(),
-               "-F", "OPEN_EXR", "-a"});
+      blender({"-b", "-noaudio", "-Y", blend().string(), "-o", (suite / "anim_####").string(), "-F",
+               "OPEN_EXR", "-a"});
     return read_image(suite / ("anim_000" + std::to_string(frame) + ".exr"));
   }
 
@@ -95,8 +96,8 @@ protected:
     return run(argv + args, dir);
   }
   std::vector<std::string> scene(const std::string& out) {
-    return {blend().string(), "-o", out, "--width", "64", "--height", "48", "--spp", "16",
-            "--threads", "1"};
+    return {blend().string(), "-o", out,         "--width", "64", "--height", "48",
+            "--spp",          "16", "--threads", "1"};
   }
 };
 fs::path BlenderEndToEnd::suite;
@@ -106,7 +107,10 @@ fs::path BlenderEndToEnd::suite;
 TEST_F(BlenderEndToEnd, TilesAreBitIdenticalToBlendersOwnFrame) {
   const Image ref = own_frame();
   ASSERT_TRUE(ref.ok());
-  struct Case { int np; std::vector<std::string> cut; };
+  struct Case {
+    int np;
+    std::vector<std::string> cut;
+  };
   std::vector<Case> cases{{3, {"--bucket-size", "16"}},
                           {2, {"--bucket-size", "37"}},
                           {0, {"--bucket", "frames"}}};  // the whole frame in one bucket
@@ -123,9 +127,9 @@ TEST_F(BlenderEndToEnd, TilesAreBitIdenticalToBlendersOwnFrame) {
 // [blender] color_management = "srgb": the linear frame sRGB-encoded, as the other engines.
 // (The .blend's own view transform is blender_corpus_e2e.cpp's.)
 TEST_F(BlenderEndToEnd, PngWithSrgbColorManagementIsTheSrgbEncodedFrame) {
-  Result r = render(2, scene("frame.png") + std::vector<std::string>{
-                                                "--bucket-size", "16", "--set",
-                                                "blender.color_management=srgb"});
+  Result r =
+      render(2, scene("frame.png") + std::vector<std::string>{"--bucket-size", "16", "--set",
+                                                              "blender.color_management=srgb"});
   ASSERT_EQ(r.code, 0) << r.err;
   const Image ref = own_frame();
   auto in = OIIO::ImageInput::open((dir / "frame.png").string());
@@ -163,16 +167,25 @@ TEST_F(BlenderEndToEnd, AnimationMatchesBlendersOwnAnimationRender) {
     std::string name = "shot_000" + std::to_string(f) + ".exr";
     EXPECT_TRUE(same_pixels(read_image(dir / "out" / name), own_animation(f))) << name;
   }
-  EXPECT_FALSE(same_pixels(read_image(dir / "out/shot_0001.exr"),
-                           read_image(dir / "out/shot_0003.exr")))
+  EXPECT_FALSE(
+      same_pixels(read_image(dir / "out/shot_0001.exr"), read_image(dir / "out/shot_0003.exr")))
       << "the cube does not move";
 }
 
 TEST_F(BlenderEndToEnd, ScriptsInTheFileRunOnlyWhenTrusted) {
   const fs::path marker = dir / "marker";
   make_scene(dir / "autoexec.blend", {"--autoexec-marker", marker.string()});
-  std::vector<std::string> args{(dir / "autoexec.blend").string(), "-o", "a.exr", "--width", "64",
-                                "--height", "48", "--spp", "4", "--threads", "1"};
+  std::vector<std::string> args{(dir / "autoexec.blend").string(),
+                                "-o",
+                                "a.exr",
+                                "--width",
+                                "64",
+                                "--height",
+                                "48",
+                                "--spp",
+                                "4",
+                                "--threads",
+                                "1"};
   Result r = render(2, args);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_FALSE(fs::exists(marker)) << "a script stored in the .blend ran without --trust-scene";
@@ -230,8 +243,8 @@ TEST_F(BlenderEndToEnd, ABlenderThatDiesOrHangsIsRestartedAndItsBucketRetried) {
     // generated file is a little different (make_scene.py is not bit-reproducible).
     blender({"-b", "-noaudio", "-Y", blend, "-o", (dir / (kind + "_own_#")).string(), "-F",
              "OPEN_EXR", "-f", "1"});
-    EXPECT_TRUE(same_pixels(read_image(dir / (kind + ".exr")),
-                            read_image(dir / (kind + "_own_1.exr"))))
+    EXPECT_TRUE(
+        same_pixels(read_image(dir / (kind + ".exr")), read_image(dir / (kind + "_own_1.exr"))))
         << kind;
   }
 }
@@ -250,10 +263,9 @@ TEST_F(BlenderEndToEnd, OneBlenderStartPerRank) {
 }
 
 TEST_F(BlenderEndToEnd, MissingBlenderIsAnErrorBeforeAnyRankStarts) {
-  Result r = run({kBinary.string(), "render", (kSource / "jobs/blender/demo.blend").string(), "-o",
-                  "m.exr"},
-                 dir,
-                 {{"PATH", "/nonexistent"}});
+  Result r = run(
+      {kBinary.string(), "render", (kSource / "jobs/blender/demo.blend").string(), "-o", "m.exr"},
+      dir, {{"PATH", "/nonexistent"}});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("'blender' program was not found on PATH"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "m.exr"));

@@ -43,7 +43,9 @@ plane { y, 0 pigment { color rgb <0.8, 0.7, 0.6> } }
 sphere { <-1.3, 0.8, 0> 0.8 pigment { rgb <1,0.2,0.2> } finish { phong 0.8 } }
 box { <0.9, 0, -1.2> <2.0, 1.1, -0.1> rotate y*25 pigment { color rgb <0.2, 0.4, 1> } }
 )"},
-    {"finishes", "ambient, ambient_light, emission, diffuse, brilliance, specular, roughness, metallic, albedo, shadowless",
+    {"finishes",
+     "ambient, ambient_light, emission, diffuse, brilliance, specular, roughness, metallic, "
+     "albedo, shadowless",
      R"(#version 3.7;
 global_settings { assumed_gamma 1.0 ambient_light rgb <0.9,1,1.1> }
 camera { location <0, 1.5, -7> look_at <0, 0.8, 0> angle 55 right x*image_width/image_height }
@@ -57,7 +59,8 @@ sphere { <0.8, 0.7, 0> 0.7 pigment { rgb <0.3,0.3,0.9> } finish { phong 1 phong_
 sphere { <2.4, 0.7, 0> 0.7 pigment { rgb <0.9,0.8,0.2> } finish { emission 0.3 diffuse 0.4 specular 0.6 metallic 0.7 } }
 sphere { <0, 2.2, 1.5> 0.5 pigment { rgb 0.8 } finish { diffuse albedo 0.6 brilliance 2 phong albedo 0.5 } }
 )"},
-    {"mirror", "reflection: plain, variable (falloff), metallic, exponent; checker; max_trace_level",
+    {"mirror",
+     "reflection: plain, variable (falloff), metallic, exponent; checker; max_trace_level",
      R"(#version 3.7;
 global_settings { assumed_gamma 1.0 max_trace_level 6 }
 camera { location <0, 2, -6> look_at <0, 0.8, 0> angle 50 right x*image_width/image_height }
@@ -69,7 +72,8 @@ sphere { <1.2, 0.7, -0.3> 0.7 pigment { rgb <1,0.5,0.1> } finish { reflection { 
 sphere { <0.4, 0.35, -1.6> 0.35 pigment { rgb <0.2,0.9,0.4> } finish { reflection { rgb <0.8,0.6,0.2> metallic 0.8 exponent 0.7 } } }
 box { <-3, 0, 2> <3, 2.5, 2.2> pigment { rgb <0.6, 0.6, 0.65> } finish { reflection 0.5 } }
 )"},
-    {"glass", "refraction with ior, filter, transmit, caustics, fresnel reflection, conserve_energy, TIR",
+    {"glass",
+     "refraction with ior, filter, transmit, caustics, fresnel reflection, conserve_energy, TIR",
      R"(#version 3.7;
 global_settings { assumed_gamma 1.0 max_trace_level 10 }
 camera { location <0, 1.8, -6> look_at <0, 0.7, 0> angle 45 right x*image_width/image_height }
@@ -92,7 +96,8 @@ plane { y, 0 pigment { rgb 0.8 } }
 sphere { <-0.8, 0.7, 0> 0.7 pigment { rgb <1,0.4,0.3> } }
 box { <0.5, 0.01, -0.5> <1.5, 1.2, 0.5> rotate y*20 pigment { rgb <0.3,0.5,1> } }
 )"},
-    {"jitter", "area_light with jitter (random positions: noise differs from POV-Ray, within tolerance)",
+    {"jitter",
+     "area_light with jitter (random positions: noise differs from POV-Ray, within tolerance)",
      R"(#version 3.7;
 global_settings { assumed_gamma 1.0 }
 camera { location <0, 3, -6> look_at <0, 0.5, 0> angle 50 right x*image_width/image_height }
@@ -166,7 +171,8 @@ union {
 sphere { <-0.9, 0.35, -2.2>, 0.35 inverse inverse pigment { rgb <0.6, 0.3, 0.9> } }
 intersection { plane { x, 0 } sphere { 0, 0.5 } pigment { rgb <1, 0.2, 0.5> } translate <2.5, 0.5, -2> }
 )"},
-    {"mesh", "mesh with per-triangle textures, mesh2 with normals and texture_list, object instancing",
+    {"mesh",
+     "mesh with per-triangle textures, mesh2 with normals and texture_list, object instancing",
      R"(#version 3.7;
 global_settings { assumed_gamma 1.0 }
 camera { location <0, 3, -5> look_at <0, 0.6, 0> angle 50 right x*image_width/image_height }
@@ -212,7 +218,8 @@ light_source { <0, 0, -10> color rgb 1 }
 box { <0,0,0>, <1,1,0.1> pigment { image_map { png "tex.png" } } finish { ambient 0.3 diffuse 0.7 } translate <-1.1, -0.5, 0> }
 box { <0,0,0>, <1,1,0.1> pigment { image_map { png "tex.png" interpolate 2 } scale 0.5 } finish { ambient 0.3 diffuse 0.7 } translate <0.1, -0.5, 0> }
 )"},
-    {"language", "#include, #macro with parameters and recursion, #while, #for, #switch, colors.inc macros",
+    {"language",
+     "#include, #macro with parameters and recursion, #while, #for, #switch, colors.inc macros",
      R"(#version 3.7;
 #include "colors.inc"
 #include "lang_parts.inc"
@@ -308,7 +315,8 @@ box { <-0.4, 0.01, -1.9>, <0.4, 0.5, -1.3> texture { T_Copper_2A } }
 )"},
 };
 
-const char* kLangPartsInc = R"(#declare Gold = texture { pigment { rgb <0.9, 0.7, 0.2> } finish { phong 0.6 specular 0.3 } }
+const char* kLangPartsInc =
+    R"(#declare Gold = texture { pigment { rgb <0.9, 0.7, 0.2> } finish { phong 0.6 specular 0.3 } }
 #macro Column(P, H, R)
   union {
     cylinder { P, P + y*H, R }
@@ -321,8 +329,8 @@ const char* kLangPartsInc = R"(#declare Gold = texture { pigment { rgb <0.9, 0.7
 struct Comparison {
   bool ok = false;
   std::string error;
-  double rmse = 0;       // 8-bit steps
-  double over = 0;       // fraction of pixels with a channel off by more than 4
+  double rmse = 0;  // 8-bit steps
+  double over = 0;  // fraction of pixels with a channel off by more than 4
   int worst = 0, worst_x = 0, worst_y = 0;
 };
 
@@ -345,7 +353,8 @@ Comparison compare(const fs::path& a, const fs::path& b) {
       for (int k = 0; k < 3; ++k) {
         auto v = [&](const Image& im) {
           const int ch = std::min(k, im.channels - 1);
-          return static_cast<int>(std::lround(im.pixels[(static_cast<size_t>(j) * im.width + i) * im.channels + ch] * 255));
+          return static_cast<int>(std::lround(
+              im.pixels[(static_cast<size_t>(j) * im.width + i) * im.channels + ch] * 255));
         };
         const int d = std::abs(v(x) - v(y));
         se += double(d) * d;
@@ -388,9 +397,9 @@ struct Agreement : DispatcherTest {
   }
   Timed builtin(const std::string& scene, const std::string& out, int w, int h, int np = 0) {
     return timed([&] {
-      return render(np, {scene, "--engine", "builtin", "--set", "builtin.model=classic", "--spp", "1",
-                         "-o", out, "--width", std::to_string(w), "--height", std::to_string(h),
-                         "--no-report", "--threads", np ? "1" : "2"});
+      return render(np, {scene, "--engine", "builtin", "--set", "builtin.model=classic", "--spp",
+                         "1", "-o", out, "--width", std::to_string(w), "--height",
+                         std::to_string(h), "--no-report", "--threads", np ? "1" : "2"});
     });
   }
 };
@@ -460,9 +469,11 @@ struct Example {
   const char* why;
 };
 const Example kExamples[] = {
-    {"advanced/sombrero.pov", 1.0, "measured 0.000: a grid of spheres from nested #while loops, exact"},
+    {"advanced/sombrero.pov", 1.0,
+     "measured 0.000: a grid of spheres from nested #while loops, exact"},
     {"lights/arealit2.pov", 1.0, "measured 0.313: area lights, exact but for rounding"},
-    {"advanced/bwstripe.pov", 3.0, "measured 2.122: a gradient pigment behind a transmitting sphere"},
+    {"advanced/bwstripe.pov", 3.0,
+     "measured 2.122: a gradient pigment behind a transmitting sphere"},
     {"textures/patterns/leopard.pov", 3.0,
      "measured 2.109: leopard pigments are exact; its normals use our fitted slope scale"},
     {"textures/patterns/onion.pov", 7.0,
@@ -478,10 +489,10 @@ TEST_F(Agreement, PovRaysOwnExampleScenesAgreeWithinTheirBounds) {
     const fs::path scene = root / e.path;
     ASSERT_TRUE(fs::exists(scene)) << scene << " (package povray-examples)";
     const std::string name = fs::path(e.path).stem().string();
-    const Result p = run({"povray", "-D", "-V", "+I" + scene.string(), "+O" + name + ".povray.png",
-                          "+W80", "+H60", "-A", "+FN8", "+L" + scene.parent_path().string(),
-                          "+L/usr/share/povray-3.7/include"},
-                         dir, {{"POVINI", (dir / "none.ini").string()}});
+    const Result p = run(
+        {"povray", "-D", "-V", "+I" + scene.string(), "+O" + name + ".povray.png", "+W80", "+H60",
+         "-A", "+FN8", "+L" + scene.parent_path().string(), "+L/usr/share/povray-3.7/include"},
+        dir, {{"POVINI", (dir / "none.ini").string()}});
     ASSERT_EQ(p.code, 0) << e.path << ": povray failed: " << p.err;
     const Timed b = builtin(scene.string(), name + ".builtin.png", 80, 60);
     ASSERT_EQ(b.result.code, 0) << e.path << ": " << b.result.err;
@@ -567,12 +578,15 @@ sc.render.resolution_percentage = 100
 bpy.ops.render.render(write_still=True)
 )PY");
   // Absolute paths: Blender resolves relative ones against $PWD, not its working directory.
-  auto r = run({"blender", "-b", "--factory-startup", "-noaudio", "--python", (dir / "make_scene.py").string(),
-                "--python-exit-code", "3", "--", (dir / "scene.blend").string()}, dir);
+  auto r = run({"blender", "-b", "--factory-startup", "-noaudio", "--python",
+                (dir / "make_scene.py").string(), "--python-exit-code", "3", "--",
+                (dir / "scene.blend").string()},
+               dir);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   ASSERT_TRUE(fs::exists(dir / "scene.blend")) << r.out << r.err;
-  r = run({"blender", "-b", "-noaudio", (dir / "scene.blend").string(), "--python", (dir / "export.py").string(),
-           "--python-exit-code", "3", "--", dir.string() + "/"}, dir);
+  r = run({"blender", "-b", "-noaudio", (dir / "scene.blend").string(), "--python",
+           (dir / "export.py").string(), "--python-exit-code", "3", "--", dir.string() + "/"},
+          dir);
   ASSERT_TRUE(fs::exists(dir / "exported.pov")) << r.out << r.err;
   const std::string pov = slurp(dir / "exported.pov");
   EXPECT_NE(pov.find("mesh2"), std::string::npos);
@@ -585,8 +599,10 @@ bpy.ops.render.render(write_still=True)
   ASSERT_EQ(b.result.code, 0) << b.result.err;
   const Comparison c = compare(dir / "exported.povray.png", dir / "exported.builtin.png");
   ASSERT_TRUE(c.ok) << c.error;
-  std::printf("\nblender export: RMSE %.3f/255, %.3f%% over 4/255, worst %d at (%d,%d); povray %.2f s, "
-              "builtin %.2f s\n", c.rmse, 100 * c.over, c.worst, c.worst_x, c.worst_y, p.seconds, b.seconds);
+  std::printf(
+      "\nblender export: RMSE %.3f/255, %.3f%% over 4/255, worst %d at (%d,%d); povray %.2f s, "
+      "builtin %.2f s\n",
+      c.rmse, 100 * c.over, c.worst, c.worst_x, c.worst_y, p.seconds, b.seconds);
   std::fflush(stdout);
   EXPECT_LE(c.rmse, kMaxRmse);
   EXPECT_LE(c.over, kMaxOverFraction);

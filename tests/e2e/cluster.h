@@ -82,13 +82,26 @@ struct Hosts {
   // bounded, so a hung launch fails the test instead of the suite.
   std::vector<std::string> mpirun(int np, const std::string& only = "") const {
     std::vector<std::string> argv =
-        on_first() + std::vector<std::string>{"timeout", "-k", "5", "240", "mpirun",
-                                              "--allow-run-as-root", "-np", std::to_string(np)};
-    if (only.empty()) argv = argv + std::vector<std::string>{"--hostfile", hostfile.string()};
-    else argv = argv + std::vector<std::string>{"--host", only};
-    return argv + std::vector<std::string>{"--mca", "plm_rsh_agent", agent, "--mca", "btl",
-                                           "tcp,self", "--mca", "btl_tcp_if_include", net,
-                                           "--mca", "oob_tcp_if_include", net};
+        on_first() + std::vector<std::string>{"timeout", "-k",
+                                              "5",       "240",
+                                              "mpirun",  "--allow-run-as-root",
+                                              "-np",     std::to_string(np)};
+    if (only.empty())
+      argv = argv + std::vector<std::string>{"--hostfile", hostfile.string()};
+    else
+      argv = argv + std::vector<std::string>{"--host", only};
+    return argv + std::vector<std::string>{"--mca",
+                                           "plm_rsh_agent",
+                                           agent,
+                                           "--mca",
+                                           "btl",
+                                           "tcp,self",
+                                           "--mca",
+                                           "btl_tcp_if_include",
+                                           net,
+                                           "--mca",
+                                           "oob_tcp_if_include",
+                                           net};
   }
 
   // The prefix that runs a command on the first host (its network, its host name node1).

@@ -96,13 +96,13 @@ TEST_F(Cluster, EveryHostRunsARankUnderItsOwnName) {
   for (std::string l; std::getline(lines, l);) names.insert(l);
   EXPECT_EQ(names, (std::set<std::string>{"node1", "node2", "node3"})) << all.out;
   // The two remote hosts are logged in to side by side.
-  std::printf("mpirun hostname: 1 host %.2f s, 3 hosts %.2f s (+%.2f s for two remote hosts)\n",
-              t1, t3, t3 - t1);
+  std::printf("mpirun hostname: 1 host %.2f s, 3 hosts %.2f s (+%.2f s for two remote hosts)\n", t1,
+              t3, t3 - t1);
 }
 
 TEST_F(Cluster, BuiltinEngineRendersLikeOneProcess) {
-  expect_like_one_process({(kSource / "jobs/scenes/demo.pov").string(), "--width", "64",
-                           "--height", "48", "--spp", "4", "--bucket-size", "16", "--threads", "1"},
+  expect_like_one_process({(kSource / "jobs/scenes/demo.pov").string(), "--width", "64", "--height",
+                           "48", "--spp", "4", "--bucket-size", "16", "--threads", "1"},
                           "exr");
 }
 
@@ -125,13 +125,24 @@ TEST_F(Cluster, BlenderRendersLikeOneProcess) {
 // the journal holds what was finished and --resume on the hosts left finishes the frame. Either
 // way the frame is bit-identical to one process's and nothing finished is rendered twice.
 TEST_F(Cluster, AHostCutMidJobLosesOnlyItsBuckets) {
-  const std::vector<std::string> job{(kSource / "jobs/scenes/demo.pov").string(), "--width", "160",
-                                     "--height", "120", "--spp", "32", "--bucket-size", "16",
-                                     "--threads", "1", "--rank-timeout", "4"};
+  const std::vector<std::string> job{(kSource / "jobs/scenes/demo.pov").string(),
+                                     "--width",
+                                     "160",
+                                     "--height",
+                                     "120",
+                                     "--spp",
+                                     "32",
+                                     "--bucket-size",
+                                     "16",
+                                     "--threads",
+                                     "1",
+                                     "--rank-timeout",
+                                     "4"};
   ASSERT_EQ(render(0, job + std::vector<std::string>{"-o", "ref.exr", "--no-journal"}).code, 0);
-  auto argv = hosts.mpirun(3) + std::vector<std::string>{"--mca", "orte_enable_recovery", "1",
-                                                        kBinary.string(), "render"} +
-              job + std::vector<std::string>{"-o", "cut.exr"};
+  auto argv =
+      hosts.mpirun(3) +
+      std::vector<std::string>{"--mca", "orte_enable_recovery", "1", kBinary.string(), "render"} +
+      job + std::vector<std::string>{"-o", "cut.exr"};
   Running r = start(argv, dir, dir / "cut.log");
   int killed = -1;
   auto cut_at = std::chrono::steady_clock::now();
@@ -146,7 +157,8 @@ TEST_F(Cluster, AHostCutMidJobLosesOnlyItsBuckets) {
   }
   ASSERT_GT(killed, 0) << "the job ended before the host could be cut: " << slurp(dir / "cut.log");
   const int code = r.wait();
-  const double ended = std::chrono::duration<double>(std::chrono::steady_clock::now() - cut_at).count();
+  const double ended =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - cut_at).count();
   const std::string log = slurp(dir / "cut.log");
   std::string outcome;
   if (fs::exists(dir / "cut.exr")) {  // mpirun may still report the lost daemon (exit 255)
@@ -160,12 +172,12 @@ TEST_F(Cluster, AHostCutMidJobLosesOnlyItsBuckets) {
     ASSERT_TRUE(fs::exists(dir / "cut.exr.journal")) << log;
     EXPECT_FALSE(fs::exists(dir / "cut.exr"));
     auto t0 = std::chrono::steady_clock::now();
-    Result resumed = mpirun_on_cluster(
-        std::vector<std::string>{kBinary.string(), "render"} + job +
-            std::vector<std::string>{"-o", "cut.exr", "--resume"},
-        2, hosts.addresses[0] + ":1," + hosts.addresses[1] + ":1");
+    Result resumed = mpirun_on_cluster(std::vector<std::string>{kBinary.string(), "render"} + job +
+                                           std::vector<std::string>{"-o", "cut.exr", "--resume"},
+                                       2, hosts.addresses[0] + ":1," + hosts.addresses[1] + ":1");
     ASSERT_EQ(resumed.code, 0) << resumed.err;
-    const double resume_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double resume_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     json rep = json::parse(slurp(dir / "cut.exr.report.json"));
     const int total = int(rep["buckets"].size()), from_journal = rep["resumed_buckets"];
     int rendered = 0;
@@ -178,7 +190,8 @@ TEST_F(Cluster, AHostCutMidJobLosesOnlyItsBuckets) {
   Image a = read_image(dir / "ref.exr"), b = read_image(dir / "cut.exr");
   ASSERT_TRUE(a.ok() && b.ok());
   EXPECT_TRUE(a.pixels == b.pixels) << "the frame differs from one process's";
-  std::printf("host cut: %d process(es) killed on node3; the job %s; mpirun returned %.2f s "
-              "after the cut\n",
-              killed, outcome.c_str(), ended);
+  std::printf(
+      "host cut: %d process(es) killed on node3; the job %s; mpirun returned %.2f s "
+      "after the cut\n",
+      killed, outcome.c_str(), ended);
 }

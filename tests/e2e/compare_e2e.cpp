@@ -214,10 +214,9 @@ TEST_F(Compare, BlendThroughBlenderAndThroughItsPovrayExport) {
            (dir / "scene.blend").string(), "--width", "64", "--height", "48", "--frames", "1"},
           dir);
   ASSERT_EQ(made.code, 0) << made.out << made.err;
-  Result r = compare(
-      2, {"scene.blend", "--engines", "blender,povray,builtin", "--sweep", "blender.samples=1,4,16",
-          "--sweep", "povray.antialias=off", "--width", "64", "--height", "48", "--no-radiosity",
-          "-o", "out"});
+  Result r = compare(2, {"scene.blend", "--engines", "blender,povray,builtin", "--sweep",
+                         "blender.samples=1,4,16", "--sweep", "povray.antialias=off", "--width",
+                         "64", "--height", "48", "--no-radiosity", "-o", "out"});
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_TRUE(fs::is_regular_file(dir / "out/scene.pov"));  // kept for the user
   json doc = json::parse(slurp(dir / "out/compare.json"));

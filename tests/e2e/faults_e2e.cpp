@@ -73,8 +73,19 @@ struct Faults : DispatcherTest {
     return (dir / "bin").string() + ":" + std::getenv("PATH");
   }
   std::vector<std::string> pov_job(const std::string& out, int width = 96) {
-    return {"scene.pov", "--engine", "povray", "-o", out, "--width", std::to_string(width),
-            "--height", "64", "--bucket-size", "32", "--set", "povray.sandbox=false"};
+    return {"scene.pov",
+            "--engine",
+            "povray",
+            "-o",
+            out,
+            "--width",
+            std::to_string(width),
+            "--height",
+            "64",
+            "--bucket-size",
+            "32",
+            "--set",
+            "povray.sandbox=false"};
   }
   // Kills the master mid-job, then resumes: bit-identical to an uninterrupted run, with only the
   // missing buckets rendered.
@@ -119,8 +130,8 @@ TEST_F(Faults, BuiltinMasterKilledThenResumedIsBitIdentical) {
 
 TEST_F(Faults, PovrayMasterKilledThenResumedIsBitIdentical) {
   write("scene.pov", kPovScene);
-  master_killed_then_resumed({"scene.pov", "--engine", "povray", "--width", "96", "--height",
-                              "64", "--bucket-size", "32", "--prefetch", "1"},
+  master_killed_then_resumed({"scene.pov", "--engine", "povray", "--width", "96", "--height", "64",
+                              "--bucket-size", "32", "--prefetch", "1"},
                              "p.png");
 }
 
@@ -131,8 +142,13 @@ TEST_F(Faults, BlenderMasterKilledThenResumedIsBitIdentical) {
 }
 
 TEST_F(Faults, AJournalOfAnotherJobIsRefusedSayingWhatDiffersAndATornTailIsDropped) {
-  const std::vector<std::string> scene{(kSource / "jobs/scenes/demo.pov").string(), "--width",
-                                       "160", "--height", "120", "--bucket-size", "16"};
+  const std::vector<std::string> scene{(kSource / "jobs/scenes/demo.pov").string(),
+                                       "--width",
+                                       "160",
+                                       "--height",
+                                       "120",
+                                       "--bucket-size",
+                                       "16"};
   const auto job = scene + std::vector<std::string>{"--spp", "64"};
   ASSERT_EQ(render(0, job + std::vector<std::string>{"-o", "ref.exr", "--no-journal"}).code, 0);
   Running r = start(mpirun(3) + std::vector<std::string>{kBinary.string(), "render"} + job +
@@ -141,7 +157,8 @@ TEST_F(Faults, AJournalOfAnotherJobIsRefusedSayingWhatDiffersAndATornTailIsDropp
   ASSERT_TRUE(kill_rank_once_journaled(0, dir / "t.exr.journal", "-o t.exr", 200000, r));
   r.wait();
   // Another sample count: refused, naming the key and both values.
-  auto other = render(0, scene + std::vector<std::string>{"-o", "t.exr", "--resume", "--spp", "16"});
+  auto other =
+      render(0, scene + std::vector<std::string>{"-o", "t.exr", "--resume", "--spp", "16"});
   EXPECT_EQ(other.code, 2);
   EXPECT_NE(other.err.find("settings.spp: 64 -> 16"), std::string::npos) << other.err;
   // The master killed mid-write: a torn last record is dropped and its bucket rendered again.
@@ -154,8 +171,7 @@ TEST_F(Faults, AJournalOfAnotherJobIsRefusedSayingWhatDiffersAndATornTailIsDropp
   Running again = start(std::vector<std::string>{kBinary.string(), "render"} + job +
                             std::vector<std::string>{"-o", "f.exr"},
                         dir, dir / "again.log");
-  ASSERT_TRUE(kill_rank_once_journaled(0, dir / "f.exr.journal", "-o f.exr", 2000, again) ||
-              true);
+  ASSERT_TRUE(kill_rank_once_journaled(0, dir / "f.exr.journal", "-o f.exr", 2000, again) || true);
   again.wait();
   auto fresh = render(0, job + std::vector<std::string>{"-o", "f.exr", "--fresh"});
   ASSERT_EQ(fresh.code, 0) << fresh.err;
@@ -164,19 +180,28 @@ TEST_F(Faults, AJournalOfAnotherJobIsRefusedSayingWhatDiffersAndATornTailIsDropp
 }
 
 TEST_F(Faults, AWorkerKilledMidBucketCostsOnlyItsBuckets) {
-  const std::vector<std::string> job{(kSource / "jobs/scenes/demo.pov").string(), "--width",
-                                     "160", "--height", "120", "--spp", "64", "--bucket-size",
-                                     "16", "--rank-timeout", "3"};
+  const std::vector<std::string> job{(kSource / "jobs/scenes/demo.pov").string(),
+                                     "--width",
+                                     "160",
+                                     "--height",
+                                     "120",
+                                     "--spp",
+                                     "64",
+                                     "--bucket-size",
+                                     "16",
+                                     "--rank-timeout",
+                                     "3"};
   ASSERT_EQ(render(0, job + std::vector<std::string>{"-o", "ref.exr", "--no-journal"}).code, 0);
-  auto argv = mpirun(3) + std::vector<std::string>{"--mca", "orte_enable_recovery", "1",
-                                                   kBinary.string(), "render"} +
-              job + std::vector<std::string>{"-o", "w.exr"};
+  auto argv =
+      mpirun(3) +
+      std::vector<std::string>{"--mca", "orte_enable_recovery", "1", kBinary.string(), "render"} +
+      job + std::vector<std::string>{"-o", "w.exr"};
   Running r = start(argv, dir, dir / "run.log");
   ASSERT_TRUE(kill_rank_once_journaled(2, dir / "w.exr.journal", "-o w.exr", 2000, r));
   const int code = r.wait();
   const std::string log = slurp(dir / "run.log");
   ASSERT_EQ(code, 0) << log;
-  EXPECT_NE(log.find("rank 2 (") , std::string::npos) << log;
+  EXPECT_NE(log.find("rank 2 ("), std::string::npos) << log;
   EXPECT_TRUE(same_pixels("w.exr", "ref.exr"));
   json rep = report("w.exr");
   ASSERT_EQ(rep["lost_ranks"].size(), 1u);
@@ -189,9 +214,10 @@ TEST_F(Faults, AnEngineCrashingOnAFifthOfBucketsLosesNothing) {
   ASSERT_EQ(render(0, pov_job("ref.png")).code, 0);
   const std::string path =
       stand_in_povray("[ $(( $(od -An -N1 -tu1 /dev/urandom) % 5 )) -eq 0 ] && kill -SEGV $$");
-  auto r = render(3, pov_job("c.png") + std::vector<std::string>{"--retries", "20",
-                                                                 "--max-rank-failures", "1000"},
-                  {{"PATH", path}});
+  auto r = render(
+      3,
+      pov_job("c.png") + std::vector<std::string>{"--retries", "20", "--max-rank-failures", "1000"},
+      {{"PATH", path}});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(same_pixels("c.png", "ref.png"));
 }
@@ -199,8 +225,7 @@ TEST_F(Faults, AnEngineCrashingOnAFifthOfBucketsLosesNothing) {
 TEST_F(Faults, AHungEngineIsKilledAtTheTimeoutAndRetriedElsewhere) {
   write("scene.pov", kPovScene);
   ASSERT_EQ(render(0, pov_job("ref.png")).code, 0);
-  const std::string path =
-      stand_in_povray("[ \"$OMPI_COMM_WORLD_RANK\" = 1 ] && exec sleep 60");
+  const std::string path = stand_in_povray("[ \"$OMPI_COMM_WORLD_RANK\" = 1 ] && exec sleep 60");
   auto r = render(3, pov_job("h.png") + std::vector<std::string>{"--bucket-timeout", "2"},
                   {{"PATH", path}});
   ASSERT_EQ(r.code, 0) << r.err;
@@ -216,14 +241,16 @@ TEST_F(Faults, ATruncatedOrEmptyImageIsDetectedAndRetried) {
   const std::string path = stand_in_povray(
       "for a in \"$@\"; do case $a in +SR*) row=${a#+SR};; +SC*) col=${a#+SC};; +O*) out=${a#+O};; "
       "esac; done\n"
-      "m=" + marks + "$row.$col\n"
+      "m=" +
+      marks +
+      "$row.$col\n"
       "if [ ! -e $m ]; then touch $m\n"
       "  if [ \"$col\" = 1 ]; then exit 0; fi\n"
       "  /usr/bin/povray \"$@\" || exit 3; head -c 100 \"$out\" > \"$out.cut\"; mv \"$out.cut\" "
       "\"$out\"; exit 0\nfi");
-  auto r = render(3, pov_job("t.png") + std::vector<std::string>{"--retries", "3",
-                                                                 "--max-rank-failures", "20"},
-                  {{"PATH", path}});
+  auto r = render(
+      3, pov_job("t.png") + std::vector<std::string>{"--retries", "3", "--max-rank-failures", "20"},
+      {{"PATH", path}});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("retrying"), std::string::npos) << r.err;
   EXPECT_TRUE(same_pixels("t.png", "ref.png"));
@@ -236,7 +263,7 @@ TEST_F(Faults, ARankWhoseEngineAlwaysFailsIsBlocklistedAfterThree) {
   auto r = render(3, pov_job("b.png", 192), {{"PATH", path}});
   ASSERT_EQ(render(0, pov_job("ref.png", 192)).code, 0);
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("rank 1 (") , std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("rank 1 ("), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("blocklisted"), std::string::npos) << r.err;
   EXPECT_TRUE(same_pixels("b.png", "ref.png"));
   json rep = report("b.png");
@@ -250,8 +277,8 @@ TEST_F(Faults, ARankWhoseEngineAlwaysFailsIsBlocklistedAfterThree) {
 TEST_F(Faults, EveryRankBlocklistedStopsQuotingTheLastErrors) {
   write("scene.pov", kPovScene);
   const std::string path = stand_in_povray("echo 'no licence' >&2; exit 3");
-  auto r = render(3, pov_job("x.png") + std::vector<std::string>{"--retries", "100"},
-                  {{"PATH", path}});
+  auto r =
+      render(3, pov_job("x.png") + std::vector<std::string>{"--retries", "100"}, {{"PATH", path}});
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.err.find("every rank was blocklisted"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "x.png"));
@@ -271,8 +298,8 @@ TEST_F(Faults, AFullDiskIsAClearErrorAndTheEarlierImageStays) {
                 .code,
             0);
   const std::string before = slurp(full / "out.exr");
-  auto r = render(0, job + std::vector<std::string>{"--width", "320", "--height", "240", "-o",
-                                                    "full/out.exr"});
+  auto r = render(
+      0, job + std::vector<std::string>{"--width", "320", "--height", "240", "-o", "full/out.exr"});
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.err.find("No space left on device"), std::string::npos) << r.err;
   EXPECT_EQ(slurp(full / "out.exr"), before);

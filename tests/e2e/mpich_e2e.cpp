@@ -54,7 +54,7 @@ TEST_F(Mpich, PovrayRendersLikeTheOpenMpiBuild) {
 }
 
 TEST_F(Mpich, BlenderRendersLikeTheOpenMpiBuild) {
-  expect_like_open_mpi({(kSource / "jobs/blender/demo.blend").string(), "--width", "64",
-                        "--height", "48", "--spp", "4", "--bucket-size", "16", "--threads", "1"},
+  expect_like_open_mpi({(kSource / "jobs/blender/demo.blend").string(), "--width", "64", "--height",
+                        "48", "--spp", "4", "--bucket-size", "16", "--threads", "1"},
                        "exr");
 }

@@ -30,7 +30,8 @@ struct Povray : DispatcherTest {
   // The image one povray process writes for the whole frame.
   void reference(const std::string& out, const std::vector<std::string>& options) {
     auto r = run(std::vector<std::string>{"povray", "-D", "-V", "+Iscene.pov", "+O" + out, "+W96",
-                                          "+H64", "+L/usr/share/povray-3.7/include"} + options,
+                                          "+H64", "+L/usr/share/povray-3.7/include"} +
+                     options,
                  dir, {{"POVINI", (dir / "none.ini").string()}});
     ASSERT_EQ(r.code, 0) << r.err;
   }
@@ -51,16 +52,18 @@ TEST_F(Povray, MergedFrameIsBitIdenticalToOneFullRender) {
   reference("aa8.png", {"+FN8", "+A0.3", "+AM1", "+R3", "+J", "+Q9"});
   reference("aa16.png", {"+FN16", "+A0.3", "+AM1", "+R3", "+J", "+Q9"});
   reference("noaa16.png", {"+FN16", "-A", "+Q9"});
-  struct Case { std::string size, depth, aa, ref; };
-  std::vector<Case> cases{{"16", "8", "0.3", "aa8.png"},  {"32", "8", "0.3", "aa8.png"},
-                          {"48", "8", "0.3", "aa8.png"},  {"100", "8", "0.3", "aa8.png"},
-                          {"48", "16", "0.3", "aa16.png"}, {"16", "16", "off", "noaa16.png"},
+  struct Case {
+    std::string size, depth, aa, ref;
+  };
+  std::vector<Case> cases{{"16", "8", "0.3", "aa8.png"},    {"32", "8", "0.3", "aa8.png"},
+                          {"48", "8", "0.3", "aa8.png"},    {"100", "8", "0.3", "aa8.png"},
+                          {"48", "16", "0.3", "aa16.png"},  {"16", "16", "off", "noaa16.png"},
                           {"37", "16", "off", "noaa16.png"}};
   for (auto& c : cases) {
     std::string out = "m" + c.size + "_" + c.depth + "_" + c.aa + ".png";
-    auto r = render(3, job(out) + std::vector<std::string>{"--bucket-size", c.size, "--bit-depth",
-                                                           c.depth, "--set",
-                                                           "povray.antialias=" + c.aa});
+    auto r = render(
+        3, job(out) + std::vector<std::string>{"--bucket-size", c.size, "--bit-depth", c.depth,
+                                               "--set", "povray.antialias=" + c.aa});
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_TRUE(same_pixels(out, c.ref)) << out << " differs from " << c.ref;
     json rep = json::parse(slurp(dir / (out + ".report.json")));
@@ -77,7 +80,8 @@ TEST_F(Povray, MergedFrameIsBitIdenticalToOneFullRender) {
 }
 
 TEST_F(Povray, AnimationMatchesPovraysOwnAnimation) {
-  write("anim.pov", std::string(kScene) + "sphere { <-2 + 4 * clock, 2, 1> 0.3 pigment { Yellow } }\n");
+  write("anim.pov",
+        std::string(kScene) + "sphere { <-2 + 4 * clock, 2, 1> 0.3 pigment { Yellow } }\n");
   write("none.ini", "");
   auto r = run({"povray", "-D", "-V", "+Ianim.pov", "+Oown.png", "+W96", "+H64", "+KFI1", "+KFF3",
                 "-A", "+L/usr/share/povray-3.7/include"},
@@ -87,13 +91,15 @@ TEST_F(Povray, AnimationMatchesPovraysOwnAnimation) {
                  "64", "--frames", "1-3", "--bucket-size", "50"});
   ASSERT_EQ(r.code, 0) << r.err;
   for (int f = 1; f <= 3; ++f)
-    EXPECT_TRUE(same_pixels("ours_" + std::to_string(f) + ".png", "own" + std::to_string(f) + ".png"))
+    EXPECT_TRUE(
+        same_pixels("ours_" + std::to_string(f) + ".png", "own" + std::to_string(f) + ".png"))
         << "frame " << f;
   EXPECT_FALSE(same_pixels("ours_1.png", "ours_3.png")) << "the clock moved nothing";
 }
 
 TEST_F(Povray, ParseErrorStopsTheJobWithPovraysMessage) {
-  write("broken.pov", "camera { location <0,0,-3> look_at 0 }\n\nsphere { 0, 1 pigment { colr Red } }\n");
+  write("broken.pov",
+        "camera { location <0,0,-3> look_at 0 }\n\nsphere { 0, 1 pigment { colr Red } }\n");
   auto r = render(3, {"broken.pov", "--engine", "povray", "-o", "b.png"});
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.err.find("broken.pov' line 3"), std::string::npos) << r.err;
@@ -104,7 +110,8 @@ TEST_F(Povray, ParseErrorStopsTheJobWithPovraysMessage) {
 TEST_F(Povray, UntrustedScenesCannotReadOrWriteOutside) {
   fs::path outside = dir / "outside" / "written.txt";
   fs::create_directories(outside.parent_path());
-  write("writer/w.pov", "#fopen F \"" + outside.string() + "\" write\n#write (F, \"x\")\n#fclose F\n" + kScene);
+  write("writer/w.pov",
+        "#fopen F \"" + outside.string() + "\" write\n#write (F, \"x\")\n#fclose F\n" + kScene);
   write("reader/r.pov", std::string("#fopen F \"/etc/passwd\" read\n#read (F, S)\n") + kScene);
   auto w = render(0, {"writer/w.pov", "--engine", "povray", "-o", "w.png"});
   EXPECT_NE(w.code, 0);
@@ -122,14 +129,19 @@ TEST_F(Povray, UntrustedScenesCannotReadOrWriteOutside) {
 TEST_F(Povray, FailingBucketsAreRetriedAndTheImageIsStillRight) {
   write("none.ini", "");
   reference("ref.png", {"+FN8", "-A", "+Q9"});
-  write("bin/povray", "#!/bin/sh\n"
-                      "for a in \"$@\"; do case $a in +SR*) row=${a#+SR};; +SC1) first=1;; esac; done\n"
-                      "m=" + (dir / "failed_").string() + "$row\n"
-                      "if [ -n \"$first\" ] && [ ! -e $m ]; then touch $m; exit 2; fi\n"
-                      "exec /usr/bin/povray \"$@\"\n");
+  write("bin/povray",
+        "#!/bin/sh\n"
+        "for a in \"$@\"; do case $a in +SR*) row=${a#+SR};; +SC1) first=1;; esac; done\n"
+        "m=" +
+            (dir / "failed_").string() +
+            "$row\n"
+            "if [ -n \"$first\" ] && [ ! -e $m ]; then touch $m; exit 2; fi\n"
+            "exec /usr/bin/povray \"$@\"\n");
   chmod((dir / "bin/povray").c_str(), 0755);
   std::string path = (dir / "bin").string() + ":" + std::getenv("PATH");
-  auto r = render(3, job("f.png") + std::vector<std::string>{"--bucket-size", "32", "--set", "povray.sandbox=false"},
+  auto r = render(3,
+                  job("f.png") + std::vector<std::string>{"--bucket-size", "32", "--set",
+                                                          "povray.sandbox=false"},
                   {{"PATH", path}});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("retrying"), std::string::npos) << r.err;
@@ -145,10 +157,12 @@ TEST_F(Povray, HungEngineIsKilledAtTheTimeoutAndTheJobStopsNamingTheBucket) {
   chmod((dir / "bin/povray").c_str(), 0755);
   std::string path = (dir / "bin").string() + ":" + std::getenv("PATH");
   auto t0 = std::chrono::steady_clock::now();
-  auto r = render(2, job("h.png") + std::vector<std::string>{"--bucket-size", "100", "--set",
-                                                             "povray.sandbox=false",
-                                                             "--bucket-timeout", "1", "--retries", "1"},
-                  {{"PATH", path}});
+  auto r =
+      render(2,
+             job("h.png") + std::vector<std::string>{"--bucket-size", "100", "--set",
+                                                     "povray.sandbox=false", "--bucket-timeout",
+                                                     "1", "--retries", "1"},
+             {{"PATH", path}});
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.err.find("bucket_timeout"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("bucket 0"), std::string::npos) << r.err;

@@ -1,7 +1,6 @@
 // End-to-end: the real dispatcher binary, alone and under the real mpirun.
-#include "harness.h"
-
 #include "dispatcher/run/report.h"
+#include "harness.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -18,14 +17,18 @@ const fs::path kScene = kSource / "jobs/scenes/demo.pov";
 
 struct Render : DispatcherTest {
   std::vector<std::string> small(const std::string& out, int spp = 4) {
-    return {kScene.string(), "-o", out, "--width", "64", "--height", "48", "--spp", std::to_string(spp)};
+    return {kScene.string(), "-o", out,     "--width",          "64",
+            "--height",      "48", "--spp", std::to_string(spp)};
   }
 };
 
 }  // namespace
 
 TEST_F(Render, BitIdenticalAcrossRankCountsTileSizesAndThreads) {
-  struct Case { int np; std::string tile, threads; };
+  struct Case {
+    int np;
+    std::string tile, threads;
+  };
   std::vector<Case> cases{{0, "32", "1"}, {1, "16", "2"}, {2, "37", "1"},
                           {4, "16", "1"}, {4, "32", "1"}, {3, "37", "2"}};
   Image first;
@@ -92,7 +95,8 @@ TEST_F(Render, ReportAndMapsSayWhoRenderedWhat) {
   // Each bucket's centre pixel has its rank's colour.
   for (auto& b : rep["buckets"]) {
     auto rect = b["rect"];
-    int x = (rect[0].get<int>() + rect[2].get<int>()) / 2, y = (rect[1].get<int>() + rect[3].get<int>()) / 2;
+    int x = (rect[0].get<int>() + rect[2].get<int>()) / 2,
+        y = (rect[1].get<int>() + rect[3].get<int>()) / 2;
     float want[3];
     dispatcher::rank_colour(b["rank"], want);
     for (int c = 0; c < 3; ++c)
@@ -101,10 +105,11 @@ TEST_F(Render, ReportAndMapsSayWhoRenderedWhat) {
 }
 
 TEST_F(Render, FramesFollowTheOutputPattern) {
-  auto r = render(3, small("anim_##.png") + std::vector<std::string>{"--frames", "2-3,7",
-                                                                     "--bucket", "frames"});
+  auto r = render(3, small("anim_##.png") +
+                         std::vector<std::string>{"--frames", "2-3,7", "--bucket", "frames"});
   ASSERT_EQ(r.code, 0) << r.err;
-  for (auto f : {"anim_02.png", "anim_03.png", "anim_07.png"}) EXPECT_TRUE(fs::exists(dir / f)) << f;
+  for (auto f : {"anim_02.png", "anim_03.png", "anim_07.png"})
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
   EXPECT_TRUE(fs::exists(dir / "anim_02-07.png.report.json"));
   json rep = json::parse(slurp(dir / "anim_02-07.png.report.json"));
   EXPECT_EQ(rep["buckets"].size(), 3u);
@@ -165,7 +170,8 @@ TEST_F(Render, BadInputsFailClearlyAndTouchNothing) {
       std::string cmd;
       for (auto& a : c.args) cmd += a + " ";
       EXPECT_NE(r.code, 0) << cmd;
-      for (auto& want : c.says) EXPECT_NE(r.err.find(want), std::string::npos) << cmd << ": " << r.err;
+      for (auto& want : c.says)
+        EXPECT_NE(r.err.find(want), std::string::npos) << cmd << ": " << r.err;
       EXPECT_TRUE(slurp(dir / "keep.png") == "an earlier good image") << cmd << " overwrote it";
       EXPECT_FALSE(fs::exists(dir / "image.jpq"));
       EXPECT_FALSE(fs::exists(dir / "keep.png.report.json"));

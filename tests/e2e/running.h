@@ -17,7 +17,8 @@ struct Running {
 };
 
 // Starts argv in cwd (no shell), stdout and stderr to `log`; pid -1 if it could not start.
-inline Running start(const std::vector<std::string>& argv, const fs::path& cwd, const fs::path& log) {
+inline Running start(const std::vector<std::string>& argv, const fs::path& cwd,
+                     const fs::path& log) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);

@@ -16,7 +16,7 @@ const fs::path kScene = kSource / "jobs/scenes/demo.pov";
 
 struct Schedules : DispatcherTest {
   std::vector<std::string> small(const std::string& out) {
-    return {kScene.string(), "-o", out, "--width", "64", "--height", "48", "--spp", "4",
+    return {kScene.string(), "-o", out,           "--width", "64", "--height", "48", "--spp", "4",
             "--bucket-size", "16", "--no-journal"};
   }
   json report(const std::string& out) { return json::parse(slurp(dir / (out + ".report.json"))); }
@@ -76,7 +76,8 @@ TEST_F(Schedules, EmulatedSpeedsPrintTheFactorAndRefuseTooMuchDemand) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("factor F = "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("CPU demand"), std::string::npos) << r.err;
-  r = render(3, small("f.png") + std::vector<std::string>{"--emulate-speeds", "1,1", "--emulate-factor", "4"});
+  r = render(3, small("f.png") +
+                    std::vector<std::string>{"--emulate-speeds", "1,1", "--emulate-factor", "4"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("factor F = 4.000, CPU demand 0.50"), std::string::npos) << r.err;
   // Far more demand than any host's cores.
@@ -94,21 +95,23 @@ TEST_F(Schedules, EmulatedSpeedsPrintTheFactorAndRefuseTooMuchDemand) {
 TEST_F(Schedules, TheSimulatorPredictsAnotherRunFromARecordedReport) {
   const int cores = int(std::max(1u, std::thread::hardware_concurrency()));
   const std::string factor = std::to_string(8 * cores);  // demand well under the cores
-  std::vector<std::string> job{kScene.string(), "--width", "96", "--height", "72", "--spp", "32",
-                               "--no-journal", "--emulate-factor", factor};
+  std::vector<std::string> job{
+      kScene.string(), "--width", "96",           "--height",         "72",
+      "--spp",         "32",      "--no-journal", "--emulate-factor", factor};
   auto r = render(3, job + std::vector<std::string>{"-o", "calib.png", "--bucket-size", "16",
                                                     "--emulate-speeds", "1,1"});
   ASSERT_EQ(r.code, 0) << r.err;
-  r = render(4, job + std::vector<std::string>{"-o", "mix.png", "--bucket-size", "24",
-                                               "--emulate-speeds", "1,0.5,0.25",
-                                               "--schedule", "split"});
+  r = render(
+      4, job + std::vector<std::string>{"-o", "mix.png", "--bucket-size", "24", "--emulate-speeds",
+                                        "1,0.5,0.25", "--schedule", "split"});
   ASSERT_EQ(r.code, 0) << r.err;
   const double measured = report("mix.png")["frames_seconds"];
   const double f = std::stod(factor);
-  auto sim = run({kBinary.string(), "simulate", (dir / "calib.png.report.json").string(),
-                  "--speeds", std::to_string(1 / f) + "," + std::to_string(0.5 / f) + "," +
-                  std::to_string(0.25 / f), "--bucket-size", "24", "--schedule", "split", "--json"},
-                 dir);
+  auto sim =
+      run({kBinary.string(), "simulate", (dir / "calib.png.report.json").string(), "--speeds",
+           std::to_string(1 / f) + "," + std::to_string(0.5 / f) + "," + std::to_string(0.25 / f),
+           "--bucket-size", "24", "--schedule", "split", "--json"},
+          dir);
   ASSERT_EQ(sim.code, 0) << sim.err;
   const double predicted = json::parse(sim.out)["makespan_seconds"];
   EXPECT_GT(predicted, 0.3 * measured) << "predicted " << predicted << " s, measured " << measured;
@@ -116,8 +119,8 @@ TEST_F(Schedules, TheSimulatorPredictsAnotherRunFromARecordedReport) {
 
   // And the advice over a few rank counts: a table, a plot and a page.
   auto adv = run({kBinary.string(), "simulate", (dir / "calib.png.report.json").string(),
-                  "--advise", "--ranks-range", "2-16", "--bucket-sizes", "8,16",
-                  "--advice-out", (dir / "advice").string()},
+                  "--advise", "--ranks-range", "2-16", "--bucket-sizes", "8,16", "--advice-out",
+                  (dir / "advice").string()},
                  dir);
   ASSERT_EQ(adv.code, 0) << adv.err;
   EXPECT_NE(adv.out.find("efficiency"), std::string::npos) << adv.out;

@@ -10,12 +10,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <sys/stat.h>
+
 #include <chrono>
 #include <cstdio>
 #include <random>
 #include <thread>
-
-#include <sys/stat.h>
 
 using namespace e2e;
 using nlohmann::json;
@@ -39,9 +39,9 @@ struct Slurm : DispatcherTest {
 
   void SetUp() override {
     DispatcherTest::SetUp();
-    ASSERT_TRUE(hosts.up(1, std::string("slurm-") +
-                                ::testing::UnitTest::GetInstance()->current_test_info()->name(),
-                         dir, /*ssh=*/false));
+    ASSERT_TRUE(hosts.up(
+        1, std::string("slurm-") + ::testing::UnitTest::GetInstance()->current_test_info()->name(),
+        dir, /*ssh=*/false));
     auto t0 = std::chrono::steady_clock::now();
     fs::path s = dir / "s";  // short: Slurm's socket paths below it must fit in sun_path
     for (auto sub : {"ctld", "d", "pmix"}) fs::create_directories(s / sub);
@@ -53,43 +53,46 @@ struct Slurm : DispatcherTest {
       std::ofstream(s / "munge.key", std::ios::binary) << key;
       chmod((s / "munge.key").c_str(), 0600);
     }
-    ASSERT_TRUE(munged.start({"munged", "-F", "--socket=" + (s / "munge.sock").string(),
-                              "--key-file=" + (s / "munge.key").string(),
-                              "--log-file=" + (s / "munged.log").string(),
-                              "--pid-file=" + (s / "munged.pid").string(),
-                              "--seed-file=" + (s / "munged.seed").string()},
-                             dir, s / "munged.out"));
+    ASSERT_TRUE(munged.start(
+        {"munged", "-F", "--socket=" + (s / "munge.sock").string(),
+         "--key-file=" + (s / "munge.key").string(), "--log-file=" + (s / "munged.log").string(),
+         "--pid-file=" + (s / "munged.pid").string(),
+         "--seed-file=" + (s / "munged.seed").string()},
+        dir, s / "munged.out"));
     conf = s / "slurm.conf";
     const std::string addr = hosts.addresses[0];
     const unsigned cpus = std::max(1u, std::thread::hardware_concurrency());
-    std::ofstream(conf) << "ClusterName=dispatcher-test\n"
-                        << "SlurmctldHost=node1(" << addr << ")\n"
-                        << "AuthType=auth/munge\nCredType=cred/munge\n"
-                        << "AuthInfo=socket=" << (s / "munge.sock").string() << "\n"
-                        << "MpiDefault=none\nProctrackType=proctrack/linuxproc\nTaskPlugin=task/none\n"
-                        << "SlurmUser=root\nSlurmdUser=root\n"
-                        << "StateSaveLocation=" << (s / "ctld").string() << "\n"
-                        << "SlurmdSpoolDir=" << (s / "d").string() << "\n"
-                        << "SlurmctldPidFile=" << (s / "slurmctld.pid").string() << "\n"
-                        << "SlurmdPidFile=" << (s / "slurmd.pid").string() << "\n"
-                        << "SlurmctldLogFile=" << (s / "slurmctld.log").string() << "\n"
-                        << "SlurmdLogFile=" << (s / "slurmd.log").string() << "\n"
-                        << "SelectType=select/cons_tres\nSelectTypeParameters=CR_Core\n"
-                        << "AccountingStorageType=accounting_storage/none\n"
-                        << "JobAcctGatherType=jobacct_gather/none\nJobCompType=jobcomp/none\n"
-                        << "ReturnToService=2\n"
-                        << "NodeName=node1 NodeAddr=" << addr << " CPUs=" << cpus
-                        << " RealMemory=1000 State=UNKNOWN\n"
-                        << "PartitionName=debug Nodes=node1 Default=YES MaxTime=INFINITE "
-                           "State=UP OverSubscribe=FORCE:4\n";
+    std::ofstream(conf)
+        << "ClusterName=dispatcher-test\n"
+        << "SlurmctldHost=node1(" << addr << ")\n"
+        << "AuthType=auth/munge\nCredType=cred/munge\n"
+        << "AuthInfo=socket=" << (s / "munge.sock").string() << "\n"
+        << "MpiDefault=none\nProctrackType=proctrack/linuxproc\nTaskPlugin=task/none\n"
+        << "SlurmUser=root\nSlurmdUser=root\n"
+        << "StateSaveLocation=" << (s / "ctld").string() << "\n"
+        << "SlurmdSpoolDir=" << (s / "d").string() << "\n"
+        << "SlurmctldPidFile=" << (s / "slurmctld.pid").string() << "\n"
+        << "SlurmdPidFile=" << (s / "slurmd.pid").string() << "\n"
+        << "SlurmctldLogFile=" << (s / "slurmctld.log").string() << "\n"
+        << "SlurmdLogFile=" << (s / "slurmd.log").string() << "\n"
+        << "SelectType=select/cons_tres\nSelectTypeParameters=CR_Core\n"
+        << "AccountingStorageType=accounting_storage/none\n"
+        << "JobAcctGatherType=jobacct_gather/none\nJobCompType=jobcomp/none\n"
+        << "ReturnToService=2\n"
+        << "NodeName=node1 NodeAddr=" << addr << " CPUs=" << cpus
+        << " RealMemory=1000 State=UNKNOWN\n"
+        << "PartitionName=debug Nodes=node1 Default=YES MaxTime=INFINITE "
+           "State=UP OverSubscribe=FORCE:4\n";
     // PMIx's per-step directories, named by job id, are in /tmp by default: another test's
     // Slurm (with the same job ids) would collide there.
     std::ofstream(s / "mpi.conf") << "PMIxCliTmpDirBase=" << (s / "pmix").string() << "\n";
     // On node1: `cluster exec` enters its namespaces and execs, so these PIDs are the daemons'.
-    ASSERT_TRUE(slurmctld.start(hosts.on_first() + std::vector<std::string>{"slurmctld", "-D", "-f", conf.string()},
-                                dir, s / "slurmctld.out"));
-    ASSERT_TRUE(slurmd.start(hosts.on_first() + std::vector<std::string>{"slurmd", "-D", "-f", conf.string()},
-                             dir, s / "slurmd.out"));
+    ASSERT_TRUE(slurmctld.start(
+        hosts.on_first() + std::vector<std::string>{"slurmctld", "-D", "-f", conf.string()}, dir,
+        s / "slurmctld.out"));
+    ASSERT_TRUE(slurmd.start(
+        hosts.on_first() + std::vector<std::string>{"slurmd", "-D", "-f", conf.string()}, dir,
+        s / "slurmd.out"));
     // Up when the node is idle (bounded: a broken set-up fails here with the daemons' logs).
     bool idle = false;
     for (int i = 0; i < 300 && !idle; ++i) {
@@ -99,10 +102,11 @@ struct Slurm : DispatcherTest {
       if (!idle) std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
     ASSERT_TRUE(idle) << slurmctld.log() << slurmd.log();
-    std::printf("one-node Slurm up (munged, slurmctld, slurmd, node idle): %.2f s, after %.2f s "
-                "for its host\n",
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
-                hosts.up_seconds);
+    std::printf(
+        "one-node Slurm up (munged, slurmctld, slurmd, node idle): %.2f s, after %.2f s "
+        "for its host\n",
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+        hosts.up_seconds);
   }
 
   void TearDown() override {
@@ -127,8 +131,17 @@ struct Slurm : DispatcherTest {
   }
 
   std::vector<std::string> job(const std::string& out) {
-    return {(kSource / "jobs/scenes/demo.pov").string(), "-o", out, "--width", "64",
-            "--height", "48", "--spp", "4", "--bucket-size", "16"};
+    return {(kSource / "jobs/scenes/demo.pov").string(),
+            "-o",
+            out,
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--spp",
+            "4",
+            "--bucket-size",
+            "16"};
   }
 
   void expect_like_one_process(const std::string& out) {
@@ -154,10 +167,11 @@ TEST_F(Slurm, SrunWithPmiMakesOneWorldOfAllTasks) {
 }
 
 TEST_F(Slurm, SbatchOfTheExampleRenders) {
-  Result r = client(std::vector<std::string>{"sbatch", "--wait", "--output=" + (dir / "job.out").string(),
-                                             kSbatch.string()} +
-                        job("sbatch.exr"),
-                    {{"DISPATCHER", kBinary.string()}, {"SRUN_MPI", kSrunMpi}});
+  Result r =
+      client(std::vector<std::string>{"sbatch", "--wait", "--output=" + (dir / "job.out").string(),
+                                      kSbatch.string()} +
+                 job("sbatch.exr"),
+             {{"DISPATCHER", kBinary.string()}, {"SRUN_MPI", kSrunMpi}});
   std::string out = slurp(dir / "job.out");
   ASSERT_EQ(r.code, 0) << r.out << r.err << out;
   // The script prints SLURM_NTASKS; the report says how many ranks MPI saw.

@@ -33,9 +33,9 @@ struct Stability : DispatcherTest {};
 TEST_F(Stability, InfiniteSamplesAreCountedPerBucketAndTheImageStaysFinite) {
   write("overflow.pov", kOverflowScene);
   const int w = 32, h = 32, spp = 4;
-  auto r = render(3, {"overflow.pov", "-o", "overflow.exr", "--width", std::to_string(w),
-                      "--height", std::to_string(h), "--spp", std::to_string(spp),
-                      "--bucket-size", "16"});
+  auto r =
+      render(3, {"overflow.pov", "-o", "overflow.exr", "--width", std::to_string(w), "--height",
+                 std::to_string(h), "--spp", std::to_string(spp), "--bucket-size", "16"});
   ASSERT_EQ(r.code, 0) << r.err;
 
   const Image img = read_image(dir / "overflow.exr");

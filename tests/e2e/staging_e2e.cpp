@@ -27,7 +27,8 @@ sphere { <-1.2, 0.8, 0> 0.8 pigment { image_map { png "tex.png" } scale 1.6 tran
 box { <0.9, 0, -1.2> <2.0, 1.1, -0.1> rotate y*25 pigment { color rgb <0.2, 0.4, 1> } }
 )";
 
-const char* kFloor = R"(#declare Floor = plane { y, 0 pigment { checker color rgb 0.9 color rgb 0.2 scale 0.7 } };
+const char* kFloor =
+    R"(#declare Floor = plane { y, 0 pigment { checker color rgb 0.9 color rgb 0.2 scale 0.7 } };
 )";
 
 // A .blend whose floor wears an external image, referenced relative to the file (//tex.png).
@@ -59,7 +60,8 @@ void write_texture(const fs::path& p) {
   std::vector<unsigned char> px;
   for (int y = 0; y < 16; ++y)
     for (int x = 0; x < 16; ++x)
-      for (int c = 0; c < 3; ++c) px.push_back(static_cast<unsigned char>((x * 37 + y * 11 + c * 80) % 256));
+      for (int c = 0; c < 3; ++c)
+        px.push_back(static_cast<unsigned char>((x * 37 + y * 11 + c * 80) % 256));
   auto out = OIIO::ImageOutput::create(p.string());
   ASSERT_TRUE(out);
   ASSERT_TRUE(out->open(p.string(), OIIO::ImageSpec(16, 16, 3, OIIO::TypeDesc::UINT8)));
@@ -91,8 +93,8 @@ struct Staging : DispatcherTest {
 
   Result render_on_cluster(const std::vector<std::string>& args) {
     const std::vector<std::string> argv =
-        hosts.mpirun(3) + std::vector<std::string>{"-x", "TMPDIR=" + tmp.string(),
-                                                   kBinary.string(), "render"};
+        hosts.mpirun(3) +
+        std::vector<std::string>{"-x", "TMPDIR=" + tmp.string(), kBinary.string(), "render"};
     return run(argv + args, dir);
   }
 
@@ -107,8 +109,8 @@ struct Staging : DispatcherTest {
         R"(staged (\d+) file\(s\), (\d+) bytes, to (\d+) host\(s\) in ([0-9.]+) s: (\d+) bytes sent, (\d+) file)");
     std::smatch m;
     if (!std::regex_search(err, m, line)) return std::nullopt;
-    return Staged{std::stoi(m[1]), std::stoi(m[3]), std::stoi(m[6]), std::stoll(m[2]),
-                  std::stoll(m[5]), std::stod(m[4])};
+    return Staged{std::stoi(m[1]),  std::stoi(m[3]),  std::stoi(m[6]),
+                  std::stoll(m[2]), std::stoll(m[5]), std::stod(m[4])};
   }
 
   // The hidden hosts render from a staged copy, bit-identical to one process; run again, every
@@ -139,10 +141,11 @@ struct Staging : DispatcherTest {
     EXPECT_EQ(second->sent, 0);
     EXPECT_EQ(second->kept, 2 * second->files);
     EXPECT_TRUE(read_image(dir / ("again." + ext)).pixels == a.pixels);
-    std::printf("staging %s: %d file(s), %lld bytes, to %d hosts: %lld bytes sent in %.3f s; "
-                "again: %lld bytes sent, %d kept, in %.3f s\n",
-                ext.c_str(), first->files, first->bytes, first->hosts, first->sent,
-                first->seconds, second->sent, second->kept, second->seconds);
+    std::printf(
+        "staging %s: %d file(s), %lld bytes, to %d hosts: %lld bytes sent in %.3f s; "
+        "again: %lld bytes sent, %d kept, in %.3f s\n",
+        ext.c_str(), first->files, first->bytes, first->hosts, first->sent, first->seconds,
+        second->sent, second->kept, second->seconds);
   }
 };
 
@@ -167,9 +170,8 @@ TEST_F(Staging, BlendWithExternalImage) {
                      (scenes / "tex.png").string()},
                     dir);
   ASSERT_EQ(made.code, 0) << made.out << made.err;
-  expect_staged_like_one_process({(scenes / "tex.blend").string(), "--bucket-size", "16",
-                                  "--threads", "1"},
-                                 "exr", 2);
+  expect_staged_like_one_process(
+      {(scenes / "tex.blend").string(), "--bucket-size", "16", "--threads", "1"}, "exr", 2);
 }
 
 // A job file beside the scene: it is staged too, and its relative scene path holds.

@@ -23,7 +23,8 @@ std::string mesh_scene(int n) {
   for (int j = 0; j <= n; ++j) {
     for (int i = 0; i <= n; ++i) {
       const double x = 4.0 * i / n - 2, z = 4.0 * j / n - 2;
-      s << ",\n    <" << x << ", " << 0.25 * std::sin(3 * x) * std::cos(2.5 * z) << ", " << z << ">";
+      s << ",\n    <" << x << ", " << 0.25 * std::sin(3 * x) * std::cos(2.5 * z) << ", " << z
+        << ">";
     }
   }
   s << "\n  }\n  face_indices { " << 2 * n * n;
@@ -48,12 +49,13 @@ TEST_F(Threads, MeshRendersBitIdenticalWithOneAndTwoThreads) {
   write("mesh.pov", mesh_scene(60));  // 7,200 triangles
   for (const std::string model : {"path", "classic"}) {
     std::vector<float> first;
-    for (const auto& [np, threads] : std::vector<std::pair<int, std::string>>{{0, "1"}, {0, "2"}, {2, "2"}}) {
+    for (const auto& [np, threads] :
+         std::vector<std::pair<int, std::string>>{{0, "1"}, {0, "2"}, {2, "2"}}) {
       const std::string out = model + "_np" + std::to_string(np) + "_t" + threads + ".exr";
-      const Result r = render(np, {"mesh.pov", "-o", out, "--engine", "builtin", "--set",
-                                   "builtin.model=" + model, "--width", "80", "--height", "60",
-                                   "--spp", "4", "--bucket-size", "24", "--threads", threads,
-                                   "--no-report"});
+      const Result r =
+          render(np, {"mesh.pov", "-o", out, "--engine", "builtin", "--set",
+                      "builtin.model=" + model, "--width", "80", "--height", "60", "--spp", "4",
+                      "--bucket-size", "24", "--threads", threads, "--no-report"});
       ASSERT_EQ(r.code, 0) << out << ": " << r.err;
       const Image img = read_image(dir / out);
       ASSERT_TRUE(img.ok()) << out;

@@ -19,7 +19,12 @@ struct Env {
 };
 
 // What a task of `srun -n 3` sees with no MPI plugin.
-Env plain_srun() { return {{{"SLURM_NTASKS", "3"}, {"SLURM_STEP_NUM_TASKS", "3"}, {"SLURM_STEP_ID", "0"}, {"SLURM_PROCID", "1"}}}; }
+Env plain_srun() {
+  return {{{"SLURM_NTASKS", "3"},
+           {"SLURM_STEP_NUM_TASKS", "3"},
+           {"SLURM_STEP_ID", "0"},
+           {"SLURM_PROCID", "1"}}};
+}
 
 }  // namespace
 
@@ -73,7 +78,9 @@ TEST(LaunchCheck, OpenMpiUnderPlainSrunIsCaughtBeforeMpiInit) {
 
 // mpirun -np 1 inside an allocation: the launcher's world of 1 is what was asked for.
 TEST(LaunchCheck, ALaunchersWorldOfOneIsFine) {
-  Env env{{{"SLURM_NTASKS", "3"}, {"SLURM_STEP_NUM_TASKS", "2"}, {"SLURM_STEP_ID", "0"},
+  Env env{{{"SLURM_NTASKS", "3"},
+           {"SLURM_STEP_NUM_TASKS", "2"},
+           {"SLURM_STEP_ID", "0"},
            {"OMPI_COMM_WORLD_SIZE", "1"}}};
   EXPECT_EQ(launch_error(1, env.get(), MpiFlavour::open_mpi), "");
   EXPECT_EQ(launch_error_before_init(env.get(), MpiFlavour::open_mpi), "");

@@ -1,4 +1,5 @@
 #include "adapters/process/process.h"
+
 #include "adapters/engine.h"
 
 #include <gtest/gtest.h>

@@ -54,8 +54,9 @@ TEST(Display, LooksAndTheirProcessSpace) {
 TEST(Display, UnknownNamesSayWhatTheConfigHas) {
   NEEDS_BLENDERS_CONFIG();
   EXPECT_EQ(error_of(view("Filmic", "High Contrast", 1, 2)), "(no error)");
-  EXPECT_NE(error_of(view("Filmik")).find("view transform 'Filmik' is not a view of display "
-                                          "'sRGB'"),
+  EXPECT_NE(error_of(view("Filmik"))
+                .find("view transform 'Filmik' is not a view of display "
+                      "'sRGB'"),
             std::string::npos);
   EXPECT_NE(error_of(view("Filmik")).find("'Filmic'"), std::string::npos);
   EXPECT_NE(error_of(view("Filmic", "Loud")).find("look 'Loud' is not in"), std::string::npos);

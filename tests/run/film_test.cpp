@@ -1,8 +1,9 @@
 #include "dispatcher/run/film.h"
+
 #include "dispatcher/run/partition.h"
 
-#include <gtest/gtest.h>
 #include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>

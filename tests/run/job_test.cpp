@@ -119,7 +119,8 @@ TEST_F(JobFiles, SceneGivenDirectlyTakesTheEngineFromItsExtension) {
 }
 
 TEST_F(JobFiles, SeveralFramesWithoutAPatternGetOne) {
-  auto job = load_job(dir / "scenes" / "s.pov", {{"frames", "1,5", "cli"}, {"output", "a.png", "cli"}});
+  auto job =
+      load_job(dir / "scenes" / "s.pov", {{"frames", "1,5", "cli"}, {"output", "a.png", "cli"}});
   EXPECT_EQ(job.output_for_frame(5).filename(), "a_0005.png");
 }
 
@@ -173,6 +174,7 @@ TEST_F(JobFiles, ServeTakesAPortOrAnAddressAndAPort) {
   EXPECT_NE(error_of("scene = \"scenes/s.pov\"\n", {{"serve", ":80", "command line (--serve)"}})
                 .find("command line (--serve): key 'serve': ':80': no address before the ':'"),
             std::string::npos);
-  EXPECT_NE(error_of("scene = \"scenes/s.pov\"\nserve = 70000\n").find("is not a port (0 to 65535)"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of("scene = \"scenes/s.pov\"\nserve = 70000\n").find("is not a port (0 to 65535)"),
+      std::string::npos);
 }

@@ -1,10 +1,11 @@
 // The master without mpirun: driven through the simulated link (virtual ranks, a fake engine,
 // a virtual clock).
 #include "dispatcher/run/master.h"
+
 #include "dispatcher/simulate/simulated_link.h"
 
-#include <gtest/gtest.h>
 #include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
@@ -67,8 +68,9 @@ struct Fixture {
 RunReport run(Fixture& f, std::vector<SimulatedRank> ranks, SimulatedLink::Render render = {},
               double cost = 1) {
   VirtualClock clock;
-  SimulatedLink link(std::move(ranks), {}, [cost](const Bucket&) { return cost; }, clock,
-                     render ? render : [](const Bucket& b, int) { return fake_tile(b); });
+  SimulatedLink link(
+      std::move(ranks), {}, [cost](const Bucket&) { return cost; }, clock,
+      render ? render : [](const Bucket& b, int) { return fake_tile(b); });
   MasterOptions options;
   options.progress = false;
   return run_master(f.job, f.part, link, clock, options);
@@ -163,11 +165,12 @@ TEST(Master, ASlowRanksQueuedBucketIsRevokedAndItsLateDuplicateIgnored) {
 
 TEST(Master, AResultThatDoesNotFitItsBucketIsAnError) {
   Fixture f;
-  EXPECT_THROW(run(f, f.ranks(1), [](const Bucket& b, int) {
-                 Tile t = fake_tile(b);
-                 t.pixels.pop_back();
-                 return t;
-               }),
+  EXPECT_THROW(run(f, f.ranks(1),
+                   [](const Bucket& b, int) {
+                     Tile t = fake_tile(b);
+                     t.pixels.pop_back();
+                     return t;
+                   }),
                Error);
   EXPECT_FALSE(fs::exists(f.job.output));
 }

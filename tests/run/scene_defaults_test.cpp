@@ -69,7 +69,8 @@ TEST_F(SceneDefaultsTest, FillsWhatTheUserLeftAlone) {
 }
 
 TEST_F(SceneDefaultsTest, TheUsersValuesWinAndANoteSaysSo) {
-  Job j = job({{"width", "64", "command line (--width)"}, {"frames", "3", "command line (--frames)"}});
+  Job j =
+      job({{"width", "64", "command line (--width)"}, {"frames", "3", "command line (--frames)"}});
   auto notes = all(apply_scene_defaults(j, file_says()));
   EXPECT_EQ(j.width, 64);
   EXPECT_EQ(j.height, 270);

@@ -36,7 +36,7 @@ TEST(Schedule, IdleRankTakesAQueuedBucketAtTheTail) {
   s.complete(2, 2);
   auto steal = s.fill(2);
   ASSERT_EQ(steal.size(), 1u);
-  EXPECT_EQ(steal[0].bucket, 1);       // the one rank 1 has not started
+  EXPECT_EQ(steal[0].bucket, 1);  // the one rank 1 has not started
   EXPECT_EQ(steal[0].revoke_from, 1);
   EXPECT_EQ(s.held(1).size(), 1u);
   // The revoke raced: rank 1 rendered it anyway, and its copy arrives first.
@@ -55,7 +55,7 @@ TEST(Schedule, NoStealingFromARankThatOnlyRendersOne) {
   s.complete(2, 2);
   ASSERT_EQ(s.fill(2).size(), 1u);  // takes 1 from rank 1
   s.complete(2, 1);
-  EXPECT_TRUE(s.fill(2).empty());   // rank 1 holds only the bucket it is rendering
+  EXPECT_TRUE(s.fill(2).empty());  // rank 1 holds only the bucket it is rendering
   EXPECT_EQ(s.held(1).size(), 1u);
 }
 
@@ -118,12 +118,12 @@ TEST(Schedule, RetryGoesToAnotherRankWhenThereIsOne) {
   EXPECT_TRUE(s.fail(1, 0));
   EXPECT_TRUE(s.fill(1).empty());  // rank 1 does not get bucket 0 back...
   s.complete(2, 1);
-  auto o = s.fill(2);              // ...rank 2 does
+  auto o = s.fill(2);  // ...rank 2 does
   ASSERT_EQ(o.size(), 1u);
   EXPECT_EQ(o[0].bucket, 0);
-  EXPECT_TRUE(s.fail(2, 0));       // failed on every rank: anyone may take it
+  EXPECT_TRUE(s.fail(2, 0));  // failed on every rank: anyone may take it
   EXPECT_EQ(s.fill(1).size(), 1u);
-  EXPECT_FALSE(s.fail(1, 0));      // third attempt failed: give up
+  EXPECT_FALSE(s.fail(1, 0));  // third attempt failed: give up
 }
 
 using dispatcher::ScheduleOptions;
@@ -263,7 +263,9 @@ TEST(SchedulePolicies, RandomRunsCompleteEveryBucketOnce) {
       ScheduleOptions o;
       o.policy = policy;
       for (int b = 0; b < n; ++b) o.cost.push_back(1 + rng() % 7);
-      o.split = [&](int b, int) { return b % 3 ? std::vector<double>{1, 1} : std::vector<double>{}; };
+      o.split = [&](int b, int) {
+        return b % 3 ? std::vector<double>{1, 1} : std::vector<double>{};
+      };
       Schedule s(n, ids, k, 3, o);
       std::vector<std::pair<int, int>> inflight;
       double now = 0;

@@ -3,6 +3,7 @@
 #include "dispatcher/core/errors.h"
 
 #include <gtest/gtest.h>
+
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -22,7 +23,9 @@ struct StagingStore : ::testing::Test {
     fs::create_directories(dir / "scene" / "parts");
   }
   void TearDown() override { fs::remove_all(dir); }
-  void write(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
+  void write(const fs::path& p, const std::string& text) {
+    std::ofstream(p, std::ios::binary) << text;
+  }
   static std::string slurp(const fs::path& p) {
     std::ifstream in(p, std::ios::binary);
     std::stringstream s;
@@ -47,7 +50,8 @@ TEST_F(StagingStore, AManifestRoundTripsAndItsIdFollowsTheContents) {
   EXPECT_EQ(back.files[1].hash, m.files[1].hash);
   EXPECT_EQ(back.id(), m.id());
   write(dir / "scene" / "parts" / "b.inc", "#declare B = 2;\n");
-  EXPECT_NE(make_manifest({dir / "scene" / "a.pov", dir / "scene" / "parts" / "b.inc"}).id(), m.id());
+  EXPECT_NE(make_manifest({dir / "scene" / "a.pov", dir / "scene" / "parts" / "b.inc"}).id(),
+            m.id());
   EXPECT_THROW(Manifest::decode("[1, 2"), Error);
   EXPECT_THROW(make_manifest({dir / "missing.pov"}), Error);
 }
@@ -76,6 +80,7 @@ TEST_F(StagingStore, KeepsWhatItHasAndMirrorsThePaths) {
   EXPECT_EQ(slurp(a.parent_path() / "parts" / "b.inc"), "include");
 
   // A damaged object is sent again.
-  write(dir / "store" / "objects" / (std::to_string(m.files[1].size) + "-" + m.files[1].hash), "incluDe");
+  write(dir / "store" / "objects" / (std::to_string(m.files[1].size) + "-" + m.files[1].hash),
+        "incluDe");
   EXPECT_EQ(store.missing(m), (std::vector<std::size_t>{1}));
 }

@@ -11,7 +11,9 @@ Bucket bucket() {
   return b;
 }
 template <class T>
-std::vector<std::uint8_t> bytes_of(const T& x) { return encode(x); }
+std::vector<std::uint8_t> bytes_of(const T& x) {
+  return encode(x);
+}
 }  // namespace
 
 TEST(Wire, OrdersRoundTrip) {

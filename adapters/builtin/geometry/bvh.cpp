@@ -57,7 +57,10 @@ struct Builder {
     }
 
     // Binned SAH: cost of splitting after each bin boundary.
-    struct Bin { Bounds b; std::uint32_t count = 0; };
+    struct Bin {
+      Bounds b;
+      std::uint32_t count = 0;
+    };
     Bin bins[kBins];
     const double scale = kBins / extent[axis];
     auto bin_of = [&](std::uint32_t prim) {
@@ -102,8 +105,8 @@ struct Builder {
     return finish_interior(index, begin, mid, end, axis, depth);
   }
 
-  std::uint32_t split_middle(std::uint32_t index, std::uint32_t begin, std::uint32_t end,
-                             int axis, int depth) {
+  std::uint32_t split_middle(std::uint32_t index, std::uint32_t begin, std::uint32_t end, int axis,
+                             int depth) {
     const std::uint32_t mid = begin + (end - begin) / 2;
     std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end,
                      [&](std::uint32_t a, std::uint32_t b) {

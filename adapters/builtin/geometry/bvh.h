@@ -6,6 +6,8 @@
 // tested from consecutive memory with the engine's own double-precision watertight test.
 #pragma once
 
+#include "adapters/builtin/geometry/shapes.h"
+
 #include <immintrin.h>
 
 #include <bit>
@@ -13,8 +15,6 @@
 #include <cstdint>
 #include <limits>
 #include <vector>
-
-#include "adapters/builtin/geometry/shapes.h"
 
 namespace dispatcher::builtin {
 
@@ -90,11 +90,15 @@ public:
   // Calls hit(index, tmax) for every primitive whose leaf the ray reaches before tmax, nearer
   // leaves first. hit returns true to stop early (shadow rays) and may lower tmax.
   template <class Hit>
-  void traverse(const Ray& ray, double& tmax, Hit&& hit) const { walk<true>(ray, tmax, hit); }
+  void traverse(const Ray& ray, double& tmax, Hit&& hit) const {
+    walk<true>(ray, tmax, hit);
+  }
   // The same in whatever order the tree gives, for queries that stop at any hit (shadow
   // rays): sorting children by distance only pays when the nearest hit is wanted.
   template <class Hit>
-  void traverse_any(const Ray& ray, double& tmax, Hit&& hit) const { walk<false>(ray, tmax, hit); }
+  void traverse_any(const Ray& ray, double& tmax, Hit&& hit) const {
+    walk<false>(ray, tmax, hit);
+  }
 
   // Primitive `index` (leaf order), which is `p`: triangles are tested from the compact copy
   // without reading `p`; anything else through builtin::intersect.
@@ -116,7 +120,9 @@ private:
   template <bool kNearestFirst, class Hit>
   void walk(const Ray& ray, double& tmax, Hit& hit) const;
 
-  struct TriangleVertices { Vec3 a, b, c; };
+  struct TriangleVertices {
+    Vec3 a, b, c;
+  };
   static constexpr std::uint8_t kTriangleSlot = 0x80;  // beside the Primitive flags
 
   std::vector<WideNode> nodes_;
@@ -124,7 +130,8 @@ private:
   std::vector<std::uint8_t> flags_;          // leaf order
 };
 
-inline int RayBoxTest::hits(const WideNode& node, __m128 limit, float tnear[WideNode::kWidth]) const {
+inline int RayBoxTest::hits(const WideNode& node, __m128 limit,
+                            float tnear[WideNode::kWidth]) const {
   const __m128 widen = _mm_set1_ps(kWidenFloat);
   const float* planes[2] = {&node.lo[0][0], &node.hi[0][0]};
   int mask = 0;

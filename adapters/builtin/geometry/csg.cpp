@@ -19,7 +19,9 @@ public:
     }
   }
   std::size_t size() const { return size_; }
-  const Crossing& operator[](std::size_t i) const { return size_ <= kInline ? inline_[i] : heap_[i]; }
+  const Crossing& operator[](std::size_t i) const {
+    return size_ <= kInline ? inline_[i] : heap_[i];
+  }
 
 private:
   static constexpr std::size_t kInline = 16;
@@ -68,8 +70,8 @@ void collect(const CsgNode& node, const Geometry& g, const Ray& r, double tmin, 
 
 }  // namespace
 
-double csg_intersect(const CsgNode& node, const Geometry& g, const Ray& r, double tmin,
-                     double tmax, const Primitive** leaf) {
+double csg_intersect(const CsgNode& node, const Geometry& g, const Ray& r, double tmin, double tmax,
+                     const Primitive** leaf) {
   Crossings all;
   collect(node, g, r, tmin, tmax, all);
   double best = kInfinity;

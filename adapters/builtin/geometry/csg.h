@@ -11,8 +11,8 @@ namespace dispatcher::builtin {
 
 // Nearest surface crossing of the node in (tmin, tmax), or kInfinity; `leaf` receives the
 // leaf primitive that was crossed.
-double csg_intersect(const CsgNode& node, const Geometry& g, const Ray& r, double tmin,
-                     double tmax, const Primitive** leaf);
+double csg_intersect(const CsgNode& node, const Geometry& g, const Ray& r, double tmin, double tmax,
+                     const Primitive** leaf);
 
 bool csg_inside(const CsgNode& node, const Geometry& g, Vec3 point);
 

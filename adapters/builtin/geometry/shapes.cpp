@@ -1,9 +1,9 @@
 #include "adapters/builtin/geometry/shapes.h"
 
-#include <algorithm>
-
 #include "adapters/builtin/geometry/csg.h"
 #include "adapters/builtin/geometry/torus.h"
+
+#include <algorithm>
 
 namespace dispatcher::builtin {
 
@@ -128,13 +128,20 @@ Vec3 cone_normal(Vec3 base, Vec3 cap, double r1, double r2, bool open, Vec3 p) {
 // its own space, at a point q of that space.
 Vec3 local_normal(const Primitive& p, Vec3 q) {
   switch (p.type) {
-    case ShapeType::TransformedSphere: return q - p.a;
-    case ShapeType::TransformedBox: return box_normal(p.a, p.b, q);
-    case ShapeType::Cylinder: return cone_normal(p.a, p.b, p.radius, p.radius, p.flags & kOpen, q);
-    case ShapeType::Cone: return cone_normal(p.a, p.b, p.radius, p.radius2, p.flags & kOpen, q);
-    case ShapeType::Disc: return p.b;
-    case ShapeType::Torus: return torus_normal(p.radius, p.radius2, q);
-    default: return {0, 0, 1};
+    case ShapeType::TransformedSphere:
+      return q - p.a;
+    case ShapeType::TransformedBox:
+      return box_normal(p.a, p.b, q);
+    case ShapeType::Cylinder:
+      return cone_normal(p.a, p.b, p.radius, p.radius, p.flags & kOpen, q);
+    case ShapeType::Cone:
+      return cone_normal(p.a, p.b, p.radius, p.radius2, p.flags & kOpen, q);
+    case ShapeType::Disc:
+      return p.b;
+    case ShapeType::Torus:
+      return torus_normal(p.radius, p.radius2, q);
+    default:
+      return {0, 0, 1};
   }
 }
 
@@ -255,12 +262,15 @@ double intersect(const Primitive& p, const Geometry& g, const Ray& r, double tmi
                  const Primitive** leaf) {
   if (leaf) *leaf = &p;
   switch (p.type) {
-    case ShapeType::Sphere: return intersect_sphere(p.a, p.radius, r.o, r.d, tmin, tmax);
-    case ShapeType::Box: return intersect_box(p.a, p.b, r.o, r.d, tmin, tmax);
+    case ShapeType::Sphere:
+      return intersect_sphere(p.a, p.radius, r.o, r.d, tmin, tmax);
+    case ShapeType::Box:
+      return intersect_box(p.a, p.b, r.o, r.d, tmin, tmax);
     case ShapeType::Triangle:
     case ShapeType::SmoothTriangle:
       return intersect_triangle(p.a, p.b, p.c, r.o, r.d, tmin, tmax);
-    case ShapeType::Plane: return intersect_plane(p.a, p.radius, r.o, r.d, tmin, tmax);
+    case ShapeType::Plane:
+      return intersect_plane(p.a, p.radius, r.o, r.d, tmin, tmax);
     case ShapeType::TransformedSphere:
     case ShapeType::TransformedBox: {
       const Ray l = local_ray(p, g, r);
@@ -268,7 +278,8 @@ double intersect(const Primitive& p, const Geometry& g, const Ray& r, double tmi
                  ? intersect_sphere(p.a, p.radius, l.o, l.d, tmin, tmax)
                  : intersect_box(p.a, p.b, l.o, l.d, tmin, tmax);
     }
-    case ShapeType::Csg: return csg_intersect(g.csg[p.extra], g, r, tmin, tmax, leaf);
+    case ShapeType::Csg:
+      return csg_intersect(g.csg[p.extra], g, r, tmin, tmax, leaf);
     default: {
       double t[4];
       const int n = leaf_roots(p, g, r, t);
@@ -305,8 +316,13 @@ SurfacePoint box_point(Vec3 lo, Vec3 hi, const Ray& r, double t) {
   int face = -1;
   for (int i = 0; i < 3 && face < 0; ++i) {
     const double inv = 1 / r.d[i];
-    if ((lo[i] - r.o[i]) * inv == t) { p[i] = lo[i]; face = i; }
-    else if ((hi[i] - r.o[i]) * inv == t) { p[i] = hi[i]; face = i; }
+    if ((lo[i] - r.o[i]) * inv == t) {
+      p[i] = lo[i];
+      face = i;
+    } else if ((hi[i] - r.o[i]) * inv == t) {
+      p[i] = hi[i];
+      face = i;
+    }
   }
   if (face >= 0) error[face] = 0;
   return {p, error};
@@ -357,8 +373,10 @@ SurfacePoint surface_point(const Primitive& p, const Geometry& g, const Ray& r, 
     return {xf->fwd.point(local.point), xf->fwd.point_error(local.point, local.error)};
   };
   switch (p.type) {
-    case ShapeType::Sphere: return sphere_point(p.a, p.radius, r.o + r.d * t);
-    case ShapeType::Box: return box_point(p.a, p.b, r, t);
+    case ShapeType::Sphere:
+      return sphere_point(p.a, p.radius, r.o + r.d * t);
+    case ShapeType::Box:
+      return box_point(p.a, p.b, r, t);
     case ShapeType::Triangle:
     case ShapeType::SmoothTriangle: {
       // The barycentric interpolation of the vertices: gamma(7) of its terms (pbrt-v4).
@@ -373,7 +391,8 @@ SurfacePoint surface_point(const Primitive& p, const Geometry& g, const Ray& r, 
       const Ray l = local_ray(p, g, r);
       return to_world(sphere_point(p.a, p.radius, l.o + l.d * t));
     }
-    case ShapeType::TransformedBox: return to_world(box_point(p.a, p.b, local_ray(p, g, r), t));
+    case ShapeType::TransformedBox:
+      return to_world(box_point(p.a, p.b, local_ray(p, g, r), t));
     case ShapeType::Plane: {
       // Projected onto the plane along its normal.
       Vec3 q = r.o + r.d * t;
@@ -391,7 +410,8 @@ SurfacePoint surface_point(const Primitive& p, const Geometry& g, const Ray& r, 
       const Vec3 n = len > 0 ? ln / len : Vec3(1);  // no normal: the bound on every axis
       return to_world({q, vabs(n) * implicit_distance(p, q) + vabs(q) * rounding_gamma(1)});
     }
-    case ShapeType::Csg: break;  // never a leaf
+    case ShapeType::Csg:
+      break;  // never a leaf
   }
   // Fallback: o + d t with t good to a few roundings.
   const Vec3 q = r.o + r.d * t;
@@ -401,12 +421,22 @@ SurfacePoint surface_point(const Primitive& p, const Geometry& g, const Ray& r, 
 Vec3 geometric_normal(const Primitive& p, const Geometry& g, Vec3 point) {
   Vec3 n;
   switch (p.type) {
-    case ShapeType::Sphere: n = normalize(point - p.a); break;
-    case ShapeType::Box: n = box_normal(p.a, p.b, point); break;
+    case ShapeType::Sphere:
+      n = normalize(point - p.a);
+      break;
+    case ShapeType::Box:
+      n = box_normal(p.a, p.b, point);
+      break;
     case ShapeType::Triangle:
-    case ShapeType::SmoothTriangle: n = normalize(cross(p.b - p.a, p.c - p.a)); break;
-    case ShapeType::Plane: n = p.a; break;
-    case ShapeType::Csg: n = {0, 0, 1}; break;  // never a leaf
+    case ShapeType::SmoothTriangle:
+      n = normalize(cross(p.b - p.a, p.c - p.a));
+      break;
+    case ShapeType::Plane:
+      n = p.a;
+      break;
+    case ShapeType::Csg:
+      n = {0, 0, 1};
+      break;  // never a leaf
     default: {
       n = normalize(world_normal(p, g, local_normal(p, local_point(p, g, point))));
       break;

@@ -6,12 +6,12 @@
 // what CSG (csg.h) is built from.
 #pragma once
 
+#include "adapters/builtin/geometry/vecmath.h"
+
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <vector>
-
-#include "adapters/builtin/geometry/vecmath.h"
 
 namespace dispatcher::builtin {
 
@@ -22,8 +22,14 @@ struct Ray {
 struct Bounds {
   Vec3 lo{std::numeric_limits<double>::infinity()};
   Vec3 hi{-std::numeric_limits<double>::infinity()};
-  void extend(Vec3 p) { lo = vmin(lo, p); hi = vmax(hi, p); }
-  void extend(const Bounds& b) { lo = vmin(lo, b.lo); hi = vmax(hi, b.hi); }
+  void extend(Vec3 p) {
+    lo = vmin(lo, p);
+    hi = vmax(hi, p);
+  }
+  void extend(const Bounds& b) {
+    lo = vmin(lo, b.lo);
+    hi = vmax(hi, b.hi);
+  }
   Vec3 centroid() const { return (lo + hi) * 0.5; }
   double surface_area() const {
     const Vec3 e = hi - lo;
@@ -54,10 +60,10 @@ enum class ShapeType : std::uint8_t {
 // Per-primitive flags.
 enum : std::uint8_t {
   kCastsShadow = 1,
-  kNoImage = 2,          // invisible to camera rays
-  kNoReflection = 4,     // invisible to reflected rays
-  kInverse = 8,          // inside and outside swapped (CSG difference, `inverse`)
-  kOpen = 16,            // cylinder and cone without end caps
+  kNoImage = 2,       // invisible to camera rays
+  kNoReflection = 4,  // invisible to reflected rays
+  kInverse = 8,       // inside and outside swapped (CSG difference, `inverse`)
+  kOpen = 16,         // cylinder and cone without end caps
   kDoubleIlluminate = 32,
 };
 
@@ -152,16 +158,21 @@ inline bool cross_triangle(Vec3 p0, Vec3 p1, Vec3 p2, Vec3 o, Vec3 d, TriangleCr
   c = {c[kx], c[ky], c[kz]};
   const Vec3 dp(d[kx], d[ky], d[kz]);
   const double sx = -dp.x / dp.z, sy = -dp.y / dp.z, sz = 1 / dp.z;
-  a.x += sx * a.z; a.y += sy * a.z;
-  b.x += sx * b.z; b.y += sy * b.z;
-  c.x += sx * c.z; c.y += sy * c.z;
+  a.x += sx * a.z;
+  a.y += sy * a.z;
+  b.x += sx * b.z;
+  b.y += sy * b.z;
+  c.x += sx * c.z;
+  c.y += sy * c.z;
   const double e0 = b.x * c.y - b.y * c.x;
   const double e1 = c.x * a.y - c.y * a.x;
   const double e2 = a.x * b.y - a.y * b.x;
   if ((e0 < 0 || e1 < 0 || e2 < 0) && (e0 > 0 || e1 > 0 || e2 > 0)) return false;
   const double det = e0 + e1 + e2;
   if (det == 0) return false;
-  a.z *= sz; b.z *= sz; c.z *= sz;
+  a.z *= sz;
+  b.z *= sz;
+  c.z *= sz;
   const double inv_det = 1 / det;
   out.t = (e0 * a.z + e1 * b.z + e2 * c.z) * inv_det;
   out.b0 = e0 * inv_det;
@@ -177,7 +188,8 @@ inline bool cross_triangle(Vec3 p0, Vec3 p1, Vec3 p2, Vec3 o, Vec3 d, TriangleCr
   const double delta_z = rounding_gamma(3) * max_z;
   const double delta_x = rounding_gamma(5) * (max_x + max_z);
   const double delta_y = rounding_gamma(5) * (max_y + max_z);
-  const double delta_e = 2 * (rounding_gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+  const double delta_e =
+      2 * (rounding_gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
   out.t_error = 3 * (rounding_gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) *
                 std::abs(inv_det);
   return true;

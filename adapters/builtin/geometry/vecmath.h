@@ -34,8 +34,12 @@ inline Vec3 cross(Vec3 a, Vec3 b) {
 inline double length(Vec3 a) { return std::sqrt(dot(a, a)); }
 inline Vec3 normalize(Vec3 a) { return a / length(a); }
 inline Vec3 vabs(Vec3 a) { return {std::abs(a.x), std::abs(a.y), std::abs(a.z)}; }
-inline Vec3 vmin(Vec3 a, Vec3 b) { return {std::min(a.x, b.x), std::min(a.y, b.y), std::min(a.z, b.z)}; }
-inline Vec3 vmax(Vec3 a, Vec3 b) { return {std::max(a.x, b.x), std::max(a.y, b.y), std::max(a.z, b.z)}; }
+inline Vec3 vmin(Vec3 a, Vec3 b) {
+  return {std::min(a.x, b.x), std::min(a.y, b.y), std::min(a.z, b.z)};
+}
+inline Vec3 vmax(Vec3 a, Vec3 b) {
+  return {std::max(a.x, b.x), std::max(a.y, b.y), std::max(a.z, b.z)};
+}
 inline double max_abs(Vec3 a) { return std::max({std::abs(a.x), std::abs(a.y), std::abs(a.z)}); }
 // Mirror direction d about normal n (both pointing either way; n unit length).
 inline Vec3 reflect(Vec3 d, Vec3 n) { return d - n * (2 * dot(d, n)); }
@@ -65,9 +69,24 @@ struct Color {
   constexpr Color() = default;
   constexpr Color(double r_, double g_, double b_) : r(r_), g(g_), b(b_) {}
   constexpr explicit Color(double s) : r(s), g(s), b(s) {}
-  Color& operator+=(Color c) { r += c.r; g += c.g; b += c.b; return *this; }
-  Color& operator*=(Color c) { r *= c.r; g *= c.g; b *= c.b; return *this; }
-  Color& operator*=(double s) { r *= s; g *= s; b *= s; return *this; }
+  Color& operator+=(Color c) {
+    r += c.r;
+    g += c.g;
+    b += c.b;
+    return *this;
+  }
+  Color& operator*=(Color c) {
+    r *= c.r;
+    g *= c.g;
+    b *= c.b;
+    return *this;
+  }
+  Color& operator*=(double s) {
+    r *= s;
+    g *= s;
+    b *= s;
+    return *this;
+  }
   double max() const { return std::max({r, g, b}); }
   double average() const { return (r + g + b) / 3; }
   bool is_black() const { return r == 0 && g == 0 && b == 0; }
@@ -102,7 +121,8 @@ struct Matrix34 {
     for (int i = 0; i < 3; ++i) {
       const double rounding = std::abs(m[i][0] * p.x) + std::abs(m[i][1] * p.y) +
                               std::abs(m[i][2] * p.z) + std::abs(m[i][3]);
-      const double carried = std::abs(m[i][0]) * e.x + std::abs(m[i][1]) * e.y + std::abs(m[i][2]) * e.z;
+      const double carried =
+          std::abs(m[i][0]) * e.x + std::abs(m[i][1]) * e.y + std::abs(m[i][2]) * e.z;
       r[i] = g3 * rounding + (1 + g3) * carried;
     }
     return r;
@@ -136,14 +156,22 @@ struct Transform {
 
   static Transform translate(Vec3 t) {
     Transform r;
-    r.fwd.m[0][3] = t.x; r.fwd.m[1][3] = t.y; r.fwd.m[2][3] = t.z;
-    r.inv.m[0][3] = -t.x; r.inv.m[1][3] = -t.y; r.inv.m[2][3] = -t.z;
+    r.fwd.m[0][3] = t.x;
+    r.fwd.m[1][3] = t.y;
+    r.fwd.m[2][3] = t.z;
+    r.inv.m[0][3] = -t.x;
+    r.inv.m[1][3] = -t.y;
+    r.inv.m[2][3] = -t.z;
     return r;
   }
   static Transform scale(Vec3 s) {  // caller rejects zero components
     Transform r;
-    r.fwd.m[0][0] = s.x; r.fwd.m[1][1] = s.y; r.fwd.m[2][2] = s.z;
-    r.inv.m[0][0] = 1 / s.x; r.inv.m[1][1] = 1 / s.y; r.inv.m[2][2] = 1 / s.z;
+    r.fwd.m[0][0] = s.x;
+    r.fwd.m[1][1] = s.y;
+    r.fwd.m[2][2] = s.z;
+    r.inv.m[0][0] = 1 / s.x;
+    r.inv.m[1][1] = 1 / s.y;
+    r.inv.m[2][2] = 1 / s.z;
     return r;
   }
   // One axis, angle in degrees, with POV-Ray's matrices (the usual ones; in a left-handed
@@ -152,8 +180,14 @@ struct Transform {
     const double a = degrees * std::numbers::pi / 180, c = std::cos(a), s = std::sin(a);
     Transform r;
     const int i = (axis + 1) % 3, j = (axis + 2) % 3;
-    r.fwd.m[i][i] = c; r.fwd.m[i][j] = -s; r.fwd.m[j][i] = s; r.fwd.m[j][j] = c;
-    r.inv.m[i][i] = c; r.inv.m[i][j] = s; r.inv.m[j][i] = -s; r.inv.m[j][j] = c;
+    r.fwd.m[i][i] = c;
+    r.fwd.m[i][j] = -s;
+    r.fwd.m[j][i] = s;
+    r.fwd.m[j][j] = c;
+    r.inv.m[i][i] = c;
+    r.inv.m[i][j] = s;
+    r.inv.m[j][i] = -s;
+    r.inv.m[j][j] = c;
     return r;
   }
   // POV-Ray's `rotate <a,b,c>`: about x, then y, then z.

@@ -1,15 +1,14 @@
 #include "adapters/builtin/render/camera.h"
 
-#include <cmath>
-#include <numbers>
-
 #include "adapters/builtin/render/sampling.h"
 #include "adapters/engine.h"
 
+#include <cmath>
+#include <numbers>
+
 namespace dispatcher::builtin {
 
-Camera::Camera(const CameraSpec& spec, int width, int height)
-    : width_(width), height_(height) {
+Camera::Camera(const CameraSpec& spec, int width, int height) : width_(width), height_(height) {
   Vec3 loc = spec.location, dir = spec.direction, up = spec.up, right = spec.right;
   if (length(dir) == 0 || length(up) == 0 || length(right) == 0) {
     throw Error(spec.loc.prefix() + "camera: direction, up and right must not be zero vectors");
@@ -21,7 +20,8 @@ Camera::Camera(const CameraSpec& spec, int width, int height)
                 "with 'right' and 'up'");
   }
   if (orthographic_ && spec.aperture > 0) {
-    throw Error(spec.loc.prefix() + "camera: focal blur with 'orthographic' is outside the "
+    throw Error(spec.loc.prefix() +
+                "camera: focal blur with 'orthographic' is outside the "
                 "built-in engine's subset (try --engine povray)");
   }
   // angle sets the direction's length so that right spans the horizontal field of view.
@@ -34,11 +34,13 @@ Camera::Camera(const CameraSpec& spec, int width, int height)
     const double dl = length(dir), ul = length(up), rl = length(right);
     const double handedness = dot(cross(up, dir), right);
     const Vec3 view = *spec.look_at - loc;
-    if (length(view) == 0) throw Error(spec.loc.prefix() + "camera: look_at is the same point as location");
+    if (length(view) == 0)
+      throw Error(spec.loc.prefix() + "camera: look_at is the same point as location");
     dir = normalize(view);
     const Vec3 r = cross(spec.sky, dir);
     if (length(r) < 1e-12 * length(spec.sky)) {
-      throw Error(spec.loc.prefix() + "camera: the sky vector is parallel to the viewing direction (look_at)");
+      throw Error(spec.loc.prefix() +
+                  "camera: the sky vector is parallel to the viewing direction (look_at)");
     }
     right = normalize(r);
     up = normalize(cross(dir, right));

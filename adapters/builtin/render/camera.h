@@ -5,8 +5,8 @@
 // rays along direction from location + x*right + y*up.
 #pragma once
 
-#include "adapters/builtin/sdl/scene.h"
 #include "adapters/builtin/geometry/shapes.h"
+#include "adapters/builtin/sdl/scene.h"
 
 namespace dispatcher::builtin {
 

@@ -1,11 +1,11 @@
 #include "adapters/builtin/render/classic.h"
 
+#include "adapters/builtin/render/sampling.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
-
-#include "adapters/builtin/render/sampling.h"
 
 namespace dispatcher::builtin {
 
@@ -85,13 +85,16 @@ void metallic(Color& c, double amount, Color pigment, double cos_angle) {
 class Tracer {
 public:
   Tracer(const World& w, const PixelSampler& s, int max_level)
-      : world_(w), sampler_(s), max_level_(max_level), adc_(w.adc_bailout()),
+      : world_(w),
+        sampler_(s),
+        max_level_(max_level),
+        adc_(w.adc_bailout()),
         min_depth_(kMinIsectDepth * std::min(1.0, w.extent())),
         shadow_tolerance_(kShadowTolerance * std::min(1.0, w.extent())),
         max_distance_(kMaxDistance * std::max(1.0, w.extent())) {}
 
-  Color trace(const Ray& ray, const Interiors& interiors, double weight, int level,
-              bool continued, std::uint8_t skip) {
+  Color trace(const Ray& ray, const Interiors& interiors, double weight, int level, bool continued,
+              std::uint8_t skip) {
     if (level >= max_level_ || weight < adc_) return Color(0);
     Hit hit;
     if (!world_.intersect(ray, min_depth_, max_distance_, hit, skip)) {
@@ -128,7 +131,8 @@ private:
 double Tracer::relative_ior(const Interiors& in, std::uint32_t interior) const {
   auto ior_of = [&](std::uint32_t i) { return world_.ior(i); };
   if (in.empty()) return ior_of(interior);
-  if (in.contains(interior)) return in.n == 1 ? 1 / ior_of(interior) : ior_of(in.back()) / ior_of(interior);
+  if (in.contains(interior))
+    return in.n == 1 ? 1 / ior_of(interior) : ior_of(in.back()) / ior_of(interior);
   return ior_of(interior) / ior_of(in.back());
 }
 
@@ -187,12 +191,14 @@ Color Tracer::shade(const Ray& ray, const Hit& hit, const Interiors& interiors, 
     Color refracted;
     tir = refract(ray, hit, n, interiors, weight * max_abs(filter), level, refracted);
     // Light from beyond a surface the ray leaves fades with the way it came inside.
-    if (interiors.contains(leaf.interior)) refracted *= world_.interior(leaf.interior).fade(hit.t, false);
+    if (interiors.contains(leaf.interior))
+      refracted *= world_.interior(leaf.interior).fade(hit.t, false);
     result += tir ? refracted : refracted * filter;
   }
   if (!tir && !reflectivity.is_black()) {
     const Color r = reflect(ray, hit, n, interiors, reflect_weight, level);
-    result += reflectivity * (fin.reflection_exponent != 1 ? pow_color(r, fin.reflection_exponent) : r);
+    result +=
+        reflectivity * (fin.reflection_exponent != 1 ? pow_color(r, fin.reflection_exponent) : r);
   }
   return result;
 }
@@ -221,8 +227,8 @@ Color Tracer::diffuse_light(const Ray& ray, const Hit& hit, Vec3 n, const RGBFT&
     const double diffuse = (backside ? fin.diffuse_back : fin.diffuse) * fin.brilliance_adjust;
     if (diffuse > 0) {
       const double cos_angle = dot(n, l);
-      double intensity = fin.brilliance != 1 ? std::pow(std::abs(cos_angle), fin.brilliance)
-                                             : std::abs(cos_angle);
+      double intensity =
+          fin.brilliance != 1 ? std::pow(std::abs(cos_angle), fin.brilliance) : std::abs(cos_angle);
       intensity *= diffuse * att;
       tmp += pg.rgb * colour * intensity;
     }
@@ -264,32 +270,34 @@ void Tracer::point_shadow(Vec3 from, Vec3 to, Interiors interiors, Color& colour
   d = d / dist;
   const Ray ray{from, d};
   double last = 0;  // where the previous surface was: fading counts from there
-  world_.shadow_hits(ray, shadow_tolerance_, dist - shadow_tolerance_, shadow_tolerance_, [&](const Hit& h) {
-    const TextureRecord& t = world_.texture(*h.primitive);
-    if (t.opaque) {
-      colour = Color(0);
-      return false;
-    }
-    const RGBFT pg = world_.pigment_at(*h.primitive, h.point);
-    Color f = pg.rgb * pg.filter + Color(pg.transmit);
-    const std::uint32_t interior = h.primitive->interior;
-    const InteriorRecord& in = world_.interior(interior);
-    if (in.caustics != 0) {
-      Vec3 n = h.normal;
-      if (dot(n, d) > 0) n = -n;
-      f *= 1 + std::pow(std::abs(dot(n, d)), in.caustics);
-    }
-    if (interiors.contains(interior)) f *= in.fade(h.t - last, true);
-    last = h.t;
-    // Entering or leaving the object, for the fading at its far side.
-    if (interiors.empty() || !interiors.remove(interior)) interiors.append(interior);
-    if ((std::abs(f.r) + std::abs(f.g) + std::abs(f.b)) / 3 < adc_) {
-      colour = Color(0);
-      return true;  // POV-Ray goes on looking; the light stays black
-    }
-    colour *= f;
-    return true;
-  });
+  world_.shadow_hits(ray, shadow_tolerance_, dist - shadow_tolerance_, shadow_tolerance_,
+                     [&](const Hit& h) {
+                       const TextureRecord& t = world_.texture(*h.primitive);
+                       if (t.opaque) {
+                         colour = Color(0);
+                         return false;
+                       }
+                       const RGBFT pg = world_.pigment_at(*h.primitive, h.point);
+                       Color f = pg.rgb * pg.filter + Color(pg.transmit);
+                       const std::uint32_t interior = h.primitive->interior;
+                       const InteriorRecord& in = world_.interior(interior);
+                       if (in.caustics != 0) {
+                         Vec3 n = h.normal;
+                         if (dot(n, d) > 0) n = -n;
+                         f *= 1 + std::pow(std::abs(dot(n, d)), in.caustics);
+                       }
+                       if (interiors.contains(interior)) f *= in.fade(h.t - last, true);
+                       last = h.t;
+                       // Entering or leaving the object, for the fading at its far side.
+                       if (interiors.empty() || !interiors.remove(interior))
+                         interiors.append(interior);
+                       if ((std::abs(f.r) + std::abs(f.g) + std::abs(f.b)) / 3 < adc_) {
+                         colour = Color(0);
+                         return true;  // POV-Ray goes on looking; the light stays black
+                       }
+                       colour *= f;
+                       return true;
+                     });
 }
 
 void Tracer::shadow(const Light& light, Vec3 point, int level, const Interiors& interiors,
@@ -359,12 +367,18 @@ Color Tracer::area_subset(const Light& light, Vec3 point, const Interiors& inter
       (depth < light.adaptive || distance(corner[0], corner[1]) > 0.1 ||
        distance(corner[1], corner[3]) > 0.1 || distance(corner[3], corner[2]) > 0.1 ||
        distance(corner[2], corner[0]) > 0.1)) {
-    const int ul = static_cast<int>(std::floor((u1 + u2) / 2.0)), uh = static_cast<int>(std::ceil((u1 + u2) / 2.0));
-    const int vl = static_cast<int>(std::floor((v1 + v2) / 2.0)), vh = static_cast<int>(std::ceil((v1 + v2) / 2.0));
-    corner[0] = area_subset(light, point, interiors, incoming, u1, v1, ul, vl, depth + 1, axis1, axis2, grid, valid);
-    corner[1] = area_subset(light, point, interiors, incoming, uh, v1, u2, vl, depth + 1, axis1, axis2, grid, valid);
-    corner[2] = area_subset(light, point, interiors, incoming, u1, vh, ul, v2, depth + 1, axis1, axis2, grid, valid);
-    corner[3] = area_subset(light, point, interiors, incoming, uh, vh, u2, v2, depth + 1, axis1, axis2, grid, valid);
+    const int ul = static_cast<int>(std::floor((u1 + u2) / 2.0)),
+              uh = static_cast<int>(std::ceil((u1 + u2) / 2.0));
+    const int vl = static_cast<int>(std::floor((v1 + v2) / 2.0)),
+              vh = static_cast<int>(std::ceil((v1 + v2) / 2.0));
+    corner[0] = area_subset(light, point, interiors, incoming, u1, v1, ul, vl, depth + 1, axis1,
+                            axis2, grid, valid);
+    corner[1] = area_subset(light, point, interiors, incoming, uh, v1, u2, vl, depth + 1, axis1,
+                            axis2, grid, valid);
+    corner[2] = area_subset(light, point, interiors, incoming, u1, vh, ul, v2, depth + 1, axis1,
+                            axis2, grid, valid);
+    corner[3] = area_subset(light, point, interiors, incoming, uh, vh, u2, v2, depth + 1, axis1,
+                            axis2, grid, valid);
   }
   return (corner[0] + corner[1] + corner[2] + corner[3]) * 0.25;
 }

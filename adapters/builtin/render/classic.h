@@ -12,9 +12,9 @@
 // a pure function of (pixel, sample index, seed).
 #pragma once
 
-#include <cstdint>
-
 #include "adapters/builtin/render/world.h"
+
+#include <cstdint>
 
 namespace dispatcher::builtin {
 

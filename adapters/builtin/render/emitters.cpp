@@ -1,10 +1,10 @@
 #include "adapters/builtin/render/emitters.h"
 
+#include "adapters/builtin/render/sampling.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-
-#include "adapters/builtin/render/sampling.h"
 
 namespace dispatcher::builtin {
 
@@ -13,14 +13,18 @@ namespace {
 // Surface area of a shape a point can be drawn on uniformly; 0 for any other shape.
 double sampleable_area(const Primitive& p) {
   switch (p.type) {
-    case ShapeType::Sphere: return 4 * std::numbers::pi * p.radius * p.radius;
+    case ShapeType::Sphere:
+      return 4 * std::numbers::pi * p.radius * p.radius;
     case ShapeType::Triangle:
-    case ShapeType::SmoothTriangle: return 0.5 * length(cross(p.b - p.a, p.c - p.a));
-    case ShapeType::Box: return Bounds{p.a, p.b}.surface_area();
+    case ShapeType::SmoothTriangle:
+      return 0.5 * length(cross(p.b - p.a, p.c - p.a));
+    case ShapeType::Box:
+      return Bounds{p.a, p.b}.surface_area();
     case ShapeType::Disc:
       if (p.transform >= 0) return 0;
       return std::numbers::pi * (p.radius * p.radius - p.radius2 * p.radius2);
-    default: return 0;
+    default:
+      return 0;
   }
 }
 
@@ -101,8 +105,8 @@ Vec3 EmitterSet::point_on(const Emitter& e, double u1, double u2, Vec3& normal) 
     }
     case ShapeType::Disc: {
       // Uniform over the ring between the hole and the rim.
-      const double r = std::sqrt(p.radius2 * p.radius2 +
-                                 u1 * (p.radius * p.radius - p.radius2 * p.radius2));
+      const double r =
+          std::sqrt(p.radius2 * p.radius2 + u1 * (p.radius * p.radius - p.radius2 * p.radius2));
       const double phi = 2 * std::numbers::pi * u2;
       normal = normalize(p.b);
       Vec3 s, t;

@@ -7,10 +7,10 @@
 // with full weight, which keeps the estimate unbiased.
 #pragma once
 
+#include "adapters/builtin/render/world.h"
+
 #include <unordered_map>
 #include <vector>
-
-#include "adapters/builtin/render/world.h"
 
 namespace dispatcher::builtin {
 
@@ -19,7 +19,7 @@ constexpr double kSampledAmbient = 0.5;
 // A point drawn on an emitter.
 struct EmitterSample {
   Vec3 point, normal;
-  Color emission;    // radiance leaving the point (both sides: surfaces are two-sided)
+  Color emission;       // radiance leaving the point (both sides: surfaces are two-sided)
   double pdf_area = 0;  // of choosing this point, per unit area, emitter choice included
 };
 

@@ -34,8 +34,8 @@ std::shared_ptr<ImageMap> read(const std::filesystem::path& p, std::string& erro
   img->height = spec.height;
   const int n = spec.nchannels;
   img->has_alpha = n == 2 || n >= 4;
-  img->linear_file = spec.format.basetype == OIIO::TypeDesc::FLOAT ||
-                     spec.format.basetype == OIIO::TypeDesc::HALF;
+  img->linear_file =
+      spec.format.basetype == OIIO::TypeDesc::FLOAT || spec.format.basetype == OIIO::TypeDesc::HALF;
   img->rgba.resize(static_cast<std::size_t>(spec.width) * spec.height * 4);
   for (std::size_t i = 0; i < static_cast<std::size_t>(spec.width) * spec.height; ++i) {
     const float* s = &pixels[i * n];
@@ -54,9 +54,9 @@ std::shared_ptr<ImageMap> read(const std::filesystem::path& p, std::string& erro
 }
 }  // namespace
 
-std::shared_ptr<const ImageMap> load_image_map(const std::string& name,
-                                               const std::vector<std::filesystem::path>& directories,
-                                               std::optional<double> gamma, std::string& error) {
+std::shared_ptr<const ImageMap> load_image_map(
+    const std::string& name, const std::vector<std::filesystem::path>& directories,
+    std::optional<double> gamma, std::string& error) {
   std::filesystem::path found;
   const std::filesystem::path p(name);
   std::error_code ec;
@@ -76,8 +76,8 @@ std::shared_ptr<const ImageMap> load_image_map(const std::string& name,
   }
   // Keyed by path and modification time: a file rewritten between two parses is read anew.
   const auto stamp = std::filesystem::last_write_time(found, ec).time_since_epoch().count();
-  const std::string key =
-      std::filesystem::absolute(found, ec).lexically_normal().string() + "@" + std::to_string(stamp);
+  const std::string key = std::filesystem::absolute(found, ec).lexically_normal().string() + "@" +
+                          std::to_string(stamp);
   std::shared_ptr<const ImageMap> base;
   {
     std::lock_guard<std::mutex> lock(cache_mutex);

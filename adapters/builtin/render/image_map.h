@@ -14,16 +14,16 @@ struct ImageMap {
   std::string path;
   int width = 0, height = 0;
   bool has_alpha = false;
-  std::vector<float> rgba;        // row-major from the top row, 4 floats per pixel, as stored
-  std::optional<double> gamma;    // the scene's `gamma` for it; unset: the file's (sRGB)
-  bool linear_file = false;       // float formats (EXR, HDR) hold linear values
+  std::vector<float> rgba;      // row-major from the top row, 4 floats per pixel, as stored
+  std::optional<double> gamma;  // the scene's `gamma` for it; unset: the file's (sRGB)
+  bool linear_file = false;     // float formats (EXR, HDR) hold linear values
 };
 
 // Looks `name` up (absolute, or in `directories` in order) and reads it. On failure returns
 // null and says why in `error`. Images are cached by path for the life of the process, so
 // every frame and parse shares one copy.
-std::shared_ptr<const ImageMap> load_image_map(const std::string& name,
-                                               const std::vector<std::filesystem::path>& directories,
-                                               std::optional<double> gamma, std::string& error);
+std::shared_ptr<const ImageMap> load_image_map(
+    const std::string& name, const std::vector<std::filesystem::path>& directories,
+    std::optional<double> gamma, std::string& error);
 
 }  // namespace dispatcher::builtin

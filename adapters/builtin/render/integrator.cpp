@@ -1,10 +1,10 @@
 #include "adapters/builtin/render/integrator.h"
 
+#include "adapters/builtin/render/scattering.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-
-#include "adapters/builtin/render/scattering.h"
 
 namespace dispatcher::builtin {
 
@@ -65,9 +65,9 @@ struct PathIntegrator::Vertex {
   const Hit& hit;
   const Material& m;
   const Finish& finish;
-  Vec3 wi;     // the direction the path arrived in
-  Vec3 n;      // the normal on the side the path came from (every surface is two-sided)
-  Vec3 above;  // where rays leaving on n's side start
+  Vec3 wi;       // the direction the path arrived in
+  Vec3 n;        // the normal on the side the path came from (every surface is two-sided)
+  Vec3 above;    // where rays leaving on n's side start
   bool outside;  // the path arrived on the side the surface normal faces
   int depth;
   bool refractors_block;  // light through refractors arrives here as caustics instead
@@ -95,8 +95,9 @@ Color PathIntegrator::radiance(Ray ray, const PixelSampler& sampler) const {
     // tinted shadows, which are cheaper than a gather and not seen directly.
     const bool gather = kFullTransport && caustics_pending && !m.diffuse.is_black();
     if (gather) caustics_pending = false;
-    const Vertex v{hit, m, world_.texture(*hit.primitive).finish, path.ray.d, n,
-                   spawn_origin(hit, n), outside, depth, gather};
+    const Vertex v{hit,        m,     world_.texture(*hit.primitive).finish,
+                   path.ray.d, n,     spawn_origin(hit, n),
+                   outside,    depth, gather};
     if (m.has_direct()) {
       sample_direct_light(v, sampler, path.throughput, radiance);
       if (gather) gather_caustics(v, path.throughput, radiance);
@@ -189,8 +190,8 @@ void PathIntegrator::sample_emitter(const Vertex& v, const PixelSampler& sampler
                                     const Color& throughput, Color& radiance) const {
   // One point on one emitter, weighed against the diffuse bounce that could hit it.
   const std::uint32_t dim = kEmitterDimension + 4 * static_cast<std::uint32_t>(v.depth);
-  const EmitterSample s = emitters_.sample(sampler.get(dim + 2), sampler.get(dim),
-                                           sampler.get(dim + 1));
+  const EmitterSample s =
+      emitters_.sample(sampler.get(dim + 2), sampler.get(dim), sampler.get(dim + 1));
   const Vec3 to = s.point - v.hit.point;
   const double dist = length(to);
   if (!(dist > 0 && s.pdf_area > 0 && !s.emission.is_black())) return;
@@ -213,8 +214,8 @@ void PathIntegrator::gather_caustics(const Vertex& v, const Color& throughput,
   radiance += throughput * v.m.diffuse * (photon_map_->irradiance(v.hit.point, v.n) / kPi);
 }
 
-bool PathIntegrator::sample_bounce(const Vertex& v, const PixelSampler& sampler,
-                                   std::uint32_t dim, Path& path) const {
+bool PathIntegrator::sample_bounce(const Vertex& v, const PixelSampler& sampler, std::uint32_t dim,
+                                   Path& path) const {
   const Material& m = v.m;
   Ray& ray = path.ray;
   path.bounce_pdf = 0;

@@ -8,14 +8,14 @@
 // on (TransportFeatures).
 #pragma once
 
-#include <cstdint>
-#include <memory>
-
 #include "adapters/builtin/render/emitters.h"
 #include "adapters/builtin/render/photon_map.h"
 #include "adapters/builtin/render/sampling.h"
 #include "adapters/builtin/render/transport_features.h"
 #include "adapters/builtin/render/world.h"
+
+#include <cstdint>
+#include <memory>
 
 namespace dispatcher::builtin {
 
@@ -33,12 +33,12 @@ constexpr std::uint32_t kEmitterDimension = 1u << 21;
 enum class EmitterStrategy { Mis, LightOnly, BsdfOnly };
 
 struct TransportSettings {
-  int max_depth = 8;          // vertices per path (1: direct light only)
-  double clamp = 0;           // > 0: no sample brighter than this (its largest channel)
-  long long photons = 200000; // caustic photons shot; 0: no photon map
-  double photon_radius = 0;   // 0: from the photons' spread
+  int max_depth = 8;           // vertices per path (1: direct light only)
+  double clamp = 0;            // > 0: no sample brighter than this (its largest channel)
+  long long photons = 200000;  // caustic photons shot; 0: no photon map
+  double photon_radius = 0;    // 0: from the photons' spread
   std::uint64_t seed = 0;
-  int threads = 1;            // for building the photon map
+  int threads = 1;  // for building the photon map
   EmitterStrategy emitters = EmitterStrategy::Mis;
 };
 

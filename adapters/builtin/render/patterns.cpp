@@ -1,12 +1,12 @@
 #include "adapters/builtin/render/patterns.h"
 
+#include "adapters/builtin/render/image_map.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
 #include <utility>
-
-#include "adapters/builtin/render/image_map.h"
 
 namespace dispatcher::builtin {
 
@@ -28,7 +28,8 @@ double wrap_value(double v) {
 }
 
 RGBFT mix(const RGBFT& a, const RGBFT& b, double wa, double wb) {
-  return {a.rgb * wa + b.rgb * wb, a.filter * wa + b.filter * wb, a.transmit * wa + b.transmit * wb};
+  return {a.rgb * wa + b.rgb * wb, a.filter * wa + b.filter * wb,
+          a.transmit * wa + b.transmit * wb};
 }
 
 RGBFT color_map_at(const std::vector<ColorMapEntry>& map, double v) {
@@ -99,7 +100,8 @@ RGBFT image_at(const Pigment& pg, double xc, double yc, const ColorSpace& space)
     f[2] = p * (1 - q);
     f[3] = (1 - p) * (1 - q);
   } else {  // 4: normalised distance
-    const double w0 = 1 / ((1 - p) * (1 - p) + (1 - q) * (1 - q)), w1 = 1 / (p * p + (1 - q) * (1 - q));
+    const double w0 = 1 / ((1 - p) * (1 - p) + (1 - q) * (1 - q)),
+                 w1 = 1 / (p * p + (1 - q) * (1 - q));
     const double w2 = 1 / ((1 - p) * (1 - p) + q * q), w3 = 1 / (p * p + q * q);
     const double sum = w0 + w1 + w2 + w3;
     f[0] = w0 / sum;
@@ -109,14 +111,14 @@ RGBFT image_at(const Pigment& pg, double xc, double yc, const ColorSpace& space)
     for (double& x : f)
       if (!std::isfinite(x)) x = 0;
   }
-  const RGBFT c0 = pixel(ix, iy), c1 = pixel(ix - 1, iy), c2 = pixel(ix, iy - 1), c3 = pixel(ix - 1, iy - 1);
+  const RGBFT c0 = pixel(ix, iy), c1 = pixel(ix - 1, iy), c2 = pixel(ix, iy - 1),
+              c3 = pixel(ix - 1, iy - 1);
   RGBFT out;
   out.rgb = c0.rgb * f[0] + c1.rgb * f[1] + c2.rgb * f[2] + c3.rgb * f[3];
   out.filter = c0.filter * f[0] + c1.filter * f[1] + c2.filter * f[2] + c3.filter * f[3];
   out.transmit = c0.transmit * f[0] + c1.transmit * f[1] + c2.transmit * f[2] + c3.transmit * f[3];
   return out;
 }
-
 
 // Gradient noise (Perlin's improved noise) on our own hash of the lattice point, in [0, 1]
 // with 0.5 the mean. It has the properties POV-Ray documents for its noise (smooth, about
@@ -125,7 +127,8 @@ RGBFT image_at(const Pigment& pg, double xc, double yc, const ColorSpace& space)
 std::uint32_t hash3(std::int64_t x, std::int64_t y, std::int64_t z, std::uint32_t salt = 0) {
   std::uint64_t h = static_cast<std::uint64_t>(x) * 0x9E3779B97F4A7C15ull ^
                     static_cast<std::uint64_t>(y) * 0xC2B2AE3D27D4EB4Full ^
-                    static_cast<std::uint64_t>(z) * 0x165667B19E3779F9ull ^ (salt * 0x27D4EB2F165667C5ull);
+                    static_cast<std::uint64_t>(z) * 0x165667B19E3779F9ull ^
+                    (salt * 0x27D4EB2F165667C5ull);
   h ^= h >> 31;
   h *= 0xBF58476D1CE4E5B9ull;
   h ^= h >> 29;
@@ -134,18 +137,30 @@ std::uint32_t hash3(std::int64_t x, std::int64_t y, std::int64_t z, std::uint32_
 
 double grad(std::uint32_t h, double x, double y, double z) {
   switch (h % 12) {
-    case 0: return x + y;
-    case 1: return -x + y;
-    case 2: return x - y;
-    case 3: return -x - y;
-    case 4: return x + z;
-    case 5: return -x + z;
-    case 6: return x - z;
-    case 7: return -x - z;
-    case 8: return y + z;
-    case 9: return -y + z;
-    case 10: return y - z;
-    default: return -y - z;
+    case 0:
+      return x + y;
+    case 1:
+      return -x + y;
+    case 2:
+      return x - y;
+    case 3:
+      return -x - y;
+    case 4:
+      return x + z;
+    case 5:
+      return -x + z;
+    case 6:
+      return x - z;
+    case 7:
+      return -x - z;
+    case 8:
+      return y + z;
+    case 9:
+      return -y + z;
+    case 10:
+      return y - z;
+    default:
+      return -y - z;
   }
 }
 
@@ -161,15 +176,14 @@ double noise(Vec3 p, std::uint32_t salt = 0) {
   auto g = [&](int a, int b, int c) {
     return grad(hash3(ix + a, iy + b, iz + c, salt), x - a, y - b, z - c);
   };
-  const double r = lerp(w, lerp(v, lerp(u, g(0, 0, 0), g(1, 0, 0)), lerp(u, g(0, 1, 0), g(1, 1, 0))),
-                        lerp(v, lerp(u, g(0, 0, 1), g(1, 0, 1)), lerp(u, g(0, 1, 1), g(1, 1, 1))));
+  const double r =
+      lerp(w, lerp(v, lerp(u, g(0, 0, 0), g(1, 0, 0)), lerp(u, g(0, 1, 0), g(1, 1, 0))),
+           lerp(v, lerp(u, g(0, 0, 1), g(1, 0, 1)), lerp(u, g(0, 1, 1), g(1, 1, 1))));
   return std::clamp(0.5 + 0.5 * r, 0.0, 1.0);
 }
 
 // Vector noise in [-1, 1]^3: three independent noises.
-Vec3 vnoise(Vec3 p) {
-  return {2 * noise(p, 1) - 1, 2 * noise(p, 2) - 1, 2 * noise(p, 3) - 1};
-}
+Vec3 vnoise(Vec3 p) { return {2 * noise(p, 1) - 1, 2 * noise(p, 2) - 1, 2 * noise(p, 3) - 1}; }
 
 // POV-Ray's turbulence: the point displaced by the sum of vector noise over the octaves.
 Vec3 turbulent(const Pigment& pg, Vec3 p) {
@@ -237,8 +251,10 @@ double raw_value(const Pigment& pg, Vec3 p) {
   using P = Pigment::Pattern;
   constexpr double kTwoPi = 2 * std::numbers::pi;
   switch (pg.pattern) {
-    case P::Gradient: return dot(p, pg.gradient);
-    case P::Bozo: return noise(p);
+    case P::Gradient:
+      return dot(p, pg.gradient);
+    case P::Bozo:
+      return noise(p);
     case P::Dents: {
       const double n = noise(p);
       return n * n * n;
@@ -251,8 +267,10 @@ double raw_value(const Pigment& pg, Vec3 p) {
       }
       return std::clamp(sum / 2, 0.0, 1.0);
     }
-    case P::Marble: return p.x;
-    case P::Wood: return std::sqrt(p.x * p.x + p.y * p.y);
+    case P::Marble:
+      return p.x;
+    case P::Wood:
+      return std::sqrt(p.x * p.x + p.y * p.y);
     case P::Agate: {
       const double t = turbulence_sum(p, pg.octaves, pg.omega, pg.lambda);
       const double v = 0.5 * (1 + std::sin(kTwoPi * (p.z + pg.agate_turb * t)));
@@ -262,7 +280,8 @@ double raw_value(const Pigment& pg, Vec3 p) {
       const double t = turbulence_sum(p, 10, 0.5, 2);
       return std::clamp(t / 2, 0.0, 1.0);
     }
-    case P::Crackle: return crackle(p, pg.crackle_form);
+    case P::Crackle:
+      return crackle(p, pg.crackle_form);
     case P::Leopard: {
       const double v = (std::sin(p.x) + std::sin(p.y) + std::sin(p.z)) / 3;
       return v * v;
@@ -272,30 +291,43 @@ double raw_value(const Pigment& pg, Vec3 p) {
       const double v = 0.25 - std::atan2(p.x, p.z) / kTwoPi;
       return v < 0 ? v + 1 : v;
     }
-    case P::Ripples: return ripples(p, false);
-    case P::Waves: return ripples(p, true);
-    case P::Onion: return length(p);
-    case P::Spherical: return std::max(0.0, 1 - length(p));
-    case P::Cylindrical: return std::max(0.0, 1 - std::sqrt(p.x * p.x + p.z * p.z));
-    case P::Boxed: return std::max(0.0, 1 - std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}));
+    case P::Ripples:
+      return ripples(p, false);
+    case P::Waves:
+      return ripples(p, true);
+    case P::Onion:
+      return length(p);
+    case P::Spherical:
+      return std::max(0.0, 1 - length(p));
+    case P::Cylindrical:
+      return std::max(0.0, 1 - std::sqrt(p.x * p.x + p.z * p.z));
+    case P::Boxed:
+      return std::max(0.0, 1 - std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}));
     case P::Spiral1: {
       const double r = std::sqrt(p.x * p.x + p.y * p.y);
       double a = std::atan2(p.y, p.x) / kTwoPi;
       if (a < 0) a += 1;
       return p.z + r + a * pg.spiral_arms;
     }
-    default: return 0;
+    default:
+      return 0;
   }
 }
 
 double apply_wave(const Pigment& pg, double v) {
   switch (pg.wave) {
-    case Wave::Ramp: return v;
-    case Wave::Triangle: return v < 0.5 ? 2 * v : 2 - 2 * v;
-    case Wave::Sine: return 0.5 + 0.5 * std::sin(2 * std::numbers::pi * v);
-    case Wave::Scallop: return std::abs(std::sin(std::numbers::pi * v));
-    case Wave::Cubic: return v * v * (3 - 2 * v);
-    case Wave::Poly: return std::pow(std::max(v, 0.0), pg.wave_exponent);
+    case Wave::Ramp:
+      return v;
+    case Wave::Triangle:
+      return v < 0.5 ? 2 * v : 2 - 2 * v;
+    case Wave::Sine:
+      return 0.5 + 0.5 * std::sin(2 * std::numbers::pi * v);
+    case Wave::Scallop:
+      return std::abs(std::sin(std::numbers::pi * v));
+    case Wave::Cubic:
+      return v * v * (3 - 2 * v);
+    case Wave::Poly:
+      return std::pow(std::max(v, 0.0), pg.wave_exponent);
   }
   return v;
 }
@@ -325,9 +357,7 @@ double pattern_value(const Pigment& pg, Vec3 p) {
   return apply_wave(pg, v);
 }
 
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 RGBFT evaluate_pigment(const Pigment& pg, Vec3 p, const ColorSpace& space) {
   switch (pg.pattern) {
@@ -379,7 +409,8 @@ namespace {
 // the inverse of m.
 Vec3 transpose_times(const Matrix34& m, Vec3 v) {
   const auto& a = m.m;
-  return {a[0][0] * v.x + a[1][0] * v.y + a[2][0] * v.z, a[0][1] * v.x + a[1][1] * v.y + a[2][1] * v.z,
+  return {a[0][0] * v.x + a[1][0] * v.y + a[2][0] * v.z,
+          a[0][1] * v.x + a[1][1] * v.y + a[2][1] * v.z,
           a[0][2] * v.x + a[1][2] * v.y + a[2][2] * v.z};
 }
 }  // namespace
@@ -393,9 +424,10 @@ Vec3 perturbed_normal(const Normal& normal, const Transform& space, Vec3 point, 
   const Vec3 np = normalize(transpose_times(space.fwd, n));
   const Pigment& pg = normal.pattern;
   const double h = kSlopeAccuracy;
-  const Vec3 g((pattern_value(pg, q + Vec3(h, 0, 0)) - pattern_value(pg, q - Vec3(h, 0, 0))) / (2 * h),
-               (pattern_value(pg, q + Vec3(0, h, 0)) - pattern_value(pg, q - Vec3(0, h, 0))) / (2 * h),
-               (pattern_value(pg, q + Vec3(0, 0, h)) - pattern_value(pg, q - Vec3(0, 0, h))) / (2 * h));
+  const Vec3 g(
+      (pattern_value(pg, q + Vec3(h, 0, 0)) - pattern_value(pg, q - Vec3(h, 0, 0))) / (2 * h),
+      (pattern_value(pg, q + Vec3(0, h, 0)) - pattern_value(pg, q - Vec3(0, h, 0))) / (2 * h),
+      (pattern_value(pg, q + Vec3(0, 0, h)) - pattern_value(pg, q - Vec3(0, 0, h))) / (2 * h));
   const Vec3 along = g - np * dot(g, np);
   const Vec3 tilted = transpose_times(space.inv, np - along * (normal.amount * kSlopeScale));
   const double len = length(tilted);
@@ -404,18 +436,21 @@ Vec3 perturbed_normal(const Normal& normal, const Transform& space, Vec3 point, 
 
 bool pigment_is_opaque(const Pigment& pg) {
   switch (pg.pattern) {
-    case Pigment::Pattern::Solid: return pg.filter == 0 && pg.transmit == 0;
+    case Pigment::Pattern::Solid:
+      return pg.filter == 0 && pg.transmit == 0;
     case Pigment::Pattern::Checker:
       return std::all_of(pg.checker.begin(), pg.checker.end(), pigment_is_opaque);
     case Pigment::Pattern::ImageMap:
-      return !pg.image->has_alpha && pg.image_filter_all == 0 && pg.image_transmit_all == 0 && !pg.once;
+      return !pg.image->has_alpha && pg.image_filter_all == 0 && pg.image_transmit_all == 0 &&
+             !pg.once;
     default:
       if (!pg.pigment_map.empty()) {
         return std::all_of(pg.pigment_map.begin(), pg.pigment_map.end(),
                            [](const PigmentMapEntry& e) { return pigment_is_opaque(e.pigment); });
       }
-      return std::all_of(pg.color_map.begin(), pg.color_map.end(),
-                         [](const ColorMapEntry& e) { return e.colour.filter == 0 && e.colour.transmit == 0; });
+      return std::all_of(pg.color_map.begin(), pg.color_map.end(), [](const ColorMapEntry& e) {
+        return e.colour.filter == 0 && e.colour.transmit == 0;
+      });
   }
   return false;
 }

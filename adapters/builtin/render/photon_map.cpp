@@ -1,14 +1,14 @@
 #include "adapters/builtin/render/photon_map.h"
 
-#include <algorithm>
-#include <cmath>
-#include <cstring>
-#include <numbers>
-
 #include "adapters/builtin/render/sampling.h"
 #include "adapters/builtin/render/scattering.h"
 #include "adapters/engine.h"
 #include "dispatcher/core/parallel.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numbers>
 
 namespace dispatcher::builtin {
 
@@ -65,8 +65,7 @@ bool lights(const Light& light, const Caster& c) {
   if (d <= c.radius) return true;
   const double centre_angle = std::acos(std::clamp(dot(to / d, light.direction), -1.0, 1.0));
   const double half_width = std::asin(std::min(1.0, c.radius / d));
-  const double edge = light.cos_radius > 0 ? std::acos(std::max(0.0, light.cos_falloff))
-                                           : kPi / 2;
+  const double edge = light.cos_radius > 0 ? std::acos(std::max(0.0, light.cos_falloff)) : kPi / 2;
   return centre_angle - half_width < edge;
 }
 
@@ -83,8 +82,8 @@ struct Shooter {
   const World& world;
   const PhotonSettings& settings;
   std::vector<Caster> casters;
-  std::vector<std::size_t> light_of;       // photon-emitting lights, by index into lights()
-  std::vector<long long> first_photon;     // per emitting light; with a final total
+  std::vector<std::size_t> light_of;    // photon-emitting lights, by index into lights()
+  std::vector<long long> first_photon;  // per emitting light; with a final total
 
   void shoot(long long index, std::vector<Photon>& out) const;
 };
@@ -95,7 +94,7 @@ void Shooter::shoot(long long index, std::vector<Photon>& out) const {
   const Light& light = world.lights()[light_of[k]];
   const long long n_light = first_photon[k + 1] - first_photon[k];
   const WhiteNoise rng(static_cast<std::uint32_t>(index), static_cast<std::uint32_t>(index >> 32),
-                         0, settings.seed ^ kPhotonSeed);
+                       0, settings.seed ^ kPhotonSeed);
   const Vec3 origin = light.point(rng.get(0), rng.get(1));
 
   // Directions: choose a caster's cone by its solid angle, then uniformly inside it. Cones
@@ -121,7 +120,8 @@ void Shooter::shoot(long long index, std::vector<Photon>& out) const {
   const double phi = 2 * kPi * rng.get(4);
   Vec3 s, t;
   orthonormal_basis(axis, s, t);
-  const Vec3 dir = normalize(s * (sin_t * std::cos(phi)) + t * (sin_t * std::sin(phi)) + axis * cos_t);
+  const Vec3 dir =
+      normalize(s * (sin_t * std::cos(phi)) + t * (sin_t * std::sin(phi)) + axis * cos_t);
   int covering = 0;
   for (std::size_t c = 0; c < casters.size(); ++c) {
     if (cos_max[c] < 1 &&
@@ -291,7 +291,8 @@ PhotonMap PhotonMap::from_bytes(const std::vector<std::uint8_t>& bytes) {
   }
   std::memcpy(&radius, bytes.data(), sizeof radius);
   std::vector<Photon> tree((bytes.size() - sizeof radius) / sizeof(Photon));
-  if (!tree.empty()) std::memcpy(tree.data(), bytes.data() + sizeof radius, bytes.size() - sizeof radius);
+  if (!tree.empty())
+    std::memcpy(tree.data(), bytes.data() + sizeof radius, bytes.size() - sizeof radius);
   if (!(radius > 0) || !std::isfinite(radius)) {
     throw Error("builtin: a shared photon map has the gather radius " + std::to_string(radius));
   }
@@ -313,10 +314,9 @@ void PhotonMap::build_tree(std::size_t lo, std::size_t hi) {
     if (mx[a] - mn[a] > mx[axis] - mn[axis]) axis = a;
   }
   const std::size_t mid = lo + (hi - lo) / 2;
-  std::nth_element(photons_.begin() + lo, photons_.begin() + mid, photons_.begin() + hi,
-                   [axis](const Photon& a, const Photon& b) {
-                     return component(a, axis) < component(b, axis);
-                   });
+  std::nth_element(
+      photons_.begin() + lo, photons_.begin() + mid, photons_.begin() + hi,
+      [axis](const Photon& a, const Photon& b) { return component(a, axis) < component(b, axis); });
   photons_[mid].axis = axis;
   build_tree(lo, mid);
   build_tree(mid + 1, hi);

@@ -12,21 +12,21 @@
 // agrees with the direct light it replaces.
 #pragma once
 
+#include "adapters/builtin/render/world.h"
+
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
-#include "adapters/builtin/render/world.h"
-
 namespace dispatcher::builtin {
 
 struct Photon {
-  double position[3];  // double: a caustic far from the origin keeps its shape
-  float power[3];      // flux (linear colour)
-  float normal[3];     // of the surface, on the side the photon arrived from
-  float irradiance[3]; // estimated from the photon's neighbours when the map is built
-  float reach;         // the radius of that estimate: the photon stands for no point farther
-  std::uint32_t axis;  // kd-tree split axis of this node
+  double position[3];        // double: a caustic far from the origin keeps its shape
+  float power[3];            // flux (linear colour)
+  float normal[3];           // of the surface, on the side the photon arrived from
+  float irradiance[3];       // estimated from the photon's neighbours when the map is built
+  float reach;               // the radius of that estimate: the photon stands for no point farther
+  std::uint32_t axis;        // kd-tree split axis of this node
   std::uint32_t unused = 0;  // no padding: maps compare and travel as plain bytes
 };
 static_assert(sizeof(Photon) == 72);
@@ -71,7 +71,8 @@ public:
 
 private:
   // Calls f(photon, squared distance) for photons nearer than sqrt(r2); f may shrink r2.
-  template <class F> void visit(std::size_t lo, std::size_t hi, Vec3 p, double& r2, F&& f) const;
+  template <class F>
+  void visit(std::size_t lo, std::size_t hi, Vec3 p, double& r2, F&& f) const;
   void build_tree(std::size_t lo, std::size_t hi);
   void estimate_at_photons(int threads);
 

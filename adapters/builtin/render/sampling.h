@@ -3,9 +3,9 @@
 // Any split of an image into tiles and sample ranges therefore reproduces the same pixels.
 #pragma once
 
-#include <cstdint>
-
 #include "adapters/builtin/geometry/vecmath.h"
+
+#include <cstdint>
 
 namespace dispatcher::builtin {
 
@@ -21,8 +21,8 @@ inline std::uint64_t mix64(std::uint64_t z) {
 class WhiteNoise {
 public:
   WhiteNoise(std::uint32_t x, std::uint32_t y, std::uint32_t sample, std::uint64_t seed)
-      : key_(mix64(mix64(mix64(seed + 0x9e3779b97f4a7c15ULL) ^
-                         ((std::uint64_t{x} << 32) | y)) ^ sample)) {}
+      : key_(mix64(mix64(mix64(seed + 0x9e3779b97f4a7c15ULL) ^ ((std::uint64_t{x} << 32) | y)) ^
+                   sample)) {}
   // Uniform in [0, 1).
   double get(std::uint32_t dimension) const {
     const std::uint64_t h = mix64(key_ ^ ((dimension + 1ULL) * 0xd1b54a32d192ed03ULL));

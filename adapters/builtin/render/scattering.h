@@ -3,10 +3,10 @@
 // same surfaces.
 #pragma once
 
+#include "adapters/builtin/render/world.h"
+
 #include <algorithm>
 #include <cmath>
-
-#include "adapters/builtin/render/world.h"
 
 namespace dispatcher::builtin {
 

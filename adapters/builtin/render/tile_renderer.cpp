@@ -1,11 +1,11 @@
 #include "adapters/builtin/render/tile_renderer.h"
 
+#include "dispatcher/core/parallel.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <vector>
-
-#include "dispatcher/core/parallel.h"
 
 namespace dispatcher::builtin {
 

@@ -1,13 +1,13 @@
 // Renders a bucket: for each pixel of its rectangle, the mean of its samples
-// [sample_begin, sample_end), accumulated in sample order in a compensated double sum. Rows are shared out
-// among threads; since every sample is a pure function of (pixel, sample index), neither the
-// thread count nor the tiling changes a single bit of the result.
+// [sample_begin, sample_end), accumulated in sample order in a compensated double sum. Rows are
+// shared out among threads; since every sample is a pure function of (pixel, sample index), neither
+// the thread count nor the tiling changes a single bit of the result.
 #pragma once
-
-#include <functional>
 
 #include "adapters/builtin/geometry/vecmath.h"
 #include "adapters/engine.h"
+
+#include <functional>
 
 namespace dispatcher::builtin {
 

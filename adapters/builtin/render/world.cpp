@@ -1,12 +1,12 @@
 #include "adapters/builtin/render/world.h"
 
+#include "adapters/builtin/render/sampling.h"
+#include "adapters/engine.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <set>
-
-#include "adapters/builtin/render/sampling.h"
-#include "adapters/engine.h"
 
 namespace dispatcher::builtin {
 
@@ -31,8 +31,8 @@ bool is_similarity(const Matrix34& m, double& s) {
 }
 
 bool is_axis_aligned(const Matrix34& m) {
-  return m.m[0][1] == 0 && m.m[0][2] == 0 && m.m[1][0] == 0 && m.m[1][2] == 0 &&
-         m.m[2][0] == 0 && m.m[2][1] == 0;
+  return m.m[0][1] == 0 && m.m[0][2] == 0 && m.m[1][0] == 0 && m.m[1][2] == 0 && m.m[2][0] == 0 &&
+         m.m[2][1] == 0;
 }
 
 double srgb_decode(double v) {
@@ -92,10 +92,10 @@ Color InteriorRecord::fade(double d, bool shadow) const {
 struct World::Inherited {
   const Texture* texture = nullptr;  // with its pigment placed by `texture_world`
   Transform texture_world;
-  std::int64_t interior = -1;        // index into interiors_, -1: none yet
+  std::int64_t interior = -1;  // index into interiors_, -1: none yet
   std::uint8_t flags = kCastsShadow;
   bool invert = false;
-  bool in_csg = false;               // inside an intersection, difference or merge
+  bool in_csg = false;  // inside an intersection, difference or merge
 };
 
 World::World(const Scene& scene, int width, int height) : camera_(scene.camera, width, height) {
@@ -194,8 +194,8 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
   const Vec3 eye = camera_.location();
   for (const auto* list : {&primitives_, &unbounded_}) {
     for (const Primitive& p : *list) {
-      if (inside(p, geometry_, eye) &&
-          std::find(camera_interiors_.begin(), camera_interiors_.end(), p.interior) == camera_interiors_.end()) {
+      if (inside(p, geometry_, eye) && std::find(camera_interiors_.begin(), camera_interiors_.end(),
+                                                 p.interior) == camera_interiors_.end()) {
         camera_interiors_.push_back(p.interior);
       }
     }
@@ -203,17 +203,41 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
 
   auto describe = [&](const Primitive& p, auto&& self) -> void {
     switch (p.type) {
-      case ShapeType::Sphere: features.insert("spheres"); break;
-      case ShapeType::TransformedSphere: features.insert("spheres"); features.insert("transforms"); break;
-      case ShapeType::Box: features.insert("boxes"); break;
-      case ShapeType::TransformedBox: features.insert("boxes"); features.insert("transforms"); break;
-      case ShapeType::Triangle: features.insert("triangles"); break;
-      case ShapeType::SmoothTriangle: features.insert("smooth_triangles"); break;
-      case ShapeType::Plane: features.insert("planes"); break;
-      case ShapeType::Cylinder: features.insert("cylinders"); break;
-      case ShapeType::Cone: features.insert("cones"); break;
-      case ShapeType::Disc: features.insert("discs"); break;
-      case ShapeType::Torus: features.insert("tori"); break;
+      case ShapeType::Sphere:
+        features.insert("spheres");
+        break;
+      case ShapeType::TransformedSphere:
+        features.insert("spheres");
+        features.insert("transforms");
+        break;
+      case ShapeType::Box:
+        features.insert("boxes");
+        break;
+      case ShapeType::TransformedBox:
+        features.insert("boxes");
+        features.insert("transforms");
+        break;
+      case ShapeType::Triangle:
+        features.insert("triangles");
+        break;
+      case ShapeType::SmoothTriangle:
+        features.insert("smooth_triangles");
+        break;
+      case ShapeType::Plane:
+        features.insert("planes");
+        break;
+      case ShapeType::Cylinder:
+        features.insert("cylinders");
+        break;
+      case ShapeType::Cone:
+        features.insert("cones");
+        break;
+      case ShapeType::Disc:
+        features.insert("discs");
+        break;
+      case ShapeType::Torus:
+        features.insert("tori");
+        break;
       case ShapeType::Csg:
         features.insert("csg");
         for (const Primitive& c : geometry_.csg[p.extra].children) self(c, self);
@@ -368,7 +392,8 @@ void World::add_object(const ObjectNode& o, const Transform& parent, const Inher
   }
 }
 
-World::Inherited World::inherit(const ObjectNode& o, const Transform& parent, const Inherited& from) {
+World::Inherited World::inherit(const ObjectNode& o, const Transform& parent,
+                                const Inherited& from) {
   Inherited in = from;
   // A CSG's texture and interior apply to the children that have none of their own.
   if (o.texture) {
@@ -397,9 +422,15 @@ void World::add_csg(const ObjectNode& o, const Transform& xf, const Inherited& i
   }
   CsgNode node;
   switch (o.kind) {
-    case ObjectNode::Kind::Union: node.op = CsgNode::Op::Union; break;
-    case ObjectNode::Kind::Merge: node.op = CsgNode::Op::Merge; break;
-    default: node.op = CsgNode::Op::Intersection; break;
+    case ObjectNode::Kind::Union:
+      node.op = CsgNode::Op::Union;
+      break;
+    case ObjectNode::Kind::Merge:
+      node.op = CsgNode::Op::Merge;
+      break;
+    default:
+      node.op = CsgNode::Op::Intersection;
+      break;
   }
   if (in.invert) {  // De Morgan: the complement of a union is the intersection of complements
     node.op = node.op == CsgNode::Op::Intersection ? CsgNode::Op::Merge : CsgNode::Op::Intersection;
@@ -437,9 +468,12 @@ void World::add_csg_node(CsgNode node, const Inherited& in, std::vector<Primitiv
   p.interior = static_cast<std::uint32_t>(in.interior);
   p.extra = static_cast<std::uint32_t>(geometry_.csg.size() - 1);
   // The node carries no inversion of its own: it was pushed into the leaves.
-  if (into) into->push_back(p);
-  else if (b.is_finite()) primitives_.push_back(p);
-  else unbounded_.push_back(p);
+  if (into)
+    into->push_back(p);
+  else if (b.is_finite())
+    primitives_.push_back(p);
+  else
+    unbounded_.push_back(p);
 }
 
 void World::add_mesh(const MeshData& mesh, const Transform& xf, const Inherited& in,
@@ -545,7 +579,8 @@ bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
     }
     case ObjectNode::Kind::Triangle:
     case ObjectNode::Kind::SmoothTriangle: {
-      p.type = o.kind == ObjectNode::Kind::Triangle ? ShapeType::Triangle : ShapeType::SmoothTriangle;
+      p.type =
+          o.kind == ObjectNode::Kind::Triangle ? ShapeType::Triangle : ShapeType::SmoothTriangle;
       p.a = xf.point(o.a);
       p.b = xf.point(o.b);
       p.c = xf.point(o.c);
@@ -667,9 +702,7 @@ Color World::visibility(Vec3 from, Vec3 to, bool refractors_block) const {
   return through;
 }
 
-Color World::escape_radiance(Vec3 d) const {
-  return sky_ ? linear(sky_raw(d)) : background_;
-}
+Color World::escape_radiance(Vec3 d) const { return sky_ ? linear(sky_raw(d)) : background_; }
 
 Color World::sky_raw(Vec3 d) const {
   // POV-Ray 3.7: sky_sphere pigments are layers (the last written is the outermost), then the

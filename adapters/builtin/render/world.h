@@ -5,26 +5,26 @@
 // textures and finishes.
 #pragma once
 
-#include <map>
-#include <string>
-#include <vector>
-
 #include "adapters/builtin/geometry/bvh.h"
+#include "adapters/builtin/geometry/shapes.h"
 #include "adapters/builtin/render/camera.h"
 #include "adapters/builtin/render/patterns.h"
 #include "adapters/builtin/sdl/scene.h"
-#include "adapters/builtin/geometry/shapes.h"
+
+#include <map>
+#include <string>
+#include <vector>
 
 namespace dispatcher::builtin {
 
 // How the path model lets a POV-Ray texture scatter light (SUBSET.md, "Materials", explains
 // the mapping). diffuse + mirror + transmission <= 1 per channel, so no path gains energy.
 struct Material {
-  Color emission;      // pigment * (ambient * ambient_light + emission), times opacity
-  Color diffuse;       // Lambertian reflectance
-  Color phong;         // highlight weight; the highlight has the light's colour
+  Color emission;  // pigment * (ambient * ambient_light + emission), times opacity
+  Color diffuse;   // Lambertian reflectance
+  Color phong;     // highlight weight; the highlight has the light's colour
   double phong_size = 40;
-  Color specular;      // Blinn highlight weight (POV-Ray's `specular`)
+  Color specular;  // Blinn highlight weight (POV-Ray's `specular`)
   double specular_exponent = 20;
   Color mirror;        // perfect specular reflection
   Color transmission;  // light passing the surface: refracted when ior != 1
@@ -41,8 +41,8 @@ struct TextureRecord {
   Pigment pigment;
   Matrix34 to_pattern;  // world point -> the pigment's pattern space
   Finish finish;
-  bool solid = true;    // a uniform colour: evaluating it needs no point
-  bool opaque = true;   // POV-Ray's opaque flag: no filter or transmit anywhere
+  bool solid = true;             // a uniform colour: evaluating it needs no point
+  bool opaque = true;            // POV-Ray's opaque flag: no filter or transmit anywhere
   std::optional<Normal> normal;  // a `normal { }` that tilts the shading normal
   Transform normal_space;        // the normal's pattern space -> world
 };
@@ -63,7 +63,7 @@ struct Light {
   double fade_distance = 0, fade_power = 0;
   bool shadowless = false;
   bool spotlight = false;
-  Vec3 direction{0, 0, 1};               // spotlight: towards point_at
+  Vec3 direction{0, 0, 1};  // spotlight: towards point_at
   double cos_radius = 1, cos_falloff = 1, tightness = 0;
   bool area = false;
   Vec3 axis1, axis2;
@@ -81,7 +81,7 @@ struct Light {
 struct Hit {
   double t = 0;
   const Primitive* primitive = nullptr;  // the leaf that was hit
-  Vec3 point, normal;  // normal: outward (for inverse leaves too), unit length, smoothed
+  Vec3 point, normal;     // normal: outward (for inverse leaves too), unit length, smoothed
   Vec3 error;             // the exact hit lies within point +- error (shapes.h, SurfacePoint)
   Vec3 geometric_normal;  // unsmoothed, on the same side as normal
 };
@@ -118,7 +118,9 @@ public:
   // Nearest hit in (tmin, tmax); primitives with any of `skip` flags are passed over
   // (kNoImage for camera rays, kNoReflection for reflected rays).
   bool intersect(const Ray& ray, double tmin, double tmax, Hit& hit, std::uint8_t skip = 0) const;
-  bool intersect(const Ray& ray, double tmax, Hit& hit) const { return intersect(ray, 0, tmax, hit); }
+  bool intersect(const Ray& ray, double tmax, Hit& hit) const {
+    return intersect(ray, 0, tmax, hit);
+  }
   // The hits of primitives that cast shadows in (tmin, tmax), nearest first, each at least
   // `gap` beyond the one before (POV-Ray moves its shadow ray to each hit and ignores what is
   // nearer than its tolerance); `on_hit` returns false to stop.
@@ -194,7 +196,8 @@ private:
   bool leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p);
   std::uint32_t texture_for(const Texture& texture, const Transform& world_pigment);
   std::uint32_t interior_for(const Interior* interior);
-  Material make_material(const RGBFT& pigment, const Finish& finish, const InteriorRecord& in) const;
+  Material make_material(const RGBFT& pigment, const Finish& finish,
+                         const InteriorRecord& in) const;
 
   Camera camera_;
   std::vector<Light> lights_;
@@ -218,7 +221,7 @@ private:
   int max_trace_level_ = 0;
   double adc_bailout_ = 1.0 / 255;
   double extent_ = 1;
-  bool has_normals_ = false;  // some texture has a normal { }
+  bool has_normals_ = false;    // some texture has a normal { }
   bool opaque_shadows_ = true;  // no filter/transmit/no_shadow: any hit blocks the light
   std::vector<std::uint32_t> camera_interiors_;
   std::vector<std::string> features_;

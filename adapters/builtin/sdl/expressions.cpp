@@ -1,13 +1,13 @@
 // Expressions: floats, vectors and colours, with POV-Ray's precedence and promotion rules.
-#include <algorithm>
-#include <cmath>
-#include <cstdint>
-#include <numbers>
-
 #include "adapters/builtin/sdl/keywords.h"
 #include "adapters/builtin/sdl/parser.h"
 #include "adapters/builtin/sdl/parser_internal.h"
 #include "adapters/engine.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
 
 namespace dispatcher::builtin {
 
@@ -36,7 +36,8 @@ Numeric Parser::parse_or(bool in_vector) {
   while (raw_peek().is("|")) {
     const Token op = raw_next();
     const Numeric r = parse_and(in_vector);
-    l = make_float((std::abs(to_float(l, op)) > kEpsilon) || (std::abs(to_float(r, op)) > kEpsilon));
+    l = make_float((std::abs(to_float(l, op)) > kEpsilon) ||
+                   (std::abs(to_float(r, op)) > kEpsilon));
   }
   return l;
 }
@@ -46,7 +47,8 @@ Numeric Parser::parse_and(bool in_vector) {
   while (raw_peek().is("&")) {
     const Token op = raw_next();
     const Numeric r = parse_comparison(in_vector);
-    l = make_float((std::abs(to_float(l, op)) > kEpsilon) && (std::abs(to_float(r, op)) > kEpsilon));
+    l = make_float((std::abs(to_float(l, op)) > kEpsilon) &&
+                   (std::abs(to_float(r, op)) > kEpsilon));
   }
   return l;
 }
@@ -62,12 +64,18 @@ Numeric Parser::parse_comparison(bool in_vector) {
     const Token op = raw_next();
     const double a = to_float(l, op), b = to_float(parse_additive(), op);
     bool r = false;
-    if (s == "<") r = a < b;
-    else if (s == "<=") r = a <= b;
-    else if (s == "=") r = std::abs(a - b) < kEpsilon;
-    else if (s == "!=") r = std::abs(a - b) >= kEpsilon;
-    else if (s == ">=") r = a >= b;
-    else r = a > b;
+    if (s == "<")
+      r = a < b;
+    else if (s == "<=")
+      r = a <= b;
+    else if (s == "=")
+      r = std::abs(a - b) < kEpsilon;
+    else if (s == "!=")
+      r = std::abs(a - b) >= kEpsilon;
+    else if (s == ">=")
+      r = a >= b;
+    else
+      r = a > b;
     l = make_float(r ? 1 : 0);
   }
 }
@@ -83,10 +91,18 @@ Numeric combine(const Numeric& l, const Numeric& r, char op) {
     const double a = l.is_float() ? l.c[0] : l.c[i];
     const double b = r.is_float() ? r.c[0] : r.c[i];
     switch (op) {
-      case '+': out.c[i] = a + b; break;
-      case '-': out.c[i] = a - b; break;
-      case '*': out.c[i] = a * b; break;
-      default: out.c[i] = a / b; break;
+      case '+':
+        out.c[i] = a + b;
+        break;
+      case '-':
+        out.c[i] = a - b;
+        break;
+      case '*':
+        out.c[i] = a * b;
+        break;
+      default:
+        out.c[i] = a / b;
+        break;
     }
   }
   return out;
@@ -115,7 +131,8 @@ Numeric Parser::parse_multiplicative() {
     }
     l = combine(l, r, op.text[0]);
     for (int i = 0; i < l.size; ++i) {
-      if (!std::isfinite(l.c[i])) fail(op, "the result of '" + op.text + "' is not a finite number");
+      if (!std::isfinite(l.c[i]))
+        fail(op, "the result of '" + op.text + "' is not a finite number");
     }
   }
   return l;
@@ -147,11 +164,16 @@ Numeric Parser::parse_postfix() {
     const Token dot = raw_next();
     const Token m = raw_next();
     int index = -1;
-    if (m.is("x") || m.is("u") || m.is("red")) index = 0;
-    else if (m.is("y") || m.is("v") || m.is("green")) index = 1;
-    else if (m.is("z") || m.is("blue")) index = 2;
-    else if (m.is("t") || m.is("filter")) index = 3;
-    else if (m.is("transmit")) index = 4;
+    if (m.is("x") || m.is("u") || m.is("red"))
+      index = 0;
+    else if (m.is("y") || m.is("v") || m.is("green"))
+      index = 1;
+    else if (m.is("z") || m.is("blue"))
+      index = 2;
+    else if (m.is("t") || m.is("filter"))
+      index = 3;
+    else if (m.is("transmit"))
+      index = 4;
     else if (m.is("gray") || m.is("grey")) {
       v = make_float(0.297 * v.c[0] + 0.589 * v.c[1] + 0.114 * v.c[2]);
       continue;
@@ -189,7 +211,8 @@ Numeric Parser::parse_primary() {
       v.c[v.size++] = c.c[0];
       // POV-Ray's commas between components are optional: `<4 0 0>` is `<4, 0, 0>` (and
       // `<4 -1>` is `<3>`, as the expression reads on).
-      if (const Token& ahead = peek(); !ahead.is(",") && !ahead.is(">") && starts_expression(ahead)) {
+      if (const Token& ahead = peek();
+          !ahead.is(",") && !ahead.is(">") && starts_expression(ahead)) {
         continue;
       }
       const Token sep = next();
@@ -295,7 +318,8 @@ Numeric Parser::parse_function(const Token& name) {
   if (f == "min" || f == "max") {
     arity(1, 64);
     double r = num(0);
-    for (std::size_t i = 1; i < args.size(); ++i) r = f == "min" ? std::min(r, num(i)) : std::max(r, num(i));
+    for (std::size_t i = 1; i < args.size(); ++i)
+      r = f == "min" ? std::min(r, num(i)) : std::max(r, num(i));
     return make_float(r);
   }
   if (f == "select") {
@@ -423,12 +447,15 @@ Numeric Parser::parse_color_body(const Token& start) {
         c.c[4] = comp(4);
       }
     } else if (p.kind == TokenKind::Word &&
-               (p.text == "red" || p.text == "green" || p.text == "blue" ||
-                p.text == "filter" || p.text == "transmit")) {
+               (p.text == "red" || p.text == "green" || p.text == "blue" || p.text == "filter" ||
+                p.text == "transmit")) {
       const Token k = raw_next();
       const double v = to_float(parse_additive(), k);
-      const int i = k.text == "red" ? 0 : k.text == "green" ? 1 : k.text == "blue" ? 2
-                                      : k.text == "filter" ? 3 : 4;
+      const int i = k.text == "red"      ? 0
+                    : k.text == "green"  ? 1
+                    : k.text == "blue"   ? 2
+                    : k.text == "filter" ? 3
+                                         : 4;
       c.c[i] = v;
     } else if (!any && p.kind != TokenKind::Directive && starts_expression(p)) {
       whole = true;

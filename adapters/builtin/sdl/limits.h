@@ -10,14 +10,14 @@
 namespace dispatcher::builtin {
 
 struct ParserLimits {
-  std::size_t include_depth = 64;     // nested #include files
-  std::size_t macro_depth = 200;      // nested macro calls (recursion)
-  long loop_iterations = 1'000'000;   // iterations of one #while or #for
-  long long tokens = 50'000'000;      // tokens read in one parse, loops and macros included
-  long long objects = 200'000;        // objects (shapes and CSG nodes) in a scene
+  std::size_t include_depth = 64;        // nested #include files
+  std::size_t macro_depth = 200;         // nested macro calls (recursion)
+  long loop_iterations = 1'000'000;      // iterations of one #while or #for
+  long long tokens = 50'000'000;         // tokens read in one parse, loops and macros included
+  long long objects = 200'000;           // objects (shapes and CSG nodes) in a scene
   long long mesh_triangles = 4'000'000;  // triangles of all meshes together
   std::size_t string_length = 1 << 20;   // characters of a string expression
-  int nesting = 256;                  // nested braces, parentheses and directives
+  int nesting = 256;                     // nested braces, parentheses and directives
 };
 
 }  // namespace dispatcher::builtin

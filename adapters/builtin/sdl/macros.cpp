@@ -2,13 +2,13 @@
 // binds the arguments as the body's #local identifiers and reads the body like an included
 // file, so a macro may stand for any run of tokens: a number, a colour, an object, several
 // objects, directives.
-#include <algorithm>
-
 #include "adapters/builtin/sdl/keywords.h"
 #include "adapters/builtin/sdl/limits.h"
 #include "adapters/builtin/sdl/parser.h"
 #include "adapters/builtin/sdl/parser_internal.h"
 #include "adapters/engine.h"
+
+#include <algorithm>
 
 namespace dispatcher::builtin {
 
@@ -26,7 +26,8 @@ void Parser::define_macro(const Token& d) {
   m->name = name.text;
   // The parameter list is read raw: nothing in it is expanded.
   const Token open = raw_next();
-  if (!open.is("(")) fail(open, "expected '(' after '#macro " + name.text + "', found " + open.describe());
+  if (!open.is("("))
+    fail(open, "expected '(' after '#macro " + name.text + "', found " + open.describe());
   for (;;) {
     const Token p = raw_next();
     if (p.is(")") && m->parameters.empty()) break;
@@ -39,7 +40,8 @@ void Parser::define_macro(const Token& d) {
     m->parameters.push_back(p.text);
     const Token sep = raw_next();
     if (sep.is(")")) break;
-    if (!sep.is(",")) fail(sep, "expected ',' or ')' in '#macro " + name.text + "', found " + sep.describe());
+    if (!sep.is(","))
+      fail(sep, "expected ',' or ')' in '#macro " + name.text + "', found " + sep.describe());
   }
   const Input& in = inputs_.back();
   m->source = in.tokenizer;
@@ -70,8 +72,8 @@ void Parser::call_macro(const Token& name, std::shared_ptr<const MacroDef> macro
   for (std::size_t i = 0; i < m.parameters.size(); ++i) {
     const Token t = peek();
     if (t.is(")")) {
-      fail(t, "macro '" + m.name + "' takes " + std::to_string(m.parameters.size()) +
-                  " argument" + (m.parameters.size() == 1 ? "" : "s") + ", got " + std::to_string(i));
+      fail(t, "macro '" + m.name + "' takes " + std::to_string(m.parameters.size()) + " argument" +
+                  (m.parameters.size() == 1 ? "" : "s") + ", got " + std::to_string(i));
     }
     // Anything a #declare can hold: a number, colour or string expression, an identifier, or
     // a pigment { }, texture { }, object, ... block.
@@ -96,22 +98,24 @@ void Parser::call_macro(const Token& name, std::shared_ptr<const MacroDef> macro
     const Token sep = next();
     if (i + 1 < m.parameters.size()) {
       if (!sep.is(",")) {
-        fail(sep, sep.is(")") ? "macro '" + m.name + "' takes " +
-                                    std::to_string(m.parameters.size()) + " arguments, got " +
-                                    std::to_string(i + 1)
-                              : "expected ',' between the arguments of '" + m.name + "', found " +
-                                    sep.describe());
+        fail(sep, sep.is(")")
+                      ? "macro '" + m.name + "' takes " + std::to_string(m.parameters.size()) +
+                            " arguments, got " + std::to_string(i + 1)
+                      : "expected ',' between the arguments of '" + m.name + "', found " +
+                            sep.describe());
       }
     } else if (!sep.is(")")) {
-      fail(sep, sep.is(",") ? "macro '" + m.name + "' takes " + std::to_string(m.parameters.size()) +
-                                  " argument" + (m.parameters.size() == 1 ? "" : "s") + ", got more"
-                            : "expected ')' after the arguments of '" + m.name + "', found " +
-                                  sep.describe());
+      fail(sep,
+           sep.is(",")
+               ? "macro '" + m.name + "' takes " + std::to_string(m.parameters.size()) +
+                     " argument" + (m.parameters.size() == 1 ? "" : "s") + ", got more"
+               : "expected ')' after the arguments of '" + m.name + "', found " + sep.describe());
     }
   }
   if (m.parameters.empty()) {
     const Token close = next();
-    if (!close.is(")")) fail(close, "macro '" + m.name + "' takes no arguments, found " + close.describe());
+    if (!close.is(")"))
+      fail(close, "macro '" + m.name + "' takes no arguments, found " + close.describe());
   }
   // The call's tokens are all read; the body follows them in the stream.
   Input in;

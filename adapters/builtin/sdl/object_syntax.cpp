@@ -1,20 +1,21 @@
 // Object syntax: shapes, CSG, meshes, object { Identifier }, and the object modifiers.
-#include <cmath>
-
 #include "adapters/builtin/sdl/keywords.h"
 #include "adapters/builtin/sdl/limits.h"
 #include "adapters/builtin/sdl/parser.h"
 #include "adapters/builtin/sdl/parser_internal.h"
 #include "adapters/engine.h"
 
+#include <cmath>
+
 namespace dispatcher::builtin {
 
 using namespace parser_internal;
 
 bool Parser::is_object_keyword(const Token& t) {
-  static const char* const words[] = {"sphere", "plane", "box", "triangle", "smooth_triangle",
-                                      "cylinder", "cone", "disc", "torus", "mesh", "mesh2",
-                                      "union", "merge", "intersection", "difference", "object"};
+  static const char* const words[] = {"sphere",          "plane",        "box",        "triangle",
+                                      "smooth_triangle", "cylinder",     "cone",       "disc",
+                                      "torus",           "mesh",         "mesh2",      "union",
+                                      "merge",           "intersection", "difference", "object"};
   if (t.kind != TokenKind::Word) return false;
   for (const char* w : words)
     if (t.text == w) return true;
@@ -113,7 +114,8 @@ ObjectNode Parser::parse_object(const Token& keyword) {
     if (starts_expression(peek())) {
       const Token hat = peek();
       o.radius2 = parse_float();
-      if (o.radius2 < 0 || o.radius2 >= o.radius) fail(hat, "a disc's hole must be smaller than the disc");
+      if (o.radius2 < 0 || o.radius2 >= o.radius)
+        fail(hat, "a disc's hole must be smaller than the disc");
     }
   } else if (k == "torus") {
     o.kind = ObjectNode::Kind::Torus;
@@ -145,7 +147,8 @@ ObjectNode Parser::parse_object(const Token& keyword) {
       return o;
     }
     if (!v) {
-      if (const Value* u = find(id.text); u && u->kind == Value::Kind::Unsupported) fail_unsupported(id, *u);
+      if (const Value* u = find(id.text); u && u->kind == Value::Kind::Unsupported)
+        fail_unsupported(id, *u);
       if (id.kind == TokenKind::Word && !find(id.text) && !is_povray_keyword(id.text)) {
         fail(id, "unknown identifier '" + id.text + "' in 'object' (missing #declare?)");
       }
@@ -214,7 +217,8 @@ void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
     } else if (t.is("hollow")) {
       // Only media care whether an object is hollow, and media are outside the subset.
       if (starts_expression(peek())) parse_float();
-    } else if (t.is("open") && (o.kind == ObjectNode::Kind::Cylinder || o.kind == ObjectNode::Kind::Cone)) {
+    } else if (t.is("open") &&
+               (o.kind == ObjectNode::Kind::Cylinder || o.kind == ObjectNode::Kind::Cone)) {
       o.open = true;
     } else if (t.is("sturm") && o.kind == ObjectNode::Kind::Torus) {
       // The torus is always solved to full precision.
@@ -275,7 +279,8 @@ void Parser::parse_mesh(ObjectNode& o, const Token& keyword) {
     }
     if (degenerate(p[0], p[1], p[2])) continue;
     if (++triangles_ > limits.mesh_triangles) {
-      fail(t, "the scene has more than " + std::to_string(limits.mesh_triangles) + " mesh triangles");
+      fail(t,
+           "the scene has more than " + std::to_string(limits.mesh_triangles) + " mesh triangles");
     }
     MeshData::Triangle tri;
     for (int i = 0; i < 3; ++i) {
@@ -328,8 +333,9 @@ void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
       next();
       expect_symbol("{", t);
       const long long n = count(t);
-      std::vector<Vec3>* out = t.is("vertex_vectors") ? &mesh->vertices
-                               : t.is("normal_vectors") ? &mesh->normals : nullptr;
+      std::vector<Vec3>* out = t.is("vertex_vectors")   ? &mesh->vertices
+                               : t.is("normal_vectors") ? &mesh->normals
+                                                        : nullptr;
       for (long long i = 0; i < n; ++i) {
         skip_comma();
         const Vec3 v = parse_vector();  // uv vectors are read, not used (no uv_mapping)
@@ -343,7 +349,8 @@ void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
       for (long long i = 0; i < n; ++i) {
         skip_comma();
         const Token k = next();
-        if (!k.is("texture")) fail(k, "expected 'texture' in 'texture_list', found " + k.describe());
+        if (!k.is("texture"))
+          fail(k, "expected 'texture' in 'texture_list', found " + k.describe());
         Texture tex = default_texture_;
         parse_texture(tex, k);
         mesh->textures.push_back(tex);
@@ -354,7 +361,8 @@ void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
       expect_symbol("{", t);
       const long long n = count(t);
       if (t.is("face_indices") && (triangles_ += n) > limits.mesh_triangles) {
-        fail(t, "the scene has more than " + std::to_string(limits.mesh_triangles) + " mesh triangles");
+        fail(t, "the scene has more than " + std::to_string(limits.mesh_triangles) +
+                    " mesh triangles");
       }
       for (long long i = 0; i < n; ++i) {
         std::array<int, 3> f{};
@@ -391,7 +399,8 @@ void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
   }
   if (faces.empty()) fail(keyword, "a mesh2 needs face_indices");
   if (!normal_faces.empty() && normal_faces.size() != faces.size()) {
-    fail(keyword, "'normal_indices' must have one entry per face (" + std::to_string(faces.size()) + ")");
+    fail(keyword,
+         "'normal_indices' must have one entry per face (" + std::to_string(faces.size()) + ")");
   }
   for (std::size_t i = 0; i < faces.size(); ++i) {
     MeshData::Triangle tri;
@@ -404,7 +413,8 @@ void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
       if (!normal_faces.empty()) {
         if (normal_faces[i][k] >= static_cast<int>(mesh->normals.size())) {
           fail(keyword, "face " + std::to_string(i) + " uses normal " +
-                            std::to_string(normal_faces[i][k]) + " of " + std::to_string(mesh->normals.size()));
+                            std::to_string(normal_faces[i][k]) + " of " +
+                            std::to_string(mesh->normals.size()));
         }
         tri.n[k] = normal_faces[i][k];
       }
@@ -414,7 +424,8 @@ void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
       fail(keyword, "face " + std::to_string(i) + " uses texture " + std::to_string(tri.texture) +
                         " of " + std::to_string(mesh->textures.size()));
     }
-    if (degenerate(mesh->vertices[tri.v[0]], mesh->vertices[tri.v[1]], mesh->vertices[tri.v[2]])) continue;
+    if (degenerate(mesh->vertices[tri.v[0]], mesh->vertices[tri.v[1]], mesh->vertices[tri.v[2]]))
+      continue;
     mesh->triangles.push_back(tri);
   }
   if (mesh->triangles.empty()) fail(keyword, "a mesh2 needs at least one triangle with an area");

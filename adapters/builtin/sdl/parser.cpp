@@ -2,17 +2,17 @@
 // expressions.cpp, scene syntax in scene_syntax.cpp, object_syntax.cpp, texture_syntax.cpp.
 #include "adapters/builtin/sdl/parser.h"
 
+#include "adapters/builtin/sdl/keywords.h"
+#include "adapters/builtin/sdl/limits.h"
+#include "adapters/builtin/sdl/parser_internal.h"
+#include "adapters/engine.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <numbers>
 #include <sstream>
-
-#include "adapters/builtin/sdl/keywords.h"
-#include "adapters/builtin/sdl/limits.h"
-#include "adapters/builtin/sdl/parser_internal.h"
-#include "adapters/engine.h"
 
 namespace dispatcher::builtin {
 
@@ -38,11 +38,21 @@ bool read_text(const std::filesystem::path& p, std::string& out) {
 }  // namespace
 
 Parser::Parser() {
-  builtins_ = {{"clock", 0},      {"frame_number", 1}, {"image_width", 320},
-               {"image_height", 240}, {"pi", std::numbers::pi}, {"true", 1},
-               {"yes", 1},        {"on", 1},           {"false", 0},
-               {"no", 0},         {"off", 0},          {"clock_delta", 0},
-               {"initial_clock", 0}, {"final_clock", 0}, {"clock_on", 0}};
+  builtins_ = {{"clock", 0},
+               {"frame_number", 1},
+               {"image_width", 320},
+               {"image_height", 240},
+               {"pi", std::numbers::pi},
+               {"true", 1},
+               {"yes", 1},
+               {"on", 1},
+               {"false", 0},
+               {"no", 0},
+               {"off", 0},
+               {"clock_delta", 0},
+               {"initial_clock", 0},
+               {"final_clock", 0},
+               {"clock_on", 0}};
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -112,8 +122,8 @@ Value* Parser::find_of_kind(const Token& t, Value::Kind kind) {
 Parser::NestingGuard::NestingGuard(Parser& p, const Token& at) : parser(p) {
   if (++parser.nesting_ > parser.limits.nesting) {
     --parser.nesting_;
-    parser.fail(at, "nesting deeper than " + std::to_string(parser.limits.nesting) +
-                        " levels at " + at.describe());
+    parser.fail(at, "nesting deeper than " + std::to_string(parser.limits.nesting) + " levels at " +
+                        at.describe());
   }
 }
 
@@ -144,8 +154,8 @@ std::string Parser::suggestion(const std::string& unknown) const {
   };
   for (const auto& [name, v] : globals_) consider(name);
   // Keywords are lower case; a capitalised word is meant as an identifier.
-  const bool lower = std::none_of(unknown.begin(), unknown.end(),
-                                  [](char c) { return c >= 'A' && c <= 'Z'; });
+  const bool lower =
+      std::none_of(unknown.begin(), unknown.end(), [](char c) { return c >= 'A' && c <= 'Z'; });
   if (lower) {
     for (const auto& [name, v] : builtins_) consider(name);
     for (const char* word : kSubsetKeywords) consider(word);
@@ -371,9 +381,12 @@ void Parser::include(const Token& d) {
     files_read_.push_back(c);
     std::filesystem::path dir = c.parent_path();
     if (dir.empty()) dir = ".";
-    inputs_.push_back(Input{
-        std::make_shared<Tokenizer>(c.lexically_normal().string(), std::move(text)), dir,
-        conditionals_.size(), {}, {}});
+    inputs_.push_back(
+        Input{std::make_shared<Tokenizer>(c.lexically_normal().string(), std::move(text)),
+              dir,
+              conditionals_.size(),
+              {},
+              {}});
     return;
   }
   std::string looked;
@@ -461,7 +474,8 @@ void Parser::declare(const Token& d, bool local) {
     v = declared_value(d, name);
   } catch (const Error& e) {
     const std::string what = e.what();
-    if (!clean || what.find(outside_subset()) == std::string::npos || inputs_.size() <= input) throw;
+    if (!clean || what.find(outside_subset()) == std::string::npos || inputs_.size() <= input)
+      throw;
     inputs_.resize(input + 1);
     conditionals_.resize(conditionals);
     lookahead_.reset();
@@ -532,7 +546,8 @@ Value Parser::declared_value(const Token& d, const Token& name) {
     v.texture = default_texture_;
     parse_texture(v.texture, next());
     // raw_peek: a directive after the value belongs to what follows the declaration.
-    if (raw_peek().is("texture")) fail(raw_peek(), "layered textures" + std::string(outside_subset()));
+    if (raw_peek().is("texture"))
+      fail(raw_peek(), "layered textures" + std::string(outside_subset()));
   } else if (t.is("interior")) {
     v.kind = Value::Kind::Interior;
     parse_interior(v.interior, next());
@@ -638,8 +653,7 @@ void Parser::end_directive(const Token& d) {
   opened.text = c.directive;
   opened.loc = c.opened;
   if (++c.iterations >= limits.loop_iterations) {
-    fail(opened, "'#" + c.directive + "' loop ran " +
-                     std::to_string(limits.loop_iterations) +
+    fail(opened, "'#" + c.directive + "' loop ran " + std::to_string(limits.loop_iterations) +
                      " times (the limit; is its condition ever false?)");
   }
   if (c.type == Conditional::Type::For) {
@@ -704,7 +718,8 @@ void Parser::begin_for(const Token& d) {
   }
   // The body starts after ')': do not let a lookahead token read past it.
   const Token close = raw_next();
-  if (!close.is(")")) fail(close, "expected ')' after the '#for' values, found " + close.describe());
+  if (!close.is(")"))
+    fail(close, "expected ')' after the '#for' values, found " + close.describe());
   Value v;
   v.numeric.c[0] = start;
   v.where = name.loc;
@@ -731,7 +746,8 @@ void Parser::begin_switch(const Token& d) {
   expect_symbol("(", d);
   const double value = parse_float();
   const Token close = raw_next();
-  if (!close.is(")")) fail(close, "expected ')' after the '#switch' value, found " + close.describe());
+  if (!close.is(")"))
+    fail(close, "expected ')' after the '#switch' value, found " + close.describe());
   Conditional c;
   c.type = Conditional::Type::Switch;
   c.opened = d.loc;
@@ -752,7 +768,8 @@ bool Parser::case_matches(const Token& d, double value) {
     match = value >= lo && value <= hi;
   }
   const Token close = raw_next();
-  if (!close.is(")")) fail(close, "expected ')' after '#" + d.text + "', found " + close.describe());
+  if (!close.is(")"))
+    fail(close, "expected ')' after '#" + d.text + "', found " + close.describe());
   return match;
 }
 

@@ -7,6 +7,10 @@
 // token. The limits that keep malformed or hostile input bounded are in limits.h.
 #pragma once
 
+#include "adapters/builtin/sdl/limits.h"
+#include "adapters/builtin/sdl/scene.h"
+#include "adapters/builtin/sdl/tokenizer.h"
+
 #include <array>
 #include <filesystem>
 #include <map>
@@ -14,10 +18,6 @@
 #include <optional>
 #include <string>
 #include <vector>
-
-#include "adapters/builtin/sdl/limits.h"
-#include "adapters/builtin/sdl/scene.h"
-#include "adapters/builtin/sdl/tokenizer.h"
 
 namespace dispatcher::builtin {
 
@@ -34,16 +34,27 @@ struct MacroDef {
   std::string name;
   std::vector<std::string> parameters;
   std::shared_ptr<const class Tokenizer> source;  // the defining file (its text is shared)
-  Tokenizer::Position body;                        // just after the parameter list
-  std::size_t body_end = 0;                        // where its #end starts
-  std::filesystem::path directory;                 // for #include inside the body
+  Tokenizer::Position body;                       // just after the parameter list
+  std::size_t body_end = 0;                       // where its #end starts
+  std::filesystem::path directory;                // for #include inside the body
 };
 
 // What an identifier can stand for.
 struct Value {
   enum class Kind {
-    Numeric, String, Object, Pigment, Finish, Texture, Interior, Camera, Macro, Transform,
-    ColorMap, SkySphere, Normal,
+    Numeric,
+    String,
+    Object,
+    Pigment,
+    Finish,
+    Texture,
+    Interior,
+    Camera,
+    Macro,
+    Transform,
+    ColorMap,
+    SkySphere,
+    Normal,
     Unsupported  // declared with something outside the subset: an error where it is used
   };
   Kind kind = Kind::Numeric;
@@ -66,7 +77,7 @@ struct Value {
   // (-1: global).
   std::string alias_of;
   long alias_scope = -1;
-  SourceLocation where;     // of the declaration
+  SourceLocation where;  // of the declaration
 };
 
 class Parser {
@@ -111,12 +122,12 @@ private:
     enum class Type { If, While, For, Switch };
     Type type = Type::If;
     SourceLocation opened;
-    std::string directive;          // "if", "ifdef", "ifndef", "while", ...: for messages
-    std::size_t input = 0;          // loops: the file and position to go back to
+    std::string directive;  // "if", "ifdef", "ifndef", "while", ...: for messages
+    std::size_t input = 0;  // loops: the file and position to go back to
     Tokenizer::Position condition = {};
     long iterations = 0;
-    std::string variable;           // #for
-    double end = 0, step = 1;       // #for
+    std::string variable;      // #for
+    double end = 0, step = 1;  // #for
     bool is_while() const { return type == Type::While || type == Type::For; }
   };
 

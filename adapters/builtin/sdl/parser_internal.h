@@ -2,9 +2,9 @@
 // scene_syntax.cpp). Not part of the parser's interface.
 #pragma once
 
-#include <string>
-
 #include "adapters/builtin/sdl/parser.h"
+
+#include <string>
 
 namespace dispatcher::builtin::parser_internal {
 
@@ -25,20 +25,34 @@ inline Numeric make_vector(double a, double b, double c) {
 
 inline const char* kind_name(Value::Kind k) {
   switch (k) {
-    case Value::Kind::Numeric: return "a number, vector or colour";
-    case Value::Kind::String: return "a string";
-    case Value::Kind::Object: return "an object";
-    case Value::Kind::Pigment: return "a pigment";
-    case Value::Kind::Finish: return "a finish";
-    case Value::Kind::Texture: return "a texture";
-    case Value::Kind::Interior: return "an interior";
-    case Value::Kind::Camera: return "a camera";
-    case Value::Kind::Macro: return "a macro";
-    case Value::Kind::Transform: return "a transform";
-    case Value::Kind::ColorMap: return "a color_map";
-    case Value::Kind::SkySphere: return "a sky_sphere";
-    case Value::Kind::Normal: return "a normal";
-    case Value::Kind::Unsupported: return "a declaration outside the subset";
+    case Value::Kind::Numeric:
+      return "a number, vector or colour";
+    case Value::Kind::String:
+      return "a string";
+    case Value::Kind::Object:
+      return "an object";
+    case Value::Kind::Pigment:
+      return "a pigment";
+    case Value::Kind::Finish:
+      return "a finish";
+    case Value::Kind::Texture:
+      return "a texture";
+    case Value::Kind::Interior:
+      return "an interior";
+    case Value::Kind::Camera:
+      return "a camera";
+    case Value::Kind::Macro:
+      return "a macro";
+    case Value::Kind::Transform:
+      return "a transform";
+    case Value::Kind::ColorMap:
+      return "a color_map";
+    case Value::Kind::SkySphere:
+      return "a sky_sphere";
+    case Value::Kind::Normal:
+      return "a normal";
+    case Value::Kind::Unsupported:
+      return "a declaration outside the subset";
   }
   return "a value";
 }
@@ -51,39 +65,171 @@ inline bool is_color_keyword(const std::string& w) {
 
 inline bool is_function(const std::string& w) {
   static const char* const names[] = {
-      "abs",  "acos",  "asin",    "atan",    "atan2", "ceil",   "cos",     "degrees",
-      "div",  "exp",   "floor",   "int",     "ln",    "log",    "max",     "min",
-      "mod",  "pow",   "radians", "select",  "sin",   "sqrt",   "tan",     "vcross",
-      "vdot", "vlength", "vnormalize", "vrotate", "defined", "sqr", "sinh", "cosh", "tanh",
-      "asinh", "acosh", "atanh", "vaxis_rotate", "seed", "rand"};
+      "abs",  "acos",    "asin",       "atan",    "atan2",        "ceil", "cos",  "degrees",
+      "div",  "exp",     "floor",      "int",     "ln",           "log",  "max",  "min",
+      "mod",  "pow",     "radians",    "select",  "sin",          "sqrt", "tan",  "vcross",
+      "vdot", "vlength", "vnormalize", "vrotate", "defined",      "sqr",  "sinh", "cosh",
+      "tanh", "asinh",   "acosh",      "atanh",   "vaxis_rotate", "seed", "rand"};
   for (const char* n : names)
     if (w == n) return true;
   return false;
 }
 
 // Words the subset understands somewhere; elsewhere they are misplaced, not unsupported.
-inline constexpr const char* kSubsetKeywords[] = {
-    "adaptive", "adc_bailout", "agate", "agate_turb", "boxed", "bozo", "bump_size", "bumps",
-    "crackle", "cubic_wave", "cylindrical", "dents", "form", "frequency", "granite", "lambda",
-    "leopard", "marble", "metric", "normal", "octaves", "omega", "onion", "phase",
-    "pigment_map", "poly_wave", "radial", "ramp_wave", "ripples", "scallop_wave", "sine_wave",
-    "spherical", "spiral1", "spotted", "triangle_wave", "turbulence", "warp", "waves", "wood",
-    "wrinkles", "albedo", "ambient", "ambient_light", "angle", "aperture",
-    "area_light", "assumed_gamma", "background", "blue", "blur_samples", "box", "brilliance",
-    "camera", "caustics", "checker", "circular", "color", "color_map", "colour", "colour_map",
-    "cone", "conserve_energy", "cylinder", "difference", "diffuse", "direction", "disc",
-    "double_illuminate", "emission", "exponent", "face_indices", "fade_distance", "fade_power",
-    "falloff", "filter", "finish", "focal_point", "fresnel", "global_settings", "gradient",
-    "green", "hollow", "image_map", "inside_vector", "interior", "interpolate", "intersection",
-    "inverse", "ior", "jitter", "light_source", "location", "look_at", "map_type", "matrix",
-    "max_trace_level", "merge", "mesh", "mesh2", "metallic", "no_image", "no_reflection",
-    "no_shadow", "normal_indices", "normal_vectors", "object", "once", "open", "orient",
-    "orthographic", "perspective", "phong", "phong_size", "pigment", "plane", "png",
-    "point_at", "radius", "red", "reflection", "reflection_exponent", "rgb", "rgbf", "rgbft",
-    "rgbt", "right", "rotate", "roughness", "scale", "shadowless", "sky", "sky_sphere",
-    "smooth_triangle", "specular", "sphere", "spotlight", "srgb", "srgbf", "srgbft", "srgbt",
-    "sturm", "texture", "texture_list", "tightness", "torus", "transform", "translate",
-    "transmit", "triangle", "union", "up", "uv_indices", "uv_vectors", "vertex_vectors"};
+inline constexpr const char* kSubsetKeywords[] = {"adaptive",
+                                                  "adc_bailout",
+                                                  "agate",
+                                                  "agate_turb",
+                                                  "boxed",
+                                                  "bozo",
+                                                  "bump_size",
+                                                  "bumps",
+                                                  "crackle",
+                                                  "cubic_wave",
+                                                  "cylindrical",
+                                                  "dents",
+                                                  "form",
+                                                  "frequency",
+                                                  "granite",
+                                                  "lambda",
+                                                  "leopard",
+                                                  "marble",
+                                                  "metric",
+                                                  "normal",
+                                                  "octaves",
+                                                  "omega",
+                                                  "onion",
+                                                  "phase",
+                                                  "pigment_map",
+                                                  "poly_wave",
+                                                  "radial",
+                                                  "ramp_wave",
+                                                  "ripples",
+                                                  "scallop_wave",
+                                                  "sine_wave",
+                                                  "spherical",
+                                                  "spiral1",
+                                                  "spotted",
+                                                  "triangle_wave",
+                                                  "turbulence",
+                                                  "warp",
+                                                  "waves",
+                                                  "wood",
+                                                  "wrinkles",
+                                                  "albedo",
+                                                  "ambient",
+                                                  "ambient_light",
+                                                  "angle",
+                                                  "aperture",
+                                                  "area_light",
+                                                  "assumed_gamma",
+                                                  "background",
+                                                  "blue",
+                                                  "blur_samples",
+                                                  "box",
+                                                  "brilliance",
+                                                  "camera",
+                                                  "caustics",
+                                                  "checker",
+                                                  "circular",
+                                                  "color",
+                                                  "color_map",
+                                                  "colour",
+                                                  "colour_map",
+                                                  "cone",
+                                                  "conserve_energy",
+                                                  "cylinder",
+                                                  "difference",
+                                                  "diffuse",
+                                                  "direction",
+                                                  "disc",
+                                                  "double_illuminate",
+                                                  "emission",
+                                                  "exponent",
+                                                  "face_indices",
+                                                  "fade_distance",
+                                                  "fade_power",
+                                                  "falloff",
+                                                  "filter",
+                                                  "finish",
+                                                  "focal_point",
+                                                  "fresnel",
+                                                  "global_settings",
+                                                  "gradient",
+                                                  "green",
+                                                  "hollow",
+                                                  "image_map",
+                                                  "inside_vector",
+                                                  "interior",
+                                                  "interpolate",
+                                                  "intersection",
+                                                  "inverse",
+                                                  "ior",
+                                                  "jitter",
+                                                  "light_source",
+                                                  "location",
+                                                  "look_at",
+                                                  "map_type",
+                                                  "matrix",
+                                                  "max_trace_level",
+                                                  "merge",
+                                                  "mesh",
+                                                  "mesh2",
+                                                  "metallic",
+                                                  "no_image",
+                                                  "no_reflection",
+                                                  "no_shadow",
+                                                  "normal_indices",
+                                                  "normal_vectors",
+                                                  "object",
+                                                  "once",
+                                                  "open",
+                                                  "orient",
+                                                  "orthographic",
+                                                  "perspective",
+                                                  "phong",
+                                                  "phong_size",
+                                                  "pigment",
+                                                  "plane",
+                                                  "png",
+                                                  "point_at",
+                                                  "radius",
+                                                  "red",
+                                                  "reflection",
+                                                  "reflection_exponent",
+                                                  "rgb",
+                                                  "rgbf",
+                                                  "rgbft",
+                                                  "rgbt",
+                                                  "right",
+                                                  "rotate",
+                                                  "roughness",
+                                                  "scale",
+                                                  "shadowless",
+                                                  "sky",
+                                                  "sky_sphere",
+                                                  "smooth_triangle",
+                                                  "specular",
+                                                  "sphere",
+                                                  "spotlight",
+                                                  "srgb",
+                                                  "srgbf",
+                                                  "srgbft",
+                                                  "srgbt",
+                                                  "sturm",
+                                                  "texture",
+                                                  "texture_list",
+                                                  "tightness",
+                                                  "torus",
+                                                  "transform",
+                                                  "translate",
+                                                  "transmit",
+                                                  "triangle",
+                                                  "union",
+                                                  "up",
+                                                  "uv_indices",
+                                                  "uv_vectors",
+                                                  "vertex_vectors"};
 
 inline bool is_subset_keyword(const std::string& w) {
   for (const char* s : kSubsetKeywords)

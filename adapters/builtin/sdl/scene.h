@@ -2,13 +2,13 @@
 // The parser produces it; world.cpp turns it into the flat arrays the tracers read.
 #pragma once
 
+#include "adapters/builtin/geometry/vecmath.h"
+#include "adapters/builtin/sdl/tokenizer.h"
+
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include "adapters/builtin/sdl/tokenizer.h"
-#include "adapters/builtin/geometry/vecmath.h"
 
 namespace dispatcher::builtin {
 
@@ -39,10 +39,28 @@ enum class Wave { Ramp, Triangle, Sine, Scallop, Cubic, Poly };
 // The same description serves a `normal`'s pattern (Normal below).
 struct Pigment {
   enum class Pattern {
-    Solid, Checker, Gradient, ImageMap,
+    Solid,
+    Checker,
+    Gradient,
+    ImageMap,
     // Patterns with a value in [0, 1], read through the color_map or pigment_map:
-    Bozo, Granite, Marble, Wood, Agate, Wrinkles, Crackle, Leopard, Radial, Ripples, Waves,
-    Onion, Spherical, Cylindrical, Boxed, Dents, Spiral1
+    Bozo,
+    Granite,
+    Marble,
+    Wood,
+    Agate,
+    Wrinkles,
+    Crackle,
+    Leopard,
+    Radial,
+    Ripples,
+    Waves,
+    Onion,
+    Spherical,
+    Cylindrical,
+    Boxed,
+    Dents,
+    Spiral1
   };
   Pattern pattern = Pattern::Solid;
   // Solid: the colour (the default pigment is black).
@@ -52,7 +70,7 @@ struct Pigment {
   std::vector<Pigment> checker;
   // Gradient: the direction; the value is the fractional part of dot(p, gradient).
   Vec3 gradient{0, 1, 0};
-  std::vector<ColorMapEntry> color_map;  // (empty: POV-Ray's grey ramp, or its own per pattern)
+  std::vector<ColorMapEntry> color_map;      // (empty: POV-Ray's grey ramp, or its own per pattern)
   std::vector<PigmentMapEntry> pigment_map;  // instead of color_map
   // Modifiers of the valued patterns: turbulence (a displacement of the point by vector
   // noise over `octaves`, each `lambda` times finer and `omega` times weaker), frequency and
@@ -69,7 +87,7 @@ struct Pigment {
   // ImageMap: planar projection of the unit square onto x, y.
   std::shared_ptr<const ImageMap> image;
   bool once = false;
-  int interpolate = 0;                   // 0: nearest pixel; 2: bilinear; 4: normalised
+  int interpolate = 0;  // 0: nearest pixel; 2: bilinear; 4: normalised
   double image_filter_all = 0, image_transmit_all = 0;
   Transform transform;
   bool is_solid() const { return pattern == Pattern::Solid; }
@@ -130,7 +148,7 @@ struct MeshData {
   struct Triangle {
     int v[3] = {0, 0, 0};
     int n[3] = {-1, -1, -1};  // -1: flat (the face normal)
-    int texture = -1;          // index into textures; -1: the mesh's own texture
+    int texture = -1;         // index into textures; -1: the mesh's own texture
   };
   std::vector<Vec3> vertices, normals;
   std::vector<Triangle> triangles;
@@ -139,8 +157,20 @@ struct MeshData {
 
 struct ObjectNode {
   enum class Kind {
-    Sphere, Plane, Box, Triangle, SmoothTriangle, Cylinder, Cone, Disc, Torus, Mesh,
-    Union, Merge, Intersection, Difference
+    Sphere,
+    Plane,
+    Box,
+    Triangle,
+    SmoothTriangle,
+    Cylinder,
+    Cone,
+    Disc,
+    Torus,
+    Mesh,
+    Union,
+    Merge,
+    Intersection,
+    Difference
   };
   Kind kind = Kind::Sphere;
   SourceLocation loc;
@@ -221,10 +251,10 @@ struct Scene {
   std::vector<ObjectNode> objects;
   RGBFT background;
   std::optional<SkySphere> sky_sphere;
-  Texture default_texture;      // #default, for objects that have no texture
+  Texture default_texture;  // #default, for objects that have no texture
   GlobalSettings globals;
-  double version = 3.7;         // the #version in force at the end of the scene
-  bool version_given = false;   // whether the scene said #version at all
+  double version = 3.7;        // the #version in force at the end of the scene
+  bool version_given = false;  // whether the scene said #version at all
   // POV-Ray 3.7 turns gamma handling off for scenes without assumed_gamma that are older
   // than 3.7 or say no #version: the traced values are then written to the file as they are.
   bool gamma_correction() const {

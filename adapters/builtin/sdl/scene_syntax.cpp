@@ -1,12 +1,12 @@
 // Scene syntax: the top level, camera, lights, sky, global settings and transforms. Objects
 // are in object_syntax.cpp, textures in texture_syntax.cpp, expressions in expressions.cpp,
 // directives in parser.cpp.
-#include <cmath>
-
 #include "adapters/builtin/sdl/keywords.h"
 #include "adapters/builtin/sdl/parser.h"
 #include "adapters/builtin/sdl/parser_internal.h"
 #include "adapters/engine.h"
+
+#include <cmath>
 
 namespace dispatcher::builtin {
 
@@ -91,10 +91,12 @@ bool Parser::parse_transform_item(const Token& t, Transform& out) {
       if (i < 11 && !sep.is(",")) {
         fail(sep, "'matrix' needs 12 numbers separated by ',', found " + sep.describe());
       }
-      if (i == 11 && !sep.is(">")) fail(sep, "expected '>' after the 12 numbers of 'matrix', found " + sep.describe());
+      if (i == 11 && !sep.is(">"))
+        fail(sep, "expected '>' after the 12 numbers of 'matrix', found " + sep.describe());
     }
     Transform m;
-    if (!Transform::from_matrix(v, m)) fail(t, "this 'matrix' cannot be inverted (it flattens space)");
+    if (!Transform::from_matrix(v, m))
+      fail(t, "this 'matrix' cannot be inverted (it flattens space)");
     out = m * out;
   } else if (t.is("transform")) {
     Transform tr;
@@ -103,7 +105,8 @@ bool Parser::parse_transform_item(const Token& t, Transform& out) {
     } else {
       const Token id = next();
       const Value* v = find_of_kind(id, Value::Kind::Transform);
-      if (!v) fail(id, "expected a declared transform or '{' after 'transform', found " + id.describe());
+      if (!v)
+        fail(id, "expected a declared transform or '{' after 'transform', found " + id.describe());
       tr = v->transform;
     }
     out = tr * out;

@@ -1,14 +1,14 @@
 // Texture syntax: pigment (colours, checker, gradient with color_map, image_map), finish,
 // texture, interior.
-#include <algorithm>
-#include <cmath>
-#include <iterator>
-
 #include "adapters/builtin/render/image_map.h"
 #include "adapters/builtin/sdl/keywords.h"
 #include "adapters/builtin/sdl/parser.h"
 #include "adapters/builtin/sdl/parser_internal.h"
 #include "adapters/engine.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iterator>
 
 namespace dispatcher::builtin {
 
@@ -130,9 +130,12 @@ bool Parser::parse_pattern_item(const Token& t, Pigment& p) {
   } else if (t.is("ramp_wave") || t.is("triangle_wave") || t.is("sine_wave") ||
              t.is("scallop_wave") || t.is("cubic_wave") || t.is("poly_wave")) {
     next();
-    p.wave = t.is("ramp_wave") ? Wave::Ramp : t.is("triangle_wave") ? Wave::Triangle
-           : t.is("sine_wave") ? Wave::Sine : t.is("scallop_wave") ? Wave::Scallop
-           : t.is("cubic_wave") ? Wave::Cubic : Wave::Poly;
+    p.wave = t.is("ramp_wave")       ? Wave::Ramp
+             : t.is("triangle_wave") ? Wave::Triangle
+             : t.is("sine_wave")     ? Wave::Sine
+             : t.is("scallop_wave")  ? Wave::Scallop
+             : t.is("cubic_wave")    ? Wave::Cubic
+                                     : Wave::Poly;
     if (p.wave == Wave::Poly) p.wave_exponent = starts_expression(peek()) ? parse_float() : 1;
   } else if (t.is("agate_turb")) {
     next();
@@ -144,7 +147,8 @@ bool Parser::parse_pattern_item(const Token& t, Pigment& p) {
   } else if (t.is("metric")) {
     next();
     const Token at = peek();
-    if (parse_float() != 2) fail(at, "a crackle 'metric' other than 2" + std::string(outside_subset()));
+    if (parse_float() != 2)
+      fail(at, "a crackle 'metric' other than 2" + std::string(outside_subset()));
   } else if (t.is("warp")) {
     // warp { turbulence ... [octaves omega lambda] }: the turbulence warp.
     next();
@@ -212,7 +216,8 @@ void Parser::parse_pigment_items(Pigment& p, const Token& keyword, const char* c
       parse_color_map(p.color_map, next());
       p.pigment_map.clear();
     } else if (t.is("pigment_map")) {
-      if (!valued(p)) fail(t, "'pigment_map' needs a pattern before it (gradient, bozo, marble, ...)");
+      if (!valued(p))
+        fail(t, "'pigment_map' needs a pattern before it (gradient, bozo, marble, ...)");
       parse_pigment_map(p, next());
     } else if (t.is("image_map")) {
       Pigment c;
@@ -315,7 +320,8 @@ void Parser::parse_color_map(std::vector<ColorMapEntry>& map, const Token& keywo
     // POV-Ray's old range syntax, [v1, v2 colour1 colour2]: what was read is v2.
     std::optional<ColorMapEntry> second;
     if (!peek().is("]") && (starts_color(peek()) || starts_expression(peek()))) {
-      if (starts_color(colour_at)) fail(peek(), "expected ']' after the colour, found " + peek().describe());
+      if (starts_color(colour_at))
+        fail(peek(), "expected ']' after the colour, found " + peek().describe());
       second = ColorMapEntry{e.colour.rgb.r, {}};
       e.colour = parse_rgbft();
       skip_comma();
@@ -360,17 +366,22 @@ void Parser::parse_image_map(Pigment& p, const Token& keyword) {
     if (m.is("}")) break;
     if (m.is("map_type")) {
       const Token v = peek();
-      if (parse_float() != 0) fail(v, "image_map map_type other than 0 (planar)" + std::string(outside_subset()));
+      if (parse_float() != 0)
+        fail(v, "image_map map_type other than 0 (planar)" + std::string(outside_subset()));
     } else if (m.is("once")) {
       p.once = true;
     } else if (m.is("interpolate")) {
       const Token v = peek();
       const int i = static_cast<int>(parse_float());
-      if (i != 0 && i != 2 && i != 4) fail(v, "interpolate " + std::to_string(i) + std::string(outside_subset()) + " (0, 2 and 4 are in it)");
+      if (i != 0 && i != 2 && i != 4)
+        fail(v, "interpolate " + std::to_string(i) + std::string(outside_subset()) +
+                    " (0, 2 and 4 are in it)");
       p.interpolate = i;
     } else if (m.is("filter") || m.is("transmit")) {
       const Token a = next();
-      if (!a.is("all")) fail(a, "'" + m.text + "' for single palette entries" + std::string(outside_subset()) + " (use '" + m.text + " all')");
+      if (!a.is("all"))
+        fail(a, "'" + m.text + "' for single palette entries" + std::string(outside_subset()) +
+                    " (use '" + m.text + " all')");
       (m.is("filter") ? p.image_filter_all : p.image_transmit_all) = parse_float();
     } else if (m.is("gamma")) {
       const Token v = peek();
@@ -418,7 +429,9 @@ void Parser::parse_finish(Finish& f, const Token& keyword) {
       }
     } else if (t.is("brilliance")) {
       f.brilliance = parse_float();
-      if (peek().is(",")) fail(peek(), "brilliance with a second value (brilliance_out)" + std::string(outside_subset()));
+      if (peek().is(","))
+        fail(peek(),
+             "brilliance with a second value (brilliance_out)" + std::string(outside_subset()));
     } else if (t.is("phong")) {
       albedo(phong_albedo);
       f.phong = parse_float();
@@ -516,7 +529,8 @@ void Parser::parse_texture(Texture& tex, const Token& keyword) {
       parse_transform_item(t, tr);
       tex.transform_by(tr);
     } else if (t.is("checker") || t.is("gradient") || t.is("image_map")) {
-      fail(t, "texture patterns ('texture { " + t.text + " ... }')" + std::string(outside_subset()));
+      fail(t,
+           "texture patterns ('texture { " + t.text + " ... }')" + std::string(outside_subset()));
     } else {
       unexpected(t, "in 'texture'");
     }

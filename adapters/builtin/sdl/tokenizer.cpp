@@ -1,11 +1,12 @@
 #include "adapters/builtin/sdl/tokenizer.h"
 
+#include "adapters/engine.h"
+
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
-
-#include "adapters/engine.h"
-#include <fmt/format.h>
 
 namespace dispatcher::builtin {
 
@@ -15,10 +16,14 @@ std::string SourceLocation::prefix() const {
 
 std::string Token::describe() const {
   switch (kind) {
-    case TokenKind::End: return "end of file";
-    case TokenKind::String: return "string \"" + text + "\"";
-    case TokenKind::Directive: return "'#" + text + "'";
-    default: return "'" + text + "'";
+    case TokenKind::End:
+      return "end of file";
+    case TokenKind::String:
+      return "string \"" + text + "\"";
+    case TokenKind::Directive:
+      return "'#" + text + "'";
+    default:
+      return "'" + text + "'";
   }
 }
 
@@ -77,7 +82,9 @@ void Tokenizer::skip_space_and_comments() {
   }
 }
 
-static bool is_word_start(char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; }
+static bool is_word_start(char c) {
+  return std::isalpha(static_cast<unsigned char>(c)) || c == '_';
+}
 static bool is_word_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
 static bool is_digit(char c) { return c >= '0' && c <= '9'; }
 
@@ -123,13 +130,19 @@ Token Tokenizer::next() {
         advance();
       }
       if (!is_digit(peek())) {
-        while (is_word_char(peek())) { t.text += peek(); advance(); }
+        while (is_word_char(peek())) {
+          t.text += peek();
+          advance();
+        }
         fail(t.loc, "bad number '" + t.text + "' (exponent without digits)");
       }
       digits();
     }
     if (is_word_char(peek()) || peek() == '.') {
-      while (is_word_char(peek()) || peek() == '.') { t.text += peek(); advance(); }
+      while (is_word_char(peek()) || peek() == '.') {
+        t.text += peek();
+        advance();
+      }
       fail(t.loc, "bad number '" + t.text + "'");
     }
     char* end = nullptr;
@@ -150,10 +163,18 @@ Token Tokenizer::next() {
         if (e == '\0') fail(t.loc, "unterminated string (missing '\"')");
         advance();
         switch (e) {
-          case 'n': t.text += '\n'; break;
-          case 't': t.text += '\t'; break;
-          case 'r': t.text += '\r'; break;
-          default: t.text += e; break;  // \" \\ and anything else: the character itself
+          case 'n':
+            t.text += '\n';
+            break;
+          case 't':
+            t.text += '\t';
+            break;
+          case 'r':
+            t.text += '\r';
+            break;
+          default:
+            t.text += e;
+            break;  // \" \\ and anything else: the character itself
         }
       } else {
         t.text += d;

@@ -47,7 +47,11 @@ public:
   Token next();
 
   Position position() const { return {pos_, line_, column_}; }
-  void restore(Position p) { pos_ = p.offset; line_ = p.line; column_ = p.column; }
+  void restore(Position p) {
+    pos_ = p.offset;
+    line_ = p.line;
+    column_ = p.column;
+  }
   const std::shared_ptr<const std::string>& file() const { return file_; }
 
 private:
