@@ -42,7 +42,7 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_compile_options(-Wall -Wextra)
 
 # The shared vocabulary (dispatcher/core): used by the engines and the dispatcher alike.
-add_library(dispatcher_base STATIC dispatcher/core/core.cpp)
+add_library(dispatcher_base STATIC dispatcher/core/core.cpp dispatcher/core/memory.cpp)
 target_include_directories(dispatcher_base PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dispatcher_base PUBLIC fmt::fmt Threads::Threads)
 

@@ -35,7 +35,11 @@ struct EngineJob {
   std::filesystem::path output;  // the job's output (pattern); engines match its format
   int bit_depth = 8;             // of PNG/TIFF output
   double bucket_timeout = 0;     // seconds an engine process may take per bucket (0: no limit)
-  bool trust_scene = false;      // let scenes run their own scripts (Blender), the user's decision
+  // Bytes each engine process may hold resident (POV-Ray, Blender), or the built-in engine's
+  // scene (geometry, BVH, photon map) may take; over it a bucket fails "out of memory
+  // (limit ...)". 0: no limit.
+  std::uint64_t memory_limit = 0;
+  bool trust_scene = false;  // let scenes run their own scripts (Blender), the user's decision
 };
 
 // Named read-only resources that every rank needs and that are cheaper to build once and send

@@ -31,5 +31,7 @@ if(DISPATCHER_MPI STREQUAL "mpich")
     DISPATCHER_OPENMPI_BINARY="${DISPATCHER_OPENMPI_BINARY}")
 endif()
 add_dependencies(e2e_tests dispatcher)
+# Seconds per end-to-end test; the sanitizer build (scripts/sanitize) runs several times slower.
+set(DISPATCHER_E2E_TIMEOUT 300 CACHE STRING "seconds before an end-to-end test is stopped")
 gtest_discover_tests(e2e_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${e2e_filter}"
-  PROPERTIES TIMEOUT 300 LABELS "${e2e_labels}")
+  PROPERTIES TIMEOUT ${DISPATCHER_E2E_TIMEOUT} LABELS "${e2e_labels}")

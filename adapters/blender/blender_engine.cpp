@@ -161,7 +161,7 @@ void BlenderEngine::prepare(const EngineJob& job, const Resources&) {
 namespace {
 std::string launch_key(const EngineJob& job) {
   return fs::absolute(job.scene).string() + "\n" + std::to_string(job.threads) + "\n" +
-         (job.trust_scene ? "trusted" : "untrusted");
+         (job.trust_scene ? "trusted" : "untrusted") + "\n" + std::to_string(job.memory_limit);
 }
 }  // namespace
 
@@ -175,7 +175,8 @@ void BlenderEngine::launch(const EngineJob& job) {
         "share/dispatcher/ beside the binary, " DISPATCHER_BLENDER_WORKER_INSTALLED
         " and " DISPATCHER_BLENDER_WORKER_SOURCE ")");
   // Absolute: Blender resolves a relative path against $PWD, which need not be our directory.
-  Launch launch{fs::absolute(job.scene), script, scratch(), job.threads, job.trust_scene};
+  Launch launch{fs::absolute(job.scene), script,          scratch(), job.threads,
+                job.trust_scene,         job.memory_limit};
   blender_ = std::make_unique<BlenderProcess>(launch);
   launched_ = launch_key(job);
   ++starts_;

@@ -112,6 +112,7 @@ BlenderProcess::BlenderProcess(const Launch& launch)
   ProcessSpec spec;
   spec.argv = blender_arguments(launch, kChildFd);
   spec.fds = {{out, 1}, {err, 2}, {child, kChildFd}};
+  spec.memory_limit = launch.memory_limit;
   // Blender's own temporary files (and crash reports) land in our directory and go with it.
   spec.env["TMPDIR"] = launch.logs.string();
   try {
@@ -194,6 +195,8 @@ std::string BlenderProcess::read_line(double timeout) {
 
 void BlenderProcess::gone(const std::string& doing) {
   auto status = process_.wait(5.0);  // it is closing down: collect how it ended
+  if (process_.out_of_memory())
+    throw BlenderGone(fmt::format("blender: {} ({})", process_.out_of_memory_message(), doing));
   std::string how = status ? describe_exit(*status) : "stopped answering";
   std::string said = what_blender_said();
   throw BlenderGone("blender " + how + " " + doing + (said.empty() ? "" : ": " + said));

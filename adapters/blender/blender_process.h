@@ -18,7 +18,8 @@ struct Launch {
   std::filesystem::path script;  // worker.py
   std::filesystem::path logs;    // directory for blender.out / blender.err
   int threads = 1;
-  bool trust_scene = false;  // let the file's scripts and drivers run (the user's decision)
+  bool trust_scene = false;        // let the file's scripts and drivers run (the user's decision)
+  std::uint64_t memory_limit = 0;  // bytes Blender may hold resident (0: no limit)
 };
 
 // The argument vector for `launch`, with the worker's end of the socket on `child_fd`.

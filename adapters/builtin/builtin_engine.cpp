@@ -6,6 +6,9 @@
 #include "adapters/builtin/render/world.h"
 #include "adapters/builtin/sdl/parser.h"
 #include "dispatcher/core/files.h"
+#include "dispatcher/core/memory.h"
+
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <chrono>
@@ -13,6 +16,15 @@
 #include <thread>
 
 namespace dispatcher::builtin {
+
+namespace {
+// The scene would not fit in the job's memory limit: the bucket fails (and is retried), as an
+// engine process killed for its memory fails it.
+class OutOfMemory : public Error {
+public:
+  using Error::Error;
+};
+}  // namespace
 
 const std::vector<OptionSpec>& options() {
   static const std::vector<OptionSpec> specs = {
@@ -159,12 +171,26 @@ void BuiltinEngine::prepare(const EngineJob& job, const Resources& resources) {
   integrator_.reset();
   world_.reset();
   prepared_ = false;
+  refusal_.clear();
   // The first frame's caustic map, when the dispatcher built it once for every rank.
   const std::vector<std::uint8_t>* shared = resources.find(kCausticMap);
   given_map_ = shared && !shared->empty() ? shared : nullptr;
-  load_frame(*std::min_element(job.frames.begin(), job.frames.end()));
+  try {
+    load_frame(*std::min_element(job.frames.begin(), job.frames.end()));
+  } catch (const OutOfMemory& e) {
+    refusal_ = e.what();  // not a bad scene: its buckets fail, and the retries say so
+  }
   given_map_ = nullptr;
   prepared_ = true;
+}
+
+void BuiltinEngine::check_memory(const World::Bytes& need, std::uint64_t photon_bytes) const {
+  const std::uint64_t total = need.geometry + need.bvh + photon_bytes;
+  if (job_.memory_limit == 0 || total <= job_.memory_limit) return;
+  throw OutOfMemory(
+      fmt::format("builtin: {}: the scene needs {} (geometry {}, BVH {}, photon map {})",
+                  out_of_memory(job_.memory_limit), format_bytes(total),
+                  format_bytes(need.geometry), format_bytes(need.bvh), format_bytes(photon_bytes)));
 }
 
 void BuiltinEngine::load_frame(int frame) {
@@ -173,6 +199,7 @@ void BuiltinEngine::load_frame(int frame) {
   parser.set_frame_number(frame);
   parser.set_image_size(job_.width, job_.height);
   std::unique_ptr<World> world;
+  World::Bytes need;
   try {
     const Scene scene = parser.parse_file(job_.scene);
     for (const LightSpec& l : scene.lights) {
@@ -189,6 +216,8 @@ void BuiltinEngine::load_frame(int frame) {
           (classic_ ? ", not with the classic model, which has none" : ""));
       classic_ = false;
     }
+    need = World::bytes_for(scene);
+    check_memory(need, 0);  // before the world is built
     world = std::make_unique<World>(scene, job_.width, job_.height);
     if (scene.camera.aperture > 0 && scene.camera.blur_samples > 0) {
       notes_.insert(
@@ -197,8 +226,21 @@ void BuiltinEngine::load_frame(int frame) {
     }
   } catch (const FatalError&) {
     throw;
+  } catch (const OutOfMemory&) {
+    throw;
   } catch (const Error& e) {
     throw FatalError(e.what());  // a bad scene stays bad on every retry
+  }
+  if (!classic_ && job_.memory_limit > 0) {
+    // The photon map: the photons shot store at most one each, gathered in parts and then
+    // balanced into one tree (two copies); a map received is its bytes and the tree. Checked
+    // before this frame replaces the last one, which stays whole when the check fails.
+    std::uint64_t photons = 0;
+    if (given_map_)
+      photons = 2 * given_map_->size();
+    else if (transport_.photons > 0 && scene_has_caustics(*world))
+      photons = 2 * std::uint64_t(transport_.photons) * sizeof(Photon);
+    check_memory(need, photons);
   }
   max_depth_ = option_max_depth_;
   if (world->max_trace_level() > 0) max_depth_ = std::min(max_depth_, world->max_trace_level());
@@ -260,6 +302,7 @@ std::vector<std::uint8_t> BuiltinEngine::build_resource(const std::string& name,
 
 Tile BuiltinEngine::render(const Bucket& bucket) {
   if (!prepared_) throw Error("builtin: render() before prepare()");
+  if (!refusal_.empty()) throw Error(refusal_);
   const Rect& r = bucket.rect;
   if (r.x0 < 0 || r.y0 < 0 || r.x1 > job_.width || r.y1 > job_.height || r.x0 > r.x1 ||
       r.y0 > r.y1) {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "adapters/builtin/render/integrator.h"
+#include "adapters/builtin/render/world.h"
 #include "adapters/engine.h"
 
 #include <memory>
@@ -51,8 +52,13 @@ private:
   void make_integrator(std::unique_ptr<PhotonMap> given);
   int render_threads() const;
 
+  // Throws Error "out of memory (limit ...)" when the frame's world and photon map would take
+  // more than the job's memory limit (World::bytes_for, and the map's bytes).
+  void check_memory(const World::Bytes& need, std::uint64_t photon_bytes) const;
+
   EngineJob job_;
   bool prepared_ = false;
+  std::string refusal_;  // why every bucket fails: the scene exceeds the memory limit
   int option_max_depth_ = 8;
   bool classic_ = false;         // [builtin] model = "classic"
   int max_depth_ = 8;            // option, capped by the scene's max_trace_level

@@ -192,6 +192,7 @@ private:
                                            "status=successful", "-o", trace.string()});
     spec.stdout_file = run.dir / "console.txt";
     spec.stderr_file = run.dir / "console.txt";
+    spec.memory_limit = job_.memory_limit;
     run.process = Process(spec);
     run.started = now();
     ++starts_;
@@ -214,6 +215,10 @@ private:
       cleanup();
       throw Error("povray took longer than bucket_timeout (" + std::to_string(job_.bucket_timeout) +
                   " s) and was killed");
+    }
+    if (run.process.out_of_memory()) {  // retried elsewhere, as a crash is
+      cleanup();
+      throw Error("povray: " + run.process.out_of_memory_message());
     }
     if (*status == 1) {  // parse or option error: no retry can help
       std::string says = povray_says(log);

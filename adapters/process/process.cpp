@@ -1,6 +1,9 @@
 #include "adapters/process/process.h"
 
 #include "adapters/engine.h"
+#include "dispatcher/core/memory.h"
+
+#include <fmt/format.h>
 
 #include <fcntl.h>
 #include <spawn.h>
@@ -103,27 +106,40 @@ Process::Process(const ProcessSpec& spec) {
     pid_ = -1;
     throw Error("cannot start '" + spec.argv[0] + "': " + std::strerror(rc));
   }
+  watch_ = std::make_unique<MemoryWatch>(pid_, spec.memory_limit);
 }
 
-Process::Process(Process&& o) noexcept : pid_(o.pid_), status_(o.status_) { o.pid_ = -1; }
+Process::Process(Process&& o) noexcept
+    : pid_(o.pid_), status_(o.status_), watch_(std::move(o.watch_)) {
+  o.pid_ = -1;
+}
 
 Process& Process::operator=(Process&& o) noexcept {
   if (this != &o) {
     kill();
-    pid_ = o.pid_, status_ = o.status_;
+    pid_ = o.pid_, status_ = o.status_, watch_ = std::move(o.watch_);
     o.pid_ = -1;
   }
   return *this;
 }
+
+std::string Process::out_of_memory_message() const {
+  if (!watch_) return dispatcher::out_of_memory(0);
+  return fmt::format("{}: {} resident when it was killed",
+                     dispatcher::out_of_memory(watch_->limit()),
+                     format_bytes(watch_->resident_when_killed()));
+}
+
+void Process::ended(int st) { status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st); }
 
 Process::~Process() { kill(); }
 
 bool Process::running() {
   if (pid_ < 0 || status_) return false;
   int st = 0;
-  pid_t r = waitpid(pid_, &st, WNOHANG);
+  pid_t r = watch_->reap(&st, WNOHANG);
   if (r == pid_) {
-    status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    ended(st);
     return false;
   }
   return r == 0;
@@ -150,9 +166,9 @@ void Process::kill() {
   if (!status_) {
     ::kill(-pid_, SIGKILL);  // the whole group
     int st = 0;
-    while (waitpid(pid_, &st, 0) < 0 && errno == EINTR) {
+    while (watch_->reap(&st, 0) < 0 && errno == EINTR) {
     }
-    status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    ended(st);
   }
   pid_ = -1;
 }

@@ -3,10 +3,13 @@
 // engine and everything it started.
 #pragma once
 
+#include "adapters/process/memory.h"
+
 #include <sys/types.h>
 
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -21,6 +24,9 @@ struct ProcessSpec {
   std::filesystem::path stdout_file;       // empty: /dev/null
   std::filesystem::path stderr_file;       // empty: /dev/null
   std::vector<std::pair<int, int>> fds;    // (parent fd, child fd) to pass through
+  // Bytes the child and what it starts may hold resident together; over it, the group is
+  // killed and out_of_memory() says so (memory.h). 0: no limit.
+  std::uint64_t memory_limit = 0;
 };
 
 class Process {
@@ -39,10 +45,18 @@ public:
   std::optional<int> wait(double timeout_seconds = 0);
   void kill();
   pid_t pid() const { return pid_; }
+  // True when it was killed for holding more than spec.memory_limit, with the message every
+  // engine gives then: "out of memory (limit 512 MiB): 530 MiB resident when it was killed".
+  bool out_of_memory() const { return watch_ && watch_->exceeded(); }
+  std::string out_of_memory_message() const;
 
 private:
+  // Records how the child ended (waitpid's status).
+  void ended(int status);
+
   pid_t pid_ = -1;
   std::optional<int> status_;
+  std::unique_ptr<MemoryWatch> watch_;  // while the child may run; kept to say why it died
 };
 
 // The full path of `program` on PATH, or empty.

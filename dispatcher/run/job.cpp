@@ -1,6 +1,7 @@
 #include "dispatcher/run/job.h"
 
 #include "dispatcher/core/files.h"
+#include "dispatcher/core/memory.h"
 
 #include <toml++/toml.h>
 
@@ -195,7 +196,17 @@ void apply(Job& job, const Raw& r, const fs::path& base) {
     job.retries = int(to_int(r, 0, 100, "an integer from 0 to 100"));
   else if (k == "bucket_timeout")
     job.bucket_timeout = to_float(r, 0, 1e7, "seconds (0: no limit)");
-  else if (k == "trust_scene")
+  else if (k == "engine_memory_limit") {
+    const char* expected =
+        "a size in bytes with an optional K, M or G suffix (512M, 2G; 0: no limit)";
+    std::optional<std::uint64_t> bytes;
+    if (auto* i = std::get_if<long long>(&r.value); i && *i >= 0)
+      bytes = std::uint64_t(*i);
+    else if (auto* s = std::get_if<std::string>(&r.value))
+      bytes = parse_byte_size(*s);
+    if (!bytes) fail(r, expected);
+    job.engine_memory_limit = *bytes;
+  } else if (k == "trust_scene")
     job.trust_scene = to_bool(r);
   else if (k == "rank_timeout")
     job.rank_timeout = to_float(r, 3, 1e7, "seconds (at least 3) without a word from a rank");
@@ -313,6 +324,10 @@ const std::vector<KeyDoc>& job_keys() {
       {"retries", "N", "times a failed bucket is tried again (on another rank if there is one)",
        "2"},
       {"bucket_timeout", "SECONDS", "kill an engine that takes longer on one bucket (0: no limit)",
+       "0"},
+      {"engine_memory_limit", "BYTES",
+       "memory each POV-Ray or Blender process may hold resident, or the built-in engine's "
+       "scene may take (512M, 2G); over it the bucket fails and is retried (0: no limit)",
        "0"},
       {"trust_scene", "BOOL", "let the scene run scripts stored in it (Blender); off: never",
        "false"},

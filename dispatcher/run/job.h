@@ -36,7 +36,8 @@ struct Job {
   int bit_depth = 8;          // 8 or 16 for PNG and TIFF; EXR is always 32-bit float
   int retries = 2;            // a failed bucket is tried again this many times
   double bucket_timeout = 0;  // seconds per bucket before the engine is killed (0: none)
-  bool trust_scene = false;   // let a scene run its own scripts (Blender): user's decision
+  std::uint64_t engine_memory_limit = 0;  // bytes per engine process or scene (0: none)
+  bool trust_scene = false;  // let a scene run its own scripts (Blender): user's decision
   bool report = true;
   double rank_timeout = 60;            // seconds without a word from a rank before it is lost
   int max_rank_failures = 3;           // failed buckets before a rank is blocklisted

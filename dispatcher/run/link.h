@@ -5,6 +5,7 @@
 
 #include "adapters/engine.h"
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -36,7 +37,9 @@ struct WorkerHello {  // sent once the engine is prepared (or failed to be)
 struct WorkerBye {  // sent when the worker stops
   int engine_starts = 0;
   double cpu_seconds = 0;
-  double load_average = 0;  // the host's over the last minute, at the end
+  double load_average = 0;                  // the host's over the last minute, at the end
+  std::uint64_t peak_rss_bytes = 0;         // the rank's own peak resident set (getrusage)
+  std::uint64_t engine_peak_rss_bytes = 0;  // its largest engine process's (0: none ran)
 };
 
 // Worker -> master.

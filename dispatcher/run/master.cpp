@@ -483,6 +483,8 @@ private:
       ranks_[m->rank].engine_starts = m->bye.engine_starts;
       ranks_[m->rank].cpu_seconds = m->bye.cpu_seconds;
       ranks_[m->rank].load_end = m->bye.load_average;
+      ranks_[m->rank].peak_rss_bytes = m->bye.peak_rss_bytes;
+      ranks_[m->rank].engine_peak_rss_bytes = m->bye.engine_peak_rss_bytes;
       waiting.erase(m->rank);
     }
   }

@@ -349,6 +349,7 @@ EngineJob engine_job(const Job& job, int threads) {
   ej.options = job.engine_options;
   ej.bit_depth = job.bit_depth;
   ej.bucket_timeout = job.bucket_timeout;
+  ej.memory_limit = job.engine_memory_limit;
   ej.trust_scene = job.trust_scene;
   ej.frames = job.frames;
   ej.output = job.output;

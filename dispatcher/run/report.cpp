@@ -49,6 +49,7 @@ json job_json(const Job& j, const Partition& p) {
           {"threads", j.threads},
           {"schedule", to_string(j.schedule)},
           {"bit_depth", j.bit_depth},
+          {"engine_memory_limit", j.engine_memory_limit},
           {"origins", origins},
           {"display_transform", display},
           {"engine_options", e}};
@@ -129,6 +130,8 @@ std::vector<std::string> write_report(const RunReport& rr) {
                        {"load_average", {w.load_start, w.load_end}},
                        {"engine_starts", w.engine_starts},
                        {"cpu_seconds", w.cpu_seconds},
+                       {"peak_rss_bytes", w.peak_rss_bytes},
+                       {"engine_peak_rss_bytes", w.engine_peak_rss_bytes},
                        {"buckets", w.buckets},
                        {"busy_seconds", w.busy_seconds},
                        {"ready_seconds", w.ready_seconds},

@@ -28,6 +28,8 @@ struct RankRecord {
   double load_start = 0, load_end = 0;  // its host's load average when ready and at the end
   int engine_starts = 0;
   double cpu_seconds = 0;
+  std::uint64_t peak_rss_bytes = 0;         // the rank's own peak resident set
+  std::uint64_t engine_peak_rss_bytes = 0;  // its largest engine process's (0: none ran)
   int buckets = 0;
   double busy_seconds = 0;
   double ready_seconds = 0;     // from the job's start to its hello (engine prepared)

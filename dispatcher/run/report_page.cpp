@@ -3,6 +3,7 @@
 #include "dispatcher/core/errors.h"
 #include "dispatcher/core/files.h"
 #include "dispatcher/core/html.h"
+#include "dispatcher/core/memory.h"
 #include "dispatcher/run/film.h"
 #include "dispatcher/run/report.h"
 
@@ -141,7 +142,7 @@ std::string report_page(const json& r) {
   const double wall = std::max(1e-9, r.value("wall_seconds", 0.0));
   h << "<h2>Ranks</h2>\n<table><tr><th>rank</th><th class=l>host</th><th>buckets</th>"
        "<th>busy s</th><th>busy share</th><th>ready s</th><th>CPU s</th><th>engine starts</th>"
-       "<th>failures</th><th class=l>state</th></tr>\n";
+       "<th>peak RSS</th><th>engine peak RSS</th><th>failures</th><th class=l>state</th></tr>\n";
   for (auto& w : r.value("workers", json::array())) {
     const int rank = w.value("rank", 0);
     const auto it = left.find(rank);
@@ -151,9 +152,10 @@ std::string report_page(const json& r) {
       << "</td><td>" << fixed(100 * w.value("busy_seconds", 0.0) / wall, 0) << " %</td><td>"
       << fixed(w.value("ready_seconds", 0.0), 2) << "</td><td>"
       << fixed(w.value("cpu_seconds", 0.0), 2) << "</td><td>" << w.value("engine_starts", 0)
-      << "</td><td>" << failures[rank] << "</td><td class=\"l" << (it != left.end() ? " bad" : "")
-      << "\">" << html_escape(it != left.end() ? it->second : "worked to the end")
-      << "</td></tr>\n";
+      << "</td><td>" << format_bytes(w.value("peak_rss_bytes", std::uint64_t(0))) << "</td><td>"
+      << format_bytes(w.value("engine_peak_rss_bytes", std::uint64_t(0))) << "</td><td>"
+      << failures[rank] << "</td><td class=\"l" << (it != left.end() ? " bad" : "") << "\">"
+      << html_escape(it != left.end() ? it->second : "worked to the end") << "</td></tr>\n";
   }
   h << "</table>\n";
 

@@ -192,6 +192,8 @@ std::vector<std::uint8_t> encode(const Message& m) {
       w.put<std::int32_t>(m.bye.engine_starts);
       w.put<double>(m.bye.cpu_seconds);
       w.put<double>(m.bye.load_average);
+      w.put<std::uint64_t>(m.bye.peak_rss_bytes);
+      w.put<std::uint64_t>(m.bye.engine_peak_rss_bytes);
       break;
     case Message::Kind::Heartbeat:
       break;
@@ -239,6 +241,8 @@ Message decode_message(const std::uint8_t* data, std::size_t size, int rank) {
       m.bye.engine_starts = r.get<std::int32_t>();
       m.bye.cpu_seconds = r.get<double>();
       m.bye.load_average = r.get<double>();
+      m.bye.peak_rss_bytes = r.get<std::uint64_t>();
+      m.bye.engine_peak_rss_bytes = r.get<std::uint64_t>();
       break;
     case Message::Kind::Heartbeat:
       break;

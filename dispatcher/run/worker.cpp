@@ -1,6 +1,8 @@
 #include "dispatcher/run/worker.h"
 
+#include "adapters/process/memory.h"
 #include "dispatcher/core/clock.h"
+#include "dispatcher/core/memory.h"
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -101,7 +103,8 @@ bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources
   }
   Message bye(Message::Kind::Bye);
   bye.rank = rank;
-  bye.bye = {engine.starts(), process_cpu_seconds(), load_average()};
+  bye.bye = {engine.starts(), process_cpu_seconds(), load_average(), peak_rss_bytes(),
+             engine_peak_rss_bytes()};
   port.send(bye);
   return peers_lost;
 }

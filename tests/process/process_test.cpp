@@ -7,6 +7,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 using namespace dispatcher;
 namespace fs = std::filesystem;
@@ -62,4 +63,59 @@ TEST(Process, MissingProgramIsAClearError) {
   }
   EXPECT_TRUE(find_on_path("no-such-engine-xyz").empty());
   EXPECT_FALSE(find_on_path("sh").empty());
+}
+
+namespace {
+// A grandchild (under sh) that holds `mib` MiB resident for up to `seconds`.
+ProcessSpec holding(int mib, int seconds) {
+  ProcessSpec spec;
+  spec.argv = {"sh", "-c",
+               "python3 -c 'import time; x = b\"x\" * (" + std::to_string(mib) +
+                   " << 20); time.sleep(" + std::to_string(seconds) + ")'; true"};
+  return spec;
+}
+}  // namespace
+
+TEST(Process, AChildTreeOverItsMemoryLimitIsKilledAndSaysSo) {
+  ProcessSpec spec = holding(256, 30);
+  spec.memory_limit = 64 << 20;
+  Process p(spec);
+  const auto status = p.wait(25);  // the watch kills it long before
+  ASSERT_TRUE(status.has_value());
+  EXPECT_EQ(*status, 128 + 9);
+  EXPECT_TRUE(p.out_of_memory());
+  const std::string message = p.out_of_memory_message();
+  EXPECT_EQ(message.rfind("out of memory (limit 64 MiB): ", 0), 0u) << message;
+  EXPECT_NE(message.find("resident when it was killed"), std::string::npos) << message;
+}
+
+TEST(Process, AChildUnderItsLimitRunsAndItsPeakIsMeasured) {
+  ProcessSpec spec = holding(300, 0);  // more than the other tests' children reach
+  spec.memory_limit = 1u << 30;
+  Process p(spec);
+  EXPECT_EQ(p.wait(25), 0);
+  EXPECT_FALSE(p.out_of_memory());
+  // Reaped: the largest child's peak (the grandchild's, collected by sh) counts.
+  EXPECT_GE(engine_peak_rss_bytes(), std::uint64_t(300) << 20);
+}
+
+TEST(Process, ALiveChildsPeakIsMeasuredToo) {
+  ProcessSpec spec;
+  spec.argv = {"python3", "-c",
+               "import sys, time; x = b'x' * (160 << 20); print('held', flush=True); "
+               "time.sleep(30)"};
+  const fs::path out = fs::temp_directory_path() / ("process_test_m" + std::to_string(getpid()));
+  spec.stdout_file = out;
+  Process p(spec);
+  std::string said;
+  for (int i = 0; i < 2000 && said.empty() && p.running(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::ifstream(out) >> said;
+  }
+  ASSERT_EQ(said, "held");
+  EXPECT_GE(tree_peak_resident_bytes(p.pid()), std::uint64_t(160) << 20);
+  EXPECT_GE(engine_peak_rss_bytes(), std::uint64_t(160) << 20);
+  EXPECT_GE(tree_resident_bytes(p.pid()), std::uint64_t(160) << 20);
+  p.kill();
+  fs::remove(out);
 }

@@ -178,3 +178,30 @@ TEST_F(JobFiles, ServeTakesAPortOrAnAddressAndAPort) {
       error_of("scene = \"scenes/s.pov\"\nserve = 70000\n").find("is not a port (0 to 65535)"),
       std::string::npos);
 }
+
+TEST_F(JobFiles, EngineMemoryLimitTakesBytesWithSuffixes) {
+  EXPECT_EQ(load_job(dir / "scenes" / "s.pov", {}).engine_memory_limit, 0u);  // no limit
+  auto job = load_job(write("scene = \"scenes/s.pov\"\nengine_memory_limit = \"2G\"\n"), {});
+  EXPECT_EQ(job.engine_memory_limit, std::uint64_t(2) << 30);
+  job = load_job(write("scene = \"scenes/s.pov\"\nengine_memory_limit = 1048576\n"), {});
+  EXPECT_EQ(job.engine_memory_limit, 1u << 20);
+  job = load_job(write("scene = \"scenes/s.pov\"\nengine_memory_limit = \"2G\"\n"),
+                 {{"engine_memory_limit", "512M", "command line (--engine-memory-limit)"}});
+  EXPECT_EQ(job.engine_memory_limit, 512u << 20);
+}
+
+TEST_F(JobFiles, ABadEngineMemoryLimitNamesTheKeyAndTheValue) {
+  const std::string toml = error_of("scene = \"scenes/s.pov\"\nengine_memory_limit = \"12X\"\n");
+  EXPECT_NE(toml.find("job.toml:2:23: key 'engine_memory_limit'"), std::string::npos) << toml;
+  EXPECT_NE(toml.find("got '12X'"), std::string::npos) << toml;
+  EXPECT_NE(toml.find("K, M or G suffix"), std::string::npos) << toml;
+  EXPECT_NE(error_of("scene = \"scenes/s.pov\"\nengine_memory_limit = -1\n").find("got -1"),
+            std::string::npos);
+  const std::string cli =
+      error_of("scene = \"scenes/s.pov\"\n",
+               {{"engine_memory_limit", "lots", "command line (--engine-memory-limit)"}});
+  EXPECT_NE(cli.find("command line (--engine-memory-limit): key 'engine_memory_limit'"),
+            std::string::npos)
+      << cli;
+  EXPECT_NE(cli.find("got 'lots'"), std::string::npos) << cli;
+}

@@ -42,7 +42,12 @@ struct ReportPage : ::testing::Test {
             {"features", {"transport_lens"}},
             {"notes", {"denoising <off>"}},
             {"workers",
-             {{{"rank", 1}, {"host", "node1"}, {"buckets", 5}, {"busy_seconds", 1.0}},
+             {{{"rank", 1},
+               {"host", "node1"},
+               {"buckets", 5},
+               {"busy_seconds", 1.0},
+               {"peak_rss_bytes", 48 << 20},
+               {"engine_peak_rss_bytes", (3 << 29) + (1 << 28)}},
               {{"rank", 2}, {"host", "node2"}, {"buckets", 0}}}},
             {"buckets", {{{"id", 0}, {"attempts", 2}}, {{"id", 1}, {"attempts", 1}}}},
             {"failures",
@@ -81,6 +86,9 @@ TEST_F(ReportPage, EveryListedImageIsInlinedAndEveryTableFilled) {
   EXPECT_EQ(page.find("http://"), std::string::npos);
   EXPECT_EQ(page.find("https://"), std::string::npos);
   EXPECT_NE(page.find("<td class=l>node1</td>"), std::string::npos);
+  // The rank's peak resident memory and its engine processes'.
+  EXPECT_NE(page.find("<th>peak RSS</th><th>engine peak RSS</th>"), std::string::npos);
+  EXPECT_NE(page.find("<td>48 MiB</td><td>1.8 GiB</td>"), std::string::npos) << page;
   EXPECT_NE(page.find("blocklisted: 3 failed buckets"), std::string::npos);
   EXPECT_NE(page.find("<li>transport_lens</li>"), std::string::npos);
   EXPECT_NE(page.find("<li>denoising &lt;off&gt;</li>"), std::string::npos);

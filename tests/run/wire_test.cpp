@@ -17,18 +17,22 @@ std::vector<std::uint8_t> bytes_of(const T& x) {
 }  // namespace
 
 TEST(Wire, OrdersRoundTrip) {
-  for (const Order& o : {Order::render(bucket()), Order::revoke(42), Order::stop()}) {
+  for (const Order& o :
+       {Order::render(bucket()), Order::revoke(42), Order::stop(), Order::stop(true)}) {
     auto bytes = encode(o);
     Order back = decode_order(bytes.data(), bytes.size());
     EXPECT_EQ(back.kind, o.kind);
     EXPECT_EQ(back.bucket, o.bucket);
     EXPECT_EQ(back.bucket_id, o.bucket_id);
+    EXPECT_EQ(back.peers_lost, o.peers_lost);
   }
 }
 
 TEST(Wire, EveryMessageKindRoundTrips) {
   Message hello(Message::Kind::Hello);
   hello.hello = {true, "", "node7", 2, 1.5, {"transport_lens"}, {"a note", "another"}};
+  Message refused(Message::Kind::Hello);
+  refused.hello = {false, "scene.pov:3:1: no such file", "node8", 4, 0.25, {}, {}};
   Message result(Message::Kind::Result);
   result.tile.bucket = bucket();
   result.tile.channels = 4;
@@ -38,13 +42,18 @@ TEST(Wire, EveryMessageKindRoundTrips) {
   result.start = 10, result.end = 11.25;
   Message failed(Message::Kind::Failed);
   failed.bucket = 9, failed.error = "povray exited with 1", failed.fatal = true;
+  failed.start = 3.5, failed.end = 4.75;
   Message bye(Message::Kind::Bye);
-  bye.bye = {3, 12.5, 0.75};
-  for (const Message& m : {hello, result, failed, bye}) {
+  // Peaks above 4 GiB: the fields are 64-bit.
+  bye.bye = {3, 12.5, 0.75, (std::uint64_t(5) << 30) + 123, (std::uint64_t(9) << 30) + 7};
+  for (const Message& m :
+       {hello, refused, result, failed, bye, Message(Message::Kind::Heartbeat)}) {
     auto bytes = encode(m);
     Message back = decode_message(bytes.data(), bytes.size(), 5);
     EXPECT_EQ(back.rank, 5);
     ASSERT_EQ(back.kind, m.kind);
+    EXPECT_EQ(back.hello.ok, m.hello.ok);
+    EXPECT_EQ(back.hello.error, m.hello.error);
     EXPECT_EQ(back.hello.host, m.hello.host);
     EXPECT_EQ(back.hello.notes, m.hello.notes);
     EXPECT_EQ(back.hello.features, m.hello.features);
@@ -52,14 +61,19 @@ TEST(Wire, EveryMessageKindRoundTrips) {
     EXPECT_EQ(back.tile.pixels, m.tile.pixels);
     EXPECT_EQ(back.tile.channels, m.tile.channels);
     EXPECT_EQ(back.tile.encoding, m.tile.encoding);
+    EXPECT_EQ(back.tile.seconds, m.tile.seconds);
     EXPECT_EQ(back.tile.cpu_seconds, m.tile.cpu_seconds);
     EXPECT_EQ(back.tile.bad_samples, m.tile.bad_samples);
+    EXPECT_EQ(back.start, m.start);
     EXPECT_EQ(back.end, m.end);
+    EXPECT_EQ(back.bucket, m.kind == Message::Kind::Result ? m.tile.bucket.id : m.bucket);
     EXPECT_EQ(back.error, m.error);
     EXPECT_EQ(back.fatal, m.fatal);
     EXPECT_EQ(back.bye.engine_starts, m.bye.engine_starts);
     EXPECT_EQ(back.bye.cpu_seconds, m.bye.cpu_seconds);
     EXPECT_EQ(back.bye.load_average, m.bye.load_average);
+    EXPECT_EQ(back.bye.peak_rss_bytes, m.bye.peak_rss_bytes);
+    EXPECT_EQ(back.bye.engine_peak_rss_bytes, m.bye.engine_peak_rss_bytes);
     EXPECT_EQ(back.hello.cores, m.hello.cores);
     EXPECT_EQ(back.hello.load_average, m.hello.load_average);
   }
@@ -69,9 +83,13 @@ TEST(Wire, TruncatedBuffersAreRefusedAtEveryLength) {
   Message result(Message::Kind::Result);
   result.tile.bucket = bucket();
   result.tile.pixels.assign(30, 0.5f);
-  const auto bytes = encode(result);
-  for (std::size_t n = 0; n < bytes.size(); ++n)
-    EXPECT_THROW(decode_message(bytes.data(), n, 1), Error) << n;
+  Message bye(Message::Kind::Bye);
+  bye.bye = {2, 1.5, 0.5, 1 << 20, 3 << 20};
+  for (const Message& m : {result, bye}) {
+    const auto bytes = encode(m);
+    for (std::size_t n = 0; n < bytes.size(); ++n)
+      EXPECT_THROW(decode_message(bytes.data(), n, 1), Error) << n;
+  }
 }
 
 TEST(Wire, OversizedAndCorruptBuffersAreRefusedWithAMessage) {

@@ -201,6 +201,15 @@ void BVH::build(const std::vector<Bounds>& bounds, std::vector<std::uint32_t>& o
   Collapser{binary, nodes_}.collapse(0);
 }
 
+std::uint64_t BVH::bytes_for(std::uint64_t n) {
+  // The build's centroids, order and binary tree (at most 2n nodes), the wide tree collapsed
+  // from it, and the compact triangles and flags in leaf order.
+  const std::uint64_t wide = 2 * n / (WideNode::kWidth - 1) + 1;
+  return n * (sizeof(Vec3) + sizeof(std::uint32_t) + 2 * sizeof(BVHNode) +
+              sizeof(TriangleVertices) + sizeof(std::uint8_t)) +
+         wide * sizeof(WideNode);
+}
+
 void BVH::store_primitives(const std::vector<Primitive>& leaf_order) {
   triangles_.assign(leaf_order.size(), {});
   flags_.assign(leaf_order.size(), 0);

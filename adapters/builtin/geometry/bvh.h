@@ -80,6 +80,9 @@ public:
   // Builds over `bounds` (one per primitive) and returns in `order` the primitive indices in
   // leaf order: the caller stores its primitives in that order so leaves index them directly.
   void build(const std::vector<Bounds>& bounds, std::vector<std::uint32_t>& order);
+  // The most memory build and store_primitives take for n primitives, in bytes (counted before
+  // building: the engine's memory limit refuses a scene whose BVH would not fit).
+  static std::uint64_t bytes_for(std::uint64_t n);
   // Keeps a compact copy of the triangles among `leaf_order` (the primitives in leaf order)
   // and every primitive's flags, for intersect() and flags().
   void store_primitives(const std::vector<Primitive>& leaf_order);

@@ -98,6 +98,29 @@ struct World::Inherited {
   bool in_csg = false;  // inside an intersection, difference or merge
 };
 
+World::Bytes World::bytes_for(const Scene& scene) {
+  std::uint64_t top = 0, all = 0, normals = 0, transforms = 0;
+  // `nested`: inside CSG, where children live in their node, not in the BVH.
+  auto count = [&](auto& self, const ObjectNode& o, bool nested) -> void {
+    ++transforms;
+    if (o.kind == ObjectNode::Kind::Mesh && o.mesh) {
+      const std::uint64_t n = o.mesh->triangles.size();
+      all += n, top += nested ? 0 : n;
+      for (const auto& t : o.mesh->triangles) normals += t.n[0] >= 0 ? 3 : 0;
+    } else {
+      ++all, top += nested ? 0 : 1;
+      normals += o.kind == ObjectNode::Kind::SmoothTriangle ? 3 : 0;
+    }
+    for (const ObjectNode& c : o.children) self(self, c, true);
+  };
+  for (const ObjectNode& o : scene.objects) count(count, o, false);
+  Bytes b;
+  b.geometry = all * (2 * sizeof(Primitive) + sizeof(Bounds)) + normals * sizeof(Vec3) +
+               transforms * sizeof(Transform);
+  b.bvh = BVH::bytes_for(top);
+  return b;
+}
+
 World::World(const Scene& scene, int width, int height) : camera_(scene.camera, width, height) {
   std::set<std::string> features;
   gamma_correction_ = scene.gamma_correction();

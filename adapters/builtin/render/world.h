@@ -115,6 +115,14 @@ public:
   // Throws dispatcher::Error (degenerate camera).
   World(const Scene& scene, int width, int height);
 
+  // What building the world of `scene` takes, counted before it is built (the engine's memory
+  // limit): its primitives (two copies while the BVH orders them) with their bounds, smooth
+  // normals and transforms; and the BVH.
+  struct Bytes {
+    std::uint64_t geometry = 0, bvh = 0;
+  };
+  static Bytes bytes_for(const Scene& scene);
+
   // Nearest hit in (tmin, tmax); primitives with any of `skip` flags are passed over
   // (kNoImage for camera rays, kNoReflection for reflected rays).
   bool intersect(const Ray& ray, double tmin, double tmax, Hit& hit, std::uint8_t skip = 0) const;
