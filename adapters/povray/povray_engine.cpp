@@ -1,16 +1,20 @@
 #include "adapters/povray/povray_engine.h"
 
 #include "adapters/povray/povray_options.h"
+#include "adapters/povray/scene_scan.h"
 #include "adapters/process/process.h"
 #include "adapters/process/sandbox.h"
 #include "dispatcher/core/files.h"
 
 #include <OpenImageIO/imageio.h>
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
+#include <iterator>
 #include <map>
 #include <regex>
 #include <set>
@@ -49,6 +53,34 @@ std::string povray_says(const fs::path& log) {
   return out.empty() ? tail_of_file(log, 6) : out;
 }
 
+// The radiosity cache of the whole frame (POV-Ray's Radiosity_File_Name), a shared resource.
+const char* const kRadiosityCache = "povray.radiosity";
+
+// Whether the job's buckets can load one whole-frame radiosity cache, and if not, why not.
+struct RadiosityPlan {
+  bool used = false;    // the scene has a radiosity block
+  bool share = false;   // one pretrace for the frame, loaded by every bucket
+  std::string why_not;  // used && !share: the reason
+};
+
+RadiosityPlan plan_radiosity(const EngineJob& job, const SceneScan& scan) {
+  RadiosityPlan plan;
+  plan.used = scan.has("radiosity");
+  if (!plan.used) return plan;
+  if (!job.options.get_bool("share_radiosity"))
+    plan.why_not = "povray.share_radiosity is off";
+  else if (scan.has("load_file") || scan.has("save_file"))
+    plan.why_not =
+        "the scene names its own radiosity file (load_file/save_file), which every bucket reads "
+        "or writes as the scene says";
+  else if (job.frames.size() > 1)
+    plan.why_not =
+        "an animation's frames each need their own pretrace, which is not shared (--bucket frames "
+        "renders each frame whole, without seams)";
+  plan.share = plan.why_not.empty();
+  return plan;
+}
+
 class PovrayEngine : public Engine {
 public:
   Capabilities capabilities(const EngineJob& job) const override {
@@ -60,7 +92,41 @@ public:
     return caps;
   }
 
-  void prepare(const EngineJob& job, const Resources&) override {
+  std::vector<std::string> resource_names(const EngineJob& job) const override {
+    if (!plan_radiosity(job, scan_scene(job.scene, kIncludeDir)).share) return {};
+    return {kRadiosityCache};
+  }
+
+  std::vector<std::uint8_t> build_resource(const std::string& name, const EngineJob& job) override {
+    if (name != kRadiosityCache)
+      throw Error(fmt::format("engine 'povray': no resource '{}'", name));
+    PovrayEngine builder;
+    builder.setup(job);
+    return builder.pretrace();
+  }
+
+  void prepare(const EngineJob& job, const Resources& resources) override {
+    setup(job);
+    scan_ = scan_scene(scene_, kIncludeDir);
+    radiosity_ = plan_radiosity(job, scan_);
+    if (!radiosity_.share) return;
+    const std::vector<std::uint8_t>* cache = resources.find(kRadiosityCache);
+    std::vector<std::uint8_t> own;
+    cache_built_here_ = cache == nullptr;
+    if (cache_built_here_) {  // one process: its own pretrace, the same as rank 0's
+      own = pretrace();
+      cache = &own;
+    }
+    cache_bytes_ = cache->size();
+    if (cache->empty()) return;  // POV-Ray wrote none: the scene switched radiosity off
+    cache_ = sandbox_->private_dir() / "radiosity.rca";
+    std::ofstream out(cache_, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(cache->data()), std::streamsize(cache->size()));
+    if (!out) throw Error(fmt::format("cannot write the radiosity cache {}", cache_.string()));
+  }
+
+  // Everything but the scene's features and the radiosity cache.
+  void setup(const EngineJob& job) {
     job_ = job;
     settings_ = settings_from(job.options);
     scene_ = fs::absolute(job.scene);
@@ -99,11 +165,34 @@ public:
   std::vector<std::string> features() const override {
     std::vector<std::string> f{"povray"};
     if (settings_.antialias) f.push_back("antialias_method_" + std::to_string(settings_.method));
+    if (radiosity_.used) f.push_back(cache_.empty() ? "radiosity_per_bucket" : "radiosity_shared");
     if (sandbox_ && sandbox_->enabled()) f.push_back("sandbox");
     return f;
   }
 
   int starts() const override { return starts_; }
+
+  std::vector<std::string> notes() const override {
+    std::vector<std::string> n;
+    if (radiosity_.used && !cache_.empty())
+      n.push_back(fmt::format(
+          "povray: radiosity: one pretrace of the whole frame (anti-aliasing off, one thread), "
+          "its cache of {} bytes {}, loaded by every bucket (+RFI): no seams between separate "
+          "pretraces; each bucket still adds samples of its own where the cache has none, so the "
+          "frame is close to one povray render, not bit-identical",
+          cache_bytes_, cache_built_here_ ? "built by this process" : "built on rank 0 and sent"));
+    else if (radiosity_.used && radiosity_.share)
+      n.push_back(
+          "povray: radiosity: the whole-frame pretrace wrote no cache (the scene's radiosity is "
+          "off): every bucket runs as it is");
+    else if (radiosity_.used)
+      n.push_back(fmt::format(
+          "povray: radiosity: not shared, {}: each bucket runs its own radiosity pretrace over "
+          "its region, so the frame differs from one povray render (seams between buckets)",
+          radiosity_.why_not));
+    for (auto& note : split_notes(scan_, std::max(1, job_.threads))) n.push_back(note);
+    return n;
+  }
 
   // POV-Ray itself says what it reads: one pixel of the first frame, rendered as a bucket is
   // (in the sandbox), under strace, and every file it opened for reading outside the system's
@@ -113,7 +202,7 @@ public:
       throw Error(
           "engine 'povray': staging a scene finds the files POV-Ray reads with strace "
           "(Debian: apt-get install strace)");
-    prepare(job, {});
+    setup(job);
     Bucket one;
     one.frame = job.frames.front();
     one.rect = {0, 0, 1, 1};
@@ -169,14 +258,38 @@ private:
                          "+SF" + std::to_string(b.frame), "+EF" + std::to_string(b.frame)});
     }
     a.insert(a.end(), settings_.args.begin(), settings_.args.end());
+    if (!cache_.empty()) a.insert(a.end(), {"+RFI", "-RFO", "+RF" + cache_.string()});
     a.insert(a.end(), {"+W" + std::to_string(W), "+H" + std::to_string(H),
                        "+SC" + std::to_string(r.x0 + 1), "+EC" + std::to_string(ec),
                        "+SR" + std::to_string(r.y0 + 1), "+ER" + std::to_string(er)});
     return a;
   }
 
-  // `trace`: run POV-Ray under strace, its file opens written there (scene_files).
-  Run start(const Bucket& b, const fs::path& trace = {}) {
+  // The radiosity cache of the whole frame, as POV-Ray writes it (Radiosity_To_File) after a
+  // render of the frame without anti-aliasing (the pretrace and one sample per pixel) on one
+  // thread (POV-Ray's radiosity differs between +WT1 and +WT2 runs): empty when the scene has
+  // no radiosity after all. Throws Error (FatalError: the scene does not parse).
+  std::vector<std::uint8_t> pretrace() {
+    Bucket frame;
+    frame.id = -1;
+    frame.frame = job_.frames.front();
+    frame.rect = {0, 0, job_.width, job_.height};
+    std::vector<std::uint8_t> bytes;
+    const fs::path file = sandbox_->private_dir() / "pretrace.rca";
+    Run run = start(frame, {}, {"-A", "+WT1", "-RFI", "+RFO", "+RF" + file.string()});
+    finish(run, frame, [&] {
+      std::ifstream in(file, std::ios::binary);
+      bytes = {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    });
+    std::error_code ec;
+    fs::remove(file, ec);
+    return bytes;
+  }
+
+  // `trace`: run POV-Ray under strace, its file opens written there (scene_files). `extra`:
+  // options after the bucket's own.
+  Run start(const Bucket& b, const fs::path& trace = {},
+            const std::vector<std::string>& extra = {}) {
     const Rect& r = b.rect;
     if (r.x0 < 0 || r.y0 < 0 || r.x1 > job_.width || r.y1 > job_.height || r.x0 >= r.x1 ||
         r.y0 >= r.y1)  // a start after the end makes POV-Ray hang: never send one
@@ -186,7 +299,9 @@ private:
     run.dir =
         sandbox_->private_dir() / ("b" + std::to_string(b.id) + "_" + std::to_string(++serial_));
     fs::create_directories(run.dir);
-    ProcessSpec spec = sandbox_->wrap(arguments(b, run.dir));
+    std::vector<std::string> argv = arguments(b, run.dir);
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    ProcessSpec spec = sandbox_->wrap(argv);
     if (!trace.empty())
       spec.argv.insert(spec.argv.begin(), {"strace", "-f", "-qq", "-e", "trace=open,openat", "-e",
                                            "status=successful", "-o", trace.string()});
@@ -198,7 +313,8 @@ private:
     return run;
   }
 
-  Tile finish(Run& run, const Bucket& b) {
+  // `keep`: called with the run's directory still there, before it is removed.
+  Tile finish(Run& run, const Bucket& b, const std::function<void()>& keep = {}) {
     const fs::path log = run.dir / "console.txt";
     double left =
         job_.bucket_timeout > 0 ? std::max(0.01, job_.bucket_timeout - (now() - run.started)) : 0;
@@ -232,6 +348,7 @@ private:
                   ":\n  " + says);
     }
     read_region(image, b.rect, tile);
+    if (keep) keep();
     cleanup();
     return tile;
   }
@@ -261,6 +378,11 @@ private:
   fs::path scene_;
   bool exr_ = false;
   std::unique_ptr<Sandbox> sandbox_;
+  SceneScan scan_;
+  RadiosityPlan radiosity_;
+  fs::path cache_;  // the whole frame's radiosity cache, loaded by every bucket; empty: none
+  std::size_t cache_bytes_ = 0;
+  bool cache_built_here_ = false;
   std::map<int, Run> running_;  // started on a hint, not yet collected
   std::vector<int> hinted_;     // the buckets this rank holds next
   int serial_ = 0;

@@ -35,6 +35,14 @@ const std::vector<OptionSpec>& options() {
        0,
        0,
        {}},
+      {"share_radiosity",
+       T::Bool,
+       "a scene with radiosity: one pretrace of the whole frame, its cache loaded by every bucket "
+       "(+RFI), instead of a pretrace per bucket (seams)",
+       true,
+       0,
+       0,
+       {}},
       {"sandbox",
        T::Bool,
        "run povray in a bubblewrap sandbox that only sees the scene, the include files and a "

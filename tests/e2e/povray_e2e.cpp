@@ -182,3 +182,95 @@ TEST_F(Povray, RefusesWhatItCannotDo) {
   EXPECT_NE(r.err.find("povray program is not on PATH"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "s.png"));
 }
+
+namespace {
+
+// 8-bit values of an image; empty when it cannot be read.
+std::vector<int> values8(const fs::path& png) {
+  Image img = read_image(png);
+  std::vector<int> v;
+  for (float f : img.pixels) v.push_back(int(f * 255.0f + 0.5f));
+  return v;
+}
+
+// The mean absolute step between neighbouring pixels (RGB, 8-bit), across the edges of
+// `tile`-pixel tiles (`across`) or everywhere else. A frame with seams steps more across the
+// edges than the frame it is compared with.
+double mean_step(const std::vector<int>& v, int w, int h, int tile, bool across) {
+  double sum = 0;
+  long n = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const int here = v[(size_t(y) * w + x) * 3 + c];
+        if (x > 0 && (x % tile == 0) == across)
+          sum += std::abs(here - v[(size_t(y) * w + x - 1) * 3 + c]), ++n;
+        if (y > 0 && (y % tile == 0) == across)
+          sum += std::abs(here - v[(size_t(y - 1) * w + x) * 3 + c]), ++n;
+      }
+  return n ? sum / n : 0;
+}
+
+double mean_difference(const std::vector<int>& a, const std::vector<int>& b) {
+  double sum = 0;
+  for (size_t i = 0; i < a.size(); ++i) sum += std::abs(a[i] - b[i]);
+  return a.empty() ? 0 : sum / a.size();
+}
+
+}  // namespace
+
+// A scene with radiosity from POV-Ray's examples: every bucket loads one cache of the whole
+// frame's pretrace, so the seams of separate pretraces are gone (each bucket still adds samples
+// of its own, so the frame is not bit-identical to one render: measured bounds below).
+TEST_F(Povray, RadiosityIsSharedAcrossBucketsWithoutSeams) {
+  const fs::path scene = "/usr/share/doc/povray/examples/radiosity/radiosity2.pov";
+  ASSERT_TRUE(fs::exists(scene)) << "povray-examples is not installed";
+  write("none.ini", "");
+  const int W = 128, H = 96, tile = 32;
+  auto povray = [&](std::vector<std::string> options) {
+    auto r =
+        run(std::vector<std::string>{"povray", "-D", "-V", "+I" + scene.string(), "+W128", "+H96",
+                                     "+FN8", "+Q9", "+WT1", "+L" + scene.parent_path().string(),
+                                     "+L/usr/share/povray-3.7/include"} +
+                options,
+            dir, {{"POVINI", (dir / "none.ini").string()}});
+    ASSERT_EQ(r.code, 0) << r.err;
+  };
+  povray({"-A", "+Oown.png"});
+  // The cache as the engine builds it, and one render of the whole frame from it.
+  povray({"-A", "+RFO", "+RF" + (dir / "frame.rca").string(), "+Opre.png"});
+  povray({"-A", "+RFI", "+RF" + (dir / "frame.rca").string(), "+Oone_cache.png"});
+  for (std::string share : {"true", "false"}) {
+    auto r = render(3, {scene.string(), "--engine", "povray", "-o", share + ".png", "--width",
+                        "128", "--height", "96", "--bucket-size", "32", "--threads", "1", "--set",
+                        "povray.share_radiosity=" + share});
+    ASSERT_EQ(r.code, 0) << r.err;
+    json rep = json::parse(slurp(dir / (share + ".png.report.json")));
+    const std::string notes = rep["notes"].dump(), features = rep["features"].dump();
+    if (share == "true") {
+      EXPECT_NE(features.find("radiosity_shared"), std::string::npos) << features;
+      EXPECT_NE(notes.find("one pretrace of the whole frame"), std::string::npos) << notes;
+    } else {
+      EXPECT_NE(features.find("radiosity_per_bucket"), std::string::npos) << features;
+      EXPECT_NE(notes.find("not shared, povray.share_radiosity is off"), std::string::npos)
+          << notes;
+    }
+  }
+  const auto own = values8(dir / "own.png"), one_cache = values8(dir / "one_cache.png");
+  const auto shared = values8(dir / "true.png"), apart = values8(dir / "false.png");
+  ASSERT_EQ(shared.size(), size_t(W * H * 3));
+  ASSERT_EQ(apart.size(), shared.size());
+  const double own_edges = mean_step(own, W, H, tile, true);
+  const double seams_shared = mean_step(shared, W, H, tile, true) - own_edges;
+  const double seams_apart = mean_step(apart, W, H, tile, true) - own_edges;
+  const double off_shared = mean_difference(shared, one_cache),
+               off_apart = mean_difference(apart, own);
+  std::printf(
+      "step across tile edges over povray's own: shared %+.3f, per bucket %+.3f; mean "
+      "difference: shared to the one-cache render %.3f/255, per bucket to povray %.3f/255\n",
+      seams_shared, seams_apart, off_shared, off_apart);
+  EXPECT_LT(seams_shared, 0.3) << "the shared cache leaves no seams";
+  EXPECT_LT(seams_shared, seams_apart) << "separate pretraces step at the tile edges";
+  EXPECT_LT(off_shared, 1.0);
+  EXPECT_LT(off_shared, off_apart);
+}

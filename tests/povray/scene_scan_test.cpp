@@ -1,0 +1,61 @@
+// The POV-Ray scene scan: the words of a scene and of what it includes, and the notes for
+// features no split of the frame reproduces.
+#include "adapters/povray/scene_scan.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <unistd.h>
+
+using namespace dispatcher::povray;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct SceneScanTest : ::testing::Test {
+  fs::path dir = fs::temp_directory_path() / ("scene_scan_" + std::to_string(getpid()));
+  void SetUp() override { fs::create_directories(dir / "lib"); }
+  void TearDown() override { fs::remove_all(dir); }
+  void write(const fs::path& name, const std::string& text) { std::ofstream(dir / name) << text; }
+  bool noted(const std::vector<std::string>& notes, const std::string& what) {
+    for (auto& n : notes)
+      if (n.find(what) != std::string::npos) return true;
+    return false;
+  }
+};
+
+}  // namespace
+
+TEST_F(SceneScanTest, ReadsIncludesFromTheSceneDirectoryAndTheLibraryButNotComments) {
+  write("scene.pov",
+        "// crand in a comment\n/* subsurface /* nested */ */\n#include \"parts.inc\"\n"
+        "#include \"lib.inc\"\n#include \"missing.inc\"\nsphere { 0, 1 }\n");
+  write("parts.inc", "global_settings { radiosity { count 35 } }\n#include \"parts.inc\"\n");
+  write("lib/lib.inc", "#declare T = finish { crand 0.1 }\n");
+  SceneScan scan = scan_scene(dir / "scene.pov", dir / "lib");
+  EXPECT_TRUE(scan.has("sphere"));
+  EXPECT_TRUE(scan.has("radiosity")) << "from the scene's directory";
+  EXPECT_TRUE(scan.has("crand")) << "from the library";
+  EXPECT_FALSE(scan.has("subsurface")) << "comments are not read";
+  EXPECT_EQ(scan.files.size(), 3u) << "each file once, a missing one skipped";
+}
+
+TEST_F(SceneScanTest, NotesNameTheFeatureAndWhy) {
+  write("a.pov",
+        "light_source { 0 color 1 area_light x, y, 4, 4 jitter }\n"
+        "sphere { 0, 1 texture { finish { crand 0.2 } } }\n"
+        "global_settings { photons { count 1000 } radiosity { } }\n");
+  const SceneScan scan = scan_scene(dir / "a.pov", dir / "lib");
+  auto one = split_notes(scan, 1);
+  EXPECT_TRUE(noted(one, "uses crand"));
+  EXPECT_TRUE(noted(one, "uses an area_light with jitter"));
+  EXPECT_FALSE(noted(one, "uses subsurface"));
+  EXPECT_FALSE(noted(one, "threads per bucket")) << "one thread is reproducible";
+  auto two = split_notes(scan, 2);
+  EXPECT_TRUE(noted(two, "photons with 2 threads per bucket"));
+  EXPECT_TRUE(noted(two, "radiosity with 2 threads per bucket"));
+
+  write("b.pov", "light_source { 0 color 1 area_light x, y, 4, 4 }\nsphere { 0, 1 }\n");
+  EXPECT_TRUE(split_notes(scan_scene(dir / "b.pov", dir / "lib"), 2).empty())
+      << "an area light without jitter splits exactly";
+}
