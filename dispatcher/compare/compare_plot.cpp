@@ -1,6 +1,7 @@
 #include "dispatcher/compare/compare_plot.h"
 
 #include "adapters/engine.h"
+#include "dispatcher/core/html.h"
 #include "dispatcher/core/labels.h"
 #include "dispatcher/run/film.h"
 #include "dispatcher/run/report.h"
@@ -12,13 +13,6 @@
 
 namespace dispatcher {
 namespace fs = std::filesystem;
-
-std::string fixed(double v, int digits) {
-  if (std::isinf(v)) return "inf";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
 
 namespace {
 

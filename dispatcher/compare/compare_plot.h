@@ -18,7 +18,4 @@ void write_plot_png(const CompareResult& result, const std::filesystem::path& pa
 void write_sheet_png(const CompareResult& result, const std::filesystem::path& dir,
                      const std::filesystem::path& path, const std::filesystem::path& font);
 
-// `v` with `digits` decimals ("inf" for infinity).
-std::string fixed(double v, int digits);
-
 }  // namespace dispatcher

@@ -3,6 +3,7 @@
 #include "dispatcher/core/errors.h"
 
 #include <OpenImageIO/strutil.h>
+#include <fmt/format.h>
 
 #include <fstream>
 #include <sstream>
@@ -32,6 +33,8 @@ std::string html_escape(const std::string& text) {
   }
   return out;
 }
+
+std::string fixed(double v, int digits) { return fmt::format("{:.{}f}", v, digits); }
 
 std::string data_uri(const std::string& bytes, const std::string& mime) {
   return "data:" + mime + ";base64," + OIIO::Strutil::base64_encode(bytes);

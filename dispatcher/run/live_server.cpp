@@ -2,6 +2,8 @@
 
 #include "dispatcher/core/errors.h"
 
+#include <fmt/format.h>
+
 #include <httplib.h>
 
 #include <chrono>
@@ -59,9 +61,10 @@ LiveServer::LiveServer(LiveView& view, const std::string& host, int port)
   else
     port_ = s.bind_to_port(host, port) ? port : -1;
   if (port_ <= 0)
-    throw Error("key 'serve': cannot listen on " + host + ":" + std::to_string(port) +
-                " (the port is taken, or the address is not one of this host's); give another "
-                "port, or 0 for any free one");
+    throw Error(
+        fmt::format("key 'serve': cannot listen on {}:{} (the port is taken, or the address is "
+                    "not one of this host's); give another port, or 0 for any free one",
+                    host, port));
   thread_ = std::thread([this] {
     server_->listen_after_bind();
     stopped_ = true;

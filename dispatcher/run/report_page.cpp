@@ -36,8 +36,6 @@ ul{margin:.2em 0;padding-left:1.4em;font-size:13px}
 
 namespace {
 
-std::string fixed(double v, int digits) { return fmt::format("{:.{}f}", v, digits); }
-
 // An image as a data: URI: a PNG as it is; another format (TIFF, EXR) converted to an 8-bit
 // sRGB PNG, since browsers show neither. Empty when the file is not there.
 std::string image_uri(const fs::path& path) {

@@ -5,6 +5,8 @@
 #include "adapters/engine.h"
 #include "dispatcher/core/parallel.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -286,15 +288,15 @@ std::vector<std::uint8_t> PhotonMap::to_bytes() const {
 PhotonMap PhotonMap::from_bytes(const std::vector<std::uint8_t>& bytes) {
   double radius = 0;
   if (bytes.size() < sizeof radius || (bytes.size() - sizeof radius) % sizeof(Photon) != 0) {
-    throw Error("builtin: a shared photon map of " + std::to_string(bytes.size()) +
-                " bytes is not a whole number of photons");
+    throw Error(fmt::format(
+        "builtin: a shared photon map of {} bytes is not a whole number of photons", bytes.size()));
   }
   std::memcpy(&radius, bytes.data(), sizeof radius);
   std::vector<Photon> tree((bytes.size() - sizeof radius) / sizeof(Photon));
   if (!tree.empty())
     std::memcpy(tree.data(), bytes.data() + sizeof radius, bytes.size() - sizeof radius);
   if (!(radius > 0) || !std::isfinite(radius)) {
-    throw Error("builtin: a shared photon map has the gather radius " + std::to_string(radius));
+    throw Error(fmt::format("builtin: a shared photon map has the gather radius {}", radius));
   }
   return PhotonMap(std::move(tree), radius);
 }

@@ -4,6 +4,8 @@
 #include "adapters/builtin/sdl/parser_internal.h"
 #include "adapters/engine.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -182,8 +184,7 @@ Numeric Parser::parse_postfix() {
                   m.describe());
     }
     if (v.is_float() || index >= v.size) {
-      fail(m, "'." + m.text + "' needs a vector with at least " + std::to_string(index + 1) +
-                  " components");
+      fail(m, fmt::format("'.{}' needs a vector with at least {} components", m.text, index + 1));
     }
     v = make_float(v.c[index]);
   }
@@ -293,9 +294,8 @@ Numeric Parser::parse_function(const Token& name) {
   expect_symbol(")", name);
   auto arity = [&](std::size_t lo, std::size_t hi) {
     if (args.size() < lo || args.size() > hi) {
-      fail(name, "'" + f + "' takes " +
-                     (lo == hi ? std::to_string(lo) : std::to_string(lo) + " or more") +
-                     " argument" + (hi == 1 ? "" : "s") + ", got " + std::to_string(args.size()));
+      fail(name, fmt::format("'{}' takes {}{} argument{}, got {}", f, lo,
+                             lo == hi ? "" : " or more", hi == 1 ? "" : "s", args.size()));
     }
   };
   auto num = [&](std::size_t i) { return to_float(args[i], where[i]); };
@@ -425,7 +425,7 @@ Numeric Parser::parse_color_body(const Token& start) {
       const std::string base = srgb ? k.text.substr(1) : k.text;
       const int need = base == "rgb" ? 3 : (base == "rgbft" ? 5 : 4);
       if (!v.is_float() && v.size < need && !v.color) {
-        fail(k, "'" + k.text + "' needs a vector with " + std::to_string(need) + " components");
+        fail(k, fmt::format("'{}' needs a vector with {} components", k.text, need));
       }
       auto comp = [&](int i) { return v.is_float() ? v.c[0] : v.c[i]; };
       // srgb: the components are sRGB-encoded; POV-Ray converts them to its working space

@@ -8,6 +8,8 @@
 #include "adapters/builtin/sdl/parser_internal.h"
 #include "adapters/engine.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 
 namespace dispatcher::builtin {
@@ -60,8 +62,9 @@ void Parser::call_macro(const Token& name, std::shared_ptr<const MacroDef> macro
   std::size_t depth = 0;
   for (const Input& in : inputs_) depth += in.macro ? 1 : 0;
   if (depth >= limits.macro_depth) {
-    fail(name, "macro calls nested more than " + std::to_string(limits.macro_depth) +
-                   " deep (does '" + m.name + "' call itself without end?)");
+    fail(name,
+         fmt::format("macro calls nested more than {} deep (does '{}' call itself without end?)",
+                     limits.macro_depth, m.name));
   }
   const NestingGuard guard(*this, name);
   const Token open = next();
@@ -72,8 +75,8 @@ void Parser::call_macro(const Token& name, std::shared_ptr<const MacroDef> macro
   for (std::size_t i = 0; i < m.parameters.size(); ++i) {
     const Token t = peek();
     if (t.is(")")) {
-      fail(t, "macro '" + m.name + "' takes " + std::to_string(m.parameters.size()) + " argument" +
-                  (m.parameters.size() == 1 ? "" : "s") + ", got " + std::to_string(i));
+      fail(t, fmt::format("macro '{}' takes {} argument{}, got {}", m.name, m.parameters.size(),
+                          m.parameters.size() == 1 ? "" : "s", i));
     }
     // Anything a #declare can hold: a number, colour or string expression, an identifier, or
     // a pigment { }, texture { }, object, ... block.
@@ -98,18 +101,16 @@ void Parser::call_macro(const Token& name, std::shared_ptr<const MacroDef> macro
     const Token sep = next();
     if (i + 1 < m.parameters.size()) {
       if (!sep.is(",")) {
-        fail(sep, sep.is(")")
-                      ? "macro '" + m.name + "' takes " + std::to_string(m.parameters.size()) +
-                            " arguments, got " + std::to_string(i + 1)
-                      : "expected ',' between the arguments of '" + m.name + "', found " +
-                            sep.describe());
+        fail(sep, sep.is(")") ? fmt::format("macro '{}' takes {} arguments, got {}", m.name,
+                                            m.parameters.size(), i + 1)
+                              : "expected ',' between the arguments of '" + m.name + "', found " +
+                                    sep.describe());
       }
     } else if (!sep.is(")")) {
-      fail(sep,
-           sep.is(",")
-               ? "macro '" + m.name + "' takes " + std::to_string(m.parameters.size()) +
-                     " argument" + (m.parameters.size() == 1 ? "" : "s") + ", got more"
-               : "expected ')' after the arguments of '" + m.name + "', found " + sep.describe());
+      fail(sep, sep.is(",") ? fmt::format("macro '{}' takes {} argument{}, got more", m.name,
+                                          m.parameters.size(), m.parameters.size() == 1 ? "" : "s")
+                            : "expected ')' after the arguments of '" + m.name + "', found " +
+                                  sep.describe());
     }
   }
   if (m.parameters.empty()) {

@@ -5,6 +5,8 @@
 #include "adapters/builtin/sdl/parser_internal.h"
 #include "adapters/engine.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 
 namespace dispatcher::builtin {
@@ -32,8 +34,9 @@ void Parser::apply_transform(ObjectNode& o, const Transform& t) {
 ObjectNode Parser::parse_object(const Token& keyword) {
   const NestingGuard guard(*this, keyword);
   if (++primitives_ > limits.objects) {
-    fail(keyword, "the scene has more than " + std::to_string(limits.objects) +
-                      " objects (the limit; a runaway loop or macro?)");
+    fail(keyword,
+         fmt::format("the scene has more than {} objects (the limit; a runaway loop or macro?)",
+                     limits.objects));
   }
   ObjectNode o;
   o.loc = keyword.loc;
@@ -279,8 +282,7 @@ void Parser::parse_mesh(ObjectNode& o, const Token& keyword) {
     }
     if (degenerate(p[0], p[1], p[2])) continue;
     if (++triangles_ > limits.mesh_triangles) {
-      fail(t,
-           "the scene has more than " + std::to_string(limits.mesh_triangles) + " mesh triangles");
+      fail(t, fmt::format("the scene has more than {} mesh triangles", limits.mesh_triangles));
     }
     MeshData::Triangle tri;
     for (int i = 0; i < 3; ++i) {
@@ -361,8 +363,7 @@ void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
       expect_symbol("{", t);
       const long long n = count(t);
       if (t.is("face_indices") && (triangles_ += n) > limits.mesh_triangles) {
-        fail(t, "the scene has more than " + std::to_string(limits.mesh_triangles) +
-                    " mesh triangles");
+        fail(t, fmt::format("the scene has more than {} mesh triangles", limits.mesh_triangles));
       }
       for (long long i = 0; i < n; ++i) {
         std::array<int, 3> f{};
@@ -399,30 +400,28 @@ void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
   }
   if (faces.empty()) fail(keyword, "a mesh2 needs face_indices");
   if (!normal_faces.empty() && normal_faces.size() != faces.size()) {
-    fail(keyword,
-         "'normal_indices' must have one entry per face (" + std::to_string(faces.size()) + ")");
+    fail(keyword, fmt::format("'normal_indices' must have one entry per face ({})", faces.size()));
   }
   for (std::size_t i = 0; i < faces.size(); ++i) {
     MeshData::Triangle tri;
     for (int k = 0; k < 3; ++k) {
       if (faces[i][k] >= static_cast<int>(mesh->vertices.size())) {
-        fail(keyword, "face " + std::to_string(i) + " uses vertex " + std::to_string(faces[i][k]) +
-                          " of " + std::to_string(mesh->vertices.size()));
+        fail(keyword,
+             fmt::format("face {} uses vertex {} of {}", i, faces[i][k], mesh->vertices.size()));
       }
       tri.v[k] = faces[i][k];
       if (!normal_faces.empty()) {
         if (normal_faces[i][k] >= static_cast<int>(mesh->normals.size())) {
-          fail(keyword, "face " + std::to_string(i) + " uses normal " +
-                            std::to_string(normal_faces[i][k]) + " of " +
-                            std::to_string(mesh->normals.size()));
+          fail(keyword, fmt::format("face {} uses normal {} of {}", i, normal_faces[i][k],
+                                    mesh->normals.size()));
         }
         tri.n[k] = normal_faces[i][k];
       }
     }
     tri.texture = face_textures[i];
     if (tri.texture >= static_cast<int>(mesh->textures.size())) {
-      fail(keyword, "face " + std::to_string(i) + " uses texture " + std::to_string(tri.texture) +
-                        " of " + std::to_string(mesh->textures.size()));
+      fail(keyword,
+           fmt::format("face {} uses texture {} of {}", i, tri.texture, mesh->textures.size()));
     }
     if (degenerate(mesh->vertices[tri.v[0]], mesh->vertices[tri.v[1]], mesh->vertices[tri.v[2]]))
       continue;

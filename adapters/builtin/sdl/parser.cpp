@@ -7,6 +7,8 @@
 #include "adapters/builtin/sdl/parser_internal.h"
 #include "adapters/engine.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -122,8 +124,8 @@ Value* Parser::find_of_kind(const Token& t, Value::Kind kind) {
 Parser::NestingGuard::NestingGuard(Parser& p, const Token& at) : parser(p) {
   if (++parser.nesting_ > parser.limits.nesting) {
     --parser.nesting_;
-    parser.fail(at, "nesting deeper than " + std::to_string(parser.limits.nesting) + " levels at " +
-                        at.describe());
+    parser.fail(at, fmt::format("nesting deeper than {} levels at {}", parser.limits.nesting,
+                                at.describe()));
   }
 }
 
@@ -180,8 +182,8 @@ void Parser::fail_unsupported(const Token& at, const Value& v) const {
 
 void Parser::count_token(const Token& at) {
   if (++tokens_ > limits.tokens) {
-    fail(at, "the scene reads more than " + std::to_string(limits.tokens) +
-                 " tokens (a runaway loop or macro?)");
+    fail(at, fmt::format("the scene reads more than {} tokens (a runaway loop or macro?)",
+                         limits.tokens));
   }
 }
 
@@ -372,9 +374,9 @@ void Parser::include(const Token& d) {
     std::size_t files = 0;
     for (const Input& in : inputs_) files += in.macro ? 0 : 1;
     if (files >= limits.include_depth) {
-      fail(d, "'#include \"" + name + "\"' is nested more than " +
-                  std::to_string(limits.include_depth) +
-                  " files deep (does a file include itself?)");
+      fail(d, fmt::format("'#include \"{}\"' is nested more than {} files deep (does a file "
+                          "include itself?)",
+                          name, limits.include_depth));
     }
     std::string text;
     if (!read_text(c, text)) fail(d, "cannot read include file \"" + c.string() + "\"");
@@ -653,8 +655,8 @@ void Parser::end_directive(const Token& d) {
   opened.text = c.directive;
   opened.loc = c.opened;
   if (++c.iterations >= limits.loop_iterations) {
-    fail(opened, "'#" + c.directive + "' loop ran " + std::to_string(limits.loop_iterations) +
-                     " times (the limit; is its condition ever false?)");
+    fail(opened, fmt::format("'#{}' loop ran {} times (the limit; is its condition ever false?)",
+                             c.directive, limits.loop_iterations));
   }
   if (c.type == Conditional::Type::For) {
     const Value* v = find(c.variable);
@@ -824,7 +826,7 @@ std::string Parser::parse_string_expression() {
       next();
       s += parse_string_expression();
       if (s.size() > limits.string_length) {
-        fail(t, "a string longer than " + std::to_string(limits.string_length) + " characters");
+        fail(t, fmt::format("a string longer than {} characters", limits.string_length));
       }
     }
     expect_symbol(")", t);

@@ -6,6 +6,8 @@
 #include "adapters/builtin/sdl/parser_internal.h"
 #include "adapters/engine.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <iterator>
@@ -374,8 +376,7 @@ void Parser::parse_image_map(Pigment& p, const Token& keyword) {
       const Token v = peek();
       const int i = static_cast<int>(parse_float());
       if (i != 0 && i != 2 && i != 4)
-        fail(v, "interpolate " + std::to_string(i) + std::string(outside_subset()) +
-                    " (0, 2 and 4 are in it)");
+        fail(v, fmt::format("interpolate {}{} (0, 2 and 4 are in it)", i, outside_subset()));
       p.interpolate = i;
     } else if (m.is("filter") || m.is("transmit")) {
       const Token a = next();
