@@ -59,14 +59,21 @@ Schedule::Schedule(int bucket_count, const std::vector<int>& ranks, int prefetch
   head_.assign(size_t(top + 1), -1);
   head_since_.assign(size_t(top + 1), 0);
   head_key_.assign(size_t(top + 1), 0);
+  head_cost_.assign(size_t(top + 1), 0);
+  head_rate_.assign(size_t(top + 1), 0);
   rank_cost_.assign(size_t(top + 1), 0);
   rank_time_.assign(size_t(top + 1), 0);
+  held_cost_.assign(size_t(top + 1), 0);
+  parked_.assign(size_t(top + 1), 0);
+  parked_key_.assign(size_t(top + 1), 0);
   for (int r : ranks) {
     if (active_[r]) continue;
     active_[r] = 1;
     ++active_count_;
     by_count_[0].insert(r);
   }
+  unmeasured_ = active_count_;
+  for (int b = 0; b < bucket_count; ++b) open_cost_ += cost(b);
 }
 
 void Schedule::add_bucket(int parent, int group, double c) {
@@ -89,13 +96,69 @@ double Schedule::rate(int rank) const {
   return all_time_ > 0 ? all_cost_ / all_time_ : 0;
 }
 
+void Schedule::measured(int rank, double c, double took) {
+  if (rank_time_[rank] > 0) {
+    measured_sum_ -= rate(rank);
+    rates_.erase(rates_.find(rate(rank)));
+  } else {
+    --unmeasured_;
+  }
+  rank_time_[rank] += took, rank_cost_[rank] += c;
+  all_time_ += took, all_cost_ += c;
+  measured_sum_ += rate(rank);
+  rates_.insert(rate(rank));
+}
+
+bool Schedule::fits(int rank, int bucket) const {
+  if (policy_ == SchedulePolicy::Sequential || !(all_time_ > 0)) return true;
+  const double mean = all_cost_ / all_time_, mine = rate(rank);
+  const double sum = measured_sum_ + unmeasured_ * mean;
+  const double fastest = std::max(unmeasured_ > 0 ? mean : 0, rates_.empty() ? 0 : *rates_.rbegin());
+  if (!(mine > 0) || !(sum > 0) || mine >= fastest) return true;
+  // The last busy rank takes what is left: someone must.
+  const int idle = int(by_count_[0].size() + parked_by_speed_.size());
+  if (held_[rank].empty() && active_count_ - idle <= 0) return true;
+  // The work left: what is not done, less what the ranks have rendered of the buckets they are
+  // on (each at the rate it had when it started).
+  const double progress =
+      std::clamp(now_ * heads_rate_ - heads_rate_since_, 0.0, std::max(0.0, heads_cost_));
+  const double left = std::max(0.0, open_cost_ - progress);
+  const double finish = (held_cost_[rank] + cost(bucket)) / mine;
+  return finish <= left / sum + cost(bucket) / fastest;
+}
+
+void Schedule::park(int rank) {
+  by_count_[0].erase(rank);
+  parked_[rank] = 1;
+  parked_key_[rank] = -rate(rank);
+  parked_by_speed_.insert({parked_key_[rank], rank});
+}
+
+void Schedule::unpark(int rank) {
+  parked_by_speed_.erase({parked_key_[rank], rank});
+  parked_[rank] = 0;
+  if (active_[rank]) by_count_[held_[rank].size()].insert(rank);
+}
+
 void Schedule::track_head(int rank) {
   const int front = held_[rank].empty() ? -1 : held_[rank].front();
   if (front == head_[rank]) return;
   if (policy_ == SchedulePolicy::Duplicate && head_[rank] >= 0)
     heads_.erase({head_key_[rank], rank});
+  if (head_[rank] >= 0) {
+    heads_cost_ -= head_cost_[rank];
+    heads_rate_ -= head_rate_[rank];
+    heads_rate_since_ -= head_rate_[rank] * head_since_[rank];
+  }
   head_[rank] = front;
   head_since_[rank] = now_;
+  if (front >= 0) {
+    head_cost_[rank] = cost(front);
+    head_rate_[rank] = rate(rank);
+    heads_cost_ += head_cost_[rank];
+    heads_rate_ += head_rate_[rank];
+    heads_rate_since_ += head_rate_[rank] * now_;
+  }
   if (front < 0 || policy_ != SchedulePolicy::Duplicate) return;
   const double r = rate(rank);
   head_key_[rank] = r > 0 ? now_ + cost(front) / r : std::numeric_limits<double>::infinity();
@@ -111,6 +174,7 @@ void Schedule::counted(int rank, int before) {
 void Schedule::hold(int rank, int bucket) {
   const int before = int(held_[rank].size());
   held_[rank].push_back(bucket);
+  held_cost_[rank] += cost(bucket);
   holders_[bucket].push_back(rank);
   counted(rank, before);
 }
@@ -121,6 +185,7 @@ void Schedule::release(int rank, int bucket) {
   if (pos == mine.end()) return;
   const int before = int(mine.size());
   mine.erase(pos);
+  held_cost_[rank] = mine.empty() ? 0 : std::max(0.0, held_cost_[rank] - cost(bucket));
   erase_one(holders_[bucket], rank);
   counted(rank, before);
 }
@@ -168,7 +233,9 @@ void Schedule::split_tail() {
       continue;
     }
     const int first = int(done_.size());
+    open_cost_ -= cost(b);
     for (double c : parts) add_bucket(b, group_[b], c);
+    for (int i = first; i < int(done_.size()); ++i) open_cost_ += cost(i);
     parts_left_[b] = int(parts.size());
     std::vector<int> ids;
     for (int i = 0; i < int(parts.size()); ++i) ids.push_back(first + i);
@@ -197,12 +264,24 @@ int Schedule::duplicate_for(int rank) {
 std::vector<Schedule::Order> Schedule::fill(int rank) {
   std::vector<Order> orders;
   if (!active(rank)) return orders;
+  if (parked_[rank]) unpark(rank);
   split_tail();
-  while (int(held_[rank].size()) < prefetch_) {
+  // The cost-ordered policies: one bucket until the rank's speed is measured.
+  const int room = policy_ != SchedulePolicy::Sequential && !(rank_time_[rank] > 0) ? 1 : prefetch_;
+  while (int(held_[rank].size()) < room) {
     order_front_group();
     std::deque<int>::iterator next;
     auto* queue = next_for(rank, next);
     if (!queue) break;
+    if (queue == &pending_ && !fits(rank, *next)) {
+      // Too big for this rank now: the frame's cheapest pending bucket, or nothing yet.
+      const int last = pending_.back();
+      if (group_[last] != group_[*next] || contains(failed_on_[last], rank) || !fits(rank, last)) {
+        if (held_[rank].empty()) park(rank);
+        return orders;
+      }
+      next = std::prev(pending_.end());
+    }
     const int b = *next;
     queue->erase(next);
     ++attempts_[b];
@@ -216,7 +295,7 @@ std::vector<Schedule::Order> Schedule::fill(int rank) {
   int victim = -1;
   for (size_t k = by_count_.size() - 1; k >= 2 && victim < 0; --k)
     if (!by_count_[k].empty()) victim = *by_count_[k].begin();
-  if (victim >= 0) {
+  if (victim >= 0 && fits(rank, held_[victim].back())) {
     const int b = held_[victim].back();
     release(victim, b);
     hold(rank, b);
@@ -233,13 +312,20 @@ std::vector<Schedule::Order> Schedule::fill(int rank) {
 
 std::vector<Schedule::Order> Schedule::fill_hungry() {
   std::vector<Order> orders;
-  for (size_t k = 0; k < size_t(prefetch_) && waiting(); ++k) {
+  for (size_t k = 0; returned_ && k < size_t(prefetch_) && waiting(); ++k) {
     const std::vector<int> ranks(by_count_[k].begin(), by_count_[k].end());
     for (int r : ranks) {
       if (!waiting()) break;
       auto o = fill(r);
       orders.insert(orders.end(), o.begin(), o.end());
     }
+  }
+  returned_ = false;
+  // Parked ranks, fastest first, until one still finds nothing that fits.
+  while (waiting() && !parked_by_speed_.empty()) {
+    auto o = fill(parked_by_speed_.begin()->second);
+    if (o.empty()) break;
+    orders.insert(orders.end(), o.begin(), o.end());
   }
   return orders;
 }
@@ -248,10 +334,7 @@ Schedule::Completion Schedule::complete(int rank, int bucket) {
   Completion c;
   if (rank >= 0 && rank < int(head_.size()) && head_[rank] == bucket && !done_[bucket]) {
     const double took = now_ - head_since_[rank];
-    if (took > 0) {
-      rank_time_[rank] += took, rank_cost_[rank] += cost(bucket);
-      all_time_ += took, all_cost_ += cost(bucket);
-    }
+    if (took > 0 && active_[rank]) measured(rank, cost(bucket), took);
   }
   const std::vector<int> holding = holders_[bucket];
   for (int r : holding) {
@@ -260,6 +343,7 @@ Schedule::Completion Schedule::complete(int rank, int bucket) {
   }
   if (done_[bucket]) return {false, {}, -1};
   done_[bucket] = true;
+  open_cost_ -= cost(bucket);
   c.accepted = true;
   const int p = parent_[bucket];
   if (p < 0) {
@@ -280,6 +364,7 @@ void Schedule::mark_done(int bucket) {
     if (it != q->end()) q->erase(it);
   }
   done_[bucket] = true;
+  open_cost_ -= cost(bucket);
   ++done_count_;
 }
 
@@ -290,6 +375,7 @@ bool Schedule::fail(int rank, int bucket) {
   if (attempts_[bucket] >= max_attempts_) return false;
   if (!contains(failed_on_[bucket], rank)) failed_on_[bucket].push_back(rank);
   retry_.push_front(bucket);
+  returned_ = true;
   return true;
 }
 
@@ -297,9 +383,17 @@ std::vector<int> Schedule::remove_rank(int rank) {
   if (!active(rank)) return {};
   std::vector<int> back(held_[rank].begin(), held_[rank].end());
   for (int b : back) release(rank, b);
+  if (parked_[rank]) unpark(rank);
   by_count_[0].erase(rank);
+  if (rank_time_[rank] > 0) {
+    measured_sum_ -= rate(rank);
+    rates_.erase(rates_.find(rate(rank)));
+  } else {
+    --unmeasured_;
+  }
   active_[rank] = 0;
   --active_count_;
+  returned_ = true;
   std::sort(back.rbegin(), back.rend());
   for (int b : back)
     if (!done_[b] && holders_[b].empty()) retry_.push_front(b);

@@ -17,6 +17,12 @@
 //               finish last, when it would finish it sooner; the first result wins and the
 //               other rank's copy is dropped when it arrives
 //
+// The cost-ordered policies also fit buckets to the ranks' measured speeds: a rank holds one
+// bucket until its speed is measured, and takes a bucket only when it would finish it no later
+// than the fastest rank could (after that rank's share of the work left); otherwise it takes
+// the frame's cheapest pending bucket, or waits (parked) until one fits. The last busy rank
+// always takes one, so the job never stalls.
+//
 // Every event costs O(prefetch + log ranks): no call walks all ranks or all queues, so the
 // master stays fast at 10^4 simulated ranks (the split pass walks the pending buckets once).
 #pragma once
@@ -106,6 +112,11 @@ private:
   int duplicate_for(int rank);  // the bucket `rank` should render again, or -1
   double cost(int bucket) const { return cost_[bucket] > 0 ? cost_[bucket] : 1.0; }
   double rate(int rank) const;  // cost per second, as measured so far
+  void measured(int rank, double cost, double seconds);
+  // Whether `rank` should take `bucket` now (the fit above); always for `sequential`.
+  bool fits(int rank, int bucket) const;
+  void park(int rank);
+  void unpark(int rank);
   void track_head(int rank);    // the bucket at the front of the rank's queue: started now
   void add_bucket(int parent, int group, double cost);
 
@@ -125,12 +136,25 @@ private:
   std::vector<int> group_, parent_, parts_left_;
   std::set<int> ordered_groups_;  // groups in cost order since their last prediction
   bool split_done_ = false;
+  bool returned_ = false;  // a failure or a lost rank put buckets back: fill_hungry looks wider
   int done_count_ = 0;
   // Time: when each rank's front bucket started, and what each rank did per second.
   double now_ = 0, all_cost_ = 0, all_time_ = 0;
   std::vector<int> head_;  // by rank: the bucket at the front, or -1
   std::vector<double> head_since_, head_key_, rank_cost_, rank_time_;
   std::set<std::pair<double, int>> heads_;  // (expected finish, rank): duplicate policy
+  // The fit: the cost not done yet, what each rank holds, the measured rates (their sum over
+  // the active ranks that have one, how many have none, the largest), the parked ranks.
+  double open_cost_ = 0, measured_sum_ = 0;
+  int unmeasured_ = 0;
+  std::vector<double> held_cost_;
+  std::vector<char> parked_;
+  std::multiset<double> rates_;
+  std::set<std::pair<double, int>> parked_by_speed_;  // (-rate when parked, rank)
+  std::vector<double> parked_key_;
+  // The buckets being rendered: their costs, the rates of their ranks, rate x start time.
+  double heads_cost_ = 0, heads_rate_ = 0, heads_rate_since_ = 0;
+  std::vector<double> head_cost_, head_rate_;
 };
 
 }  // namespace dispatcher

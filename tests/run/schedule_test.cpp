@@ -288,3 +288,87 @@ TEST(SchedulePolicies, RandomRunsCompleteEveryBucketOnce) {
       for (int b = 0; b < n; ++b) ASSERT_EQ(whole.count(b), 1u);
     }
 }
+
+// The cost-ordered policies fit buckets to measured speeds: a rank ten times slower than the
+// other does not take a bucket it would finish long after the fast rank could, and waits
+// (parked); the fast rank renders the rest.
+TEST(SchedulePolicies, ASlowRankLeavesTheTailToTheFastOne) {
+  ScheduleOptions o;
+  o.policy = SchedulePolicy::Cost;
+  o.cost = {1, 1, 10, 1, 1};
+  o.group = {0, 0, 1, 1, 1};  // frame 1's costly bucket goes first in its frame
+  Schedule s(5, {1, 2}, 1, 3, o);
+  s.set_time(0);
+  ASSERT_EQ(s.fill(1)[0].bucket, 0);
+  ASSERT_EQ(s.fill(2)[0].bucket, 1);
+  s.set_time(1);  // rank 1: a cost of 1 a second
+  s.complete(1, 0);
+  ASSERT_EQ(s.fill(1)[0].bucket, 2);  // the costly one, to the fast rank
+  s.set_time(10);                      // rank 2: 0.1 a second
+  s.complete(2, 1);
+  // Rank 1 is 9/10 through bucket 2; rank 2 would need 10 s for bucket 3 or 4: it waits.
+  EXPECT_TRUE(s.fill(2).empty());
+  EXPECT_TRUE(s.fill_hungry().empty());
+  s.set_time(11);
+  s.complete(1, 2);
+  ASSERT_EQ(s.fill(1)[0].bucket, 3);
+  EXPECT_TRUE(s.fill_hungry().empty());  // still better left to rank 1
+  s.set_time(12);
+  s.complete(1, 3);
+  // The last bucket: rank 1 takes it; when rank 1 is the only one busy, rank 2 still waits.
+  ASSERT_EQ(s.fill(1)[0].bucket, 4);
+  EXPECT_TRUE(s.fill_hungry().empty());
+  s.set_time(13);
+  s.complete(1, 4);
+  EXPECT_TRUE(s.finished());
+}
+
+// Whatever the speeds, the job never stalls: the last busy rank always takes a bucket, and a
+// parked rank is offered work again.
+TEST(SchedulePolicies, FittingToSpeedsNeverStalls) {
+  std::mt19937 rng(5);
+  for (auto policy : {SchedulePolicy::Cost, SchedulePolicy::Split, SchedulePolicy::Duplicate})
+    for (int trial = 0; trial < 100; ++trial) {
+      const int n = 1 + int(rng() % 40), ranks = 1 + int(rng() % 6), k = 1 + int(rng() % 3);
+      std::vector<int> ids;
+      std::vector<double> speed(size_t(ranks) + 1);
+      for (int r = 1; r <= ranks; ++r) ids.push_back(r), speed[r] = 0.05 + (rng() % 100) / 20.0;
+      ScheduleOptions o;
+      o.policy = policy;
+      for (int b = 0; b < n; ++b) o.cost.push_back(0.5 + rng() % 20);
+      o.split = [](int, int) { return std::vector<double>{1, 2}; };
+      Schedule s(n, ids, k, 3, o);
+      // An event-driven run: each rank renders the front of its queue at its speed.
+      std::vector<int> current(size_t(ranks) + 1, -1);
+      std::vector<double> ends(size_t(ranks) + 1, 0);
+      double now = 0;
+      auto start = [&] {
+        for (int r : ids) {
+          const auto& q = s.held(r);
+          if (current[r] >= 0 && std::find(q.begin(), q.end(), current[r]) == q.end())
+            current[r] = -1;  // dropped: another copy won
+          if (current[r] < 0 && !q.empty()) {
+            current[r] = q.front();
+            ends[r] = now + (q.front() < n ? o.cost[q.front()] : 1.5) / speed[r];
+          }
+        }
+      };
+      s.set_time(now);
+      for (int r : ids) s.fill(r);
+      start();
+      for (int steps = 0; !s.finished(); ++steps) {
+        ASSERT_LT(steps, 100000);
+        int next = -1;
+        for (int r : ids)
+          if (current[r] >= 0 && (next < 0 || ends[r] < ends[next])) next = r;
+        ASSERT_GE(next, 0) << "nothing in flight with buckets left: stalled";
+        now = ends[next];
+        s.set_time(now);
+        s.complete(next, current[next]);
+        current[next] = -1;
+        s.fill(next);
+        s.fill_hungry();
+        start();
+      }
+    }
+}
