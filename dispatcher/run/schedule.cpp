@@ -266,14 +266,20 @@ std::vector<Schedule::Order> Schedule::fill(int rank) {
   if (!active(rank)) return orders;
   if (parked_[rank]) unpark(rank);
   split_tail();
-  // The cost-ordered policies: one bucket until the rank's speed is measured.
+  // The cost-ordered policies: one bucket, the cheapest, until the rank's speed is measured.
   const int room = policy_ != SchedulePolicy::Sequential && !(rank_time_[rank] > 0) ? 1 : prefetch_;
   while (int(held_[rank].size()) < room) {
     order_front_group();
     std::deque<int>::iterator next;
     auto* queue = next_for(rank, next);
     if (!queue) break;
-    if (queue == &pending_ && !fits(rank, *next)) {
+    const bool probing = room == 1 && policy_ != SchedulePolicy::Sequential;
+    if (queue == &pending_ && probing && group_[pending_.back()] == group_[*next] &&
+        !contains(failed_on_[pending_.back()], rank)) {
+      // A rank whose speed is not known yet measures it on the frame's cheapest bucket, so
+      // that a slow rank does not start on the most expensive one.
+      next = std::prev(pending_.end());
+    } else if (queue == &pending_ && !fits(rank, *next)) {
       // Too big for this rank now: the frame's cheapest pending bucket, or nothing yet.
       const int last = pending_.back();
       if (group_[last] != group_[*next] || contains(failed_on_[last], rank) || !fits(rank, last)) {

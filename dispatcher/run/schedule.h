@@ -17,8 +17,8 @@
 //               finish last, when it would finish it sooner; the first result wins and the
 //               other rank's copy is dropped when it arrives
 //
-// The cost-ordered policies also fit buckets to the ranks' measured speeds: a rank holds one
-// bucket until its speed is measured, and takes a bucket only when it would finish it no later
+// The cost-ordered policies also fit buckets to the ranks' measured speeds: a rank measures its
+// speed on one of the frame's cheapest buckets first, and takes a bucket only when it would finish it no later
 // than the fastest rank could (after that rank's share of the work left); otherwise it takes
 // the frame's cheapest pending bucket, or waits (parked) until one fits. The last busy rank
 // always takes one, so the job never stalls.
