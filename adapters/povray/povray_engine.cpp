@@ -334,6 +334,10 @@ private:
     if (*status == 1) {  // parse or option error: no retry can help
       std::string says = povray_says(log);
       cleanup();
+      // ... except POV-Ray's own start-up on a loaded host (measured under a load of 12 on 2
+      // cores: "Timed out waiting for worker thread startup", exit 1): another try.
+      if (says.find("Timed out waiting for worker thread startup") != std::string::npos)
+        throw Error("povray could not start its threads in time:\n  " + says);
       throw FatalError("povray could not render " + scene_.string() + ":\n  " + says);
     }
     fs::path image;

@@ -6,8 +6,9 @@
 #include <fmt/format.h>
 
 #include <fstream>
-#include <utility>
+#include <map>
 #include <sstream>
+#include <utility>
 
 namespace dispatcher::povray {
 namespace fs = std::filesystem;
@@ -17,8 +18,15 @@ namespace {
 
 constexpr int kMaxFiles = 256;  // a scene that includes more is scanned that far
 
+// The words of every file read: those outside any declaration, and those of each declared
+// identifier or macro (an include library declares many textures a scene never uses).
+struct Words {
+  std::set<std::string> used;
+  std::map<std::string, std::set<std::string>> declared;
+};
+
 void scan_file(const fs::path& file, const fs::path& scene_dir, const fs::path& library,
-               SceneScan& scan) {
+               SceneScan& scan, Words& words) {
   if (int(scan.files.size()) >= kMaxFiles) return;
   for (auto& seen : scan.files)
     if (seen == file) return;
@@ -28,21 +36,47 @@ void scan_file(const fs::path& file, const fs::path& scene_dir, const fs::path& 
   std::stringstream text;
   text << in.rdbuf();
   builtin::Tokenizer tokens(file.string(), text.str());
-  bool include = false;
+  std::string directive;                      // the directive just read
+  std::set<std::string>* into = &words.used;  // a declaration's words, or the file's own
+  bool in_macro = false;
+  int depth = 0;  // of braces, inside a declaration
   try {
     for (auto t = tokens.next(); t.kind != TokenKind::End; t = tokens.next()) {
-      if (t.kind == TokenKind::Word) scan.words.insert(t.text);
-      if (include && t.kind == TokenKind::String) {
+      if (t.kind == TokenKind::Directive) {
+        directive = t.text;
+        // A macro runs to the next #end (what follows an #end inside it is counted as used:
+        // noting too much rather than too little); its #locals stay in it.
+        if (directive == "end" || directive == "include" || directive == "macro" ||
+            (directive == "declare" && !in_macro)) {
+          into = &words.used;
+          in_macro = false;
+        }
+        continue;
+      }
+      const bool names = t.kind == TokenKind::Word &&
+                         (directive == "macro" || (directive == "declare" && !in_macro) ||
+                          (directive == "local" && !in_macro));
+      if (names) {
+        into = &words.declared[t.text];
+        in_macro = directive == "macro";
+        depth = 0;
+      } else if (t.kind == TokenKind::Word) {
+        into->insert(t.text);
+      } else if (t.kind == TokenKind::Symbol && into != &words.used && !in_macro) {
+        // A declaration ends with its value: the closing brace or the semicolon.
+        depth += t.text == "{" ? 1 : t.text == "}" ? -1 : 0;
+        if ((t.text == "}" && depth <= 0) || (t.text == ";" && depth <= 0)) into = &words.used;
+      }
+      if (directive == "include" && t.kind == TokenKind::String)
         // POV-Ray looks in the including scene's directory first, then in its library.
         for (const fs::path& dir : {scene_dir, library}) {
           std::error_code ec;
           if (fs::is_regular_file(dir / t.text, ec)) {
-            scan_file((dir / t.text).lexically_normal(), scene_dir, library, scan);
+            scan_file((dir / t.text).lexically_normal(), scene_dir, library, scan, words);
             break;
           }
         }
-      }
-      include = t.kind == TokenKind::Directive && t.text == "include";
+      directive.clear();
     }
   } catch (const Error&) {
     // Text the tokenizer does not know (POV-Ray may still parse it): keep what was read.
@@ -53,8 +87,19 @@ void scan_file(const fs::path& file, const fs::path& scene_dir, const fs::path& 
 
 SceneScan scan_scene(const fs::path& scene, const fs::path& library) {
   SceneScan scan;
+  Words words;
   const fs::path file = fs::absolute(scene).lexically_normal();
-  scan_file(file, file.parent_path(), library, scan);
+  scan_file(file, file.parent_path(), library, scan, words);
+  // The words used, and those of every declaration they name, and of those they name...
+  std::vector<std::string> todo(words.used.begin(), words.used.end());
+  while (!todo.empty()) {
+    std::string word = todo.back();
+    todo.pop_back();
+    scan.words.insert(word);
+    if (auto it = words.declared.find(word); it != words.declared.end())
+      for (const auto& w : it->second)
+        if (!scan.words.count(w)) todo.push_back(w);
+  }
   return scan;
 }
 

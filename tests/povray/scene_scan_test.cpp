@@ -4,8 +4,9 @@
 
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <unistd.h>
+
+#include <fstream>
 
 using namespace dispatcher::povray;
 namespace fs = std::filesystem;
@@ -29,14 +30,20 @@ struct SceneScanTest : ::testing::Test {
 TEST_F(SceneScanTest, ReadsIncludesFromTheSceneDirectoryAndTheLibraryButNotComments) {
   write("scene.pov",
         "// crand in a comment\n/* subsurface /* nested */ */\n#include \"parts.inc\"\n"
-        "#include \"lib.inc\"\n#include \"missing.inc\"\nsphere { 0, 1 }\n");
+        "#include \"lib.inc\"\n#include \"missing.inc\"\nsphere { 0, 1 texture { T } }\n");
   write("parts.inc", "global_settings { radiosity { count 35 } }\n#include \"parts.inc\"\n");
-  write("lib/lib.inc", "#declare T = finish { crand 0.1 }\n");
+  write("lib/lib.inc",
+        "#declare F = finish { crand 0.1 }\n#declare T = texture { finish { F } }\n"
+        "#declare Unused = texture { finish { subsurface { translucency 1 } } }\n"
+        "#macro M(A) #local L = finish { irid { 0.3 } }; sphere { A, 1 finish { L } } #end\n");
   SceneScan scan = scan_scene(dir / "scene.pov", dir / "lib");
   EXPECT_TRUE(scan.has("sphere"));
   EXPECT_TRUE(scan.has("radiosity")) << "from the scene's directory";
-  EXPECT_TRUE(scan.has("crand")) << "from the library";
-  EXPECT_FALSE(scan.has("subsurface")) << "comments are not read";
+  EXPECT_TRUE(scan.has("crand")) << "from the library, through T and F";
+  EXPECT_FALSE(scan.has("subsurface")) << "comments and unused declarations are not counted";
+  EXPECT_FALSE(scan.has("irid")) << "an unused macro";
+  write("calls.pov", "#include \"lib.inc\"\nM(<0, 1, 0>)\n");
+  EXPECT_TRUE(scan_scene(dir / "calls.pov", dir / "lib").has("irid")) << "a used macro, its #local";
   EXPECT_EQ(scan.files.size(), 3u) << "each file once, a missing one skipped";
 }
 
