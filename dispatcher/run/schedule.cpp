@@ -65,6 +65,7 @@ Schedule::Schedule(int bucket_count, const std::vector<int>& ranks, int prefetch
   rank_time_.assign(size_t(top + 1), 0);
   held_cost_.assign(size_t(top + 1), 0);
   parked_.assign(size_t(top + 1), 0);
+  probed_.assign(size_t(top + 1), 0);
   parked_key_.assign(size_t(top + 1), 0);
   for (int r : ranks) {
     if (active_[r]) continue;
@@ -113,7 +114,8 @@ bool Schedule::fits(int rank, int bucket) const {
   if (policy_ == SchedulePolicy::Sequential || !(all_time_ > 0)) return true;
   const double mean = all_cost_ / all_time_, mine = rate(rank);
   const double sum = measured_sum_ + unmeasured_ * mean;
-  const double fastest = std::max(unmeasured_ > 0 ? mean : 0, rates_.empty() ? 0 : *rates_.rbegin());
+  const double fastest =
+      std::max(unmeasured_ > 0 ? mean : 0, rates_.empty() ? 0 : *rates_.rbegin());
   if (!(mine > 0) || !(sum > 0) || mine >= fastest) return true;
   // The last busy rank takes what is left: someone must.
   const int idle = int(by_count_[0].size() + parked_by_speed_.size());
@@ -273,12 +275,14 @@ std::vector<Schedule::Order> Schedule::fill(int rank) {
     std::deque<int>::iterator next;
     auto* queue = next_for(rank, next);
     if (!queue) break;
-    const bool probing = room == 1 && policy_ != SchedulePolicy::Sequential;
-    if (queue == &pending_ && probing && group_[pending_.back()] == group_[*next] &&
-        !contains(failed_on_[pending_.back()], rank)) {
+    const int cheapest = queue == &pending_ ? pending_.back() : -1;
+    if (cheapest >= 0 && policy_ != SchedulePolicy::Sequential && !(rank_time_[rank] > 0) &&
+        !probed_[rank] && active_count_ > 1 && group_[cheapest] == group_[*next] &&
+        cost(cheapest) < cost(*next) && !contains(failed_on_[cheapest], rank)) {
       // A rank whose speed is not known yet measures it on the frame's cheapest bucket, so
       // that a slow rank does not start on the most expensive one.
       next = std::prev(pending_.end());
+      probed_[rank] = 1;
     } else if (queue == &pending_ && !fits(rank, *next)) {
       // Too big for this rank now: the frame's cheapest pending bucket, or nothing yet.
       const int last = pending_.back();

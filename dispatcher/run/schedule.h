@@ -18,9 +18,9 @@
 //               other rank's copy is dropped when it arrives
 //
 // The cost-ordered policies also fit buckets to the ranks' measured speeds: a rank measures its
-// speed on one of the frame's cheapest buckets first, and takes a bucket only when it would finish it no later
-// than the fastest rank could (after that rank's share of the work left); otherwise it takes
-// the frame's cheapest pending bucket, or waits (parked) until one fits. The last busy rank
+// speed on one of the frame's cheapest buckets first, and takes a bucket only when it would finish
+// it no later than the fastest rank could (after that rank's share of the work left); otherwise it
+// takes the frame's cheapest pending bucket, or waits (parked) until one fits. The last busy rank
 // always takes one, so the job never stalls.
 //
 // Every event costs O(prefetch + log ranks): no call walks all ranks or all queues, so the
@@ -117,7 +117,7 @@ private:
   bool fits(int rank, int bucket) const;
   void park(int rank);
   void unpark(int rank);
-  void track_head(int rank);    // the bucket at the front of the rank's queue: started now
+  void track_head(int rank);  // the bucket at the front of the rank's queue: started now
   void add_bucket(int parent, int group, double cost);
 
   SchedulePolicy policy_;
@@ -148,7 +148,7 @@ private:
   double open_cost_ = 0, measured_sum_ = 0;
   int unmeasured_ = 0;
   std::vector<double> held_cost_;
-  std::vector<char> parked_;
+  std::vector<char> parked_, probed_;
   std::multiset<double> rates_;
   std::set<std::pair<double, int>> parked_by_speed_;  // (-rate when parked, rank)
   std::vector<double> parked_key_;

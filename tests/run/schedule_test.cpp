@@ -200,9 +200,11 @@ TEST(SchedulePolicies, SplitCutsThePendingBucketsOnceAtTheTail) {
     if (c.whole == 2 || c.whole == 3) ++whole_done;
   }
   EXPECT_EQ(whole_done, 2);  // each cut bucket completes once, with its last part
-  // The parts, most expensive first within each bucket: 5 (3), 6 (2), 4 (1); then 8, 9, 7.
+  // Rank 2, whose speed is not measured yet (the clock never moves here), first takes the
+  // cheapest part, 7; then the parts go most expensive first within each bucket: 5 (3), 6 (2),
+  // 4 (1); then 9 (2), 8 (1).
   std::erase(given, 1);
-  EXPECT_EQ(given, (std::vector<int>{5, 6, 4, 8, 9, 7}));
+  EXPECT_EQ(given, (std::vector<int>{7, 5, 6, 4, 9, 8}));
   EXPECT_TRUE(s.done(2) && s.done(3));
 }
 
@@ -304,7 +306,7 @@ TEST(SchedulePolicies, ASlowRankLeavesTheTailToTheFastOne) {
   s.set_time(1);  // rank 1: a cost of 1 a second
   s.complete(1, 0);
   ASSERT_EQ(s.fill(1)[0].bucket, 2);  // the costly one, to the fast rank
-  s.set_time(10);                      // rank 2: 0.1 a second
+  s.set_time(10);                     // rank 2: 0.1 a second
   s.complete(2, 1);
   // Rank 1 is 9/10 through bucket 2; rank 2 would need 10 s for bucket 3 or 4: it waits.
   EXPECT_TRUE(s.fill(2).empty());
