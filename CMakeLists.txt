@@ -41,6 +41,15 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 add_compile_options(-Wall -Wextra)
 
+# libFuzzer harnesses (tests/fuzz, scripts/fuzz): clang, with every library instrumented for
+# coverage and checked by AddressSanitizer and UndefinedBehaviorSanitizer (UB is a crash).
+option(DISPATCHER_FUZZ "build the libFuzzer harnesses of tests/fuzz (clang only)" OFF)
+if(DISPATCHER_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # The shared vocabulary (dispatcher/core): used by the engines and the dispatcher alike.
 add_library(dispatcher_base STATIC dispatcher/core/core.cpp)
 target_include_directories(dispatcher_base PUBLIC ${PROJECT_SOURCE_DIR})
@@ -55,6 +64,10 @@ find_package(embree 3 QUIET)
 if(embree_FOUND)
   add_executable(bench_tracer tests/bench/bench_tracer.cpp)
   target_link_libraries(bench_tracer PRIVATE dispatcher_builtin embree)
+endif()
+
+if(DISPATCHER_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 include(CTest)

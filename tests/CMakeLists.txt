@@ -15,6 +15,9 @@ else()
   target_compile_definitions(unit_tests PRIVATE
     DISPATCHER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60)
+  # The fuzzers' smoke pass: every harness of tests/fuzz for 15 s (scripts/setup builds them).
+  add_test(NAME fuzz_smoke COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz 15)
+  set_tests_properties(fuzz_smoke PROPERTIES LABELS fuzz TIMEOUT 600)
   file(GLOB e2e_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/*_e2e.cpp)
   list(FILTER e2e_sources EXCLUDE REGEX "mpich_e2e")
   set(e2e_filter "*")

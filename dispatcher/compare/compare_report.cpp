@@ -186,8 +186,9 @@ std::vector<std::string> summary_lines(const CompareResult& result) {
   const std::string target = fixed(result.target_rmse * 255, 2) + "/255";
   auto cheapest = cheapest_within_target(result);
   for (auto& [engine, row] : cheapest) {
+    const std::string& name = engine;  // clang 14 cannot capture a structured binding
     bool rendered = std::any_of(result.rows.begin(), result.rows.end(),
-                                [&](auto& r) { return r.engine == engine && r.ok; });
+                                [&](auto& r) { return r.engine == name && r.ok; });
     if (!rendered) {
       std::string why;
       for (auto& r : result.rows)

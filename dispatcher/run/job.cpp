@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -474,17 +475,27 @@ fs::path Job::journal_path() const {
 }
 
 Job load_job(const fs::path& input, const std::vector<Setting>& command_line) {
+  if (!fs::exists(input)) throw Error(input.string() + ": no such file");
+  if (lower_extension(input) != ".toml") return load_job_text(input, nullptr, command_line);
+  std::ifstream in(input, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in) throw Error(input.string() + ": cannot read the job file");
+  const std::string toml = text.str();
+  return load_job_text(input, &toml, command_line);
+}
+
+Job load_job_text(const fs::path& input, const std::string* toml_text,
+                  const std::vector<Setting>& command_line) {
   Job job;
   std::map<std::string, std::string> where;  // key -> where it was last set
   std::vector<Raw> engine_raws;              // "engine.key" settings, applied once engine known
 
-  const std::string ext = lower_extension(input);
-  if (!fs::exists(input)) throw Error(input.string() + ": no such file");
-  if (ext == ".toml") {
+  if (toml_text) {
     job.job_file = input;
     toml::table table;
     try {
-      table = toml::parse_file(input.string());
+      table = toml::parse(*toml_text, input.string());
     } catch (const toml::parse_error& e) {
       throw Error(where_of(input, e.source()) + ": " + std::string(e.description()));
     }

@@ -91,6 +91,10 @@ const std::vector<KeyDoc>& job_keys();
 // Builds a job from an optional job file or scene (`input`) and command-line settings.
 // Throws Error naming the file, line, key and what was expected.
 Job load_job(const std::filesystem::path& input, const std::vector<Setting>& command_line);
+// The same with the job file's text given (`input` names it in messages and is the base of
+// its paths), or with no job file (`toml_text` null: `input` is the scene).
+Job load_job_text(const std::filesystem::path& input, const std::string* toml_text,
+                  const std::vector<Setting>& command_line);
 
 // "1", "1-24", "1,5,9-12" -> frame numbers (sorted, no repeats). Throws Error.
 std::vector<int> parse_frames(const std::string& text, const std::string& where);

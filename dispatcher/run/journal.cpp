@@ -135,11 +135,12 @@ std::string identity_difference(const json& was, const json& now) {
   return out;
 }
 
-Journal::Contents Journal::read(const fs::path& path) {
+Journal::Contents Journal::read(const fs::path& path) { return parse(slurp(path), path.string()); }
+
+Journal::Contents Journal::parse(const std::string& data, const std::string& name) {
   Contents c;
-  const std::string data = slurp(path);
   if (data.size() < sizeof kMagic || std::memcmp(data.data(), kMagic, sizeof kMagic) != 0)
-    throw Error(path.string() + ": not a dispatcher journal");
+    throw Error(name + ": not a dispatcher journal");
   std::size_t at = sizeof kMagic;
   c.good_bytes = at;
   bool header = false;
@@ -174,7 +175,7 @@ Journal::Contents Journal::read(const fs::path& path) {
     c.good_bytes = at;
   }
   c.torn = c.good_bytes < data.size();
-  if (!header) throw Error(path.string() + ": a journal without its header (cut short)");
+  if (!header) throw Error(name + ": a journal without its header (cut short)");
   return c;
 }
 

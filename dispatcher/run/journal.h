@@ -37,6 +37,8 @@ public:
   };
   // Reads a journal; throws Error when it is not one.
   static Contents read(const std::filesystem::path& path);
+  // The same from the file's bytes; `name` is the file in messages.
+  static Contents parse(const std::string& bytes, const std::string& name);
 
   // Opens `path` for appending after `keep` good bytes of an earlier run (0: a new journal with
   // `identity` as its header). Throws Error.

@@ -24,7 +24,10 @@ namespace {
 
 json job_json(const Job& j, const Partition& p) {
   json e;
-  for (auto& [k, v] : j.engine_options.values) std::visit([&](auto& x) { e[k] = x; }, v);
+  for (auto& [k, v] : j.engine_options.values) {
+    const std::string& key = k;  // clang 14 cannot capture a structured binding
+    std::visit([&](auto& x) { e[key] = x; }, v);
+  }
   // Where the values the scene can supply came from: the user, the scene file, or defaults.
   json origins;
   for (auto* k : {"width", "height", "spp", "frames", "bit_depth"}) origins[k] = j.origin_of(k);

@@ -60,9 +60,18 @@ std::string Manifest::encode() const {
 Manifest Manifest::decode(const std::string& text) {
   Manifest m;
   try {
-    for (const auto& f : json::parse(text))
+    const json list = json::parse(text);
+    if (!list.is_array()) throw Error("staging: a damaged list of files (not a list)");
+    for (const auto& f : list) {
+      if (!f.is_array() || f.size() != 3 || !f[0].is_string() || !f[1].is_number_unsigned() ||
+          !f[2].is_string())
+        throw Error(
+            fmt::format("staging: a damaged list of files (entry {} is not [path, size, "
+                        "hash])",
+                        m.files.size() + 1));
       m.files.push_back(
           {f[0].get<std::string>(), f[1].get<std::uint64_t>(), f[2].get<std::string>()});
+    }
   } catch (const json::exception& e) {
     throw Error(std::string("staging: a damaged list of files (") + e.what() + ")");
   }

@@ -73,7 +73,7 @@ public:
     const auto n = get<std::uint64_t>();
     if (n > left_ / sizeof(float)) fail(fmt::format("{} pixel values", n));
     std::vector<float> v(n);
-    std::memcpy(v.data(), p_, n * sizeof(float));
+    if (n) std::memcpy(v.data(), p_, n * sizeof(float));  // no pixels: data() may be null
     p_ += n * sizeof(float), left_ -= n * sizeof(float);
     return v;
   }

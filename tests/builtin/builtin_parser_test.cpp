@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 namespace dispatcher::builtin {
 namespace {
@@ -362,6 +363,40 @@ Ring(3)
   }
 }
 
+// A declaration that copies earlier ones doubles with each copy: its size and its depth are
+// bounded (limits.value_nodes, limits.nesting), and every copy of a declared object counts
+// towards the scene's objects.
+TEST(BuiltinParser, CopiesOfDeclarationsAreBounded) {
+  auto error = [](const std::string& text, long long value_nodes = 1'000'000,
+                  long long objects = 200'000) {
+    Parser p;
+    p.limits.value_nodes = value_nodes;
+    p.limits.objects = objects;
+    try {
+      p.parse_string(text, "scene.pov");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error("#declare P = pigment { rgb 1 }\n"
+                  "#while (1) #declare P = pigment { checker P P } #end",
+                  1000),
+            "scene.pov:2:21: 'P' holds more than 1000 shapes and patterns (the limit; does it "
+            "copy itself?)");
+  EXPECT_EQ(error("#declare P = pigment { rgb 1 }\n"
+                  "#while (1) #declare P = pigment { checker P rgb 0 } #end"),
+            "scene.pov:2:21: 'P' is nested deeper than 256 levels (does it copy itself?)");
+  EXPECT_EQ(error("#declare U = union { sphere { 0, 1 } sphere { 0, 1 } }\n"
+                  "#while (1) #declare U = union { object { U } object { U } } #end",
+                  1'000'000, 1000),
+            "scene.pov:2:55: the scene has more than 1000 objects (the limit; a runaway loop or "
+            "macro?)");
+  EXPECT_NE(error("#macro M(P) M(pigment { checker P P }) #end\nM(pigment { rgb 1 })", 1000)
+                .find("holds more than 1000 shapes and patterns"),
+            std::string::npos);
+}
+
 TEST(BuiltinParser, Conditionals) {
   Parser p;
   parse(R"(
@@ -523,6 +558,31 @@ TEST(BuiltinParser, IncludeSearchOrderAndExtraPaths) {
   EXPECT_DOUBLE_EQ(declared_float(p, "FromB"), 2);
   EXPECT_DOUBLE_EQ(declared_float(p, "FromTop"), 3);
   EXPECT_DOUBLE_EQ(declared_float(p, "FromExtra"), 4);
+}
+
+// The seam the fuzz harness uses: #include reads an in-memory file set, and the disk not at all.
+TEST(BuiltinParser, IncludesFromAnInMemoryFileSet) {
+  const std::map<std::filesystem::path, std::string> files{
+      {"parts/a.inc", "#declare A = 2;\n#include \"b.inc\"\n"},  // b.inc: next to a.inc
+      {"parts/b.inc", "#declare B = A * 3;\n"},
+      {"/lib/c.inc", "#declare C = B + 1;\n"}};
+  Parser p;
+  p.include_paths = {"/lib"};
+  p.files = &files;
+  parse("#include \"parts/a.inc\"\n#include \"c.inc\"\n", p);
+  EXPECT_DOUBLE_EQ(declared_float(p, "B"), 6);
+  EXPECT_DOUBLE_EQ(declared_float(p, "C"), 7);
+  Parser q;
+  q.files = &files;  // colors.inc is on disk, not in the set
+  try {
+    parse("#include \"colors.inc\"", q);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(
+        std::string(e.what()).rfind("scene.pov:1:1: cannot find include file \"colors.inc\"", 0),
+        0u)
+        << e.what();
+  }
 }
 
 TEST(BuiltinParser, ErrorsInIncludedFilesNameThatFile) {

@@ -56,6 +56,26 @@ TEST_F(StagingStore, AManifestRoundTripsAndItsIdFollowsTheContents) {
   EXPECT_THROW(make_manifest({dir / "missing.pov"}), Error);
 }
 
+// Found by fuzzing (tests/fuzz/wire_fuzz.cpp): an entry of fewer than three fields was read
+// past its end. A damaged list is an error saying which entry, never a crash.
+TEST(StagingManifest, ADamagedListIsAnErrorNotACrash) {
+  auto error = [](const std::string& text) {
+    try {
+      Manifest::decode(text);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error(R"([["/scenes@/demo.povbcdef"],["/scenes/a.inc",26,"42"]])"),
+            "staging: a damaged list of files (entry 1 is not [path, size, hash])");
+  EXPECT_EQ(error(R"([["/scenes/d",431,"0123456789a`cf"],[""]])"),
+            "staging: a damaged list of files (entry 2 is not [path, size, hash])");
+  EXPECT_EQ(error(R"({"a": 1})"), "staging: a damaged list of files (not a list)");
+  EXPECT_EQ(error(R"([["/a", -1, "42"]])"),
+            "staging: a damaged list of files (entry 1 is not [path, size, hash])");
+}
+
 // A host keeps what it has by hash, takes only matching bytes, and the copy mirrors the
 // original paths so that relative references between the files hold.
 TEST_F(StagingStore, KeepsWhatItHasAndMirrorsThePaths) {

@@ -100,3 +100,16 @@ TEST(Wire, OversizedAndCorruptBuffersAreRefusedWithAMessage) {
   px[px.size() - 4 * sizeof(float) - 8] = 0xff;  // the count's low byte
   EXPECT_THROW(decode_message(px.data(), px.size(), 1), Error);
 }
+
+// Found by fuzzing (tests/fuzz/wire_fuzz.cpp): a result of no pixels copied from a null
+// pointer (undefined even for no bytes). It decodes to an empty tile, which the master then
+// rejects for its size.
+TEST(Wire, AResultWithoutPixelsDecodesToAnEmptyTile) {
+  Message m(Message::Kind::Result);
+  m.tile.bucket = bucket();
+  const auto bytes = encode(m);
+  const Message back = decode_message(bytes.data(), bytes.size(), 3);
+  EXPECT_TRUE(back.tile.pixels.empty());
+  EXPECT_EQ(back.tile.bucket, bucket());
+  EXPECT_EQ(back.rank, 3);
+}

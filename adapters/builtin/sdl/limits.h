@@ -16,8 +16,10 @@ struct ParserLimits {
   long long tokens = 50'000'000;         // tokens read in one parse, loops and macros included
   long long objects = 200'000;           // objects (shapes and CSG nodes) in a scene
   long long mesh_triangles = 4'000'000;  // triangles of all meshes together
+  long long value_nodes = 1'000'000;     // shapes, CSG nodes and patterns in one declared value
   std::size_t string_length = 1 << 20;   // characters of a string expression
-  int nesting = 256;                     // nested braces, parentheses and directives
+  long long string_characters = 100'000'000;  // characters of all string expressions together
+  int nesting = 256;                          // nested braces, parentheses and directives
 };
 
 }  // namespace dispatcher::builtin

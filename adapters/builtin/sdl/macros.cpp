@@ -79,6 +79,7 @@ void Parser::call_macro(const Token& name, std::shared_ptr<const MacroDef> macro
     // a pigment { }, texture { }, object, ... block.
     const long long before = tokens_;
     Value v = declared_value(name, name);
+    check_tree(t, v);
     // A bare identifier is passed by reference: find where it lives.
     if (t.kind == TokenKind::Word && tokens_ - before <= 1 && (peek().is(",") || peek().is(")"))) {
       long scope = -1;

@@ -154,6 +154,12 @@ ObjectNode Parser::parse_object(const Token& keyword) {
       }
       fail(id, "expected a declared object identifier after 'object', found " + id.describe());
     }
+    // Every node of the declared tree is a new object of the scene.
+    primitives_ += tree_size(*v->object).objects - 1;
+    if (primitives_ > limits.objects) {
+      fail(id, "the scene has more than " + std::to_string(limits.objects) +
+                   " objects (the limit; a runaway loop or macro?)");
+    }
     const SourceLocation loc = o.loc;
     o = *v->object;
     o.loc = loc;
@@ -377,7 +383,8 @@ void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
             if (!starts_expression(peek()) || peek().is("<")) break;
             const Token at = peek();
             const double x = parse_float();
-            if (!(x >= 0) || x != std::floor(x)) fail(at, "a texture index must be a whole number");
+            if (!(x >= 0 && x < 1e9) || x != std::floor(x))
+              fail(at, "a texture index must be a non-negative whole number");
             tex[given] = static_cast<int>(x);
           }
           if (given == 3 && (tex[1] != tex[0] || tex[2] != tex[0])) {

@@ -86,6 +86,7 @@ Scene Parser::run(std::shared_ptr<Tokenizer> tokenizer, const std::filesystem::p
   tokens_ = 0;
   primitives_ = 0;
   triangles_ = 0;
+  string_characters_ = 0;
   nesting_ = 0;
   scene_directory_ = directory;
   inputs_.push_back(Input{std::move(tokenizer), directory, 0, {}, {}});
@@ -355,6 +356,23 @@ void Parser::directive(const Token& d) {
   }
 }
 
+// An #include candidate's text, from the in-memory file set when there is one, else from disk:
+// false when it is not there, an error when it is there but cannot be read.
+bool Parser::read_include(const Token& d, const std::filesystem::path& candidate,
+                          std::string& text) const {
+  if (files) {
+    const auto it = files->find(candidate.lexically_normal());
+    if (it == files->end()) return false;
+    text = it->second;
+    return true;
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(candidate, ec)) return false;
+  if (!read_text(candidate, text))
+    fail(d, "cannot read include file \"" + candidate.string() + "\"");
+  return true;
+}
+
 void Parser::include(const Token& d) {
   const std::string name = parse_string_expression();
   const std::filesystem::path p(name);
@@ -367,17 +385,15 @@ void Parser::include(const Token& d) {
     for (const auto& dir : include_paths) candidates.push_back(dir / p);
   }
   for (const auto& c : candidates) {
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(c, ec)) continue;
-    std::size_t files = 0;
-    for (const Input& in : inputs_) files += in.macro ? 0 : 1;
-    if (files >= limits.include_depth) {
+    std::string text;
+    if (!read_include(d, c, text)) continue;
+    std::size_t depth = 0;
+    for (const Input& in : inputs_) depth += in.macro ? 0 : 1;
+    if (depth >= limits.include_depth) {
       fail(d, "'#include \"" + name + "\"' is nested more than " +
                   std::to_string(limits.include_depth) +
                   " files deep (does a file include itself?)");
     }
-    std::string text;
-    if (!read_text(c, text)) fail(d, "cannot read include file \"" + c.string() + "\"");
     files_read_.push_back(c);
     std::filesystem::path dir = c.parent_path();
     if (dir.empty()) dir = ".";
@@ -486,6 +502,7 @@ void Parser::declare(const Token& d, bool local) {
     v.unsupported = what;
   }
   v.where = name.loc;
+  check_tree(name, v);
   set_variable(name.text, std::move(v), local);
   // The optional ';'. A value ending a macro body or an #if branch leaves their closing
   // directives ahead of it: those run now (the value is already stored, so a loop that
@@ -521,6 +538,73 @@ void Parser::skip_value(const Token& first) {
       if (!raw_peek().is("texture")) return;
     }
   }
+}
+
+namespace parser_internal {
+
+namespace {
+void add(TreeSize& to, const TreeSize& child) {
+  to.nodes += child.nodes;
+  to.objects += child.objects;
+  to.depth = std::max(to.depth, child.depth + 1);
+}
+}  // namespace
+
+TreeSize tree_size(const Pigment& p) {
+  TreeSize s{1, 0, 0};
+  for (const Pigment& c : p.checker) add(s, tree_size(c));
+  for (const PigmentMapEntry& e : p.pigment_map) add(s, tree_size(e.pigment));
+  return s;
+}
+
+TreeSize tree_size(const Texture& t) {
+  TreeSize s = tree_size(t.pigment);
+  if (t.normal) {
+    const TreeSize n = tree_size(t.normal->pattern);
+    s.nodes += n.nodes, s.depth = std::max(s.depth, n.depth);  // beside the pigment
+  }
+  return s;
+}
+
+TreeSize tree_size(const ObjectNode& o) {
+  TreeSize s{1, 1, 0};
+  if (o.texture) add(s, tree_size(*o.texture));
+  for (const ObjectNode& c : o.children) add(s, tree_size(c));
+  return s;
+}
+
+TreeSize tree_size(const Value& v) {
+  switch (v.kind) {
+    case Value::Kind::Object:
+      return v.object ? tree_size(*v.object) : TreeSize{};
+    case Value::Kind::Pigment:
+      return tree_size(v.pigment);
+    case Value::Kind::Normal:
+      return tree_size(v.normal.pattern);
+    case Value::Kind::Texture:
+      return tree_size(v.texture);
+    case Value::Kind::SkySphere: {
+      TreeSize s{1, 0, 0};
+      for (const Pigment& p : v.sky.pigments) add(s, tree_size(p));
+      return s;
+    }
+    default:
+      return {1, 0, 0};
+  }
+}
+
+}  // namespace parser_internal
+
+// Every tree is built from text (bounded by the tokens and the nesting) and from copies of
+// declared values: bounding those bounds every tree, and the recursion over it.
+void Parser::check_tree(const Token& at, const Value& v) const {
+  const TreeSize s = tree_size(v);
+  if (s.nodes > limits.value_nodes)
+    fail(at, "'" + at.text + "' holds more than " + std::to_string(limits.value_nodes) +
+                 " shapes and patterns (the limit; does it copy itself?)");
+  if (s.depth > limits.nesting)
+    fail(at, "'" + at.text + "' is nested deeper than " + std::to_string(limits.nesting) +
+                 " levels (does it copy itself?)");
 }
 
 Value Parser::declared_value(const Token& d, const Token& name) {
@@ -832,18 +916,20 @@ std::string Parser::parse_string_expression() {
     expect_symbol("(", t);
     const double v = parse_float();
     skip_comma();
-    const int width = static_cast<int>(parse_float());
+    const int width = clamp_to_int(parse_float(), 0, 64);
     skip_comma();
-    int precision = static_cast<int>(parse_float());
+    int precision = clamp_to_int(parse_float(), -1, 32);
     expect_symbol(")", t);
     if (precision < 0) precision = 6;
     char buf[128];
-    std::snprintf(buf, sizeof buf, "%*.*f", std::clamp(width, 0, 64), std::min(precision, 32), v);
+    std::snprintf(buf, sizeof buf, "%*.*f", width, precision, v);
     s = buf;
   } else if (t.is("chr")) {
     expect_symbol("(", t);
+    const Token at = peek();
     const double v = parse_float();
     expect_symbol(")", t);
+    if (!(v >= 0 && v < 256)) fail(at, "'chr' takes a character code from 0 to 255");
     s = std::string(1, static_cast<char>(static_cast<int>(v)));
   } else if (const Value* v = find_of_kind(t, Value::Kind::String)) {
     s = v->string;
@@ -851,6 +937,11 @@ std::string Parser::parse_string_expression() {
     fail(t, "'" + t.text + "' in a string expression" + outside_subset());
   } else {
     fail(t, "expected a string, found " + t.describe());
+  }
+  if ((string_characters_ += static_cast<long long>(s.size())) > limits.string_characters) {
+    fail(t, "the scene's string expressions make more than " +
+                std::to_string(limits.string_characters) +
+                " characters in all (the limit; a runaway loop or macro?)");
   }
   return s;
 }

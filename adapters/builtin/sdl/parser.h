@@ -88,6 +88,9 @@ public:
   std::vector<std::filesystem::path> include_paths{"/usr/share/povray-3.7/include"};
   // Bounds on runaway input (limits.h).
   ParserLimits limits;
+  // An in-memory file set (path as the parser forms it, lexically normal -> contents): when
+  // set, #include reads from it alone and never from disk, and image maps are not read.
+  const std::map<std::filesystem::path, std::string>* files = nullptr;
 
   // Job-defined identifiers; defaults: clock 0, frame_number 1, image 320x240.
   void set_clock(double clock) { builtins_["clock"] = clock; }
@@ -145,8 +148,11 @@ private:
   // Directives.
   void directive(const Token& d);
   void include(const Token& d);
+  bool read_include(const Token& d, const std::filesystem::path& candidate,
+                    std::string& text) const;
   void declare(const Token& d, bool local);
   Value declared_value(const Token& d, const Token& name);
+  void check_tree(const Token& at, const Value& v) const;
   void set_variable(const std::string& name, Value v, bool local);
   void begin_if(const Token& d, bool condition);
   Token next_branch_directive(const Token& opened, bool cases = false);
@@ -255,9 +261,10 @@ private:
   double version_ = 3.7;
   bool version_given_ = false;
   Texture default_texture_;
-  long long tokens_ = 0;      // read so far, against limits.tokens
-  long long primitives_ = 0;  // objects created so far, against limits.objects
-  long long triangles_ = 0;   // mesh triangles so far, against limits.mesh_triangles
+  long long tokens_ = 0;             // read so far, against limits.tokens
+  long long primitives_ = 0;         // objects created so far, against limits.objects
+  long long triangles_ = 0;          // mesh triangles so far, against limits.mesh_triangles
+  long long string_characters_ = 0;  // built so far, against limits.string_characters
   Scene scene_;
 };
 

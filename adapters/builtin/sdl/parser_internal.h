@@ -75,6 +75,23 @@ inline bool is_function(const std::string& w) {
   return false;
 }
 
+// A float as an int, clamped to [lo, hi] (NaN: lo): casting one out of range is undefined.
+inline int clamp_to_int(double v, int lo, int hi) {
+  return v >= lo ? (v <= hi ? static_cast<int>(v) : hi) : lo;
+}
+
+// The nodes of a value's tree (shapes, CSG nodes, patterns and their pigments) and its depth.
+// A declaration that copies earlier ones could otherwise double it each time.
+struct TreeSize {
+  long long nodes = 0;
+  long long objects = 0;  // shapes and CSG nodes among them
+  int depth = 0;
+};
+TreeSize tree_size(const Pigment& p);
+TreeSize tree_size(const Texture& t);
+TreeSize tree_size(const ObjectNode& o);
+TreeSize tree_size(const Value& v);
+
 // Words the subset understands somewhere; elsewhere they are misplaced, not unsupported.
 inline constexpr const char* kSubsetKeywords[] = {"adaptive",
                                                   "adc_bailout",

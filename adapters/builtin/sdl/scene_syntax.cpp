@@ -170,7 +170,7 @@ void Parser::parse_camera(CameraSpec& c, const Token& keyword) {
     } else if (t.is("focal_point")) {
       c.focal_point = parse_vector();
     } else if (t.is("blur_samples")) {
-      c.blur_samples = static_cast<int>(parse_float());
+      c.blur_samples = clamp_to_int(parse_float(), 0, 1 << 20);
       if (peek().is(",")) {  // blur_samples min, max
         next();
         parse_float();
@@ -235,14 +235,15 @@ void Parser::parse_light(const Token& keyword) {
       l.axis2 = parse_vector();
       skip_comma();
       const Token at = peek();
-      l.size1 = static_cast<int>(parse_float());
+      const double size1 = parse_float();
       skip_comma();
-      l.size2 = static_cast<int>(parse_float());
-      if (l.size1 < 1 || l.size2 < 1 || l.size1 > 1024 || l.size2 > 1024) {
+      const double size2 = parse_float();
+      if (!(size1 >= 1 && size2 >= 1 && size1 < 1025 && size2 < 1025)) {
         fail(at, "an 'area_light' needs 1 to 1024 lights along each axis");
       }
+      l.size1 = static_cast<int>(size1), l.size2 = static_cast<int>(size2);
     } else if (t.is("adaptive")) {
-      l.adaptive = static_cast<int>(parse_float());
+      l.adaptive = clamp_to_int(parse_float(), 0, 1 << 20);
     } else if (t.is("jitter")) {
       l.jitter = true;
     } else if (t.is("circular")) {

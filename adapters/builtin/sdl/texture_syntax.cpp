@@ -88,7 +88,7 @@ bool Parser::parse_pattern_item(const Token& t, Pigment& p) {
     c.wave = w.wave;
     c.transform = p.transform;
     if (w.pattern == Pigment::Pattern::Spiral1) {
-      c.spiral_arms = static_cast<int>(parse_float());
+      c.spiral_arms = clamp_to_int(parse_float(), -(1 << 20), 1 << 20);
     }
     p = c;
     return true;
@@ -372,7 +372,7 @@ void Parser::parse_image_map(Pigment& p, const Token& keyword) {
       p.once = true;
     } else if (m.is("interpolate")) {
       const Token v = peek();
-      const int i = static_cast<int>(parse_float());
+      const int i = clamp_to_int(parse_float(), -1, 5);
       if (i != 0 && i != 2 && i != 4)
         fail(v, "interpolate " + std::to_string(i) + std::string(outside_subset()) +
                     " (0, 2 and 4 are in it)");
@@ -395,8 +395,8 @@ void Parser::parse_image_map(Pigment& p, const Token& keyword) {
   // Found like an include file: next to the file that names it, the scene, the library path.
   std::vector<std::filesystem::path> dirs{inputs_.back().directory, scene_directory_};
   for (const auto& d : include_paths) dirs.push_back(d);
-  std::string error;
-  p.image = load_image_map(name, dirs, gamma, error);
+  std::string error = "image map \"" + name + "\": not read from an in-memory file set";
+  if (!files) p.image = load_image_map(name, dirs, gamma, error);
   if (!p.image) fail(at, error);
   files_read_.push_back(p.image->path);
 }
