@@ -7,6 +7,8 @@
 #include "adapters/builtin/sdl/parser_internal.h"
 #include "adapters/engine.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -123,8 +125,8 @@ Value* Parser::find_of_kind(const Token& t, Value::Kind kind) {
 Parser::NestingGuard::NestingGuard(Parser& p, const Token& at) : parser(p) {
   if (++parser.nesting_ > parser.limits.nesting) {
     --parser.nesting_;
-    parser.fail(at, "nesting deeper than " + std::to_string(parser.limits.nesting) + " levels at " +
-                        at.describe());
+    parser.fail(at, fmt::format("nesting deeper than {} levels at {}", parser.limits.nesting,
+                                at.describe()));
   }
 }
 
@@ -181,8 +183,8 @@ void Parser::fail_unsupported(const Token& at, const Value& v) const {
 
 void Parser::count_token(const Token& at) {
   if (++tokens_ > limits.tokens) {
-    fail(at, "the scene reads more than " + std::to_string(limits.tokens) +
-                 " tokens (a runaway loop or macro?)");
+    fail(at, fmt::format("the scene reads more than {} tokens (a runaway loop or macro?)",
+                         limits.tokens));
   }
 }
 
@@ -369,7 +371,7 @@ bool Parser::read_include(const Token& d, const std::filesystem::path& candidate
   std::error_code ec;
   if (!std::filesystem::is_regular_file(candidate, ec)) return false;
   if (!read_text(candidate, text))
-    fail(d, "cannot read include file \"" + candidate.string() + "\"");
+    fail(d, fmt::format("cannot read include file \"{}\"", candidate.string()));
   return true;
 }
 
@@ -390,9 +392,9 @@ void Parser::include(const Token& d) {
     std::size_t depth = 0;
     for (const Input& in : inputs_) depth += in.macro ? 0 : 1;
     if (depth >= limits.include_depth) {
-      fail(d, "'#include \"" + name + "\"' is nested more than " +
-                  std::to_string(limits.include_depth) +
-                  " files deep (does a file include itself?)");
+      fail(d, fmt::format("'#include \"{}\"' is nested more than {} files deep (does a file "
+                          "include itself?)",
+                          name, limits.include_depth));
     }
     files_read_.push_back(c);
     std::filesystem::path dir = c.parent_path();
@@ -600,11 +602,12 @@ TreeSize tree_size(const Value& v) {
 void Parser::check_tree(const Token& at, const Value& v) const {
   const TreeSize s = tree_size(v);
   if (s.nodes > limits.value_nodes)
-    fail(at, "'" + at.text + "' holds more than " + std::to_string(limits.value_nodes) +
-                 " shapes and patterns (the limit; does it copy itself?)");
+    fail(at, fmt::format("'{}' holds more than {} shapes and patterns (the limit; does it copy "
+                         "itself?)",
+                         at.text, limits.value_nodes));
   if (s.depth > limits.nesting)
-    fail(at, "'" + at.text + "' is nested deeper than " + std::to_string(limits.nesting) +
-                 " levels (does it copy itself?)");
+    fail(at, fmt::format("'{}' is nested deeper than {} levels (does it copy itself?)", at.text,
+                         limits.nesting));
 }
 
 Value Parser::declared_value(const Token& d, const Token& name) {
@@ -737,8 +740,8 @@ void Parser::end_directive(const Token& d) {
   opened.text = c.directive;
   opened.loc = c.opened;
   if (++c.iterations >= limits.loop_iterations) {
-    fail(opened, "'#" + c.directive + "' loop ran " + std::to_string(limits.loop_iterations) +
-                     " times (the limit; is its condition ever false?)");
+    fail(opened, fmt::format("'#{}' loop ran {} times (the limit; is its condition ever false?)",
+                             c.directive, limits.loop_iterations));
   }
   if (c.type == Conditional::Type::For) {
     const Value* v = find(c.variable);
@@ -908,7 +911,7 @@ std::string Parser::parse_string_expression() {
       next();
       s += parse_string_expression();
       if (s.size() > limits.string_length) {
-        fail(t, "a string longer than " + std::to_string(limits.string_length) + " characters");
+        fail(t, fmt::format("a string longer than {} characters", limits.string_length));
       }
     }
     expect_symbol(")", t);
@@ -939,9 +942,9 @@ std::string Parser::parse_string_expression() {
     fail(t, "expected a string, found " + t.describe());
   }
   if ((string_characters_ += static_cast<long long>(s.size())) > limits.string_characters) {
-    fail(t, "the scene's string expressions make more than " +
-                std::to_string(limits.string_characters) +
-                " characters in all (the limit; a runaway loop or macro?)");
+    fail(t, fmt::format("the scene's string expressions make more than {} characters in all (the "
+                        "limit; a runaway loop or macro?)",
+                        limits.string_characters));
   }
   return s;
 }

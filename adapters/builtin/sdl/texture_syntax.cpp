@@ -6,6 +6,8 @@
 #include "adapters/builtin/sdl/parser_internal.h"
 #include "adapters/engine.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <iterator>
@@ -374,8 +376,7 @@ void Parser::parse_image_map(Pigment& p, const Token& keyword) {
       const Token v = peek();
       const int i = clamp_to_int(parse_float(), -1, 5);
       if (i != 0 && i != 2 && i != 4)
-        fail(v, "interpolate " + std::to_string(i) + std::string(outside_subset()) +
-                    " (0, 2 and 4 are in it)");
+        fail(v, fmt::format("interpolate {}{} (0, 2 and 4 are in it)", i, outside_subset()));
       p.interpolate = i;
     } else if (m.is("filter") || m.is("transmit")) {
       const Token a = next();
@@ -395,7 +396,7 @@ void Parser::parse_image_map(Pigment& p, const Token& keyword) {
   // Found like an include file: next to the file that names it, the scene, the library path.
   std::vector<std::filesystem::path> dirs{inputs_.back().directory, scene_directory_};
   for (const auto& d : include_paths) dirs.push_back(d);
-  std::string error = "image map \"" + name + "\": not read from an in-memory file set";
+  std::string error = fmt::format("image map \"{}\": not read from an in-memory file set", name);
   if (!files) p.image = load_image_map(name, dirs, gamma, error);
   if (!p.image) fail(at, error);
   files_read_.push_back(p.image->path);
