@@ -36,9 +36,10 @@ std::map<fs::path, std::string> library() {
 }
 
 // One parse's bounds while fuzzing. The defaults let a runaway scene run for seconds (a loop of
-// a million iterations, 50 million tokens); a fuzz input is at most 16 KB, and these keep its
-// parse to milliseconds whatever it does, while POV-Ray's example scenes (the seeds) parse
-// within them. A limit hit is the same error with a location as at the defaults.
+// a million iterations, 50 million tokens); a fuzz input is at most 4 KB, and these keep its
+// parse short whatever it does, while POV-Ray's example scenes (the seeds, for a 32x24 image:
+// some loop over its pixels) parse within them. A limit hit is the same error with a
+// location as at the defaults.
 ParserLimits fuzz_limits() {
   ParserLimits l;
   l.loop_iterations = 10'000;
@@ -91,6 +92,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   parser.include_paths = {kLibrary};
   parser.files = &files;
   parser.limits = fuzz_limits();
+  parser.set_image_size(32, 24);
   try {
     parser.parse_string(scene, "scene.pov", ".");
   } catch (const dispatcher::Error& e) {
