@@ -65,6 +65,7 @@ Schedule::Schedule(int bucket_count, const std::vector<int>& ranks, int prefetch
   rank_time_.assign(size_t(top + 1), 0);
   held_cost_.assign(size_t(top + 1), 0);
   parked_.assign(size_t(top + 1), 0);
+  probed_.assign(size_t(top + 1), 0);
   parked_key_.assign(size_t(top + 1), 0);
   for (int r : ranks) {
     if (active_[r]) continue;
@@ -274,12 +275,14 @@ std::vector<Schedule::Order> Schedule::fill(int rank) {
     std::deque<int>::iterator next;
     auto* queue = next_for(rank, next);
     if (!queue) break;
-    const bool probing = room == 1 && policy_ != SchedulePolicy::Sequential;
-    if (queue == &pending_ && probing && group_[pending_.back()] == group_[*next] &&
-        !contains(failed_on_[pending_.back()], rank)) {
+    const int cheapest = queue == &pending_ ? pending_.back() : -1;
+    if (cheapest >= 0 && policy_ != SchedulePolicy::Sequential && !(rank_time_[rank] > 0) &&
+        !probed_[rank] && active_count_ > 1 && group_[cheapest] == group_[*next] &&
+        cost(cheapest) < cost(*next) && !contains(failed_on_[cheapest], rank)) {
       // A rank whose speed is not known yet measures it on the frame's cheapest bucket, so
       // that a slow rank does not start on the most expensive one.
       next = std::prev(pending_.end());
+      probed_[rank] = 1;
     } else if (queue == &pending_ && !fits(rank, *next)) {
       // Too big for this rank now: the frame's cheapest pending bucket, or nothing yet.
       const int last = pending_.back();

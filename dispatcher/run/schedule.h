@@ -148,7 +148,7 @@ private:
   double open_cost_ = 0, measured_sum_ = 0;
   int unmeasured_ = 0;
   std::vector<double> held_cost_;
-  std::vector<char> parked_;
+  std::vector<char> parked_, probed_;
   std::multiset<double> rates_;
   std::set<std::pair<double, int>> parked_by_speed_;  // (-rate when parked, rank)
   std::vector<double> parked_key_;
