@@ -6,6 +6,8 @@
 #include "dispatcher/core/errors.h"
 #include "dispatcher/core/options.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -81,6 +83,22 @@ struct SceneDefaults {
   std::vector<std::string> notes;  // shown once, by rank 0
 };
 
+// The bucket size and prefetch an engine renders fastest with, for the job keys the user left
+// alone (Engine::dispatch_defaults); 0: the dispatcher's own.
+struct DispatchDefaults {
+  int bucket_size = 0;  // tile edge in pixels
+  int prefetch = 0;     // buckets a worker holds
+  std::string rule;     // how they were chosen, for the report and the console
+};
+
+// The edge of square tiles that cut a width x height frame into about `buckets` of them: a
+// multiple of `step`, at least `least` (Engine::dispatch_defaults).
+inline int tile_edge_for(int width, int height, int buckets, int step, int least) {
+  int edge = int(std::ceil(std::sqrt(double(width) * height / std::max(1, buckets))));
+  edge = (edge + step - 1) / step * step;
+  return std::max(edge, least);
+}
+
 class Engine {
 public:
   virtual ~Engine() = default;
@@ -122,6 +140,9 @@ public:
   virtual std::vector<std::filesystem::path> scene_files(const EngineJob& job) {
     return {std::filesystem::absolute(job.scene)};
   }
+  // Tiles and prefetch when the user gives neither (measured per engine: README, "Default
+  // buckets"). A function of the job alone, so that every rank cuts the frame alike.
+  virtual DispatchDefaults dispatch_defaults(const EngineJob&) const { return {}; }
   // Engine processes started on this rank so far (external engines); 1 for in-process ones.
   virtual int starts() const { return 1; }
 };

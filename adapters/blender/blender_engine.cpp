@@ -224,6 +224,17 @@ void BlenderEngine::start() {
     for (auto& n : answer.value("notes", json::array())) notes_.push_back(n.get<std::string>());
 }
 
+// One Blender per rank renders every bucket, but each costs Cycles a render set-up of its own
+// (scene sync, kernels, 15-18 ms and more on a larger scene): about 12 tiles a frame, as
+// POV-Ray, measured with scripts/bench-defaults (README, "Default buckets").
+DispatchDefaults BlenderEngine::dispatch_defaults(const EngineJob& job) const {
+  DispatchDefaults d;
+  d.bucket_size = tile_edge_for(job.width, job.height, 12, 16, 32);
+  d.prefetch = 2;
+  d.rule = "about 12 tiles a frame, at least 32 px";
+  return d;
+}
+
 Tile BlenderEngine::render(const Bucket& bucket) {
   if (blender_ && !blender_->running()) {  // died between buckets
     last_death_ = "blender exited while idle: " + blender_->what_blender_said();

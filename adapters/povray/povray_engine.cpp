@@ -82,6 +82,8 @@ RadiosityPlan plan_radiosity(const EngineJob& job, const SceneScan& scan) {
 }
 
 class PovrayEngine : public Engine {
+  static constexpr int kBucketsPerFrame = 12, kPrefetch = 2;
+
 public:
   Capabilities capabilities(const EngineJob& job) const override {
     Settings s = settings_from(job.options);
@@ -90,6 +92,19 @@ public:
     caps.block_grid = s.antialias && s.method == 1 ? s.block_size : 0;
     caps.channels = 3;
     return caps;
+  }
+
+  // Every bucket costs a povray process: ~0.65 s of wall time to start (hidden behind the
+  // bucket before it, which prefetch starts early) and a parse of the scene. About 12 tiles
+  // a frame keeps that small and still balances two to a few ranks (measured with
+  // scripts/bench-defaults: README, "Default buckets").
+  DispatchDefaults dispatch_defaults(const EngineJob& job) const override {
+    DispatchDefaults d;
+    d.bucket_size = tile_edge_for(job.width, job.height, kBucketsPerFrame, 32, 64);
+    d.prefetch = kPrefetch;
+    d.rule = fmt::format("about {} tiles a frame, on POV-Ray's 32 px grid, at least 64 px",
+                         kBucketsPerFrame);
+    return d;
   }
 
   std::vector<std::string> resource_names(const EngineJob& job) const override {

@@ -303,10 +303,12 @@ const std::vector<KeyDoc>& job_keys() {
       {"bucket", "KIND", "how a frame is cut: tiles, samples (sample ranges), frames", "tiles"},
       {"bucket_size", "N",
        "tile edge in pixels (tiles, frames x tiles), or samples per bucket (samples)",
-       "32 for tiles, whole frame for frames, spp/8 for samples"},
+       "32 for tiles (povray, blender: about 12 tiles a frame), whole frame for frames, spp/8 "
+       "for samples"},
       {"spp", "N", "samples per pixel", "16; a .blend's cycles.samples"},
       {"seed", "N", "random seed; the image is a function of it", "0"},
-      {"prefetch", "K", "buckets a worker holds, so it never waits for a round trip", "2"},
+      {"prefetch", "K", "buckets a worker holds, so it never waits for a round trip",
+       "2, or the engine's"},
       {"threads", "N", "render threads per rank (0: the host's cores shared among its ranks)", "0"},
       {"bit_depth", "8|16", "bits per channel for PNG and TIFF output",
        "8; 16 for a .blend whose output is 16-bit"},
@@ -423,6 +425,8 @@ std::string Job::origin_of(const std::string& key) const {
   if (auto it = set_at.find(key); it != set_at.end()) return it->second;
   if (auto it = from_scene.find(key); it != from_scene.end())
     return scene.filename().string() + " (" + it->second + ")";
+  if (auto it = from_engine.find(key); it != from_engine.end())
+    return "engine " + engine + " (" + it->second + ")";
   return "default";
 }
 

@@ -56,11 +56,14 @@ struct Job {
   // Keys the user left alone that the engine read from the scene file (scene_defaults.h), with
   // what the file says, e.g. "render.resolution_x 1920 at 50 %".
   std::map<std::string, std::string> from_scene;
+  // Keys the user left alone that the engine chose (bucket_size, prefetch), with its rule.
+  std::map<std::string, std::string> from_engine;
   // The scene's colour management for PNG/TIFF output (from the engine); none: sRGB.
   std::optional<DisplayTransform> display;
 
   bool is_set(const std::string& key) const { return set_at.count(key) > 0; }
-  // "job.toml:7:15", "command line (--spp)", "scene.blend (cycles.samples)" or "default".
+  // "job.toml:7:15", "command line (--spp)", "scene.blend (cycles.samples)", "engine (RULE)"
+  // or "default".
   std::string origin_of(const std::string& key) const;
 
   // The bucket size actually used for this job's bucket kind.

@@ -166,6 +166,18 @@ std::optional<RenderOutcome> agree_on_scene(const RenderRequest& request, const 
 // Step 3, every rank alike: the partition is a pure function of the job.
 std::optional<RenderOutcome> partition_everywhere(const RenderRequest& request, Setup& s) {
   try {
+    // The engine's measured defaults for the keys the user left alone.
+    if (s.job.bucket == BucketKind::Tiles && request.prefix_samples.empty()) {
+      const DispatchDefaults d = s.engine->dispatch_defaults(s.engine_job);
+      if (d.bucket_size > 0 && !s.job.is_set("bucket_size")) {
+        s.job.bucket_size = d.bucket_size;
+        s.job.from_engine["bucket_size"] = d.rule;
+      }
+      if (d.prefetch > 0 && !s.job.is_set("prefetch")) {
+        s.job.prefetch = d.prefetch;
+        s.job.from_engine["prefetch"] = d.rule;
+      }
+    }
     const Capabilities caps = s.engine->capabilities(s.engine_job);
     s.partition = request.prefix_samples.empty()
                       ? partition(s.job, caps)
@@ -298,6 +310,12 @@ RenderOutcome render_on_ranks(RenderRequest request, const Communicator& comm) {
   if (auto bad = load_everywhere(request, comm, s)) return *bad;
   if (auto bad = agree_on_scene(request, comm, s)) return *bad;
   if (auto bad = partition_everywhere(request, s)) return *bad;
+  if (comm.rank() == 0 && request.verbose && !s.job.from_engine.empty())
+    std::fprintf(stderr, "%s\n",
+                 fmt::format("dispatcher: {} px tiles, prefetch {}: engine '{}' defaults ({})",
+                             s.partition.tile_size, s.job.prefetch, s.job.engine,
+                             s.job.from_engine.begin()->second)
+                     .c_str());
   if (comm.rank() == 0 && request.verbose && s.job.bucket != BucketKind::Samples &&
       s.job.bucket_size > 0 && s.partition.tile_size != s.job.bucket_size)
     std::fprintf(stderr, "dispatcher: tiles of %d px (the engine's grid), %d asked for\n",

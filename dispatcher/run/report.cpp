@@ -27,7 +27,8 @@ json job_json(const Job& j, const Partition& p) {
   for (auto& [k, v] : j.engine_options.values) std::visit([&](auto& x) { e[k] = x; }, v);
   // Where the values the scene can supply came from: the user, the scene file, or defaults.
   json origins;
-  for (auto* k : {"width", "height", "spp", "frames", "bit_depth"}) origins[k] = j.origin_of(k);
+  for (auto* k : {"width", "height", "spp", "frames", "bit_depth", "bucket_size", "prefetch"})
+    origins[k] = j.origin_of(k);
   json display = nullptr;  // PNG/TIFF through the scene's colour management
   if (j.display)
     display = {{"config", j.display->config},     {"display", j.display->display},

@@ -71,16 +71,16 @@ TEST_P(PovrayCorpus, BitIdenticalToPovrayOrNotedWhy) {
   ASSERT_TRUE(fs::exists(scene)) << scene << ": povray-examples is not installed";
   write("none.ini", "");
   const std::vector<std::string> aa{"+A0.3", "+AM1", "+R3", "+J", "+Q9"};
-  auto own = run(std::vector<std::string>{"povray", "-D", "-V", "+I" + scene.string(), "+Oown.png",
-                                          "+W64", "+H48", "+FN8", "+WT1",
-                                          "+L" + scene.parent_path().string(),
-                                          "+L/usr/share/povray-3.7/include"} +
-                     aa,
-                 dir, {{"POVINI", (dir / "none.ini").string()}});
+  auto own =
+      run(std::vector<std::string>{"povray", "-D", "-V", "+I" + scene.string(), "+Oown.png", "+W64",
+                                   "+H48", "+FN8", "+WT1", "+L" + scene.parent_path().string(),
+                                   "+L/usr/share/povray-3.7/include"} +
+              aa,
+          dir, {{"POVINI", (dir / "none.ini").string()}});
   ASSERT_EQ(own.code, 0) << own.err;
-  auto r = render(3, {scene.string(), "--engine", "povray", "-o", "d.png", "--width", "64",
-                      "--height", "48", "--bucket-size", "32", "--threads", "1", "--set",
-                      "povray.antialias=0.3"});
+  auto r =
+      render(3, {scene.string(), "--engine", "povray", "-o", "d.png", "--width", "64", "--height",
+                 "48", "--bucket-size", "32", "--threads", "1", "--set", "povray.antialias=0.3"});
   ASSERT_EQ(r.code, 0) << r.err;
   json rep = json::parse(slurp(dir / "d.png.report.json"));
   std::string explaining;  // the notes that name a feature no split reproduces
