@@ -356,7 +356,7 @@ const std::vector<KeyDoc>& job_keys() {
        "bucket order and tail: sequential (partition order), cost (most expensive first), split "
        "(cost, and the last buckets cut in parts), duplicate (cost, and a straggler's bucket "
        "rendered again by an idle rank; the first result wins); the pixels are the same",
-       "sequential"},
+       "cost"},
       {"costs_from", "PATH",
        "a report of an earlier run whose per-pixel costs predict the buckets' (cost, split, "
        "duplicate); later frames also learn from the frame before",

@@ -49,7 +49,7 @@ struct Job {
   std::string serve_host;              // --serve: the live page's address (port < 0: not served)
   int serve_port = -1;
   double emulate_factor = 0;  // benchmarking: F itself (0: fitted to the cores)
-  SchedulePolicy schedule = SchedulePolicy::Sequential;
+  SchedulePolicy schedule = SchedulePolicy::Cost;
   std::filesystem::path costs_from;  // a report whose costs order the buckets (empty: this job's)
   OptionValues engine_options;       // the engine's table, complete with defaults
   // Where each top-level key the user gave was set: "job.toml:7:15", "command line (--spp)".
