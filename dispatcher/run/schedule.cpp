@@ -97,13 +97,17 @@ double Schedule::rate(int rank) const {
   return all_time_ > 0 ? all_cost_ / all_time_ : 0;
 }
 
-void Schedule::measured(int rank, double c, double took) {
+void Schedule::forget_rate(int rank) {
   if (rank_time_[rank] > 0) {
     measured_sum_ -= rate(rank);
     rates_.erase(rates_.find(rate(rank)));
   } else {
     --unmeasured_;
   }
+}
+
+void Schedule::measured(int rank, double c, double took) {
+  forget_rate(rank);
   rank_time_[rank] += took, rank_cost_[rank] += c;
   all_time_ += took, all_cost_ += c;
   measured_sum_ += rate(rank);
@@ -395,12 +399,7 @@ std::vector<int> Schedule::remove_rank(int rank) {
   for (int b : back) release(rank, b);
   if (parked_[rank]) unpark(rank);
   by_count_[0].erase(rank);
-  if (rank_time_[rank] > 0) {
-    measured_sum_ -= rate(rank);
-    rates_.erase(rates_.find(rate(rank)));
-  } else {
-    --unmeasured_;
-  }
+  forget_rate(rank);
   active_[rank] = 0;
   --active_count_;
   returned_ = true;

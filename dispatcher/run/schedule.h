@@ -112,6 +112,7 @@ private:
   int duplicate_for(int rank);  // the bucket `rank` should render again, or -1
   double cost(int bucket) const { return cost_[bucket] > 0 ? cost_[bucket] : 1.0; }
   double rate(int rank) const;  // cost per second, as measured so far
+  void forget_rate(int rank);   // takes the rank's rate out of the sums (before it changes)
   void measured(int rank, double cost, double seconds);
   // Whether `rank` should take `bucket` now (the fit above); always for `sequential`.
   bool fits(int rank, int bucket) const;
