@@ -113,8 +113,8 @@ std::vector<std::filesystem::path> BuiltinEngine::scene_files(const EngineJob& j
 
 void BuiltinEngine::prepare(const EngineJob& job, const Resources& resources) {
   if (job.width <= 0 || job.height <= 0) {
-    throw FatalError("builtin: the image size must be positive, got " + std::to_string(job.width) +
-                     "x" + std::to_string(job.height));
+    throw FatalError(
+        fmt::format("builtin: the image size must be positive, got {}x{}", job.width, job.height));
   }
   if (job.frames.empty()) throw FatalError("builtin: the job has no frames");
   job_ = job;
@@ -279,10 +279,10 @@ void BuiltinEngine::make_integrator(std::unique_ptr<PhotonMap> given) {
   integrator_ = std::make_unique<PathIntegrator>(*world_, settings, std::move(given));
   for (const std::string& f : integrator_->features().names()) features_.insert(f);
   if (const PhotonMap* map = integrator_->photon_map()) {
-    notes_.insert("builtin: caustic photon map of " + std::to_string(map->size()) + " photons (" +
-                  std::to_string(transport_.photons) + " shot), gather radius " +
-                  std::to_string(map->radius()) +
-                  (shared ? ", built once on rank 0 and broadcast" : ", built on every rank"));
+    notes_.insert(
+        fmt::format("builtin: caustic photon map of {} photons ({} shot), gather radius {:g}, {}",
+                    map->size(), transport_.photons, map->radius(),
+                    shared ? "built once on rank 0 and broadcast" : "built on every rank"));
   }
 }
 
@@ -306,15 +306,13 @@ Tile BuiltinEngine::render(const Bucket& bucket) {
   const Rect& r = bucket.rect;
   if (r.x0 < 0 || r.y0 < 0 || r.x1 > job_.width || r.y1 > job_.height || r.x0 > r.x1 ||
       r.y0 > r.y1) {
-    throw FatalError("builtin: bucket " + std::to_string(bucket.id) + " rectangle [" +
-                     std::to_string(r.x0) + "," + std::to_string(r.x1) + ")x[" +
-                     std::to_string(r.y0) + "," + std::to_string(r.y1) + ") is not inside the " +
-                     std::to_string(job_.width) + "x" + std::to_string(job_.height) + " image");
+    throw FatalError(
+        fmt::format("builtin: bucket {} rectangle [{},{})x[{},{}) is not inside the {}x{} image",
+                    bucket.id, r.x0, r.x1, r.y0, r.y1, job_.width, job_.height));
   }
   if (bucket.sample_begin < 0 || bucket.sample_end <= bucket.sample_begin) {
-    throw FatalError("builtin: bucket " + std::to_string(bucket.id) +
-                     " has an empty sample range [" + std::to_string(bucket.sample_begin) + "," +
-                     std::to_string(bucket.sample_end) + ")");
+    throw FatalError(fmt::format("builtin: bucket {} has an empty sample range [{},{})", bucket.id,
+                                 bucket.sample_begin, bucket.sample_end));
   }
   const auto start = std::chrono::steady_clock::now();
   if (bucket.frame != frame_) load_frame(bucket.frame);  // throws on a bad scene, as prepare

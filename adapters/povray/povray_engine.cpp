@@ -308,8 +308,7 @@ private:
     const Rect& r = b.rect;
     if (r.x0 < 0 || r.y0 < 0 || r.x1 > job_.width || r.y1 > job_.height || r.x0 >= r.x1 ||
         r.y0 >= r.y1)  // a start after the end makes POV-Ray hang: never send one
-      throw Error("invalid region for POV-Ray: " + std::to_string(r.x0) + "," +
-                  std::to_string(r.y0) + "-" + std::to_string(r.x1) + "," + std::to_string(r.y1));
+      throw Error(fmt::format("invalid region for POV-Ray: {},{}-{},{}", r.x0, r.y0, r.x1, r.y1));
     Run run;
     run.dir =
         sandbox_->private_dir() / ("b" + std::to_string(b.id) + "_" + std::to_string(++serial_));
@@ -344,8 +343,8 @@ private:
     };
     if (!status) {
       cleanup();
-      throw Error("povray took longer than bucket_timeout (" + std::to_string(job_.bucket_timeout) +
-                  " s) and was killed");
+      throw Error(fmt::format("povray took longer than bucket_timeout ({:g} s) and was killed",
+                              job_.bucket_timeout));
     }
     if (run.process.out_of_memory()) {  // retried elsewhere, as a crash is
       cleanup();
@@ -366,10 +365,10 @@ private:
     if (*status != 0 || image.empty()) {
       std::string says = tail_of_file(log, 6);
       cleanup();
-      throw Error("povray " +
-                  (*status != 0 ? "exited with status " + std::to_string(*status)
-                                : std::string("wrote no image")) +
-                  ":\n  " + says);
+      throw Error(fmt::format("povray {}:\n  {}",
+                              *status != 0 ? fmt::format("exited with status {}", *status)
+                                           : std::string("wrote no image"),
+                              says));
     }
     read_region(image, b.rect, tile);
     if (keep) keep();

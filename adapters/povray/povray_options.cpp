@@ -1,5 +1,7 @@
 #include "adapters/povray/povray_options.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cctype>
 #include <sstream>
@@ -148,8 +150,8 @@ Settings settings_from(const OptionValues& v) {
     s.args.push_back(opt);
   }
   if (s.block_size < 4 || s.block_size > 4096)
-    throw Error("key 'povray.options': render block size " + std::to_string(s.block_size) +
-                " is out of range (4 to 4096)");
+    throw Error(fmt::format(
+        "key 'povray.options': render block size {} is out of range (4 to 4096)", s.block_size));
   return s;
 }
 

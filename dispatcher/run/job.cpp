@@ -3,6 +3,7 @@
 #include "dispatcher/core/files.h"
 #include "dispatcher/core/memory.h"
 
+#include <fmt/format.h>
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -410,7 +411,7 @@ std::vector<int> parse_frames(const std::string& text, const std::string& where)
     if (last < first) throw bad("range " + part + " runs backwards");
     if (last - first > 1000000) throw bad("range " + part + " is too long");
     for (int f = first; f <= last; ++f)
-      if (!frames.insert(f).second) throw bad("frame " + std::to_string(f) + " is listed twice");
+      if (!frames.insert(f).second) throw bad(fmt::format("frame {} is listed twice", f));
   }
   if (frames.empty()) throw bad("no frames");
   return {frames.begin(), frames.end()};
