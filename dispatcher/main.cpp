@@ -221,6 +221,12 @@ int main(int argc, char** argv) {
   sim->add_option("--report-out", simulate_options.report_out,
                   "write the simulated run's report and charts as <PATH>.report.json, ...");
   sim->add_flag("--json", simulate_options.json, "print JSON (makespan_seconds, efficiency, ...)");
+  sim->add_option("--cost-noise", simulate_options.cost_noise,
+                  "run-to-run noise: each bucket's cost times a log-normal factor of this sigma "
+                  "[default: 0, the recorded costs]");
+  sim->add_option("--replays", simulate_options.replays,
+                  "replays with fresh noise; the result is the median one [default: 1]");
+  sim->add_option("--seed", simulate_options.seed, "the noise's seed [default: 1]");
   AdviseOptions advise;
   bool advising = false;
   std::string ranks_range, sizes, schedules;

@@ -1,7 +1,6 @@
 #include "adapters/process/memory.h"
 
 #include <signal.h>
-#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -42,20 +41,29 @@ std::uint64_t status_bytes(pid_t pid, const std::string& field) {
   return 0;
 }
 
-// The children alive now, for engine_peak_rss_bytes.
+// Bytes resident now in one process (/proc/PID/statm); 0 when it is gone.
+std::uint64_t resident_bytes(pid_t pid) {
+  static const std::uint64_t page = std::uint64_t(sysconf(_SC_PAGESIZE));
+  std::ifstream statm("/proc/" + std::to_string(pid) + "/statm");
+  std::uint64_t size = 0, resident = 0;
+  return statm >> size >> resident ? resident * page : 0;
+}
+
+// The children alive now, and the largest peak any child reached, for engine_peak_rss_bytes.
 std::mutex live_mutex;
 std::set<pid_t> live;
+std::atomic<std::uint64_t> peak_seen{0};
+
+void raise_to(std::atomic<std::uint64_t>& peak, std::uint64_t value) {
+  for (std::uint64_t now = peak.load(); value > now && !peak.compare_exchange_weak(now, value);) {
+  }
+}
 
 }  // namespace
 
 std::uint64_t tree_resident_bytes(pid_t pid) {
-  static const std::uint64_t page = std::uint64_t(sysconf(_SC_PAGESIZE));
   std::uint64_t sum = 0;
-  for (pid_t p : tree_of(pid)) {
-    std::ifstream statm("/proc/" + std::to_string(p) + "/statm");
-    std::uint64_t size = 0, resident = 0;
-    if (statm >> size >> resident) sum += resident * page;
-  }
+  for (pid_t p : tree_of(pid)) sum += resident_bytes(p);
   return sum;
 }
 
@@ -66,12 +74,13 @@ std::uint64_t tree_peak_resident_bytes(pid_t pid) {
 }
 
 std::uint64_t engine_peak_rss_bytes() {
-  rusage children{};
-  getrusage(RUSAGE_CHILDREN, &children);  // the largest child reaped (and what it reaped)
-  std::uint64_t peak = std::uint64_t(children.ru_maxrss) * 1024;
-  std::lock_guard lock(live_mutex);
-  for (pid_t p : live) peak = std::max(peak, tree_peak_resident_bytes(p));
-  return peak;
+  std::vector<pid_t> now;
+  {
+    std::lock_guard lock(live_mutex);
+    now.assign(live.begin(), live.end());
+  }
+  for (pid_t p : now) raise_to(peak_seen, tree_peak_resident_bytes(p));
+  return peak_seen.load();
 }
 
 MemoryWatch::MemoryWatch(pid_t pid, std::uint64_t limit) : pid_(pid), limit_(limit) {
@@ -79,7 +88,7 @@ MemoryWatch::MemoryWatch(pid_t pid, std::uint64_t limit) : pid_(pid), limit_(lim
     std::lock_guard lock(live_mutex);
     live.insert(pid_);
   }
-  if (limit_ > 0) thread_ = std::thread([this] { run(); });
+  thread_ = std::thread([this] { run(); });
 }
 
 MemoryWatch::~MemoryWatch() {
@@ -108,11 +117,20 @@ pid_t MemoryWatch::reap(int* status, int flags) {
   return r;
 }
 
+// Every 10 ms: the tree's peak (VmHWM, which a child gains only after its exec, unlike
+// getrusage's maximum, which a posix_spawn'ed child inherits from its parent) and, with a
+// limit, what it holds now.
 void MemoryWatch::run() {
   std::unique_lock lock(mutex_);
   while (!stop_ && !reaped_) {
     lock.unlock();
-    const std::uint64_t resident = tree_resident_bytes(pid_);
+    std::uint64_t peak = 0, resident = 0;
+    for (pid_t p : tree_of(pid_)) {
+      peak = std::max(peak, status_bytes(p, "VmHWM:"));
+      if (limit_ > 0) resident += resident_bytes(p);
+    }
+    raise_to(peak_, peak);
+    raise_to(peak_seen, peak);
     lock.lock();
     if (resident > limit_ && !reaped_ && !stop_) {
       resident_ = resident;

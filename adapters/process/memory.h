@@ -24,11 +24,12 @@ std::uint64_t tree_resident_bytes(pid_t pid);
 std::uint64_t tree_peak_resident_bytes(pid_t pid);
 
 // The largest peak resident set of any engine process this process has started: those that
-// ended (getrusage of the children reaped) and those still running (Blender's, say).
+// ended (as last sampled, at most 10 ms before they did) and those still running (Blender's).
 std::uint64_t engine_peak_rss_bytes();
 
 // One child's tree while it runs (Process keeps one for each child it starts): on the list of
-// live engine processes, and with a limit, watched by a thread of its own.
+// live engine processes, and sampled every 10 ms by a thread of its own (its peak, and with a
+// limit, what it holds).
 class MemoryWatch {
 public:
   MemoryWatch(pid_t pid, std::uint64_t limit);  // limit 0: measured, never killed
@@ -43,6 +44,8 @@ public:
   bool exceeded() const { return exceeded_; }
   std::uint64_t resident_when_killed() const { return resident_; }
   std::uint64_t limit() const { return limit_; }
+  // The largest peak resident set (VmHWM) sampled in the tree so far.
+  std::uint64_t peak_resident_bytes() const { return peak_; }
 
 private:
   void run();
@@ -53,7 +56,7 @@ private:
   std::condition_variable wake_;
   bool stop_ = false, reaped_ = false;
   std::atomic<bool> exceeded_{false};
-  std::atomic<std::uint64_t> resident_{0};
+  std::atomic<std::uint64_t> resident_{0}, peak_{0};
   std::thread thread_;
 };
 

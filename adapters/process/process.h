@@ -49,6 +49,9 @@ public:
   // engine gives then: "out of memory (limit 512 MiB): 530 MiB resident when it was killed".
   bool out_of_memory() const { return watch_ && watch_->exceeded(); }
   std::string out_of_memory_message() const;
+  // The largest peak resident set of the child and the processes under it, sampled while it
+  // ran (every 10 ms).
+  std::uint64_t peak_resident_bytes() const { return watch_ ? watch_->peak_resident_bytes() : 0; }
 
 private:
   // Records how the child ended (waitpid's status).

@@ -9,6 +9,9 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <random>
 
 namespace dispatcher {
 using nlohmann::json;
@@ -52,9 +55,23 @@ Job simulated_job(const SimulateOptions& o, const json& report, const CostMap& c
   return job;
 }
 
-}  // namespace
+// A bucket's noise factor in one replay: log-normal with mean 1, the same for the same bucket
+// (frame, rectangle, samples) however often or wherever it is rendered.
+double noise_factor(const Bucket& b, unsigned seed, int replay, double sigma) {
+  if (sigma <= 0) return 1;
+  std::uint64_t h = 0x9e3779b97f4a7c15ull ^ (std::uint64_t(seed) << 32 | unsigned(replay));
+  for (long long v :
+       {(long long)b.frame, (long long)b.rect.x0, (long long)b.rect.y0, (long long)b.rect.x1,
+        (long long)b.rect.y1, (long long)b.sample_begin, (long long)b.sample_end}) {
+    h ^= std::uint64_t(v) + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+    h *= 0xbf58476d1ce4e5b9ull;
+  }
+  std::mt19937_64 rng(h);
+  std::normal_distribution<double> z;
+  return std::exp(sigma * z(rng) - 0.5 * sigma * sigma);
+}
 
-SimulateResult simulate(const SimulateOptions& o) {
+SimulateResult simulate_once(const SimulateOptions& o, int replay) {
   const json report = CostMap::read_report(o.report);
   const CostMap costs = CostMap::from_report(report, o.report.string());
   const Job job = simulated_job(o, report, costs);
@@ -83,9 +100,12 @@ SimulateResult simulate(const SimulateOptions& o) {
     speed_sum += s.speed;
     sim.push_back(s);
   }
-  auto cost = [&](const Bucket& b) { return costs.cost(b, job.width, job.height); };
-  double total = 0;
-  for (const auto& b : part.buckets) total += cost(b);
+  auto recorded = [&](const Bucket& b) { return costs.cost(b, job.width, job.height); };
+  auto cost = [&](const Bucket& b) {
+    return recorded(b) * noise_factor(b, o.seed, replay, o.cost_noise);
+  };
+  double total = 0;  // the ideal is the recorded costs' (the noise has mean 1)
+  for (const auto& b : part.buckets) total += recorded(b);
 
   VirtualClock clock;
   SimulatedNetwork net{o.latency, o.bandwidth, o.master_cost};
@@ -119,6 +139,32 @@ SimulateResult simulate(const SimulateOptions& o) {
     first_idle = std::min(first_idle, last_end.count(r) ? last_end[r] : 0.0);
   }
   res.idle_tail = res.makespan - first_idle;
+  res.makespan_p10 = res.makespan_p90 = res.makespan;
+  return res;
+}
+
+}  // namespace
+
+SimulateResult simulate(const SimulateOptions& o) {
+  if (o.replays < 1) throw Error("--replays: at least one");
+  if (!(o.cost_noise >= 0 && o.cost_noise < 2))
+    throw Error(fmt::format("--cost-noise: {} is not a sigma in [0, 2)", o.cost_noise));
+  std::vector<SimulateResult> runs;
+  for (int i = 0; i < o.replays; ++i) {
+    SimulateOptions one = o;
+    if (i > 0) one.report_out.clear();  // the first replay's report, if asked for
+    runs.push_back(simulate_once(one, i));
+  }
+  std::vector<double> spans;
+  for (const auto& r : runs) spans.push_back(r.makespan);
+  std::sort(spans.begin(), spans.end());
+  auto at = [&](double q) { return spans[std::size_t(std::lround(q * double(spans.size() - 1)))]; };
+  const double median = at(0.5);
+  SimulateResult res =
+      *std::find_if(runs.begin(), runs.end(), [&](const auto& r) { return r.makespan == median; });
+  res.replays = o.replays;
+  res.makespan_p10 = at(0.1);
+  res.makespan_p90 = at(0.9);
   return res;
 }
 
@@ -140,6 +186,9 @@ int run_simulate(const SimulateOptions& o) {
                              {"buckets", r.buckets},
                              {"tile_size", r.tile_size},
                              {"dropped", r.dropped},
+                             {"replays", r.replays},
+                             {"makespan_p10_seconds", r.makespan_p10},
+                             {"makespan_p90_seconds", r.makespan_p90},
                              {"buckets_per_rank", per},
                              {"busy_per_rank", busy}}
                             .dump(2)
@@ -151,6 +200,9 @@ int run_simulate(const SimulateOptions& o) {
       "efficiency %.3f, idle tail %.3f s\n",
       r.ranks, r.buckets, r.tile_size, r.schedule.c_str(), r.makespan, r.ideal, r.efficiency,
       r.idle_tail);
+  if (r.replays > 1)
+    std::printf("  median of %d replays; makespan 10th-90th percentile %.3f-%.3f s\n", r.replays,
+                r.makespan_p10, r.makespan_p90);
   return 0;
 }
 

@@ -30,6 +30,12 @@ struct SimulateOptions {
   double startup = -1;         // engine start-up per rank, seconds (< 0: as recorded)
   std::filesystem::path report_out;  // write the simulated run's report (and charts) here
   bool json = false;
+  // Run-to-run noise: each bucket's cost times a log-normal factor of this sigma (0: the
+  // recorded costs exactly), drawn per bucket and replay from `seed`; the result is the
+  // replay of median makespan, with the spread over `replays` runs.
+  double cost_noise = 0;
+  int replays = 1;
+  unsigned seed = 1;
 };
 
 struct SimulateResult {
@@ -41,6 +47,8 @@ struct SimulateResult {
   std::string schedule;
   std::map<int, int> buckets_per_rank;
   std::map<int, double> busy_per_rank;
+  int replays = 1;
+  double makespan_p10 = 0, makespan_p90 = 0;  // over the replays (the makespan when one)
 };
 
 // Throws Error for a report it cannot read or options that do not fit.

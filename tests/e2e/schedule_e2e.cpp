@@ -117,6 +117,31 @@ TEST_F(Schedules, TheSimulatorPredictsAnotherRunFromARecordedReport) {
   EXPECT_GT(predicted, 0.3 * measured) << "predicted " << predicted << " s, measured " << measured;
   EXPECT_LT(predicted, 3.0 * measured) << "predicted " << predicted << " s, measured " << measured;
 
+  // Replays with run-to-run noise in the costs: a median and a spread, the same for a seed.
+  std::vector<std::string> noisy{kBinary.string(),
+                                 "simulate",
+                                 (dir / "calib.png.report.json").string(),
+                                 "--speeds",
+                                 "1,0.5,0.25",
+                                 "--cost-noise",
+                                 "0.1",
+                                 "--replays",
+                                 "9",
+                                 "--json"};
+  auto a = run(noisy, dir), b = run(noisy, dir);
+  ASSERT_EQ(a.code, 0) << a.err;
+  const json ja = json::parse(a.out), jb = json::parse(b.out);
+  EXPECT_EQ(ja["replays"], 9);
+  EXPECT_EQ(ja["makespan_seconds"], jb["makespan_seconds"]);
+  EXPECT_LE(ja["makespan_p10_seconds"], ja["makespan_seconds"]);
+  EXPECT_LE(ja["makespan_seconds"], ja["makespan_p90_seconds"]);
+  EXPECT_LT(ja["makespan_p10_seconds"], ja["makespan_p90_seconds"]) << ja;
+  auto bad = run(
+      {kBinary.string(), "simulate", (dir / "calib.png.report.json").string(), "--replays", "0"},
+      dir);
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--replays: at least one"), std::string::npos) << bad.err;
+
   // And the advice over a few rank counts: a table, a plot and a page.
   auto adv = run({kBinary.string(), "simulate", (dir / "calib.png.report.json").string(),
                   "--advise", "--ranks-range", "2-16", "--bucket-sizes", "8,16", "--advice-out",

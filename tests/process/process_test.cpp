@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <thread>
+#include <vector>
 
 using namespace dispatcher;
 namespace fs = std::filesystem;
@@ -97,6 +98,22 @@ TEST(Process, AChildUnderItsLimitRunsAndItsPeakIsMeasured) {
   EXPECT_FALSE(p.out_of_memory());
   // Reaped: the largest child's peak (the grandchild's, collected by sh) counts.
   EXPECT_GE(engine_peak_rss_bytes(), std::uint64_t(300) << 20);
+}
+
+TEST(Process, AChildsPeakIsItsOwnNotItsParents) {
+  // This process first holds 400 MiB, so its own peak (getrusage's ru_maxrss, which a
+  // posix_spawn'ed child inherits until its exec) is far above what the child holds.
+  {
+    std::vector<char> big(std::size_t(400) << 20);
+    for (std::size_t i = 0; i < big.size(); i += 4096) big[i] = char(i);
+    volatile char sink = big[big.size() / 2];
+    (void)sink;
+  }
+  ProcessSpec spec = holding(40, 1);
+  Process p(spec);
+  EXPECT_EQ(p.wait(25), 0);
+  EXPECT_GE(p.peak_resident_bytes(), std::uint64_t(40) << 20);
+  EXPECT_LT(p.peak_resident_bytes(), std::uint64_t(200) << 20);
 }
 
 TEST(Process, ALiveChildsPeakIsMeasuredToo) {
