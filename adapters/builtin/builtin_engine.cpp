@@ -139,16 +139,17 @@ void BuiltinEngine::prepare(const EngineJob& job, const Resources& resources) {
   if (auto it = job.options.values.find("photons"); it != job.options.values.end()) {
     const auto* v = std::get_if<long long>(&it->second);
     if (!v || *v < 0) {
-      throw FatalError("builtin: key 'photons': expected a count of 0 or more" +
-                       (v ? ", got " + std::to_string(*v) : std::string()));
+      throw FatalError(fmt::format("builtin: key 'photons': expected a count of 0 or more{}",
+                                   v ? fmt::format(", got {}", *v) : ""));
     }
     transport_.photons = *v;
   }
   if (auto it = job.options.values.find("photon_radius"); it != job.options.values.end()) {
     const double* v = std::get_if<double>(&it->second);
     if (!v || !(*v >= 0) || !std::isfinite(*v)) {
-      throw FatalError("builtin: key 'photon_radius': expected 0 (automatic) or a positive radius" +
-                       (v ? ", got " + std::to_string(*v) : std::string()));
+      throw FatalError(
+          fmt::format("builtin: key 'photon_radius': expected 0 (automatic) or a positive radius{}",
+                      v ? fmt::format(", got {}", *v) : ""));
     }
     transport_.photon_radius = *v;
   }
@@ -160,10 +161,11 @@ void BuiltinEngine::prepare(const EngineJob& job, const Resources& resources) {
     } else if (v && *v > 0 && std::isfinite(*v)) {
       transport_.clamp = *v;
     } else {
-      throw FatalError("builtin: key 'clamp': expected \"off\" or a positive radiance, got " +
-                       (s   ? "'" + *s + "'"
-                        : v ? std::to_string(*v)
-                            : std::string("another type")));
+      throw FatalError(
+          fmt::format("builtin: key 'clamp': expected \"off\" or a positive radiance, got {}",
+                      s   ? fmt::format("'{}'", *s)
+                      : v ? fmt::format("{}", *v)
+                          : std::string("another type")));
     }
   }
   features_.clear();

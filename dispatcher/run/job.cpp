@@ -110,8 +110,7 @@ std::vector<std::string> to_list(const Raw& r) {
 }
 
 std::string where_of(const fs::path& file, const toml::source_region& src) {
-  return file.filename().string() + ":" + std::to_string(src.begin.line) + ":" +
-         std::to_string(src.begin.column);
+  return fmt::format("{}:{}:{}", file.filename().string(), src.begin.line, src.begin.column);
 }
 
 Raw from_toml(const std::string& key, const toml::node& node, const fs::path& file) {

@@ -251,18 +251,30 @@ void Schedule::split_tail() {
   pending_ = std::move(cut);
 }
 
-// The in-flight bucket expected to finish last, when `rank` (idle) would finish it sooner than
-// the rank rendering it; -1 otherwise.
+// When `holder` is expected to finish the bucket it renders: its predicted end, or, once
+// overdue, as far again as it has taken (assumed half done).
+double Schedule::expected_end(int holder) const {
+  const double key = head_key_[holder];
+  return key >= now_ ? key : now_ + (now_ - head_since_[holder]);
+}
+
+// The in-flight bucket expected to finish last (by its best copy), when `rank` (idle) would
+// finish it sooner than every rank rendering it; -1 otherwise. A bucket runs on at most
+// kMaxCopies ranks (a full one gives way to the next): a slow rank that took a copy first does
+// not keep a faster one that comes free later from taking another.
 int Schedule::duplicate_for(int rank) {
   if (policy_ != SchedulePolicy::Duplicate) return -1;
   const double mine = rate(rank);
   if (!(mine > 0)) return -1;
   for (auto it = heads_.rbegin(); it != heads_.rend(); ++it) {
     const int holder = it->second, b = head_[holder];
-    if (holder == rank || b < 0 || done_[b] || holders_[b].size() != 1) continue;
-    // Overdue: assume it is half done.
-    const double expected = it->first >= now_ ? it->first : now_ + (now_ - head_since_[holder]);
-    return now_ + cost(b) / mine < expected ? b : -1;
+    if (b < 0 || done_[b]) continue;
+    if (int(holders_[b].size()) >= kMaxCopies || contains(holders_[b], rank)) continue;
+    double best = std::numeric_limits<double>::infinity();
+    for (int h : holders_[b])
+      if (head_[h] == b) best = std::min(best, expected_end(h));
+    if (expected_end(holder) > best) continue;  // not this bucket's best copy: that one decides
+    return now_ + cost(b) / mine < best ? b : -1;
   }
   return -1;
 }

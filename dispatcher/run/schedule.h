@@ -110,6 +110,8 @@ private:
   void order_front_group();            // cost order for the frame about to start
   void split_tail();
   int duplicate_for(int rank);  // the bucket `rank` should render again, or -1
+  double expected_end(int holder) const;
+  static constexpr int kMaxCopies = 3;  // ranks rendering one bucket at once (duplicate policy)
   double cost(int bucket) const { return cost_[bucket] > 0 ? cost_[bucket] : 1.0; }
   double rate(int rank) const;  // cost per second, as measured so far
   void forget_rate(int rank);   // takes the rank's rate out of the sums (before it changes)

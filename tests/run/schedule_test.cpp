@@ -227,12 +227,44 @@ TEST(SchedulePolicies, AnIdleRankRendersTheStragglersBucketAgainAndTheFirstResul
   EXPECT_EQ(d[0].revoke_from, -1);  // rank 2 goes on: its copy is dropped if it comes second
   EXPECT_EQ(s.holders(1).size(), 2u);
   EXPECT_EQ(s.attempts(1), 2);
-  EXPECT_TRUE(s.fill(2).empty());  // never a third copy
+  EXPECT_TRUE(s.fill(2).empty());  // busy with its own copy
   s.set_time(3);
   auto c = s.complete(1, 1);
   EXPECT_TRUE(c.accepted);
   EXPECT_EQ(c.revoke_ranks, std::vector<int>{2});
   EXPECT_FALSE(s.complete(2, 1).accepted);
+  EXPECT_TRUE(s.finished());
+}
+
+TEST(SchedulePolicies, AFasterRankTakesAnotherCopyFromASlowerOneThatDuplicatedFirst) {
+  ScheduleOptions o;
+  o.policy = SchedulePolicy::Duplicate;
+  Schedule s(5, {1, 2, 3}, 1, 5, o);
+  s.set_time(0);
+  s.fill(1), s.fill(2);
+  EXPECT_EQ(s.fill(3)[0].bucket, 2);  // rank 3 never reports: its speed stays unknown
+  s.set_time(1);                      // rank 1: a bucket a second
+  s.complete(1, 0);
+  EXPECT_EQ(s.fill(1)[0].bucket, 3);
+  s.set_time(2);
+  s.complete(1, 3);
+  EXPECT_EQ(s.fill(1)[0].bucket, 4);
+  s.set_time(3);  // rank 2: 3 s a bucket; nothing is pending
+  s.complete(2, 1);
+  auto second = s.fill(2);  // done at 6, sooner than rank 3 (unknown): a copy
+  ASSERT_EQ(second.size(), 1u);
+  EXPECT_EQ(second[0].bucket, 2);
+  s.complete(1, 4);
+  auto third = s.fill(1);  // done at 4, sooner than rank 2's copy: another
+  ASSERT_EQ(third.size(), 1u);
+  EXPECT_EQ(third[0].bucket, 2);
+  EXPECT_EQ(s.holders(2).size(), 3u);
+  EXPECT_EQ(s.attempts(2), 3);
+  s.set_time(4);
+  auto c = s.complete(1, 2);
+  EXPECT_TRUE(c.accepted);
+  EXPECT_EQ(c.revoke_ranks, (std::vector<int>{3, 2}));
+  EXPECT_FALSE(s.complete(2, 2).accepted);
   EXPECT_TRUE(s.finished());
 }
 
