@@ -122,6 +122,12 @@ public:
   // Many times per rank. Throws Error when the bucket cannot be rendered (FatalError when
   // no retry can help).
   virtual Tile render(const Bucket& bucket) = 0;
+  // Called from another thread while render() runs: the master no longer wants this bucket
+  // (another rank's copy came first, or the job is over). render() may then end soon by
+  // throwing Cancelled; an engine for which stopping costs more than finishing (Blender: a
+  // new process and scene load) lets it finish, as the default does. Cleared when the next
+  // render() starts.
+  virtual void cancel() {}
   // The buckets this rank holds after the current one, in the order it will render them
   // (prefetch): an engine with start-up latency may begin on them early. Optional.
   virtual void upcoming(const std::vector<Bucket>&) {}

@@ -317,6 +317,7 @@ Tile BuiltinEngine::render(const Bucket& bucket) {
                                  bucket.sample_begin, bucket.sample_end));
   }
   const auto start = std::chrono::steady_clock::now();
+  cancel_ = false;
   if (bucket.frame != frame_) load_frame(bucket.frame);  // throws on a bad scene, as prepare
   const World& world = *world_;
   const std::uint64_t seed = job_.seed;
@@ -326,13 +327,16 @@ Tile BuiltinEngine::render(const Bucket& bucket) {
   // 8/16-bit file as they are, so the film's sRGB encoding cannot round them differently.
   const bool as_written =
       classic_ && !world.gamma_correction() && lower_extension(job_.output) != ".exr";
-  Tile tile = classic_
-                  ? render_tile(bucket, threads,
-                                [&](int x, int y, int s) {
-                                  return classic_sample(world, x, y, s, seed, depth, as_written);
-                                })
-                  : render_tile(bucket, threads,
-                                [&](int x, int y, int s) { return integrator_->sample(x, y, s); });
+  Tile tile =
+      classic_ ? render_tile(
+                     bucket, threads,
+                     [&](int x, int y, int s) {
+                       return classic_sample(world, x, y, s, seed, depth, as_written);
+                     },
+                     &cancel_)
+               : render_tile(
+                     bucket, threads,
+                     [&](int x, int y, int s) { return integrator_->sample(x, y, s); }, &cancel_);
   if (as_written) tile.encoding = Encoding::Display;
   tile.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return tile;

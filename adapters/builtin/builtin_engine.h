@@ -8,6 +8,7 @@
 #include "adapters/builtin/render/world.h"
 #include "adapters/engine.h"
 
+#include <atomic>
 #include <memory>
 #include <set>
 #include <string>
@@ -29,6 +30,7 @@ public:
   using Engine::prepare;
   void prepare(const EngineJob& job, const Resources& resources) override;
   Tile render(const Bucket& bucket) override;
+  void cancel() override { cancel_ = true; }  // the rest of the tile is skipped
   std::vector<std::string> features() const override;
   std::vector<std::string> notes() const override;
   // "caustic_map": the caustic photon map of the first frame (path model; empty when the
@@ -47,6 +49,7 @@ public:
   bool classic() const { return classic_; }
 
 private:
+  std::atomic<bool> cancel_{false};
   void load_frame(int frame);
   // The path model's integrator for world_, with `given` as its photon map (or its own).
   void make_integrator(std::unique_ptr<PhotonMap> given);

@@ -16,6 +16,7 @@
 #include <functional>
 #include <iterator>
 #include <map>
+#include <mutex>
 #include <regex>
 #include <set>
 
@@ -164,7 +165,19 @@ public:
     }
   }
 
+  // Another thread: stops the POV-Ray rendering the current bucket (start-up included, which
+  // is most of what a cancelled copy would still cost), so finish() throws Cancelled.
+  void cancel() override {
+    std::lock_guard lock(cancel_mutex_);
+    cancel_ = true;
+    if (current_) current_->interrupt();
+  }
+
   Tile render(const Bucket& b) override {
+    {
+      std::lock_guard lock(cancel_mutex_);
+      cancel_ = false;
+    }
     // A bucket revoked by the master may have been started on a hint: stop what is not needed.
     for (auto it = running_.begin(); it != running_.end();) {
       bool wanted = it->first == b.id ||
@@ -333,7 +346,18 @@ private:
     const fs::path log = run.dir / "console.txt";
     double left =
         job_.bucket_timeout > 0 ? std::max(0.01, job_.bucket_timeout - (now() - run.started)) : 0;
+    {
+      std::lock_guard lock(cancel_mutex_);
+      current_ = &run.process;
+      if (cancel_) run.process.interrupt();
+    }
     auto status = run.process.wait(left);
+    bool cancelled = false;
+    {
+      std::lock_guard lock(cancel_mutex_);
+      current_ = nullptr;
+      cancelled = cancel_;
+    }
     Tile tile;
     tile.bucket = b;
     tile.seconds = now() - run.started;
@@ -341,6 +365,10 @@ private:
       std::error_code ec;
       fs::remove_all(run.dir, ec);
     };
+    if (cancelled) {
+      cleanup();
+      throw Cancelled("povray: bucket cancelled");
+    }
     if (!status) {
       cleanup();
       throw Error(fmt::format("povray took longer than bucket_timeout ({:g} s) and was killed",
@@ -407,6 +435,9 @@ private:
   std::size_t cache_bytes_ = 0;
   bool cache_built_here_ = false;
   std::map<int, Run> running_;  // started on a hint, not yet collected
+  std::mutex cancel_mutex_;     // cancel() comes from the worker loop's thread
+  bool cancel_ = false;
+  Process* current_ = nullptr;  // the run finish() waits for
   std::vector<int> hinted_;     // the buckets this rank holds next
   int serial_ = 0;
   int starts_ = 0;

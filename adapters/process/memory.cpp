@@ -120,6 +120,11 @@ pid_t MemoryWatch::reap(int* status, int flags) {
 // Every 10 ms: the tree's peak (VmHWM, which a child gains only after its exec, unlike
 // getrusage's maximum, which a posix_spawn'ed child inherits from its parent) and, with a
 // limit, what it holds now.
+void MemoryWatch::kill_group() {
+  std::lock_guard lock(mutex_);
+  if (!reaped_) ::kill(-pid_, SIGKILL);
+}
+
 void MemoryWatch::run() {
   std::unique_lock lock(mutex_);
   while (!stop_ && !reaped_) {

@@ -40,6 +40,8 @@ public:
   // waitpid(pid, status, flags) under the watch's lock, so that the watch never signals a pid
   // that was reaped (and may be reused). The child leaves the live list once reaped.
   pid_t reap(int* status, int flags);
+  // SIGKILL to the child's process group unless it was reaped: safe from any thread.
+  void kill_group();
   // True once the watch killed the tree for going over the limit; what it held then.
   bool exceeded() const { return exceeded_; }
   std::uint64_t resident_when_killed() const { return resident_; }

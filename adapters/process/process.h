@@ -44,6 +44,11 @@ public:
   // nothing. The exit status: 0..255 for an exit, 128 + N for signal N.
   std::optional<int> wait(double timeout_seconds = 0);
   void kill();
+  // SIGKILL to the group from another thread while wait() runs in this one (which then sees
+  // the signal as the exit status).
+  void interrupt() {
+    if (watch_) watch_->kill_group();
+  }
   pid_t pid() const { return pid_; }
   // True when it was killed for holding more than spec.memory_limit, with the message every
   // engine gives then: "out of memory (limit 512 MiB): 530 MiB resident when it was killed".

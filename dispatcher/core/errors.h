@@ -17,4 +17,10 @@ public:
   using Error::Error;
 };
 
+// A render stopped because the master no longer wants it (Engine::cancel): nothing to report.
+class Cancelled : public Error {
+public:
+  using Error::Error;
+};
+
 }  // namespace dispatcher

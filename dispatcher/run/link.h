@@ -40,6 +40,7 @@ struct WorkerBye {  // sent when the worker stops
   double load_average = 0;                  // the host's over the last minute, at the end
   std::uint64_t peak_rss_bytes = 0;         // the rank's own peak resident set (getrusage)
   std::uint64_t engine_peak_rss_bytes = 0;  // its largest engine process's (0: none ran)
+  int cancelled_buckets = 0;                // renders stopped by a revoke or the stop
 };
 
 // Worker -> master.

@@ -485,6 +485,7 @@ private:
       ranks_[m->rank].load_end = m->bye.load_average;
       ranks_[m->rank].peak_rss_bytes = m->bye.peak_rss_bytes;
       ranks_[m->rank].engine_peak_rss_bytes = m->bye.engine_peak_rss_bytes;
+      ranks_[m->rank].cancelled_buckets = m->bye.cancelled_buckets;
       waiting.erase(m->rank);
     }
   }

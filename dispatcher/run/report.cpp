@@ -136,6 +136,7 @@ std::vector<std::string> write_report(const RunReport& rr) {
                        {"cpu_seconds", w.cpu_seconds},
                        {"peak_rss_bytes", w.peak_rss_bytes},
                        {"engine_peak_rss_bytes", w.engine_peak_rss_bytes},
+                       {"cancelled_buckets", w.cancelled_buckets},
                        {"buckets", w.buckets},
                        {"busy_seconds", w.busy_seconds},
                        {"ready_seconds", w.ready_seconds},

@@ -30,6 +30,7 @@ struct RankRecord {
   double cpu_seconds = 0;
   std::uint64_t peak_rss_bytes = 0;         // the rank's own peak resident set
   std::uint64_t engine_peak_rss_bytes = 0;  // its largest engine process's (0: none ran)
+  int cancelled_buckets = 0;  // copies it stopped when another rank's came first (or at stop)
   int buckets = 0;
   double busy_seconds = 0;
   double ready_seconds = 0;     // from the job's start to its hello (engine prepared)

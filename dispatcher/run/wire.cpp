@@ -194,6 +194,7 @@ std::vector<std::uint8_t> encode(const Message& m) {
       w.put<double>(m.bye.load_average);
       w.put<std::uint64_t>(m.bye.peak_rss_bytes);
       w.put<std::uint64_t>(m.bye.engine_peak_rss_bytes);
+      w.put<std::int32_t>(m.bye.cancelled_buckets);
       break;
     case Message::Kind::Heartbeat:
       break;
@@ -243,6 +244,7 @@ Message decode_message(const std::uint8_t* data, std::size_t size, int rank) {
       m.bye.load_average = r.get<double>();
       m.bye.peak_rss_bytes = r.get<std::uint64_t>();
       m.bye.engine_peak_rss_bytes = r.get<std::uint64_t>();
+      m.bye.cancelled_buckets = r.get<std::int32_t>();
       break;
     case Message::Kind::Heartbeat:
       break;

@@ -11,7 +11,7 @@
 
 namespace dispatcher {
 
-constexpr std::uint16_t kWireVersion = 3;
+constexpr std::uint16_t kWireVersion = 4;
 constexpr std::size_t kWireMaxBytes = std::size_t(1) << 31;  // larger messages are refused
 
 std::vector<std::uint8_t> encode(const Order& order);

@@ -8,8 +8,11 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <deque>
+#include <future>
 #include <thread>
 
 namespace dispatcher {
@@ -51,7 +54,7 @@ WorkerHello prepare_engine(Engine& engine, const EngineJob& job, const Resources
 }
 
 Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epoch,
-                      const Pacing& pacing) {
+                      const Pacing& pacing, const std::atomic<bool>* cancelled) {
   Message m(Message::Kind::Result);
   m.rank = rank;
   m.bucket = bucket.id;
@@ -69,11 +72,14 @@ Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epo
   m.end = now_seconds() - epoch;
   if (pacing.factor > 0 && m.kind == Message::Kind::Result) {
     const double target = pacing.factor * m.tile.cpu_seconds / pacing.speed;
-    if (target > m.end - m.start)
-      std::this_thread::sleep_for(std::chrono::duration<double>(target - (m.end - m.start)));
+    const double until = m.start + target;  // waited out in steps, so a cancel ends it
+    for (double t = m.end; t < until && !(cancelled && *cancelled); t = now_seconds() - epoch)
+      std::this_thread::sleep_for(std::chrono::duration<double>(std::min(0.01, until - t)));
     m.end = now_seconds() - epoch;
     m.tile.seconds = m.end - m.start;
   }
+  if (cancelled && *cancelled)
+    m.kind = Message::Kind::Failed, m.error = "cancelled", m.fatal = false;
   return m;
 }
 
@@ -86,6 +92,7 @@ bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources
 
   std::deque<Bucket> queue;
   bool peers_lost = false;
+  int cancelled = 0;
   for (bool stop = false; !stop;) {
     // Take every order waiting; wait for one when there is nothing to render.
     while (auto order = port.receive(queue.empty())) {
@@ -99,12 +106,36 @@ bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources
     const Bucket bucket = queue.front();
     queue.pop_front();
     if (!queue.empty()) engine.upcoming({queue.begin(), queue.end()});
-    port.send(render_bucket(engine, bucket, rank, epoch, pacing));
+    // The bucket renders on a thread of its own while this one keeps taking orders: a revoke
+    // of this very bucket (another rank's copy came first) or a stop cancels it, and nothing
+    // is sent for it.
+    std::atomic<bool> unwanted{false};
+    auto result = std::async(std::launch::async, [&] {
+      return render_bucket(engine, bucket, rank, epoch, pacing, &unwanted);
+    });
+    while (result.wait_for(std::chrono::milliseconds(unwanted ? 1 : 10)) !=
+           std::future_status::ready) {
+      while (auto order = port.receive(false)) {
+        if (order->kind == Order::Kind::Bucket) queue.push_back(order->bucket);
+        if (order->kind == Order::Kind::Revoke) {
+          std::erase_if(queue, [&](const Bucket& b) { return b.id == order->bucket_id; });
+          if (order->bucket_id == bucket.id) unwanted = true;
+        }
+        if (order->kind == Order::Kind::Stop) stop = true, peers_lost = order->peers_lost;
+        if (order->kind == Order::Kind::Stop) unwanted = true;
+      }
+      if (unwanted) engine.cancel();  // again until it ends: it may not have started yet
+    }
+    Message m = result.get();
+    if (!unwanted)
+      port.send(m);
+    else if (m.kind == Message::Kind::Failed)  // it stopped (an engine that cannot is dropped)
+      ++cancelled;
   }
   Message bye(Message::Kind::Bye);
   bye.rank = rank;
-  bye.bye = {engine.starts(), process_cpu_seconds(), load_average(), peak_rss_bytes(),
-             engine_peak_rss_bytes()};
+  bye.bye = {engine.starts(),  process_cpu_seconds(),   load_average(),
+             peak_rss_bytes(), engine_peak_rss_bytes(), cancelled};
   port.send(bye);
   return peers_lost;
 }

@@ -6,6 +6,8 @@
 
 #include "dispatcher/run/link.h"
 
+#include <atomic>
+
 namespace dispatcher {
 
 // Prepares the engine and says how it went (never throws).
@@ -18,8 +20,9 @@ struct Pacing {
 };
 
 // Renders one bucket into a Result or Failed message (never throws). `epoch`: the job's start.
+// `cancelled` (optional): once true, an emulated speed's wait ends (the engine is told apart).
 Message render_bucket(Engine& engine, const Bucket& bucket, int rank, double epoch,
-                      const Pacing& pacing = {});
+                      const Pacing& pacing = {}, const std::atomic<bool>* cancelled = nullptr);
 
 // Prepares the engine, says hello, renders what the master orders until it says stop, says bye.
 // Returns the stop order's peers_lost: a rank died, so the job ends without finalizing MPI.

@@ -91,12 +91,14 @@ SimulateResult simulate_once(const SimulateOptions& o, int replay) {
     for (const json& w : report.at("workers")) sum += w.value("ready_seconds", 0.0), ++n;
     startup = n ? sum / n : 0;
   }
+  // Blender renders a cancelled copy to its end (stopping it costs a new process).
+  const bool cancels = report.at("job").value("engine", "builtin") != "blender";
   std::vector<SimulatedRank> sim;
   double speed_sum = 0;
   for (int r = 1; r <= ranks; ++r) {  // the speeds repeat over the ranks
     SimulatedRank s;
     s.rank = r, s.speed = speeds[size_t(r - 1) % speeds.size()], s.startup = startup,
-    s.per_bucket = o.per_bucket;
+    s.per_bucket = o.per_bucket, s.cancels = cancels;
     speed_sum += s.speed;
     sim.push_back(s);
   }

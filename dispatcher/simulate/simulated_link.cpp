@@ -68,7 +68,17 @@ void SimulatedLink::start_next(State& s) {
   s.rendering = true;
   const double seconds = s.spec.per_bucket + cost_(b) / s.spec.speed;
   s.busy += seconds;
-  push({clock_.now() + seconds, 0, s.spec.rank, Event::What::Finish, {}, b, Message()});
+  s.current = b;
+  s.finish_at = clock_.now() + seconds;
+  push({s.finish_at, 0, s.spec.rank, Event::What::Finish, {}, b, Message()});
+  s.finish_seq = seq_ - 1;
+}
+
+void SimulatedLink::cancel(State& s) {
+  if (!s.rendering || !s.spec.cancels) return;
+  s.rendering = false;
+  s.busy -= std::max(0.0, s.finish_at - clock_.now());
+  s.finish_seq = -1;
 }
 
 std::optional<Message> SimulatedLink::poll() {
@@ -82,15 +92,19 @@ std::optional<Message> SimulatedLink::poll() {
       case Event::What::Deliver:
         if (dead) break;
         if (e.order.kind == Order::Kind::Bucket) s.queue.push_back(e.order.bucket);
-        if (e.order.kind == Order::Kind::Revoke)
+        if (e.order.kind == Order::Kind::Revoke) {
           std::erase_if(s.queue, [&](const Bucket& b) { return b.id == e.order.bucket_id; });
+          if (s.rendering && s.current.id == e.order.bucket_id) cancel(s);
+        }
         if (e.order.kind == Order::Kind::Stop) {
           s.stopped = true;
+          cancel(s);
           bye(s);
         }
         start_next(s);
         break;
       case Event::What::Finish: {
+        if (e.seq != s.finish_seq) break;  // cancelled
         s.rendering = false;
         if (dead) break;
         Message m(Message::Kind::Result);

@@ -33,6 +33,8 @@ struct SimulatedRank {
   bool hello_ok = true;
   std::string hello_error;
   double dies_at = -1;  // >= 0: the rank stops answering at this time
+  bool cancels = true;  // a revoke of the bucket it renders, or a stop, ends that render at once
+                        // (the built-in engine and POV-Ray; Blender renders to the end)
   std::string host = "sim";
 };
 
@@ -75,12 +77,16 @@ private:
     std::vector<Bucket> queue;
     bool rendering = false, stopped = false, said_bye = false;
     double busy = 0;
+    Bucket current;             // what it renders
+    double finish_at = 0;       // when that ends
+    long long finish_seq = -1;  // its Finish event (a cancelled render's is ignored)
   };
   void push(Event e);
   void start_next(State& s);
   double transfer(std::size_t bytes) const;
   void arrive(int rank, Message m, double at);
-  void bye(State& s);  // once stopped and done with the bucket it renders, as a worker does
+  void bye(State& s);     // once stopped and done with the bucket it renders, as a worker does
+  void cancel(State& s);  // the render in progress ends now, with nothing sent
 
   std::map<int, State> ranks_;
   SimulatedNetwork network_;

@@ -56,6 +56,24 @@ TEST_F(Schedules, EveryPolicyGivesTheSameImageAndTheReportShowsWhereTheTimeWent)
   }
 }
 
+// Duplicate with one very slow rank: the fast rank renders the slow one's bucket again at the
+// tail, and the slow rank's copy is cancelled (not rendered to its end and dropped).
+TEST_F(Schedules, ALosingCopyIsCancelledNotRenderedToItsEnd) {
+  ASSERT_EQ(render(0, small("ref.exr")).code, 0);
+  auto r = render(
+      3, small("dup.exr") + std::vector<std::string>{"--schedule", "duplicate", "--emulate-speeds",
+                                                     "1,0.02", "--emulate-factor", "8"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(read_image(dir / "dup.exr").pixels == read_image(dir / "ref.exr").pixels);
+  json rep = report("dup.exr");
+  ASSERT_EQ(rep["workers"].size(), 2u);
+  int cancelled = 0;
+  for (auto& w : rep["workers"]) cancelled += w["cancelled_buckets"].get<int>();
+  EXPECT_GE(cancelled, 1) << rep["workers"];
+  EXPECT_TRUE(rep["dropped"].empty()) << rep["dropped"];
+  EXPECT_EQ(rep["duplicate_results"], 0);
+}
+
 TEST_F(Schedules, ABadScheduleOrCostReportIsRefusedByName) {
   auto r = render(0, small("a.png") + std::vector<std::string>{"--schedule", "fastest"});
   EXPECT_EQ(r.code, 2);

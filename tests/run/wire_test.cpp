@@ -45,7 +45,7 @@ TEST(Wire, EveryMessageKindRoundTrips) {
   failed.start = 3.5, failed.end = 4.75;
   Message bye(Message::Kind::Bye);
   // Peaks above 4 GiB: the fields are 64-bit.
-  bye.bye = {3, 12.5, 0.75, (std::uint64_t(5) << 30) + 123, (std::uint64_t(9) << 30) + 7};
+  bye.bye = {3, 12.5, 0.75, (std::uint64_t(5) << 30) + 123, (std::uint64_t(9) << 30) + 7, 4};
   for (const Message& m :
        {hello, refused, result, failed, bye, Message(Message::Kind::Heartbeat)}) {
     auto bytes = encode(m);
@@ -74,6 +74,7 @@ TEST(Wire, EveryMessageKindRoundTrips) {
     EXPECT_EQ(back.bye.load_average, m.bye.load_average);
     EXPECT_EQ(back.bye.peak_rss_bytes, m.bye.peak_rss_bytes);
     EXPECT_EQ(back.bye.engine_peak_rss_bytes, m.bye.engine_peak_rss_bytes);
+    EXPECT_EQ(back.bye.cancelled_buckets, m.bye.cancelled_buckets);
     EXPECT_EQ(back.hello.cores, m.hello.cores);
     EXPECT_EQ(back.hello.load_average, m.hello.load_average);
   }

@@ -3,7 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <deque>
+#include <thread>
 
 using namespace dispatcher;
 
@@ -19,6 +22,12 @@ public:
   }
   Tile render(const Bucket& b) override {
     rendered.push_back(b.id);
+    ++started;
+    if (b.id == 6) {  // slow: until cancelled, for up to 20 s
+      for (int i = 0; i < 2000 && !cancelled; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      if (cancelled) throw Cancelled("cancelled");
+    }
     if (b.id == 3) throw Error("crashed");
     if (b.id == 4) throw FatalError("bad scene");
     Tile t;
@@ -26,6 +35,9 @@ public:
     return t;
   }
   void upcoming(const std::vector<Bucket>& next) override { hinted.push_back(next.size()); }
+  void cancel() override { cancelled = true; }
+  std::atomic<bool> cancelled{false};
+  std::atomic<int> started{0};
   bool fail_prepare = false, got_resource = false;
   std::vector<int> rendered;
   std::vector<std::size_t> hinted;
@@ -36,6 +48,9 @@ class FakePort : public WorkerPort {
 public:
   std::deque<std::vector<Order>> rounds;
   std::deque<Order> now;
+  std::deque<Order> later;  // one per receive(wait=false) that finds nothing else, once a
+                            // render has started (*started > 0): mid-render
+  const std::atomic<int>* started = nullptr;
   std::vector<Message> sent;
   std::optional<Order> receive(bool wait) override {
     if (now.empty() && wait && !rounds.empty()) {
@@ -44,7 +59,10 @@ public:
     }
     if (now.empty()) {
       if (wait) return Order::stop();  // the test ran out of orders
-      return std::nullopt;
+      if (later.empty() || !started || *started == 0) return std::nullopt;
+      Order o = later.front();
+      later.pop_front();
+      return o;
     }
     Order o = now.front();
     now.pop_front();
@@ -88,6 +106,39 @@ TEST(WorkerLoop, ARevokedBucketIsNotRendered) {
                  {Order::stop()}};
   run_worker(engine, {}, {}, port, 1, 0);
   EXPECT_EQ(engine.rendered, (std::vector<int>{0, 2}));
+}
+
+// A revoke of the bucket in progress (another rank's copy came first) cancels it: nothing is
+// sent for it, and the next one renders.
+TEST(WorkerLoop, ARevokeOfTheBucketInProgressCancelsIt) {
+  FakeEngine engine;
+  FakePort port;
+  port.rounds = {{Order::render(bucket(6)), Order::render(bucket(0))}, {Order::stop()}};
+  port.later = {Order::revoke(6)};
+  port.started = &engine.started;
+  const auto start = std::chrono::steady_clock::now();
+  run_worker(engine, {}, {}, port, 1, 0);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
+  EXPECT_TRUE(engine.cancelled);
+  EXPECT_EQ(engine.rendered, (std::vector<int>{6, 0}));
+  ASSERT_EQ(port.sent.size(), 3u);  // hello, bucket 0, bye
+  EXPECT_EQ(port.sent[1].kind, Message::Kind::Result);
+  EXPECT_EQ(port.sent[1].bucket, 0);
+  EXPECT_EQ(port.sent[2].kind, Message::Kind::Bye);
+}
+
+// A stop (the job is done: this was a copy that lost) cancels the bucket in progress too.
+TEST(WorkerLoop, AStopCancelsTheBucketInProgress) {
+  FakeEngine engine;
+  FakePort port;
+  port.rounds = {{Order::render(bucket(6)), Order::render(bucket(0))}};
+  port.later = {Order::stop()};
+  port.started = &engine.started;
+  run_worker(engine, {}, {}, port, 1, 0);
+  EXPECT_TRUE(engine.cancelled);
+  EXPECT_EQ(engine.rendered, (std::vector<int>{6}));
+  ASSERT_EQ(port.sent.size(), 2u);  // hello, bye
+  EXPECT_EQ(port.sent[1].kind, Message::Kind::Bye);
 }
 
 TEST(WorkerLoop, FailuresAreMessagesAndTheLoopGoesOn) {

@@ -25,7 +25,8 @@ struct CompensatedSum {
 
 }  // namespace
 
-Tile render_tile(const Bucket& bucket, int threads, const SampleFunction& sample) {
+Tile render_tile(const Bucket& bucket, int threads, const SampleFunction& sample,
+                 const std::atomic<bool>* cancel) {
   const auto start = std::chrono::steady_clock::now();
   Tile tile;
   tile.bucket = bucket;
@@ -43,6 +44,7 @@ Tile render_tile(const Bucket& bucket, int threads, const SampleFunction& sample
     const int y = r.y0 + row;
     float* out = tile.pixels.data() + static_cast<std::size_t>(row) * width * 3;
     for (int x = r.x0; x < r.x1; ++x) {
+      if (cancel && cancel->load(std::memory_order_relaxed)) return;
       CompensatedSum sum[3];
       for (int s = bucket.sample_begin; s < bucket.sample_end; ++s) {
         const Color c = sample(x, y, s);
@@ -66,6 +68,7 @@ Tile render_tile(const Bucket& bucket, int threads, const SampleFunction& sample
     }
   };
   if (n > 0) parallel_for(height, workers, render_row);
+  if (cancel && cancel->load()) throw Cancelled("builtin: bucket cancelled");
   for (long long b : bad) tile.bad_samples += b;
   tile.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return tile;

@@ -7,6 +7,7 @@
 #include "adapters/builtin/geometry/vecmath.h"
 #include "adapters/engine.h"
 
+#include <atomic>
 #include <functional>
 
 namespace dispatcher::builtin {
@@ -17,6 +18,8 @@ using SampleFunction = std::function<Color(int x, int y, int sample)>;
 // NaN or infinite samples (any component) are dropped: they add 0 to the mean and are
 // counted in Tile::bad_samples. A pixel whose finite samples average beyond float range is
 // written as 0 and counted there once too.
-Tile render_tile(const Bucket& bucket, int threads, const SampleFunction& sample);
+// `cancel` (optional): once it reads true the remaining pixels are skipped and Cancelled thrown.
+Tile render_tile(const Bucket& bucket, int threads, const SampleFunction& sample,
+                 const std::atomic<bool>* cancel = nullptr);
 
 }  // namespace dispatcher::builtin
