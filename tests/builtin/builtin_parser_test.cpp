@@ -656,6 +656,33 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
   }
 }
 
+// clipped_by's objects live in the object's own frame: transforms before the clip leave it
+// where it was given, transforms after move both.
+TEST(BuiltinParser, ClipsAreKeptInTheObjectsFrame) {
+  Parser p;
+  Scene s = parse(
+      "sphere { 0, 1 translate x clipped_by { plane { y, 0 } sphere { 0, 2 } } translate y*3 }\n"
+      "box { -1, 1 bounded_by { sphere { 0, 1.8 } } clipped_by { bounded_by } }\n"
+      "sphere { 0, 1 bounded_by { clipped_by } }",
+      p);
+  ASSERT_EQ(s.objects.size(), 3u);
+  const ObjectNode& a = s.objects[0];
+  ASSERT_EQ(a.clipped_by.size(), 2u);
+  // The plane was given at the origin, before the sphere's move up: in the sphere's frame
+  // (one to the right, three up) it sits at x = -1; the world puts it back at x = 0, y = 3.
+  const Transform clip_world = a.transform * a.clipped_by[0].transform;
+  EXPECT_DOUBLE_EQ(a.clipped_by[0].transform.point({0, 0, 0}).x, -1);
+  EXPECT_DOUBLE_EQ(clip_world.point({0, 0, 0}).x, 0);
+  EXPECT_DOUBLE_EQ(clip_world.point({0, 0, 0}).y, 3);
+  ASSERT_EQ(s.objects[1].clipped_by.size(), 1u);
+  EXPECT_EQ(s.objects[1].clipped_by[0].kind, ObjectNode::Kind::Sphere);
+  EXPECT_TRUE(s.objects[2].clipped_by.empty());
+  EXPECT_EQ(parse_error("sphere { 0, 1 clipped_by { bounded_by } }"),
+            "scene.pov:1:28: 'clipped_by { bounded_by }' before the object has a 'bounded_by'");
+  EXPECT_EQ(parse_error("sphere { 0, 1 clipped_by { } }"),
+            "scene.pov:1:15: 'clipped_by' needs at least one object inside");
+}
+
 TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
   for (const char* s :
        {"sphere { 0, 1 normal { bumps bump_map { } } }",
@@ -671,8 +698,6 @@ TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
         "#declare A = array[3];",
         "sphere { 0, 1 texture { pigment { rgb 1 } } texture { pigment { rgbt 0.5 } } }",
         "blob { }",
-        "sphere { 0, 1 clipped_by { plane { y, 0 } } }",
-        "sphere { 0, 1 bounded_by { box { -1, 1 } } }",
         "rainbow { }",
         "light_source { 0, 1 looks_like { sphere { 0, 1 } } }",
         "sphere { 0, 1 pigment { image_map { png \"x.png\" map_type 1 } } }",

@@ -171,6 +171,29 @@ union {
 sphere { <-0.9, 0.35, -2.2>, 0.35 inverse inverse pigment { rgb <0.6, 0.3, 0.9> } }
 intersection { plane { x, 0 } sphere { 0, 0.5 } pigment { rgb <1, 0.2, 0.5> } translate <2.5, 0.5, -2> }
 )"},
+    {"clipped", "clipped_by (a sphere, a box, a CSG; transforms before and after), bounded_by",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 4, -6> look_at <0, 0.6, 0> angle 50 right x*image_width/image_height }
+light_source { <4, 8, -6> color rgb 1 }
+light_source { <-5, 6, -4> color rgb 0.4 }
+plane { y, 0 pigment { checker rgb 0.85 rgb 0.55 } }
+// A bowl: the sphere's upper half clipped away, open, its inside seen from above.
+sphere { <0, 1, 0>, 1 clipped_by { plane { y, 1 } } pigment { rgb <0.9, 0.5, 0.3> }
+         finish { phong 0.4 } translate <-2, 0.01, 0.5> }
+// A box with its corners clipped off by a sphere, turned after the clip (which turns too).
+box { -0.8, 0.8 clipped_by { sphere { 0, 1 } } pigment { rgb <0.3, 0.7, 0.9> }
+      rotate y*30 translate <0.2, 0.82, 0.9> }
+// Moved before the clip, whose box is where it was given; clipped by its bound.
+cylinder { <0, 0, 0>, <0, 1.5, 0>, 0.6 translate <2, 0.01, 0>
+           bounded_by { box { <1.3, -0.1, -0.8>, <2.7, 1, 0.8> } } clipped_by { bounded_by }
+           pigment { rgb <0.8, 0.8, 0.3> } }
+difference {
+  sphere { 0, 0.5 } sphere { <0, 0, -0.3>, 0.35 }
+  clipped_by { plane { x, 0.2 } }
+  pigment { rgb <0.6, 0.3, 0.9> } translate <0.5, 0.5, -2.2>
+}
+)"},
     {"mesh",
      "mesh with per-triangle textures, mesh2 with normals and texture_list, object instancing",
      R"(#version 3.7;

@@ -49,7 +49,7 @@ void child_crossings(const Primitive& child, const Geometry& g, const Ray& r, do
 void collect(const CsgNode& node, const Geometry& g, const Ray& r, double tmin, double tmax,
              Crossings& out) {
   const std::size_t count = node.children.size();
-  for (std::size_t i = 0; i < count; ++i) {
+  for (std::size_t i = 0; i < std::min(count, node.clip_from); ++i) {
     Crossings mine;
     child_crossings(node.children[i], g, r, tmin, tmax, mine);
     for (std::size_t k = 0; k < mine.size(); ++k) {

@@ -86,6 +86,9 @@ struct CsgNode {
   enum class Op : std::uint8_t { Union, Merge, Intersection };
   Op op = Op::Union;
   std::vector<Primitive> children;
+  // Children from this index on only clip (clipped_by): they decide where the others'
+  // crossings are kept, and have none of their own.
+  std::size_t clip_from = std::numeric_limits<std::size_t>::max();
   Bounds bounds;
 };
 

@@ -190,6 +190,7 @@ struct Transform {
     r.inv.m[j][j] = c;
     return r;
   }
+  Transform inverted() const { return {inv, fwd}; }
   // POV-Ray's `rotate <a,b,c>`: about x, then y, then z.
   static Transform rotate(Vec3 degrees) {
     return rotate_axis(2, degrees.z) * (rotate_axis(1, degrees.y) * rotate_axis(0, degrees.x));

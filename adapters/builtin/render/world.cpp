@@ -112,6 +112,7 @@ World::Bytes World::bytes_for(const Scene& scene) {
       normals += o.kind == ObjectNode::Kind::SmoothTriangle ? 3 : 0;
     }
     for (const ObjectNode& c : o.children) self(self, c, true);
+    for (const ObjectNode& c : o.clipped_by) self(self, c, true);
   };
   for (const ObjectNode& o : scene.objects) count(count, o, false);
   Bytes b;
@@ -406,7 +407,9 @@ void World::add_object(const ObjectNode& o, const Transform& parent, const Inher
                        std::vector<Primitive>* into) {
   const Transform xf = parent * o.transform;
   const Inherited in = inherit(o, parent, from);
-  if (o.is_csg()) {
+  if (!o.clipped_by.empty()) {
+    add_clipped(o, xf, in, into);
+  } else if (o.is_csg()) {
     add_csg(o, xf, in, into);
   } else if (o.kind == ObjectNode::Kind::Mesh) {
     add_mesh(*o.mesh, xf, in, into);
@@ -465,6 +468,29 @@ void World::add_csg(const ObjectNode& o, const Transform& xf, const Inherited& i
     if (o.kind == ObjectNode::Kind::Difference && i > 0) c.invert = !c.invert;
     add_object(o.children[i], xf, c, &node.children);
   }
+  add_csg_node(std::move(node), in, into);
+}
+
+// An object clipped_by others: a node of the object and its clips, in which the clips only
+// decide where the object's crossings are kept (an intersection that shows none of their
+// surfaces; inverted, by De Morgan, a merge of the complements).
+void World::add_clipped(const ObjectNode& o, const Transform& xf, const Inherited& in,
+                        std::vector<Primitive>* into) {
+  CsgNode node;
+  node.op = in.invert ? CsgNode::Op::Merge : CsgNode::Op::Intersection;
+  node.clip_from = 1;
+  Inherited child = in;
+  child.in_csg = true;
+  // The object itself, in the frame `xf` of its clips: its texture, interior, flags and
+  // inversion are already in `in`.
+  ObjectNode body = o;
+  body.clipped_by.clear();
+  body.transform = Transform{};
+  body.texture.reset();
+  body.interior.reset();
+  body.inverse = false;
+  add_object(body, xf, child, &node.children);
+  for (const ObjectNode& c : o.clipped_by) add_object(c, xf, child, &node.children);
   add_csg_node(std::move(node), in, into);
 }
 

@@ -232,6 +232,8 @@ void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
       o.open = true;
     } else if (t.is("sturm") && o.kind == ObjectNode::Kind::Torus) {
       // The torus is always solved to full precision.
+    } else if (t.is("clipped_by") || t.is("bounded_by")) {
+      parse_clip_list(o, t);
     } else if (is_csg && is_object_keyword(t)) {
       o.children.push_back(parse_object(t));
     } else if (is_csg && t.is("light_source")) {
@@ -240,6 +242,36 @@ void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
       unexpected(t, where);
     }
   }
+}
+
+// clipped_by { objects } / bounded_by { objects }, and POV-Ray's shorthands
+// clipped_by { bounded_by } (clip by the bound) and bounded_by { clipped_by } (a bound, which
+// needs nothing). The objects are taken into the object's own frame.
+void Parser::parse_clip_list(ObjectNode& o, const Token& keyword) {
+  const bool clip = keyword.is("clipped_by");
+  std::vector<ObjectNode>& list = clip ? o.clipped_by : o.bounded_by;
+  expect_symbol("{", keyword);
+  if (peek().is(clip ? "bounded_by" : "clipped_by")) {
+    const Token other = next();
+    expect_symbol("}", keyword);
+    if (clip) {
+      if (o.bounded_by.empty())
+        fail(other, "'clipped_by { bounded_by }' before the object has a 'bounded_by'");
+      o.clipped_by.insert(o.clipped_by.end(), o.bounded_by.begin(), o.bounded_by.end());
+    }
+    return;
+  }
+  const Transform to_object = o.transform.inverted();
+  for (;;) {
+    const Token t = next();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) break;
+    if (!is_object_keyword(t)) unexpected(t, "in " + keyword.describe());
+    ObjectNode c = parse_object(t);
+    c.transform = to_object * c.transform;
+    list.push_back(std::move(c));
+  }
+  if (list.empty()) fail(keyword, "'" + keyword.text + "' needs at least one object inside");
 }
 
 namespace {

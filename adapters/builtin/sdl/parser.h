@@ -209,6 +209,7 @@ private:
   static bool is_object_keyword(const Token& t);
   ObjectNode parse_object(const Token& keyword);
   void parse_object_modifiers(ObjectNode& object, const Token& keyword);
+  void parse_clip_list(ObjectNode& object, const Token& keyword);
   void parse_mesh(ObjectNode& o, const Token& keyword);
   void parse_mesh2(ObjectNode& o, const Token& keyword);
   void apply_transform(ObjectNode& o, const Transform& t);

@@ -184,8 +184,13 @@ struct ObjectNode {
   bool open = false;  // cylinder, cone: no end caps
   std::shared_ptr<const MeshData> mesh;
   std::vector<ObjectNode> children;  // union, merge, intersection, difference
-  Transform transform;               // object -> parent, in the order the modifiers came
-  std::optional<Texture> texture;    // unset: inherited from the enclosing CSG, or default
+  // clipped_by: only where the point is inside every one of these is the object's surface
+  // kept; their own surfaces are never seen (the object is left open). In the object's own
+  // frame (so the object's later transforms move them too). bounded_by: kept only for
+  // `clipped_by { bounded_by }` (a bound is otherwise a hint, and the BVH needs none).
+  std::vector<ObjectNode> clipped_by, bounded_by;
+  Transform transform;             // object -> parent, in the order the modifiers came
+  std::optional<Texture> texture;  // unset: inherited from the enclosing CSG, or default
   std::optional<Interior> interior;
   bool no_shadow = false, no_image = false, no_reflection = false;
   bool inverse = false;
