@@ -683,6 +683,96 @@ TEST(BuiltinParser, ClipsAreKeptInTheObjectsFrame) {
             "scene.pov:1:15: 'clipped_by' needs at least one object inside");
 }
 
+// POV-Ray 3.7's arrays: fixed sizes, any values, initializers, element writes and reads in
+// every context, copies that do not share writes, and a macro that fills its caller's array.
+TEST(BuiltinParser, ArraysHoldAnyValueAndAreReadWhereverAnIdentifierIs) {
+  Parser p;
+  Scene s = parse(R"(
+#declare N = array[2][3] { {1, 2, 3}, {4, 5, 6} };
+#declare Sum = 0;
+#for (I, 0, dimension_size(N, 1) - 1)
+  #for (J, 0, dimension_size(N, 2) - 1)
+    #declare Sum = Sum + N[I][J];
+  #end
+#end
+#declare Dims = dimensions(N);
+#declare P = array[2] { pigment { rgb <1, 0, 0> }, pigment { rgb <0, 0, 1> } }
+#declare Shapes = array[3]
+#declare Shapes[0] = sphere { 0, 1 }
+#declare Shapes[1] = box { -1, 1 }
+#local Shapes[2] = object { Shapes[0] scale 2 }
+#declare Copy = Shapes;
+#declare Copy[0] = box { 0, 1 };
+#macro Fill(A, V) #declare A[1] = V; #end
+#declare M = array[2] { 7, 8 }
+Fill(M, 9)
+#declare Nine = M[1];
+#declare V = array[1] { <1, 2, 3> }
+#declare Y = V[0].y;
+object { Shapes[1] pigment { P[1] } }
+object { Shapes[0] pigment { P[ 0 ] } translate <N[1][2], 0, 0> }
+object { Shapes[2] }
+object { Copy[0] }
+)",
+                  p);
+  EXPECT_DOUBLE_EQ(declared_float(p, "Sum"), 21);
+  EXPECT_DOUBLE_EQ(declared_float(p, "Dims"), 2);
+  EXPECT_DOUBLE_EQ(declared_float(p, "Nine"), 9);
+  EXPECT_DOUBLE_EQ(declared_float(p, "Y"), 2);
+  ASSERT_EQ(s.objects.size(), 4u);
+  EXPECT_EQ(s.objects[0].kind, ObjectNode::Kind::Box);
+  EXPECT_DOUBLE_EQ(s.objects[0].texture->pigment.rgb.b, 1);
+  EXPECT_EQ(s.objects[1].kind, ObjectNode::Kind::Sphere);
+  EXPECT_DOUBLE_EQ(s.objects[1].texture->pigment.rgb.r, 1);
+  EXPECT_DOUBLE_EQ(s.objects[1].transform.point({0, 0, 0}).x, 6);
+  EXPECT_EQ(s.objects[2].kind, ObjectNode::Kind::Sphere);  // the copy's write left it
+  EXPECT_DOUBLE_EQ(s.objects[2].transform.point({1, 0, 0}).x, 2);
+  EXPECT_EQ(s.objects[3].kind, ObjectNode::Kind::Box);
+}
+
+TEST(BuiltinParser, StringFunctions) {
+  Parser p;
+  parse(R"(
+#declare S = "Hello, world";
+#declare L = strlen(S);
+#declare Sub = substr(S, 8, 5);
+#declare Up = strupr(Sub);
+#declare Lo = strlwr("ABC");
+#declare A = asc(Up);
+#declare V = val("2.5e1 apples");
+#declare Less = strcmp("abc", "abd");
+#declare Same = strcmp(Lo, "abc");
+)",
+        p);
+  EXPECT_DOUBLE_EQ(declared_float(p, "L"), 12);
+  EXPECT_EQ(p.lookup("Sub")->string, "world");
+  EXPECT_EQ(p.lookup("Up")->string, "WORLD");
+  EXPECT_EQ(p.lookup("Lo")->string, "abc");
+  EXPECT_DOUBLE_EQ(declared_float(p, "A"), 'W');
+  EXPECT_DOUBLE_EQ(declared_float(p, "V"), 25);
+  EXPECT_LT(declared_float(p, "Less"), 0);
+  EXPECT_DOUBLE_EQ(declared_float(p, "Same"), 0);
+  EXPECT_EQ(parse_error("#declare S = substr(\"abc\", 2, 5);"),
+            "scene.pov:1:28: substr(2, 5): outside the string's 3 characters");
+}
+
+TEST(BuiltinParser, ArrayMistakesSayWhatAndWhere) {
+  EXPECT_EQ(parse_error("#declare A = array[2];\n#declare B = A[1];"),
+            "scene.pov:2:14: 'A[1]' is used before it was given a value");
+  EXPECT_EQ(parse_error("#declare A = array[2] {1, 2};\n#declare B = A[2];"),
+            "scene.pov:2:16: index 2 of 'A' is out of range (0 to 1)");
+  EXPECT_EQ(parse_error("#declare A = array[3] {1, 2};"),
+            "scene.pov:1:28: this array initializer has 2 of the 3 elements its size says");
+  EXPECT_EQ(parse_error("#declare A = 1;\n#declare A[0] = 2;"),
+            "scene.pov:2:10: 'A' is not an array: '#declare A[...] = ...' needs one declared with "
+            "'array[N]'");
+  EXPECT_EQ(parse_error("#declare A = array[0];"),
+            "scene.pov:1:20: an array size of 0 (sizes are at least 1, and all arrays together "
+            "hold at most 10000000 elements)");
+  EXPECT_EQ(parse_error("#declare A = array[2][2];\n#declare B = A[1];"),
+            "scene.pov:2:18: 'A' has 2 dimensions: expected '[' for the next index, found ';'");
+}
+
 TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
   for (const char* s :
        {"sphere { 0, 1 normal { bumps bump_map { } } }",
@@ -695,7 +785,6 @@ TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
         "sphere { 0, 1 pigment { gradient y warp { repeat x } } }",
         "camera { fisheye }",
         "light_source { 0, 1 parallel }",
-        "#declare A = array[3];",
         "sphere { 0, 1 texture { pigment { rgb 1 } } texture { pigment { rgbt 0.5 } } }",
         "blob { }",
         "rainbow { }",

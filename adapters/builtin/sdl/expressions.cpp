@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <numbers>
 
 namespace dispatcher::builtin {
@@ -265,6 +266,39 @@ Numeric Parser::parse_function(const Token& name) {
     const Token id = raw_next();
     expect_symbol(")", name);
     return make_float(id.kind == TokenKind::Word && find(id.text) ? 1 : 0);
+  }
+  if (f == "strlen" || f == "val" || f == "asc" || f == "strcmp") {
+    const std::string a = parse_string_expression();
+    double r = 0;
+    if (f == "strcmp") {
+      expect_symbol(",", name);
+      const std::string b = parse_string_expression();
+      r = a < b ? -1 : a > b ? 1 : 0;  // POV-Ray returns the sign's direction; scenes test it
+    } else if (f == "strlen") {
+      r = double(a.size());
+    } else if (f == "asc") {
+      r = a.empty() ? 0 : static_cast<unsigned char>(a[0]);
+    } else {  // val: the number at the start of the string, 0 when there is none (as atof)
+      r = std::strtod(a.c_str(), nullptr);
+    }
+    expect_symbol(")", name);
+    return make_float(r);
+  }
+  if (f == "dimensions" || f == "dimension_size") {
+    const Token id = next();
+    const Value* v = find_of_kind(id, Value::Kind::Array);
+    if (!v) fail(id, fmt::format("'{}' takes an array, found {}", f, id.describe()));
+    int n = int(v->array->sizes.size());
+    if (f == "dimension_size") {
+      expect_symbol(",", id);
+      const Token at = peek();
+      const double k = parse_float();
+      if (!(k >= 1 && k <= n))
+        fail(at, fmt::format("'{}' has dimensions 1 to {}, not {}", id.text, n, k));
+      n = v->array->sizes[static_cast<std::size_t>(k) - 1];
+    }
+    expect_symbol(")", name);
+    return make_float(n);
   }
   if (f == "rand") {
     // rand(S): the next number in [0, 1] of the stream S that seed() made, which it advances.

@@ -9,7 +9,7 @@
 
 namespace dispatcher::builtin {
 
-struct ParserLimits {
+struct ParserLimits {                    // (the counts are for one parse)
   std::size_t include_depth = 64;        // nested #include files
   std::size_t macro_depth = 200;         // nested macro calls (recursion)
   long loop_iterations = 1'000'000;      // iterations of one #while or #for
@@ -20,6 +20,7 @@ struct ParserLimits {
   std::size_t string_length = 1 << 20;   // characters of a string expression
   long long string_characters = 100'000'000;  // characters of all string expressions together
   int nesting = 256;                          // nested braces, parentheses and directives
+  long long array_elements = 10'000'000;      // elements of all arrays declared together
 };
 
 }  // namespace dispatcher::builtin

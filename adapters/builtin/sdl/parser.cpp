@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -228,6 +229,7 @@ Token Parser::next() {
         call_macro(t, v->macro);
         continue;
       }
+      substitute_element(t);
     }
     return t;
   }
@@ -249,6 +251,12 @@ const Token& Parser::peek() {
         std::shared_ptr<const MacroDef> m = v->macro;
         call_macro(name, std::move(m));
         continue;
+      }
+      if (find_of_kind(t, Value::Kind::Array)) {
+        Token name = std::move(*lookahead_);
+        lookahead_.reset();
+        substitute_element(name);  // reads `[i]...` when they follow, and nothing more
+        lookahead_ = std::move(name);
       }
     }
     return *lookahead_;
@@ -475,7 +483,11 @@ void Parser::declare(const Token& d, bool local) {
   if (is_povray_keyword(name.text)) {
     fail(name, "cannot #" + d.text + " '" + name.text + "': it is a POV-Ray keyword");
   }
-  if (raw_peek().is("[")) fail(raw_peek(), "arrays" + std::string(outside_subset()));
+  if (raw_peek().is("[")) {
+    assign_element(d, name);
+    end_of_declaration();
+    return;
+  }
   const Token eq = next();
   if (!eq.is("=")) {
     fail(eq, "expected '=' after '#" + d.text + " " + name.text + "', found " + eq.describe());
@@ -506,6 +518,10 @@ void Parser::declare(const Token& d, bool local) {
   v.where = name.loc;
   check_tree(name, v);
   set_variable(name.text, std::move(v), local);
+  end_of_declaration();
+}
+
+void Parser::end_of_declaration() {
   // The optional ';'. A value ending a macro body or an #if branch leaves their closing
   // directives ahead of it: those run now (the value is already stored, so a loop that
   // #end restarts sees it); any other directive starts a new statement.
@@ -585,6 +601,13 @@ TreeSize tree_size(const Value& v) {
       return tree_size(v.normal.pattern);
     case Value::Kind::Texture:
       return tree_size(v.texture);
+    case Value::Kind::Array: {
+      TreeSize s{1, 0, 0};
+      if (v.array)
+        for (const auto& e : v.array->items)
+          if (e) add(s, tree_size(*e));
+      return s;
+    }
     case Value::Kind::SkySphere: {
       TreeSize s{1, 0, 0};
       for (const Pigment& p : v.sky.pigments) add(s, tree_size(p));
@@ -608,6 +631,118 @@ void Parser::check_tree(const Token& at, const Value& v) const {
   if (s.depth > limits.nesting)
     fail(at, fmt::format("'{}' is nested deeper than {} levels (does it copy itself?)", at.text,
                          limits.nesting));
+}
+
+// array[N][M]... [{ {a, b, ...}, ... }]: POV-Ray 3.7's arrays, of fixed sizes, of any values.
+Value Parser::parse_array(const Token& keyword) {
+  auto a = std::make_shared<ArrayData>();
+  long long count = 1;
+  // raw_peek: a directive after `array[N]` belongs to what follows the declaration.
+  while (raw_peek().is("[")) {
+    const Token open = next();
+    const Token at = peek();
+    const double n = parse_float();
+    expect_symbol("]", open);
+    if (!(n >= 1) || n * double(count) > double(limits.array_elements - array_elements_))
+      fail(at, fmt::format("an array size of {} (sizes are at least 1, and all arrays together "
+                           "hold at most {} elements)",
+                           n, limits.array_elements));
+    a->sizes.push_back(static_cast<int>(n));
+    count *= a->sizes.back();
+  }
+  if (a->sizes.empty()) fail(keyword, "expected '[' and a size after 'array'");
+  array_elements_ += count;
+  a->items.resize(static_cast<std::size_t>(count));
+  if (raw_peek().is("{")) {
+    // One brace level per dimension, the elements in row-major order.
+    std::size_t at = 0;
+    auto fill = [&](auto& self, std::size_t dim) -> void {
+      const Token open = next();
+      if (!open.is("{"))
+        fail(open, "expected '{' in the initializer of an array, found " + open.describe());
+      for (int k = 0; k < a->sizes[dim]; ++k) {
+        if (k > 0) skip_comma();
+        if (peek().is("}"))
+          fail(peek(), fmt::format("this array initializer has {} of the {} elements its size "
+                                   "says",
+                                   k, a->sizes[dim]));
+        if (dim + 1 < a->sizes.size()) {
+          self(self, dim + 1);
+        } else {
+          Value e = declared_value(keyword, keyword);
+          e.where = open.loc;
+          a->items[at++] = std::make_shared<const Value>(std::move(e));
+        }
+      }
+      skip_comma();
+      expect_symbol("}", open);
+    };
+    fill(fill, 0);
+  }
+  Value v;
+  v.kind = Value::Kind::Array;
+  v.array = std::move(a);
+  return v;
+}
+
+std::size_t Parser::parse_subscripts(const Token& name, const ArrayData& a) {
+  std::size_t index = 0;
+  for (std::size_t d = 0; d < a.sizes.size(); ++d) {
+    const Token open = raw_next();
+    if (!open.is("["))
+      fail(open, fmt::format("'{}' has {} dimensions: expected '[' for the next index, found {}",
+                             name.text, a.sizes.size(), open.describe()));
+    const Token at = peek();
+    const double i = parse_float();
+    expect_symbol("]", open);
+    if (!(i >= 0 && i < a.sizes[d]))
+      fail(at,
+           fmt::format("index {} of '{}' is out of range (0 to {})", i, name.text, a.sizes[d] - 1));
+    index = index * std::size_t(a.sizes[d]) + static_cast<std::size_t>(i);
+  }
+  return index;
+}
+
+void Parser::substitute_element(Token& t) {
+  const Value* v = find(t.text);
+  if (!v || v->kind != Value::Kind::Array || lookahead_ || !inputs_.back().tokenizer->next_is('['))
+    return;
+  const std::shared_ptr<const ArrayData> a = v->array;  // alive while the indices are read
+  const std::size_t i = parse_subscripts(t, *a);
+  std::string shown = t.text;  // "A[1][2]": no identifier can be spelt so
+  for (std::size_t d = a->sizes.size(), k = i; d-- > 0; k /= std::size_t(a->sizes[d]))
+    shown.insert(t.text.size(), fmt::format("[{}]", k % std::size_t(a->sizes[d])));
+  if (!a->items[i]) fail(t, fmt::format("'{}' is used before it was given a value", shown));
+  // A few hidden variables at a time: an element is read as soon as its token is.
+  if (element_slots_.size() >= 8) {
+    globals_.erase(element_slots_.front());
+    element_slots_.erase(element_slots_.begin());
+  }
+  globals_[shown] = *a->items[i];
+  element_slots_.push_back(shown);
+  t.text = shown;
+}
+
+void Parser::assign_element(const Token& d, const Token& name) {
+  Value* var = const_cast<Value*>(find(name.text));
+  if (!var || var->kind != Value::Kind::Array)
+    fail(name, fmt::format("'{}' is not an array: '#{} {}[...] = ...' needs one declared "
+                           "with 'array[N]'",
+                           name.text, d.text, name.text));
+  // Copies share their elements until one is written; a macro's parameter is the caller's.
+  if (var->array.use_count() > 1 && var->alias_of.empty())
+    var->array = std::make_shared<ArrayData>(*var->array);
+  const std::shared_ptr<ArrayData> a = var->array;
+  const std::size_t i = parse_subscripts(name, *a);
+  const Token eq = next();
+  if (!eq.is("="))
+    fail(eq, "expected '=' after '#" + d.text + " " + name.text + "[...]', found " + eq.describe());
+  Value v = declared_value(d, name);
+  v.where = name.loc;
+  v.alias_of.clear();
+  v.alias_scope = -1;
+  check_tree(name, v);
+  a->items[i] = std::make_shared<const Value>(std::move(v));
 }
 
 Value Parser::declared_value(const Token& d, const Token& name) {
@@ -651,7 +786,7 @@ Value Parser::declared_value(const Token& d, const Token& name) {
     v.kind = Value::Kind::SkySphere;
     parse_sky_sphere(next(), &v.sky);
   } else if (t.is("array")) {
-    fail(t, "arrays" + std::string(outside_subset()));
+    v = parse_array(next());
   } else if (existing && existing->kind == Value::Kind::Unsupported) {
     fail_unsupported(t, *existing);
   } else if (existing && existing->kind != Value::Kind::Numeric &&
@@ -661,6 +796,7 @@ Value Parser::declared_value(const Token& d, const Token& name) {
     v.alias_scope = -1;
     next();
   } else if (t.kind == TokenKind::String || t.is("concat") || t.is("str") || t.is("chr") ||
+             t.is("substr") || t.is("strupr") || t.is("strlwr") ||
              (existing && existing->kind == Value::Kind::String)) {
     v.kind = Value::Kind::String;
     v.string = parse_string_expression();
@@ -934,6 +1070,27 @@ std::string Parser::parse_string_expression() {
     expect_symbol(")", t);
     if (!(v >= 0 && v < 256)) fail(at, "'chr' takes a character code from 0 to 255");
     s = std::string(1, static_cast<char>(static_cast<int>(v)));
+  } else if (t.is("substr")) {
+    // substr(S, P, L): L characters from position P (1 is the first), all inside S.
+    expect_symbol("(", t);
+    const std::string whole = parse_string_expression();
+    expect_symbol(",", t);
+    const Token at = peek();
+    const double p = parse_float();
+    expect_symbol(",", t);
+    const double l = parse_float();
+    expect_symbol(")", t);
+    if (!(p >= 1 && l >= 0 && p - 1 + l <= double(whole.size())))
+      fail(at,
+           fmt::format("substr({}, {}): outside the string's {} characters", p, l, whole.size()));
+    s = whole.substr(static_cast<std::size_t>(p) - 1, static_cast<std::size_t>(l));
+  } else if (t.is("strupr") || t.is("strlwr")) {
+    expect_symbol("(", t);
+    s = parse_string_expression();
+    expect_symbol(")", t);
+    for (char& c : s)
+      c = static_cast<char>(t.is("strupr") ? std::toupper(static_cast<unsigned char>(c))
+                                           : std::tolower(static_cast<unsigned char>(c)));
   } else if (const Value* v = find_of_kind(t, Value::Kind::String)) {
     s = v->string;
   } else if (t.kind == TokenKind::Word && is_povray_keyword(t.text)) {

@@ -40,6 +40,13 @@ struct MacroDef {
 };
 
 // What an identifier can stand for.
+struct Value;
+// `array[N][M]...`: its sizes and its elements, row-major (null: not given a value yet).
+struct ArrayData {
+  std::vector<int> sizes;
+  std::vector<std::shared_ptr<const Value>> items;
+};
+
 struct Value {
   enum class Kind {
     Numeric,
@@ -55,6 +62,7 @@ struct Value {
     ColorMap,
     SkySphere,
     Normal,
+    Array,
     Unsupported  // declared with something outside the subset: an error where it is used
   };
   Kind kind = Kind::Numeric;
@@ -71,7 +79,8 @@ struct Value {
   std::shared_ptr<const MacroDef> macro;
   std::vector<ColorMapEntry> color_map;
   SkySphere sky;
-  std::string unsupported;  // Unsupported: the error its declaration met
+  std::shared_ptr<ArrayData> array;  // shared by copies until one is written (#declare A[i])
+  std::string unsupported;           // Unsupported: the error its declaration met
   // A macro parameter given as a bare identifier refers to the caller's variable (POV-Ray):
   // #declare of the parameter changes that too. `alias_scope` is the input that holds it
   // (-1: global).
@@ -152,6 +161,16 @@ private:
                     std::string& text) const;
   void declare(const Token& d, bool local);
   Value declared_value(const Token& d, const Token& name);
+  Value parse_array(const Token& keyword);
+  // `[i][j]...` after an array's name: the element's index (row-major), checked.
+  std::size_t parse_subscripts(const Token& name, const ArrayData& a);
+  // next()/peek(): an array element read as `A[i]` becomes a token naming a hidden variable
+  // that holds the element, so that every context that takes an identifier takes it.
+  void substitute_element(Token& t);
+  void assign_element(const Token& d, const Token& name);
+  void end_of_declaration();  // the optional ';' and the directives that close a block
+  std::vector<std::string> element_slots_;  // the hidden variables in use, oldest first
+  long long array_elements_ = 0;            // declared so far, against limits.array_elements
   void check_tree(const Token& at, const Value& v) const;
   void set_variable(const std::string& name, Value v, bool local);
   void begin_if(const Token& d, bool condition);

@@ -51,6 +51,8 @@ inline const char* kind_name(Value::Kind k) {
       return "a sky_sphere";
     case Value::Kind::Normal:
       return "a normal";
+    case Value::Kind::Array:
+      return "an array";
     case Value::Kind::Unsupported:
       return "a declaration outside the subset";
   }
@@ -65,11 +67,14 @@ inline bool is_color_keyword(const std::string& w) {
 
 inline bool is_function(const std::string& w) {
   static const char* const names[] = {
-      "abs",  "acos",    "asin",       "atan",    "atan2",        "ceil", "cos",  "degrees",
-      "div",  "exp",     "floor",      "int",     "ln",           "log",  "max",  "min",
-      "mod",  "pow",     "radians",    "select",  "sin",          "sqrt", "tan",  "vcross",
-      "vdot", "vlength", "vnormalize", "vrotate", "defined",      "sqr",  "sinh", "cosh",
-      "tanh", "asinh",   "acosh",      "atanh",   "vaxis_rotate", "seed", "rand"};
+      "strlen",     "val",        "asc",           "strcmp", "abs",          "acos",
+      "asin",       "atan",       "atan2",         "ceil",   "cos",          "degrees",
+      "div",        "exp",        "floor",         "int",    "ln",           "log",
+      "max",        "min",        "mod",           "pow",    "radians",      "select",
+      "sin",        "sqrt",       "tan",           "vcross", "vdot",         "vlength",
+      "vnormalize", "vrotate",    "defined",       "sqr",    "sinh",         "cosh",
+      "tanh",       "asinh",      "acosh",         "atanh",  "vaxis_rotate", "seed",
+      "rand",       "dimensions", "dimension_size"};
   for (const char* n : names)
     if (w == n) return true;
   return false;

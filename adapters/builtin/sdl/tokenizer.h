@@ -45,6 +45,11 @@ public:
   Tokenizer(const Tokenizer& source, Position begin, std::size_t end);
 
   Token next();
+  // Whether the next token starts with `c` (skips space and comments, as next() would).
+  bool next_is(char c) {
+    skip_space_and_comments();
+    return peek() == c;
+  }
 
   Position position() const { return {pos_, line_, column_}; }
   void restore(Position p) {
