@@ -709,6 +709,8 @@ Fill(M, 9)
 #declare Nine = M[1];
 #declare V = array[1] { <1, 2, 3> }
 #declare Y = V[0].y;
+#declare C = array[2] { rgb <0.5, 0.25, 1>, rgb 1, }
+#declare Blueish = color C[0];
 object { Shapes[1] pigment { P[1] } }
 object { Shapes[0] pigment { P[ 0 ] } translate <N[1][2], 0, 0> }
 object { Shapes[2] }
@@ -719,6 +721,7 @@ object { Copy[0] }
   EXPECT_DOUBLE_EQ(declared_float(p, "Dims"), 2);
   EXPECT_DOUBLE_EQ(declared_float(p, "Nine"), 9);
   EXPECT_DOUBLE_EQ(declared_float(p, "Y"), 2);
+  EXPECT_DOUBLE_EQ(declared(p, "Blueish").c[1], 0.25);
   ASSERT_EQ(s.objects.size(), 4u);
   EXPECT_EQ(s.objects[0].kind, ObjectNode::Kind::Box);
   EXPECT_DOUBLE_EQ(s.objects[0].texture->pigment.rgb.b, 1);
@@ -756,6 +759,27 @@ TEST(BuiltinParser, StringFunctions) {
             "scene.pov:1:28: substr(2, 5): outside the string's 3 characters");
 }
 
+TEST(BuiltinParser, MaterialsGiveATextureAndAnInterior) {
+  Parser p;
+  Scene s = parse(R"(
+#declare M = material { texture { pigment { rgbf <1, 1, 1, 0.9> } } interior { ior 1.5 } }
+#declare N = material { M translate x }
+sphere { 0, 1 material { M } }
+sphere { 0, 1 material { N interior { ior 1.2 } } }
+box { 0, 1 material { texture { pigment { rgb 1 } } } }
+)",
+                  p);
+  ASSERT_EQ(s.objects.size(), 3u);
+  ASSERT_TRUE(s.objects[0].texture && s.objects[0].interior);
+  EXPECT_DOUBLE_EQ(s.objects[0].interior->ior, 1.5);
+  EXPECT_DOUBLE_EQ(s.objects[0].texture->pigment.filter, 0.9);
+  EXPECT_DOUBLE_EQ(s.objects[1].interior->ior, 1.2);
+  EXPECT_DOUBLE_EQ(s.objects[1].texture->pigment.transform.point({0, 0, 0}).x, 1);
+  EXPECT_FALSE(s.objects[2].interior);
+  EXPECT_EQ(parse_error("sphere { 0, 1 material { pigment { rgb 1 } } }"),
+            "scene.pov:1:26: 'pigment' cannot appear in 'material'");
+}
+
 TEST(BuiltinParser, ArrayMistakesSayWhatAndWhere) {
   EXPECT_EQ(parse_error("#declare A = array[2];\n#declare B = A[1];"),
             "scene.pov:2:14: 'A[1]' is used before it was given a value");
@@ -775,26 +799,16 @@ TEST(BuiltinParser, ArrayMistakesSayWhatAndWhere) {
 
 TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
   for (const char* s :
-       {"sphere { 0, 1 normal { bumps bump_map { } } }",
-        "fog { }",
-        "isosurface { }",
-        "sphere { 0, 1 interior { media { } } }",
-        "text { ttf \"a.ttf\" \"A\" 1, 0 }",
-        "sphere { 0, 1 finish { irid { 0.3 } } }",
-        "sphere { 0, 1 pigment { hexagon } }",
-        "sphere { 0, 1 pigment { gradient y warp { repeat x } } }",
-        "camera { fisheye }",
+       {"sphere { 0, 1 normal { bumps bump_map { } } }", "fog { }", "isosurface { }",
+        "sphere { 0, 1 interior { media { } } }", "text { ttf \"a.ttf\" \"A\" 1, 0 }",
+        "sphere { 0, 1 finish { irid { 0.3 } } }", "sphere { 0, 1 pigment { hexagon } }",
+        "sphere { 0, 1 pigment { gradient y warp { repeat x } } }", "camera { fisheye }",
         "light_source { 0, 1 parallel }",
         "sphere { 0, 1 texture { pigment { rgb 1 } } texture { pigment { rgbt 0.5 } } }",
-        "blob { }",
-        "rainbow { }",
-        "light_source { 0, 1 looks_like { sphere { 0, 1 } } }",
+        "blob { }", "rainbow { }", "light_source { 0, 1 looks_like { sphere { 0, 1 } } }",
         "sphere { 0, 1 pigment { image_map { png \"x.png\" map_type 1 } } }",
-        "sphere { 0, 1 finish { brilliance 1, 2 } }",
-        "sphere { 0, 1 material { } }",
-        "sphere { 0, 1 interior { dispersion 1.1 } }",
-        "#declare R = spline { };",
-        "sphere { 0, 1 photons { target } }"}) {
+        "sphere { 0, 1 finish { brilliance 1, 2 } }", "sphere { 0, 1 interior { dispersion 1.1 } }",
+        "#declare R = spline { };", "sphere { 0, 1 photons { target } }"}) {
     const std::string e = parse_error(s);
     EXPECT_NE(e.find("outside the built-in engine's subset (try --engine povray)"),
               std::string::npos)

@@ -538,7 +538,9 @@ bool Parser::starts_expression(const Token& t) {
     return true;
   }
   const Value* v = find(w);
-  return v && (v->kind == Value::Kind::Numeric || v->kind == Value::Kind::Macro);
+  // An array's name, seen before its `[i]` is read (raw_peek), may stand for a number.
+  return v && (v->kind == Value::Kind::Numeric || v->kind == Value::Kind::Macro ||
+               v->kind == Value::Kind::Array);
 }
 
 double Parser::to_float(const Numeric& n, const Token& at) const {

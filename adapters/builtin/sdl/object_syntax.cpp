@@ -204,6 +204,11 @@ void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
     } else if (t.is("interior")) {
       if (!o.interior) o.interior = Interior{};
       parse_interior(*o.interior, t);
+    } else if (t.is("material")) {
+      MaterialSpec m;
+      parse_material(m, t);
+      if (m.texture) o.texture = m.texture;
+      if (m.interior) o.interior = m.interior;
     } else if (t.is("no_shadow")) {
       o.no_shadow = true;
     } else if (t.is("no_image")) {

@@ -787,6 +787,9 @@ Value Parser::declared_value(const Token& d, const Token& name) {
     parse_sky_sphere(next(), &v.sky);
   } else if (t.is("array")) {
     v = parse_array(next());
+  } else if (t.is("material")) {
+    v.kind = Value::Kind::Material;
+    parse_material(v.material, next());
   } else if (existing && existing->kind == Value::Kind::Unsupported) {
     fail_unsupported(t, *existing);
   } else if (existing && existing->kind != Value::Kind::Numeric &&

@@ -62,6 +62,7 @@ struct Value {
     ColorMap,
     SkySphere,
     Normal,
+    Material,
     Array,
     Unsupported  // declared with something outside the subset: an error where it is used
   };
@@ -79,6 +80,7 @@ struct Value {
   std::shared_ptr<const MacroDef> macro;
   std::vector<ColorMapEntry> color_map;
   SkySphere sky;
+  MaterialSpec material;
   std::shared_ptr<ArrayData> array;  // shared by copies until one is written (#declare A[i])
   std::string unsupported;           // Unsupported: the error its declaration met
   // A macro parameter given as a bare identifier refers to the caller's variable (POV-Ray):
@@ -162,6 +164,7 @@ private:
   void declare(const Token& d, bool local);
   Value declared_value(const Token& d, const Token& name);
   Value parse_array(const Token& keyword);
+  void parse_material(MaterialSpec& m, const Token& keyword);
   // `[i][j]...` after an array's name: the element's index (row-major), checked.
   std::size_t parse_subscripts(const Token& name, const ArrayData& a);
   // next()/peek(): an array element read as `A[i]` becomes a token naming a hidden variable

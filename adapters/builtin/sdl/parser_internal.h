@@ -53,6 +53,8 @@ inline const char* kind_name(Value::Kind k) {
       return "a normal";
     case Value::Kind::Array:
       return "an array";
+    case Value::Kind::Material:
+      return "a material";
     case Value::Kind::Unsupported:
       return "a declaration outside the subset";
   }

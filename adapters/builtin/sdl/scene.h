@@ -155,6 +155,12 @@ struct MeshData {
   std::vector<Texture> textures;
 };
 
+// material { texture { } interior { } }: both at once, for an object or a #declare.
+struct MaterialSpec {
+  std::optional<Texture> texture;
+  std::optional<Interior> interior;
+};
+
 struct ObjectNode {
   enum class Kind {
     Sphere,

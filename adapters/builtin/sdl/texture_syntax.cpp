@@ -539,6 +539,35 @@ void Parser::parse_texture(Texture& tex, const Token& keyword) {
   }
 }
 
+// material { [Identifier] texture { } interior { } transforms }: a texture and an interior
+// given together; its transforms move the texture (an interior has no place to move).
+void Parser::parse_material(MaterialSpec& m, const Token& keyword) {
+  expect_symbol("{", keyword);
+  bool first = true;
+  for (;;) {
+    const Token t = next();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) return;
+    Transform tr;
+    if (const Value* v = find_of_kind(t, Value::Kind::Material); v && first) {
+      m = v->material;
+    } else if (t.is("texture")) {
+      Texture tex = m.texture ? *m.texture : default_texture_;
+      parse_texture(tex, t);
+      m.texture = tex;
+      if (peek().is("texture")) fail(peek(), "layered textures" + std::string(outside_subset()));
+    } else if (t.is("interior")) {
+      if (!m.interior) m.interior = Interior{};
+      parse_interior(*m.interior, t);
+    } else if (parse_transform_item(t, tr)) {
+      if (m.texture) m.texture->transform_by(tr);
+    } else {
+      unexpected(t, "in " + keyword.describe());
+    }
+    first = false;
+  }
+}
+
 void Parser::parse_interior(Interior& in, const Token& keyword) {
   expect_symbol("{", keyword);
   for (;;) {
