@@ -98,7 +98,7 @@ std::vector<std::filesystem::path> BuiltinEngine::scene_files(const EngineJob& j
   for (int frame : job.frames) {  // a scene may #include by clock or frame_number
     Parser parser;
     parser.set_clock(clock_of(job.frames, frame));
-    parser.set_frame_number(frame);
+    parser.set_frame_number(frame_number_of(job.frames, frame));
     parser.set_image_size(job.width, job.height);
     parser.parse_file(job.scene);
     for (const fs::path& f : parser.files_read()) {
@@ -198,7 +198,7 @@ void BuiltinEngine::check_memory(const World::Bytes& need, std::uint64_t photon_
 void BuiltinEngine::load_frame(int frame) {
   Parser parser;
   parser.set_clock(clock_for(frame));
-  parser.set_frame_number(frame);
+  parser.set_frame_number(frame_number_of(job_.frames, frame));
   parser.set_image_size(job_.width, job_.height);
   std::unique_ptr<World> world;
   World::Bytes need;

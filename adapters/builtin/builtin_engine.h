@@ -45,6 +45,11 @@ public:
   // the last (0 when there is one frame).
   double clock_for(int frame) const { return clock_of(job_.frames, frame); }
   static double clock_of(const std::vector<int>& frames, int frame);
+  // frame_number as POV-Ray gives it: the frame in an animation, 0 for a still image (which
+  // POV-Ray renders without animation options, whatever the job calls its frame).
+  static int frame_number_of(const std::vector<int>& frames, int frame) {
+    return frames.size() > 1 ? frame : 0;
+  }
   int max_depth() const { return max_depth_; }
   bool classic() const { return classic_; }
 

@@ -428,6 +428,14 @@ TEST(BuiltinEngine, BadScenesAreFatalErrorsWithLocation) {
   }
 }
 
+// POV-Ray renders a still without animation options, so its scene sees frame_number 0
+// whatever the job calls the frame; in an animation, the frame.
+TEST(BuiltinEngine, FrameNumberIsPovraysZeroForAStill) {
+  EXPECT_EQ(BuiltinEngine::frame_number_of({1}, 1), 0);
+  EXPECT_EQ(BuiltinEngine::frame_number_of({5}, 5), 0);
+  EXPECT_EQ(BuiltinEngine::frame_number_of({1, 2, 3}, 2), 2);
+}
+
 TEST(BuiltinEngine, FramesFollowTheClock) {
   // The sphere moves from x = -1 (clock 0, frame 1) to x = 1 (clock 1, frame 3).
   const auto scene = write_scene("clock.pov", R"(
@@ -685,4 +693,23 @@ TEST(BuiltinEngine, AreaIllumination) {
 }
 
 }  // namespace
+}  // namespace dispatcher::builtin
+
+namespace dispatcher::builtin {
+// Looking straight down the sky vector: POV-Ray warns and keeps the supplied right vector, so
+// the camera still works, x to the right (the left-handed default) and z up the image.
+TEST(BuiltinCamera, LookingAlongTheSkyKeepsTheRightVector) {
+  CameraSpec spec;
+  spec.location = {0, 5, 0};
+  spec.look_at = Vec3(0, 0, 0);
+  const Camera cam(spec, 40, 30);
+  const Ray centre = cam.generate(20, 15, 0.5, 0.5);
+  EXPECT_NEAR(centre.d.y / length(centre.d), -1, 1e-9);
+  const Ray right = cam.generate(39, 15, 0.5, 0.5), top = cam.generate(20, 0, 0.5, 0.5);
+  EXPECT_GT(right.d.x, 0);
+  EXPECT_NEAR(right.d.z, 0, 1e-9);
+  EXPECT_GT(top.d.z, 0);
+  spec.right = {0, 1.33, 0};  // along the view too: nothing is left to keep
+  EXPECT_THROW(Camera(spec, 40, 30), Error);
+}
 }  // namespace dispatcher::builtin

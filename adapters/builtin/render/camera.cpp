@@ -37,10 +37,16 @@ Camera::Camera(const CameraSpec& spec, int width, int height) : width_(width), h
     if (length(view) == 0)
       throw Error(spec.loc.prefix() + "camera: look_at is the same point as location");
     dir = normalize(view);
-    const Vec3 r = cross(spec.sky, dir);
+    Vec3 r = cross(spec.sky, dir);
     if (length(r) < 1e-12 * length(spec.sky)) {
-      throw Error(spec.loc.prefix() +
-                  "camera: the sky vector is parallel to the viewing direction (look_at)");
+      // Looking along the sky: POV-Ray keeps the supplied (or default) right vector's
+      // direction, taken left-handed here as the cross product would be.
+      r = handedness > 0 ? right : -right;
+      r = r - dir * dot(r, dir);
+      if (length(r) < 1e-12 * rl)
+        throw Error(spec.loc.prefix() +
+                    "camera: the sky and right vectors are both parallel to the viewing direction "
+                    "(look_at)");
     }
     right = normalize(r);
     up = normalize(cross(dir, right));
