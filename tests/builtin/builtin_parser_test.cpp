@@ -780,6 +780,14 @@ box { 0, 1 material { texture { pigment { rgb 1 } } } }
             "scene.pov:1:26: 'pigment' cannot appear in 'material'");
 }
 
+TEST(BuiltinParser, NoiseGeneratorIsReadAndChecked) {
+  EXPECT_EQ(parse_error("global_settings { noise_generator 2 }\n"
+                        "sphere { 0, 1 pigment { bozo noise_generator 3 } }"),
+            "");
+  EXPECT_EQ(parse_error("global_settings { noise_generator 4 }"),
+            "scene.pov:1:35: 'noise_generator' must be 1, 2 or 3");
+}
+
 TEST(BuiltinParser, ArrayMistakesSayWhatAndWhere) {
   EXPECT_EQ(parse_error("#declare A = array[2];\n#declare B = A[1];"),
             "scene.pov:2:14: 'A[1]' is used before it was given a value");

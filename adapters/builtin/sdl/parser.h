@@ -165,6 +165,7 @@ private:
   Value declared_value(const Token& d, const Token& name);
   Value parse_array(const Token& keyword);
   void parse_material(MaterialSpec& m, const Token& keyword);
+  void parse_noise_generator();
   // `[i][j]...` after an array's name: the element's index (row-major), checked.
   std::size_t parse_subscripts(const Token& name, const ArrayData& a);
   // next()/peek(): an array element read as `A[i]` becomes a token naming a hidden variable

@@ -322,6 +322,8 @@ void Parser::parse_global_settings(const Token& keyword) {
       scene_.globals.adc_bailout = a;
     } else if (t.is("ambient_light")) {
       scene_.globals.ambient_light = parse_color();
+    } else if (t.is("noise_generator")) {
+      parse_noise_generator();
     } else if (t.is("radiosity")) {
       // A request for global illumination: the path model is nothing else, so its settings
       // (POV-Ray's sampling of the irradiance cache) have no meaning here and are skipped.

@@ -111,6 +111,9 @@ bool Parser::parse_pattern_item(const Token& t, Pigment& p) {
   } else if (t.is("turbulence")) {
     next();
     p.turbulence = parse_vector();
+  } else if (t.is("noise_generator")) {
+    next();
+    parse_noise_generator();
   } else if (t.is("octaves")) {
     next();
     const Token at = peek();
@@ -537,6 +540,14 @@ void Parser::parse_texture(Texture& tex, const Token& keyword) {
     }
     first = false;
   }
+}
+
+// noise_generator 1, 2 or 3: which of POV-Ray's Perlin noises a pattern uses. Read and checked;
+// the built-in engine's noise is its own (not POV-Ray's tables) whichever is named.
+void Parser::parse_noise_generator() {
+  const Token at = peek();
+  const double n = parse_float();
+  if (!(n == 1 || n == 2 || n == 3)) fail(at, "'noise_generator' must be 1, 2 or 3");
 }
 
 // material { [Identifier] texture { } interior { } transforms }: a texture and an interior
