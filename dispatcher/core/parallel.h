@@ -2,6 +2,8 @@
 // time from a shared counter, so a slow index never holds the others back.
 #pragma once
 
+#include <pthread.h>
+
 #include <algorithm>
 #include <atomic>
 #include <exception>
@@ -48,6 +50,37 @@ inline void parallel_for(long long count, int threads,
   work(0);
   for (std::thread& t : pool) t.join();
   if (error) std::rethrow_exception(error);
+}
+
+// Calls body() on a thread of its own with a stack of `bytes` (reserved address space; pages
+// are used as the stack grows) and waits for it, rethrowing what body throws. For deep
+// recursion bounded by a depth limit rather than by whatever stack the caller has (a render
+// thread, a sanitizer's larger frames). Without a thread to be had, body runs here.
+inline void run_with_stack(std::size_t bytes, const std::function<void()>& body) {
+  struct Call {
+    const std::function<void()>* body;
+    std::exception_ptr error;
+  } call{&body, nullptr};
+  auto trampoline = [](void* p) -> void* {
+    auto* c = static_cast<Call*>(p);
+    try {
+      (*c->body)();
+    } catch (...) {
+      c->error = std::current_exception();
+    }
+    return nullptr;
+  };
+  pthread_attr_t attr;
+  pthread_t thread;
+  const bool made = pthread_attr_init(&attr) == 0 && pthread_attr_setstacksize(&attr, bytes) == 0 &&
+                    pthread_create(&thread, &attr, trampoline, &call) == 0;
+  pthread_attr_destroy(&attr);
+  if (!made) {
+    body();
+    return;
+  }
+  pthread_join(thread, nullptr);
+  if (call.error) std::rethrow_exception(call.error);
 }
 
 }  // namespace dispatcher

@@ -198,10 +198,16 @@ void BVH::walk(const Ray& ray, double& tmax, Hit& hit) const {
       stack[k].count = node.count[c];
       stack[k].tnear = tc;
       // Start loading what the entry points to: on large scenes most time is memory latency.
-      const char* next = node.count[c] ? reinterpret_cast<const char*>(&triangles_[node.child[c]])
-                                       : reinterpret_cast<const char*>(&nodes_[node.child[c]]);
-      _mm_prefetch(next, _MM_HINT_T0);
-      _mm_prefetch(next + 64, _MM_HINT_T0);
+      // (Leaves of other shapes have no triangle record: nothing to load for them.)
+      const std::size_t i = node.child[c];
+      const char* next = node.count[c] ? (i < triangles_.size()
+                                              ? reinterpret_cast<const char*>(triangles_.data() + i)
+                                              : nullptr)
+                                       : reinterpret_cast<const char*>(nodes_.data() + i);
+      if (next) {
+        _mm_prefetch(next, _MM_HINT_T0);
+        _mm_prefetch(next + 64, _MM_HINT_T0);
+      }
     }
   }
 }

@@ -6,6 +6,7 @@
 #include "adapters/builtin/sdl/limits.h"
 #include "adapters/builtin/sdl/parser_internal.h"
 #include "adapters/engine.h"
+#include "dispatcher/core/parallel.h"
 
 #include <fmt/format.h>
 
@@ -77,7 +78,18 @@ Scene Parser::parse_string(const std::string& text, const std::string& name,
   return run(std::make_shared<Tokenizer>(name, text), directory);
 }
 
+// On a thread with a stack of its own: the nesting limit (limits.nesting) bounds the parser's
+// recursion, and this keeps that within the stack whatever thread calls (measured: 256 levels
+// of parentheses overflowed an 8 MiB stack under AddressSanitizer).
 Scene Parser::run(std::shared_ptr<Tokenizer> tokenizer, const std::filesystem::path& directory) {
+  Scene scene;
+  run_with_stack(std::size_t(256) << 20,
+                 [&] { scene = run_here(std::move(tokenizer), directory); });
+  return scene;
+}
+
+Scene Parser::run_here(std::shared_ptr<Tokenizer> tokenizer,
+                       const std::filesystem::path& directory) {
   inputs_.clear();
   conditionals_.clear();
   lookahead_.reset();
@@ -90,6 +102,8 @@ Scene Parser::run(std::shared_ptr<Tokenizer> tokenizer, const std::filesystem::p
   primitives_ = 0;
   triangles_ = 0;
   string_characters_ = 0;
+  array_elements_ = 0;
+  element_slots_.clear();
   nesting_ = 0;
   scene_directory_ = directory;
   inputs_.push_back(Input{std::move(tokenizer), directory, 0, {}, {}});

@@ -146,6 +146,7 @@ private:
   };
 
   Scene run(std::shared_ptr<Tokenizer> tokenizer, const std::filesystem::path& directory);
+  Scene run_here(std::shared_ptr<Tokenizer> tokenizer, const std::filesystem::path& directory);
 
   // Token stream. raw_* do not act on directives; next()/peek() run them (and macro calls)
   // and return the first ordinary token.
