@@ -91,15 +91,21 @@ bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources
   port.send(hello);
 
   std::deque<Bucket> queue;
-  bool peers_lost = false;
+  bool peers_lost = false, stop = false;
   int cancelled = 0;
-  for (bool stop = false; !stop;) {
+  // One order: queue the bucket, drop a revoked one from the queue, or stop. True when it
+  // makes the bucket in progress (`current`; -1: none) unwanted: its revoke, or the stop.
+  auto take = [&](const Order& o, int current) {
+    if (o.kind == Order::Kind::Bucket) queue.push_back(o.bucket);
+    if (o.kind == Order::Kind::Revoke)
+      std::erase_if(queue, [&](const Bucket& b) { return b.id == o.bucket_id; });
+    if (o.kind == Order::Kind::Stop) stop = true, peers_lost = o.peers_lost;
+    return o.kind == Order::Kind::Stop || (o.kind == Order::Kind::Revoke && o.bucket_id == current);
+  };
+  while (!stop) {
     // Take every order waiting; wait for one when there is nothing to render.
     while (auto order = port.receive(queue.empty())) {
-      if (order->kind == Order::Kind::Bucket) queue.push_back(order->bucket);
-      if (order->kind == Order::Kind::Revoke)
-        std::erase_if(queue, [&](const Bucket& b) { return b.id == order->bucket_id; });
-      if (order->kind == Order::Kind::Stop) stop = true, peers_lost = order->peers_lost;
+      take(*order, -1);
       if (stop) break;
     }
     if (stop || queue.empty()) continue;
@@ -115,15 +121,8 @@ bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources
     });
     while (result.wait_for(std::chrono::milliseconds(unwanted ? 1 : 10)) !=
            std::future_status::ready) {
-      while (auto order = port.receive(false)) {
-        if (order->kind == Order::Kind::Bucket) queue.push_back(order->bucket);
-        if (order->kind == Order::Kind::Revoke) {
-          std::erase_if(queue, [&](const Bucket& b) { return b.id == order->bucket_id; });
-          if (order->bucket_id == bucket.id) unwanted = true;
-        }
-        if (order->kind == Order::Kind::Stop) stop = true, peers_lost = order->peers_lost;
-        if (order->kind == Order::Kind::Stop) unwanted = true;
-      }
+      while (auto order = port.receive(false))
+        if (take(*order, bucket.id)) unwanted = true;
       if (unwanted) engine.cancel();  // again until it ends: it may not have started yet
     }
     Message m = result.get();
