@@ -62,7 +62,7 @@ TEST_F(Schedules, ALosingCopyIsCancelledNotRenderedToItsEnd) {
   ASSERT_EQ(render(0, small("ref.exr")).code, 0);
   auto r = render(
       3, small("dup.exr") + std::vector<std::string>{"--schedule", "duplicate", "--emulate-speeds",
-                                                     "1,0.02", "--emulate-factor", "8"});
+                                                     "1,0.002", "--emulate-factor", "8"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(read_image(dir / "dup.exr").pixels == read_image(dir / "ref.exr").pixels);
   json rep = report("dup.exr");
