@@ -812,7 +812,7 @@ TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
         "sphere { 0, 1 finish { irid { 0.3 } } }", "sphere { 0, 1 pigment { hexagon } }",
         "sphere { 0, 1 pigment { gradient y warp { repeat x } } }", "camera { fisheye }",
         "light_source { 0, 1 parallel }",
-        "sphere { 0, 1 texture { pigment { rgb 1 } } texture { pigment { rgbt 0.5 } } }",
+        "sphere { 0, 1 texture { checker texture { } texture { } } }",
         "blob { }", "rainbow { }", "light_source { 0, 1 looks_like { sphere { 0, 1 } } }",
         "sphere { 0, 1 pigment { image_map { png \"x.png\" map_type 1 } } }",
         "sphere { 0, 1 finish { brilliance 1, 2 } }", "sphere { 0, 1 interior { dispersion 1.1 } }",
@@ -823,6 +823,39 @@ TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
         << s << " -> " << e;
     EXPECT_EQ(e.rfind("scene.pov:1:", 0), 0u) << e;
   }
+}
+
+// POV-Ray's layering: the texture written last is on top, whether the textures follow each
+// other in a declaration or an object, or a declared object gets another one.
+TEST(BuiltinParser, LayeredTexturesPutTheLastOnTop) {
+  Parser p;
+  const Scene s = parse(R"(
+#declare T = texture { pigment { rgb 0.1 } } texture { pigment { rgbt <0.2, 0.2, 0.2, 0.5> } }
+#declare Ball = sphere { 0, 1 texture { pigment { rgb 0.3 } } }
+sphere { 0, 1 texture { T } texture { pigment { rgbt <0.4, 0.4, 0.4, 0.5> } finish { crand 0.2 } } }
+object { Ball texture { pigment { rgbt <0.5, 0.5, 0.5, 0.5> } } scale 2 }
+)",
+                        p);
+  ASSERT_EQ(s.objects.size(), 2u);
+  const Texture& a = *s.objects[0].texture;
+  EXPECT_DOUBLE_EQ(a.pigment.rgb.r, 0.4);
+  EXPECT_DOUBLE_EQ(a.finish.crand, 0.2);
+  ASSERT_EQ(a.under.size(), 2u);
+  EXPECT_DOUBLE_EQ(a.under[0].pigment.rgb.r, 0.2);
+  EXPECT_DOUBLE_EQ(a.under[1].pigment.rgb.r, 0.1);
+  EXPECT_TRUE(a.under[0].under.empty());
+  const Texture& b = *s.objects[1].texture;
+  EXPECT_DOUBLE_EQ(b.pigment.rgb.r, 0.5);
+  ASSERT_EQ(b.under.size(), 1u);
+  EXPECT_DOUBLE_EQ(b.under[0].pigment.rgb.r, 0.3);
+  // The object's scale moves every layer's pattern.
+  EXPECT_DOUBLE_EQ(b.under[0].pigment.transform.fwd.m[0][0], 2);
+  std::string many = "sphere { 0, 1";
+  for (int i = 0; i < 17; ++i) many += " texture { pigment { rgbt 0.5 } }";
+  EXPECT_EQ(parse_error(many + " }").rfind("scene.pov:1:", 0), 0u);
+  EXPECT_NE(parse_error(many + " }").find("more than 16 layers"), std::string::npos);
+  EXPECT_NE(parse_error("sphere { 0, 1 finish { crand -1 } }").find("'crand' must not be negative"),
+            std::string::npos);
 }
 
 TEST(BuiltinParser, UnknownIdentifiersSuggestDeclaredOnes) {
@@ -1035,8 +1068,8 @@ TEST(BuiltinParser, TexturesFinishesLightsAndCamera) {
   EXPECT_NEAR(q.z, 4, 1e-12);
 }
 
-// Library include files declare much that is outside the subset (patterns, layered
-// textures, materials); they load, and only using such a declaration is an error.
+// Library include files declare much that is outside the subset (dispersion, media, ...);
+// they load, and only using such a declaration is an error.
 TEST(BuiltinParser, LibraryIncludesLoadAndUnsupportedDeclarationsFailWhereUsed) {
   Parser p;
   parse(
@@ -1045,15 +1078,17 @@ TEST(BuiltinParser, LibraryIncludesLoadAndUnsupportedDeclarationsFailWhereUsed) 
       "sphere { 0, 1 texture { T_Chrome_4C } }\nsphere { 0, 1 texture { Glass } interior { "
       "I_Glass1 } }\n",
       p);
-  // PinkAlabaster is a layered texture.
+  // PinkAlabaster is a layered texture: a marble over a granite.
   const Value* layered = p.lookup("PinkAlabaster");
   ASSERT_NE(layered, nullptr);
-  EXPECT_EQ(layered->kind, Value::Kind::Unsupported);
+  ASSERT_EQ(layered->kind, Value::Kind::Texture);
+  EXPECT_EQ(layered->texture.under.size(), 1u);
   EXPECT_EQ(p.lookup("Jade")->kind, Value::Kind::Pigment);  // a marble: in the subset
-  const std::string e =
-      parse_error("#include \"textures.inc\"\nsphere { 0, 1 texture { PinkAlabaster } }");
-  EXPECT_EQ(e.rfind("scene.pov:2:25: 'PinkAlabaster' (declared at "
-                    "/usr/share/povray-3.7/include/textures.inc:",
+  EXPECT_EQ(p.lookup("I_Glass_Dispersion1")->kind, Value::Kind::Unsupported);
+  const std::string e = parse_error(
+      "#include \"glass.inc\"\nsphere { 0, 1 interior { I_Glass_Dispersion1 } }");
+  EXPECT_EQ(e.rfind("scene.pov:2:26: 'I_Glass_Dispersion1' (declared at "
+                    "/usr/share/povray-3.7/include/glass.inc:",
                     0),
             0u)
       << e;

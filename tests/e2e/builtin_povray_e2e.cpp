@@ -336,6 +336,37 @@ sphere { <0, 0.7, 0.3>, 0.7 texture { T_Gold_3B } }
 sphere { <1.6, 0.7, 0>, 0.7 texture { Glass } interior { I_Glass1 } }
 box { <-0.4, 0.01, -1.9>, <0.4, 0.5, -1.3> texture { T_Copper_2A } }
 )"},
+    {"layers",
+     "layered textures: declared, on a declared object, reflecting layers, patterned and "
+     "transparent layers over each other, shadows through layers",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 2.2, -7> look_at <0, 0.7, 0> angle 50 right x*image_width/image_height }
+light_source { <4, 7, -5> color rgb 1 }
+light_source { <-5, 4, -3> color rgb 0.35 }
+background { rgb <0.15, 0.2, 0.3> }
+// Stripes over checks over a plain base: each upper layer transmits where its map says.
+#declare T_Base = texture { pigment { rgb <0.8, 0.7, 0.5> } finish { diffuse 0.7 } }
+#declare T_Layers =
+  texture { T_Base }
+  texture { pigment { checker rgbt <0.1, 0.3, 0.9, 0.4> rgbt <1, 1, 1, 1> scale 0.5 } finish { phong 0.6 } }
+  texture { pigment { gradient x color_map { [0 rgbt <1,0,0,0.2>] [0.3 rgbt <1,0,0,0.2>] [0.3 rgbt 1] [1 rgbt 1] } scale 0.4 } }
+plane { y, 0 texture { T_Layers } }
+// A declared object given another texture: the new one goes on top.
+#declare Ball = sphere { 0, 0.8 texture { pigment { rgb <0.2, 0.8, 0.3> } finish { specular 0.6 } } }
+object { Ball translate <-1.8, 0.8, 0>
+  texture { pigment { gradient y color_map { [0 rgbf <1, 1, 0, 0.9>] [0.5 rgbt <0, 0, 1, 0>] [1 rgbf <1, 1, 0, 0.9>] } scale 0.5 } } }
+// A reflecting top layer with a matte layer under it: both reflect and light by their finish.
+sphere { <0.2, 0.8, 0.3>, 0.8
+  texture { pigment { rgb <0.9, 0.3, 0.2> } finish { diffuse 0.8 } }
+  texture { pigment { rgbt <1, 1, 1, 0.6> } finish { reflection 0.3 phong 0.9 phong_size 80 ambient 0 diffuse 0.2 } } }
+// Transparent layers over a transparent base: the light and the view pass all three.
+box { <1.3, 0.05, -1.2> <2.5, 1.4, -0.2>
+  texture { pigment { rgbf <0.3, 0.9, 0.9, 0.7> } }
+  texture { pigment { rgbt <1, 0.2, 0.2, 0.5> } finish { ambient 0.05 } }
+  texture { pigment { checker rgbt <1,1,0,0.3> rgbt 1 scale 0.3 } }
+  interior { ior 1 } }
+)"},
 };
 
 const char* kLangPartsInc =

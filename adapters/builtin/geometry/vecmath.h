@@ -98,6 +98,8 @@ inline Color operator*(Color a, Color b) { return {a.r * b.r, a.g * b.g, a.b * b
 inline Color operator*(Color a, double s) { return {a.r * s, a.g * s, a.b * s}; }
 inline Color operator*(double s, Color a) { return a * s; }
 inline Color operator/(Color a, double s) { return {a.r / s, a.g / s, a.b / s}; }
+// POV-Ray's grey value of a colour (its luminance weights).
+inline double greyscale(Color c) { return 0.297 * c.r + 0.589 * c.g + 0.114 * c.b; }
 
 // Row-major 3x4 affine matrix: p' = M * (p, 1).
 struct Matrix34 {

@@ -3,6 +3,7 @@
 #include "adapters/builtin/render/sampling.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -24,7 +25,6 @@ constexpr double kEpsilon = 1e-10;
 
 constexpr std::uint32_t kFirstRandomDimension = 4;  // 0-1 pixel position, 2-3 lens
 
-double greyscale(Color c) { return 0.297 * c.r + 0.589 * c.g + 0.114 * c.b; }
 double max_abs(Color c) { return std::max({std::abs(c.r), std::abs(c.g), std::abs(c.b)}); }
 bool near_zero(Color c) {
   return std::abs(c.r) < kEpsilon && std::abs(c.g) < kEpsilon && std::abs(c.b) < kEpsilon;
@@ -136,69 +136,88 @@ double Tracer::relative_ior(const Interiors& in, std::uint32_t interior) const {
   return ior_of(interior) / ior_of(in.back());
 }
 
+// POV-Ray's lighted texture: each layer of the texture, from the top down while light still
+// passes the ones above, adds its own lit colour through their filter, and keeps a reflection
+// of its own; what passes every layer is refracted (by the top layer's normal).
 Color Tracer::shade(const Ray& ray, const Hit& hit, const Interiors& interiors, double weight,
                     int level) {
   const Primitive& leaf = *hit.primitive;
-  const TextureRecord& tex = world_.texture(leaf);
-  const Finish& fin = tex.finish;
   // The normal faces the ray (POV-Ray shades the side it sees).
-  Vec3 n = hit.normal;
-  if (dot(n, ray.d) > 0) n = -n;
-  n = world_.shading_normal(leaf, hit.point, n);
-  const RGBFT pg = world_.pigment_at(leaf, hit.point);
-  const Color c = pg.rgb;
+  Vec3 raw = hit.normal;
+  if (dot(raw, ray.d) > 0) raw = -raw;
+  struct LayerReflection {
+    Vec3 n;
+    Color reflectivity;
+    double weight, exponent;
+  };
+  std::array<LayerReflection, kMaxTextureLayers> reflections;
+  std::size_t layers = 0;
+  Color result(0), filter(1);
+  double trans = 1;
+  const TextureRecord* t = &world_.texture(leaf);
+  const Vec3 top_n = world_.shading_normal(*t, hit.point, raw);
+  for (; t && trans > adc_ && layers < reflections.size(); t = world_.below(*t)) {
+    const Finish& fin = t->finish;
+    const Vec3 n = layers == 0 ? top_n : world_.shading_normal(*t, hit.point, raw);
+    const RGBFT pg = world_.pigment_of(*t, hit.point);
+    const Color c = pg.rgb;
 
-  // Reflectivity: the weight of the reflected ray and the colour it is mixed in with.
-  const double cos_incidence = -dot(ray.d, n);
-  double reflect_weight = weight;
-  Color reflectivity;
-  if (!fin.fresnel_reflection) {
-    reflect_weight *= std::max(fin.reflection.max(), fin.reflection_min.max());
-    const double frac = std::abs(fin.reflection_falloff - 1) > kEpsilon
-                            ? std::pow(1 - cos_incidence, fin.reflection_falloff)
-                            : 1 - cos_incidence;
-    if (std::abs(frac) < kEpsilon) {
-      reflectivity = fin.reflection_min;
-    } else if (std::abs(frac - 1) < kEpsilon) {
-      reflectivity = fin.reflection;
+    // Reflectivity: the weight of the reflected ray and the colour it is mixed in with.
+    const double cos_incidence = -dot(ray.d, n);
+    double reflect_weight = weight * trans;
+    Color reflectivity;
+    if (!fin.fresnel_reflection) {
+      reflect_weight *= std::max(fin.reflection.max(), fin.reflection_min.max());
+      const double frac = std::abs(fin.reflection_falloff - 1) > kEpsilon
+                              ? std::pow(1 - cos_incidence, fin.reflection_falloff)
+                              : 1 - cos_incidence;
+      if (std::abs(frac) < kEpsilon) {
+        reflectivity = fin.reflection_min;
+      } else if (std::abs(frac - 1) < kEpsilon) {
+        reflectivity = fin.reflection;
+      } else {
+        reflectivity = fin.reflection * frac + fin.reflection_min * (1 - frac);
+      }
     } else {
-      reflectivity = fin.reflection * frac + fin.reflection_min * (1 - frac);
+      reflectivity = fresnel(fin.reflection, fin.reflection_min, cos_incidence,
+                             relative_ior(interiors, leaf.interior));
+      reflect_weight *= reflectivity.max();
     }
-  } else {
-    reflectivity = fresnel(fin.reflection, fin.reflection_min, cos_incidence,
-                           relative_ior(interiors, leaf.interior));
-    reflect_weight *= reflectivity.max();
-  }
-  metallic(reflectivity, fin.reflect_metallic, c, cos_incidence);
+    metallic(reflectivity, fin.reflect_metallic, c, cos_incidence);
+    reflections[layers++] = {n, reflectivity, reflect_weight, fin.reflection_exponent};
 
-  // A transparent surface shows less of its own colour.
-  const double att = world_.legacy_opacity() ? 1 - (pg.filter * c.max() + pg.transmit)
-                                             : 1 - pg.filter - pg.transmit;
-  Color result = c * fin.ambient * world_.ambient_light() * att + c * fin.emission * att;
-  if (fin.diffuse != 0 || fin.diffuse_back != 0 || fin.specular != 0 || fin.phong != 0) {
-    result += diffuse_light(ray, hit, n, pg, fin, att, level, interiors);
-  }
+    // A transparent layer shows less of its own colour.
+    const double att = world_.legacy_opacity() ? 1 - (pg.filter * c.max() + pg.transmit)
+                                               : 1 - pg.filter - pg.transmit;
+    Color lit = c * fin.ambient * world_.ambient_light() * att + c * fin.emission * att;
+    if (fin.diffuse != 0 || fin.diffuse_back != 0 || fin.specular != 0 || fin.phong != 0) {
+      lit += diffuse_light(ray, hit, n, pg, fin, att, level, interiors);
+    }
+    result += lit * filter;
 
-  Color filter = c * pg.filter + Color(pg.transmit);
-  if (fin.conserve_energy) {
-    const Color keep = Color(1) - reflectivity;
-    filter *= Color(std::min(keep.r, 1.0), std::min(keep.g, 1.0), std::min(keep.b, 1.0));
+    filter *= c * pg.filter + Color(pg.transmit);
+    if (fin.conserve_energy) {
+      const Color keep = Color(1) - reflectivity;
+      filter *= Color(std::min(keep.r, 1.0), std::min(keep.g, 1.0), std::min(keep.b, 1.0));
+    }
+    trans = std::min(1.0, std::abs(greyscale(filter)));
   }
-  const double trans = std::min(1.0, std::abs(greyscale(filter)));
 
   bool tir = false;
   if (trans > adc_) {
     Color refracted;
-    tir = refract(ray, hit, n, interiors, weight * max_abs(filter), level, refracted);
+    tir = refract(ray, hit, top_n, interiors, weight * max_abs(filter), level, refracted);
     // Light from beyond a surface the ray leaves fades with the way it came inside.
     if (interiors.contains(leaf.interior))
       refracted *= world_.interior(leaf.interior).fade(hit.t, false);
     result += tir ? refracted : refracted * filter;
   }
-  if (!tir && !reflectivity.is_black()) {
-    const Color r = reflect(ray, hit, n, interiors, reflect_weight, level);
-    result +=
-        reflectivity * (fin.reflection_exponent != 1 ? pow_color(r, fin.reflection_exponent) : r);
+  // After total internal reflection the layers reflecting by the top normal already have.
+  for (std::size_t i = 0; i < layers; ++i) {
+    const LayerReflection& l = reflections[i];
+    if (l.reflectivity.is_black() || (tir && length(l.n - top_n) <= kEpsilon)) continue;
+    const Color r = reflect(ray, hit, l.n, interiors, l.weight, level);
+    result += l.reflectivity * (l.exponent != 1 ? pow_color(r, l.exponent) : r);
   }
   return result;
 }
@@ -230,6 +249,8 @@ Color Tracer::diffuse_light(const Ray& ray, const Hit& hit, Vec3 n, const RGBFT&
       double intensity =
           fin.brilliance != 1 ? std::pow(std::abs(cos_angle), fin.brilliance) : std::abs(cos_angle);
       intensity *= diffuse * att;
+      // POV-Ray draws a new random number for each; here it is the pixel sample's own.
+      if (fin.crand > 0) intensity -= random() * fin.crand;
       tmp += pg.rgb * colour * intensity;
     }
     // Fill lights (shadowless) and light from behind give no highlights.
@@ -277,14 +298,18 @@ void Tracer::point_shadow(Vec3 from, Vec3 to, Interiors interiors, Color& colour
                          colour = Color(0);
                          return false;
                        }
-                       const RGBFT pg = world_.pigment_at(*h.primitive, h.point);
-                       Color f = pg.rgb * pg.filter + Color(pg.transmit);
                        const std::uint32_t interior = h.primitive->interior;
                        const InteriorRecord& in = world_.interior(interior);
-                       if (in.caustics != 0) {
-                         Vec3 n = h.normal;
-                         if (dot(n, d) > 0) n = -n;
-                         f *= 1 + std::pow(std::abs(dot(n, d)), in.caustics);
+                       // Every layer filters the light (and fakes its caustics).
+                       Color f(1);
+                       for (const TextureRecord* l = &t; l; l = world_.below(*l)) {
+                         const RGBFT pg = world_.pigment_of(*l, h.point);
+                         f *= pg.rgb * pg.filter + Color(pg.transmit);
+                         if (in.caustics != 0) {
+                           Vec3 n = h.normal;
+                           if (dot(n, d) > 0) n = -n;
+                           f *= 1 + std::pow(std::abs(dot(n, d)), in.caustics);
+                         }
                        }
                        if (interiors.contains(interior)) f *= in.fade(h.t - last, true);
                        last = h.t;

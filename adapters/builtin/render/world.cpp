@@ -275,7 +275,9 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
     if (f.phong > 0) features.insert("phong");
     if (f.specular > 0) features.insert("specular");
     if (f.ambient.max() > 0 || f.emission.max() > 0) features.insert("ambient");
-    if (!t.solid) features.insert("patterns");
+    if (t.below >= 0) features.insert("layered_textures");
+    for (const TextureRecord* l = &t; l; l = below(*l))
+      if (!l->pigment.is_solid()) features.insert("patterns");
     // Classic terms the path model does not model (the engine notes them for path jobs).
     if (f.metallic != 0 || f.reflect_metallic != 0) features.insert("metallic");
     if (f.fresnel_reflection) features.insert("fresnel_reflection");
@@ -284,6 +286,7 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
       features.insert("variable_reflection");
     }
     if (f.reflection_exponent != 1) features.insert("reflection_exponent");
+    if (f.crand > 0) features.insert("crand");
     if (interiors_[p.interior].caustics != 0) features.insert("caustics");
     if (interiors_[p.interior].fade_distance != 0) features.insert("interior_fade");
     if (!t.opaque) features.insert(interiors_[p.interior].ior != 1 ? "refraction" : "transparency");
@@ -311,7 +314,33 @@ Color World::output_linear(Color w) const {
   return {f(w.r), f(w.g), f(w.b)};
 }
 
+// A layered texture is one record per layer, linked from the top down. Layers under an opaque
+// one never show and are left out.
 std::uint32_t World::texture_for(const Texture& texture, const Transform& world_pigment) {
+  const std::uint32_t top = layer_for(texture, world_pigment);
+  // Where the layers' patterns go: the top pigment's own transform undone, each layer's done.
+  const Transform& own = texture.pigment.transform;
+  const Transform placed = world_pigment * Transform{own.inv, own.fwd};
+  std::uint32_t above = top;
+  bool opaque = textures_[top].opaque;
+  for (const Texture& layer : texture.under) {
+    if (opaque) break;
+    const std::uint32_t r = layer_for(layer, placed * layer.pigment.transform);
+    textures_[above].below = static_cast<std::int32_t>(r);
+    opaque = textures_[r].opaque;
+    above = r;
+  }
+  if (textures_[top].below >= 0) {
+    // Light passes the whole stack only where no layer is opaque; the path model evaluates
+    // the stack per hit.
+    textures_[top].opaque = opaque;
+    textures_[top].solid = false;
+    materials_[top] = Material{};
+  }
+  return top;
+}
+
+std::uint32_t World::layer_for(const Texture& texture, const Transform& world_pigment) {
   TextureRecord r;
   r.pigment = texture.pigment;
   r.to_pattern = world_pigment.inv;
@@ -353,14 +382,28 @@ std::uint32_t World::interior_for(const Interior* interior) {
   return index;
 }
 
-RGBFT World::pigment_at(const Primitive& p, Vec3 point) const {
-  const TextureRecord& t = textures_[p.texture];
+RGBFT World::pigment_of(const TextureRecord& t, Vec3 point) const {
   if (t.solid) return {t.pigment.rgb, t.pigment.filter, t.pigment.transmit};
   return evaluate_pigment(t.pigment, t.to_pattern.point(point), color_space_);
 }
 
-Vec3 World::shading_normal(const Primitive& p, Vec3 point, Vec3 n) const {
-  const TextureRecord& t = textures_[p.texture];
+RGBFT World::pigment_at(const Primitive& p, Vec3 point) const {
+  const TextureRecord& top = textures_[p.texture];
+  if (top.below < 0) return pigment_of(top, point);
+  // Each layer shows through the ones above it: its opaque part, filtered by them.
+  Color seen(0), through(1);
+  for (const TextureRecord* t = &top; t; t = below(*t)) {
+    const RGBFT c = pigment_of(*t, point);
+    const double f = std::clamp(c.filter, 0.0, 1.0);
+    const double tr = std::clamp(c.transmit, 0.0, 1.0 - f);
+    seen += through * c.rgb * (1 - f - tr);
+    through *= c.rgb * f + Color(tr);
+  }
+  const double transmit = std::clamp(greyscale(through), 0.0, 1.0);
+  return {transmit < 1 ? seen / (1 - transmit) : Color(0), 0, transmit};
+}
+
+Vec3 World::shading_normal(const TextureRecord& t, Vec3 point, Vec3 n) const {
   return t.normal ? perturbed_normal(*t.normal, t.normal_space, point, n) : n;
 }
 

@@ -45,6 +45,7 @@ struct TextureRecord {
   bool opaque = true;            // POV-Ray's opaque flag: no filter or transmit anywhere
   std::optional<Normal> normal;  // a `normal { }` that tilts the shading normal
   Transform normal_space;        // the normal's pattern space -> world
+  std::int32_t below = -1;       // a layered texture's next layer down (-1: none)
 };
 
 struct InteriorRecord {
@@ -149,10 +150,20 @@ public:
   const InteriorRecord& interior(const Primitive& p) const { return interiors_[p.interior]; }
   double ior(std::uint32_t interior) const { return interiors_[interior].ior; }
   const InteriorRecord& interior(std::uint32_t interior) const { return interiors_[interior]; }
-  // The pigment of a leaf at a world point, in the scene's own colour values.
+  // A layered texture's next layer down, or null.
+  const TextureRecord* below(const TextureRecord& t) const {
+    return t.below < 0 ? nullptr : &textures_[static_cast<std::size_t>(t.below)];
+  }
+  // The pigment of one layer at a world point, in the scene's own colour values.
+  RGBFT pigment_of(const TextureRecord& t, Vec3 point) const;
+  // The pigment of a leaf at a world point; of a layered texture, the layers seen through each
+  // other as one colour (its filtering as plain transmission), for the path model.
   RGBFT pigment_at(const Primitive& p, Vec3 point) const;
-  // The shading normal at a hit: `n` (unit, either side) tilted by the texture's `normal { }`.
-  Vec3 shading_normal(const Primitive& p, Vec3 point, Vec3 n) const;
+  // The shading normal at a hit: `n` (unit, either side) tilted by the layer's `normal { }`.
+  Vec3 shading_normal(const TextureRecord& t, Vec3 point, Vec3 n) const;
+  Vec3 shading_normal(const Primitive& p, Vec3 point, Vec3 n) const {
+    return shading_normal(textures_[p.texture], point, n);
+  }
   // The path model's material at a hit (colours linear).
   Material material_at(const Primitive& p, Vec3 point) const;
   const Material& material(const Primitive& p) const { return materials_[p.texture]; }
@@ -205,6 +216,7 @@ private:
   // The shape of a leaf in world space; false when there is none (a degenerate triangle).
   bool leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p);
   std::uint32_t texture_for(const Texture& texture, const Transform& world_pigment);
+  std::uint32_t layer_for(const Texture& texture, const Transform& world_pigment);
   std::uint32_t interior_for(const Interior* interior);
   Material make_material(const RGBFT& pigment, const Finish& finish,
                          const InteriorRecord& in) const;

@@ -197,10 +197,12 @@ void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
       if (!o.texture->normal) o.texture->normal = Normal{};
       parse_normal(*o.texture->normal, t);
     } else if (t.is("texture")) {
+      // A texture given to an object that has one already (its own, or a declared object's)
+      // goes on top of it, as in POV-Ray.
       Texture tex = default_texture_;
       parse_texture(tex, t);
-      o.texture = tex;
-      if (peek().is("texture")) fail(peek(), "layered textures" + std::string(outside_subset()));
+      if (o.texture) layer_texture(tex, std::move(*o.texture), t);
+      o.texture = std::move(tex);
     } else if (t.is("interior")) {
       if (!o.interior) o.interior = Interior{};
       parse_interior(*o.interior, t);

@@ -781,9 +781,15 @@ Value Parser::declared_value(const Token& d, const Token& name) {
     v.kind = Value::Kind::Texture;
     v.texture = default_texture_;
     parse_texture(v.texture, next());
-    // raw_peek: a directive after the value belongs to what follows the declaration.
-    if (raw_peek().is("texture"))
-      fail(raw_peek(), "layered textures" + std::string(outside_subset()));
+    // A layered texture: more texture { } blocks, each on top of the ones before. raw_peek:
+    // a directive after the value belongs to what follows the declaration.
+    while (raw_peek().is("texture")) {
+      const Token at = next();
+      Texture top = default_texture_;
+      parse_texture(top, at);
+      layer_texture(top, std::move(v.texture), at);
+      v.texture = std::move(top);
+    }
   } else if (t.is("interior")) {
     v.kind = Value::Kind::Interior;
     parse_interior(v.interior, next());

@@ -250,6 +250,8 @@ private:
   void parse_normal(Normal& normal, const Token& keyword);
   void parse_finish(Finish& finish, const Token& keyword);
   void parse_texture(Texture& texture, const Token& keyword);
+  // `texture { A } texture { B }`: B goes on top of A (and of A's own layers).
+  void layer_texture(Texture& top, Texture below, const Token& at);
   void parse_interior(Interior& interior, const Token& keyword);
   void parse_color_map(std::vector<ColorMapEntry>& map, const Token& keyword);
   void parse_image_map(Pigment& p, const Token& keyword);

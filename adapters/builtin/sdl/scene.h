@@ -121,16 +121,25 @@ struct Finish {
   double reflect_metallic = 0;
   bool fresnel_reflection = false;
   bool conserve_energy = false;
+  double crand = 0;  // graininess: each light's diffuse term less a random part of it
 };
+
+// The most layers a layered texture may have (the classic model keeps one reflection per
+// layer on the stack).
+constexpr std::size_t kMaxTextureLayers = 16;
 
 struct Texture {
   Pigment pigment;
   Finish finish;
   std::optional<Normal> normal;
+  // A layered texture: the layers under this one, the nearest first. POV-Ray puts the texture
+  // written last on top; a lower layer shows where the ones above it filter or transmit.
+  std::vector<Texture> under;
   // Moves the texture's patterns (a transform of the texture or of its object).
   void transform_by(const Transform& t) {
     pigment.transform = t * pigment.transform;
     if (normal) normal->pattern.transform = t * normal->pattern.transform;
+    for (Texture& layer : under) layer.transform_by(t);
   }
 };
 

@@ -498,6 +498,10 @@ void Parser::parse_finish(Finish& f, const Token& keyword) {
       f.reflection_exponent = 1 / e;
     } else if (t.is("conserve_energy")) {
       f.conserve_energy = true;
+    } else if (t.is("crand")) {
+      const Token at = peek();
+      f.crand = parse_float();
+      if (!(f.crand >= 0)) fail(at, "'crand' must not be negative");
     } else {
       unexpected(t, "in 'finish'");
     }
@@ -542,6 +546,15 @@ void Parser::parse_texture(Texture& tex, const Token& keyword) {
   }
 }
 
+void Parser::layer_texture(Texture& top, Texture below, const Token& at) {
+  std::vector<Texture> rest = std::move(below.under);
+  below.under.clear();
+  top.under.push_back(std::move(below));
+  for (Texture& layer : rest) top.under.push_back(std::move(layer));
+  if (top.under.size() + 1 > kMaxTextureLayers)
+    fail(at, "a layered texture of more than " + std::to_string(kMaxTextureLayers) + " layers");
+}
+
 // noise_generator 1, 2 or 3: which of POV-Ray's Perlin noises a pattern uses. Read and checked;
 // the built-in engine's noise is its own (not POV-Ray's tables) whichever is named.
 void Parser::parse_noise_generator() {
@@ -563,10 +576,10 @@ void Parser::parse_material(MaterialSpec& m, const Token& keyword) {
     if (const Value* v = find_of_kind(t, Value::Kind::Material); v && first) {
       m = v->material;
     } else if (t.is("texture")) {
-      Texture tex = m.texture ? *m.texture : default_texture_;
+      Texture tex = default_texture_;
       parse_texture(tex, t);
-      m.texture = tex;
-      if (peek().is("texture")) fail(peek(), "layered textures" + std::string(outside_subset()));
+      if (m.texture) layer_texture(tex, std::move(*m.texture), t);
+      m.texture = std::move(tex);
     } else if (t.is("interior")) {
       if (!m.interior) m.interior = Interior{};
       parse_interior(*m.interior, t);
