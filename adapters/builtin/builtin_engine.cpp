@@ -264,7 +264,7 @@ void BuiltinEngine::load_frame(int frame) {
     std::string unmodelled;
     for (const char* f : {"metallic", "fresnel_reflection", "variable_reflection",
                           "reflection_exponent", "caustics", "interior_fade", "normal_patterns",
-                          "layered_textures", "crand"}) {
+                          "layered_textures", "crand", "fog"}) {
       if (features_.count(f)) unmodelled += std::string(unmodelled.empty() ? "" : ", ") + f;
     }
     if (!unmodelled.empty()) {

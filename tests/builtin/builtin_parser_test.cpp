@@ -807,7 +807,7 @@ TEST(BuiltinParser, ArrayMistakesSayWhatAndWhere) {
 
 TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
   for (const char* s :
-       {"sphere { 0, 1 normal { bumps bump_map { } } }", "fog { }", "isosurface { }",
+       {"sphere { 0, 1 normal { bumps bump_map { } } }", "rainbow { }", "isosurface { }",
         "sphere { 0, 1 interior { media { } } }", "text { ttf \"a.ttf\" \"A\" 1, 0 }",
         "sphere { 0, 1 finish { irid { 0.3 } } }", "sphere { 0, 1 pigment { hexagon } }",
         "sphere { 0, 1 pigment { gradient y warp { repeat x } } }", "camera { fisheye }",
@@ -856,6 +856,37 @@ object { Ball texture { pigment { rgbt <0.5, 0.5, 0.5, 0.5> } } scale 2 }
   EXPECT_NE(parse_error(many + " }").find("more than 16 layers"), std::string::npos);
   EXPECT_NE(parse_error("sphere { 0, 1 finish { crand -1 } }").find("'crand' must not be negative"),
             std::string::npos);
+}
+
+TEST(BuiltinParser, FogReadsBothTypesAndTurnsItsUpVector) {
+  Parser p;
+  const Scene s = parse(R"(
+#declare C = rgbf <0.5, 0.6, 0.7, 0.2>;
+fog { distance 10 color rgbt <0.1, 0.2, 0.3, 0.4> }
+fog { fog_type 2 C 5 fog_offset 1 fog_alt 0.5 up <0, 2, 0> rotate z*90 turbulence 0.3 octaves 20 }
+sphere { 0, 1 hollow } sphere { 0, 1 hollow off }
+)",
+                        p);
+  ASSERT_EQ(s.fogs.size(), 2u);
+  EXPECT_EQ(s.fogs[0].type, 1);
+  EXPECT_DOUBLE_EQ(s.fogs[0].distance, 10);
+  EXPECT_DOUBLE_EQ(s.fogs[0].colour.transmit, 0.4);
+  EXPECT_FALSE(s.fogs[0].turbulent);
+  const FogSpec& g = s.fogs[1];
+  EXPECT_EQ(g.type, 2);
+  EXPECT_DOUBLE_EQ(g.distance, 5);  // the old bare-number form
+  EXPECT_DOUBLE_EQ(g.colour.filter, 0.2);
+  EXPECT_DOUBLE_EQ(g.alt, 0.5);
+  EXPECT_NEAR(g.up.x, -1, 1e-12);  // unit length, turned by the rotation
+  EXPECT_NEAR(g.up.y, 0, 1e-12);
+  EXPECT_TRUE(g.turbulent);
+  EXPECT_EQ(g.octaves, 10);  // POV-Ray's limit
+  EXPECT_TRUE(*s.objects[0].hollow);
+  EXPECT_FALSE(*s.objects[1].hollow);
+  EXPECT_EQ(parse_error("fog { fog_type 3 }"),
+            "scene.pov:1:16: 'fog_type' must be 1 (constant) or 2 (ground fog)");
+  EXPECT_EQ(parse_error("fog { fog_type 2 distance 3 }"),
+            "scene.pov:1:1: a ground fog (fog_type 2) needs a 'fog_alt' other than 0");
 }
 
 TEST(BuiltinParser, UnknownIdentifiersSuggestDeclaredOnes) {

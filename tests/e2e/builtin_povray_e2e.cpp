@@ -336,6 +336,20 @@ sphere { <0, 0.7, 0.3>, 0.7 texture { T_Gold_3B } }
 sphere { <1.6, 0.7, 0>, 0.7 texture { Glass } interior { I_Glass1 } }
 box { <-0.4, 0.01, -1.9>, <0.4, 0.5, -1.3> texture { T_Copper_2A } }
 )"},
+    {"fog", "fog: constant and ground fog together, filter and transmit, up rotated; no fog "
+     "inside a refracting sphere, fog inside a hollow one",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 1.5, -6> look_at <0, 0.8, 0> angle 55 right x*image_width/image_height }
+light_source { <4, 7, -5> color rgb 1 }
+background { rgb <0.2, 0.3, 0.6> }
+fog { distance 12 color rgbf <0.8, 0.8, 0.9, 0.3> }
+fog { fog_type 2 distance 3 color rgbt <0.9, 0.7, 0.6, 0.1> fog_offset 0.3 fog_alt 0.5 up <0, 1, 0.1> rotate z*5 }
+plane { y, 0 pigment { checker rgb 1 rgb 0.3 } }
+sphere { <-1.5, 0.8, 0>, 0.8 pigment { rgb <1, 0.3, 0.2> } finish { phong 0.8 reflection 0.3 } }
+sphere { <1.2, 0.8, 2>, 0.8 pigment { rgbf <0.7, 1, 0.7, 0.8> } interior { ior 1.4 } }
+sphere { <0.3, 0.5, -1.5>, 0.5 pigment { rgbt <0.3, 0.3, 1, 0.6> } hollow }
+)"},
     {"layers",
      "layered textures: declared, on a declared object, reflecting layers, patterned and "
      "transparent layers over each other, shadows through layers",

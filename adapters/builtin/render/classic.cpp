@@ -22,6 +22,7 @@ constexpr double kMinIsectDepth = 1e-4;
 constexpr double kShadowTolerance = 1e-3;
 constexpr double kMaxDistance = 1e7;
 constexpr double kEpsilon = 1e-10;
+constexpr double kMissDepth = 2e10;  // how far away POV-Ray's fog puts what a ray misses
 
 constexpr std::uint32_t kFirstRandomDimension = 4;  // 0-1 pixel position, 2-3 lens
 
@@ -98,13 +99,23 @@ public:
     if (level >= max_level_ || weight < adc_) return Color(0);
     Hit hit;
     if (!world_.intersect(ray, min_depth_, max_distance_, hit, skip)) {
-      return world_.sky_raw(ray.d);
+      const Color sky = world_.sky_raw(ray.d);
+      return fog_visible(interiors) ? world_.fogged(ray, kMissDepth, sky) : sky;
     }
-    return shade(ray, hit, interiors, weight, continued ? level : level + 1);
+    const Color c = shade(ray, hit, interiors, weight, continued ? level : level + 1);
+    return fog_visible(interiors) ? world_.fogged(ray, hit.t, c) : c;
   }
 
 private:
   double random() { return sampler_.get(dimension_++); }
+  // Fog is seen along a ray outside every object, or inside hollow ones only (POV-Ray's
+  // hollow rays).
+  bool fog_visible(const Interiors& interiors) const {
+    if (!world_.has_fog()) return false;
+    for (int i = 0; i < interiors.n; ++i)
+      if (!world_.interior(interiors.v[i]).hollow) return false;
+    return true;
+  }
 
   Color shade(const Ray& ray, const Hit& hit, const Interiors& interiors, double weight, int level);
   Color diffuse_light(const Ray& ray, const Hit& hit, Vec3 n, const RGBFT& pigment,

@@ -209,6 +209,20 @@ double turbulence_sum(Vec3 p, int octaves, double omega, double lambda) {
   return sum;
 }
 
+}  // namespace
+
+double turbulence_value(Vec3 p, int octaves, double omega, double lambda) {
+  double sum = 0, scale = 1, amp = 1;
+  for (int i = 0; i < octaves; ++i) {
+    sum += noise(p * scale) * amp;
+    scale *= lambda;
+    amp *= omega;
+  }
+  return sum;
+}
+
+namespace {
+
 // The crackle pattern: one random point per unit cell; `form` weighs the distances to the
 // nearest three (POV-Ray's default <-1, 1, 0>: the second nearest minus the nearest).
 double crackle(Vec3 p, Vec3 form) {
@@ -356,8 +370,6 @@ double pattern_value(const Pigment& pg, Vec3 p) {
   v = wrap_value(v * pg.frequency + pg.phase);
   return apply_wave(pg, v);
 }
-
-namespace {}  // namespace
 
 RGBFT evaluate_pigment(const Pigment& pg, Vec3 p, const ColorSpace& space) {
   switch (pg.pattern) {

@@ -23,6 +23,10 @@ RGBFT evaluate_pigment(const Pigment& pigment, Vec3 p, const ColorSpace& space);
 // space: turbulence, frequency, phase and wave applied, what its map is read at.
 double pattern_value(const Pigment& pattern, Vec3 p);
 
+// POV-Ray's scalar turbulence: noise values in [0, 1] summed over the octaves, each lambda
+// times finer and omega times weaker (our own noise, not POV-Ray's tables).
+double turbulence_value(Vec3 p, int octaves, double omega, double lambda);
+
 // The normal `n` (unit, world space) at `point` tilted by a `normal { }`; `space` maps the
 // normal's pattern space to world space.
 Vec3 perturbed_normal(const Normal& normal, const Transform& space, Vec3 point, Vec3 n);

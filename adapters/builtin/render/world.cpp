@@ -93,6 +93,8 @@ struct World::Inherited {
   const Texture* texture = nullptr;  // with its pigment placed by `texture_world`
   Transform texture_world;
   std::int64_t interior = -1;  // index into interiors_, -1: none yet
+  const Interior* interior_spec = nullptr;
+  bool hollow = false;
   std::uint8_t flags = kCastsShadow;
   bool invert = false;
   bool in_csg = false;  // inside an intersection, difference or merge
@@ -145,6 +147,9 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
     }
     features.insert("sky_sphere");
   }
+  for (const FogSpec& f : scene.fogs)
+    if (std::abs(f.distance) > 1e-10) fogs_.push_back(f);  // POV-Ray skips a fog of distance 0
+  if (!fogs_.empty()) features.insert("fog");
   if (scene.camera.aperture > 0) features.insert("depth_of_field");
   if (scene.camera.type == CameraSpec::Type::Orthographic) features.insert("orthographic");
   for (const LightSpec& l : scene.lights) {
@@ -364,11 +369,13 @@ std::uint32_t World::layer_for(const Texture& texture, const Transform& world_pi
   return static_cast<std::uint32_t>(textures_.size() - 1);
 }
 
-std::uint32_t World::interior_for(const Interior* interior) {
+std::uint32_t World::interior_for(const Interior* interior, bool hollow) {
   if (interior) {
-    if (auto it = interior_index_.find(interior); it != interior_index_.end()) return it->second;
+    auto it = interior_index_.find({interior, hollow});
+    if (it != interior_index_.end()) return it->second;
   }
   InteriorRecord r;
+  r.hollow = hollow;
   if (interior) {
     r.ior = interior->ior;
     r.caustics = interior->caustics;
@@ -378,7 +385,7 @@ std::uint32_t World::interior_for(const Interior* interior) {
   }
   interiors_.push_back(r);
   const auto index = static_cast<std::uint32_t>(interiors_.size() - 1);
-  if (interior) interior_index_[interior] = index;
+  if (interior) interior_index_[{interior, hollow}] = index;
   return index;
 }
 
@@ -469,10 +476,11 @@ World::Inherited World::inherit(const ObjectNode& o, const Transform& parent,
     in.texture = &*o.texture;
     in.texture_world = parent * o.texture->pigment.transform;
   }
-  if (o.interior) {
-    in.interior = interior_for(&*o.interior);
-  } else if (in.interior < 0) {
-    in.interior = interior_for(nullptr);  // every object has an interior in POV-Ray
+  if (o.hollow) in.hollow = *o.hollow;
+  if (o.interior) in.interior_spec = &*o.interior;
+  if (o.interior || o.hollow || in.interior < 0) {
+    // Every object has an interior in POV-Ray.
+    in.interior = interior_for(in.interior_spec, in.hollow);
   }
   if (o.no_shadow) in.flags &= ~kCastsShadow;
   if (o.no_image) in.flags |= kNoImage;
@@ -792,6 +800,43 @@ Color World::visibility(Vec3 from, Vec3 to, bool refractors_block) const {
     return !through.is_black();
   });
   return through;
+}
+
+// POV-Ray's fog along a ray segment of length `depth` from ray.o (ray.d unit): each fog lets
+// through exp(-depth x density / distance) of what lies behind (never less than its colour's
+// transmit, tinted by its filter) and adds its colour for the rest. Ground fog's density is 1
+// below fog_offset and 1 / (1 + h^2) at h fog_alts above it, integrated along the segment;
+// turbulence thins a fog by up to turb_depth, less with distance.
+Color World::fogged(const Ray& ray, double depth, Color colour) const {
+  Color through(1), added(0);
+  for (const FogSpec& f : fogs_) {
+    double width = depth, density = 1;
+    const Vec3 p1 = ray.o, p2 = ray.o + ray.d * width;
+    if (f.type == 2) {
+      const double start = (dot(p1, f.up) - f.offset) / f.alt;
+      const double end = (dot(p2, f.up) - f.offset) / f.alt;
+      if (start <= 0) {
+        density = end <= 0 ? 1 : (std::atan(end) - start) / (end - start);
+      } else if (end <= 0) {
+        density = (std::atan(start) - end) / (start - end);
+      } else {
+        const double delta = start - end;
+        density = std::abs(delta) > 1e-10 ? (std::atan(start) - std::atan(end)) / delta
+                                           : 1 / (start * start + 1);
+      }
+    }
+    if (f.turbulent) {
+      const Vec3 mid = (p1 + p2) * 0.5;
+      const Vec3 p(mid.x * f.turbulence.x, mid.y * f.turbulence.y, mid.z * f.turbulence.z);
+      const double k = std::exp(-width / f.distance);
+      width *= 1 - k * std::min(1.0, turbulence_value(p, f.octaves, f.omega, f.lambda) *
+                                         f.turb_depth);
+    }
+    const double att = std::max(std::exp(-width * density / f.distance), f.colour.transmit);
+    through *= (Color(1 - f.colour.filter) + f.colour.rgb * f.colour.filter) * att;
+    added += f.colour.rgb * (1 - att);
+  }
+  return added + through * colour;
 }
 
 Color World::escape_radiance(Vec3 d) const { return sky_ ? linear(sky_raw(d)) : background_; }

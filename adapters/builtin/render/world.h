@@ -53,6 +53,7 @@ struct InteriorRecord {
   double caustics = 0;
   double fade_distance = 0, fade_power = 0;
   Color fade_colour{0};
+  bool hollow = false;  // fog is seen inside
   // POV-Ray's attenuation of light that travelled `d` inside (1: no fading).
   Color fade(double d, bool shadow) const;
 };
@@ -173,6 +174,9 @@ public:
   Color escape_radiance(Vec3 d) const;
   // What a ray escaping in direction d sees in the classic model (sky_sphere over background).
   Color sky_raw(Vec3 d) const;
+  // Classic model: `colour`, seen at `depth` along `ray`, through the scene's fogs.
+  bool has_fog() const { return !fogs_.empty(); }
+  Color fogged(const Ray& ray, double depth, Color colour) const;
   bool has_sky_sphere() const { return sky_.has_value(); }
   Color linear(Color c) const;  // scene colour -> linear, as the path model reads it
 
@@ -217,7 +221,7 @@ private:
   bool leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p);
   std::uint32_t texture_for(const Texture& texture, const Transform& world_pigment);
   std::uint32_t layer_for(const Texture& texture, const Transform& world_pigment);
-  std::uint32_t interior_for(const Interior* interior);
+  std::uint32_t interior_for(const Interior* interior, bool hollow);
   Material make_material(const RGBFT& pigment, const Finish& finish,
                          const InteriorRecord& in) const;
 
@@ -226,7 +230,7 @@ private:
   std::vector<TextureRecord> textures_;
   std::vector<Material> materials_;  // per texture, for solid pigments
   std::vector<InteriorRecord> interiors_;
-  std::map<const Interior*, std::uint32_t> interior_index_;
+  std::map<std::pair<const Interior*, bool>, std::uint32_t> interior_index_;
   std::vector<Primitive> primitives_;  // bounded, in BVH leaf order
   std::vector<Primitive> unbounded_;   // planes and unbounded CSG: tested one by one
   Geometry geometry_;
@@ -234,6 +238,7 @@ private:
   Color background_;
   RGBFT background_raw_;
   std::optional<SkySphere> sky_;
+  std::vector<FogSpec> fogs_;
   std::vector<Matrix34> sky_to_pattern_;
   double gamma_ = 1;
   bool gamma_correction_ = true;

@@ -232,8 +232,8 @@ void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
         parse_float();
       }
     } else if (t.is("hollow")) {
-      // Only media care whether an object is hollow, and media are outside the subset.
-      if (starts_expression(peek())) parse_float();
+      // Fog is seen only along rays outside objects, or inside hollow ones.
+      o.hollow = !starts_expression(peek()) || std::abs(parse_float()) > kEpsilon;
     } else if (t.is("open") &&
                (o.kind == ObjectNode::Kind::Cylinder || o.kind == ObjectNode::Kind::Cone)) {
       o.open = true;

@@ -225,6 +225,7 @@ private:
   void parse_global_settings(const Token& keyword);
   void parse_background(const Token& keyword);
   void parse_sky_sphere(const Token& keyword, SkySphere* declaring = nullptr);
+  void parse_fog(const Token& keyword);
   // Transforms: translate, rotate, scale, matrix, transform; false if `t` is none of them.
   bool parse_transform_item(const Token& t, Transform& out);
   void parse_transform_block(Transform& out, const Token& keyword);

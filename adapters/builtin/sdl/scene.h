@@ -210,6 +210,7 @@ struct ObjectNode {
   bool no_shadow = false, no_image = false, no_reflection = false;
   bool inverse = false;
   bool double_illuminate = false;
+  std::optional<bool> hollow;  // unset: as the enclosing CSG (POV-Ray's default: not hollow)
   bool is_csg() const {
     return kind == Kind::Union || kind == Kind::Merge || kind == Kind::Intersection ||
            kind == Kind::Difference;
@@ -256,6 +257,21 @@ struct SkySphere {
   Transform transform;
 };
 
+// A `fog { }`: POV-Ray's constant fog (fog_type 1) or ground fog (2), which thins out above
+// `fog_offset` over `fog_alt` along `up`; `turbulence` varies its density.
+struct FogSpec {
+  int type = 1;
+  double distance = 0;
+  RGBFT colour;  // filter tints what is seen through the fog; transmit is its least clarity
+  double offset = 0, alt = 0;
+  Vec3 up{0, 1, 0};
+  bool turbulent = false;
+  Vec3 turbulence{0, 0, 0};
+  double turb_depth = 0.5;
+  int octaves = 6;
+  double omega = 0.5, lambda = 2;
+};
+
 struct GlobalSettings {
   std::optional<double> assumed_gamma;
   std::optional<int> max_trace_level;
@@ -271,6 +287,7 @@ struct Scene {
   std::vector<ObjectNode> objects;
   RGBFT background;
   std::optional<SkySphere> sky_sphere;
+  std::vector<FogSpec> fogs;
   Texture default_texture;  // #default, for objects that have no texture
   GlobalSettings globals;
   double version = 3.7;        // the #version in force at the end of the scene

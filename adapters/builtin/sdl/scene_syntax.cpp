@@ -60,6 +60,8 @@ void Parser::parse_scene_item(const Token& t) {
     parse_background(t);
   } else if (t.is("sky_sphere")) {
     parse_sky_sphere(t);
+  } else if (t.is("fog")) {
+    parse_fog(t);
   } else if (t.is("default")) {
     default_directive(t);  // POV-Ray still reads the old `default { }` without '#'
 
@@ -270,6 +272,70 @@ void Parser::parse_background(const Token& keyword) {
   const Token t = next();
   if (t.kind == TokenKind::End) unterminated(keyword);
   if (!t.is("}")) unexpected(t, "in 'background'");
+}
+
+// fog { fog_type distance colour fog_offset fog_alt up turbulence turb_depth octaves omega
+// lambda transforms }. As in POV-Ray, transforms turn only the `up` vector.
+void Parser::parse_fog(const Token& keyword) {
+  expect_symbol("{", keyword);
+  FogSpec fog;
+  for (;;) {
+    if (starts_color(peek())) {
+      fog.colour = parse_rgbft();
+      continue;
+    }
+    if (starts_expression(peek())) {
+      // A colour identifier is the fog's colour; a bare number its distance (POV-Ray's old
+      // syntax).
+      const Numeric n = parse_expression();
+      if (n.is_float())
+        fog.distance = n.c[0];
+      else
+        fog.colour = {{n.c[0], n.c[1], n.c[2]}, n.c[3], n.c[4]};
+      continue;
+    }
+    const Token t = next();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) break;
+    Transform tr;
+    if (t.is("fog_type")) {
+      const Token at = peek();
+      const double v = parse_float();
+      if (!(v == 1 || v == 2)) fail(at, "'fog_type' must be 1 (constant) or 2 (ground fog)");
+      fog.type = static_cast<int>(v);
+    } else if (t.is("distance")) {
+      fog.distance = parse_float();
+    } else if (t.is("fog_offset")) {
+      fog.offset = parse_float();
+    } else if (t.is("fog_alt")) {
+      fog.alt = parse_float();
+    } else if (t.is("up")) {
+      fog.up = parse_vector();
+    } else if (t.is("turbulence")) {
+      fog.turbulent = true;
+      fog.turbulence = parse_vector();
+    } else if (t.is("turb_depth")) {
+      fog.turb_depth = parse_float();
+    } else if (t.is("octaves")) {
+      fog.turbulent = true;
+      fog.octaves = std::clamp(static_cast<int>(parse_float()), 1, 10);
+    } else if (t.is("omega")) {
+      fog.turbulent = true;
+      fog.omega = parse_float();
+    } else if (t.is("lambda")) {
+      fog.turbulent = true;
+      fog.lambda = parse_float();
+    } else if (parse_transform_item(t, tr)) {
+      fog.up = tr.fwd.vector(fog.up);
+    } else {
+      unexpected(t, "in 'fog'");
+    }
+  }
+  const double len = length(fog.up);
+  if (!(len > 0)) fail(keyword, "the fog's 'up' vector has no length");
+  fog.up = fog.up / len;
+  if (fog.type == 2 && fog.alt == 0) fail(keyword, "a ground fog (fog_type 2) needs a 'fog_alt' other than 0");
+  scene_.fogs.push_back(fog);
 }
 
 void Parser::parse_sky_sphere(const Token& keyword, SkySphere* declaring) {
