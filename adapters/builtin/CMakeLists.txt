@@ -14,6 +14,7 @@ add_library(dispatcher_builtin STATIC
   sdl/macros.cpp
   sdl/object_syntax.cpp
   sdl/parser.cpp
+  geometry/polynomial.cpp
   render/patterns.cpp
   render/photon_map.cpp
   render/sampling.cpp

@@ -250,6 +250,11 @@ World world_of(const std::string& text) {
                32, 24);
 }
 
+// A torus of radii 1 and 0.3 as POV-Ray's quartic: (x^2 + y^2 + z^2 + 0.91)^2 = 4 (x^2 + z^2).
+const char* const kTorusQuartic =
+    "<1, 0, 0, 0, 2, 0, 0, 2, 0, -2.18, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,"
+    " 1, 0, 0, 2, 0, 1.82, 0, 0, 0, 0, 1, 0, -2.18, 0, 0.8281>";
+
 double hit_t(const World& w, Ray r) {
   Hit h;
   return w.intersect(r, 0, kInfinity, h) ? h.t : kInfinity;
@@ -306,6 +311,10 @@ TEST(BuiltinShapes, SpawnedRaysLeaveEveryKindOfSurface) {
       "cone { <0, -1, 0>, 1, <0, 1, 0>, 0.2 rotate z*40 translate -x*3 }\n"
       "disc { 0, <1, 2, 3>, 1, 0.3 translate y*3 }\n"
       "torus { 1, 0.25 rotate x*60 translate -y*3 }\n"
+      "intersection { quadric { <1, 2, 1>, <0.5, 0, 0>, <0, 0, 0.3>, -1 } sphere { 0, 3 }\n"
+      "  translate <3, 3, 0> }\n"
+      "intersection { quartic { " + std::string(kTorusQuartic) + " } sphere { 0, 1.5 }\n"
+      "  rotate z*30 translate <-3, 3, 0> }\n"
       "plane { <0.2, 1, 0.1>, -6 }\n"
       "difference { box { -1, 1 } sphere { 0, 1.3 } rotate y*30 translate z*3 }\n"
       "mesh2 { vertex_vectors { 4, <-1,0,-1>, <1,0.3,-1>, <1,0,1>, <-1,0.2,1> }\n"
@@ -358,6 +367,49 @@ TEST(BuiltinShapes, ShadowRaysStopShortOfTheirTarget) {
     EXPECT_EQ(lit, 2000) << "box at " << far;
     // Through the sphere: blocked.
     EXPECT_TRUE(w.visibility({far, 3, far + 3}, {far, 3, far + 7}).is_black());
+  }
+}
+
+// The polynomial solver finds what the torus' own solver finds, on the torus written as a
+// quartic, and a quadric sphere where the sphere is.
+TEST(BuiltinShapes, PolynomialSurfacesMatchTheShapesTheyDescribe) {
+  const World torus = world_of("torus { 1, 0.3 }");
+  const World quartic = world_of("quartic { " + std::string(kTorusQuartic) + " sturm }");
+  const World ball = world_of("sphere { <0.2, 0, 0>, 1.5 }");
+  const World quadric = world_of("quadric { <1, 1, 1>, <0, 0, 0>, <-0.4, 0, 0>, -2.21 }");
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int hits = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const Ray r{{u(rng) * 3, u(rng) * 3, -4}, normalize(Vec3(u(rng) * 0.5, u(rng) * 0.5, 1))};
+    for (const auto* pair : {&torus, &ball}) {
+      const World& exact = *pair;
+      const World& poly = pair == &torus ? quartic : quadric;
+      Hit a, b;
+      const bool ha = exact.intersect(r, 0, kInfinity, a), hb = poly.intersect(r, 0, kInfinity, b);
+      if (ha != hb) {
+        // Only a ray grazing the surface may be seen by one solver and not the other.
+        EXPECT_LT(std::abs(dot(ha ? a.geometric_normal : b.geometric_normal, r.d)), 1e-3) << i;
+        continue;
+      }
+      if (!ha) continue;
+      ++hits;
+      EXPECT_NEAR(a.t, b.t, 1e-9) << i;
+      EXPECT_NEAR(dot(a.geometric_normal, b.geometric_normal), 1, 1e-9) << i;
+    }
+  }
+  EXPECT_GT(hits, 500);
+  // Inside where the polynomial is negative: in the tube, not in the hole.
+  EXPECT_TRUE(inside(quartic.unbounded_primitives().at(0), quartic.geometry(), {1, 0, 0}));
+  EXPECT_FALSE(inside(quartic.unbounded_primitives().at(0), quartic.geometry(), {0, 0, 0}));
+  // A poly of order 5 is outside the subset, named where it is.
+  Parser p;
+  try {
+    p.parse_string("poly { 5, <1> }", "scene.pov");
+    ADD_FAILURE() << "order 5 accepted";
+  } catch (const std::exception& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("scene.pov:1:8: a 'poly' of order 5 is outside", 0), 0u)
+        << e.what();
   }
 }
 

@@ -126,7 +126,7 @@ Vec3 cone_normal(Vec3 base, Vec3 cap, double r1, double r2, bool open, Vec3 p) {
 
 // Outward normal (not normalised, not flipped for inverse) of a shape that is intersected in
 // its own space, at a point q of that space.
-Vec3 local_normal(const Primitive& p, Vec3 q) {
+Vec3 local_normal(const Primitive& p, const Geometry& g, Vec3 q) {
   switch (p.type) {
     case ShapeType::TransformedSphere:
       return q - p.a;
@@ -140,6 +140,8 @@ Vec3 local_normal(const Primitive& p, Vec3 q) {
       return p.b;
     case ShapeType::Torus:
       return torus_normal(p.radius, p.radius2, q);
+    case ShapeType::Poly:
+      return g.polys[p.extra]->gradient(q);
     default:
       return {0, 0, 1};
   }
@@ -207,6 +209,8 @@ int leaf_roots(const Primitive& p, const Geometry& g, const Ray& r, double t[4])
     }
     case ShapeType::Torus:
       return torus_roots(p.radius, p.radius2, l.o, l.d, t);
+    case ShapeType::Poly:
+      return polynomial_roots(*g.polys[p.extra], l.o, l.d, t);
     case ShapeType::Csg:
       return 0;
   }
@@ -248,6 +252,9 @@ bool inside(const Primitive& p, const Geometry& g, Vec3 point) {
       in = rho * rho + q.y * q.y < p.radius2 * p.radius2;
       break;
     }
+    case ShapeType::Poly:
+      in = g.polys[p.extra]->value(q) < 0;
+      break;
     case ShapeType::Triangle:
     case ShapeType::SmoothTriangle:
     case ShapeType::Disc:
@@ -332,7 +339,7 @@ SurfacePoint box_point(Vec3 lo, Vec3 hi, const Ray& r, double t) {
 // shape's implicit function divided by its gradient's length (first order), plus a bound on
 // the rounding of evaluating it. Planes, discs, cylinders, cones and tori use it; it holds
 // whatever the root solver's accuracy, since it measures the point itself.
-double implicit_distance(const Primitive& p, Vec3 q) {
+double implicit_distance(const Primitive& p, const Geometry& geometry, Vec3 q) {
   constexpr double g = rounding_gamma(8);
   switch (p.type) {
     case ShapeType::Plane:
@@ -358,6 +365,13 @@ double implicit_distance(const Primitive& p, Vec3 q) {
       double d = std::abs(rr - (p.radius + k * s)) / std::sqrt(1 + k * k);
       if (!(p.flags & kOpen)) d = std::min({d, std::abs(s), std::abs(s - h)});
       return d + g * (max_abs(q) + max_abs(p.a) + h + std::max(p.radius, r2));
+    }
+    case ShapeType::Poly: {
+      // |f| / |grad f|, with f's own rounding (a few per term) added to |f|.
+      const Polynomial& f = *geometry.polys[p.extra];
+      const double slope = length(f.gradient(q));
+      const double residual = std::abs(f.value(q)) + rounding_gamma(3 * kMaxPolyOrder + 8) * f.magnitude(q);
+      return slope > 0 ? residual / slope : rounding_gamma(8) * (max_abs(q) + 1);
     }
     default:
       return 0;
@@ -397,18 +411,19 @@ SurfacePoint surface_point(const Primitive& p, const Geometry& g, const Ray& r, 
       // Projected onto the plane along its normal.
       Vec3 q = r.o + r.d * t;
       q = q - p.a * (dot(p.a, q) - p.radius);
-      return {q, vabs(p.a) * implicit_distance(p, q)};
+      return {q, vabs(p.a) * implicit_distance(p, g, q)};
     }
     case ShapeType::Disc:
     case ShapeType::Cylinder:
     case ShapeType::Cone:
-    case ShapeType::Torus: {
+    case ShapeType::Torus:
+    case ShapeType::Poly: {
       const Ray l = local_ray(p, g, r);
       const Vec3 q = l.o + l.d * t;
-      const Vec3 ln = local_normal(p, q);
+      const Vec3 ln = local_normal(p, g, q);
       const double len = length(ln);
       const Vec3 n = len > 0 ? ln / len : Vec3(1);  // no normal: the bound on every axis
-      return to_world({q, vabs(n) * implicit_distance(p, q) + vabs(q) * rounding_gamma(1)});
+      return to_world({q, vabs(n) * implicit_distance(p, g, q) + vabs(q) * rounding_gamma(1)});
     }
     case ShapeType::Csg:
       break;  // never a leaf
@@ -438,7 +453,7 @@ Vec3 geometric_normal(const Primitive& p, const Geometry& g, Vec3 point) {
       n = {0, 0, 1};
       break;  // never a leaf
     default: {
-      n = normalize(world_normal(p, g, local_normal(p, local_point(p, g, point))));
+      n = normalize(world_normal(p, g, local_normal(p, g, local_point(p, g, point))));
       break;
     }
   }
@@ -501,6 +516,7 @@ Bounds primitive_bounds(const Primitive& p, const Geometry& g) {
       break;
     }
     case ShapeType::Plane:
+    case ShapeType::Poly:  // most of POV-Ray's polynomial surfaces are unbounded
       b = infinite_bounds();
       break;
     case ShapeType::Csg:

@@ -6,11 +6,13 @@
 // what CSG (csg.h) is built from.
 #pragma once
 
+#include "adapters/builtin/geometry/polynomial.h"
 #include "adapters/builtin/geometry/vecmath.h"
 
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <vector>
 
 namespace dispatcher::builtin {
@@ -54,6 +56,7 @@ enum class ShapeType : std::uint8_t {
   Cone,               // object space: a = base, radius; b = cap, radius2
   Disc,               // object space: a = centre, b = unit normal, radius, radius2 = hole
   Torus,              // object space: radius = major, radius2 = minor, about y
+  Poly,               // object space: geometry.polys[extra] = 0, inside where negative
   Csg,                // geometry.csg[extra]
 };
 
@@ -97,6 +100,7 @@ struct Geometry {
   std::vector<Transform> transforms;
   std::vector<Vec3> normals;
   std::vector<CsgNode> csg;
+  std::vector<std::shared_ptr<const Polynomial>> polys;
 };
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();

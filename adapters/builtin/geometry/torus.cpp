@@ -1,5 +1,7 @@
 #include "adapters/builtin/geometry/torus.h"
 
+#include "adapters/builtin/geometry/polynomial.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -84,23 +86,15 @@ int torus_roots(double R, double r, Vec3 o, Vec3 d, double t[4]) {
   edges[ne++] = span;
   int n = 0;
   for (int i = 0; i + 1 < ne && n < 4; ++i) {
-    double lo = edges[i], hi = edges[i + 1];
-    double flo = f(lo), fhi = f(hi);
+    const double lo = edges[i], hi = edges[i + 1];
+    const double flo = f(lo), fhi = f(hi);
     if (flo == 0) {
       t[n++] = t_in + lo;
       continue;
     }
     if ((flo < 0) == (fhi < 0)) continue;
-    for (int it = 0; it < 100 && hi - lo > 1e-15 * span; ++it) {  // relative: d is not unit length
-      const double mid = 0.5 * (lo + hi), fm = f(mid);
-      if ((fm < 0) == (flo < 0)) {
-        lo = mid;
-        flo = fm;
-      } else {
-        hi = mid;
-      }
-    }
-    t[n++] = polish_root(R, r, o, d, t_in + 0.5 * (lo + hi));
+    // The tolerance is relative: d is not unit length.
+    t[n++] = polish_root(R, r, o, d, t_in + bisect_root(f, lo, hi, flo, 1e-15 * span));
   }
   return n;
 }

@@ -267,6 +267,9 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
       case ShapeType::Torus:
         features.insert("tori");
         break;
+      case ShapeType::Poly:
+        features.insert("polynomial_surfaces");
+        break;
       case ShapeType::Csg:
         features.insert("csg");
         for (const Primitive& c : geometry_.csg[p.extra].children) self(c, self);
@@ -712,6 +715,12 @@ bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
       p.radius = o.radius;
       p.radius2 = o.radius2;
       if (o.open) p.flags |= kOpen;
+      keep_transform();
+      return true;
+    case ObjectNode::Kind::Poly:
+      p.type = ShapeType::Poly;
+      p.extra = static_cast<std::uint32_t>(geometry_.polys.size());
+      geometry_.polys.push_back(o.poly);
       keep_transform();
       return true;
     default:

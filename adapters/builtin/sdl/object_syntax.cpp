@@ -17,7 +17,8 @@ bool Parser::is_object_keyword(const Token& t) {
   static const char* const words[] = {"sphere",          "plane",        "box",        "triangle",
                                       "smooth_triangle", "cylinder",     "cone",       "disc",
                                       "torus",           "mesh",         "mesh2",      "union",
-                                      "merge",           "intersection", "difference", "object"};
+                                      "merge",           "intersection", "difference", "object",
+                                      "quadric",         "cubic",        "quartic",    "poly"};
   if (t.kind != TokenKind::Word) return false;
   for (const char* w : words)
     if (t.text == w) return true;
@@ -125,6 +126,32 @@ ObjectNode Parser::parse_object(const Token& keyword) {
     o.radius = positive("a torus's major radius");
     skip_comma();
     o.radius2 = positive("a torus's minor radius");
+  } else if (k == "quadric") {
+    // A x^2 + B y^2 + C z^2 + D xy + E xz + F yz + G x + H y + I z + J = 0.
+    const Vec3 abc = parse_vector();
+    skip_comma();
+    const Vec3 def = parse_vector();
+    skip_comma();
+    const Vec3 ghi = parse_vector();
+    skip_comma();
+    const double j = parse_float();
+    o.kind = ObjectNode::Kind::Poly;
+    o.poly = std::make_shared<const Polynomial>(Polynomial::from_pov(
+        2, {abc.x, def.x, def.y, ghi.x, abc.y, def.z, ghi.y, abc.z, ghi.z, j}));
+  } else if (k == "cubic" || k == "quartic" || k == "poly") {
+    int order = k == "cubic" ? 3 : 4;
+    if (k == "poly") {
+      const Token at = peek();
+      const double v = parse_float();
+      if (!(v >= 2 && v <= kMaxPolyOrder && v == std::floor(v)))
+        fail(at, "a 'poly' of order " + at.text + outside_subset() + " (it solves orders 2 to " +
+                     std::to_string(kMaxPolyOrder) + ")");
+      order = static_cast<int>(v);
+      skip_comma();
+    }
+    o.kind = ObjectNode::Kind::Poly;
+    o.poly = std::make_shared<const Polynomial>(
+        Polynomial::from_pov(order, parse_number_list(keyword, poly_coefficient_count(order))));
   } else if (k == "mesh") {
     parse_mesh(o, keyword);
     return o;  // parse_mesh reads the modifiers too (they follow the triangles)
@@ -237,8 +264,9 @@ void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
     } else if (t.is("open") &&
                (o.kind == ObjectNode::Kind::Cylinder || o.kind == ObjectNode::Kind::Cone)) {
       o.open = true;
-    } else if (t.is("sturm") && o.kind == ObjectNode::Kind::Torus) {
-      // The torus is always solved to full precision.
+    } else if (t.is("sturm") &&
+               (o.kind == ObjectNode::Kind::Torus || o.kind == ObjectNode::Kind::Poly)) {
+      // The torus and the polynomials are always solved to full precision.
     } else if (t.is("clipped_by") || t.is("bounded_by")) {
       parse_clip_list(o, t);
     } else if (is_csg && is_object_keyword(t)) {

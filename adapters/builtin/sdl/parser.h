@@ -212,6 +212,8 @@ private:
   bool starts_color(const Token& t) const;
   double parse_float();
   Vec3 parse_vector();
+  // <n numbers separated by commas>, as a quartic's coefficients are given.
+  std::vector<double> parse_number_list(const Token& keyword, int n);
   Color parse_color();
   RGBFT parse_rgbft();
   double to_float(const Numeric& n, const Token& at) const;

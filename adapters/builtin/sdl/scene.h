@@ -2,6 +2,7 @@
 // The parser produces it; world.cpp turns it into the flat arrays the tracers read.
 #pragma once
 
+#include "adapters/builtin/geometry/polynomial.h"
 #include "adapters/builtin/geometry/vecmath.h"
 #include "adapters/builtin/sdl/tokenizer.h"
 
@@ -181,6 +182,7 @@ struct ObjectNode {
     Cone,
     Disc,
     Torus,
+    Poly,  // quadric, cubic, quartic, poly
     Mesh,
     Union,
     Merge,
@@ -198,6 +200,7 @@ struct ObjectNode {
   double radius = 0, radius2 = 0;
   bool open = false;  // cylinder, cone: no end caps
   std::shared_ptr<const MeshData> mesh;
+  std::shared_ptr<const Polynomial> poly;
   std::vector<ObjectNode> children;  // union, merge, intersection, difference
   // clipped_by: only where the point is inside every one of these is the object's surface
   // kept; their own surfaces are never seen (the object is left open). In the object's own

@@ -72,6 +72,24 @@ void Parser::parse_scene_item(const Token& t) {
   }
 }
 
+std::vector<double> Parser::parse_number_list(const Token& keyword, int n) {
+  expect_symbol("<", keyword);
+  std::vector<double> v;
+  for (int i = 0; i < n; ++i) {
+    v.push_back(parse_float());
+    // As in POV-Ray, a comma may be left out before a number that does not start with a sign.
+    if (i + 1 < n && !peek().is(",") && starts_expression(peek())) continue;
+    const Token sep = next();
+    if (i + 1 < n && !sep.is(","))
+      fail(sep, keyword.describe() + " needs " + std::to_string(n) +
+                    " numbers separated by ',', found " + sep.describe());
+    if (i + 1 == n && !sep.is(">"))
+      fail(sep, "expected '>' after the " + std::to_string(n) + " numbers of " +
+                    keyword.describe() + ", found " + sep.describe());
+  }
+  return v;
+}
+
 // translate, rotate, scale, matrix <12 numbers>, transform { ... } / transform Identifier.
 bool Parser::parse_transform_item(const Token& t, Transform& out) {
   if (t.is("translate")) {
