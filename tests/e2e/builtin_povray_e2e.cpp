@@ -546,6 +546,10 @@ const Example kExamples[] = {
      "measured 2.109: leopard pigments are exact; its normals use our fitted slope scale"},
     {"textures/patterns/onion.pov", 7.0,
      "measured 5.514: onion pigments are exact; the creases of its normals differ in width"},
+    {"objects/quartic/piriform.pov", 1.0, "measured 0.000: a quartic surface, exact"},
+    {"objects/quartic/helix.pov", 1.0, "measured 0.000: quartics in CSG, exact"},
+    {"incdemo/woods/wood_2.pov", 12.0,
+     "measured 9.597: layered wood textures, their turbulence on our own noise"},
 };
 
 TEST_F(Agreement, PovRaysOwnExampleScenesAgreeWithinTheirBounds) {
