@@ -211,6 +211,10 @@ void BuiltinEngine::load_frame(int frame) {
                     "classic model (model = \"path\" renders it; or try --engine povray)");
       }
     }
+    if (scene.wrote) {
+      notes_.insert("builtin: " + scene.wrote->prefix() +
+                    "what the scene #writes is discarded: the engine writes no files for a scene");
+    }
     if (scene.globals.radiosity) {
       notes_.insert(
           "builtin: " + scene.globals.radiosity->prefix() +

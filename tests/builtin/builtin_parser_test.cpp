@@ -629,7 +629,8 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
       {"#declare A = 1 / 0;", "scene.pov:1:16: division by zero"},
       {"#declare A = <1, 2;", "scene.pov:1:19: expected ',' or '>' in a vector, found ';'"},
       {"#fopen F \"f.txt\" read",
-       "scene.pov:1:1: '#fopen' is outside the built-in engine's subset (try --engine povray)"},
+       "scene.pov:1:18: '#fopen ... read' is outside the built-in engine's subset (try --engine "
+       "povray)"},
       {"#frobnicate", "scene.pov:1:1: unknown directive '#frobnicate'"},
       {"sphere { 0, 1 phong 1 }", "scene.pov:1:15: 'phong' cannot appear in 'sphere'"},
       {"sphere { 0, -1 }", "scene.pov:1:13: a sphere's radius must be positive"},
@@ -887,6 +888,27 @@ sphere { 0, 1 hollow } sphere { 0, 1 hollow off }
             "scene.pov:1:16: 'fog_type' must be 1 (constant) or 2 (ground fog)");
   EXPECT_EQ(parse_error("fog { fog_type 2 distance 3 }"),
             "scene.pov:1:1: a ground fog (fog_type 2) needs a 'fog_alt' other than 0");
+}
+
+// A scene may #write (POV-Ray's html_gen.inc does): the items are evaluated and the output
+// discarded, never written; reading files is refused.
+TEST(BuiltinParser, WritesAreEvaluatedAndDiscardedAndReadsRefused) {
+  Parser p;
+  const std::filesystem::path out = std::filesystem::temp_directory_path() / "dispatcher-parser-write-test.html";
+  std::filesystem::remove(out);
+  const Scene s = parse("#declare A = array[3];\n#declare A[1] = \"b\";\n#fopen F \"" +
+                            out.string() + "\" write\n#write(F \"<p>\", concat(\"x\", str(2, 0, 1)), 3.5, "
+                            "<1, 2>)\n#ifdef(A[1]) #write(F, A[1]) #end\n#ifndef(A[2]) "
+                            "sphere { 0, 1 pigment { planar } } #end\n#fclose F\n",
+                        p);
+  EXPECT_FALSE(std::filesystem::exists(out));
+  ASSERT_TRUE(s.wrote);
+  EXPECT_EQ(s.wrote->line, 4);
+  ASSERT_EQ(s.objects.size(), 1u);  // A[2] has no value
+  EXPECT_NE(parse_error("#fopen F \"x.txt\" read").find("'#fopen ... read' is outside"),
+            std::string::npos);
+  EXPECT_NE(parse_error("#read(F, X)").find("'#read' is outside"), std::string::npos);
+  EXPECT_EQ(parse_error("#write(G, 1)").rfind("scene.pov:1:8: '#write' needs a file", 0), 0u);
 }
 
 TEST(BuiltinParser, UnknownIdentifiersSuggestDeclaredOnes) {

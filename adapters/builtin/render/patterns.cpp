@@ -315,6 +315,8 @@ double raw_value(const Pigment& pg, Vec3 p) {
       return std::max(0.0, 1 - length(p));
     case P::Cylindrical:
       return std::max(0.0, 1 - std::sqrt(p.x * p.x + p.z * p.z));
+    case P::Planar:
+      return std::max(0.0, 1 - std::abs(p.y));
     case P::Boxed:
       return std::max(0.0, 1 - std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}));
     case P::Spiral1: {

@@ -317,8 +317,13 @@ void Parser::directive(const Token& d) {
     if (name.kind != TokenKind::Word) {
       fail(name, "expected an identifier in '#" + n + "', found " + name.describe());
     }
+    bool defined = find(name.text) != nullptr;
+    // #ifdef(A[i]): whether the array's element has been given a value.
+    if (const Value* v = find(name.text); v && v->kind == Value::Kind::Array && raw_peek().is("[")) {
+      const std::shared_ptr<const ArrayData> a = v->array;
+      defined = a->items[parse_subscripts(name, *a)] != nullptr;
+    }
     expect_symbol(")", name);
-    const bool defined = find(name.text) != nullptr;
     begin_if(d, n == "ifdef" ? defined : !defined);
   } else if (n == "else" || n == "elseif") {
     const bool open = conditionals_.size() > inputs_.back().conditionals_at_start;
@@ -373,8 +378,16 @@ void Parser::directive(const Token& d) {
     define_macro(d);
   } else if (n == "default") {
     default_directive(d);
-  } else if (n == "fopen" || n == "fclose" || n == "read" || n == "write") {
-    fail(d, "'#" + n + "'" + outside_subset());
+  } else if (n == "fopen") {
+    open_file(d);
+  } else if (n == "write") {
+    write_file(d);
+  } else if (n == "fclose") {
+    const Token name = next();
+    if (!find_of_kind(name, Value::Kind::File))
+      fail(name, "'#fclose' needs a file #fopen opened, found " + name.describe());
+  } else if (n == "read") {
+    fail(d, std::string("'#read'") + outside_subset() + ": a scene reads no files but its includes and images");
   } else {
     fail(d, "unknown directive '#" + n + "'");
   }
@@ -533,6 +546,49 @@ void Parser::declare(const Token& d, bool local) {
   check_tree(name, v);
   set_variable(name.text, std::move(v), local);
   end_of_declaration();
+}
+
+// #fopen Name "file" write|append: a handle whose #write output is evaluated (so its errors
+// are found) and discarded; a scene is untrusted input and never writes files. Reading is
+// outside the subset.
+void Parser::open_file(const Token& d) {
+  const Token name = raw_next();
+  if (name.kind != TokenKind::Word || is_povray_keyword(name.text))
+    fail(name, "expected a file identifier after '#fopen', found " + name.describe());
+  parse_string_expression();
+  const Token mode = next();
+  if (mode.is("read")) fail(mode, std::string("'#fopen ... read'") + outside_subset());
+  if (!mode.is("write") && !mode.is("append"))
+    fail(mode, "expected 'read', 'write' or 'append' after the file name of " + d.describe() +
+                   ", found " + mode.describe());
+  Value v;
+  v.kind = Value::Kind::File;
+  v.where = name.loc;
+  set_variable(name.text, std::move(v), false);
+}
+
+// #write(Handle, items): strings and numbers, read and discarded.
+void Parser::write_file(const Token& d) {
+  expect_symbol("(", d);
+  const Token handle = next();
+  if (!find_of_kind(handle, Value::Kind::File))
+    fail(handle, "'#write' needs a file #fopen opened, found " + handle.describe());
+  if (!scene_.wrote) scene_.wrote = d.loc;
+  for (;;) {
+    if (peek().is(",")) next();
+    if (peek().is(")")) {
+      next();
+      return;
+    }
+    const Token& t = peek();
+    const bool text = t.kind == TokenKind::String || t.is("concat") || t.is("str") ||
+                      t.is("chr") || t.is("substr") || t.is("strupr") || t.is("strlwr") ||
+                      find_of_kind(t, Value::Kind::String);
+    if (text)
+      parse_string_expression();
+    else
+      parse_expression();
+  }
 }
 
 void Parser::end_of_declaration() {

@@ -64,6 +64,7 @@ struct Value {
     Normal,
     Material,
     Array,
+    File,        // a #fopen handle for writing: what is written goes nowhere
     Unsupported  // declared with something outside the subset: an error where it is used
   };
   Kind kind = Kind::Numeric;
@@ -163,6 +164,8 @@ private:
   bool read_include(const Token& d, const std::filesystem::path& candidate,
                     std::string& text) const;
   void declare(const Token& d, bool local);
+  void open_file(const Token& d);
+  void write_file(const Token& d);
   Value declared_value(const Token& d, const Token& name);
   Value parse_array(const Token& keyword);
   void parse_material(MaterialSpec& m, const Token& keyword);

@@ -55,6 +55,8 @@ inline const char* kind_name(Value::Kind k) {
       return "an array";
     case Value::Kind::Material:
       return "a material";
+    case Value::Kind::File:
+      return "a file handle";
     case Value::Kind::Unsupported:
       return "a declaration outside the subset";
   }
@@ -124,6 +126,7 @@ inline constexpr const char* kSubsetKeywords[] = {"adaptive",
                                                   "omega",
                                                   "onion",
                                                   "phase",
+                                                  "planar",
                                                   "pigment_map",
                                                   "poly_wave",
                                                   "radial",

@@ -59,6 +59,7 @@ struct Pigment {
     Onion,
     Spherical,
     Cylindrical,
+    Planar,
     Boxed,
     Dents,
     Spiral1
@@ -295,6 +296,7 @@ struct Scene {
   GlobalSettings globals;
   double version = 3.7;        // the #version in force at the end of the scene
   bool version_given = false;  // whether the scene said #version at all
+  std::optional<SourceLocation> wrote;  // the first #write, whose output was discarded
   // POV-Ray 3.7 turns gamma handling off for scenes without assumed_gamma that are older
   // than 3.7 or say no #version: the traced values are then written to the file as they are.
   bool gamma_correction() const {

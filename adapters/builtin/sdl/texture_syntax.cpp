@@ -70,6 +70,7 @@ constexpr PatternWord kPatternWords[] = {
     {"onion", Pigment::Pattern::Onion, Wave::Ramp},
     {"spherical", Pigment::Pattern::Spherical, Wave::Ramp},
     {"cylindrical", Pigment::Pattern::Cylindrical, Wave::Ramp},
+    {"planar", Pigment::Pattern::Planar, Wave::Ramp},
     {"boxed", Pigment::Pattern::Boxed, Wave::Ramp},
     {"dents", Pigment::Pattern::Dents, Wave::Ramp},
     {"spiral1", Pigment::Pattern::Spiral1, Wave::Ramp},
