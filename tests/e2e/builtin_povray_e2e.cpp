@@ -350,6 +350,42 @@ sphere { <-1.5, 0.8, 0>, 0.8 pigment { rgb <1, 0.3, 0.2> } finish { phong 0.8 re
 sphere { <1.2, 0.8, 2>, 0.8 pigment { rgbf <0.7, 1, 0.7, 0.8> } interior { ior 1.4 } }
 sphere { <0.3, 0.5, -1.5>, 0.5 pigment { rgbt <0.3, 0.3, 1, 0.6> } hollow }
 )"},
+    {"fisheye", "fisheye camera of 200 degrees (black outside its circle), look_at",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { fisheye angle 200 location <0, 1.5, -4> look_at <0.5, 1, 0> }
+light_source { <4, 7, -5> color rgb 1 }
+background { rgb <0.2, 0.3, 0.6> }
+plane { y, 0 pigment { rgb 0.6 } }
+sphere { <-1.5, 1, 0>, 1 pigment { rgb <1, 0.3, 0.2> } finish { phong 0.8 } }
+box { <1, 0, -1>, <2, 2, 0> pigment { checker rgb <0.2, 0.5, 1> rgb 1 scale 0.25 } }
+sphere { <0, 3, -5>, 0.7 pigment { rgb <0.3, 1, 0.3> } }
+sphere { <4, 1, -4>, 0.7 pigment { rgb <1, 1, 0.3> } }
+)"},
+    {"spherical", "spherical camera: horizontal and vertical angles",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { spherical angle 300, 140 location <0, 1.5, -4> look_at <0.5, 1, 0> }
+light_source { <4, 7, -5> color rgb 1 }
+background { rgb <0.2, 0.3, 0.6> }
+plane { y, 0 pigment { rgb 0.6 } }
+sphere { <-1.5, 1, 0>, 1 pigment { rgb <1, 0.3, 0.2> } finish { phong 0.8 } }
+box { <1, 0, -1>, <2, 2, 0> pigment { checker rgb <0.2, 0.5, 1> rgb 1 scale 0.25 } }
+sphere { <0, 3, -5>, 0.7 pigment { rgb <0.3, 1, 0.3> } }
+sphere { <4, 1, -4>, 0.7 pigment { rgb <1, 1, 0.3> } }
+)"},
+    {"cylinder", "cylinder camera 3 (axis up, orthogonal along it)",
+     R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { cylinder 3 angle 120 location <0, 1.5, -4> look_at <0.5, 1, 0> }
+light_source { <4, 7, -5> color rgb 1 }
+background { rgb <0.2, 0.3, 0.6> }
+plane { y, 0 pigment { rgb 0.6 } }
+sphere { <-1.5, 1, 0>, 1 pigment { rgb <1, 0.3, 0.2> } finish { phong 0.8 } }
+box { <1, 0, -1>, <2, 2, 0> pigment { checker rgb <0.2, 0.5, 1> rgb 1 scale 0.25 } }
+sphere { <0, 3, -5>, 0.7 pigment { rgb <0.3, 1, 0.3> } }
+sphere { <4, 1, -4>, 0.7 pigment { rgb <1, 1, 0.3> } }
+)"},
     {"layers",
      "layered textures: declared, on a declared object, reflecting layers, patterned and "
      "transparent layers over each other, shadows through layers",

@@ -13,7 +13,14 @@ Camera::Camera(const CameraSpec& spec, int width, int height) : width_(width), h
   if (length(dir) == 0 || length(up) == 0 || length(right) == 0) {
     throw Error(spec.loc.prefix() + "camera: direction, up and right must not be zero vectors");
   }
+  type_ = spec.type;
   orthographic_ = spec.type == CameraSpec::Type::Orthographic;
+  const bool perspective = spec.type == CameraSpec::Type::Perspective;
+  if (!perspective && !orthographic_ && spec.aperture > 0) {
+    throw Error(spec.loc.prefix() +
+                "camera: focal blur with a camera other than perspective is outside the "
+                "built-in engine's subset (try --engine povray)");
+  }
   if (orthographic_ && spec.angle) {
     throw Error(spec.loc.prefix() + "camera: 'angle' with 'orthographic'" +
                 " is outside the built-in engine's subset (try --engine povray); size the view "
@@ -24,8 +31,14 @@ Camera::Camera(const CameraSpec& spec, int width, int height) : width_(width), h
                 "camera: focal blur with 'orthographic' is outside the "
                 "built-in engine's subset (try --engine povray)");
   }
-  // angle sets the direction's length so that right spans the horizontal field of view.
-  if (spec.angle) {
+  // angle sets the direction's length so that right spans the horizontal field of view; the
+  // other projections read it as their field of view (POV-Ray's default 90 degrees; the
+  // spherical camera's 360 by half its horizontal angle).
+  if (!perspective) {
+    angle_ = spec.angle.value_or(spec.type == CameraSpec::Type::Spherical ? 360 : 90);
+    v_angle_ = spec.v_angle.value_or(spec.type == CameraSpec::Type::Spherical ? angle_ / 2 : 180);
+  }
+  if (spec.angle && perspective) {
     const double half = *spec.angle * std::numbers::pi / 360;
     dir = normalize(dir) * (0.5 * length(right) / std::tan(half));
   }
@@ -60,6 +73,37 @@ Camera::Camera(const CameraSpec& spec, int width, int height) : width_(width), h
   right_ = t.vector(right);
   up_ = t.vector(up);
   forward_ = normalize(direction_);
+  // POV-Ray's aspect ratio per projection, from the vectors' lengths; most projections then
+  // use the vectors' directions only.
+  length_right_ = length(right_);
+  length_up_ = length(up_);
+  using T = CameraSpec::Type;
+  bool normalise = true;
+  switch (type_) {
+    case T::Cylinder1:
+    case T::Cylinder3:
+      aspect_ = length_up_;
+      break;
+    case T::Cylinder2:
+    case T::Cylinder4:
+      aspect_ = length_right_;
+      break;
+    case T::UltraWideAngle:
+      aspect_ = length_up_ / length_right_;
+      break;
+    case T::Omnimax:
+    case T::Fisheye:
+      aspect_ = length_right_ / length_up_;
+      break;
+    default:
+      aspect_ = length_right_ / length_up_;
+      normalise = false;
+  }
+  if (normalise) {
+    right_ = normalize(right_);
+    up_ = normalize(up_);
+    direction_ = forward_;
+  }
   if (spec.aperture > 0) {
     lens_radius_ = spec.aperture / 2;
     const Vec3 focus = t.point(spec.focal_point.value_or(Vec3(0, 0, 0)));
@@ -75,6 +119,7 @@ Camera::Camera(const CameraSpec& spec, int width, int height) : width_(width), h
 Ray Camera::generate(double film_x, double film_y, double lens_u, double lens_v) const {
   const double sx = film_x / width_ - 0.5, sy = 0.5 - film_y / height_;
   if (orthographic_) return {location_ + right_ * sx + up_ * sy, forward_};
+  if (type_ != CameraSpec::Type::Perspective) return projected(sx, sy);
   const Vec3 d = direction_ + right_ * sx + up_ * sy;
   if (lens_radius_ == 0) return {location_, normalize(d)};
   // Thin lens: every ray through the pixel meets at its point on the focal plane.
@@ -83,6 +128,103 @@ Ray Camera::generate(double film_x, double film_y, double lens_u, double lens_v)
   sample_disk(lens_u, lens_v, dx, dy);
   const Vec3 o = location_ + lens_x_ * (dx * lens_radius_) + lens_y_ * (dy * lens_radius_);
   return {o, normalize(focus - o)};
+}
+
+namespace {
+
+// v turned by `angle` radians about the unit axis a (Rodrigues' formula, POV-Ray's
+// Compute_Axis_Rotation_Transform).
+Vec3 turned(Vec3 v, Vec3 a, double angle) {
+  const double c = std::cos(angle), s = std::sin(angle);
+  return v * c + cross(a, v) * s + a * (dot(a, v) * (1 - c));
+}
+
+// Polar angle of (x, y) as POV-Ray computes it for its round projections.
+double polar(double x, double y, double rad) {
+  if (rad == 0) return 0;
+  return x < 0 ? std::numbers::pi - std::asin(y / rad) : std::asin(y / rad);
+}
+
+}  // namespace
+
+// x, y in [-1/2, 1/2], y up (POV-Ray's x0 and y0).
+Ray Camera::projected(double x, double y) const {
+  using T = CameraSpec::Type;
+  constexpr double kDeg = std::numbers::pi / 180;
+  const Ray none{location_, {0, 0, 0}};
+  switch (type_) {
+    case T::Fisheye: {
+      const double x0 = 2 * x * length_right_, y0 = 2 * y * length_up_;
+      const double rad = std::sqrt(x0 * x0 + y0 * y0);
+      if (rad > 1) return none;
+      const double phi = polar(x0, y0, rad), theta = rad * angle_ * kDeg / 2;
+      const Vec3 d = right_ * (std::cos(phi) * std::sin(theta)) +
+                     up_ * (std::sin(phi) * std::sin(theta)) + direction_ * std::cos(theta);
+      return {location_, normalize(d)};
+    }
+    case T::Omnimax: {
+      double x0 = 2 * x, y0 = 2 * y;
+      if (aspect_ > 1) {
+        if (aspect_ > 1.283458) {
+          x0 *= aspect_ / 1.283458;
+          y0 = (y0 - 1) / 1.283458 + 1;
+        } else {
+          y0 = (y0 - 1) / aspect_ + 1;
+        }
+      } else {
+        y0 /= aspect_;
+      }
+      const double rad = std::sqrt(x0 * x0 + y0 * y0);
+      if (rad > 1) return none;
+      const double phi = polar(x0, y0, rad);
+      const double theta = 1.411269 * rad - 0.09439 * rad * rad * rad +
+                           0.25674 * rad * rad * rad * rad * rad;
+      const double cx = std::cos(phi), sx = std::sin(phi), cy = std::cos(theta),
+                   sy = std::sin(theta);
+      if (sx * sy < std::tan(135 * kDeg) * cy) return none;  // 45 degrees below the axis
+      return {location_, normalize(right_ * (cx * sy) + up_ * (sx * sy) + direction_ * cy)};
+    }
+    case T::Panoramic: {
+      const double a = (1 - (x + 0.5)) * std::numbers::pi, b = std::numbers::pi * y;
+      const double ty = std::abs(std::numbers::pi / 2 - std::abs(b)) < 1e-10
+                            ? (b > 0 ? 2e10 : -2e10)
+                            : std::tan(b);
+      return {location_, normalize(right_ * std::cos(a) + up_ * ty + direction_ * std::sin(a))};
+    }
+    case T::UltraWideAngle: {
+      const double a = x * angle_ * kDeg, b = y * angle_ * aspect_ * kDeg;
+      return {location_, normalize(right_ * std::sin(a) + up_ * std::sin(b) +
+                                   direction_ * (std::cos(a) * std::cos(b)))};
+    }
+    case T::Cylinder1: {
+      const double a = x * angle_ * kDeg;
+      return {location_,
+              normalize(right_ * std::sin(a) + up_ * (y * aspect_) + direction_ * std::cos(a))};
+    }
+    case T::Cylinder2: {
+      const double b = y * angle_ * kDeg;
+      return {location_,
+              normalize(right_ * (x * aspect_) + up_ * std::sin(b) + direction_ * std::cos(b))};
+    }
+    case T::Cylinder3: {
+      const double a = x * angle_ * kDeg;
+      return {location_ + up_ * (y * aspect_),
+              normalize(right_ * std::sin(a) + direction_ * std::cos(a))};
+    }
+    case T::Cylinder4: {
+      const double b = y * angle_ * kDeg;
+      return {location_ + right_ * (x * aspect_),
+              normalize(up_ * std::sin(b) + direction_ * std::cos(b))};
+    }
+    case T::Spherical: {
+      // Latitude about right, then longitude about up.
+      const double lat = y * v_angle_ * kDeg, lon = x * angle_ * kDeg;
+      const Vec3 v = turned(direction_, normalize(right_), -lat);
+      return {location_, normalize(turned(v, normalize(up_), lon))};
+    }
+    default:
+      return none;
+  }
 }
 
 }  // namespace dispatcher::builtin

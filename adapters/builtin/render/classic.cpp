@@ -477,6 +477,7 @@ Color classic_sample(const World& world, int x, int y, int sample, std::uint64_t
   const Camera& camera = world.camera();
   const Ray ray = camera.has_lens() ? camera.generate(fx, fy, sampler.get(2), sampler.get(3))
                                     : camera.generate(fx, fy, 0, 0);
+  if (!Camera::covered(ray)) return Color(0);
   Interiors interiors;
   for (std::uint32_t i : world.camera_interiors()) interiors.append(i);
   Tracer tracer(world, sampler, max_trace_level);

@@ -267,7 +267,9 @@ Color PathIntegrator::sample(int x, int y, int sample) const {
       lens_v = sampler.get(3);
     }
   }
-  Color c = radiance(camera.generate(fx, fy, lens_u, lens_v), sampler);
+  const Ray ray = camera.generate(fx, fy, lens_u, lens_v);
+  if (!Camera::covered(ray)) return Color(0);
+  Color c = radiance(ray, sampler);
   if constexpr (kFullTransport) {
     if (features_.clamp) {
       const double peak = c.max();

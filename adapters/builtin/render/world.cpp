@@ -152,6 +152,9 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
   if (!fogs_.empty()) features.insert("fog");
   if (scene.camera.aperture > 0) features.insert("depth_of_field");
   if (scene.camera.type == CameraSpec::Type::Orthographic) features.insert("orthographic");
+  if (scene.camera.type != CameraSpec::Type::Orthographic &&
+      scene.camera.type != CameraSpec::Type::Perspective)
+    features.insert("wide_camera");
   for (const LightSpec& l : scene.lights) {
     Light light;
     light.position = l.position;

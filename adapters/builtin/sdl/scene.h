@@ -222,8 +222,21 @@ struct ObjectNode {
 };
 
 struct CameraSpec {
-  enum class Type { Perspective, Orthographic };
+  enum class Type {
+    Perspective,
+    Orthographic,
+    Fisheye,
+    UltraWideAngle,
+    Omnimax,
+    Panoramic,
+    Cylinder1,  // cylinder 1 to 4: POV-Ray's four cylindrical projections
+    Cylinder2,
+    Cylinder3,
+    Cylinder4,
+    Spherical
+  };
   Type type = Type::Perspective;
+  std::optional<double> v_angle;  // spherical: the vertical field of view (angle H, V)
   Vec3 location{0, 0, 0}, direction{0, 0, 1}, up{0, 1, 0}, right{1.33, 0, 0}, sky{0, 1, 0};
   std::optional<Vec3> look_at;
   std::optional<double> angle;  // horizontal field of view, degrees

@@ -161,11 +161,26 @@ void Parser::parse_camera(CameraSpec& c, const Token& keyword) {
     if (const Value* v = find_of_kind(t, Value::Kind::Camera)) {
       c = v->camera;
     } else if (t.is("cylinder")) {
-      fail(t, "the cylinder camera" + std::string(outside_subset()));
+      const Token at = peek();
+      const double n = parse_float();
+      if (!(n == 1 || n == 2 || n == 3 || n == 4))
+        fail(at, "the cylinder camera's type must be 1, 2, 3 or 4");
+      c.type = static_cast<CameraSpec::Type>(static_cast<int>(CameraSpec::Type::Cylinder1) +
+                                             static_cast<int>(n) - 1);
     } else if (t.is("perspective")) {
       c.type = CameraSpec::Type::Perspective;
     } else if (t.is("orthographic")) {
       c.type = CameraSpec::Type::Orthographic;
+    } else if (t.is("fisheye")) {
+      c.type = CameraSpec::Type::Fisheye;
+    } else if (t.is("ultra_wide_angle")) {
+      c.type = CameraSpec::Type::UltraWideAngle;
+    } else if (t.is("omnimax")) {
+      c.type = CameraSpec::Type::Omnimax;
+    } else if (t.is("panoramic")) {
+      c.type = CameraSpec::Type::Panoramic;
+    } else if (t.is("spherical")) {
+      c.type = CameraSpec::Type::Spherical;
     } else if (t.is("location")) {
       c.location = parse_vector();
     } else if (t.is("look_at")) {
@@ -181,8 +196,16 @@ void Parser::parse_camera(CameraSpec& c, const Token& keyword) {
     } else if (t.is("angle")) {
       const Token at = peek();
       const double a = parse_float();
-      if (!(a > 0 && a < 180)) fail(at, "the camera 'angle' must be between 0 and 180 degrees");
+      if (c.type == CameraSpec::Type::Perspective) {
+        if (!(a > 0 && a < 180)) fail(at, "the camera 'angle' must be between 0 and 180 degrees");
+      } else if (!(a > 0 && a <= 360)) {
+        fail(at, "the camera 'angle' must be between 0 and 360 degrees");
+      }
       c.angle = a;
+      if (c.type == CameraSpec::Type::Spherical && peek().is(",")) {
+        next();
+        c.v_angle = parse_float();
+      }
     } else if (t.is("aperture")) {
       const Token at = peek();
       c.aperture = parse_float();
