@@ -85,6 +85,10 @@ fs::path beside(const fs::path& base, const char* suffix) {
 }  // namespace
 
 void rank_colour(int rank, float rgb[3]) {
+  if (rank < 0) {  // no rank rendered it (a bucket resumed from the journal): grey
+    rgb[0] = rgb[1] = rgb[2] = 0.5f;
+    return;
+  }
   double hue = std::fmod(rank * 0.618033988749895, 1.0) * 6.0;
   double s = 0.75, v = 0.95;
   int i = int(hue);

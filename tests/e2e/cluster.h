@@ -90,6 +90,10 @@ struct Hosts {
       argv = argv + std::vector<std::string>{"--hostfile", hostfile.string()};
     else
       argv = argv + std::vector<std::string>{"--host", only};
+    // A sanitizer run's settings travel to the ranks on the other hosts too.
+    for (const char* name : {"ASAN_OPTIONS", "UBSAN_OPTIONS", "LSAN_OPTIONS",
+                             "OMPI_MCA_mca_base_component_disable_dlclose"})
+      if (std::getenv(name)) argv = argv + std::vector<std::string>{"-x", name};
     return argv + std::vector<std::string>{"--mca",
                                            "plm_rsh_agent",
                                            agent,

@@ -153,7 +153,9 @@ TEST_F(Povray, FailingBucketsAreRetriedAndTheImageIsStillRight) {
 }
 
 TEST_F(Povray, HungEngineIsKilledAtTheTimeoutAndTheJobStopsNamingTheBucket) {
-  write("bin/povray", "#!/bin/sh\nsleep 30\n");
+  // It would hang for ten minutes: a job that ends within three was not waiting for it, even
+  // on a loaded machine or under the sanitizers.
+  write("bin/povray", "#!/bin/sh\nsleep 600\n");
   chmod((dir / "bin/povray").c_str(), 0755);
   std::string path = (dir / "bin").string() + ":" + std::getenv("PATH");
   auto t0 = std::chrono::steady_clock::now();
@@ -166,7 +168,7 @@ TEST_F(Povray, HungEngineIsKilledAtTheTimeoutAndTheJobStopsNamingTheBucket) {
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.err.find("bucket_timeout"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("bucket 0"), std::string::npos) << r.err;
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(20));
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(180));
   EXPECT_FALSE(fs::exists(dir / "h.png"));
 }
 

@@ -2,6 +2,7 @@
 #include "dispatcher/run/report_page.h"
 
 #include "dispatcher/run/film.h"
+#include "dispatcher/run/report.h"
 
 #include <gtest/gtest.h>
 
@@ -101,4 +102,22 @@ TEST_F(ReportPage, IsWrittenBesideTheReport) {
   const fs::path path = write_report_page(report(), dir / "f.png");
   EXPECT_EQ(path, dir / "f.png.report.html");
   EXPECT_TRUE(fs::exists(path));
+}
+
+// Buckets resumed from a journal have no rank: they are drawn grey, and every rank's colour is
+// a real one.
+TEST(RankColour, NoRankIsGreyAndEveryRankAColour) {
+  float c[3];
+  dispatcher::rank_colour(-1, c);
+  EXPECT_EQ(c[0], 0.5f);
+  EXPECT_EQ(c[1], 0.5f);
+  EXPECT_EQ(c[2], 0.5f);
+  EXPECT_EQ(dispatcher::rank_colour_hex(-1), "#808080");
+  for (int r = 0; r < 10000; ++r) {
+    dispatcher::rank_colour(r, c);
+    for (float v : c) {
+      EXPECT_GE(v, 0.f);
+      EXPECT_LE(v, 1.f);
+    }
+  }
 }
