@@ -8,6 +8,7 @@ add_library(dispatcher_builtin STATIC
   geometry/csg.cpp
   render/emitters.cpp
   sdl/expressions.cpp
+  sdl/font.cpp
   render/image_map.cpp
   render/integrator.cpp
   sdl/keywords.cpp
@@ -15,6 +16,7 @@ add_library(dispatcher_builtin STATIC
   sdl/object_syntax.cpp
   sdl/parser.cpp
   geometry/polynomial.cpp
+  geometry/glyph.cpp
   render/patterns.cpp
   render/photon_map.cpp
   render/sampling.cpp
@@ -27,7 +29,8 @@ add_library(dispatcher_builtin STATIC
   render/world.cpp)
 target_include_directories(dispatcher_builtin PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_features(dispatcher_builtin PUBLIC cxx_std_20)
-target_link_libraries(dispatcher_builtin PUBLIC dispatcher_base Threads::Threads PRIVATE OpenImageIO::OpenImageIO)
+find_package(Freetype REQUIRED)
+target_link_libraries(dispatcher_builtin PUBLIC dispatcher_base Threads::Threads PRIVATE OpenImageIO::OpenImageIO Freetype::Freetype)
 
 # OFF compiles the path integrator without lens, area-light points, transparency, emitter
 # sampling, photon map and clamp (scripts/bench-features measures a plain scene against it).

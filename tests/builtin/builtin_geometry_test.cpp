@@ -315,6 +315,7 @@ TEST(BuiltinShapes, SpawnedRaysLeaveEveryKindOfSurface) {
       "  translate <3, 3, 0> }\n"
       "intersection { quartic { " + std::string(kTorusQuartic) + " } sphere { 0, 1.5 }\n"
       "  rotate z*30 translate <-3, 3, 0> }\n"
+      "text { ttf \"timrom.ttf\" \"Ag%\" 0.5, 0 scale 2 rotate <10, 30, 0> translate <0, 4, -2> }\n"
       "plane { <0.2, 1, 0.1>, -6 }\n"
       "difference { box { -1, 1 } sphere { 0, 1.3 } rotate y*30 translate z*3 }\n"
       "mesh2 { vertex_vectors { 4, <-1,0,-1>, <1,0.3,-1>, <1,0,1>, <-1,0.2,1> }\n"

@@ -811,7 +811,7 @@ TEST(BuiltinParser, ArrayMistakesSayWhatAndWhere) {
 TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
   for (const char* s :
        {"sphere { 0, 1 normal { bumps bump_map { } } }", "rainbow { }", "isosurface { }",
-        "sphere { 0, 1 interior { media { } } }", "text { ttf \"a.ttf\" \"A\" 1, 0 }",
+        "sphere { 0, 1 interior { media { } } }", "sphere { 0, 1 interior { media { } } scale 2 }",
         "sphere { 0, 1 finish { irid { 0.3 } } }", "sphere { 0, 1 pigment { hexagon } }",
         "sphere { 0, 1 pigment { gradient y warp { repeat x } } }", "camera { mesh_camera { } }",
         "light_source { 0, 1 parallel }",
@@ -911,6 +911,49 @@ TEST(BuiltinParser, WritesAreEvaluatedAndDiscardedAndReadsRefused) {
             std::string::npos);
   EXPECT_NE(parse_error("#read(F, X)").find("'#read' is outside"), std::string::npos);
   EXPECT_EQ(parse_error("#write(G, 1)").rfind("scene.pov:1:8: '#write' needs a file", 0), 0u);
+}
+
+// text: one glyph per character, laid out along x from the origin (the first glyph's left
+// edge at 0), a space without an outline; the font is found like an include file.
+TEST(BuiltinParser, TextIsAUnionOfGlyphsFromTheFont) {
+  Parser p;
+  const Scene s = parse("text { ttf \"timrom.ttf\" \"Hi there\" 0.25, <0.1, 0, 0> }\n"
+                        "text { ttf \"cyrvetic\" \"AV\" 1, 0 }\n", p);
+  ASSERT_EQ(s.objects.size(), 2u);
+  const ObjectNode& t = s.objects[0];
+  EXPECT_EQ(t.kind, ObjectNode::Kind::Union);
+  ASSERT_EQ(t.children.size(), 8u);
+  double last = -1;
+  for (const ObjectNode& g : t.children) {
+    EXPECT_EQ(g.kind, ObjectNode::Kind::Glyph);
+    EXPECT_DOUBLE_EQ(g.radius, 0.25);
+    const double x = g.transform.fwd.m[0][3];
+    EXPECT_GT(x, last);  // each after the one before (the offset adds 0.1)
+    last = x;
+  }
+  EXPECT_TRUE(t.children[2].glyph->edges.empty());  // the space
+  const GlyphOutline& h = *t.children[0].glyph;
+  EXPECT_NEAR(h.x_min + t.children[0].transform.fwd.m[0][3], 0, 1e-12);
+  EXPECT_GT(h.y_max, 0.5);  // a capital is most of an em high
+  EXPECT_LT(h.y_max, 1);
+  // Across the H below its bar: two stems; across the bar: one run.
+  auto runs = [&](double y) {
+    int n = 0;
+    bool was = false;
+    for (double x = h.x_min - 0.01; x < h.x_max + 0.01; x += 0.001) {
+      const bool in = h.inside_2d(x, y);
+      n += in && !was;
+      was = in;
+    }
+    return n;
+  };
+  EXPECT_EQ(runs(0.15), 2);
+  EXPECT_EQ(runs(h.y_max * 0.52), 1);
+  EXPECT_EQ(s.objects[1].children.size(), 2u);  // "cyrvetic" is cyrvetic.ttf
+  EXPECT_NE(parse_error("text { ttf \"nofont.ttf\" \"A\" 1, 0 }")
+                .find("scene.pov:1:12: cannot find the font \"nofont.ttf\""),
+            std::string::npos);
+  EXPECT_NE(parse_error("text { internal 1 \"A\" 1, 0 }").find("internal fonts"), std::string::npos);
 }
 
 TEST(BuiltinParser, UnknownIdentifiersSuggestDeclaredOnes) {

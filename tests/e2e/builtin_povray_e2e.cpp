@@ -584,6 +584,10 @@ const Example kExamples[] = {
      "measured 5.514: onion pigments are exact; the creases of its normals differ in width"},
     {"objects/quartic/piriform.pov", 1.0, "measured 0.000: a quartic surface, exact"},
     {"objects/quartic/helix.pov", 1.0, "measured 0.000: quartics in CSG, exact"},
+    {"objects/ttf1.pov", 1.0, "measured 0.098: text, its curves flattened into straight pieces"},
+    {"textures/pigments/transmitfx.pov", 3.5,
+     "measured 2.453: an orthographic camera sized by its look_at distance, exact; small text, "
+     "whose flattened curves move edge pixels"},
     {"incdemo/woods/wood_2.pov", 12.0,
      "measured 9.597: layered wood textures, their turbulence on our own noise"},
 };

@@ -40,8 +40,8 @@ void child_crossings(const Primitive& child, const Geometry& g, const Ray& r, do
     collect(g.csg[child.extra], g, r, tmin, tmax, out);
     return;
   }
-  double t[4];
-  const int n = leaf_roots(child, g, r, t);
+  double t[kMaxLeafRoots];
+  const int n = leaf_roots(child, g, r, tmin, tmax, t);
   for (int i = 0; i < n; ++i)
     if (t[i] > tmin && t[i] < tmax) out.push({t[i], &child});
 }

@@ -142,6 +142,8 @@ Vec3 local_normal(const Primitive& p, const Geometry& g, Vec3 q) {
       return torus_normal(p.radius, p.radius2, q);
     case ShapeType::Poly:
       return g.polys[p.extra]->gradient(q);
+    case ShapeType::Glyph:
+      return glyph_normal(*g.glyphs[p.extra], p.radius, q);
     default:
       return {0, 0, 1};
   }
@@ -149,7 +151,8 @@ Vec3 local_normal(const Primitive& p, const Geometry& g, Vec3 q) {
 
 }  // namespace
 
-int leaf_roots(const Primitive& p, const Geometry& g, const Ray& r, double t[4]) {
+int leaf_roots(const Primitive& p, const Geometry& g, const Ray& r, double tmin, double tmax,
+               double t[kMaxLeafRoots]) {
   const Ray l = local_ray(p, g, r);
   switch (p.type) {
     case ShapeType::Sphere:
@@ -211,6 +214,8 @@ int leaf_roots(const Primitive& p, const Geometry& g, const Ray& r, double t[4])
       return torus_roots(p.radius, p.radius2, l.o, l.d, t);
     case ShapeType::Poly:
       return polynomial_roots(*g.polys[p.extra], l.o, l.d, t);
+    case ShapeType::Glyph:
+      return glyph_roots(*g.glyphs[p.extra], p.radius, l.o, l.d, tmin, tmax, t, kMaxLeafRoots);
     case ShapeType::Csg:
       return 0;
   }
@@ -255,6 +260,9 @@ bool inside(const Primitive& p, const Geometry& g, Vec3 point) {
     case ShapeType::Poly:
       in = g.polys[p.extra]->value(q) < 0;
       break;
+    case ShapeType::Glyph:
+      in = glyph_inside(*g.glyphs[p.extra], p.radius, q);
+      break;
     case ShapeType::Triangle:
     case ShapeType::SmoothTriangle:
     case ShapeType::Disc:
@@ -288,8 +296,8 @@ double intersect(const Primitive& p, const Geometry& g, const Ray& r, double tmi
     case ShapeType::Csg:
       return csg_intersect(g.csg[p.extra], g, r, tmin, tmax, leaf);
     default: {
-      double t[4];
-      const int n = leaf_roots(p, g, r, t);
+      double t[kMaxLeafRoots];
+      const int n = leaf_roots(p, g, r, tmin, tmax, t);
       double best = kInfinity;
       for (int i = 0; i < n; ++i)
         if (t[i] > tmin && t[i] < tmax && t[i] < best) best = t[i];
@@ -373,6 +381,13 @@ double implicit_distance(const Primitive& p, const Geometry& geometry, Vec3 q) {
       const double residual = std::abs(f.value(q)) + rounding_gamma(3 * kMaxPolyOrder + 8) * f.magnitude(q);
       return slope > 0 ? residual / slope : rounding_gamma(8) * (max_abs(q) + 1);
     }
+    case ShapeType::Glyph: {
+      const GlyphOutline& o = *geometry.glyphs[p.extra];
+      double d = 0;
+      glyph_normal(o, p.radius, q, &d);
+      return d + g * (max_abs(q) + std::max({std::abs(o.x_min), std::abs(o.x_max), std::abs(o.y_min),
+                                             std::abs(o.y_max), p.radius}));
+    }
     default:
       return 0;
   }
@@ -417,7 +432,8 @@ SurfacePoint surface_point(const Primitive& p, const Geometry& g, const Ray& r, 
     case ShapeType::Cylinder:
     case ShapeType::Cone:
     case ShapeType::Torus:
-    case ShapeType::Poly: {
+    case ShapeType::Poly:
+    case ShapeType::Glyph: {
       const Ray l = local_ray(p, g, r);
       const Vec3 q = l.o + l.d * t;
       const Vec3 ln = local_normal(p, g, q);
@@ -519,6 +535,11 @@ Bounds primitive_bounds(const Primitive& p, const Geometry& g) {
     case ShapeType::Poly:  // most of POV-Ray's polynomial surfaces are unbounded
       b = infinite_bounds();
       break;
+    case ShapeType::Glyph: {
+      const GlyphOutline& o = *g.glyphs[p.extra];
+      b = transformed_bounds(t, {o.x_min, o.y_min, 0}, {o.x_max, o.y_max, p.radius});
+      break;
+    }
     case ShapeType::Csg:
       b = g.csg[p.extra].bounds;
       break;

@@ -6,6 +6,7 @@
 // what CSG (csg.h) is built from.
 #pragma once
 
+#include "adapters/builtin/geometry/glyph.h"
 #include "adapters/builtin/geometry/polynomial.h"
 #include "adapters/builtin/geometry/vecmath.h"
 
@@ -57,6 +58,7 @@ enum class ShapeType : std::uint8_t {
   Disc,               // object space: a = centre, b = unit normal, radius, radius2 = hole
   Torus,              // object space: radius = major, radius2 = minor, about y
   Poly,               // object space: geometry.polys[extra] = 0, inside where negative
+  Glyph,              // object space: geometry.glyphs[extra] extruded to z = radius
   Csg,                // geometry.csg[extra]
 };
 
@@ -101,6 +103,7 @@ struct Geometry {
   std::vector<Vec3> normals;
   std::vector<CsgNode> csg;
   std::vector<std::shared_ptr<const Polynomial>> polys;
+  std::vector<std::shared_ptr<const GlyphOutline>> glyphs;
 };
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
@@ -216,8 +219,12 @@ inline double intersect_plane(Vec3 n, double dist, Vec3 o, Vec3 d, double tmin, 
   return t > tmin && t < tmax ? t : kInfinity;
 }
 
-// Every root of a leaf shape along the ray (any sign, unsorted); returns how many (<= 4).
-int leaf_roots(const Primitive& p, const Geometry& g, const Ray& r, double t[4]);
+// The roots of a leaf shape along the ray (unsorted), at most kMaxLeafRoots: every one for the
+// shapes of at most four, the nearest in (tmin, tmax) for a glyph (which may have more; the
+// others may return some outside it). Returns how many.
+constexpr int kMaxLeafRoots = 16;
+int leaf_roots(const Primitive& p, const Geometry& g, const Ray& r, double tmin, double tmax,
+               double t[kMaxLeafRoots]);
 
 // Whether a point is inside a primitive (its inverse flag applied; CSG nodes recursively).
 bool inside(const Primitive& p, const Geometry& g, Vec3 point);

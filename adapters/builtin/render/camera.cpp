@@ -21,11 +21,6 @@ Camera::Camera(const CameraSpec& spec, int width, int height) : width_(width), h
                 "camera: focal blur with a camera other than perspective is outside the "
                 "built-in engine's subset (try --engine povray)");
   }
-  if (orthographic_ && spec.angle) {
-    throw Error(spec.loc.prefix() + "camera: 'angle' with 'orthographic'" +
-                " is outside the built-in engine's subset (try --engine povray); size the view "
-                "with 'right' and 'up'");
-  }
   if (orthographic_ && spec.aperture > 0) {
     throw Error(spec.loc.prefix() +
                 "camera: focal blur with 'orthographic' is outside the "
@@ -34,11 +29,11 @@ Camera::Camera(const CameraSpec& spec, int width, int height) : width_(width), h
   // angle sets the direction's length so that right spans the horizontal field of view; the
   // other projections read it as their field of view (POV-Ray's default 90 degrees; the
   // spherical camera's 360 by half its horizontal angle).
-  if (!perspective) {
+  if (!perspective && !orthographic_) {
     angle_ = spec.angle.value_or(spec.type == CameraSpec::Type::Spherical ? 360 : 90);
     v_angle_ = spec.v_angle.value_or(spec.type == CameraSpec::Type::Spherical ? angle_ / 2 : 180);
   }
-  if (spec.angle && perspective) {
+  if (spec.angle && (perspective || orthographic_)) {
     const double half = *spec.angle * std::numbers::pi / 360;
     dir = normalize(dir) * (0.5 * length(right) / std::tan(half));
   }
@@ -66,6 +61,16 @@ Camera::Camera(const CameraSpec& spec, int width, int height) : width_(width), h
     dir = dir * dl;
     right = right * (handedness > 0 ? rl : -rl);
     up = up * ul;
+  }
+  // An orthographic camera given no up and no right, or given an angle, shows what the
+  // perspective camera would at the distance of look_at (POV-Ray's rule; look_at defaults to
+  // <0, 0, 1>).
+  if (orthographic_ && ((!spec.up_given && !spec.right_given) || spec.angle)) {
+    const double k1 = length(spec.look_at.value_or(Vec3(0, 0, 1)) - loc), k2 = length(dir);
+    if (k1 > 1e-10 && k2 > 1e-10) {
+      right = right * (k1 / k2);
+      up = up * (k1 / k2);
+    }
   }
   const Transform& t = spec.transform;
   location_ = t.point(loc);

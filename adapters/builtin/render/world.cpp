@@ -273,6 +273,9 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
       case ShapeType::Poly:
         features.insert("polynomial_surfaces");
         break;
+      case ShapeType::Glyph:
+        features.insert("text");
+        break;
       case ShapeType::Csg:
         features.insert("csg");
         for (const Primitive& c : geometry_.csg[p.extra].children) self(c, self);
@@ -724,6 +727,14 @@ bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
       p.type = ShapeType::Poly;
       p.extra = static_cast<std::uint32_t>(geometry_.polys.size());
       geometry_.polys.push_back(o.poly);
+      keep_transform();
+      return true;
+    case ObjectNode::Kind::Glyph:
+      if (o.glyph->edges.empty()) return false;  // a space
+      p.type = ShapeType::Glyph;
+      p.extra = static_cast<std::uint32_t>(geometry_.glyphs.size());
+      p.radius = o.radius;  // the depth
+      geometry_.glyphs.push_back(o.glyph);
       keep_transform();
       return true;
     default:

@@ -18,7 +18,8 @@ bool Parser::is_object_keyword(const Token& t) {
                                       "smooth_triangle", "cylinder",     "cone",       "disc",
                                       "torus",           "mesh",         "mesh2",      "union",
                                       "merge",           "intersection", "difference", "object",
-                                      "quadric",         "cubic",        "quartic",    "poly"};
+                                      "quadric",         "cubic",        "quartic",    "poly",
+                                      "text"};
   if (t.kind != TokenKind::Word) return false;
   for (const char* w : words)
     if (t.text == w) return true;
@@ -152,6 +153,8 @@ ObjectNode Parser::parse_object(const Token& keyword) {
     o.kind = ObjectNode::Kind::Poly;
     o.poly = std::make_shared<const Polynomial>(
         Polynomial::from_pov(order, parse_number_list(keyword, poly_coefficient_count(order))));
+  } else if (k == "text") {
+    parse_text(o, keyword);
   } else if (k == "mesh") {
     parse_mesh(o, keyword);
     return o;  // parse_mesh reads the modifiers too (they follow the triangles)

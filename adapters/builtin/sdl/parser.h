@@ -215,6 +215,8 @@ private:
   bool starts_color(const Token& t) const;
   double parse_float();
   Vec3 parse_vector();
+  // text { ttf "font" "string" thickness, offset }: a union of glyphs.
+  void parse_text(ObjectNode& o, const Token& keyword);
   // <n numbers separated by commas>, as a quartic's coefficients are given.
   std::vector<double> parse_number_list(const Token& keyword, int n);
   Color parse_color();

@@ -2,6 +2,7 @@
 // The parser produces it; world.cpp turns it into the flat arrays the tracers read.
 #pragma once
 
+#include "adapters/builtin/geometry/glyph.h"
 #include "adapters/builtin/geometry/polynomial.h"
 #include "adapters/builtin/geometry/vecmath.h"
 #include "adapters/builtin/sdl/tokenizer.h"
@@ -183,7 +184,8 @@ struct ObjectNode {
     Cone,
     Disc,
     Torus,
-    Poly,  // quadric, cubic, quartic, poly
+    Poly,   // quadric, cubic, quartic, poly
+    Glyph,  // one character of a `text`, which is a union of them
     Mesh,
     Union,
     Merge,
@@ -202,6 +204,7 @@ struct ObjectNode {
   bool open = false;  // cylinder, cone: no end caps
   std::shared_ptr<const MeshData> mesh;
   std::shared_ptr<const Polynomial> poly;
+  std::shared_ptr<const GlyphOutline> glyph;  // extruded to z = radius
   std::vector<ObjectNode> children;  // union, merge, intersection, difference
   // clipped_by: only where the point is inside every one of these is the object's surface
   // kept; their own surfaces are never seen (the object is left open). In the object's own
@@ -237,6 +240,7 @@ struct CameraSpec {
   };
   Type type = Type::Perspective;
   std::optional<double> v_angle;  // spherical: the vertical field of view (angle H, V)
+  bool up_given = false, right_given = false;  // an orthographic camera sizes itself otherwise
   Vec3 location{0, 0, 0}, direction{0, 0, 1}, up{0, 1, 0}, right{1.33, 0, 0}, sky{0, 1, 0};
   std::optional<Vec3> look_at;
   std::optional<double> angle;  // horizontal field of view, degrees

@@ -1,12 +1,17 @@
 // Scene syntax: the top level, camera, lights, sky, global settings and transforms. Objects
 // are in object_syntax.cpp, textures in texture_syntax.cpp, expressions in expressions.cpp,
 // directives in parser.cpp.
+#include "adapters/builtin/sdl/font.h"
 #include "adapters/builtin/sdl/keywords.h"
 #include "adapters/builtin/sdl/parser.h"
 #include "adapters/builtin/sdl/parser_internal.h"
 #include "adapters/engine.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 namespace dispatcher::builtin {
 
@@ -69,6 +74,60 @@ void Parser::parse_scene_item(const Token& t) {
     parse_global_settings(t);
   } else {
     unexpected(t, "at the top level of the scene");
+  }
+}
+
+void Parser::parse_text(ObjectNode& o, const Token& keyword) {
+  const Token kind = next();
+  if (kind.is("internal"))
+    fail(kind, std::string("POV-Ray's internal fonts") + outside_subset() +
+                   "; name a TrueType file with 'ttf'");
+  if (!kind.is("ttf")) fail(kind, "expected 'ttf' in 'text', found " + kind.describe());
+  const Token at = peek();
+  const std::string font = parse_string_expression();
+  skip_comma();
+  const std::string text = parse_string_expression();
+  skip_comma();
+  const double thickness = parse_float();
+  skip_comma();
+  const Vec3 offset = parse_vector();
+  // Found like an image map: next to the file that names it, the scene, the library path.
+  if (files) fail(at, fmt::format("font \"{}\": not read from an in-memory file set", font));
+  std::vector<std::filesystem::path> dirs{inputs_.back().directory, scene_directory_};
+  for (const auto& d : include_paths) dirs.push_back(d);
+  // As in POV-Ray, a name without an extension may mean the .ttf file.
+  std::vector<std::filesystem::path> names{font};
+  if (!std::filesystem::path(font).has_extension()) names.emplace_back(font + ".ttf");
+  std::filesystem::path found;
+  for (const auto& name : names) {
+    for (const auto& d : dirs) {
+      const std::filesystem::path c = name.is_absolute() ? name : d / name;
+      std::error_code ec;
+      if (found.empty() && std::filesystem::is_regular_file(c, ec)) found = c;
+    }
+  }
+  if (found.empty()) fail(at, fmt::format("cannot find the font \"{}\"", font));
+  std::ifstream in(found, std::ios::binary);
+  std::ostringstream contents;
+  contents << in.rdbuf();
+  if (!in) fail(at, fmt::format("cannot read the font \"{}\"", found.string()));
+  const std::string bytes = contents.str();
+  files_read_.push_back(found);
+  std::vector<PlacedGlyph> glyphs;
+  try {
+    glyphs = lay_out_text(bytes, text, offset);
+  } catch (const std::exception& e) {
+    fail(at, fmt::format("font \"{}\": {}", found.string(), e.what()));
+  }
+  o.kind = ObjectNode::Kind::Union;
+  for (const PlacedGlyph& g : glyphs) {
+    ObjectNode c;
+    c.kind = ObjectNode::Kind::Glyph;
+    c.loc = keyword.loc;
+    c.glyph = g.outline;
+    c.radius = thickness;
+    c.transform = Transform::translate(g.position);
+    o.children.push_back(std::move(c));
   }
 }
 
@@ -187,8 +246,10 @@ void Parser::parse_camera(CameraSpec& c, const Token& keyword) {
       c.look_at = parse_vector();
     } else if (t.is("right")) {
       c.right = parse_vector();
+      c.right_given = true;
     } else if (t.is("up")) {
       c.up = parse_vector();
+      c.up_given = true;
     } else if (t.is("direction")) {
       c.direction = parse_vector();
     } else if (t.is("sky")) {
@@ -196,7 +257,7 @@ void Parser::parse_camera(CameraSpec& c, const Token& keyword) {
     } else if (t.is("angle")) {
       const Token at = peek();
       const double a = parse_float();
-      if (c.type == CameraSpec::Type::Perspective) {
+      if (c.type == CameraSpec::Type::Perspective || c.type == CameraSpec::Type::Orthographic) {
         if (!(a > 0 && a < 180)) fail(at, "the camera 'angle' must be between 0 and 180 degrees");
       } else if (!(a > 0 && a <= 360)) {
         fail(at, "the camera 'angle' must be between 0 and 360 degrees");
