@@ -313,7 +313,9 @@ TEST(BuiltinShapes, SpawnedRaysLeaveEveryKindOfSurface) {
       "torus { 1, 0.25 rotate x*60 translate -y*3 }\n"
       "intersection { quadric { <1, 2, 1>, <0.5, 0, 0>, <0, 0, 0.3>, -1 } sphere { 0, 3 }\n"
       "  translate <3, 3, 0> }\n"
-      "intersection { quartic { " + std::string(kTorusQuartic) + " } sphere { 0, 1.5 }\n"
+      "intersection { quartic { " +
+      std::string(kTorusQuartic) +
+      " } sphere { 0, 1.5 }\n"
       "  rotate z*30 translate <-3, 3, 0> }\n"
       "text { ttf \"timrom.ttf\" \"Ag%\" 0.5, 0 scale 2 rotate <10, 30, 0> translate <0, 4, -2> }\n"
       "plane { <0.2, 1, 0.1>, -6 }\n"

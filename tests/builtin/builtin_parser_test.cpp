@@ -815,8 +815,8 @@ TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
         "sphere { 0, 1 finish { irid { 0.3 } } }", "sphere { 0, 1 pigment { hexagon } }",
         "sphere { 0, 1 pigment { gradient y warp { repeat x } } }", "camera { mesh_camera { } }",
         "light_source { 0, 1 parallel }",
-        "sphere { 0, 1 texture { checker texture { } texture { } } }",
-        "blob { }", "rainbow { }", "light_source { 0, 1 looks_like { sphere { 0, 1 } } }",
+        "sphere { 0, 1 texture { checker texture { } texture { } } }", "blob { }", "rainbow { }",
+        "light_source { 0, 1 looks_like { sphere { 0, 1 } } }",
         "sphere { 0, 1 pigment { image_map { png \"x.png\" map_type 1 } } }",
         "sphere { 0, 1 finish { brilliance 1, 2 } }", "sphere { 0, 1 interior { dispersion 1.1 } }",
         "#declare R = spline { };", "sphere { 0, 1 photons { target } }"}) {
@@ -896,13 +896,15 @@ sphere { 0, 1 hollow } sphere { 0, 1 hollow off }
 // discarded, never written; reading files is refused.
 TEST(BuiltinParser, WritesAreEvaluatedAndDiscardedAndReadsRefused) {
   Parser p;
-  const std::filesystem::path out = std::filesystem::temp_directory_path() / "dispatcher-parser-write-test.html";
+  const std::filesystem::path out =
+      std::filesystem::temp_directory_path() / "dispatcher-parser-write-test.html";
   std::filesystem::remove(out);
-  const Scene s = parse("#declare A = array[3];\n#declare A[1] = \"b\";\n#fopen F \"" +
-                            out.string() + "\" write\n#write(F \"<p>\", concat(\"x\", str(2, 0, 1)), 3.5, "
-                            "<1, 2>)\n#ifdef(A[1]) #write(F, A[1]) #end\n#ifndef(A[2]) "
-                            "sphere { 0, 1 pigment { planar } } #end\n#fclose F\n",
-                        p);
+  const Scene s =
+      parse("#declare A = array[3];\n#declare A[1] = \"b\";\n#fopen F \"" + out.string() +
+                "\" write\n#write(F \"<p>\", concat(\"x\", str(2, 0, 1)), 3.5, "
+                "<1, 2>)\n#ifdef(A[1]) #write(F, A[1]) #end\n#ifndef(A[2]) "
+                "sphere { 0, 1 pigment { planar } } #end\n#fclose F\n",
+            p);
   EXPECT_FALSE(std::filesystem::exists(out));
   ASSERT_TRUE(s.wrote);
   EXPECT_EQ(s.wrote->line, 4);
@@ -917,8 +919,10 @@ TEST(BuiltinParser, WritesAreEvaluatedAndDiscardedAndReadsRefused) {
 // edge at 0), a space without an outline; the font is found like an include file.
 TEST(BuiltinParser, TextIsAUnionOfGlyphsFromTheFont) {
   Parser p;
-  const Scene s = parse("text { ttf \"timrom.ttf\" \"Hi there\" 0.25, <0.1, 0, 0> }\n"
-                        "text { ttf \"cyrvetic\" \"AV\" 1, 0 }\n", p);
+  const Scene s = parse(
+      "text { ttf \"timrom.ttf\" \"Hi there\" 0.25, <0.1, 0, 0> }\n"
+      "text { ttf \"cyrvetic\" \"AV\" 1, 0 }\n",
+      p);
   ASSERT_EQ(s.objects.size(), 2u);
   const ObjectNode& t = s.objects[0];
   EXPECT_EQ(t.kind, ObjectNode::Kind::Union);
@@ -953,7 +957,8 @@ TEST(BuiltinParser, TextIsAUnionOfGlyphsFromTheFont) {
   EXPECT_NE(parse_error("text { ttf \"nofont.ttf\" \"A\" 1, 0 }")
                 .find("scene.pov:1:12: cannot find the font \"nofont.ttf\""),
             std::string::npos);
-  EXPECT_NE(parse_error("text { internal 1 \"A\" 1, 0 }").find("internal fonts"), std::string::npos);
+  EXPECT_NE(parse_error("text { internal 1 \"A\" 1, 0 }").find("internal fonts"),
+            std::string::npos);
 }
 
 TEST(BuiltinParser, UnknownIdentifiersSuggestDeclaredOnes) {
@@ -1183,8 +1188,8 @@ TEST(BuiltinParser, LibraryIncludesLoadAndUnsupportedDeclarationsFailWhereUsed) 
   EXPECT_EQ(layered->texture.under.size(), 1u);
   EXPECT_EQ(p.lookup("Jade")->kind, Value::Kind::Pigment);  // a marble: in the subset
   EXPECT_EQ(p.lookup("I_Glass_Dispersion1")->kind, Value::Kind::Unsupported);
-  const std::string e = parse_error(
-      "#include \"glass.inc\"\nsphere { 0, 1 interior { I_Glass_Dispersion1 } }");
+  const std::string e =
+      parse_error("#include \"glass.inc\"\nsphere { 0, 1 interior { I_Glass_Dispersion1 } }");
   EXPECT_EQ(e.rfind("scene.pov:2:26: 'I_Glass_Dispersion1' (declared at "
                     "/usr/share/povray-3.7/include/glass.inc:",
                     0),

@@ -336,7 +336,8 @@ sphere { <0, 0.7, 0.3>, 0.7 texture { T_Gold_3B } }
 sphere { <1.6, 0.7, 0>, 0.7 texture { Glass } interior { I_Glass1 } }
 box { <-0.4, 0.01, -1.9>, <0.4, 0.5, -1.3> texture { T_Copper_2A } }
 )"},
-    {"fog", "fog: constant and ground fog together, filter and transmit, up rotated; no fog "
+    {"fog",
+     "fog: constant and ground fog together, filter and transmit, up rotated; no fog "
      "inside a refracting sphere, fog inside a hollow one",
      R"(#version 3.7;
 global_settings { assumed_gamma 1.0 }

@@ -45,7 +45,7 @@ int glyph_roots(const GlyphOutline& g, double depth, Vec3 o, Vec3 d, double tmin
     const double den = d.x * ey - d.y * ex;
     if (den == 0) continue;
     const double wx = e.x0 - o.x, wy = e.y0 - o.y;
-    const double s = (wx * ey - wy * ex) / den;   // along the ray
+    const double s = (wx * ey - wy * ex) / den;    // along the ray
     const double u = (wx * d.y - wy * d.x) / den;  // along the edge
     if (!(u >= 0 && u < 1) || !(s > tmin && s < tmax)) continue;
     const double z = o.z + d.z * s;

@@ -54,7 +54,8 @@ int roots_in(const Univariate& a, int degree, double lo, double hi, double* out)
   }
   // The polynomial is monotonic between the roots of its derivative.
   Univariate da{};
-  for (int n = 1; n <= degree; ++n) da[static_cast<std::size_t>(n - 1)] = n * a[static_cast<std::size_t>(n)];
+  for (int n = 1; n <= degree; ++n)
+    da[static_cast<std::size_t>(n - 1)] = n * a[static_cast<std::size_t>(n)];
   double edges[kMaxPolyOrder + 1];
   int ne = 0;
   edges[ne++] = lo;

@@ -378,15 +378,16 @@ double implicit_distance(const Primitive& p, const Geometry& geometry, Vec3 q) {
       // |f| / |grad f|, with f's own rounding (a few per term) added to |f|.
       const Polynomial& f = *geometry.polys[p.extra];
       const double slope = length(f.gradient(q));
-      const double residual = std::abs(f.value(q)) + rounding_gamma(3 * kMaxPolyOrder + 8) * f.magnitude(q);
+      const double residual =
+          std::abs(f.value(q)) + rounding_gamma(3 * kMaxPolyOrder + 8) * f.magnitude(q);
       return slope > 0 ? residual / slope : rounding_gamma(8) * (max_abs(q) + 1);
     }
     case ShapeType::Glyph: {
       const GlyphOutline& o = *geometry.glyphs[p.extra];
       double d = 0;
       glyph_normal(o, p.radius, q, &d);
-      return d + g * (max_abs(q) + std::max({std::abs(o.x_min), std::abs(o.x_max), std::abs(o.y_min),
-                                             std::abs(o.y_max), p.radius}));
+      return d + g * (max_abs(q) + std::max({std::abs(o.x_min), std::abs(o.x_max),
+                                             std::abs(o.y_min), std::abs(o.y_max), p.radius}));
     }
     default:
       return 0;

@@ -182,8 +182,8 @@ Ray Camera::projected(double x, double y) const {
       const double rad = std::sqrt(x0 * x0 + y0 * y0);
       if (rad > 1) return none;
       const double phi = polar(x0, y0, rad);
-      const double theta = 1.411269 * rad - 0.09439 * rad * rad * rad +
-                           0.25674 * rad * rad * rad * rad * rad;
+      const double theta =
+          1.411269 * rad - 0.09439 * rad * rad * rad + 0.25674 * rad * rad * rad * rad * rad;
       const double cx = std::cos(phi), sx = std::sin(phi), cy = std::cos(theta),
                    sy = std::sin(theta);
       if (sx * sy < std::tan(135 * kDeg) * cy) return none;  // 45 degrees below the axis

@@ -845,15 +845,15 @@ Color World::fogged(const Ray& ray, double depth, Color colour) const {
       } else {
         const double delta = start - end;
         density = std::abs(delta) > 1e-10 ? (std::atan(start) - std::atan(end)) / delta
-                                           : 1 / (start * start + 1);
+                                          : 1 / (start * start + 1);
       }
     }
     if (f.turbulent) {
       const Vec3 mid = (p1 + p2) * 0.5;
       const Vec3 p(mid.x * f.turbulence.x, mid.y * f.turbulence.y, mid.z * f.turbulence.z);
       const double k = std::exp(-width / f.distance);
-      width *= 1 - k * std::min(1.0, turbulence_value(p, f.octaves, f.omega, f.lambda) *
-                                         f.turb_depth);
+      width *=
+          1 - k * std::min(1.0, turbulence_value(p, f.octaves, f.omega, f.lambda) * f.turb_depth);
     }
     const double att = std::max(std::exp(-width * density / f.distance), f.colour.transmit);
     through *= (Color(1 - f.colour.filter) + f.colour.rgb * f.colour.filter) * att;

@@ -111,7 +111,8 @@ std::vector<PlacedGlyph> lay_out_text(const std::string& font_bytes, const std::
       total.x = (advance - lsb) * unit;
     } else {
       FT_Vector kern{0, 0};
-      if (FT_HAS_KERNING(ft.face)) FT_Get_Kerning(ft.face, previous, index, FT_KERNING_UNSCALED, &kern);
+      if (FT_HAS_KERNING(ft.face))
+        FT_Get_Kerning(ft.face, previous, index, FT_KERNING_UNSCALED, &kern);
       const double k = std::max(double(kern.x), -double(ft.face->units_per_EM));
       at.x = total.x + (lsb - x_min + k) * unit;
       total.x += (advance + k) * unit;

@@ -14,12 +14,10 @@ namespace dispatcher::builtin {
 using namespace parser_internal;
 
 bool Parser::is_object_keyword(const Token& t) {
-  static const char* const words[] = {"sphere",          "plane",        "box",        "triangle",
-                                      "smooth_triangle", "cylinder",     "cone",       "disc",
-                                      "torus",           "mesh",         "mesh2",      "union",
-                                      "merge",           "intersection", "difference", "object",
-                                      "quadric",         "cubic",        "quartic",    "poly",
-                                      "text"};
+  static const char* const words[] = {
+      "sphere",     "plane",  "box",     "triangle", "smooth_triangle", "cylinder", "cone",
+      "disc",       "torus",  "mesh",    "mesh2",    "union",           "merge",    "intersection",
+      "difference", "object", "quadric", "cubic",    "quartic",         "poly",     "text"};
   if (t.kind != TokenKind::Word) return false;
   for (const char* w : words)
     if (t.text == w) return true;

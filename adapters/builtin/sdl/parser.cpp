@@ -319,7 +319,8 @@ void Parser::directive(const Token& d) {
     }
     bool defined = find(name.text) != nullptr;
     // #ifdef(A[i]): whether the array's element has been given a value.
-    if (const Value* v = find(name.text); v && v->kind == Value::Kind::Array && raw_peek().is("[")) {
+    if (const Value* v = find(name.text);
+        v && v->kind == Value::Kind::Array && raw_peek().is("[")) {
       const std::shared_ptr<const ArrayData> a = v->array;
       defined = a->items[parse_subscripts(name, *a)] != nullptr;
     }
@@ -387,7 +388,8 @@ void Parser::directive(const Token& d) {
     if (!find_of_kind(name, Value::Kind::File))
       fail(name, "'#fclose' needs a file #fopen opened, found " + name.describe());
   } else if (n == "read") {
-    fail(d, std::string("'#read'") + outside_subset() + ": a scene reads no files but its includes and images");
+    fail(d, std::string("'#read'") + outside_subset() +
+                ": a scene reads no files but its includes and images");
   } else {
     fail(d, "unknown directive '#" + n + "'");
   }
@@ -581,8 +583,8 @@ void Parser::write_file(const Token& d) {
       return;
     }
     const Token& t = peek();
-    const bool text = t.kind == TokenKind::String || t.is("concat") || t.is("str") ||
-                      t.is("chr") || t.is("substr") || t.is("strupr") || t.is("strlwr") ||
+    const bool text = t.kind == TokenKind::String || t.is("concat") || t.is("str") || t.is("chr") ||
+                      t.is("substr") || t.is("strupr") || t.is("strlwr") ||
                       find_of_kind(t, Value::Kind::String);
     if (text)
       parse_string_expression();

@@ -205,7 +205,7 @@ struct ObjectNode {
   std::shared_ptr<const MeshData> mesh;
   std::shared_ptr<const Polynomial> poly;
   std::shared_ptr<const GlyphOutline> glyph;  // extruded to z = radius
-  std::vector<ObjectNode> children;  // union, merge, intersection, difference
+  std::vector<ObjectNode> children;           // union, merge, intersection, difference
   // clipped_by: only where the point is inside every one of these is the object's surface
   // kept; their own surfaces are never seen (the object is left open). In the object's own
   // frame (so the object's later transforms move them too). bounded_by: kept only for
@@ -239,7 +239,7 @@ struct CameraSpec {
     Spherical
   };
   Type type = Type::Perspective;
-  std::optional<double> v_angle;  // spherical: the vertical field of view (angle H, V)
+  std::optional<double> v_angle;               // spherical: the vertical field of view (angle H, V)
   bool up_given = false, right_given = false;  // an orthographic camera sizes itself otherwise
   Vec3 location{0, 0, 0}, direction{0, 0, 1}, up{0, 1, 0}, right{1.33, 0, 0}, sky{0, 1, 0};
   std::optional<Vec3> look_at;
@@ -311,8 +311,8 @@ struct Scene {
   std::vector<FogSpec> fogs;
   Texture default_texture;  // #default, for objects that have no texture
   GlobalSettings globals;
-  double version = 3.7;        // the #version in force at the end of the scene
-  bool version_given = false;  // whether the scene said #version at all
+  double version = 3.7;                 // the #version in force at the end of the scene
+  bool version_given = false;           // whether the scene said #version at all
   std::optional<SourceLocation> wrote;  // the first #write, whose output was discarded
   // POV-Ray 3.7 turns gamma handling off for scenes without assumed_gamma that are older
   // than 3.7 or say no #version: the traced values are then written to the file as they are.

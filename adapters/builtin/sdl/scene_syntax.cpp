@@ -436,7 +436,8 @@ void Parser::parse_fog(const Token& keyword) {
   const double len = length(fog.up);
   if (!(len > 0)) fail(keyword, "the fog's 'up' vector has no length");
   fog.up = fog.up / len;
-  if (fog.type == 2 && fog.alt == 0) fail(keyword, "a ground fog (fog_type 2) needs a 'fog_alt' other than 0");
+  if (fog.type == 2 && fog.alt == 0)
+    fail(keyword, "a ground fog (fog_type 2) needs a 'fog_alt' other than 0");
   scene_.fogs.push_back(fog);
 }
 
