@@ -961,6 +961,21 @@ TEST(BuiltinParser, TextIsAUnionOfGlyphsFromTheFont) {
             std::string::npos);
 }
 
+// POV-Ray's forms seen in its examples: the bump height after a comma, and a default normal.
+TEST(BuiltinParser, NormalsTakeTheirHeightAfterACommaAndCanBeDefaults) {
+  Parser p;
+  const Scene s = parse(
+      "sphere { 0, 1 normal { gradient x, 5.6 scale 0.24 } }\n"
+      "sphere { 0, 1 normal { spiral1 5, 1.6 } }\n"
+      "#default { normal { bumps 0.3 } }\nsphere { 0, 1 }\n",
+      p);
+  ASSERT_EQ(s.objects.size(), 3u);
+  EXPECT_DOUBLE_EQ(s.objects[0].texture->normal->amount, 5.6);
+  EXPECT_DOUBLE_EQ(s.objects[1].texture->normal->amount, 1.6);
+  ASSERT_TRUE(s.default_texture.normal);
+  EXPECT_DOUBLE_EQ(s.default_texture.normal->amount, 0.3);
+}
+
 TEST(BuiltinParser, UnknownIdentifiersSuggestDeclaredOnes) {
   const std::string e = parse_error("#include \"colors.inc\"\nsphere { 0, 1 pigment { Redd } }");
   EXPECT_EQ(e, "scene.pov:2:25: unknown identifier 'Redd' in 'pigment' (did you mean 'Red'?)");

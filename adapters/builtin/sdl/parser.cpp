@@ -1104,6 +1104,9 @@ void Parser::default_directive(const Token& d) {
       parse_pigment(default_texture_.pigment, t);
     } else if (t.is("finish")) {
       parse_finish(default_texture_.finish, t);
+    } else if (t.is("normal")) {
+      if (!default_texture_.normal) default_texture_.normal = Normal{};
+      parse_normal(*default_texture_.normal, t);
     } else {
       unexpected(t, "in '#default'");
     }

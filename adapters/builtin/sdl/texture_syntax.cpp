@@ -288,10 +288,10 @@ void Parser::parse_normal(Normal& n, const Token& keyword) {
     } else if (t.is("checker") || t.is("image_map")) {
       fail(t, "'normal { " + t.text + " }'" + std::string(outside_subset()));
     } else if (parse_pattern_item(t, n.pattern)) {
-      // A pattern keyword may be followed by the bump height.
+      // A pattern keyword may be followed by the bump height, after a comma or not.
       const bool pattern_word = std::any_of(std::begin(kPatternWords), std::end(kPatternWords),
                                             [&](const PatternWord& w) { return t.is(w.word); });
-      if ((pattern_word || t.is("gradient")) && starts_expression(peek())) {
+      if ((pattern_word || t.is("gradient")) && (starts_expression(peek()) || peek().is(","))) {
         skip_comma();
         n.amount = parse_float();
       }
