@@ -959,6 +959,15 @@ TEST(BuiltinParser, TextIsAUnionOfGlyphsFromTheFont) {
             std::string::npos);
   EXPECT_NE(parse_error("text { internal 1 \"A\" 1, 0 }").find("internal fonts"),
             std::string::npos);
+  // Each glyph counts against the scene's object limit.
+  Parser small;
+  small.limits.objects = 5;
+  try {
+    small.parse_string("text { ttf \"timrom.ttf\" \"too long\" 1, 0 }", "scene.pov");
+    ADD_FAILURE() << "8 glyphs accepted under a limit of 5 objects";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("more than 5 objects"), std::string::npos) << e.what();
+  }
 }
 
 // POV-Ray's forms seen in its examples: the bump height after a comma, and a default normal.

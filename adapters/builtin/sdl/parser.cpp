@@ -653,6 +653,10 @@ TreeSize tree_size(const Texture& t) {
     const TreeSize n = tree_size(t.normal->pattern);
     s.nodes += n.nodes, s.depth = std::max(s.depth, n.depth);  // beside the pigment
   }
+  for (const Texture& layer : t.under) {
+    const TreeSize l = tree_size(layer);
+    s.nodes += l.nodes, s.depth = std::max(s.depth, l.depth);  // layers lie beside each other
+  }
   return s;
 }
 

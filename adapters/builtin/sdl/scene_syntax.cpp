@@ -119,6 +119,12 @@ void Parser::parse_text(ObjectNode& o, const Token& keyword) {
   } catch (const std::exception& e) {
     fail(at, fmt::format("font \"{}\": {}", found.string(), e.what()));
   }
+  // Every glyph is an object of the scene.
+  primitives_ += glyphs.size();
+  if (primitives_ > limits.objects)
+    fail(keyword,
+         fmt::format("the scene has more than {} objects (the limit; a runaway loop or macro?)",
+                     limits.objects));
   o.kind = ObjectNode::Kind::Union;
   for (const PlacedGlyph& g : glyphs) {
     ObjectNode c;
