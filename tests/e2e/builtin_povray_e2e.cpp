@@ -355,37 +355,19 @@ sphere { <0.3, 0.5, -1.5>, 0.5 pigment { rgbt <0.3, 0.3, 1, 0.6> } hollow }
      R"(#version 3.7;
 global_settings { assumed_gamma 1.0 }
 camera { fisheye angle 200 location <0, 1.5, -4> look_at <0.5, 1, 0> }
-light_source { <4, 7, -5> color rgb 1 }
-background { rgb <0.2, 0.3, 0.6> }
-plane { y, 0 pigment { rgb 0.6 } }
-sphere { <-1.5, 1, 0>, 1 pigment { rgb <1, 0.3, 0.2> } finish { phong 0.8 } }
-box { <1, 0, -1>, <2, 2, 0> pigment { checker rgb <0.2, 0.5, 1> rgb 1 scale 0.25 } }
-sphere { <0, 3, -5>, 0.7 pigment { rgb <0.3, 1, 0.3> } }
-sphere { <4, 1, -4>, 0.7 pigment { rgb <1, 1, 0.3> } }
+#include "camera_parts.inc"
 )"},
     {"spherical", "spherical camera: horizontal and vertical angles",
      R"(#version 3.7;
 global_settings { assumed_gamma 1.0 }
 camera { spherical angle 300, 140 location <0, 1.5, -4> look_at <0.5, 1, 0> }
-light_source { <4, 7, -5> color rgb 1 }
-background { rgb <0.2, 0.3, 0.6> }
-plane { y, 0 pigment { rgb 0.6 } }
-sphere { <-1.5, 1, 0>, 1 pigment { rgb <1, 0.3, 0.2> } finish { phong 0.8 } }
-box { <1, 0, -1>, <2, 2, 0> pigment { checker rgb <0.2, 0.5, 1> rgb 1 scale 0.25 } }
-sphere { <0, 3, -5>, 0.7 pigment { rgb <0.3, 1, 0.3> } }
-sphere { <4, 1, -4>, 0.7 pigment { rgb <1, 1, 0.3> } }
+#include "camera_parts.inc"
 )"},
     {"cylinder", "cylinder camera 3 (axis up, orthogonal along it)",
      R"(#version 3.7;
 global_settings { assumed_gamma 1.0 }
 camera { cylinder 3 angle 120 location <0, 1.5, -4> look_at <0.5, 1, 0> }
-light_source { <4, 7, -5> color rgb 1 }
-background { rgb <0.2, 0.3, 0.6> }
-plane { y, 0 pigment { rgb 0.6 } }
-sphere { <-1.5, 1, 0>, 1 pigment { rgb <1, 0.3, 0.2> } finish { phong 0.8 } }
-box { <1, 0, -1>, <2, 2, 0> pigment { checker rgb <0.2, 0.5, 1> rgb 1 scale 0.25 } }
-sphere { <0, 3, -5>, 0.7 pigment { rgb <0.3, 1, 0.3> } }
-sphere { <4, 1, -4>, 0.7 pigment { rgb <1, 1, 0.3> } }
+#include "camera_parts.inc"
 )"},
     {"layers",
      "layered textures: declared, on a declared object, reflecting layers, patterned and "
@@ -419,6 +401,17 @@ box { <1.3, 0.05, -1.2> <2.5, 1.4, -0.2>
   interior { ior 1 } }
 )"},
 };
+
+// What the camera scenes look at (each names only its camera): objects all around, some
+// behind, so wide projections see them.
+const char* kCameraPartsInc = R"(light_source { <4, 7, -5> color rgb 1 }
+background { rgb <0.2, 0.3, 0.6> }
+plane { y, 0 pigment { rgb 0.6 } }
+sphere { <-1.5, 1, 0>, 1 pigment { rgb <1, 0.3, 0.2> } finish { phong 0.8 } }
+box { <1, 0, -1>, <2, 2, 0> pigment { checker rgb <0.2, 0.5, 1> rgb 1 scale 0.25 } }
+sphere { <0, 3, -5>, 0.7 pigment { rgb <0.3, 1, 0.3> } }
+sphere { <4, 1, -4>, 0.7 pigment { rgb <1, 1, 0.3> } }
+)";
 
 const char* kLangPartsInc =
     R"(#declare Gold = texture { pigment { rgb <0.9, 0.7, 0.2> } finish { phong 0.6 specular 0.3 } }
@@ -536,6 +529,7 @@ void write_test_texture(const fs::path& p) {
 TEST_F(Agreement, ClassicModelMatchesPovrayOnTheCorpus) {
   if (!have("povray")) GTEST_SKIP() << "povray is not installed";
   write("lang_parts.inc", kLangPartsInc);
+  write("camera_parts.inc", kCameraPartsInc);
   write_test_texture(dir / "tex.png");
   std::printf("\n%-10s %8s %9s %7s %11s %9s %9s  %s\n", "scene", "RMSE", ">4/255", "worst", "at",
               "povray s", "builtin s", "covers");

@@ -31,12 +31,19 @@ bool GlyphOutline::inside_2d(double x, double y) const {
 
 int glyph_roots(const GlyphOutline& g, double depth, Vec3 o, Vec3 d, double tmin, double tmax,
                 double* t, int max) {
-  std::vector<double> found;
+  // The nearest `max` crossings, kept in order in t.
+  int n = 0;
+  auto keep = [&](double s) {
+    if (n == max && !(s < t[n - 1])) return;
+    int i = n < max ? n++ : n - 1;
+    for (; i > 0 && t[i - 1] > s; --i) t[i] = t[i - 1];
+    t[i] = s;
+  };
   // The two caps.
   if (d.z != 0) {
     for (double z : {0.0, depth}) {
       const double s = (z - o.z) / d.z;
-      if (s > tmin && s < tmax && g.inside_2d(o.x + d.x * s, o.y + d.y * s)) found.push_back(s);
+      if (s > tmin && s < tmax && g.inside_2d(o.x + d.x * s, o.y + d.y * s)) keep(s);
     }
   }
   // The walls: where the ray's x-y shadow crosses an edge, within the depth.
@@ -49,11 +56,8 @@ int glyph_roots(const GlyphOutline& g, double depth, Vec3 o, Vec3 d, double tmin
     const double u = (wx * d.y - wy * d.x) / den;  // along the edge
     if (!(u >= 0 && u < 1) || !(s > tmin && s < tmax)) continue;
     const double z = o.z + d.z * s;
-    if (z >= 0 && z <= depth) found.push_back(s);
+    if (z >= 0 && z <= depth) keep(s);
   }
-  std::sort(found.begin(), found.end());
-  const int n = std::min<int>(max, static_cast<int>(found.size()));
-  std::copy(found.begin(), found.begin() + n, t);
   return n;
 }
 

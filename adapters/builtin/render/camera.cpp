@@ -16,15 +16,11 @@ Camera::Camera(const CameraSpec& spec, int width, int height) : width_(width), h
   type_ = spec.type;
   orthographic_ = spec.type == CameraSpec::Type::Orthographic;
   const bool perspective = spec.type == CameraSpec::Type::Perspective;
-  if (!perspective && !orthographic_ && spec.aperture > 0) {
+  if (!perspective && spec.aperture > 0) {
     throw Error(spec.loc.prefix() +
-                "camera: focal blur with a camera other than perspective is outside the "
-                "built-in engine's subset (try --engine povray)");
-  }
-  if (orthographic_ && spec.aperture > 0) {
-    throw Error(spec.loc.prefix() +
-                "camera: focal blur with 'orthographic' is outside the "
-                "built-in engine's subset (try --engine povray)");
+                (orthographic_ ? "camera: focal blur with 'orthographic'"
+                               : "camera: focal blur with a camera other than perspective") +
+                " is outside the built-in engine's subset (try --engine povray)");
   }
   // angle sets the direction's length so that right spans the horizontal field of view; the
   // other projections read it as their field of view (POV-Ray's default 90 degrees; the

@@ -312,15 +312,17 @@ void Tracer::point_shadow(Vec3 from, Vec3 to, Interiors interiors, Color& colour
                        const std::uint32_t interior = h.primitive->interior;
                        const InteriorRecord& in = world_.interior(interior);
                        // Every layer filters the light (and fakes its caustics).
+                       double caustic = 1;
+                       if (in.caustics != 0) {
+                         Vec3 n = h.normal;
+                         if (dot(n, d) > 0) n = -n;
+                         caustic = 1 + std::pow(std::abs(dot(n, d)), in.caustics);
+                       }
                        Color f(1);
                        for (const TextureRecord* l = &t; l; l = world_.below(*l)) {
                          const RGBFT pg = world_.pigment_of(*l, h.point);
                          f *= pg.rgb * pg.filter + Color(pg.transmit);
-                         if (in.caustics != 0) {
-                           Vec3 n = h.normal;
-                           if (dot(n, d) > 0) n = -n;
-                           f *= 1 + std::pow(std::abs(dot(n, d)), in.caustics);
-                         }
+                         if (in.caustics != 0) f *= caustic;
                        }
                        if (interiors.contains(interior)) f *= in.fade(h.t - last, true);
                        last = h.t;

@@ -198,27 +198,27 @@ Vec3 turbulent(const Pigment& pg, Vec3 p) {
   return p + Vec3(sum.x * pg.turbulence.x, sum.y * pg.turbulence.y, sum.z * pg.turbulence.z);
 }
 
-// Scalar turbulence in [0, ~2): the octaves of |noise| summed.
-double turbulence_sum(Vec3 p, int octaves, double omega, double lambda) {
+// f(noise) summed over the octaves, each lambda times finer and omega times weaker.
+template <class F>
+double octave_sum(Vec3 p, int octaves, double omega, double lambda, F f) {
   double sum = 0, scale = 1, amp = 1;
   for (int i = 0; i < octaves; ++i) {
-    sum += std::abs(2 * noise(p * scale) - 1) * amp;
+    sum += f(noise(p * scale)) * amp;
     scale *= lambda;
     amp *= omega;
   }
   return sum;
 }
 
+// Scalar turbulence in [0, ~2): the octaves of |noise| summed.
+double turbulence_sum(Vec3 p, int octaves, double omega, double lambda) {
+  return octave_sum(p, octaves, omega, lambda, [](double n) { return std::abs(2 * n - 1); });
+}
+
 }  // namespace
 
 double turbulence_value(Vec3 p, int octaves, double omega, double lambda) {
-  double sum = 0, scale = 1, amp = 1;
-  for (int i = 0; i < octaves; ++i) {
-    sum += noise(p * scale) * amp;
-    scale *= lambda;
-    amp *= omega;
-  }
-  return sum;
+  return octave_sum(p, octaves, omega, lambda, [](double n) { return n; });
 }
 
 namespace {

@@ -333,8 +333,7 @@ Color World::output_linear(Color w) const {
 std::uint32_t World::texture_for(const Texture& texture, const Transform& world_pigment) {
   const std::uint32_t top = layer_for(texture, world_pigment);
   // Where the layers' patterns go: the top pigment's own transform undone, each layer's done.
-  const Transform& own = texture.pigment.transform;
-  const Transform placed = world_pigment * Transform{own.inv, own.fwd};
+  const Transform placed = world_pigment * texture.pigment.transform.inverted();
   std::uint32_t above = top;
   bool opaque = textures_[top].opaque;
   for (const Texture& layer : texture.under) {

@@ -522,6 +522,11 @@ Numeric Parser::parse_color_expression() {
   return parse_color_body(start);
 }
 
+bool Parser::starts_string(const Token& t) {
+  return t.kind == TokenKind::String || t.is("concat") || t.is("str") || t.is("chr") ||
+         t.is("substr") || t.is("strupr") || t.is("strlwr") || find_of_kind(t, Value::Kind::String);
+}
+
 bool Parser::starts_color(const Token& t) const {
   return t.kind == TokenKind::Word && is_color_keyword(t.text);
 }

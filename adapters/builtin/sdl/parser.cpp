@@ -30,15 +30,6 @@ bool opens_block(const std::string& d) {
          d == "macro" || d == "for";
 }
 
-bool read_text(const std::filesystem::path& p, std::string& out) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) return false;
-  std::ostringstream s;
-  s << in.rdbuf();
-  out = s.str();
-  return true;
-}
-
 }  // namespace
 
 Parser::Parser() {
@@ -412,6 +403,12 @@ bool Parser::read_include(const Token& d, const std::filesystem::path& candidate
   return true;
 }
 
+std::vector<std::filesystem::path> Parser::search_dirs() const {
+  std::vector<std::filesystem::path> dirs{inputs_.back().directory, scene_directory_};
+  dirs.insert(dirs.end(), include_paths.begin(), include_paths.end());
+  return dirs;
+}
+
 void Parser::include(const Token& d) {
   const std::string name = parse_string_expression();
   const std::filesystem::path p(name);
@@ -419,9 +416,7 @@ void Parser::include(const Token& d) {
   if (p.is_absolute()) {
     candidates.push_back(p);
   } else {
-    candidates.push_back(inputs_.back().directory / p);
-    candidates.push_back(scene_directory_ / p);
-    for (const auto& dir : include_paths) candidates.push_back(dir / p);
+    for (const auto& dir : search_dirs()) candidates.push_back(dir / p);
   }
   for (const auto& c : candidates) {
     std::string text;
@@ -582,11 +577,7 @@ void Parser::write_file(const Token& d) {
       next();
       return;
     }
-    const Token& t = peek();
-    const bool text = t.kind == TokenKind::String || t.is("concat") || t.is("str") || t.is("chr") ||
-                      t.is("substr") || t.is("strupr") || t.is("strlwr") ||
-                      find_of_kind(t, Value::Kind::String);
-    if (text)
+    if (starts_string(peek()))
       parse_string_expression();
     else
       parse_expression();
@@ -631,6 +622,15 @@ void Parser::skip_value(const Token& first) {
 }
 
 namespace parser_internal {
+
+bool read_text(const std::filesystem::path& p, std::string& out) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) return false;
+  std::ostringstream s;
+  s << in.rdbuf();
+  out = s.str();
+  return true;
+}
 
 namespace {
 void add(TreeSize& to, const TreeSize& child) {
@@ -880,9 +880,7 @@ Value Parser::declared_value(const Token& d, const Token& name) {
     v.alias_of.clear();
     v.alias_scope = -1;
     next();
-  } else if (t.kind == TokenKind::String || t.is("concat") || t.is("str") || t.is("chr") ||
-             t.is("substr") || t.is("strupr") || t.is("strlwr") ||
-             (existing && existing->kind == Value::Kind::String)) {
+  } else if (starts_string(t)) {
     v.kind = Value::Kind::String;
     v.string = parse_string_expression();
   } else if (t.kind == TokenKind::Word && is_povray_keyword(t.text) && !starts_expression(t)) {

@@ -213,8 +213,13 @@ private:
   Numeric parse_color_expression();
   bool starts_expression(const Token& t);
   bool starts_color(const Token& t) const;
+  // A string literal, a string function or a string identifier.
+  bool starts_string(const Token& t);
   double parse_float();
   Vec3 parse_vector();
+  // Where a file a scene names is looked for: beside the file naming it, the scene's
+  // directory, the library path.
+  std::vector<std::filesystem::path> search_dirs() const;
   // text { ttf "font" "string" thickness, offset }: a union of glyphs.
   void parse_text(ObjectNode& o, const Token& keyword);
   // <n numbers separated by commas>, as a quartic's coefficients are given.

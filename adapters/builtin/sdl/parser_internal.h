@@ -97,6 +97,8 @@ struct TreeSize {
   int depth = 0;
 };
 TreeSize tree_size(const Pigment& p);
+// A file's whole contents; false when it cannot be opened.
+bool read_text(const std::filesystem::path& p, std::string& out);
 TreeSize tree_size(const Texture& t);
 TreeSize tree_size(const ObjectNode& o);
 TreeSize tree_size(const Value& v);

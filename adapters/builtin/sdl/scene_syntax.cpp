@@ -10,8 +10,6 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 namespace dispatcher::builtin {
 
@@ -91,27 +89,22 @@ void Parser::parse_text(ObjectNode& o, const Token& keyword) {
   const double thickness = parse_float();
   skip_comma();
   const Vec3 offset = parse_vector();
-  // Found like an image map: next to the file that names it, the scene, the library path.
+  // Found like an include file; as in POV-Ray, a name without an extension may mean the .ttf.
   if (files) fail(at, fmt::format("font \"{}\": not read from an in-memory file set", font));
-  std::vector<std::filesystem::path> dirs{inputs_.back().directory, scene_directory_};
-  for (const auto& d : include_paths) dirs.push_back(d);
-  // As in POV-Ray, a name without an extension may mean the .ttf file.
   std::vector<std::filesystem::path> names{font};
   if (!std::filesystem::path(font).has_extension()) names.emplace_back(font + ".ttf");
   std::filesystem::path found;
   for (const auto& name : names) {
-    for (const auto& d : dirs) {
+    for (const auto& d : search_dirs()) {
       const std::filesystem::path c = name.is_absolute() ? name : d / name;
       std::error_code ec;
       if (found.empty() && std::filesystem::is_regular_file(c, ec)) found = c;
     }
   }
   if (found.empty()) fail(at, fmt::format("cannot find the font \"{}\"", font));
-  std::ifstream in(found, std::ios::binary);
-  std::ostringstream contents;
-  contents << in.rdbuf();
-  if (!in) fail(at, fmt::format("cannot read the font \"{}\"", found.string()));
-  const std::string bytes = contents.str();
+  std::string bytes;
+  if (!read_text(found, bytes))
+    fail(at, fmt::format("cannot read the font \"{}\"", found.string()));
   files_read_.push_back(found);
   std::vector<PlacedGlyph> glyphs;
   try {
@@ -217,6 +210,23 @@ void Parser::parse_transform_block(Transform& out, const Token& keyword) {
   }
 }
 
+namespace {
+
+// The camera types named by one keyword (`cylinder N` takes a number).
+std::optional<CameraSpec::Type> camera_type(const Token& t) {
+  using T = CameraSpec::Type;
+  static const std::pair<const char*, T> kTypes[] = {
+      {"perspective", T::Perspective}, {"orthographic", T::Orthographic},
+      {"fisheye", T::Fisheye},         {"ultra_wide_angle", T::UltraWideAngle},
+      {"omnimax", T::Omnimax},         {"panoramic", T::Panoramic},
+      {"spherical", T::Spherical}};
+  for (const auto& [word, type] : kTypes)
+    if (t.is(word)) return type;
+  return std::nullopt;
+}
+
+}  // namespace
+
 void Parser::parse_camera(CameraSpec& c, const Token& keyword) {
   expect_symbol("{", keyword);
   for (;;) {
@@ -232,20 +242,8 @@ void Parser::parse_camera(CameraSpec& c, const Token& keyword) {
         fail(at, "the cylinder camera's type must be 1, 2, 3 or 4");
       c.type = static_cast<CameraSpec::Type>(static_cast<int>(CameraSpec::Type::Cylinder1) +
                                              static_cast<int>(n) - 1);
-    } else if (t.is("perspective")) {
-      c.type = CameraSpec::Type::Perspective;
-    } else if (t.is("orthographic")) {
-      c.type = CameraSpec::Type::Orthographic;
-    } else if (t.is("fisheye")) {
-      c.type = CameraSpec::Type::Fisheye;
-    } else if (t.is("ultra_wide_angle")) {
-      c.type = CameraSpec::Type::UltraWideAngle;
-    } else if (t.is("omnimax")) {
-      c.type = CameraSpec::Type::Omnimax;
-    } else if (t.is("panoramic")) {
-      c.type = CameraSpec::Type::Panoramic;
-    } else if (t.is("spherical")) {
-      c.type = CameraSpec::Type::Spherical;
+    } else if (const auto type = camera_type(t)) {
+      c.type = *type;
     } else if (t.is("location")) {
       c.location = parse_vector();
     } else if (t.is("look_at")) {

@@ -397,11 +397,9 @@ void Parser::parse_image_map(Pigment& p, const Token& keyword) {
       unexpected(m, "in 'image_map'");
     }
   }
-  // Found like an include file: next to the file that names it, the scene, the library path.
-  std::vector<std::filesystem::path> dirs{inputs_.back().directory, scene_directory_};
-  for (const auto& d : include_paths) dirs.push_back(d);
+  // Found like an include file.
   std::string error = fmt::format("image map \"{}\": not read from an in-memory file set", name);
-  if (!files) p.image = load_image_map(name, dirs, gamma, error);
+  if (!files) p.image = load_image_map(name, search_dirs(), gamma, error);
   if (!p.image) fail(at, error);
   files_read_.push_back(p.image->path);
 }
