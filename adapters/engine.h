@@ -23,6 +23,9 @@ struct Capabilities {
   bool sample_ranges = false;  // can render samples [a, b) of a pixel and match the full render
   int block_grid = 0;          // tile edges must lie on this grid (0: any edge)
   int channels = 3;
+  // Begins every bucket a rank holds at once (Engine::upcoming), so a queued bucket is already
+  // being rendered: the schedule never takes one away to give it to an idle rank.
+  bool starts_queued = false;
 };
 
 // Everything an engine needs to know about the job, the same on every rank.
@@ -129,18 +132,20 @@ public:
   // render() starts.
   virtual void cancel() {}
   // The buckets this rank holds after the current one, in the order it will render them
-  // (prefetch): an engine with start-up latency may begin on them early. Optional.
+  // (prefetch): an engine with start-up latency may begin on them early. Optional. Called
+  // before render() and again, from another thread, while it runs, when more buckets arrive.
   virtual void upcoming(const std::vector<Bucket>&) {}
   // Features the scene switched on (for the report), e.g. "depth_of_field".
   virtual std::vector<std::string> features() const { return {}; }
   // Warnings for the user after prepare (e.g. "denoising turned off"): the master prints each
   // distinct one once, however many ranks report it.
   virtual std::vector<std::string> notes() const { return {}; }
-  // Called on every rank first: an engine that is slow to start may start now, for the
-  // scene_defaults() or prepare() that follows. Never throws (those report any failure).
+  // Called first on every rank that renders: an engine that is slow to start may start now, for
+  // the scene_defaults() or prepare() that follows. Never throws (those report any failure).
   virtual void start_early(const EngineJob&) {}
   // What the scene says about the job's defaulted keys (resolution, samples, frames, colour
-  // management). Called on rank 0 before partitioning; the answer goes to every rank.
+  // management). Called on the first worker (rank 1; rank 0 when alone) before partitioning;
+  // the answer goes to every rank.
   // `prepare_follows`: this engine is prepared next on this rank (one process), so it may keep
   // what it started. Throws Error.
   virtual SceneDefaults scene_defaults(const EngineJob&, bool /*prepare_follows*/) { return {}; }
@@ -151,8 +156,9 @@ public:
     return {std::filesystem::absolute(job.scene)};
   }
   // Tiles and prefetch when the user gives neither (measured per engine: README, "Default
-  // buckets"). A function of the job alone, so that every rank cuts the frame alike.
-  virtual DispatchDefaults dispatch_defaults(const EngineJob&) const { return {}; }
+  // buckets"), for `workers` rendering ranks. A function of the job and the rank count alone,
+  // so that every rank cuts the frame alike.
+  virtual DispatchDefaults dispatch_defaults(const EngineJob&, int /*workers*/) const { return {}; }
   // Engine processes started on this rank so far (external engines); 1 for in-process ones.
   virtual int starts() const { return 1; }
 };

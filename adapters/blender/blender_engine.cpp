@@ -226,13 +226,15 @@ void BlenderEngine::start() {
 }
 
 // One Blender per rank renders every bucket, but each costs Cycles a render set-up of its own
-// (scene sync, kernels, 15-18 ms and more on a larger scene): about 12 tiles a frame, as
-// POV-Ray, measured with scripts/bench-defaults (README, "Default buckets").
-DispatchDefaults BlenderEngine::dispatch_defaults(const EngineJob& job) const {
+// (scene sync, kernels, 15-18 ms and more on a larger scene): about 6 tiles per worker (12 on
+// two workers rendered as fast as 4, and 1 took 1.7x as long), measured with
+// scripts/bench-defaults (README, "Default buckets").
+DispatchDefaults BlenderEngine::dispatch_defaults(const EngineJob& job, int workers) const {
   DispatchDefaults d;
-  d.bucket_size = tile_edge_for(job.width, job.height, 12, 16, 32);
+  const int buckets = 6 * std::max(1, workers);
+  d.bucket_size = tile_edge_for(job.width, job.height, buckets, 16, 32);
   d.prefetch = 2;
-  d.rule = "about 12 tiles a frame, at least 32 px";
+  d.rule = fmt::format("about 6 tiles per worker ({} a frame), at least 32 px", buckets);
   return d;
 }
 

@@ -44,7 +44,7 @@ public:
   void start_early(const EngineJob& job) override;
   SceneDefaults scene_defaults(const EngineJob& job, bool prepare_follows) override;
   int starts() const override { return starts_; }
-  DispatchDefaults dispatch_defaults(const EngineJob& job) const override;
+  DispatchDefaults dispatch_defaults(const EngineJob& job, int workers) const override;
 
   // The running Blender's process id, or -1 (for tests that make it crash or hang).
   pid_t blender_pid() const;

@@ -83,7 +83,7 @@ RadiosityPlan plan_radiosity(const EngineJob& job, const SceneScan& scan) {
 }
 
 class PovrayEngine : public Engine {
-  static constexpr int kBucketsPerFrame = 12, kPrefetch = 2;
+  static constexpr int kBucketsPerWorker = 3, kPrefetch = 2;
 
 public:
   Capabilities capabilities(const EngineJob& job) const override {
@@ -92,19 +92,22 @@ public:
     caps.sample_ranges = false;
     caps.block_grid = s.antialias && s.method == 1 ? s.block_size : 0;
     caps.channels = 3;
+    caps.starts_queued = true;  // upcoming(): a povray per held bucket
     return caps;
   }
 
-  // Every bucket costs a povray process: ~0.65 s of wall time to start (hidden behind the
-  // bucket before it, which prefetch starts early) and a parse of the scene. About 12 tiles
-  // a frame keeps that small and still balances two to a few ranks (measured with
-  // scripts/bench-defaults: README, "Default buckets").
-  DispatchDefaults dispatch_defaults(const EngineJob& job) const override {
+  // Every bucket costs a povray process: ~0.65 s of wall time to start (hidden: a rank starts
+  // the buckets it holds at once), a parse of the scene and ~0.1 s of CPU. About 3 tiles per
+  // worker keeps that small and still balances (12 tiles on 2 workers took 6-12 % longer than
+  // 6, measured with scripts/bench-defaults: README, "Default buckets").
+  DispatchDefaults dispatch_defaults(const EngineJob& job, int workers) const override {
     DispatchDefaults d;
-    d.bucket_size = tile_edge_for(job.width, job.height, kBucketsPerFrame, 32, 64);
+    const int buckets = kBucketsPerWorker * std::max(1, workers);
+    d.bucket_size = tile_edge_for(job.width, job.height, buckets, 32, 64);
     d.prefetch = kPrefetch;
-    d.rule = fmt::format("about {} tiles a frame, on POV-Ray's 32 px grid, at least 64 px",
-                         kBucketsPerFrame);
+    d.rule = fmt::format(
+        "about {} tiles per worker ({} a frame), on POV-Ray's 32 px grid, at least 64 px",
+        kBucketsPerWorker, buckets);
     return d;
   }
 
@@ -158,6 +161,7 @@ public:
   // POV-Ray spends ~0.65 s of wall time starting before it renders: begin the buckets this
   // rank holds next while the current one renders, so that start-up is hidden.
   void upcoming(const std::vector<Bucket>& next) override {
+    std::lock_guard lock(runs_mutex_);
     hinted_.clear();
     for (auto& b : next) {
       hinted_.push_back(b.id);
@@ -178,15 +182,19 @@ public:
       std::lock_guard lock(cancel_mutex_);
       cancel_ = false;
     }
-    // A bucket revoked by the master may have been started on a hint: stop what is not needed.
-    for (auto it = running_.begin(); it != running_.end();) {
-      bool wanted = it->first == b.id ||
-                    std::find(hinted_.begin(), hinted_.end(), it->first) != hinted_.end();
-      it = wanted ? std::next(it) : running_.erase(it);
+    Run run;
+    {
+      std::lock_guard lock(runs_mutex_);
+      // A bucket revoked by the master may have been started on a hint: stop what is not needed.
+      for (auto it = running_.begin(); it != running_.end();) {
+        bool wanted = it->first == b.id ||
+                      std::find(hinted_.begin(), hinted_.end(), it->first) != hinted_.end();
+        it = wanted ? std::next(it) : running_.erase(it);
+      }
+      auto it = running_.find(b.id);
+      run = it != running_.end() ? std::move(it->second) : start(b);
+      if (it != running_.end()) running_.erase(it);
     }
-    auto it = running_.find(b.id);
-    Run run = it != running_.end() ? std::move(it->second) : start(b);
-    if (it != running_.end()) running_.erase(it);
     return finish(run, b);
   }
 
@@ -434,6 +442,7 @@ private:
   fs::path cache_;  // the whole frame's radiosity cache, loaded by every bucket; empty: none
   std::size_t cache_bytes_ = 0;
   bool cache_built_here_ = false;
+  std::mutex runs_mutex_;       // upcoming() may come from the worker loop's thread
   std::map<int, Run> running_;  // started on a hint, not yet collected
   std::mutex cancel_mutex_;     // cancel() comes from the worker loop's thread
   bool cancel_ = false;

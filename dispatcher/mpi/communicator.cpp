@@ -39,9 +39,9 @@ void wait(MPI_Request& request) {
   }
 }
 
-void bcast(void* data, int count, MPI_Datatype type, MPI_Comm comm) {
+void bcast(void* data, int count, MPI_Datatype type, MPI_Comm comm, int root = 0) {
   MPI_Request request;
-  MPI_Ibcast(data, count, type, 0, comm, &request);
+  MPI_Ibcast(data, count, type, root, comm, &request);
   wait(request);
 }
 
@@ -194,13 +194,15 @@ double Communicator::sum_at_root(double value) const {
   return out;
 }
 
-void Communicator::broadcast(int& value) const { bcast(&value, 1, MPI_INT, handle_->comm); }
+void Communicator::broadcast(int& value, int root) const {
+  bcast(&value, 1, MPI_INT, handle_->comm, root);
+}
 
-void Communicator::broadcast(std::string& text) const {
+void Communicator::broadcast(std::string& text, int root) const {
   int n = static_cast<int>(text.size());
-  broadcast(n);
+  broadcast(n, root);
   text.resize(static_cast<std::size_t>(n));
-  bcast(text.data(), n, MPI_CHAR, handle_->comm);
+  bcast(text.data(), n, MPI_CHAR, handle_->comm, root);
 }
 
 void Communicator::broadcast(std::vector<int>& values) const {

@@ -37,9 +37,9 @@ public:
   void barrier() const;
   int max(int value) const;                // on every rank
   double sum_at_root(double value) const;  // on rank 0
-  // Rank 0's value on every rank.
-  void broadcast(int& value) const;
-  void broadcast(std::string& text) const;
+  // Rank 0's value (the root's) on every rank.
+  void broadcast(int& value, int root = 0) const;
+  void broadcast(std::string& text, int root = 0) const;
   void broadcast(std::vector<int>& values) const;
   void broadcast(std::vector<std::uint8_t>& bytes) const;
 

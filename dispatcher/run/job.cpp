@@ -315,7 +315,7 @@ const std::vector<KeyDoc>& job_keys() {
       {"bucket", "KIND", "how a frame is cut: tiles, samples (sample ranges), frames", "tiles"},
       {"bucket_size", "N",
        "tile edge in pixels (tiles, frames x tiles), or samples per bucket (samples)",
-       "32 for tiles (povray, blender: about 12 tiles a frame), whole frame for frames, spp/8 "
+       "32 for tiles (povray: about 3 tiles per worker, blender: 6), whole frame for frames, spp/8 "
        "for samples"},
       {"spp", "N", "samples per pixel", "16; a .blend's cycles.samples"},
       {"seed", "N", "random seed; the image is a function of it", "0"},

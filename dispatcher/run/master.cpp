@@ -115,6 +115,7 @@ private:
   ScheduleOptions plan() {
     ScheduleOptions o;
     o.policy = job_.schedule;
+    o.take_queued = !partition_.starts_queued;
     std::map<int, int> frame_index;
     for (int f : job_.frames) frame_index.emplace(f, int(frame_index.size()));
     for (const Bucket& b : buckets_) {

@@ -49,6 +49,7 @@ Partition partition(const Job& job, const Capabilities& caps) {
   p.tile_size = size;
   p.samples_per_bucket = job.spp;
   p.block_grid = caps.block_grid;
+  p.starts_queued = caps.starts_queued;
   for (int frame : job.frames) add_tiles(p, job, frame, size, 0, job.spp);
   return p;
 }

@@ -12,6 +12,7 @@ struct Partition {
   int tile_size = 0;            // tile edge actually used (after snapping to the engine's grid)
   int samples_per_bucket = 0;   // samples per bucket actually used
   int block_grid = 0;           // the engine's grid that tile edges keep to (0: none)
+  bool starts_queued = false;   // the engine begins queued buckets early (Capabilities)
 };
 
 // The parts a bucket is cut into at the tail (the split schedule): its rectangle halved in

@@ -164,11 +164,13 @@ std::optional<RenderOutcome> agree_on_scene(const RenderRequest& request, const 
 }
 
 // Step 3, every rank alike: the partition is a pure function of the job.
-std::optional<RenderOutcome> partition_everywhere(const RenderRequest& request, Setup& s) {
+std::optional<RenderOutcome> partition_everywhere(const RenderRequest& request,
+                                                  const Communicator& comm, Setup& s) {
   try {
     // The engine's measured defaults for the keys the user left alone.
     if (s.job.bucket == BucketKind::Tiles && request.prefix_samples.empty()) {
-      const DispatchDefaults d = s.engine->dispatch_defaults(s.engine_job);
+      const DispatchDefaults d =
+          s.engine->dispatch_defaults(s.engine_job, std::max(1, comm.size() - 1));
       if (d.bucket_size > 0 && !s.job.is_set("bucket_size")) {
         s.job.bucket_size = d.bucket_size;
         s.job.from_engine["bucket_size"] = d.rule;
@@ -309,7 +311,7 @@ RenderOutcome render_on_ranks(RenderRequest request, const Communicator& comm) {
                  staging.seconds, (unsigned long long)staging.sent_bytes, staging.files_kept);
   if (auto bad = load_everywhere(request, comm, s)) return *bad;
   if (auto bad = agree_on_scene(request, comm, s)) return *bad;
-  if (auto bad = partition_everywhere(request, s)) return *bad;
+  if (auto bad = partition_everywhere(request, comm, s)) return *bad;
   if (comm.rank() == 0 && request.verbose && !s.job.from_engine.empty())
     std::fprintf(stderr, "%s\n",
                  fmt::format("dispatcher: {} px tiles, prefetch {}: engine '{}' defaults ({})",

@@ -170,12 +170,14 @@ std::vector<std::string> apply_scene_defaults(Job& job, const SceneDefaults& d) 
 
 std::string adopt_scene_defaults(Job& job, EngineJob& ej, Engine& engine, const Communicator& comm,
                                  bool verbose) {
-  const int rank = comm.rank(), size = comm.size();
-  engine.start_early(ej);
+  // The first worker asks its engine (whose process it keeps for the buckets); rank 0 of several
+  // renders nothing and starts no engine (a Blender start is ~1 s of CPU the workers need).
+  const int rank = comm.rank(), asker = comm.size() > 1 ? 1 : 0;
+  if (rank != 0 || asker == 0) engine.start_early(ej);
   std::string text;
-  if (rank == 0) {
+  if (rank == asker) {
     try {
-      SceneDefaults d = engine.scene_defaults(ej, size == 1);
+      SceneDefaults d = engine.scene_defaults(ej, true);
       Job trial = job;  // fails here, once, rather than on every rank
       apply_scene_defaults(trial, d);
       if (trial.display) check_display_transform(*trial.display);
@@ -184,7 +186,7 @@ std::string adopt_scene_defaults(Job& job, EngineJob& ej, Engine& engine, const 
       text = json{{"error", e.what()}}.dump();
     }
   }
-  comm.broadcast(text);
+  comm.broadcast(text, asker);
   json answer = json::parse(text);
   if (answer.contains("error")) return answer["error"].get<std::string>();
   std::vector<std::string> notes;

@@ -17,9 +17,10 @@ namespace dispatcher {
 // cannot be reproduced.
 std::vector<std::string> apply_scene_defaults(Job& job, const SceneDefaults& d);
 
-// Rank 0 asks the engine (after start_early on every rank) and every rank applies the same
-// answer, so the job, `ej` and the partition are the same everywhere. Rank 0 prints the notes
-// when `verbose`. Returns the error, the same on every rank; empty when all went well.
+// The first worker (rank 1; rank 0 when alone) asks the engine, after start_early on every rank
+// that renders, and every rank applies the same answer, so the job, `ej` and the partition are
+// the same everywhere. Rank 0 prints the notes when `verbose`. Returns the error, the same on every
+// rank; empty when all went well.
 std::string adopt_scene_defaults(Job& job, EngineJob& ej, Engine& engine, const Communicator& comm,
                                  bool verbose);
 

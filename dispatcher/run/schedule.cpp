@@ -48,6 +48,7 @@ Schedule::Schedule(int bucket_count, const std::vector<int>& ranks, int prefetch
       max_attempts_(max_attempts),
       whole_count_(bucket_count),
       by_count_(size_t(prefetch_) + 3) {
+  take_queued_ = options.take_queued;
   for (int b = 0; b < bucket_count; ++b) {
     const double c = b < int(options.cost.size()) ? options.cost[b] : 0;
     add_bucket(-1, b < int(options.group.size()) ? options.group[b] : 0, c);
@@ -319,7 +320,7 @@ std::vector<Schedule::Order> Schedule::fill(int rank) {
   // Tail: take the last queued (not yet started) bucket of the rank holding the most (the
   // lowest such rank), when it holds more than the one it renders.
   int victim = -1;
-  for (size_t k = by_count_.size() - 1; k >= 2 && victim < 0; --k)
+  for (size_t k = by_count_.size() - 1; take_queued_ && k >= 2 && victim < 0; --k)
     if (!by_count_[k].empty()) victim = *by_count_[k].begin();
   if (victim >= 0 && fits(rank, held_[victim].back())) {
     const int b = held_[victim].back();

@@ -47,6 +47,9 @@ struct ScheduleOptions {
   // Split: the predicted costs of the parts bucket `b` is cut into (their ids are first_part,
   // first_part + 1, ...), or nothing when it cannot be cut.
   std::function<std::vector<double>(int b, int first_part)> split;
+  // At the tail, an idle rank takes a bucket another rank holds but has not started; false when
+  // the engine starts the buckets a rank holds at once (taking one would waste its work).
+  bool take_queued = true;
 };
 
 class Schedule {
@@ -139,6 +142,7 @@ private:
   std::vector<int> group_, parent_, parts_left_;
   std::set<int> ordered_groups_;  // groups in cost order since their last prediction
   bool split_done_ = false;
+  bool take_queued_ = true;
   bool returned_ = false;  // a failure or a lost rank put buckets back: fill_hungry looks wider
   int done_count_ = 0;
   // Time: when each rank's front bucket started, and what each rank did per second.

@@ -121,8 +121,13 @@ bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources
     });
     while (result.wait_for(std::chrono::milliseconds(unwanted ? 1 : 10)) !=
            std::future_status::ready) {
-      while (auto order = port.receive(false))
+      bool more = false;
+      while (auto order = port.receive(false)) {
         if (take(*order, bucket.id)) unwanted = true;
+        more = more || order->kind == Order::Kind::Bucket;
+      }
+      // A bucket that arrived while this one renders may begin now, not when this one ends.
+      if (more && !unwanted) engine.upcoming({queue.begin(), queue.end()});
       if (unwanted) engine.cancel();  // again until it ends: it may not have started yet
     }
     Message m = result.get();

@@ -132,6 +132,42 @@ TEST(PhotonMap, SlabCausticIsTheDirectLightTimesFresnelTransmission) {
   EXPECT_GT(world.visibility(floor, light, false).r, 0.9);
 }
 
+// A point light over a mirror floor (half reflecting, no diffuse) and a small matte sphere: the
+// sphere's underside is lit by the light's mirror image.
+const char* kMirrorFloorScene = R"(
+  global_settings { assumed_gamma 1.0 }
+  camera { location <0, 3, -6> look_at <0, 1, 0> }
+  light_source { <0, 1, 0> color rgb 1 }
+  plane { y, 0 pigment { color rgb 0 } finish { ambient 0 diffuse 0 reflection 0.5 } }
+  sphere { <2, 2, 0>, 0.3 pigment { color rgb 1 } finish { ambient 0 diffuse 1 } }
+)";
+
+TEST(PhotonMap, AMirrorPlaneAimsAtTheImagesOfWhatItCanLight) {
+  const World world = world_of(kMirrorFloorScene);
+  PhotonSettings settings;
+  settings.count = 200000;
+  settings.radius = 0.08;
+  settings.threads = 2;
+  const PhotonMap map(world, settings);
+  // Aimed at the sphere's mirror image, most photons land on it; shot over the whole sky,
+  // under 1 % would (the sphere's image covers 0.6 % of it, seen from the light).
+  std::printf("mirror floor: %zu of %lld photons stored\n", map.size(), settings.count);
+  EXPECT_GT(map.size(), std::size_t(settings.count / 4));
+  // At the sphere's lowest point the image light (0, -1, 0) gives 0.5 * pi * cos.
+  const Vec3 p(2, 1.7, 0), down(0, -1, 0), image(0, -1, 0);
+  const double expected = 0.5 * std::numbers::pi * dot(normalize(image - p), down);
+  const Color e = map.estimate(p, down, 2000);
+  std::printf("mirror floor caustic %.4f, expected %.4f\n", e.r, expected);
+  EXPECT_NEAR(e.r / expected, 1, 0.1);
+}
+
+TEST(PhotonMap, ASurfaceThatPassesOnTooLittleLightMakesNoCaustic) {
+  std::string faint = kMirrorFloorScene;
+  faint.replace(faint.find("reflection 0.5"), 14, "reflection 0.003");
+  EXPECT_FALSE(scene_has_caustics(world_of(faint)));
+  EXPECT_TRUE(scene_has_caustics(world_of(kMirrorFloorScene)));
+}
+
 TEST(PhotonMap, IdenticalWhateverTheThreads) {
   const World world = world_of(kSlabScene);
   PhotonSettings settings;

@@ -48,6 +48,22 @@ TEST(Schedule, IdleRankTakesAQueuedBucketAtTheTail) {
   EXPECT_TRUE(s.finished());
 }
 
+// An engine that starts every bucket a rank holds (POV-Ray) keeps them: taking one away at the
+// tail would throw away its work.
+TEST(Schedule, NoTakingAQueuedBucketTheEngineHasStarted) {
+  dispatcher::ScheduleOptions o;
+  o.take_queued = false;
+  Schedule s(3, {1, 2}, 2, 3, o);
+  s.fill(1);  // 0, 1: both rendering
+  s.fill(2);  // 2
+  s.complete(2, 2);
+  EXPECT_TRUE(s.fill(2).empty());
+  EXPECT_EQ(s.held(1).size(), 2u);
+  EXPECT_TRUE(s.complete(1, 1).accepted);
+  EXPECT_TRUE(s.complete(1, 0).accepted);
+  EXPECT_TRUE(s.finished());
+}
+
 TEST(Schedule, NoStealingFromARankThatOnlyRendersOne) {
   Schedule s(3, {1, 2}, 2);
   s.fill(1);  // 0, 1

@@ -28,16 +28,25 @@ public:
         std::this_thread::sleep_for(std::chrono::milliseconds(10));
       if (cancelled) throw Cancelled("cancelled");
     }
+    if (b.id == 7) {  // waits (up to 5 s) for a hint of a bucket that arrives meanwhile
+      for (int i = 0; i < 500 && hints == 0; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      hinted_during_render = hints > 0;
+    }
     if (b.id == 3) throw Error("crashed");
     if (b.id == 4) throw FatalError("bad scene");
     Tile t;
     t.pixels.assign(size_t(b.rect.area()) * 3, float(b.id));
     return t;
   }
-  void upcoming(const std::vector<Bucket>& next) override { hinted.push_back(next.size()); }
+  void upcoming(const std::vector<Bucket>& next) override {
+    hinted.push_back(next.size());
+    ++hints;
+  }
   void cancel() override { cancelled = true; }
   std::atomic<bool> cancelled{false};
-  std::atomic<int> started{0};
+  std::atomic<int> started{0}, hints{0};
+  std::atomic<bool> hinted_during_render{false};
   bool fail_prepare = false, got_resource = false;
   std::vector<int> rendered;
   std::vector<std::size_t> hinted;
@@ -96,6 +105,20 @@ TEST(WorkerLoop, RendersInOrderHintsAndSaysHelloAndBye) {
   EXPECT_EQ(port.sent[2].tile.bucket, bucket(1));
   EXPECT_EQ(port.sent[2].rank, 4);
   EXPECT_EQ(port.sent.back().kind, Message::Kind::Bye);
+}
+
+// A bucket that arrives while another renders is hinted at once (POV-Ray starts it then), not
+// when the one in progress ends.
+TEST(WorkerLoop, ABucketArrivingMidRenderIsHintedAtOnce) {
+  FakeEngine engine;
+  FakePort port;
+  port.rounds = {{Order::render(bucket(7))}, {Order::stop()}};
+  port.later = {Order::render(bucket(0))};
+  port.started = &engine.started;
+  run_worker(engine, {}, {}, port, 1, 0);
+  EXPECT_TRUE(engine.hinted_during_render);
+  EXPECT_EQ(engine.hinted, (std::vector<std::size_t>{1}));
+  EXPECT_EQ(engine.rendered, (std::vector<int>{7, 0}));
 }
 
 TEST(WorkerLoop, ARevokedBucketIsNotRendered) {

@@ -21,39 +21,84 @@ constexpr std::uint64_t kPhotonSeed = 0x70686f746f6e73ULL;  // keeps photons apa
 constexpr long long kChunk = 4096;  // photons per unit of work: fixed, so threads do not matter
 constexpr std::size_t kMaxCasters = 64;
 
-// A bounding sphere of something that can cast a caustic; unbounded ones (mirror planes)
-// are seen from every light in every direction.
+// A specular surface reflecting or refracting less than this fraction of its light cannot add
+// a caustic that shows in an 8-bit image (its light is under one level of the direct light's).
+constexpr double kVisibleStrength = 1.0 / 255;
+
+// Where photons are aimed: a bounding sphere of something that can cast a caustic, or of the
+// mirror image of an object in a mirror plane (photons toward it reach the object after one
+// reflection); unbounded ones are seen from every light in every direction. `strength`: the
+// fraction of light the surface sends on (photons are shared by solid angle x strength).
 struct Caster {
   Vec3 centre;
   double radius = 0;
   bool unbounded = false;
+  double strength = 1;
 };
 
-bool is_specular(const World& world, const Primitive& p) {
+// How much of the light a primitive reflects or refracts (0: none; a refractor counts 1).
+double specular_strength(const World& world, const Primitive& p) {
   if (p.type == ShapeType::Csg) {
-    for (const Primitive& c : world.geometry().csg[p.extra].children) {
-      if (is_specular(world, c)) return true;
-    }
-    return false;
+    double s = 0;
+    for (const Primitive& c : world.geometry().csg[p.extra].children)
+      s = std::max(s, specular_strength(world, c));
+    return s;
   }
   const TextureRecord& t = world.texture(p);
-  return t.finish.reflection.max() > 0 || (!t.opaque && world.interior(p).ior != 1);
+  if (!t.opaque && world.interior(p).ior != 1) return 1;
+  return t.finish.reflection.max();
+}
+
+Caster sphere_round(const Bounds& b, double strength) {
+  return {b.centroid(), 0.5 * length(b.hi - b.lo), false, strength};
+}
+
+// Spheres round `boxes`, or one round all of them when there are too many (a glass mesh).
+std::vector<Caster> spheres_round(const std::vector<Bounds>& boxes,
+                                  const std::vector<double>& strength) {
+  std::vector<Caster> out;
+  if (boxes.size() > kMaxCasters) {
+    Bounds all;
+    double s = 0;
+    for (std::size_t i = 0; i < boxes.size(); ++i)
+      all.extend(boxes[i]), s = std::max(s, strength[i]);
+    return {sphere_round(all, s)};
+  }
+  for (std::size_t i = 0; i < boxes.size(); ++i) out.push_back(sphere_round(boxes[i], strength[i]));
+  return out;
 }
 
 std::vector<Caster> find_casters(const World& world) {
-  std::vector<Caster> casters;
-  Bounds all;
+  std::vector<Bounds> specular, everything;
+  std::vector<double> strength, alike;
   for (const Primitive& p : world.bounded_primitives()) {
-    if (!is_specular(world, p)) continue;
     const Bounds b = primitive_bounds(p, world.geometry());
-    all.extend(b);
-    casters.push_back({b.centroid(), 0.5 * length(b.hi - b.lo), false});
+    everything.push_back(b);
+    alike.push_back(1);
+    const double s = specular_strength(world, p);
+    if (s < kVisibleStrength) continue;
+    specular.push_back(b);
+    strength.push_back(s);
   }
-  if (casters.size() > kMaxCasters) {  // many small ones (a glass mesh): one sphere round all
-    casters = {{all.centroid(), 0.5 * length(all.hi - all.lo), false}};
-  }
-  for (const Primitive& p : world.unbounded_primitives()) {
-    if (is_specular(world, p)) casters.push_back({Vec3(0), 0, true});
+  std::vector<Caster> casters = spheres_round(specular, strength);
+  // An opaque mirror plane lights the bounded objects (nothing else is there to light, when it
+  // is the only unbounded object) along the lines toward their mirror images in it: photons
+  // aim at those images (Jensen's projection map for a plane), not at the whole sky.
+  const auto& unbounded = world.unbounded_primitives();
+  for (const Primitive& p : unbounded) {
+    const double s = specular_strength(world, p);
+    if (s < kVisibleStrength) continue;
+    const bool mirror_plane = p.type == ShapeType::Plane && p.transform < 0 &&
+                              world.texture(p).opaque && unbounded.size() == 1;
+    if (!mirror_plane) {
+      casters.push_back({Vec3(0), 0, true, s});
+      continue;
+    }
+    for (Caster image : spheres_round(everything, alike)) {
+      image.centre = image.centre - p.a * (2 * (dot(p.a, image.centre) - p.radius));
+      image.strength = s;
+      casters.push_back(image);
+    }
   }
   return casters;
 }
@@ -99,19 +144,20 @@ void Shooter::shoot(long long index, std::vector<Photon>& out) const {
                        0, settings.seed ^ kPhotonSeed);
   const Vec3 origin = light.point(rng.get(0), rng.get(1));
 
-  // Directions: choose a caster's cone by its solid angle, then uniformly inside it. Cones
-  // may overlap, so the density of a direction counts every cone that holds it.
+  // Directions: choose a caster's cone by its solid angle times its strength, then uniformly
+  // inside it. Cones may overlap, so the density of a direction counts every cone that holds
+  // it (each by its strength).
   std::vector<double> cos_max(casters.size());
   double total = 0;
   for (std::size_t c = 0; c < casters.size(); ++c) {
     cos_max[c] = lights(light, casters[c]) ? cone_cos(casters[c], origin) : 1;
-    total += 2 * kPi * (1 - cos_max[c]);
+    total += 2 * kPi * (1 - cos_max[c]) * casters[c].strength;
   }
   if (total <= 0) return;
   double pick = rng.get(2) * total;
   std::size_t chosen = 0;
   for (; chosen + 1 < casters.size(); ++chosen) {
-    pick -= 2 * kPi * (1 - cos_max[chosen]);
+    pick -= 2 * kPi * (1 - cos_max[chosen]) * casters[chosen].strength;
     if (pick < 0) break;
   }
   const Vec3 axis = casters[chosen].unbounded || cos_max[chosen] == -1
@@ -124,14 +170,14 @@ void Shooter::shoot(long long index, std::vector<Photon>& out) const {
   orthonormal_basis(axis, s, t);
   const Vec3 dir =
       normalize(s * (sin_t * std::cos(phi)) + t * (sin_t * std::sin(phi)) + axis * cos_t);
-  int covering = 0;
+  double covering = 0;
   for (std::size_t c = 0; c < casters.size(); ++c) {
     if (cos_max[c] < 1 &&
         (cos_max[c] == -1 || dot(dir, normalize(casters[c].centre - origin)) >= cos_max[c])) {
-      ++covering;
+      covering += casters[c].strength;
     }
   }
-  if (covering == 0) covering = 1;  // on the rim of its own cone, by rounding
+  if (covering == 0) covering = casters[chosen].strength;  // on its own cone's rim, by rounding
   const double pdf = covering / total;
   const Color base = light.color * (kPi / (static_cast<double>(n_light) * pdf));
 
@@ -271,10 +317,70 @@ PhotonMap::PhotonMap(const World& world, const PhotonSettings& settings) {
   radius_ = settings.radius > 0 ? settings.radius : auto_radius(photons_);
   build_tree(0, photons_.size());
   estimate_at_photons(threads);
+  mark_reaches();
 }
 
 PhotonMap::PhotonMap(std::vector<Photon> tree, double radius)
-    : photons_(std::move(tree)), radius_(radius) {}
+    : photons_(std::move(tree)), radius_(radius) {
+  mark_reaches();
+}
+
+void PhotonMap::mark_reaches() {
+  grid_.clear();
+  if (photons_.empty()) return;
+  constexpr double kMaxCells = 1 << 21;
+  // Each disc's box, widened by a relative 1e-6 so that rounding never leaves a point its
+  // disc covers outside the cells marked for it.
+  auto box = [](const Photon& ph, int a, double sign) {
+    const double r = double(ph.reach) * (1 + 1e-6);
+    return ph.position[a] + sign * (r + 1e-6 * std::abs(ph.position[a]));
+  };
+  Vec3 lo(kInfinity), hi(-kInfinity);
+  double widest = 0;
+  for (const Photon& ph : photons_)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], box(ph, a, -1));
+      hi[a] = std::max(hi[a], box(ph, a, +1));
+      widest = std::max(widest, 2 * double(ph.reach));
+    }
+  const Vec3 extent = hi - lo;
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(lo[a]) || !std::isfinite(hi[a])) return;  // no grid: search the tree
+  // Cells about as wide as the widest disc, fewer than kMaxCells in all.
+  double cell = std::max(widest, 1e-300);
+  while ((extent.x / cell + 1) * (extent.y / cell + 1) * (extent.z / cell + 1) > kMaxCells)
+    cell *= 2;
+  grid_lo_ = lo;
+  grid_scale_ = 1 / cell;
+  for (int a = 0; a < 3; ++a) grid_n_[a] = int(extent[a] * grid_scale_) + 1;
+  grid_.assign(size_t(grid_n_[0]) * grid_n_[1] * grid_n_[2], 0);
+  auto cell_of = [&](double v, int a) {
+    return std::clamp(int(std::floor((v - grid_lo_[a]) * grid_scale_)), 0, grid_n_[a] - 1);
+  };
+  for (const Photon& ph : photons_) {
+    if (!(ph.reach > 0)) continue;  // covers no point
+    int c0[3], c1[3];
+    for (int a = 0; a < 3; ++a)
+      c0[a] = cell_of(box(ph, a, -1), a), c1[a] = cell_of(box(ph, a, 1), a);
+    for (int z = c0[2]; z <= c1[2]; ++z)
+      for (int y = c0[1]; y <= c1[1]; ++y)
+        for (int x = c0[0]; x <= c1[0]; ++x) {
+          float& r = grid_[(size_t(z) * grid_n_[1] + y) * grid_n_[0] + x];
+          r = std::max(r, ph.reach);
+        }
+  }
+}
+
+double PhotonMap::reach_near(Vec3 p) const {
+  if (grid_.empty()) return radius_;
+  int c[3];
+  for (int a = 0; a < 3; ++a) {
+    const double v = std::floor((p[a] - grid_lo_[a]) * grid_scale_);
+    if (!(v >= 0 && v < grid_n_[a])) return 0;  // outside every disc (or not a number)
+    c[a] = int(v);
+  }
+  return grid_[(size_t(c[2]) * grid_n_[1] + c[1]) * grid_n_[0] + c[0]];
+}
 
 std::vector<std::uint8_t> PhotonMap::to_bytes() const {
   std::vector<std::uint8_t> bytes(sizeof radius_ + photons_.size() * sizeof(Photon));
@@ -352,8 +458,12 @@ bool same_side(const Photon& ph, Vec3 n) {
 }  // namespace
 
 Color PhotonMap::irradiance(Vec3 p, Vec3 n) const {
+  // A photon farther than every disc that meets p's cell covers no point there: the search
+  // need not look farther (the nearest it finds, and so the answer, are the same).
+  const double reach = std::min(radius_, reach_near(p) * (1 + 1e-6));
+  if (!(reach > 0)) return Color(0);
   const Photon* nearest = nullptr;
-  double r2 = radius_ * radius_;
+  double r2 = reach * reach;
   visit(0, photons_.size(), p, r2, [&](const Photon& ph, double d2) {
     if (!same_side(ph, n)) return;
     nearest = &ph;

@@ -1,6 +1,7 @@
 // Photon-mapped caustics (Jensen): photons leave the lights toward the specular objects
-// (mirrors and refractors), follow their specular bounces and are stored where they first
-// meet a diffuse surface after at least one; camera paths gather them there with a cone
+// (mirrors and refractors, by solid angle x reflectance; toward the mirror images of the
+// scene's objects for a mirror plane), follow their specular bounces and are stored where they
+// first meet a diffuse surface after at least one; camera paths gather them there with a cone
 // filter over the nearest kGatherPhotons photons (a wider disc where photons are sparse, up
 // to the radius). Shooting is a fixed hash sequence of the photon index and the seed, cut into
 // fixed chunks whatever the thread count, so every rank builds the same map, bit for bit.
@@ -42,8 +43,9 @@ struct PhotonSettings {
   int threads = 1;
 };
 
-// True when some specular object (mirror, or transmission with ior != 1) can be lit by a
-// light that casts shadows: only then is there a caustic to map.
+// True when some specular object (mirror, or transmission with ior != 1) that passes on at
+// least 1/255 of its light can be lit by a light that casts shadows: only then is there a
+// caustic to map that could show.
 bool scene_has_caustics(const World& world);
 
 class PhotonMap {
@@ -75,9 +77,18 @@ private:
   void visit(std::size_t lo, std::size_t hi, Vec3 p, double& r2, F&& f) const;
   void build_tree(std::size_t lo, std::size_t hi);
   void estimate_at_photons(int threads);
+  void mark_reaches();              // fills the grid below from the photons' discs
+  double reach_near(Vec3 p) const;  // the widest disc that may cover p (0: none does)
 
   std::vector<Photon> photons_;  // a balanced kd-tree: the median of [lo, hi) at its middle
   double radius_ = 0;
+  // A grid over the photons' discs: each cell holds the widest reach of the discs that meet it
+  // (0: none). Far from every caustic a lookup ends there, with the same 0; near one, the
+  // nearest-photon search starts from that reach instead of the map's radius.
+  Vec3 grid_lo_;
+  double grid_scale_ = 0;  // cells per scene unit
+  int grid_n_[3] = {0, 0, 0};
+  std::vector<float> grid_;
 };
 
 }  // namespace dispatcher::builtin
