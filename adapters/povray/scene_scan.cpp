@@ -125,6 +125,16 @@ std::vector<std::string> split_notes(const SceneScan& scan, int threads) {
           "pixels, which depends on the region and the threads (its own +WT1 and +WT2 renders "
           "differ), so no split of the frame is bit-identical to one render",
           f.what));
+  // A julia_fractal's normal comes from the iteration buffer its thread keeps, read to the full
+  // max_iteration although the last iteration at the hit may stop sooner (the point escaped):
+  // the rest is left from earlier rays. Measured on objects/fractal1.pov at 160x120, +AM1 +WT1:
+  // one pixel of one 32 px region of 20 differs by 2/255 from the whole-frame render.
+  if (scan.has("julia_fractal"))
+    notes.push_back(
+        "povray: the scene uses a julia_fractal: POV-Ray computes its normals from an iteration "
+        "buffer that keeps values from earlier rays of the same thread, so a pixel can depend on "
+        "the pixels rendered before it, and a split of the frame can differ from one render in "
+        "a few pixels");
   // What POV-Ray computes on several threads at once, differently from run to run (measured:
   // two +WT2 renders differ, two +WT1 renders and their splits do not).
   static const std::pair<const char*, const char*> kThreaded[] = {

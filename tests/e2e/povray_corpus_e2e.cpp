@@ -33,7 +33,7 @@ const Example kCorpus[] = {
     {"lights/parallel_lights.pov", nullptr},
     {"lights/phot_met_glass.pov", nullptr},
     {"objects/blob.pov", nullptr},
-    {"objects/fractal1.pov", nullptr},
+    {"objects/fractal1.pov", "julia_fractal"},  // identical at this size; noted (README)
     {"objects/isosurfaces.pov", nullptr},
     {"objects/lathe1a.pov", nullptr},
     {"objects/mesh2.pov", nullptr},

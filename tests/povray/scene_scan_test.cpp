@@ -57,10 +57,15 @@ TEST_F(SceneScanTest, NotesNameTheFeatureAndWhy) {
   EXPECT_TRUE(noted(one, "uses crand"));
   EXPECT_TRUE(noted(one, "uses an area_light with jitter"));
   EXPECT_FALSE(noted(one, "uses subsurface"));
+  EXPECT_FALSE(noted(one, "julia_fractal"));
   EXPECT_FALSE(noted(one, "threads per bucket")) << "one thread is reproducible";
   auto two = split_notes(scan, 2);
   EXPECT_TRUE(noted(two, "photons with 2 threads per bucket"));
   EXPECT_TRUE(noted(two, "radiosity with 2 threads per bucket"));
+
+  write("j.pov", "julia_fractal { <-0.08, 0, -0.8, 0> quaternion sqr max_iteration 8 }\n");
+  EXPECT_TRUE(noted(split_notes(scan_scene(dir / "j.pov", dir / "lib"), 1),
+                    "uses a julia_fractal: POV-Ray computes its normals"));
 
   write("b.pov", "light_source { 0 color 1 area_light x, y, 4, 4 }\nsphere { 0, 1 }\n");
   EXPECT_TRUE(split_notes(scan_scene(dir / "b.pov", dir / "lib"), 2).empty())
