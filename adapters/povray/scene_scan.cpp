@@ -116,6 +116,9 @@ std::vector<std::string> split_notes(const SceneScan& scan, int threads) {
       {"crand", nullptr, "crand (a finish's random graininess)"},
       {"subsurface", nullptr, "subsurface (subsurface light transport, sampled at random)"},
       {"area_light", "jitter", "an area_light with jitter (its samples moved at random)"},
+      // interior/rainbow1.pov at 160x120: +WT1 and +WT2 differ in 4.1 % of pixels, identical
+      // without its jitter
+      {"rainbow", "jitter", "a rainbow with jitter (its colours moved at random)"},
   };
   std::vector<std::string> notes;
   for (const auto& f : kOrderDependent)

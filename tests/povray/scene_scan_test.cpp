@@ -63,6 +63,10 @@ TEST_F(SceneScanTest, NotesNameTheFeatureAndWhy) {
   EXPECT_TRUE(noted(two, "photons with 2 threads per bucket"));
   EXPECT_TRUE(noted(two, "radiosity with 2 threads per bucket"));
 
+  write("r.pov", "rainbow { angle 42 width 5 jitter 0.01 }\n");
+  EXPECT_TRUE(
+      noted(split_notes(scan_scene(dir / "r.pov", dir / "lib"), 1), "uses a rainbow with jitter"));
+
   write("j.pov", "julia_fractal { <-0.08, 0, -0.8, 0> quaternion sqr max_iteration 8 }\n");
   EXPECT_TRUE(noted(split_notes(scan_scene(dir / "j.pov", dir / "lib"), 1),
                     "uses a julia_fractal: POV-Ray computes its normals"));
