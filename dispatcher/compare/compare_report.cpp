@@ -71,6 +71,21 @@ std::string metric_cells(const std::optional<ImageMetrics>& m) {
          "</td><td>" + fixed(100 * m->over_4, 2) + "</td>";
 }
 
+std::string efficiency_text(const CompareRow& r, bool common) {
+  const double e = render_efficiency(r, common);
+  return e > 0 ? general(e) : "";
+}
+
+}  // namespace
+
+double render_efficiency(const CompareRow& r, bool common) {
+  const std::optional<ImageMetrics>& m = common ? r.common : r.own;
+  if (!r.ok || !m || !(m->rmse > 0) || !(r.wall_seconds > 0)) return 0;
+  return 1 / (m->rmse * m->rmse * r.wall_seconds);
+}
+
+namespace {
+
 std::string page(const CompareResult& result, const fs::path& dir) {
   std::ostringstream h;
   h << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>compare: "
@@ -93,19 +108,20 @@ std::string page(const CompareResult& result, const fs::path& dir) {
        "class=l>settings</th>"
        "<th>spp</th><th>wall s</th><th>CPU s</th><th>RMSE/255</th><th>PSNR dB</th><th>rel MSE</th>"
        "<th>worst/255</th><th>% &gt;1/255</th><th>% &gt;4/255</th><th>common RMSE/255</th>"
-       "<th>common PSNR</th><th class=l>notes</th></tr>\n";
+       "<th>common PSNR</th><th>efficiency</th><th class=l>notes</th></tr>\n";
   for (auto& r : result.rows) {
     h << "<tr" << (r.ok ? "" : " class=failed") << "><td class=l>" << html_escape(r.id)
       << "</td><td class=l>" << r.engine << "</td><td class=l>" << html_escape(r.settings)
       << "</td><td>" << r.samples << "</td>";
     if (!r.ok) {
-      h << "<td colspan=10></td><td class=l>" << html_escape(r.error) << "</td></tr>\n";
+      h << "<td colspan=11></td><td class=l>" << html_escape(r.error) << "</td></tr>\n";
       continue;
     }
     h << "<td>" << fixed(r.wall_seconds, 3) << (r.derived_time ? "*" : "") << "</td><td>"
       << fixed(r.cpu_seconds, 3) << (r.derived_time ? "*" : "") << "</td>" << metric_cells(r.own);
     h << "<td>" << (r.common ? fixed(r.common->rmse * 255, 3) : "") << "</td><td>"
-      << (r.common ? general(r.common->psnr) : "") << "</td><td class=l>";
+      << (r.common ? general(r.common->psnr) : "") << "</td><td>" << efficiency_text(r, false)
+      << "</td><td class=l>";
     std::vector<std::string> notes;
     if (r.own_reference) notes.push_back("own reference");
     if (r.common_reference) notes.push_back("common reference");
@@ -234,7 +250,7 @@ std::vector<std::string> write_compare_report(const CompareResult& result, const
     for (auto m :
          {"rmse", "psnr", "rel_mse", "worst", "worst_x", "worst_y", "over_1_255", "over_4_255"})
       csv << "," << side << "_" << m;
-  csv << ",image,heat_map\n";
+  csv << ",own_efficiency,common_efficiency,image,heat_map\n";
   auto metric_fields = [](const std::optional<ImageMetrics>& m) {
     if (!m) return std::string(",,,,,,,,");
     return "," + general(m->rmse) + "," + general(m->psnr) + "," + general(m->rel_mse) + "," +
@@ -247,7 +263,8 @@ std::vector<std::string> write_compare_report(const CompareResult& result, const
         << (r.ok ? fixed(r.wall_seconds, 4) : "") << "," << (r.ok ? fixed(r.cpu_seconds, 4) : "")
         << "," << r.derived_time << "," << r.prefix << "," << r.own_reference << ","
         << r.common_reference << "," << r.pareto << metric_fields(r.own) << metric_fields(r.common)
-        << "," << r.image << "," << r.heat_map << "\n";
+        << "," << efficiency_text(r, false) << "," << efficiency_text(r, true) << "," << r.image
+        << "," << r.heat_map << "\n";
   write_text(dir / "compare.csv", csv.str());
   written.push_back((dir / "compare.csv").string());
 
@@ -268,6 +285,8 @@ std::vector<std::string> write_compare_report(const CompareResult& result, const
                     {"pareto", r.pareto},
                     {"own", metrics_json(r.own)},
                     {"common", metrics_json(r.common)},
+                    {"efficiency", render_efficiency(r)},
+                    {"common_efficiency", render_efficiency(r, true)},
                     {"image", r.image},
                     {"heat_map", r.heat_map}});
   json cheapest = json::object();

@@ -41,6 +41,12 @@ struct CompareResult {
   std::vector<std::string> notes;  // how the numbers were made
 };
 
+// Render efficiency as users count it: 1 / (MSE x wall seconds), MSE against the engine's own
+// reference (`common`: against the common one), so that a setting twice as fast at the same error
+// or at half the MSE in the same time counts twice as efficient. 0 when it cannot be told (no
+// metrics, no error: the reference itself, or no time).
+double render_efficiency(const CompareRow& row, bool common = false);
+
 // Marks each engine's Pareto front (wall seconds against RMSE to its own reference).
 void mark_pareto(CompareResult& result);
 

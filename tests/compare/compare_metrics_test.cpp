@@ -167,3 +167,15 @@ TEST(CompareTrade, ParetoAndCheapestWithinTarget) {
             std::string::npos)
       << lines[2];
 }
+
+TEST(CompareTrade, EfficiencyIsOneOverMseTimesTime) {
+  const CompareRow fast = row("a", 2, 0.01), slow = row("a", 4, 0.01), better = row("a", 2, 0.005);
+  EXPECT_DOUBLE_EQ(render_efficiency(fast), 1 / (0.01 * 0.01 * 2));
+  EXPECT_DOUBLE_EQ(render_efficiency(fast) / render_efficiency(slow), 2);    // half the time
+  EXPECT_DOUBLE_EQ(render_efficiency(better) / render_efficiency(fast), 4);  // a quarter the MSE
+  EXPECT_EQ(render_efficiency(row("a", 8, 0, true)), 0) << "the reference has no error to count";
+  CompareRow failed = fast;
+  failed.ok = false;
+  EXPECT_EQ(render_efficiency(failed), 0);
+  EXPECT_EQ(render_efficiency(fast, /*common=*/true), 0) << "no common metrics";
+}
