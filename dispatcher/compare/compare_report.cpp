@@ -76,16 +76,6 @@ std::string efficiency_text(const CompareRow& r, bool common) {
   return e > 0 ? general(e) : "";
 }
 
-}  // namespace
-
-double render_efficiency(const CompareRow& r, bool common) {
-  const std::optional<ImageMetrics>& m = common ? r.common : r.own;
-  if (!r.ok || !m || !(m->rmse > 0) || !(r.wall_seconds > 0)) return 0;
-  return 1 / (m->rmse * m->rmse * r.wall_seconds);
-}
-
-namespace {
-
 std::string page(const CompareResult& result, const fs::path& dir) {
   std::ostringstream h;
   h << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>compare: "
@@ -189,6 +179,12 @@ double lowest_error(const CompareResult& result, const std::string& engine) {
 }
 
 }  // namespace
+
+double render_efficiency(const CompareRow& r, bool common) {
+  const std::optional<ImageMetrics>& m = common ? r.common : r.own;
+  if (!r.ok || !m || !(m->rmse > 0) || !(r.wall_seconds > 0)) return 0;
+  return 1 / (m->rmse * m->rmse * r.wall_seconds);
+}
 
 std::vector<std::pair<std::string, const CompareRow*>> cheapest_within_target(
     const CompareResult& result) {

@@ -70,11 +70,10 @@ std::vector<Caster> spheres_round(const std::vector<Bounds>& boxes,
 
 std::vector<Caster> find_casters(const World& world) {
   std::vector<Bounds> specular, everything;
-  std::vector<double> strength, alike;
+  std::vector<double> strength;
   for (const Primitive& p : world.bounded_primitives()) {
     const Bounds b = primitive_bounds(p, world.geometry());
     everything.push_back(b);
-    alike.push_back(1);
     const double s = specular_strength(world, p);
     if (s < kVisibleStrength) continue;
     specular.push_back(b);
@@ -94,9 +93,8 @@ std::vector<Caster> find_casters(const World& world) {
       casters.push_back({Vec3(0), 0, true, s});
       continue;
     }
-    for (Caster image : spheres_round(everything, alike)) {
+    for (Caster image : spheres_round(everything, std::vector<double>(everything.size(), s))) {
       image.centre = image.centre - p.a * (2 * (dot(p.a, image.centre) - p.radius));
-      image.strength = s;
       casters.push_back(image);
     }
   }
@@ -317,70 +315,10 @@ PhotonMap::PhotonMap(const World& world, const PhotonSettings& settings) {
   radius_ = settings.radius > 0 ? settings.radius : auto_radius(photons_);
   build_tree(0, photons_.size());
   estimate_at_photons(threads);
-  mark_reaches();
 }
 
 PhotonMap::PhotonMap(std::vector<Photon> tree, double radius)
-    : photons_(std::move(tree)), radius_(radius) {
-  mark_reaches();
-}
-
-void PhotonMap::mark_reaches() {
-  grid_.clear();
-  if (photons_.empty()) return;
-  constexpr double kMaxCells = 1 << 21;
-  // Each disc's box, widened by a relative 1e-6 so that rounding never leaves a point its
-  // disc covers outside the cells marked for it.
-  auto box = [](const Photon& ph, int a, double sign) {
-    const double r = double(ph.reach) * (1 + 1e-6);
-    return ph.position[a] + sign * (r + 1e-6 * std::abs(ph.position[a]));
-  };
-  Vec3 lo(kInfinity), hi(-kInfinity);
-  double widest = 0;
-  for (const Photon& ph : photons_)
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], box(ph, a, -1));
-      hi[a] = std::max(hi[a], box(ph, a, +1));
-      widest = std::max(widest, 2 * double(ph.reach));
-    }
-  const Vec3 extent = hi - lo;
-  for (int a = 0; a < 3; ++a)
-    if (!std::isfinite(lo[a]) || !std::isfinite(hi[a])) return;  // no grid: search the tree
-  // Cells about as wide as the widest disc, fewer than kMaxCells in all.
-  double cell = std::max(widest, 1e-300);
-  while ((extent.x / cell + 1) * (extent.y / cell + 1) * (extent.z / cell + 1) > kMaxCells)
-    cell *= 2;
-  grid_lo_ = lo;
-  grid_scale_ = 1 / cell;
-  for (int a = 0; a < 3; ++a) grid_n_[a] = int(extent[a] * grid_scale_) + 1;
-  grid_.assign(size_t(grid_n_[0]) * grid_n_[1] * grid_n_[2], 0);
-  auto cell_of = [&](double v, int a) {
-    return std::clamp(int(std::floor((v - grid_lo_[a]) * grid_scale_)), 0, grid_n_[a] - 1);
-  };
-  for (const Photon& ph : photons_) {
-    if (!(ph.reach > 0)) continue;  // covers no point
-    int c0[3], c1[3];
-    for (int a = 0; a < 3; ++a)
-      c0[a] = cell_of(box(ph, a, -1), a), c1[a] = cell_of(box(ph, a, 1), a);
-    for (int z = c0[2]; z <= c1[2]; ++z)
-      for (int y = c0[1]; y <= c1[1]; ++y)
-        for (int x = c0[0]; x <= c1[0]; ++x) {
-          float& r = grid_[(size_t(z) * grid_n_[1] + y) * grid_n_[0] + x];
-          r = std::max(r, ph.reach);
-        }
-  }
-}
-
-double PhotonMap::reach_near(Vec3 p) const {
-  if (grid_.empty()) return radius_;
-  int c[3];
-  for (int a = 0; a < 3; ++a) {
-    const double v = std::floor((p[a] - grid_lo_[a]) * grid_scale_);
-    if (!(v >= 0 && v < grid_n_[a])) return 0;  // outside every disc (or not a number)
-    c[a] = int(v);
-  }
-  return grid_[(size_t(c[2]) * grid_n_[1] + c[1]) * grid_n_[0] + c[0]];
-}
+    : photons_(std::move(tree)), radius_(radius) {}
 
 std::vector<std::uint8_t> PhotonMap::to_bytes() const {
   std::vector<std::uint8_t> bytes(sizeof radius_ + photons_.size() * sizeof(Photon));
@@ -458,12 +396,8 @@ bool same_side(const Photon& ph, Vec3 n) {
 }  // namespace
 
 Color PhotonMap::irradiance(Vec3 p, Vec3 n) const {
-  // A photon farther than every disc that meets p's cell covers no point there: the search
-  // need not look farther (the nearest it finds, and so the answer, are the same).
-  const double reach = std::min(radius_, reach_near(p) * (1 + 1e-6));
-  if (!(reach > 0)) return Color(0);
   const Photon* nearest = nullptr;
-  double r2 = reach * reach;
+  double r2 = radius_ * radius_;
   visit(0, photons_.size(), p, r2, [&](const Photon& ph, double d2) {
     if (!same_side(ph, n)) return;
     nearest = &ph;

@@ -77,18 +77,9 @@ private:
   void visit(std::size_t lo, std::size_t hi, Vec3 p, double& r2, F&& f) const;
   void build_tree(std::size_t lo, std::size_t hi);
   void estimate_at_photons(int threads);
-  void mark_reaches();              // fills the grid below from the photons' discs
-  double reach_near(Vec3 p) const;  // the widest disc that may cover p (0: none does)
 
   std::vector<Photon> photons_;  // a balanced kd-tree: the median of [lo, hi) at its middle
   double radius_ = 0;
-  // A grid over the photons' discs: each cell holds the widest reach of the discs that meet it
-  // (0: none). Far from every caustic a lookup ends there, with the same 0; near one, the
-  // nearest-photon search starts from that reach instead of the map's radius.
-  Vec3 grid_lo_;
-  double grid_scale_ = 0;  // cells per scene unit
-  int grid_n_[3] = {0, 0, 0};
-  std::vector<float> grid_;
 };
 
 }  // namespace dispatcher::builtin
