@@ -51,9 +51,18 @@ if(DISPATCHER_FUZZ)
 endif()
 
 # The shared vocabulary (dispatcher/core): used by the engines and the dispatcher alike.
-add_library(dispatcher_base STATIC dispatcher/core/core.cpp dispatcher/core/memory.cpp)
+# Images are read with libpng and OpenEXR; OpenImageIO is loaded only where it is needed
+# (dispatcher/core/oiio_module.h).
+include(GNUInstallDirs)
+find_package(PNG REQUIRED)
+find_package(OpenEXR REQUIRED)
+add_library(dispatcher_base STATIC dispatcher/core/core.cpp dispatcher/core/memory.cpp
+  dispatcher/core/image_read.cpp dispatcher/core/oiio_module.cpp)
 target_include_directories(dispatcher_base PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(dispatcher_base PUBLIC fmt::fmt Threads::Threads)
+target_link_libraries(dispatcher_base PUBLIC fmt::fmt Threads::Threads PNG::PNG OpenEXR::OpenEXR
+  ${CMAKE_DL_LIBS})
+target_compile_definitions(dispatcher_base PRIVATE
+  DISPATCHER_OIIO_MODULE_INSTALLED="${CMAKE_INSTALL_FULL_LIBDIR}/dispatcher/dispatcher_oiio.so")
 
 add_subdirectory(adapters)
 add_subdirectory(dispatcher)
@@ -79,9 +88,11 @@ endif()
 # scripts/bench-master: the master's cost per event at 10 to 10^4 simulated ranks.
 add_executable(bench_master EXCLUDE_FROM_ALL tests/bench/bench_master.cpp)
 target_link_libraries(bench_master PRIVATE dispatcher_core)
+dispatcher_link_oiio(bench_master)
 # ... and under mpirun, with an engine that does nothing: buckets per second.
 add_executable(bench_master_mpi EXCLUDE_FROM_ALL tests/bench/bench_master_mpi.cpp)
 target_link_libraries(bench_master_mpi PRIVATE dispatcher_core)
+dispatcher_link_oiio(bench_master_mpi)
 
 # scripts/bench-photons: the caustic map built on every rank against broadcast from the master
 # (a benchmark, not part of the engine, which knows nothing of MPI).

@@ -2,8 +2,10 @@
 //   dispatcher render SCENE_OR_JOB [options]
 //   dispatcher compare SCENE_OR_JOB --engines A,B [--sweep ENGINE.KEY=V1,V2]... -o DIR
 #include "dispatcher/compare/compare.h"
+#include "dispatcher/core/oiio_module.h"
 #include "dispatcher/mpi/launch_check.h"
 #include "dispatcher/run/job.h"
+#include "dispatcher/run/rank_zero.h"
 #include "dispatcher/run/render_run.h"
 #include "dispatcher/simulate/simulate.h"
 
@@ -255,6 +257,8 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
 
+  // Rank 0's side is in the OpenImageIO module: its load overlaps the steps every rank takes.
+  if (rank == 0) preload_oiio_module();
   int rc = 0;
   try {
     if (cmd->parsed()) {
@@ -288,13 +292,15 @@ int main(int argc, char** argv) {
                         "' is not sequential, cost, split or duplicate");
         advise.base = simulate_options;
       }
-      rc = rank != 0 ? 0 : advising ? run_advise(advise) : run_simulate(simulate_options);
+      rc = rank != 0  ? 0
+           : advising ? rank_zero().advise(advise)
+                      : rank_zero().simulate(simulate_options);
     } else {
       compare.input = compare_input;
       compare.dir = dir;
       compare.settings = compare_options.settings();
       compare.engines = split_list(engines);
-      rc = run_compare(compare, world);
+      rc = rank_zero().compare(compare, world);
     }
   } catch (const Error& e) {  // the same on every rank: the command line is the same
     if (rank == 0) std::fprintf(stderr, "dispatcher: error: %s\n", e.what());

@@ -12,6 +12,7 @@ else()
   file(GLOB_RECURSE unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
   add_executable(unit_tests ${unit_sources})
   target_link_libraries(unit_tests PRIVATE dispatcher_core dispatcher_adapters GTest::gtest_main)
+  dispatcher_link_oiio(unit_tests)
   target_compile_definitions(unit_tests PRIVATE
     DISPATCHER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(unit_tests DISCOVERY_TIMEOUT 60)
@@ -27,6 +28,7 @@ endif()
 # End-to-end: the real binary, alone and under mpirun (mpiexec.mpich in the MPICH build).
 add_executable(e2e_tests ${e2e_sources})
 target_link_libraries(e2e_tests PRIVATE dispatcher_core GTest::gtest_main)
+dispatcher_link_oiio(e2e_tests)
 target_compile_definitions(e2e_tests PRIVATE
   DISPATCHER_BINARY="$<TARGET_FILE:dispatcher>" DISPATCHER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(DISPATCHER_MPI STREQUAL "mpich")

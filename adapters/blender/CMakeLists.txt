@@ -10,7 +10,7 @@ add_library(dispatcher_blender STATIC
 target_include_directories(dispatcher_blender PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_features(dispatcher_blender PUBLIC cxx_std_20)
 target_link_libraries(dispatcher_blender PUBLIC
-  dispatcher_process OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
+  dispatcher_process nlohmann_json::nlohmann_json)
 # Where the engine looks for its worker script: beside the installed binary first (found at run
 # time), then the source tree (a build tree), then the configured install prefix.
 target_compile_definitions(dispatcher_blender PRIVATE

@@ -5,8 +5,8 @@
 #include "adapters/process/process.h"
 #include "adapters/process/sandbox.h"
 #include "dispatcher/core/files.h"
+#include "dispatcher/core/image_read.h"
 
-#include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -414,14 +414,9 @@ private:
 
   // The partial image is full size with black outside the region: crop the region.
   void read_region(const fs::path& image, const Rect& r, Tile& tile) const {
-    auto in = OIIO::ImageInput::open(image.string());
-    if (!in) throw Error("cannot read POV-Ray's image " + image.string() + ": " + OIIO::geterror());
-    const auto& spec = in->spec();
-    if (spec.width != job_.width || spec.height != job_.height || spec.nchannels < 3)
+    const DecodedImage all = read_image(image);
+    if (all.width != job_.width || all.height != job_.height || all.channels < 3)
       throw Error("POV-Ray's image has an unexpected size or channel count");
-    std::vector<float> all(size_t(spec.width) * spec.height * spec.nchannels);
-    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, all.data()))
-      throw Error("cannot read POV-Ray's image: " + in->geterror());
     tile.channels = 3;
     tile.encoding = exr_ ? Encoding::Linear : Encoding::Display;
     tile.pixels.resize(size_t(r.area()) * 3);
@@ -429,7 +424,7 @@ private:
     for (int y = r.y0; y < r.y1; ++y)
       for (int x = r.x0; x < r.x1; ++x)
         for (int c = 0; c < 3; ++c)
-          tile.pixels[i++] = all[(size_t(y) * spec.width + x) * spec.nchannels + c];
+          tile.pixels[i++] = all.pixels[(size_t(y) * all.width + x) * all.channels + c];
   }
 
   EngineJob job_;

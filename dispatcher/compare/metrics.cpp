@@ -1,11 +1,11 @@
 #include "dispatcher/compare/metrics.h"
 
 #include "adapters/engine.h"
+#include "dispatcher/core/image_read.h"
 #include "dispatcher/run/film.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -16,23 +16,17 @@ namespace dispatcher {
 namespace fs = std::filesystem;
 
 DisplayImage read_display_image(const fs::path& path) {
-  auto in = OIIO::ImageInput::open(path.string());
-  if (!in) throw Error(path.string() + ": cannot read the image: " + OIIO::geterror());
-  const OIIO::ImageSpec& spec = in->spec();
-  if (spec.nchannels < 3)
+  const DecodedImage file = read_image(path);
+  if (file.channels < 3)
     throw Error(fmt::format("{}: expected an RGB image, it has {} channel(s)", path.string(),
-                            spec.nchannels));
+                            file.channels));
   DisplayImage img;
-  img.width = spec.width, img.height = spec.height;
-  std::vector<float> all(size_t(spec.width) * spec.height * spec.nchannels);
-  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, all.data()))
-    throw Error(path.string() + ": cannot read the image: " + in->geterror());
-  const bool linear = spec.format.is_floating_point();
+  img.width = file.width, img.height = file.height;
   img.rgb.resize(size_t(img.width) * img.height * 3);
   for (size_t p = 0; p < size_t(img.width) * img.height; ++p)
     for (int c = 0; c < 3; ++c) {
-      float v = all[p * spec.nchannels + c];
-      img.rgb[p * 3 + c] = linear ? srgb_encode(v) : std::clamp(v, 0.f, 1.f);
+      const float v = file.pixels[p * file.channels + c];
+      img.rgb[p * 3 + c] = file.float_file ? srgb_encode(v) : std::clamp(v, 0.f, 1.f);
     }
   return img;
 }

@@ -7,8 +7,6 @@
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 
@@ -103,25 +101,6 @@ float srgb_encode(float v) {
   if (!(v > 0.f)) return 0.f;  // also NaN
   if (v >= 1.f) return 1.f;
   return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.f / 2.4f) - 0.055f;
-}
-
-void check_output(const fs::path& path, const std::string& where) {
-  std::string ext = lower_extension(path);
-  static const std::vector<std::string> known{".png", ".exr", ".tif", ".tiff"};
-  if (std::find(known.begin(), known.end(), ext) == known.end())
-    throw Error(where + ": key 'output': '" + path.string() +
-                "' has no image extension this tool writes (expected .png, .tif or .exr)");
-  // Missing directories are made when the image is written; the nearest existing one must
-  // be a writable directory.
-  fs::path dir = fs::absolute(path).parent_path();
-  while (!fs::exists(dir) && dir.has_parent_path() && dir != dir.parent_path())
-    dir = dir.parent_path();
-  if (!fs::is_directory(dir))
-    throw Error(where + ": key 'output': '" + dir.string() + "' is not a directory");
-  if (access(dir.c_str(), W_OK) != 0)
-    throw Error(where + ": key 'output': directory '" + dir.string() + "' is not writable");
-  if (fs::is_directory(path))
-    throw Error(where + ": key 'output': '" + path.string() + "' is a directory");
 }
 
 std::string png_bytes(int width, int height, const std::vector<unsigned char>& rgb) {

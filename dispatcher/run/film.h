@@ -65,9 +65,6 @@ void write_image(const std::filesystem::path& path, int width, int height, int c
 // An 8-bit RGB image (row-major, top row first) as PNG bytes, in memory: for pages. Throws Error.
 std::string png_bytes(int width, int height, const std::vector<unsigned char>& rgb);
 
-// Checks before rendering that `path` can be written (format known, directory exists).
-void check_output(const std::filesystem::path& path, const std::string& where);
-
 // sRGB transfer function of a linear value, clamped to [0, 1].
 float srgb_encode(float linear);
 

@@ -6,6 +6,8 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -601,6 +603,25 @@ Job load_job_text(const fs::path& input, const std::string* toml_text,
   if (job.output.parent_path().string().find('#') != std::string::npos)
     throw Error(where["output"] + ": key 'output': '#' frame placeholders belong in the file name");
   return job;
+}
+
+void check_output(const fs::path& path, const std::string& where) {
+  std::string ext = lower_extension(path);
+  static const std::vector<std::string> known{".png", ".exr", ".tif", ".tiff"};
+  if (std::find(known.begin(), known.end(), ext) == known.end())
+    throw Error(where + ": key 'output': '" + path.string() +
+                "' has no image extension this tool writes (expected .png, .tif or .exr)");
+  // Missing directories are made when the image is written; the nearest existing one must
+  // be a writable directory.
+  fs::path dir = fs::absolute(path).parent_path();
+  while (!fs::exists(dir) && dir.has_parent_path() && dir != dir.parent_path())
+    dir = dir.parent_path();
+  if (!fs::is_directory(dir))
+    throw Error(where + ": key 'output': '" + dir.string() + "' is not a directory");
+  if (access(dir.c_str(), W_OK) != 0)
+    throw Error(where + ": key 'output': directory '" + dir.string() + "' is not writable");
+  if (fs::is_directory(path))
+    throw Error(where + ": key 'output': '" + path.string() + "' is a directory");
 }
 
 }  // namespace dispatcher

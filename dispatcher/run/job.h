@@ -109,4 +109,7 @@ std::string to_string(BucketKind kind);
 // free port). Throws Error saying what is wrong, prefixed by `where`.
 std::pair<std::string, int> parse_serve_address(const std::string& text, const std::string& where);
 
+// Checks before rendering that `path` can be written (format known, directory exists).
+void check_output(const std::filesystem::path& path, const std::string& where);
+
 }  // namespace dispatcher

@@ -2,12 +2,9 @@
 
 #include "dispatcher/core/clock.h"
 #include "dispatcher/core/files.h"
-#include "dispatcher/run/film.h"
-#include "dispatcher/run/journal.h"
-#include "dispatcher/run/live_server.h"
-#include "dispatcher/run/local_link.h"
-#include "dispatcher/run/master.h"
+#include "dispatcher/core/oiio_module.h"
 #include "dispatcher/run/partition.h"
+#include "dispatcher/run/rank_zero.h"
 #include "dispatcher/run/scene_defaults.h"
 #include "dispatcher/run/staging.h"
 #include "dispatcher/run/worker.h"
@@ -38,20 +35,6 @@ void share_outcome(RenderOutcome& out, const Communicator& comm) {
   comm.broadcast(out.code);
   comm.broadcast(out.error);
 }
-
-// What every rank knows once the collective steps below have run.
-struct Setup {
-  Job job;
-  std::unique_ptr<Engine> engine;
-  EngineJob engine_job;
-  Partition partition;
-  std::unique_ptr<Journal> journal;  // rank 0
-  std::unique_ptr<LiveView> live;    // rank 0, with --serve: what the page shows
-  std::unique_ptr<LiveServer> server;
-  std::vector<Message> resumed;  // rank 0: from the journal of an earlier run
-  std::vector<int> frames_done;  // rank 0: frames that run wrote
-  Pacing pacing;                 // emulated node speed of this rank
-};
 
 // Emulated speeds (a benchmarking aid): one per worker rank; the common factor F makes the
 // ranks' CPU demand, sum(speed) / F cores, fit this host's cores, so that contention does
@@ -87,7 +70,7 @@ Pacing emulation(const Job& job, const Communicator& comm) {
 // Rank 0: the journal of an earlier run of this job, read back under --resume, refused
 // without it (nothing is overwritten silently), discarded with --fresh; then opened for this
 // run. Throws Error.
-void open_journal(Setup& s) {
+void open_journal(RenderSetup& s) {
   const Job& job = s.job;
   const fs::path path = job.journal_path();
   const nlohmann::json identity = job_identity(job);
@@ -126,7 +109,7 @@ void open_journal(Setup& s) {
 // Step 1, every rank: read the job and make the engine; rank 0 alone checks the output path.
 // A problem seen anywhere stops every rank, with rank 0's message where only it saw one.
 std::optional<RenderOutcome> load_everywhere(const RenderRequest& request, const Communicator& comm,
-                                             Setup& s) {
+                                             RenderSetup& s) {
   std::string error;
   try {
     s.job = load_job(request.input, request.settings);
@@ -147,7 +130,7 @@ std::optional<RenderOutcome> load_everywhere(const RenderRequest& request, const
 // Step 2: threads per rank, and the keys the scene file fills (rank 0 asks the engine, everyone
 // gets the answer).
 std::optional<RenderOutcome> agree_on_scene(const RenderRequest& request, const Communicator& comm,
-                                            Setup& s) {
+                                            RenderSetup& s) {
   const int threads = s.job.threads > 0
                           ? s.job.threads
                           : std::max(1, host_cores() / std::max(1, comm.renderers_on_this_host()));
@@ -165,7 +148,7 @@ std::optional<RenderOutcome> agree_on_scene(const RenderRequest& request, const 
 
 // Step 3, every rank alike: the partition is a pure function of the job.
 std::optional<RenderOutcome> partition_everywhere(const RenderRequest& request,
-                                                  const Communicator& comm, Setup& s) {
+                                                  const Communicator& comm, RenderSetup& s) {
   try {
     // The engine's measured defaults for the keys the user left alone.
     if (s.job.bucket == BucketKind::Tiles && request.prefix_samples.empty()) {
@@ -190,20 +173,14 @@ std::optional<RenderOutcome> partition_everywhere(const RenderRequest& request,
   return std::nullopt;
 }
 
-// Rank 0, with --serve: the live page, on threads of its own. Throws Error.
-void start_serving(const Communicator& comm, Setup& s) {
-  s.live = std::make_unique<LiveView>(s.job, s.partition, comm.size());
-  s.server = std::make_unique<LiveServer>(*s.live, s.job.serve_host, s.job.serve_port);
-  std::fprintf(stderr, "dispatcher: watch the render at %s\n", s.server->url().c_str());
-}
-
-// Step 4: rank 0 opens the journal (reading an earlier run's under --resume) and starts the
-// live page; a refusal stops every rank.
-std::optional<RenderOutcome> open_on_rank0(const Communicator& comm, Setup& s) {
+// Step 4: rank 0 checks the scene's colour management, opens the journal (reading an earlier
+// run's under --resume) and starts the live page; a refusal stops every rank.
+std::optional<RenderOutcome> open_on_rank0(const Communicator& comm, RenderSetup& s) {
   std::string error;
   if (comm.rank() == 0) try {
+      if (s.job.display) rank_zero().check_display(*s.job.display);
       if (s.job.journal) open_journal(s);
-      if (s.job.serve_port >= 0) start_serving(comm, s);
+      if (s.job.serve_port >= 0) s.live = rank_zero().serve(s.job, s.partition, comm.size());
     } catch (const std::exception& e) {
       error = e.what();
     }
@@ -216,7 +193,7 @@ std::optional<RenderOutcome> open_on_rank0(const Communicator& comm, Setup& s) {
 // Step 5: the engine's resources, built once on rank 0 (with all of this host's cores: the
 // workers wait for them) and broadcast. One process builds its own in prepare, the same bits.
 // Returns rank 0's CPU seconds spent building.
-double share_resources(const Communicator& comm, Setup& s, Resources& resources) {
+double share_resources(const Communicator& comm, RenderSetup& s, Resources& resources) {
   if (comm.size() == 1) return 0;
   const double cpu_start = process_cpu_seconds();
   std::string names;
@@ -242,64 +219,10 @@ double share_resources(const Communicator& comm, Setup& s, Resources& resources)
   return comm.rank() == 0 ? process_cpu_seconds() - cpu_start : 0;
 }
 
-// Rank 0: the master over the workers' link (or a worker thread of its own when alone).
-RenderOutcome master_rank(const RenderRequest& request, const Communicator& comm, Setup& s,
-                          const Resources& resources, double epoch, double resource_cpu) {
-  RenderOutcome out;
-  bool resuming = false;  // the journal holds an earlier run's buckets: it stays
-  FrameTap tap;
-  tap.prefix_samples = request.prefix_samples;
-  tap.frame_done = [&](int frame, const Film& film) {
-    out.channels = film.channels();
-    out.encoding = film.encoding();
-    if (frame == s.job.frames.front())
-      for (int k : request.prefix_samples) out.prefixes[k] = film.prefix_pixels(k);
-  };
-  try {
-    std::unique_ptr<Link> link;
-    if (comm.size() == 1)
-      link = std::make_unique<LocalLink>(*s.engine, s.engine_job, resources, epoch, s.pacing);
-    else
-      link = comm.master_link();
-    const SteadyClock clock;
-    MasterOptions options;
-    options.mpi_ranks = comm.size();
-    options.epoch = epoch;
-    options.journal = s.journal.get();
-    resuming = !s.resumed.empty() || !s.frames_done.empty();
-    options.resumed = std::move(s.resumed);
-    options.frames_done = s.frames_done;
-    options.peers_lost = &out.abandon_mpi;
-    options.live = s.live.get();
-    out.report = run_master(s.job, s.partition, *link, clock, options, &tap);
-    out.report->master_cpu_seconds += resource_cpu;
-    if (request.verbose) {
-      for (auto& o : out.report->outputs) std::printf("image: %s\n", display_path(o).c_str());
-      if (s.job.report) {
-        const auto files = write_report(*out.report);  // the JSON first, the page last
-        std::printf("report: %s\n", display_path(files.front()).c_str());
-        std::printf("page: %s\n", display_path(files.back()).c_str());
-      }
-      std::fprintf(
-          stderr, "%zu buckets on %d rank%s in %.2fs (master CPU %.1f%% of wall)\n",
-          s.partition.buckets.size(), comm.size(), comm.size() > 1 ? "s" : "",
-          out.report->wall_seconds,
-          100.0 * out.report->master_cpu_seconds / std::max(1e-9, out.report->wall_seconds));
-    }
-  } catch (const std::exception& e) {
-    out.code = 1;
-    out.error = e.what();
-    out.report.reset();
-    // A run that failed before finishing any bucket leaves no journal: nothing to resume.
-    if (s.journal && s.journal->appended() == 0 && !resuming) s.journal->remove();
-  }
-  return out;
-}
-
 // Every rank takes the same path through the collective steps; rank 0 then runs the master,
 // the others the worker loop.
 RenderOutcome render_on_ranks(RenderRequest request, const Communicator& comm) {
-  Setup s;
+  RenderSetup s;
   StageReport staging;
   if (std::string why = stage_scene(request.input, request.settings, comm, staging); !why.empty())
     return failed(2, why);
@@ -331,7 +254,7 @@ RenderOutcome render_on_ranks(RenderRequest request, const Communicator& comm) {
   const double resource_cpu = share_resources(comm, s, resources);
   RenderOutcome out;
   if (comm.rank() == 0) {
-    out = master_rank(request, comm, s, resources, epoch, resource_cpu);
+    out = rank_zero().master(request, comm, s, resources, epoch, resource_cpu);
   } else {
     auto port = comm.worker_port();
     out.abandon_mpi =
@@ -343,6 +266,13 @@ RenderOutcome render_on_ranks(RenderRequest request, const Communicator& comm) {
 }
 
 }  // namespace
+
+const RankZero& rank_zero() {
+  using Entry = const RankZero* (*)();
+  static const RankZero* side =
+      reinterpret_cast<Entry>(oiio_module_entry("dispatcher_rank_zero"))();
+  return *side;
+}
 
 std::string rank_error(const Communicator& comm, const std::string& error) {
   std::string first;

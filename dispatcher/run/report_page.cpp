@@ -3,11 +3,11 @@
 #include "dispatcher/core/errors.h"
 #include "dispatcher/core/files.h"
 #include "dispatcher/core/html.h"
+#include "dispatcher/core/image_read.h"
 #include "dispatcher/core/memory.h"
 #include "dispatcher/run/film.h"
 #include "dispatcher/run/report.h"
 
-#include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -42,15 +42,10 @@ namespace {
 std::string image_uri(const fs::path& path) {
   if (!fs::exists(path)) return {};
   if (lower_extension(path) == ".png") return data_uri_of_file(path);
-  auto in = OIIO::ImageInput::open(path.string());
-  if (!in) throw Error(path.string() + ": cannot read it for the page: " + OIIO::geterror());
-  const OIIO::ImageSpec& spec = in->spec();
-  const int w = spec.width, h = spec.height, n = spec.nchannels;
-  std::vector<float> px(size_t(w) * h * n);
-  if (!in->read_image(0, 0, 0, n, OIIO::TypeDesc::FLOAT, px.data()))
-    throw Error(path.string() + ": cannot read it for the page: " + in->geterror());
-  const bool linear =
-      spec.format.basetype == OIIO::TypeDesc::FLOAT || spec.format.basetype == OIIO::TypeDesc::HALF;
+  const DecodedImage file = read_image(path);
+  const int w = file.width, h = file.height, n = file.channels;
+  const std::vector<float>& px = file.pixels;
+  const bool linear = file.float_file;
   std::vector<unsigned char> rgb(size_t(w) * h * 3);
   for (size_t p = 0; p < size_t(w) * h; ++p)
     for (int k = 0; k < 3; ++k) {

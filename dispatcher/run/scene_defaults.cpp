@@ -1,6 +1,5 @@
 #include "dispatcher/run/scene_defaults.h"
 
-#include "dispatcher/run/display.h"
 #include "dispatcher/run/render_run.h"
 
 #include <fmt/format.h>
@@ -180,7 +179,6 @@ std::string adopt_scene_defaults(Job& job, EngineJob& ej, Engine& engine, const 
       SceneDefaults d = engine.scene_defaults(ej, true);
       Job trial = job;  // fails here, once, rather than on every rank
       apply_scene_defaults(trial, d);
-      if (trial.display) check_display_transform(*trial.display);
       text = to_text(d);
     } catch (const Error& e) {
       text = json{{"error", e.what()}}.dump();

@@ -179,3 +179,25 @@ TEST_F(Render, BadInputsFailClearlyAndTouchNothing) {
   for (auto& e : fs::directory_iterator(dir))
     EXPECT_EQ(e.path().filename().string().find(".partial"), std::string::npos) << e.path();
 }
+
+// OpenImageIO (271 shared libraries) is in a module that rank 0 loads; the worker ranks read
+// the engines' images with libpng and OpenEXR. The loader's own log says who loaded what.
+TEST_F(Render, OnlyRankZeroLoadsOpenImageIO) {
+  const fs::path logs = dir / "loader";
+  fs::create_directories(logs);
+  auto r = render(3, small("out.png"),
+                  {{"LD_DEBUG", "files"}, {"LD_DEBUG_OUTPUT", (logs / "ld").string()}});
+  ASSERT_EQ(r.code, 0) << r.err;
+  int dispatchers = 0, loading = 0;
+  for (const auto& e : fs::directory_iterator(logs)) {
+    const std::string log = slurp(e.path());
+    if (log.find("initialize program: " + kBinary.string()) == std::string::npos)
+      continue;  // mpirun and its daemon
+    ++dispatchers;
+    const bool module = log.find("dispatcher_oiio.so") != std::string::npos;
+    EXPECT_EQ(module, log.find("libOpenImageIO.so") != std::string::npos) << e.path();
+    loading += module;
+  }
+  EXPECT_EQ(dispatchers, 3);
+  EXPECT_EQ(loading, 1) << "rank 0 alone loads the OpenImageIO module";
+}

@@ -1,6 +1,7 @@
 #include "adapters/builtin/render/image_map.h"
 
-#include <OpenImageIO/imageio.h>
+#include "dispatcher/core/errors.h"
+#include "dispatcher/core/image_read.h"
 
 #include <map>
 #include <mutex>
@@ -12,32 +13,23 @@ std::mutex cache_mutex;
 std::map<std::string, std::shared_ptr<const ImageMap>> cache;  // by path, without gamma
 
 std::shared_ptr<ImageMap> read(const std::filesystem::path& p, std::string& error) {
-  auto in = OIIO::ImageInput::open(p.string());
-  if (!in) {
-    error = "cannot read image \"" + p.string() + "\": " + OIIO::geterror();
-    return nullptr;
-  }
-  const OIIO::ImageSpec& spec = in->spec();
-  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels < 1 ||
-      static_cast<long long>(spec.width) * spec.height > 64LL * 1024 * 1024) {
-    error = "image \"" + p.string() + "\" has an unusable size";
-    return nullptr;
-  }
-  std::vector<float> pixels(static_cast<std::size_t>(spec.width) * spec.height * spec.nchannels);
-  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.data())) {
-    error = "cannot read image \"" + p.string() + "\": " + in->geterror();
+  DecodedImage file;
+  try {
+    file = read_image(p);
+  } catch (const Error& e) {
+    error = e.what();
     return nullptr;
   }
   auto img = std::make_shared<ImageMap>();
   img->path = p.string();
-  img->width = spec.width;
-  img->height = spec.height;
-  const int n = spec.nchannels;
+  img->width = file.width;
+  img->height = file.height;
+  const int n = file.channels;
   img->has_alpha = n == 2 || n >= 4;
-  img->linear_file =
-      spec.format.basetype == OIIO::TypeDesc::FLOAT || spec.format.basetype == OIIO::TypeDesc::HALF;
-  img->rgba.resize(static_cast<std::size_t>(spec.width) * spec.height * 4);
-  for (std::size_t i = 0; i < static_cast<std::size_t>(spec.width) * spec.height; ++i) {
+  img->linear_file = file.float_file;
+  img->rgba.resize(static_cast<std::size_t>(file.width) * file.height * 4);
+  const std::vector<float>& pixels = file.pixels;
+  for (std::size_t i = 0; i < static_cast<std::size_t>(file.width) * file.height; ++i) {
     const float* s = &pixels[i * n];
     float* d = &img->rgba[i * 4];
     if (n <= 2) {

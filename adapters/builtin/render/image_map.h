@@ -1,4 +1,4 @@
-// Pixels of an image_map, read with OpenImageIO. The values are kept as the file has them
+// Pixels of an image_map (dispatcher/core/image_read.h). The values are kept as the file has them
 // (0..1); how they become colours depends on the scene's gamma handling (patterns.cpp).
 #pragma once
 

@@ -1,0 +1,19 @@
+// Everything built on OpenImageIO is a module of its own, dispatcher_oiio.so beside the binary:
+// Debian's OpenImageIO pulls in 271 shared libraries, 0.3-0.45 s of CPU per process to load,
+// which a worker rank would pay for nothing. Rank 0 loads it as it starts (writing the frames,
+// the report, the live page, compare and simulate live there: dispatcher/run/rank_zero.h); a
+// worker only for an image that image_read.h leaves to OpenImageIO. A program that links the
+// module's code in (the tests) finds the entry points in itself and loads nothing.
+#pragma once
+
+namespace dispatcher {
+
+// The module's extern "C" entry point `name`, loaded on first use. Throws Error naming the file
+// and the loader's message when the module cannot be found or loaded.
+void* oiio_module_entry(const char* name);
+
+// Starts loading the module on a thread of its own, so that the load overlaps what the caller
+// does next; a failure shows at the first oiio_module_entry.
+void preload_oiio_module();
+
+}  // namespace dispatcher

@@ -1,0 +1,109 @@
+#include "dispatcher/run/rank_zero.h"
+
+#include "dispatcher/compare/compare.h"
+#include "dispatcher/core/files.h"
+#include "dispatcher/run/display.h"
+#include "dispatcher/run/film.h"
+#include "dispatcher/run/live_server.h"
+#include "dispatcher/run/local_link.h"
+#include "dispatcher/run/master.h"
+#include "dispatcher/simulate/simulate.h"
+
+#include <cstdio>
+
+namespace dispatcher {
+
+namespace {
+
+// The live page and its server, which serves it from threads of its own.
+struct LiveSession {
+  LiveView view;
+  LiveServer server;
+  LiveSession(const Job& job, const Partition& partition, int ranks)
+      : view(job, partition, ranks), server(view, job.serve_host, job.serve_port) {}
+};
+
+class Side final : public RankZero {
+public:
+  RenderOutcome master(const RenderRequest& request, const Communicator& comm, RenderSetup& s,
+                       const Resources& resources, double epoch,
+                       double resource_cpu) const override;
+
+  std::shared_ptr<LiveView> serve(const Job& job, const Partition& partition,
+                                  int ranks) const override {
+    auto session = std::make_shared<LiveSession>(job, partition, ranks);
+    std::fprintf(stderr, "dispatcher: watch the render at %s\n", session->server.url().c_str());
+    return std::shared_ptr<LiveView>(session, &session->view);
+  }
+
+  void check_display(const DisplayTransform& t) const override { check_display_transform(t); }
+
+  int compare(const CompareOptions& options, const Communicator& comm) const override {
+    return run_compare(options, comm);
+  }
+  int simulate(const SimulateOptions& options) const override { return run_simulate(options); }
+  int advise(const AdviseOptions& options) const override { return run_advise(options); }
+};
+
+RenderOutcome Side::master(const RenderRequest& request, const Communicator& comm,
+                           RenderSetup& s, const Resources& resources, double epoch,
+                           double resource_cpu) const {
+  RenderOutcome out;
+  bool resuming = false;  // the journal holds an earlier run's buckets: it stays
+  FrameTap tap;
+  tap.prefix_samples = request.prefix_samples;
+  tap.frame_done = [&](int frame, const Film& film) {
+    out.channels = film.channels();
+    out.encoding = film.encoding();
+    if (frame == s.job.frames.front())
+      for (int k : request.prefix_samples) out.prefixes[k] = film.prefix_pixels(k);
+  };
+  try {
+    std::unique_ptr<Link> link;
+    if (comm.size() == 1)
+      link = std::make_unique<LocalLink>(*s.engine, s.engine_job, resources, epoch, s.pacing);
+    else
+      link = comm.master_link();
+    const SteadyClock clock;
+    MasterOptions options;
+    options.mpi_ranks = comm.size();
+    options.epoch = epoch;
+    options.journal = s.journal.get();
+    resuming = !s.resumed.empty() || !s.frames_done.empty();
+    options.resumed = std::move(s.resumed);
+    options.frames_done = s.frames_done;
+    options.peers_lost = &out.abandon_mpi;
+    options.live = s.live.get();
+    out.report = run_master(s.job, s.partition, *link, clock, options, &tap);
+    out.report->master_cpu_seconds += resource_cpu;
+    if (request.verbose) {
+      for (auto& o : out.report->outputs) std::printf("image: %s\n", display_path(o).c_str());
+      if (s.job.report) {
+        const auto files = write_report(*out.report);  // the JSON first, the page last
+        std::printf("report: %s\n", display_path(files.front()).c_str());
+        std::printf("page: %s\n", display_path(files.back()).c_str());
+      }
+      std::fprintf(
+          stderr, "%zu buckets on %d rank%s in %.2fs (master CPU %.1f%% of wall)\n",
+          s.partition.buckets.size(), comm.size(), comm.size() > 1 ? "s" : "",
+          out.report->wall_seconds,
+          100.0 * out.report->master_cpu_seconds / std::max(1e-9, out.report->wall_seconds));
+    }
+  } catch (const std::exception& e) {
+    out.code = 1;
+    out.error = e.what();
+    out.report.reset();
+    // A run that failed before finishing any bucket leaves no journal: nothing to resume.
+    if (s.journal && s.journal->appended() == 0 && !resuming) s.journal->remove();
+  }
+  return out;
+}
+
+}  // namespace
+
+}  // namespace dispatcher
+
+extern "C" const dispatcher::RankZero* dispatcher_rank_zero() {
+  static const dispatcher::Side side;
+  return &side;
+}
