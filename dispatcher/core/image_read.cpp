@@ -3,12 +3,13 @@
 #include "dispatcher/core/errors.h"
 #include "dispatcher/core/oiio_module.h"
 
+#include <fmt/format.h>
+
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
-#include <ImfInputFile.h>
 #include <ImfHeader.h>
+#include <ImfInputFile.h>
 #include <ImfVersion.h>
-#include <fmt/format.h>
 #include <png.h>
 
 #include <algorithm>
@@ -50,8 +51,7 @@ std::unique_ptr<DecodedImage> read_png(const fs::path& path, std::FILE* file) {
   auto img = std::make_unique<DecodedImage>();
   std::vector<png_byte> bytes;
   std::vector<png_bytep> rows;
-  if (setjmp(png_jmpbuf(r.png)))
-    throw Error(path.string() + ": cannot read the PNG: " + r.message);
+  if (setjmp(png_jmpbuf(r.png))) throw Error(path.string() + ": cannot read the PNG: " + r.message);
   png_init_io(r.png, file);
   png_set_user_limits(r.png, 1 << 16, 1 << 16);
   png_read_info(r.png, r.info);
@@ -71,8 +71,8 @@ std::unique_ptr<DecodedImage> read_png(const fs::path& path, std::FILE* file) {
   png_read_image(r.png, rows.data());
   png_read_end(r.png, nullptr);
   img->width = w, img->height = h, img->channels = n;
-  img->channel_names = n == 1 ? std::vector<std::string>{"Y"}
-                              : std::vector<std::string>{"R", "G", "B"};
+  img->channel_names =
+      n == 1 ? std::vector<std::string>{"Y"} : std::vector<std::string>{"R", "G", "B"};
   img->pixels.resize(size_t(w) * h * n);
   const size_t values = img->pixels.size();
   // Times the reciprocal, as OpenImageIO converts: the same floats to the last bit.
@@ -102,8 +102,9 @@ DecodedImage read_exr(const fs::path& path) {
     img.channels = int(names.size());
     img.pixels.resize(size_t(w) * h * names.size());
     const size_t xs = sizeof(float) * names.size(), ys = xs * size_t(w);
-    char* origin = reinterpret_cast<char*>(img.pixels.data()) -
-                   (ptrdiff_t(window.min.x) * ptrdiff_t(xs) + ptrdiff_t(window.min.y) * ptrdiff_t(ys));
+    char* origin =
+        reinterpret_cast<char*>(img.pixels.data()) -
+        (ptrdiff_t(window.min.x) * ptrdiff_t(xs) + ptrdiff_t(window.min.y) * ptrdiff_t(ys));
     Imf::FrameBuffer frame;
     for (size_t c = 0; c < names.size(); ++c)
       frame.insert(names[c], Imf::Slice(Imf::FLOAT, origin + c * sizeof(float), xs, ys));
@@ -120,8 +121,7 @@ DecodedImage read_exr(const fs::path& path) {
 }  // namespace
 
 DecodedImage read_image(const fs::path& path) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"),
-                                                       std::fclose);
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"), std::fclose);
   if (!file) throw Error(path.string() + ": cannot open the image: " + std::strerror(errno));
   unsigned char magic[8] = {};
   const size_t got = std::fread(magic, 1, sizeof magic, file.get());

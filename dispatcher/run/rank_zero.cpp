@@ -45,9 +45,8 @@ public:
   int advise(const AdviseOptions& options) const override { return run_advise(options); }
 };
 
-RenderOutcome Side::master(const RenderRequest& request, const Communicator& comm,
-                           RenderSetup& s, const Resources& resources, double epoch,
-                           double resource_cpu) const {
+RenderOutcome Side::master(const RenderRequest& request, const Communicator& comm, RenderSetup& s,
+                           const Resources& resources, double epoch, double resource_cpu) const {
   RenderOutcome out;
   bool resuming = false;  // the journal holds an earlier run's buckets: it stays
   FrameTap tap;

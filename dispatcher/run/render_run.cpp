@@ -173,14 +173,16 @@ std::optional<RenderOutcome> partition_everywhere(const RenderRequest& request,
   return std::nullopt;
 }
 
-// Step 4: rank 0 checks the scene's colour management, opens the journal (reading an earlier
-// run's under --resume) and starts the live page; a refusal stops every rank.
+// Step 4: rank 0 has its side of the program (rank_zero.h), checks the scene's colour
+// management, opens the journal (reading an earlier run's under --resume) and starts the live
+// page; a refusal stops every rank.
 std::optional<RenderOutcome> open_on_rank0(const Communicator& comm, RenderSetup& s) {
   std::string error;
   if (comm.rank() == 0) try {
-      if (s.job.display) rank_zero().check_display(*s.job.display);
+      const RankZero& side = rank_zero();  // loaded by now, or the run stops here
+      if (s.job.display) side.check_display(*s.job.display);
       if (s.job.journal) open_journal(s);
-      if (s.job.serve_port >= 0) s.live = rank_zero().serve(s.job, s.partition, comm.size());
+      if (s.job.serve_port >= 0) s.live = side.serve(s.job, s.partition, comm.size());
     } catch (const std::exception& e) {
       error = e.what();
     }

@@ -1,10 +1,12 @@
 // The native readers (libpng, OpenEXR) give what OpenImageIO gives for the same file; what they
 // leave to OpenImageIO goes to it; every failure names the file.
-#include "dispatcher/core/errors.h"
 #include "dispatcher/core/image_read.h"
+
+#include "dispatcher/core/errors.h"
 
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
+
 #include <png.h>
 #include <unistd.h>
 
@@ -58,7 +60,8 @@ void write_palette_png(const fs::path& path, int w, int h) {
   const int passes = png_set_interlace_handling(png);
   for (int pass = 0; pass < passes; ++pass)
     for (int y = 0; y < h; ++y) {
-      for (int x = 0; x < w; x += 2) row[size_t(x / 2)] = png_byte(((x + y) % 16) << 4 | ((x * y) % 16));
+      for (int x = 0; x < w; x += 2)
+        row[size_t(x / 2)] = png_byte(((x + y) % 16) << 4 | ((x * y) % 16));
       png_write_row(png, row.data());
     }
   png_write_end(png, nullptr);
@@ -93,8 +96,8 @@ TEST(ImageRead, PngAndExrGiveOpenImageIOsValues) {
   write_palette_png(dir / "palette.png", 37, 23);
   write_with_oiio(dir / "float.exr", 37, 23, 4, OIIO::TypeDesc::FLOAT);
   write_with_oiio(dir / "half.exr", 37, 23, 5, OIIO::TypeDesc::HALF, {"R", "G", "B", "A", "Z"});
-  for (const char* name : {"rgb8.png", "rgb16.png", "grey.png", "palette.png", "float.exr",
-                           "half.exr"})
+  for (const char* name :
+       {"rgb8.png", "rgb16.png", "grey.png", "palette.png", "float.exr", "half.exr"})
     expect_same(dir / name);
   const DecodedImage exr = read_image(dir / "half.exr");
   EXPECT_EQ(exr.channel_names, (std::vector<std::string>{"R", "G", "B", "A", "Z"}));

@@ -201,3 +201,18 @@ TEST_F(Render, OnlyRankZeroLoadsOpenImageIO) {
   EXPECT_EQ(dispatchers, 3);
   EXPECT_EQ(loading, 1) << "rank 0 alone loads the OpenImageIO module";
 }
+
+// A binary without its module (copied alone) says what is missing, and no rank waits forever.
+TEST_F(Render, AMissingOpenImageIOModuleIsNamedAndStopsEveryRank) {
+  const fs::path alone = dir / "bin" / "dispatcher";
+  fs::create_directories(alone.parent_path());
+  fs::copy_file(kBinary, alone);
+  auto r =
+      run(mpirun(2) + std::vector<std::string>{alone.string(), "render"} + small("out.png"), dir);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(
+      r.err.find("dispatcher_oiio.so is not installed (looked at " + alone.parent_path().string()),
+      std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out.png"));
+}
