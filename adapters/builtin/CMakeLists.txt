@@ -22,6 +22,8 @@ add_library(dispatcher_builtin STATIC
   render/sampling.cpp
   sdl/scene_syntax.cpp
   geometry/shapes.cpp
+  geometry/spline_curve.cpp
+  geometry/swept.cpp
   sdl/texture_syntax.cpp
   render/tile_renderer.cpp
   sdl/tokenizer.cpp

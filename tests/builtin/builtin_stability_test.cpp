@@ -167,6 +167,41 @@ TEST(BuiltinStability, SpawnedRaysNeverReHitTheirSurfaceAtAnyScale) {
   }
 }
 
+// Rays from around a shape that hit it, each followed by two spawned rays, one to either
+// side of its surface: how many spawned rays there were, and how many of them hit the shape
+// again at their starting point (within 1000 times the hit's error bound).
+std::pair<long long, long long> spawned_self_hits(const Primitive& p, const Geometry& g,
+                                                  std::uint64_t seed, int hits_wanted = 10000) {
+  const Bounds b = primitive_bounds(p, g);
+  const Vec3 centre = b.centroid();
+  const double extent = max_abs(b.hi - b.lo);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  long long rays = 0, self_hits = 0;
+  for (int hits = 0; hits < hits_wanted;) {
+    const Vec3 o = centre + uniform_sphere(rng) * (3 * extent);
+    const Ray in{o, normalize(centre + Vec3(u(rng), u(rng), u(rng)) * extent - o)};
+    const double t = intersect(p, g, in, 0, kInfinity);
+    if (t == kInfinity) continue;
+    ++hits;
+    const Hit hit = make_hit(p, g, in, t);
+    for (int side = 0; side < 2; ++side, ++rays) {
+      Vec3 w = uniform_sphere(rng);
+      if ((dot(w, hit.geometric_normal) > 0) != (side == 0)) w = -w;
+      const double t2 = intersect(p, g, Ray{spawn_origin(hit, w), w}, 0, kInfinity);
+      if (t2 < 1e3 * max_abs(hit.error)) ++self_hits;
+    }
+  }
+  return {rays, self_hits};
+}
+
+// The transform the curved shapes are placed by at a scale: a rotation and a non-uniform
+// scale, moved away from the origin.
+Transform placed_at(double scale) {
+  return Transform::translate(Vec3(0.3, -0.6, 0.8) * scale) * Transform::rotate({23, -41, 67}) *
+         Transform::scale(Vec3(1.0, 0.45, 1.7) * scale);
+}
+
 // The other shapes (intersected in their own space, with residual-based bounds), at every
 // scale, placed by a transform: a spawned ray's next hit of its own shape, if any (a torus
 // is not convex), is never at its starting point.
@@ -178,42 +213,122 @@ TEST(BuiltinStability, SpawnedRaysLeaveCurvedSurfacesAtAnyScale) {
     long long rays = 0, self_hits = 0;
     for (int e = -6; e <= 6; ++e) {
       const double scale = std::pow(10.0, e);
-      Case c;
-      Primitive& p = c.shape;
+      Geometry g;
+      Primitive p;
       p.type = types[k];
       p.a = types[k] == ShapeType::Disc ? Vec3(0.1, 0.2, 0.3) : Vec3(0, -0.5, 0);
       p.b = types[k] == ShapeType::Disc ? normalize(Vec3(1, 2, 3)) : Vec3(0, 0.7, 0);
       p.radius = types[k] == ShapeType::Torus ? 0.8 : 0.6;
       p.radius2 = types[k] == ShapeType::Torus ? 0.25 : types[k] == ShapeType::Cone ? 0.2 : 0.1;
-      c.geometry.transforms.push_back(Transform::translate(Vec3(0.3, -0.6, 0.8) * scale) *
-                                      Transform::rotate({23, -41, 67}) *
-                                      Transform::scale(Vec3(1.0, 0.45, 1.7) * scale));
+      g.transforms.push_back(placed_at(scale));
       p.transform = 0;
-      const Bounds b = primitive_bounds(p, c.geometry);
-      c.centre = b.centroid();
-      c.extent = max_abs(b.hi - b.lo);
-      std::mt19937_64 rng(77 + e);
-      std::uniform_real_distribution<double> u(-0.5, 0.5);
-      for (int hits = 0; hits < 10000;) {
-        const Vec3 o = c.centre + uniform_sphere(rng) * (3 * c.extent);
-        const Ray in{o, normalize(c.centre + Vec3(u(rng), u(rng), u(rng)) * c.extent - o)};
-        const double t = intersect(p, c.geometry, in, 0, kInfinity);
-        if (t == kInfinity) continue;
-        ++hits;
-        const Hit hit = make_hit(p, c.geometry, in, t);
-        for (int side = 0; side < 2; ++side, ++rays) {
-          Vec3 w = uniform_sphere(rng);
-          if ((dot(w, hit.geometric_normal) > 0) != (side == 0)) w = -w;
-          const double t2 = intersect(p, c.geometry, Ray{spawn_origin(hit, w), w}, 0, kInfinity);
-          if (t2 < 1e3 * max_abs(hit.error)) ++self_hits;
-        }
-      }
+      const auto [r, bad] = spawned_self_hits(p, g, 77 + e);
+      rays += r;
+      self_hits += bad;
     }
     std::printf(
         "  re-hit %-8s transformed: %lld rays over scales 1e-6..1e6, %lld hit their "
         "starting point\n",
         names[k], rays, self_hits);
     EXPECT_EQ(self_hits, 0) << names[k];
+  }
+}
+
+// The same for the swept and revolved solids: a prism of each sweep and a cubic one, lathes
+// of each spline type, a sor (POV-Ray's example glass, with a cylindrical foot) and
+// superellipsoids from box-like to star-like.
+TEST(BuiltinStability, SpawnedRaysLeaveSweptSurfacesAtAnyScale) {
+  auto curve = [](SplineType type, std::vector<Point2> p, int step) {
+    Curve c;
+    for (std::size_t i = 0; i + spline_span(type) <= p.size(); i += step)
+      c.add(spline_segment(type, &p[i]));
+    return c;
+  };
+  const std::vector<Point2> star = {{0, 1},    {0.3, 0.3},  {1, 0.2},   {0.4, -0.2},
+                                    {0.6, -1}, {0, -0.5},   {-0.6, -1}, {-0.4, -0.2},
+                                    {-1, 0.2}, {-0.3, 0.3}, {0, 1}};
+  std::vector<Point2> round = {{0.8, 0.8}};
+  for (int i = 0; i <= 8; ++i)
+    round.push_back({std::cos(i * std::numbers::pi / 4), std::sin(i * std::numbers::pi / 4)});
+  round.push_back(round[2]);
+  struct Shape {
+    const char* name;
+    Primitive p;
+    Geometry g;
+  };
+  std::vector<Shape> shapes;
+  auto add = [&](const char* name, ShapeType type, Geometry g, double e = 0, double n = 0) {
+    Shape s{name, {}, std::move(g)};
+    s.p.type = type;
+    s.p.radius = e;
+    s.p.radius2 = n;
+    shapes.push_back(std::move(s));
+  };
+  for (const bool conic : {false, true}) {
+    Geometry g;
+    auto prism = std::make_shared<PrismShape>();
+    prism->curve = curve(SplineType::Linear, star, 1);
+    prism->height1 = conic ? 0.2 : -0.5;
+    prism->height2 = conic ? 1 : 0.5;
+    prism->conic = conic;
+    g.prisms.push_back(prism);
+    add(conic ? "prism (conic)" : "prism", ShapeType::Prism, g);
+  }
+  {
+    Geometry g;
+    auto prism = std::make_shared<PrismShape>();
+    prism->curve = curve(SplineType::Cubic, round, 1);
+    prism->height2 = 0.3;
+    g.prisms.push_back(prism);
+    add("prism (cubic)", ShapeType::Prism, g);
+  }
+  const std::vector<Point2> profile = {{0, 0},   {0.5, 0.1}, {0.6, 0.4}, {0.3, 0.6},
+                                       {0.4, 1}, {0.2, 1.1}, {0, 1.2},   {0.1, 1.3}};
+  const SplineType splines[] = {SplineType::Linear, SplineType::Quadratic, SplineType::Cubic,
+                                SplineType::Bezier};
+  const char* lathe_names[] = {"lathe (linear)", "lathe (quadratic)", "lathe (cubic)",
+                               "lathe (bezier)"};
+  for (int k = 0; k < 4; ++k) {
+    Geometry g;
+    auto lathe = std::make_shared<LatheShape>();
+    lathe->curve = curve(splines[k], profile, splines[k] == SplineType::Bezier ? 4 : 1);
+    g.lathes.push_back(lathe);
+    add(lathe_names[k], ShapeType::Lathe, g);
+  }
+  {
+    Geometry g;
+    g.sors.push_back(std::make_shared<SorShape>(SorShape::from_points({{0.150754, 0},
+                                                                       {0.150754, 0},
+                                                                       {0.150754, 0.155779},
+                                                                       {0.150754, 0.39196},
+                                                                       {0.140704, 0.449749},
+                                                                       {0.082915, 0.48995},
+                                                                       {0.125628, 0.530151},
+                                                                       {0.140704, 0.582915},
+                                                                       {0.047739, 0.919598},
+                                                                       {0.047739, 1},
+                                                                       {0, 1.035176}},
+                                                                      false)));
+    add("sor", ShapeType::Sor, g);
+  }
+  add("superellipsoid <0.1, 0.1>", ShapeType::Superellipsoid, {}, 0.1, 0.1);
+  add("superellipsoid <1, 0.5>", ShapeType::Superellipsoid, {}, 1, 0.5);
+  add("superellipsoid <2.5, 3>", ShapeType::Superellipsoid, {}, 2.5, 3);
+  for (Shape& s : shapes) {
+    long long rays = 0, self_hits = 0;
+    for (int e = -6; e <= 6; e += 2) {
+      Geometry g = s.g;
+      g.transforms.push_back(placed_at(std::pow(10.0, e)));
+      s.p.transform = 0;
+      const auto [r, bad] = spawned_self_hits(s.p, g, 91 + e, 2000);
+      rays += r;
+      self_hits += bad;
+    }
+    std::printf(
+        "  re-hit %-26s: %lld rays over scales 1e-6..1e6, %lld hit their starting "
+        "point\n",
+        s.name, rays, self_hits);
+    EXPECT_EQ(self_hits, 0) << s.name;
   }
 }
 

@@ -1,5 +1,7 @@
 #include "adapters/builtin/geometry/glyph.h"
 
+#include "adapters/builtin/geometry/roots.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -31,19 +33,12 @@ bool GlyphOutline::inside_2d(double x, double y) const {
 
 int glyph_roots(const GlyphOutline& g, double depth, Vec3 o, Vec3 d, double tmin, double tmax,
                 double* t, int max) {
-  // The nearest `max` crossings, kept in order in t.
-  int n = 0;
-  auto keep = [&](double s) {
-    if (n == max && !(s < t[n - 1])) return;
-    int i = n < max ? n++ : n - 1;
-    for (; i > 0 && t[i - 1] > s; --i) t[i] = t[i - 1];
-    t[i] = s;
-  };
+  NearestRoots nearest(t, max, tmin, tmax);
   // The two caps.
   if (d.z != 0) {
     for (double z : {0.0, depth}) {
       const double s = (z - o.z) / d.z;
-      if (s > tmin && s < tmax && g.inside_2d(o.x + d.x * s, o.y + d.y * s)) keep(s);
+      if (s > tmin && s < tmax && g.inside_2d(o.x + d.x * s, o.y + d.y * s)) nearest.keep(s);
     }
   }
   // The walls: where the ray's x-y shadow crosses an edge, within the depth.
@@ -56,9 +51,9 @@ int glyph_roots(const GlyphOutline& g, double depth, Vec3 o, Vec3 d, double tmin
     const double u = (wx * d.y - wy * d.x) / den;  // along the edge
     if (!(u >= 0 && u < 1) || !(s > tmin && s < tmax)) continue;
     const double z = o.z + d.z * s;
-    if (z >= 0 && z <= depth) keep(s);
+    if (z >= 0 && z <= depth) nearest.keep(s);
   }
-  return n;
+  return nearest.count();
 }
 
 bool glyph_inside(const GlyphOutline& g, double depth, Vec3 q) {

@@ -34,7 +34,7 @@ struct Powers {
   }
 };
 
-using Univariate = std::array<double, kMaxPolyOrder + 1>;  // coefficient of t^n at [n]
+using Univariate = std::array<double, kMaxRootDegree + 1>;  // coefficient of t^n at [n]
 
 double horner(const Univariate& a, int degree, double t) {
   double v = a[static_cast<std::size_t>(degree)];
@@ -56,7 +56,7 @@ int roots_in(const Univariate& a, int degree, double lo, double hi, double* out)
   Univariate da{};
   for (int n = 1; n <= degree; ++n)
     da[static_cast<std::size_t>(n - 1)] = n * a[static_cast<std::size_t>(n)];
-  double edges[kMaxPolyOrder + 1];
+  double edges[kMaxRootDegree + 1];
   int ne = 0;
   edges[ne++] = lo;
   ne += roots_in(da, degree - 1, lo, hi, edges + ne);
@@ -136,6 +136,24 @@ int polynomial_roots(const Polynomial& p, Vec3 o, Vec3 d, double t[4]) {
   for (int n = 0; n < degree; ++n) bound = std::max(bound, std::abs(a[n] / a[degree]));
   bound += 1;
   return roots_in(a, degree, -bound, bound, t);
+}
+
+int polynomial_roots_between(const double* a, int degree, double lo, double hi, double* out) {
+  if (!(lo <= hi)) return 0;
+  Univariate u{};
+  for (int n = 0; n <= degree; ++n) u[static_cast<std::size_t>(n)] = a[n];
+  // The size of each term over the interval; the negligible highest ones are dropped.
+  const double m = std::max({std::abs(lo), std::abs(hi), 1e-300});
+  double scale = 0, power = 1;
+  std::array<double, kMaxRootDegree + 1> size{};
+  for (int n = 0; n <= degree; ++n, power *= m) {
+    size[static_cast<std::size_t>(n)] = std::abs(a[n]) * power;
+    scale = std::max(scale, size[static_cast<std::size_t>(n)]);
+  }
+  if (scale == 0) return 0;
+  while (degree > 0 && size[static_cast<std::size_t>(degree)] <= 1e-15 * scale) --degree;
+  if (degree == 0) return 0;
+  return roots_in(u, degree, lo, hi, out);
 }
 
 }  // namespace dispatcher::builtin

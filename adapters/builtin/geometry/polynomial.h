@@ -40,6 +40,15 @@ constexpr int poly_coefficient_count(int order) {
 // (<= 4), unsorted.
 int polynomial_roots(const Polynomial& p, Vec3 o, Vec3 d, double t[4]);
 
+// The highest degree polynomial_roots_between solves (a lathe of cubic segments needs 6).
+constexpr int kMaxRootDegree = 6;
+
+// Real roots in [lo, hi] of a[0] + a[1] x + ... + a[degree] x^degree (degree <=
+// kMaxRootDegree), ascending; returns how many (<= degree). Leading terms that stay
+// negligible over the interval lower the degree. Each root is bracketed between the critical
+// points and bisected, so none that changes sign is missed.
+int polynomial_roots_between(const double* a, int degree, double lo, double hi, double* out);
+
 // The root of f in [lo, hi] where f changes sign (f(lo) = flo), bisected until the interval is
 // `tolerance` wide (0: until lo and hi are neighbouring doubles).
 template <class F>

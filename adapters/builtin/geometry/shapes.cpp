@@ -124,6 +124,40 @@ Vec3 cone_normal(Vec3 base, Vec3 cap, double r1, double r2, bool open, Vec3 p) {
   return normalize(radial / rr - w * k);  // gradient of |radial| - r(s)
 }
 
+// The outward normal (not normalised) of a prism, lathe, sor or superellipsoid at q, and a
+// bound on q's distance to its surface.
+Vec3 swept_normal(const Primitive& p, const Geometry& g, Vec3 q, double& distance) {
+  switch (p.type) {
+    case ShapeType::Prism:
+      return prism_normal(*g.prisms[p.extra], q, &distance);
+    case ShapeType::Lathe:
+      return lathe_normal(*g.lathes[p.extra], q, &distance);
+    case ShapeType::Sor:
+      return sor_normal(*g.sors[p.extra], q, &distance);
+    default:
+      return superellipsoid_normal(p.radius, p.radius2, q, &distance);
+  }
+}
+
+// The bounds of a prism, lathe, sor or superellipsoid in its own space.
+void swept_box(const Primitive& p, const Geometry& g, Vec3& lo, Vec3& hi) {
+  switch (p.type) {
+    case ShapeType::Prism:
+      prism_box(*g.prisms[p.extra], lo, hi);
+      break;
+    case ShapeType::Lathe:
+      lathe_box(*g.lathes[p.extra], lo, hi);
+      break;
+    case ShapeType::Sor:
+      sor_box(*g.sors[p.extra], lo, hi);
+      break;
+    default:
+      lo = Vec3(-1);
+      hi = Vec3(1);
+      break;
+  }
+}
+
 // Outward normal (not normalised, not flipped for inverse) of a shape that is intersected in
 // its own space, at a point q of that space.
 Vec3 local_normal(const Primitive& p, const Geometry& g, Vec3 q) {
@@ -144,6 +178,13 @@ Vec3 local_normal(const Primitive& p, const Geometry& g, Vec3 q) {
       return g.polys[p.extra]->gradient(q);
     case ShapeType::Glyph:
       return glyph_normal(*g.glyphs[p.extra], p.radius, q);
+    case ShapeType::Prism:
+    case ShapeType::Lathe:
+    case ShapeType::Sor:
+    case ShapeType::Superellipsoid: {
+      double distance;
+      return swept_normal(p, g, q, distance);
+    }
     default:
       return {0, 0, 1};
   }
@@ -216,6 +257,14 @@ int leaf_roots(const Primitive& p, const Geometry& g, const Ray& r, double tmin,
       return polynomial_roots(*g.polys[p.extra], l.o, l.d, t);
     case ShapeType::Glyph:
       return glyph_roots(*g.glyphs[p.extra], p.radius, l.o, l.d, tmin, tmax, t, kMaxLeafRoots);
+    case ShapeType::Prism:
+      return prism_roots(*g.prisms[p.extra], l.o, l.d, tmin, tmax, t, kMaxLeafRoots);
+    case ShapeType::Lathe:
+      return lathe_roots(*g.lathes[p.extra], l.o, l.d, tmin, tmax, t, kMaxLeafRoots);
+    case ShapeType::Sor:
+      return sor_roots(*g.sors[p.extra], l.o, l.d, tmin, tmax, t, kMaxLeafRoots);
+    case ShapeType::Superellipsoid:
+      return superellipsoid_roots(p.radius, p.radius2, l.o, l.d, tmin, tmax, t, kMaxLeafRoots);
     case ShapeType::Csg:
       return 0;
   }
@@ -262,6 +311,18 @@ bool inside(const Primitive& p, const Geometry& g, Vec3 point) {
       break;
     case ShapeType::Glyph:
       in = glyph_inside(*g.glyphs[p.extra], p.radius, q);
+      break;
+    case ShapeType::Prism:
+      in = prism_inside(*g.prisms[p.extra], q);
+      break;
+    case ShapeType::Lathe:
+      in = lathe_inside(*g.lathes[p.extra], q);
+      break;
+    case ShapeType::Sor:
+      in = sor_inside(*g.sors[p.extra], q);
+      break;
+    case ShapeType::Superellipsoid:
+      in = superellipsoid_value(p.radius, p.radius2, q) < 0;
       break;
     case ShapeType::Triangle:
     case ShapeType::SmoothTriangle:
@@ -389,6 +450,18 @@ double implicit_distance(const Primitive& p, const Geometry& geometry, Vec3 q) {
       return d + g * (max_abs(q) + std::max({std::abs(o.x_min), std::abs(o.x_max),
                                              std::abs(o.y_min), std::abs(o.y_max), p.radius}));
     }
+    case ShapeType::Prism:
+    case ShapeType::Lathe:
+    case ShapeType::Sor:
+    case ShapeType::Superellipsoid: {
+      // The distance to the nearest part of the surface, with the rounding of finding it (a
+      // few dozen operations on numbers of the shape's size).
+      double d = 0;
+      swept_normal(p, geometry, q, d);
+      Vec3 lo, hi;
+      swept_box(p, geometry, lo, hi);
+      return d + rounding_gamma(64) * (max_abs(q) + std::max(max_abs(lo), max_abs(hi)));
+    }
     default:
       return 0;
   }
@@ -434,7 +507,11 @@ SurfacePoint surface_point(const Primitive& p, const Geometry& g, const Ray& r, 
     case ShapeType::Cone:
     case ShapeType::Torus:
     case ShapeType::Poly:
-    case ShapeType::Glyph: {
+    case ShapeType::Glyph:
+    case ShapeType::Prism:
+    case ShapeType::Lathe:
+    case ShapeType::Sor:
+    case ShapeType::Superellipsoid: {
       const Ray l = local_ray(p, g, r);
       const Vec3 q = l.o + l.d * t;
       const Vec3 ln = local_normal(p, g, q);
@@ -539,6 +616,15 @@ Bounds primitive_bounds(const Primitive& p, const Geometry& g) {
     case ShapeType::Glyph: {
       const GlyphOutline& o = *g.glyphs[p.extra];
       b = transformed_bounds(t, {o.x_min, o.y_min, 0}, {o.x_max, o.y_max, p.radius});
+      break;
+    }
+    case ShapeType::Prism:
+    case ShapeType::Lathe:
+    case ShapeType::Sor:
+    case ShapeType::Superellipsoid: {
+      Vec3 lo, hi;
+      swept_box(p, g, lo, hi);
+      b = transformed_bounds(t, lo, hi);
       break;
     }
     case ShapeType::Csg:

@@ -8,6 +8,7 @@
 
 #include "adapters/builtin/geometry/glyph.h"
 #include "adapters/builtin/geometry/polynomial.h"
+#include "adapters/builtin/geometry/swept.h"
 #include "adapters/builtin/geometry/vecmath.h"
 
 #include <cmath>
@@ -59,6 +60,10 @@ enum class ShapeType : std::uint8_t {
   Torus,              // object space: radius = major, radius2 = minor, about y
   Poly,               // object space: geometry.polys[extra] = 0, inside where negative
   Glyph,              // object space: geometry.glyphs[extra] extruded to z = radius
+  Prism,              // object space: geometry.prisms[extra]
+  Lathe,              // object space: geometry.lathes[extra]
+  Sor,                // object space: geometry.sors[extra]
+  Superellipsoid,     // object space: radius = e, radius2 = n
   Csg,                // geometry.csg[extra]
 };
 
@@ -104,6 +109,9 @@ struct Geometry {
   std::vector<CsgNode> csg;
   std::vector<std::shared_ptr<const Polynomial>> polys;
   std::vector<std::shared_ptr<const GlyphOutline>> glyphs;
+  std::vector<std::shared_ptr<const PrismShape>> prisms;
+  std::vector<std::shared_ptr<const LatheShape>> lathes;
+  std::vector<std::shared_ptr<const SorShape>> sors;
 };
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
@@ -220,8 +228,9 @@ inline double intersect_plane(Vec3 n, double dist, Vec3 o, Vec3 d, double tmin, 
 }
 
 // The roots of a leaf shape along the ray (unsorted), at most kMaxLeafRoots: every one for the
-// shapes of at most four, the nearest in (tmin, tmax) for a glyph (which may have more; the
-// others may return some outside it). Returns how many.
+// shapes of at most four, the nearest in (tmin, tmax) for a glyph, prism, lathe, sor and
+// superellipsoid (which may have more; the others may return some outside it). Returns how
+// many.
 constexpr int kMaxLeafRoots = 16;
 int leaf_roots(const Primitive& p, const Geometry& g, const Ray& r, double tmin, double tmax,
                double t[kMaxLeafRoots]);

@@ -276,6 +276,18 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
       case ShapeType::Glyph:
         features.insert("text");
         break;
+      case ShapeType::Prism:
+        features.insert("prisms");
+        break;
+      case ShapeType::Lathe:
+        features.insert("lathes");
+        break;
+      case ShapeType::Sor:
+        features.insert("surfaces_of_revolution");
+        break;
+      case ShapeType::Superellipsoid:
+        features.insert("superellipsoids");
+        break;
       case ShapeType::Csg:
         features.insert("csg");
         for (const Primitive& c : geometry_.csg[p.extra].children) self(c, self);
@@ -726,6 +738,30 @@ bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
       p.type = ShapeType::Poly;
       p.extra = static_cast<std::uint32_t>(geometry_.polys.size());
       geometry_.polys.push_back(o.poly);
+      keep_transform();
+      return true;
+    case ObjectNode::Kind::Prism:
+      p.type = ShapeType::Prism;
+      p.extra = static_cast<std::uint32_t>(geometry_.prisms.size());
+      geometry_.prisms.push_back(o.prism);
+      keep_transform();
+      return true;
+    case ObjectNode::Kind::Lathe:
+      p.type = ShapeType::Lathe;
+      p.extra = static_cast<std::uint32_t>(geometry_.lathes.size());
+      geometry_.lathes.push_back(o.lathe);
+      keep_transform();
+      return true;
+    case ObjectNode::Kind::Sor:
+      p.type = ShapeType::Sor;
+      p.extra = static_cast<std::uint32_t>(geometry_.sors.size());
+      geometry_.sors.push_back(o.sor);
+      keep_transform();
+      return true;
+    case ObjectNode::Kind::Superellipsoid:
+      p.type = ShapeType::Superellipsoid;
+      p.radius = o.radius;
+      p.radius2 = o.radius2;
       keep_transform();
       return true;
     case ObjectNode::Kind::Glyph:

@@ -21,6 +21,7 @@ struct ParserLimits {                    // (the counts are for one parse)
   long long string_characters = 100'000'000;  // characters of all string expressions together
   int nesting = 256;                          // nested braces, parentheses and directives
   long long array_elements = 10'000'000;      // elements of all arrays declared together
+  long long spline_points = 1'000'000;        // points of one prism, lathe or sor
 };
 
 }  // namespace dispatcher::builtin

@@ -15,9 +15,11 @@ using namespace parser_internal;
 
 bool Parser::is_object_keyword(const Token& t) {
   static const char* const words[] = {
-      "sphere",     "plane",  "box",     "triangle", "smooth_triangle", "cylinder", "cone",
-      "disc",       "torus",  "mesh",    "mesh2",    "union",           "merge",    "intersection",
-      "difference", "object", "quadric", "cubic",    "quartic",         "poly",     "text"};
+      "sphere",   "plane",   "box",   "triangle",     "smooth_triangle",
+      "cylinder", "cone",    "disc",  "torus",        "mesh",
+      "mesh2",    "union",   "merge", "intersection", "difference",
+      "object",   "quadric", "cubic", "quartic",      "poly",
+      "text",     "prism",   "lathe", "sor",          "superellipsoid"};
   if (t.kind != TokenKind::Word) return false;
   for (const char* w : words)
     if (t.text == w) return true;
@@ -151,6 +153,20 @@ ObjectNode Parser::parse_object(const Token& keyword) {
     o.kind = ObjectNode::Kind::Poly;
     o.poly = std::make_shared<const Polynomial>(
         Polynomial::from_pov(order, parse_number_list(keyword, poly_coefficient_count(order))));
+  } else if (k == "prism") {
+    parse_prism(o, keyword);
+  } else if (k == "lathe") {
+    parse_lathe(o, keyword);
+  } else if (k == "sor") {
+    parse_sor(o, keyword);
+  } else if (k == "superellipsoid") {
+    // superellipsoid { <e, n> }: the east-west and the north-south exponent.
+    o.kind = ObjectNode::Kind::Superellipsoid;
+    const Token at = peek();
+    const Vec3 v = parse_vector();
+    if (!(v.x > 0 && v.y > 0)) fail(at, "a superellipsoid's two exponents must be positive");
+    o.radius = v.x;
+    o.radius2 = v.y;
   } else if (k == "text") {
     parse_text(o, keyword);
   } else if (k == "mesh") {
@@ -265,9 +281,19 @@ void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
     } else if (t.is("open") &&
                (o.kind == ObjectNode::Kind::Cylinder || o.kind == ObjectNode::Kind::Cone)) {
       o.open = true;
+    } else if (t.is("open") && o.prism) {
+      auto prism = std::make_shared<PrismShape>(*o.prism);
+      prism->open = true;
+      o.prism = std::move(prism);
+    } else if (t.is("open") && o.sor) {
+      auto sor = std::make_shared<SorShape>(*o.sor);
+      sor->open = true;
+      o.sor = std::move(sor);
     } else if (t.is("sturm") &&
-               (o.kind == ObjectNode::Kind::Torus || o.kind == ObjectNode::Kind::Poly)) {
-      // The torus and the polynomials are always solved to full precision.
+               (o.kind == ObjectNode::Kind::Torus || o.kind == ObjectNode::Kind::Poly ||
+                o.kind == ObjectNode::Kind::Prism || o.kind == ObjectNode::Kind::Lathe ||
+                o.kind == ObjectNode::Kind::Sor)) {
+      // These are always solved to full precision.
     } else if (t.is("clipped_by") || t.is("bounded_by")) {
       parse_clip_list(o, t);
     } else if (is_csg && is_object_keyword(t)) {
@@ -311,12 +337,216 @@ void Parser::parse_clip_list(ObjectNode& o, const Token& keyword) {
 }
 
 namespace {
+
+// POV-Ray's spline keywords of prism and lathe.
+bool spline_type(const Token& t, SplineType& type) {
+  if (t.is("linear_spline")) {
+    type = SplineType::Linear;
+  } else if (t.is("quadratic_spline")) {
+    type = SplineType::Quadratic;
+  } else if (t.is("cubic_spline")) {
+    type = SplineType::Cubic;
+  } else if (t.is("bezier_spline")) {
+    type = SplineType::Bezier;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+const char* spline_name(SplineType type) {
+  switch (type) {
+    case SplineType::Linear:
+      return "linear_spline";
+    case SplineType::Quadratic:
+      return "quadratic_spline";
+    case SplineType::Cubic:
+      return "cubic_spline";
+    case SplineType::Bezier:
+      return "bezier_spline";
+  }
+  return "";
+}
+
+// Two spline points POV-Ray takes for the same (closing a prism's outline).
+bool same_point(Point2 a, Point2 b) {
+  return std::abs(a.x - b.x) < 1e-10 && std::abs(a.y - b.y) < 1e-10;
+}
+
+std::string point_text(Point2 p) { return fmt::format("<{}, {}>", p.x, p.y); }
+
+// The fewest points a prism or lathe of this spline type takes, and the step of their count.
+int fewest_points(SplineType type, bool prism) {
+  switch (type) {
+    case SplineType::Linear:
+      return prism ? 3 : 2;
+    case SplineType::Quadratic:
+      return prism ? 5 : 3;
+    case SplineType::Cubic:
+      return prism ? 6 : 4;
+    case SplineType::Bezier:
+      return 4;
+  }
+  return 2;
+}
+
 // A triangle whose corners are (nearly) in a line has no area: POV-Ray drops it.
 bool degenerate(Vec3 a, Vec3 b, Vec3 c) {
   const Vec3 n = cross(b - a, c - a);
   return dot(n, n) < 1e-20;
 }
 }  // namespace
+
+std::vector<Point2> Parser::parse_spline_points(const Token& keyword, std::vector<Token>& where) {
+  const Token at = peek();
+  const double count = parse_float();
+  if (!(count >= 0 && count == std::floor(count)))
+    fail(at, "a " + keyword.text + "'s number of points must be a whole number");
+  if (count > static_cast<double>(limits.spline_points)) {
+    fail(at, fmt::format("a {} of more than {} points (the limit)", keyword.text,
+                         limits.spline_points));
+  }
+  const auto n = static_cast<std::size_t>(count);
+  std::vector<Point2> points;
+  for (std::size_t i = 0; i < n; ++i) {
+    skip_comma();
+    if (!starts_expression(peek())) {
+      fail(peek(), fmt::format("the {} has {} points where its count says {}, then {}",
+                               keyword.text, i, n, peek().describe()));
+    }
+    where.push_back(peek());
+    const Vec3 v = parse_vector();
+    points.push_back({v.x, v.y});
+  }
+  return points;
+}
+
+// prism { [linear_sweep | conic_sweep] [linear_spline | quadratic_spline | cubic_spline |
+//         bezier_spline] height1, height2, n, <x, z>... [open] [sturm] modifiers }
+// Each closed part of the outline ends on a point repeating its first one on the curve: for
+// a linear spline the first point (an open last part is closed, as POV-Ray does), for a
+// quadratic or cubic one the second (the first is a control point; a cubic part has one
+// more control point after it); the Bezier segments of 4 points each join end to start.
+void Parser::parse_prism(ObjectNode& o, const Token& keyword) {
+  o.kind = ObjectNode::Kind::Prism;
+  auto prism = std::make_shared<PrismShape>();
+  SplineType type = SplineType::Linear;
+  for (;;) {
+    const Token t = peek();
+    if (t.is("linear_sweep") || t.is("conic_sweep")) {
+      prism->conic = t.is("conic_sweep");
+    } else if (!spline_type(t, type)) {
+      break;
+    }
+    next();
+  }
+  prism->height1 = parse_float();
+  skip_comma();
+  prism->height2 = parse_float();
+  skip_comma();
+  if (prism->height1 > prism->height2) std::swap(prism->height1, prism->height2);
+  const Token count = peek();
+  std::vector<Token> where;
+  std::vector<Point2> p = parse_spline_points(keyword, where);
+  const std::string kind = fmt::format("a prism with a {}", spline_name(type));
+  const std::size_t fewest = static_cast<std::size_t>(fewest_points(type, true));
+  if (p.size() < fewest)
+    fail(count, fmt::format("{} needs at least {} points, not {}", kind, fewest, p.size()));
+  const std::size_t span = static_cast<std::size_t>(spline_span(type));
+  if (type == SplineType::Bezier) {
+    if (p.size() % 4 != 0)
+      fail(count, fmt::format("{} needs 4 points per segment, not {} in all", kind, p.size()));
+    // Every segment's start ends another one (the outline's parts are closed).
+    std::vector<bool> used(p.size() / 4, false);
+    for (std::size_t i = 0; i < p.size(); i += 4) {
+      prism->curve.add(spline_segment(type, &p[i]));
+      bool joined = false;
+      for (std::size_t j = 0; j < p.size() && !joined; j += 4) {
+        if (!used[j / 4] && same_point(p[j + 3], p[i])) used[j / 4] = joined = true;
+      }
+      if (!joined) {
+        fail(where[i], fmt::format("{} is not closed: no segment ends at {}, where the segment "
+                                   "starting here begins",
+                                   kind, point_text(p[i])));
+      }
+    }
+  } else {
+    const std::size_t lead = type == SplineType::Linear ? 0 : 1;  // the first point on the curve
+    const std::size_t trail = type == SplineType::Cubic ? 1 : 0;  // control points after it
+    std::size_t start = 0, i = 0;
+    while (i + span <= p.size()) {
+      prism->curve.add(spline_segment(type, &p[i]));
+      if (same_point(p[i + span - 1 - trail], p[start + lead])) {
+        i += span;  // past the closing point (and a cubic's control point after it)
+        start = i;
+      } else {
+        ++i;
+      }
+    }
+    if (start < p.size()) {
+      if (type == SplineType::Linear && p.size() - start >= 2) {
+        const Point2 close[2] = {p.back(), p[start]};
+        prism->curve.add(spline_segment(type, close));
+      } else {
+        fail(where[start], fmt::format("{} is not closed: the part starting here must end on "
+                                       "its {} point {} again{}",
+                                       kind, lead == 0 ? "first" : "second",
+                                       point_text(p[std::min(start + lead, p.size() - 1)]),
+                                       trail ? ", then one control point" : ""));
+      }
+    }
+  }
+  o.prism = std::move(prism);
+}
+
+// lathe { [linear_spline | quadratic_spline | cubic_spline | bezier_spline] n, <r, y>...
+//         [sturm] modifiers }: the curve through the points turned about the y axis.
+void Parser::parse_lathe(ObjectNode& o, const Token& keyword) {
+  o.kind = ObjectNode::Kind::Lathe;
+  SplineType type = SplineType::Linear;
+  while (spline_type(peek(), type)) next();
+  const Token count = peek();
+  std::vector<Token> where;
+  const std::vector<Point2> p = parse_spline_points(keyword, where);
+  const std::string kind = fmt::format("a lathe with a {}", spline_name(type));
+  const std::size_t fewest = static_cast<std::size_t>(fewest_points(type, false));
+  if (p.size() < fewest)
+    fail(count, fmt::format("{} needs at least {} points, not {}", kind, fewest, p.size()));
+  if (type == SplineType::Bezier && p.size() % 4 != 0)
+    fail(count, fmt::format("{} needs 4 points per segment, not {} in all", kind, p.size()));
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p[i].x < 0) fail(where[i], "a lathe's point must not have a negative radius (x)");
+  auto lathe = std::make_shared<LatheShape>();
+  const std::size_t span = static_cast<std::size_t>(spline_span(type));
+  const std::size_t step = type == SplineType::Bezier ? 4 : 1;
+  for (std::size_t i = 0; i + span <= p.size(); i += step)
+    lathe->curve.add(spline_segment(type, &p[i]));
+  o.lathe = std::move(lathe);
+}
+
+// sor { n, <r, y>... [open] [sturm] modifiers }: radius^2 a cubic in y between each two points
+// from the second to the one but last, which must rise in y; the first and last points only
+// set the slopes at the ends.
+void Parser::parse_sor(ObjectNode& o, const Token& keyword) {
+  o.kind = ObjectNode::Kind::Sor;
+  const Token count = peek();
+  std::vector<Token> where;
+  const std::vector<Point2> p = parse_spline_points(keyword, where);
+  if (p.size() < 4) fail(count, fmt::format("a sor needs at least 4 points, not {}", p.size()));
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p[i].x < 0) fail(where[i], "a sor's point must not have a negative radius (x)");
+    if (i >= 2 && i + 1 < p.size() && !(p[i].y > p[i - 1].y)) {
+      fail(where[i], fmt::format("a sor's points must rise in y from the second to the one but "
+                                 "last: {} is not above {}",
+                                 point_text(p[i]), point_text(p[i - 1])));
+    }
+  }
+  if (std::abs(p[2].y - p[0].y) < 1e-10)
+    fail(where[0], "a sor's first point must not be at the height of its third");
+  if (std::abs(p[p.size() - 1].y - p[p.size() - 3].y) < 1e-10)
+    fail(where.back(), "a sor's last point must not be at the height of the last but two");
+  o.sor = std::make_shared<const SorShape>(SorShape::from_points(p, false));
+}
 
 // mesh { triangle { a, b, c [texture { T }] } smooth_triangle { ... } ... [inside_vector v]
 //        modifiers }

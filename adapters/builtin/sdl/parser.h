@@ -249,6 +249,13 @@ private:
   void parse_clip_list(ObjectNode& object, const Token& keyword);
   void parse_mesh(ObjectNode& o, const Token& keyword);
   void parse_mesh2(ObjectNode& o, const Token& keyword);
+  // prism, lathe and sor (their modifiers are read by parse_object).
+  void parse_prism(ObjectNode& o, const Token& keyword);
+  void parse_lathe(ObjectNode& o, const Token& keyword);
+  void parse_sor(ObjectNode& o, const Token& keyword);
+  // The point count and the 2-D points of a prism, lathe or sor; `where` is the tokens each
+  // point starts at.
+  std::vector<Point2> parse_spline_points(const Token& keyword, std::vector<Token>& where);
   void apply_transform(ObjectNode& o, const Transform& t);
 
   // Textures (texture_syntax.cpp).

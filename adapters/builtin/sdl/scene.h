@@ -4,6 +4,7 @@
 
 #include "adapters/builtin/geometry/glyph.h"
 #include "adapters/builtin/geometry/polynomial.h"
+#include "adapters/builtin/geometry/swept.h"
 #include "adapters/builtin/geometry/vecmath.h"
 #include "adapters/builtin/sdl/tokenizer.h"
 
@@ -186,6 +187,10 @@ struct ObjectNode {
     Torus,
     Poly,   // quadric, cubic, quartic, poly
     Glyph,  // one character of a `text`, which is a union of them
+    Prism,
+    Lathe,
+    Sor,
+    Superellipsoid,  // radius = e, radius2 = n
     Mesh,
     Union,
     Merge,
@@ -205,7 +210,10 @@ struct ObjectNode {
   std::shared_ptr<const MeshData> mesh;
   std::shared_ptr<const Polynomial> poly;
   std::shared_ptr<const GlyphOutline> glyph;  // extruded to z = radius
-  std::vector<ObjectNode> children;           // union, merge, intersection, difference
+  std::shared_ptr<const PrismShape> prism;
+  std::shared_ptr<const LatheShape> lathe;
+  std::shared_ptr<const SorShape> sor;
+  std::vector<ObjectNode> children;  // union, merge, intersection, difference
   // clipped_by: only where the point is inside every one of these is the object's surface
   // kept; their own surfaces are never seen (the object is left open). In the object's own
   // frame (so the object's later transforms move them too). bounded_by: kept only for
