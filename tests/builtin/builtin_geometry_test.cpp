@@ -5,9 +5,11 @@
 #include "adapters/builtin/render/world.h"
 #include "adapters/builtin/sdl/parser.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <sstream>
 
@@ -375,33 +377,41 @@ TEST(BuiltinShapes, ShadowRaysStopShortOfTheirTarget) {
 
 // The polynomial solver finds what the torus' own solver finds, on the torus written as a
 // quartic, and a quadric sphere where the sphere is.
+// Two worlds that should hold the same surface, along random rays from z = -4 towards +z
+// spread over [-3, 3] in x and y (each ray's start moved by `offset`): the same first hit
+// (within `tolerance` in t, and the same normal), or a miss of both, but for rays grazing
+// the surface. Returns how many rays hit.
+int expect_same_surface(const World& a, const World& b, std::uint64_t seed, double tolerance,
+                        Vec3 offset = {0, 0, 0}, int rays = 3000) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int hits = 0;
+  for (int i = 0; i < rays; ++i) {
+    const Ray r{Vec3(u(rng) * 3, u(rng) * 3, -4) + offset,
+                normalize(Vec3(u(rng) * 0.5, u(rng) * 0.5, 1))};
+    Hit ha, hb;
+    const bool got_a = a.intersect(r, 0, kInfinity, ha), got_b = b.intersect(r, 0, kInfinity, hb);
+    if (got_a != got_b) {
+      // Only a ray grazing the surface may be seen by one and not the other.
+      EXPECT_LT(std::abs(dot(got_a ? ha.geometric_normal : hb.geometric_normal, r.d)), 1e-3) << i;
+      continue;
+    }
+    if (!got_a) continue;
+    ++hits;
+    EXPECT_NEAR(ha.t, hb.t, tolerance) << i;
+    EXPECT_NEAR(dot(ha.geometric_normal, hb.geometric_normal), 1, tolerance) << i;
+  }
+  return hits;
+}
+
 TEST(BuiltinShapes, PolynomialSurfacesMatchTheShapesTheyDescribe) {
   const World torus = world_of("torus { 1, 0.3 }");
   const World quartic = world_of("quartic { " + std::string(kTorusQuartic) + " sturm }");
   const World ball = world_of("sphere { <0.2, 0, 0>, 1.5 }");
   const World quadric = world_of("quadric { <1, 1, 1>, <0, 0, 0>, <-0.4, 0, 0>, -2.21 }");
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> u(-1, 1);
-  int hits = 0;
-  for (int i = 0; i < 3000; ++i) {
-    const Ray r{{u(rng) * 3, u(rng) * 3, -4}, normalize(Vec3(u(rng) * 0.5, u(rng) * 0.5, 1))};
-    for (const auto* pair : {&torus, &ball}) {
-      const World& exact = *pair;
-      const World& poly = pair == &torus ? quartic : quadric;
-      Hit a, b;
-      const bool ha = exact.intersect(r, 0, kInfinity, a), hb = poly.intersect(r, 0, kInfinity, b);
-      if (ha != hb) {
-        // Only a ray grazing the surface may be seen by one solver and not the other.
-        EXPECT_LT(std::abs(dot(ha ? a.geometric_normal : b.geometric_normal, r.d)), 1e-3) << i;
-        continue;
-      }
-      if (!ha) continue;
-      ++hits;
-      EXPECT_NEAR(a.t, b.t, 1e-9) << i;
-      EXPECT_NEAR(dot(a.geometric_normal, b.geometric_normal), 1, 1e-9) << i;
-    }
-  }
-  EXPECT_GT(hits, 500);
+  EXPECT_GT(
+      expect_same_surface(torus, quartic, 11, 1e-9) + expect_same_surface(ball, quadric, 12, 1e-9),
+      500);
   // Inside where the polynomial is negative: in the tube, not in the hole.
   EXPECT_TRUE(inside(quartic.unbounded_primitives().at(0), quartic.geometry(), {1, 0, 0}));
   EXPECT_FALSE(inside(quartic.unbounded_primitives().at(0), quartic.geometry(), {0, 0, 0}));
@@ -501,6 +511,199 @@ TEST(BuiltinShapes, MeshesSmoothNormalsAndInstances) {
   EXPECT_LT(h.normal.x, -0.4);  // interpolated towards the left vertex's normal
   EXPECT_NEAR(hit_t(w, {{21.5, -1.5, -5}, {0, 0, 1}}), 5, 1e-12);  // the scaled instance
   EXPECT_EQ(hit_t(w, {{11.5, -1.5, -5}, {0, 0, 1}}), kInfinity);
+}
+
+// A hit's t and unit normal.
+struct Seen {
+  double t = kInfinity;
+  Vec3 normal;
+};
+Seen seen(const World& w, Ray r) {
+  Hit h;
+  if (!w.intersect(r, 0, kInfinity, h)) return {};
+  return {h.t, h.normal};
+}
+
+const char* const kSquare = "<-1, -1>, <1, -1>, <1, 1>, <-1, 1>, <-1, -1>";
+
+TEST(BuiltinShapes, LinearPrismIsItsPolygonSweptAlongY) {
+  // A square prism is the box it sweeps; a triangle's slanted side is hit where it is.
+  const World square =
+      world_of(std::string("prism { linear_sweep linear_spline 0, 1, 5, ") + kSquare + " }");
+  const World cube = world_of("box { <-1, 0, -1>, <1, 1, 1> }");
+  EXPECT_GT(expect_same_surface(square, cube, 21, 1e-12, {0, 0.5, 0}), 200);
+  const World w = world_of("prism { 0, 1, 4, <0, 0>, <2, 0>, <0, 2>, <0, 0> }");
+  Seen h = seen(w, {{5, 0.5, 0.5}, {-1, 0, 0}});
+  EXPECT_NEAR(h.t, 3.5, 1e-12);  // x + z = 2 at z = 0.5
+  expect_vec(h.normal, normalize(Vec3(1, 0, 1)));
+  h = seen(w, {{0.5, 5, 0.5}, {0, -1, 0}});
+  EXPECT_NEAR(h.t, 4, 1e-12);
+  expect_vec(h.normal, {0, 1, 0});
+  h = seen(w, {{0.5, -5, 0.5}, {0, 1, 0}});
+  EXPECT_NEAR(h.t, 5, 1e-12);
+  expect_vec(h.normal, {0, -1, 0});
+  EXPECT_EQ(hit_t(w, {{1.5, 5, 1.5}, {0, -1, 0}}), kInfinity);  // beyond the slanted side
+  // An outline left open is closed, as POV-Ray does: the same triangle.
+  const World closed = world_of("prism { 0, 1, 3, <0, 0>, <2, 0>, <0, 2> }");
+  EXPECT_NEAR(hit_t(closed, {{5, 0.5, 0.5}, {-1, 0, 0}}), 3.5, 1e-12);
+  // Inside: between the heights and in the polygon.
+  const Primitive& p = w.bounded_primitives().at(0);
+  EXPECT_TRUE(inside(p, w.geometry(), {0.5, 0.5, 0.5}));
+  EXPECT_FALSE(inside(p, w.geometry(), {1.5, 0.5, 1.5}));
+  EXPECT_FALSE(inside(p, w.geometry(), {0.5, 1.5, 0.5}));
+}
+
+TEST(BuiltinShapes, PrismPartsAndSplines) {
+  // Two parts: the inner square is a hole (the even-odd rule).
+  const World holed = world_of(std::string("prism { 0, 1, 10, ") + kSquare +
+                               ", <-0.5, -0.5>, <0.5, -0.5>, <0.5, 0.5>, <-0.5, 0.5>, "
+                               "<-0.5, -0.5> }");
+  EXPECT_NEAR(hit_t(holed, {{0, 0.5, -5}, {0, 0, 1}}), 4, 1e-12);
+  EXPECT_NEAR(hit_t(holed, {{0, 0.5, 0}, {0, 0, 1}}), 0.5, 1e-12);  // from the hole
+  EXPECT_EQ(hit_t(holed, {{0, 5, 0}, {0, -1, 0}}), kInfinity);      // down the hole
+  EXPECT_NEAR(hit_t(holed, {{0.75, 5, 0}, {0, -1, 0}}), 4, 1e-12);
+  // Bezier segments with their control points on the edges: the same square.
+  const World bezier = world_of(
+      "prism { bezier_spline 0, 1, 16, <-1, -1>, <0, -1>, <0.5, -1>, <1, -1>,"
+      " <1, -1>, <1, 0>, <1, 0.5>, <1, 1>, <1, 1>, <0, 1>, <-0.5, 1>, <-1, 1>,"
+      " <-1, 1>, <-1, 0>, <-1, -0.5>, <-1, -1> }");
+  const World cube = world_of("box { <-1, 0, -1>, <1, 1, 1> }");
+  EXPECT_GT(expect_same_surface(bezier, cube, 22, 1e-9, {0, 0.5, 0}), 200);
+  // A cubic spline through eight points of the unit circle (the first and the last two are
+  // its control points): it passes through them, with the outward normal there.
+  std::string circle = "prism { cubic_spline 0, 1, 11";
+  for (int i = -1; i <= 9; ++i) {
+    circle += fmt::format(", <{}, {}>", std::cos(i * std::numbers::pi / 4),
+                          std::sin(i * std::numbers::pi / 4));
+  }
+  const World round = world_of(circle + " }");
+  for (int i = 0; i < 8; ++i) {
+    const Vec3 n(std::cos(i * std::numbers::pi / 4), 0, std::sin(i * std::numbers::pi / 4));
+    const Seen h = seen(round, {n * 5 + Vec3(0, 0.5, 0), -n});
+    EXPECT_NEAR(h.t, 4, 1e-9) << i;
+    expect_vec(h.normal, n, 1e-9);
+  }
+  // Between the points the curve stays near the circle.
+  const Vec3 between = normalize(Vec3(1, 0, 0.4));
+  EXPECT_NEAR(hit_t(round, {between * 5 + Vec3(0, 0.5, 0), -between}), 4, 0.02);
+  // open: no caps, so a ray down the middle passes through.
+  const World open = world_of(circle + " open }");
+  EXPECT_EQ(hit_t(open, {{0, 5, 0}, {0, -1, 0}}), kInfinity);
+  EXPECT_NEAR(hit_t(round, {{0, 5, 0}, {0, -1, 0}}), 4, 1e-12);
+}
+
+TEST(BuiltinShapes, ConicPrismIsAPyramid) {
+  // The square scaled by y: |x| <= y and |z| <= y for 0 < y < 1, the apex at the origin.
+  const World w =
+      world_of(std::string("prism { conic_sweep linear_spline 0, 1, 5, ") + kSquare + " }");
+  Seen h = seen(w, {{0.25, 0.75, -5}, {0, 0, 1}});
+  EXPECT_NEAR(h.t, 4.25, 1e-12);  // the face z = -y
+  expect_vec(h.normal, normalize(Vec3(0, -1, -1)));
+  h = seen(w, {{0.25, 5, 0.5}, {0, -1, 0}});
+  EXPECT_NEAR(h.t, 4, 1e-12);  // the base at y = 1
+  expect_vec(h.normal, {0, 1, 0});
+  const Primitive& p = w.bounded_primitives().at(0);
+  EXPECT_TRUE(inside(p, w.geometry(), {0.3, 0.5, -0.4}));
+  EXPECT_FALSE(inside(p, w.geometry(), {0.6, 0.5, 0}));
+  // Cut at y = 0.5: a frustum whose lower cap is the square of half size 0.5.
+  const World frustum =
+      world_of(std::string("prism { conic_sweep linear_spline 0.5, 1, 5, ") + kSquare + " }");
+  h = seen(frustum, {{0.25, -5, 0.25}, {0, 1, 0}});
+  EXPECT_NEAR(h.t, 5.5, 1e-12);
+  expect_vec(h.normal, {0, -1, 0});
+  EXPECT_NEAR(hit_t(frustum, {{0.75, -5, 0}, {0, 1, 0}}), 5.75, 1e-12);  // the side x = y
+}
+
+TEST(BuiltinShapes, LatheOfLinesIsTheConeOrCylinder) {
+  const World lathe_cylinder = world_of("lathe { 4, <0, 0>, <1, 0>, <1, 2>, <0, 2> }");
+  const World cylinder = world_of("cylinder { 0, 2*y, 1 }");
+  EXPECT_GT(expect_same_surface(lathe_cylinder, cylinder, 31, 1e-9, {0, 1, 0}), 300);
+  const World lathe_cone = world_of("lathe { linear_spline 3, <0, 0>, <1, 0>, <0, 2> }");
+  const World cone = world_of("cone { 0, 1, 2*y, 0 }");
+  EXPECT_GT(expect_same_surface(lathe_cone, cone, 32, 1e-9, {0, 1, 0}), 150);
+  // Splines through points on a line are that line: an open cylinder, seen from every side.
+  const World open = world_of("cylinder { 0, 2*y, 1 open }");
+  const World quadratic = world_of("lathe { quadratic_spline 4, <1, -1>, <1, 0>, <1, 1>, <1, 2> }");
+  const World cubic = world_of("lathe { cubic_spline 5, <1, -1>, <1, 0>, <1, 1>, <1, 2>, <1, 3> }");
+  const World bezier = world_of("lathe { bezier_spline 4, <1, 0>, <1, 0.2>, <1, 1.5>, <1, 2> }");
+  for (const World* w : {&quadratic, &cubic, &bezier})
+    EXPECT_GT(expect_same_surface(*w, open, 33, 1e-9, {0, 1, 0}), 300);
+  // Inside: within the profile turned about the axis.
+  const Primitive& p = lathe_cone.bounded_primitives().at(0);
+  EXPECT_TRUE(inside(p, lathe_cone.geometry(), {0.3, 1, 0.1}));
+  EXPECT_FALSE(inside(p, lathe_cone.geometry(), {0.4, 1.5, 0.3}));
+  // Nearly horizontal rays (solved apart from the others) hit the cylinder where it is.
+  for (const double dy : {0.0, 1e-9, 1e-6, 1e-4, 2e-4}) {
+    const Ray r{{-5, 1, 0.3}, normalize(Vec3(1, dy, 0))};
+    EXPECT_NEAR(hit_t(lathe_cylinder, r), hit_t(cylinder, r), 1e-9) << dy;
+  }
+}
+
+TEST(BuiltinShapes, SorOfEqualRadiiIsACylinder) {
+  const World sor = world_of("sor { 4, <1, -1>, <1, 0>, <1, 2>, <1, 3> }");
+  const World cylinder = world_of("cylinder { 0, 2*y, 1 }");
+  EXPECT_GT(expect_same_surface(sor, cylinder, 41, 1e-9, {0, 1, 0}), 300);
+  // A vase: its radius at the heights of its points is theirs.
+  const World vase =
+      world_of("sor { 6, <0.5, -0.5>, <0.5, 0>, <1, 1>, <0.4, 2>, <0.6, 3>, <0.8, 3.5> }");
+  for (const Vec3 p : {Vec3(0.5, 0, 0), Vec3(1, 1, 0), Vec3(0.4, 2, 0), Vec3(0.6, 3, 0)}) {
+    const Seen h = seen(vase, {{-5, p.y == 0 ? 1e-9 : p.y - 1e-9, 0}, {1, 0, 0}});
+    EXPECT_NEAR(h.t, 5 - p.x, 1e-6) << p.y;
+  }
+  // Its caps: the base disc at y = 0, radius 0.5; none when open.
+  Seen h = seen(vase, {{0.2, -5, 0.2}, {0, 1, 0}});
+  EXPECT_NEAR(h.t, 5, 1e-12);
+  expect_vec(h.normal, {0, -1, 0});
+  const World open =
+      world_of("sor { 6, <0.5, -0.5>, <0.5, 0>, <1, 1>, <0.4, 2>, <0.6, 3>, <0.8, 3.5> open }");
+  EXPECT_GT(hit_t(open, {{0.2, -5, 0.2}, {0, 1, 0}}), 5.1);  // through the base to the wall
+  const Primitive& p = vase.bounded_primitives().at(0);
+  EXPECT_TRUE(inside(p, vase.geometry(), {0.9, 1, 0}));
+  EXPECT_FALSE(inside(p, vase.geometry(), {0.5, 2, 0}));
+  EXPECT_FALSE(inside(p, vase.geometry(), {0, -0.1, 0}));
+}
+
+TEST(BuiltinShapes, SuperellipsoidsFromSphereToBox) {
+  const World round = world_of("superellipsoid { <1, 1> }");
+  const World sphere = world_of("sphere { 0, 1 }");
+  EXPECT_GT(expect_same_surface(round, sphere, 51, 1e-9), 200);
+  // Near a box: at (0.9, 0.9) in x and y, (2 * 0.9^20)^(e/n) + z^(2/n) = 1 with e = n = 0.1.
+  const World boxy = world_of("superellipsoid { <0.1, 0.1> }");
+  EXPECT_NEAR(hit_t(boxy, {{0.9, 0.9, -5}, {0, 0, 1}}),
+              5 - std::pow(1 - 2 * std::pow(0.9, 20), 0.05), 1e-12);
+  const Seen face = seen(boxy, {{0.3, 0.2, -5}, {0, 0, 1}});
+  EXPECT_NEAR(face.t, 4, 1e-6);
+  expect_vec(face.normal, {0, 0, -1}, 1e-6);
+  // n shapes the z direction: <1, 0.5> is (x^2 + y^2)^2 + z^4 = 1.
+  const World pill = world_of("superellipsoid { <1, 0.5> }");
+  EXPECT_NEAR(hit_t(pill, {{0.5, 0, -5}, {0, 0, 1}}), 5 - std::pow(1 - 0.0625, 0.25), 1e-12);
+  EXPECT_NEAR(hit_t(pill, {{-5, 0, 0}, {1, 0, 0}}), 4, 1e-12);
+  const Primitive& p = pill.bounded_primitives().at(0);
+  EXPECT_TRUE(inside(p, pill.geometry(), {0.5, 0.5, 0.5}));
+  EXPECT_FALSE(inside(p, pill.geometry(), {0.8, 0.7, 0}));
+}
+
+TEST(BuiltinShapes, SweptSolidsInCsg) {
+  const World w = world_of(
+      std::string("difference { box { <-1, 0, -1>, <1, 1, 1> } prism { -1, 2, 5, ") +
+      "<-0.5, -0.5>, <0.5, -0.5>, <0.5, 0.5>, <-0.5, 0.5>, <-0.5, -0.5> } translate x*10 }\n"
+      "intersection { lathe { 4, <0, 0>, <1, 0>, <1, 2>, <0, 2> } box { <-2, 0, -2>, "
+      "<0, 2, 2> } translate x*20 }\n"
+      "difference { sor { 4, <1, -1>, <1, 0>, <1, 2>, <1, 3> } superellipsoid { <1, 1> "
+      "scale 0.5 translate y } translate x*30 }\n");
+  // The prism's square hole through the box, and its walls inside it.
+  EXPECT_EQ(hit_t(w, {{10, 5, 0}, {0, -1, 0}}), kInfinity);
+  EXPECT_NEAR(hit_t(w, {{10.75, 5, 0}, {0, -1, 0}}), 4, 1e-12);
+  EXPECT_NEAR(hit_t(w, {{10, 0.5, 0}, {1, 0, 0}}), 0.5, 1e-12);
+  // Half a cylinder: its cut face at x = 0 and its round side.
+  EXPECT_NEAR(hit_t(w, {{25, 1, 0}, {-1, 0, 0}}), 5, 1e-12);
+  EXPECT_NEAR(hit_t(w, {{15, 1, 0}, {1, 0, 0}}), 4, 1e-12);
+  // A round hollow in the sor's cylinder: from the middle of the hollow the ray meets the
+  // hollow's wall at radius 0.5.
+  const Seen h = seen(w, {{30, 1, 0}, {1, 0, 0}});
+  EXPECT_NEAR(h.t, 0.5, 1e-9);
+  expect_vec(h.normal, {-1, 0, 0}, 1e-9);
+  EXPECT_NEAR(hit_t(w, {{25, 1, 0}, {1, 0, 0}}), 4, 1e-12);
 }
 
 }  // namespace

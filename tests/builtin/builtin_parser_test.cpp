@@ -647,6 +647,36 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
       {"#declare A = sqrt(-1);", "scene.pov:1:14: 'sqrt' of a negative number"},
       {"#switch (2) #case (1) #end #case (2) #end", "scene.pov:1:28: '#case' outside a '#switch'"},
       {"cylinder { 0, 0, 1 }", "scene.pov:1:12: a cylinder's two end points must differ"},
+      {"prism { 0, 1, 2, <0, 0>, <1, 0> }",
+       "scene.pov:1:15: a prism with a linear_spline needs at least 3 points, not 2"},
+      {"prism { 0, 1, 2.5, <0, 0>, <1, 0> }",
+       "scene.pov:1:15: a prism's number of points must be a whole number"},
+      {"prism { quadratic_spline 0, 1, 5, <0, 0>, <1, 0>, <1, 1>, <0, 1>, <0.5, 0.5> }",
+       "scene.pov:1:35: a prism with a quadratic_spline is not closed: the part starting here "
+       "must end on its second point <1, 0> again"},
+      {"prism { cubic_spline 0, 1, 6, <0, 0>, <1, 0>, <1, 1>, <0, 1>, <0.5, 0>, <2, 2> }",
+       "scene.pov:1:31: a prism with a cubic_spline is not closed: the part starting here must "
+       "end on its second point <1, 0> again, then one control point"},
+      {"prism { bezier_spline 0, 1, 8, <0, 0>, <1, 0>, <1, 1>, <0, 1>, <5, 5>, <1, 0>, <1, 1>, "
+       "<0, 0> }",
+       "scene.pov:1:64: a prism with a bezier_spline is not closed: no segment ends at <5, 5>, "
+       "where the one starting here begins"},
+      {"prism { bezier_spline 0, 1, 6, <0, 0>, <1, 0>, <1, 1>, <0, 1>, <5, 5>, <1, 0> }",
+       "scene.pov:1:29: a prism with a bezier_spline needs 4 points per segment, not 6 in all"},
+      {"lathe { 3, <0, 0>, <1, 1> }",
+       "scene.pov:1:27: the lathe's count says 3 points, but after 2 comes '}'"},
+      {"lathe { cubic_spline 3, <0, 0>, <1, 1>, <1, 2> }",
+       "scene.pov:1:22: a lathe with a cubic_spline needs at least 4 points, not 3"},
+      {"lathe { 2, <-1, 0>, <1, 1> }",
+       "scene.pov:1:12: a lathe's point must not have a negative radius (x)"},
+      {"sor { 4, <1, 0>, <1, 1>, <1, 0.5>, <1, 2> }",
+       "scene.pov:1:26: a sor's points must rise in y from the second to the one but last: "
+       "<1, 0.5> is not above <1, 1>"},
+      {"sor { 3, <1, 0>, <1, 1>, <1, 2> }", "scene.pov:1:7: a sor needs at least 4 points, not 3"},
+      {"sor { 4, <1, 0>, <1, 1>, <1, 2>, <1, 0> open phong 1 }",
+       "scene.pov:1:46: 'phong' cannot appear in 'sor'"},
+      {"superellipsoid { <0, 1> }",
+       "scene.pov:1:18: a superellipsoid's two exponents must be positive"},
       {"sphere { 0, 1 matrix <1,0,0, 0,1,0, 0,0,0, 0,0,0> }",
        "scene.pov:1:15: this 'matrix' cannot be inverted (it flattens space)"},
       {"mesh2 { vertex_vectors { 2, <0,0,0>, <1,0,0> } face_indices { 1, <0,1,2> } }",
@@ -1036,6 +1066,54 @@ TEST(BuiltinParser, DirectivesMayAppearBetweenAnyTokens) {
   EXPECT_DOUBLE_EQ(s.objects[0].radius, 2);
   EXPECT_DOUBLE_EQ(s.objects[0].texture->pigment.rgb.r, 1);
   EXPECT_DOUBLE_EQ(declared_float(p, "Inner"), 5);
+}
+
+TEST(BuiltinParser, SweptSolidsAndTheirModifiers) {
+  Parser p;
+  const Scene s = parse(R"(
+    #declare P = <1, 0>;
+    #declare Arrow = prism {
+      conic_sweep cubic_spline 1, 0.25, 7,
+      <0, 1>, P, <0, -1>, <-1, 0>, <0, 1>, P, <0, -1>
+      open sturm
+    }
+    object { Arrow translate y }
+    prism { 0, 1, 10, <0, 0>, <1, 0>, <0, 1>, <0, 0>,  <2, 2>, <3, 2>, <3, 3>, <2, 2>, <5, 5>, <6, 5> }
+    lathe { bezier_spline 8, <0, 0>, <1, 0>, <1, 1>, <1, 2>, <1, 2>, <1, 3>, <0.5, 3>, <0, 3> sturm }
+    sor { 5, <0, -1>, <1, 0>, <2, 1>, <1, 2>, <0, 3> open }
+    superellipsoid { <0.25, 2> scale 2 }
+  )",
+                        p);
+  ASSERT_EQ(s.objects.size(), 5u);
+  const ObjectNode& arrow = s.objects[0];
+  ASSERT_EQ(arrow.kind, ObjectNode::Kind::Prism);
+  EXPECT_TRUE(arrow.prism->conic);
+  EXPECT_TRUE(arrow.prism->open);
+  EXPECT_DOUBLE_EQ(arrow.prism->height1, 0.25);  // the heights in either order
+  EXPECT_DOUBLE_EQ(arrow.prism->height2, 1);
+  // A closed cubic outline of 7 points: 4 segments, the first from the second point.
+  ASSERT_EQ(arrow.prism->curve.segments.size(), 4u);
+  EXPECT_DOUBLE_EQ(arrow.prism->curve.segments[0].start.x, 1);
+  EXPECT_DOUBLE_EQ(arrow.prism->curve.segments[3].end.x, 1);
+  EXPECT_DOUBLE_EQ(arrow.transform.fwd.point({0, 0, 0}).y, 1);
+  // Two closed triangles (the first point of each repeated), then an open last part that is
+  // closed by a segment back to its start.
+  const Curve& parts = s.objects[1].prism->curve;
+  ASSERT_EQ(parts.segments.size(), 8u);
+  EXPECT_DOUBLE_EQ(parts.segments[3].start.x, 2);
+  EXPECT_DOUBLE_EQ(parts.segments[7].start.x, 6);
+  EXPECT_DOUBLE_EQ(parts.segments[7].end.x, 5);
+  ASSERT_EQ(s.objects[2].kind, ObjectNode::Kind::Lathe);
+  EXPECT_EQ(s.objects[2].lathe->curve.segments.size(), 2u);
+  ASSERT_EQ(s.objects[3].kind, ObjectNode::Kind::Sor);
+  ASSERT_EQ(s.objects[3].sor->pieces.size(), 2u);  // between the second and the one but last
+  EXPECT_DOUBLE_EQ(s.objects[3].sor->pieces[0].y0, 0);
+  EXPECT_DOUBLE_EQ(s.objects[3].sor->pieces[1].y1, 2);
+  EXPECT_DOUBLE_EQ(s.objects[3].sor->pieces[1].radius2_at(1), 4);
+  EXPECT_TRUE(s.objects[3].sor->open);
+  EXPECT_EQ(s.objects[4].kind, ObjectNode::Kind::Superellipsoid);
+  EXPECT_DOUBLE_EQ(s.objects[4].radius, 0.25);
+  EXPECT_DOUBLE_EQ(s.objects[4].radius2, 2);
 }
 
 TEST(BuiltinParser, CommasAreOptionalBetweenVectors) {

@@ -135,8 +135,8 @@ bool Curve::inside(double x, double y) const {
         const double lo = edges[e - 1];
         s = bisect_root(f, lo, edges[e], f(lo), 0);
       }
-      const double xs = seg.degree == 1 ? seg.start.x + s * (seg.end.x - seg.start.x)
-                                        : cubic(seg.x, s);
+      const double xs =
+          seg.degree == 1 ? seg.start.x + s * (seg.end.x - seg.start.x) : cubic(seg.x, s);
       if (xs > x) in = !in;
     }
   }
@@ -193,21 +193,24 @@ Curve::Nearest Curve::nearest(double x, double y) const {
 
 Point2 Curve::outward_normal(const Nearest& at) const {
   const CurveSegment& seg = segments[at.segment];
-  // Judged a little way from the segment's ends, where a neighbour's side does not interfere.
+  auto normal_at = [&](double s) -> Point2 {
+    Point2 t = seg.tangent(s);
+    double len = std::hypot(t.x, t.y);
+    if (!(len > 0)) {  // a cusp: the chord through it
+      const Point2 a = seg.at(std::max(s - 1e-4, 0.0)), b = seg.at(std::min(s + 1e-4, 1.0));
+      t = {b.x - a.x, b.y - a.y};
+      len = std::hypot(t.x, t.y);
+      if (!(len > 0)) return {1, 0};
+    }
+    return {t.y / len, -t.x / len};
+  };
+  Point2 n = normal_at(at.s);
+  // Which side is out is judged a little way from the segment's ends, where a neighbour's
+  // side does not interfere.
   const double s = std::clamp(at.s, 1e-3, 1 - 1e-3);
-  Point2 t = seg.tangent(s);
-  double len = std::hypot(t.x, t.y);
-  if (!(len > 0)) {
-    const Point2 a = seg.at(s - 1e-4), b = seg.at(s + 1e-4);
-    t = {b.x - a.x, b.y - a.y};
-    len = std::hypot(t.x, t.y);
-    if (!(len > 0)) return {1, 0};
-  }
-  Point2 n{t.y / len, -t.x / len};
-  const double size = std::max({hi.x - lo.x, hi.y - lo.y, 1e-300});
-  const Point2 p = seg.at(s);
-  const double step = 1e-7 * size;
-  if (inside(p.x + n.x * step, p.y + n.y * step)) n = {-n.x, -n.y};
+  const Point2 m = normal_at(s), p = seg.at(s);
+  const double step = 1e-7 * std::max({hi.x - lo.x, hi.y - lo.y, 1e-300});
+  if (inside(p.x + m.x * step, p.y + m.y * step)) n = {-n.x, -n.y};
   return n;
 }
 

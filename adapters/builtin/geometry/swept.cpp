@@ -59,8 +59,7 @@ void cap_crossing(double h, Vec3 o, Vec3 d, NearestRoots& keep, const F& on_cap)
 // ---------------------------------------------------------------------------------------
 // Prism.
 
-int prism_roots(const PrismShape& s, Vec3 o, Vec3 d, double tmin, double tmax, double* t,
-                int max) {
+int prism_roots(const PrismShape& s, Vec3 o, Vec3 d, double tmin, double tmax, double* t, int max) {
   NearestRoots keep(t, max, tmin, tmax);
   if (!s.open) {
     for (const double h : {s.height1, s.height2}) {
@@ -170,8 +169,8 @@ namespace {
 // at s: o.y + t d.y = y(s) and the squared distances from the axis agree. The starting pair
 // comes from a polynomial that can be ill-conditioned for nearly horizontal rays; each step
 // is kept only while the residual shrinks.
-void polish_lathe_root(const CurveSegment& seg, const AxisDistance& axis, Vec3 o, Vec3 d,
-                       double& t, double& s) {
+void polish_lathe_root(const CurveSegment& seg, const AxisDistance& axis, Vec3 o, Vec3 d, double& t,
+                       double& s) {
   const double y_scale = std::max({seg.hi.y - seg.lo.y, std::abs(seg.hi.y), 1e-300});
   const double r_scale = std::max(seg.hi.x * seg.hi.x, 1e-300);
   auto residual = [&](double tt, double ss, double& e1, double& e2) {
@@ -203,8 +202,7 @@ void polish_lathe_root(const CurveSegment& seg, const AxisDistance& axis, Vec3 o
 
 }  // namespace
 
-int lathe_roots(const LatheShape& s, Vec3 o, Vec3 d, double tmin, double tmax, double* t,
-                int max) {
+int lathe_roots(const LatheShape& s, Vec3 o, Vec3 d, double tmin, double tmax, double* t, int max) {
   NearestRoots keep(t, max, tmin, tmax);
   const AxisDistance axis(o, d);
   double c0, c1;

@@ -411,8 +411,8 @@ std::vector<Point2> Parser::parse_spline_points(const Token& keyword, std::vecto
   for (std::size_t i = 0; i < n; ++i) {
     skip_comma();
     if (!starts_expression(peek())) {
-      fail(peek(), fmt::format("the {} has {} points where its count says {}, then {}",
-                               keyword.text, i, n, peek().describe()));
+      fail(peek(), fmt::format("the {}'s count says {} points, but after {} comes {}", keyword.text,
+                               n, i, peek().describe()));
     }
     where.push_back(peek());
     const Vec3 v = parse_vector();
@@ -465,7 +465,7 @@ void Parser::parse_prism(ObjectNode& o, const Token& keyword) {
         if (!used[j / 4] && same_point(p[j + 3], p[i])) used[j / 4] = joined = true;
       }
       if (!joined) {
-        fail(where[i], fmt::format("{} is not closed: no segment ends at {}, where the segment "
+        fail(where[i], fmt::format("{} is not closed: no segment ends at {}, where the one "
                                    "starting here begins",
                                    kind, point_text(p[i])));
       }
