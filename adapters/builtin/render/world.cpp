@@ -667,6 +667,14 @@ bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
     geometry_.transforms.push_back(xf);
     p.transform = static_cast<std::int32_t>(geometry_.transforms.size() - 1);
   };
+  // Shapes whose data the geometry holds in a list (shared by the copies of a declared one).
+  auto shared_shape = [&](ShapeType type, auto& list, const auto& data) {
+    p.type = type;
+    p.extra = static_cast<std::uint32_t>(list.size());
+    list.push_back(data);
+    keep_transform();
+    return true;
+  };
   switch (o.kind) {
     case ObjectNode::Kind::Sphere: {
       double s = 1;
@@ -735,29 +743,13 @@ bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
       keep_transform();
       return true;
     case ObjectNode::Kind::Poly:
-      p.type = ShapeType::Poly;
-      p.extra = static_cast<std::uint32_t>(geometry_.polys.size());
-      geometry_.polys.push_back(o.poly);
-      keep_transform();
-      return true;
+      return shared_shape(ShapeType::Poly, geometry_.polys, o.poly);
     case ObjectNode::Kind::Prism:
-      p.type = ShapeType::Prism;
-      p.extra = static_cast<std::uint32_t>(geometry_.prisms.size());
-      geometry_.prisms.push_back(o.prism);
-      keep_transform();
-      return true;
+      return shared_shape(ShapeType::Prism, geometry_.prisms, o.prism);
     case ObjectNode::Kind::Lathe:
-      p.type = ShapeType::Lathe;
-      p.extra = static_cast<std::uint32_t>(geometry_.lathes.size());
-      geometry_.lathes.push_back(o.lathe);
-      keep_transform();
-      return true;
+      return shared_shape(ShapeType::Lathe, geometry_.lathes, o.lathe);
     case ObjectNode::Kind::Sor:
-      p.type = ShapeType::Sor;
-      p.extra = static_cast<std::uint32_t>(geometry_.sors.size());
-      geometry_.sors.push_back(o.sor);
-      keep_transform();
-      return true;
+      return shared_shape(ShapeType::Sor, geometry_.sors, o.sor);
     case ObjectNode::Kind::Superellipsoid:
       p.type = ShapeType::Superellipsoid;
       p.radius = o.radius;

@@ -339,32 +339,28 @@ void Parser::parse_clip_list(ObjectNode& o, const Token& keyword) {
 namespace {
 
 // POV-Ray's spline keywords of prism and lathe.
+struct SplineKeyword {
+  const char* word;
+  SplineType type;
+};
+constexpr SplineKeyword kSplineKeywords[] = {{"linear_spline", SplineType::Linear},
+                                             {"quadratic_spline", SplineType::Quadratic},
+                                             {"cubic_spline", SplineType::Cubic},
+                                             {"bezier_spline", SplineType::Bezier}};
+
 bool spline_type(const Token& t, SplineType& type) {
-  if (t.is("linear_spline")) {
-    type = SplineType::Linear;
-  } else if (t.is("quadratic_spline")) {
-    type = SplineType::Quadratic;
-  } else if (t.is("cubic_spline")) {
-    type = SplineType::Cubic;
-  } else if (t.is("bezier_spline")) {
-    type = SplineType::Bezier;
-  } else {
-    return false;
+  for (const SplineKeyword& k : kSplineKeywords) {
+    if (t.is(k.word)) {
+      type = k.type;
+      return true;
+    }
   }
-  return true;
+  return false;
 }
 
 const char* spline_name(SplineType type) {
-  switch (type) {
-    case SplineType::Linear:
-      return "linear_spline";
-    case SplineType::Quadratic:
-      return "quadratic_spline";
-    case SplineType::Cubic:
-      return "cubic_spline";
-    case SplineType::Bezier:
-      return "bezier_spline";
-  }
+  for (const SplineKeyword& k : kSplineKeywords)
+    if (k.type == type) return k.word;
   return "";
 }
 
