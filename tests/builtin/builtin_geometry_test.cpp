@@ -674,6 +674,14 @@ TEST(BuiltinShapes, SuperellipsoidsFromSphereToBox) {
   const Seen face = seen(boxy, {{0.3, 0.2, -5}, {0, 0, 1}});
   EXPECT_NEAR(face.t, 4, 1e-6);
   expect_vec(face.normal, {0, 0, -1}, 1e-6);
+  // Rays passing just inside its rounded corner (where 3 x^20 = 1 on the diagonal) hit it,
+  // those just outside miss.
+  const Vec3 corner = Vec3(1, 1, 1) * std::pow(3.0, -0.05), n = normalize(Vec3(1, 1, 1));
+  const Vec3 along = normalize(Vec3(1.3, -0.7, -0.6));  // a tangent there
+  for (const double depth : {1e-3, 1e-5, 1e-7}) {
+    EXPECT_LT(hit_t(boxy, {corner - n * depth + along * 2.37, -along}), 2.4) << depth;
+    EXPECT_EQ(hit_t(boxy, {corner + n * depth + along * 2.37, -along}), kInfinity) << depth;
+  }
   // n shapes the z direction: <1, 0.5> is (x^2 + y^2)^2 + z^4 = 1.
   const World pill = world_of("superellipsoid { <1, 0.5> }");
   EXPECT_NEAR(hit_t(pill, {{0.5, 0, -5}, {0, 0, 1}}), 5 - std::pow(1 - 0.0625, 0.25), 1e-12);

@@ -462,8 +462,45 @@ int superellipsoid_roots(double e, double n, Vec3 o, Vec3 d, double tmin, double
   t0 = std::max(t0, tmin);
   t1 = std::min(t1, tmax);
   if (!(t0 < t1)) return 0;
-  // The function is smooth between the coordinate planes: split the chord where it crosses
-  // them, then sample each piece and bisect every change of sign.
+  auto f = [&](double x) { return superellipsoid_value(e, n, o + d * x); };
+  if (e <= 2 && n <= 2) {
+    // Convex: the function has a single minimum along the ray. A golden-section search for a
+    // point inside brackets both crossings, which are then bisected; no crossing is missed,
+    // however close to the surface the ray passes.
+    const double fa = f(t0), fb = f(t1);
+    double m = fa < 0 ? t0 : fb < 0 ? t1 : kHuge;
+    constexpr double kRatio = 0.6180339887498949;
+    double a = t0, b = t1;
+    double c = b - kRatio * (b - a), dd = a + kRatio * (b - a);
+    double fc = f(c), fd = f(dd);
+    for (int i = 0; i < 200 && m == kHuge && b - a > 0; ++i) {
+      if (fc < 0) {
+        m = c;
+      } else if (fd < 0) {
+        m = dd;
+      } else if (fc < fd) {
+        b = dd;
+        dd = c;
+        fd = fc;
+        c = b - kRatio * (b - a);
+        fc = f(c);
+      } else {
+        a = c;
+        c = dd;
+        fc = fd;
+        dd = a + kRatio * (b - a);
+        fd = f(dd);
+      }
+      if (!(c > a && dd < b)) break;  // the interval cannot shrink further
+    }
+    if (m == kHuge) return 0;
+    const double fm = f(m);
+    if (fa > 0) keep.keep(bisect_root(f, t0, m, fa, 0));
+    if (fb > 0) keep.keep(bisect_root(f, m, t1, fm, 0));
+    return keep.count();
+  }
+  // Otherwise the function is smooth between the coordinate planes: split the chord where it
+  // crosses them, then sample each piece and bisect every change of sign.
   double edges[5];
   int ne = 0;
   edges[ne++] = t0;
@@ -473,7 +510,6 @@ int superellipsoid_roots(double e, double n, Vec3 o, Vec3 d, double tmin, double
   }
   edges[ne++] = t1;
   std::sort(edges, edges + ne);
-  auto f = [&](double x) { return superellipsoid_value(e, n, o + d * x); };
   constexpr int kSamples = 24;
   for (int p = 0; p + 1 < ne; ++p) {
     const double a = edges[p], b = edges[p + 1];

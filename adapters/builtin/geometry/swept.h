@@ -9,8 +9,9 @@
 // roots in s of the curve segments meeting the plane the ray sweeps, and the two caps; for
 // the lathe, the polynomial in s (twice the segment's degree) of the segment turned about
 // the axis meeting the ray; for the sor, the cubic in t of each piece. The superellipsoid's
-// crossings are bracketed by sampling its implicit function along the ray's chord through
-// the cube, split where the function is not smooth (the coordinate planes), then bisected.
+// crossings are bracketed along the ray's chord through the cube, by a golden-section search
+// for its minimum when it is convex (e, n <= 2), otherwise by sampling between the planes
+// where its function is not smooth (the coordinate planes), then bisected.
 #pragma once
 
 #include "adapters/builtin/geometry/spline_curve.h"
