@@ -46,7 +46,7 @@ struct AxisDistance {
 };
 
 // The crossings of the ray with a cap disc (the plane y = h) of a solid of revolution or a
-// prism; inside2 says whether a point (x, z) of the plane is on the cap.
+// prism; on_cap says whether a point (x, z) of the plane is on the cap.
 template <class F>
 void cap_crossing(double h, Vec3 o, Vec3 d, NearestRoots& keep, const F& on_cap) {
   if (d.y == 0) return;
