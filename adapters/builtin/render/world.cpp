@@ -276,6 +276,18 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
       case ShapeType::Glyph:
         features.insert("text");
         break;
+      case ShapeType::Prism:
+        features.insert("prisms");
+        break;
+      case ShapeType::Lathe:
+        features.insert("lathes");
+        break;
+      case ShapeType::Sor:
+        features.insert("surfaces_of_revolution");
+        break;
+      case ShapeType::Superellipsoid:
+        features.insert("superellipsoids");
+        break;
       case ShapeType::Csg:
         features.insert("csg");
         for (const Primitive& c : geometry_.csg[p.extra].children) self(c, self);
@@ -655,6 +667,14 @@ bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
     geometry_.transforms.push_back(xf);
     p.transform = static_cast<std::int32_t>(geometry_.transforms.size() - 1);
   };
+  // Shapes whose data the geometry holds in a list (shared by the copies of a declared one).
+  auto shared_shape = [&](ShapeType type, auto& list, const auto& data) {
+    p.type = type;
+    p.extra = static_cast<std::uint32_t>(list.size());
+    list.push_back(data);
+    keep_transform();
+    return true;
+  };
   switch (o.kind) {
     case ObjectNode::Kind::Sphere: {
       double s = 1;
@@ -723,9 +743,17 @@ bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
       keep_transform();
       return true;
     case ObjectNode::Kind::Poly:
-      p.type = ShapeType::Poly;
-      p.extra = static_cast<std::uint32_t>(geometry_.polys.size());
-      geometry_.polys.push_back(o.poly);
+      return shared_shape(ShapeType::Poly, geometry_.polys, o.poly);
+    case ObjectNode::Kind::Prism:
+      return shared_shape(ShapeType::Prism, geometry_.prisms, o.prism);
+    case ObjectNode::Kind::Lathe:
+      return shared_shape(ShapeType::Lathe, geometry_.lathes, o.lathe);
+    case ObjectNode::Kind::Sor:
+      return shared_shape(ShapeType::Sor, geometry_.sors, o.sor);
+    case ObjectNode::Kind::Superellipsoid:
+      p.type = ShapeType::Superellipsoid;
+      p.radius = o.radius;
+      p.radius2 = o.radius2;
       keep_transform();
       return true;
     case ObjectNode::Kind::Glyph:
