@@ -11,6 +11,7 @@
 #include "adapters/builtin/sdl/parser.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -429,8 +430,20 @@ TEST(BuiltinStability, RaysFromInsideAClosedMeshNeverEscape) {
 // ---------------------------------------------------------------------------------------
 // 3. Scale invariance: the same scene scaled and moved renders the same image.
 
+// One directory per process (test processes running side by side write scenes of one name),
+// removed when the process ends.
+struct SceneDir {
+  std::filesystem::path path = std::filesystem::temp_directory_path() /
+                               ("builtin_stability_test_" + std::to_string(getpid()));
+  ~SceneDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+};
+
 std::filesystem::path write_scene(const std::string& name, const std::string& text) {
-  const auto dir = std::filesystem::temp_directory_path() / "builtin_stability_test";
+  static const SceneDir scenes;
+  const auto& dir = scenes.path;
   std::filesystem::create_directories(dir);
   const auto p = dir / name;
   std::ofstream(p) << text;
