@@ -11,6 +11,7 @@
 #include "adapters/builtin/sdl/parser.h"
 
 #include <gtest/gtest.h>
+
 #include <unistd.h>
 
 #include <algorithm>
