@@ -190,8 +190,6 @@ int main(int argc, char** argv) {
                   "error each engine's cheapest setting must reach, against its own reference "
                   "[default: 1/255]")
       ->check(CLI::PositiveNumber);
-  cmp->add_flag("--no-radiosity", compare.no_radiosity,
-                "a .blend's POV-Ray export without radiosity (the built-in engine has none)");
   cmp->add_option("-o,--output", dir, "directory for the images and the report")->required();
   JobOptions compare_options;
   compare_options.add_to(cmp, {"output", "engine", "report", "serve"});

@@ -16,8 +16,8 @@ target_link_libraries(dispatcher_blender PUBLIC
 target_compile_definitions(dispatcher_blender PRIVATE
   DISPATCHER_BLENDER_WORKER_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}/worker.py"
   DISPATCHER_BLENDER_WORKER_INSTALLED="${CMAKE_INSTALL_FULL_DATADIR}/dispatcher/blender_worker.py"
-  DISPATCHER_EXPORT_SCRIPT_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}/blend_to_pov.py"
-  DISPATCHER_EXPORT_SCRIPT_INSTALLED="${CMAKE_INSTALL_FULL_DATADIR}/dispatcher/blend_to_pov.py")
+  DISPATCHER_EXPORT_SCRIPT_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}/blend_to_scene.py"
+  DISPATCHER_EXPORT_SCRIPT_INSTALLED="${CMAKE_INSTALL_FULL_DATADIR}/dispatcher/blend_to_scene.py")
 
 install(FILES worker.py DESTINATION ${CMAKE_INSTALL_DATADIR}/dispatcher RENAME blender_worker.py)
-install(FILES blend_to_pov.py DESTINATION ${CMAKE_INSTALL_DATADIR}/dispatcher)
+install(FILES blend_to_scene.py DESTINATION ${CMAKE_INSTALL_DATADIR}/dispatcher)

@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -18,7 +19,7 @@ fs::path export_script() {
   std::error_code ec;
   fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec)
-    candidates.push_back(exe.parent_path().parent_path() / "share/dispatcher/blend_to_pov.py");
+    candidates.push_back(exe.parent_path().parent_path() / "share/dispatcher/blend_to_scene.py");
   candidates.push_back(DISPATCHER_EXPORT_SCRIPT_SOURCE);
   candidates.push_back(DISPATCHER_EXPORT_SCRIPT_INSTALLED);
   for (auto& c : candidates)
@@ -26,18 +27,29 @@ fs::path export_script() {
   return {};
 }
 
+// The notes file: one thing the export could not carry per line.
+std::vector<std::string> read_notes(const fs::path& file) {
+  std::vector<std::string> notes;
+  std::ifstream in(file);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) notes.push_back(line);
+  return notes;
+}
+
 }  // namespace
 
-fs::path export_blend_to_pov(const BlendExport& r) {
+ExportedScene export_blend_to_pov(const BlendExport& r) {
   if (find_on_path("blender").empty())
     throw Error("exporting " + r.blend.string() + " to POV-Ray needs 'blender' on PATH");
   fs::path script = export_script();
-  if (script.empty()) throw Error("the export script blend_to_pov.py was not found");
+  if (script.empty()) throw Error("the export script blend_to_scene.py was not found");
   fs::path dir = fs::absolute(r.dir);
   fs::path pov = dir / (r.name + ".pov");
+  fs::path notes = dir / (r.name + ".notes.txt");
   fs::path log = dir / (r.name + ".export.log");
   std::error_code ec;
   fs::remove(pov, ec);
+  fs::remove(notes, ec);
   ProcessSpec spec;
   // Blender resolves relative paths against $PWD: give it absolute ones.
   spec.argv = {"blender",
@@ -53,8 +65,7 @@ fs::path export_blend_to_pov(const BlendExport& r) {
                dir.string() + "/",
                r.name,
                std::to_string(r.width),
-               std::to_string(r.height),
-               r.radiosity ? "on" : "off"};
+               std::to_string(r.height)};
   spec.cwd = dir;
   spec.stdout_file = log;
   spec.stderr_file = log;
@@ -66,7 +77,7 @@ fs::path export_blend_to_pov(const BlendExport& r) {
   if (*status != 0 || !fs::is_regular_file(pov))
     throw Error(fmt::format("{}: the POV-Ray export failed (blender exit {}): {}", r.blend.string(),
                             *status, tail_of_file(log, 6)));
-  return pov;
+  return {pov, read_notes(notes)};
 }
 
 }  // namespace dispatcher

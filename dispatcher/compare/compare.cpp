@@ -183,6 +183,8 @@ struct EngineInputs {
   std::map<std::string, fs::path> scenes;
   std::map<std::string, std::string> refusals;
   std::string exported_pov;  // a .blend's POV-Ray export, relative to DIR
+  // Rank 0, per engine: what its scene lost on the way (the export's notes).
+  std::map<std::string, std::vector<std::string>> notes;
 };
 
 EngineInputs engine_inputs(const CompareOptions& options, const Job& probe, const fs::path& dir,
@@ -196,14 +198,14 @@ EngineInputs engine_inputs(const CompareOptions& options, const Job& probe, cons
     if (wants("blender")) in.scenes["blender"] = probe.scene;
     if (wants("povray") || wants("builtin")) {
       // Rank 0 exports; every rank reads the file from DIR (a shared file system on a cluster).
-      BlendExport request{probe.scene,      dir,          probe.scene.stem().string(),
-                          probe.width,      probe.height, !options.no_radiosity,
-                          probe.trust_scene};
+      BlendExport request{probe.scene, dir,          probe.scene.stem().string(),
+                          probe.width, probe.height, probe.trust_scene};
       std::string error;
+      std::vector<std::string> notes;
       if (rank == 0) try {
-          std::fprintf(stderr, "compare: exporting %s to POV-Ray with Blender's render_povray\n",
+          std::fprintf(stderr, "compare: exporting %s to POV-Ray inside Blender\n",
                        probe.scene.c_str());
-          export_blend_to_pov(request);
+          notes = export_blend_to_pov(request).notes;
         } catch (const Error& e) {
           error = e.what();
         }
@@ -212,7 +214,10 @@ EngineInputs engine_inputs(const CompareOptions& options, const Job& probe, cons
         fs::path pov = dir / (request.name + ".pov");
         in.exported_pov = pov.filename().string();
         for (auto e : {"povray", "builtin"})
-          if (wants(e)) in.scenes[e] = pov;
+          if (wants(e)) {
+            in.scenes[e] = pov;
+            for (auto& n : notes) in.notes[e].push_back("export: " + n);
+          }
       } catch (const Error& e) {
         for (auto e2 : {"povray", "builtin"})
           if (wants(e2)) in.refusals[e2] = e.what();
@@ -306,7 +311,7 @@ bool add_rows(CompareResult& result, const PlannedRender& p, CompareRow row,
 }
 
 // How the numbers were made, for the page.
-void add_notes(CompareResult& result, const CompareOptions& options, bool any_prefix) {
+void add_notes(CompareResult& result, bool any_prefix) {
   result.notes.push_back(
       "error on display-referred values: RGB in [0, 1] as written to 8-bit PNG (sRGB), so "
       "1/255 is one 8-bit step; relative MSE is the mean of (x - r)^2 / (r^2 + 0.01)");
@@ -322,8 +327,9 @@ void add_notes(CompareResult& result, const CompareOptions& options, bool any_pr
         "buckets");
   if (!result.exported_pov.empty())
     result.notes.push_back("POV-Ray and the built-in engine rendered " + result.exported_pov +
-                           ", the export of Blender's render_povray add-on" +
-                           (options.no_radiosity ? " (radiosity off in the exporter)" : ""));
+                           ", the scene exported inside Blender (blend_to_scene.py); their rows "
+                           "list what it could not carry (" +
+                           fs::path(result.exported_pov).stem().string() + ".notes.txt)");
 }
 
 // Error against the references, then each engine's Pareto front.
@@ -366,6 +372,7 @@ int run_compare(const CompareOptions& options, const Communicator& comm) {
                    p.engine.c_str(), shown_settings(p.shown).c_str(),
                    p.prefix_samples.empty() ? "" : " (one render, every prefix kept)");
     CompareRow row = planned_row(p);
+    if (auto n = inputs.notes.find(p.engine); n != inputs.notes.end()) row.notes = n->second;
     if (!p.refusal.empty()) {
       row.error = p.refusal;
       if (rank == 0) std::fprintf(stderr, "compare: %s: %s\n", p.engine.c_str(), row.error.c_str());
@@ -380,7 +387,7 @@ int run_compare(const CompareOptions& options, const Communicator& comm) {
   }
   if (rank != 0) return 0;
 
-  add_notes(result, options, any_prefix);
+  add_notes(result, any_prefix);
   try {
     measure(result, dir);
     const std::vector<std::string> files = write_compare_report(result, dir);

@@ -19,7 +19,6 @@ struct CompareOptions {
   std::vector<std::string> sweeps;  // "ENGINE.KEY=V1,V2,..."
   std::string reference;            // "ENGINE:KEY=V,KEY=V" or empty
   double target_rmse = 1.0 / 255;
-  bool no_radiosity = false;  // a .blend's export without radiosity
   std::filesystem::path dir;
   std::vector<Setting> settings;  // common to every run (width, height, --set ...)
 };

@@ -52,6 +52,12 @@ std::string csv_field(const std::string& s) {
   return out + "\"";
 }
 
+std::string joined(const std::vector<std::string>& parts, const std::string& separator) {
+  std::string out;
+  for (size_t i = 0; i < parts.size(); ++i) out += (i ? separator : "") + parts[i];
+  return out;
+}
+
 json metrics_json(const std::optional<ImageMetrics>& m) {
   if (!m) return nullptr;
   return {{"rmse", m->rmse},
@@ -104,7 +110,9 @@ std::string page(const CompareResult& result, const fs::path& dir) {
       << "</td><td class=l>" << r.engine << "</td><td class=l>" << html_escape(r.settings)
       << "</td><td>" << r.samples << "</td>";
     if (!r.ok) {
-      h << "<td colspan=11></td><td class=l>" << html_escape(r.error) << "</td></tr>\n";
+      h << "<td colspan=11></td><td class=l>" << html_escape(r.error);
+      for (auto& n : r.notes) h << "; " << html_escape(n);
+      h << "</td></tr>\n";
       continue;
     }
     h << "<td>" << fixed(r.wall_seconds, 3) << (r.derived_time ? "*" : "") << "</td><td>"
@@ -118,6 +126,8 @@ std::string page(const CompareResult& result, const fs::path& dir) {
     if (r.pareto) notes.push_back("Pareto");
     if (r.prefix) notes.push_back("prefix of one render");
     for (size_t i = 0; i < notes.size(); ++i) h << (i ? ", " : "") << notes[i];
+    for (size_t i = 0; i < r.notes.size(); ++i)
+      h << (i || !notes.empty() ? "; " : "") << html_escape(r.notes[i]);
     h << "</td></tr>\n";
   }
   h << "</table>\n<p>* derived time (see the notes).</p>\n";
@@ -246,7 +256,7 @@ std::vector<std::string> write_compare_report(const CompareResult& result, const
     for (auto m :
          {"rmse", "psnr", "rel_mse", "worst", "worst_x", "worst_y", "over_1_255", "over_4_255"})
       csv << "," << side << "_" << m;
-  csv << ",own_efficiency,common_efficiency,image,heat_map\n";
+  csv << ",own_efficiency,common_efficiency,image,heat_map,notes\n";
   auto metric_fields = [](const std::optional<ImageMetrics>& m) {
     if (!m) return std::string(",,,,,,,,");
     return "," + general(m->rmse) + "," + general(m->psnr) + "," + general(m->rel_mse) + "," +
@@ -260,7 +270,7 @@ std::vector<std::string> write_compare_report(const CompareResult& result, const
         << "," << r.derived_time << "," << r.prefix << "," << r.own_reference << ","
         << r.common_reference << "," << r.pareto << metric_fields(r.own) << metric_fields(r.common)
         << "," << efficiency_text(r, false) << "," << efficiency_text(r, true) << "," << r.image
-        << "," << r.heat_map << "\n";
+        << "," << r.heat_map << "," << csv_field(joined(r.notes, "; ")) << "\n";
   write_text(dir / "compare.csv", csv.str());
   written.push_back((dir / "compare.csv").string());
 
@@ -284,7 +294,8 @@ std::vector<std::string> write_compare_report(const CompareResult& result, const
                     {"efficiency", render_efficiency(r)},
                     {"common_efficiency", render_efficiency(r, true)},
                     {"image", r.image},
-                    {"heat_map", r.heat_map}});
+                    {"heat_map", r.heat_map},
+                    {"notes", r.notes}});
   json cheapest = json::object();
   for (auto& [e, row] : cheapest_within_target(result))
     cheapest[e] = row ? json(row->id) : json(nullptr);

@@ -18,6 +18,7 @@ struct CompareRow {
   int samples = 0;       // the job's samples per pixel for this run
   bool ok = false;
   std::string error;                // why the engine could not render it
+  std::vector<std::string> notes;   // what its scene lost on the way (a .blend's export)
   double wall_seconds = 0;          // measured, or derived for a prefix
   double cpu_seconds = 0;           // summed over ranks and engine processes; derived for a prefix
   bool prefix = false;              // the first `samples` samples of a longer run, not a render

@@ -200,4 +200,5 @@ def main():
     bpy.ops.wm.save_as_mainfile(filepath=a.output, compress=True)
 
 
-main()
+if __name__ == "__main__":  # make_export_scene.py imports its helpers
+    main()

@@ -207,16 +207,16 @@ TEST_F(Compare, BuiltinPrefixImagesEqualSeparateRenders) {
   }
 }
 
-TEST_F(Compare, BlendThroughBlenderAndThroughItsPovrayExport) {
+TEST_F(Compare, BlendThroughBlenderAndThroughItsPovExport) {
   if (!have("povray") || !have("blender")) GTEST_SKIP() << "povray or blender is not installed";
   Result made =
       run({"blender", "-b", "--factory-startup", "-noaudio", "--python", kMakeScene.string(), "--",
            (dir / "scene.blend").string(), "--width", "64", "--height", "48", "--frames", "1"},
           dir);
   ASSERT_EQ(made.code, 0) << made.out << made.err;
-  Result r = compare(2, {"scene.blend", "--engines", "blender,povray,builtin", "--sweep",
-                         "blender.samples=1,4,16", "--sweep", "povray.antialias=off", "--width",
-                         "64", "--height", "48", "--no-radiosity", "-o", "out"});
+  Result r = compare(
+      2, {"scene.blend", "--engines", "blender,povray,builtin", "--sweep", "blender.samples=1,4,16",
+          "--sweep", "povray.antialias=off", "--width", "64", "--height", "48", "-o", "out"});
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_TRUE(fs::is_regular_file(dir / "out/scene.pov"));  // kept for the user
   json doc = json::parse(slurp(dir / "out/compare.json"));
@@ -232,7 +232,7 @@ TEST_F(Compare, BlendThroughBlenderAndThroughItsPovrayExport) {
   ASSERT_TRUE(p);
   EXPECT_TRUE((*p)["ok"]) << p->dump();
   EXPECT_FALSE((*p)["common"].is_null());  // against Blender's reference
-  // With radiosity off in the export, the built-in engine renders it too (all three engines).
+  // The built-in engine renders the export too (all three engines).
   const json* builtin = nullptr;
   for (auto& row : all)
     if (row["engine"] == "builtin") builtin = &row;

@@ -1,0 +1,439 @@
+# Exports a .blend scene to the built-in engine's subset of POV-Ray's language (which POV-Ray
+# reads too), so that `dispatcher compare` gives the built-in engine the scene Cycles renders.
+# Run headless by `dispatcher compare`:
+#   blender -b -noaudio -Y SCENE.blend --python blend_to_scene.py --python-exit-code 3 -- \
+#       OUT_DIR NAME WIDTH HEIGHT
+# Writes OUT_DIR/NAME.pov and OUT_DIR/NAME.notes.txt, one line per thing the scene has that the
+# export could not carry (or carried only approximately).
+#
+# Blender is right-handed with Z up, POV-Ray left-handed with Y up: a point (x, y, z) is written
+# <x, z, y>, which swaps the handedness along with the axes.
+#
+# Materials follow the path model's reading of a finish (adapters/builtin/SUBSET.md, "The path
+# model"): `diffuse` is Lambertian albedo, `reflection` a mirror, `filter` with an `ior` a smooth
+# dielectric, `emission` emitted radiance, and `ambient 0` everywhere (Cycles has no ambient term).
+#
+# Light units. The built-in engine follows POV-Ray: a point light of colour I lights a surface
+# facing it at angle theta with irradiance pi * I * cos(theta), whatever the distance d, unless
+# it fades: `fade_distance D fade_power 2` multiplies that by 2 / (1 + (d / D)^2), which is
+# 2 D^2 / d^2 to within (D / d)^2 for d >> D. A white Lambertian surface (albedo 1, BRDF 1/pi)
+# then has radiance I * cos(theta) * 2 D^2 / d^2.
+# Cycles (Blender's manual, "Light Objects"; Cycles' light code):
+# - point and spot lights of power P watts radiate P / (4 pi) W/sr in every direction (a spot
+#   only masks that), so the irradiance is P cos / (4 pi d^2) and the white surface's radiance
+#   P cos / (4 pi^2 d^2). Hence I = P / (8 pi^2 D^2).
+# - an area light of power P and area A is a one-sided Lambertian emitter of radiance
+#   P / (4 A) (Cycles' own scale: Blender's manual leaves the factor out, and it is not
+#   P / (pi A), which would emit exactly P): far from it, on its axis, the irradiance is
+#   P cos / (4 d^2), pi times a point light's, and it falls off with the cosine at the light.
+#   Written as a spotlight of `tightness 1` and a 90 degree cone (that cosine) spread over an
+#   `area_light` with `area_illumination on`: I = P / (8 pi D^2).
+# - a sun of strength S W/m^2 gives the irradiance S cos, the white surface's radiance
+#   S cos / pi: a point light without fading far along the sun's direction, I = S / pi.
+# The measured check (tests/e2e/blend_export_e2e.cpp renders a white plane under each light with
+# Cycles and with the path model and compares their linear values at the centre) agrees to a
+# few percent.
+# The world's background colour times its strength is the radiance Cycles gives every ray that
+# leaves the scene; the path model's `background` is exactly that.
+import math
+import sys
+
+import bpy
+import mathutils
+
+FADE_DISTANCE = 1e-3  # scene units: lights fade as 1/d^2 to within (1e-3 / d)^2
+SUN_DISTANCE = 1e5  # times the scene's size: a sun's direction changes by less than 1e-5 rad
+
+
+def vec(v):
+    return "<{:.7g}, {:.7g}, {:.7g}>".format(v[0], v[2], v[1])
+
+
+def rgb(c):
+    return "rgb <{:.6g}, {:.6g}, {:.6g}>".format(c[0], c[1], c[2])
+
+
+def luminance(c):
+    return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+
+
+class Export:
+    def __init__(self, width, height):
+        self.width, self.height = width, height
+        self.scene = bpy.context.scene
+        self.depsgraph = bpy.context.evaluated_depsgraph_get()
+        self.notes = []
+        self.out = []
+        self.noted = set()
+
+    def note(self, text):
+        if text not in self.noted:
+            self.noted.add(text)
+            self.notes.append(text)
+
+    # The camera: its world matrix gives the axes, the lens and sensor the field of view.
+    def camera(self):
+        cam = self.scene.camera
+        if cam is None:
+            raise SystemExit("the scene has no camera")
+        data = cam.data
+        m = cam.matrix_world.normalized()
+        loc = m.translation
+        right = m.col[0].xyz.normalized()
+        up = m.col[1].xyz.normalized()
+        forward = -m.col[2].xyz.normalized()
+        aspect = self.width / self.height
+        fit = data.sensor_fit
+        if fit == "AUTO":
+            fit = "HORIZONTAL" if self.width >= self.height else "VERTICAL"
+            sensor = data.sensor_width
+        else:
+            sensor = data.sensor_width if fit == "HORIZONTAL" else data.sensor_height
+        if data.shift_x or data.shift_y:
+            self.note(f"camera '{cam.name}': lens shift ({data.shift_x:g}, {data.shift_y:g}) "
+                      "not carried")
+        lines = ["camera {"]
+        if data.type == "ORTHO":
+            # ortho_scale spans the fitted dimension.
+            if fit == "HORIZONTAL":
+                w, h = data.ortho_scale, data.ortho_scale / aspect
+            else:
+                w, h = data.ortho_scale * aspect, data.ortho_scale
+            lines += ["  orthographic", f"  location {vec(loc)}", f"  direction {vec(forward)}",
+                      f"  right {vec(right * w)}", f"  up {vec(up * h)}"]
+        else:
+            if data.type != "PERSP":
+                self.note(f"camera '{cam.name}': {data.type.lower()} projection written as "
+                          "perspective")
+            half = sensor / (2 * data.lens)  # tan of half the fitted field of view
+            tan_h = half if fit == "HORIZONTAL" else half * aspect
+            lines += ["  perspective", f"  location {vec(loc)}",
+                      f"  direction {vec(forward * (0.5 * aspect / tan_h))}",
+                      f"  right {vec(right * aspect)}", f"  up {vec(up)}"]
+            dof = data.dof
+            if dof.use_dof:
+                if dof.focus_object is not None:
+                    target = dof.focus_object.matrix_world.translation
+                    distance = (target - loc).dot(forward)
+                else:
+                    distance = dof.focus_distance
+                # Cycles' lens radius: focal length / (2 f-stop), the focal length in metres
+                # over the scene's unit scale; the subset's `aperture` is the lens diameter.
+                unit = self.scene.unit_settings.scale_length or 1.0
+                radius = data.lens * 1e-3 / (2 * dof.aperture_fstop) / unit
+                if dof.aperture_blades >= 3:
+                    self.note(f"camera '{cam.name}': a polygonal aperture written as a disc")
+                lines += [f"  aperture {2 * radius:.7g}",
+                          f"  focal_point {vec(loc + forward * max(distance, 1e-6))}"]
+        lines.append("}")
+        self.out.append("\n".join(lines))
+
+    def world(self):
+        world = self.scene.world
+        colour = (0.0, 0.0, 0.0)
+        if world is None:
+            pass
+        elif not world.use_nodes:
+            colour = tuple(world.color)
+        else:
+            out = next((n for n in world.node_tree.nodes
+                        if n.bl_idname == "ShaderNodeOutputWorld" and n.is_active_output), None)
+            link = out.inputs["Surface"].links[0] if out and out.inputs["Surface"].is_linked \
+                else None
+            bg = link.from_node if link else None
+            if bg is None:
+                pass
+            elif bg.bl_idname != "ShaderNodeBackground":
+                self.note(f"world '{world.name}': a {bg.bl_label} node setup, not carried "
+                          "(black sky)")
+            else:
+                c, s = bg.inputs["Color"], bg.inputs["Strength"]
+                if c.is_linked or s.is_linked:
+                    self.note(f"world '{world.name}': a linked background (an environment "
+                              "texture or node setup), written as its unlinked colour")
+                colour = tuple(v * s.default_value for v in c.default_value[:3])
+            if out and out.inputs["Volume"].is_linked:
+                self.note(f"world '{world.name}': volume not carried")
+        # The path model lights the scene with what escaping rays see: a uniform sky.
+        self.out.append(f"background {{ {rgb(colour)} }}")
+
+    # The finish of one material slot, as the path model reads it.
+    def material(self, mat, owner):
+        if mat is None:
+            return "texture { pigment { rgb 0.8 } finish { ambient 0 diffuse 1 } }"
+        name = f"material '{mat.name}'"
+        bsdf = None
+        if mat.use_nodes and mat.node_tree:
+            out = next((n for n in mat.node_tree.nodes
+                        if n.bl_idname == "ShaderNodeOutputMaterial" and n.is_active_output),
+                       None)
+            if out and out.inputs["Volume"].is_linked:
+                self.note(f"{name}: volume not carried")
+            if out and out.inputs["Displacement"].is_linked:
+                self.note(f"{name}: displacement not carried")
+            node = out.inputs["Surface"].links[0].from_node \
+                if out and out.inputs["Surface"].is_linked else None
+            if node is not None and node.bl_idname == "ShaderNodeBsdfPrincipled":
+                bsdf = node
+            elif node is not None:
+                self.note(f"{name}: a {node.bl_label} surface, not a Principled BSDF: written "
+                          "as diffuse in the viewport colour")
+        if bsdf is None:
+            return ("texture { pigment { " + rgb(mat.diffuse_color) +
+                    " } finish { ambient 0 diffuse 1 } }")
+
+        def value(key):
+            socket = bsdf.inputs[key]
+            if socket.is_linked:
+                self.linked(name, key, socket)
+            return socket.default_value
+
+        base = list(value("Base Color")[:3])
+        if bsdf.inputs["Base Color"].is_linked:
+            base = self.linked_colour(bsdf.inputs["Base Color"], base)
+        metallic = min(max(value("Metallic"), 0.0), 1.0)
+        roughness = value("Roughness")
+        transmission = min(max(value("Transmission"), 0.0), 1.0)
+        ior = value("IOR")
+        emission = [c * value("Emission Strength") for c in value("Emission")[:3]]
+        if metallic < 1 and transmission <= 0.5 and value("Specular") > 0:
+            self.note(f"{name}: specular {value('Specular'):g} (a dielectric coat) not carried")
+        for key in ("Subsurface", "Sheen", "Clearcoat"):
+            if value(key) > 0:
+                self.note(f"{name}: {key.lower()} {value(key):g} not carried")
+        if value("Alpha") < 1:
+            self.note(f"{name}: alpha {value('Alpha'):g} not carried (opaque)")
+        if bsdf.inputs["Normal"].is_linked:
+            self.note(f"{name}: normal map not carried")
+        pigment, finish, interior = rgb(base), ["ambient 0"], ""
+        if transmission > 0.5 and metallic < 0.5:
+            # A smooth dielectric tinted by the base colour.
+            pigment = "rgbf <{:.6g}, {:.6g}, {:.6g}, 1>".format(*base)
+            finish.append("diffuse 0")
+            interior = f" interior {{ ior {ior:.6g} }}"
+            if roughness > 0.1:
+                self.note(f"{name}: rough glass (roughness {roughness:g}) written as smooth")
+        elif metallic > 0:
+            # A mirror tinted by the base colour, weight `metallic`; the rest diffuse.
+            finish += [f"diffuse {1 - metallic:.6g}",
+                       "reflection {}".format(rgb([metallic * c for c in base]))]
+            if roughness > 0.1:
+                self.note(f"{name}: rough metal (roughness {roughness:g}) written as a mirror")
+            if 0 < transmission <= 0.5:
+                self.note(f"{name}: transmission {transmission:g} not carried")
+        else:
+            finish.append("diffuse 1")
+            if 0 < transmission <= 0.5:
+                self.note(f"{name}: transmission {transmission:g} not carried")
+        if max(emission) > 0:
+            # The subset's emission is the pigment times a number: the pigment takes the
+            # emission's colour, the diffuse weight keeps the base colour's brightness.
+            strength = max(emission)
+            hue = [c / strength for c in emission]
+            pigment = rgb(hue)
+            diffuse = min(1.0, luminance(base) / max(luminance(hue), 1e-6)) \
+                if "diffuse 1" in finish else 0
+            finish = ["ambient 0", f"emission {strength:.6g}", f"diffuse {diffuse:.6g}"]
+            if max(abs(a - b) for a, b in zip(hue, base)) > 1e-3 and max(base) > 0:
+                self.note(f"{name}: emission and base colour differ: the diffuse part takes the "
+                          "emission's hue")
+            if metallic > 0 or transmission > 0.5:
+                self.note(f"{name}: emission on metal or glass: written as an emitter")
+        return (f"texture {{ pigment {{ {pigment} }} finish {{ {' '.join(finish)} }} }}"
+                + interior)
+
+    def linked(self, name, key, socket):
+        if key == "Base Color":
+            return  # linked_colour says what it does
+        node = socket.links[0].from_node
+        self.note(f"{name}: {key} linked to a {node.bl_label} node, written as its unlinked "
+                  f"value")
+
+    # A linked base colour: an image's average colour, else the socket's own value.
+    def linked_colour(self, socket, fallback):
+        node = socket.links[0].from_node
+        name = f"material '{socket.node.id_data.name}'" if socket.node else "a material"
+        for m in bpy.data.materials:
+            if m.node_tree == socket.id_data:
+                name = f"material '{m.name}'"
+        if node.bl_idname == "ShaderNodeTexImage" and node.image is not None:
+            image = node.image
+            pixels = list(image.pixels[:])
+            n = len(pixels) // max(image.channels, 1)
+            if n > 0:
+                ch = image.channels
+                avg = [sum(pixels[i::ch]) / n for i in range(min(ch, 3))]
+                while len(avg) < 3:
+                    avg.append(avg[0])
+                # Byte images hold display-encoded values; float ones linear light.
+                if not image.is_float and image.colorspace_settings.name == "sRGB":
+                    avg = [v / 12.92 if v <= 0.04045 else ((v + 0.055) / 1.055) ** 2.4
+                           for v in avg]
+                self.note(f"{name}: image texture '{image.name}' on the base colour: uv_mapping "
+                          "is outside the subset, written as the image's average colour")
+                return avg
+        self.note(f"{name}: base colour linked to a {node.bl_label} node, written as the "
+                  "socket's unlinked colour")
+        return fallback
+
+    # One mesh2 per material slot that the triangles use, in world space.
+    def mesh(self, obj, matrix):
+        mesh = obj.to_mesh(preserve_all_data_layers=False, depsgraph=self.depsgraph)
+        try:
+            if hasattr(mesh, "calc_normals_split"):
+                mesh.calc_normals_split()
+            mesh.calc_loop_triangles()
+            normal_matrix = matrix.to_3x3().inverted_safe().transposed()
+            slots = obj.material_slots
+            by_slot = {}
+            for tri in mesh.loop_triangles:
+                by_slot.setdefault(tri.material_index, []).append(tri)
+            for index, tris in sorted(by_slot.items()):
+                mat = slots[index].material if index < len(slots) else None
+                self.mesh2(obj, mesh, tris, matrix, normal_matrix, mat)
+        finally:
+            obj.to_mesh_clear()
+
+    def mesh2(self, obj, mesh, tris, matrix, normal_matrix, mat):
+        verts, vindex, normals, nindex = [], {}, [], {}
+        faces, face_normals = [], []
+
+        def vertex(i):
+            if i not in vindex:
+                vindex[i] = len(verts)
+                verts.append(matrix @ mesh.vertices[i].co)
+            return vindex[i]
+
+        def normal(n):
+            n = (normal_matrix @ mathutils.Vector(n)).normalized()
+            key = (round(n.x, 6), round(n.y, 6), round(n.z, 6))
+            if key not in nindex:
+                nindex[key] = len(normals)
+                normals.append(n)
+            return nindex[key]
+
+        for tri in tris:
+            faces.append([vertex(i) for i in tri.vertices])
+            if tri.use_smooth:
+                face_normals.append([normal(n) for n in tri.split_normals])
+            else:
+                face_normals.append([normal(tri.normal)] * 3)
+
+        def block(keyword, items):
+            return f"  {keyword} {{ {len(items)},\n    " + ",\n    ".join(items) + "\n  }"
+
+        # The handedness swap of vec() reverses each triangle's winding; the normals say which
+        # side is the front.
+        lines = [f"// {obj.name}", "mesh2 {",
+                 block("vertex_vectors", [vec(v) for v in verts]),
+                 block("normal_vectors", [vec(n) for n in normals]),
+                 block("face_indices", ["<{}, {}, {}>".format(*f) for f in faces]),
+                 block("normal_indices", ["<{}, {}, {}>".format(*f) for f in face_normals]),
+                 "  " + self.material(mat, obj.name), "}"]
+        self.out.append("\n".join(lines))
+
+    def light(self, obj, matrix, centre, size):
+        light = obj.data
+        m = matrix.normalized()
+        pos = m.translation
+        down = -m.col[2].xyz.normalized()  # where spots, areas and suns point
+        colour = list(light.color)
+        fade = f" fade_distance {FADE_DISTANCE:g} fade_power 2"
+        k = 1 / (8 * math.pi ** 2 * FADE_DISTANCE ** 2)
+        name = f"light '{obj.name}'"
+        if light.type in ("POINT", "SPOT"):
+            if light.shadow_soft_size > 0:
+                self.note(f"{name}: radius {light.shadow_soft_size:g} written as a point (hard "
+                          "shadows)")
+            text = f"light_source {{ {vec(pos)}, {rgb([c * light.energy * k for c in colour])}"
+            if light.type == "SPOT":
+                # Cycles' cone: full strength inside acos(cos_half + (1 - cos_half) * blend),
+                # nothing outside half the spot size; POV-Ray's radius and falloff are those
+                # half-angles, with a smooth edge between.
+                cos_half = math.cos(light.spot_size / 2)
+                inner = math.acos(min(1.0, cos_half + (1 - cos_half) * light.spot_blend))
+                text += (f" spotlight point_at {vec(pos + down)}"
+                         f" radius {math.degrees(inner):.6g}"
+                         f" falloff {math.degrees(light.spot_size / 2):.6g} tightness 0")
+            self.out.append(text + fade + " }")
+        elif light.type == "AREA":
+            sx = light.size
+            sy = light.size_y if light.shape in ("RECTANGLE", "ELLIPSE") else light.size
+            ax = m.col[0].xyz.normalized() * sx
+            ay = m.col[1].xyz.normalized() * sy
+            circular = " circular" if light.shape in ("DISK", "ELLIPSE") else ""
+            if light.spread < math.pi - 1e-3:
+                self.note(f"{name}: spread {math.degrees(light.spread):g} degrees not carried "
+                          "(180)")
+            i = [c * light.energy * math.pi * k for c in colour]
+            self.out.append(
+                f"light_source {{ {vec(pos)}, {rgb(i)}\n"
+                f"  area_light {vec(ax)}, {vec(ay)}, 5, 5 adaptive 1 jitter{circular}\n"
+                f"  area_illumination on\n"
+                f"  spotlight point_at {vec(pos + down)} radius 90 falloff 90 tightness 1\n"
+                f" {fade}\n}}")
+        elif light.type == "SUN":
+            if light.angle > math.radians(1):
+                self.note(f"{name}: angle {math.degrees(light.angle):g} degrees written as a "
+                          "point (hard shadows)")
+            far = centre - down * size * SUN_DISTANCE
+            i = [c * light.energy / math.pi for c in colour]
+            self.out.append(f"light_source {{ {vec(far)}, {rgb(i)} }}")
+        else:
+            self.note(f"{name}: a {light.type.lower()} light, not carried")
+
+    def objects(self):
+        # The iterator's objects live only during the iteration: keep the originals and look
+        # their evaluated forms up again.
+        instances = []
+        for inst in self.depsgraph.object_instances:
+            source = inst.instance_object if inst.is_instance else inst.object
+            instances.append((source.original, inst.matrix_world.copy()))
+        instances = [(obj.evaluated_get(self.depsgraph), matrix) for obj, matrix in instances]
+        # The scene's size, for placing suns.
+        lo = mathutils.Vector((1e30,) * 3)
+        hi = -lo
+        for obj, matrix in instances:
+            if obj.type == "MESH":
+                for corner in obj.bound_box:
+                    p = matrix @ mathutils.Vector(corner)
+                    lo = mathutils.Vector(map(min, lo, p))
+                    hi = mathutils.Vector(map(max, hi, p))
+        size = max((hi - lo).length, 1.0) if hi.x >= lo.x else 1.0
+        for obj, matrix in instances:
+            if obj.original.hide_render:
+                continue
+            if obj.type == "MESH":
+                for ps in obj.particle_systems:
+                    if ps.settings.type == "HAIR":
+                        self.note(f"object '{obj.name}': hair '{ps.name}' not carried")
+                self.mesh(obj, matrix)
+            elif obj.type == "LIGHT":
+                self.light(obj, matrix, (lo + hi) / 2 if hi.x >= lo.x else lo * 0, size)
+            elif obj.type in ("CAMERA", "EMPTY", "LIGHT_PROBE", "SPEAKER", "ARMATURE",
+                              "LATTICE"):
+                continue
+            else:
+                self.note(f"object '{obj.name}': a {obj.type.lower().replace('_', ' ')} object, "
+                          "not carried (convert it to a mesh)")
+
+    def write(self, out_dir, name):
+        head = ["// Exported from " + (bpy.data.filepath or "an unsaved scene") +
+                " by blend_to_scene.py", "#version 3.7;",
+                "global_settings { assumed_gamma 1 ambient_light 0 }"]
+        with open(f"{out_dir}/{name}.pov", "w") as f:
+            f.write("\n".join(head + self.out) + "\n")
+        with open(f"{out_dir}/{name}.notes.txt", "w") as f:
+            f.write("".join(n + "\n" for n in self.notes))
+
+
+def main():
+    out_dir, name, width, height = sys.argv[sys.argv.index("--") + 1:][:4]
+    export = Export(int(width), int(height))
+    export.camera()
+    export.world()
+    export.objects()
+    export.write(out_dir.rstrip("/") or "/", name)
+
+
+main()

@@ -1,0 +1,109 @@
+# Writes the small Cycles scenes that check the .blend -> .pov export (blend_to_scene.py):
+#
+#   blender -b --factory-startup -noaudio --python jobs/blender/make_export_scene.py -- OUT.blend \
+#       [--scene objects|POINT|SPOT|AREA|SUN] [--width 64] [--height 48] [--samples 16]
+#
+# objects: a red diffuse sphere, a metallic sphere, a blue cube and a grey floor under a sky
+# colour, lit by an area light, and a text object behind the floor (which the export notes). POINT, SPOT, AREA, SUN: a white diffuse plane lit straight from
+# above by one light of that kind and a black world, seen from above (the units check: the
+# plane's centre has a known radiance in both engines).
+# The view transform is Standard, so an EXR holds Cycles' linear radiance.
+import argparse
+import os
+import sys
+
+import bpy
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import make_scene  # noqa: E402  (its helpers: materials, objects)
+
+
+def parse():
+    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    p = argparse.ArgumentParser(prog="make_export_scene.py")
+    p.add_argument("output")
+    p.add_argument("--scene", default="objects", choices=["objects", "POINT", "SPOT", "AREA", "SUN"])
+    p.add_argument("--width", type=int, default=64)
+    p.add_argument("--height", type=int, default=48)
+    p.add_argument("--samples", type=int, default=16)
+    return p.parse_args(argv)
+
+
+def material(name, color, roughness=0.5, metallic=0.0):
+    # No dielectric coat (Principled specular 0): the export does not carry it.
+    m = make_scene.material(name, color, roughness, metallic)
+    m.node_tree.nodes["Principled BSDF"].inputs["Specular"].default_value = \
+        0.0 if metallic == 0 else 0.5
+    return m
+
+
+add = make_scene.add
+
+
+def world(colour):
+    w = bpy.data.worlds.new("World")
+    w.use_nodes = True
+    w.node_tree.nodes["Background"].inputs["Color"].default_value = (*colour, 1)
+    bpy.context.scene.world = w
+
+
+def light(kind, location, energy, **kw):
+    bpy.ops.object.light_add(type=kind, location=location)
+    data = bpy.context.active_object.data
+    data.energy = energy
+    for key, value in kw.items():
+        setattr(data, key, value)
+
+
+def objects():
+    world((0.2, 0.3, 0.5))
+    add(bpy.ops.mesh.primitive_plane_add, material("Floor", (0.5, 0.5, 0.5), 0.8), size=20)
+    add(bpy.ops.mesh.primitive_uv_sphere_add, material("Red", (0.8, 0.05, 0.05), 0.6), True,
+        location=(-1.2, 0, 1), radius=1, segments=24, ring_count=12)
+    add(bpy.ops.mesh.primitive_uv_sphere_add, material("Metal", (0.9, 0.8, 0.6), 0.05, 1.0), True,
+        location=(1.3, 0.8, 0.8), radius=0.8, segments=24, ring_count=12)
+    add(bpy.ops.mesh.primitive_cube_add, material("Blue", (0.05, 0.1, 0.8), 0.6),
+        location=(0.6, -1.6, 0.5), size=1)
+    light("AREA", (-2, -3, 5), 800, size=2)
+    # A text object outside the view: the export cannot carry it and must say so.
+    bpy.ops.object.text_add(location=(0, 6, -3))
+    bpy.ops.object.camera_add(location=(0, -8, 3.5), rotation=(1.2, 0, 0))
+
+
+def one_light(kind):
+    world((0, 0, 0))
+    add(bpy.ops.mesh.primitive_plane_add, material("White", (1, 1, 1), 1.0), size=20)
+    if kind == "SUN":
+        light("SUN", (0, 0, 3), 2.0, angle=0)
+    elif kind == "AREA":
+        light("AREA", (0, 0, 3), 100, size=0.5)
+    else:
+        light(kind, (0, 0, 3), 100, shadow_soft_size=0)
+    bpy.ops.object.camera_add(location=(0, 0, 6), rotation=(0, 0, 0))
+
+
+def main():
+    a = parse()
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
+    scene.cycles.samples = a.samples
+    scene.cycles.use_adaptive_sampling = False
+    scene.cycles.use_denoising = False
+    scene.render.resolution_x, scene.render.resolution_y = a.width, a.height
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_depth = "32"
+    scene.view_settings.view_transform = "Standard"
+    scene.frame_start = scene.frame_end = scene.frame_current = 1
+    if a.scene == "objects":
+        objects()
+    else:
+        one_light(a.scene)
+    scene.camera = bpy.context.active_object
+    bpy.context.preferences.filepaths.save_version = 0
+    bpy.ops.wm.save_as_mainfile(filepath=a.output, compress=True)
+
+
+main()

@@ -1,0 +1,120 @@
+// The .blend -> .pov export (adapters/blender/blend_to_scene.py) end to end: Blender writes tiny
+// scenes (jobs/blender/make_export_scene.py), the export carries them to the built-in engine, and
+// the built-in path model's light matches Cycles' (the units), and its image Cycles' image.
+#include "adapters/process/process.h"
+#include "harness.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+
+using namespace e2e;
+using nlohmann::json;
+
+namespace {
+
+const fs::path kMakeScene = kSource / "jobs/blender/make_export_scene.py";
+const fs::path kExport = kSource / "adapters/blender/blend_to_scene.py";
+
+struct BlendExport : DispatcherTest {
+  void SetUp() override {
+    DispatcherTest::SetUp();
+    if (dispatcher::find_on_path("blender").empty()) GTEST_SKIP() << "blender is not installed";
+  }
+  // OUT.blend of make_export_scene.py's scene `kind`.
+  void make(const std::string& name, const std::string& kind, int width, int height,
+            int samples) {
+    Result made = run({"blender", "-b", "--factory-startup", "-noaudio", "--python",
+                       kMakeScene.string(), "--", (dir / (name + ".blend")).string(), "--scene",
+                       kind, "--width", std::to_string(width), "--height", std::to_string(height),
+                       "--samples", std::to_string(samples)},
+                      dir);
+    ASSERT_EQ(made.code, 0) << made.out << made.err;
+  }
+  // The mean of a centred square of `side` pixels of an image's first channel.
+  static double centre(const Image& img, int side) {
+    double sum = 0;
+    for (int y = (img.height - side) / 2; y < (img.height + side) / 2; ++y)
+      for (int x = (img.width - side) / 2; x < (img.width + side) / 2; ++x)
+        sum += img.pixels[(size_t(y) * img.width + x) * img.channels];
+    return sum / (side * side);
+  }
+  // A white plane under one light: Cycles' linear radiance at the centre against the path
+  // model's on the exported scene.
+  void light_agrees(const std::string& kind) {
+    SCOPED_TRACE(kind);
+    make(kind, kind, 16, 16, 64);
+    Result cycles = run({"blender", "-b", "-noaudio", "-Y", (dir / (kind + ".blend")).string(),
+                         "-o", (dir / (kind + "_cycles_#")).string(), "-F", "OPEN_EXR", "-x",
+                         "1", "-f", "1"},
+                        dir);
+    ASSERT_EQ(cycles.code, 0) << cycles.out << cycles.err;
+    Result exported = run({"blender", "-b", "-noaudio", "-Y", (dir / (kind + ".blend")).string(),
+                           "--python", kExport.string(), "--python-exit-code", "3", "--",
+                           dir.string(), kind, "16", "16"},
+                          dir);
+    ASSERT_EQ(exported.code, 0) << exported.out << exported.err;
+    Result built = render(0, {kind + ".pov", "--engine", "builtin", "--set", "builtin.model=path",
+                              "--spp", "256", "--width", "16", "--height", "16", "-o",
+                              kind + "_builtin.exr", "--no-report"});
+    ASSERT_EQ(built.code, 0) << built.err;
+    Image c = read_image(dir / (kind + "_cycles_1.exr"));
+    Image b = read_image(dir / (kind + "_builtin.exr"));
+    ASSERT_TRUE(c.ok() && b.ok());
+    const double vc = centre(c, 4), vb = centre(b, 4);
+    std::printf("%s light, white plane's centre: Cycles %.4f, built-in %.4f (ratio %.4f)\n",
+                kind.c_str(), vc, vb, vb / vc);
+    EXPECT_GT(vc, 0.05);
+    EXPECT_NEAR(vb / vc, 1.0, 0.03);
+  }
+};
+
+}  // namespace
+
+TEST_F(BlendExport, PointAndSpotLightUnitsMatchCycles) {
+  light_agrees("POINT");
+  light_agrees("SPOT");
+}
+
+TEST_F(BlendExport, AreaAndSunLightUnitsMatchCycles) {
+  light_agrees("AREA");
+  light_agrees("SUN");
+}
+
+TEST_F(BlendExport, CompareGetsTheColoursAndComesCloseToCycles) {
+  make("scene", "objects", 64, 48, 16);
+  Result r = run({kBinary.string(), "compare", "scene.blend", "--engines", "blender,builtin",
+                  "--spp", "32", "--width", "64", "--height", "48", "-o", "out"},
+                 dir);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  const std::string pov = slurp(dir / "out/scene.pov");
+  // Each object's Principled BSDF: the red sphere red, the metal a tinted mirror, the cube blue,
+  // the sky its colour.
+  EXPECT_NE(pov.find("pigment { rgb <0.8, 0.05, 0.05> } finish { ambient 0 diffuse 1 }"),
+            std::string::npos)
+      << pov.substr(0, 2000);
+  EXPECT_NE(pov.find("finish { ambient 0 diffuse 0 reflection rgb <0.9, 0.8, 0.6> }"),
+            std::string::npos);
+  EXPECT_NE(pov.find("pigment { rgb <0.05, 0.1, 0.8> }"), std::string::npos);
+  EXPECT_NE(pov.find("background { rgb <0.2, 0.3, 0.5> }"), std::string::npos);
+  EXPECT_NE(slurp(dir / "out/scene.notes.txt").find("'Text': a font object, not carried"),
+            std::string::npos);
+
+  json doc = json::parse(slurp(dir / "out/compare.json"));
+  const json* builtin = nullptr;
+  for (auto& row : doc["rows"])
+    if (row["engine"] == "builtin") builtin = &row;
+  ASSERT_TRUE(builtin) << doc.dump(1);
+  ASSERT_TRUE((*builtin)["ok"]) << builtin->dump();
+  // The export's notes reach the row.
+  bool noted = false;
+  for (auto& n : (*builtin)["notes"])
+    noted |= n.get<std::string>().find("'Text'") != std::string::npos;
+  EXPECT_TRUE(noted) << builtin->dump();
+  // Against Cycles (the common reference): 59.9/255 through render_povray at 64 samples;
+  // this export measured 8-10/255 at 32 samples, mostly noise and the area light that Cycles'
+  // mirror shows and the built-in engine's lights do not.
+  const double rmse = (*builtin)["common"]["rmse"].get<double>() * 255;
+  std::printf("built-in against Cycles on the exported scene: RMSE %.2f/255\n", rmse);
+  EXPECT_LT(rmse, 16.0);
+}
