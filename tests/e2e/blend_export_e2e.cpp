@@ -22,13 +22,12 @@ struct BlendExport : DispatcherTest {
     if (dispatcher::find_on_path("blender").empty()) GTEST_SKIP() << "blender is not installed";
   }
   // OUT.blend of make_export_scene.py's scene `kind`.
-  void make(const std::string& name, const std::string& kind, int width, int height,
-            int samples) {
-    Result made = run({"blender", "-b", "--factory-startup", "-noaudio", "--python",
-                       kMakeScene.string(), "--", (dir / (name + ".blend")).string(), "--scene",
-                       kind, "--width", std::to_string(width), "--height", std::to_string(height),
-                       "--samples", std::to_string(samples)},
-                      dir);
+  void make(const std::string& name, const std::string& kind, int width, int height, int samples) {
+    Result made = run(
+        {"blender", "-b", "--factory-startup", "-noaudio", "--python", kMakeScene.string(), "--",
+         (dir / (name + ".blend")).string(), "--scene", kind, "--width", std::to_string(width),
+         "--height", std::to_string(height), "--samples", std::to_string(samples)},
+        dir);
     ASSERT_EQ(made.code, 0) << made.out << made.err;
   }
   // The mean of a centred square of `side` pixels of an image's first channel.
@@ -44,19 +43,19 @@ struct BlendExport : DispatcherTest {
   void light_agrees(const std::string& kind) {
     SCOPED_TRACE(kind);
     make(kind, kind, 16, 16, 64);
-    Result cycles = run({"blender", "-b", "-noaudio", "-Y", (dir / (kind + ".blend")).string(),
-                         "-o", (dir / (kind + "_cycles_#")).string(), "-F", "OPEN_EXR", "-x",
-                         "1", "-f", "1"},
-                        dir);
+    Result cycles =
+        run({"blender", "-b", "-noaudio", "-Y", (dir / (kind + ".blend")).string(), "-o",
+             (dir / (kind + "_cycles_#")).string(), "-F", "OPEN_EXR", "-x", "1", "-f", "1"},
+            dir);
     ASSERT_EQ(cycles.code, 0) << cycles.out << cycles.err;
-    Result exported = run({"blender", "-b", "-noaudio", "-Y", (dir / (kind + ".blend")).string(),
-                           "--python", kExport.string(), "--python-exit-code", "3", "--",
-                           dir.string(), kind, "16", "16"},
-                          dir);
+    Result exported =
+        run({"blender", "-b", "-noaudio", "-Y", (dir / (kind + ".blend")).string(), "--python",
+             kExport.string(), "--python-exit-code", "3", "--", dir.string(), kind, "16", "16"},
+            dir);
     ASSERT_EQ(exported.code, 0) << exported.out << exported.err;
-    Result built = render(0, {kind + ".pov", "--engine", "builtin", "--set", "builtin.model=path",
-                              "--spp", "256", "--width", "16", "--height", "16", "-o",
-                              kind + "_builtin.exr", "--no-report"});
+    Result built = render(
+        0, {kind + ".pov", "--engine", "builtin", "--set", "builtin.model=path", "--spp", "256",
+            "--width", "16", "--height", "16", "-o", kind + "_builtin.exr", "--no-report"});
     ASSERT_EQ(built.code, 0) << built.err;
     Image c = read_image(dir / (kind + "_cycles_1.exr"));
     Image b = read_image(dir / (kind + "_builtin.exr"));
