@@ -4,9 +4,10 @@
 #       [--scene objects|POINT|SPOT|AREA|SUN] [--width 64] [--height 48] [--samples 16]
 #
 # objects: a red diffuse sphere, a metallic sphere, a blue cube and a grey floor under a sky
-# colour, lit by an area light, and a text object behind the floor (which the export notes). POINT, SPOT, AREA, SUN: a white diffuse plane lit straight from
-# above by one light of that kind and a black world, seen from above (the units check: the
-# plane's centre has a known radiance in both engines).
+# colour, lit by an area light, and a text object behind the floor (which the export notes).
+# POINT, SPOT, AREA, SUN: a white diffuse plane lit straight from above by one light of that
+# kind and a black world, seen from above (the units check: the plane's centre has a known
+# radiance in both engines).
 # The view transform is Standard, so an EXR holds Cycles' linear radiance.
 import argparse
 import os
