@@ -19,7 +19,8 @@ const fs::path kExport = kSource / "adapters/blender/blend_to_scene.py";
 struct BlendExport : DispatcherTest {
   void SetUp() override {
     DispatcherTest::SetUp();
-    if (dispatcher::find_on_path("blender").empty()) GTEST_SKIP() << "blender is not installed";
+    if (dispatcher::find_on_path("blender").empty())
+      FAIL() << "blender is not installed (scripts/setup installs it)";
   }
   // OUT.blend of make_export_scene.py's scene `kind`.
   void make(const std::string& name, const std::string& kind, int width, int height, int samples) {

@@ -527,7 +527,7 @@ void write_test_texture(const fs::path& p) {
 }  // namespace
 
 TEST_F(Agreement, ClassicModelMatchesPovrayOnTheCorpus) {
-  if (!have("povray")) GTEST_SKIP() << "povray is not installed";
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
   write("lang_parts.inc", kLangPartsInc);
   write("camera_parts.inc", kCameraPartsInc);
   write_test_texture(dir / "tex.png");
@@ -588,7 +588,7 @@ const Example kExamples[] = {
 };
 
 TEST_F(Agreement, PovRaysOwnExampleScenesAgreeWithinTheirBounds) {
-  if (!have("povray")) GTEST_SKIP() << "povray is not installed";
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
   const fs::path root = "/usr/share/doc/povray/examples";
   if (!fs::exists(dir / "none.ini")) write("none.ini", "");
   std::printf("\n%-44s %10s %10s  %s\n", "example", "RMSE", "bound", "why");
@@ -613,7 +613,7 @@ TEST_F(Agreement, PovRaysOwnExampleScenesAgreeWithinTheirBounds) {
 
 // The classic model is split like the path model: tiles across ranks change no pixel.
 TEST_F(Agreement, ClassicModelUnderMpirunIsTheSameImage) {
-  if (!have("povray")) GTEST_SKIP() << "povray is not installed";
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
   for (const Scene& s : kScenes) {
     if (std::string(s.name) != "csg") continue;
     write("csg.pov", s.text);
@@ -634,7 +634,8 @@ TEST_F(Agreement, ClassicModelUnderMpirunIsTheSameImage) {
 // Blender's bundled exporter: a generated .blend (cubes, spheres, a camera, a point light,
 // coloured and mirror materials) exported to .pov, rendered by both engines.
 TEST_F(Agreement, BlenderExportRendersAndAgrees) {
-  if (!have("povray") || !have("blender")) GTEST_SKIP() << "povray or blender is not installed";
+  if (!have("povray") || !have("blender"))
+    FAIL() << "povray or blender is not installed (scripts/setup installs it)";
   write("make_scene.py", R"PY(
 import bpy, sys
 import addon_utils

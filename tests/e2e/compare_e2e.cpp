@@ -55,7 +55,7 @@ struct Compare : DispatcherTest {
 }  // namespace
 
 TEST_F(Compare, PovSceneThroughBuiltinAndPovrayOnThreeRanks) {
-  if (!have("povray")) GTEST_SKIP() << "povray is not installed";
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
   write("s.pov", kScene);
   Result r = compare(3, {"s.pov", "--engines", "builtin,povray,blender", "--sweep",
                          "builtin.spp=1,4,16", "--sweep", "povray.antialias=off,0.3,0.1", "--width",
@@ -110,7 +110,7 @@ TEST_F(Compare, PovSceneThroughBuiltinAndPovrayOnThreeRanks) {
 }
 
 TEST_F(Compare, PageLoadsInChromiumWithEveryImage) {
-  if (!have("chromium")) GTEST_SKIP() << "chromium is not installed";
+  if (!have("chromium")) FAIL() << "chromium is not installed (scripts/setup installs it)";
   write("s.pov", kScene);
   Result r = compare(0, {"s.pov", "--engines", "builtin", "--sweep", "builtin.spp=1,2,8", "--width",
                          "48", "--height", "32", "-o", "out"});
@@ -138,7 +138,7 @@ TEST_F(Compare, PageLoadsInChromiumWithEveryImage) {
 }
 
 TEST_F(Compare, AnEngineThatRefusesTheSceneGetsItsRow) {
-  if (!have("povray")) GTEST_SKIP() << "povray is not installed";
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
   write("blob.pov",
         std::string(kScene) +
             "blob { threshold 0.5 sphere { <-1.5, 0.5, 0>, 0.6, 1 } pigment { rgb 1 } }\n");
@@ -157,7 +157,7 @@ TEST_F(Compare, AnEngineThatRefusesTheSceneGetsItsRow) {
 }
 
 TEST_F(Compare, AFatalErrorOnABucketEndsThatRunOnEveryRank) {
-  if (!have("povray")) GTEST_SKIP() << "povray is not installed";
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
   // POV-Ray fails on its first bucket (a parse error is fatal), the built-in engine at prepare;
   // each becomes its row and the ranks go on to the next run.
   write("broken.pov", std::string(kScene) + "sphere { <0, 1, 0>, 0.5 pigment { rgb 1 }\n");
@@ -208,7 +208,8 @@ TEST_F(Compare, BuiltinPrefixImagesEqualSeparateRenders) {
 }
 
 TEST_F(Compare, BlendThroughBlenderAndThroughItsPovExport) {
-  if (!have("povray") || !have("blender")) GTEST_SKIP() << "povray or blender is not installed";
+  if (!have("povray") || !have("blender"))
+    FAIL() << "povray or blender is not installed (scripts/setup installs it)";
   Result made =
       run({"blender", "-b", "--factory-startup", "-noaudio", "--python", kMakeScene.string(), "--",
            (dir / "scene.blend").string(), "--width", "64", "--height", "48", "--frames", "1"},

@@ -1,5 +1,5 @@
 // The scene's colour management on display-referred output, with Blender's own OCIO config
-// (skipped where Blender is not installed). blender_corpus_e2e.cpp holds it to Blender's files.
+// (a failure where Blender is not installed). blender_corpus_e2e.cpp holds it to Blender's files.
 #include "dispatcher/run/display.h"
 
 #include <gtest/gtest.h>
@@ -29,7 +29,8 @@ std::string error_of(const DisplayTransform& t) {
 }
 
 #define NEEDS_BLENDERS_CONFIG() \
-  if (!fs::exists(kConfig)) GTEST_SKIP() << kConfig << " is not installed"
+  if (!fs::exists(kConfig))     \
+  FAIL() << kConfig << " is not installed (scripts/setup installs blender)"
 
 }  // namespace
 
