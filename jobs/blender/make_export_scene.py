@@ -5,6 +5,8 @@
 #
 # objects: a red diffuse sphere, a metallic sphere, a blue cube and a grey floor under a sky
 # colour, lit by an area light, and a text object behind the floor (which the export notes).
+# lens: a glass sphere on a floor before an emitting panel, seen through a lens with depth of
+# field.
 # POINT, SPOT, AREA, SUN: a white diffuse plane lit straight from above by one light of that
 # kind and a black world, seen from above (the units check: the plane's centre has a known
 # radiance in both engines).
@@ -23,7 +25,8 @@ def parse():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     p = argparse.ArgumentParser(prog="make_export_scene.py")
     p.add_argument("output")
-    p.add_argument("--scene", default="objects", choices=["objects", "POINT", "SPOT", "AREA", "SUN"])
+    p.add_argument("--scene", default="objects",
+                   choices=["objects", "lens", "POINT", "SPOT", "AREA", "SUN"])
     p.add_argument("--width", type=int, default=64)
     p.add_argument("--height", type=int, default=48)
     p.add_argument("--samples", type=int, default=16)
@@ -71,6 +74,27 @@ def objects():
     bpy.ops.object.camera_add(location=(0, -8, 3.5), rotation=(1.2, 0, 0))
 
 
+def lens():
+    world((0.05, 0.05, 0.05))
+    add(bpy.ops.mesh.primitive_plane_add, material("Floor", (0.6, 0.6, 0.6), 0.8), size=20)
+    glass = material("Glass", (1, 1, 1), 0.0)
+    bsdf = glass.node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Transmission"].default_value = 1.0
+    bsdf.inputs["IOR"].default_value = 1.5
+    add(bpy.ops.mesh.primitive_uv_sphere_add, glass, True, location=(0, 0, 1), radius=1,
+        segments=32, ring_count=16)
+    panel = make_scene.material("Panel", (0, 0, 0), 1.0, emission=(1.0, 0.9, 0.7))
+    panel.node_tree.nodes["Principled BSDF"].inputs["Specular"].default_value = 0.0
+    add(bpy.ops.mesh.primitive_plane_add, panel, location=(0, 4, 2), rotation=(1.5708, 0, 0),
+        size=3)
+    light("AREA", (-2, -3, 5), 500, size=2)
+    bpy.ops.object.camera_add(location=(0, -8, 3), rotation=(1.25, 0, 0))
+    camera = bpy.context.active_object.data
+    camera.dof.use_dof = True
+    camera.dof.focus_distance = 8.0
+    camera.dof.aperture_fstop = 1.0
+
+
 def one_light(kind):
     world((0, 0, 0))
     add(bpy.ops.mesh.primitive_plane_add, material("White", (1, 1, 1), 1.0), size=20)
@@ -100,6 +124,8 @@ def main():
     scene.frame_start = scene.frame_end = scene.frame_current = 1
     if a.scene == "objects":
         objects()
+    elif a.scene == "lens":
+        lens()
     else:
         one_light(a.scene)
     scene.camera = bpy.context.active_object

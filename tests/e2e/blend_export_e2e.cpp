@@ -118,3 +118,32 @@ TEST_F(BlendExport, CompareGetsTheColoursAndComesCloseToCycles) {
   std::printf("built-in against Cycles on the exported scene: RMSE %.2f/255\n", rmse);
   EXPECT_LT(rmse, 16.0);
 }
+
+// The lens, a dielectric and an emitter: depth of field from the camera's f-stop and focus
+// distance, a glass sphere with its IOR, an emitting panel with its strength.
+TEST_F(BlendExport, DepthOfFieldGlassAndEmissionReachTheBuiltInEngine) {
+  make("lens", "lens", 64, 48, 32);
+  Result r = run({kBinary.string(), "compare", "lens.blend", "--engines", "blender,builtin",
+                  "--spp", "32", "--width", "64", "--height", "48", "-o", "out"},
+                 dir);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  const std::string pov = slurp(dir / "out/lens.pov");
+  // 50 mm at f/1: a lens 50 mm across; the focus 8 m along the view, on the glass sphere.
+  EXPECT_NE(pov.find("aperture 0.05\n"), std::string::npos) << pov.substr(0, 800);
+  EXPECT_NE(pov.find("focal_point <0, 0.477421, -0.408123>"), std::string::npos);
+  EXPECT_NE(pov.find("pigment { rgbf <1, 1, 1, 1> } finish { ambient 0 diffuse 0 } } interior { "
+                     "ior 1.5 }"),
+            std::string::npos);
+  EXPECT_NE(pov.find("pigment { rgb <1, 0.9, 0.7> } finish { ambient 0 emission 4 diffuse 0 }"),
+            std::string::npos);
+  json doc = json::parse(slurp(dir / "out/compare.json"));
+  for (auto& row : doc["rows"]) {
+    if (row["engine"] != "builtin") continue;
+    ASSERT_TRUE(row["ok"]) << row.dump();
+    // Measured 13.3/255 against Cycles at 32 samples each (noise, and refraction through a
+    // tessellated sphere: 32 segments).
+    const double rmse = row["common"]["rmse"].get<double>() * 255;
+    std::printf("built-in against Cycles, lens scene: RMSE %.2f/255\n", rmse);
+    EXPECT_LT(rmse, 20.0);
+  }
+}
