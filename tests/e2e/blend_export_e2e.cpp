@@ -31,6 +31,15 @@ struct BlendExport : DispatcherTest {
         dir);
     ASSERT_EQ(made.code, 0) << made.out << made.err;
   }
+  // `dispatcher compare NAME.blend --engines blender,builtin` at 64x48, 32 samples, into out/;
+  // returns the exported .pov.
+  std::string compare(const std::string& name) {
+    Result r = run({kBinary.string(), "compare", name + ".blend", "--engines", "blender,builtin",
+                    "--spp", "32", "--width", "64", "--height", "48", "-o", "out"},
+                   dir);
+    EXPECT_EQ(r.code, 0) << r.out << r.err;
+    return slurp(dir / "out" / (name + ".pov"));
+  }
   // The mean of a centred square of `side` pixels of an image's first channel.
   static double centre(const Image& img, int side) {
     double sum = 0;
@@ -83,11 +92,8 @@ TEST_F(BlendExport, AreaAndSunLightUnitsMatchCycles) {
 
 TEST_F(BlendExport, CompareGetsTheColoursAndComesCloseToCycles) {
   make("scene", "objects", 64, 48, 16);
-  Result r = run({kBinary.string(), "compare", "scene.blend", "--engines", "blender,builtin",
-                  "--spp", "32", "--width", "64", "--height", "48", "-o", "out"},
-                 dir);
-  ASSERT_EQ(r.code, 0) << r.out << r.err;
-  const std::string pov = slurp(dir / "out/scene.pov");
+  const std::string pov = compare("scene");
+  ASSERT_FALSE(HasFailure());
   // Each object's Principled BSDF: the red sphere red, the metal a tinted mirror, the cube blue,
   // the sky its colour.
   EXPECT_NE(pov.find("pigment { rgb <0.8, 0.05, 0.05> } finish { ambient 0 diffuse 1 }"),
@@ -123,11 +129,8 @@ TEST_F(BlendExport, CompareGetsTheColoursAndComesCloseToCycles) {
 // distance, a glass sphere with its IOR, an emitting panel with its strength.
 TEST_F(BlendExport, DepthOfFieldGlassAndEmissionReachTheBuiltInEngine) {
   make("lens", "lens", 64, 48, 32);
-  Result r = run({kBinary.string(), "compare", "lens.blend", "--engines", "blender,builtin",
-                  "--spp", "32", "--width", "64", "--height", "48", "-o", "out"},
-                 dir);
-  ASSERT_EQ(r.code, 0) << r.out << r.err;
-  const std::string pov = slurp(dir / "out/lens.pov");
+  const std::string pov = compare("lens");
+  ASSERT_FALSE(HasFailure());
   // 50 mm at f/1: a lens 50 mm across; the focus 8 m along the view, on the glass sphere.
   EXPECT_NE(pov.find("aperture 0.05\n"), std::string::npos) << pov.substr(0, 800);
   EXPECT_NE(pov.find("focal_point <0, 0.477421, -0.408123>"), std::string::npos);
