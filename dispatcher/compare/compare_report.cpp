@@ -7,6 +7,7 @@
 #include "dispatcher/run/film.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include <unistd.h>
@@ -50,12 +51,6 @@ std::string csv_field(const std::string& s) {
   std::string out = "\"";
   for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c == '\n' ? ' ' : c);
   return out + "\"";
-}
-
-std::string joined(const std::vector<std::string>& parts, const std::string& separator) {
-  std::string out;
-  for (size_t i = 0; i < parts.size(); ++i) out += (i ? separator : "") + parts[i];
-  return out;
 }
 
 json metrics_json(const std::optional<ImageMetrics>& m) {
@@ -270,7 +265,8 @@ std::vector<std::string> write_compare_report(const CompareResult& result, const
         << "," << r.derived_time << "," << r.prefix << "," << r.own_reference << ","
         << r.common_reference << "," << r.pareto << metric_fields(r.own) << metric_fields(r.common)
         << "," << efficiency_text(r, false) << "," << efficiency_text(r, true) << "," << r.image
-        << "," << r.heat_map << "," << csv_field(joined(r.notes, "; ")) << "\n";
+        << "," << r.heat_map << "," << csv_field(fmt::format("{}", fmt::join(r.notes, "; ")))
+        << "\n";
   write_text(dir / "compare.csv", csv.str());
   written.push_back((dir / "compare.csv").string());
 

@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <optional>
 
 namespace dispatcher {
 namespace fs = std::filesystem;
@@ -41,28 +42,28 @@ bool has_alpha(png_structp png, png_infop info) {
          png_get_valid(png, info, PNG_INFO_tRNS);
 }
 
-// Null when the file has alpha (left to OpenImageIO, see the header).
-std::unique_ptr<DecodedImage> read_png(const fs::path& path, std::FILE* file) {
+// Nothing when the file has alpha (left to OpenImageIO, see the header).
+std::optional<DecodedImage> read_png(const fs::path& path, std::FILE* file) {
   PngReader r;
   r.png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &r, png_failed, png_warned);
   if (!r.png) throw Error(path.string() + ": cannot read the PNG: out of memory");
   r.info = png_create_info_struct(r.png);
   if (!r.info) throw Error(path.string() + ": cannot read the PNG: out of memory");
-  auto img = std::make_unique<DecodedImage>();
+  DecodedImage img;
   std::vector<png_byte> bytes;
   std::vector<png_bytep> rows;
   if (setjmp(png_jmpbuf(r.png))) throw Error(path.string() + ": cannot read the PNG: " + r.message);
   png_init_io(r.png, file);
   png_set_user_limits(r.png, 1 << 16, 1 << 16);
   png_read_info(r.png, r.info);
-  if (has_alpha(r.png, r.info)) return nullptr;
+  if (has_alpha(r.png, r.info)) return std::nullopt;
   png_set_expand(r.png);  // palette to RGB, grey below 8 bits to 8
   png_set_interlace_handling(r.png);
   png_read_update_info(r.png, r.info);
   const int w = int(png_get_image_width(r.png, r.info));
   const int h = int(png_get_image_height(r.png, r.info));
   const int n = png_get_channels(r.png, r.info), bits = png_get_bit_depth(r.png, r.info);
-  if (static_cast<long long>(w) * h > 64LL * 1024 * 1024)
+  if (static_cast<long long>(w) * h > kMaxImagePixels)
     throw Error(fmt::format("{}: a {}x{} PNG is too large", path.string(), w, h));
   const size_t stride = png_get_rowbytes(r.png, r.info);
   bytes.resize(stride * size_t(h));
@@ -70,15 +71,15 @@ std::unique_ptr<DecodedImage> read_png(const fs::path& path, std::FILE* file) {
   for (int y = 0; y < h; ++y) rows[size_t(y)] = bytes.data() + stride * size_t(y);
   png_read_image(r.png, rows.data());
   png_read_end(r.png, nullptr);
-  img->width = w, img->height = h, img->channels = n;
-  img->channel_names =
+  img.width = w, img.height = h, img.channels = n;
+  img.channel_names =
       n == 1 ? std::vector<std::string>{"Y"} : std::vector<std::string>{"R", "G", "B"};
-  img->pixels.resize(size_t(w) * h * n);
-  const size_t values = img->pixels.size();
+  img.pixels.resize(size_t(w) * h * n);
+  const size_t values = img.pixels.size();
   // Times the reciprocal, as OpenImageIO converts: the same floats to the last bit.
   for (size_t i = 0; i < values; ++i)
-    img->pixels[i] = bits == 16 ? float((bytes[2 * i] << 8) | bytes[2 * i + 1]) * (1.f / 65535)
-                                : float(bytes[i]) * (1.f / 255);
+    img.pixels[i] = bits == 16 ? float((bytes[2 * i] << 8) | bytes[2 * i + 1]) * (1.f / 65535)
+                               : float(bytes[i]) * (1.f / 255);
   return img;
 }
 
@@ -88,7 +89,7 @@ DecodedImage read_exr(const fs::path& path) {
     Imf::InputFile file(path.c_str());
     const Imath::Box2i window = file.header().dataWindow();
     const int w = window.max.x - window.min.x + 1, h = window.max.y - window.min.y + 1;
-    if (w <= 0 || h <= 0 || static_cast<long long>(w) * h > 64LL * 1024 * 1024)
+    if (w <= 0 || h <= 0 || static_cast<long long>(w) * h > kMaxImagePixels)
       throw Error(fmt::format("{}: an EXR of {}x{} pixels cannot be read", path.string(), w, h));
     DecodedImage img;
     img.width = w, img.height = h, img.float_file = true;

@@ -10,6 +10,9 @@
 
 namespace dispatcher {
 
+// The most pixels an image may have to be read (a larger one is refused, not allocated).
+constexpr long long kMaxImagePixels = 64LL * 1024 * 1024;
+
 struct DecodedImage {
   int width = 0, height = 0, channels = 0;
   std::vector<float> pixels;               // row-major from the top row, `channels` per pixel

@@ -12,7 +12,7 @@ extern "C" dispatcher::DecodedImage dispatcher_read_image_with_oiio(
   if (!in) throw Error(path.string() + ": cannot read the image: " + OIIO::geterror());
   const OIIO::ImageSpec& spec = in->spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels < 1 ||
-      static_cast<long long>(spec.width) * spec.height > 64LL * 1024 * 1024)
+      static_cast<long long>(spec.width) * spec.height > dispatcher::kMaxImagePixels)
     throw Error(fmt::format("{}: an image of {}x{} pixels and {} channel(s) cannot be read",
                             path.string(), spec.width, spec.height, spec.nchannels));
   dispatcher::DecodedImage img;
