@@ -64,16 +64,15 @@ target_link_libraries(dispatcher_base PUBLIC fmt::fmt Threads::Threads PNG::PNG 
 target_compile_definitions(dispatcher_base PRIVATE
   DISPATCHER_OIIO_MODULE_INSTALLED="${CMAKE_INSTALL_FULL_LIBDIR}/dispatcher/dispatcher_oiio.so")
 
+# The built-in engine traces large meshes with Embree (adapters/builtin/geometry/embree_triangles.h).
+find_package(embree 3 REQUIRED)
 add_subdirectory(adapters)
 add_subdirectory(dispatcher)
 
-# The tracing benchmark compares our BVH with Embree's on the same rays (scripts/bench-tracer);
-# Embree is needed for it only.
-find_package(embree 3 QUIET)
-if(embree_FOUND)
-  add_executable(bench_tracer tests/bench/bench_tracer.cpp)
-  target_link_libraries(bench_tracer PRIVATE dispatcher_builtin embree)
-endif()
+# The tracing benchmark compares the built-in engine's tracing with Embree's on the same rays
+# (scripts/bench-tracer).
+add_executable(bench_tracer tests/bench/bench_tracer.cpp)
+target_link_libraries(bench_tracer PRIVATE dispatcher_builtin embree)
 
 if(DISPATCHER_FUZZ)
   add_subdirectory(tests/fuzz)

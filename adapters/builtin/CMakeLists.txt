@@ -3,6 +3,7 @@
 add_library(dispatcher_builtin STATIC
   builtin_engine.cpp
   geometry/bvh.cpp
+  geometry/embree_triangles.cpp
   render/camera.cpp
   render/classic.cpp
   geometry/csg.cpp
@@ -32,7 +33,7 @@ add_library(dispatcher_builtin STATIC
 target_include_directories(dispatcher_builtin PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_features(dispatcher_builtin PUBLIC cxx_std_20)
 find_package(Freetype REQUIRED)
-target_link_libraries(dispatcher_builtin PUBLIC dispatcher_base Threads::Threads PRIVATE Freetype::Freetype)
+target_link_libraries(dispatcher_builtin PUBLIC dispatcher_base Threads::Threads PRIVATE Freetype::Freetype embree)
 
 # OFF compiles the path integrator without lens, area-light points, transparency, emitter
 # sampling, photon map and clamp (scripts/bench-features measures a plain scene against it).

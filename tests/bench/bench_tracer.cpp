@@ -1,7 +1,8 @@
 // Tracing speed of the built-in engine against Embree's on the same triangles and the same
 // rays: camera rays (coherent), shadow rays to a point light (any hit) and cosine-distributed
 // diffuse rays from the camera hits (incoherent), one thread and all cores. Prints Mrays/s,
-// the ratio ours/Embree, build times and how often the two agree on hit, miss and distance.
+// the ratio ours/Embree, build times and how often the two agree on hit, miss and distance;
+// and the engine's own BVH on one thread (what it traces meshes with when Embree does not).
 //   bench_tracer [--cells N] [--width W] [--height H] [--repeat R]
 #include "adapters/builtin/render/sampling.h"
 #include "adapters/builtin/render/world.h"
@@ -120,61 +121,6 @@ double run(int threads, std::size_t count, const std::function<bool(std::size_t)
   return now() - t0;
 }
 
-// Embree's BVH over our triangles as user geometry, each candidate tested with the engine's
-// double-precision watertight test on the double ray: what taking Embree's traversal while
-// keeping our intersection would give. The context carries the double ray.
-struct HybridContext {
-  RTCIntersectContext base;  // first: Embree passes &base to the callbacks
-  const Ray* ray = nullptr;
-  double tmax = kInfinity;
-};
-
-struct HybridMesh {
-  std::vector<Vec3> a, b, c;
-};
-
-void hybrid_bounds(const RTCBoundsFunctionArguments* args) {
-  const auto* mesh = static_cast<const HybridMesh*>(args->geometryUserPtr);
-  const unsigned i = args->primID;
-  Bounds box;
-  box.extend(mesh->a[i]);
-  box.extend(mesh->b[i]);
-  box.extend(mesh->c[i]);
-  RTCBounds* out = args->bounds_o;
-  out->lower_x = round_down(box.lo.x);
-  out->lower_y = round_down(box.lo.y);
-  out->lower_z = round_down(box.lo.z);
-  out->upper_x = round_up(box.hi.x);
-  out->upper_y = round_up(box.hi.y);
-  out->upper_z = round_up(box.hi.z);
-}
-
-void hybrid_intersect(const RTCIntersectFunctionNArguments* args) {
-  if (args->valid[0] != -1) return;
-  const auto* mesh = static_cast<const HybridMesh*>(args->geometryUserPtr);
-  auto* context = reinterpret_cast<HybridContext*>(args->context);
-  const unsigned i = args->primID;
-  const double t = intersect_triangle(mesh->a[i], mesh->b[i], mesh->c[i], context->ray->o,
-                                      context->ray->d, 0, context->tmax);
-  if (!(t < context->tmax)) return;
-  context->tmax = t;
-  auto* rh = reinterpret_cast<RTCRayHit*>(args->rayhit);
-  rh->ray.tfar = round_up(t);
-  rh->hit.geomID = args->geomID;
-  rh->hit.primID = i;
-}
-
-void hybrid_occluded(const RTCOccludedFunctionNArguments* args) {
-  if (args->valid[0] != -1) return;
-  const auto* mesh = static_cast<const HybridMesh*>(args->geometryUserPtr);
-  auto* context = reinterpret_cast<HybridContext*>(args->context);
-  const unsigned i = args->primID;
-  if (intersect_triangle(mesh->a[i], mesh->b[i], mesh->c[i], context->ray->o, context->ray->d, 0,
-                         context->tmax) < context->tmax) {
-    reinterpret_cast<RTCRay*>(args->ray)->tfar = -std::numeric_limits<float>::infinity();
-  }
-}
-
 struct Options {
   int cells = 710;  // 2 * 710^2 = 1,008,200 triangles
   int width = 640, height = 480;
@@ -264,29 +210,14 @@ int main(int argc, char** argv) {
   rtcCommitScene(escene);
   const double embree_build = now() - t0;
 
-  HybridMesh hybrid_mesh;
-  for (const MeshData::Triangle& t : mesh->triangles) {
-    hybrid_mesh.a.push_back(mesh->vertices[t.v[0]]);
-    hybrid_mesh.b.push_back(mesh->vertices[t.v[1]]);
-    hybrid_mesh.c.push_back(mesh->vertices[t.v[2]]);
-  }
   t0 = now();
-  RTCScene hscene = rtcNewScene(device);
-  RTCGeometry user = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
-  rtcSetGeometryUserPrimitiveCount(user, static_cast<unsigned>(mesh->triangles.size()));
-  rtcSetGeometryUserData(user, &hybrid_mesh);
-  rtcSetGeometryBoundsFunction(user, hybrid_bounds, &hybrid_mesh);
-  rtcSetGeometryIntersectFunction(user, hybrid_intersect);
-  rtcSetGeometryOccludedFunction(user, hybrid_occluded);
-  rtcCommitGeometry(user);
-  rtcAttachGeometry(hscene, user);
-  rtcReleaseGeometry(user);
-  rtcCommitScene(hscene);
-  const double hybrid_build = now() - t0;
+  const World own(scene, opt.width, opt.height, MeshTracing::OwnBvh);
+  const double own_build = now() - t0;
   std::printf(
-      "build: ours %.2fs (World: triangles and BVH, 1 thread), Embree %.2fs, Embree over our "
-      "triangles %.2fs (%d threads)\n",
-      our_build, embree_build, hybrid_build, cores);
+      "build: ours %.2fs (World: triangles, Embree's tree over them%s), Embree %.2fs (%d "
+      "threads), our own BVH %.2fs (1 thread)\n",
+      our_build, world.embree_traces_triangles() ? "" : " NOT USED", embree_build, cores,
+      own_build);
 
   // Camera rays: a pinhole above one corner of the terrain, looking across it.
   const Vec3 eye(-11, 3.5, -11), target(2, -0.5, 2);
@@ -332,15 +263,15 @@ int main(int argc, char** argv) {
 
   std::printf("\n%-8s %8s %8s | %14s %14s %6s | %14s %14s %6s | %7s | %14s %6s\n", "rays", "count",
               "agree", "ours 1 thread", "Embree 1 thr", "ratio", "ours all", "Embree all", "ratio",
-              "scaling", "hybrid 1 thr", "ratio");
+              "scaling", "own BVH 1 thr", "ratio");
   auto report = [&](const char* name, std::size_t count, double agree,
                     const std::function<bool(std::size_t)>& ours,
                     const std::function<bool(std::size_t)>& embree,
-                    const std::function<bool(std::size_t)>& hybrid) {
-    // [ours, Embree, hybrid][1 thread, all cores]: the best of `repeat` runs, taken in turns
-    // so that all see the same load from elsewhere (the hybrid on one thread only).
+                    const std::function<bool(std::size_t)>& own_bvh) {
+    // [ours, Embree, our own BVH][1 thread, all cores]: the best of `repeat` runs, taken in
+    // turns so that all see the same load from elsewhere (the own BVH on one thread only).
     double rate[3][2] = {{0, 0}, {0, 0}, {0, 0}};
-    const std::function<bool(std::size_t)>* bodies[3] = {&ours, &embree, &hybrid};
+    const std::function<bool(std::size_t)>* bodies[3] = {&ours, &embree, &own_bvh};
     for (int r = 0; r < opt.repeat; ++r) {
       for (int c = 0; c < 2; ++c) {
         for (int who = 0; who < (c == 0 ? 3 : 2); ++who) {
@@ -387,12 +318,8 @@ int main(int argc, char** argv) {
           return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
         },
         [&](std::size_t i) {
-          HybridContext ctx;
-          rtcInitIntersectContext(&ctx.base);
-          ctx.ray = &rays[i];
-          RTCRayHit rh = embree_ray(rays[i], kInfinity);
-          rtcIntersect1(hscene, &ctx.base, &rh);
-          return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+          Hit h;
+          return own.intersect(rays[i], kInfinity, h);
         });
   };
 
@@ -423,17 +350,7 @@ int main(int argc, char** argv) {
         return embree_shadow(shadow_rays[i], ctx);
       },
       [&](std::size_t i) {
-        const ShadowRay& s = shadow_rays[i];
-        const Vec3 d = s.to - s.from;
-        const double dist = length(d);
-        const Ray ray{s.from, d / dist};
-        HybridContext ctx;
-        rtcInitIntersectContext(&ctx.base);
-        ctx.ray = &ray;
-        ctx.tmax = dist;
-        RTCRayHit rh = embree_ray(ray, dist);
-        rtcOccluded1(hscene, &ctx.base, &rh.ray);
-        return rh.ray.tfar < 0;
+        return own.visibility(shadow_rays[i].from, shadow_rays[i].to).is_black();
       });
 
   nearest("diffuse", diffuse_rays);
@@ -444,10 +361,9 @@ int main(int argc, char** argv) {
   std::printf("1 thread: rays per second of thread CPU time; all cores: per second of wall time\n");
   std::printf("agree: hit or miss the same and, for hits, distance within 1e-4 relative\n");
   std::printf(
-      "hybrid: Embree's BVH over our triangles (user geometry) with our double-precision "
-      "test; ratio against Embree\n");
+      "ours: the engine's World (Embree proposes, the double-precision test decides); own BVH: "
+      "the same World with MeshTracing::OwnBvh; ratios against Embree\n");
 
-  rtcReleaseScene(hscene);
   rtcReleaseScene(escene);
   rtcReleaseDevice(device);
   return 0;

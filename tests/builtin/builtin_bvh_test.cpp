@@ -243,10 +243,10 @@ TEST(BuiltinBVH, CompactTrianglesKeepFlagsAndReportTheirPrimitive) {
   EXPECT_EQ(hidden, 1);
 }
 
-// The World over a parsed mesh2: nearest hits and shadows the same as testing every triangle.
-TEST(BuiltinBVH, WorldMeshMatchesBruteForce) {
+// A height field of n x n quads as a mesh2 (heights 0.2 sin 5x cos 4z over [-1, 1]^2), with
+// `modifiers` in the mesh2; the number of triangles in `count`.
+std::string height_field_mesh2(int n, int& count, const std::string& modifiers = "") {
   std::string vertices, faces;
-  const int n = 24;
   for (int j = 0; j <= n; ++j) {
     for (int i = 0; i <= n; ++i) {
       const double x = 2.0 * i / n - 1, z = 2.0 * j / n - 1;
@@ -255,7 +255,7 @@ TEST(BuiltinBVH, WorldMeshMatchesBruteForce) {
                   std::to_string(z) + ">";
     }
   }
-  int count = 0;
+  count = 0;
   for (int j = 0; j < n; ++j) {
     for (int i = 0; i < n; ++i) {
       const int v = j * (n + 1) + i;
@@ -266,15 +266,24 @@ TEST(BuiltinBVH, WorldMeshMatchesBruteForce) {
       count += 2;
     }
   }
-  const std::string text =
-      "camera { location <0, 2, -3> look_at 0 }\nlight_source { <2, 4, -2> rgb 1 }\n"
-      "mesh2 { vertex_vectors { " +
-      std::to_string((n + 1) * (n + 1)) + ",\n" + vertices + "} face_indices { " +
-      std::to_string(count) + ",\n" + faces + "} pigment { rgb 1 } }\n";
+  return "camera { location <0, 2, -3> look_at 0 }\nlight_source { <2, 4, -2> rgb 1 }\n"
+         "mesh2 { vertex_vectors { " +
+         std::to_string((n + 1) * (n + 1)) + ",\n" + vertices + "} face_indices { " +
+         std::to_string(count) + ",\n" + faces + "} pigment { rgb 1 } " + modifiers + " }\n";
+}
+
+// The World over a parsed mesh2 of n x n quads: nearest hits and shadows the same as testing
+// every triangle, whether the engine's BVH or Embree traces it.
+void world_mesh_matches_brute_force(int n) {
+  int count = 0;
+  const std::string text = height_field_mesh2(n, count);
   Parser parser;
   const Scene scene = parser.parse_string(text, "mesh.pov");
   const World world(scene, 32, 24);
   ASSERT_EQ(world.primitive_count(), static_cast<std::size_t>(count));
+  ASSERT_EQ(world.embree_traces_triangles(),
+            static_cast<std::size_t>(count) >= EmbreeTriangles::kMinTriangles &&
+                EmbreeTriangles::available());
   std::vector<Primitive> tris;
   const MeshData& mesh = *scene.objects.at(0).mesh;
   for (const MeshData::Triangle& t : mesh.triangles) {
@@ -308,6 +317,34 @@ TEST(BuiltinBVH, WorldMeshMatchesBruteForce) {
   EXPECT_GT(hits, 1000);
   EXPECT_GT(shadowed, 0);  // the bumps shade some of the surface from the low light
   EXPECT_LT(shadowed, hits);
+}
+
+TEST(BuiltinBVH, WorldMeshMatchesBruteForce) { world_mesh_matches_brute_force(24); }
+
+TEST(BuiltinBVH, EmbreeTracedMeshMatchesBruteForce) {
+  ASSERT_TRUE(EmbreeTriangles::available());
+  world_mesh_matches_brute_force(48);  // 4608 triangles: Embree traces them
+}
+
+// Meshes Embree traces keep their flags: a camera ray passes a no_image mesh (and a shadow
+// ray a no_shadow one), and a mesh too small for Embree is passed over alike.
+TEST(BuiltinBVH, EmbreeTracedMeshKeepsNoImageAndNoShadow) {
+  for (int n : {16, 48}) {
+    for (const char* flag : {"no_image", "no_shadow"}) {
+      int count = 0;
+      Parser parser;
+      const Scene scene = parser.parse_string(height_field_mesh2(n, count, flag), "mesh.pov");
+      const World world(scene, 32, 24);
+      EXPECT_EQ(world.embree_traces_triangles(), n == 48);
+      const Ray down{{0.1, 2, 0.2}, {0, -1, 0}};
+      Hit h;
+      const bool seen = world.intersect(down, 0, kInfinity, h, kNoImage);
+      EXPECT_EQ(seen, std::string(flag) != "no_image") << flag << " n " << n;
+      EXPECT_TRUE(world.intersect(down, 0, kInfinity, h)) << flag << " n " << n;
+      const bool lit = !world.visibility({0.1, 2, 0.2}, {0.1, -2, 0.2}).is_black();
+      EXPECT_EQ(lit, std::string(flag) == "no_shadow") << flag << " n " << n;
+    }
+  }
 }
 
 }  // namespace

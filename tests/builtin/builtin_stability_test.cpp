@@ -378,15 +378,19 @@ std::string icosphere_mesh2(int levels, std::vector<Vec3>& vertices,
   return s.str();
 }
 
-TEST(BuiltinStability, RaysFromInsideAClosedMeshNeverEscape) {
+// Through Embree (embree_triangles.h) as through the engine's own BVH.
+class ClosedMesh : public testing::TestWithParam<MeshTracing> {};
+
+TEST_P(ClosedMesh, RaysFromInsideNeverEscape) {
   std::vector<Vec3> vertices;
   std::vector<std::array<int, 3>> faces;
   const std::string mesh = icosphere_mesh2(5, vertices, faces);
   Parser parser;
   const Scene scene =
       parser.parse_string("camera { location <0, 0, -5> look_at 0 }\n" + mesh, "icosphere.pov");
-  const World world(scene, 8, 8);
+  const World world(scene, 8, 8, GetParam());
   ASSERT_EQ(world.primitive_count(), faces.size());
+  ASSERT_EQ(world.embree_traces_triangles(), GetParam() == MeshTracing::Auto);
 
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(0, 1);
@@ -421,12 +425,74 @@ TEST(BuiltinStability, RaysFromInsideAClosedMeshNeverEscape) {
     if (r > 1 + 1e-12 || r < 0.999) ++off_surface;  // an inscribed facet is within 0.1 %
   }
   std::printf(
-      "  watertight: %d rays from inside a %zu-triangle icosphere (1/3 through "
+      "  watertight (%s): %d rays from inside a %zu-triangle icosphere (1/3 through "
       "vertices, 1/3 through edges): %d escaped, %d hit off the surface\n",
-      rays, faces.size(), escapes, off_surface);
+      world.embree_traces_triangles() ? "Embree" : "own BVH", rays, faces.size(), escapes,
+      off_surface);
   EXPECT_EQ(escapes, 0);
   EXPECT_EQ(off_surface, 0);
 }
+
+// Rays spawned where rays from outside met a closed mesh, at every scale and far from the
+// origin: those leaving outwards hit nothing (the icosphere is convex), those going in meet
+// the far side, never their starting point.
+TEST_P(ClosedMesh, SpawnedRaysLeaveItAtAnyScale) {
+  std::vector<Vec3> vertices;
+  std::vector<std::array<int, 3>> faces;
+  std::string mesh = icosphere_mesh2(4, vertices, faces);  // 5120 triangles
+  mesh.resize(mesh.rfind('}'));                            // room for a transform
+  for (int e = -6; e <= 6; e += 3) {
+    for (double away : {0.0, 10.0, 1e3}) {
+      const double scale = std::pow(10.0, e);
+      const Vec3 centre = Vec3(0.3, -0.6, 0.8) * (away * scale);
+      std::ostringstream text;
+      text.precision(17);
+      text << "camera { location <0, 0, -5> look_at 0 }\n"
+           << mesh << " scale " << scale << " translate <" << centre.x << ", " << centre.y << ", "
+           << centre.z << "> }\n";
+      Parser parser;
+      const World world(parser.parse_string(text.str(), "icosphere.pov"), 8, 8, GetParam());
+      // Triangles 1000 of their sphere's sizes from the origin are not held well by floats:
+      // the engine's BVH keeps them.
+      ASSERT_EQ(world.embree_traces_triangles(), GetParam() == MeshTracing::Auto && away < 1e3);
+      std::mt19937_64 rng(77 + e);
+      std::uniform_real_distribution<double> u(-0.5, 0.5);
+      long long spawned = 0, outward_hits = 0, inward_misses = 0, self_hits = 0;
+      while (spawned < 40000) {
+        const Vec3 o = centre + uniform_sphere(rng) * (3 * scale);
+        const Vec3 target = centre + Vec3(u(rng), u(rng), u(rng)) * scale;
+        Hit hit;
+        if (!world.intersect(Ray{o, normalize(target - o)}, 0, kInfinity, hit)) continue;
+        for (int side = 0; side < 2; ++side, ++spawned) {
+          Vec3 w = uniform_sphere(rng);
+          if ((dot(w, hit.geometric_normal) > 0) != (side == 0)) w = -w;
+          Hit next;
+          const bool again = world.intersect(Ray{spawn_origin(hit, w), w}, 0, kInfinity, next);
+          if (side == 0) {
+            outward_hits += again;
+          } else if (!again) {
+            ++inward_misses;
+          } else if (next.t < 1e3 * max_abs(hit.error)) {
+            ++self_hits;
+          }
+        }
+      }
+      std::printf(
+          "  spawned (%s) scale 1e%d, %g sizes away: %lld rays, %lld re-hits, %lld escapes\n",
+          world.embree_traces_triangles() ? "Embree" : "own BVH", e, away, spawned,
+          outward_hits + self_hits, inward_misses);
+      EXPECT_EQ(outward_hits, 0) << "scale 1e" << e << ", " << away << " sizes away";
+      EXPECT_EQ(inward_misses, 0) << "scale 1e" << e << ", " << away << " sizes away";
+      EXPECT_EQ(self_hits, 0) << "scale 1e" << e << ", " << away << " sizes away";
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(BuiltinStability, ClosedMesh,
+                         testing::Values(MeshTracing::Auto, MeshTracing::OwnBvh),
+                         [](const auto& info) {
+                           return info.param == MeshTracing::Auto ? "Embree" : "OwnBvh";
+                         });
 
 // ---------------------------------------------------------------------------------------
 // 3. Scale invariance: the same scene scaled and moved renders the same image.

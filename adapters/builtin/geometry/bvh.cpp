@@ -210,7 +210,7 @@ std::uint64_t BVH::bytes_for(std::uint64_t n) {
          wide * sizeof(WideNode);
 }
 
-void BVH::store_primitives(const std::vector<Primitive>& leaf_order) {
+void BVH::store_primitives(std::span<const Primitive> leaf_order) {
   triangles_.assign(leaf_order.size(), {});
   flags_.assign(leaf_order.size(), 0);
   for (std::size_t i = 0; i < leaf_order.size(); ++i) {

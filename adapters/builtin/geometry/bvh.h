@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <vector>
 
 namespace dispatcher::builtin {
@@ -85,7 +86,7 @@ public:
   static std::uint64_t bytes_for(std::uint64_t n);
   // Keeps a compact copy of the triangles among `leaf_order` (the primitives in leaf order)
   // and every primitive's flags, for intersect() and flags().
-  void store_primitives(const std::vector<Primitive>& leaf_order);
+  void store_primitives(std::span<const Primitive> leaf_order);
 
   bool empty() const { return nodes_.empty(); }
   const std::vector<WideNode>& nodes() const { return nodes_; }

@@ -101,13 +101,13 @@ struct World::Inherited {
 };
 
 World::Bytes World::bytes_for(const Scene& scene) {
-  std::uint64_t top = 0, all = 0, normals = 0, transforms = 0;
+  std::uint64_t top = 0, all = 0, normals = 0, transforms = 0, top_triangles = 0;
   // `nested`: inside CSG, where children live in their node, not in the BVH.
   auto count = [&](auto& self, const ObjectNode& o, bool nested) -> void {
     ++transforms;
     if (o.kind == ObjectNode::Kind::Mesh && o.mesh) {
       const std::uint64_t n = o.mesh->triangles.size();
-      all += n, top += nested ? 0 : n;
+      all += n, top += nested ? 0 : n, top_triangles += nested ? 0 : n;
       for (const auto& t : o.mesh->triangles) normals += t.n[0] >= 0 ? 3 : 0;
     } else {
       ++all, top += nested ? 0 : 1;
@@ -120,11 +120,17 @@ World::Bytes World::bytes_for(const Scene& scene) {
   Bytes b;
   b.geometry = all * (2 * sizeof(Primitive) + sizeof(Bounds)) + normals * sizeof(Vec3) +
                transforms * sizeof(Transform);
+  // Counted as if the BVH held every triangle and Embree too (a mesh that Embree traces may
+  // still leave some to the BVH).
   b.bvh = BVH::bytes_for(top);
+  if (top_triangles >= EmbreeTriangles::kMinTriangles) {
+    b.bvh += EmbreeTriangles::bytes_for(top_triangles);
+  }
   return b;
 }
 
-World::World(const Scene& scene, int width, int height) : camera_(scene.camera, width, height) {
+World::World(const Scene& scene, int width, int height, MeshTracing tracing)
+    : camera_(scene.camera, width, height) {
   std::set<std::string> features;
   gamma_correction_ = scene.gamma_correction();
   // Without any #version POV-Ray 3.7 renders as 3.6 did (and says so).
@@ -203,16 +209,31 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
     add_object(o, Transform{}, in, nullptr);
   }
 
+  // Many world-space triangles go to Embree, at the end of the list; the rest to the BVH.
+  auto world_triangle = [](const Primitive& p) {
+    return (p.type == ShapeType::Triangle || p.type == ShapeType::SmoothTriangle) &&
+           p.transform < 0;
+  };
+  double largest = 0;
+  for (const Primitive& p : primitives_) {
+    if (world_triangle(p)) largest = std::max(largest, EmbreeTriangles::largest(p));
+  }
+  auto embree_traces = [&](const Primitive& p) {
+    return world_triangle(p) && EmbreeTriangles::takes(p, largest);
+  };
+  meshes_from_ = primitives_.size();
+  if (tracing == MeshTracing::Auto &&
+      std::count_if(primitives_.begin(), primitives_.end(), embree_traces) >=
+          static_cast<std::ptrdiff_t>(EmbreeTriangles::kMinTriangles) &&
+      EmbreeTriangles::available()) {
+    meshes_from_ = static_cast<std::size_t>(
+        std::stable_partition(primitives_.begin(), primitives_.end(),
+                              [&](const Primitive& p) { return !embree_traces(p); }) -
+        primitives_.begin());
+  }
   std::vector<Bounds> bounds;
   bounds.reserve(primitives_.size());
   for (const Primitive& p : primitives_) bounds.push_back(primitive_bounds(p, geometry_));
-  std::vector<std::uint32_t> order;
-  bvh_.build(bounds, order);
-  std::vector<Primitive> sorted;
-  sorted.reserve(order.size());
-  for (std::uint32_t i : order) sorted.push_back(primitives_[i]);
-  primitives_ = std::move(sorted);
-  bvh_.store_primitives(primitives_);
   if (!bounds.empty()) {
     Bounds all;
     for (const Bounds& b : bounds) all.extend(b);
@@ -221,6 +242,17 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
     const double largest = std::max({side.x, side.y, side.z});
     if (std::isfinite(largest) && largest > 0) extent_ = largest;
   }
+  bounds.resize(meshes_from_);
+  std::vector<std::uint32_t> order;
+  bvh_.build(bounds, order);
+  std::vector<Primitive> sorted;
+  sorted.reserve(primitives_.size());
+  for (std::uint32_t i : order) sorted.push_back(primitives_[i]);
+  sorted.insert(sorted.end(), primitives_.begin() + static_cast<std::ptrdiff_t>(meshes_from_),
+                primitives_.end());
+  primitives_ = std::move(sorted);
+  bvh_.store_primitives({primitives_.data(), meshes_from_});
+  meshes_.build(primitives_.data() + meshes_from_, primitives_.size() - meshes_from_);
 
   // The objects the camera starts inside, in scene order (POV-Ray's container state).
   const Vec3 eye = camera_.location();
@@ -772,6 +804,10 @@ bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
 bool World::intersect(const Ray& ray, double tmin, double tmax, Hit& hit, std::uint8_t skip) const {
   double best = tmax;
   const Primitive* found = nullptr;
+  if (!meshes_.empty()) {
+    const std::int64_t i = meshes_.nearest(ray, tmin, best, skip);
+    if (i >= 0) found = &primitives_[meshes_from_ + static_cast<std::size_t>(i)];
+  }
   bvh_.traverse(ray, best, [&](std::uint32_t i, double& limit) {
     if (bvh_.flags(i) & skip) return false;
     const Primitive* leaf = nullptr;
@@ -822,6 +858,7 @@ Color World::visibility(Vec3 from, Vec3 to, bool refractors_block) const {
   // passes through the target itself does not shadow it.
   const double dist = length_to - rounding_gamma(6) * (length_to + max_abs(to));
   if (opaque_shadows_) {
+    if (!meshes_.empty() && meshes_.any(ray, 0, dist, 0)) return Color(0);
     bool blocked = false;
     double limit = dist;
     bvh_.traverse_any(ray, limit, [&](std::uint32_t i, double& tmax) {

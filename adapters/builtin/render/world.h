@@ -6,6 +6,7 @@
 #pragma once
 
 #include "adapters/builtin/geometry/bvh.h"
+#include "adapters/builtin/geometry/embree_triangles.h"
 #include "adapters/builtin/geometry/shapes.h"
 #include "adapters/builtin/render/camera.h"
 #include "adapters/builtin/render/patterns.h"
@@ -112,10 +113,15 @@ inline Vec3 spawn_origin(const Hit& hit, Vec3 w) {
   return offset_ray_origin(hit.point, hit.error, hit.geometric_normal, w);
 }
 
+// Who traces a scene's top-level triangles: Embree when there are many of them and this
+// Embree can (embree_triangles.h), or always the engine's own BVH (for tests and benchmarks
+// that compare the two).
+enum class MeshTracing { Auto, OwnBvh };
+
 class World {
 public:
   // Throws dispatcher::Error (degenerate camera).
-  World(const Scene& scene, int width, int height);
+  World(const Scene& scene, int width, int height, MeshTracing tracing = MeshTracing::Auto);
 
   // What building the world of `scene` takes, counted before it is built (the engine's memory
   // limit): its primitives (two copies while the BVH orders them) with their bounds, smooth
@@ -194,7 +200,10 @@ public:
   Color output_linear(Color working) const;
   const std::vector<std::string>& features() const { return features_; }
   std::size_t primitive_count() const { return primitives_.size() + unbounded_.size(); }
-  // The top-level primitives: bounded ones in BVH order, then planes and unbounded CSG.
+  // Whether Embree traces the top-level triangles (embree_triangles.h).
+  bool embree_traces_triangles() const { return !meshes_.empty(); }
+  // The top-level primitives: bounded ones in BVH order (then those Embree traces), then
+  // planes and unbounded CSG.
   const std::vector<Primitive>& bounded_primitives() const { return primitives_; }
   const std::vector<Primitive>& unbounded_primitives() const { return unbounded_; }
   // Interiors of the objects the camera is inside (classic refraction starts from them).
@@ -231,10 +240,12 @@ private:
   std::vector<Material> materials_;  // per texture, for solid pigments
   std::vector<InteriorRecord> interiors_;
   std::map<std::pair<const Interior*, bool>, std::uint32_t> interior_index_;
-  std::vector<Primitive> primitives_;  // bounded, in BVH leaf order
+  std::vector<Primitive> primitives_;  // bounded: in BVH leaf order, then meshes_' triangles
   std::vector<Primitive> unbounded_;   // planes and unbounded CSG: tested one by one
   Geometry geometry_;
   BVH bvh_;
+  EmbreeTriangles meshes_;  // over primitives_ from meshes_from_ on, if any
+  std::size_t meshes_from_ = 0;
   Color background_;
   RGBFT background_raw_;
   std::optional<SkySphere> sky_;
@@ -274,6 +285,10 @@ void World::shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&
         leaf = l;
       }
     };
+    if (!meshes_.empty()) {
+      const std::int64_t i = meshes_.nearest(ray, from, best, 0, kCastsShadow);
+      if (i >= 0) found = leaf = &primitives_[meshes_from_ + static_cast<std::size_t>(i)];
+    }
     bvh_.traverse(ray, best, [&](std::uint32_t i, double& limit) {
       if (!(bvh_.flags(i) & kCastsShadow)) return false;
       const Primitive* l = nullptr;

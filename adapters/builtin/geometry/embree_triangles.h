@@ -1,0 +1,76 @@
+// The world's top-level triangles traced by Embree, every hit decided by the engine's own
+// double-precision watertight test (shapes.h), so rays keep the guarantees of the engine's
+// BVH: watertight meshes, no re-hit of the surface a ray leaves, error-bounded hit records.
+//
+// Embree only proposes candidates. It traces float copies of the triangles grown in their
+// planes by `grow` beyond every edge, far more than its float rounding can move a ray
+// (a few float steps of the coordinates), so every triangle the double test would hit is
+// among them; a filter runs the double test on each and keeps only its hits. (Embree's float
+// test alone is watertight across edges but lets rays through vertices: a ray aimed at a
+// vertex of a closed mesh escapes about once in a thousand.) Triangles with a corner sharper
+// than about 2.6 degrees would grow into long spikes, and triangles far smaller than their
+// distance from the origin are not held well by floats: they stay in the engine's BVH.
+// Embree's ray starts where the exact ray enters the grown triangles' box (a little before),
+// so its rounding is that of the mesh's coordinates however far the origin is.
+#pragma once
+
+#include "adapters/builtin/geometry/shapes.h"
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+
+namespace dispatcher::builtin {
+
+class EmbreeTriangles {
+public:
+  // Fewer top-level triangles than this stay in the engine's own BVH: below it, one tree for
+  // everything beats two traversals per ray.
+  static constexpr std::size_t kMinTriangles = 4096;
+
+  EmbreeTriangles() = default;
+  ~EmbreeTriangles();
+  EmbreeTriangles(const EmbreeTriangles&) = delete;
+  EmbreeTriangles& operator=(const EmbreeTriangles&) = delete;
+
+  // Whether this build of Embree can do it (filter functions, triangles).
+  static bool available();
+  // Whether a triangle can be traced here, in a mesh whose largest coordinate is `largest`:
+  // no corner sharper than about 2.6 degrees, and no edge shorter than 2^10 float steps of
+  // `largest` (a float copy of a triangle far smaller than its distance from the origin
+  // would tilt by its rounding, and a ray grazing it could then pass another grown copy).
+  static bool takes(const Primitive& p, double largest);
+  // The largest coordinate of the triangle p.
+  static double largest(const Primitive& p) {
+    return std::max({max_abs(p.a), max_abs(p.b), max_abs(p.c)});
+  }
+  // Over `triangles` (Triangle or SmoothTriangle leaves in world space, all taken by
+  // takes(), which must stay where they are while this traces them). Throws
+  // dispatcher::Error when Embree fails (out of memory).
+  void build(const Primitive* triangles, std::size_t count);
+  bool empty() const { return scene_ == nullptr; }
+
+  // The nearest triangle hit in (tmin, tmax) among those that have none of the `skip` flags
+  // and all of the `need` flags: its index with tmax lowered to its distance, or -1.
+  std::int64_t nearest(const Ray& r, double tmin, double& tmax, std::uint8_t skip,
+                       std::uint8_t need = 0) const;
+  // Whether any such triangle is hit in (tmin, tmax).
+  bool any(const Ray& r, double tmin, double tmax, std::uint8_t skip, std::uint8_t need = 0) const;
+
+  // What Embree keeps for n triangles, as the engine's memory limit counts it (its vertices
+  // and indices, and its BVH's nodes and triangle leaves, generously).
+  static std::uint64_t bytes_for(std::uint64_t n) { return n * 160; }
+
+private:
+  struct Window;
+  // Where Embree's ray for r starts (s along r) and the part of (tmin, tmax) it covers;
+  // false when r misses the triangles' box there.
+  bool window(const Ray& r, double tmin, double tmax, Window& w) const;
+
+  void* scene_ = nullptr;  // RTCScene (Embree's types stay out of this header)
+  const Primitive* triangles_ = nullptr;
+  Bounds box_;        // of the grown triangles
+  double grow_ = 0;   // how far each triangle grows beyond its edges
+};
+
+}  // namespace dispatcher::builtin
