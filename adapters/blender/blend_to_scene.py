@@ -12,6 +12,9 @@
 # Materials follow the path model's reading of a finish (adapters/builtin/SUBSET.md, "The path
 # model"): `diffuse` is Lambertian albedo, `reflection` a mirror, `filter` with an `ior` a smooth
 # dielectric, `emission` emitted radiance, and `ambient 0` everywhere (Cycles has no ambient term).
+# Rough metal, rough glass and the Principled specular layer are its rough surfaces ("Rough
+# surfaces"): a metallic or Fresnel `reflection { }` with a `specular` highlight whose
+# `roughness` gives the GGX alpha (Blender's alpha = roughness^2).
 #
 # Light units. The built-in engine follows POV-Ray: a point light of colour I lights a surface
 # facing it at angle theta with irradiance pi * I * cos(theta), whatever the distance d, unless
@@ -51,6 +54,18 @@ def vec(v):
 
 def rgb(c):
     return "rgb <{:.6g}, {:.6g}, {:.6g}>".format(c[0], c[1], c[2])
+
+
+# Below this GGX alpha a lobe is smooth (the path model's kMinAlpha, microfacet.h).
+MIN_ALPHA = 1e-4
+
+
+def rough_finish(alpha):
+    # The finish keywords of a rough surface of GGX alpha: POV-Ray's `roughness` r is the
+    # Blinn exponent 1/r of the highlight, which approximates the lobe of alpha
+    # sqrt(2 r / (1 + 2 r)) (SUBSET.md); POV-Ray draws it as that highlight at full strength.
+    alpha = min(alpha, 0.99)
+    return ["specular 1", f"roughness {alpha * alpha / (2 * (1 - alpha * alpha)):.6g}"]
 
 
 def luminance(c):
@@ -196,8 +211,11 @@ class Export:
         transmission = min(max(value("Transmission"), 0.0), 1.0)
         ior = value("IOR")
         emission = [c * value("Emission Strength") for c in value("Emission")[:3]]
-        if metallic < 1 and transmission <= 0.5 and value("Specular") > 0:
-            self.note(f"{name}: specular {value('Specular'):g} (a dielectric coat) not carried")
+        specular = max(value("Specular"), 0.0)
+        alpha = roughness * roughness
+        if 0 < metallic < 1 and transmission <= 0.5 and specular > 0:
+            self.note(f"{name}: specular {specular:g} (a dielectric coat) under metallic "
+                      f"{metallic:g} not carried")
         for key in ("Subsurface", "Sheen", "Clearcoat"):
             if value(key) > 0:
                 self.note(f"{name}: {key.lower()} {value(key):g} not carried")
@@ -207,22 +225,35 @@ class Export:
             self.note(f"{name}: normal map not carried")
         pigment, finish, interior = rgb(base), ["ambient 0"], ""
         if transmission > 0.5 and metallic < 0.5:
-            # A smooth dielectric tinted by the base colour.
+            # A dielectric tinted by the base colour: smooth, or rough with the Fresnel
+            # reflection of its ior.
             pigment = "rgbf <{:.6g}, {:.6g}, {:.6g}, 1>".format(*base)
             finish.append("diffuse 0")
+            if alpha >= MIN_ALPHA:
+                finish += rough_finish(alpha) + ["reflection { 0, 1 fresnel }", "conserve_energy"]
             interior = f" interior {{ ior {ior:.6g} }}"
-            if roughness > 0.1:
-                self.note(f"{name}: rough glass (roughness {roughness:g}) written as smooth")
         elif metallic > 0:
-            # A mirror tinted by the base colour, weight `metallic`; the rest diffuse.
-            finish += [f"diffuse {1 - metallic:.6g}",
-                       "reflection {}".format(rgb([metallic * c for c in base]))]
-            if roughness > 0.1:
-                self.note(f"{name}: rough metal (roughness {roughness:g}) written as a mirror")
+            if alpha >= MIN_ALPHA:
+                # A rough conductor: Schlick's Fresnel from the base colour (f0 = `metallic`
+                # times the pigment), over the diffuse rest.
+                finish += [f"diffuse {1 - metallic:.6g}"] + rough_finish(alpha) + \
+                    [f"reflection {{ {metallic:.6g} metallic 1 }}", "conserve_energy"]
+            else:
+                # A mirror tinted by the base colour, weight `metallic`; the rest diffuse.
+                finish += [f"diffuse {1 - metallic:.6g}",
+                           "reflection {}".format(rgb([metallic * c for c in base]))]
             if 0 < transmission <= 0.5:
                 self.note(f"{name}: transmission {transmission:g} not carried")
         else:
             finish.append("diffuse 1")
+            if specular > 0:
+                # Principled's dielectric layer, f0 = 0.08 specular, as a Fresnel reflection of
+                # that ior over the diffuse base (a smooth one at the smallest alpha).
+                f0 = min(0.08 * specular, 0.99)
+                finish += rough_finish(max(alpha, MIN_ALPHA * 10)) + \
+                    ["reflection { 0, 1 fresnel }", "conserve_energy"]
+                interior = " interior {{ ior {:.6g} }}".format(
+                    (1 + math.sqrt(f0)) / (1 - math.sqrt(f0)))
             if 0 < transmission <= 0.5:
                 self.note(f"{name}: transmission {transmission:g} not carried")
         if max(emission) > 0:

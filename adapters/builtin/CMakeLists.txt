@@ -11,6 +11,7 @@ add_library(dispatcher_builtin STATIC
   sdl/font.cpp
   render/image_map.cpp
   render/integrator.cpp
+  render/microfacet.cpp
   sdl/keywords.cpp
   sdl/macros.cpp
   sdl/object_syntax.cpp

@@ -7,6 +7,8 @@
 # colour, lit by an area light, and a text object behind the floor (which the export notes).
 # lens: a glass sphere on a floor before an emitting panel, seen through a lens with depth of
 # field.
+# rough: a rough gold sphere, a rough glass sphere and a glossy red plastic sphere (Principled
+# specular 0.5) on a floor under a sky colour, lit by an area light.
 # POINT, SPOT, AREA, SUN: a white diffuse plane lit straight from above by one light of that
 # kind and a black world, seen from above (the units check: the plane's centre has a known
 # radiance in both engines).
@@ -26,7 +28,7 @@ def parse():
     p = argparse.ArgumentParser(prog="make_export_scene.py")
     p.add_argument("output")
     p.add_argument("--scene", default="objects",
-                   choices=["objects", "lens", "POINT", "SPOT", "AREA", "SUN"])
+                   choices=["objects", "lens", "rough", "POINT", "SPOT", "AREA", "SUN"])
     p.add_argument("--width", type=int, default=64)
     p.add_argument("--height", type=int, default=48)
     p.add_argument("--samples", type=int, default=16)
@@ -95,6 +97,27 @@ def lens():
     camera.dof.aperture_fstop = 1.0
 
 
+def rough():
+    world((0.2, 0.3, 0.5))
+    add(bpy.ops.mesh.primitive_plane_add, material("Floor", (0.5, 0.5, 0.5), 0.8), size=20)
+    sphere = dict(radius=0.8, segments=32, ring_count=16)
+    add(bpy.ops.mesh.primitive_uv_sphere_add, material("RoughGold", (0.9, 0.7, 0.3), 0.35, 1.0),
+        True, location=(-1.9, 0, 0.8), **sphere)
+    glass = material("RoughGlass", (1, 1, 1), 0.25)
+    bsdf = glass.node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Transmission"].default_value = 1.0
+    bsdf.inputs["IOR"].default_value = 1.45
+    add(bpy.ops.mesh.primitive_uv_sphere_add, glass, True, location=(0, 0, 0.8), **sphere)
+    plastic = material("Plastic", (0.7, 0.08, 0.05), 0.3)
+    plastic.node_tree.nodes["Principled BSDF"].inputs["Specular"].default_value = 0.5
+    add(bpy.ops.mesh.primitive_uv_sphere_add, plastic, True, location=(1.9, 0, 0.8), **sphere)
+    for m in ("RoughGold", "RoughGlass", "Plastic"):
+        # Single-scattering GGX, as the path model's lobes.
+        bpy.data.materials[m].node_tree.nodes["Principled BSDF"].distribution = "GGX"
+    light("AREA", (-2, -3, 5), 800, size=2)
+    bpy.ops.object.camera_add(location=(0, -8, 3), rotation=(1.25, 0, 0))
+
+
 def one_light(kind):
     world((0, 0, 0))
     add(bpy.ops.mesh.primitive_plane_add, material("White", (1, 1, 1), 1.0), size=20)
@@ -126,6 +149,8 @@ def main():
         objects()
     elif a.scene == "lens":
         lens()
+    elif a.scene == "rough":
+        rough()
     else:
         one_light(a.scene)
     scene.camera = bpy.context.active_object

@@ -86,6 +86,44 @@ TEST(Mis, AgreesWithLightAndBsdfSamplingWithLessVariance) {
       e[0].mean, e[1].mean, e[2].mean, e[0].variance, e[1].variance, e[2].variance);
 }
 
+// The emitter over a rough gold floor and under a rough glass slab: the GGX lobes weigh emitter
+// samples against their own with the same result as either strategy alone.
+TEST(Mis, RoughSurfacesAgreeWithLightAndBsdfSampling) {
+  const World world = world_of(R"(
+    global_settings { assumed_gamma 1.0 }
+    camera { location <0, 3, -4> look_at <0, 0, 0> angle 50 }
+    background { color rgb 0 }
+    plane { y, 0 pigment { color rgb <1, 0.8, 0.4> }
+      finish { ambient 0 diffuse 0.3 specular 1 roughness 0.02 reflection { 1 metallic 1 } } }
+    box { <-1, 0.3, -1.5>, <0, 0.4, 0> pigment { color rgbf 1 }
+      finish { ambient 0 diffuse 0 specular 1 roughness 0.01 reflection { 0, 1 fresnel } }
+      interior { ior 1.5 } }
+    sphere { <0, 1.3, 0>, 0.9 pigment { color rgb 1 } finish { ambient 0 diffuse 0 emission 2 } }
+  )");
+  TransportSettings settings;
+  settings.max_depth = 4;
+  settings.seed = 3;
+  Estimate e[3];
+  const EmitterStrategy strategies[3] = {EmitterStrategy::Mis, EmitterStrategy::LightOnly,
+                                         EmitterStrategy::BsdfOnly};
+  const int w = 32, h = 24, spp = 64;
+  for (int i = 0; i < 3; ++i) {
+    settings.emitters = strategies[i];
+    const PathIntegrator integrator(world, settings);
+    EXPECT_TRUE(integrator.features().microfacet);
+    e[i] = estimate(integrator, w, h, spp);
+  }
+  const double n = static_cast<double>(w) * h * spp;
+  for (int i = 1; i < 3; ++i) {
+    const double se = std::sqrt(e[0].variance / n + e[i].variance / n);
+    EXPECT_NEAR(e[0].mean, e[i].mean, 4 * se) << "strategy " << i;
+  }
+  std::printf(
+      "rough scene: mean MIS %.5f light %.5f bsdf %.5f; variance MIS %.5f light %.5f "
+      "bsdf %.5f\n",
+      e[0].mean, e[1].mean, e[2].mean, e[0].variance, e[1].variance, e[2].variance);
+}
+
 // A point light over a thin flat glass slab above a white floor.
 const char* kSlabScene = R"(
   global_settings { assumed_gamma 1.0 }
@@ -283,6 +321,13 @@ TEST(Features, OnlyWhatTheSceneUses) {
             (Names{"transport_shadow_rays", "transport_photon_map"}));
   EXPECT_EQ(features_of(camera + floor + light + "sphere { 0, 1 pigment { color rgbf 0.9 } }\n"),
             (Names{"transport_shadow_rays", "transport_transmission"}));
+  // Rough glass and rough metal are sampled through their lobes: no caustic.
+  EXPECT_EQ(features_of(camera + floor + light +
+                        "sphere { 0, 1 pigment { color rgbf 1 } interior { ior 1.5 } finish { "
+                        "specular 1 roughness 0.02 reflection { 0, 1 fresnel } } }\n"
+                        "sphere { 2*x, 1 pigment { color rgb 1 } finish { "
+                        "specular 1 roughness 0.02 reflection { 1 metallic } } }\n"),
+            (Names{"transport_shadow_rays", "transport_transmission", "transport_microfacet"}));
   // Emitters: explicit emission is sampled, the default ambient glow is not.
   EXPECT_EQ(features_of(camera + floor + fill +
                         "sphere { 0, 1 pigment { color rgb 1 } finish { emission 1 } }\n"),

@@ -94,12 +94,13 @@ TEST_F(BlendExport, CompareGetsTheColoursAndComesCloseToCycles) {
   make("scene", "objects", 64, 48, 16);
   const std::string pov = compare("scene");
   ASSERT_FALSE(HasFailure());
-  // Each object's Principled BSDF: the red sphere red, the metal a tinted mirror, the cube blue,
-  // the sky its colour.
+  // Each object's Principled BSDF: the red sphere red, the metal a conductor of roughness 0.05
+  // (GGX alpha 0.0025), the cube blue, the sky its colour.
   EXPECT_NE(pov.find("pigment { rgb <0.8, 0.05, 0.05> } finish { ambient 0 diffuse 1 }"),
             std::string::npos)
       << pov.substr(0, 2000);
-  EXPECT_NE(pov.find("finish { ambient 0 diffuse 0 reflection rgb <0.9, 0.8, 0.6> }"),
+  EXPECT_NE(pov.find("finish { ambient 0 diffuse 0 specular 1 roughness 3.12502e-06 reflection "
+                     "{ 1 metallic 1 } conserve_energy }"),
             std::string::npos);
   EXPECT_NE(pov.find("pigment { rgb <0.05, 0.1, 0.8> }"), std::string::npos);
   EXPECT_NE(pov.find("background { rgb <0.2, 0.3, 0.5> }"), std::string::npos);
@@ -148,5 +149,38 @@ TEST_F(BlendExport, DepthOfFieldGlassAndEmissionReachTheBuiltInEngine) {
     const double rmse = row["common"]["rmse"].get<double>() * 255;
     std::printf("built-in against Cycles, lens scene: RMSE %.2f/255\n", rmse);
     EXPECT_LT(rmse, 20.0);
+  }
+}
+
+// Rough metal, rough glass and a glossy plastic (Principled specular 0.5): the path model's GGX
+// lobes against Cycles'.
+TEST_F(BlendExport, RoughMetalGlassAndPlasticComeCloseToCycles) {
+  make("rough", "rough", 64, 48, 32);
+  const std::string pov = compare("rough");
+  ASSERT_FALSE(HasFailure());
+  // Roughness 0.35, 0.25, 0.3: alpha 0.1225, 0.0625, 0.09 as POV-Ray's roughness.
+  EXPECT_NE(pov.find("pigment { rgb <0.9, 0.7, 0.3> } finish { ambient 0 diffuse 0 specular 1 "
+                     "roughness 0.00761743 reflection { 1 metallic 1 } conserve_energy }"),
+            std::string::npos)
+      << pov.substr(0, 2000);
+  EXPECT_NE(pov.find("pigment { rgbf <1, 1, 1, 1> } finish { ambient 0 diffuse 0 specular 1 "
+                     "roughness 0.00196078 reflection { 0, 1 fresnel } conserve_energy } } "
+                     "interior { ior 1.45 }"),
+            std::string::npos);
+  // Specular 0.5: f0 0.04, the ior 1.5.
+  EXPECT_NE(pov.find("pigment { rgb <0.7, 0.08, 0.05> } finish { ambient 0 diffuse 1 specular 1 "
+                     "roughness 0.00408307 reflection { 0, 1 fresnel } conserve_energy } } "
+                     "interior { ior 1.5 }"),
+            std::string::npos);
+  EXPECT_EQ(slurp(dir / "out/rough.notes.txt"), "");
+  json doc = json::parse(slurp(dir / "out/compare.json"));
+  for (auto& row : doc["rows"]) {
+    if (row["engine"] != "builtin") continue;
+    ASSERT_TRUE(row["ok"]) << row.dump();
+    // Measured 11.1/255 against Cycles at 32 samples each (18.1/255 when the metal
+    // was a mirror, the glass smooth and the plastic's specular layer dropped).
+    const double rmse = row["common"]["rmse"].get<double>() * 255;
+    std::printf("built-in against Cycles, rough scene: RMSE %.2f/255\n", rmse);
+    EXPECT_LT(rmse, 14.0);
   }
 }

@@ -18,6 +18,14 @@ double power_heuristic(double pdf, double other) {
   return a + b > 0 ? a / (a + b) : 0;
 }
 
+// The frame of a shading normal, in which microfacet.h's lobes are written.
+struct Frame {
+  Vec3 s, t, n;
+  explicit Frame(Vec3 normal) : n(normal) { orthonormal_basis(n, s, t); }
+  Vec3 local(Vec3 w) const { return {dot(w, s), dot(w, t), dot(w, n)}; }
+  Vec3 world(Vec3 w) const { return s * w.x + t * w.y + n * w.z; }
+};
+
 }  // namespace
 
 PathIntegrator::PathIntegrator(const World& world, const TransportSettings& settings,
@@ -31,6 +39,7 @@ PathIntegrator::PathIntegrator(const World& world, const TransportSettings& sett
   }
   for (const std::string& f : world.features()) {
     features_.transmission |= f == "refraction" || f == "transparency";
+    features_.microfacet |= f == "microfacet";
   }
   if (settings.emitters != EmitterStrategy::BsdfOnly) {
     emitters_ = EmitterSet(world);
@@ -54,8 +63,8 @@ struct PathIntegrator::Path {
   Ray ray;
   Color throughput{1};
   std::uint8_t skip = kNoImage;  // camera rays do not see no_image objects
-  // The density (solid angle) of the diffuse bounce that sent `ray`; 0 after a camera ray or
-  // a mirror or glass bounce, where no emitter was sampled.
+  // The density (solid angle) of the bounce that sent `ray`; 0 after a camera ray or a
+  // mirror or smooth glass bounce, where no emitter was sampled.
   double bounce_pdf = 0;
   Vec3 bounce_from{};
 };
@@ -71,6 +80,8 @@ struct PathIntegrator::Vertex {
   bool outside;  // the path arrived on the side the surface normal faces
   int depth;
   bool refractors_block;  // light through refractors arrives here as caustics instead
+  bool rough;             // the material has GGX lobes
+  bool rough_refraction;  // ... and a rough dielectric, which lets light in from behind
 };
 
 Color PathIntegrator::radiance(Ray ray, const PixelSampler& sampler) const {
@@ -83,21 +94,35 @@ Color PathIntegrator::radiance(Ray ray, const PixelSampler& sampler) const {
       radiance += path.throughput * world_.escape_radiance(path.ray.d);
       break;
     }
-    const Material m = world_.material_at(*hit.primitive, hit.point);
+    Material m = world_.material_at(*hit.primitive, hit.point);
     if (!m.emission.is_black()) {
       radiance += path.throughput * m.emission * emission_weight(hit, path);
     }
 
     const bool outside = dot(path.ray.d, hit.normal) < 0;
     const Vec3 n = outside ? hit.normal : -hit.normal;
+    const bool rough = kFullTransport && features_.microfacet && m.alpha > 0;
+    if (rough && !m.mirror.is_black()) {
+      // The diffuse base under a rough reflection gets what the reflection's Fresnel leaves
+      // (POV-Ray's conserve_energy with the reflection at this angle).
+      m.diffuse *= Color(1) - schlick(m.mirror, -dot(path.ray.d, n));
+    }
     // At the first diffuse vertex light through refracting surfaces arrives as caustics from
     // the photon map, so there shadow rays stop at them; deeper vertices keep POV-Ray's
     // tinted shadows, which are cheaper than a gather and not seen directly.
     const bool gather = kFullTransport && caustics_pending && !m.diffuse.is_black();
     if (gather) caustics_pending = false;
-    const Vertex v{hit,        m,     world_.texture(*hit.primitive).finish,
-                   path.ray.d, n,     spawn_origin(hit, n),
-                   outside,    depth, gather};
+    const Vertex v{hit,
+                   m,
+                   world_.texture(*hit.primitive).finish,
+                   path.ray.d,
+                   n,
+                   spawn_origin(hit, n),
+                   outside,
+                   depth,
+                   gather,
+                   rough,
+                   rough && m.p_transmission > 0 && m.ior != 1};
     if (m.has_direct()) {
       sample_direct_light(v, sampler, path.throughput, radiance);
       if (gather) gather_caustics(v, path.throughput, radiance);
@@ -153,16 +178,20 @@ void PathIntegrator::sample_direct_light(const Vertex& v, const PixelSampler& sa
     if (dist == 0) continue;
     const Vec3 l = to / dist;
     const double cos_theta = dot(v.n, l);
-    if (cos_theta <= 0) continue;
+    const bool behind = cos_theta <= 0;  // only a rough dielectric lets that light in
+    if (behind && !v.rough_refraction) continue;
     // POV-Ray aims the light from its centre unless each point illuminates on its own.
     const double att = light.area_illumination
                            ? light.attenuation(l, dist)
                            : light.attenuation(normalize(light.position - v.hit.point), dist);
     if (att <= 0) continue;
-    const double shade =
-        v.finish.brilliance == 1 ? cos_theta : std::pow(cos_theta, v.finish.brilliance);
-    Color f = m.diffuse * shade;
-    if (!light.shadowless) {
+    Color f(0);
+    if (!behind) {
+      const double shade =
+          v.finish.brilliance == 1 ? cos_theta : std::pow(cos_theta, v.finish.brilliance);
+      f = m.diffuse * shade;
+    }
+    if (!light.shadowless && !behind) {
       if (!m.phong.is_black()) {
         const double c = dot(mirrored, l);
         if (c > 0) f += m.phong * std::pow(c, m.phong_size);
@@ -173,14 +202,17 @@ void PathIntegrator::sample_direct_light(const Vertex& v, const PixelSampler& sa
         if (c > 0) f += m.specular * std::pow(c, m.specular_exponent);
       }
     }
+    // A point light gives irradiance pi * I * cos(theta) (the light convention).
+    if (v.rough) f += rough_lobes(v, l).f * (kPi * std::abs(cos_theta));
     if (f.is_black()) continue;
+    const Vec3 from = behind ? spawn_origin(v.hit, -v.n) : v.above;
     const Color seen =
-        light.shadowless ? Color(1) : world_.visibility(v.above, target, v.refractors_block);
+        light.shadowless ? Color(1) : world_.visibility(from, target, v.refractors_block);
     if (seen.is_black()) continue;
     radiance += throughput * f * light.color * seen * att;
   }
   if constexpr (kFullTransport) {
-    if (features_.emitter_sampling && !m.diffuse.is_black()) {
+    if (features_.emitter_sampling && (!m.diffuse.is_black() || v.rough)) {
       sample_emitter(v, sampler, throughput, radiance);
     }
   }
@@ -198,15 +230,72 @@ void PathIntegrator::sample_emitter(const Vertex& v, const PixelSampler& sampler
   const Vec3 l = to / dist;
   const double cos_theta = dot(v.n, l);
   const double pl = area_to_solid_angle(s.pdf_area, v.hit.point, s.point, s.normal);
-  if (!(cos_theta > 0 && pl > 0)) return;
-  const double pb = v.m.p_diffuse * cos_theta / kPi;
+  const bool behind = cos_theta <= 0;
+  if (!((!behind || v.rough_refraction) && pl > 0)) return;
+  const LobeValue rough = v.rough ? rough_lobes(v, l) : LobeValue{};
+  if (behind && rough.f.is_black()) return;
+  const double pb = v.m.p_diffuse * std::max(0.0, cos_theta) / kPi + rough.pdf;
   const double weight = settings_.emitters == EmitterStrategy::Mis ? power_heuristic(pl, pb) : 1;
   // Stop just short of the emitter, so that it does not shadow itself: by more than the
   // sampled point's rounding, and a hair of the distance (scale-free).
   const Vec3 end = s.point - l * (rounding_gamma(16) * max_abs(s.point) + 1e-9 * dist);
-  const Color seen = world_.visibility(v.above, end, v.refractors_block);
+  const Color seen =
+      world_.visibility(behind ? spawn_origin(v.hit, -v.n) : v.above, end, v.refractors_block);
   if (seen.is_black()) return;
-  radiance += throughput * v.m.diffuse * s.emission * seen * (cos_theta / kPi * weight / pl);
+  if (!v.rough) {
+    radiance += throughput * v.m.diffuse * s.emission * seen * (cos_theta / kPi * weight / pl);
+    return;
+  }
+  const Color f = (behind ? Color(0) : v.m.diffuse / kPi) + rough.f;
+  radiance += throughput * f * s.emission * seen * (std::abs(cos_theta) * weight / pl);
+}
+
+LobeValue PathIntegrator::rough_lobes(const Vertex& v, Vec3 l) const {
+  const Frame frame(v.n);
+  const Vec3 wo = frame.local(-v.wi), wi = frame.local(l);
+  const Ggx ggx{v.m.alpha};
+  LobeValue sum;
+  if (v.m.p_mirror > 0) {
+    const LobeValue r = rough_reflection(ggx, v.m.mirror, wo, wi);
+    sum.f += r.f;
+    sum.pdf += v.m.p_mirror * r.pdf;
+  }
+  if (v.rough_refraction) {
+    const LobeValue t = rough_dielectric(ggx, v.outside ? v.m.ior : 1 / v.m.ior, wo, wi);
+    sum.f += v.m.transmission * t.f;
+    sum.pdf += v.m.p_transmission * t.pdf;
+  }
+  return sum;
+}
+
+double PathIntegrator::bounce_pdf(const Vertex& v, Vec3 l) const {
+  const double diffuse = v.m.p_diffuse * std::max(0.0, dot(v.n, l)) / kPi;
+  return v.rough ? diffuse + rough_lobes(v, l).pdf : diffuse;
+}
+
+bool PathIntegrator::sample_rough(const Vertex& v, bool transmission, const PixelSampler& sampler,
+                                  std::uint32_t dim, Path& path) const {
+  const Material& m = v.m;
+  const Frame frame(v.n);
+  const Vec3 wo = frame.local(-v.wi);
+  const Ggx ggx{m.alpha};
+  LobeSample s;
+  const double u1 = sampler.get(dim), u2 = sampler.get(dim + 1);
+  if (transmission) {
+    const double eta = v.outside ? m.ior : 1 / m.ior;
+    if (!sample_rough_dielectric(ggx, eta, wo, u1, u2, sampler.get(dim + 3), s)) return false;
+    path.throughput *= m.transmission * s.weight / m.p_transmission;
+    path.skip = 0;
+  } else {
+    if (!sample_rough_reflection(ggx, m.mirror, wo, u1, u2, s)) return false;
+    path.throughput *= s.weight / m.p_mirror;
+    path.skip = kNoReflection;
+  }
+  const Vec3 d = frame.world(s.wi);
+  path.ray = {s.wi.z > 0 ? v.above : spawn_origin(v.hit, -v.n), d};
+  path.bounce_pdf = bounce_pdf(v, d);
+  path.bounce_from = v.hit.point;
+  return true;
 }
 
 void PathIntegrator::gather_caustics(const Vertex& v, const Color& throughput,
@@ -224,17 +313,19 @@ bool PathIntegrator::sample_bounce(const Vertex& v, const PixelSampler& sampler,
       // Cosine sampling: BRDF * cos / pdf = diffuse.
       path.throughput *= m.diffuse / m.p_diffuse;
       ray = {v.above, sample_cosine_hemisphere(v.n, sampler.get(dim), sampler.get(dim + 1))};
-      path.bounce_pdf = m.p_diffuse * std::max(0.0, dot(v.n, ray.d)) / kPi;
+      path.bounce_pdf = bounce_pdf(v, ray.d);
       path.bounce_from = v.hit.point;
       path.skip = 0;
       return true;
     case Lobe::Mirror:
+      if (v.rough) return sample_rough(v, false, sampler, dim, path);
       path.throughput *= m.mirror / m.p_mirror;
       ray = {v.above, reflect(v.wi, v.n)};
       path.skip = kNoReflection;
       return true;
     case Lobe::Transmission: {
       if constexpr (!kFullTransport) return false;  // the stripped build: no transparency
+      if (v.rough_refraction) return sample_rough(v, true, sampler, dim, path);
       path.throughput *= m.transmission / m.p_transmission;
       if (m.ior == 1) {  // filter/transmit without refraction: the ray goes straight on
         ray.o = spawn_origin(v.hit, -v.n);

@@ -3,12 +3,14 @@
 // per light at every vertex with a diffuse or highlight term. Emitting shapes that can be
 // sampled by area (emitters.h) are sampled too, and where a diffuse bounce hits one its
 // emission is weighed against that sampling with the power heuristic (multiple importance
-// sampling). Caustics come from a photon map (photon_map.h). Russian roulette ends paths
-// that carry little; a thin lens gives depth of field. Only what the scene uses is switched
+// sampling). Rough (GGX) surfaces are sampled by the lights and the emitters too, weighed the
+// same way (microfacet.h). Caustics come from a photon map (photon_map.h). Russian roulette ends
+// paths that carry little; a thin lens gives depth of field. Only what the scene uses is switched
 // on (TransportFeatures).
 #pragma once
 
 #include "adapters/builtin/render/emitters.h"
+#include "adapters/builtin/render/microfacet.h"
 #include "adapters/builtin/render/photon_map.h"
 #include "adapters/builtin/render/sampling.h"
 #include "adapters/builtin/render/transport_features.h"
@@ -75,6 +77,14 @@ private:
   // The next ray of the path from the lobe that scatters it; false when the surface absorbs it.
   bool sample_bounce(const Vertex& v, const PixelSampler& sampler, std::uint32_t dim,
                      Path& path) const;
+  // A rough surface's GGX lobes toward direction l: their BSDF and their density of sampling
+  // l, each weighed by the probability of choosing it.
+  LobeValue rough_lobes(const Vertex& v, Vec3 l) const;
+  // The density of sampling direction l at v by any lobe (what MIS weighs emitters against).
+  double bounce_pdf(const Vertex& v, Vec3 l) const;
+  // The rough mirror or transmission lobe's next ray.
+  bool sample_rough(const Vertex& v, bool transmission, const PixelSampler& sampler,
+                    std::uint32_t dim, Path& path) const;
 
   const World& world_;
   TransportSettings settings_;

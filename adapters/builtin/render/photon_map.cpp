@@ -36,7 +36,8 @@ struct Caster {
   double strength = 1;
 };
 
-// How much of the light a primitive reflects or refracts (0: none; a refractor counts 1).
+// How much of the light a primitive reflects or refracts (0: none; a refractor counts 1). A
+// rough (GGX) surface makes no caustic: camera paths reach the lights through its lobes.
 double specular_strength(const World& world, const Primitive& p) {
   if (p.type == ShapeType::Csg) {
     double s = 0;
@@ -45,6 +46,7 @@ double specular_strength(const World& world, const Primitive& p) {
     return s;
   }
   const TextureRecord& t = world.texture(p);
+  if (microfacet_alpha(t.finish) > 0) return 0;
   if (!t.opaque && world.interior(p).ior != 1) return 1;
   return t.finish.reflection.max();
 }
@@ -216,6 +218,7 @@ void Shooter::shoot(long long index, std::vector<Photon>& out) const {
       case Lobe::None:
         return;  // diffuse light is the camera paths' business
       case Lobe::Mirror:
+        if (m.alpha > 0) return;  // a rough surface ends photons (see specular_strength)
         throughput *= m.mirror / m.p_mirror;
         ray = {spawn_origin(hit, n), reflect(ray.d, n)};
         ++specular;
@@ -226,6 +229,7 @@ void Shooter::shoot(long long index, std::vector<Photon>& out) const {
           ray.o = spawn_origin(hit, ray.d);
           break;
         }
+        if (m.alpha > 0) return;
         const Refraction r = refract_dielectric(ray.d, n, outside ? 1 / m.ior : m.ior);
         const Vec3 next = rng.get(dim + 1) < r.reflectance ? reflect(ray.d, n) : r.refracted;
         ray = {spawn_origin(hit, next), next};

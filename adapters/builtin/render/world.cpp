@@ -1,5 +1,6 @@
 #include "adapters/builtin/render/world.h"
 
+#include "adapters/builtin/render/microfacet.h"
 #include "adapters/builtin/render/sampling.h"
 #include "adapters/engine.h"
 
@@ -305,8 +306,13 @@ World::World(const Scene& scene, int width, int height) : camera_(scene.camera, 
     for (const TextureRecord* l = &t; l; l = below(*l))
       if (!l->pigment.is_solid()) features.insert("patterns");
     // Classic terms the path model does not model (the engine notes them for path jobs).
-    if (f.metallic != 0 || f.reflect_metallic != 0) features.insert("metallic");
-    if (f.fresnel_reflection) features.insert("fresnel_reflection");
+    if (microfacet_alpha(f) > 0) {
+      features.insert("microfacet");  // its metallic or Fresnel reflection is modelled
+      if (f.metallic != 0) features.insert("metallic");
+    } else {
+      if (f.metallic != 0 || f.reflect_metallic != 0) features.insert("metallic");
+      if (f.fresnel_reflection) features.insert("fresnel_reflection");
+    }
     if (f.reflection_min.r != f.reflection.r || f.reflection_min.g != f.reflection.g ||
         f.reflection_min.b != f.reflection.b) {
       features.insert("variable_reflection");
@@ -438,7 +444,17 @@ Material World::material_at(const Primitive& p, Vec3 point) const {
   const TextureRecord& t = textures_[p.texture];
   Material m = t.solid ? materials_[p.texture] : make_material(pigment_at(p, point), t.finish, {});
   m.ior = interiors_[p.interior].ior;
+  if (m.coat) {
+    m.mirror = Color(dielectric_f0(m.ior));
+    set_lobe_probabilities(m);
+  }
   return m;
+}
+
+double microfacet_alpha(const Finish& f) {
+  if (!(f.specular > 0) || (f.reflect_metallic == 0 && !f.fresnel_reflection)) return 0;
+  const double alpha = std::sqrt(2 * f.roughness / (1 + 2 * f.roughness));
+  return alpha < kMinAlpha ? 0 : alpha;
 }
 
 // The path model's reading of a POV-Ray texture (SUBSET.md, "Material mapping").
@@ -447,22 +463,41 @@ Material World::make_material(const RGBFT& pg, const Finish& fin, const Interior
   const double filter = std::clamp(pg.filter, 0.0, 1.0);
   const double transmit = std::clamp(pg.transmit, 0.0, 1.0 - filter);
   const double opacity = 1 - filter - transmit;
-  const Color r = clamp01(fin.reflection);
-  const Color keep = Color(1) - r;  // what reflection leaves for the other lobes
+  Material m;
+  m.alpha = microfacet_alpha(fin);
+  Color r = clamp01(fin.reflection);
+  if (m.alpha > 0) {
+    // A rough surface: a metallic reflection is a conductor whose f0 is the reflection
+    // tinted by the pigment; a Fresnel one is a dielectric, with f0 from the ior (opaque:
+    // the coat over the diffuse base, set per hit) or inside the rough dielectric.
+    if (fin.reflect_metallic != 0) {
+      r = r * (Color(1) + (rgb - Color(1)) * std::clamp(fin.reflect_metallic, 0.0, 1.0));
+    } else {
+      m.coat = opacity == 1;
+      r = Color(0);
+    }
+  }
   // Reflection is mixed in first, with weight r; the rest splits by filter and transmit
   // into the opaque part (diffuse) and the transmitted part. Emission and the highlights
   // are added as POV-Ray adds them: ambient fades with transparency, highlights do not
-  // (glass keeps its highlights), and neither is reduced by reflection.
-  Material m;
+  // (glass keeps its highlights), and neither is reduced by reflection. Under a rough
+  // reflection the diffuse part is weighed by its Fresnel at each hit instead.
+  const Color keep = m.alpha > 0 ? Color(1) : Color(1) - r;
   m.emission = rgb * (fin.ambient * ambient_light_ + fin.emission) * opacity;
   m.diffuse = rgb * keep * (std::max(0.0, fin.diffuse * fin.brilliance_adjust) * opacity);
   m.phong = Color(std::max(0.0, fin.phong));
   m.phong_size = fin.phong_size;
-  m.specular = Color(std::max(0.0, fin.specular));
+  // A rough surface's highlight is its reflection lobe, lit by the lights through it.
+  m.specular = Color(m.alpha > 0 ? 0.0 : std::max(0.0, fin.specular));
   m.specular_exponent = 1 / fin.roughness;
   m.mirror = r;
   m.transmission = (rgb * filter + Color(transmit)) * keep;
   m.ior = in.ior;
+  set_lobe_probabilities(m);
+  return m;
+}
+
+void set_lobe_probabilities(Material& m) {
   const double wd = m.diffuse.average(), wm = m.mirror.average(), wt = m.transmission.average();
   const double sum = wd + wm + wt;
   if (sum > 0) {
@@ -470,7 +505,6 @@ Material World::make_material(const RGBFT& pg, const Finish& fin, const Interior
     m.p_mirror = wm / sum;
     m.p_transmission = wt / sum;
   }
-  return m;
 }
 
 void World::add_object(const ObjectNode& o, const Transform& parent, const Inherited& from,
@@ -838,7 +872,9 @@ Color World::visibility(Vec3 from, Vec3 to, bool refractors_block) const {
   Color through(1);
   shadow_hits(ray, 0, dist, 0, [&](const Hit& h) {
     const TextureRecord& t = textures_[h.primitive->texture];
-    if (t.opaque || (refractors_block && interiors_[h.primitive->interior].ior != 1)) {
+    // A rough refractor passes light by its lobes only (paths through it sample the lights).
+    const bool refracts = interiors_[h.primitive->interior].ior != 1;
+    if (t.opaque || (refracts && (refractors_block || microfacet_alpha(t.finish) > 0))) {
       through = Color(0);
       return false;
     }

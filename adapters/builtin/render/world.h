@@ -29,12 +29,27 @@ struct Material {
   Color mirror;        // perfect specular reflection
   Color transmission;  // light passing the surface: refracted when ior != 1
   double ior = 1;
+  // A rough surface (SUBSET.md, "Rough surfaces"): alpha > 0 is the GGX roughness of the
+  // mirror lobe, then a rough reflection with Schlick's Fresnel from `mirror` (its value at
+  // normal incidence), and of the transmission lobe, then a rough dielectric when ior != 1.
+  // The diffuse lobe lies under the reflection and gets what its Fresnel leaves.
+  double alpha = 0;
+  bool coat = false;  // the mirror's f0 comes from the ior (a `fresnel` reflection)
   // Probabilities of continuing a path by the diffuse, mirror, transmission lobe.
   double p_diffuse = 0, p_mirror = 0, p_transmission = 0;
   bool has_direct() const {
-    return !diffuse.is_black() || !phong.is_black() || !specular.is_black();
+    return !diffuse.is_black() || !phong.is_black() || !specular.is_black() || alpha > 0;
   }
 };
+
+// The GGX alpha of a finish read as a rough surface, 0 for any other: a `reflection { }`
+// with `metallic` (a conductor) or `fresnel` (a dielectric) and a `specular` highlight, whose
+// `roughness` r (POV-Ray's Blinn exponent n = 1/r) gives the alpha of the Beckmann lobe
+// that this exponent approximates, n = 2 / alpha^2 - 2 (Walter et al. 2007):
+// alpha = sqrt(2 r / (1 + 2 r)), below 1.
+double microfacet_alpha(const Finish& f);
+// The lobes' probabilities in proportion to their mean weights.
+void set_lobe_probabilities(Material& m);
 
 // A texture placed in the world: its pigment evaluated in pattern space.
 struct TextureRecord {
