@@ -27,8 +27,8 @@ fs::path export_script() {
   return {};
 }
 
-// The notes file: one thing the export could not carry per line.
-std::vector<std::string> read_notes(const fs::path& file) {
+// The notes and settings files: one thing a line.
+std::vector<std::string> read_lines(const fs::path& file) {
   std::vector<std::string> notes;
   std::ifstream in(file);
   for (std::string line; std::getline(in, line);)
@@ -77,7 +77,11 @@ ExportedScene export_blend_to_pov(const BlendExport& r) {
   if (*status != 0 || !fs::is_regular_file(pov))
     throw Error(fmt::format("{}: the POV-Ray export failed (blender exit {}): {}", r.blend.string(),
                             *status, tail_of_file(log, 6)));
-  return {pov, read_notes(notes)};
+  return {pov, read_lines(notes)};
+}
+
+std::vector<std::string> exported_settings(const fs::path& dir, const std::string& name) {
+  return read_lines(dir / (name + ".settings.txt"));
 }
 
 }  // namespace dispatcher

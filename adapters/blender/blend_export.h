@@ -11,7 +11,7 @@ namespace dispatcher {
 
 struct BlendExport {
   std::filesystem::path blend;
-  std::filesystem::path dir;  // where NAME.pov, NAME.notes.txt and Blender's log go
+  std::filesystem::path dir;  // where NAME.pov, NAME.notes.txt, NAME.settings.txt and the log go
   std::string name;
   int width = 320, height = 240;
   bool trust_scene = false;  // let the .blend run its own scripts
@@ -24,5 +24,10 @@ struct ExportedScene {
 
 // Runs `blender` on the export script (blend_to_scene.py). Throws Error quoting Blender.
 ExportedScene export_blend_to_pov(const BlendExport& request);
+
+// The render settings of the scene that the built-in engine has too, as the export wrote them
+// into DIR/NAME.settings.txt: `KEY=VALUE` job settings, one a line (none if there is no file).
+std::vector<std::string> exported_settings(const std::filesystem::path& dir,
+                                           const std::string& name);
 
 }  // namespace dispatcher

@@ -3,8 +3,9 @@
 # Run headless by `dispatcher compare`:
 #   blender -b -noaudio -Y SCENE.blend --python blend_to_scene.py --python-exit-code 3 -- \
 #       OUT_DIR NAME WIDTH HEIGHT
-# Writes OUT_DIR/NAME.pov and OUT_DIR/NAME.notes.txt, one line per thing the scene has that the
-# export could not carry (or carried only approximately).
+# Writes OUT_DIR/NAME.pov, OUT_DIR/NAME.notes.txt, one line per thing the scene has that the
+# export could not carry (or carried only approximately), and OUT_DIR/NAME.settings.txt, the
+# render settings of Cycles' that the built-in engine has too, as `KEY=VALUE` job settings.
 #
 # Blender is right-handed with Z up, POV-Ray left-handed with Y up: a point (x, y, z) is written
 # <x, z, y>, which swaps the handedness along with the axes.
@@ -65,6 +66,7 @@ class Export:
         self.notes = []
         self.out = []
         self.noted = set()
+        self.settings = []
 
     def note(self, text):
         if text not in self.noted:
@@ -372,6 +374,7 @@ class Export:
                 f"  area_illumination on\n"
                 f"  spotlight point_at {vec(pos + down)} radius 90 falloff 90 tightness 1\n"
                 f" {fade}\n}}")
+            self.area_light_surface(obj, pos, ax, ay, bool(circular), colour)
         elif light.type == "SUN":
             if light.angle > math.radians(1):
                 self.note(f"{name}: angle {math.degrees(light.angle):g} degrees written as a "
@@ -381,6 +384,37 @@ class Export:
             self.out.append(f"light_source {{ {vec(far)}, {rgb(i)} }}")
         else:
             self.note(f"{name}: a {light.type.lower()} light, not carried")
+
+    # Cycles' area light is a surface that its glossy and transmission rays see (a mirror shows
+    # it), while camera rays pass it (Blender 3.4) and diffuse bounces count its light by
+    # sampling the light, which the light_source does. So the light is written a second time
+    # as an emitter of its radiance, P / (4 A), that only those rays see: `no_image` hides it
+    # from the camera, `no_radiosity` from rays after a diffuse bounce (nor is it sampled as
+    # an emitter), `no_shadow` from shadow rays.
+    def area_light_surface(self, obj, pos, ax, ay, circular, colour):
+        light = obj.data
+        if not (obj.visible_glossy or obj.visible_transmission) or light.cycles.is_portal:
+            return
+        if circular:  # an ellipse of axes ax, ay as 32 triangles about its centre
+            n = 32
+            rim = [pos + (ax * math.cos(2 * math.pi * j / n) + ay * math.sin(2 * math.pi * j / n))
+                   / 2 for j in range(n)]
+            tris = [(pos, rim[j], rim[(j + 1) % n]) for j in range(n)]
+            area = math.pi * ax.length * ay.length / 4
+        else:
+            c = [pos + (ax * sx + ay * sy) / 2 for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+            tris = [(c[0], c[1], c[2]), (c[0], c[2], c[3])]
+            area = ax.length * ay.length
+        if area <= 0:
+            return
+        strength = light.energy / (4 * area)
+        self.note(f"light '{obj.name}': the area light seen in reflections and refractions is "
+                  "written as an emitter lit on both sides (Cycles' is one-sided)")
+        body = "\n".join(f"  triangle {{ {vec(a)}, {vec(b)}, {vec(d)} }}" for a, b, d in tris)
+        self.out.append(
+            f"// {obj.name}, as glossy and transmission rays see it\nmesh {{\n{body}\n"
+            f"  texture {{ pigment {{ {rgb(colour)} }} finish {{ ambient 0 diffuse 0 emission "
+            f"{strength:.6g} }} }}\n  no_image no_shadow no_radiosity\n}}")
 
     def objects(self):
         # The iterator's objects live only during the iteration: keep the originals and look
@@ -417,6 +451,18 @@ class Export:
                 self.note(f"object '{obj.name}': a {obj.type.lower().replace('_', ' ')} object, "
                           "not carried (convert it to a mesh)")
 
+    # Cycles' pixel filter: its Blackman-Harris window (by default 1.5 pixels wide) is the
+    # path model's `pixel_filter` of that width; its box filter one pixel wide is the path
+    # model's default.
+    def render_settings(self):
+        cycles = self.scene.cycles
+        kind, width = cycles.pixel_filter_type, cycles.filter_width
+        if kind == "BLACKMAN_HARRIS":
+            self.settings.append(f"builtin.pixel_filter={width:.6g}")
+        elif kind != "BOX" or abs(width - 1) > 1e-6:
+            self.note(f"render: a {kind.lower().replace('_', '-')} pixel filter {width:g} px "
+                      "wide, not carried (the built-in engine's box filter)")
+
     def write(self, out_dir, name):
         head = ["// Exported from " + (bpy.data.filepath or "an unsaved scene") +
                 " by blend_to_scene.py", "#version 3.7;",
@@ -425,6 +471,8 @@ class Export:
             f.write("\n".join(head + self.out) + "\n")
         with open(f"{out_dir}/{name}.notes.txt", "w") as f:
             f.write("".join(n + "\n" for n in self.notes))
+        with open(f"{out_dir}/{name}.settings.txt", "w") as f:
+            f.write("".join(s + "\n" for s in self.settings))
 
 
 def main():
@@ -433,6 +481,7 @@ def main():
     export.camera()
     export.world()
     export.objects()
+    export.render_settings()
     export.write(out_dir.rstrip("/") or "/", name)
 
 

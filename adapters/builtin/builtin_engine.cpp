@@ -68,6 +68,15 @@ const std::vector<OptionSpec>& options() {
        1e-6,
        1e30,
        {}},
+      {"pixel_filter",
+       OptionSpec::Type::Float,
+       "the pixel filter: 0 is the box filter (samples uniform in the pixel), W > 0 Cycles' "
+       "Blackman-Harris filter of width W (its default 1.5; the window reaches W pixels either "
+       "side of the pixel's centre), importance sampled (path model only)",
+       OptionValue{0.0},
+       0,
+       16,
+       {}},
   };
   return specs;
 }
@@ -167,6 +176,15 @@ void BuiltinEngine::prepare(const EngineJob& job, const Resources& resources) {
                       : v ? fmt::format("{}", *v)
                           : std::string("another type")));
     }
+  }
+  if (auto it = job.options.values.find("pixel_filter"); it != job.options.values.end()) {
+    const double* v = std::get_if<double>(&it->second);
+    if (!v || !(*v >= 0 && *v <= 16)) {
+      throw FatalError(fmt::format(
+          "builtin: key 'pixel_filter': expected 0 (box) or a width in pixels up to 16{}",
+          v ? fmt::format(", got {}", *v) : ""));
+    }
+    transport_.pixel_filter = *v;
   }
   features_.clear();
   notes_.clear();

@@ -6,6 +6,8 @@
 #include "dispatcher/run/render_run.h"
 #include "dispatcher/run/report.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
@@ -185,6 +187,9 @@ struct EngineInputs {
   std::string exported_pov;  // a .blend's POV-Ray export, relative to DIR
   // Rank 0, per engine: what its scene lost on the way (the export's notes).
   std::map<std::string, std::vector<std::string>> notes;
+  // Per engine: the scene's own render settings that the export carried (before the command
+  // line's, which win).
+  std::map<std::string, std::vector<Setting>> settings;
 };
 
 EngineInputs engine_inputs(const CompareOptions& options, const Job& probe, const fs::path& dir,
@@ -218,6 +223,18 @@ EngineInputs engine_inputs(const CompareOptions& options, const Job& probe, cons
             in.scenes[e] = pov;
             for (auto& n : notes) in.notes[e].push_back("export: " + n);
           }
+        // Each line KEY=VALUE, the key an engine's ("builtin.pixel_filter").
+        for (const std::string& line : exported_settings(dir, request.name)) {
+          const auto eq = line.find('=');
+          const auto dot = line.find('.');
+          if (eq == std::string::npos || dot == std::string::npos || dot > eq)
+            throw Error(
+                fmt::format("{}.settings.txt: '{}' is not ENGINE.KEY=VALUE", request.name, line));
+          const std::string engine = line.substr(0, dot);
+          if (wants(engine))
+            in.settings[engine].push_back({line.substr(0, eq), line.substr(eq + 1),
+                                           "the export of " + probe.scene.filename().string()});
+        }
       } catch (const Error& e) {
         for (auto e2 : {"povray", "builtin"})
           if (wants(e2)) in.refusals[e2] = e.what();
@@ -259,7 +276,7 @@ CompareRow planned_row(const PlannedRender& p) {
 
 // An ordinary render of the run's settings over the common ones, into DIR/images.
 RenderRequest render_request(const CompareOptions& options, const PlannedRender& p,
-                             const fs::path& dir, const Job& probe) {
+                             const fs::path& dir, const Job& probe, const EngineInputs& in) {
   RenderRequest request;
   request.input = p.input;
   // One size, sample count and frame for every engine (a .blend would give Blender its own),
@@ -277,6 +294,8 @@ RenderRequest render_request(const CompareOptions& options, const PlannedRender&
         {"frames", std::to_string(probe.frames.front()), "compare (the same for every engine)"});
   request.settings.push_back(
       {"blender.color_management", "srgb", "compare (sRGB for every engine)"});
+  if (auto s = in.settings.find(p.engine); s != in.settings.end())
+    request.settings.insert(request.settings.end(), s->second.begin(), s->second.end());
   request.settings.insert(request.settings.end(), options.settings.begin(), options.settings.end());
   request.settings.push_back({"engine", p.engine, "command line (--engines)"});
   request.settings.insert(request.settings.end(), p.settings.begin(), p.settings.end());
@@ -379,7 +398,7 @@ int run_compare(const CompareOptions& options, const Communicator& comm) {
       result.rows.push_back(row);
       continue;
     }
-    RenderRequest request = render_request(options, p, dir, probe);
+    RenderRequest request = render_request(options, p, dir, probe, inputs);
     // A communicator of its own: nothing of one run reaches the next.
     RenderOutcome out = render_job(request, comm.duplicate());
     if (rank != 0) continue;

@@ -117,5 +117,30 @@ TEST(BuiltinSampling, SmoothIntegrandsConvergeFasterThanIndependentSamples) {
   EXPECT_LT(std::sqrt(se_sobol), 0.1 * std::sqrt(se_white));
 }
 
+// The Blackman-Harris pixel filter: offsets within the window about the pixel's centre (twice
+// the width either side), symmetric, with the window's spread (0.1385 of its span); width 0 is
+// the box.
+TEST(PixelFilter, OffsetsFollowTheWindow) {
+  EXPECT_TRUE(PixelFilter().is_box());
+  EXPECT_TRUE(PixelFilter(0).is_box());
+  const PixelFilter f(1.5);
+  ASSERT_FALSE(f.is_box());
+  EXPECT_NEAR(f.offset(0), 0.5 - 1.5, 1e-9);
+  EXPECT_NEAR(f.offset(0.5), 0.5, 1e-9);
+  EXPECT_NEAR(f.offset(0.9999999), 0.5 + 1.5, 1e-5);
+  double sum = 0, sum2 = 0;
+  const int n = 100000;
+  for (int i = 0; i < n; ++i) {
+    const double u = (i + 0.5) / n;
+    const double d = f.offset(u) - 0.5;
+    EXPECT_NEAR(d, -(f.offset(1 - u) - 0.5), 1e-9);
+    EXPECT_LE(std::abs(d), 1.5 + 1e-12);
+    sum += d;
+    sum2 += d * d;
+  }
+  EXPECT_NEAR(sum / n, 0, 1e-9);
+  EXPECT_NEAR(std::sqrt(sum2 / n), 0.1385 * 3, 3e-3);
+}
+
 }  // namespace
 }  // namespace dispatcher::builtin

@@ -291,6 +291,56 @@ TEST(Features, OnlyWhatTheSceneUses) {
   TransportSettings clamped;
   clamped.clamp = 4;
   EXPECT_EQ(features_of(camera + floor + ball + fill, clamped), Names{"transport_clamp"});
+  TransportSettings filtered;
+  filtered.pixel_filter = 1.5;
+  EXPECT_EQ(features_of(camera + floor + ball + fill, filtered), Names{"transport_pixel_filter"});
+  // A no_radiosity emitter is not sampled.
+  EXPECT_EQ(features_of(camera + floor + fill +
+                        "sphere { 0, 1 pigment { color rgb 1 } finish { emission 1 } "
+                        "no_radiosity }\n"),
+            Names{});
+}
+
+// A mirror before an emitting sphere that is no_image no_shadow no_radiosity, over a floor lit
+// by one light: the mirror shows the sphere, the camera does not, and the floor gets the
+// light's light only (the sphere neither lights it through bounces nor shadows it).
+TEST(NoRadiosity, SeenInMirrorsOnlyAndLightingNothing) {
+  const std::string base = R"(
+    camera { location <0, 1, -4> look_at <0, 1, 0> angle 40 }
+    background { color rgb 0 }
+    plane { y, 0 pigment { color rgb 0.8 } finish { ambient 0 diffuse 1 } }
+    light_source { <0, 6, -2> color rgb 1 }
+  )";
+  const std::string glow =
+      "sphere { <0, 1, -1>, 0.3 pigment { color rgb 1 } finish { ambient 0 diffuse 0 emission 5 "
+      "} no_image no_shadow no_radiosity }\n";
+  const std::string mirror =
+      "box { <-3, 0, 3>, <3, 3, 3.1> pigment { color rgb 0 } finish { ambient 0 diffuse 0 "
+      "reflection 1 } }\n";
+  TransportSettings settings;
+  settings.photons = 0;
+  settings.max_depth = 4;
+  auto image = [&](const std::string& scene) {
+    const World world = world_of(scene);
+    const PathIntegrator integrator(world, settings);
+    std::vector<double> v;
+    for (int y = 0; y < 24; ++y)
+      for (int x = 0; x < 32; ++x) {
+        double sum = 0;
+        for (int s = 0; s < 16; ++s) sum += integrator.sample(x, y, s).average();
+        v.push_back(sum / 16);
+      }
+    return v;
+  };
+  const std::vector<double> without = image(base), with = image(base + glow);
+  const std::vector<double> mirrored = image(base + mirror), glowing = image(base + mirror + glow);
+  // Without a mirror the sphere changes nothing, bit for bit.
+  EXPECT_EQ(with, without);
+  // In the mirror it shows: brighter pixels where it is seen (above the floor's reflection).
+  double gained = 0;
+  for (std::size_t i = 0; i < mirrored.size(); ++i)
+    gained = std::max(gained, glowing[i] - mirrored[i]);
+  EXPECT_GT(gained, 1.0);
 }
 
 TEST(Clamp, NoSampleAboveIt) {
@@ -366,6 +416,10 @@ TEST(TransportKeys, BadValuesAreNamed) {
   EXPECT_NE(e.find("'clamp'"), std::string::npos) << e;
   EXPECT_EQ(prepare_error("clamp", std::string("off")), "(no error)");
   EXPECT_EQ(prepare_error("clamp", 10.0), "(no error)");
+  e = prepare_error("pixel_filter", 20.0);
+  EXPECT_NE(e.find("'pixel_filter'"), std::string::npos) << e;
+  EXPECT_NE(e.find("20"), std::string::npos) << e;
+  EXPECT_EQ(prepare_error("pixel_filter", 1.5), "(no error)");
 
   e = job_error("photons = -1");
   EXPECT_NE(e.find("job.toml:3:"), std::string::npos) << e;
@@ -377,6 +431,9 @@ TEST(TransportKeys, BadValuesAreNamed) {
   EXPECT_NE(e.find("off"), std::string::npos) << e;
   EXPECT_EQ(job_error("clamp = \"off\""), "(no error)");
   EXPECT_EQ(job_error("photons = 0"), "(no error)");
+  e = job_error("pixel_filter = -1");
+  EXPECT_NE(e.find("job.toml:3:"), std::string::npos) << e;
+  EXPECT_NE(e.find("pixel_filter"), std::string::npos) << e;
 }
 
 }  // namespace

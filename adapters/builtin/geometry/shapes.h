@@ -75,6 +75,7 @@ enum : std::uint8_t {
   kInverse = 8,       // inside and outside swapped (CSG difference, `inverse`)
   kOpen = 16,         // cylinder and cone without end caps
   kDoubleIlluminate = 32,
+  kNoRadiosity = 64,  // invisible to rays after a diffuse bounce (path model), never sampled
 };
 
 struct Primitive {

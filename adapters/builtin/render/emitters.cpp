@@ -38,7 +38,7 @@ EmitterSet::EmitterSet(const World& world) : world_(&world) {
   std::vector<double> weights;
   for (const auto* list : {&world.bounded_primitives(), &world.unbounded_primitives()}) {
     for (const Primitive& p : *list) {
-      if (p.type == ShapeType::Csg) continue;
+      if (p.type == ShapeType::Csg || (p.flags & kNoRadiosity)) continue;
       const TextureRecord& t = world.texture(p);
       if (!glows(t.finish, world.ambient_light())) continue;
       const double area = sampleable_area(p);

@@ -47,6 +47,8 @@ PathIntegrator::PathIntegrator(const World& world, const TransportSettings& sett
     features_.photon_map = true;
   }
   features_.clamp = settings.clamp > 0;
+  filter_ = PixelFilter(settings.pixel_filter);
+  features_.pixel_filter = !filter_.is_box();
 }
 
 // What a camera path carries from one vertex to the next.
@@ -54,6 +56,8 @@ struct PathIntegrator::Path {
   Ray ray;
   Color throughput{1};
   std::uint8_t skip = kNoImage;  // camera rays do not see no_image objects
+  // After a diffuse bounce: no_radiosity objects are passed over from then on.
+  std::uint8_t scattered = 0;
   // The density (solid angle) of the diffuse bounce that sent `ray`; 0 after a camera ray or
   // a mirror or glass bounce, where no emitter was sampled.
   double bounce_pdf = 0;
@@ -79,7 +83,8 @@ Color PathIntegrator::radiance(Ray ray, const PixelSampler& sampler) const {
   bool caustics_pending = features_.photon_map;
   for (int depth = 0; depth < settings_.max_depth; ++depth) {
     Hit hit;
-    if (!world_.intersect(path.ray, 0, kInfinity, hit, path.skip)) {
+    if (!world_.intersect(path.ray, 0, kInfinity, hit,
+                          static_cast<std::uint8_t>(path.skip | path.scattered))) {
       radiance += path.throughput * world_.escape_radiance(path.ray.d);
       break;
     }
@@ -227,6 +232,7 @@ bool PathIntegrator::sample_bounce(const Vertex& v, const PixelSampler& sampler,
       path.bounce_pdf = m.p_diffuse * std::max(0.0, dot(v.n, ray.d)) / kPi;
       path.bounce_from = v.hit.point;
       path.skip = 0;
+      path.scattered = kNoRadiosity;
       return true;
     case Lobe::Mirror:
       path.throughput *= m.mirror / m.p_mirror;
@@ -258,7 +264,13 @@ bool PathIntegrator::sample_bounce(const Vertex& v, const PixelSampler& sampler,
 Color PathIntegrator::sample(int x, int y, int sample) const {
   const PixelSampler sampler(static_cast<std::uint32_t>(x), static_cast<std::uint32_t>(y),
                              static_cast<std::uint32_t>(sample), settings_.seed);
-  const double fx = x + sampler.get(0), fy = y + sampler.get(1);
+  double fx = x + sampler.get(0), fy = y + sampler.get(1);
+  if constexpr (kFullTransport) {
+    if (features_.pixel_filter) {
+      fx = x + filter_.offset(sampler.get(0));
+      fy = y + filter_.offset(sampler.get(1));
+    }
+  }
   const Camera& camera = world_.camera();
   double lens_u = 0.5, lens_v = 0.5;  // the lens centre, if there is a lens
   if constexpr (kFullTransport) {

@@ -35,6 +35,7 @@ enum class EmitterStrategy { Mis, LightOnly, BsdfOnly };
 struct TransportSettings {
   int max_depth = 8;           // vertices per path (1: direct light only)
   double clamp = 0;            // > 0: no sample brighter than this (its largest channel)
+  double pixel_filter = 0;     // Cycles' Blackman-Harris filter_width; 0: box filter
   long long photons = 200000;  // caustic photons shot; 0: no photon map
   double photon_radius = 0;    // 0: from the photons' spread
   std::uint64_t seed = 0;
@@ -55,7 +56,7 @@ public:
 
   // Radiance arriving along `ray`.
   Color radiance(Ray ray, const PixelSampler& sampler) const;
-  // One sample of pixel (x, y): box filter (uniform jitter in the pixel), camera ray, path,
+  // One sample of pixel (x, y): its place in the pixel (the pixel filter), camera ray, path,
   // firefly clamp.
   Color sample(int x, int y, int sample) const;
 
@@ -80,6 +81,7 @@ private:
   TransportSettings settings_;
   TransportFeatures features_;
   EmitterSet emitters_;
+  PixelFilter filter_;
   std::unique_ptr<PhotonMap> photon_map_;
 };
 

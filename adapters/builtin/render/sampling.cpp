@@ -1,5 +1,6 @@
 #include "adapters/builtin/render/sampling.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -139,6 +140,33 @@ Vec3 sample_cosine_hemisphere(Vec3 n, double u1, double u2) {
   Vec3 s, t;
   orthonormal_basis(n, s, t);
   return s * dx + t * dy + n * dz;
+}
+
+PixelFilter::PixelFilter(double width) {
+  if (!(width > 0)) return;
+  // The window on [0, 1] and its integral from 0, which rises from 0 to a0.
+  constexpr double a0 = 0.35875, a1 = 0.48829, a2 = 0.14128, a3 = 0.01168;
+  constexpr double w = 2 * std::numbers::pi;
+  auto cdf = [&](double t) {
+    return (a0 * t - a1 * std::sin(w * t) / w + a2 * std::sin(2 * w * t) / (2 * w) -
+            a3 * std::sin(3 * w * t) / (3 * w)) /
+           a0;
+  };
+  constexpr int kSteps = 512;
+  offsets_.resize(kSteps + 1);
+  for (int i = 0; i <= kSteps; ++i) {
+    const double u = static_cast<double>(i) / kSteps;
+    double lo = 0, hi = 1;
+    for (int k = 0; k < 60; ++k) (cdf(0.5 * (lo + hi)) < u ? lo : hi) = 0.5 * (lo + hi);
+    offsets_[i] = 0.5 + (lo + hi - 1) * width;  // the window spans 2 * width
+  }
+}
+
+double PixelFilter::offset(double u) const {
+  const double at = u * (offsets_.size() - 1);
+  const auto i = std::min(static_cast<std::size_t>(at), offsets_.size() - 2);
+  const double f = at - static_cast<double>(i);
+  return offsets_[i] + f * (offsets_[i + 1] - offsets_[i]);
 }
 
 }  // namespace dispatcher::builtin

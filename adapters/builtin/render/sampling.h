@@ -6,6 +6,7 @@
 #include "adapters/builtin/geometry/vecmath.h"
 
 #include <cstdint>
+#include <vector>
 
 namespace dispatcher::builtin {
 
@@ -74,6 +75,22 @@ inline double sample_uniform(std::uint32_t x, std::uint32_t y, std::uint32_t sam
                              std::uint32_t dimension, std::uint64_t seed) {
   return PixelSampler(x, y, sample, seed).get(dimension);
 }
+
+// Where in a pixel a sample goes. The box filter (width 0) spreads samples uniformly over the
+// pixel. A width w > 0 is Cycles' Blackman-Harris filter of that `filter_width` (by default
+// 1.5): a Blackman-Harris window from w pixels before the pixel's centre to w after it (Cycles
+// doubles the width it is given), importance sampled: offsets are drawn in proportion to the
+// window (separately in x and y), so every sample keeps the weight 1 in its own pixel.
+class PixelFilter {
+public:
+  explicit PixelFilter(double width = 0);
+  bool is_box() const { return offsets_.empty(); }
+  // The sample's position from the pixel's lower edge, for u uniform in [0, 1).
+  double offset(double u) const;
+
+private:
+  std::vector<double> offsets_;  // the window's inverse distribution at equal steps of u
+};
 
 // Concentric mapping of the unit square to the unit disk (Shirley and Chiu).
 void sample_disk(double u1, double u2, double& dx, double& dy);

@@ -23,6 +23,7 @@ struct TransportFeatures {
   bool emitter_sampling = false;  // emitting shapes sampled by area, with MIS
   bool photon_map = false;        // caustics from a photon map
   bool clamp = false;             // firefly clamp on each sample
+  bool pixel_filter = false;      // samples placed by a Blackman-Harris filter, not a box
 
   // The report's names of the features that are on.
   std::vector<std::string> names() const {
@@ -34,6 +35,7 @@ struct TransportFeatures {
     if (emitter_sampling) n.push_back("transport_emitter_mis");
     if (photon_map) n.push_back("transport_photon_map");
     if (clamp) n.push_back("transport_clamp");
+    if (pixel_filter) n.push_back("transport_pixel_filter");
     return n;
   }
 };

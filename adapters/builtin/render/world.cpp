@@ -505,6 +505,7 @@ World::Inherited World::inherit(const ObjectNode& o, const Transform& parent,
   if (o.no_shadow) in.flags &= ~kCastsShadow;
   if (o.no_image) in.flags |= kNoImage;
   if (o.no_reflection) in.flags |= kNoReflection;
+  if (o.no_radiosity) in.flags |= kNoRadiosity;
   if (o.double_illuminate) in.flags |= kDoubleIlluminate;
   if (o.inverse) in.invert = !in.invert;
   return in;

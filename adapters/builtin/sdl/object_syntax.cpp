@@ -261,6 +261,8 @@ void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
       o.no_image = true;
     } else if (t.is("no_reflection")) {
       o.no_reflection = true;
+    } else if (t.is("no_radiosity")) {
+      o.no_radiosity = true;
     } else if (t.is("double_illuminate")) {
       o.double_illuminate = true;
     } else if (t.is("inverse")) {

@@ -222,7 +222,7 @@ struct ObjectNode {
   Transform transform;             // object -> parent, in the order the modifiers came
   std::optional<Texture> texture;  // unset: inherited from the enclosing CSG, or default
   std::optional<Interior> interior;
-  bool no_shadow = false, no_image = false, no_reflection = false;
+  bool no_shadow = false, no_image = false, no_reflection = false, no_radiosity = false;
   bool inverse = false;
   bool double_illuminate = false;
   std::optional<bool> hollow;  // unset: as the enclosing CSG (POV-Ray's default: not hollow)

@@ -1,0 +1,70 @@
+// The .blend agreement corpus (jobs/blender/make_agreement_corpus.py) in small: the Cornell box
+// under an area light and under an emitting panel, at 32x32, Cycles against the built-in path
+// model on the export through `dispatcher compare`. scripts/blend-agreement runs the whole
+// corpus at full size.
+#include "adapters/process/process.h"
+#include "harness.h"
+
+#include <nlohmann/json.hpp>
+
+using namespace e2e;
+using nlohmann::json;
+
+namespace {
+
+const fs::path kMakeCorpus = kSource / "jobs/blender/make_agreement_corpus.py";
+
+struct BlendAgreement : DispatcherTest {
+  void SetUp() override {
+    DispatcherTest::SetUp();
+    if (dispatcher::find_on_path("blender").empty())
+      FAIL() << "blender is not installed (scripts/setup installs it)";
+  }
+  // The corpus scene `name` at 32x32; `compare` of it at `spp` samples each; the built-in
+  // row's RMSE against Cycles, in 1/255.
+  double agreement(const std::string& name, int spp) {
+    Result made = run({"blender", "-b", "--factory-startup", "-noaudio", "--python",
+                       kMakeCorpus.string(), "--", dir.string(), "--scene", name, "--width", "32",
+                       "--height", "32", "--samples", std::to_string(spp)},
+                      dir);
+    EXPECT_EQ(made.code, 0) << made.out << made.err;
+    Result r = run({kBinary.string(), "compare", name + ".blend", "--engines", "blender,builtin",
+                    "--set", "builtin.model=path", "--spp", std::to_string(spp), "--width", "32",
+                    "--height", "32", "-o", name},
+                   dir);
+    EXPECT_EQ(r.code, 0) << r.out << r.err;
+    json doc = json::parse(slurp(dir / name / "compare.json"));
+    for (auto& row : doc["rows"]) {
+      if (row["engine"] != "builtin") continue;
+      EXPECT_TRUE(row["ok"]) << row.dump();
+      if (!row["ok"]) return 255;
+      const double rmse = row["common"]["rmse"].get<double>() * 255;
+      std::printf("%s: built-in against Cycles at %d samples: RMSE %.2f/255\n", name.c_str(), spp,
+                  rmse);
+      return rmse;
+    }
+    ADD_FAILURE() << "no builtin row: " << doc.dump(1);
+    return 255;
+  }
+};
+
+}  // namespace
+
+// The area light reaches the built-in engine twice: as the light_source that lights the box and
+// as the emitter that only mirrors and glass show; Cycles' pixel filter as the path model's.
+TEST_F(BlendAgreement, CornellBoxUnderAnAreaLight) {
+  const double rmse = agreement("cornell", 256);
+  const std::string pov = slurp(dir / "cornell/cornell.pov");
+  EXPECT_NE(pov.find("no_image no_shadow no_radiosity"), std::string::npos) << pov.substr(0, 3000);
+  EXPECT_NE(slurp(dir / "cornell/cornell.settings.txt").find("builtin.pixel_filter=1.5"),
+            std::string::npos);
+  // Measured 2.5/255 (noise: the seeds of each engine are 2.3-2.5/255 apart at this count);
+  // 5.7/255 before the corpus had Lambert's diffuse and the path model Cycles' filter.
+  EXPECT_LT(rmse, 4.0);
+}
+
+TEST_F(BlendAgreement, CornellBoxUnderAnEmittingPanel) {
+  const double rmse = agreement("cornell_panel", 256);
+  // Measured 2.9/255, mostly noise.
+  EXPECT_LT(rmse, 4.5);
+}
