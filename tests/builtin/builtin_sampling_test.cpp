@@ -127,7 +127,7 @@ TEST(PixelFilter, OffsetsFollowTheWindow) {
   ASSERT_FALSE(f.is_box());
   EXPECT_NEAR(f.offset(0), 0.5 - 1.5, 1e-9);
   EXPECT_NEAR(f.offset(0.5), 0.5, 1e-9);
-  EXPECT_NEAR(f.offset(0.9999999), 0.5 + 1.5, 1e-5);
+  EXPECT_NEAR(f.offset(0.9999999), 0.5 + 1.5, 1e-4);  // steep: the window is nearly 0 there
   double sum = 0, sum2 = 0;
   const int n = 100000;
   for (int i = 0; i < n; ++i) {

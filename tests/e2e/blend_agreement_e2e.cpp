@@ -58,13 +58,13 @@ TEST_F(BlendAgreement, CornellBoxUnderAnAreaLight) {
   EXPECT_NE(pov.find("no_image no_shadow no_radiosity"), std::string::npos) << pov.substr(0, 3000);
   EXPECT_NE(slurp(dir / "cornell/cornell.settings.txt").find("builtin.pixel_filter=1.5"),
             std::string::npos);
-  // Measured 2.5/255 (noise: the seeds of each engine are 2.3-2.5/255 apart at this count);
-  // 5.7/255 before the corpus had Lambert's diffuse and the path model Cycles' filter.
-  EXPECT_LT(rmse, 4.0);
+  // Measured 2.31/255, mostly noise; 5.64/255 before the corpus had Lambert's diffuse and the
+  // path model Cycles' pixel filter.
+  EXPECT_LT(rmse, 3.5);
 }
 
 TEST_F(BlendAgreement, CornellBoxUnderAnEmittingPanel) {
-  const double rmse = agreement("cornell_panel", 256);
-  // Measured 2.9/255, mostly noise.
-  EXPECT_LT(rmse, 4.5);
+  const double rmse = agreement("cornell_panel", 1024);
+  // Measured 2.67/255, mostly noise (the panel's light converges slowest); 8.63/255 before.
+  EXPECT_LT(rmse, 4.0);
 }
