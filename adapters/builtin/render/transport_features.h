@@ -24,6 +24,7 @@ struct TransportFeatures {
   bool photon_map = false;        // caustics from a photon map
   bool clamp = false;             // firefly clamp on each sample
   bool microfacet = false;        // rough (GGX) reflection or refraction
+  bool pixel_filter = false;      // samples placed by a Blackman-Harris filter, not a box
 
   // The report's names of the features that are on.
   std::vector<std::string> names() const {
@@ -36,6 +37,7 @@ struct TransportFeatures {
     if (photon_map) n.push_back("transport_photon_map");
     if (clamp) n.push_back("transport_clamp");
     if (microfacet) n.push_back("transport_microfacet");
+    if (pixel_filter) n.push_back("transport_pixel_filter");
     return n;
   }
 };
