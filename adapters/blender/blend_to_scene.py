@@ -36,6 +36,8 @@
 # The world's background colour times its strength is the radiance Cycles gives every ray that
 # leaves the scene; the path model's `background` is exactly that.
 import math
+import os
+import shutil
 import sys
 
 import bpy
@@ -57,9 +59,16 @@ def luminance(c):
     return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
 
 
+# Image files the built-in engine (and POV-Ray) read, by Blender's file format.
+IMAGE_FORMATS = {"PNG": ("png", ".png"), "JPEG": ("jpeg", ".jpg"), "TARGA": ("tga", ".tga"),
+                 "TIFF": ("tiff", ".tif"), "OPEN_EXR": ("exr", ".exr"), "HDR": ("hdr", ".hdr")}
+
+
 class Export:
-    def __init__(self, width, height):
+    def __init__(self, width, height, out_dir="."):
         self.width, self.height = width, height
+        self.out_dir = out_dir
+        self.images = {}  # Blender image name -> the file written beside the .pov
         self.scene = bpy.context.scene
         self.depsgraph = bpy.context.evaluated_depsgraph_get()
         self.notes = []
@@ -189,8 +198,10 @@ class Export:
             return socket.default_value
 
         base = list(value("Base Color")[:3])
+        image = None
         if bsdf.inputs["Base Color"].is_linked:
-            base = self.linked_colour(bsdf.inputs["Base Color"], base)
+            image = self.image_pigment(bsdf.inputs["Base Color"], owner)
+            base = self.linked_colour(bsdf.inputs["Base Color"], base, image is not None)
         metallic = min(max(value("Metallic"), 0.0), 1.0)
         roughness = value("Roughness")
         transmission = min(max(value("Transmission"), 0.0), 1.0)
@@ -206,6 +217,8 @@ class Export:
         if bsdf.inputs["Normal"].is_linked:
             self.note(f"{name}: normal map not carried")
         pigment, finish, interior = rgb(base), ["ambient 0"], ""
+        if image:
+            pigment = image  # glass and emitters below write the image's average colour
         if transmission > 0.5 and metallic < 0.5:
             # A smooth dielectric tinted by the base colour.
             pigment = "rgbf <{:.6g}, {:.6g}, {:.6g}, 1>".format(*base)
@@ -249,8 +262,79 @@ class Export:
         self.note(f"{name}: {key} linked to a {node.bl_label} node, written as its unlinked "
                   f"value")
 
-    # A linked base colour: an image's average colour, else the socket's own value.
-    def linked_colour(self, socket, fallback):
+    # The Image Texture node linked straight to `socket` that the built-in engine can map as
+    # Cycles does (UV coordinates of the mesh's render UV map, flat projection, Repeat), as a
+    # `uv_mapping image_map` pigment with its image written beside the .pov; else None.
+    def image_pigment(self, socket, owner):
+        node = socket.links[0].from_node
+        if node.bl_idname != "ShaderNodeTexImage" or node.image is None:
+            return None
+        if node.projection != "FLAT" or node.extension != "REPEAT":
+            return None
+        if socket.links[0].from_socket.name != "Color":
+            return None
+        vector = node.inputs["Vector"]
+        if vector.is_linked:
+            source = vector.links[0]
+            uv_output = source.from_node.bl_idname == "ShaderNodeTexCoord" and \
+                source.from_socket.name == "UV"
+            uv_map = source.from_node.bl_idname == "ShaderNodeUVMap" and \
+                source.from_node.uv_map in ("", self.render_uv_name(owner))
+            if not (uv_output or uv_map):
+                return None
+        if owner is None or self.render_uv_name(owner) is None:
+            return None
+        image = node.image
+        written = self.write_image(image)
+        if written is None:
+            return None
+        keyword, file = written
+        options = [] if node.interpolation == "Closest" else ["interpolate 2"]
+        if image.colorspace_settings.name in ("Non-Color", "Linear", "Raw") and not image.is_float:
+            options.append("gamma 1")  # the file's values are linear, not sRGB-encoded
+        return "uv_mapping image_map { " + " ".join([f'{keyword} "{file}"'] + options) + " }"
+
+    # The name of the UV map Cycles reads for an image texture of `obj` (the one active for
+    # rendering), or None when its mesh has none.
+    @staticmethod
+    def render_uv_name(obj):
+        layers = obj.data.uv_layers if obj is not None and obj.type == "MESH" else []
+        layer = next((l for l in layers if l.active_render), None) or \
+            (layers.active if layers else None)
+        return layer.name if layer is not None else None
+
+    # Writes `image` beside the .pov (the packed file's bytes, a copy of its file, or, for a
+    # generated image, its pixels as a PNG); (POV-Ray's file keyword, file name) or None.
+    def write_image(self, image):
+        if image.name in self.images:
+            return self.images[image.name]
+        result = None
+        fmt = IMAGE_FORMATS.get(image.file_format)
+        stem = "".join(c if c.isalnum() or c in "-_" else "_"
+                       for c in os.path.splitext(image.name)[0])
+        if fmt and image.packed_file is not None:
+            file = stem + fmt[1]
+            with open(os.path.join(self.out_dir, file), "wb") as f:
+                f.write(image.packed_file.data)
+            result = (fmt[0], file)
+        elif fmt and image.source == "FILE" and os.path.isfile(bpy.path.abspath(image.filepath)):
+            file = stem + fmt[1]
+            shutil.copyfile(bpy.path.abspath(image.filepath), os.path.join(self.out_dir, file))
+            result = (fmt[0], file)
+        elif image.source == "GENERATED" and not image.is_float:
+            file = stem + ".png"
+            copy = image.copy()
+            copy.filepath_raw = os.path.join(self.out_dir, file)
+            copy.file_format = "PNG"
+            copy.save()
+            bpy.data.images.remove(copy)
+            result = ("png", file)
+        self.images[image.name] = result
+        return result
+
+    # A linked base colour: an image's average colour, else the socket's own value. `mapped`:
+    # the image is also written as a uv-mapped image_map (where the finish allows it).
+    def linked_colour(self, socket, fallback, mapped=False):
         node = socket.links[0].from_node
         name = f"material '{socket.node.id_data.name}'" if socket.node else "a material"
         for m in bpy.data.materials:
@@ -269,8 +353,10 @@ class Export:
                 if not image.is_float and image.colorspace_settings.name == "sRGB":
                     avg = [v / 12.92 if v <= 0.04045 else ((v + 0.055) / 1.055) ** 2.4
                            for v in avg]
-                self.note(f"{name}: image texture '{image.name}' on the base colour: uv_mapping "
-                          "is outside the subset, written as the image's average colour")
+                if not mapped:
+                    self.note(f"{name}: image texture '{image.name}' on the base colour (not "
+                              "plain UV-mapped with Repeat, or the mesh has no UV map), written "
+                              "as the image's average colour")
                 return avg
         self.note(f"{name}: base colour linked to a {node.bl_label} node, written as the "
                   "socket's unlinked colour")
@@ -297,6 +383,17 @@ class Export:
     def mesh2(self, obj, mesh, tris, matrix, normal_matrix, mat):
         verts, vindex, normals, nindex = [], {}, [], {}
         faces, face_normals = [], []
+        uv_name = self.render_uv_name(obj.original)
+        uv_layer = mesh.uv_layers.get(uv_name) if uv_name else None
+        uvs, uvindex, face_uvs = [], {}, []
+
+        def uv(loop):
+            u, v = uv_layer.data[loop].uv
+            key = (round(u, 7), round(v, 7))
+            if key not in uvindex:
+                uvindex[key] = len(uvs)
+                uvs.append(key)
+            return uvindex[key]
 
         def vertex(i):
             if i not in vindex:
@@ -314,6 +411,8 @@ class Export:
 
         for tri in tris:
             faces.append([vertex(i) for i in tri.vertices])
+            if uv_layer is not None:
+                face_uvs.append([uv(loop) for loop in tri.loops])
             if tri.use_smooth:
                 face_normals.append([normal(n) for n in tri.split_normals])
             else:
@@ -326,10 +425,14 @@ class Export:
         # side is the front.
         lines = [f"// {obj.name}", "mesh2 {",
                  block("vertex_vectors", [vec(v) for v in verts]),
-                 block("normal_vectors", [vec(n) for n in normals]),
-                 block("face_indices", ["<{}, {}, {}>".format(*f) for f in faces]),
-                 block("normal_indices", ["<{}, {}, {}>".format(*f) for f in face_normals]),
-                 "  " + self.material(mat, obj.name), "}"]
+                 block("normal_vectors", [vec(n) for n in normals])]
+        if uv_layer is not None:
+            lines.append(block("uv_vectors", ["<{:.7g}, {:.7g}>".format(*t) for t in uvs]))
+        lines += [block("face_indices", ["<{}, {}, {}>".format(*f) for f in faces]),
+                  block("normal_indices", ["<{}, {}, {}>".format(*f) for f in face_normals])]
+        if uv_layer is not None:
+            lines.append(block("uv_indices", ["<{}, {}, {}>".format(*f) for f in face_uvs]))
+        lines += ["  " + self.material(mat, obj.original), "}"]
         self.out.append("\n".join(lines))
 
     def light(self, obj, matrix, centre, size):
@@ -429,7 +532,7 @@ class Export:
 
 def main():
     out_dir, name, width, height = sys.argv[sys.argv.index("--") + 1:][:4]
-    export = Export(int(width), int(height))
+    export = Export(int(width), int(height), out_dir.rstrip("/") or "/")
     export.camera()
     export.world()
     export.objects()

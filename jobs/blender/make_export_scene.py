@@ -7,6 +7,8 @@
 # colour, lit by an area light, and a text object behind the floor (which the export notes).
 # lens: a glass sphere on a floor before an emitting panel, seen through a lens with depth of
 # field.
+# textured: a floor and a sphere whose base colour is an Image Texture node on their UV maps (a
+# checker PNG this script draws, packed into the .blend), under a sun and a sky colour.
 # POINT, SPOT, AREA, SUN: a white diffuse plane lit straight from above by one light of that
 # kind and a black world, seen from above (the units check: the plane's centre has a known
 # radiance in both engines).
@@ -26,7 +28,7 @@ def parse():
     p = argparse.ArgumentParser(prog="make_export_scene.py")
     p.add_argument("output")
     p.add_argument("--scene", default="objects",
-                   choices=["objects", "lens", "POINT", "SPOT", "AREA", "SUN"])
+                   choices=["objects", "lens", "textured", "POINT", "SPOT", "AREA", "SUN"])
     p.add_argument("--width", type=int, default=64)
     p.add_argument("--height", type=int, default=48)
     p.add_argument("--samples", type=int, default=16)
@@ -95,6 +97,38 @@ def lens():
     camera.dof.aperture_fstop = 1.0
 
 
+def checker_image(path, size=64, squares=8):
+    # Orange and dark blue squares, squares x squares of them, written as a PNG and packed.
+    image = bpy.data.images.new("checker", size, size)
+    px = []
+    for y in range(size):
+        for x in range(size):
+            odd = (x * squares // size + y * squares // size) % 2
+            px += (0.95, 0.6, 0.2, 1.0) if odd else (0.1, 0.15, 0.4, 1.0)
+    image.pixels[:] = px
+    image.filepath_raw = path
+    image.file_format = "PNG"
+    image.save()
+    image.pack()
+    return image
+
+
+def textured(output):
+    world((0.3, 0.35, 0.45))
+    image = checker_image(os.path.splitext(output)[0] + "_checker.png")
+    m = material("Checker", (1, 1, 1), 0.8)
+    nodes, links = m.node_tree.nodes, m.node_tree.links
+    tex = nodes.new("ShaderNodeTexImage")
+    tex.image = image
+    tex.interpolation = "Linear"
+    links.new(tex.outputs["Color"], nodes["Principled BSDF"].inputs["Base Color"])
+    add(bpy.ops.mesh.primitive_plane_add, m, size=6)
+    add(bpy.ops.mesh.primitive_uv_sphere_add, m, True, location=(0.8, 0.6, 1), radius=1,
+        segments=32, ring_count=16)
+    light("SUN", (0, 0, 5), 3.0, angle=0)
+    bpy.ops.object.camera_add(location=(0, -6.5, 4.5), rotation=(0.95, 0, 0))
+
+
 def one_light(kind):
     world((0, 0, 0))
     add(bpy.ops.mesh.primitive_plane_add, material("White", (1, 1, 1), 1.0), size=20)
@@ -126,6 +160,8 @@ def main():
         objects()
     elif a.scene == "lens":
         lens()
+    elif a.scene == "textured":
+        textured(a.output)
     else:
         one_light(a.scene)
     scene.camera = bpy.context.active_object

@@ -1301,5 +1301,92 @@ TEST(BuiltinParser, LibraryIncludesLoadAndUnsupportedDeclarationsFailWhereUsed) 
       << e;
 }
 
+// uv_mapping in a pigment, a normal, a texture and on an object; uv coordinates of mesh2 (its
+// uv_indices, or its face_indices without them) and of mesh triangles.
+TEST(BuiltinParser, UvMappingAndUvCoordinates) {
+  Parser p;
+  const Scene s = parse(R"(
+    mesh2 {
+      vertex_vectors { 4, <0,0,0>, <1,0,0>, <1,1,0>, <0,1,0> }
+      uv_vectors { 4, <0,0>, <2,0>, <2,2>, 0.5 }
+      face_indices { 2, <0,1,2>, <0,2,3> }
+      uv_indices { 2, <3,2,1>, <0,1,2> }
+      texture { pigment { uv_mapping checker scale 0.5 } }
+    }
+    mesh2 {
+      vertex_vectors { 3, <0,0,0>, <1,0,0>, <0,1,0> }
+      uv_vectors { 3, <0,0>, <1,0>, <0,1> }
+      face_indices { 1, <2,1,0> }
+      texture { uv_mapping pigment { checker } normal { bumps 0.5 } }
+    }
+    mesh { triangle { 0, x, y uv_vectors <0,0>, <1,0>, <0,1> } smooth_triangle { 0, -z, x, -z, -y, -z } }
+    sphere { 0, 1 uv_mapping pigment { checker } scale 2 normal { uv_mapping dents } }
+    sphere { 0, 1 pigment { checker } }
+  )",
+                        p);
+  ASSERT_EQ(s.objects.size(), 5u);
+  const MeshData& a = *s.objects[0].mesh;
+  ASSERT_EQ(a.uvs.size(), 4u);
+  EXPECT_DOUBLE_EQ(a.uvs[3].x, 0.5);  // a float is both u and v
+  EXPECT_DOUBLE_EQ(a.uvs[3].y, 0.5);
+  EXPECT_DOUBLE_EQ(a.uvs[1].z, 0);
+  EXPECT_EQ(a.triangles[0].uv[0], 3);
+  EXPECT_EQ(a.triangles[1].uv[2], 2);
+  EXPECT_TRUE(s.objects[0].texture->pigment.uv_mapping);
+  EXPECT_FALSE(s.objects[0].texture->normal);
+  // Without uv_indices the uv vectors follow the face indices.
+  const MeshData& b = *s.objects[1].mesh;
+  EXPECT_EQ(b.triangles[0].uv[0], 2);
+  EXPECT_EQ(b.triangles[0].uv[2], 0);
+  EXPECT_TRUE(s.objects[1].texture->pigment.uv_mapping);
+  EXPECT_TRUE(s.objects[1].texture->normal->pattern.uv_mapping);
+  const MeshData& c = *s.objects[2].mesh;
+  ASSERT_EQ(c.triangles.size(), 2u);
+  EXPECT_DOUBLE_EQ(c.uvs[c.triangles[0].uv[2]].y, 1);
+  EXPECT_EQ(c.triangles[1].uv[0], -1);  // no uv_vectors: (0, 0)
+  // The object's uv_mapping maps its textures; its later transforms leave them in uv space.
+  const Texture& t = *s.objects[3].texture;
+  EXPECT_TRUE(t.pigment.uv_mapping);
+  EXPECT_TRUE(t.normal->pattern.uv_mapping);
+  EXPECT_DOUBLE_EQ(t.pigment.transform.point({1, 1, 1}).x, 1);
+  EXPECT_DOUBLE_EQ(s.objects[3].transform.point({1, 1, 1}).x, 2);
+  EXPECT_FALSE(s.objects[4].texture->pigment.uv_mapping);
+  EXPECT_DOUBLE_EQ(s.objects[4].texture->pigment.transform.point({1, 1, 1}).x, 1);
+}
+
+TEST(BuiltinParser, UvMappingErrors) {
+  struct Case {
+    std::string scene, want;
+  };
+  const Case cases[] = {
+      {"box { 0, 1 uv_mapping pigment { checker } }",
+       "scene.pov:1:1: uv_mapping on a box: the built-in engine has uv coordinates for sphere, "
+       "mesh and mesh2 only (try --engine povray)"},
+      {"union {\n  sphere { 0, 1 }\n  torus { 1, 0.2 }\n  texture { uv_mapping pigment { checker } "
+       "}\n}",
+       "scene.pov:3:3: uv_mapping on a torus: the built-in engine has uv coordinates for "
+       "sphere, mesh and mesh2 only (try --engine povray)"},
+      {"plane { y, 0 pigment { uv_mapping checker } }",
+       "scene.pov:1:1: uv_mapping on a plane: the built-in engine has uv coordinates for sphere, "
+       "mesh and mesh2 only (try --engine povray)"},
+      {"sphere { 0, 1 pigment { checker } uv_mapping }",
+       "scene.pov:1:36: 'uv_mapping' must come before the object's texture"},
+      {"mesh2 { vertex_vectors { 3, 0, x, y } uv_vectors { 2, <0,0>, <1,0> } "
+       "face_indices { 1, <0,1,2> } }",
+       "scene.pov:1:1: face 0 uses uv vector 2 of 2"},
+      {"mesh2 { vertex_vectors { 3, 0, x, y } uv_vectors { 3, 0, 1, 2 } "
+       "face_indices { 1, <0,1,2> } uv_indices { 1, <0,1,3> } }",
+       "scene.pov:1:89: face 0 uses uv vector 3 of 3"},
+      {"mesh2 { vertex_vectors { 3, 0, x, y } uv_vectors { 3, 0, 1, 2 } "
+       "face_indices { 1, <0,1,2> } uv_indices { 0 } }",
+       "scene.pov:1:89: 'uv_indices' must have one entry per face (1), not 0"},
+      {"mesh { triangle { 0, x, y uv_vectors <0,0>, <1,0> } }",
+       "scene.pov:1:52: expected an expression, found '}'"},
+  };
+  for (const Case& c : cases) {
+    EXPECT_EQ(parse_error(c.scene), c.want) << c.scene;
+  }
+}
+
 }  // namespace
 }  // namespace dispatcher::builtin

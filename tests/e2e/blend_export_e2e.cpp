@@ -150,3 +150,28 @@ TEST_F(BlendExport, DepthOfFieldGlassAndEmissionReachTheBuiltInEngine) {
     EXPECT_LT(rmse, 20.0);
   }
 }
+
+// An Image Texture on the base colour, on the meshes' UV maps: the export writes their uv
+// coordinates and a uv-mapped image_map of the (packed) image, which it writes beside the .pov.
+TEST_F(BlendExport, ImageTexturesAreUvMappedImageMaps) {
+  make("textured", "textured", 64, 48, 32);
+  const std::string pov = compare("textured");
+  ASSERT_FALSE(HasFailure());
+  EXPECT_NE(pov.find("uv_vectors { 4,"), std::string::npos) << pov.substr(0, 2000);
+  EXPECT_NE(pov.find("uv_indices { 2,"), std::string::npos);
+  EXPECT_NE(pov.find("pigment { uv_mapping image_map { png \"checker.png\" interpolate 2 } }"),
+            std::string::npos);
+  const Image image = read_image(dir / "out/checker.png");
+  ASSERT_TRUE(image.ok());
+  EXPECT_EQ(image.width, 64);
+  EXPECT_EQ(slurp(dir / "out/textured.notes.txt").find("image texture"), std::string::npos);
+  json doc = json::parse(slurp(dir / "out/compare.json"));
+  for (auto& row : doc["rows"]) {
+    if (row["engine"] != "builtin") continue;
+    ASSERT_TRUE(row["ok"]) << row.dump();
+    // Measured MEASURED/255 against Cycles at 32 samples each.
+    const double rmse = row["common"]["rmse"].get<double>() * 255;
+    std::printf("built-in against Cycles, textured scene: RMSE %.2f/255\n", rmse);
+    EXPECT_LT(rmse, 99.0);
+  }
+}

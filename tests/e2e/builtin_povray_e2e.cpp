@@ -22,6 +22,7 @@ namespace {
 constexpr int kWidth = 128, kHeight = 96;
 constexpr double kMaxRmse = 1.0;            // in 8-bit steps: 1/255
 constexpr double kMaxOverFraction = 0.005;  // of pixels off by more than 4/255
+constexpr double kUvMaxRmse = 1.0;          // UvMappingMatchesPovray: measured MEASURED/255
 
 struct Scene {
   const char* name;
@@ -609,6 +610,45 @@ TEST_F(Agreement, PovRaysOwnExampleScenesAgreeWithinTheirBounds) {
     EXPECT_LE(c.rmse, e.max_rmse) << e.path;
   }
   std::fflush(stdout);
+}
+
+// uv_mapping: an image (interpolated) on a mesh2 quad by its uv_vectors and uv_indices, a
+// checker on a sphere by POV-Ray's longitude and latitude, an image once on a mesh triangle;
+// the objects are moved after their uv-mapped textures, which stay on their surfaces.
+TEST_F(Agreement, UvMappingMatchesPovray) {
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
+  write_test_texture(dir / "tex.png");
+  write("uv.pov", R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 0.5, -4.5> look_at <0, 0, 0> angle 50 right x*image_width/image_height }
+light_source { <-3, 4, -6> color rgb 1 }
+background { rgb <0.1, 0.1, 0.15> }
+mesh2 {
+  vertex_vectors { 4, <-1,-1,0>, <1,-1,0>, <1,1,0>, <-1,1,0> }
+  uv_vectors { 4, <0,0>, <1,0>, <1,1>, <0,1> }
+  face_indices { 2, <0,1,2>, <0,2,3> }
+  uv_indices { 2, <0,1,2>, <0,2,3> }
+  texture { uv_mapping pigment { image_map { png "tex.png" interpolate 2 } } finish { ambient 0.3 diffuse 0.7 } }
+  rotate y*20 scale 0.8 translate <-1.3, 0.3, 0>
+}
+sphere { <0, 0, 0>, 0.9
+  uv_mapping pigment { checker rgb <1, 0.5, 0.1> rgb <0.1, 0.2, 0.8> scale <0.125, 0.25, 1> }
+  finish { ambient 0.2 diffuse 0.8 }
+  rotate <-20, 30, 0> translate <1.1, 0.1, 0>
+}
+mesh { triangle { <-0.6, -1.6, -0.5>, <0.6, -1.6, -0.5>, <0, -0.6, -0.5> uv_vectors <0, 0>, <2, 0>, <0, 2> }
+  texture { pigment { uv_mapping image_map { png "tex.png" once } } finish { ambient 0.4 diffuse 0.6 } }
+}
+)");
+  const Timed p = povray("uv.pov", "uv.povray.png", kWidth, kHeight);
+  ASSERT_EQ(p.result.code, 0) << p.result.err;
+  const Timed b = builtin("uv.pov", "uv.builtin.png", kWidth, kHeight);
+  ASSERT_EQ(b.result.code, 0) << b.result.err;
+  const Comparison c = compare(dir / "uv.povray.png", dir / "uv.builtin.png");
+  ASSERT_TRUE(c.ok) << c.error;
+  std::printf("uv_mapping against povray: RMSE %.3f/255, %.3f%% of pixels over 4/255\n", c.rmse,
+              100 * c.over);
+  EXPECT_LE(c.rmse, kUvMaxRmse);
 }
 
 // The classic model is split like the path model: tiles across ranks change no pixel.

@@ -77,6 +77,8 @@ enum : std::uint8_t {
   kDoubleIlluminate = 32,
 };
 
+constexpr std::uint32_t kNoUv = std::numeric_limits<std::uint32_t>::max();
+
 struct Primitive {
   ShapeType type = ShapeType::Sphere;
   std::uint8_t flags = kCastsShadow;
@@ -84,6 +86,9 @@ struct Primitive {
   std::uint32_t interior = 0;   // the world's interiors
   std::int32_t transform = -1;  // the geometry's transforms (-1: none)
   std::uint32_t extra = 0;      // SmoothTriangle: first normal; Csg: node
+  // Triangles of a mesh with a uv-mapped texture: the first of their three uv coordinates in
+  // the geometry's uvs (kNoUv: (0, 0) at every corner).
+  std::uint32_t uv = kNoUv;
   Vec3 a, b, c;
   double radius = 0, radius2 = 0;
   bool casts_shadow() const { return flags & kCastsShadow; }
@@ -106,6 +111,7 @@ struct CsgNode {
 struct Geometry {
   std::vector<Transform> transforms;
   std::vector<Vec3> normals;
+  std::vector<Vec3> uvs;  // (u, v, 0), three per uv-mapped triangle
   std::vector<CsgNode> csg;
   std::vector<std::shared_ptr<const Polynomial>> polys;
   std::vector<std::shared_ptr<const GlyphOutline>> glyphs;

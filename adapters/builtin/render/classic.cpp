@@ -166,11 +166,11 @@ Color Tracer::shade(const Ray& ray, const Hit& hit, const Interiors& interiors, 
   Color result(0), filter(1);
   double trans = 1;
   const TextureRecord* t = &world_.texture(leaf);
-  const Vec3 top_n = world_.shading_normal(*t, hit.point, raw);
+  const Vec3 top_n = world_.shading_normal(*t, leaf, hit.point, raw);
   for (; t && trans > adc_ && layers < reflections.size(); t = world_.below(*t)) {
     const Finish& fin = t->finish;
-    const Vec3 n = layers == 0 ? top_n : world_.shading_normal(*t, hit.point, raw);
-    const RGBFT pg = world_.pigment_of(*t, hit.point);
+    const Vec3 n = layers == 0 ? top_n : world_.shading_normal(*t, leaf, hit.point, raw);
+    const RGBFT pg = world_.pigment_of(*t, leaf, hit.point);
     const Color c = pg.rgb;
 
     // Reflectivity: the weight of the reflected ray and the colour it is mixed in with.
@@ -320,7 +320,7 @@ void Tracer::point_shadow(Vec3 from, Vec3 to, Interiors interiors, Color& colour
                        }
                        Color f(1);
                        for (const TextureRecord* l = &t; l; l = world_.below(*l)) {
-                         const RGBFT pg = world_.pigment_of(*l, h.point);
+                         const RGBFT pg = world_.pigment_of(*l, *h.primitive, h.point);
                          f *= pg.rgb * pg.filter + Color(pg.transmit);
                          if (in.caustics != 0) f *= caustic;
                        }

@@ -429,6 +429,21 @@ Vec3 transpose_times(const Matrix34& m, Vec3 v) {
 }
 }  // namespace
 
+namespace {
+
+// The slope of a pattern's value around `p` by central differences over kSlopeAccuracy, each
+// sample point taken to pattern space by `at`.
+template <class At>
+Vec3 pattern_slope(const Pigment& pg, At&& at, Vec3 p) {
+  const double h = kSlopeAccuracy;
+  auto d = [&](Vec3 step) {
+    return (pattern_value(pg, at(p + step)) - pattern_value(pg, at(p - step))) / (2 * h);
+  };
+  return {d(Vec3(h, 0, 0)), d(Vec3(0, h, 0)), d(Vec3(0, 0, h))};
+}
+
+}  // namespace
+
 Vec3 perturbed_normal(const Normal& normal, const Transform& space, Vec3 point, Vec3 n) {
   // As POV-Ray does, the normal is tilted in pattern space, so a scaled pattern gives bumps
   // of the same steepness: the normal goes into pattern space, leans against the slope of
@@ -436,14 +451,18 @@ Vec3 perturbed_normal(const Normal& normal, const Transform& space, Vec3 point, 
   // kSlopeAccuracy), and comes back.
   const Vec3 q = space.inv.point(point);
   const Vec3 np = normalize(transpose_times(space.fwd, n));
-  const Pigment& pg = normal.pattern;
-  const double h = kSlopeAccuracy;
-  const Vec3 g(
-      (pattern_value(pg, q + Vec3(h, 0, 0)) - pattern_value(pg, q - Vec3(h, 0, 0))) / (2 * h),
-      (pattern_value(pg, q + Vec3(0, h, 0)) - pattern_value(pg, q - Vec3(0, h, 0))) / (2 * h),
-      (pattern_value(pg, q + Vec3(0, 0, h)) - pattern_value(pg, q - Vec3(0, 0, h))) / (2 * h));
+  const Vec3 g = pattern_slope(
+      normal.pattern, [](Vec3 x) { return x; }, q);
   const Vec3 along = g - np * dot(g, np);
   const Vec3 tilted = transpose_times(space.inv, np - along * (normal.amount * kSlopeScale));
+  const double len = length(tilted);
+  return len > 0 && std::isfinite(len) ? tilted / len : n;
+}
+
+Vec3 perturbed_normal_along(const Normal& normal, const std::function<Vec3(Vec3)>& to_pattern,
+                            Vec3 point, Vec3 n) {
+  const Vec3 g = pattern_slope(normal.pattern, to_pattern, point);
+  const Vec3 tilted = n - (g - n * dot(g, n)) * (normal.amount * kSlopeScale);
   const double len = length(tilted);
   return len > 0 && std::isfinite(len) ? tilted / len : n;
 }

@@ -5,6 +5,8 @@
 
 #include "adapters/builtin/sdl/scene.h"
 
+#include <functional>
+
 namespace dispatcher::builtin {
 
 // How colours read from image files become scene colours: POV-Ray 3.7 decodes them to linear
@@ -30,6 +32,10 @@ double turbulence_value(Vec3 p, int octaves, double omega, double lambda);
 // The normal `n` (unit, world space) at `point` tilted by a `normal { }`; `space` maps the
 // normal's pattern space to world space.
 Vec3 perturbed_normal(const Normal& normal, const Transform& space, Vec3 point, Vec3 n);
+// The same for a pattern read at to_pattern(p) for world points p around `point` (a uv-mapped
+// normal: through the surface's uv coordinates); the normal is tilted in world space.
+Vec3 perturbed_normal_along(const Normal& normal, const std::function<Vec3(Vec3)>& to_pattern,
+                            Vec3 point, Vec3 n);
 
 // True when no point of the pigment can be filtering or transmitting (POV-Ray's opaque flag:
 // shadow rays stop at such objects).

@@ -108,7 +108,8 @@ World::Bytes World::bytes_for(const Scene& scene) {
     if (o.kind == ObjectNode::Kind::Mesh && o.mesh) {
       const std::uint64_t n = o.mesh->triangles.size();
       all += n, top += nested ? 0 : n;
-      for (const auto& t : o.mesh->triangles) normals += t.n[0] >= 0 ? 3 : 0;
+      for (const auto& t : o.mesh->triangles)
+        normals += (t.n[0] >= 0 ? 3 : 0) + (t.uv[0] >= 0 ? 3 : 0);  // and uv coordinates
     } else {
       ++all, top += nested ? 0 : 1;
       normals += o.kind == ObjectNode::Kind::SmoothTriangle ? 3 : 0;
@@ -368,7 +369,9 @@ std::uint32_t World::texture_for(const Texture& texture, const Transform& world_
 std::uint32_t World::layer_for(const Texture& texture, const Transform& world_pigment) {
   TextureRecord r;
   r.pigment = texture.pigment;
-  r.to_pattern = world_pigment.inv;
+  // uv-mapped patterns are placed in uv space by their own transforms alone.
+  r.uv = texture.pigment.uv_mapping;
+  r.to_pattern = r.uv ? texture.pigment.transform.inv : world_pigment.inv;
   r.finish = texture.finish;
   r.solid = texture.pigment.is_solid();
   r.opaque = pigment_is_opaque(texture.pigment);
@@ -377,7 +380,9 @@ std::uint32_t World::layer_for(const Texture& texture, const Transform& world_pi
     const Transform& own = texture.pigment.transform;
     const Transform undo_pigment{own.inv, own.fwd};
     r.normal = texture.normal;
-    r.normal_space = world_pigment * undo_pigment * texture.normal->pattern.transform;
+    r.normal_uv = texture.normal->pattern.uv_mapping;
+    r.normal_space = r.normal_uv ? texture.normal->pattern.transform
+                                 : world_pigment * undo_pigment * texture.normal->pattern.transform;
     has_normals_ = true;
   }
   textures_.push_back(r);
@@ -409,18 +414,51 @@ std::uint32_t World::interior_for(const Interior* interior, bool hollow) {
   return index;
 }
 
-RGBFT World::pigment_of(const TextureRecord& t, Vec3 point) const {
+RGBFT World::pigment_of(const TextureRecord& t, const Primitive& leaf, Vec3 point) const {
   if (t.solid) return {t.pigment.rgb, t.pigment.filter, t.pigment.transmit};
-  return evaluate_pigment(t.pigment, t.to_pattern.point(point), color_space_);
+  const Vec3 at = t.uv ? uv_at(leaf, point) : point;
+  return evaluate_pigment(t.pigment, t.to_pattern.point(at), color_space_);
+}
+
+Vec3 World::uv_at(const Primitive& leaf, Vec3 point) const {
+  switch (leaf.type) {
+    case ShapeType::Triangle:
+    case ShapeType::SmoothTriangle: {
+      if (leaf.uv == kNoUv) return {0, 0, 0};
+      // The point's barycentric weights (it lies in the triangle's plane, or near it).
+      const Vec3 e1 = leaf.b - leaf.a, e2 = leaf.c - leaf.a, q = point - leaf.a;
+      const Vec3 n = cross(e1, e2);
+      const double inv = 1 / dot(n, n);
+      const double wb = dot(cross(q, e2), n) * inv, wc = dot(cross(e1, q), n) * inv;
+      const Vec3* uv = &geometry_.uvs[leaf.uv];
+      return uv[0] * (1 - wb - wc) + uv[1] * wb + uv[2] * wc;
+    }
+    case ShapeType::Sphere:
+    case ShapeType::TransformedSphere: {
+      const Vec3 local = leaf.type == ShapeType::Sphere
+                             ? point
+                             : geometry_.transforms[leaf.transform].inv.point(point);
+      const Vec3 d = local - leaf.a;
+      const double len = length(d);
+      if (!(len > 0)) return {0, 0, 0};
+      // u: the angle about y from +x towards +z; v: from the south pole (0) to the north (1).
+      double u = std::atan2(d.z, d.x) / (2 * std::numbers::pi);
+      if (u < 0) u += 1;
+      const double v = 0.5 + std::asin(std::clamp(d.y / len, -1.0, 1.0)) / std::numbers::pi;
+      return {u, v, 0};
+    }
+    default:
+      return {0, 0, 0};  // the parser refuses uv_mapping on the other shapes
+  }
 }
 
 RGBFT World::pigment_at(const Primitive& p, Vec3 point) const {
   const TextureRecord& top = textures_[p.texture];
-  if (top.below < 0) return pigment_of(top, point);
+  if (top.below < 0) return pigment_of(top, p, point);
   // Each layer shows through the ones above it: its opaque part, filtered by them.
   Color seen(0), through(1);
   for (const TextureRecord* t = &top; t; t = below(*t)) {
-    const RGBFT c = pigment_of(*t, point);
+    const RGBFT c = pigment_of(*t, p, point);
     const double f = std::clamp(c.filter, 0.0, 1.0);
     const double tr = std::clamp(c.transmit, 0.0, 1.0 - f);
     seen += through * c.rgb * (1 - f - tr);
@@ -430,8 +468,13 @@ RGBFT World::pigment_at(const Primitive& p, Vec3 point) const {
   return {transmit < 1 ? seen / (1 - transmit) : Color(0), 0, transmit};
 }
 
-Vec3 World::shading_normal(const TextureRecord& t, Vec3 point, Vec3 n) const {
-  return t.normal ? perturbed_normal(*t.normal, t.normal_space, point, n) : n;
+Vec3 World::shading_normal(const TextureRecord& t, const Primitive& leaf, Vec3 point,
+                           Vec3 n) const {
+  if (!t.normal) return n;
+  if (!t.normal_uv) return perturbed_normal(*t.normal, t.normal_space, point, n);
+  // The pattern's slope along the surface, through the uv coordinates of points around it.
+  return perturbed_normal_along(
+      *t.normal, [&](Vec3 p) { return t.normal_space.inv.point(uv_at(leaf, p)); }, point, n);
 }
 
 Material World::material_at(const Primitive& p, Vec3 point) const {
@@ -623,6 +666,11 @@ void World::add_mesh(const MeshData& mesh, const Transform& xf, const Inherited&
     p.b = xf.point(mesh.vertices[t.v[1]]);
     p.c = xf.point(mesh.vertices[t.v[2]]);
     if (length(cross(p.b - p.a, p.c - p.a)) == 0) continue;
+    const Texture& spec = t.texture >= 0 ? mesh.textures[t.texture] : *in.texture;
+    if (t.uv[0] >= 0 && spec.uses_uv()) {
+      p.uv = static_cast<std::uint32_t>(geometry_.uvs.size());
+      for (int k = 0; k < 3; ++k) geometry_.uvs.push_back(mesh.uvs[t.uv[k]]);
+    }
     if (t.n[0] >= 0) {
       p.type = ShapeType::SmoothTriangle;
       p.extra = static_cast<std::uint32_t>(geometry_.normals.size());
@@ -678,7 +726,11 @@ bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
   switch (o.kind) {
     case ObjectNode::Kind::Sphere: {
       double s = 1;
-      if (is_similarity(xf.fwd, s)) {
+      // A uv-mapped sphere keeps its transform: its uv turn with it.
+      bool uv = false;
+      for (const TextureRecord* t = &textures_[p.texture]; t && !uv; t = below(*t))
+        uv = t->uv || t->normal_uv;
+      if (!uv && is_similarity(xf.fwd, s)) {
         p.type = ShapeType::Sphere;
         p.a = xf.point(o.a);
         p.radius = o.radius * s;

@@ -44,7 +44,9 @@ struct TextureRecord {
   bool solid = true;             // a uniform colour: evaluating it needs no point
   bool opaque = true;            // POV-Ray's opaque flag: no filter or transmit anywhere
   std::optional<Normal> normal;  // a `normal { }` that tilts the shading normal
-  Transform normal_space;        // the normal's pattern space -> world
+  Transform normal_space;        // the normal's pattern space -> world (uv: -> uv space)
+  bool uv = false;               // the pigment is read at the surface's uv (uv_mapping)
+  bool normal_uv = false;        // and the normal
   std::int32_t below = -1;       // a layered texture's next layer down (-1: none)
 };
 
@@ -155,16 +157,17 @@ public:
   const TextureRecord* below(const TextureRecord& t) const {
     return t.below < 0 ? nullptr : &textures_[static_cast<std::size_t>(t.below)];
   }
-  // The pigment of one layer at a world point, in the scene's own colour values.
-  RGBFT pigment_of(const TextureRecord& t, Vec3 point) const;
+  // The pigment of one layer at a world point of `leaf`, in the scene's own colour values.
+  RGBFT pigment_of(const TextureRecord& t, const Primitive& leaf, Vec3 point) const;
   // The pigment of a leaf at a world point; of a layered texture, the layers seen through each
   // other as one colour (its filtering as plain transmission), for the path model.
   RGBFT pigment_at(const Primitive& p, Vec3 point) const;
-  // The shading normal at a hit: `n` (unit, either side) tilted by the layer's `normal { }`.
-  Vec3 shading_normal(const TextureRecord& t, Vec3 point, Vec3 n) const;
-  Vec3 shading_normal(const Primitive& p, Vec3 point, Vec3 n) const {
-    return shading_normal(textures_[p.texture], point, n);
-  }
+  // The shading normal at a hit on `leaf`: `n` (unit, either side) tilted by the layer's
+  // `normal { }`.
+  Vec3 shading_normal(const TextureRecord& t, const Primitive& leaf, Vec3 point, Vec3 n) const;
+  // The uv coordinates (u, v, 0) of a point on a leaf: interpolated over a mesh triangle,
+  // POV-Ray's longitude and latitude on a sphere; (0, 0) on shapes without any.
+  Vec3 uv_at(const Primitive& leaf, Vec3 point) const;
   // The path model's material at a hit (colours linear).
   Material material_at(const Primitive& p, Vec3 point) const;
   const Material& material(const Primitive& p) const { return materials_[p.texture]; }

@@ -570,6 +570,11 @@ Vec3 Parser::parse_vector() {
   return {n.c[0], n.c[1], n.c[2]};
 }
 
+Vec3 Parser::uv_vector() {
+  const Vec3 v = parse_vector();
+  return {v.x, v.y, 0};
+}
+
 Color Parser::parse_color() {
   const Numeric c = parse_color_expression();
   return {c.c[0], c.c[1], c.c[2]};

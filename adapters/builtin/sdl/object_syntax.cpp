@@ -30,7 +30,39 @@ bool Parser::is_object_keyword(const Token& t) {
 // moved: POV-Ray's rule).
 void Parser::apply_transform(ObjectNode& o, const Transform& t) {
   o.transform = t * o.transform;
-  if (o.texture) o.texture->transform_by(t);
+  if (o.texture) o.texture->transform_by(t, true);
+}
+
+void Parser::check_uv_shapes(const ObjectNode& o, bool inherited_uv) const {
+  if (!(o.texture ? o.texture->uses_uv() : inherited_uv)) return;
+  if (o.is_csg()) {
+    for (const ObjectNode& child : o.children) check_uv_shapes(child, true);
+    return;
+  }
+  if (o.kind == ObjectNode::Kind::Sphere || o.kind == ObjectNode::Kind::Mesh) return;
+  const char* shape = "this shape";
+  switch (o.kind) {
+    case ObjectNode::Kind::Box:
+      shape = "a box";
+      break;
+    case ObjectNode::Kind::Plane:
+      shape = "a plane";
+      break;
+    case ObjectNode::Kind::Torus:
+      shape = "a torus";
+      break;
+    case ObjectNode::Kind::Lathe:
+      shape = "a lathe";
+      break;
+    case ObjectNode::Kind::Sor:
+      shape = "a sor";
+      break;
+    default:
+      break;
+  }
+  throw Error(o.loc.prefix() + "uv_mapping on " + shape +
+              ": the built-in engine has uv coordinates for sphere, mesh and mesh2 only" +
+              outside_subset());
 }
 
 ObjectNode Parser::parse_object(const Token& keyword) {
@@ -222,12 +254,20 @@ ObjectNode Parser::parse_object(const Token& keyword) {
 void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
   const bool is_csg = o.is_csg() && !keyword.is("object");
   const std::string where = "in " + keyword.describe();
+  bool uv = false;  // the object's uv_mapping: its textures are all uv-mapped
   for (;;) {
+    if (uv && o.texture) o.texture->set_uv_mapping();
     const Token t = next();
     if (t.kind == TokenKind::End) unterminated(keyword);
-    if (t.is("}")) return;
+    if (t.is("}")) {
+      check_uv_shapes(o, false);
+      return;
+    }
     Transform tr;
-    if (parse_transform_item(t, tr)) {
+    if (t.is("uv_mapping")) {
+      if (o.texture) fail(t, "'uv_mapping' must come before the object's texture");
+      uv = true;
+    } else if (parse_transform_item(t, tr)) {
       apply_transform(o, tr);
     } else if (t.is("pigment")) {
       if (!o.texture) o.texture = default_texture_;
@@ -569,10 +609,17 @@ void Parser::parse_mesh(ObjectNode& o, const Token& keyword) {
       }
     }
     int texture = -1;
+    std::optional<std::array<Vec3, 3>> uv;
     for (;;) {
       const Token m = next();
       if (m.is("}")) break;
-      if (m.is("texture")) {
+      if (m.is("uv_vectors")) {
+        uv.emplace();
+        for (Vec3& c : *uv) {
+          skip_comma();
+          c = uv_vector();
+        }
+      } else if (m.is("texture")) {
         Texture tex = default_texture_;
         parse_texture(tex, m);
         mesh->textures.push_back(tex);
@@ -593,6 +640,10 @@ void Parser::parse_mesh(ObjectNode& o, const Token& keyword) {
         tri.n[i] = static_cast<int>(mesh->normals.size());
         mesh->normals.push_back(length(n[i]) > 0 ? normalize(n[i]) : Vec3(1, 0, 0));
       }
+      if (uv) {
+        tri.uv[i] = static_cast<int>(mesh->uvs.size());
+        mesh->uvs.push_back((*uv)[i]);
+      }
     }
     tri.texture = texture;
     mesh->triangles.push_back(tri);
@@ -608,7 +659,8 @@ void Parser::parse_mesh(ObjectNode& o, const Token& keyword) {
 void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
   o.kind = ObjectNode::Kind::Mesh;
   auto mesh = std::make_shared<MeshData>();
-  std::vector<std::array<int, 3>> faces, normal_faces;
+  std::vector<std::array<int, 3>> faces, normal_faces, uv_faces;
+  std::optional<Token> uv_indices;
   std::vector<int> face_textures;
   auto count = [&](const Token& block) {
     const Token at = peek();
@@ -636,13 +688,18 @@ void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
       next();
       expect_symbol("{", t);
       const long long n = count(t);
-      std::vector<Vec3>* out = t.is("vertex_vectors")   ? &mesh->vertices
-                               : t.is("normal_vectors") ? &mesh->normals
-                                                        : nullptr;
       for (long long i = 0; i < n; ++i) {
         skip_comma();
-        const Vec3 v = parse_vector();  // uv vectors are read, not used (no uv_mapping)
-        if (out) out->push_back(out == &mesh->normals && length(v) > 0 ? normalize(v) : v);
+        if (t.is("uv_vectors")) {
+          mesh->uvs.push_back(uv_vector());
+          continue;
+        }
+        const Vec3 v = parse_vector();
+        if (t.is("vertex_vectors")) {
+          mesh->vertices.push_back(v);
+        } else {
+          mesh->normals.push_back(length(v) > 0 ? normalize(v) : v);
+        }
       }
       expect_symbol("}", t);
     } else if (t.is("texture_list")) {
@@ -690,8 +747,11 @@ void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
           face_textures.push_back(tex[0]);
         } else if (t.is("normal_indices")) {
           normal_faces.push_back(f);
+        } else {
+          uv_faces.push_back(f);
         }
       }
+      if (t.is("uv_indices")) uv_indices = t;
       expect_symbol("}", t);
     } else if (t.is("inside_vector")) {
       next();
@@ -704,6 +764,12 @@ void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
   if (!normal_faces.empty() && normal_faces.size() != faces.size()) {
     fail(keyword, fmt::format("'normal_indices' must have one entry per face ({})", faces.size()));
   }
+  if (uv_indices && uv_faces.size() != faces.size()) {
+    fail(*uv_indices, fmt::format("'uv_indices' must have one entry per face ({}), not {}",
+                                  faces.size(), uv_faces.size()));
+  }
+  // Without uv_indices the uv vectors are indexed as the vertices are (POV-Ray's default).
+  if (!uv_indices && !mesh->uvs.empty()) uv_faces = faces;
   for (std::size_t i = 0; i < faces.size(); ++i) {
     MeshData::Triangle tri;
     for (int k = 0; k < 3; ++k) {
@@ -719,6 +785,13 @@ void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
         }
         tri.n[k] = normal_faces[i][k];
       }
+    }
+    for (int k = 0; uv_faces.size() > i && k < 3; ++k) {
+      if (uv_faces[i][k] >= static_cast<int>(mesh->uvs.size())) {
+        fail(uv_indices ? *uv_indices : keyword,
+             fmt::format("face {} uses uv vector {} of {}", i, uv_faces[i][k], mesh->uvs.size()));
+      }
+      tri.uv[k] = uv_faces[i][k];
     }
     tri.texture = face_textures[i];
     if (tri.texture >= static_cast<int>(mesh->textures.size())) {

@@ -217,6 +217,7 @@ private:
   bool starts_string(const Token& t);
   double parse_float();
   Vec3 parse_vector();
+  Vec3 uv_vector();  // <u, v> (or a float for both), as (u, v, 0)
   // Where a file a scene names is looked for: beside the file naming it, the scene's
   // directory, the library path.
   std::vector<std::filesystem::path> search_dirs() const;
@@ -257,6 +258,9 @@ private:
   // point starts at.
   std::vector<Point2> parse_spline_points(const Token& keyword, std::vector<Token>& where);
   void apply_transform(ObjectNode& o, const Transform& t);
+  // Fails at the first shape under `o` whose texture is uv-mapped (its own, or one it
+  // inherits from `o`) and that has no uv coordinates in the built-in engine.
+  void check_uv_shapes(const ObjectNode& o, bool inherited_uv) const;
 
   // Textures (texture_syntax.cpp).
   void parse_pigment(Pigment& pigment, const Token& keyword);

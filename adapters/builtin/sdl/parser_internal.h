@@ -274,6 +274,7 @@ inline constexpr const char* kSubsetKeywords[] = {"adaptive",
                                                   "union",
                                                   "up",
                                                   "uv_indices",
+                                                  "uv_mapping",
                                                   "uv_vectors",
                                                   "vertex_vectors"};
 

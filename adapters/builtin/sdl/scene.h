@@ -94,6 +94,9 @@ struct Pigment {
   int interpolate = 0;  // 0: nearest pixel; 2: bilinear; 4: normalised
   double image_filter_all = 0, image_transmit_all = 0;
   Transform transform;
+  // uv_mapping: evaluated at the surface's (u, v, 0) through `transform` alone (the object's
+  // placement does not move it).
+  bool uv_mapping = false;
   bool is_solid() const { return pattern == Pattern::Solid; }
 };
 
@@ -139,11 +142,26 @@ struct Texture {
   // A layered texture: the layers under this one, the nearest first. POV-Ray puts the texture
   // written last on top; a lower layer shows where the ones above it filter or transmit.
   std::vector<Texture> under;
-  // Moves the texture's patterns (a transform of the texture or of its object).
-  void transform_by(const Transform& t) {
-    pigment.transform = t * pigment.transform;
-    if (normal) normal->pattern.transform = t * normal->pattern.transform;
-    for (Texture& layer : under) layer.transform_by(t);
+  // Moves the texture's patterns (a transform of the texture or of its object). An object's
+  // transforms leave uv-mapped patterns where they are: they are fixed to the surface.
+  void transform_by(const Transform& t, bool by_object = false) {
+    if (!(by_object && pigment.uv_mapping)) pigment.transform = t * pigment.transform;
+    if (normal && !(by_object && normal->pattern.uv_mapping))
+      normal->pattern.transform = t * normal->pattern.transform;
+    for (Texture& layer : under) layer.transform_by(t, by_object);
+  }
+  // Whether any layer's pigment or normal is uv-mapped.
+  bool uses_uv() const {
+    if (pigment.uv_mapping || (normal && normal->pattern.uv_mapping)) return true;
+    for (const Texture& layer : under)
+      if (layer.uses_uv()) return true;
+    return false;
+  }
+  // texture { uv_mapping ... } and an object's uv_mapping: every layer's pigment and normal.
+  void set_uv_mapping() {
+    pigment.uv_mapping = true;
+    if (normal) normal->pattern.uv_mapping = true;
+    for (Texture& layer : under) layer.set_uv_mapping();
   }
 };
 
@@ -160,10 +178,12 @@ struct Interior {
 struct MeshData {
   struct Triangle {
     int v[3] = {0, 0, 0};
-    int n[3] = {-1, -1, -1};  // -1: flat (the face normal)
-    int texture = -1;         // index into textures; -1: the mesh's own texture
+    int n[3] = {-1, -1, -1};   // -1: flat (the face normal)
+    int texture = -1;          // index into textures; -1: the mesh's own texture
+    int uv[3] = {-1, -1, -1};  // into uvs; -1: (0, 0)
   };
   std::vector<Vec3> vertices, normals;
+  std::vector<Vec3> uvs;  // (u, v, 0): uv_vectors
   std::vector<Triangle> triangles;
   std::vector<Texture> textures;
 };

@@ -189,11 +189,13 @@ void Parser::parse_pigment(Pigment& p, const Token& keyword) {
 
 void Parser::parse_pigment_items(Pigment& p, const Token& keyword, const char* close) {
   bool first = true;
+  bool uv = false;
   for (;;) {
     const Token t = peek();
     if (t.kind == TokenKind::End) unterminated(keyword);
     if (t.is(close)) {
       next();
+      if (uv) p.uv_mapping = true;
       return;
     }
     if (const Value* v = find_of_kind(t, Value::Kind::Pigment); v && first) {
@@ -230,6 +232,9 @@ void Parser::parse_pigment_items(Pigment& p, const Token& keyword, const char* c
       c.transform = p.transform;
       parse_image_map(c, next());
       p = c;
+    } else if (t.is("uv_mapping")) {
+      next();
+      uv = true;
     } else if (t.is("quick_color") || t.is("quick_colour")) {
       next();
       parse_color();  // only used by POV-Ray at +Q5 and lower
@@ -272,6 +277,7 @@ void Parser::parse_pigment_map(Pigment& p, const Token& keyword) {
 void Parser::parse_normal(Normal& n, const Token& keyword) {
   expect_symbol("{", keyword);
   bool first = true;
+  bool uv = false;
   for (;;) {
     const Token t = peek();
     if (t.kind == TokenKind::End) unterminated(keyword);
@@ -285,6 +291,9 @@ void Parser::parse_normal(Normal& n, const Token& keyword) {
     } else if (t.is("bump_size")) {
       next();
       n.amount = parse_float();
+    } else if (t.is("uv_mapping")) {
+      next();
+      uv = true;
     } else if (t.is("checker") || t.is("image_map")) {
       fail(t, "'normal { " + t.text + " }'" + std::string(outside_subset()));
     } else if (parse_pattern_item(t, n.pattern)) {
@@ -301,6 +310,7 @@ void Parser::parse_normal(Normal& n, const Token& keyword) {
     first = false;
   }
   if (!valued(n.pattern)) fail(keyword, "a 'normal' needs a pattern (bumps, dents, wrinkles, ...)");
+  if (uv) n.pattern.uv_mapping = true;
 }
 
 void Parser::parse_color_map(std::vector<ColorMapEntry>& map, const Token& keyword) {
@@ -517,12 +527,18 @@ void Parser::parse_finish(Finish& f, const Token& keyword) {
 void Parser::parse_texture(Texture& tex, const Token& keyword) {
   expect_symbol("{", keyword);
   bool first = true;
+  bool uv = false;
   for (;;) {
     const Token t = next();
     if (t.kind == TokenKind::End) unterminated(keyword);
-    if (t.is("}")) return;
+    if (t.is("}")) {
+      if (uv) tex.set_uv_mapping();
+      return;
+    }
     if (const Value* v = find_of_kind(t, Value::Kind::Texture); v && first) {
       tex = v->texture;
+    } else if (t.is("uv_mapping")) {
+      uv = true;
     } else if (t.is("pigment")) {
       parse_pigment(tex.pigment, t);
     } else if (t.is("finish")) {
