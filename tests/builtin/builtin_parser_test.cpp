@@ -1360,28 +1360,28 @@ TEST(BuiltinParser, UvMappingErrors) {
   };
   const Case cases[] = {
       {"box { 0, 1 uv_mapping pigment { checker } }",
-       "scene.pov:1:1: uv_mapping on a box: the built-in engine has uv coordinates for sphere, "
-       "mesh and mesh2 only (try --engine povray)"},
+       "scene.pov:1:1: uv_mapping on a box (the built-in engine has uv coordinates for sphere, "
+       "mesh and mesh2 only) is outside the built-in engine's subset (try --engine povray)"},
       {"union {\n  sphere { 0, 1 }\n  torus { 1, 0.2 }\n  texture { uv_mapping pigment { checker } "
        "}\n}",
-       "scene.pov:3:3: uv_mapping on a torus: the built-in engine has uv coordinates for "
-       "sphere, mesh and mesh2 only (try --engine povray)"},
+       "scene.pov:3:3: uv_mapping on a torus (the built-in engine has uv coordinates for "
+       "sphere, mesh and mesh2 only) is outside the built-in engine's subset (try --engine povray)"},
       {"plane { y, 0 pigment { uv_mapping checker } }",
-       "scene.pov:1:1: uv_mapping on a plane: the built-in engine has uv coordinates for sphere, "
-       "mesh and mesh2 only (try --engine povray)"},
+       "scene.pov:1:1: uv_mapping on a plane (the built-in engine has uv coordinates for sphere, "
+       "mesh and mesh2 only) is outside the built-in engine's subset (try --engine povray)"},
       {"sphere { 0, 1 pigment { checker } uv_mapping }",
-       "scene.pov:1:36: 'uv_mapping' must come before the object's texture"},
+       "scene.pov:1:35: 'uv_mapping' must come before the object's texture"},
       {"mesh2 { vertex_vectors { 3, 0, x, y } uv_vectors { 2, <0,0>, <1,0> } "
        "face_indices { 1, <0,1,2> } }",
        "scene.pov:1:1: face 0 uses uv vector 2 of 2"},
       {"mesh2 { vertex_vectors { 3, 0, x, y } uv_vectors { 3, 0, 1, 2 } "
        "face_indices { 1, <0,1,2> } uv_indices { 1, <0,1,3> } }",
-       "scene.pov:1:89: face 0 uses uv vector 3 of 3"},
+       "scene.pov:1:93: face 0 uses uv vector 3 of 3"},
       {"mesh2 { vertex_vectors { 3, 0, x, y } uv_vectors { 3, 0, 1, 2 } "
        "face_indices { 1, <0,1,2> } uv_indices { 0 } }",
-       "scene.pov:1:89: 'uv_indices' must have one entry per face (1), not 0"},
+       "scene.pov:1:93: 'uv_indices' must have one entry per face (1), not 0"},
       {"mesh { triangle { 0, x, y uv_vectors <0,0>, <1,0> } }",
-       "scene.pov:1:52: expected an expression, found '}'"},
+       "scene.pov:1:51: expected a number, vector or colour, found '}'"},
   };
   for (const Case& c : cases) {
     EXPECT_EQ(parse_error(c.scene), c.want) << c.scene;

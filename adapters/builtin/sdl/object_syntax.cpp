@@ -61,7 +61,7 @@ void Parser::check_uv_shapes(const ObjectNode& o, bool inherited_uv) const {
       break;
   }
   throw Error(o.loc.prefix() + "uv_mapping on " + shape +
-              ": the built-in engine has uv coordinates for sphere, mesh and mesh2 only" +
+              " (the built-in engine has uv coordinates for sphere, mesh and mesh2 only)" +
               outside_subset());
 }
 
