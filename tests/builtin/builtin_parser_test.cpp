@@ -1365,7 +1365,8 @@ TEST(BuiltinParser, UvMappingErrors) {
       {"union {\n  sphere { 0, 1 }\n  torus { 1, 0.2 }\n  texture { uv_mapping pigment { checker } "
        "}\n}",
        "scene.pov:3:3: uv_mapping on a torus (the built-in engine has uv coordinates for "
-       "sphere, mesh and mesh2 only) is outside the built-in engine's subset (try --engine povray)"},
+       "sphere, mesh and mesh2 only) is outside the built-in engine's subset (try --engine "
+       "povray)"},
       {"plane { y, 0 pigment { uv_mapping checker } }",
        "scene.pov:1:1: uv_mapping on a plane (the built-in engine has uv coordinates for sphere, "
        "mesh and mesh2 only) is outside the built-in engine's subset (try --engine povray)"},

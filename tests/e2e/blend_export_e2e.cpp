@@ -169,9 +169,10 @@ TEST_F(BlendExport, ImageTexturesAreUvMappedImageMaps) {
   for (auto& row : doc["rows"]) {
     if (row["engine"] != "builtin") continue;
     ASSERT_TRUE(row["ok"]) << row.dump();
-    // Measured MEASURED/255 against Cycles at 32 samples each.
+    // Measured 7.52/255 against Cycles at 32 samples each (noise, and the sphere seen by its
+    // 32x16 tessellation).
     const double rmse = row["common"]["rmse"].get<double>() * 255;
     std::printf("built-in against Cycles, textured scene: RMSE %.2f/255\n", rmse);
-    EXPECT_LT(rmse, 99.0);
+    EXPECT_LT(rmse, 12.0);
   }
 }
