@@ -22,7 +22,8 @@ namespace {
 constexpr int kWidth = 128, kHeight = 96;
 constexpr double kMaxRmse = 1.0;            // in 8-bit steps: 1/255
 constexpr double kMaxOverFraction = 0.005;  // of pixels off by more than 4/255
-constexpr double kUvMaxRmse = 2.0;          // UvMappingMatchesPovray: measured MEASURED/255
+constexpr double kUvMaxRmse = 2.0;          // UvMappingMatchesPovray: measured 1.078/255 (one
+                                            // pixel on a checker edge)
 
 struct Scene {
   const char* name;
