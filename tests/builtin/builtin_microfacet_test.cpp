@@ -64,7 +64,9 @@ TEST(Microfacet, ReflectionDensityIntegratesToWhatSamplingDrawsAndMatchesEval) {
       EXPECT_NEAR(integral, fraction, 0.01) << "alpha " << alpha << " theta " << theta_o;
       // Head on, the reflection leaves above the surface for normals within 45 degrees:
       // P(tan^2 < 1) = 1 / (1 + alpha^2) of the GGX normals; the rest of the sphere's 1.
-      if (theta_o == 0) EXPECT_NEAR(integral, 1 / (1 + alpha * alpha), 0.002);
+      if (theta_o == 0) {
+        EXPECT_NEAR(integral, 1 / (1 + alpha * alpha), 0.002);
+      }
       // The BRDF's albedo by sampling and by the integral agree (sampling follows the density).
       const double by_grid = over_sphere(
           [&](Vec3 wi) { return rough_reflection(ggx, kGold, wo, wi).f.g * std::max(0.0, wi.z); });
