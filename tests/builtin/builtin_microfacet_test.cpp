@@ -2,7 +2,6 @@
 // what sampling draws and agree with it sample by sample, a reciprocal BRDF, a white furnace
 // that never gains energy, and the mirror as roughness goes to 0.
 #include "adapters/builtin/render/microfacet.h"
-
 #include "adapters/builtin/render/world.h"
 
 #include <gtest/gtest.h>
@@ -100,8 +99,7 @@ TEST(Microfacet, DielectricDensityCoversTheSphereAndMatchesEval) {
         EXPECT_NEAR(integral, kept / draws, 0.015)
             << "eta " << eta << " alpha " << alpha << " theta " << theta_o;
         const double by_grid = over_sphere(
-            [&](Vec3 wi) { return rough_dielectric(ggx, eta, wo, wi).f.r * std::abs(wi.z); },
-            1600);
+            [&](Vec3 wi) { return rough_dielectric(ggx, eta, wo, wi).f.r * std::abs(wi.z); }, 1600);
         EXPECT_NEAR(through / draws, by_grid, 0.015)
             << "eta " << eta << " alpha " << alpha << " theta " << theta_o;
         EXPECT_LE(by_grid, 1.0 + 1e-3);

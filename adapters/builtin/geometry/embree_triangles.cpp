@@ -89,8 +89,8 @@ void grown(const Primitive& p, double grow, Vec3 out[3]) {
 }  // namespace
 
 struct EmbreeTriangles::Window {
-  double s;             // Embree's ray starts at r.o + r.d s
-  double tnear, tfar;   // and covers (s + tnear, s + tfar)
+  double s;            // Embree's ray starts at r.o + r.d s
+  double tnear, tfar;  // and covers (s + tnear, s + tfar)
 };
 
 bool EmbreeTriangles::available() { return shared_device() != nullptr; }
@@ -127,9 +127,8 @@ void EmbreeTriangles::build(const Primitive* triangles, std::size_t count) {
   RTCScene scene = rtcNewScene(device);
   rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST);
   RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                        RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                        3 * count));
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+      geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 3 * count));
   auto* index = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
       geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), count));
   if (v && index) {

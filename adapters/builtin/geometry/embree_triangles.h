@@ -69,8 +69,8 @@ private:
 
   void* scene_ = nullptr;  // RTCScene (Embree's types stay out of this header)
   const Primitive* triangles_ = nullptr;
-  Bounds box_;        // of the grown triangles
-  double grow_ = 0;   // how far each triangle grows beyond its edges
+  Bounds box_;       // of the grown triangles
+  double grow_ = 0;  // how far each triangle grows beyond its edges
 };
 
 }  // namespace dispatcher::builtin
