@@ -201,6 +201,8 @@ class Export:
                 if out and out.inputs["Surface"].is_linked else None
             if node is not None and node.bl_idname == "ShaderNodeBsdfPrincipled":
                 bsdf = node
+            elif node is not None and node.bl_idname == "ShaderNodeBsdfDiffuse":
+                return self.diffuse_bsdf(name, node, owner)
             elif node is not None:
                 self.note(f"{name}: a {node.bl_label} surface, not a Principled BSDF: written "
                           "as diffuse in the viewport colour")
@@ -288,6 +290,21 @@ class Export:
         return (f"texture {{ pigment {{ {pigment} }} finish {{ {' '.join(finish)} }} }}"
                 + interior)
 
+    # A Diffuse BSDF: Lambert's diffuse (roughness 0; Cycles' Oren-Nayar above it, noted) in
+    # its colour, which may be an image or checker texture as on a Principled base colour.
+    def diffuse_bsdf(self, name, node, owner):
+        colour = node.inputs["Color"]
+        pigment = rgb(colour.default_value[:3])
+        if colour.is_linked:
+            mapped = self.image_pigment(colour, owner)
+            pigment = mapped or rgb(self.linked_colour(colour, colour.default_value[:3]))
+        if node.inputs["Roughness"].is_linked or node.inputs["Roughness"].default_value > 0:
+            self.note(f"{name}: Diffuse BSDF roughness (Oren-Nayar) not carried: written as "
+                      "Lambert's diffuse")
+        if node.inputs["Normal"].is_linked:
+            self.note(f"{name}: normal map not carried")
+        return f"texture {{ pigment {{ {pigment} }} finish {{ ambient 0 diffuse 1 }} }}"
+
     def linked(self, name, key, socket):
         if key == "Base Color":
             return  # linked_colour says what it does
@@ -297,9 +314,12 @@ class Export:
 
     # The Image Texture node linked straight to `socket` that the built-in engine can map as
     # Cycles does (UV coordinates of the mesh's render UV map, flat projection, Repeat), as a
-    # `uv_mapping image_map` pigment with its image written beside the .pov; else None.
+    # `uv_mapping image_map` pigment with its image written beside the .pov; a Checker
+    # Texture as checker_pigment gives it; else None.
     def image_pigment(self, socket, owner):
         node = socket.links[0].from_node
+        if node.bl_idname == "ShaderNodeTexChecker":
+            return self.checker_pigment(socket, owner)
         if node.bl_idname != "ShaderNodeTexImage" or node.image is None:
             return None
         if node.projection != "FLAT" or node.extension != "REPEAT":
@@ -326,6 +346,43 @@ class Export:
         if image.colorspace_settings.name in ("Non-Color", "Linear", "Raw") and not image.is_float:
             options.append("gamma 1")  # the file's values are linear, not sRGB-encoded
         return "uv_mapping image_map { " + " ".join([f'{keyword} "{file}"'] + options) + " }"
+
+    # A Checker Texture node's Color linked straight to `socket` (its colours and scale
+    # unlinked), on the object's generated or UV coordinates, as POV-Ray's checker of the same
+    # squares (Cycles' Color1 is POV-Ray's first colour: measured on the agreement corpus's
+    # floor_checker scene, RMSE 98/255 the other way round). Else None.
+    def checker_pigment(self, socket, owner):
+        link = socket.links[0]
+        node = link.from_node
+        if link.from_socket.name != "Color" or owner is None or owner.type != "MESH" or \
+                any(node.inputs[k].is_linked for k in ("Color1", "Color2", "Scale")):
+            return None
+        scale = node.inputs["Scale"].default_value
+        if scale <= 0:
+            return None
+        colours = " ".join("color " + rgb(node.inputs[k].default_value[:3])
+                           for k in ("Color1", "Color2"))
+        vector = node.inputs["Vector"]
+        if vector.is_linked:
+            source = vector.links[0]
+            uv = (source.from_node.bl_idname == "ShaderNodeTexCoord" and
+                  source.from_socket.name == "UV") or \
+                (source.from_node.bl_idname == "ShaderNodeUVMap" and
+                 source.from_node.uv_map in ("", self.render_uv_name(owner)))
+            if not uv or self.render_uv_name(owner) is None:
+                return None
+            return f"uv_mapping checker {colours} scale {1 / scale:.9g}"
+        # Generated coordinates: the mesh's texture space [loc - size, loc + size] as [0, 1].
+        mesh = owner.data
+        loc = mathutils.Vector(mesh.texspace_location)
+        size = mathutils.Vector([v if v != 0 else 1.0 for v in mesh.texspace_size])
+        # POV-Ray's axes are Blender's with y and z swapped (vec()).
+        swap = mathutils.Matrix(((1, 0, 0, 0), (0, 0, 1, 0), (0, 1, 0, 0), (0, 0, 0, 1)))
+        to_world = swap @ owner.matrix_world @ mathutils.Matrix.Translation(loc - size) @ \
+            mathutils.Matrix.Diagonal([2 * v / scale for v in size] + [1.0])
+        rows = [to_world[j][i] for i in range(3) for j in range(3)] + \
+            [to_world[j][3] for j in range(3)]
+        return f"checker {colours} matrix <" + ", ".join(f"{v:.9g}" for v in rows) + ">"
 
     # The name of the UV map Cycles reads for an image texture of `obj` (the one active for
     # rendering), or None when its mesh has none.
@@ -391,6 +448,9 @@ class Export:
                               "plain UV-mapped with Repeat, or the mesh has no UV map), written "
                               "as the image's average colour")
                 return avg
+        if node.bl_idname == "ShaderNodeTexChecker" and mapped:
+            return [(a + b) / 2 for a, b in zip(node.inputs["Color1"].default_value[:3],
+                                                node.inputs["Color2"].default_value[:3])]
         self.note(f"{name}: base colour linked to a {node.bl_label} node, written as the "
                   "socket's unlinked colour")
         return fallback

@@ -17,7 +17,7 @@
 #   dof            three diffuse spheres at different depths seen at f/0.8, focused on the
 #                  middle one.
 #   floor_checker  a floor textured with Blender's procedural checker (a Checker Texture on a
-#                  Principled base colour), two spheres, the area light and the sky.
+#                  Diffuse BSDF's colour), two spheres, the area light and the sky.
 #
 # Diffuse surfaces are Diffuse BSDFs (Lambert's, as the path model's; see diffuse()), the
 # others Principled BSDFs of specular 0 unless said (the export carries no dielectric coat).
@@ -57,8 +57,8 @@ def material(name, color, roughness=0.5, metallic=0.0, specular=0.0):
 
 
 def diffuse(name, color):
-    # Lambert's diffuse: a Diffuse BSDF of roughness 0 (the export writes it as diffuse in the
-    # viewport colour, which is the same colour). Principled's diffuse is Burley's, with a
+    # Lambert's diffuse: a Diffuse BSDF of roughness 0 (the export writes it as the path
+    # model's diffuse in its colour). Principled's diffuse is Burley's, with a
     # retro-reflection that the path model does not have: in the Cornell box Cycles' image was
     # 15 % brighter with it at roughness 1 (11 % darker at roughness 0) than with Lambert's.
     m = bpy.data.materials.new(name)
@@ -180,13 +180,13 @@ def dof():
 
 
 def floor_checker():
-    floor = material("Checker", (0.5, 0.5, 0.5), 1.0)
+    floor = diffuse("Checker", (0.5, 0.5, 0.5))  # Lambert's, as the other diffuse surfaces
     nodes, links = floor.node_tree.nodes, floor.node_tree.links
     checker = nodes.new("ShaderNodeTexChecker")
     checker.inputs["Color1"].default_value = (0.8, 0.8, 0.8, 1)
     checker.inputs["Color2"].default_value = (0.1, 0.1, 0.1, 1)
     checker.inputs["Scale"].default_value = 6.0
-    links.new(checker.outputs["Color"], nodes["Principled BSDF"].inputs["Base Color"])
+    links.new(checker.outputs["Color"], nodes["Diffuse BSDF"].inputs["Color"])
     stage(floor)
     sphere(diffuse("Red", (0.7, 0.1, 0.08)), (-0.8, 0, 0.8), 0.8)
     sphere(diffuse("White", (0.8, 0.8, 0.8)), (1.0, 0.8, 0.6), 0.6)

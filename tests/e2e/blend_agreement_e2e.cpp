@@ -68,3 +68,20 @@ TEST_F(BlendAgreement, CornellBoxUnderAnEmittingPanel) {
   // Measured 2.67/255, mostly noise (the panel's light converges slowest); 8.63/255 before.
   EXPECT_LT(rmse, 4.0);
 }
+
+// Blender's procedural Checker Texture on a Diffuse BSDF reaches the built-in engine as
+// POV-Ray's checker over the floor's generated coordinates, the same squares and colours.
+TEST_F(BlendAgreement, ProceduralCheckerFloorIsTheSameChecker) {
+  const double rmse = agreement("floor_checker", 64);
+  const std::string pov = slurp(dir / "floor_checker/floor_checker.pov");
+  EXPECT_NE(pov.find("pigment { checker color rgb <0.8, 0.8, 0.8> color rgb <0.1, 0.1, 0.1> "
+                     "matrix <2, 0, 0, 0, 0, 2, 0, 0.333333343, 0, -6, -1, -6> }"),
+            std::string::npos)
+      << pov.substr(0, 3000);
+  EXPECT_EQ(slurp(dir / "floor_checker/floor_checker.notes.txt").find("Checker"),
+            std::string::npos);
+  // Measured 2.39/255 at 32x32, all noise (the two seeds of each engine are 2.4 apart);
+  // 53/255 when the floor was written in the checker's average colour, 98/255 with its
+  // colours swapped, 5.5/255 on a Principled floor (Burley's diffuse).
+  EXPECT_LT(rmse, 4.5);
+}
