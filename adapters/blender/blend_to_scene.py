@@ -327,14 +327,8 @@ class Export:
         if socket.links[0].from_socket.name != "Color":
             return None
         vector = node.inputs["Vector"]
-        if vector.is_linked:
-            source = vector.links[0]
-            uv_output = source.from_node.bl_idname == "ShaderNodeTexCoord" and \
-                source.from_socket.name == "UV"
-            uv_map = source.from_node.bl_idname == "ShaderNodeUVMap" and \
-                source.from_node.uv_map in ("", self.render_uv_name(owner))
-            if not (uv_output or uv_map):
-                return None
+        if vector.is_linked and not self.reads_render_uv(vector, owner):
+            return None
         if owner is None or self.render_uv_name(owner) is None:
             return None
         image = node.image
@@ -364,12 +358,7 @@ class Export:
                            for k in ("Color1", "Color2"))
         vector = node.inputs["Vector"]
         if vector.is_linked:
-            source = vector.links[0]
-            uv = (source.from_node.bl_idname == "ShaderNodeTexCoord" and
-                  source.from_socket.name == "UV") or \
-                (source.from_node.bl_idname == "ShaderNodeUVMap" and
-                 source.from_node.uv_map in ("", self.render_uv_name(owner)))
-            if not uv or self.render_uv_name(owner) is None:
+            if not self.reads_render_uv(vector, owner):
                 return None
             return f"uv_mapping checker {colours} scale {1 / scale:.9g}"
         # Generated coordinates: the mesh's texture space [loc - size, loc + size] as [0, 1].
@@ -383,6 +372,18 @@ class Export:
         rows = [to_world[j][i] for i in range(3) for j in range(3)] + \
             [to_world[j][3] for j in range(3)]
         return f"checker {colours} matrix <" + ", ".join(f"{v:.9g}" for v in rows) + ">"
+
+    # Whether a texture node's linked Vector input reads `owner`'s render UV map: the Texture
+    # Coordinate node's UV output, or a UV Map node naming that map (or none).
+    def reads_render_uv(self, vector, owner):
+        source = vector.links[0]
+        name = self.render_uv_name(owner)
+        if name is None:
+            return False
+        if source.from_node.bl_idname == "ShaderNodeTexCoord":
+            return source.from_socket.name == "UV"
+        return source.from_node.bl_idname == "ShaderNodeUVMap" and \
+            source.from_node.uv_map in ("", name)
 
     # The name of the UV map Cycles reads for an image texture of `obj` (the one active for
     # rendering), or None when its mesh has none.

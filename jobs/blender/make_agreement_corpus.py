@@ -73,21 +73,11 @@ def diffuse(name, color):
     return m
 
 
-add = make_scene.add
-
-
-def world(colour):
-    w = bpy.data.worlds.new("World")
-    w.use_nodes = True
-    w.node_tree.nodes["Background"].inputs["Color"].default_value = (*colour, 1)
-    bpy.context.scene.world = w
+add, world = make_scene.add, make_scene.world
 
 
 def area_light(location, energy, size):
-    bpy.ops.object.light_add(type="AREA", location=location)
-    data = bpy.context.active_object.data
-    data.energy = energy
-    data.size = size
+    make_scene.light("AREA", location, energy, size=size)
 
 
 def camera(location, rotation, lens=50.0):

@@ -46,22 +46,7 @@ def material(name, color, roughness=0.5, metallic=0.0):
     return m
 
 
-add = make_scene.add
-
-
-def world(colour):
-    w = bpy.data.worlds.new("World")
-    w.use_nodes = True
-    w.node_tree.nodes["Background"].inputs["Color"].default_value = (*colour, 1)
-    bpy.context.scene.world = w
-
-
-def light(kind, location, energy, **kw):
-    bpy.ops.object.light_add(type=kind, location=location)
-    data = bpy.context.active_object.data
-    data.energy = energy
-    for key, value in kw.items():
-        setattr(data, key, value)
+add, world, light = make_scene.add, make_scene.world, make_scene.light
 
 
 def objects():

@@ -85,6 +85,23 @@ def add(obj_op, mat, smooth=False, **kw):
     return obj
 
 
+def world(colour):
+    # A uniform world colour (a Background node of strength 1).
+    w = bpy.data.worlds.new("World")
+    w.use_nodes = True
+    w.node_tree.nodes["Background"].inputs["Color"].default_value = (*colour, 1)
+    bpy.context.scene.world = w
+
+
+def light(kind, location, energy, **kw):
+    # A light of `kind` (POINT, SPOT, AREA, SUN); `kw` sets its data's other properties.
+    bpy.ops.object.light_add(type=kind, location=location)
+    data = bpy.context.active_object.data
+    data.energy = energy
+    for key, value in kw.items():
+        setattr(data, key, value)
+
+
 MISBEHAVE = """import os, time, bpy
 renders = [0]
 def misbehave(*args):
@@ -136,10 +153,7 @@ def main():
         settings.color_management = "OVERRIDE"
         settings.view_settings.view_transform = a.output_view
 
-    world = bpy.data.worlds.new("World")
-    world.use_nodes = True
-    world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.05, 0.07, 0.1, 1)
-    scene.world = world
+    world((0.05, 0.07, 0.1))
 
     add(bpy.ops.mesh.primitive_plane_add, material("Floor", (0.6, 0.6, 0.55), 0.8), size=20)
     add(bpy.ops.mesh.primitive_uv_sphere_add, material("Glossy", (0.8, 0.2, 0.1), 0.15), True,
@@ -164,9 +178,7 @@ def main():
     cube.keyframe_insert("location", frame=max(last, first + 1))
     cube.keyframe_insert("rotation_euler", frame=max(last, first + 1))
 
-    bpy.ops.object.light_add(type="AREA", location=(-2, -3, 5))
-    bpy.context.active_object.data.energy = 600
-    bpy.context.active_object.data.size = 2
+    light("AREA", (-2, -3, 5), 600, size=2)
 
     if not a.no_camera:
         for i in range(a.cameras):  # the first as always, the others from further left

@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -58,28 +59,40 @@ const char* kEmitterScene = R"(
   sphere { <0, 1.3, 0>, 0.9 pigment { color rgb 1 } finish { ambient 0 diffuse 0 emission 2 } }
 )";
 
+// The pixel mean and variance of `world` (32x24, 64 spp) with MIS, light sampling only and
+// BSDF sampling only, in that order; `check(i, integrator)` sees each integrator. The two
+// single strategies must give MIS's mean within 4 standard errors of the difference.
+template <class Check>
+std::array<Estimate, 3> estimate_each_strategy(const World& world, TransportSettings settings,
+                                               Check check) {
+  const EmitterStrategy strategies[3] = {EmitterStrategy::Mis, EmitterStrategy::LightOnly,
+                                         EmitterStrategy::BsdfOnly};
+  const int w = 32, h = 24, spp = 64;
+  std::array<Estimate, 3> e;
+  for (int i = 0; i < 3; ++i) {
+    settings.emitters = strategies[i];
+    const PathIntegrator integrator(world, settings);
+    check(i, integrator);
+    e[i] = estimate(integrator, w, h, spp);
+  }
+  const double n = static_cast<double>(w) * h * spp;
+  for (int i = 1; i < 3; ++i) {
+    const double se = std::sqrt(e[0].variance / n + e[i].variance / n);
+    EXPECT_NEAR(e[0].mean, e[i].mean, 4 * se) << "strategy " << i;
+  }
+  return e;
+}
+
 TEST(Mis, AgreesWithLightAndBsdfSamplingWithLessVariance) {
   const World world = world_of(kEmitterScene);
   TransportSettings settings;
   settings.max_depth = 2;  // the floor and the emitter: direct light only
   settings.seed = 7;
-  Estimate e[3];
-  const EmitterStrategy strategies[3] = {EmitterStrategy::Mis, EmitterStrategy::LightOnly,
-                                         EmitterStrategy::BsdfOnly};
-  const int w = 32, h = 24, spp = 64;
-  for (int i = 0; i < 3; ++i) {
-    settings.emitters = strategies[i];
-    const PathIntegrator integrator(world, settings);
-    EXPECT_EQ(integrator.features().emitter_sampling, i != 2);
-    e[i] = estimate(integrator, w, h, spp);
-  }
-  const double n = static_cast<double>(w) * h * spp;
-  for (int i = 1; i < 3; ++i) {
-    // Same mean within 4 standard errors of the difference.
-    const double se = std::sqrt(e[0].variance / n + e[i].variance / n);
-    EXPECT_NEAR(e[0].mean, e[i].mean, 4 * se) << "strategy " << i;
-    EXPECT_LT(e[0].variance, e[i].variance) << "strategy " << i;
-  }
+  const std::array<Estimate, 3> e =
+      estimate_each_strategy(world, settings, [](int i, const PathIntegrator& integrator) {
+        EXPECT_EQ(integrator.features().emitter_sampling, i != 2);
+      });
+  for (int i = 1; i < 3; ++i) EXPECT_LT(e[0].variance, e[i].variance) << "strategy " << i;
   std::printf(
       "emitter scene: mean MIS %.5f light %.5f bsdf %.5f; variance MIS %.5f light %.5f "
       "bsdf %.5f\n",
@@ -103,21 +116,9 @@ TEST(Mis, RoughSurfacesAgreeWithLightAndBsdfSampling) {
   TransportSettings settings;
   settings.max_depth = 4;
   settings.seed = 3;
-  Estimate e[3];
-  const EmitterStrategy strategies[3] = {EmitterStrategy::Mis, EmitterStrategy::LightOnly,
-                                         EmitterStrategy::BsdfOnly};
-  const int w = 32, h = 24, spp = 64;
-  for (int i = 0; i < 3; ++i) {
-    settings.emitters = strategies[i];
-    const PathIntegrator integrator(world, settings);
-    EXPECT_TRUE(integrator.features().microfacet);
-    e[i] = estimate(integrator, w, h, spp);
-  }
-  const double n = static_cast<double>(w) * h * spp;
-  for (int i = 1; i < 3; ++i) {
-    const double se = std::sqrt(e[0].variance / n + e[i].variance / n);
-    EXPECT_NEAR(e[0].mean, e[i].mean, 4 * se) << "strategy " << i;
-  }
+  const std::array<Estimate, 3> e = estimate_each_strategy(
+      world, settings,
+      [](int, const PathIntegrator& integrator) { EXPECT_TRUE(integrator.features().microfacet); });
   std::printf(
       "rough scene: mean MIS %.5f light %.5f bsdf %.5f; variance MIS %.5f light %.5f "
       "bsdf %.5f\n",

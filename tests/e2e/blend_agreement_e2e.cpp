@@ -1,25 +1,16 @@
 // The .blend agreement corpus (jobs/blender/make_agreement_corpus.py) in small: the Cornell box
-// under an area light and under an emitting panel, at 32x32, Cycles against the built-in path
-// model on the export through `dispatcher compare`. scripts/blend-agreement runs the whole
-// corpus at full size.
-#include "adapters/process/process.h"
-#include "harness.h"
-
-#include <nlohmann/json.hpp>
+// under an area light and under an emitting panel, and the checker floor, at 32x32, Cycles against
+// the built-in path model on the export through `dispatcher compare`. scripts/blend-agreement runs
+// the whole corpus at full size.
+#include "blender_fixture.h"
 
 using namespace e2e;
-using nlohmann::json;
 
 namespace {
 
 const fs::path kMakeCorpus = kSource / "jobs/blender/make_agreement_corpus.py";
 
-struct BlendAgreement : DispatcherTest {
-  void SetUp() override {
-    DispatcherTest::SetUp();
-    if (dispatcher::find_on_path("blender").empty())
-      FAIL() << "blender is not installed (scripts/setup installs it)";
-  }
+struct BlendAgreement : BlenderTest {
   // The corpus scene `name` at 32x32; `compare` of it at `spp` samples each; the built-in
   // row's RMSE against Cycles, in 1/255.
   double agreement(const std::string& name, int spp) {
@@ -33,18 +24,8 @@ struct BlendAgreement : DispatcherTest {
                     "--height", "32", "-o", name},
                    dir);
     EXPECT_EQ(r.code, 0) << r.out << r.err;
-    json doc = json::parse(slurp(dir / name / "compare.json"));
-    for (auto& row : doc["rows"]) {
-      if (row["engine"] != "builtin") continue;
-      EXPECT_TRUE(row["ok"]) << row.dump();
-      if (!row["ok"]) return 255;
-      const double rmse = row["common"]["rmse"].get<double>() * 255;
-      std::printf("%s: built-in against Cycles at %d samples: RMSE %.2f/255\n", name.c_str(), spp,
-                  rmse);
-      return rmse;
-    }
-    ADD_FAILURE() << "no builtin row: " << doc.dump(1);
-    return 255;
+    return rmse_from_cycles(dir / name / "compare.json",
+                            name + " at " + std::to_string(spp) + " samples");
   }
 };
 

@@ -1,10 +1,7 @@
 // The .blend -> .pov export (adapters/blender/blend_to_scene.py) end to end: Blender writes tiny
 // scenes (jobs/blender/make_export_scene.py), the export carries them to the built-in engine, and
 // the built-in path model's light matches Cycles' (the units), and its image Cycles' image.
-#include "adapters/process/process.h"
-#include "harness.h"
-
-#include <nlohmann/json.hpp>
+#include "blender_fixture.h"
 
 #include <cmath>
 
@@ -16,12 +13,7 @@ namespace {
 const fs::path kMakeScene = kSource / "jobs/blender/make_export_scene.py";
 const fs::path kExport = kSource / "adapters/blender/blend_to_scene.py";
 
-struct BlendExport : DispatcherTest {
-  void SetUp() override {
-    DispatcherTest::SetUp();
-    if (dispatcher::find_on_path("blender").empty())
-      FAIL() << "blender is not installed (scripts/setup installs it)";
-  }
+struct BlendExport : BlenderTest {
   // OUT.blend of make_export_scene.py's scene `kind`.
   void make(const std::string& name, const std::string& kind, int width, int height, int samples) {
     Result made = run(
@@ -107,23 +99,18 @@ TEST_F(BlendExport, CompareGetsTheColoursAndComesCloseToCycles) {
   EXPECT_NE(slurp(dir / "out/scene.notes.txt").find("'Text': a font object, not carried"),
             std::string::npos);
 
-  json doc = json::parse(slurp(dir / "out/compare.json"));
-  const json* builtin = nullptr;
-  for (auto& row : doc["rows"])
-    if (row["engine"] == "builtin") builtin = &row;
-  ASSERT_TRUE(builtin) << doc.dump(1);
-  ASSERT_TRUE((*builtin)["ok"]) << builtin->dump();
+  const json builtin = builtin_row(dir / "out/compare.json");
+  ASSERT_FALSE(builtin.is_null());
+  ASSERT_TRUE(builtin["ok"]) << builtin.dump();
   // The export's notes reach the row.
   bool noted = false;
-  for (auto& n : (*builtin)["notes"])
+  for (auto& n : builtin["notes"])
     noted |= n.get<std::string>().find("'Text'") != std::string::npos;
-  EXPECT_TRUE(noted) << builtin->dump();
+  EXPECT_TRUE(noted) << builtin.dump();
   // Against Cycles (the common reference): 59.9/255 through render_povray at 64 samples;
   // this export measured 8-10/255 at 32 samples, mostly noise and the area light that Cycles'
   // mirror shows and the built-in engine's lights do not.
-  const double rmse = (*builtin)["common"]["rmse"].get<double>() * 255;
-  std::printf("built-in against Cycles on the exported scene: RMSE %.2f/255\n", rmse);
-  EXPECT_LT(rmse, 16.0);
+  EXPECT_LT(rmse_from_cycles(dir / "out/compare.json", "exported scene"), 16.0);
 }
 
 // The lens, a dielectric and an emitter: depth of field from the camera's f-stop and focus
@@ -140,16 +127,9 @@ TEST_F(BlendExport, DepthOfFieldGlassAndEmissionReachTheBuiltInEngine) {
             std::string::npos);
   EXPECT_NE(pov.find("pigment { rgb <1, 0.9, 0.7> } finish { ambient 0 emission 4 diffuse 0 }"),
             std::string::npos);
-  json doc = json::parse(slurp(dir / "out/compare.json"));
-  for (auto& row : doc["rows"]) {
-    if (row["engine"] != "builtin") continue;
-    ASSERT_TRUE(row["ok"]) << row.dump();
-    // Measured 13.3/255 against Cycles at 32 samples each (noise, and refraction through a
-    // tessellated sphere: 32 segments).
-    const double rmse = row["common"]["rmse"].get<double>() * 255;
-    std::printf("built-in against Cycles, lens scene: RMSE %.2f/255\n", rmse);
-    EXPECT_LT(rmse, 20.0);
-  }
+  // Measured 13.3/255 against Cycles at 32 samples each (noise, and refraction through a
+  // tessellated sphere: 32 segments).
+  EXPECT_LT(rmse_from_cycles(dir / "out/compare.json", "lens scene"), 20.0);
 }
 
 // Rough metal, rough glass and a glossy plastic (Principled specular 0.5): the path model's GGX
@@ -175,16 +155,9 @@ TEST_F(BlendExport, RoughMetalGlassAndPlasticComeCloseToCycles) {
   // Nothing of the materials is dropped (the one note is the area light's emitter).
   EXPECT_EQ(slurp(dir / "out/rough.notes.txt").find("material"), std::string::npos)
       << slurp(dir / "out/rough.notes.txt");
-  json doc = json::parse(slurp(dir / "out/compare.json"));
-  for (auto& row : doc["rows"]) {
-    if (row["engine"] != "builtin") continue;
-    ASSERT_TRUE(row["ok"]) << row.dump();
-    // Measured 11.1/255 against Cycles at 32 samples each (18.1/255 when the metal
-    // was a mirror, the glass smooth and the plastic's specular layer dropped).
-    const double rmse = row["common"]["rmse"].get<double>() * 255;
-    std::printf("built-in against Cycles, rough scene: RMSE %.2f/255\n", rmse);
-    EXPECT_LT(rmse, 14.0);
-  }
+  // Measured 11.1/255 against Cycles at 32 samples each (18.1/255 when the metal
+  // was a mirror, the glass smooth and the plastic's specular layer dropped).
+  EXPECT_LT(rmse_from_cycles(dir / "out/compare.json", "rough scene"), 14.0);
 }
 
 // An Image Texture on the base colour, on the meshes' UV maps: the export writes their uv
@@ -201,14 +174,7 @@ TEST_F(BlendExport, ImageTexturesAreUvMappedImageMaps) {
   ASSERT_TRUE(image.ok());
   EXPECT_EQ(image.width, 64);
   EXPECT_EQ(slurp(dir / "out/textured.notes.txt").find("image texture"), std::string::npos);
-  json doc = json::parse(slurp(dir / "out/compare.json"));
-  for (auto& row : doc["rows"]) {
-    if (row["engine"] != "builtin") continue;
-    ASSERT_TRUE(row["ok"]) << row.dump();
-    // Measured 7.52/255 against Cycles at 32 samples each (noise, and the sphere seen by its
-    // 32x16 tessellation).
-    const double rmse = row["common"]["rmse"].get<double>() * 255;
-    std::printf("built-in against Cycles, textured scene: RMSE %.2f/255\n", rmse);
-    EXPECT_LT(rmse, 12.0);
-  }
+  // Measured 7.52/255 against Cycles at 32 samples each (noise, and the sphere seen by its
+  // 32x16 tessellation).
+  EXPECT_LT(rmse_from_cycles(dir / "out/compare.json", "textured scene"), 12.0);
 }

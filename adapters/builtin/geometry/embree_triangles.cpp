@@ -112,7 +112,7 @@ EmbreeTriangles::~EmbreeTriangles() {
   if (scene_) rtcReleaseScene(static_cast<RTCScene>(scene_));
 }
 
-void EmbreeTriangles::build(const Primitive* triangles, std::size_t count) {
+void EmbreeTriangles::build(const Primitive* triangles, std::size_t count, double largest) {
   RTCDevice device = shared_device();
   if (!device || count == 0) return;
   if (count > std::numeric_limits<unsigned>::max() / 3) {
@@ -120,9 +120,7 @@ void EmbreeTriangles::build(const Primitive* triangles, std::size_t count) {
                 " triangles are more than one Embree mesh holds");
   }
   triangles_ = triangles;
-  double most = 0;
-  for (std::size_t i = 0; i < count; ++i) most = std::max(most, largest(triangles[i]));
-  grow_ = kGrow * most;
+  grow_ = kGrow * largest;
 
   RTCScene scene = rtcNewScene(device);
   rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST);

@@ -45,9 +45,9 @@ public:
     return std::max({max_abs(p.a), max_abs(p.b), max_abs(p.c)});
   }
   // Over `triangles` (Triangle or SmoothTriangle leaves in world space, all taken by
-  // takes(), which must stay where they are while this traces them). Throws
+  // takes(p, largest), which must stay where they are while this traces them). Throws
   // dispatcher::Error when Embree fails (out of memory).
-  void build(const Primitive* triangles, std::size_t count);
+  void build(const Primitive* triangles, std::size_t count, double largest);
   bool empty() const { return scene_ == nullptr; }
 
   // The nearest triangle hit in (tmin, tmax) among those that have none of the `skip` flags

@@ -254,7 +254,7 @@ World::World(const Scene& scene, int width, int height, MeshTracing tracing)
                 primitives_.end());
   primitives_ = std::move(sorted);
   bvh_.store_primitives({primitives_.data(), meshes_from_});
-  meshes_.build(primitives_.data() + meshes_from_, primitives_.size() - meshes_from_);
+  meshes_.build(primitives_.data() + meshes_from_, primitives_.size() - meshes_from_, largest);
 
   // The objects the camera starts inside, in scene order (POV-Ray's container state).
   const Vec3 eye = camera_.location();
