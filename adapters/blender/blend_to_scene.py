@@ -343,8 +343,7 @@ class Export:
 
     # A Checker Texture node's Color linked straight to `socket` (its colours and scale
     # unlinked), on the object's generated or UV coordinates, as POV-Ray's checker of the same
-    # squares (Cycles' Color1 is POV-Ray's first colour: measured on the agreement corpus's
-    # floor_checker scene, RMSE 98/255 the other way round). Else None.
+    # squares, switching where Cycles' do. Else None.
     def checker_pigment(self, socket, owner):
         link = socket.links[0]
         node = link.from_node
@@ -354,8 +353,14 @@ class Export:
         scale = node.inputs["Scale"].default_value
         if scale <= 0:
             return None
+        # Cycles' Color1 is where floor(x) + floor(y) + floor(z) is odd, POV-Ray's first colour
+        # where it is even; and Cycles takes each coordinate to (p + 1e-6) * 0.999999 before its
+        # floor(), which decides the side of a surface at an integer (a flat floor's generated
+        # z is 3 at the scale 6, which Cycles floors to 2). POV-Ray's checker nudges by 1e-10
+        # only: Cycles' nudge comes first in the pattern's transforms.
         colours = " ".join("color " + rgb(node.inputs[k].default_value[:3])
-                           for k in ("Color1", "Color2"))
+                           for k in ("Color2", "Color1"))
+        colours += f" scale {1 / 0.999999:.12g} translate -1e-6"
         vector = node.inputs["Vector"]
         if vector.is_linked:
             if not self.reads_render_uv(vector, owner):

@@ -1124,6 +1124,25 @@ TEST(BuiltinParser, CommasAreOptionalBetweenVectors) {
   EXPECT_DOUBLE_EQ(s.objects[1].c.y, 1);
 }
 
+TEST(BuiltinParser, ArrayListsOfVectorsNeedNoCommasAndVectorsMayEndInOne) {
+  // POV-Ray's grenadine/lemon.inc leaves out a comma at a line's end, float4.pov writes
+  // `rgb <0.2, 0.1, 0.5,>`; a vector is never the left side of a comparison.
+  Parser p;
+  const Scene s = parse(
+      "#declare A = array[3] { <1, 2>, <3, 4>\n <5, 6> }\n"
+      "#declare C = rgb <0.2, 0.1, 0.5,>;\n"
+      "#declare B = (1 < 2);",
+      p);
+  const Value* a = p.lookup("A");
+  ASSERT_TRUE(a && a->array);
+  ASSERT_EQ(a->array->items.size(), 3u);
+  EXPECT_DOUBLE_EQ(a->array->items[2]->numeric.c[1], 6);
+  const Value* c = p.lookup("C");
+  ASSERT_TRUE(c);
+  EXPECT_DOUBLE_EQ(c->numeric.c[2], 0.5);
+  EXPECT_DOUBLE_EQ(p.lookup("B")->numeric.c[0], 1);
+}
+
 TEST(BuiltinParser, CommasAreOptionalInsideVectors) {
   // POV-Ray's quilt1.pov writes `area_light <4 0 0> <0 0 4> 10 10`.
   Parser p;

@@ -43,10 +43,22 @@ TEST(BuiltinPatterns, ClosedFormPatternsHavePovRaysValues) {
   EXPECT_NEAR(pattern_value(onion, Vec3(0.3, 0.4, 0)), 0.5, 1e-12);
   EXPECT_NEAR(pattern_value(onion, Vec3(0, 1.25, 0)), 0.25, 1e-4);  // wraps: fmod 1.00001
 
-  // radial turns about y; a quarter turn is a quarter of the ramp.
+  // radial turns about y: 0 at +x, 0.25 at -z, 0.5 at -x, 0.75 at +z (POV-Ray's documentation).
   const Pigment radial = pattern_of("radial");
-  const double a = pattern_value(radial, Vec3(0, 0, 1)), b = pattern_value(radial, Vec3(1, 0, 0));
-  EXPECT_NEAR(std::fmod(a - b + 1, 1.0), 0.25, 1e-9);
+  EXPECT_NEAR(pattern_value(radial, Vec3(1, 0, 0)), 0, 1e-9);
+  EXPECT_NEAR(pattern_value(radial, Vec3(0, 0, -1)), 0.25, 1e-9);
+  EXPECT_NEAR(pattern_value(radial, Vec3(-1, 0, 0)), 0.5, 1e-9);
+  EXPECT_NEAR(pattern_value(radial, Vec3(0, 0, 1)), 0.75, 1e-9);
+
+  // spiral1 N: z + r + N * (the angle from -y) / 2pi, measured from POV-Ray's images; the
+  // triangle wave by default.
+  const Pigment spiral = pattern_of("spiral1 3 ramp_wave");
+  EXPECT_NEAR(pattern_value(spiral, Vec3(0.1, 0, 0)), 0.85, 1e-9);
+  EXPECT_NEAR(pattern_value(spiral, Vec3(0, 0.5, 0.25)), 0.25, 1e-4);  // 2.25, wrapped
+  EXPECT_EQ(pattern_of("spiral1 2").wave, Wave::Triangle);
+
+  // gradient: only the direction counts.
+  EXPECT_NEAR(pattern_value(pattern_of("gradient 2*x"), Vec3(0.3, 0, 0)), 0.3, 1e-12);
 
   // frequency and phase, then the wave.
   const Pigment g = pattern_of("gradient x frequency 2 phase 0.1 triangle_wave");

@@ -55,14 +55,16 @@ TEST_F(BlendAgreement, CornellBoxUnderAnEmittingPanel) {
 TEST_F(BlendAgreement, ProceduralCheckerFloorIsTheSameChecker) {
   const double rmse = agreement("floor_checker", 64);
   const std::string pov = slurp(dir / "floor_checker/floor_checker.pov");
-  EXPECT_NE(pov.find("pigment { checker color rgb <0.8, 0.8, 0.8> color rgb <0.1, 0.1, 0.1> "
+  // Cycles' Color1 second, Cycles' nudge before the floor(), then the texture space.
+  EXPECT_NE(pov.find("pigment { checker color rgb <0.1, 0.1, 0.1> color rgb <0.8, 0.8, 0.8> "
+                     "scale 1.000001 translate -1e-6 "
                      "matrix <2, 0, 0, 0, 0, 2, 0, 0.333333343, 0, -6, -1, -6> }"),
             std::string::npos)
       << pov.substr(0, 3000);
   EXPECT_EQ(slurp(dir / "floor_checker/floor_checker.notes.txt").find("Checker"),
             std::string::npos);
   // Measured 2.39/255 at 32x32, all noise (the two seeds of each engine are 2.4 apart);
-  // 53/255 when the floor was written in the checker's average colour, 98/255 with its
-  // colours swapped, 5.5/255 on a Principled floor (Burley's diffuse).
+  // 53/255 when the floor was written in the checker's average colour, 91/255 with the squares
+  // one off in z, 5.5/255 on a Principled floor (Burley's diffuse).
   EXPECT_LT(rmse, 4.5);
 }

@@ -652,6 +652,74 @@ mesh { triangle { <-0.6, -1.6, -0.5>, <0.6, -1.6, -0.5>, <0, -0.6, -0.5> uv_vect
   EXPECT_LE(c.rmse, kUvMaxRmse);
 }
 
+// POV-Ray's closed-form patterns are exact: each one, seen flat on a plane through a
+// black-to-white map (ambient only), is the same image as povray's. A mirrored radial, a
+// spiral1 turned by a quarter of its arms, an unnormalised gradient and a checker that
+// switched 1e-4 early were each found this way.
+TEST_F(Agreement, ClosedFormPatternsAreTheSameImage) {
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
+  const char* const patterns[] = {
+      "radial",
+      "radial frequency 3 rotate x*-90",
+      "spiral1 3",
+      "spiral1 2 ramp_wave",
+      "gradient 2*x",
+      "gradient <1, 2, 3> triangle_wave",
+      "leopard",
+      "onion frequency 2",
+      "spherical",
+      "cylindrical rotate x*30",
+      "planar",
+      "boxed scale 0.5",
+      "marble",
+      "wood",
+      "gradient x sine_wave",
+      "gradient y scallop_wave frequency 3 phase 0.2",
+      "gradient x poly_wave 2.5",
+  };
+  // The RMSE of the built-in engine's image of `text` from povray's, both w x h.
+  auto rmse = [&](const std::string& name, const std::string& text, int w, int h) {
+    write(name + ".pov", "global_settings { assumed_gamma 1.0 }\n" + text);
+    const Timed p = povray(name + ".pov", name + ".povray.png", w, h);
+    EXPECT_EQ(p.result.code, 0) << text << ": " << p.result.err;
+    const Timed b = builtin(name + ".pov", name + ".builtin.png", w, h);
+    EXPECT_EQ(b.result.code, 0) << text << ": " << b.result.err;
+    const Comparison c = compare(dir / (name + ".povray.png"), dir / (name + ".builtin.png"));
+    EXPECT_TRUE(c.ok) << c.error;
+    return c.ok ? c.rmse : 255.0;
+  };
+  int i = 0;
+  for (const char* pattern : patterns) {
+    const double e = rmse("pattern" + std::to_string(i++),
+                          "camera { orthographic location <0, 0, -9.7> look_at <0, 0, 0.3> up "
+                          "y*4 right x*4 }\nplane { z, 0.3 pigment { " +
+                              std::string(pattern) +
+                              " color_map { [0 rgb 0] [1 rgb 1] } } finish { ambient 1 diffuse "
+                              "0 } }\n",
+                          64, 64);
+    std::printf("%-48s RMSE %.3f/255\n", pattern, e);
+    EXPECT_LE(e, 0.5) << pattern;
+  }
+  // The checker's cells switch where POV-Ray's do: exactly at the integers, seen through a
+  // scale of 10000 that would magnify an early switch.
+  EXPECT_EQ(rmse("checker",
+                 "camera { orthographic location <0.5, 10, -1> look_at <0.5, 0, -1> up z*4 right "
+                 "x*4 }\nplane { y, 0 pigment { checker rgb 0 rgb 1 scale <1, 1, 10000> } finish "
+                 "{ ambient 1 diffuse 0 } }\n",
+                 16, 400),
+            0);
+  // Looking straight down the sky vector, POV-Ray keeps the given right vector (and turns it
+  // over when the given vectors are not left-handed): which way is up and which is left.
+  const double down = rmse("down",
+                           "camera { location <0.5, 10, -1> look_at <0.5, 0, -1> }\n"
+                           "plane { y, 0 pigment { gradient <1, 0, 3> color_map { [0 rgb 0] [1 "
+                           "rgb 1] } scale 20 translate <-9, 0, -11> } finish { ambient 1 "
+                           "diffuse 0 } }\n",
+                           64, 48);
+  std::printf("a camera looking down the sky vector: RMSE %.3f/255\n", down);
+  EXPECT_LE(down, 0.5);
+}
+
 // The classic model is split like the path model: tiles across ranks change no pixel.
 TEST_F(Agreement, ClassicModelUnderMpirunIsTheSameImage) {
   if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";

@@ -61,12 +61,14 @@ struct RayBoxTest {
 
 // The nearest float at or above x, and at or below x: boxes and distances rounded outwards.
 // (The next float is one step of the bit pattern; inline, as the traversal calls it often.)
+// Written as selects, not branches: the traversal rounds six of these per ray, and whether a
+// value rounds up or down is a coin toss the branch predictor loses.
 inline float round_up(double x) {
   const float f = static_cast<float>(x);
-  if (!(f < x)) return f;  // also NaN
-  if (f == 0) return std::numeric_limits<float>::denorm_min();
   const std::uint32_t bits = std::bit_cast<std::uint32_t>(f);
-  return std::bit_cast<float>(f > 0 ? bits + 1 : bits - 1);
+  const std::uint32_t step = f > 0 ? bits + 1 : f < 0 ? bits - 1 : 1u;  // 1u: denorm_min
+  const float next = std::bit_cast<float>(step);
+  return f < x ? next : f;  // f also for NaN
 }
 inline float round_down(double x) { return -round_up(-x); }
 

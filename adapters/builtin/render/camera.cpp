@@ -43,10 +43,11 @@ Camera::Camera(const CameraSpec& spec, int width, int height) : width_(width), h
     dir = normalize(view);
     Vec3 r = cross(spec.sky, dir);
     if (length(r) < 1e-12 * length(spec.sky)) {
-      // Looking along the sky: POV-Ray keeps the supplied (or default) right vector's
-      // direction, taken left-handed here as the cross product would be.
-      r = handedness > 0 ? right : -right;
-      r = r - dir * dot(r, dir);
+      // Looking along the sky: POV-Ray keeps the supplied (or default) right vector as it is
+      // (and then turns it over like any other when the given vectors were not left-handed:
+      // a top-down `location <0, 10, 0> look_at 0 up z right x` shows +z up, +x to the left,
+      // measured against povray).
+      r = right - dir * dot(right, dir);
       if (length(r) < 1e-12 * rl)
         throw Error(spec.loc.prefix() +
                     "camera: the sky and right vectors are both parallel to the viewing direction "

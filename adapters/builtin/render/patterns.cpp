@@ -12,13 +12,15 @@ namespace dispatcher::builtin {
 
 namespace {
 
-constexpr double kSmallTolerance = 1e-4;
+// The checker's nudge before floor(): POV-Ray's, measured (a plane at y = -5e-11 keeps the
+// colours of y = 0, one at -2e-10 swaps them).
+constexpr double kSmallTolerance = 1e-10;
 // normal { }: the slope is measured over POV-Ray's documented default `accuracy` (0.02 in
 // pattern space, so a ramp's wrap shows as a crease, as in POV-Ray), and scaled by a factor
 // fitted to POV-Ray's images of its textures/patterns/leopard.pov and onion.pov (0.15: RMSE
 // 2.0 and 6.4 / 255 at 160x120; 1 would make every bump about seven times too steep).
 constexpr double kSlopeAccuracy = 0.02;
-constexpr double kSlopeScale = 0.15;  // POV-Ray's nudge before the checker's floor()
+constexpr double kSlopeScale = 0.15;
 
 // POV-Ray's wave step for every pattern value: fmod(v, 1.00001), negatives wrapped into [0, 1).
 double wrap_value(double v) {
@@ -301,8 +303,9 @@ double raw_value(const Pigment& pg, Vec3 p) {
       return v * v;
     }
     case P::Radial: {
+      // 0 at +x, a quarter at -z, a half at -x, three quarters at +z (POV-Ray's documentation).
       if (std::abs(p.x) < 1e-10 && std::abs(p.z) < 1e-10) return 0.25;
-      const double v = 0.25 - std::atan2(p.x, p.z) / kTwoPi;
+      const double v = std::atan2(-p.z, p.x) / kTwoPi;
       return v < 0 ? v + 1 : v;
     }
     case P::Ripples:
@@ -321,7 +324,8 @@ double raw_value(const Pigment& pg, Vec3 p) {
       return std::max(0.0, 1 - std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}));
     case P::Spiral1: {
       const double r = std::sqrt(p.x * p.x + p.y * p.y);
-      double a = std::atan2(p.y, p.x) / kTwoPi;
+      // The arms turn from -y (measured: POV-Ray's value is z + r + arms * (angle from -y) / 2pi).
+      double a = std::atan2(p.y, p.x) / kTwoPi + 0.25;
       if (a < 0) a += 1;
       return p.z + r + a * pg.spiral_arms;
     }

@@ -319,10 +319,27 @@ PhotonMap::PhotonMap(const World& world, const PhotonSettings& settings) {
   radius_ = settings.radius > 0 ? settings.radius : auto_radius(photons_);
   build_tree(0, photons_.size());
   estimate_at_photons(threads);
+  index_for_lookups();
 }
 
 PhotonMap::PhotonMap(std::vector<Photon> tree, double radius)
-    : photons_(std::move(tree)), radius_(radius) {}
+    : photons_(std::move(tree)), radius_(radius) {
+  index_for_lookups();
+}
+
+void PhotonMap::index_for_lookups() {
+  nodes_.resize(photons_.size());
+  reach_ = 0;
+  for (std::size_t i = 0; i < photons_.size(); ++i) {
+    const Photon& ph = photons_[i];
+    Node& nd = nodes_[i];
+    std::copy(ph.position, ph.position + 3, nd.position);
+    std::copy(ph.normal, ph.normal + 3, nd.normal);
+    nd.axis = ph.axis;
+    if (std::isfinite(ph.reach)) reach_ = std::max(reach_, static_cast<double>(ph.reach));
+  }
+  reach_ = std::min(reach_, radius_);
+}
 
 std::vector<std::uint8_t> PhotonMap::to_bytes() const {
   std::vector<std::uint8_t> bytes(sizeof radius_ + photons_.size() * sizeof(Photon));
@@ -400,15 +417,49 @@ bool same_side(const Photon& ph, Vec3 n) {
 }  // namespace
 
 Color PhotonMap::irradiance(Vec3 p, Vec3 n) const {
-  const Photon* nearest = nullptr;
-  double r2 = radius_ * radius_;
-  visit(0, photons_.size(), p, r2, [&](const Photon& ph, double d2) {
-    if (!same_side(ph, n)) return;
-    nearest = &ph;
-    r2 = d2;
-  });
-  if (!nearest || r2 >= static_cast<double>(nearest->reach) * nearest->reach) return Color(0);
-  return {nearest->irradiance[0], nearest->irradiance[1], nearest->irradiance[2]};
+  // The nearest photon that arrived on n's side, searched no wider than the widest estimate's
+  // disc (a photon farther than that stands for no point here): the near side of each split
+  // first, the node itself before both, the far sides kept on a stack with their distance.
+  double r2 = reach_ * reach_;
+  std::size_t nearest = nodes_.size();
+  struct Far {
+    std::size_t lo, hi;
+    double d2;  // squared distance from p to the split plane
+  };
+  Far stack[64];  // one per level of a balanced tree
+  int top = 0;
+  std::size_t lo = 0, hi = nodes_.size();
+  for (;;) {
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      const Node& nd = nodes_[mid];
+      const Vec3 d = Vec3(nd.position[0], nd.position[1], nd.position[2]) - p;
+      const double d2 = dot(d, d);
+      if (d2 < r2 && nd.normal[0] * n.x + nd.normal[1] * n.y + nd.normal[2] * n.z > 0) {
+        r2 = d2;
+        nearest = mid;
+      }
+      const double delta = -d[static_cast<int>(nd.axis)];
+      if (delta < 0) {
+        stack[top++] = {mid + 1, hi, delta * delta};
+        hi = mid;
+      } else {
+        stack[top++] = {lo, mid, delta * delta};
+        lo = mid + 1;
+      }
+    }
+    do {
+      if (top == 0) {
+        if (nearest == nodes_.size()) return Color(0);
+        const Photon& ph = photons_[nearest];
+        if (r2 >= static_cast<double>(ph.reach) * ph.reach) return Color(0);
+        return {ph.irradiance[0], ph.irradiance[1], ph.irradiance[2]};
+      }
+      --top;
+    } while (!(stack[top].d2 < r2));
+    lo = stack[top].lo;
+    hi = stack[top].hi;
+  }
 }
 
 void PhotonMap::estimate_at_photons(int threads) {

@@ -77,9 +77,20 @@ private:
   void visit(std::size_t lo, std::size_t hi, Vec3 p, double& r2, F&& f) const;
   void build_tree(std::size_t lo, std::size_t hi);
   void estimate_at_photons(int threads);
+  void index_for_lookups();  // fills nodes_ and reach_ from the finished photons_
+
+  // What irradiance() reads of each photon, in the same kd-tree order: 40 bytes instead of 72,
+  // so that a lookup touches fewer cache lines.
+  struct Node {
+    double position[3];
+    float normal[3];
+    std::uint32_t axis;
+  };
 
   std::vector<Photon> photons_;  // a balanced kd-tree: the median of [lo, hi) at its middle
   double radius_ = 0;
+  std::vector<Node> nodes_;
+  double reach_ = 0;  // the widest disc any photon's estimate covers (and at most radius_)
 };
 
 }  // namespace dispatcher::builtin

@@ -64,6 +64,9 @@ Numeric Parser::parse_comparison(bool in_vector) {
     if (p.kind != TokenKind::Symbol) return l;
     const std::string s = p.text;
     if (s != "<" && s != "<=" && s != "=" && s != "!=" && s != ">=" && s != ">") return l;
+    // Only numbers compare: after a vector, '<' starts the next one (`<1, 2> <3, 4>` in an
+    // array's list without commas, as POV-Ray reads it).
+    if (!l.is_float()) return l;
     const Token op = raw_next();
     const double a = to_float(l, op), b = to_float(parse_additive(), op);
     bool r = false;
@@ -220,6 +223,10 @@ Numeric Parser::parse_primary() {
       const Token sep = next();
       if (sep.is(">")) break;
       if (!sep.is(",")) fail(sep, "expected ',' or '>' in a vector, found " + sep.describe());
+      if (peek().is(">")) {  // a comma before the end, `<0.2, 0.1, 0.5,>`: POV-Ray reads it
+        next();
+        break;
+      }
     }
     if (v.size < 2) fail(t, "a vector needs at least 2 components");
     return v;

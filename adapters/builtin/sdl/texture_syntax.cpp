@@ -52,7 +52,7 @@ struct PatternWord {
   Wave wave;
 };
 // POV-Ray's valued patterns in the subset; bumps and spotted are bozo's noise under other
-// names, marble and wood default to the triangle wave (POV-Ray's documented defaults).
+// names, marble, wood and spiral1 default to the triangle wave (POV-Ray's documented defaults).
 constexpr PatternWord kPatternWords[] = {
     {"bozo", Pigment::Pattern::Bozo, Wave::Ramp},
     {"spotted", Pigment::Pattern::Bozo, Wave::Ramp},
@@ -73,7 +73,7 @@ constexpr PatternWord kPatternWords[] = {
     {"planar", Pigment::Pattern::Planar, Wave::Ramp},
     {"boxed", Pigment::Pattern::Boxed, Wave::Ramp},
     {"dents", Pigment::Pattern::Dents, Wave::Ramp},
-    {"spiral1", Pigment::Pattern::Spiral1, Wave::Ramp},
+    {"spiral1", Pigment::Pattern::Spiral1, Wave::Triangle},
 };
 
 bool valued(const Pigment& p) {
@@ -106,7 +106,7 @@ bool Parser::parse_pattern_item(const Token& t, Pigment& p) {
     if (length(g) == 0) fail(at, "a 'gradient' direction must not be zero");
     Pigment c;
     c.pattern = Pigment::Pattern::Gradient;
-    c.gradient = g;
+    c.gradient = normalize(g);  // POV-Ray's: only the direction counts
     c.transform = p.transform;
     p = c;
   } else if (t.is("turbulence")) {
