@@ -2,6 +2,8 @@
 # tracer and POV-Ray's classic illumination model over one scene description.
 add_library(dispatcher_builtin STATIC
   builtin_engine.cpp
+  sdl/blob_syntax.cpp
+  geometry/blob.cpp
   geometry/bvh.cpp
   geometry/embree_triangles.cpp
   render/camera.cpp
@@ -17,8 +19,11 @@ add_library(dispatcher_builtin STATIC
   sdl/macros.cpp
   sdl/object_syntax.cpp
   sdl/parser.cpp
+  geometry/polygon.cpp
   geometry/polynomial.cpp
   geometry/glyph.cpp
+  geometry/height_field.cpp
+  render/height_image.cpp
   render/patterns.cpp
   render/photon_map.cpp
   render/sampling.cpp

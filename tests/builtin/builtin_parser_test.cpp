@@ -839,17 +839,28 @@ TEST(BuiltinParser, ArrayMistakesSayWhatAndWhere) {
 }
 
 TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
-  for (const char* s :
-       {"sphere { 0, 1 normal { bumps bump_map { } } }", "rainbow { }", "isosurface { }",
-        "sphere { 0, 1 interior { media { } } }", "sphere { 0, 1 interior { media { } } scale 2 }",
-        "sphere { 0, 1 finish { irid { 0.3 } } }", "sphere { 0, 1 pigment { hexagon } }",
-        "sphere { 0, 1 pigment { gradient y warp { repeat x } } }", "camera { mesh_camera { } }",
-        "light_source { 0, 1 parallel }",
-        "sphere { 0, 1 texture { checker texture { } texture { } } }", "blob { }", "rainbow { }",
-        "light_source { 0, 1 looks_like { sphere { 0, 1 } } }",
-        "sphere { 0, 1 pigment { image_map { png \"x.png\" map_type 1 } } }",
-        "sphere { 0, 1 finish { brilliance 1, 2 } }", "sphere { 0, 1 interior { dispersion 1.1 } }",
-        "#declare R = spline { };", "sphere { 0, 1 photons { target } }"}) {
+  for (const char* s : {"sphere { 0, 1 normal { bumps bump_map { } } }",
+                        "rainbow { }",
+                        "isosurface { }",
+                        "sphere { 0, 1 interior { media { } } }",
+                        "sphere { 0, 1 interior { media { } } scale 2 }",
+                        "sphere { 0, 1 finish { irid { 0.3 } } }",
+                        "sphere { 0, 1 pigment { hexagon } }",
+                        "sphere { 0, 1 pigment { gradient y warp { repeat x } } }",
+                        "camera { mesh_camera { } }",
+                        "light_source { 0, 1 parallel }",
+                        "sphere { 0, 1 texture { checker texture { } texture { } } }",
+                        "bicubic_patch { }",
+                        "blob { sphere { 0, 1, 1 texture { } } }",
+                        "height_field { function 2, 2 { x } }",
+                        "height_field { tga \"x.tga\" }",
+                        "rainbow { }",
+                        "light_source { 0, 1 looks_like { sphere { 0, 1 } } }",
+                        "sphere { 0, 1 pigment { image_map { png \"x.png\" map_type 1 } } }",
+                        "sphere { 0, 1 finish { brilliance 1, 2 } }",
+                        "sphere { 0, 1 interior { dispersion 1.1 } }",
+                        "#declare R = spline { };",
+                        "sphere { 0, 1 photons { target } }"}) {
     const std::string e = parse_error(s);
     EXPECT_NE(e.find("outside the built-in engine's subset (try --engine povray)"),
               std::string::npos)

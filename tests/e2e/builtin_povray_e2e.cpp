@@ -587,6 +587,16 @@ const Example kExamples[] = {
      "whose flattened curves move edge pixels"},
     {"incdemo/woods/wood_2.pov", 12.0,
      "measured 9.597: layered wood textures, their turbulence on our own noise"},
+    {"objects/blob.pov", 1.0, "measured 0.000: a blob of three components (old syntax), exact"},
+    {"objects/blob1a.pov", 1.0, "measured 0.000: a blob of cylinders and a negative sphere, exact"},
+    {"objects/blob1c.pov", 1.0, "measured 0.000: a blob of spheres and cylinders, exact"},
+    {"advanced/crater/crater.pov", 1.0,
+     "measured 0.000: a smooth height field from a 16-bit grey PNG, exact"},
+    {"objects/csg/hfclip.pov", 11.0,
+     "measured 8.378: a height field clipped by a cylinder and clipping one (exact with a "
+     "plain pigment); its wood pigment's turbulence on our own noise"},
+    {"objects/polygon.pov", 1.0,
+     "measured 0.008: polygons with holes, exact but for one pixel one step apart"},
 };
 
 TEST_F(Agreement, PovRaysOwnExampleScenesAgreeWithinTheirBounds) {

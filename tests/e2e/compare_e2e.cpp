@@ -139,16 +139,17 @@ TEST_F(Compare, PageLoadsInChromiumWithEveryImage) {
 
 TEST_F(Compare, AnEngineThatRefusesTheSceneGetsItsRow) {
   if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
-  write("blob.pov",
+  write("sweep.pov",
         std::string(kScene) +
-            "blob { threshold 0.5 sphere { <-1.5, 0.5, 0>, 0.6, 1 } pigment { rgb 1 } }\n");
-  Result r = compare(0, {"blob.pov", "--engines", "builtin,povray", "--sweep", "builtin.spp=1,4",
+            "sphere_sweep { linear_spline 2, <-1.5, 0, 0>, 0.3, <-1, 1, 0>, 0.3 pigment { rgb 1 } "
+            "}\n");
+  Result r = compare(0, {"sweep.pov", "--engines", "builtin,povray", "--sweep", "builtin.spp=1,4",
                          "--width", "32", "--height", "24", "-o", "out"});
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   json all = rows(dir / "out");
   ASSERT_EQ(all.size(), 2u);
   EXPECT_FALSE(all[0]["ok"]);
-  EXPECT_NE(all[0]["error"].get<std::string>().find("blob.pov:"), std::string::npos)
+  EXPECT_NE(all[0]["error"].get<std::string>().find("sweep.pov:"), std::string::npos)
       << all[0].dump();
   EXPECT_NE(all[0]["error"].get<std::string>().find("outside the built-in engine's subset"),
             std::string::npos);

@@ -185,6 +185,14 @@ Vec3 local_normal(const Primitive& p, const Geometry& g, Vec3 q) {
       double distance;
       return swept_normal(p, g, q, distance);
     }
+    case ShapeType::Blob: {
+      double distance;
+      return blob_normal(*g.blobs[p.extra], q, &distance);
+    }
+    case ShapeType::HeightField:
+      return height_field_normal(*g.height_fields[p.extra], q);
+    case ShapeType::Polygon:
+      return {0, 0, 1};
     default:
       return {0, 0, 1};
   }
@@ -265,6 +273,15 @@ int leaf_roots(const Primitive& p, const Geometry& g, const Ray& r, double tmin,
       return sor_roots(*g.sors[p.extra], l.o, l.d, tmin, tmax, t, kMaxLeafRoots);
     case ShapeType::Superellipsoid:
       return superellipsoid_roots(p.radius, p.radius2, l.o, l.d, tmin, tmax, t, kMaxLeafRoots);
+    case ShapeType::Blob: {
+      // POV-Ray's blobs have no crossings within 0.01 of the ray's origin.
+      const double near = 1e-2 / length(r.d);
+      return blob_roots(*g.blobs[p.extra], l.o, l.d, std::max(tmin, near), tmax, t, kMaxLeafRoots);
+    }
+    case ShapeType::HeightField:
+      return height_field_roots(*g.height_fields[p.extra], l.o, l.d, tmin, tmax, t, kMaxLeafRoots);
+    case ShapeType::Polygon:
+      return polygon_roots(*g.polygons[p.extra], l.o, l.d, t);
     case ShapeType::Csg:
       return 0;
   }
@@ -324,9 +341,16 @@ bool inside(const Primitive& p, const Geometry& g, Vec3 point) {
     case ShapeType::Superellipsoid:
       in = superellipsoid_value(p.radius, p.radius2, q) < 0;
       break;
+    case ShapeType::Blob:
+      in = blob_inside(*g.blobs[p.extra], q);
+      break;
+    case ShapeType::HeightField:
+      in = height_field_inside(*g.height_fields[p.extra], q);
+      break;
     case ShapeType::Triangle:
     case ShapeType::SmoothTriangle:
     case ShapeType::Disc:
+    case ShapeType::Polygon:
     case ShapeType::Csg:
       in = false;  // surfaces without an inside, as in POV-Ray
       break;
@@ -356,6 +380,13 @@ double intersect(const Primitive& p, const Geometry& g, const Ray& r, double tmi
     }
     case ShapeType::Csg:
       return csg_intersect(g.csg[p.extra], g, r, tmin, tmax, leaf);
+    case ShapeType::HeightField: {
+      // The nearest crossing only: the traversal stops at the cell that holds it.
+      const Ray l = local_ray(p, g, r);
+      double t;
+      return height_field_roots(*g.height_fields[p.extra], l.o, l.d, tmin, tmax, &t, 1) ? t
+                                                                                        : kInfinity;
+    }
     default: {
       double t[kMaxLeafRoots];
       const int n = leaf_roots(p, g, r, tmin, tmax, t);
@@ -462,6 +493,29 @@ double implicit_distance(const Primitive& p, const Geometry& geometry, Vec3 q) {
       swept_box(p, geometry, lo, hi);
       return d + rounding_gamma(64) * (max_abs(q) + std::max(max_abs(lo), max_abs(hi)));
     }
+    case ShapeType::Blob: {
+      // |field - threshold| / |gradient|, with the rounding of a few dozen operations per
+      // element on numbers of the blob's size.
+      const BlobShape& b = *geometry.blobs[p.extra];
+      double d = 0;
+      blob_normal(b, q, &d);
+      if (!std::isfinite(d)) d = 0;
+      return d + rounding_gamma(64) * (max_abs(q) + std::max(max_abs(b.lo), max_abs(b.hi)));
+    }
+    case ShapeType::Polygon:
+      return std::abs(q.z) + g * max_abs(q);
+    case ShapeType::HeightField: {
+      // The distance from the plane of the triangle under q.
+      const HeightFieldShape& h = *geometry.height_fields[p.extra];
+      int x, z;
+      double fx, fz;
+      height_field_cell(h, q, x, z, fx, fz);
+      const Vec3 corner =
+          fx + fz <= 1 ? Vec3(x, h.at(x, z), z) : Vec3(x + 1, h.at(x + 1, z + 1), z + 1);
+      const Vec3 n = height_field_normal(h, q);
+      return std::abs(dot(n, q - corner)) / length(n) +
+             rounding_gamma(16) * (max_abs(q) + h.top + h.nx + h.nz);
+    }
     default:
       return 0;
   }
@@ -511,7 +565,10 @@ SurfacePoint surface_point(const Primitive& p, const Geometry& g, const Ray& r, 
     case ShapeType::Prism:
     case ShapeType::Lathe:
     case ShapeType::Sor:
-    case ShapeType::Superellipsoid: {
+    case ShapeType::Superellipsoid:
+    case ShapeType::Blob:
+    case ShapeType::HeightField:
+    case ShapeType::Polygon: {
       const Ray l = local_ray(p, g, r);
       const Vec3 q = l.o + l.d * t;
       const Vec3 ln = local_normal(p, g, q);
@@ -554,7 +611,34 @@ Vec3 geometric_normal(const Primitive& p, const Geometry& g, Vec3 point) {
   return p.inverse() ? -n : n;
 }
 
+namespace {
+
+// POV-Ray's smooth height field normal: the four vertex normals of the cell, each taken to
+// world space and normalised, mixed bilinearly.
+Vec3 smooth_height_field_normal(const Primitive& p, const Geometry& g, Vec3 point) {
+  const HeightFieldShape& h = *g.height_fields[p.extra];
+  int x, z;
+  double fx, fz;
+  height_field_cell(h, local_point(p, g, point), x, z, fx, fz);
+  Vec3 n[4];
+  for (int i = 0; i < 4; ++i) {
+    const Vec3 v =
+        world_normal(p, g, h.normals[static_cast<std::size_t>(z + i / 2) * h.nx + x + i % 2]);
+    const double len = length(v);
+    n[i] = len > 0 ? v / len : Vec3(0, 1, 0);
+  }
+  const Vec3 s = (n[0] * (1 - fx) + n[1] * fx) * (1 - fz) + (n[2] * (1 - fx) + n[3] * fx) * fz;
+  const double len = length(s);
+  return len > 0 ? s / len : geometric_normal(p, g, point);
+}
+
+}  // namespace
+
 Vec3 surface_normal(const Primitive& p, const Geometry& g, Vec3 point) {
+  if (p.type == ShapeType::HeightField && g.height_fields[p.extra]->smooth) {
+    const Vec3 n = smooth_height_field_normal(p, g, point);
+    return p.inverse() ? -n : n;
+  }
   if (p.type != ShapeType::SmoothTriangle) return geometric_normal(p, g, point);
   // Barycentric weights of the point, then the interpolated vertex normals.
   const Vec3 e1 = p.b - p.a, e2 = p.c - p.a, q = point - p.a;
@@ -625,6 +709,21 @@ Bounds primitive_bounds(const Primitive& p, const Geometry& g) {
       Vec3 lo, hi;
       swept_box(p, g, lo, hi);
       b = transformed_bounds(t, lo, hi);
+      break;
+    }
+    case ShapeType::Blob: {
+      const BlobShape& s = *g.blobs[p.extra];
+      b = transformed_bounds(t, s.lo, s.hi);
+      break;
+    }
+    case ShapeType::HeightField: {
+      const HeightFieldShape& h = *g.height_fields[p.extra];
+      b = transformed_bounds(t, {0, h.bottom, 0}, {h.nx - 1.0, h.top, h.nz - 1.0});
+      break;
+    }
+    case ShapeType::Polygon: {
+      const PolygonShape& s = *g.polygons[p.extra];
+      b = transformed_bounds(t, {s.lo.x, s.lo.y, 0}, {s.hi.x, s.hi.y, 0});
       break;
     }
     case ShapeType::Csg:

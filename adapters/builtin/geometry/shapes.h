@@ -6,7 +6,10 @@
 // what CSG (csg.h) is built from.
 #pragma once
 
+#include "adapters/builtin/geometry/blob.h"
 #include "adapters/builtin/geometry/glyph.h"
+#include "adapters/builtin/geometry/height_field.h"
+#include "adapters/builtin/geometry/polygon.h"
 #include "adapters/builtin/geometry/polynomial.h"
 #include "adapters/builtin/geometry/swept.h"
 #include "adapters/builtin/geometry/vecmath.h"
@@ -64,6 +67,9 @@ enum class ShapeType : std::uint8_t {
   Lathe,              // object space: geometry.lathes[extra]
   Sor,                // object space: geometry.sors[extra]
   Superellipsoid,     // object space: radius = e, radius2 = n
+  Blob,               // object space: geometry.blobs[extra]
+  HeightField,        // grid space (height_field.h): geometry.height_fields[extra]
+  Polygon,            // plane space, z = 0: geometry.polygons[extra]
   Csg,                // geometry.csg[extra]
 };
 
@@ -119,6 +125,9 @@ struct Geometry {
   std::vector<std::shared_ptr<const PrismShape>> prisms;
   std::vector<std::shared_ptr<const LatheShape>> lathes;
   std::vector<std::shared_ptr<const SorShape>> sors;
+  std::vector<std::shared_ptr<const BlobShape>> blobs;
+  std::vector<std::shared_ptr<const HeightFieldShape>> height_fields;
+  std::vector<std::shared_ptr<const PolygonShape>> polygons;
 };
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
@@ -235,9 +244,10 @@ inline double intersect_plane(Vec3 n, double dist, Vec3 o, Vec3 d, double tmin, 
 }
 
 // The roots of a leaf shape along the ray (unsorted), at most kMaxLeafRoots: every one for the
-// shapes of at most four, the nearest in (tmin, tmax) for a glyph, prism, lathe, sor and
-// superellipsoid (which may have more; the others may return some outside it). Returns how
-// many.
+// shapes of at most four, the nearest in (tmin, tmax) for a glyph, prism, lathe, sor,
+// superellipsoid, blob and height field (which may have more; the others may return some
+// outside it). A blob's crossings nearer than 0.01 along a unit direction are dropped, as
+// POV-Ray drops them. Returns how many.
 constexpr int kMaxLeafRoots = 16;
 int leaf_roots(const Primitive& p, const Geometry& g, const Ray& r, double tmin, double tmax,
                double t[kMaxLeafRoots]);

@@ -322,6 +322,15 @@ World::World(const Scene& scene, int width, int height, MeshTracing tracing)
       case ShapeType::Superellipsoid:
         features.insert("superellipsoids");
         break;
+      case ShapeType::Blob:
+        features.insert("blobs");
+        break;
+      case ShapeType::HeightField:
+        features.insert("height_fields");
+        break;
+      case ShapeType::Polygon:
+        features.insert("polygons");
+        break;
       case ShapeType::Csg:
         features.insert("csg");
         for (const Primitive& c : geometry_.csg[p.extra].children) self(c, self);
@@ -869,6 +878,13 @@ bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
       return shared_shape(ShapeType::Lathe, geometry_.lathes, o.lathe);
     case ObjectNode::Kind::Sor:
       return shared_shape(ShapeType::Sor, geometry_.sors, o.sor);
+    case ObjectNode::Kind::Blob:
+      return shared_shape(ShapeType::Blob, geometry_.blobs, o.blob);
+    case ObjectNode::Kind::HeightField:
+      return shared_shape(ShapeType::HeightField, geometry_.height_fields, o.height_field);
+    case ObjectNode::Kind::Polygon:
+      if (!o.polygon) return false;  // degenerate: dropped
+      return shared_shape(ShapeType::Polygon, geometry_.polygons, o.polygon);
     case ObjectNode::Kind::Superellipsoid:
       p.type = ShapeType::Superellipsoid;
       p.radius = o.radius;

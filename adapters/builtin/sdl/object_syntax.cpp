@@ -15,11 +15,11 @@ using namespace parser_internal;
 
 bool Parser::is_object_keyword(const Token& t) {
   static const char* const words[] = {
-      "sphere",   "plane",   "box",   "triangle",     "smooth_triangle",
-      "cylinder", "cone",    "disc",  "torus",        "mesh",
-      "mesh2",    "union",   "merge", "intersection", "difference",
-      "object",   "quadric", "cubic", "quartic",      "poly",
-      "text",     "prism",   "lathe", "sor",          "superellipsoid"};
+      "sphere",         "plane",        "box",          "triangle", "smooth_triangle", "cylinder",
+      "cone",           "disc",         "torus",        "mesh",     "mesh2",           "union",
+      "merge",          "intersection", "difference",   "object",   "quadric",         "cubic",
+      "quartic",        "poly",         "text",         "prism",    "lathe",           "sor",
+      "superellipsoid", "blob",         "height_field", "polygon"};
   if (t.kind != TokenKind::Word) return false;
   for (const char* w : words)
     if (t.text == w) return true;
@@ -191,6 +191,12 @@ ObjectNode Parser::parse_object(const Token& keyword) {
     parse_lathe(o, keyword);
   } else if (k == "sor") {
     parse_sor(o, keyword);
+  } else if (k == "blob") {
+    parse_blob(o, keyword);
+  } else if (k == "height_field") {
+    parse_height_field(o, keyword);
+  } else if (k == "polygon") {
+    parse_polygon(o, keyword);
   } else if (k == "superellipsoid") {
     // superellipsoid { <e, n> }: the east-west and the north-south exponent.
     o.kind = ObjectNode::Kind::Superellipsoid;
@@ -334,8 +340,13 @@ void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
     } else if (t.is("sturm") &&
                (o.kind == ObjectNode::Kind::Torus || o.kind == ObjectNode::Kind::Poly ||
                 o.kind == ObjectNode::Kind::Prism || o.kind == ObjectNode::Kind::Lathe ||
-                o.kind == ObjectNode::Kind::Sor)) {
+                o.kind == ObjectNode::Kind::Sor || o.kind == ObjectNode::Kind::Blob)) {
       // These are always solved to full precision.
+      if (starts_expression(peek())) parse_float();
+    } else if (t.is("hierarchy") &&
+               (o.kind == ObjectNode::Kind::Blob || o.kind == ObjectNode::Kind::HeightField)) {
+      // A bounding hierarchy: only speed, which the built-in engine decides itself.
+      if (starts_expression(peek())) parse_float();
     } else if (t.is("clipped_by") || t.is("bounded_by")) {
       parse_clip_list(o, t);
     } else if (is_csg && is_object_keyword(t)) {

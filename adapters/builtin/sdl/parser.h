@@ -254,6 +254,10 @@ private:
   void parse_prism(ObjectNode& o, const Token& keyword);
   void parse_lathe(ObjectNode& o, const Token& keyword);
   void parse_sor(ObjectNode& o, const Token& keyword);
+  // blob and height_field (blob_syntax.cpp; their modifiers are read by parse_object).
+  void parse_blob(ObjectNode& o, const Token& keyword);
+  void parse_height_field(ObjectNode& o, const Token& keyword);
+  void parse_polygon(ObjectNode& o, const Token& keyword);
   // The point count and the 2-D points of a prism, lathe or sor; `where` is the tokens each
   // point starts at.
   std::vector<Point2> parse_spline_points(const Token& keyword, std::vector<Token>& where);

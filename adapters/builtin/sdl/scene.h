@@ -2,7 +2,10 @@
 // The parser produces it; world.cpp turns it into the flat arrays the tracers read.
 #pragma once
 
+#include "adapters/builtin/geometry/blob.h"
 #include "adapters/builtin/geometry/glyph.h"
+#include "adapters/builtin/geometry/height_field.h"
+#include "adapters/builtin/geometry/polygon.h"
 #include "adapters/builtin/geometry/polynomial.h"
 #include "adapters/builtin/geometry/swept.h"
 #include "adapters/builtin/geometry/vecmath.h"
@@ -211,6 +214,9 @@ struct ObjectNode {
     Lathe,
     Sor,
     Superellipsoid,  // radius = e, radius2 = n
+    Blob,
+    HeightField,  // in its grid space (height_field.h); the transform scales it to 1
+    Polygon,      // in its plane space (polygon.h); the transform places the plane
     Mesh,
     Union,
     Merge,
@@ -233,7 +239,10 @@ struct ObjectNode {
   std::shared_ptr<const PrismShape> prism;
   std::shared_ptr<const LatheShape> lathe;
   std::shared_ptr<const SorShape> sor;
-  std::vector<ObjectNode> children;  // union, merge, intersection, difference
+  std::shared_ptr<const BlobShape> blob;
+  std::shared_ptr<const HeightFieldShape> height_field;
+  std::shared_ptr<const PolygonShape> polygon;  // null: degenerate (dropped, as POV-Ray does)
+  std::vector<ObjectNode> children;             // union, merge, intersection, difference
   // clipped_by: only where the point is inside every one of these is the object's surface
   // kept; their own surfaces are never seen (the object is left open). In the object's own
   // frame (so the object's later transforms move them too). bounded_by: kept only for
