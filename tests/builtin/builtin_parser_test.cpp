@@ -606,10 +606,10 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
   const Case cases[] = {
       {"sphere { 0, 1 }\n    isosurface { }",
        "scene.pov:2:5: 'isosurface' is outside the built-in engine's subset (try --engine povray)"},
-      {"sphere { 0, 1 pigment { brick } }",
-       "scene.pov:1:25: 'brick' is outside the built-in engine's subset (try --engine povray)"},
-      {"sphere { 0, 1 normal { bumps normal_map { } } }",
-       "scene.pov:1:30: 'normal_map' is outside the built-in engine's subset (try --engine "
+      {"sphere { 0, 1 pigment { facets } }",
+       "scene.pov:1:25: 'facets' is outside the built-in engine's subset (try --engine povray)"},
+      {"sphere { 0, 1 normal { bumps bump_map { } } }",
+       "scene.pov:1:30: 'bump_map' is outside the built-in engine's subset (try --engine "
        "povray)"},
       {"sphere { 0, Radius }",
        "scene.pov:1:13: unknown identifier 'Radius' in an expression "
@@ -840,22 +840,86 @@ TEST(BuiltinParser, ArrayMistakesSayWhatAndWhere) {
 
 TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
   for (const char* s :
-       {"sphere { 0, 1 normal { bumps bump_map { } } }", "rainbow { }", "isosurface { }",
-        "sphere { 0, 1 interior { media { } } }", "sphere { 0, 1 interior { media { } } scale 2 }",
-        "sphere { 0, 1 finish { irid { 0.3 } } }", "sphere { 0, 1 pigment { hexagon } }",
-        "sphere { 0, 1 pigment { gradient y warp { repeat x } } }", "camera { mesh_camera { } }",
+       {"sphere { 0, 1 normal { bumps bump_map { } } }",
+        "rainbow { }",
+        "isosurface { }",
+        "sphere { 0, 1 interior { media { } } }",
+        "sphere { 0, 1 interior { media { } } scale 2 }",
+        "sphere { 0, 1 finish { irid { 0.3 } } }",
+        "sphere { 0, 1 pigment { cells } }",
+        "sphere { 0, 1 pigment { gradient y warp { repeat x } } }",
+        "camera { mesh_camera { } }",
         "light_source { 0, 1 parallel }",
-        "sphere { 0, 1 texture { checker texture { } texture { } } }", "blob { }", "rainbow { }",
-        "light_source { 0, 1 looks_like { sphere { 0, 1 } } }",
+        "sphere { 0, 1 texture { tiles { } } }",
+        "blob { }",
+        "rainbow { }",
+        "light_source { 0, 1 projected_through { sphere { 0, 1 } } }",
+        "sphere { 0, 1 pigment { mandel 10 exterior 2, 1 color_map { [0 rgb 0] } } }",
+        "sphere { 0, 1 pigment { mandel 10 } }",
         "sphere { 0, 1 pigment { image_map { png \"x.png\" map_type 1 } } }",
-        "sphere { 0, 1 finish { brilliance 1, 2 } }", "sphere { 0, 1 interior { dispersion 1.1 } }",
-        "#declare R = spline { };", "sphere { 0, 1 photons { target } }"}) {
+        "sphere { 0, 1 finish { brilliance 1, 2 } }",
+        "sphere { 0, 1 interior { dispersion 1.1 } }",
+        "#declare R = spline { };",
+        "sphere { 0, 1 photons { target } }"}) {
     const std::string e = parse_error(s);
     EXPECT_NE(e.find("outside the built-in engine's subset (try --engine povray)"),
               std::string::npos)
         << s << " -> " << e;
     EXPECT_EQ(e.rfind("scene.pov:1:", 0), 0u) << e;
   }
+}
+
+// min_extent and max_extent: the corners of the engine's bounds of the object in the world,
+// its transforms and CSG included; +-1e10 for an unbounded one.
+TEST(BuiltinParser, MinAndMaxExtentAreTheObjectsBoundingBox) {
+  Parser p;
+  parse(R"(
+#declare Ball = sphere { <1, 2, 3>, 0.5 scale 2 }
+#declare Lo = min_extent(Ball);
+#declare Hi = max_extent(Ball);
+#declare Two = union { box { -1, 1 } sphere { <3, 0, 0>, 1 } translate y }
+#declare Lo2 = min_extent(Two);
+#declare Hi2 = max_extent(Two);
+#declare Floor = plane { y, 0 }
+#declare Lo3 = min_extent(Floor);
+)",
+        p);
+  const Numeric lo = declared(p, "Lo"), hi = declared(p, "Hi");
+  EXPECT_EQ(lo.size, 3);
+  EXPECT_NEAR(lo.c[0], 1, 1e-9);
+  EXPECT_NEAR(lo.c[1], 3, 1e-9);
+  EXPECT_NEAR(lo.c[2], 5, 1e-9);
+  EXPECT_NEAR(hi.c[0], 3, 1e-9);
+  EXPECT_NEAR(hi.c[2], 7, 1e-9);
+  const Numeric lo2 = declared(p, "Lo2"), hi2 = declared(p, "Hi2");
+  EXPECT_NEAR(lo2.c[0], -1, 1e-9);
+  EXPECT_NEAR(lo2.c[1], 0, 1e-9);
+  EXPECT_NEAR(hi2.c[0], 4, 1e-9);
+  EXPECT_NEAR(hi2.c[1], 2, 1e-9);
+  EXPECT_EQ(declared(p, "Lo3").c[1], -1e10);
+  EXPECT_EQ(parse_error("#declare X = min_extent(3);"),
+            "scene.pov:1:25: 'min_extent' takes an object identifier, found '3'");
+}
+
+// looks_like { object }: the object is moved to the light, and with the light's later
+// transforms; it casts no shadow.
+TEST(BuiltinParser, LooksLikeAttachesAShadowlessObjectToTheLight) {
+  Parser p;
+  const Scene s = parse(
+      "light_source { <1, 2, 3> rgb 1 looks_like { sphere { 0, 0.5 pigment { rgb 1 } } } "
+      "translate x }",
+      p);
+  ASSERT_EQ(s.lights.size(), 1u);
+  EXPECT_EQ(s.lights[0].position.x, 2);
+  ASSERT_EQ(s.objects.size(), 1u);
+  const ObjectNode& o = s.objects[0];
+  EXPECT_TRUE(o.no_shadow);
+  const Vec3 c = o.transform.point(o.a);
+  EXPECT_EQ(c.x, 2);
+  EXPECT_EQ(c.y, 2);
+  EXPECT_EQ(c.z, 3);
+  EXPECT_EQ(parse_error("light_source { 0, 1 looks_like { rgb 1 } }"),
+            "scene.pov:1:34: 'rgb' cannot appear in 'looks_like' (expected an object)");
 }
 
 // POV-Ray's layering: the texture written last is on top, whether the textures follow each

@@ -147,18 +147,178 @@ TEST(BuiltinPatterns, NormalTiltsAlongThePatternSlope) {
   EXPECT_EQ(same.y, 1);
 }
 
+// brick, hexagon, quilted, mandel and julia: the values POV-Ray 3.7 gives (measured on its
+// renders of these patterns to 16-bit precision: the layouts and formulas below reproduce
+// every pixel).
+TEST(BuiltinPatterns, BrickHexagonQuiltedAndFractalsHavePovRaysValues) {
+  // brick: rows 3 high, mortar 0.5 at the top of each; even rows have their joints at
+  // x = 8k (mortar [8k - 0.5, 8k)) and z = 4.5k + 2.25, odd rows at x = 8k + 4 and z = 4.5k.
+  const Pigment brick = pattern_of("brick rgb 0, rgb 1");
+  ASSERT_EQ(brick.pattern, Pigment::Pattern::Brick);
+  EXPECT_EQ(brick.brick_size.x, 8);
+  EXPECT_EQ(brick.mortar, 0.5);
+  auto at = [&](const Pigment& pg, Vec3 p) { return list_index(pg, p); };
+  EXPECT_EQ(at(brick, {1, 1, 1}), 1u);
+  EXPECT_EQ(at(brick, {1, 2.75, 1}), 0u);  // the mortar over row 0
+  EXPECT_EQ(at(brick, {7.75, 1, 1}), 0u);  // a joint of row 0 along x
+  EXPECT_EQ(at(brick, {3.75, 1, 1}), 1u);  // not one of row 0...
+  EXPECT_EQ(at(brick, {3.75, 4, 1}), 0u);  // ...but of row 1
+  EXPECT_EQ(at(brick, {1, 1, 2}), 0u);     // row 0's joint along z: [1.75, 2.25)
+  EXPECT_EQ(at(brick, {1, 4, 2}), 1u);
+  EXPECT_EQ(at(brick, {1, 4, 4.25}), 0u);  // row 1's: [4, 4.5)
+  const Pigment small = pattern_of("brick rgb 0, rgb 1 brick_size 1 mortar 0.1");
+  EXPECT_EQ(small.brick_size.y, 1);
+  EXPECT_EQ(at(small, {0.5, 0.95, 0.2}), 0u);
+  EXPECT_EQ(at(small, {0.5, 0.85, 0.2}), 1u);
+  // POV-Ray's default colours: grey mortar, red brick.
+  const Pigment plain = pattern_of("brick");
+  ASSERT_EQ(plain.checker.size(), 2u);
+  EXPECT_EQ(plain.checker[1].rgb.r, 0.6);
+
+  // hexagon: unit sides in x-z, one centred at the origin; the cell centred at
+  // (1.5 i, sqrt(3) (j + i / 2)) shows entry (j + 2 i) mod 3, whatever y is.
+  const Pigment hex = pattern_of("hexagon rgb 0, rgb 0.5, rgb 1");
+  const double s3 = std::sqrt(3.0);
+  for (int i = -2; i <= 3; ++i)
+    for (int j = -2; j <= 2; ++j) {
+      const Vec3 c(1.5 * i, 7.3, s3 * (j + i / 2.0));
+      const std::size_t want = static_cast<std::size_t>(((j + 2 * i) % 3 + 3) % 3);
+      EXPECT_EQ(at(hex, c + Vec3(0.4, 0, 0.3)), want) << i << " " << j;
+    }
+  EXPECT_EQ(at(hex, {0.95, 0, 0}), 0u);  // inside the origin's cell (its corner is at x = 1)
+  EXPECT_EQ(at(hex, {1.05, 0, 0.2}), 2u);
+
+  // quilted: the offset v from the unit cube's centre, t = |v|, the cubic through control0
+  // and control1, and the mean of |v| times it, by 2 / sqrt(3).
+  const Pigment q = pattern_of("quilted control0 0.3 control1 0.7");
+  EXPECT_EQ(q.control0, 0.3);
+  const Vec3 p(0.1, 1.8, -0.35);
+  const Vec3 v(0.1 - 0.5, 0.8 - 0.5, 0.65 - 0.5);
+  const double t = length(v);
+  const double f = t * t * t + 3 * t * (1 - t) * (1 - t) * 0.3 + 3 * t * t * (1 - t) * 0.7;
+  EXPECT_NEAR(pattern_value(q, p),
+              (std::abs(v.x) + std::abs(v.y) + std::abs(v.z)) * f * 2 / (3 * s3), 1e-12);
+
+  // mandel: z <- z^2 + c from z = c = (x, y); the iteration (from 0) after which |z| > 2,
+  // over the most; 1 inside the set.
+  const Pigment m = pattern_of("mandel 20 color_map { [0 rgb 0] [1 rgb 1] }");
+  EXPECT_EQ(m.max_iterations, 20);
+  EXPECT_EQ(pattern_value(m, {0, 0, 0}), 1);
+  EXPECT_EQ(pattern_value(m, {1, 1, 0}), 0);  // z1 = 1 + 3i escapes at once
+  // c = 0.5: z1 = 0.75, z2 = 1.0625, z3 = 1.6289, z4 = 3.1533 > 2: iteration 3.
+  EXPECT_DOUBLE_EQ(pattern_value(m, {0.5, 0, 0}), 3.0 / 20);
+  const Pigment j = pattern_of("julia <0.5, 0>, 20 exponent 3 color_map { [0 rgb 0] [1 rgb 1] }");
+  EXPECT_EQ(j.fractal_exponent, 3);
+  // z0 = 1: z1 = 1.5, z2 = 3.875: iteration 1.
+  EXPECT_DOUBLE_EQ(pattern_value(j, {1, 0, 5}), 1.0 / 20);
+  // A color_map's last entries at the same value: the last shows (the fractals' interiors).
+  const Pigment inside = pattern_of("mandel 20 color_map { [0 rgb 0] [1 rgb 0.5] [1 rgb 1] }");
+  const ColorSpace space;
+  EXPECT_EQ(evaluate_pigment(inside, {0, 0, 0}, space).rgb.r, 1);
+  // radial without a map: POV-Ray's own, magenta a third of the way round.
+  const RGBFT magenta = evaluate_pigment(pattern_of("radial"), {-0.5, 0, std::sqrt(0.75)}, space);
+  EXPECT_NEAR(magenta.rgb.r, 1, 1e-9);
+  EXPECT_NEAR(magenta.rgb.g, 0, 1e-9);
+  EXPECT_NEAR(magenta.rgb.b, 1, 1e-9);
+}
+
+TEST(BuiltinPatterns, AveragePigmentWeighsItsEntries) {
+  const Pigment a = pattern_of("average pigment_map { [1 rgb 1] [3 rgb <0, 1, 0>] [rgb 0] }");
+  ASSERT_EQ(a.pigment_map.size(), 3u);
+  EXPECT_EQ(a.pigment_map[2].value, 1);  // a weight left out is 1
+  const RGBFT c = evaluate_pigment(a, {0.3, 0.2, 0.1}, ColorSpace{});
+  EXPECT_DOUBLE_EQ(c.rgb.r, 1.0 / 5);
+  EXPECT_DOUBLE_EQ(c.rgb.g, 4.0 / 5);
+}
+
+TEST(BuiltinPatterns, TexturePatternsHoldTheirEntries) {
+  Parser p;
+  const Scene s = p.parse_string(
+      "#declare A = texture { pigment { rgb 1 } finish { phong 1 } }\n"
+      "sphere { 0, 1 texture { checker texture { A } texture { pigment { rgb 0 } } scale 2 } }\n"
+      "sphere { 0, 1 texture { gradient x texture_map { [0.2 A] [0.8 pigment { rgb 0.5 } "
+      "finish { ambient 0.3 }] } } }\n"
+      "sphere { 0, 1 texture { average texture_map { [A] [3 pigment { rgb 0 }] } } }\n"
+      "sphere { 0, 1 texture { brick texture { A }, texture { A } mortar 0.2 } }\n",
+      "scene.pov");
+  ASSERT_EQ(s.objects.size(), 4u);
+  const Texture& c = *s.objects[0].texture;
+  ASSERT_TRUE(c.patterned());
+  EXPECT_EQ(c.pigment.pattern, Pigment::Pattern::Checker);
+  ASSERT_EQ(c.map.size(), 2u);
+  EXPECT_EQ(c.map[0].texture.finish.phong, 1);
+  // The texture's scale moves the pattern and its entries.
+  EXPECT_EQ(c.pigment.transform.fwd.point(Vec3(1, 0, 0)).x, 2);
+  const Texture& g = *s.objects[1].texture;
+  EXPECT_EQ(g.pigment.pattern, Pigment::Pattern::Gradient);
+  ASSERT_EQ(g.map.size(), 2u);
+  EXPECT_EQ(g.map[1].value, 0.8);
+  EXPECT_EQ(g.map[1].texture.finish.ambient.r, 0.3);
+  const Texture& a = *s.objects[2].texture;
+  EXPECT_EQ(a.pigment.pattern, Pigment::Pattern::Average);
+  EXPECT_EQ(a.map[0].value, 1);
+  EXPECT_EQ(a.map[1].value, 3);
+  EXPECT_EQ(s.objects[3].texture->pigment.mortar, 0.2);
+  EXPECT_EQ(parse_error("sphere { 0, 1 texture { gradient x } }"),
+            "scene.pov:1:25: a texture pattern ('texture { gradient ... }') needs a texture_map");
+  EXPECT_EQ(parse_error("sphere { 0, 1 texture { checker texture { } texture { } pigment { } } }"),
+            "scene.pov:1:57: 'pigment' cannot appear in a patterned texture (give it to its "
+            "entries)");
+  EXPECT_EQ(parse_error("sphere { 0, 1 texture { checker texture { } texture { } } "
+                        "texture { pigment { rgbt 1 } } }"),
+            "scene.pov:1:59: a layered texture with a patterned layer is outside the built-in "
+            "engine's subset (try --engine povray)");
+  EXPECT_EQ(parse_error("sphere { 0, 1 pigment { mandel 20 } }"),
+            "scene.pov:1:15: a fractal pigment without a color_map (POV-Ray's own default "
+            "colours) is outside the built-in engine's subset (try --engine povray)");
+  EXPECT_EQ(parse_error("sphere { 0, 1 pigment { mandel 20 interior 1, 1 } }"),
+            "scene.pov:1:35: a fractal pattern's 'interior' type is outside the built-in "
+            "engine's subset (try --engine povray)");
+}
+
+// normal_map: the two entries around the value tilt the normal on their own, and the normals
+// are blended by the weights; slope_map: the value read as a height through the Hermite cubic.
+TEST(BuiltinPatterns, NormalMapsBlendNormalsAndSlopeMapsShapeTheBumps) {
+  Parser p;
+  const Scene s = p.parse_string(
+      "plane { y, 0 normal { gradient z normal_map { [0 gradient x 1] [1 gradient x, -1] } } }\n"
+      "plane { y, 0 normal { gradient x 1 slope_map { [0 <0, 0>] [1 <1, 0>] } } }\n",
+      "scene.pov");
+  ASSERT_EQ(s.objects.size(), 2u);
+  const Normal& n = *s.objects[0].texture->normal;
+  ASSERT_EQ(n.normal_map.size(), 2u);
+  EXPECT_EQ(n.normal_map[1].normal.amount, -1);
+  const Vec3 up(0, 1, 0);
+  // At z = 0.25 the first entry weighs 0.75: the x tilts are 0.75 (-0.15) + 0.25 (0.15).
+  const Vec3 a = perturbed_normal(n.normal_map[0].normal, n.pattern.transform, {0.3, 0, 0.25}, up);
+  const Vec3 b = perturbed_normal(n.normal_map[1].normal, n.pattern.transform, {0.3, 0, 0.25}, up);
+  const Vec3 mixed = normalize(a * 0.75 + b * 0.25);
+  const Vec3 got = perturbed_normal(n, n.pattern.transform, {0.3, 0, 0.25}, up);
+  EXPECT_NEAR(got.x, mixed.x, 1e-9);
+  EXPECT_NEAR(got.y, mixed.y, 1e-9);
+  EXPECT_LT(got.x, 0);
+  const Normal& sl = *s.objects[1].texture->normal;
+  ASSERT_EQ(sl.slope_map.size(), 2u);
+  // Heights 0 and 1 with flat ends: the cubic 3v^2 - 2v^3, steepest (1.5) at v = 0.5 and flat
+  // at the ends, where the plain gradient would have slope 1.
+  const Vec3 mid = perturbed_normal(sl, sl.pattern.transform, {0.5, 0, 0}, up);
+  const Vec3 end = perturbed_normal(sl, sl.pattern.transform, {0.05, 0, 0}, up);
+  EXPECT_NEAR(mid.x / mid.y, -1.5 * 0.15, 1e-3);
+  EXPECT_GT(end.x / end.y, -0.15 * 0.5);
+}
+
 TEST(BuiltinPatterns, WhatStaysOutsideIsRefusedWithItsPlace) {
   EXPECT_EQ(parse_error("sphere { 0, 1 pigment { bozo warp { repeat x } } }"),
             "scene.pov:1:37: 'warp { repeat }' is outside the built-in engine's subset (try "
             "--engine povray) (the subset has the turbulence warp)");
   EXPECT_EQ(
-      parse_error("sphere { 0, 1 pigment { hexagon } }"),
-      "scene.pov:1:25: 'hexagon' is outside the built-in engine's subset (try --engine povray)");
+      parse_error("sphere { 0, 1 pigment { facets } }"),
+      "scene.pov:1:25: 'facets' is outside the built-in engine's subset (try --engine povray)");
   EXPECT_EQ(parse_error("sphere { 0, 1 pigment { rgb 1 color_map { [0 rgb 0] } } }"),
             "scene.pov:1:31: 'color_map' needs a pattern before it (gradient, bozo, marble, ...)");
   EXPECT_EQ(
-      parse_error("sphere { 0, 1 normal { bumps slope_map { [0 <0, 1>] } } }"),
-      "scene.pov:1:30: 'slope_map' is outside the built-in engine's subset (try --engine povray)");
+      parse_error("sphere { 0, 1 normal { bumps bump_map { png \"a.png\" } } }"),
+      "scene.pov:1:30: 'bump_map' is outside the built-in engine's subset (try --engine povray)");
   EXPECT_EQ(
       parse_error("sphere { 0, 1 pigment { crackle metric 1 } }"),
       "scene.pov:1:40: a crackle 'metric' other than 2 is outside the built-in engine's subset "

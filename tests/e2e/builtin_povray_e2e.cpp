@@ -24,6 +24,8 @@ constexpr double kMaxRmse = 1.0;            // in 8-bit steps: 1/255
 constexpr double kMaxOverFraction = 0.005;  // of pixels off by more than 4/255
 constexpr double kUvMaxRmse = 2.0;          // UvMappingMatchesPovray: measured 1.078/255 (one
                                             // pixel on a checker edge)
+constexpr double kPatternsMaxRmse = 1.0;    // PatternsAndTextureMapsMatchPovray: measured 0.000/255
+                                            // (the same image)
 
 struct Scene {
   const char* name;
@@ -587,6 +589,12 @@ const Example kExamples[] = {
      "whose flattened curves move edge pixels"},
     {"incdemo/woods/wood_2.pov", 12.0,
      "measured 9.597: layered wood textures, their turbulence on our own noise"},
+    {"templates/Basic_Scenes/Squared_XZ_righthand_y_up.pov", 1.0,
+     "measured TBD: a checker of two textures, exact"},
+    {"textures/patterns/fractals3.pov", 1.0, "measured TBD: mandel pigments, exact"},
+    {"textures/patterns/mandel.pov", 4.0,
+     "measured TBD: a mandel pigment exact; a mandel normal by our fitted slope scale"},
+    {"incdemo/circletext.pov", 5.0, "measured TBD: text placed by max_extent"},
 };
 
 TEST_F(Agreement, PovRaysOwnExampleScenesAgreeWithinTheirBounds) {
@@ -650,6 +658,55 @@ mesh { triangle { <-0.6, -1.6, -0.5>, <0.6, -1.6, -0.5>, <0, -0.6, -0.5> uv_vect
   std::printf("uv_mapping against povray: RMSE %.3f/255, %.3f%% of pixels over 4/255\n", c.rmse,
               100 * c.over);
   EXPECT_LE(c.rmse, kUvMaxRmse);
+}
+
+// brick, hexagon, quilted and mandel pigments, and patterned textures: a checker of two
+// textures (one with a highlight), a gradient texture_map blending two finishes, an average,
+// against POV-Ray's image of the same scene.
+TEST_F(Agreement, PatternsAndTextureMapsMatchPovray) {
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
+  write("pat.pov", R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 2.5, -6> look_at <0, 0.3, 0> angle 55 right x*image_width/image_height }
+light_source { <-4, 6, -5> color rgb 1 }
+background { rgb <0.1, 0.1, 0.15> }
+plane { y, -1
+  texture { checker
+    texture { pigment { rgb <0.8, 0.8, 0.7> } finish { ambient 0.2 diffuse 0.6 phong 0.8 } }
+    texture { pigment { brick rgb 0.3, rgb <0.7, 0.2, 0.1> brick_size 0.5 mortar 0.05 }
+              finish { ambient 0.2 diffuse 0.7 } }
+    scale 2 }
+}
+box { <-2.4, -1, -0.5>, <-1.2, 0.6, 0.5>
+  pigment { hexagon rgb <1, 0.2, 0.2>, rgb <0.2, 1, 0.2>, rgb <0.2, 0.2, 1> scale 0.2 rotate x*90 }
+  finish { ambient 0.3 diffuse 0.6 }
+}
+sphere { <0, 0, 0>, 0.9
+  texture { gradient y
+    texture_map {
+      [0.3 pigment { quilted control0 0.2 control1 0.9 color_map { [0 rgb 0.2] [1 rgb <1, 0.8, 0.3>] } scale 0.3 }
+           finish { ambient 0.2 diffuse 0.7 }]
+      [0.7 pigment { rgb <0.2, 0.4, 0.9> } finish { ambient 0.1 diffuse 0.5 phong 1 phong_size 60 }]
+    }
+    scale 1.8 translate -0.9*y }
+}
+box { <1.2, -1, -0.5>, <2.4, 0.6, 0.5>
+  texture { average texture_map {
+    [1 pigment { mandel 40 color_map { [0 rgb 0] [0.3 rgb <1, 0.5, 0>] [1 rgb 1] } scale 0.6 translate <1.6, 0, 0> }
+       finish { ambient 0.3 diffuse 0.6 }]
+    [2 pigment { rgb <0.3, 0.3, 0.8> } finish { ambient 0.2 diffuse 0.5 }]
+  } }
+}
+)");
+  const Timed p = povray("pat.pov", "pat.povray.png", kWidth, kHeight);
+  ASSERT_EQ(p.result.code, 0) << p.result.err;
+  const Timed b = builtin("pat.pov", "pat.builtin.png", kWidth, kHeight);
+  ASSERT_EQ(b.result.code, 0) << b.result.err;
+  const Comparison c = compare(dir / "pat.povray.png", dir / "pat.builtin.png");
+  ASSERT_TRUE(c.ok) << c.error;
+  std::printf("patterns against povray: RMSE %.3f/255, %.3f%% of pixels over 4/255\n", c.rmse,
+              100 * c.over);
+  EXPECT_LE(c.rmse, kPatternsMaxRmse);
 }
 
 // The classic model is split like the path model: tiles across ranks change no pixel.

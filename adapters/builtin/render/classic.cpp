@@ -117,7 +117,13 @@ private:
     return true;
   }
 
-  Color shade(const Ray& ray, const Hit& hit, const Interiors& interiors, double weight, int level);
+  // `texture`: the texture to light (null: the leaf's own); a patterned one is the sum of its
+  // entries lit, by their weights.
+  Color shade(const Ray& ray, const Hit& hit, const Interiors& interiors, double weight, int level,
+              const TextureRecord* texture = nullptr);
+  // What a texture (all its layers, or its entries by weight) lets through of light crossing
+  // it at hit point `h` along `d`.
+  Color shadow_filter(const TextureRecord& t, const Hit& h, Vec3 d, double caustics) const;
   Color diffuse_light(const Ray& ray, const Hit& hit, Vec3 n, const RGBFT& pigment,
                       const Finish& finish, double att, int level, const Interiors& interiors);
   void shadow(const Light& light, Vec3 point, int level, const Interiors& interiors, Color& colour);
@@ -151,8 +157,17 @@ double Tracer::relative_ior(const Interiors& in, std::uint32_t interior) const {
 // passes the ones above, adds its own lit colour through their filter, and keeps a reflection
 // of its own; what passes every layer is refracted (by the top layer's normal).
 Color Tracer::shade(const Ray& ray, const Hit& hit, const Interiors& interiors, double weight,
-                    int level) {
+                    int level, const TextureRecord* texture) {
   const Primitive& leaf = *hit.primitive;
+  if (!texture) texture = &world_.texture(leaf);
+  if (!texture->map.empty()) {
+    // POV-Ray lights each texture a texture_map blends and mixes the results.
+    const TextureBlend b = world_.blend_of(*texture, leaf, hit.point);
+    Color sum(0);
+    for (int i = 0; i < b.count; ++i)
+      sum += shade(ray, hit, interiors, weight * b.weight[i], level, b.texture[i]) * b.weight[i];
+    return sum;
+  }
   // The normal faces the ray (POV-Ray shades the side it sees).
   Vec3 raw = hit.normal;
   if (dot(raw, ray.d) > 0) raw = -raw;
@@ -165,7 +180,7 @@ Color Tracer::shade(const Ray& ray, const Hit& hit, const Interiors& interiors, 
   std::size_t layers = 0;
   Color result(0), filter(1);
   double trans = 1;
-  const TextureRecord* t = &world_.texture(leaf);
+  const TextureRecord* t = texture;
   const Vec3 top_n = world_.shading_normal(*t, leaf, hit.point, raw);
   for (; t && trans > adc_ && layers < reflections.size(); t = world_.below(*t)) {
     const Finish& fin = t->finish;
@@ -293,6 +308,30 @@ Color Tracer::diffuse_light(const Ray& ray, const Hit& hit, Vec3 n, const RGBFT&
   return total;
 }
 
+Color Tracer::shadow_filter(const TextureRecord& t, const Hit& h, Vec3 d, double caustics) const {
+  if (!t.map.empty()) {
+    const TextureBlend b = world_.blend_of(t, *h.primitive, h.point);
+    Color f(0);
+    for (int i = 0; i < b.count; ++i)
+      f += shadow_filter(*b.texture[i], h, d, caustics) * b.weight[i];
+    return f;
+  }
+  // Every layer filters the light (and fakes its caustics).
+  double caustic = 1;
+  if (caustics != 0) {
+    Vec3 n = h.normal;
+    if (dot(n, d) > 0) n = -n;
+    caustic = 1 + std::pow(std::abs(dot(n, d)), caustics);
+  }
+  Color f(1);
+  for (const TextureRecord* l = &t; l; l = world_.below(*l)) {
+    const RGBFT pg = world_.pigment_of(*l, *h.primitive, h.point);
+    f *= pg.rgb * pg.filter + Color(pg.transmit);
+    if (caustics != 0) f *= caustic;
+  }
+  return f;
+}
+
 // POV-Ray's TracePointLightShadowRay: from the lit point towards the light, every surface in
 // between multiplies the light by its transmitted colour; an opaque one ends it.
 void Tracer::point_shadow(Vec3 from, Vec3 to, Interiors interiors, Color& colour) {
@@ -311,19 +350,7 @@ void Tracer::point_shadow(Vec3 from, Vec3 to, Interiors interiors, Color& colour
                        }
                        const std::uint32_t interior = h.primitive->interior;
                        const InteriorRecord& in = world_.interior(interior);
-                       // Every layer filters the light (and fakes its caustics).
-                       double caustic = 1;
-                       if (in.caustics != 0) {
-                         Vec3 n = h.normal;
-                         if (dot(n, d) > 0) n = -n;
-                         caustic = 1 + std::pow(std::abs(dot(n, d)), in.caustics);
-                       }
-                       Color f(1);
-                       for (const TextureRecord* l = &t; l; l = world_.below(*l)) {
-                         const RGBFT pg = world_.pigment_of(*l, *h.primitive, h.point);
-                         f *= pg.rgb * pg.filter + Color(pg.transmit);
-                         if (in.caustics != 0) f *= caustic;
-                       }
+                       Color f = shadow_filter(t, h, d, in.caustics);
                        if (interiors.contains(interior)) f *= in.fade(h.t - last, true);
                        last = h.t;
                        // Entering or leaving the object, for the fading at its far side.

@@ -35,6 +35,7 @@ RGBFT mix(const RGBFT& a, const RGBFT& b, double wa, double wb) {
 RGBFT color_map_at(const std::vector<ColorMapEntry>& map, double v) {
   if (map.empty()) return {Color(v), 0, 0};  // POV-Ray's default map: black to white
   if (v <= map.front().value) return map.front().colour;
+  if (v >= map.back().value) return map.back().colour;  // of entries at the same value, the last
   for (std::size_t i = 1; i < map.size(); ++i) {
     if (v <= map[i].value) {
       const double span = map[i].value - map[i - 1].value;
@@ -259,6 +260,36 @@ double ripples(Vec3 p, bool waves) {
   return std::clamp(0.5 + 0.5 * sum / weights, 0.0, 1.0);
 }
 
+// Quilted (POV-Ray's documented form): in each unit cube the offset v from its centre is
+// scaled by the cubic through 0, control0, control1, 1 at t = |v|, and the value is the mean
+// of |v|'s coordinates, scaled so that a corner of the cube would read 1 with the identity
+// curve (2 / sqrt(3)).
+double quilted(Vec3 p, double c0, double c1) {
+  const Vec3 v(p.x - std::floor(p.x) - 0.5, p.y - std::floor(p.y) - 0.5,
+               p.z - std::floor(p.z) - 0.5);
+  const double t = length(v), it = 1 - t;
+  const double f = t * t * t + 3 * t * it * it * c0 + 3 * t * t * it * c1;
+  return (std::abs(v.x) + std::abs(v.y) + std::abs(v.z)) * f * (2 / (3 * std::sqrt(3.0)));
+}
+
+// Mandel and julia: z <- z^exponent + c from z = (x, y); the value is the iteration (from 0)
+// after which |z| first exceeds 2, over the most iterations; 1 where it never does.
+double fractal(const Pigment& pg, double zr, double zi, double cr, double ci) {
+  const int n = pg.max_iterations;
+  for (int i = 0; i < n; ++i) {
+    double pr = zr, pi = zi;
+    for (int k = 1; k < pg.fractal_exponent; ++k) {
+      const double r = pr * zr - pi * zi;
+      pi = pr * zi + pi * zr;
+      pr = r;
+    }
+    zr = pr + cr;
+    zi = pi + ci;
+    if (zr * zr + zi * zi > 4) return static_cast<double>(i) / n;
+  }
+  return 1;
+}
+
 // The pattern's own value at p (pattern space, turbulence applied), before frequency, phase
 // and wave.
 double raw_value(const Pigment& pg, Vec3 p) {
@@ -325,6 +356,12 @@ double raw_value(const Pigment& pg, Vec3 p) {
       if (a < 0) a += 1;
       return p.z + r + a * pg.spiral_arms;
     }
+    case P::Quilted:
+      return quilted(p, pg.control0, pg.control1);
+    case P::Mandel:
+      return fractal(pg, p.x, p.y, p.x, p.y);
+    case P::Julia:
+      return fractal(pg, p.x, p.y, pg.julia_re, pg.julia_im);
     default:
       return 0;
   }
@@ -348,20 +385,6 @@ double apply_wave(const Pigment& pg, double v) {
   return v;
 }
 
-// Entries of a map around v: the index of the first entry at or above v (0 or size when v is
-// outside), and the weight of that entry against the one before.
-template <class Entry>
-std::pair<std::size_t, double> map_place(const std::vector<Entry>& map, double v) {
-  if (v <= map.front().value) return {0, 1};
-  for (std::size_t i = 1; i < map.size(); ++i) {
-    if (v <= map[i].value) {
-      const double span = map[i].value - map[i - 1].value;
-      return {i, span <= 0 ? 1 : (v - map[i - 1].value) / span};
-    }
-  }
-  return {map.size() - 1, 1};
-}
-
 }  // namespace
 
 double pattern_value(const Pigment& pg, Vec3 p) {
@@ -373,20 +396,86 @@ double pattern_value(const Pigment& pg, Vec3 p) {
   return apply_wave(pg, v);
 }
 
+namespace {
+
+// Brick: rows of brick_size.y along y, the bricks of even rows offset by half a brick along
+// z and those of odd rows by half a brick along x; the last `mortar` of each brick along
+// each axis is mortar (entry 0).
+std::size_t brick_index(const Pigment& pg, Vec3 p) {
+  const Vec3 size = pg.brick_size;
+  auto in_mortar = [&](double v, double extent, double shift) {
+    const double u = v / extent - shift;
+    return u - std::floor(u) >= 1 - pg.mortar / extent;
+  };
+  if (in_mortar(p.y, size.y, 0)) return 0;
+  const bool even = (static_cast<long long>(std::floor(p.y / size.y)) & 1) == 0;
+  if (in_mortar(p.x, size.x, even ? 0 : 0.5) || in_mortar(p.z, size.z, even ? 0.5 : 0)) return 0;
+  return 1;
+}
+
+// Hexagon: hexagons of unit side in the x-z plane, flat along x, one centred at the origin;
+// the one centred at (1.5 i, sqrt(3) (j + i / 2)) shows entry (j + 2 i) mod 3.
+std::size_t hexagon_index(Vec3 p) {
+  const double s3 = std::sqrt(3.0);
+  const double fi = std::floor(p.x / 1.5);
+  double best = 1e300;
+  long long bi = 0, bj = 0;
+  for (double i = fi; i <= fi + 1; i += 1) {
+    const double j = std::round(p.z / s3 - i / 2);
+    for (double jj = j - 1; jj <= j + 1; jj += 1) {
+      const double dx = p.x - 1.5 * i, dz = p.z - s3 * (jj + i / 2);
+      const double d = dx * dx + dz * dz;
+      if (d < best) {
+        best = d;
+        bi = static_cast<long long>(i);
+        bj = static_cast<long long>(jj);
+      }
+    }
+  }
+  const long long k = (bj + 2 * bi) % 3;
+  return static_cast<std::size_t>(k < 0 ? k + 3 : k);
+}
+
+}  // namespace
+
+std::size_t list_index(const Pigment& pg, Vec3 p) {
+  p = turbulent(pg, p);
+  switch (pg.pattern) {
+    case Pigment::Pattern::Brick:
+      return brick_index(pg, p);
+    case Pigment::Pattern::Hexagon:
+      return hexagon_index(p);
+    default: {
+      const long long v = static_cast<long long>(std::floor(p.x + kSmallTolerance) +
+                                                 std::floor(p.y + kSmallTolerance) +
+                                                 std::floor(p.z + kSmallTolerance));
+      return (v & 1) ? 1 : 0;
+    }
+  }
+}
+
 RGBFT evaluate_pigment(const Pigment& pg, Vec3 p, const ColorSpace& space) {
   switch (pg.pattern) {
     case Pigment::Pattern::Solid:
       return {pg.rgb, pg.filter, pg.transmit};
-    case Pigment::Pattern::Checker: {
-      p = turbulent(pg, p);
-      const long long v = static_cast<long long>(std::floor(p.x + kSmallTolerance) +
-                                                 std::floor(p.y + kSmallTolerance) +
-                                                 std::floor(p.z + kSmallTolerance));
-      const Pigment& sub = pg.checker[(v & 1) ? 1 : 0];
+    case Pigment::Pattern::Checker:
+    case Pigment::Pattern::Brick:
+    case Pigment::Pattern::Hexagon: {
+      const Pigment& sub = pg.checker[list_index(pg, p)];
       return evaluate_pigment(sub, sub.transform.inv.point(p), space);
     }
+    case Pigment::Pattern::Average: {
+      RGBFT sum{Color(0), 0, 0};
+      double total = 0;
+      for (const PigmentMapEntry& e : pg.pigment_map) total += e.value;
+      if (total == 0) return sum;
+      for (const PigmentMapEntry& e : pg.pigment_map) {
+        const RGBFT c = evaluate_pigment(e.pigment, e.pigment.transform.inv.point(p), space);
+        sum = mix(sum, c, 1, e.value / total);
+      }
+      return sum;
+    }
     default: {  // the valued patterns
-
       const double v = pattern_value(pg, p);
       if (!pg.pigment_map.empty()) {
         const auto [i, w] = map_place(pg.pigment_map, v);
@@ -433,18 +522,43 @@ namespace {
 
 // The slope of a pattern's value around `p` by central differences over kSlopeAccuracy, each
 // sample point taken to pattern space by `at`.
+// A slope_map's height at value v: the Hermite cubic between the entries around it.
+double slope_height(const std::vector<Normal::SlopeEntry>& map, double v) {
+  const auto [i, w] = map_place(map, v);
+  if (w >= 1 || i == 0) return map[i].height;
+  const Normal::SlopeEntry &a = map[i - 1], &b = map[i];
+  const double d = b.value - a.value, t = w, t2 = t * t, t3 = t2 * t;
+  return (2 * t3 - 3 * t2 + 1) * a.height + (t3 - 2 * t2 + t) * d * a.slope +
+         (-2 * t3 + 3 * t2) * b.height + (t3 - t2) * d * b.slope;
+}
+
 template <class At>
-Vec3 pattern_slope(const Pigment& pg, At&& at, Vec3 p) {
+Vec3 pattern_slope(const Normal& normal, At&& at, Vec3 p) {
   const double h = kSlopeAccuracy;
-  auto d = [&](Vec3 step) {
-    return (pattern_value(pg, at(p + step)) - pattern_value(pg, at(p - step))) / (2 * h);
+  auto value = [&](Vec3 q) {
+    const double v = pattern_value(normal.pattern, at(q));
+    return normal.slope_map.empty() ? v : slope_height(normal.slope_map, v);
   };
+  auto d = [&](Vec3 step) { return (value(p + step) - value(p - step)) / (2 * h); };
   return {d(Vec3(h, 0, 0)), d(Vec3(0, h, 0)), d(Vec3(0, 0, h))};
 }
 
 }  // namespace
 
 Vec3 perturbed_normal(const Normal& normal, const Transform& space, Vec3 point, Vec3 n) {
+  if (!normal.normal_map.empty()) {
+    // POV-Ray blends the two entries' normals by the weights and normalises the sum.
+    const double v = pattern_value(normal.pattern, space.inv.point(point));
+    const auto [i, w] = map_place(normal.normal_map, v);
+    const Normal& hi = normal.normal_map[i].normal;
+    const Vec3 b = perturbed_normal(hi, space * hi.pattern.transform, point, n);
+    if (w >= 1 || i == 0) return b;
+    const Normal& lo = normal.normal_map[i - 1].normal;
+    const Vec3 a = perturbed_normal(lo, space * lo.pattern.transform, point, n);
+    const Vec3 sum = a * (1 - w) + b * w;
+    const double len = length(sum);
+    return len > 0 && std::isfinite(len) ? sum / len : n;
+  }
   // As POV-Ray does, the normal is tilted in pattern space, so a scaled pattern gives bumps
   // of the same steepness: the normal goes into pattern space, leans against the slope of
   // the pattern's value there (by central differences over
@@ -452,7 +566,7 @@ Vec3 perturbed_normal(const Normal& normal, const Transform& space, Vec3 point, 
   const Vec3 q = space.inv.point(point);
   const Vec3 np = normalize(transpose_times(space.fwd, n));
   const Vec3 g = pattern_slope(
-      normal.pattern, [](Vec3 x) { return x; }, q);
+      normal, [](Vec3 x) { return x; }, q);
   const Vec3 along = g - np * dot(g, np);
   const Vec3 tilted = transpose_times(space.inv, np - along * (normal.amount * kSlopeScale));
   const double len = length(tilted);
@@ -461,7 +575,20 @@ Vec3 perturbed_normal(const Normal& normal, const Transform& space, Vec3 point, 
 
 Vec3 perturbed_normal_along(const Normal& normal, const std::function<Vec3(Vec3)>& to_pattern,
                             Vec3 point, Vec3 n) {
-  const Vec3 g = pattern_slope(normal.pattern, to_pattern, point);
+  if (!normal.normal_map.empty()) {
+    const double v = pattern_value(normal.pattern, to_pattern(point));
+    const auto [i, w] = map_place(normal.normal_map, v);
+    auto entry = [&](const Normal& e) {
+      return perturbed_normal_along(
+          e, [&](Vec3 p) { return e.pattern.transform.inv.point(to_pattern(p)); }, point, n);
+    };
+    const Vec3 b = entry(normal.normal_map[i].normal);
+    if (w >= 1 || i == 0) return b;
+    const Vec3 sum = entry(normal.normal_map[i - 1].normal) * (1 - w) + b * w;
+    const double len = length(sum);
+    return len > 0 && std::isfinite(len) ? sum / len : n;
+  }
+  const Vec3 g = pattern_slope(normal, to_pattern, point);
   const Vec3 tilted = n - (g - n * dot(g, n)) * (normal.amount * kSlopeScale);
   const double len = length(tilted);
   return len > 0 && std::isfinite(len) ? tilted / len : n;
@@ -472,6 +599,8 @@ bool pigment_is_opaque(const Pigment& pg) {
     case Pigment::Pattern::Solid:
       return pg.filter == 0 && pg.transmit == 0;
     case Pigment::Pattern::Checker:
+    case Pigment::Pattern::Brick:
+    case Pigment::Pattern::Hexagon:
       return std::all_of(pg.checker.begin(), pg.checker.end(), pigment_is_opaque);
     case Pigment::Pattern::ImageMap:
       return !pg.image->has_alpha && pg.image_filter_all == 0 && pg.image_transmit_all == 0 &&

@@ -6,6 +6,8 @@
 #include "adapters/builtin/sdl/scene.h"
 
 #include <functional>
+#include <utility>
+#include <vector>
 
 namespace dispatcher::builtin {
 
@@ -20,6 +22,25 @@ struct ColorSpace {
 // The pigment at point `p` given in the pigment's own pattern space (its `transform` already
 // undone). Checker entries have their own transforms, relative to this space.
 RGBFT evaluate_pigment(const Pigment& pigment, Vec3 p, const ColorSpace& space);
+
+// Which of a list pattern's pigments (checker, brick, hexagon) shows at p in pattern space.
+std::size_t list_index(const Pigment& pattern, Vec3 p);
+
+// The entries of a map (color_map, pigment_map, texture_map) around v: the index of the first
+// entry at or above v (the first or the last when v is outside; of entries at the last value,
+// the last), and the weight of that entry against the one before.
+template <class Entry>
+std::pair<std::size_t, double> map_place(const std::vector<Entry>& map, double v) {
+  if (v <= map.front().value) return {0, 1};
+  if (v >= map.back().value) return {map.size() - 1, 1};
+  for (std::size_t i = 1; i < map.size(); ++i) {
+    if (v <= map[i].value) {
+      const double span = map[i].value - map[i - 1].value;
+      return {i, span <= 0 ? 1 : (v - map[i - 1].value) / span};
+    }
+  }
+  return {map.size() - 1, 1};
+}
 
 // The value in [0, 1] of a valued pattern (gradient, bozo, marble, ...) at p in pattern
 // space: turbulence, frequency, phase and wave applied, what its map is read at.

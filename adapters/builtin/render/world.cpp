@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <set>
 
@@ -405,6 +406,28 @@ std::uint32_t World::texture_for(const Texture& texture, const Transform& world_
 }
 
 std::uint32_t World::layer_for(const Texture& texture, const Transform& world_pigment) {
+  if (texture.patterned()) {
+    // The entries are placed as layers are: the pattern's own transform undone, theirs done.
+    const Transform placed = world_pigment * texture.pigment.transform.inverted();
+    TextureRecord r;
+    r.pigment = texture.pigment;
+    r.uv = texture.pigment.uv_mapping;
+    r.to_pattern = r.uv ? texture.pigment.transform.inv : world_pigment.inv;
+    r.solid = false;
+    for (const TextureMapEntry& e : texture.map) {
+      const std::uint32_t child = texture_for(e.texture, placed * e.texture.pigment.transform);
+      r.map.push_back({e.value, child});
+    }
+    for (const TextureRecord::Entry& e : r.map) {
+      const TextureRecord& c = textures_[e.texture];
+      r.opaque = r.opaque && c.opaque;
+      for (const TextureRecord* l = &c; l; l = below(*l))
+        r.entries_uv = r.entries_uv || l->uv || l->normal_uv || l->entries_uv;
+    }
+    textures_.push_back(r);
+    materials_.push_back(Material{});
+    return static_cast<std::uint32_t>(textures_.size() - 1);
+  }
   TextureRecord r;
   r.pigment = texture.pigment;
   // uv-mapped patterns are placed in uv space by their own transforms alone.
@@ -413,7 +436,8 @@ std::uint32_t World::layer_for(const Texture& texture, const Transform& world_pi
   r.finish = texture.finish;
   r.solid = texture.pigment.is_solid();
   r.opaque = pigment_is_opaque(texture.pigment);
-  if (texture.normal) {
+  // A normal without a pattern (#default's bump_size alone) tilts nothing.
+  if (texture.normal && !texture.normal->pattern.is_solid()) {
     // The normal's transforms relative to the pigment's, on top of where the pigment went.
     const Transform& own = texture.pigment.transform;
     const Transform undo_pigment{own.inv, own.fwd};
@@ -450,6 +474,39 @@ std::uint32_t World::interior_for(const Interior* interior, bool hollow) {
   const auto index = static_cast<std::uint32_t>(interiors_.size() - 1);
   if (interior) interior_index_[{interior, hollow}] = index;
   return index;
+}
+
+TextureBlend World::blend_of(const TextureRecord& t, const Primitive& leaf, Vec3 point) const {
+  TextureBlend b;
+  const Vec3 at = t.to_pattern.point(t.uv ? uv_at(leaf, point) : point);
+  if (t.pigment.pattern == Pigment::Pattern::Average) {
+    double total = 0;
+    for (const TextureRecord::Entry& e : t.map) total += e.value;
+    for (const TextureRecord::Entry& e : t.map) {
+      if (b.count == static_cast<int>(kMaxAverageEntries)) break;
+      b.texture[b.count] = &textures_[e.texture];
+      b.weight[b.count++] = total != 0 ? e.value / total : 0;
+    }
+    return b;
+  }
+  if (t.pigment.is_list()) {
+    b.texture[0] = &textures_[t.map[list_index(t.pigment, at)].texture];
+    b.weight[0] = 1;
+    b.count = 1;
+    return b;
+  }
+  const auto [i, w] = map_place(t.map, pattern_value(t.pigment, at));
+  b.texture[0] = &textures_[t.map[i].texture];
+  b.weight[0] = w;
+  b.count = 1;
+  if (w < 1 && i > 0) {
+    b.texture[1] = &textures_[t.map[i - 1].texture];
+    b.weight[1] = 1 - w;
+    b.count = 2;
+  } else {
+    b.weight[0] = 1;
+  }
+  return b;
 }
 
 RGBFT World::pigment_of(const TextureRecord& t, const Primitive& leaf, Vec3 point) const {
@@ -491,7 +548,21 @@ Vec3 World::uv_at(const Primitive& leaf, Vec3 point) const {
 }
 
 RGBFT World::pigment_at(const Primitive& p, Vec3 point) const {
-  const TextureRecord& top = textures_[p.texture];
+  return stack_pigment(textures_[p.texture], p, point);
+}
+
+RGBFT World::stack_pigment(const TextureRecord& top, const Primitive& p, Vec3 point) const {
+  if (!top.map.empty()) {
+    const TextureBlend b = blend_of(top, p, point);
+    RGBFT sum{Color(0), 0, 0};
+    for (int i = 0; i < b.count; ++i) {
+      const RGBFT c = stack_pigment(*b.texture[i], p, point);
+      sum.rgb += c.rgb * b.weight[i];
+      sum.filter += c.filter * b.weight[i];
+      sum.transmit += c.transmit * b.weight[i];
+    }
+    return sum;
+  }
   if (top.below < 0) return pigment_of(top, p, point);
   // Each layer shows through the ones above it: its opaque part, filtered by them.
   Color seen(0), through(1);
@@ -516,14 +587,56 @@ Vec3 World::shading_normal(const TextureRecord& t, const Primitive& leaf, Vec3 p
 }
 
 Material World::material_at(const Primitive& p, Vec3 point) const {
-  const TextureRecord& t = textures_[p.texture];
-  Material m = t.solid ? materials_[p.texture] : make_material(pigment_at(p, point), t.finish, {});
+  return material_of(textures_[p.texture], p, point);
+}
+
+Material World::material_of(const TextureRecord& t, const Primitive& p, Vec3 point) const {
+  if (!t.map.empty()) {
+    // A patterned texture: its entries' materials mixed by their weights.
+    const TextureBlend b = blend_of(t, p, point);
+    Material m = material_of(*b.texture[0], p, point);
+    if (b.count == 2) {
+      const Material o = material_of(*b.texture[1], p, point);
+      const double w = b.weight[0], v = b.weight[1];
+      m.emission = m.emission * w + o.emission * v;
+      m.diffuse = m.diffuse * w + o.diffuse * v;
+      m.phong = m.phong * w + o.phong * v;
+      m.phong_size = m.phong_size * w + o.phong_size * v;
+      m.specular = m.specular * w + o.specular * v;
+      m.specular_exponent = m.specular_exponent * w + o.specular_exponent * v;
+      m.mirror = m.mirror * w + o.mirror * v;
+      m.transmission = m.transmission * w + o.transmission * v;
+      m.alpha = m.alpha * w + o.alpha * v;
+      m.coat = w >= v ? m.coat : o.coat;
+      set_lobe_probabilities(m);
+    }
+    return m;
+  }
+  const std::size_t index = static_cast<std::size_t>(&t - textures_.data());
+  Material m =
+      t.solid ? materials_[index] : make_material(stack_pigment(t, p, point), t.finish, {});
   m.ior = interiors_[p.interior].ior;
   if (m.coat) {
     m.mirror = Color(dielectric_f0(m.ior));
     set_lobe_probabilities(m);
   }
   return m;
+}
+
+Bounds object_bounds(const ObjectNode& object) {
+  Scene scene;
+  scene.objects.push_back(object);
+  const World world(scene, 1, 1, MeshTracing::OwnBvh);
+  Bounds b;
+  if (!world.unbounded_primitives().empty()) {
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    b.extend(Vec3(-inf));
+    b.extend(Vec3(inf));
+    return b;
+  }
+  for (const Primitive& p : world.bounded_primitives())
+    b.extend(primitive_bounds(p, world.geometry()));
+  return b;
 }
 
 double microfacet_alpha(const Finish& f) {
@@ -796,7 +909,7 @@ bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
       // A uv-mapped sphere keeps its transform: its uv turn with it.
       bool uv = false;
       for (const TextureRecord* t = &textures_[p.texture]; t && !uv; t = below(*t))
-        uv = t->uv || t->normal_uv;
+        uv = t->uv || t->normal_uv || t->entries_uv;
       if (!uv && is_similarity(xf.fwd, s)) {
         p.type = ShapeType::Sphere;
         p.a = xf.point(o.a);

@@ -18,6 +18,10 @@
 
 namespace dispatcher::builtin {
 
+// The world-space bounds of an object's primitives as the engine builds them (infinite
+// coordinates for an unbounded one; empty for one with no surface): min_extent, max_extent.
+Bounds object_bounds(const ObjectNode& object);
+
 // How the path model lets a POV-Ray texture scatter light (SUBSET.md, "Materials", explains
 // the mapping). diffuse + mirror + transmission <= 1 per channel, so no path gains energy.
 struct Material {
@@ -64,6 +68,22 @@ struct TextureRecord {
   bool uv = false;               // the pigment is read at the surface's uv (uv_mapping)
   bool normal_uv = false;        // and the normal
   std::int32_t below = -1;       // a layered texture's next layer down (-1: none)
+  // A patterned texture: `pigment` is its pattern, and these its entries (each the top of
+  // its own texture); the list patterns pick one by index, the others blend two by value.
+  struct Entry {
+    double value = 0;
+    std::uint32_t texture = 0;
+  };
+  std::vector<Entry> map;
+  bool entries_uv = false;  // some entry (or theirs) is uv-mapped
+};
+
+// The textures a patterned texture shows at a point, with their weights (1 or 2 of them; an
+// `average` all of its entries).
+struct TextureBlend {
+  const TextureRecord* texture[kMaxAverageEntries] = {};
+  double weight[kMaxAverageEntries] = {};
+  int count = 0;
 };
 
 struct InteriorRecord {
@@ -178,11 +198,14 @@ public:
   const TextureRecord* below(const TextureRecord& t) const {
     return t.below < 0 ? nullptr : &textures_[static_cast<std::size_t>(t.below)];
   }
+  // A patterned texture's entries at a world point of `leaf`.
+  TextureBlend blend_of(const TextureRecord& t, const Primitive& leaf, Vec3 point) const;
   // The pigment of one layer at a world point of `leaf`, in the scene's own colour values.
   RGBFT pigment_of(const TextureRecord& t, const Primitive& leaf, Vec3 point) const;
   // The pigment of a leaf at a world point; of a layered texture, the layers seen through each
   // other as one colour (its filtering as plain transmission), for the path model.
   RGBFT pigment_at(const Primitive& p, Vec3 point) const;
+  RGBFT stack_pigment(const TextureRecord& top, const Primitive& p, Vec3 point) const;
   // The shading normal at a hit on `leaf`: `n` (unit, either side) tilted by the layer's
   // `normal { }`.
   Vec3 shading_normal(const TextureRecord& t, const Primitive& leaf, Vec3 point, Vec3 n) const;
@@ -191,6 +214,7 @@ public:
   Vec3 uv_at(const Primitive& leaf, Vec3 point) const;
   // The path model's material at a hit (colours linear).
   Material material_at(const Primitive& p, Vec3 point) const;
+  Material material_of(const TextureRecord& t, const Primitive& p, Vec3 point) const;
   const Material& material(const Primitive& p) const { return materials_[p.texture]; }
   // Background radiance in the path model (linear).
   Color background() const { return background_; }

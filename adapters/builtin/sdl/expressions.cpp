@@ -1,4 +1,5 @@
 // Expressions: floats, vectors and colours, with POV-Ray's precedence and promotion rules.
+#include "adapters/builtin/render/world.h"
 #include "adapters/builtin/sdl/keywords.h"
 #include "adapters/builtin/sdl/parser.h"
 #include "adapters/builtin/sdl/parser_internal.h"
@@ -299,6 +300,20 @@ Numeric Parser::parse_function(const Token& name) {
     }
     expect_symbol(")", name);
     return make_float(n);
+  }
+  if (f == "min_extent" || f == "max_extent") {
+    // The corners of the object's bounding box: the engine's own bounds of its primitives in
+    // the world (POV-Ray's are boxes too; for an unbounded object +-1e10, as POV-Ray's).
+    const Token id = next();
+    const Value* v = find_of_kind(id, Value::Kind::Object);
+    if (!v) fail(id, fmt::format("'{}' takes an object identifier, found {}", f, id.describe()));
+    expect_symbol(")", name);
+    const Bounds b = object_bounds(*v->object);
+    constexpr double kHuge = 1e10;
+    auto clampv = [&](double x) { return std::isfinite(x) ? x : (x < 0 ? -kHuge : kHuge); };
+    const Vec3 c = f == "min_extent" ? b.lo : b.hi;
+    if (!(b.lo.x <= b.hi.x)) return make_vector(0, 0, 0);  // nothing to bound
+    return make_vector(clampv(c.x), clampv(c.y), clampv(c.z));
   }
   if (f == "rand") {
     // rand(S): the next number in [0, 1] of the stream S that seed() made, which it advances.

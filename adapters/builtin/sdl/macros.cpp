@@ -98,7 +98,11 @@ void Parser::call_macro(const Token& name, std::shared_ptr<const MacroDef> macro
       }
     }
     v.where = t.loc;
+    // POV-Ray's comma after an argument is optional; one that is a block (an object, a
+    // pigment, ...) cannot run on into the next argument, so none is needed after it.
+    const bool block = v.kind != Value::Kind::Numeric && v.kind != Value::Kind::String;
     locals[m.parameters[i]] = std::move(v);
+    if (block && i + 1 < m.parameters.size() && !peek().is(",") && !peek().is(")")) continue;
     const Token sep = next();
     if (i + 1 < m.parameters.size()) {
       if (!sep.is(",")) {

@@ -650,12 +650,17 @@ TreeSize tree_size(const Pigment& p) {
 TreeSize tree_size(const Texture& t) {
   TreeSize s = tree_size(t.pigment);
   if (t.normal) {
-    const TreeSize n = tree_size(t.normal->pattern);
+    TreeSize n = tree_size(t.normal->pattern);
+    for (const NormalMapEntry& e : t.normal->normal_map) add(n, tree_size(e.normal.pattern));
     s.nodes += n.nodes, s.depth = std::max(s.depth, n.depth);  // beside the pigment
   }
   for (const Texture& layer : t.under) {
     const TreeSize l = tree_size(layer);
     s.nodes += l.nodes, s.depth = std::max(s.depth, l.depth);  // layers lie beside each other
+  }
+  for (const TextureMapEntry& e : t.map) {
+    const TreeSize l = tree_size(e.texture);
+    s.nodes += l.nodes, s.depth = std::max(s.depth, l.depth + 1);  // under the pattern
   }
   return s;
 }
@@ -1108,7 +1113,10 @@ void Parser::default_directive(const Token& d) {
       parse_finish(default_texture_.finish, t);
     } else if (t.is("normal")) {
       if (!default_texture_.normal) default_texture_.normal = Normal{};
+      // POV-Ray's #default normal may be only a bump_size, for the normals that follow.
+      plain_normal_ = true;
       parse_normal(*default_texture_.normal, t);
+      plain_normal_ = false;
     } else {
       unexpected(t, "in '#default'");
     }

@@ -272,6 +272,8 @@ private:
   bool parse_pattern_item(const Token& t, Pigment& pattern);
   void parse_pigment_map(Pigment& pigment, const Token& keyword);
   void parse_normal(Normal& normal, const Token& keyword);
+  // The items of a normal up to `close` ("}" or, in a normal_map entry, "]").
+  void parse_normal_items(Normal& normal, const Token& keyword, const char* close);
   void parse_finish(Finish& finish, const Token& keyword);
   void parse_texture(Texture& texture, const Token& keyword);
   // `texture { A } texture { B }`: B goes on top of A (and of A's own layers).
@@ -280,6 +282,14 @@ private:
   void parse_color_map(std::vector<ColorMapEntry>& map, const Token& keyword);
   void parse_image_map(Pigment& p, const Token& keyword);
   Pigment parse_checker_entry(const Token& at);
+  // checker, brick or hexagon (the keyword `t`, already read) with its entries and modifiers.
+  // Without `entries` the pigments are not read (a texture pattern's entries are textures).
+  Pigment parse_list_pattern(const Token& t, const Transform& transform, bool entries = true);
+  // brick's brick_size and mortar, after its entries.
+  void parse_list_modifiers(const Token& t, Pigment& pattern);
+  // The items of a texture up to `close` ("}" or, in a texture_map entry, "]").
+  void parse_texture_items(Texture& texture, const Token& keyword, const char* close);
+  void parse_texture_map(Texture& texture, const Token& keyword);
   Texture default_texture() const { return default_texture_; }
 
   // Throws the most helpful error for a token that cannot appear at this place.
@@ -312,6 +322,7 @@ private:
   double version_ = 3.7;
   bool version_given_ = false;
   Texture default_texture_;
+  bool plain_normal_ = false;        // reading #default's normal, which needs no pattern
   long long tokens_ = 0;             // read so far, against limits.tokens
   long long primitives_ = 0;         // objects created so far, against limits.objects
   long long triangles_ = 0;          // mesh triangles so far, against limits.mesh_triangles

@@ -71,14 +71,16 @@ inline bool is_color_keyword(const std::string& w) {
 
 inline bool is_function(const std::string& w) {
   static const char* const names[] = {
-      "strlen",     "val",        "asc",           "strcmp", "abs",          "acos",
-      "asin",       "atan",       "atan2",         "ceil",   "cos",          "degrees",
-      "div",        "exp",        "floor",         "int",    "ln",           "log",
-      "max",        "min",        "mod",           "pow",    "radians",      "select",
-      "sin",        "sqrt",       "tan",           "vcross", "vdot",         "vlength",
-      "vnormalize", "vrotate",    "defined",       "sqr",    "sinh",         "cosh",
-      "tanh",       "asinh",      "acosh",         "atanh",  "vaxis_rotate", "seed",
-      "rand",       "dimensions", "dimension_size"};
+      "strlen",       "val",       "asc",     "strcmp",     "abs",
+      "acos",         "asin",      "atan",    "atan2",      "ceil",
+      "cos",          "degrees",   "div",     "exp",        "floor",
+      "int",          "ln",        "log",     "max",        "min",
+      "mod",          "pow",       "radians", "select",     "sin",
+      "sqrt",         "tan",       "vcross",  "vdot",       "vlength",
+      "vnormalize",   "vrotate",   "defined", "sqr",        "sinh",
+      "cosh",         "tanh",      "asinh",   "acosh",      "atanh",
+      "vaxis_rotate", "seed",      "rand",    "dimensions", "dimension_size",
+      "min_extent",   "max_extent"};
   for (const char* n : names)
     if (w == n) return true;
   return false;
@@ -105,6 +107,19 @@ TreeSize tree_size(const Value& v);
 
 // Words the subset understands somewhere; elsewhere they are misplaced, not unsupported.
 inline constexpr const char* kSubsetKeywords[] = {"adaptive",
+                                                  "looks_like",
+                                                  "normal_map",
+                                                  "slope_map",
+                                                  "brick",
+                                                  "brick_size",
+                                                  "control0",
+                                                  "control1",
+                                                  "hexagon",
+                                                  "julia",
+                                                  "mandel",
+                                                  "mortar",
+                                                  "quilted",
+                                                  "texture_map",
                                                   "adc_bailout",
                                                   "agate",
                                                   "agate_turb",

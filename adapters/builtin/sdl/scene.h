@@ -64,14 +64,30 @@ struct Pigment {
     Planar,
     Boxed,
     Dents,
-    Spiral1
+    Spiral1,
+    Quilted,
+    Average,  // the pigment_map's (texture_map's) entries weighed by their values
+    Mandel,   // POV-Ray's fractal patterns: the iterations before escape, over the most
+    Julia,
+    // List patterns, like checker: which of their pigments (in `checker`) a point shows.
+    Brick,
+    Hexagon
   };
   Pattern pattern = Pattern::Solid;
   // Solid: the colour (the default pigment is black).
   Color rgb;
   double filter = 0, transmit = 0;
-  // Checker: the two pigments it alternates between (colours are solid pigments).
+  // Checker, Brick, Hexagon: the two (three) pigments they alternate between (colours are
+  // solid pigments); brick's first is the mortar.
   std::vector<Pigment> checker;
+  Vec3 brick_size{8, 3, 4.5};
+  double mortar = 0.5;
+  // Quilted: the cubic's control points.
+  double control0 = 0, control1 = 1;
+  // Mandel and Julia: the most iterations, the power of z, and Julia's constant.
+  int max_iterations = 0;
+  int fractal_exponent = 2;
+  double julia_re = 0, julia_im = 0;
   // Gradient: the direction; the value is the fractional part of dot(p, gradient).
   Vec3 gradient{0, 1, 0};
   std::vector<ColorMapEntry> color_map;      // (empty: POV-Ray's grey ramp, or its own per pattern)
@@ -98,6 +114,10 @@ struct Pigment {
   // placement does not move it).
   bool uv_mapping = false;
   bool is_solid() const { return pattern == Pattern::Solid; }
+  // Patterns that pick one of the pigments in `checker` rather than read a map.
+  bool is_list() const {
+    return pattern == Pattern::Checker || pattern == Pattern::Brick || pattern == Pattern::Hexagon;
+  }
 };
 
 struct PigmentMapEntry {
@@ -107,9 +127,23 @@ struct PigmentMapEntry {
 
 // A `normal { pattern [amount] ... }`: the surface normal tilted along the pattern's slope
 // (its gradient in pattern space), `amount` the bump height (POV-Ray's bump_size).
+struct NormalMapEntry;
 struct Normal {
   Pigment pattern;  // the pattern, its modifiers and its transform; colours unused
   double amount = 0.5;
+  // normal_map { [v normal] ... }: the normals of the two entries around the pattern's value
+  // blended (each entry in this one's pattern space, as a pigment_map's pigments are).
+  std::vector<NormalMapEntry> normal_map;
+  // slope_map { [v <height, slope>] ... }: the pattern's value read as a height, the Hermite
+  // cubic through the entries' heights with their slopes; the normal tilts along its slope.
+  struct SlopeEntry {
+    double value = 0, height = 0, slope = 0;
+  };
+  std::vector<SlopeEntry> slope_map;
+};
+struct NormalMapEntry {
+  double value = 0;
+  Normal normal;
 };
 
 // POV-Ray's defaults. reflection_min/max with falloff give variable reflection.
@@ -131,17 +165,30 @@ struct Finish {
   double crand = 0;  // graininess: each light's diffuse term less a random part of it
 };
 
+// The most entries an `average` texture_map may have (a hit lights each of them).
+constexpr std::size_t kMaxAverageEntries = 16;
+
 // The most layers a layered texture may have (the classic model keeps one reflection per
 // layer on the stack).
 constexpr std::size_t kMaxTextureLayers = 16;
 
+struct Texture;
+// An entry of a texture_map: at `value` the pattern shows that texture.
+struct TextureMapEntry;
+
 struct Texture {
-  Pigment pigment;
+  Pigment pigment;  // of a patterned texture (`map` not empty): the pattern, colours unused
   Finish finish;
   std::optional<Normal> normal;
   // A layered texture: the layers under this one, the nearest first. POV-Ray puts the texture
   // written last on top; a lower layer shows where the ones above it filter or transmit.
   std::vector<Texture> under;
+  // A patterned texture: `texture { checker texture { } texture { } }` (and brick, hexagon:
+  // the entries by index) or `texture { pattern texture_map { [v texture] ... } }` (blended by
+  // the pattern's value, as a pigment_map blends pigments). Its pigment is the pattern; its
+  // finish and normal are unused, each entry has its own.
+  std::vector<TextureMapEntry> map;
+  bool patterned() const { return !map.empty(); }
   // Moves the texture's patterns (a transform of the texture or of its object). An object's
   // transforms leave uv-mapped patterns where they are: they are fixed to the surface.
   void transform_by(const Transform& t, bool by_object = false) {
@@ -149,21 +196,43 @@ struct Texture {
     if (normal && !(by_object && normal->pattern.uv_mapping))
       normal->pattern.transform = t * normal->pattern.transform;
     for (Texture& layer : under) layer.transform_by(t, by_object);
+    for_each_entry([&](Texture& e) { e.transform_by(t, by_object); });
   }
+  template <class F>
+  void for_each_entry(F&& f);
+  template <class F>
+  void for_each_entry(F&& f) const;
   // Whether any layer's pigment or normal is uv-mapped.
   bool uses_uv() const {
     if (pigment.uv_mapping || (normal && normal->pattern.uv_mapping)) return true;
     for (const Texture& layer : under)
       if (layer.uses_uv()) return true;
-    return false;
+    bool uv = false;
+    for_each_entry([&](const Texture& e) { uv = uv || e.uses_uv(); });
+    return uv;
   }
   // texture { uv_mapping ... } and an object's uv_mapping: every layer's pigment and normal.
   void set_uv_mapping() {
     pigment.uv_mapping = true;
     if (normal) normal->pattern.uv_mapping = true;
     for (Texture& layer : under) layer.set_uv_mapping();
+    for_each_entry([](Texture& e) { e.set_uv_mapping(); });
   }
 };
+
+struct TextureMapEntry {
+  double value = 0;  // unused by the list patterns
+  Texture texture;
+};
+
+template <class F>
+void Texture::for_each_entry(F&& f) {
+  for (TextureMapEntry& e : map) f(e.texture);
+}
+template <class F>
+void Texture::for_each_entry(F&& f) const {
+  for (const TextureMapEntry& e : map) f(e.texture);
+}
 
 struct Interior {
   double ior = 1;

@@ -297,12 +297,15 @@ void Parser::parse_light(const Token& keyword) {
   l.position = parse_vector();
   skip_comma();
   bool has_color = false;
+  // looks_like { object }: the light's visible shape, moved to the light and with it.
+  std::optional<ObjectNode> shape;
   // Transforms act at once on what is set so far, as in POV-Ray.
   auto transform = [&](const Transform& t) {
     l.position = t.point(l.position);
     l.point_at = t.point(l.point_at);
     l.axis1 = t.vector(l.axis1);
     l.axis2 = t.vector(l.axis2);
+    if (shape) apply_transform(*shape, t);
   };
   for (;;) {
     const Token t = peek();
@@ -361,6 +364,19 @@ void Parser::parse_light(const Token& keyword) {
     } else if (t.is("area_illumination")) {
       l.area_illumination = starts_expression(peek()) ? parse_float() != 0 : true;
       l.area_illumination_at = t.loc;
+    } else if (t.is("looks_like")) {
+      expect_symbol("{", t);
+      const Token o = next();
+      if (const Value* v = find_of_kind(o, Value::Kind::Object)) {
+        shape = *v->object;  // looks_like { Declared_Object }
+      } else {
+        if (!is_object_keyword(o)) unexpected(o, "in 'looks_like' (expected an object)");
+        shape = parse_object(o);
+      }
+      const Token close = next();
+      if (!close.is("}"))
+        fail(close, "expected '}' after the object of 'looks_like', found " + close.describe());
+      apply_transform(*shape, Transform::translate(l.position));
     } else {
       unexpected(t, "in 'light_source'");
     }
@@ -370,6 +386,11 @@ void Parser::parse_light(const Token& keyword) {
     fail(keyword, "a circular area light needs more than 1 light along each axis");
   }
   scene_.lights.push_back(l);
+  if (shape) {
+    // POV-Ray: the shape casts no shadow from its light (here: from none, SUBSET.md).
+    shape->no_shadow = true;
+    scene_.objects.push_back(std::move(*shape));
+  }
 }
 
 void Parser::parse_background(const Token& keyword) {

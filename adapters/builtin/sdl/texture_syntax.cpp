@@ -45,6 +45,63 @@ Pigment Parser::parse_checker_entry(const Token& at) {
   return solid(c.rgb, c.filter, c.transmit);
 }
 
+// checker, brick and hexagon with their pigments (two, two, three; POV-Ray's default colours
+// when none are given) and brick's brick_size and mortar.
+Pigment Parser::parse_list_pattern(const Token& t, const Transform& transform, bool entries) {
+  Pigment c;
+  c.pattern = t.is("checker") ? Pigment::Pattern::Checker
+              : t.is("brick") ? Pigment::Pattern::Brick
+                              : Pigment::Pattern::Hexagon;
+  c.transform = transform;
+  const std::size_t count = c.pattern == Pigment::Pattern::Hexagon ? 3 : 2;
+  if (!entries) return c;
+  const Token& n = peek();
+  if (n.is("pigment") || starts_color(n) || starts_expression(n) ||
+      find_of_kind(n, Value::Kind::Pigment)) {
+    for (std::size_t i = 0; i < count; ++i) {
+      if (i > 0) skip_comma();
+      // The colours after the first are optional (POV-Ray keeps its defaults for the rest).
+      const Token& m = peek();
+      if (i > 0 && !(m.is("pigment") || starts_color(m) || starts_expression(m) ||
+                     find_of_kind(m, Value::Kind::Pigment)))
+        break;
+      c.checker.push_back(parse_checker_entry(t));
+    }
+  }
+  // POV-Ray's default colours: checker blue and green; brick grey mortar and red brick;
+  // hexagon blue, green and red.
+  const std::vector<Pigment> defaults =
+      c.pattern == Pigment::Pattern::Checker
+          ? std::vector<Pigment>{solid({0, 0, 1}), solid({0, 1, 0})}
+      : c.pattern == Pigment::Pattern::Brick
+          ? std::vector<Pigment>{solid({0.5, 0.5, 0.5}), solid({0.6, 0.15, 0.15})}
+          : std::vector<Pigment>{solid({0, 0, 1}), solid({0, 1, 0}), solid({1, 0, 0})};
+  for (std::size_t i = c.checker.size(); i < count; ++i) c.checker.push_back(defaults[i]);
+  parse_list_modifiers(t, c);
+  return c;
+}
+
+void Parser::parse_list_modifiers(const Token&, Pigment& c) {
+  if (c.pattern == Pigment::Pattern::Brick) {
+    for (;;) {
+      const Token m = peek();
+      if (m.is("brick_size")) {
+        next();
+        const Token at = peek();
+        const Numeric v = parse_expression();
+        c.brick_size = v.is_float() ? Vec3(v.c[0], v.c[0], v.c[0]) : Vec3(v.c[0], v.c[1], v.c[2]);
+        if (!(c.brick_size.x > 0 && c.brick_size.y > 0 && c.brick_size.z > 0))
+          fail(at, "a 'brick_size' must be positive");
+      } else if (m.is("mortar")) {
+        next();
+        c.mortar = parse_float();
+      } else {
+        break;
+      }
+    }
+  }
+}
+
 namespace {
 struct PatternWord {
   const char* word;
@@ -77,8 +134,7 @@ constexpr PatternWord kPatternWords[] = {
 };
 
 bool valued(const Pigment& p) {
-  return p.pattern != Pigment::Pattern::Solid && p.pattern != Pigment::Pattern::Checker &&
-         p.pattern != Pigment::Pattern::ImageMap;
+  return !p.is_solid() && !p.is_list() && p.pattern != Pigment::Pattern::ImageMap;
 }
 }  // namespace
 
@@ -93,13 +149,65 @@ bool Parser::parse_pattern_item(const Token& t, Pigment& p) {
     if (w.pattern == Pigment::Pattern::Spiral1) {
       c.spiral_arms = clamp_to_int(parse_float(), -(1 << 20), 1 << 20);
     }
+    if (w.pattern == Pigment::Pattern::Radial) {
+      // POV-Ray's own default map for radial (measured on its renders): cyan, magenta,
+      // yellow and back to cyan.
+      c.color_map = {{0, {{0, 1, 1}, 0, 0}},
+                     {1.0 / 3, {{1, 0, 1}, 0, 0}},
+                     {2.0 / 3, {{1, 1, 0}, 0, 0}},
+                     {1, {{0, 1, 1}, 0, 0}}};
+    }
     p = c;
     return true;
   }
   auto needs_pattern = [&] {
     if (!valued(p)) fail(t, "'" + t.text + "' needs a pattern before it (bozo, marble, ...)");
   };
-  if (t.is("gradient")) {
+  auto fractal = [&](Pigment::Pattern kind) {
+    Pigment c;
+    c.pattern = kind;
+    c.transform = p.transform;
+    if (kind == Pigment::Pattern::Julia) {
+      const Vec3 k = uv_vector();
+      c.julia_re = k.x;
+      c.julia_im = k.y;
+      skip_comma();
+    }
+    const Token at = peek();
+    const double n = parse_float();
+    if (!(n >= 1 && n <= 1e7)) fail(at, "a fractal pattern's iterations must be from 1 to 1e7");
+    c.max_iterations = static_cast<int>(n);
+    p = c;
+  };
+  if (t.is("quilted")) {
+    next();
+    Pigment c;
+    c.pattern = Pigment::Pattern::Quilted;
+    c.transform = p.transform;
+    p = c;
+  } else if (t.is("control0") || t.is("control1")) {
+    next();
+    if (p.pattern != Pigment::Pattern::Quilted)
+      fail(t, "'" + t.text + "' needs 'quilted' before it");
+    (t.is("control0") ? p.control0 : p.control1) = parse_float();
+  } else if (t.is("mandel")) {
+    next();
+    fractal(Pigment::Pattern::Mandel);
+  } else if (t.is("julia")) {
+    next();
+    fractal(Pigment::Pattern::Julia);
+  } else if (t.is("exponent") &&
+             (p.pattern == Pigment::Pattern::Mandel || p.pattern == Pigment::Pattern::Julia)) {
+    next();
+    const Token at = peek();
+    const double e = parse_float();
+    if (!(e >= 2 && e <= 33 && e == std::floor(e)))
+      fail(at, "a fractal 'exponent' must be a whole number from 2 to 33");
+    p.fractal_exponent = static_cast<int>(e);
+  } else if ((t.is("interior") || t.is("exterior")) &&
+             (p.pattern == Pigment::Pattern::Mandel || p.pattern == Pigment::Pattern::Julia)) {
+    fail(t, "a fractal pattern's '" + t.text + "' type" + std::string(outside_subset()));
+  } else if (t.is("gradient")) {
     next();
     const Token at = peek();
     const Vec3 g = parse_vector();
@@ -196,26 +304,25 @@ void Parser::parse_pigment_items(Pigment& p, const Token& keyword, const char* c
     if (t.is(close)) {
       next();
       if (uv) p.uv_mapping = true;
+      if (p.pattern == Pigment::Pattern::Average && p.pigment_map.empty())
+        fail(keyword, "an 'average' pigment needs a pigment_map");
+      if ((p.pattern == Pigment::Pattern::Mandel || p.pattern == Pigment::Pattern::Julia) &&
+          p.color_map.empty() && p.pigment_map.empty())
+        fail(keyword, "a fractal pigment without a color_map (POV-Ray's own default colours)" +
+                          std::string(outside_subset()));
       return;
     }
     if (const Value* v = find_of_kind(t, Value::Kind::Pigment); v && first) {
       next();
       p = v->pigment;
-    } else if (t.is("checker")) {
+    } else if (t.is("checker") || t.is("brick") || t.is("hexagon")) {
+      next();
+      p = parse_list_pattern(t, p.transform);
+    } else if (t.is("average")) {
       next();
       Pigment c;
-      c.pattern = Pigment::Pattern::Checker;
+      c.pattern = Pigment::Pattern::Average;
       c.transform = p.transform;
-      const Token& n = peek();
-      if (n.is("pigment") || starts_color(n) || starts_expression(n) ||
-          find_of_kind(n, Value::Kind::Pigment)) {
-        c.checker.push_back(parse_checker_entry(t));
-        skip_comma();
-        c.checker.push_back(parse_checker_entry(t));
-      } else {
-        // POV-Ray's default checker colours.
-        c.checker = {solid({0, 0, 1}), solid({0, 1, 0})};
-      }
       p = c;
     } else if (t.is("color_map") || t.is("colour_map")) {
       if (!valued(p)) {
@@ -262,8 +369,11 @@ void Parser::parse_pigment_map(Pigment& p, const Token& keyword) {
     if (t.is("}")) break;
     if (!t.is("[")) fail(t, "expected '[' or '}' in 'pigment_map', found " + t.describe());
     PigmentMapEntry e;
-    e.value = parse_float();
-    skip_comma();
+    // An `average` map's weights may be left out (1).
+    const bool weighed = p.pattern != Pigment::Pattern::Average ||
+                         (starts_expression(peek()) && !starts_color(peek()));
+    e.value = weighed ? parse_float() : 1;
+    if (weighed) skip_comma();
     e.pigment = default_texture_.pigment;
     parse_pigment_items(e.pigment, t, "]");
     p.pigment_map.push_back(std::move(e));
@@ -276,12 +386,16 @@ void Parser::parse_pigment_map(Pigment& p, const Token& keyword) {
 // normal { [Identifier] pattern [amount] [bump_size B] modifiers... }
 void Parser::parse_normal(Normal& n, const Token& keyword) {
   expect_symbol("{", keyword);
+  parse_normal_items(n, keyword, "}");
+}
+
+void Parser::parse_normal_items(Normal& n, const Token& keyword, const char* close) {
   bool first = true;
   bool uv = false;
   for (;;) {
     const Token t = peek();
     if (t.kind == TokenKind::End) unterminated(keyword);
-    if (t.is("}")) {
+    if (t.is(close)) {
       next();
       break;
     }
@@ -294,13 +408,58 @@ void Parser::parse_normal(Normal& n, const Token& keyword) {
     } else if (t.is("uv_mapping")) {
       next();
       uv = true;
-    } else if (t.is("checker") || t.is("image_map")) {
+    } else if (t.is("normal_map")) {
+      next();
+      if (!valued(n.pattern))
+        fail(t, "'normal_map' needs a pattern before it (gradient, bozo, marble, ...)");
+      expect_symbol("{", t);
+      n.normal_map.clear();
+      for (;;) {
+        const Token e = next();
+        if (e.kind == TokenKind::End) unterminated(t);
+        if (e.is("}")) break;
+        if (!e.is("[")) fail(e, "expected '[' or '}' in 'normal_map', found " + e.describe());
+        NormalMapEntry entry;
+        entry.value = parse_float();
+        skip_comma();
+        parse_normal_items(entry.normal, e, "]");
+        n.normal_map.push_back(std::move(entry));
+        if (n.normal_map.size() > 256) fail(e, "a normal_map has at most 256 entries");
+      }
+      if (n.normal_map.empty()) fail(t, "a 'normal_map' needs at least one entry");
+    } else if (t.is("slope_map")) {
+      next();
+      if (!valued(n.pattern))
+        fail(t, "'slope_map' needs a pattern before it (gradient, bozo, marble, ...)");
+      expect_symbol("{", t);
+      n.slope_map.clear();
+      for (;;) {
+        const Token e = next();
+        if (e.kind == TokenKind::End) unterminated(t);
+        if (e.is("}")) break;
+        if (!e.is("[")) fail(e, "expected '[' or '}' in 'slope_map', found " + e.describe());
+        Normal::SlopeEntry entry;
+        entry.value = parse_float();
+        skip_comma();
+        const Vec3 hs = uv_vector();
+        entry.height = hs.x;
+        entry.slope = hs.y;
+        const Token close = next();
+        if (!close.is("]"))
+          fail(close, "expected ']' after a slope_map entry, found " + close.describe());
+        n.slope_map.push_back(entry);
+        if (n.slope_map.size() > 256) fail(e, "a slope_map has at most 256 entries");
+      }
+      if (n.slope_map.empty()) fail(t, "a 'slope_map' needs at least one entry");
+    } else if (t.is("checker") || t.is("brick") || t.is("hexagon") || t.is("image_map")) {
       fail(t, "'normal { " + t.text + " }'" + std::string(outside_subset()));
     } else if (parse_pattern_item(t, n.pattern)) {
       // A pattern keyword may be followed by the bump height, after a comma or not.
       const bool pattern_word = std::any_of(std::begin(kPatternWords), std::end(kPatternWords),
                                             [&](const PatternWord& w) { return t.is(w.word); });
-      if ((pattern_word || t.is("gradient")) && (starts_expression(peek()) || peek().is(","))) {
+      if ((pattern_word || t.is("gradient") || t.is("quilted") || t.is("mandel") ||
+           t.is("julia")) &&
+          (starts_expression(peek()) || peek().is(","))) {
         skip_comma();
         n.amount = parse_float();
       }
@@ -309,7 +468,8 @@ void Parser::parse_normal(Normal& n, const Token& keyword) {
     }
     first = false;
   }
-  if (!valued(n.pattern)) fail(keyword, "a 'normal' needs a pattern (bumps, dents, wrinkles, ...)");
+  if (!valued(n.pattern) && !plain_normal_)
+    fail(keyword, "a 'normal' needs a pattern (bumps, dents, wrinkles, ...)");
   if (uv) n.pattern.uv_mapping = true;
 }
 
@@ -526,19 +686,69 @@ void Parser::parse_finish(Finish& f, const Token& keyword) {
 
 void Parser::parse_texture(Texture& tex, const Token& keyword) {
   expect_symbol("{", keyword);
+  parse_texture_items(tex, keyword, "}");
+}
+
+namespace {
+bool is_texture_pattern_word(const Token& t) {
+  return t.is("gradient") || t.is("average") || t.is("quilted") || t.is("mandel") ||
+         t.is("julia") ||
+         std::any_of(std::begin(kPatternWords), std::end(kPatternWords),
+                     [&](const PatternWord& w) { return t.is(w.word); });
+}
+}  // namespace
+
+void Parser::parse_texture_items(Texture& tex, const Token& keyword, const char* close) {
   bool first = true;
   bool uv = false;
+  // A valued pattern was given (it needs a texture_map) and where.
+  std::optional<Token> pattern_at;
   for (;;) {
-    const Token t = next();
+    const Token t = peek();
     if (t.kind == TokenKind::End) unterminated(keyword);
-    if (t.is("}")) {
+    // A pattern and its modifiers are read from where they start (parse_pattern_item).
+    if (t.is("translate") || t.is("rotate") || t.is("scale") || t.is("matrix") ||
+        t.is("transform")) {
+      next();
+      Transform tr;
+      parse_transform_item(t, tr);
+      tex.transform_by(tr);
+      first = false;
+      continue;
+    }
+    if (is_texture_pattern_word(t) && !tex.patterned() && !pattern_at) {
+      Texture patterned_tex = default_texture_;
+      patterned_tex.pigment = Pigment{};
+      if (t.is("average")) {
+        next();
+        patterned_tex.pigment.pattern = Pigment::Pattern::Average;
+      } else {
+        parse_pattern_item(t, patterned_tex.pigment);
+      }
+      tex = std::move(patterned_tex);
+      pattern_at = t;
+      first = false;
+      continue;
+    }
+    if (pattern_at && !t.is("texture_map") && parse_pattern_item(t, tex.pigment)) {
+      first = false;
+      continue;
+    }
+    next();
+    if (t.is(close)) {
+      if (pattern_at && !tex.patterned())
+        fail(*pattern_at,
+             "a texture pattern ('texture { " + pattern_at->text + " ... }') needs a texture_map");
       if (uv) tex.set_uv_mapping();
       return;
     }
+    const bool patterned = tex.patterned() || pattern_at;
     if (const Value* v = find_of_kind(t, Value::Kind::Texture); v && first) {
       tex = v->texture;
     } else if (t.is("uv_mapping")) {
       uv = true;
+    } else if (patterned && (t.is("pigment") || t.is("finish") || t.is("normal"))) {
+      fail(t, "'" + t.text + "' cannot appear in a patterned texture (give it to its entries)");
     } else if (t.is("pigment")) {
       parse_pigment(tex.pigment, t);
     } else if (t.is("finish")) {
@@ -546,12 +756,29 @@ void Parser::parse_texture(Texture& tex, const Token& keyword) {
     } else if (t.is("normal")) {
       if (!tex.normal) tex.normal = Normal{};
       parse_normal(*tex.normal, t);
-    } else if (t.is("translate") || t.is("rotate") || t.is("scale") || t.is("matrix") ||
-               t.is("transform")) {
-      Transform tr;
-      parse_transform_item(t, tr);
-      tex.transform_by(tr);
-    } else if (t.is("checker") || t.is("gradient") || t.is("image_map")) {
+    } else if (t.is("checker") || t.is("brick") || t.is("hexagon")) {
+      // texture { checker texture { } texture { } }: the entries are textures.
+      const Texture base = default_texture_;
+      Texture patterned_tex = base;
+      patterned_tex.pigment = parse_list_pattern(t, Transform{}, false);
+      const std::size_t count = patterned_tex.pigment.pattern == Pigment::Pattern::Hexagon ? 3 : 2;
+      for (std::size_t i = 0; i < count; ++i) {
+        if (i > 0) skip_comma();
+        const Token e = next();
+        if (!e.is("texture"))
+          fail(e, "expected 'texture' for an entry of '" + t.text + "', found " + e.describe());
+        TextureMapEntry entry;
+        entry.texture = base;
+        parse_texture(entry.texture, e);
+        patterned_tex.map.push_back(std::move(entry));
+      }
+      parse_list_modifiers(t, patterned_tex.pigment);
+      tex = std::move(patterned_tex);
+    } else if (t.is("texture_map")) {
+      if (!pattern_at)
+        fail(t, "'texture_map' needs a pattern before it (gradient, bozo, marble, ...)");
+      parse_texture_map(tex, t);
+    } else if (t.is("image_map")) {
       fail(t,
            "texture patterns ('texture { " + t.text + " ... }')" + std::string(outside_subset()));
     } else {
@@ -561,7 +788,35 @@ void Parser::parse_texture(Texture& tex, const Token& keyword) {
   }
 }
 
+// texture_map { [value texture-items] ... }: each entry is what a texture { } holds.
+void Parser::parse_texture_map(Texture& tex, const Token& keyword) {
+  expect_symbol("{", keyword);
+  tex.map.clear();
+  for (;;) {
+    const Token t = next();
+    if (t.kind == TokenKind::End) unterminated(keyword);
+    if (t.is("}")) break;
+    if (!t.is("[")) fail(t, "expected '[' or '}' in 'texture_map', found " + t.describe());
+    TextureMapEntry e;
+    // An `average` map's weights may be left out (1).
+    const bool weighed = tex.pigment.pattern != Pigment::Pattern::Average ||
+                         (starts_expression(peek()) && !starts_color(peek()));
+    e.value = weighed ? parse_float() : 1;
+    if (weighed) skip_comma();
+    e.texture = default_texture_;
+    parse_texture_items(e.texture, t, "]");
+    tex.map.push_back(std::move(e));
+    if (tex.map.size() > 256) fail(t, "a texture_map has at most 256 entries");
+    if (tex.pigment.pattern == Pigment::Pattern::Average && tex.map.size() > kMaxAverageEntries)
+      fail(t, fmt::format("an 'average' texture_map of more than {} entries{}", kMaxAverageEntries,
+                          outside_subset()));
+  }
+  if (tex.map.empty()) fail(keyword, "a 'texture_map' needs at least one entry");
+}
+
 void Parser::layer_texture(Texture& top, Texture below, const Token& at) {
+  if (top.patterned() || below.patterned())
+    fail(at, std::string("a layered texture with a patterned layer") + outside_subset());
   std::vector<Texture> rest = std::move(below.under);
   below.under.clear();
   top.under.push_back(std::move(below));
