@@ -590,11 +590,12 @@ const Example kExamples[] = {
     {"incdemo/woods/wood_2.pov", 12.0,
      "measured 9.597: layered wood textures, their turbulence on our own noise"},
     {"templates/Basic_Scenes/Squared_XZ_righthand_y_up.pov", 1.0,
-     "measured TBD: a checker of two textures, exact"},
-    {"textures/patterns/fractals3.pov", 1.0, "measured TBD: mandel pigments, exact"},
-    {"textures/patterns/mandel.pov", 4.0,
-     "measured TBD: a mandel pigment exact; a mandel normal by our fitted slope scale"},
-    {"incdemo/circletext.pov", 5.0, "measured TBD: text placed by max_extent"},
+     "measured 0.008: a checker of two textures, exact"},
+    {"textures/patterns/fractals3.pov", 1.0, "measured 0.000: mandel pigments, exact"},
+    {"textures/patterns/mandel.pov", 2.5,
+     "measured 1.654: a mandel pigment, exact; a mandel normal by our fitted slope scale"},
+    {"incdemo/circletext.pov", 5.0,
+     "measured 4.066: text placed by max_extent; the edges of small flattened glyphs"},
 };
 
 TEST_F(Agreement, PovRaysOwnExampleScenesAgreeWithinTheirBounds) {
