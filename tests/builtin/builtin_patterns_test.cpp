@@ -227,7 +227,7 @@ TEST(BuiltinPatterns, BrickHexagonQuiltedAndFractalsHavePovRaysValues) {
   const Pigment inside = pattern_of("mandel 20 color_map { [0 rgb 0] [1 rgb 0.5] [1 rgb 1] }");
   const ColorSpace space;
   EXPECT_EQ(evaluate_pigment(inside, {0, 0, 0}, space).rgb.r, 1);
-  // radial without a map: POV-Ray's own, magenta a third of the way round.
+  // radial without a map: POV-Ray's own, magenta two thirds of the way round (at +z's side).
   const RGBFT magenta = evaluate_pigment(pattern_of("radial"), {-0.5, 0, std::sqrt(0.75)}, space);
   EXPECT_NEAR(magenta.rgb.r, 1, 1e-9);
   EXPECT_NEAR(magenta.rgb.g, 0, 1e-9);

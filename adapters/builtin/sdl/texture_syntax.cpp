@@ -150,11 +150,11 @@ bool Parser::parse_pattern_item(const Token& t, Pigment& p) {
       c.spiral_arms = clamp_to_int(parse_float(), -(1 << 20), 1 << 20);
     }
     if (w.pattern == Pigment::Pattern::Radial) {
-      // POV-Ray's own default map for radial (measured on its renders): cyan, magenta,
-      // yellow and back to cyan.
+      // POV-Ray's own default map for radial (measured on its renders): cyan, yellow,
+      // magenta and back to cyan.
       c.color_map = {{0, {{0, 1, 1}, 0, 0}},
-                     {1.0 / 3, {{1, 0, 1}, 0, 0}},
-                     {2.0 / 3, {{1, 1, 0}, 0, 0}},
+                     {1.0 / 3, {{1, 1, 0}, 0, 0}},
+                     {2.0 / 3, {{1, 0, 1}, 0, 0}},
                      {1, {{0, 1, 1}, 0, 0}}};
     }
     p = c;
