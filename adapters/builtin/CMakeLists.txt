@@ -10,6 +10,10 @@ add_library(dispatcher_builtin STATIC
   render/emitters.cpp
   sdl/expressions.cpp
   sdl/font.cpp
+  sdl/function_syntax.cpp
+  sdl/isosurface_syntax.cpp
+  geometry/function.cpp
+  geometry/isosurface.cpp
   render/image_map.cpp
   render/integrator.cpp
   render/microfacet.cpp

@@ -407,7 +407,7 @@ TEST(BuiltinParser, Conditionals) {
     #if (0)
       #if (1) #declare Bad = 1; #end   // nested inside a skipped branch
       #macro M() #if (1) #end #end
-      isosurface { }                    // not parsed: skipped
+      julia_fractal { }                 // not parsed: skipped
     #end
     #ifdef (A) #declare R4 = 1; #end
     #ifndef (Undefined) #declare R5 = 1; #end
@@ -604,8 +604,9 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
     std::string scene, want;
   };
   const Case cases[] = {
-      {"sphere { 0, 1 }\n    isosurface { }",
-       "scene.pov:2:5: 'isosurface' is outside the built-in engine's subset (try --engine povray)"},
+      {"sphere { 0, 1 }\n    julia_fractal { }",
+       "scene.pov:2:5: 'julia_fractal' is outside the built-in engine's subset (try --engine "
+       "povray)"},
       {"sphere { 0, 1 pigment { brick } }",
        "scene.pov:1:25: 'brick' is outside the built-in engine's subset (try --engine povray)"},
       {"sphere { 0, 1 normal { bumps normal_map { } } }",
@@ -840,7 +841,7 @@ TEST(BuiltinParser, ArrayMistakesSayWhatAndWhere) {
 
 TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
   for (const char* s :
-       {"sphere { 0, 1 normal { bumps bump_map { } } }", "rainbow { }", "isosurface { }",
+       {"sphere { 0, 1 normal { bumps bump_map { } } }", "rainbow { }", "julia_fractal { }",
         "sphere { 0, 1 interior { media { } } }", "sphere { 0, 1 interior { media { } } scale 2 }",
         "sphere { 0, 1 finish { irid { 0.3 } } }", "sphere { 0, 1 pigment { hexagon } }",
         "sphere { 0, 1 pigment { gradient y warp { repeat x } } }", "camera { mesh_camera { } }",

@@ -134,6 +134,8 @@ Vec3 swept_normal(const Primitive& p, const Geometry& g, Vec3 q, double& distanc
       return lathe_normal(*g.lathes[p.extra], q, &distance);
     case ShapeType::Sor:
       return sor_normal(*g.sors[p.extra], q, &distance);
+    case ShapeType::Isosurface:
+      return isosurface_normal(*g.isosurfaces[p.extra], q, &distance);
     default:
       return superellipsoid_normal(p.radius, p.radius2, q, &distance);
   }
@@ -150,6 +152,9 @@ void swept_box(const Primitive& p, const Geometry& g, Vec3& lo, Vec3& hi) {
       break;
     case ShapeType::Sor:
       sor_box(*g.sors[p.extra], lo, hi);
+      break;
+    case ShapeType::Isosurface:
+      isosurface_box(*g.isosurfaces[p.extra], lo, hi);
       break;
     default:
       lo = Vec3(-1);
@@ -181,7 +186,8 @@ Vec3 local_normal(const Primitive& p, const Geometry& g, Vec3 q) {
     case ShapeType::Prism:
     case ShapeType::Lathe:
     case ShapeType::Sor:
-    case ShapeType::Superellipsoid: {
+    case ShapeType::Superellipsoid:
+    case ShapeType::Isosurface: {
       double distance;
       return swept_normal(p, g, q, distance);
     }
@@ -265,6 +271,8 @@ int leaf_roots(const Primitive& p, const Geometry& g, const Ray& r, double tmin,
       return sor_roots(*g.sors[p.extra], l.o, l.d, tmin, tmax, t, kMaxLeafRoots);
     case ShapeType::Superellipsoid:
       return superellipsoid_roots(p.radius, p.radius2, l.o, l.d, tmin, tmax, t, kMaxLeafRoots);
+    case ShapeType::Isosurface:
+      return isosurface_roots(*g.isosurfaces[p.extra], l.o, l.d, tmin, tmax, t, kMaxLeafRoots);
     case ShapeType::Csg:
       return 0;
   }
@@ -323,6 +331,9 @@ bool inside(const Primitive& p, const Geometry& g, Vec3 point) {
       break;
     case ShapeType::Superellipsoid:
       in = superellipsoid_value(p.radius, p.radius2, q) < 0;
+      break;
+    case ShapeType::Isosurface:
+      in = isosurface_inside(*g.isosurfaces[p.extra], q);
       break;
     case ShapeType::Triangle:
     case ShapeType::SmoothTriangle:
@@ -453,7 +464,8 @@ double implicit_distance(const Primitive& p, const Geometry& geometry, Vec3 q) {
     case ShapeType::Prism:
     case ShapeType::Lathe:
     case ShapeType::Sor:
-    case ShapeType::Superellipsoid: {
+    case ShapeType::Superellipsoid:
+    case ShapeType::Isosurface: {
       // The distance to the nearest part of the surface, with the rounding of finding it (a
       // few dozen operations on numbers of the shape's size).
       double d = 0;
@@ -511,7 +523,8 @@ SurfacePoint surface_point(const Primitive& p, const Geometry& g, const Ray& r, 
     case ShapeType::Prism:
     case ShapeType::Lathe:
     case ShapeType::Sor:
-    case ShapeType::Superellipsoid: {
+    case ShapeType::Superellipsoid:
+    case ShapeType::Isosurface: {
       const Ray l = local_ray(p, g, r);
       const Vec3 q = l.o + l.d * t;
       const Vec3 ln = local_normal(p, g, q);
@@ -621,7 +634,8 @@ Bounds primitive_bounds(const Primitive& p, const Geometry& g) {
     case ShapeType::Prism:
     case ShapeType::Lathe:
     case ShapeType::Sor:
-    case ShapeType::Superellipsoid: {
+    case ShapeType::Superellipsoid:
+    case ShapeType::Isosurface: {
       Vec3 lo, hi;
       swept_box(p, g, lo, hi);
       b = transformed_bounds(t, lo, hi);

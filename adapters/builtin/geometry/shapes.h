@@ -7,6 +7,7 @@
 #pragma once
 
 #include "adapters/builtin/geometry/glyph.h"
+#include "adapters/builtin/geometry/isosurface.h"
 #include "adapters/builtin/geometry/polynomial.h"
 #include "adapters/builtin/geometry/swept.h"
 #include "adapters/builtin/geometry/vecmath.h"
@@ -64,6 +65,7 @@ enum class ShapeType : std::uint8_t {
   Lathe,              // object space: geometry.lathes[extra]
   Sor,                // object space: geometry.sors[extra]
   Superellipsoid,     // object space: radius = e, radius2 = n
+  Isosurface,         // object space: geometry.isosurfaces[extra]
   Csg,                // geometry.csg[extra]
 };
 
@@ -119,6 +121,7 @@ struct Geometry {
   std::vector<std::shared_ptr<const PrismShape>> prisms;
   std::vector<std::shared_ptr<const LatheShape>> lathes;
   std::vector<std::shared_ptr<const SorShape>> sors;
+  std::vector<std::shared_ptr<const IsosurfaceShape>> isosurfaces;
 };
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();

@@ -319,6 +319,8 @@ double raw_value(const Pigment& pg, Vec3 p) {
       return std::max(0.0, 1 - std::abs(p.y));
     case P::Boxed:
       return std::max(0.0, 1 - std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}));
+    case P::Function:
+      return (*pg.function)(p);
     case P::Spiral1: {
       const double r = std::sqrt(p.x * p.x + p.y * p.y);
       double a = std::atan2(p.y, p.x) / kTwoPi;

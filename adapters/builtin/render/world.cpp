@@ -322,6 +322,9 @@ World::World(const Scene& scene, int width, int height, MeshTracing tracing)
       case ShapeType::Superellipsoid:
         features.insert("superellipsoids");
         break;
+      case ShapeType::Isosurface:
+        features.insert("isosurfaces");
+        break;
       case ShapeType::Csg:
         features.insert("csg");
         for (const Primitive& c : geometry_.csg[p.extra].children) self(c, self);
@@ -869,6 +872,8 @@ bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
       return shared_shape(ShapeType::Lathe, geometry_.lathes, o.lathe);
     case ObjectNode::Kind::Sor:
       return shared_shape(ShapeType::Sor, geometry_.sors, o.sor);
+    case ObjectNode::Kind::Isosurface:
+      return shared_shape(ShapeType::Isosurface, geometry_.isosurfaces, o.isosurface);
     case ObjectNode::Kind::Superellipsoid:
       p.type = ShapeType::Superellipsoid;
       p.radius = o.radius;

@@ -142,6 +142,7 @@ Numeric Parser::parse_multiplicative() {
 }
 
 Numeric Parser::parse_unary() {
+  if (injected_primary_) return parse_postfix();
   const Token& p = raw_peek();
   if (p.is("-")) {
     const Token op = raw_next();
@@ -193,6 +194,11 @@ Numeric Parser::parse_postfix() {
 }
 
 Numeric Parser::parse_primary() {
+  if (injected_primary_) {
+    const Numeric n = *injected_primary_;
+    injected_primary_.reset();
+    return n;
+  }
   const Token t = next();
   if (t.kind == TokenKind::Number) return make_float(t.number);
   if (t.is("(")) {
@@ -253,6 +259,10 @@ Numeric Parser::parse_primary() {
   if (is_function(w)) return parse_function(t);
   if (const Value* v = find(w)) {
     if (v->kind == Value::Kind::Numeric) return v->numeric;
+    if (v->kind == Value::Kind::Function) {
+      const std::shared_ptr<const Function> f = v->function;  // the call may redeclare it
+      return call_declared_function(t, *f);
+    }
     if (v->kind == Value::Kind::Unsupported) fail_unsupported(t, *v);
     fail(t, "'" + w + "' is " + kind_name(v->kind) + ", not a number, vector or colour");
   }
@@ -545,7 +555,7 @@ bool Parser::starts_expression(const Token& t) {
   const Value* v = find(w);
   // An array's name, seen before its `[i]` is read (raw_peek), may stand for a number.
   return v && (v->kind == Value::Kind::Numeric || v->kind == Value::Kind::Macro ||
-               v->kind == Value::Kind::Array);
+               v->kind == Value::Kind::Array || v->kind == Value::Kind::Function);
 }
 
 double Parser::to_float(const Numeric& n, const Token& at) const {

@@ -15,11 +15,11 @@ using namespace parser_internal;
 
 bool Parser::is_object_keyword(const Token& t) {
   static const char* const words[] = {
-      "sphere",   "plane",   "box",   "triangle",     "smooth_triangle",
-      "cylinder", "cone",    "disc",  "torus",        "mesh",
-      "mesh2",    "union",   "merge", "intersection", "difference",
-      "object",   "quadric", "cubic", "quartic",      "poly",
-      "text",     "prism",   "lathe", "sor",          "superellipsoid"};
+      "sphere",         "plane",        "box",        "triangle", "smooth_triangle", "cylinder",
+      "cone",           "disc",         "torus",      "mesh",     "mesh2",           "union",
+      "merge",          "intersection", "difference", "object",   "quadric",         "cubic",
+      "quartic",        "poly",         "text",       "prism",    "lathe",           "sor",
+      "superellipsoid", "isosurface"};
   if (t.kind != TokenKind::Word) return false;
   for (const char* w : words)
     if (t.text == w) return true;
@@ -199,6 +199,13 @@ ObjectNode Parser::parse_object(const Token& keyword) {
     if (!(v.x > 0 && v.y > 0)) fail(at, "a superellipsoid's two exponents must be positive");
     o.radius = v.x;
     o.radius2 = v.y;
+  } else if (k == "isosurface") {
+    // Its items are read with the modifiers, in any order among them.
+    o.kind = ObjectNode::Kind::Isosurface;
+    o.isosurface = std::make_shared<const IsosurfaceShape>();
+    parse_object_modifiers(o, keyword);
+    if (!o.isosurface->function) fail(keyword, "an isosurface needs a 'function { }'");
+    return o;
   } else if (k == "text") {
     parse_text(o, keyword);
   } else if (k == "mesh") {
@@ -336,6 +343,8 @@ void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
                 o.kind == ObjectNode::Kind::Prism || o.kind == ObjectNode::Kind::Lathe ||
                 o.kind == ObjectNode::Kind::Sor)) {
       // These are always solved to full precision.
+    } else if (o.isosurface && parse_isosurface_item(o, t)) {
+      // function, contained_by, threshold, accuracy, max_gradient, open, max_trace
     } else if (t.is("clipped_by") || t.is("bounded_by")) {
       parse_clip_list(o, t);
     } else if (is_csg && is_object_keyword(t)) {

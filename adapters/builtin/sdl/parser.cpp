@@ -84,6 +84,7 @@ Scene Parser::run_here(std::shared_ptr<Tokenizer> tokenizer,
   inputs_.clear();
   conditionals_.clear();
   lookahead_.reset();
+  injected_primary_.reset();
   globals_.clear();
   scene_ = Scene{};
   version_ = 3.7;
@@ -533,6 +534,7 @@ void Parser::declare(const Token& d, bool local) {
     inputs_.resize(input + 1);
     conditionals_.resize(conditionals);
     lookahead_.reset();
+    injected_primary_.reset();
     inputs_.back().tokenizer->restore(at);
     skip_value(name);
     v = Value{};
@@ -872,8 +874,23 @@ Value Parser::declared_value(const Token& d, const Token& name) {
   } else if (t.is("material")) {
     v.kind = Value::Kind::Material;
     parse_material(v.material, next());
+  } else if (t.is("function")) {
+    v.kind = Value::Kind::Function;
+    v.function = parse_function_block(next());
   } else if (existing && existing->kind == Value::Kind::Unsupported) {
     fail_unsupported(t, *existing);
+  } else if (existing && existing->kind == Value::Kind::Function) {
+    // #declare G = F copies the function; #declare A = F(1, 2, 3) + 1 is a number.
+    const Token id = next();
+    const std::shared_ptr<const Function> f = existing->function;
+    if (peek().is("(")) {
+      v.kind = Value::Kind::Numeric;
+      injected_primary_ = call_declared_function(id, *f);
+      v.numeric = parse_expression();
+    } else {
+      v.kind = Value::Kind::Function;
+      v.function = f;
+    }
   } else if (existing && existing->kind != Value::Kind::Numeric &&
              existing->kind != Value::Kind::String) {
     v = *existing;  // #declare A = B, for objects, pigments, ...

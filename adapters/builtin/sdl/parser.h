@@ -7,6 +7,7 @@
 // token. The limits that keep malformed or hostile input bounded are in limits.h.
 #pragma once
 
+#include "adapters/builtin/geometry/function.h"
 #include "adapters/builtin/sdl/limits.h"
 #include "adapters/builtin/sdl/scene.h"
 #include "adapters/builtin/sdl/tokenizer.h"
@@ -65,6 +66,7 @@ struct Value {
     Material,
     Array,
     File,        // a #fopen handle for writing: what is written goes nowhere
+    Function,    // function { }: compiled code (geometry/function.h)
     Unsupported  // declared with something outside the subset: an error where it is used
   };
   Kind kind = Kind::Numeric;
@@ -79,6 +81,7 @@ struct Value {
   CameraSpec camera;
   Transform transform;
   std::shared_ptr<const MacroDef> macro;
+  std::shared_ptr<const Function> function;
   std::vector<ColorMapEntry> color_map;
   SkySphere sky;
   MaterialSpec material;
@@ -229,6 +232,17 @@ private:
   RGBFT parse_rgbft();
   double to_float(const Numeric& n, const Token& at) const;
 
+  // Functions (function_syntax.cpp): `function [(params)] { body }` after its keyword,
+  // compiled; a declared function called in an ordinary expression, evaluated.
+  std::shared_ptr<const Function> parse_function_block(const Token& keyword);
+  Numeric call_declared_function(const Token& name, const Function& f);
+  struct FunctionScope;
+  void fn_expression(FunctionScope& s, int level);
+  void fn_primary(FunctionScope& s);
+  void fn_call_builtin(FunctionScope& s, const Token& name);
+  void fn_arguments(FunctionScope& s, const Token& name, std::size_t lo, std::size_t hi,
+                    std::size_t* count = nullptr);
+
   // Scene syntax (scene_syntax.cpp).
   void parse_scene_item(const Token& t);
   void expect_symbol(const char* symbol, const Token& after);
@@ -254,6 +268,9 @@ private:
   void parse_prism(ObjectNode& o, const Token& keyword);
   void parse_lathe(ObjectNode& o, const Token& keyword);
   void parse_sor(ObjectNode& o, const Token& keyword);
+  // An isosurface's own item (function, contained_by, threshold, ...; isosurface_syntax.cpp);
+  // false if `t` is none.
+  bool parse_isosurface_item(ObjectNode& o, const Token& t);
   // The point count and the 2-D points of a prism, lathe or sor; `where` is the tokens each
   // point starts at.
   std::vector<Point2> parse_spline_points(const Token& keyword, std::vector<Token>& where);
@@ -304,6 +321,9 @@ private:
 
   std::vector<Input> inputs_;  // the include and macro stack; back() is being read
   std::optional<Token> lookahead_;
+  // A value already read that the next parse_primary returns (a declared function's call
+  // that starts a #declare's expression).
+  std::optional<Numeric> injected_primary_;
   std::vector<Conditional> conditionals_;
   std::map<std::string, Value> globals_;
   std::map<std::string, double> builtins_;

@@ -57,6 +57,8 @@ inline const char* kind_name(Value::Kind k) {
       return "a material";
     case Value::Kind::File:
       return "a file handle";
+    case Value::Kind::Function:
+      return "a function";
     case Value::Kind::Unsupported:
       return "a declaration outside the subset";
   }
@@ -277,7 +279,17 @@ inline constexpr const char* kSubsetKeywords[] = {"adaptive",
                                                   "uv_indices",
                                                   "uv_mapping",
                                                   "uv_vectors",
-                                                  "vertex_vectors"};
+                                                  "vertex_vectors",
+                                                  "isosurface",
+                                                  "function",
+                                                  "contained_by",
+                                                  "max_gradient",
+                                                  "max_trace",
+                                                  "all_intersections",
+                                                  "internal",
+                                                  "pattern",
+                                                  "sum",
+                                                  "prod"};
 
 inline bool is_subset_keyword(const std::string& w) {
   for (const char* s : kSubsetKeywords)

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "adapters/builtin/geometry/glyph.h"
+#include "adapters/builtin/geometry/isosurface.h"
 #include "adapters/builtin/geometry/polynomial.h"
 #include "adapters/builtin/geometry/swept.h"
 #include "adapters/builtin/geometry/vecmath.h"
@@ -64,7 +65,8 @@ struct Pigment {
     Planar,
     Boxed,
     Dents,
-    Spiral1
+    Spiral1,
+    Function  // function { }: its value at the point, wrapped into [0, 1)
   };
   Pattern pattern = Pattern::Solid;
   // Solid: the colour (the default pigment is black).
@@ -88,6 +90,7 @@ struct Pigment {
   double agate_turb = 1;
   Vec3 crackle_form{-1, 1, 0};
   int spiral_arms = 1;
+  std::shared_ptr<const Function> function;  // Function
   // ImageMap: planar projection of the unit square onto x, y.
   std::shared_ptr<const ImageMap> image;
   bool once = false;
@@ -211,6 +214,7 @@ struct ObjectNode {
     Lathe,
     Sor,
     Superellipsoid,  // radius = e, radius2 = n
+    Isosurface,
     Mesh,
     Union,
     Merge,
@@ -233,6 +237,7 @@ struct ObjectNode {
   std::shared_ptr<const PrismShape> prism;
   std::shared_ptr<const LatheShape> lathe;
   std::shared_ptr<const SorShape> sor;
+  std::shared_ptr<const IsosurfaceShape> isosurface;
   std::vector<ObjectNode> children;  // union, merge, intersection, difference
   // clipped_by: only where the point is inside every one of these is the object's surface
   // kept; their own surfaces are never seen (the object is left open). In the object's own

@@ -99,7 +99,18 @@ bool Parser::parse_pattern_item(const Token& t, Pigment& p) {
   auto needs_pattern = [&] {
     if (!valued(p)) fail(t, "'" + t.text + "' needs a pattern before it (bozo, marble, ...)");
   };
-  if (t.is("gradient")) {
+  if (t.is("function")) {
+    // function { ... }: the function's value at the point, wrapped into [0, 1).
+    const Token k = next();
+    Pigment c;
+    c.pattern = Pigment::Pattern::Function;
+    c.function = parse_function_block(k);
+    if (c.function->params < 3)
+      fail(k, fmt::format("a 'function' pattern takes x, y and z, not {} parameters",
+                          c.function->params));
+    c.transform = p.transform;
+    p = c;
+  } else if (t.is("gradient")) {
     next();
     const Token at = peek();
     const Vec3 g = parse_vector();

@@ -201,7 +201,7 @@ Token Tokenizer::next() {
     advance();
     return t;
   }
-  static const std::string singles = "{}()[]<>,;+-*/=!&|?:.";
+  static const std::string singles = "{}()[]<>,;+-*/=!&|?:.^";
   if (singles.find(c) == std::string::npos) {
     fail(t.loc, std::string("unexpected character '") + c + "'");
   }
