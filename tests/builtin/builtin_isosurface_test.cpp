@@ -64,8 +64,8 @@ TEST(BuiltinFunction, OperatorsFollowPovRaysPrecedence) {
                  "scene.pov");
   EXPECT_EQ(declared_float(p, "A"), 321);
   EXPECT_EQ(declared_function(p, "G").params, 3);
-  EXPECT_EQ(declared_float(p, "C"), 0);  // (8/2/2 + 1 - 1) < 1 is false
-  EXPECT_EQ(declared_float(p, "D"), 1);  // & binds tighter than |
+  EXPECT_EQ(declared_float(p, "C"), 0);         // (8/2/2 + 1 - 1) < 1 is false
+  EXPECT_EQ(declared_float(p, "D"), 1);         // & binds tighter than |
   EXPECT_EQ(declared_float(p, "E"), -9 + 512);  // -(x^2); ^ is right-associative
   EXPECT_EQ(declared_float(p, "M0"), 5);
   EXPECT_EQ(declared_float(p, "M1"), 6);
@@ -176,10 +176,9 @@ TEST(BuiltinFunction, UnimplementedInternalsFailWhereTheyAreUsed) {
 
 IsosurfaceShape sphere_iso(double radius, const std::string& container = "") {
   Parser p;
-  const Scene s = p.parse_string(
-      "isosurface { function { sqrt(x*x + y*y + z*z) - " + std::to_string(radius) + " } " +
-          container + " }",
-      "scene.pov");
+  const Scene s = p.parse_string("isosurface { function { sqrt(x*x + y*y + z*z) - " +
+                                     std::to_string(radius) + " } " + container + " }",
+                                 "scene.pov");
   EXPECT_EQ(s.objects.size(), 1u);
   return *s.objects[0].isosurface;
 }

@@ -587,6 +587,9 @@ const Example kExamples[] = {
      "whose flattened curves move edge pixels"},
     {"incdemo/woods/wood_2.pov", 12.0,
      "measured 9.597: layered wood textures, their turbulence on our own noise"},
+    {"objects/isosurfaces.pov", 8.0,
+     "measured 6.371: twelve isosurfaces, exact but the one displaced by f_noise3d (our own "
+     "noise)"},
 };
 
 TEST_F(Agreement, PovRaysOwnExampleScenesAgreeWithinTheirBounds) {
@@ -611,6 +614,48 @@ TEST_F(Agreement, PovRaysOwnExampleScenesAgreeWithinTheirBounds) {
     EXPECT_LE(c.rmse, e.max_rmse) << e.path;
   }
   std::fflush(stdout);
+}
+
+// Isosurfaces: a declared function called with a parameter in a box that clips it (the
+// container's faces seen), functions.inc's f_torus in a sphere container, f_rounded_box in a
+// difference (max_trace 4, so the cut's far side is found), on a plane with a function
+// pigment. POV-Ray stops its search at `accuracy` (0.001) and shades from there, which leaves
+// a faint speckle of self-shadowing on the rounded box's flat faces; the engine bisects each
+// crossing to full precision, so those pixels differ: measured RMSE 0.656/255, 0.82 % of
+// pixels over 4/255.
+constexpr double kIsoMaxRmse = 1.0;
+constexpr double kIsoMaxOverFraction = 0.015;
+
+TEST_F(Agreement, IsosurfacesMatchPovray) {
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
+  write("iso.pov", R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+#include "functions.inc"
+camera { location <0, 2.5, -6> look_at <0, 0.4, 0> angle 50 right x*image_width/image_height }
+light_source { <4, 6, -5> color rgb 1 }
+light_source { <-5, 3, -2> color rgb 0.4 }
+plane { y, -0.6 pigment { function { abs(x) + abs(z) } color_map { [0 rgb <0.8, 0.7, 0.6>] [1 rgb <0.4, 0.4, 0.5>] } } }
+#declare Ball = function(a, b, c, r) { sqrt(a*a + b*b + c*c) - r }
+isosurface { function { Ball(x, y, z, 1.2) } contained_by { box { -1, 1 } }
+  pigment { rgb <1, 0.3, 0.2> } finish { phong 0.6 } scale 0.6 rotate y*30 translate <-1.6, 0, 0> }
+isosurface { function { f_torus(x, y, z, 0.7, 0.25) } max_gradient 1.1 contained_by { sphere { 0, 1 } }
+  pigment { rgb <0.2, 0.5, 1> } finish { specular 0.5 } rotate x*-50 translate <0, 0.3, 0.3> }
+difference {
+  isosurface { function { f_rounded_box(x, y, z, 0.2, 0.6, 0.6, 0.6) } max_trace 4 }
+  sphere { <0, 0, -0.6>, 0.45 }
+  pigment { rgb <0.3, 0.9, 0.4> } rotate y*-35 translate <1.6, 0, 0>
+}
+)");
+  const Timed p = povray("iso.pov", "iso.povray.png", kWidth, kHeight);
+  ASSERT_EQ(p.result.code, 0) << p.result.err;
+  const Timed b = builtin("iso.pov", "iso.builtin.png", kWidth, kHeight);
+  ASSERT_EQ(b.result.code, 0) << b.result.err;
+  const Comparison c = compare(dir / "iso.povray.png", dir / "iso.builtin.png");
+  ASSERT_TRUE(c.ok) << c.error;
+  std::printf("isosurfaces against povray: RMSE %.3f/255, %.3f%% of pixels over 4/255\n", c.rmse,
+              100 * c.over);
+  EXPECT_LE(c.rmse, kIsoMaxRmse);
+  EXPECT_LE(c.over, kIsoMaxOverFraction);
 }
 
 // uv_mapping: an image (interpolated) on a mesh2 quad by its uv_vectors and uv_indices, a

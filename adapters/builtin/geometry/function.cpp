@@ -205,7 +205,9 @@ double Function::eval(const double* args) const {
         top -= static_cast<int>(op.index) - 1;
         const double* v = &s[top];
         s[top] = op.index == 3 ? (v[0] < 0 ? v[1] : v[2])
-                               : (v[0] < 0 ? v[1] : v[0] == 0 ? v[2] : v[3]);
+                               : (v[0] < 0    ? v[1]
+                                  : v[0] == 0 ? v[2]
+                                              : v[3]);
         break;
       }
       case FunctionOp::Code::Ternary:

@@ -40,11 +40,49 @@ struct FunctionOp {
 
 // The unary and binary operations (FunctionOp::fn).
 enum class UnaryFn : std::uint8_t {
-  Neg, Not, Abs, Sin, Cos, Tan, Asin, Acos, Atan, Sinh, Cosh, Tanh, Asinh, Acosh, Atanh,
-  Sqrt, Exp, Log, Ln, Floor, Ceil, Int, Degrees, Radians, Sqr
+  Neg,
+  Not,
+  Abs,
+  Sin,
+  Cos,
+  Tan,
+  Asin,
+  Acos,
+  Atan,
+  Sinh,
+  Cosh,
+  Tanh,
+  Asinh,
+  Acosh,
+  Atanh,
+  Sqrt,
+  Exp,
+  Log,
+  Ln,
+  Floor,
+  Ceil,
+  Int,
+  Degrees,
+  Radians,
+  Sqr
 };
 enum class BinaryFn : std::uint8_t {
-  Add, Sub, Mul, Div, Pow, Lt, Le, Eq, Ne, Ge, Gt, And, Or, Atan2, Mod, IntDiv
+  Add,
+  Sub,
+  Mul,
+  Div,
+  Pow,
+  Lt,
+  Le,
+  Eq,
+  Ne,
+  Ge,
+  Gt,
+  And,
+  Or,
+  Atan2,
+  Mod,
+  IntDiv
 };
 
 struct Function {

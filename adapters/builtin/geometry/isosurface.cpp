@@ -91,8 +91,8 @@ struct Search {
 
 }  // namespace
 
-int isosurface_roots(const IsosurfaceShape& s, Vec3 o, Vec3 d, double tmin, double tmax,
-                     double* t, int max) {
+int isosurface_roots(const IsosurfaceShape& s, Vec3 o, Vec3 d, double tmin, double tmax, double* t,
+                     int max) {
   double c0, c1;
   if (!container_chord(s, o, d, c0, c1)) return 0;
   const double a0 = std::max(c0, tmin), b0 = std::min(c1, tmax);
@@ -133,8 +133,8 @@ bool isosurface_inside(const IsosurfaceShape& s, Vec3 q) {
   if (s.sphere) {
     const Vec3 f = q - s.centre;
     if (!(dot(f, f) <= s.radius * s.radius)) return false;
-  } else if (!(q.x >= s.lo.x && q.x <= s.hi.x && q.y >= s.lo.y && q.y <= s.hi.y &&
-               q.z >= s.lo.z && q.z <= s.hi.z)) {
+  } else if (!(q.x >= s.lo.x && q.x <= s.hi.x && q.y >= s.lo.y && q.y <= s.hi.y && q.z >= s.lo.z &&
+               q.z <= s.hi.z)) {
     return false;
   }
   return level(s, q) < 0;

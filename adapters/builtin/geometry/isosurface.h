@@ -17,20 +17,20 @@ namespace dispatcher::builtin {
 
 struct IsosurfaceShape {
   std::shared_ptr<const Function> function;
-  bool sphere = false;              // the container: a sphere (centre, radius) or a box
+  bool sphere = false;               // the container: a sphere (centre, radius) or a box
   Vec3 lo{-1, -1, -1}, hi{1, 1, 1};  // box
   Vec3 centre{0, 0, 0};
   double radius = 1;
   double threshold = 0, accuracy = 0.001, max_gradient = 1.1;
   bool open = false;
   int max_trace = 1;  // crossings reported along a ray (all_intersections: as many as fit)
-  double value(Vec3 q) const { return (*function)(q) - threshold; }
+  double value(Vec3 q) const { return (*function)(q)-threshold; }
 };
 
 // The crossings in (tmin, tmax) of o + t d (any direction length), ascending, at most
 // min(max, max_trace).
-int isosurface_roots(const IsosurfaceShape& s, Vec3 o, Vec3 d, double tmin, double tmax,
-                     double* t, int max);
+int isosurface_roots(const IsosurfaceShape& s, Vec3 o, Vec3 d, double tmin, double tmax, double* t,
+                     int max);
 bool isosurface_inside(const IsosurfaceShape& s, Vec3 q);
 // The outward normal (not unit length) at q: the container's where q is on it and inside the
 // solid, else the function's gradient; and a bound on q's distance to that surface.

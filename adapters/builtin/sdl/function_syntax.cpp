@@ -53,22 +53,33 @@ struct BuiltinFn {
   bool binary;
   std::uint8_t fn;
 };
-constexpr BuiltinFn kBuiltins[] = {
-    {"abs", false, std::uint8_t(UnaryFn::Abs)},       {"sin", false, std::uint8_t(UnaryFn::Sin)},
-    {"cos", false, std::uint8_t(UnaryFn::Cos)},       {"tan", false, std::uint8_t(UnaryFn::Tan)},
-    {"asin", false, std::uint8_t(UnaryFn::Asin)},     {"acos", false, std::uint8_t(UnaryFn::Acos)},
-    {"atan", false, std::uint8_t(UnaryFn::Atan)},     {"sinh", false, std::uint8_t(UnaryFn::Sinh)},
-    {"cosh", false, std::uint8_t(UnaryFn::Cosh)},     {"tanh", false, std::uint8_t(UnaryFn::Tanh)},
-    {"asinh", false, std::uint8_t(UnaryFn::Asinh)},   {"acosh", false, std::uint8_t(UnaryFn::Acosh)},
-    {"atanh", false, std::uint8_t(UnaryFn::Atanh)},   {"sqrt", false, std::uint8_t(UnaryFn::Sqrt)},
-    {"exp", false, std::uint8_t(UnaryFn::Exp)},       {"log", false, std::uint8_t(UnaryFn::Log)},
-    {"ln", false, std::uint8_t(UnaryFn::Ln)},         {"floor", false, std::uint8_t(UnaryFn::Floor)},
-    {"ceil", false, std::uint8_t(UnaryFn::Ceil)},     {"int", false, std::uint8_t(UnaryFn::Int)},
-    {"degrees", false, std::uint8_t(UnaryFn::Degrees)},
-    {"radians", false, std::uint8_t(UnaryFn::Radians)},
-    {"sqr", false, std::uint8_t(UnaryFn::Sqr)},       {"atan2", true, std::uint8_t(BinaryFn::Atan2)},
-    {"pow", true, std::uint8_t(BinaryFn::Pow)},       {"mod", true, std::uint8_t(BinaryFn::Mod)},
-    {"div", true, std::uint8_t(BinaryFn::IntDiv)}};
+constexpr BuiltinFn kBuiltins[] = {{"abs", false, std::uint8_t(UnaryFn::Abs)},
+                                   {"sin", false, std::uint8_t(UnaryFn::Sin)},
+                                   {"cos", false, std::uint8_t(UnaryFn::Cos)},
+                                   {"tan", false, std::uint8_t(UnaryFn::Tan)},
+                                   {"asin", false, std::uint8_t(UnaryFn::Asin)},
+                                   {"acos", false, std::uint8_t(UnaryFn::Acos)},
+                                   {"atan", false, std::uint8_t(UnaryFn::Atan)},
+                                   {"sinh", false, std::uint8_t(UnaryFn::Sinh)},
+                                   {"cosh", false, std::uint8_t(UnaryFn::Cosh)},
+                                   {"tanh", false, std::uint8_t(UnaryFn::Tanh)},
+                                   {"asinh", false, std::uint8_t(UnaryFn::Asinh)},
+                                   {"acosh", false, std::uint8_t(UnaryFn::Acosh)},
+                                   {"atanh", false, std::uint8_t(UnaryFn::Atanh)},
+                                   {"sqrt", false, std::uint8_t(UnaryFn::Sqrt)},
+                                   {"exp", false, std::uint8_t(UnaryFn::Exp)},
+                                   {"log", false, std::uint8_t(UnaryFn::Log)},
+                                   {"ln", false, std::uint8_t(UnaryFn::Ln)},
+                                   {"floor", false, std::uint8_t(UnaryFn::Floor)},
+                                   {"ceil", false, std::uint8_t(UnaryFn::Ceil)},
+                                   {"int", false, std::uint8_t(UnaryFn::Int)},
+                                   {"degrees", false, std::uint8_t(UnaryFn::Degrees)},
+                                   {"radians", false, std::uint8_t(UnaryFn::Radians)},
+                                   {"sqr", false, std::uint8_t(UnaryFn::Sqr)},
+                                   {"atan2", true, std::uint8_t(BinaryFn::Atan2)},
+                                   {"pow", true, std::uint8_t(BinaryFn::Pow)},
+                                   {"mod", true, std::uint8_t(BinaryFn::Mod)},
+                                   {"div", true, std::uint8_t(BinaryFn::IntDiv)}};
 
 const BuiltinFn* builtin_fn(const std::string& w) {
   for (const BuiltinFn& b : kBuiltins)
@@ -102,7 +113,8 @@ std::shared_ptr<const Function> Parser::parse_function_block(const Token& keywor
       f->names.push_back(p.text);
       const Token sep = next();
       if (sep.is(")")) break;
-      if (!sep.is(",")) fail(sep, "expected ',' or ')' in the parameter list, found " + sep.describe());
+      if (!sep.is(","))
+        fail(sep, "expected ',' or ')' in the parameter list, found " + sep.describe());
     }
     (void)open;
   } else {
@@ -140,16 +152,17 @@ std::shared_ptr<const Function> Parser::parse_function_block(const Token& keywor
     auto p = std::make_shared<Pigment>();
     parse_pigment(*p, kw);
     if (!valued_pattern(p->pattern) || p->uv_mapping) {
-      fail(kw, "this 'pattern' in a function (only patterns with a value, such as bozo, "
-               "marble or gradient, are read)" +
-                   std::string(outside_subset()));
+      fail(kw,
+           "this 'pattern' in a function (only patterns with a value, such as bozo, "
+           "marble or gradient, are read)" +
+               std::string(outside_subset()));
     }
     f->patterns.push_back(p);
     for (int i = 0; i < 3; ++i) s.emit(op(FunctionOp::Code::Param, 0, std::uint32_t(i)), 1);
     s.emit(op(FunctionOp::Code::Pattern), -2);
   } else if (first.is("pigment") || first.is("transform") || first.is("spline")) {
-    fail(first, "a function with a vector or colour value ('function { " + first.text +
-                    " { } }')" + outside_subset());
+    fail(first, "a function with a vector or colour value ('function { " + first.text + " { } }')" +
+                    outside_subset());
   } else {
     fn_expression(s, 0);
   }
@@ -163,9 +176,7 @@ std::shared_ptr<const Function> Parser::parse_function_block(const Token& keywor
 }
 
 void Parser::fn_expression(FunctionScope& s, int level) {
-  auto binary = [&](BinaryFn fn) {
-    s.emit(op(FunctionOp::Code::Binary, std::uint8_t(fn)), -1);
-  };
+  auto binary = [&](BinaryFn fn) { s.emit(op(FunctionOp::Code::Binary, std::uint8_t(fn)), -1); };
   switch (level) {
     case 0: {
       fn_expression(s, 1);
@@ -233,8 +244,7 @@ void Parser::fn_expression(FunctionScope& s, int level) {
         const Token t = next();
         const NestingGuard guard(*this, t);
         fn_expression(s, 6);
-        s.emit(op(FunctionOp::Code::Unary,
-                  std::uint8_t(t.is("-") ? UnaryFn::Neg : UnaryFn::Not)),
+        s.emit(op(FunctionOp::Code::Unary, std::uint8_t(t.is("-") ? UnaryFn::Neg : UnaryFn::Not)),
                0);
         return;
       }
@@ -395,8 +405,7 @@ void Parser::fn_primary(FunctionScope& s) {
           i = 3;
         else if (m.is("transmit"))
           i = 4;
-        if (i < 0 || i >= n.size)
-          fail(m, "'" + w + "' has no component '" + m.text + "'");
+        if (i < 0 || i >= n.size) fail(m, "'" + w + "' has no component '" + m.text + "'");
         s.emit(constant(n.c[static_cast<std::size_t>(i)]), 1);
         return;
       }

@@ -17,8 +17,8 @@ using namespace parser_internal;
 
 bool Parser::parse_isosurface_item(ObjectNode& o, const Token& t) {
   if (!(t.is("function") || t.is("contained_by") || t.is("threshold") || t.is("accuracy") ||
-        t.is("max_gradient") || t.is("open") || t.is("max_trace") ||
-        t.is("all_intersections") || t.is("evaluate") || t.is("method"))) {
+        t.is("max_gradient") || t.is("open") || t.is("max_trace") || t.is("all_intersections") ||
+        t.is("evaluate") || t.is("method"))) {
     return false;
   }
   auto iso = std::make_shared<IsosurfaceShape>(*o.isosurface);
@@ -31,8 +31,8 @@ bool Parser::parse_isosurface_item(ObjectNode& o, const Token& t) {
   if (t.is("function")) {
     const std::shared_ptr<const Function> f = parse_function_block(t);
     if (f->params != 3)
-      fail(t, fmt::format("an isosurface's function takes x, y and z, not {} parameters",
-                          f->params));
+      fail(t,
+           fmt::format("an isosurface's function takes x, y and z, not {} parameters", f->params));
     iso->function = f;
   } else if (t.is("contained_by")) {
     expect_symbol("{", t);
@@ -77,8 +77,7 @@ bool Parser::parse_isosurface_item(ObjectNode& o, const Token& t) {
     iso->max_trace = 1 << 20;
   } else {
     // evaluate P0, P1, P2 (POV-Ray adapts max_gradient as it renders) and the old method.
-    fail(t, "an isosurface's '" + t.text + "'" + outside_subset() +
-                " (give max_gradient instead)");
+    fail(t, "an isosurface's '" + t.text + "'" + outside_subset() + " (give max_gradient instead)");
   }
   o.isosurface = std::move(iso);
   return true;
