@@ -237,8 +237,8 @@ TEST(BuiltinStability, SpawnedRaysLeaveCurvedSurfacesAtAnyScale) {
 }
 
 // The same for the swept and revolved solids: a prism of each sweep and a cubic one, lathes
-// of each spline type, a sor (POV-Ray's example glass, with a cylindrical foot) and
-// superellipsoids from box-like to star-like.
+// of each spline type, a sor (POV-Ray's example glass, with a cylindrical foot),
+// superellipsoids from box-like to star-like and isosurfaces.
 TEST(BuiltinStability, SpawnedRaysLeaveSweptSurfacesAtAnyScale) {
   auto curve = [](SplineType type, std::vector<Point2> p, int step) {
     Curve c;
@@ -316,6 +316,22 @@ TEST(BuiltinStability, SpawnedRaysLeaveSweptSurfacesAtAnyScale) {
   add("superellipsoid <0.1, 0.1>", ShapeType::Superellipsoid, {}, 0.1, 0.1);
   add("superellipsoid <1, 0.5>", ShapeType::Superellipsoid, {}, 1, 0.5);
   add("superellipsoid <2.5, 3>", ShapeType::Superellipsoid, {}, 2.5, 3);
+  // Isosurfaces: a torus, a rounded box, and a sphere that its box container cuts into a
+  // cube (whose faces are the container's).
+  const std::pair<const char*, const char*> isosurfaces[] = {
+      {"isosurface (f_torus)", "f_torus(x, y, z, 0.6, 0.3)"},
+      {"isosurface (f_rounded_box)", "f_rounded_box(x, y, z, 0.2, 0.8, 0.8, 0.8)"},
+      {"isosurface (container)", "sqrt(x*x + y*y + z*z) - 1.3"}};
+  for (const auto& [name, f] : isosurfaces) {
+    Parser parser;
+    const Scene scene =
+        parser.parse_string(std::string("#include \"functions.inc\"\nisosurface { function { ") +
+                                f + " } all_intersections }",
+                            "iso.pov");
+    Geometry g;
+    g.isosurfaces.push_back(scene.objects[0].isosurface);
+    add(name, ShapeType::Isosurface, g);
+  }
   for (Shape& s : shapes) {
     long long rays = 0, self_hits = 0;
     for (int e = -6; e <= 6; e += 2) {

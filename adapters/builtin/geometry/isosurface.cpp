@@ -56,6 +56,7 @@ struct Search {
   Vec3 o, d;
   double slope;  // max_gradient per unit of t
   double sign;
+  double step;  // the accuracy in units of t (it is a length in the shape's own space)
   int evaluations = 0;
   double f(double t) {
     ++evaluations;
@@ -77,7 +78,7 @@ struct Search {
   }
   bool find(double a, double fa, double b, double fb, double& lo, double& hi, int depth) {
     if ((fa + fb - slope * (b - a)) * 0.5 > 0 && fb > 0) return false;
-    if (b - a <= s.accuracy || depth > 60 || evaluations > 100000) {
+    if (b - a <= step || depth > 60 || evaluations > 100000) {
       if (fb <= 0) return bisect(a, fa, b, lo, hi);
       return false;
     }
@@ -100,7 +101,8 @@ int isosurface_roots(const IsosurfaceShape& s, Vec3 o, Vec3 d, double tmin, doub
   const int most = std::min(max, std::max(1, s.max_trace));
   NearestRoots keep(t, most, tmin, tmax);
   int found = 0;
-  Search search{s, o, d, s.max_gradient * length(d), 1};
+  const double dlen = length(d);
+  Search search{s, o, d, s.max_gradient * dlen, 1, s.accuracy / dlen};
   double a = a0;
   double fa = level(s, o + d * a);
   bool inside = fa <= 0;
