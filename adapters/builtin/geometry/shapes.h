@@ -10,6 +10,7 @@
 #include "adapters/builtin/geometry/glyph.h"
 #include "adapters/builtin/geometry/height_field.h"
 #include "adapters/builtin/geometry/polygon.h"
+#include "adapters/builtin/geometry/isosurface.h"
 #include "adapters/builtin/geometry/polynomial.h"
 #include "adapters/builtin/geometry/swept.h"
 #include "adapters/builtin/geometry/vecmath.h"
@@ -70,6 +71,7 @@ enum class ShapeType : std::uint8_t {
   Blob,               // object space: geometry.blobs[extra]
   HeightField,        // grid space (height_field.h): geometry.height_fields[extra]
   Polygon,            // plane space, z = 0: geometry.polygons[extra]
+  Isosurface,         // object space: geometry.isosurfaces[extra]
   Csg,                // geometry.csg[extra]
 };
 
@@ -128,6 +130,7 @@ struct Geometry {
   std::vector<std::shared_ptr<const BlobShape>> blobs;
   std::vector<std::shared_ptr<const HeightFieldShape>> height_fields;
   std::vector<std::shared_ptr<const PolygonShape>> polygons;
+  std::vector<std::shared_ptr<const IsosurfaceShape>> isosurfaces;
 };
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();

@@ -332,6 +332,9 @@ World::World(const Scene& scene, int width, int height, MeshTracing tracing)
       case ShapeType::Polygon:
         features.insert("polygons");
         break;
+      case ShapeType::Isosurface:
+        features.insert("isosurfaces");
+        break;
       case ShapeType::Csg:
         features.insert("csg");
         for (const Primitive& c : geometry_.csg[p.extra].children) self(c, self);
@@ -998,6 +1001,8 @@ bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
     case ObjectNode::Kind::Polygon:
       if (!o.polygon) return false;  // degenerate: dropped
       return shared_shape(ShapeType::Polygon, geometry_.polygons, o.polygon);
+    case ObjectNode::Kind::Isosurface:
+      return shared_shape(ShapeType::Isosurface, geometry_.isosurfaces, o.isosurface);
     case ObjectNode::Kind::Superellipsoid:
       p.type = ShapeType::Superellipsoid;
       p.radius = o.radius;

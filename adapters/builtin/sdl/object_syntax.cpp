@@ -19,7 +19,7 @@ bool Parser::is_object_keyword(const Token& t) {
       "cone",           "disc",         "torus",        "mesh",     "mesh2",           "union",
       "merge",          "intersection", "difference",   "object",   "quadric",         "cubic",
       "quartic",        "poly",         "text",         "prism",    "lathe",           "sor",
-      "superellipsoid", "blob",         "height_field", "polygon"};
+      "superellipsoid", "blob",         "height_field", "polygon",  "isosurface"};
   if (t.kind != TokenKind::Word) return false;
   for (const char* w : words)
     if (t.text == w) return true;
@@ -205,6 +205,13 @@ ObjectNode Parser::parse_object(const Token& keyword) {
     if (!(v.x > 0 && v.y > 0)) fail(at, "a superellipsoid's two exponents must be positive");
     o.radius = v.x;
     o.radius2 = v.y;
+  } else if (k == "isosurface") {
+    // Its items are read with the modifiers, in any order among them.
+    o.kind = ObjectNode::Kind::Isosurface;
+    o.isosurface = std::make_shared<const IsosurfaceShape>();
+    parse_object_modifiers(o, keyword);
+    if (!o.isosurface->function) fail(keyword, "an isosurface needs a 'function { }'");
+    return o;
   } else if (k == "text") {
     parse_text(o, keyword);
   } else if (k == "mesh") {
@@ -347,6 +354,8 @@ void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
                (o.kind == ObjectNode::Kind::Blob || o.kind == ObjectNode::Kind::HeightField)) {
       // A bounding hierarchy: only speed, which the built-in engine decides itself.
       if (starts_expression(peek())) parse_float();
+    } else if (o.isosurface && parse_isosurface_item(o, t)) {
+      // function, contained_by, threshold, accuracy, max_gradient, open, max_trace
     } else if (t.is("clipped_by") || t.is("bounded_by")) {
       parse_clip_list(o, t);
     } else if (is_csg && is_object_keyword(t)) {

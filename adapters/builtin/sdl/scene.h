@@ -6,6 +6,7 @@
 #include "adapters/builtin/geometry/glyph.h"
 #include "adapters/builtin/geometry/height_field.h"
 #include "adapters/builtin/geometry/polygon.h"
+#include "adapters/builtin/geometry/isosurface.h"
 #include "adapters/builtin/geometry/polynomial.h"
 #include "adapters/builtin/geometry/swept.h"
 #include "adapters/builtin/geometry/vecmath.h"
@@ -72,6 +73,7 @@ struct Pigment {
     Average,  // the pigment_map's (texture_map's) entries weighed by their values
     Mandel,   // POV-Ray's fractal patterns: the iterations before escape, over the most
     Julia,
+    Function,  // function { }: its value at the point, wrapped into [0, 1)
     // List patterns, like checker: which of their pigments (in `checker`) a point shows.
     Brick,
     Hexagon
@@ -107,6 +109,7 @@ struct Pigment {
   double agate_turb = 1;
   Vec3 crackle_form{-1, 1, 0};
   int spiral_arms = 1;
+  std::shared_ptr<const Function> function;  // Function
   // ImageMap: planar projection of the unit square onto x, y.
   std::shared_ptr<const ImageMap> image;
   bool once = false;
@@ -286,6 +289,7 @@ struct ObjectNode {
     Blob,
     HeightField,  // in its grid space (height_field.h); the transform scales it to 1
     Polygon,      // in its plane space (polygon.h); the transform places the plane
+    Isosurface,
     Mesh,
     Union,
     Merge,
@@ -311,6 +315,7 @@ struct ObjectNode {
   std::shared_ptr<const BlobShape> blob;
   std::shared_ptr<const HeightFieldShape> height_field;
   std::shared_ptr<const PolygonShape> polygon;  // null: degenerate (dropped, as POV-Ray does)
+  std::shared_ptr<const IsosurfaceShape> isosurface;
   std::vector<ObjectNode> children;             // union, merge, intersection, difference
   // clipped_by: only where the point is inside every one of these is the object's surface
   // kept; their own surfaces are never seen (the object is left open). In the object's own

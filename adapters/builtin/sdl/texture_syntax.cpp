@@ -207,6 +207,17 @@ bool Parser::parse_pattern_item(const Token& t, Pigment& p) {
   } else if ((t.is("interior") || t.is("exterior")) &&
              (p.pattern == Pigment::Pattern::Mandel || p.pattern == Pigment::Pattern::Julia)) {
     fail(t, "a fractal pattern's '" + t.text + "' type" + std::string(outside_subset()));
+  } else if (t.is("function")) {
+    // function { ... }: the function's value at the point, wrapped into [0, 1).
+    const Token k = next();
+    Pigment c;
+    c.pattern = Pigment::Pattern::Function;
+    c.function = parse_function_block(k);
+    if (c.function->params < 3)
+      fail(k, fmt::format("a 'function' pattern takes x, y and z, not {} parameters",
+                          c.function->params));
+    c.transform = p.transform;
+    p = c;
   } else if (t.is("gradient")) {
     next();
     const Token at = peek();
