@@ -5,8 +5,8 @@
 #include "adapters/builtin/geometry/blob.h"
 #include "adapters/builtin/geometry/glyph.h"
 #include "adapters/builtin/geometry/height_field.h"
-#include "adapters/builtin/geometry/polygon.h"
 #include "adapters/builtin/geometry/isosurface.h"
+#include "adapters/builtin/geometry/polygon.h"
 #include "adapters/builtin/geometry/polynomial.h"
 #include "adapters/builtin/geometry/swept.h"
 #include "adapters/builtin/geometry/vecmath.h"
@@ -316,7 +316,7 @@ struct ObjectNode {
   std::shared_ptr<const HeightFieldShape> height_field;
   std::shared_ptr<const PolygonShape> polygon;  // null: degenerate (dropped, as POV-Ray does)
   std::shared_ptr<const IsosurfaceShape> isosurface;
-  std::vector<ObjectNode> children;             // union, merge, intersection, difference
+  std::vector<ObjectNode> children;  // union, merge, intersection, difference
   // clipped_by: only where the point is inside every one of these is the object's surface
   // kept; their own surfaces are never seen (the object is left open). In the object's own
   // frame (so the object's later transforms move them too). bounded_by: kept only for
