@@ -1210,6 +1210,15 @@ TEST(BuiltinParser, ArrayListsOfVectorsNeedNoCommasAndVectorsMayEndInOne) {
   EXPECT_DOUBLE_EQ(p.lookup("B")->numeric.c[0], 1);
 }
 
+TEST(BuiltinParser, Mesh2ListsMayEndInAComma) {
+  Parser p;
+  const Scene s = parse(
+      "mesh2 { vertex_vectors { 3, <0, 0, 0>, <1, 0, 0>, <0, 1, 0>, }\n"
+      "  face_indices { 1, <0, 1, 2> } }",
+      p);
+  ASSERT_EQ(s.objects.size(), 1u);
+}
+
 TEST(BuiltinParser, CommasAreOptionalInsideVectors) {
   // POV-Ray's quilt1.pov writes `area_light <4 0 0> <0 0 4> 10 10`.
   Parser p;

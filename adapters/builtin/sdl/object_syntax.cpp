@@ -723,6 +723,7 @@ void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
           mesh->normals.push_back(length(v) > 0 ? normalize(v) : v);
         }
       }
+      skip_comma();  // after the last one too: shapes.inc's HF macros write one
       expect_symbol("}", t);
     } else if (t.is("texture_list")) {
       next();
