@@ -6,6 +6,7 @@
 #include "adapters/builtin/render/world.h"
 #include "adapters/builtin/sdl/parser.h"
 #include "adapters/engine.h"
+#include "parse_helpers.h"
 
 #include <gtest/gtest.h>
 
@@ -16,23 +17,6 @@
 
 namespace dispatcher::builtin {
 namespace {
-
-std::string parse_error(const std::string& text) {
-  Parser p;
-  try {
-    p.parse_string(text, "scene.pov");
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
-double declared_float(const Parser& p, const std::string& name) {
-  const Value* v = p.lookup(name);
-  EXPECT_NE(v, nullptr) << name;
-  if (!v || v->kind != Value::Kind::Numeric) return NAN;
-  return v->numeric.c[0];
-}
 
 const Function& declared_function(const Parser& p, const std::string& name) {
   const Value* v = p.lookup(name);

@@ -3,6 +3,7 @@
 #include "adapters/builtin/sdl/parser.h"
 #include "adapters/builtin/sdl/tokenizer.h"
 #include "adapters/engine.h"
+#include "parse_helpers.h"
 
 #include <gtest/gtest.h>
 
@@ -14,31 +15,6 @@ namespace dispatcher::builtin {
 namespace {
 
 Scene parse(const std::string& text, Parser& p) { return p.parse_string(text, "scene.pov"); }
-
-// The message of the Error that parsing `text` throws ("" when it parses).
-std::string parse_error(const std::string& text) {
-  Parser p;
-  try {
-    p.parse_string(text, "scene.pov");
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
-Numeric declared(const Parser& p, const std::string& name) {
-  const Value* v = p.lookup(name);
-  EXPECT_NE(v, nullptr) << name;
-  if (!v) return {};
-  EXPECT_EQ(v->kind, Value::Kind::Numeric) << name;
-  return v->numeric;
-}
-
-double declared_float(const Parser& p, const std::string& name) {
-  const Numeric n = declared(p, name);
-  EXPECT_TRUE(n.is_float()) << name;
-  return n.c[0];
-}
 
 void expect_components(const Numeric& n, std::initializer_list<double> want, double tol = 1e-12) {
   int i = 0;

@@ -6,6 +6,7 @@
 #include "adapters/builtin/render/patterns.h"
 #include "adapters/builtin/sdl/parser.h"
 #include "adapters/engine.h"
+#include "parse_helpers.h"
 
 #include <gtest/gtest.h>
 
@@ -21,16 +22,6 @@ Pigment pattern_of(const std::string& pigment_body) {
   Parser p;
   const Scene s = p.parse_string("sphere { 0, 1 pigment { " + pigment_body + " } }", "scene.pov");
   return s.objects.at(0).texture->pigment;
-}
-
-std::string parse_error(const std::string& text) {
-  try {
-    Parser p;
-    p.parse_string(text, "scene.pov");
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(BuiltinPatterns, ClosedFormPatternsHavePovRaysValues) {

@@ -497,6 +497,18 @@ struct Agreement : DispatcherTest {
                  dir, {{"POVINI", (dir / "none.ini").string()}});
     });
   }
+  // NAME.pov rendered w x h by povray and by the built-in engine, and how far apart the two
+  // images are: c.ok false, with the reason in c.error, when a render fails.
+  Comparison side_by_side(const std::string& name, int w, int h) {
+    const Timed p = povray(name + ".pov", name + ".povray.png", w, h);
+    Comparison failed;
+    failed.error = name + ": povray failed: " + p.result.err;
+    if (p.result.code != 0) return failed;
+    const Timed b = builtin(name + ".pov", name + ".builtin.png", w, h);
+    failed.error = name + ": the built-in engine failed: " + b.result.err;
+    if (b.result.code != 0) return failed;
+    return compare(dir / (name + ".povray.png"), dir / (name + ".builtin.png"));
+  }
   Timed builtin(const std::string& scene, const std::string& out, int w, int h, int np = 0) {
     return timed([&] {
       return render(np, {scene, "--engine", "builtin", "--set", "builtin.model=classic", "--spp",
@@ -665,11 +677,7 @@ difference {
   pigment { rgb <0.3, 0.9, 0.4> } rotate y*-35 translate <1.6, 0, 0>
 }
 )");
-  const Timed p = povray("iso.pov", "iso.povray.png", kWidth, kHeight);
-  ASSERT_EQ(p.result.code, 0) << p.result.err;
-  const Timed b = builtin("iso.pov", "iso.builtin.png", kWidth, kHeight);
-  ASSERT_EQ(b.result.code, 0) << b.result.err;
-  const Comparison c = compare(dir / "iso.povray.png", dir / "iso.builtin.png");
+  const Comparison c = side_by_side("iso", kWidth, kHeight);
   ASSERT_TRUE(c.ok) << c.error;
   std::printf("isosurfaces against povray: RMSE %.3f/255, %.3f%% of pixels over 4/255\n", c.rmse,
               100 * c.over);
@@ -705,11 +713,7 @@ mesh { triangle { <-0.6, -1.6, -0.5>, <0.6, -1.6, -0.5>, <0, -0.6, -0.5> uv_vect
   texture { pigment { uv_mapping image_map { png "tex.png" once } } finish { ambient 0.4 diffuse 0.6 } }
 }
 )");
-  const Timed p = povray("uv.pov", "uv.povray.png", kWidth, kHeight);
-  ASSERT_EQ(p.result.code, 0) << p.result.err;
-  const Timed b = builtin("uv.pov", "uv.builtin.png", kWidth, kHeight);
-  ASSERT_EQ(b.result.code, 0) << b.result.err;
-  const Comparison c = compare(dir / "uv.povray.png", dir / "uv.builtin.png");
+  const Comparison c = side_by_side("uv", kWidth, kHeight);
   ASSERT_TRUE(c.ok) << c.error;
   std::printf("uv_mapping against povray: RMSE %.3f/255, %.3f%% of pixels over 4/255\n", c.rmse,
               100 * c.over);
@@ -744,12 +748,8 @@ TEST_F(Agreement, ClosedFormPatternsAreTheSameImage) {
   // The RMSE of the built-in engine's image of `text` from povray's, both w x h.
   auto rmse = [&](const std::string& name, const std::string& text, int w, int h) {
     write(name + ".pov", "global_settings { assumed_gamma 1.0 }\n" + text);
-    const Timed p = povray(name + ".pov", name + ".povray.png", w, h);
-    EXPECT_EQ(p.result.code, 0) << text << ": " << p.result.err;
-    const Timed b = builtin(name + ".pov", name + ".builtin.png", w, h);
-    EXPECT_EQ(b.result.code, 0) << text << ": " << b.result.err;
-    const Comparison c = compare(dir / (name + ".povray.png"), dir / (name + ".builtin.png"));
-    EXPECT_TRUE(c.ok) << c.error;
+    const Comparison c = side_by_side(name, w, h);
+    EXPECT_TRUE(c.ok) << text << ": " << c.error;
     return c.ok ? c.rmse : 255.0;
   };
   int i = 0;
@@ -822,11 +822,7 @@ box { <1.2, -1, -0.5>, <2.4, 0.6, 0.5>
   } }
 }
 )");
-  const Timed p = povray("pat.pov", "pat.povray.png", kWidth, kHeight);
-  ASSERT_EQ(p.result.code, 0) << p.result.err;
-  const Timed b = builtin("pat.pov", "pat.builtin.png", kWidth, kHeight);
-  ASSERT_EQ(b.result.code, 0) << b.result.err;
-  const Comparison c = compare(dir / "pat.povray.png", dir / "pat.builtin.png");
+  const Comparison c = side_by_side("pat", kWidth, kHeight);
   ASSERT_TRUE(c.ok) << c.error;
   std::printf("patterns against povray: RMSE %.3f/255, %.3f%% of pixels over 4/255\n", c.rmse,
               100 * c.over);

@@ -46,22 +46,22 @@ std::shared_ptr<ImageMap> read(const std::filesystem::path& p, std::string& erro
 }
 }  // namespace
 
+std::filesystem::path find_image_file(const std::string& name,
+                                      const std::vector<std::filesystem::path>& directories) {
+  const std::filesystem::path p(name);
+  std::error_code ec;
+  if (p.is_absolute()) return std::filesystem::is_regular_file(p, ec) ? p : std::filesystem::path();
+  for (const auto& d : directories) {
+    if (std::filesystem::is_regular_file(d / p, ec)) return d / p;
+  }
+  return {};
+}
+
 std::shared_ptr<const ImageMap> load_image_map(
     const std::string& name, const std::vector<std::filesystem::path>& directories,
     std::optional<double> gamma, std::string& error) {
-  std::filesystem::path found;
-  const std::filesystem::path p(name);
+  const std::filesystem::path found = find_image_file(name, directories);
   std::error_code ec;
-  if (p.is_absolute()) {
-    if (std::filesystem::is_regular_file(p, ec)) found = p;
-  } else {
-    for (const auto& d : directories) {
-      if (std::filesystem::is_regular_file(d / p, ec)) {
-        found = d / p;
-        break;
-      }
-    }
-  }
   if (found.empty()) {
     error = "cannot find image file \"" + name + "\"";
     return nullptr;

@@ -22,6 +22,10 @@ struct ImageMap {
 // Looks `name` up (absolute, or in `directories` in order) and reads it. On failure returns
 // null and says why in `error`. Images are cached by path for the life of the process, so
 // every frame and parse shares one copy.
+// `name` as given when absolute, else the first of `directories` that holds it; empty if none.
+std::filesystem::path find_image_file(const std::string& name,
+                                      const std::vector<std::filesystem::path>& directories);
+
 std::shared_ptr<const ImageMap> load_image_map(
     const std::string& name, const std::vector<std::filesystem::path>& directories,
     std::optional<double> gamma, std::string& error);

@@ -1,6 +1,7 @@
 // Object syntax of the blob, the height field and the polygon (the other shapes are in
 // object_syntax.cpp).
 #include "adapters/builtin/render/height_image.h"
+#include "adapters/builtin/render/image_map.h"
 #include "adapters/builtin/sdl/keywords.h"
 #include "adapters/builtin/sdl/parser.h"
 #include "adapters/builtin/sdl/parser_internal.h"
@@ -132,19 +133,7 @@ void Parser::parse_height_field(ObjectNode& o, const Token& /*keyword*/) {
   }
   if (files)
     fail(at, fmt::format("height field \"{}\": not read from an in-memory file set", name));
-  std::filesystem::path found;
-  const std::filesystem::path p(name);
-  std::error_code ec;
-  if (p.is_absolute()) {
-    if (std::filesystem::is_regular_file(p, ec)) found = p;
-  } else {
-    for (const auto& d : search_dirs()) {
-      if (std::filesystem::is_regular_file(d / p, ec)) {
-        found = d / p;
-        break;
-      }
-    }
-  }
+  const std::filesystem::path found = find_image_file(name, search_dirs());
   if (found.empty()) fail(at, fmt::format("cannot find the height_field image \"{}\"", name));
   HeightImage image;
   std::string error;

@@ -171,23 +171,13 @@ Numeric Parser::parse_postfix() {
   while (raw_peek().is(".")) {
     const Token dot = raw_next();
     const Token m = raw_next();
-    int index = -1;
-    if (m.is("x") || m.is("u") || m.is("red"))
-      index = 0;
-    else if (m.is("y") || m.is("v") || m.is("green"))
-      index = 1;
-    else if (m.is("z") || m.is("blue"))
-      index = 2;
-    else if (m.is("t") || m.is("filter"))
-      index = 3;
-    else if (m.is("transmit"))
-      index = 4;
-    else if (m.is("gray") || m.is("grey")) {
+    const int index = component_index(m);
+    if (index < 0) {
+      if (!m.is("gray") && !m.is("grey"))
+        fail(m, "expected x, y, z, t, red, green, blue, filter or transmit after '.', found " +
+                    m.describe());
       v = make_float(0.297 * v.c[0] + 0.589 * v.c[1] + 0.114 * v.c[2]);
       continue;
-    } else {
-      fail(m, "expected x, y, z, t, red, green, blue, filter or transmit after '.', found " +
-                  m.describe());
     }
     if (v.is_float() || index >= v.size) {
       fail(m, fmt::format("'.{}' needs a vector with at least {} components", m.text, index + 1));

@@ -394,17 +394,7 @@ void Parser::fn_primary(FunctionScope& s) {
       if (peek().is(".")) {
         next();
         const Token m = next();
-        int i = -1;
-        if (m.is("x") || m.is("u") || m.is("red"))
-          i = 0;
-        else if (m.is("y") || m.is("v") || m.is("green"))
-          i = 1;
-        else if (m.is("z") || m.is("blue"))
-          i = 2;
-        else if (m.is("t") || m.is("filter"))
-          i = 3;
-        else if (m.is("transmit"))
-          i = 4;
+        const int i = component_index(m);
         if (i < 0 || i >= n.size) fail(m, "'" + w + "' has no component '" + m.text + "'");
         s.emit(constant(n.c[static_cast<std::size_t>(i)]), 1);
         return;

@@ -14,6 +14,7 @@
 
 #include <array>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -292,6 +293,13 @@ private:
   // nothing was read).
   bool parse_pattern_item(const Token& t, Pigment& pattern);
   void parse_pigment_map(Pigment& pigment, const Token& keyword);
+  // keyword { [entry] ... } (pigment_map, texture_map, normal_map, slope_map): `entry` reads
+  // one entry after its '[' (given), through its ']', and returns how many the map holds now;
+  // at most 256, at least one.
+  void parse_map_entries(const Token& keyword,
+                         const std::function<std::size_t(const Token&)>& entry);
+  // An entry's value (its weight in an `average` map, which may leave it out: 1) and a comma.
+  double parse_map_value(Pigment::Pattern pattern);
   void parse_normal(Normal& normal, const Token& keyword);
   // The items of a normal up to `close` ("}" or, in a normal_map entry, "]").
   void parse_normal_items(Normal& normal, const Token& keyword, const char* close);

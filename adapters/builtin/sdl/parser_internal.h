@@ -89,6 +89,17 @@ inline bool is_function(const std::string& w) {
 }
 
 // A float as an int, clamped to [lo, hi] (NaN: lo): casting one out of range is undefined.
+// The component a name after '.' selects (x/u/red 0, y/v/green 1, z/blue 2, t/filter 3,
+// transmit 4), or -1.
+inline int component_index(const Token& m) {
+  if (m.is("x") || m.is("u") || m.is("red")) return 0;
+  if (m.is("y") || m.is("v") || m.is("green")) return 1;
+  if (m.is("z") || m.is("blue")) return 2;
+  if (m.is("t") || m.is("filter")) return 3;
+  if (m.is("transmit")) return 4;
+  return -1;
+}
+
 inline int clamp_to_int(double v, int lo, int hi) {
   return v >= lo ? (v <= hi ? static_cast<int>(v) : hi) : lo;
 }

@@ -370,27 +370,41 @@ void Parser::parse_pigment_items(Pigment& p, const Token& keyword, const char* c
   }
 }
 
-// pigment_map { [value pigment-items] ... }: each entry is what a pigment { } holds.
-void Parser::parse_pigment_map(Pigment& p, const Token& keyword) {
+void Parser::parse_map_entries(const Token& keyword,
+                               const std::function<std::size_t(const Token&)>& entry) {
   expect_symbol("{", keyword);
-  p.pigment_map.clear();
+  std::size_t size = 0;
   for (;;) {
     const Token t = next();
     if (t.kind == TokenKind::End) unterminated(keyword);
     if (t.is("}")) break;
-    if (!t.is("[")) fail(t, "expected '[' or '}' in 'pigment_map', found " + t.describe());
-    PigmentMapEntry e;
-    // An `average` map's weights may be left out (1).
-    const bool weighed = p.pattern != Pigment::Pattern::Average ||
-                         (starts_expression(peek()) && !starts_color(peek()));
-    e.value = weighed ? parse_float() : 1;
-    if (weighed) skip_comma();
-    e.pigment = default_texture_.pigment;
-    parse_pigment_items(e.pigment, t, "]");
-    p.pigment_map.push_back(std::move(e));
-    if (p.pigment_map.size() > 256) fail(t, "a pigment_map has at most 256 entries");
+    if (!t.is("[")) fail(t, "expected '[' or '}' in '" + keyword.text + "', found " + t.describe());
+    size = entry(t);
+    if (size > 256) fail(t, "a " + keyword.text + " has at most 256 entries");
   }
-  if (p.pigment_map.empty()) fail(keyword, "a 'pigment_map' needs at least one entry");
+  if (size == 0) fail(keyword, "a '" + keyword.text + "' needs at least one entry");
+}
+
+double Parser::parse_map_value(Pigment::Pattern pattern) {
+  // An `average` map's weights may be left out (1).
+  if (pattern == Pigment::Pattern::Average && !(starts_expression(peek()) && !starts_color(peek())))
+    return 1;
+  const double v = parse_float();
+  skip_comma();
+  return v;
+}
+
+// pigment_map { [value pigment-items] ... }: each entry is what a pigment { } holds.
+void Parser::parse_pigment_map(Pigment& p, const Token& keyword) {
+  p.pigment_map.clear();
+  parse_map_entries(keyword, [&](const Token& open) {
+    PigmentMapEntry e;
+    e.value = parse_map_value(p.pattern);
+    e.pigment = default_texture_.pigment;
+    parse_pigment_items(e.pigment, open, "]");
+    p.pigment_map.push_back(std::move(e));
+    return p.pigment_map.size();
+  });
   p.color_map.clear();
 }
 
@@ -423,32 +437,21 @@ void Parser::parse_normal_items(Normal& n, const Token& keyword, const char* clo
       next();
       if (!valued(n.pattern))
         fail(t, "'normal_map' needs a pattern before it (gradient, bozo, marble, ...)");
-      expect_symbol("{", t);
       n.normal_map.clear();
-      for (;;) {
-        const Token e = next();
-        if (e.kind == TokenKind::End) unterminated(t);
-        if (e.is("}")) break;
-        if (!e.is("[")) fail(e, "expected '[' or '}' in 'normal_map', found " + e.describe());
+      parse_map_entries(t, [&](const Token& open) {
         NormalMapEntry entry;
         entry.value = parse_float();
         skip_comma();
-        parse_normal_items(entry.normal, e, "]");
+        parse_normal_items(entry.normal, open, "]");
         n.normal_map.push_back(std::move(entry));
-        if (n.normal_map.size() > 256) fail(e, "a normal_map has at most 256 entries");
-      }
-      if (n.normal_map.empty()) fail(t, "a 'normal_map' needs at least one entry");
+        return n.normal_map.size();
+      });
     } else if (t.is("slope_map")) {
       next();
       if (!valued(n.pattern))
         fail(t, "'slope_map' needs a pattern before it (gradient, bozo, marble, ...)");
-      expect_symbol("{", t);
       n.slope_map.clear();
-      for (;;) {
-        const Token e = next();
-        if (e.kind == TokenKind::End) unterminated(t);
-        if (e.is("}")) break;
-        if (!e.is("[")) fail(e, "expected '[' or '}' in 'slope_map', found " + e.describe());
+      parse_map_entries(t, [&](const Token&) {
         Normal::SlopeEntry entry;
         entry.value = parse_float();
         skip_comma();
@@ -459,9 +462,8 @@ void Parser::parse_normal_items(Normal& n, const Token& keyword, const char* clo
         if (!close.is("]"))
           fail(close, "expected ']' after a slope_map entry, found " + close.describe());
         n.slope_map.push_back(entry);
-        if (n.slope_map.size() > 256) fail(e, "a slope_map has at most 256 entries");
-      }
-      if (n.slope_map.empty()) fail(t, "a 'slope_map' needs at least one entry");
+        return n.slope_map.size();
+      });
     } else if (t.is("checker") || t.is("brick") || t.is("hexagon") || t.is("image_map")) {
       fail(t, "'normal { " + t.text + " }'" + std::string(outside_subset()));
     } else if (parse_pattern_item(t, n.pattern)) {
@@ -801,28 +803,18 @@ void Parser::parse_texture_items(Texture& tex, const Token& keyword, const char*
 
 // texture_map { [value texture-items] ... }: each entry is what a texture { } holds.
 void Parser::parse_texture_map(Texture& tex, const Token& keyword) {
-  expect_symbol("{", keyword);
   tex.map.clear();
-  for (;;) {
-    const Token t = next();
-    if (t.kind == TokenKind::End) unterminated(keyword);
-    if (t.is("}")) break;
-    if (!t.is("[")) fail(t, "expected '[' or '}' in 'texture_map', found " + t.describe());
+  parse_map_entries(keyword, [&](const Token& open) {
     TextureMapEntry e;
-    // An `average` map's weights may be left out (1).
-    const bool weighed = tex.pigment.pattern != Pigment::Pattern::Average ||
-                         (starts_expression(peek()) && !starts_color(peek()));
-    e.value = weighed ? parse_float() : 1;
-    if (weighed) skip_comma();
+    e.value = parse_map_value(tex.pigment.pattern);
     e.texture = default_texture_;
-    parse_texture_items(e.texture, t, "]");
+    parse_texture_items(e.texture, open, "]");
     tex.map.push_back(std::move(e));
-    if (tex.map.size() > 256) fail(t, "a texture_map has at most 256 entries");
     if (tex.pigment.pattern == Pigment::Pattern::Average && tex.map.size() > kMaxAverageEntries)
-      fail(t, fmt::format("an 'average' texture_map of more than {} entries{}", kMaxAverageEntries,
-                          outside_subset()));
-  }
-  if (tex.map.empty()) fail(keyword, "a 'texture_map' needs at least one entry");
+      fail(open, fmt::format("an 'average' texture_map of more than {} entries{}",
+                             kMaxAverageEntries, outside_subset()));
+    return tex.map.size();
+  });
 }
 
 void Parser::layer_texture(Texture& top, Texture below, const Token& at) {
