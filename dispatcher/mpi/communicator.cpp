@@ -29,8 +29,27 @@ namespace {
 constexpr int kWireTag = 17;   // every message, in the one wire format
 constexpr int kStageTag = 18;  // files staged before the job starts
 bool threads_ok = false;       // MPI_THREAD_MULTIPLE was granted
-constexpr auto kIdle = std::chrono::milliseconds(2);
 
+// The sleep between two probes that found nothing: 1 ms after a message, doubling up to 8 ms
+// while nothing comes. Every wake-up costs a system call or two, which on a virtual machine
+// is tens of microseconds; an idle master or worker wakes 125 times a second, not 500, and a
+// busy one answers within a millisecond. (Workers hold prefetched buckets, so a few
+// milliseconds before the master hears of a result cost no rendering.)
+class Backoff {
+public:
+  void idle() {
+    std::this_thread::sleep_for(sleep_);
+    sleep_ = std::min(2 * sleep_, std::chrono::microseconds(8000));
+  }
+  void reset() { sleep_ = std::chrono::microseconds(1000); }
+
+private:
+  std::chrono::microseconds sleep_{1000};
+};
+
+// Waits for `request` asleep between tests, never spinning: Open MPI's blocking calls poll
+// the shared-memory queues at full speed, and a worker's main thread spinning in a send that
+// waits for rank 0 to come round takes a core from its own render threads.
 void wait(MPI_Request& request) {
   for (int done = 0;;) {
     MPI_Test(&request, &done, MPI_STATUS_IGNORE);
@@ -50,12 +69,16 @@ std::vector<std::uint8_t> receive_bytes(MPI_Comm comm, const MPI_Status& status)
   int n = 0;
   MPI_Get_count(&status, MPI_BYTE, &n);
   std::vector<std::uint8_t> bytes(static_cast<std::size_t>(std::max(0, n)));
-  MPI_Recv(bytes.data(), n, MPI_BYTE, status.MPI_SOURCE, status.MPI_TAG, comm, MPI_STATUS_IGNORE);
+  MPI_Request request;
+  MPI_Irecv(bytes.data(), n, MPI_BYTE, status.MPI_SOURCE, status.MPI_TAG, comm, &request);
+  wait(request);
   return bytes;
 }
 
 void send_bytes(const std::vector<std::uint8_t>& bytes, int rank, MPI_Comm comm) {
-  MPI_Send(bytes.data(), int(bytes.size()), MPI_BYTE, rank, kWireTag, comm);
+  MPI_Request request;
+  MPI_Isend(bytes.data(), int(bytes.size()), MPI_BYTE, rank, kWireTag, comm, &request);
+  wait(request);
 }
 
 class MpiLink : public Link {
@@ -72,9 +95,10 @@ public:
     MPI_Status st;
     MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, comm_, &flag, &st);
     if (!flag) {
-      std::this_thread::sleep_for(kIdle);
+      backoff_.idle();
       return std::nullopt;
     }
+    backoff_.reset();
     const auto bytes = receive_bytes(comm_, st);
     if (st.MPI_TAG != kWireTag) return std::nullopt;  // not ours: dropped, it cannot block
     try {
@@ -88,6 +112,7 @@ public:
 private:
   MPI_Comm comm_;
   int size_;
+  Backoff backoff_;
 };
 
 // The worker's end. A heartbeat thread says "alive" every second while the loop renders, so
@@ -110,12 +135,13 @@ public:
       MPI_Status st;
       MPI_Iprobe(0, MPI_ANY_TAG, comm_, &flag, &st);
       if (flag) {
+        backoff_.reset();
         const auto bytes = receive_bytes(comm_, st);
         if (st.MPI_TAG == kWireTag) return decode_order(bytes.data(), bytes.size());
         continue;
       }
       if (!wait) return std::nullopt;
-      std::this_thread::sleep_for(kIdle);
+      backoff_.idle();
     }
   }
   void send(const Message& m) override {
@@ -137,6 +163,7 @@ private:
   std::condition_variable quiet_;
   bool stopping_ = false;
   std::thread heartbeat_;
+  Backoff backoff_;
 };
 
 }  // namespace
