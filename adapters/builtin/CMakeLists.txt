@@ -22,6 +22,8 @@ add_library(dispatcher_builtin STATIC
   geometry/isosurface.cpp
   render/image_map.cpp
   render/integrator.cpp
+  render/media.cpp
+  sdl/media_syntax.cpp
   render/microfacet.cpp
   sdl/keywords.cpp
   sdl/macros.cpp

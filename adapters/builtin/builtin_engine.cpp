@@ -297,9 +297,9 @@ void BuiltinEngine::load_frame(int frame) {
   }
   if (!classic_) {
     std::string unmodelled;
-    for (const char* f :
-         {"metallic", "fresnel_reflection", "variable_reflection", "reflection_exponent",
-          "caustics", "interior_fade", "normal_patterns", "layered_textures", "crand", "fog"}) {
+    for (const char* f : {"metallic", "fresnel_reflection", "variable_reflection",
+                          "reflection_exponent", "caustics", "interior_fade", "normal_patterns",
+                          "layered_textures", "crand", "fog", "media"}) {
       if (features_.count(f)) unmodelled += std::string(unmodelled.empty() ? "" : ", ") + f;
     }
     if (!unmodelled.empty()) {

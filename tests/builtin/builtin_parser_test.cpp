@@ -975,6 +975,93 @@ sphere { 0, 1 hollow } sphere { 0, 1 hollow off }
             "scene.pov:1:1: a ground fog (fog_type 2) needs a 'fog_alt' other than 0");
 }
 
+TEST(BuiltinParser, MediaReadsPovRaysItemsAndDefaults) {
+  Parser p;
+  const Scene s = parse(R"(#version 3.7;
+#declare D = density { spherical color_map { [0 rgb 0] [1 rgb <1, 0.5, 0.25>] } }
+#declare M = media { emission 0.5 intervals 3 }
+media { scattering { 1, rgb 0.03 } samples 5 }
+sphere { 0, 1 hollow
+  interior { media { M absorption <0.1, 0.2, 0.3> method 2 samples 2, 8 jitter 0.5
+                     confidence 0.95 variance 0.01 ratio 0.7 aa_threshold 0.2 aa_level 4
+                     scattering { 5, rgb 0.1 eccentricity 0.6 extinction 0.5 }
+                     density { D scale 2 } density { gradient x density_map { [0 D] [1 rgb 1] } } }
+             media { emission 1 } }
+  translate x }
+light_source { 0, rgb 1 media_interaction off media_attenuation }
+)",
+                        p);
+  ASSERT_EQ(s.media.size(), 1u);
+  const MediaSpec& a = s.media[0];
+  EXPECT_EQ(a.method, 3);  // POV-Ray's defaults since 3.5
+  EXPECT_EQ(a.intervals, 1);
+  EXPECT_EQ(a.min_samples, 5);
+  EXPECT_EQ(a.max_samples, 5);
+  EXPECT_DOUBLE_EQ(a.scattering.r, 0.03);
+  EXPECT_DOUBLE_EQ(a.aa_threshold, 0.1);
+  EXPECT_EQ(a.aa_level, 3);
+  EXPECT_DOUBLE_EQ(a.jitter, 0);
+  ASSERT_TRUE(s.objects[0].interior.has_value());
+  const auto& media = s.objects[0].interior->media;
+  ASSERT_EQ(media.size(), 2u);
+  const MediaSpec& m = media[0];
+  EXPECT_DOUBLE_EQ(m.emission.g, 0.5);  // from M
+  EXPECT_EQ(m.intervals, 3);
+  EXPECT_DOUBLE_EQ(m.absorption.b, 0.3);
+  EXPECT_EQ(m.method, 2);
+  EXPECT_EQ(m.min_samples, 2);
+  EXPECT_EQ(m.max_samples, 8);
+  EXPECT_DOUBLE_EQ(m.jitter, 0.5);
+  EXPECT_DOUBLE_EQ(m.confidence, 0.95);
+  EXPECT_DOUBLE_EQ(m.variance, 0.01);
+  EXPECT_DOUBLE_EQ(m.ratio, 0.7);
+  EXPECT_DOUBLE_EQ(m.aa_threshold, 0.2);
+  EXPECT_EQ(m.aa_level, 4);
+  EXPECT_EQ(m.scattering_type, 5);
+  EXPECT_DOUBLE_EQ(m.eccentricity, 0.6);
+  EXPECT_DOUBLE_EQ(m.extinction, 0.5);
+  ASSERT_EQ(m.density.size(), 2u);
+  EXPECT_EQ(m.density[0].pattern, Pigment::Pattern::Spherical);
+  // The density's scale, then the object's translate.
+  EXPECT_DOUBLE_EQ(m.density[0].transform.fwd.m[0][0], 2);
+  EXPECT_DOUBLE_EQ(m.density[0].transform.fwd.m[0][3], 1);
+  ASSERT_EQ(m.density[1].pigment_map.size(), 2u);
+  EXPECT_EQ(m.density[1].pigment_map[0].pigment.pattern, Pigment::Pattern::Spherical);
+  EXPECT_DOUBLE_EQ(media[1].emission.r, 1);
+  ASSERT_EQ(s.lights.size(), 1u);
+  EXPECT_FALSE(s.lights[0].media_interaction);
+  EXPECT_TRUE(s.lights[0].media_attenuation);
+  // Scenes before 3.5 sampled with method 1 over 10 intervals.
+  Parser old;
+  const Scene o = parse("#version 3.1;\nmedia { emission 1 }\n", old);
+  EXPECT_EQ(o.media[0].method, 1);
+  EXPECT_EQ(o.media[0].intervals, 10);
+  EXPECT_EQ(o.media[0].min_samples, 1);
+}
+
+TEST(BuiltinParser, MediaErrorsNameTheKeyword) {
+  EXPECT_EQ(parse_error("media { method 4 }"), "scene.pov:1:16: 'method' must be 1, 2 or 3");
+  EXPECT_EQ(parse_error("media { intervals 0 }"), "scene.pov:1:19: 'intervals' must be at least 1");
+  EXPECT_EQ(parse_error("media { samples 4, 2 }"),
+            "scene.pov:1:20: the most samples in 'samples' must not be fewer than the least");
+  EXPECT_EQ(parse_error("media { scattering { 6, rgb 1 } }"),
+            "scene.pov:1:22: the scattering type must be 1 (isotropic), 2 (Mie hazy), 3 (Mie "
+            "murky), 4 (Rayleigh) or 5 (Henyey-Greenstein)");
+  EXPECT_EQ(parse_error("media { scattering { 1, rgb 1 eccentricity 0.5 } }"),
+            "scene.pov:1:32: 'eccentricity' needs scattering type 5 (Henyey-Greenstein)");
+  EXPECT_EQ(parse_error("media { aa_threshold 0 }"),
+            "scene.pov:1:22: 'aa_threshold' in media must be greater than 0");
+  EXPECT_EQ(parse_error("media { confidence 1 }"),
+            "scene.pov:1:20: 'confidence' must be at least 0 and less than 1");
+  EXPECT_EQ(parse_error("media { collect off }"),
+            "scene.pov:1:9: 'collect' (media photons) is outside the built-in engine's subset (try "
+            "--engine povray)");
+  EXPECT_EQ(parse_error("media { density { pigment_map { [0 rgb 1] } } }"),
+            "scene.pov:1:19: 'pigment_map' cannot appear in 'density'");
+  EXPECT_EQ(parse_error("sphere { 0, 1 pigment { gradient x density_map { [0 rgb 1] } } }"),
+            "scene.pov:1:36: 'density_map' cannot appear in 'pigment'");
+}
+
 // A scene may #write (POV-Ray's html_gen.inc does): the items are evaluated and the output
 // discarded, never written; reading files is refused.
 TEST(BuiltinParser, WritesAreEvaluatedAndDiscardedAndReadsRefused) {

@@ -601,6 +601,39 @@ TEST(BuiltinClassic, PovRaysTermsAtThePixelCentre) {
   EXPECT_EQ(t.encoding, Encoding::Linear);
 }
 
+// Constant media in a hollow box seen head on: POV-Ray's method 3 is exact for them, the
+// background through exp(-a L) plus the emission e (1 - exp(-a L)) / a over the length L = 2
+// inside. The same media in an object that is not hollow are not seen (POV-Ray's rule).
+TEST(BuiltinClassic, ConstantMediaAreExactAndNeedHollowObjects) {
+  const char* scene = R"(
+    #version 3.7;
+    global_settings { assumed_gamma 1.0 }
+    camera { location <0, 0, -10> look_at 0 angle 2 }
+    background { rgb <0.2, 0.4, 0.6> }
+    box { -1, 1 pigment { rgbt 1 } finish { ambient 0 diffuse 0 } HOLLOW
+          interior { media { emission <0.3, 0.2, 0.1> absorption <0.5, 1, 2> } } }
+  )";
+  auto centre = [&](const std::string& name, const std::string& hollow) {
+    std::string text = scene;
+    text.replace(text.find("HOLLOW"), 6, hollow);
+    BuiltinEngine e;
+    e.prepare(classic_job(write_scene(name, text), 9, 9, 1));
+    const Tile t = e.render(bucket({4, 4, 5, 5}, 0, 1));
+    return Color(t.pixels[0], t.pixels[1], t.pixels[2]);
+  };
+  const Color seen = centre("media_hollow.pov", "hollow");
+  const double bg[3] = {0.2, 0.4, 0.6}, e[3] = {0.3, 0.2, 0.1}, a[3] = {0.5, 1, 2};
+  const double got[3] = {seen.r, seen.g, seen.b};
+  for (int i = 0; i < 3; ++i) {
+    const double through = std::exp(-a[i] * 2);
+    EXPECT_NEAR(got[i], bg[i] * through + e[i] * (1 - through) / a[i], 1e-6) << i;
+  }
+  const Color unseen = centre("media_solid.pov", "");
+  EXPECT_NEAR(unseen.r, 0.2, 1e-6);
+  EXPECT_NEAR(unseen.g, 0.4, 1e-6);
+  EXPECT_NEAR(unseen.b, 0.6, 1e-6);
+}
+
 // A scene without #version and assumed_gamma is written as traced (POV-Ray turns gamma off):
 // such tiles are display-encoded, so the film writes them unchanged to PNG.
 TEST(BuiltinClassic, LegacyScenesAreWrittenAsTraced) {

@@ -1,5 +1,6 @@
 #include "adapters/builtin/render/classic.h"
 
+#include "adapters/builtin/render/media.h"
 #include "adapters/builtin/render/sampling.h"
 
 #include <algorithm>
@@ -83,7 +84,7 @@ void metallic(Color& c, double amount, Color pigment, double cos_angle) {
   c *= Color(1) + (pigment - Color(1)) * (amount * (1 - f));
 }
 
-class Tracer {
+class Tracer : public MediaTracer {
 public:
   Tracer(const World& w, const PixelSampler& s, int max_level)
       : world_(w),
@@ -98,23 +99,63 @@ public:
               std::uint8_t skip) {
     if (level >= max_level_ || weight < adc_) return Color(0);
     Hit hit;
-    if (!world_.intersect(ray, min_depth_, max_distance_, hit, skip)) {
-      const Color sky = world_.sky_raw(ray.d);
-      return fog_visible(interiors) ? world_.fogged(ray, kMissDepth, sky) : sky;
-    }
-    const Color c = shade(ray, hit, interiors, weight, continued ? level : level + 1);
-    return fog_visible(interiors) ? world_.fogged(ray, hit.t, c) : c;
+    const int next_level = continued ? level : level + 1;
+    if (!world_.intersect(ray, min_depth_, max_distance_, hit, skip))
+      return atmospheric(ray, kMissDepth, interiors, world_.sky_raw(ray.d), next_level);
+    Color c = shade(ray, hit, interiors, weight, next_level);
+    // The media of the objects the ray is in, then the atmosphere's (POV-Ray's order).
+    if (world_.has_media() && hollow(interiors))
+      c = interior_media(ray, hit.t, interiors, c, next_level, false);
+    return atmospheric(ray, hit.t, interiors, c, next_level);
   }
 
+  double random() override { return sampler_.get(dimension_++); }
+  Color light_at(const Light& light, Vec3 p) override;
+
 private:
-  double random() { return sampler_.get(dimension_++); }
-  // Fog is seen along a ray outside every object, or inside hollow ones only (POV-Ray's
-  // hollow rays).
-  bool fog_visible(const Interiors& interiors) const {
-    if (!world_.has_fog()) return false;
+  // Fog and media are seen along a ray outside every object, or inside hollow ones only
+  // (POV-Ray's hollow rays).
+  bool hollow(const Interiors& interiors) const {
     for (int i = 0; i < interiors.n; ++i)
       if (!world_.interior(interiors.v[i]).hollow) return false;
     return true;
+  }
+  // `c` seen at `depth` along the ray through the atmosphere's media and the fogs.
+  Color atmospheric(const Ray& ray, double depth, const Interiors& interiors, Color c, int level) {
+    if ((!world_.has_fog() && world_.atmosphere().empty()) || !hollow(interiors)) return c;
+    if (!world_.atmosphere().empty())
+      c = through(world_.atmosphere(), ray, depth, c, interiors, level, false);
+    return world_.has_fog() ? world_.fogged(ray, depth, c) : c;
+  }
+  // `c` seen at `depth` along the ray through the media of every interior it is in (a
+  // shadow ray: their extinction only).
+  Color interior_media(const Ray& ray, double depth, const Interiors& interiors, Color c, int level,
+                       bool shadow) {
+    std::vector<const MediaRecord*> media;
+    for (int i = 0; i < interiors.n; ++i)
+      for (const MediaRecord& m : world_.interior(interiors.v[i]).media) media.push_back(&m);
+    return media.empty() ? c : through(media, ray, depth, c, interiors, level, shadow);
+  }
+  Color through(const std::vector<const MediaRecord*>& media, const Ray& ray, double depth, Color c,
+                const Interiors& interiors, int level, bool shadow) {
+    const Interiors* outer_interiors = media_interiors_;
+    const int outer_level = media_level_;
+    media_interiors_ = &interiors;
+    media_level_ = level;
+    c = through_media(media, ray, depth, c, shadow ? nullptr : &world_.lights(),
+                      world_.color_space(), *this);
+    media_interiors_ = outer_interiors;
+    media_level_ = outer_level;
+    return c;
+  }
+  // What a light's shadow ray meets of the atmosphere along `segment` over `length` (only
+  // for lights with media_attenuation; POV-Ray's ComputeShadowMedia).
+  void attenuate(const Light& light, const Ray& segment, double length, const Interiors& interiors,
+                 Color& colour) {
+    if (!light.media_attenuation || near_zero(colour)) return;
+    if (!world_.atmosphere().empty())
+      colour = through(world_.atmosphere(), segment, length, colour, interiors, 0, true);
+    if (world_.has_fog() && hollow(interiors)) colour = world_.fogged(segment, length, colour);
   }
 
   // `texture`: the texture to light (null: the leaf's own); a patterned one is the sum of its
@@ -127,7 +168,7 @@ private:
   Color diffuse_light(const Ray& ray, const Hit& hit, Vec3 n, const RGBFT& pigment,
                       const Finish& finish, double att, int level, const Interiors& interiors);
   void shadow(const Light& light, Vec3 point, int level, const Interiors& interiors, Color& colour);
-  void point_shadow(Vec3 from, Vec3 to, Interiors interiors, Color& colour);
+  void point_shadow(const Light& light, Vec3 from, Vec3 to, Interiors interiors, Color& colour);
   Color area_subset(const Light& light, Vec3 point, const Interiors& interiors,
                     const Color& incoming, int u1, int v1, int u2, int v2, int depth, Vec3 axis1,
                     Vec3 axis2, std::vector<Color>& grid, std::vector<char>& valid);
@@ -143,7 +184,22 @@ private:
   double adc_;
   double min_depth_, shadow_tolerance_, max_distance_;  // POV-Ray's, for the scene's size
   std::uint32_t dimension_ = kFirstRandomDimension;
+  // The viewing ray whose media are being integrated: the interiors its light_at shadow rays
+  // start in, and its trace level.
+  const Interiors* media_interiors_ = nullptr;
+  int media_level_ = 0;
 };
+
+// POV-Ray's TestShadow from a media sample: the light's colour, attenuated and shadowed.
+Color Tracer::light_at(const Light& light, Vec3 p) {
+  Vec3 l = light.position - p;
+  const double dist = length(l);
+  if (dist == 0) return Color(0);
+  Color colour = light.raw * light.attenuation(l / dist, dist);
+  if (near_zero(colour)) return Color(0);
+  shadow(light, p, media_level_, *media_interiors_, colour);
+  return near_zero(colour) ? Color(0) : colour;
+}
 
 double Tracer::relative_ior(const Interiors& in, std::uint32_t interior) const {
   auto ior_of = [&](std::uint32_t i) { return world_.ior(i); };
@@ -334,7 +390,8 @@ Color Tracer::shadow_filter(const TextureRecord& t, const Hit& h, Vec3 d, double
 
 // POV-Ray's TracePointLightShadowRay: from the lit point towards the light, every surface in
 // between multiplies the light by its transmitted colour; an opaque one ends it.
-void Tracer::point_shadow(Vec3 from, Vec3 to, Interiors interiors, Color& colour) {
+void Tracer::point_shadow(const Light& light, Vec3 from, Vec3 to, Interiors interiors,
+                          Color& colour) {
   Vec3 d = to - from;
   const double dist = length(d);
   if (dist == 0) return;
@@ -352,6 +409,8 @@ void Tracer::point_shadow(Vec3 from, Vec3 to, Interiors interiors, Color& colour
                        const InteriorRecord& in = world_.interior(interior);
                        Color f = shadow_filter(t, h, d, in.caustics);
                        if (interiors.contains(interior)) f *= in.fade(h.t - last, true);
+                       const double start = last;
+                       const Interiors before = interiors;
                        last = h.t;
                        // Entering or leaving the object, for the fading at its far side.
                        if (interiors.empty() || !interiors.remove(interior))
@@ -361,8 +420,17 @@ void Tracer::point_shadow(Vec3 from, Vec3 to, Interiors interiors, Color& colour
                          return true;  // POV-Ray goes on looking; the light stays black
                        }
                        colour *= f;
+                       // The media between the last surface and this one dim the light.
+                       if (world_.has_media()) {
+                         const Ray segment{from + d * start, d};
+                         if (hollow(before))
+                           colour = interior_media(segment, h.t - start, before, colour, 0, true);
+                         attenuate(light, segment, h.t - start, before, colour);
+                       }
                        return true;
                      });
+  if (world_.has_media() && dist - last > shadow_tolerance_ && hollow(interiors))
+    attenuate(light, Ray{from + d * last, d}, dist - last, interiors, colour);
 }
 
 void Tracer::shadow(const Light& light, Vec3 point, int level, const Interiors& interiors,
@@ -372,7 +440,7 @@ void Tracer::shadow(const Light& light, Vec3 point, int level, const Interiors& 
     return;
   }
   if (!light.area) {
-    point_shadow(point, light.position, interiors, colour);
+    point_shadow(light, point, light.position, interiors, colour);
     return;
   }
   Vec3 axis1 = light.axis1, axis2 = light.axis2;
@@ -420,7 +488,7 @@ Color Tracer::area_subset(const Light& light, Vec3 point, const Interiors& inter
       if (light.size2 > 1) offset = offset + axis2 * (jv / (light.size2 - 1) - 0.5);
     }
     Color c = incoming;
-    point_shadow(point, light.position + offset, interiors, c);
+    point_shadow(light, point, light.position + offset, interiors, c);
     grid[cell] = c;
     valid[cell] = 1;
     corner[i] = c;

@@ -96,6 +96,7 @@ struct World::Inherited {
   Transform texture_world;
   std::int64_t interior = -1;  // index into interiors_, -1: none yet
   const Interior* interior_spec = nullptr;
+  Transform interior_place;  // the frame interior_spec's media were given in
   bool hollow = false;
   std::uint8_t flags = kCastsShadow;
   bool invert = false;
@@ -166,6 +167,9 @@ World::World(const Scene& scene, int width, int height, MeshTracing tracing)
       own_noise_.insert("fog turbulence");
   }
   if (!fogs_.empty()) features.insert("fog");
+  for (const MediaSpec& m : scene.media) atmosphere_.emplace_back(m, Transform{});
+  for (const MediaRecord& m : atmosphere_) atmosphere_refs_.push_back(&m);
+  has_media_ = !atmosphere_.empty();
   if (scene.camera.aperture > 0) features.insert("depth_of_field");
   if (scene.camera.type == CameraSpec::Type::Orthographic) features.insert("orthographic");
   if (scene.camera.type != CameraSpec::Type::Orthographic &&
@@ -179,6 +183,8 @@ World::World(const Scene& scene, int width, int height, MeshTracing tracing)
     light.fade_distance = l.fade_distance;
     light.fade_power = l.fade_power;
     light.shadowless = l.shadowless;
+    light.media_interaction = l.media_interaction;
+    light.media_attenuation = l.media_attenuation;
     light.spotlight = l.spotlight;
     if (l.spotlight) {
       const Vec3 d = l.point_at - l.position;
@@ -386,6 +392,14 @@ World::World(const Scene& scene, int width, int height, MeshTracing tracing)
   for (const auto* list : {&primitives_, &unbounded_})
     for (const Primitive& p : *list) describe(p, describe);
   if (has_normals_) features.insert("normal_patterns");
+  if (has_media_) features.insert("media");
+  auto media_noise = [&](const std::vector<MediaRecord>& media) {
+    for (const MediaRecord& m : media)
+      for (const Pigment& d : m.spec.density)
+        if (const char* n = own_noise_in(d)) own_noise_.insert(n);
+  };
+  media_noise(atmosphere_);
+  for (const InteriorRecord& in : interiors_) media_noise(in.media);
   if (!own_noise_.empty()) features.insert("own_noise_patterns");
   if (scene.rand) features.insert("own_random_numbers");
   features_.assign(features.begin(), features.end());
@@ -484,7 +498,7 @@ std::uint32_t World::layer_for(const Texture& texture, const Transform& world_pi
   return static_cast<std::uint32_t>(textures_.size() - 1);
 }
 
-std::uint32_t World::interior_for(const Interior* interior, bool hollow) {
+std::uint32_t World::interior_for(const Interior* interior, bool hollow, const Transform& place) {
   if (interior) {
     auto it = interior_index_.find({interior, hollow});
     if (it != interior_index_.end()) return it->second;
@@ -497,6 +511,8 @@ std::uint32_t World::interior_for(const Interior* interior, bool hollow) {
     r.fade_distance = interior->fade_distance;
     r.fade_power = interior->fade_power;
     r.fade_colour = interior->fade_colour;
+    for (const MediaSpec& m : interior->media) r.media.emplace_back(m, place);
+    has_media_ = has_media_ || !r.media.empty();
   }
   interiors_.push_back(r);
   const auto index = static_cast<std::uint32_t>(interiors_.size() - 1);
@@ -779,10 +795,13 @@ World::Inherited World::inherit(const ObjectNode& o, const Transform& parent,
     in.texture_world = parent * o.texture->pigment.transform;
   }
   if (o.hollow) in.hollow = *o.hollow;
-  if (o.interior) in.interior_spec = &*o.interior;
+  if (o.interior) {
+    in.interior_spec = &*o.interior;
+    in.interior_place = parent;
+  }
   if (o.interior || o.hollow || in.interior < 0) {
     // Every object has an interior in POV-Ray.
-    in.interior = interior_for(in.interior_spec, in.hollow);
+    in.interior = interior_for(in.interior_spec, in.hollow, in.interior_place);
   }
   if (o.no_shadow) in.flags &= ~kCastsShadow;
   if (o.no_image) in.flags |= kNoImage;

@@ -9,6 +9,7 @@
 #include "adapters/builtin/geometry/embree_triangles.h"
 #include "adapters/builtin/geometry/shapes.h"
 #include "adapters/builtin/render/camera.h"
+#include "adapters/builtin/render/media.h"
 #include "adapters/builtin/render/patterns.h"
 #include "adapters/builtin/sdl/scene.h"
 
@@ -92,7 +93,8 @@ struct InteriorRecord {
   double caustics = 0;
   double fade_distance = 0, fade_power = 0;
   Color fade_colour{0};
-  bool hollow = false;  // fog is seen inside
+  bool hollow = false;  // fog and media are seen inside
+  std::vector<MediaRecord> media;
   // POV-Ray's attenuation of light that travelled `d` inside (1: no fading).
   Color fade(double d, bool shadow) const;
 };
@@ -111,6 +113,7 @@ struct Light {
   int size1 = 1, size2 = 1, adaptive = 100;
   bool jitter = false, circular = false, orient = false;
   bool area_illumination = false;  // each point of the area aims and attenuates its own light
+  bool media_interaction = true, media_attenuation = false;
   // POV-Ray's Attenuate_Light: spotlight cone (to_light is the unit vector from the lit point
   // to the light) times distance fading.
   double attenuation(Vec3 to_light, double d) const;
@@ -225,6 +228,10 @@ public:
   Color sky_raw(Vec3 d) const;
   // Classic model: `colour`, seen at `depth` along `ray`, through the scene's fogs.
   bool has_fog() const { return !fogs_.empty(); }
+  // Classic model: whether any media exist (in an interior or the atmosphere), and the
+  // atmosphere's media.
+  bool has_media() const { return has_media_; }
+  const std::vector<const MediaRecord*>& atmosphere() const { return atmosphere_refs_; }
   Color fogged(const Ray& ray, double depth, Color colour) const;
   bool has_sky_sphere() const { return sky_.has_value(); }
   Color linear(Color c) const;  // scene colour -> linear, as the path model reads it
@@ -276,7 +283,8 @@ private:
   bool leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p);
   std::uint32_t texture_for(const Texture& texture, const Transform& world_pigment);
   std::uint32_t layer_for(const Texture& texture, const Transform& world_pigment);
-  std::uint32_t interior_for(const Interior* interior, bool hollow);
+  // place: where the interior's media were given (its object's parent frame -> world).
+  std::uint32_t interior_for(const Interior* interior, bool hollow, const Transform& place);
   Material make_material(const RGBFT& pigment, const Finish& finish,
                          const InteriorRecord& in) const;
 
@@ -296,6 +304,9 @@ private:
   RGBFT background_raw_;
   std::optional<SkySphere> sky_;
   std::vector<FogSpec> fogs_;
+  std::vector<MediaRecord> atmosphere_;
+  std::vector<const MediaRecord*> atmosphere_refs_;
+  bool has_media_ = false;
   std::vector<Matrix34> sky_to_pattern_;
   double gamma_ = 1;
   bool gamma_correction_ = true;

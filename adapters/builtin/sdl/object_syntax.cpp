@@ -35,6 +35,8 @@ bool Parser::is_object_keyword(const Token& t) {
 void Parser::apply_transform(ObjectNode& o, const Transform& t) {
   o.transform = t * o.transform;
   if (o.texture) o.texture->transform_by(t, true);
+  if (o.interior)
+    for (MediaSpec& m : o.interior->media) m.transform_by(t);
 }
 
 void Parser::check_uv_shapes(const ObjectNode& o, bool inherited_uv) const {

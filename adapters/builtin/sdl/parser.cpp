@@ -876,6 +876,12 @@ Value Parser::declared_value(const Token& d, const Token& name) {
   } else if (t.is("interior")) {
     v.kind = Value::Kind::Interior;
     parse_interior(v.interior, next());
+  } else if (t.is("media")) {
+    v.kind = Value::Kind::Media;
+    parse_media(v.media, next());
+  } else if (t.is("density")) {
+    v.kind = Value::Kind::Density;
+    parse_density(v.pigment, next());
   } else if (t.is("camera")) {
     v.kind = Value::Kind::Camera;
     parse_camera(v.camera, next());

@@ -70,6 +70,8 @@ struct Value {
     Array,
     File,        // a #fopen handle for writing: what is written goes nowhere
     Function,    // function { }: compiled code (geometry/function.h)
+    Media,       // media { }
+    Density,     // density { }: a pattern read as a colour (in `pigment`)
     Unsupported  // declared with something outside the subset: an error where it is used
   };
   Kind kind = Kind::Numeric;
@@ -81,6 +83,7 @@ struct Value {
   Normal normal;
   Texture texture;
   Interior interior;
+  MediaSpec media;
   CameraSpec camera;
   Transform transform;
   std::shared_ptr<const MacroDef> macro;
@@ -331,6 +334,10 @@ private:
   // `texture { A } texture { B }`: B goes on top of A (and of A's own layers).
   void layer_texture(Texture& top, Texture below, const Token& at);
   void parse_interior(Interior& interior, const Token& keyword);
+  // Media (media_syntax.cpp): media { }, and a density { } (a pigment whose map is a
+  // density_map of densities).
+  void parse_media(MediaSpec& media, const Token& keyword);
+  void parse_density(Pigment& density, const Token& keyword);
   void parse_color_map(std::vector<ColorMapEntry>& map, const Token& keyword);
   void parse_image_map(Pigment& p, const Token& keyword);
   Pigment parse_checker_entry(const Token& at);
@@ -375,6 +382,7 @@ private:
   std::filesystem::path scene_directory_;
   std::vector<std::filesystem::path> files_read_;
   double version_ = 3.7;
+  bool in_density_ = false;  // reading a density { }: its map is a density_map
   bool version_given_ = false;
   Texture default_texture_;
   bool plain_normal_ = false;        // reading #default's normal, which needs no pattern

@@ -59,6 +59,10 @@ inline const char* kind_name(Value::Kind k) {
       return "a file handle";
     case Value::Kind::Function:
       return "a function";
+    case Value::Kind::Media:
+      return "a media";
+    case Value::Kind::Density:
+      return "a density";
     case Value::Kind::Unsupported:
       return "a declaration outside the subset";
   }
@@ -339,7 +343,24 @@ inline constexpr const char* kSubsetKeywords[] = {"adaptive",
                                                   "internal",
                                                   "pattern",
                                                   "sum",
-                                                  "prod"};
+                                                  "prod",
+                                                  "media",
+                                                  "absorption",
+                                                  "scattering",
+                                                  "eccentricity",
+                                                  "extinction",
+                                                  "density",
+                                                  "density_map",
+                                                  "method",
+                                                  "intervals",
+                                                  "samples",
+                                                  "confidence",
+                                                  "variance",
+                                                  "ratio",
+                                                  "aa_threshold",
+                                                  "aa_level",
+                                                  "media_interaction",
+                                                  "media_attenuation"};
 
 // A triangle whose corners are (nearly) in a line has no area: POV-Ray drops it.
 bool degenerate(Vec3 a, Vec3 b, Vec3 c);

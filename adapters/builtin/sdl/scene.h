@@ -241,6 +241,26 @@ void Texture::for_each_entry(F&& f) const {
   for (const TextureMapEntry& e : map) f(e.texture);
 }
 
+// A `media { }`: POV-Ray 3.7's participating media, in an object's interior or the whole
+// scene (the atmosphere). Its coefficients are per unit length, each times the density at the
+// point: the product of its `density { }` patterns' colours (1 without any).
+struct MediaSpec {
+  Color absorption{0}, emission{0}, scattering{0};
+  // 1 isotropic, 2 Mie hazy, 3 Mie murky, 4 Rayleigh, 5 Henyey-Greenstein (eccentricity).
+  int scattering_type = 1;
+  double eccentricity = 0;
+  double extinction = 1;  // how much scattering also dims the light that passes
+  std::vector<Pigment> density;
+  // How the media is sampled along a ray (POV-Ray's defaults since 3.5).
+  int method = 3, intervals = 1, min_samples = 10, max_samples = 10;
+  double confidence = 0.9, variance = 1.0 / 128, ratio = 0.9, jitter = 0;
+  double aa_threshold = 0.1;
+  int aa_level = 3;
+  void transform_by(const Transform& t) {
+    for (Pigment& d : density) d.transform = t * d.transform;
+  }
+};
+
 struct Interior {
   double ior = 1;
   double caustics = 0;  // POV-Ray's faked caustics in shadows of transparent objects
@@ -248,6 +268,7 @@ struct Interior {
   // (1 + (d / fade_distance)^fade_power); off unless fade_distance != 0.
   double fade_distance = 0, fade_power = 0;
   Color fade_colour{0};
+  std::vector<MediaSpec> media;  // seen only along rays inside hollow objects (POV-Ray's rule)
 };
 
 // Triangles of a mesh or mesh2, shared by every instance of a declared mesh.
@@ -395,6 +416,8 @@ struct LightSpec {
   // area_illumination), instead of the light's centre doing it for all.
   bool area_illumination = false;
   SourceLocation area_illumination_at;
+  bool media_interaction = true;   // lights the scattering media
+  bool media_attenuation = false;  // dimmed by the atmosphere's media and fog on its way
 };
 
 struct SkySphere {
@@ -434,7 +457,8 @@ struct Scene {
   RGBFT background;
   std::optional<SkySphere> sky_sphere;
   std::vector<FogSpec> fogs;
-  Texture default_texture;  // #default, for objects that have no texture
+  std::vector<MediaSpec> media;  // the atmosphere: seen outside objects and in hollow ones
+  Texture default_texture;       // #default, for objects that have no texture
   GlobalSettings globals;
   double version = 3.7;                 // the #version in force at the end of the scene
   bool version_given = false;           // whether the scene said #version at all

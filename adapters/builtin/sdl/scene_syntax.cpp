@@ -65,6 +65,10 @@ void Parser::parse_scene_item(const Token& t) {
     parse_sky_sphere(t);
   } else if (t.is("fog")) {
     parse_fog(t);
+  } else if (t.is("media")) {
+    MediaSpec m;
+    parse_media(m, t);
+    scene_.media.push_back(std::move(m));
   } else if (t.is("default")) {
     default_directive(t);  // POV-Ray still reads the old `default { }` without '#'
 
@@ -361,6 +365,9 @@ ObjectNode Parser::parse_light_node(const Token& keyword) {
       l.fade_power = parse_float();
     } else if (t.is("shadowless")) {
       l.shadowless = true;
+    } else if (t.is("media_interaction") || t.is("media_attenuation")) {
+      const bool on = starts_expression(peek()) ? parse_float() > 0 : true;
+      (t.is("media_interaction") ? l.media_interaction : l.media_attenuation) = on;
     } else if (t.is("spotlight")) {
       l.spotlight = true;
     } else if (t.is("point_at") || t.is("radius") || t.is("falloff") || t.is("tightness")) {

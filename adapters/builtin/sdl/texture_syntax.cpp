@@ -330,7 +330,8 @@ void Parser::parse_pigment_items(Pigment& p, const Token& keyword, const char* c
                           std::string(outside_subset()));
       return;
     }
-    if (const Value* v = find_of_kind(t, Value::Kind::Pigment); v && first) {
+    const Value::Kind kind = in_density_ ? Value::Kind::Density : Value::Kind::Pigment;
+    if (const Value* v = find_of_kind(t, kind); v && first) {
       next();
       p = v->pigment;
     } else if (t.is("checker") || t.is("brick") || t.is("hexagon")) {
@@ -348,9 +349,9 @@ void Parser::parse_pigment_items(Pigment& p, const Token& keyword, const char* c
       }
       parse_color_map(p.color_map, next());
       p.pigment_map.clear();
-    } else if (t.is("pigment_map")) {
+    } else if (t.is(in_density_ ? "density_map" : "pigment_map")) {
       if (!valued(p))
-        fail(t, "'pigment_map' needs a pattern before it (gradient, bozo, marble, ...)");
+        fail(t, "'" + t.text + "' needs a pattern before it (gradient, bozo, marble, ...)");
       parse_pigment_map(p, next());
     } else if (t.is("image_map")) {
       Pigment c;
@@ -371,7 +372,7 @@ void Parser::parse_pigment_items(Pigment& p, const Token& keyword, const char* c
       p = solid({c.c[0], c.c[1], c.c[2]}, c.c[3], c.c[4]);
       p.transform = keep;
     } else {
-      unexpected(next(), "in 'pigment'");
+      unexpected(next(), in_density_ ? "in 'density'" : "in 'pigment'");
     }
     first = false;
   }
@@ -892,6 +893,10 @@ void Parser::parse_interior(Interior& in, const Token& keyword) {
       in.fade_power = parse_float();
     } else if (t.is("fade_color") || t.is("fade_colour")) {
       in.fade_colour = parse_color();
+    } else if (t.is("media")) {
+      MediaSpec m;
+      parse_media(m, t);
+      in.media.push_back(std::move(m));
     } else {
       unexpected(t, "in 'interior'");
     }
