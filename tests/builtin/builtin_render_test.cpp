@@ -601,9 +601,10 @@ TEST(BuiltinClassic, PovRaysTermsAtThePixelCentre) {
   EXPECT_EQ(t.encoding, Encoding::Linear);
 }
 
-// Constant media in a hollow box seen head on: POV-Ray's method 3 is exact for them, the
-// background through exp(-a L) plus the emission e (1 - exp(-a L)) / a over the length L = 2
-// inside. The same media in an object that is not hollow are not seen (POV-Ray's rule).
+// Constant media in a hollow box seen head on, by POV-Ray 3.7.0's method 3 (10 samples: 6
+// sub-intervals): the background through exp(-a L) over the length L = 2 inside, plus the
+// emission e L / 6 of each sub-intervals dimmed by the optical depth a L j / 6 of the j before
+// it. The same media in an object that is not hollow are not seen (POV-Ray's rule).
 TEST(BuiltinClassic, ConstantMediaAreExactAndNeedHollowObjects) {
   const char* scene = R"(
     #version 3.7;
@@ -625,8 +626,9 @@ TEST(BuiltinClassic, ConstantMediaAreExactAndNeedHollowObjects) {
   const double bg[3] = {0.2, 0.4, 0.6}, e[3] = {0.3, 0.2, 0.1}, a[3] = {0.5, 1, 2};
   const double got[3] = {seen.r, seen.g, seen.b};
   for (int i = 0; i < 3; ++i) {
-    const double through = std::exp(-a[i] * 2);
-    EXPECT_NEAR(got[i], bg[i] * through + e[i] * (1 - through) / a[i], 1e-6) << i;
+    double emitted = 0;
+    for (int j = 0; j < 6; ++j) emitted += e[i] * 2 / 6 * std::exp(-a[i] * 2 * j / 6);
+    EXPECT_NEAR(got[i], bg[i] * std::exp(-a[i] * 2) + emitted, 1e-6) << i;
   }
   const Color unseen = centre("media_solid.pov", "");
   EXPECT_NEAR(unseen.r, 0.2, 1e-6);

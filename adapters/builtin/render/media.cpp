@@ -120,7 +120,8 @@ public:
               const std::vector<LitLight>& lit, bool shadow, const ColorSpace& space,
               MediaTracer& tracer)
       : media_(media), ray_(ray), lit_(lit), shadow_(shadow), space_(space), tracer_(tracer) {
-    for (const MediaRecord* m : media) use_scattering_ = use_scattering_ || !m->spec.scattering.is_black();
+    for (const MediaRecord* m : media)
+      use_scattering_ = use_scattering_ || !m->spec.scattering.is_black();
   }
 
   // One sample at fraction d of interval `in` (POV-Ray's ComputeOneMediaSample): the light
@@ -177,7 +178,7 @@ public:
         const Color mean = in.te * n;
         const Color va = (in.te2 * n - mean * mean) * n;
         const double thr = lead.sample_threshold[static_cast<std::size_t>(in.samples - 1)];
-        return std::abs(va.r) < thr && std::abs(va.g) < thr && std::abs(va.b) < thr;
+        return va.r < thr && va.g < thr && va.b < thr;
       };
       if (in.samples >= lead.spec.max_samples) continue;
       while (!variance_small()) {
@@ -187,34 +188,27 @@ public:
     }
   }
 
-  // POV-Ray's ComputeMediaAdaptiveSampling (method 3): (min + 1) / 2 sub-intervals, each
-  // subdivided while its ends differ by more than aa_threshold, down to aa_level; emission
-  // attenuated in order along the interval.
+  // POV-Ray 3.7.0's ComputeMediaAdaptiveSampling (method 3): min / 2 + 1 (at least 2)
+  // sub-intervals of 1 / (that + 1) of the interval from its start, each subdivided while its
+  // ends differ by more than aa_threshold, down to aa_level; emission attenuated in order by
+  // the optical depth before it. (The interval's last share is not sampled: POV-Ray's.)
   void adaptive(std::vector<Interval>& intervals, const MediaRecord& lead, double threshold) {
-    const int count = std::max(1, (lead.spec.min_samples + 1) / 2);
-    const double dd = 1.0 / count, jitter = lead.spec.jitter;
+    const int count = std::max(2, lead.spec.min_samples / 2 + 1);
+    const double dd = 1.0 / (count + 1), jitter = lead.spec.jitter, n = 1.0 / count;
     for (Interval& in : intervals) {
       Color c0, od0, c1, od1, result, od_result;
-      sample(in, dd * jitter * (tracer_.random() - 0.5), c0, od0, true);
-      in.te = in.od = Color(0);
       double d0 = 0;
+      sample(in, d0 + dd * jitter * (tracer_.random() - 0.5), c0, od0, true);
+      in.te = in.od = Color(0);
       for (int j = 1; j <= count; ++j) {
-        const double d1 = d0 + dd;
-        sample(in, d1 + dd * jitter * (tracer_.random() - 0.5), c1, od1, true);
-        recurse(in, d0, d1, result, c0, c1, od_result, od0, od1, lead.spec.aa_level - 1, jitter,
-                threshold);
-        result *= exp_of(in.od * -dd);
-        auto self = [&](double& r, double od) {
-          if (od != 0) r *= (1 - std::exp(-od * dd)) / (od * dd);
-        };
-        self(result.r, od_result.r);
-        self(result.g, od_result.g);
-        self(result.b, od_result.b);
-        in.te += result;
+        d0 += dd;
+        sample(in, d0 + dd * jitter * (tracer_.random() - 0.5), c1, od1, true);
+        recurse(in, d0 - dd, d0, result, c0, c1, od_result, od0, od1, lead.spec.aa_level - 1,
+                jitter, threshold);
+        in.te += result * exp_of(in.od * -n);
         in.od += od_result;
         c0 = c1;
         od0 = od1;
-        d0 = d1;
       }
       in.samples = count;
     }
@@ -223,8 +217,7 @@ public:
 private:
   // POV-Ray's ComputeOneMediaSampleRecursive, with its weights of the ends and middle.
   void recurse(Interval& in, double d1, double d3, Color& result, Color c1, Color c3,
-               Color& od_result, Color od1, Color od3, int depth, double jitter,
-               double threshold) {
+               Color& od_result, Color od1, Color od3, int depth, double jitter, double threshold) {
     const double d2 = 0.5 * (d1 + d3);
     Color c2, od2, r2, o2;
     sample(in, d2 + jitter * (d3 - d1) * (tracer_.random() - 0.5), c2, od2, true);
@@ -378,7 +371,8 @@ MediaRecord::MediaRecord(const MediaSpec& s, const Transform& place) : spec(s) {
     double t = chi_square_inverse(most - 1, spec.confidence);
     t = t > 0 ? spec.variance / t : spec.variance * kEpsilon;
     for (int i = 0; i < most; ++i)
-      sample_threshold[static_cast<std::size_t>(i)] = t * chi_square_inverse(i + 1, spec.confidence);
+      sample_threshold[static_cast<std::size_t>(i)] =
+          t * chi_square_inverse(i + 1, spec.confidence);
   }
 }
 

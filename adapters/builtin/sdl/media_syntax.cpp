@@ -75,8 +75,9 @@ void Parser::parse_media(MediaSpec& m, const Token& keyword) {
       expect_symbol("{", t);
       const double type = parse_float();
       if (type != 1 && type != 2 && type != 3 && type != 4 && type != kScatteringTypes)
-        fail(at, "the scattering type must be 1 (isotropic), 2 (Mie hazy), 3 (Mie murky), 4 "
-                 "(Rayleigh) or 5 (Henyey-Greenstein)");
+        fail(at,
+             "the scattering type must be 1 (isotropic), 2 (Mie hazy), 3 (Mie murky), 4 "
+             "(Rayleigh) or 5 (Henyey-Greenstein)");
       m.scattering_type = static_cast<int>(type);
       skip_comma();
       m.scattering = parse_color();
