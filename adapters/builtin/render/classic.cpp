@@ -155,7 +155,8 @@ private:
     if (!light.media_attenuation || near_zero(colour)) return;
     if (!world_.atmosphere().empty())
       colour = through(world_.atmosphere(), segment, length, colour, interiors, 0, true);
-    if (world_.has_fog() && hollow(interiors)) colour = world_.fogged(segment, length, colour);
+    if (world_.has_fog() && hollow(interiors))
+      colour = world_.fogged(segment, length, colour, true);
   }
 
   // `texture`: the texture to light (null: the leaf's own); a patterned one is the sum of its
@@ -398,6 +399,8 @@ void Tracer::point_shadow(const Light& light, Vec3 from, Vec3 to, Interiors inte
   d = d / dist;
   const Ray ray{from, d};
   double last = 0;  // where the previous surface was: fading counts from there
+  // Whether media or (for a light with media_attenuation) fogs dim the light on its way.
+  const bool dimmed = world_.has_media() || (light.media_attenuation && world_.has_fog());
   world_.shadow_hits(ray, shadow_tolerance_, dist - shadow_tolerance_, shadow_tolerance_,
                      [&](const Hit& h) {
                        const TextureRecord& t = world_.texture(*h.primitive);
@@ -421,7 +424,7 @@ void Tracer::point_shadow(const Light& light, Vec3 from, Vec3 to, Interiors inte
                        }
                        colour *= f;
                        // The media between the last surface and this one dim the light.
-                       if (world_.has_media()) {
+                       if (dimmed) {
                          const Ray segment{from + d * start, d};
                          if (hollow(before))
                            colour = interior_media(segment, h.t - start, before, colour, 0, true);
@@ -429,7 +432,7 @@ void Tracer::point_shadow(const Light& light, Vec3 from, Vec3 to, Interiors inte
                        }
                        return true;
                      });
-  if (world_.has_media() && dist - last > shadow_tolerance_ && hollow(interiors))
+  if (dimmed && dist - last > shadow_tolerance_ && hollow(interiors))
     attenuate(light, Ray{from + d * last, d}, dist - last, interiors, colour);
 }
 

@@ -1201,7 +1201,7 @@ Color World::visibility(Vec3 from, Vec3 to, bool refractors_block) const {
 // transmit, tinted by its filter) and adds its colour for the rest. Ground fog's density is 1
 // below fog_offset and 1 / (1 + h^2) at h fog_alts above it, integrated along the segment;
 // turbulence thins a fog by up to turb_depth, less with distance.
-Color World::fogged(const Ray& ray, double depth, Color colour) const {
+Color World::fogged(const Ray& ray, double depth, Color colour, bool shadow) const {
   Color through(1), added(0);
   for (const FogSpec& f : fogs_) {
     double width = depth, density = 1;
@@ -1228,7 +1228,7 @@ Color World::fogged(const Ray& ray, double depth, Color colour) const {
     }
     const double att = std::max(std::exp(-width * density / f.distance), f.colour.transmit);
     through *= (Color(1 - f.colour.filter) + f.colour.rgb * f.colour.filter) * att;
-    added += f.colour.rgb * (1 - att);
+    if (!shadow) added += f.colour.rgb * (1 - att);
   }
   return added + through * colour;
 }

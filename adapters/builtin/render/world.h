@@ -226,13 +226,14 @@ public:
   Color escape_radiance(Vec3 d) const;
   // What a ray escaping in direction d sees in the classic model (sky_sphere over background).
   Color sky_raw(Vec3 d) const;
-  // Classic model: `colour`, seen at `depth` along `ray`, through the scene's fogs.
+  // Classic model: `colour`, seen at `depth` along `ray`, through the scene's fogs (a shadow
+  // ray's light only dimmed by them).
   bool has_fog() const { return !fogs_.empty(); }
   // Classic model: whether any media exist (in an interior or the atmosphere), and the
   // atmosphere's media.
   bool has_media() const { return has_media_; }
   const std::vector<const MediaRecord*>& atmosphere() const { return atmosphere_refs_; }
-  Color fogged(const Ray& ray, double depth, Color colour) const;
+  Color fogged(const Ray& ray, double depth, Color colour, bool shadow = false) const;
   bool has_sky_sphere() const { return sky_.has_value(); }
   Color linear(Color c) const;  // scene colour -> linear, as the path model reads it
 
