@@ -830,8 +830,8 @@ TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
        {"sphere { 0, 1 normal { bumps bump_map { } } }",
         "rainbow { }",
         "parametric { }",
-        "sphere { 0, 1 interior { media { } } }",
-        "sphere { 0, 1 interior { media { } } scale 2 }",
+        "sphere { 0, 1 interior { media { collect off } } }",
+        "media { density { density_file df3 \"x.df3\" } }",
         "sphere { 0, 1 finish { irid { 0.3 } } }",
         "sphere { 0, 1 pigment { cells } }",
         "sphere { 0, 1 pigment { gradient y warp { repeat x } } }",
@@ -1048,7 +1048,7 @@ TEST(BuiltinParser, MediaErrorsNameTheKeyword) {
             "scene.pov:1:22: the scattering type must be 1 (isotropic), 2 (Mie hazy), 3 (Mie "
             "murky), 4 (Rayleigh) or 5 (Henyey-Greenstein)");
   EXPECT_EQ(parse_error("media { scattering { 1, rgb 1 eccentricity 0.5 } }"),
-            "scene.pov:1:32: 'eccentricity' needs scattering type 5 (Henyey-Greenstein)");
+            "scene.pov:1:31: 'eccentricity' needs scattering type 5 (Henyey-Greenstein)");
   EXPECT_EQ(parse_error("media { aa_threshold 0 }"),
             "scene.pov:1:22: 'aa_threshold' in media must be greater than 0");
   EXPECT_EQ(parse_error("media { confidence 1 }"),

@@ -24,6 +24,7 @@ constexpr double kMaxRmse = 1.0;            // in 8-bit steps: 1/255
 constexpr double kMaxOverFraction = 0.005;  // of pixels off by more than 4/255
 constexpr double kUvMaxRmse = 2.0;          // UvMappingMatchesPovray: measured 1.078/255 (one
                                             // pixel on a checker edge)
+constexpr double kMediaMaxRmse = 0.5;       // MediaMatchPovray: measured 0.000/255
 constexpr double kPatternsMaxRmse = 1.0;    // PatternsAndTextureMapsMatchPovray: measured 0.000/255
                                             // (the same image)
 
@@ -622,6 +623,10 @@ const Example kExamples[] = {
      "measured 0.121: a quartic with a radial normal (POV-Ray's slope estimate)"},
     {"incdemo/circletext.pov", 5.0,
      "measured 4.066: text placed by max_extent; the edges of small flattened glyphs"},
+    {"interior/media/media1.pov", 1.0,
+     "measured 0.000: spotlights through scattering media, dimmed on their way, exact"},
+    {"interior/media/hollow1.pov", 1.0,
+     "measured 0.000: fog inside a hollow sphere, a light dimmed by it (media_attenuation)"},
     {"objects/isosurfaces.pov", 8.0,
      "measured 6.371: twelve isosurfaces, exact but the one displaced by f_noise3d (our own "
      "noise)"},
@@ -751,6 +756,44 @@ mesh { triangle { <-0.6, -1.6, -0.5>, <0.6, -1.6, -0.5>, <0, -0.6, -0.5> uv_vect
   std::printf("uv_mapping against povray: RMSE %.3f/255, %.3f%% of pixels over 4/255\n", c.rmse,
               100 * c.over);
   EXPECT_LE(c.rmse, kUvMaxRmse);
+}
+
+// Participating media in the classic model, by POV-Ray 3.7.0's integration (no jitter, so
+// both sides sample the same points): a Henyey-Greenstein atmosphere lit by a spotlight
+// (its lit interval), with a sphere's shadow in the beam and the beam dimmed on its way
+// (media_attenuation), a fill light that lights no media, seen through a hollow glass sphere;
+// two media in one sphere, emitting, absorbing and Rayleigh-scattering, their densities a
+// colour_map and a density_map, seen directly, reflected in a floor and refracted by glass.
+// Measured RMSE 0.000/255 for both (the same image).
+TEST_F(Agreement, MediaMatchPovray) {
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
+  write("beam.pov", R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 2, -8> look_at <0, 1, 0> angle 50 }
+media { scattering { 5, rgb <0.04, 0.05, 0.06> eccentricity 0.4 } absorption 0.01 intervals 2 samples 3 }
+light_source { <0, 6, 0> rgb <1.5, 1.4, 1.2> spotlight point_at <0, 0, 0> radius 15 falloff 22 tightness 2 media_attenuation on }
+light_source { <-5, 5, -5> rgb 0.3 media_interaction off }
+box { <-6, -0.01, -9>, <6, 8, 6> pigment { rgb 0.8 } finish { ambient 0.1 diffuse 0.6 } hollow }
+sphere { <0, 2, 0>, 0.7 pigment { rgb <1, 0.3, 0.2> } finish { phong 0.5 } }
+sphere { <2, 1, -1>, 0.8 pigment { rgbf <0.9, 1, 0.9, 0.8> } interior { ior 1.3 } hollow })");
+  write("media.pov", R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 1, -6> look_at <0, 0.5, 0> angle 45 }
+background { rgb <0.1, 0.15, 0.3> }
+light_source { <4, 6, -5> rgb 1 }
+plane { y, -1 pigment { checker rgb 0.9 rgb 0.3 } finish { reflection 0.3 } }
+sphere { 0, 1 pigment { rgbt 1 } finish { ambient 0 diffuse 0 } hollow
+  interior { media { emission <0.6, 0.3, 0.1> absorption <0.2, 0.5, 1> density { spherical color_map { [0 rgb 0] [0.5 rgb <1, 0.6, 0.3>] [1 rgb 1] } } }
+             media { scattering { 4, rgb 0.3 } density { gradient y density_map { [0.3 rgb 0] [0.7 boxed scale 0.5 ] } } } }
+  translate <-1, 0.2, 0> }
+sphere { <1.2, 0.3, 0.5>, 0.8 pigment { rgbf <1, 1, 1, 0.9> } finish { reflection 0.1 } interior { ior 1.4 } })");
+  for (const char* name : {"beam", "media"}) {
+    const Comparison c = side_by_side(name, kWidth, kHeight);
+    ASSERT_TRUE(c.ok) << c.error;
+    std::printf("%s against povray: RMSE %.3f/255, %.3f%% of pixels over 4/255\n", name, c.rmse,
+                100 * c.over);
+    EXPECT_LE(c.rmse, kMediaMaxRmse) << name;
+  }
 }
 
 // POV-Ray's closed-form patterns are exact: each one, seen flat on a plane through a

@@ -413,7 +413,8 @@ void Tracer::point_shadow(const Light& light, Vec3 from, Vec3 to, Interiors inte
                        Color f = shadow_filter(t, h, d, in.caustics);
                        if (interiors.contains(interior)) f *= in.fade(h.t - last, true);
                        const double start = last;
-                       const Interiors before = interiors;
+                       Interiors before;  // the interiors of the stretch up to this surface
+                       if (dimmed) before = interiors;
                        last = h.t;
                        // Entering or leaving the object, for the fading at its far side.
                        if (interiors.empty() || !interiors.remove(interior))

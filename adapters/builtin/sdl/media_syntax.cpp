@@ -73,9 +73,10 @@ void Parser::parse_media(MediaSpec& m, const Token& keyword) {
       m.emission = parse_color();
     } else if (t.is("scattering")) {
       expect_symbol("{", t);
+      const Token type_at = peek();
       const double type = parse_float();
       if (type != 1 && type != 2 && type != 3 && type != 4 && type != kScatteringTypes)
-        fail(at,
+        fail(type_at,
              "the scattering type must be 1 (isotropic), 2 (Mie hazy), 3 (Mie murky), 4 "
              "(Rayleigh) or 5 (Henyey-Greenstein)");
       m.scattering_type = static_cast<int>(type);
