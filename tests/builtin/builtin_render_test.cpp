@@ -404,6 +404,23 @@ TEST(BuiltinEngine, NotesWhatItDoesNotUse) {
   EXPECT_NE(std::find(f.begin(), f.end(), "depth_of_field"), f.end());
 }
 
+// The path model renders no media: a scene with them renders without them, with a note that
+// names them (the classic model renders them); the report lists the feature.
+TEST(BuiltinEngine, PathModelNotesMedia) {
+  const auto scene =
+      write_scene("media_path.pov",
+                  "media { scattering { 1, rgb 0.1 } }\nlight_source { <0, 5, 0>, rgb 1 }\n"
+                  "sphere { 0, 1 hollow interior { media { emission 1 } } }\n");
+  BuiltinEngine e;
+  e.prepare(job_for(scene, 4, 4, 1));
+  const auto notes = e.notes();
+  EXPECT_TRUE(std::any_of(notes.begin(), notes.end(), [](const std::string& n) {
+    return n.find("path model does not model media") != std::string::npos;
+  }));
+  const auto f = e.features();
+  EXPECT_NE(std::find(f.begin(), f.end(), "media"), f.end());
+}
+
 // What POV-Ray draws from its own random tables (noise patterns on surfaces and in the sky,
 // their turbulence, rand())
 // the engine draws from its own: a scene that uses them gets a note and a report feature
