@@ -407,18 +407,19 @@ TEST(BuiltinEngine, NotesWhatItDoesNotUse) {
 // The path model renders no media: a scene with them renders without them, with a note that
 // names them (the classic model renders them); the report lists the feature.
 TEST(BuiltinEngine, PathModelNotesMedia) {
-  const auto scene =
-      write_scene("media_path.pov",
-                  "media { scattering { 1, rgb 0.1 } }\nlight_source { <0, 5, 0>, rgb 1 }\n"
-                  "sphere { 0, 1 hollow interior { media { emission 1 } } }\n");
   BuiltinEngine e;
-  e.prepare(job_for(scene, 4, 4, 1));
-  const auto notes = e.notes();
-  EXPECT_TRUE(std::any_of(notes.begin(), notes.end(), [](const std::string& n) {
-    return n.find("path model does not model media") != std::string::npos;
-  }));
-  const auto f = e.features();
+  e.prepare(job_for(write_scene("media_path.pov",
+                                "media { scattering { 1, rgb 0.1 } }\n"
+                                "sphere { 0, 1 hollow interior { media { emission 1 } } }\n"),
+                    4, 4, 1));
+  const std::vector<std::string> f = e.features();
   EXPECT_NE(std::find(f.begin(), f.end(), "media"), f.end());
+  const std::vector<std::string> notes = e.notes();
+  EXPECT_EQ(std::count_if(notes.begin(), notes.end(),
+                          [](const std::string& n) {
+                            return n.find("path model does not model media") != std::string::npos;
+                          }),
+            1);
 }
 
 // What POV-Ray draws from its own random tables (noise patterns on surfaces and in the sky,
