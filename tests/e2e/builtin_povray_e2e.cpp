@@ -20,13 +20,14 @@ using namespace e2e;
 namespace {
 
 constexpr int kWidth = 128, kHeight = 96;
-constexpr double kMaxRmse = 1.0;            // in 8-bit steps: 1/255
-constexpr double kMaxOverFraction = 0.005;  // of pixels off by more than 4/255
-constexpr double kUvMaxRmse = 2.0;          // UvMappingMatchesPovray: measured 1.078/255 (one
-                                            // pixel on a checker edge)
-constexpr double kMediaMaxRmse = 0.5;       // MediaMatchPovray: measured 0.000/255
-constexpr double kPatternsMaxRmse = 1.0;    // PatternsAndTextureMapsMatchPovray: measured 0.000/255
-                                            // (the same image)
+constexpr double kMaxRmse = 1.0;             // in 8-bit steps: 1/255
+constexpr double kMaxOverFraction = 0.005;   // of pixels off by more than 4/255
+constexpr double kUvMaxRmse = 2.0;           // UvMappingMatchesPovray: measured 1.078/255 (one
+                                             // pixel on a checker edge)
+constexpr double kMediaMaxRmse = 0.5;        // MediaMatchPovray: measured 0.000/255
+constexpr double kRandomMediaMaxRmse = 3.0;  // and with method 1: measured 1.493/255
+constexpr double kPatternsMaxRmse = 1.0;  // PatternsAndTextureMapsMatchPovray: measured 0.000/255
+                                          // (the same image)
 
 struct Scene {
   const char* name;
@@ -794,6 +795,23 @@ sphere { <1.2, 0.3, 0.5>, 0.8 pigment { rgbf <1, 1, 1, 0.9> } finish { reflectio
                 100 * c.over);
     EXPECT_LE(c.rmse, kMediaMaxRmse) << name;
   }
+  // The beam sampled at random (method 1: 5 intervals of 3 samples), which both sides draw
+  // from their own random numbers: they agree in the mean, measured RMSE 1.49/255.
+  std::string text = R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 2, -8> look_at <0, 1, 0> angle 50 }
+media { scattering { 5, rgb <0.04, 0.05, 0.06> eccentricity 0.4 } absorption 0.01 intervals 2 samples 3 }
+light_source { <0, 6, 0> rgb <1.5, 1.4, 1.2> spotlight point_at <0, 0, 0> radius 15 falloff 22 tightness 2 media_attenuation on }
+light_source { <-5, 5, -5> rgb 0.3 media_interaction off }
+box { <-6, -0.01, -9>, <6, 8, 6> pigment { rgb 0.8 } finish { ambient 0.1 diffuse 0.6 } hollow }
+sphere { <0, 2, 0>, 0.7 pigment { rgb <1, 0.3, 0.2> } finish { phong 0.5 } }
+sphere { <2, 1, -1>, 0.8 pigment { rgbf <0.9, 1, 0.9, 0.8> } interior { ior 1.3 } hollow })";
+  text.replace(text.find("intervals 2 samples 3"), 21, "intervals 5 samples 3 method 1");
+  write("random.pov", text);
+  const Comparison c = side_by_side("random", kWidth, kHeight);
+  ASSERT_TRUE(c.ok) << c.error;
+  std::printf("random against povray: RMSE %.3f/255\n", c.rmse);
+  EXPECT_LE(c.rmse, kRandomMediaMaxRmse);
 }
 
 // POV-Ray's closed-form patterns are exact: each one, seen flat on a plane through a
