@@ -759,6 +759,17 @@ mesh { triangle { <-0.6, -1.6, -0.5>, <0.6, -1.6, -0.5>, <0, -0.6, -0.5> uv_vect
   EXPECT_LE(c.rmse, kUvMaxRmse);
 }
 
+// A spotlit Henyey-Greenstein atmosphere (MediaMatchPovray).
+const char* const kMediaBeam = R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 2, -8> look_at <0, 1, 0> angle 50 }
+media { scattering { 5, rgb <0.04, 0.05, 0.06> eccentricity 0.4 } absorption 0.01 intervals 2 samples 3 }
+light_source { <0, 6, 0> rgb <1.5, 1.4, 1.2> spotlight point_at <0, 0, 0> radius 15 falloff 22 tightness 2 media_attenuation on }
+light_source { <-5, 5, -5> rgb 0.3 media_interaction off }
+box { <-6, -0.01, -9>, <6, 8, 6> pigment { rgb 0.8 } finish { ambient 0.1 diffuse 0.6 } hollow }
+sphere { <0, 2, 0>, 0.7 pigment { rgb <1, 0.3, 0.2> } finish { phong 0.5 } }
+sphere { <2, 1, -1>, 0.8 pigment { rgbf <0.9, 1, 0.9, 0.8> } interior { ior 1.3 } hollow })";
+
 // Participating media in the classic model, by POV-Ray 3.7.0's integration (no jitter, so
 // both sides sample the same points): a Henyey-Greenstein atmosphere lit by a spotlight
 // (its lit interval), with a sphere's shadow in the beam and the beam dimmed on its way
@@ -768,15 +779,8 @@ mesh { triangle { <-0.6, -1.6, -0.5>, <0.6, -1.6, -0.5>, <0, -0.6, -0.5> uv_vect
 // Measured RMSE 0.000/255 for both (the same image).
 TEST_F(Agreement, MediaMatchPovray) {
   if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
-  write("beam.pov", R"(#version 3.7;
-global_settings { assumed_gamma 1.0 }
-camera { location <0, 2, -8> look_at <0, 1, 0> angle 50 }
-media { scattering { 5, rgb <0.04, 0.05, 0.06> eccentricity 0.4 } absorption 0.01 intervals 2 samples 3 }
-light_source { <0, 6, 0> rgb <1.5, 1.4, 1.2> spotlight point_at <0, 0, 0> radius 15 falloff 22 tightness 2 media_attenuation on }
-light_source { <-5, 5, -5> rgb 0.3 media_interaction off }
-box { <-6, -0.01, -9>, <6, 8, 6> pigment { rgb 0.8 } finish { ambient 0.1 diffuse 0.6 } hollow }
-sphere { <0, 2, 0>, 0.7 pigment { rgb <1, 0.3, 0.2> } finish { phong 0.5 } }
-sphere { <2, 1, -1>, 0.8 pigment { rgbf <0.9, 1, 0.9, 0.8> } interior { ior 1.3 } hollow })");
+  const std::string beam = kMediaBeam;
+  write("beam.pov", beam);
   write("media.pov", R"(#version 3.7;
 global_settings { assumed_gamma 1.0 }
 camera { location <0, 1, -6> look_at <0, 0.5, 0> angle 45 }
@@ -797,15 +801,7 @@ sphere { <1.2, 0.3, 0.5>, 0.8 pigment { rgbf <1, 1, 1, 0.9> } finish { reflectio
   }
   // The beam sampled at random (method 1: 5 intervals of 3 samples), which both sides draw
   // from their own random numbers: they agree in the mean, measured RMSE 1.49/255.
-  std::string text = R"(#version 3.7;
-global_settings { assumed_gamma 1.0 }
-camera { location <0, 2, -8> look_at <0, 1, 0> angle 50 }
-media { scattering { 5, rgb <0.04, 0.05, 0.06> eccentricity 0.4 } absorption 0.01 intervals 2 samples 3 }
-light_source { <0, 6, 0> rgb <1.5, 1.4, 1.2> spotlight point_at <0, 0, 0> radius 15 falloff 22 tightness 2 media_attenuation on }
-light_source { <-5, 5, -5> rgb 0.3 media_interaction off }
-box { <-6, -0.01, -9>, <6, 8, 6> pigment { rgb 0.8 } finish { ambient 0.1 diffuse 0.6 } hollow }
-sphere { <0, 2, 0>, 0.7 pigment { rgb <1, 0.3, 0.2> } finish { phong 0.5 } }
-sphere { <2, 1, -1>, 0.8 pigment { rgbf <0.9, 1, 0.9, 0.8> } interior { ior 1.3 } hollow })";
+  std::string text = beam;
   text.replace(text.find("intervals 2 samples 3"), 21, "intervals 5 samples 3 method 1");
   write("random.pov", text);
   const Comparison c = side_by_side("random", kWidth, kHeight);
