@@ -404,6 +404,24 @@ TEST(BuiltinEngine, NotesWhatItDoesNotUse) {
   EXPECT_NE(std::find(f.begin(), f.end(), "depth_of_field"), f.end());
 }
 
+// The path model renders no media: a scene with them renders without them, with a note that
+// names them (the classic model renders them); the report lists the feature.
+TEST(BuiltinEngine, PathModelNotesMedia) {
+  BuiltinEngine e;
+  e.prepare(job_for(write_scene("media_path.pov",
+                                "media { scattering { 1, rgb 0.1 } }\n"
+                                "sphere { 0, 1 hollow interior { media { emission 1 } } }\n"),
+                    4, 4, 1));
+  const std::vector<std::string> f = e.features();
+  EXPECT_NE(std::find(f.begin(), f.end(), "media"), f.end());
+  const std::vector<std::string> notes = e.notes();
+  EXPECT_EQ(std::count_if(notes.begin(), notes.end(),
+                          [](const std::string& n) {
+                            return n.find("path model does not model media") != std::string::npos;
+                          }),
+            1);
+}
+
 // What POV-Ray draws from its own random tables (noise patterns on surfaces and in the sky,
 // their turbulence, rand())
 // the engine draws from its own: a scene that uses them gets a note and a report feature
@@ -599,6 +617,41 @@ TEST(BuiltinClassic, PovRaysTermsAtThePixelCentre) {
   EXPECT_NEAR(t.pixels[1], want.g, 1e-6);
   EXPECT_NEAR(t.pixels[2], want.b, 1e-6);
   EXPECT_EQ(t.encoding, Encoding::Linear);
+}
+
+// Constant media in a hollow box seen head on, by POV-Ray 3.7.0's method 3 (10 samples: 6
+// sub-intervals): the background through exp(-a L) over the length L = 2 inside, plus the
+// emission e L / 6 of each sub-intervals dimmed by the optical depth a L j / 6 of the j before
+// it. The same media in an object that is not hollow are not seen (POV-Ray's rule).
+TEST(BuiltinClassic, ConstantMediaAreExactAndNeedHollowObjects) {
+  const char* scene = R"(
+    #version 3.7;
+    global_settings { assumed_gamma 1.0 }
+    camera { location <0, 0, -10> look_at 0 angle 2 }
+    background { rgb <0.2, 0.4, 0.6> }
+    box { -1, 1 pigment { rgbt 1 } finish { ambient 0 diffuse 0 } HOLLOW
+          interior { media { emission <0.3, 0.2, 0.1> absorption <0.5, 1, 2> } } }
+  )";
+  auto centre = [&](const std::string& name, const std::string& hollow) {
+    std::string text = scene;
+    text.replace(text.find("HOLLOW"), 6, hollow);
+    BuiltinEngine e;
+    e.prepare(classic_job(write_scene(name, text), 9, 9, 1));
+    const Tile t = e.render(bucket({4, 4, 5, 5}, 0, 1));
+    return Color(t.pixels[0], t.pixels[1], t.pixels[2]);
+  };
+  const Color seen = centre("media_hollow.pov", "hollow");
+  const double bg[3] = {0.2, 0.4, 0.6}, e[3] = {0.3, 0.2, 0.1}, a[3] = {0.5, 1, 2};
+  const double got[3] = {seen.r, seen.g, seen.b};
+  for (int i = 0; i < 3; ++i) {
+    double emitted = 0;
+    for (int j = 0; j < 6; ++j) emitted += e[i] * 2 / 6 * std::exp(-a[i] * 2 * j / 6);
+    EXPECT_NEAR(got[i], bg[i] * std::exp(-a[i] * 2) + emitted, 1e-6) << i;
+  }
+  const Color unseen = centre("media_solid.pov", "");
+  EXPECT_NEAR(unseen.r, 0.2, 1e-6);
+  EXPECT_NEAR(unseen.g, 0.4, 1e-6);
+  EXPECT_NEAR(unseen.b, 0.6, 1e-6);
 }
 
 // A scene without #version and assumed_gamma is written as traced (POV-Ray turns gamma off):
