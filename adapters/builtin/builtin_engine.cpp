@@ -223,6 +223,15 @@ void BuiltinEngine::load_frame(int frame) {
   try {
     const Scene scene = parser.parse_file(job_.scene);
     for (const LightSpec& l : scene.lights) {
+      if (l.parallel && (!classic_ || l.area || l.spotlight)) {
+        throw Error(l.parallel_at.prefix() + "a 'parallel' " +
+                    (l.area        ? "area light"
+                     : l.spotlight ? "spotlight"
+                                   : "light") +
+                    (classic_ ? " is outside the built-in engine's subset (try --engine povray)"
+                              : " is outside the path model (model = \"classic\" renders it; "
+                                "or try --engine povray)"));
+      }
       if (classic_ && l.area && l.area_illumination && (l.size1 > 1 || l.size2 > 1)) {
         throw Error(l.area_illumination_at.prefix() +
                     "'area_illumination' on an area light of more than one point is outside the "
@@ -297,9 +306,9 @@ void BuiltinEngine::load_frame(int frame) {
   }
   if (!classic_) {
     std::string unmodelled;
-    for (const char* f :
-         {"metallic", "fresnel_reflection", "variable_reflection", "reflection_exponent",
-          "caustics", "interior_fade", "normal_patterns", "layered_textures", "crand", "fog"}) {
+    for (const char* f : {"metallic", "fresnel_reflection", "variable_reflection",
+                          "reflection_exponent", "caustics", "interior_fade", "normal_patterns",
+                          "layered_textures", "crand", "fog", "irid", "interior_texture"}) {
       if (features_.count(f)) unmodelled += std::string(unmodelled.empty() ? "" : ", ") + f;
     }
     if (!unmodelled.empty()) {

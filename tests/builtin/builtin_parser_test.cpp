@@ -595,9 +595,9 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
        "povray)"},
       {"sphere { 0, 1 pigment { facets } }",
        "scene.pov:1:25: 'facets' is outside the built-in engine's subset (try --engine povray)"},
-      {"sphere { 0, 1 normal { bumps bump_map { } } }",
-       "scene.pov:1:30: 'bump_map' is outside the built-in engine's subset (try --engine "
-       "povray)"},
+      {"sphere { 0, 1 normal { bumps image_map { } } }",
+       "scene.pov:1:30: 'normal { image_map }' is outside the built-in engine's subset (try "
+       "--engine povray)"},
       {"sphere { 0, Radius }",
        "scene.pov:1:13: unknown identifier 'Radius' in an expression "
        "(missing #declare or #include?)"},
@@ -625,10 +625,11 @@ TEST(BuiltinParser, ErrorsCarryLocationAndToken) {
        "scene.pov:1:10: 'mesh_camera' is outside the built-in engine's subset (try --engine "
        "povray)"},
       {"camera { cylinder 5 }", "scene.pov:1:19: the cylinder camera's type must be 1, 2, 3 or 4"},
-      {"light_source { <0, 0, 0> rgb 1 parallel }",
-       "scene.pov:1:32: 'parallel' is outside the built-in engine's subset (try --engine povray)"},
+      {"light_source { <0, 0, 0> rgb 1 cylinder }",
+       "scene.pov:1:32: a 'cylinder' light is outside the built-in engine's subset (try --engine "
+       "povray)"},
       {"light_source { <0, 0, 0> rgb 1 radius 5 }",
-       "scene.pov:1:32: 'radius' needs 'spotlight' before it"},
+       "scene.pov:1:32: 'radius' needs 'spotlight' (or 'parallel') before it"},
       {"#error \"stop here\"", "scene.pov:1:1: #error: stop here"},
       {"#declare sphere = 1;", "scene.pov:1:10: cannot #declare 'sphere': it is a POV-Ray keyword"},
       {"#declare A = sqrt(-1);", "scene.pov:1:14: 'sqrt' of a negative number"},
@@ -827,16 +828,15 @@ TEST(BuiltinParser, ArrayMistakesSayWhatAndWhere) {
 
 TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
   for (const char* s :
-       {"sphere { 0, 1 normal { bumps bump_map { } } }",
+       {"sphere { 0, 1 normal { bumps image_map { } } }",
         "rainbow { }",
         "parametric { }",
         "sphere { 0, 1 interior { media { } } }",
         "sphere { 0, 1 interior { media { } } scale 2 }",
-        "sphere { 0, 1 finish { irid { 0.3 } } }",
         "sphere { 0, 1 pigment { cells } }",
         "sphere { 0, 1 pigment { gradient y warp { repeat x } } }",
         "camera { mesh_camera { } }",
-        "light_source { 0, 1 parallel }",
+        "light_source { 0, 1 cylinder }",
         "sphere { 0, 1 texture { tiles { } } }",
         "sphere_sweep { }",
         "blob { sphere { 0, 1, 1 texture { } } }",
@@ -845,7 +845,7 @@ TEST(BuiltinParser, EveryOutOfSubsetKeywordIsRefusedNotIgnored) {
         "light_source { 0, 1 projected_through { sphere { 0, 1 } } }",
         "sphere { 0, 1 pigment { mandel 10 exterior 2, 1 color_map { [0 rgb 0] } } }",
         "sphere { 0, 1 pigment { mandel 10 } }",
-        "sphere { 0, 1 pigment { image_map { png \"x.png\" map_type 1 } } }",
+        "sphere { 0, 1 pigment { magnet 1 mandel 10 color_map { [0 rgb 0] } } }",
         "sphere { 0, 1 finish { brilliance 1, 2 } }",
         "sphere { 0, 1 interior { dispersion 1.1 } }",
         "#declare R = spline { };",
@@ -1468,6 +1468,58 @@ TEST(BuiltinParser, UvMappingErrors) {
   for (const Case& c : cases) {
     EXPECT_EQ(parse_error(c.scene), c.want) << c.scene;
   }
+}
+
+// interior_texture: read like a texture, moved by the object's later transforms, inherited by
+// a CSG's children apart from the texture; parallel lights keep their point_at.
+TEST(BuiltinParser, InteriorTexturesAndParallelLights) {
+  Parser p;
+  const Scene s = parse(
+      "sphere { 0, 1 texture { pigment { rgb 1 } } interior_texture { pigment { gradient x } } "
+      "translate x }\n"
+      "union { sphere { 0, 1 } sphere { x, 1 texture { pigment { rgb 0 } } } "
+      "interior_texture { pigment { rgb <1, 0, 0> } } }\n"
+      "light_source { <20, 70, 0> rgb 1 parallel point_at <10, 0, 20> }\n",
+      p);
+  ASSERT_EQ(s.lights.size(), 1u);
+  EXPECT_TRUE(s.lights[0].parallel);
+  EXPECT_FALSE(s.lights[0].spotlight);
+  EXPECT_NEAR(s.lights[0].point_at.z, 20, 1e-12);
+  ASSERT_EQ(s.objects.size(), 2u);
+  const ObjectNode& ball = s.objects[0];
+  ASSERT_TRUE(ball.interior_texture);
+  EXPECT_EQ(ball.interior_texture->pigment.pattern, Pigment::Pattern::Gradient);
+  EXPECT_NEAR(ball.interior_texture->pigment.transform.fwd.m[0][3], 1, 1e-12);
+  EXPECT_TRUE(s.objects[1].interior_texture);
+  EXPECT_FALSE(s.objects[1].children[1].interior_texture);  // the union's, through World
+}
+
+// Values that POV-Ray reads on past directives: a macro whose value is inside an #if, then an
+// operator (advanced/isocacti.pov: `Rand_Array_Item(...) * RRand(...)` in a pigment); a
+// mesh2's faces given by declared vectors after a comma (shapes.inc's `F1 + A, F2 + A`),
+// which are not texture indices.
+TEST(BuiltinParser, ExpressionsGoOnAfterAnIfAndFacesAfterACommaAreFaces) {
+  Parser p;
+  const Scene s = parse(
+      "#declare C = array[2] { rgb 0.5, rgb 0.8 }\n"
+      "#macro Pick(A) #if (1) A[1] #else A[0] #end #end\n"
+      "#macro Half(V) #if (V > 1) V #else 2 * V #end #end\n"
+      "#declare N = Half(0.25) * 3 + 1;\n"
+      "sphere { 0, 1 pigment { Pick(C) * 0.5 } }\n"
+      "#declare F1 = <0, 1, 2>;\n"
+      "#declare F2 = <0, 2, 3>;\n"
+      "#declare A = 0;\n"
+      "mesh2 { vertex_vectors { 4, <0, 0, 0>, <1, 0, 0>, <1, 1, 0>, <0, 1, 0> }\n"
+      "  face_indices { 2, F1 + A, F2 + A, } }\n",
+      p);
+  EXPECT_NEAR(declared_float(p, "N"), 2.5, 1e-12);
+  ASSERT_EQ(s.objects.size(), 2u);
+  EXPECT_NEAR(s.objects[0].texture->pigment.rgb.g, 0.4, 1e-12);
+  ASSERT_TRUE(s.objects[1].mesh);
+  EXPECT_EQ(s.objects[1].mesh->triangles.size(), 2u);
+  const MeshData& mesh = *s.objects[1].mesh;
+  EXPECT_EQ(mesh.vertices[mesh.triangles[1].v[2]].y, 1);  // vertex 3, <0, 1, 0>
+  EXPECT_EQ(mesh.vertices[mesh.triangles[1].v[2]].x, 0);
 }
 
 }  // namespace

@@ -319,13 +319,12 @@ TEST(BuiltinPatterns, WhatStaysOutsideIsRefusedWithItsPlace) {
       "scene.pov:1:25: 'facets' is outside the built-in engine's subset (try --engine povray)");
   EXPECT_EQ(parse_error("sphere { 0, 1 pigment { rgb 1 color_map { [0 rgb 0] } } }"),
             "scene.pov:1:31: 'color_map' needs a pattern before it (gradient, bozo, marble, ...)");
+  EXPECT_EQ(parse_error("sphere { 0, 1 normal { bumps image_map { png \"a.png\" } } }"),
+            "scene.pov:1:30: 'normal { image_map }' is outside the built-in engine's subset (try "
+            "--engine povray)");
   EXPECT_EQ(
-      parse_error("sphere { 0, 1 normal { bumps bump_map { png \"a.png\" } } }"),
-      "scene.pov:1:30: 'bump_map' is outside the built-in engine's subset (try --engine povray)");
-  EXPECT_EQ(
-      parse_error("sphere { 0, 1 pigment { crackle metric 1 } }"),
-      "scene.pov:1:40: a crackle 'metric' other than 2 is outside the built-in engine's subset "
-      "(try --engine povray)");
+      parse_error("sphere { 0, 1 pigment { slope y } }"),
+      "scene.pov:1:25: 'slope' is outside the built-in engine's subset (try --engine povray)");
 }
 
 }  // namespace

@@ -622,6 +622,15 @@ const Example kExamples[] = {
      "measured 0.121: a quartic with a radial normal (POV-Ray's slope estimate)"},
     {"incdemo/circletext.pov", 5.0,
      "measured 4.066: text placed by max_extent; the edges of small flattened glyphs"},
+    {"textures/pigments/mappr2.pov", 1.0,
+     "measured 0.000: cylindrical and torus image maps (map_type 2 and 5), exact"},
+    {"textures/pigments/interp.pov", 1.0,
+     "measured 0.000: spherical image maps, bilinear and by normalised distance, exact"},
+    {"advanced/mtmand.pov", 2.5,
+     "measured 1.329: a bump map by normalised distance on a sphere, its planet's "
+     "mandel pigment"},
+    {"lights/parallel_lights.pov", 1.0, "measured 0.000: a parallel light's shadows, exact"},
+    {"advanced/infinitybox.pov", 1.5, "measured 0.375: mirrors seen through an interior_texture"},
     {"objects/isosurfaces.pov", 8.0,
      "measured 6.371: twelve isosurfaces, exact but the one displaced by f_noise3d (our own "
      "noise)"},
@@ -815,6 +824,73 @@ TEST_F(Agreement, ClosedFormPatternsAreTheSameImage) {
                            64, 48);
   std::printf("a camera looking down the sky vector: RMSE %.3f/255\n", down);
   EXPECT_LE(down, 0.5);
+}
+
+// Image maps by POV-Ray's map types (spherical, nearest and bilinear; cylindrical once,
+// by normalised distance; torus) and bump maps (a planar one interpolated, a spherical one
+// by palette index, one by normalised distance, one `once` on a box's faces), against
+// povray's images of the same scenes (POV-Ray's own test.png, bumpmap_.png, mtmandj.png).
+// Measured: both images are povray's (RMSE 0.000/255 at 128x96; 0.011/255 at 320x240, two
+// pixels of the bump maps one step apart).
+constexpr double kImageMapsMaxRmse = 0.5;
+
+TEST_F(Agreement, ImageMapTypesAndBumpMapsMatchPovray) {
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
+  const std::string head = R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 1.5, -6> look_at <0, 0, 0> angle 55 right x*image_width/image_height }
+light_source { <-3, 5, -6> color rgb 1 }
+background { rgb <0.1, 0.1, 0.15> }
+)";
+  write("maps.pov", head + R"(
+#declare F = finish { ambient 0.3 diffuse 0.7 }
+sphere { 0, 1 pigment { image_map { png "test.png" map_type 1 } } finish { F } rotate <-20, 30, 0> translate <-2.2, 0.6, 0> }
+sphere { 0, 1 pigment { image_map { png "test.png" map_type 1 interpolate 2 } } finish { F } rotate <50, -60, 0> translate <0, 0.6, 0> }
+cylinder { 0, y, 1 open pigment { image_map { png "test.png" map_type 2 once interpolate 4 } } finish { F }
+  translate -0.5*y scale <0.8, 1.6, 0.8> rotate <20, -40, 0> translate <2.2, 0.6, 0> }
+torus { 1, 0.35 pigment { image_map { png "test.png" map_type 5 } } finish { F } rotate <-50, 20, 0> translate <-1.2, -1.4, 0> }
+)");
+  write("bumps.pov", head + R"(
+plane { z, 1 pigment { rgb 0.8 } normal { bump_map { png "bumpmap_.png" bump_size 3 interpolate 2 } scale 3 translate <-1.5, -1.5, 0> } finish { phong 0.4 } }
+sphere { 0, 1 pigment { rgb <1, 0.7, 0.4> } normal { bump_map { png "test.png" map_type 1 bump_size 0.3 use_index } }
+  finish { phong 0.5 } rotate <-20, 30, 0> translate <-1.8, 0.2, -1> }
+sphere { 0, 1 pigment { rgb <0.4, 0.7, 1> } normal { bump_map { png "mtmandj.png" map_type 1 bump_size 5 interpolate 4 } }
+  finish { phong 0.5 } rotate <20, -30, 0> translate <0.6, 0.2, -1> }
+box { -0.6, 0.6 pigment { rgb 0.9 } normal { bump_map { png "mtmandj.png" once bump_size 2 } scale 1.2 translate -0.6 }
+  rotate <30, -40, 0> translate <2.4, -0.5, -1> }
+)");
+  for (const char* name : {"maps", "bumps"}) {
+    const Comparison c = side_by_side(name, kWidth, kHeight);
+    ASSERT_TRUE(c.ok) << c.error;
+    std::printf("%s against povray: RMSE %.3f/255, %.3f%% of pixels over 4/255\n", name, c.rmse,
+                100 * c.over);
+    EXPECT_LE(c.rmse, kImageMapsMaxRmse) << name;
+  }
+}
+
+// interior_texture (a clipped sphere's inside, a filtering union's far side seen from inside
+// and in its shadow) under a parallel light, against povray's image. Measured: the same image
+// (RMSE 0.000/255 at 128x96).
+TEST_F(Agreement, InteriorTexturesAndParallelLightsMatchPovray) {
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
+  write("inside.pov", R"(#version 3.7;
+global_settings { assumed_gamma 1.0 }
+camera { location <0, 3, -6> look_at <0, 0.3, 0> angle 50 right x*image_width/image_height }
+light_source { <20, 70, -10> rgb 1 parallel point_at <0, 0, 0> }
+light_source { <-4, 5, -6> rgb 0.4 }
+plane { y, -1 pigment { checker rgb 0.9 rgb 0.6 } }
+sphere { 0, 1 texture { pigment { rgb <0.4, 0.5, 1> } finish { phong 0.5 } }
+  interior_texture { pigment { gradient y color_map { [0 rgb <1, 0.6, 0.1>] [1 rgb <0.6, 0.1, 0.1>] } } }
+  clipped_by { plane { -z, 0.2 } } rotate y*30 translate <-1.3, 0.2, 0> }
+union { box { -0.6, 0.6 } sphere { <0, 0.6, 0>, 0.45 }
+  texture { pigment { rgb 1 filter 0.7 } }
+  interior_texture { pigment { rgb <0.2, 1, 0.3> } finish { ambient 0.4 } }
+  rotate y*-25 translate <1.3, -0.2, 0.5> }
+)");
+  const Comparison c = side_by_side("inside", kWidth, kHeight);
+  ASSERT_TRUE(c.ok) << c.error;
+  std::printf("interior textures and a parallel light against povray: RMSE %.3f/255\n", c.rmse);
+  EXPECT_LE(c.rmse, kImageMapsMaxRmse);
 }
 
 // Pattern normals lean as POV-Ray's do: its slope estimate from four samples on a

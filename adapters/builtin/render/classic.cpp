@@ -83,6 +83,22 @@ void metallic(Color& c, double amount, Color pigment, double cos_angle) {
   c *= Color(1) + (pigment - Color(1)) * (amount * (1 - f));
 }
 
+// POV-Ray's iridescence: a thin film of thickness T (varied by turbulence) shifts the phase
+// of light arriving along `to_light` and leaving along `eye` by 2 pi T (|n.l| + |n.v|); each
+// channel is scaled by 1 + amount * cos(phase / wavelength).
+Color irid_tint(const Finish& fin, Color wavelength, Vec3 to_light, Vec3 eye, Vec3 n, Vec3 point) {
+  double thickness = fin.irid_thickness;
+  if (fin.irid_turbulence != 0) {
+    const double noise = 2 * turbulence_value(point, 5, 0.5, 2) - 1;
+    thickness *= 1 + noise * fin.irid_turbulence;
+  }
+  const double phase =
+      2 * std::numbers::pi * thickness * (std::abs(dot(n, to_light)) + std::abs(dot(n, eye)));
+  return Color(1 + fin.irid * std::cos(phase / wavelength.r),
+               1 + fin.irid * std::cos(phase / wavelength.g),
+               1 + fin.irid * std::cos(phase / wavelength.b));
+}
+
 class Tracer {
 public:
   Tracer(const World& w, const PixelSampler& s, int max_level)
@@ -159,7 +175,8 @@ double Tracer::relative_ior(const Interiors& in, std::uint32_t interior) const {
 Color Tracer::shade(const Ray& ray, const Hit& hit, const Interiors& interiors, double weight,
                     int level, const TextureRecord* texture) {
   const Primitive& leaf = *hit.primitive;
-  if (!texture) texture = &world_.texture(leaf);
+  // A ray meeting the surface from inside sees its interior_texture, if it has one.
+  if (!texture) texture = &world_.texture_seen(leaf, dot(hit.normal, ray.d) > 0);
   if (!texture->map.empty()) {
     // POV-Ray lights each texture a texture_map blends and mixes the results.
     const TextureBlend b = world_.blend_of(*texture, leaf, hit.point);
@@ -175,6 +192,7 @@ Color Tracer::shade(const Ray& ray, const Hit& hit, const Interiors& interiors, 
     Vec3 n;
     Color reflectivity;
     double weight, exponent;
+    const Finish* finish;
   };
   std::array<LayerReflection, kMaxTextureLayers> reflections;
   std::size_t layers = 0;
@@ -210,7 +228,7 @@ Color Tracer::shade(const Ray& ray, const Hit& hit, const Interiors& interiors, 
       reflect_weight *= reflectivity.max();
     }
     metallic(reflectivity, fin.reflect_metallic, c, cos_incidence);
-    reflections[layers++] = {n, reflectivity, reflect_weight, fin.reflection_exponent};
+    reflections[layers++] = {n, reflectivity, reflect_weight, fin.reflection_exponent, &fin};
 
     // A transparent layer shows less of its own colour.
     const double att = world_.legacy_opacity() ? 1 - (pg.filter * c.max() + pg.transmit)
@@ -242,7 +260,11 @@ Color Tracer::shade(const Ray& ray, const Hit& hit, const Interiors& interiors, 
   for (std::size_t i = 0; i < layers; ++i) {
     const LayerReflection& l = reflections[i];
     if (l.reflectivity.is_black() || (tir && length(l.n - top_n) <= kEpsilon)) continue;
-    const Color r = reflect(ray, hit, l.n, interiors, l.weight, level);
+    Color r = reflect(ray, hit, l.n, interiors, l.weight, level);
+    if (l.finish->irid > 0) {
+      const Vec3 d = normalize(ray.d + l.n * (-2 * dot(ray.d, l.n)));
+      r *= irid_tint(*l.finish, world_.irid_wavelength(), d, ray.d, l.n, hit.point);
+    }
     result += l.reflectivity * (l.exponent != 1 ? pow_color(r, l.exponent) : r);
   }
   return result;
@@ -253,11 +275,10 @@ Color Tracer::diffuse_light(const Ray& ray, const Hit& hit, Vec3 n, const RGBFT&
   Color total(0);
   const bool double_illuminate = hit.primitive->flags & kDoubleIlluminate;
   for (const Light& light : world_.lights()) {
-    Vec3 l = light.position - hit.point;
-    const double dist = length(l);
+    double dist;
+    const Vec3 l = light.toward(hit.point, dist);
     if (dist == 0) continue;
-    l = l / dist;
-    Color colour = light.raw * light.attenuation(l, dist);
+    Color colour = light.raw * light.attenuation(l, std::max(dist, 0.0));
     if (near_zero(colour)) continue;  // outside a spotlight's cone
     bool backside = false;
     if (!double_illuminate && dot(n, l) < kEpsilon) {
@@ -303,6 +324,7 @@ Color Tracer::diffuse_light(const Ray& ray, const Hit& hit, Vec3 n, const RGBFT&
         }
       }
     }
+    if (fin.irid > 0) tmp *= irid_tint(fin, world_.irid_wavelength(), l, ray.d, n, hit.point);
     total += tmp;
   }
   return total;
@@ -341,28 +363,27 @@ void Tracer::point_shadow(Vec3 from, Vec3 to, Interiors interiors, Color& colour
   d = d / dist;
   const Ray ray{from, d};
   double last = 0;  // where the previous surface was: fading counts from there
-  world_.shadow_hits(ray, shadow_tolerance_, dist - shadow_tolerance_, shadow_tolerance_,
-                     [&](const Hit& h) {
-                       const TextureRecord& t = world_.texture(*h.primitive);
-                       if (t.opaque) {
-                         colour = Color(0);
-                         return false;
-                       }
-                       const std::uint32_t interior = h.primitive->interior;
-                       const InteriorRecord& in = world_.interior(interior);
-                       Color f = shadow_filter(t, h, d, in.caustics);
-                       if (interiors.contains(interior)) f *= in.fade(h.t - last, true);
-                       last = h.t;
-                       // Entering or leaving the object, for the fading at its far side.
-                       if (interiors.empty() || !interiors.remove(interior))
-                         interiors.append(interior);
-                       if ((std::abs(f.r) + std::abs(f.g) + std::abs(f.b)) / 3 < adc_) {
-                         colour = Color(0);
-                         return true;  // POV-Ray goes on looking; the light stays black
-                       }
-                       colour *= f;
-                       return true;
-                     });
+  world_.shadow_hits(
+      ray, shadow_tolerance_, dist - shadow_tolerance_, shadow_tolerance_, [&](const Hit& h) {
+        const TextureRecord& t = world_.texture_seen(*h.primitive, dot(h.normal, d) > 0);
+        if (t.opaque) {
+          colour = Color(0);
+          return false;
+        }
+        const std::uint32_t interior = h.primitive->interior;
+        const InteriorRecord& in = world_.interior(interior);
+        Color f = shadow_filter(t, h, d, in.caustics);
+        if (interiors.contains(interior)) f *= in.fade(h.t - last, true);
+        last = h.t;
+        // Entering or leaving the object, for the fading at its far side.
+        if (interiors.empty() || !interiors.remove(interior)) interiors.append(interior);
+        if ((std::abs(f.r) + std::abs(f.g) + std::abs(f.b)) / 3 < adc_) {
+          colour = Color(0);
+          return true;  // POV-Ray goes on looking; the light stays black
+        }
+        colour *= f;
+        return true;
+      });
 }
 
 void Tracer::shadow(const Light& light, Vec3 point, int level, const Interiors& interiors,
@@ -372,7 +393,7 @@ void Tracer::shadow(const Light& light, Vec3 point, int level, const Interiors& 
     return;
   }
   if (!light.area) {
-    point_shadow(point, light.position, interiors, colour);
+    point_shadow(point, light.shadow_target(point), interiors, colour);
     return;
   }
   Vec3 axis1 = light.axis1, axis2 = light.axis2;

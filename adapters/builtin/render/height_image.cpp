@@ -103,6 +103,7 @@ bool read_height_png(const std::filesystem::path& path, HeightImage& out, std::s
   png_read_end(r.png, nullptr);
   out.width = w;
   out.height = h;
+  out.palette = palette;
   out.heights.resize(std::size_t(w) * std::size_t(h));
   const int bytes_per = bits == 16 ? 2 : 1;
   for (int y = 0; y < h; ++y) {
@@ -260,6 +261,7 @@ bool read_height_gif(const std::filesystem::path& path, bool pot, HeightImage& o
   const int width = pot ? w / 2 : w;
   out.width = width;
   out.height = h;
+  out.palette = !pot;
   out.heights.resize(static_cast<std::size_t>(width) * static_cast<std::size_t>(h));
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < width; ++x) {

@@ -16,6 +16,7 @@ namespace dispatcher::builtin {
 struct HeightImage {
   int width = 0, height = 0;
   std::vector<double> heights;  // row by row from the image's top row, 0..65535
+  bool palette = false;         // a palette image: the heights are its indices times 256
 };
 
 // False with the reason in `error` when the file cannot be read, or is a PNG of a kind

@@ -81,8 +81,16 @@ RGBFT texel(const Pigment& pg, int x, int y, const ColorSpace& space) {
   return c;
 }
 
-// The pixel at continuous image coordinates, nearest or interpolated (POV-Ray's layout).
-RGBFT image_at(const Pigment& pg, double xc, double yc, const ColorSpace& space) {
+// The pixels that make up the value at continuous image coordinates, with their weights:
+// the nearest pixel, or the four around the point (POV-Ray's layout: bilinear or by
+// normalised distance). Pixels outside the image wrap, or with `once` are the edge's.
+struct ImageSamples {
+  int count = 0;
+  int x[4] = {}, y[4] = {};
+  double weight[4] = {};
+};
+
+ImageSamples image_samples(const Pigment& pg, double xc, double yc) {
   const ImageMap& img = *pg.image;
   const int w = img.width, h = img.height;
   auto wrap_index = [](double v, int n) {
@@ -90,18 +98,21 @@ RGBFT image_at(const Pigment& pg, double xc, double yc, const ColorSpace& space)
     if (r < 0) r += n;
     return std::clamp(static_cast<int>(r), 0, n - 1);
   };
-  auto pixel = [&](double x, double y) {
-    int ix, iy;
+  ImageSamples s;
+  auto add = [&](double x, double y, double weight) {
     if (pg.once) {
-      ix = x < 0 ? 0 : x >= w ? w - 1 : static_cast<int>(x);
-      iy = y < 0 ? 0 : y >= h ? h - 1 : static_cast<int>(y);
+      s.x[s.count] = x < 0 ? 0 : x >= w ? w - 1 : static_cast<int>(x);
+      s.y[s.count] = y < 0 ? 0 : y >= h ? h - 1 : static_cast<int>(y);
     } else {
-      ix = wrap_index(x, w);
-      iy = wrap_index(y, h);
+      s.x[s.count] = wrap_index(x, w);
+      s.y[s.count] = wrap_index(y, h);
     }
-    return texel(pg, ix, iy, space);
+    s.weight[s.count++] = weight;
   };
-  if (pg.interpolate == 0) return pixel(xc, yc);
+  if (pg.interpolate == 0) {
+    add(xc, yc, 1);
+    return s;
+  }
   xc += 0.5;
   yc += 0.5;
   const int ix = static_cast<int>(xc), iy = static_cast<int>(yc);
@@ -124,14 +135,80 @@ RGBFT image_at(const Pigment& pg, double xc, double yc, const ColorSpace& space)
     for (double& x : f)
       if (!std::isfinite(x)) x = 0;
   }
-  const RGBFT c0 = pixel(ix, iy), c1 = pixel(ix - 1, iy), c2 = pixel(ix, iy - 1),
-              c3 = pixel(ix - 1, iy - 1);
-  RGBFT out;
-  out.rgb = c0.rgb * f[0] + c1.rgb * f[1] + c2.rgb * f[2] + c3.rgb * f[3];
-  out.filter = c0.filter * f[0] + c1.filter * f[1] + c2.filter * f[2] + c3.filter * f[3];
-  out.transmit = c0.transmit * f[0] + c1.transmit * f[1] + c2.transmit * f[2] + c3.transmit * f[3];
+  add(ix, iy, f[0]);
+  add(ix - 1, iy, f[1]);
+  add(ix, iy - 1, f[2]);
+  add(ix - 1, iy - 1, f[3]);
+  return s;
+}
+
+// The colour at continuous image coordinates.
+RGBFT image_at(const Pigment& pg, double xc, double yc, const ColorSpace& space) {
+  const ImageSamples s = image_samples(pg, xc, yc);
+  RGBFT out{Color(0), 0, 0};
+  for (int i = 0; i < s.count; ++i)
+    out = mix(out, texel(pg, s.x[i], s.y[i], space), 1, s.weight[i]);
   return out;
 }
+
+// The angle about y from +x towards +z, over a full turn: in [0, 1).
+double turn_about_y(double x, double z) {
+  double a = std::atan2(z, x) / (2 * std::numbers::pi);
+  return a < 0 ? a + 1 : a;
+}
+
+}  // namespace
+
+bool image_place(const Pigment& pg, Vec3 p, double& xc, double& yc) {
+  const ImageMap& img = *pg.image;
+  const double w = img.width, h = img.height;
+  double u = 0, v = 0;
+  switch (pg.map_type) {
+    case 1: {  // spherical: longitude across, latitude up (the image's top at +y)
+      const double len = length(p);
+      if (len == 0) return false;
+      const bool pole = p.x == 0 && p.z == 0;
+      u = pole ? 0 : turn_about_y(p.x, p.z) * w;
+      v = (0.5 + std::asin(std::clamp(p.y / len, -1.0, 1.0)) / std::numbers::pi) * h;
+      break;
+    }
+    case 2: {  // cylindrical: the angle about y across, y up (one copy from 0 to 1)
+      if (pg.once && (p.y < 0 || p.y > 1)) return false;
+      if (p.x == 0 && p.z == 0) return false;
+      v = std::fmod(p.y * h, h);
+      u = turn_about_y(p.x, p.z) * w;
+      break;
+    }
+    case 5: {  // torus of major radius 1 about y: the angle about y across, the one about
+               // the tube up (from its inside edge, turning up through the outside)
+      const double ring = std::sqrt(p.x * p.x + p.z * p.z);
+      if (ring == 0) return false;
+      u = turn_about_y(p.x, p.z) * w;
+      const double r = ring - 1, tube = std::sqrt(r * r + p.y * p.y);
+      double phi = tube == 0 ? 0 : std::acos(std::clamp(-r / tube, -1.0, 1.0));
+      if (p.y > 0) phi = 2 * std::numbers::pi - phi;
+      v = phi / (2 * std::numbers::pi) * h;
+      break;
+    }
+    default:  // planar: x across the image, y up it; the unit square holds one copy
+      if (pg.once && (p.x < 0 || p.x > 1 || p.y < 0 || p.y > 1)) return false;
+      u = std::fmod(p.x * w, w);
+      v = std::fmod(p.y * h, h);
+      break;
+  }
+  u += 1e-10;
+  v += 1e-10;
+  if (pg.once && (u >= w || v >= h || u < 0 || v < 0)) return false;
+  auto wrap = [](double a, double n) {
+    a = std::fmod(a, n);
+    return a < 0 ? a + n : a;
+  };
+  xc = wrap(u, w);
+  yc = wrap(-v, h);  // the image's rows run down
+  return true;
+}
+
+namespace {
 
 // Gradient noise (Perlin's improved noise) on our own hash of the lattice point, in [0, 1]
 // with 0.5 the mean. It has the properties POV-Ray documents for its noise (smooth, about
@@ -237,8 +314,10 @@ double turbulence_value(Vec3 p, int octaves, double omega, double lambda) {
 namespace {
 
 // The crackle pattern: one random point per unit cell; `form` weighs the distances to the
-// nearest three (POV-Ray's default <-1, 1, 0>: the second nearest minus the nearest).
-double crackle(Vec3 p, Vec3 form) {
+// nearest three (POV-Ray's default <-1, 1, 0>: the second nearest minus the nearest),
+// measured in the Minkowski `metric` M ((|dx|^M + |dy|^M + |dz|^M)^(1/M); 2 is Euclid's), each
+// with `offset` added in that metric (as if it were a fourth coordinate).
+double crackle(Vec3 p, Vec3 form, double metric, double offset) {
   const double fx = std::floor(p.x), fy = std::floor(p.y), fz = std::floor(p.z);
   double d[3] = {1e30, 1e30, 1e30};
   for (int a = -1; a <= 1; ++a)
@@ -249,19 +328,28 @@ double crackle(Vec3 p, Vec3 form) {
         const std::uint32_t h = hash3(cx, cy, cz, 7);
         const Vec3 q(double(cx) + (h & 0x3ff) / 1024.0, double(cy) + ((h >> 10) & 0x3ff) / 1024.0,
                      double(cz) + ((h >> 20) & 0x3ff) / 1024.0);
-        double dist = length(q - p);
+        const Vec3 v = q - p;
+        double dist = metric == 2 ? dot(v, v)
+                      : metric == 1
+                          ? std::abs(v.x) + std::abs(v.y) + std::abs(v.z)
+                          : std::pow(std::abs(v.x), metric) + std::pow(std::abs(v.y), metric) +
+                                std::pow(std::abs(v.z), metric);
         for (double& slot : d) {
           if (dist < slot) std::swap(dist, slot);
         }
       }
+  for (double& slot : d) {
+    if (offset != 0) slot += metric == 1 ? offset : std::pow(offset, metric);
+    slot = metric == 2 ? std::sqrt(slot) : metric == 1 ? slot : std::pow(slot, 1 / metric);
+  }
   return form.x * d[0] + form.y * d[1] + form.z * d[2];
 }
 
-// Ripples and waves: concentric waves from ten fixed centres in the unit cube.
-double ripples(Vec3 p, bool waves) {
-  constexpr int kCentres = 10;
+// Ripples and waves: concentric waves from `centres` fixed centres in the unit cube
+// (POV-Ray's number_of_waves, 10 by default).
+double ripples(Vec3 p, bool waves, int centres) {
   double sum = 0, weights = 0;
-  for (int k = 0; k < kCentres; ++k) {
+  for (int k = 0; k < centres; ++k) {
     const std::uint32_t h = hash3(k, 0, 0, 11);
     const Vec3 c((h & 0x3ff) / 1024.0, ((h >> 10) & 0x3ff) / 1024.0, ((h >> 20) & 0x3ff) / 1024.0);
     const double d = length(p - c);
@@ -302,6 +390,12 @@ double fractal(const Pigment& pg, double zr, double zi, double cr, double ci) {
   return 1;
 }
 
+// 0 at the integers, 1 half way between them, linear in between.
+double triangle_wave(double v) {
+  const double f = v - std::floor(v);
+  return f >= 0.5 ? 2 * (1 - f) : 2 * f;
+}
+
 // The pattern's own value at p (pattern space, turbulence applied), before frequency, phase
 // and wave.
 double raw_value(const Pigment& pg, Vec3 p) {
@@ -338,7 +432,7 @@ double raw_value(const Pigment& pg, Vec3 p) {
       return std::clamp(t / 2, 0.0, 1.0);
     }
     case P::Crackle:
-      return crackle(p, pg.crackle_form);
+      return crackle(p, pg.crackle_form, pg.crackle_metric, pg.crackle_offset);
     case P::Leopard: {
       const double v = (std::sin(p.x) + std::sin(p.y) + std::sin(p.z)) / 3;
       return v * v;
@@ -350,9 +444,9 @@ double raw_value(const Pigment& pg, Vec3 p) {
       return v < 0 ? v + 1 : v;
     }
     case P::Ripples:
-      return ripples(p, false);
+      return ripples(p, false, pg.wave_sources);
     case P::Waves:
-      return ripples(p, true);
+      return ripples(p, true, pg.wave_sources);
     case P::Onion:
       return length(p);
     case P::Spherical:
@@ -365,12 +459,17 @@ double raw_value(const Pigment& pg, Vec3 p) {
       return std::max(0.0, 1 - std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}));
     case P::Function:
       return (*pg.function)(p);
-    case P::Spiral1: {
+    case P::Spiral1:
+    case P::Spiral2: {
       const double r = std::sqrt(p.x * p.x + p.y * p.y);
       // The arms turn from -y (measured: POV-Ray's value is z + r + arms * (angle from -y) / 2pi).
       double a = std::atan2(p.y, p.x) / kTwoPi + 0.25;
       if (a < 0) a += 1;
-      return p.z + r + a * pg.spiral_arms;
+      const double arms = p.z + r + a * pg.spiral_arms;
+      // spiral2 (POV-Ray's documented pair of spirals turning both ways): the triangle waves
+      // of the radius and of spiral1's value, summed.
+      if (pg.pattern == P::Spiral2) return triangle_wave(r) + triangle_wave(arms);
+      return arms;
     }
     case P::Quilted:
       return quilted(p, pg.control0, pg.control1);
@@ -388,7 +487,7 @@ double apply_wave(const Pigment& pg, double v) {
     case Wave::Ramp:
       return v;
     case Wave::Triangle:
-      return v < 0.5 ? 2 * v : 2 - 2 * v;
+      return triangle_wave(v);
     case Wave::Sine:
       return 0.5 + 0.5 * std::sin(2 * std::numbers::pi * v);
     case Wave::Scallop:
@@ -504,20 +603,9 @@ RGBFT evaluate_pigment(const Pigment& pg, Vec3 p, const ColorSpace& space) {
       return color_map_at(pg.color_map, v);
     }
     case Pigment::Pattern::ImageMap: {
-      p = turbulent(pg, p);
-      const ImageMap& img = *pg.image;
-      // Planar map: x across the image, y up it; the unit square holds one copy.
-      if (pg.once && (p.x < 0 || p.x > 1 || p.y < 0 || p.y > 1)) return {Color(1), 0, 1};
-      double u = std::fmod(p.x * img.width, static_cast<double>(img.width));
-      double v = std::fmod(p.y * img.height, static_cast<double>(img.height));
-      u += 1e-10;
-      v += 1e-10;
-      if (pg.once && (u >= img.width || v >= img.height || u < 0 || v < 0)) return {Color(1), 0, 1};
-      auto wrap = [](double a, double n) {
-        a = std::fmod(a, n);
-        return a < 0 ? a + n : a;
-      };
-      return image_at(pg, wrap(u, img.width), wrap(-v, img.height), space);
+      double u, v;
+      if (!image_place(pg, turbulent(pg, p), u, v)) return {Color(1), 0, 1};
+      return image_at(pg, u, v, space);
     }
   }
   return {};
@@ -562,7 +650,70 @@ Vec3 pattern_slope(const Normal& normal, At&& at, Vec3 p) {
 
 }  // namespace
 
+namespace {
+
+// A bump_map's height at image coordinates: the file's grey (0.297 red + 0.589 green + 0.114
+// blue, without gamma), or with use_index a palette image's index (the weighted indices
+// truncated, as POV-Ray interpolates them), times the bump size.
+double bump_height(const Normal& normal, double xc, double yc) {
+  const Pigment& pg = normal.pattern;
+  const ImageSamples s = image_samples(pg, xc, yc);
+  double sum = 0;
+  if (normal.palette_indices) {
+    for (int i = 0; i < s.count; ++i)
+      sum +=
+          (*normal.palette_indices)[static_cast<std::size_t>(s.y[i]) * pg.image->width + s.x[i]] *
+          s.weight[i];
+    return normal.amount * static_cast<int>(sum);
+  }
+  const ColorSpace raw{false, 1};
+  for (int i = 0; i < s.count; ++i) {
+    const Color c = texel(pg, s.x[i], s.y[i], raw).rgb;
+    sum += (0.297 * c.r + 0.589 * c.g + 0.114 * c.b) * s.weight[i];
+  }
+  return normal.amount * sum;
+}
+
+// POV-Ray's bump map (its documented image heights, the lean read from its source): the
+// heights at the point and at the pixels one left and one right of it in the row below
+// make a triangle, (0, h1, 0), (-1, h2, 1), (1, h3, 1); its normal, taken in a frame whose
+// y is the surface normal and whose x is that normal crossed with +y (in pattern space),
+// is the new normal.
+Vec3 bump_mapped_normal(const Normal& normal, const Transform& space, Vec3 point, Vec3 n) {
+  const Pigment& pg = normal.pattern;
+  double xc, yc;
+  if (!image_place(pg, turbulent(pg, space.inv.point(point)), xc, yc)) return n;
+  const int w = pg.image->width, h = pg.image->height;
+  auto step = [](double a, double by, int size) {
+    a += by;
+    return a < 0 ? a + size : a >= size ? a - size : a;
+  };
+  const double h1 = bump_height(normal, xc, yc);
+  const double x2 = step(xc, -1, w), y2 = step(yc, 1, h);
+  const double h2 = bump_height(normal, x2, y2);
+  const double h3 = bump_height(normal, step(x2, 2, w), y2);
+  const Vec3 bump = normalize(cross(Vec3(2, h3 - h2, 0), Vec3(1, h1 - h2, -1)));
+  constexpr double kEpsilon = 1e-10;
+  Vec3 ny = normalize(transpose_times(space.fwd, n));
+  Vec3 nx = cross(ny, Vec3(0, 1, 0));
+  double len = length(nx);
+  if (len < kEpsilon) {
+    ny = Vec3(0, std::abs(ny.y - 1) < kEpsilon ? 1 : -1, 0);
+    nx = Vec3(1, 0, 0);
+    len = 1;
+  }
+  nx = nx / len;
+  const Vec3 nz = normalize(cross(nx, ny));
+  const Vec3 tilted = transpose_times(space.inv, nx * bump.x + ny * bump.y - nz * bump.z);
+  const double l = length(tilted);
+  return l > 0 && std::isfinite(l) ? tilted / l : n;
+}
+
+}  // namespace
+
 Vec3 perturbed_normal(const Normal& normal, const Transform& space, Vec3 point, Vec3 n) {
+  if (normal.pattern.pattern == Pigment::Pattern::ImageMap)
+    return bump_mapped_normal(normal, space, point, n);
   if (!normal.normal_map.empty()) {
     // POV-Ray blends the two entries' normals by the weights and normalises the sum.
     const double v = pattern_value(normal.pattern, space.inv.point(point));

@@ -23,6 +23,11 @@ struct ColorSpace {
 // undone). Checker entries have their own transforms, relative to this space.
 RGBFT evaluate_pigment(const Pigment& pigment, Vec3 p, const ColorSpace& space);
 
+// Where an image_map's (or bump_map's) pattern-space point p falls on its image, by its
+// map_type (POV-Ray's mappings): continuous pixel coordinates, x from the left, y from the
+// top row. False where the image is not there (outside a `once` image, at a mapping's centre).
+bool image_place(const Pigment& image_map, Vec3 p, double& xc, double& yc);
+
 // Which of a list pattern's pigments (checker, brick, hexagon) shows at p in pattern space.
 std::size_t list_index(const Pigment& pattern, Vec3 p);
 

@@ -66,6 +66,21 @@ double Light::attenuation(Vec3 to_light, double d) const {
   return a;
 }
 
+Vec3 Light::toward(Vec3 point, double& dist) const {
+  if (parallel) {
+    dist = dot(position - point, -direction);
+    return -direction;
+  }
+  const Vec3 l = position - point;
+  dist = length(l);
+  return dist > 0 ? l / dist : l;
+}
+
+Vec3 Light::shadow_target(Vec3 point) const {
+  if (!parallel) return position;
+  return point - direction * std::max(dot(position - point, -direction), 0.0);
+}
+
 Vec3 Light::point(double u, double v) const {
   if (!area || (size1 <= 1 && size2 <= 1)) return position;
   u -= 0.5;
@@ -94,6 +109,8 @@ Color InteriorRecord::fade(double d, bool shadow) const {
 struct World::Inherited {
   const Texture* texture = nullptr;  // with its pigment placed by `texture_world`
   Transform texture_world;
+  const Texture* inside = nullptr;  // interior_texture, placed by `inside_world`
+  Transform inside_world;
   std::int64_t interior = -1;  // index into interiors_, -1: none yet
   const Interior* interior_spec = nullptr;
   bool hollow = false;
@@ -147,6 +164,7 @@ World::World(const Scene& scene, int width, int height, MeshTracing tracing)
   color_space_.gamma_correction = gamma_correction_;
   color_space_.assumed_gamma = scene.globals.assumed_gamma.value_or(1.0);
   ambient_light_ = scene.globals.ambient_light;
+  irid_wavelength_ = scene.globals.irid_wavelength;
   max_trace_level_ = scene.globals.max_trace_level.value_or(0);
   adc_bailout_ = scene.globals.adc_bailout.value_or(1.0 / 255);
   background_raw_ = scene.background;
@@ -180,6 +198,12 @@ World::World(const Scene& scene, int width, int height, MeshTracing tracing)
     light.fade_power = l.fade_power;
     light.shadowless = l.shadowless;
     light.spotlight = l.spotlight;
+    light.parallel = l.parallel;
+    if (l.parallel) {
+      const Vec3 d = l.point_at - l.position;
+      if (length(d) > 1e-10) light.direction = normalize(d);
+      features.insert("parallel_lights");
+    }
     if (l.spotlight) {
       const Vec3 d = l.point_at - l.position;
       if (length(d) > 1e-10) light.direction = normalize(d);
@@ -357,6 +381,11 @@ World::World(const Scene& scene, int width, int height, MeshTracing tracing)
     const Finish& f = t.finish;
     if (!p.casts_shadow()) features.insert("no_shadow");
     if (!p.casts_shadow() || !t.opaque) opaque_shadows_ = false;
+    if (t.inside >= 0) {
+      features.insert("interior_texture");
+      if (!textures_[t.inside].opaque) opaque_shadows_ = false;
+      note_own_noise(textures_[t.inside]);
+    }
     if (f.reflection.max() > 0) features.insert("reflection");
     if (f.phong > 0) features.insert("phong");
     if (f.specular > 0) features.insert("specular");
@@ -379,6 +408,8 @@ World::World(const Scene& scene, int width, int height, MeshTracing tracing)
     }
     if (f.reflection_exponent != 1) features.insert("reflection_exponent");
     if (f.crand > 0) features.insert("crand");
+    if (f.irid > 0) features.insert("irid");
+    if (f.irid > 0 && f.irid_turbulence != 0) own_noise_.insert("irid turbulence");
     if (interiors_[p.interior].caustics != 0) features.insert("caustics");
     if (interiors_[p.interior].fade_distance != 0) features.insert("interior_fade");
     if (!t.opaque) features.insert(interiors_[p.interior].ior != 1 ? "refraction" : "transparency");
@@ -431,6 +462,13 @@ std::uint32_t World::texture_for(const Texture& texture, const Transform& world_
     materials_[top] = Material{};
   }
   return top;
+}
+
+std::uint32_t World::with_inside(std::uint32_t record, const Inherited& in) {
+  if (!in.inside) return record;
+  const std::uint32_t inside = texture_for(*in.inside, in.inside_world);
+  textures_[record].inside = static_cast<std::int32_t>(inside);
+  return record;
 }
 
 std::uint32_t World::layer_for(const Texture& texture, const Transform& world_pigment) {
@@ -778,6 +816,10 @@ World::Inherited World::inherit(const ObjectNode& o, const Transform& parent,
     in.texture = &*o.texture;
     in.texture_world = parent * o.texture->pigment.transform;
   }
+  if (o.interior_texture) {  // inherited apart from the texture, as POV-Ray does
+    in.inside = &*o.interior_texture;
+    in.inside_world = parent * o.interior_texture->pigment.transform;
+  }
   if (o.hollow) in.hollow = *o.hollow;
   if (o.interior) in.interior_spec = &*o.interior;
   if (o.interior || o.hollow || in.interior < 0) {
@@ -848,6 +890,7 @@ void World::add_limited(const ObjectNode& o, const Transform& xf, const Inherite
   (bounds ? body.bounded_by : body.clipped_by).clear();
   body.transform = Transform{};
   body.texture.reset();
+  body.interior_texture.reset();
   body.interior.reset();
   body.inverse = false;
   add_object(body, xf, child, &node.children);
@@ -910,11 +953,11 @@ void World::add_mesh(const MeshData& mesh, const Transform& xf, const Inherited&
       std::int64_t& r = records[t.texture];
       if (r < 0) {
         const Texture& tex = mesh.textures[t.texture];
-        r = texture_for(tex, xf * tex.pigment.transform);
+        r = with_inside(texture_for(tex, xf * tex.pigment.transform), in);
       }
       p.texture = static_cast<std::uint32_t>(r);
     } else {
-      if (own < 0) own = texture_for(*in.texture, in.texture_world);
+      if (own < 0) own = with_inside(texture_for(*in.texture, in.texture_world), in);
       p.texture = static_cast<std::uint32_t>(own);
     }
     p.a = xf.point(mesh.vertices[t.v[0]]);
@@ -950,7 +993,7 @@ void World::add_leaf(const ObjectNode& o, const Transform& xf, const Inherited& 
                      std::vector<Primitive>* into) {
   Primitive p;
   p.flags = in.flags & ~kInverse;
-  p.texture = texture_for(*in.texture, in.texture_world);
+  p.texture = with_inside(texture_for(*in.texture, in.texture_world), in);
   p.interior = static_cast<std::uint32_t>(in.interior);
   if (!leaf_shape(o, xf, p)) return;
   if (in.invert) p.flags |= kInverse;

@@ -69,6 +69,7 @@ struct TextureRecord {
   bool uv = false;               // the pigment is read at the surface's uv (uv_mapping)
   bool normal_uv = false;        // and the normal
   std::int32_t below = -1;       // a layered texture's next layer down (-1: none)
+  std::int32_t inside = -1;      // the interior_texture seen from inside (-1: this one)
   // A patterned texture: `pigment` is its pattern, and these its entries (each the top of
   // its own texture); the list patterns pick one by index, the others blend two by value.
   struct Entry {
@@ -104,7 +105,8 @@ struct Light {
   double fade_distance = 0, fade_power = 0;
   bool shadowless = false;
   bool spotlight = false;
-  Vec3 direction{0, 0, 1};  // spotlight: towards point_at
+  bool parallel = false;    // every ray along `direction`, from the plane through the position
+  Vec3 direction{0, 0, 1};  // spotlight, parallel: towards point_at
   double cos_radius = 1, cos_falloff = 1, tightness = 0;
   bool area = false;
   Vec3 axis1, axis2;
@@ -114,6 +116,12 @@ struct Light {
   // POV-Ray's Attenuate_Light: spotlight cone (to_light is the unit vector from the lit point
   // to the light) times distance fading.
   double attenuation(Vec3 to_light, double d) const;
+  // The unit vector from `point` towards the light, and the distance to it (a parallel
+  // light's: to the plane through its position across its rays, negative beyond it).
+  Vec3 toward(Vec3 point, double& dist) const;
+  // Where a shadow ray from `point` ends: the position, or the point on that plane (the
+  // point itself beyond it, where nothing shadows).
+  Vec3 shadow_target(Vec3 point) const;
   // A point of the light for one shadow ray or photon of the path model: uniform over an
   // area light's rectangle (its disc when circular), u, v in [0, 1); a point light's position.
   Vec3 point(double u, double v) const;
@@ -192,6 +200,12 @@ public:
   const std::vector<Light>& lights() const { return lights_; }
   const Geometry& geometry() const { return geometry_; }
   const TextureRecord& texture(const Primitive& p) const { return textures_[p.texture]; }
+  // The texture a ray sees at a hit on p: its interior_texture when it meets the surface
+  // from inside (its outward normal along the ray) and p has one.
+  const TextureRecord& texture_seen(const Primitive& p, bool from_inside) const {
+    const TextureRecord& t = textures_[p.texture];
+    return from_inside && t.inside >= 0 ? textures_[t.inside] : t;
+  }
   const InteriorRecord& interior(const Primitive& p) const { return interiors_[p.interior]; }
   double ior(std::uint32_t interior) const { return interiors_[interior].ior; }
   const InteriorRecord& interior(std::uint32_t interior) const { return interiors_[interior]; }
@@ -236,6 +250,7 @@ public:
   // tolerances by it for scenes smaller than a unit.
   double extent() const { return extent_; }
   Color ambient_light() const { return ambient_light_; }
+  Color irid_wavelength() const { return irid_wavelength_; }
   const ColorSpace& color_space() const { return color_space_; }
   bool legacy_opacity() const { return legacy_; }  // scenes before 3.7: POV-Ray 3.6's opacity
   bool gamma_correction() const { return gamma_correction_; }
@@ -276,6 +291,8 @@ private:
   bool leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p);
   std::uint32_t texture_for(const Texture& texture, const Transform& world_pigment);
   std::uint32_t layer_for(const Texture& texture, const Transform& world_pigment);
+  // The leaf's texture record, given the interior_texture it inherits (if any).
+  std::uint32_t with_inside(std::uint32_t record, const Inherited& in);
   std::uint32_t interior_for(const Interior* interior, bool hollow);
   Material make_material(const RGBFT& pigment, const Finish& finish,
                          const InteriorRecord& in) const;
@@ -302,6 +319,7 @@ private:
   bool legacy_ = false;
   ColorSpace color_space_;
   Color ambient_light_{1};
+  Color irid_wavelength_{0.25, 0.18, 0.14};
   int max_trace_level_ = 0;
   double adc_bailout_ = 1.0 / 255;
   double extent_ = 1;

@@ -26,7 +26,7 @@ Numeric Parser::parse_expression(bool in_vector) { return parse_ternary(in_vecto
 
 Numeric Parser::parse_ternary(bool in_vector) {
   Numeric c = parse_or(in_vector);
-  if (!raw_peek().is("?")) return c;
+  if (!operator_peek().is("?")) return c;
   const Token q = raw_next();
   const bool cond = std::abs(to_float(c, q)) > kEpsilon;
   Numeric a = parse_ternary(in_vector);
@@ -37,7 +37,7 @@ Numeric Parser::parse_ternary(bool in_vector) {
 
 Numeric Parser::parse_or(bool in_vector) {
   Numeric l = parse_and(in_vector);
-  while (raw_peek().is("|")) {
+  while (operator_peek().is("|")) {
     const Token op = raw_next();
     const Numeric r = parse_and(in_vector);
     l = make_float((std::abs(to_float(l, op)) > kEpsilon) ||
@@ -48,7 +48,7 @@ Numeric Parser::parse_or(bool in_vector) {
 
 Numeric Parser::parse_and(bool in_vector) {
   Numeric l = parse_comparison(in_vector);
-  while (raw_peek().is("&")) {
+  while (operator_peek().is("&")) {
     const Token op = raw_next();
     const Numeric r = parse_comparison(in_vector);
     l = make_float((std::abs(to_float(l, op)) > kEpsilon) &&
@@ -61,7 +61,7 @@ Numeric Parser::parse_comparison(bool in_vector) {
   Numeric l = parse_additive();
   if (in_vector) return l;
   for (;;) {
-    const Token& p = raw_peek();
+    const Token& p = operator_peek();
     if (p.kind != TokenKind::Symbol) return l;
     const std::string s = p.text;
     if (s != "<" && s != "<=" && s != "=" && s != "!=" && s != ">=" && s != ">") return l;
@@ -118,7 +118,7 @@ Numeric combine(const Numeric& l, const Numeric& r, char op) {
 
 Numeric Parser::parse_additive() {
   Numeric l = parse_multiplicative();
-  while (raw_peek().is("+") || raw_peek().is("-")) {
+  while (operator_peek().is("+") || raw_peek().is("-")) {
     const Token op = raw_next();
     l = combine(l, parse_multiplicative(), op.text[0]);
   }
@@ -127,7 +127,7 @@ Numeric Parser::parse_additive() {
 
 Numeric Parser::parse_multiplicative() {
   Numeric l = parse_unary();
-  while (raw_peek().is("*") || raw_peek().is("/")) {
+  while (operator_peek().is("*") || raw_peek().is("/")) {
     const Token op = raw_next();
     const Numeric r = parse_unary();
     if (op.text[0] == '/') {
@@ -168,7 +168,7 @@ Numeric Parser::parse_unary() {
 
 Numeric Parser::parse_postfix() {
   Numeric v = parse_primary();
-  while (raw_peek().is(".")) {
+  while (operator_peek().is(".")) {
     const Token dot = raw_next();
     const Token m = raw_next();
     const int index = component_index(m);

@@ -35,6 +35,7 @@ bool Parser::is_object_keyword(const Token& t) {
 void Parser::apply_transform(ObjectNode& o, const Transform& t) {
   o.transform = t * o.transform;
   if (o.texture) o.texture->transform_by(t, true);
+  if (o.interior_texture) o.interior_texture->transform_by(t, true);
 }
 
 void Parser::check_uv_shapes(const ObjectNode& o, bool inherited_uv) const {
@@ -309,6 +310,12 @@ void Parser::parse_object_modifiers(ObjectNode& o, const Token& keyword) {
       parse_texture(tex, t);
       if (o.texture) layer_texture(tex, std::move(*o.texture), t);
       o.texture = std::move(tex);
+    } else if (t.is("interior_texture")) {
+      // Seen where a ray meets the surface from inside (a second one goes on top).
+      Texture tex = default_texture_;
+      parse_texture(tex, t);
+      if (o.interior_texture) layer_texture(tex, std::move(*o.interior_texture), t);
+      o.interior_texture = std::move(tex);
     } else if (t.is("interior")) {
       if (!o.interior) o.interior = Interior{};
       parse_interior(*o.interior, t);
@@ -768,7 +775,12 @@ void Parser::parse_mesh2(ObjectNode& o, const Token& keyword) {
           int given = 0;
           for (; given < 3; ++given) {
             if (peek().is(",")) next();  // commas are optional, also before the next face
-            if (!starts_expression(peek()) || peek().is("<")) break;
+            // As in POV-Ray, an index starts with a float: a vector (the next face, maybe
+            // a declared one: shapes.inc writes `F1 + A, F2 + A`) does not.
+            const Value* named = peek().kind == TokenKind::Word ? find(peek().text) : nullptr;
+            const bool vector =
+                named && named->kind == Value::Kind::Numeric && !named->numeric.is_float();
+            if (!starts_expression(peek()) || peek().is("<") || vector) break;
             const Token at = peek();
             const double x = parse_float();
             if (!(x >= 0 && x < 1e9) || x != std::floor(x))

@@ -242,6 +242,20 @@ Token Parser::next() {
   }
 }
 
+const Token& Parser::operator_peek() {
+  for (;;) {
+    const Token& t = raw_peek();
+    const bool in_if = conditionals_.size() > inputs_.back().conditionals_at_start &&
+                       conditionals_.back().type == Conditional::Type::If;
+    if (t.kind != TokenKind::Directive || !in_if ||
+        !(t.text == "else" || t.text == "elseif" || t.text == "end")) {
+      return t;
+    }
+    const Token d = raw_next();
+    directive(d);
+  }
+}
+
 const Token& Parser::peek() {
   for (;;) {
     const Token& t = raw_peek();

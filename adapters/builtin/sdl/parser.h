@@ -159,6 +159,10 @@ private:
   // and return the first ordinary token.
   Token raw_next();
   const Token& raw_peek();
+  // What follows a value in an expression: raw_peek, but the #else, #elseif or #end of an
+  // #if whose taken branch the value ended run first (POV-Ray reads on through them, so
+  // `M(A) * 2` goes on after a macro whose value is inside an #if).
+  const Token& operator_peek();
   Token next();
   const Token& peek();
   Token skip_token(const SourceLocation& opened, const std::string& what);
@@ -332,7 +336,9 @@ private:
   void layer_texture(Texture& top, Texture below, const Token& at);
   void parse_interior(Interior& interior, const Token& keyword);
   void parse_color_map(std::vector<ColorMapEntry>& map, const Token& keyword);
-  void parse_image_map(Pigment& p, const Token& keyword);
+  // image_map { } of a pigment, or with `bump` a normal's bump_map { } (its image in
+  // bump->pattern, its bump_size and use_index in *bump).
+  void parse_image_map(Pigment& p, const Token& keyword, Normal* bump = nullptr);
   Pigment parse_checker_entry(const Token& at);
   // checker, brick or hexagon (the keyword `t`, already read) with its entries and modifiers.
   // Without `entries` the pigments are not read (a texture pattern's entries are textures).
@@ -377,7 +383,12 @@ private:
   double version_ = 3.7;
   bool version_given_ = false;
   Texture default_texture_;
-  bool plain_normal_ = false;        // reading #default's normal, which needs no pattern
+  bool plain_normal_ = false;  // reading #default's normal, which needs no pattern
+  // global_settings { number_of_waves N }: the wave sources of the waves and ripples patterns
+  // read after it, and where the first such pattern was read (a later, different count is
+  // an error: POV-Ray's count holds for the whole scene).
+  int number_of_waves_ = 10;
+  std::optional<Token> first_wave_pattern_;
   long long tokens_ = 0;             // read so far, against limits.tokens
   long long primitives_ = 0;         // objects created so far, against limits.objects
   long long triangles_ = 0;          // mesh triangles so far, against limits.mesh_triangles

@@ -70,6 +70,7 @@ struct Pigment {
     Boxed,
     Dents,
     Spiral1,
+    Spiral2,
     Quilted,
     Average,  // the pigment_map's (texture_map's) entries weighed by their values
     Mandel,   // POV-Ray's fractal patterns: the iterations before escape, over the most
@@ -109,10 +110,15 @@ struct Pigment {
   double wave_exponent = 1;  // poly_wave
   double agate_turb = 1;
   Vec3 crackle_form{-1, 1, 0};
+  double crackle_metric = 2, crackle_offset = 0;
   int spiral_arms = 1;
+  int wave_sources = 10;                     // waves, ripples: global_settings { number_of_waves }
   std::shared_ptr<const Function> function;  // Function
-  // ImageMap: planar projection of the unit square onto x, y.
+  // ImageMap (and a normal's bump_map): the image is laid onto the pattern space by its
+  // map_type, POV-Ray's: 0 planar (the unit square onto x, y), 1 spherical (about the origin),
+  // 2 cylindrical (about y, one copy from y = 0 to 1), 5 torus (about y, major radius 1).
   std::shared_ptr<const ImageMap> image;
+  int map_type = 0;
   bool once = false;
   int interpolate = 0;  // 0: nearest pixel; 2: bilinear; 4: normalised
   double image_filter_all = 0, image_transmit_all = 0;
@@ -147,6 +153,9 @@ struct Normal {
     double value = 0, height = 0, slope = 0;
   };
   std::vector<SlopeEntry> slope_map;
+  // bump_map { }: the pattern is an ImageMap whose grey (or, with use_index, palette index:
+  // `palette_indices`, row by row from the top) is the height, times `amount`.
+  std::shared_ptr<const std::vector<int>> palette_indices;
 };
 struct NormalMapEntry {
   double value = 0;
@@ -170,6 +179,10 @@ struct Finish {
   bool fresnel_reflection = false;
   bool conserve_energy = false;
   double crand = 0;  // graininess: each light's diffuse term less a random part of it
+  // irid { amount [thickness T] [turbulence t] }: POV-Ray's thin-film interference, each
+  // light's term and the reflection tinted by 1 + amount * cos(2 pi T (|n.l| + |n.v|) /
+  // irid_wavelength) per channel (T varied by turbulence on our own noise).
+  double irid = 0, irid_thickness = 0, irid_turbulence = 0;
 };
 
 // The most entries an `average` texture_map may have (a hit lights each of them).
@@ -331,6 +344,9 @@ struct ObjectNode {
   std::vector<ObjectNode> clipped_by, bounded_by;
   Transform transform;             // object -> parent, in the order the modifiers came
   std::optional<Texture> texture;  // unset: inherited from the enclosing CSG, or default
+  // interior_texture: what a ray meeting the surface from inside sees (unset: the texture;
+  // inherited from the enclosing CSG apart from the texture, as POV-Ray does).
+  std::optional<Texture> interior_texture;
   std::optional<Interior> interior;
   bool no_shadow = false, no_image = false, no_reflection = false, no_radiosity = false;
   bool inverse = false;
@@ -383,6 +399,10 @@ struct LightSpec {
   bool shadowless = false;
   // spotlight: radius and falloff in degrees, tightness the exponent of cos
   bool spotlight = false;
+  // parallel: the light's rays all run along point_at - position, from the plane through
+  // the position across them.
+  bool parallel = false;
+  SourceLocation parallel_at;
   Vec3 point_at{0, 0, 1};
   double spot_radius = 30, spot_falloff = 45, tightness = 0;
   // area_light: axis1 x axis2 spanned by size1 x size2 lights
@@ -423,6 +443,7 @@ struct GlobalSettings {
   std::optional<int> max_trace_level;
   std::optional<double> adc_bailout;
   Color ambient_light{1};
+  Color irid_wavelength{0.25, 0.18, 0.14};  // POV-Ray's default, for `irid`
   // Where a `radiosity { }` block asked for global illumination (the path model gives it).
   std::optional<SourceLocation> radiosity;
 };

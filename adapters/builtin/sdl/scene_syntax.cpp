@@ -363,8 +363,16 @@ ObjectNode Parser::parse_light_node(const Token& keyword) {
       l.shadowless = true;
     } else if (t.is("spotlight")) {
       l.spotlight = true;
+    } else if (t.is("cylinder")) {
+      fail(t, "a 'cylinder' light" + std::string(outside_subset()));
+    } else if (t.is("parallel")) {
+      // POV-Ray's parallel light: its rays all run from `position` towards `point_at`.
+      l.parallel = true;
+      l.parallel_at = t.loc;
+    } else if (t.is("point_at") && l.parallel) {
+      l.point_at = parse_vector();
     } else if (t.is("point_at") || t.is("radius") || t.is("falloff") || t.is("tightness")) {
-      if (!l.spotlight) fail(t, "'" + t.text + "' needs 'spotlight' before it");
+      if (!l.spotlight) fail(t, "'" + t.text + "' needs 'spotlight' (or 'parallel') before it");
       if (t.is("point_at")) {
         l.point_at = parse_vector();
       } else {
@@ -552,8 +560,31 @@ void Parser::parse_global_settings(const Token& keyword) {
       scene_.globals.adc_bailout = a;
     } else if (t.is("ambient_light")) {
       scene_.globals.ambient_light = parse_color();
+    } else if (t.is("irid_wavelength")) {
+      const Token at = peek();
+      const Color w = parse_color();
+      if (!(w.r > 0 && w.g > 0 && w.b > 0)) fail(at, "'irid_wavelength' must be positive");
+      scene_.globals.irid_wavelength = w;
     } else if (t.is("noise_generator")) {
       parse_noise_generator();
+    } else if (t.is("number_of_waves")) {
+      const Token at = peek();
+      const double n = parse_float();
+      if (!(n >= 1 && n <= 1000)) fail(at, "'number_of_waves' must be from 1 to 1000");
+      const int count = static_cast<int>(n);
+      if (first_wave_pattern_ && count != number_of_waves_) {
+        std::string where = first_wave_pattern_->loc.prefix();
+        where.resize(where.size() - 2);  // without the ": "
+        fail(at, fmt::format("'number_of_waves {}' after a '{}' pattern made with {} waves (at "
+                             "{}); it holds for the whole scene, so give it before the first "
+                             "waves or ripples pattern",
+                             count, first_wave_pattern_->text, number_of_waves_, where));
+      }
+      number_of_waves_ = count;
+    } else if (t.is("hf_gray_16")) {
+      // POV-Ray 3.7 ignores it here (16-bit grey output is its +FNg option): it changes no
+      // pixel and no file.
+      if (starts_expression(peek())) parse_float();
     } else if (t.is("radiosity")) {
       // A request for global illumination: the path model is nothing else, so its settings
       // (POV-Ray's sampling of the irradiance cache) have no meaning here and are skipped.

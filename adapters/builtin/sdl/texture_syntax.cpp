@@ -1,5 +1,6 @@
 // Texture syntax: pigment (colours, checker, gradient with color_map, image_map), finish,
 // texture, interior.
+#include "adapters/builtin/render/height_image.h"
 #include "adapters/builtin/render/image_map.h"
 #include "adapters/builtin/sdl/keywords.h"
 #include "adapters/builtin/sdl/parser.h"
@@ -131,6 +132,7 @@ constexpr PatternWord kPatternWords[] = {
     {"boxed", Pigment::Pattern::Boxed, Wave::Ramp},
     {"dents", Pigment::Pattern::Dents, Wave::Ramp},
     {"spiral1", Pigment::Pattern::Spiral1, Wave::Triangle},
+    {"spiral2", Pigment::Pattern::Spiral2, Wave::Triangle},
 };
 
 bool valued(const Pigment& p) {
@@ -146,8 +148,12 @@ bool Parser::parse_pattern_item(const Token& t, Pigment& p) {
     c.pattern = w.pattern;
     c.wave = w.wave;
     c.transform = p.transform;
-    if (w.pattern == Pigment::Pattern::Spiral1) {
+    if (w.pattern == Pigment::Pattern::Spiral1 || w.pattern == Pigment::Pattern::Spiral2) {
       c.spiral_arms = clamp_to_int(parse_float(), -(1 << 20), 1 << 20);
+    }
+    if (w.pattern == Pigment::Pattern::Ripples || w.pattern == Pigment::Pattern::Waves) {
+      c.wave_sources = number_of_waves_;
+      if (!first_wave_pattern_) first_wave_pattern_ = t;
     }
     if (w.pattern == Pigment::Pattern::Radial) {
       // POV-Ray's own default map for radial (measured on its renders): cyan, yellow,
@@ -278,9 +284,14 @@ bool Parser::parse_pattern_item(const Token& t, Pigment& p) {
     p.crackle_form = parse_vector();
   } else if (t.is("metric")) {
     next();
+    needs_pattern();
     const Token at = peek();
-    if (parse_float() != 2)
-      fail(at, "a crackle 'metric' other than 2" + std::string(outside_subset()));
+    p.crackle_metric = parse_float();
+    if (!(p.crackle_metric > 0 && p.crackle_metric <= 100))
+      fail(at, "a crackle 'metric' must be above 0 (and at most 100)");
+  } else if (t.is("offset") && p.pattern == Pigment::Pattern::Crackle) {
+    next();
+    p.crackle_offset = parse_float();
   } else if (t.is("warp")) {
     // warp { turbulence ... [octaves omega lambda] }: the turbulence warp.
     next();
@@ -473,6 +484,13 @@ void Parser::parse_normal_items(Normal& n, const Token& keyword, const char* clo
       });
     } else if (t.is("checker") || t.is("brick") || t.is("hexagon") || t.is("image_map")) {
       fail(t, "'normal { " + t.text + " }'" + std::string(outside_subset()));
+    } else if (t.is("bump_map")) {
+      next();
+      Pigment image;
+      image.transform = n.pattern.transform;
+      n.palette_indices.reset();
+      parse_image_map(image, t, &n);
+      n.pattern = image;
     } else if (parse_pattern_item(t, n.pattern)) {
       // A pattern keyword may be followed by the bump height, after a comma or not.
       const bool pattern_word = std::any_of(std::begin(kPatternWords), std::end(kPatternWords),
@@ -488,7 +506,9 @@ void Parser::parse_normal_items(Normal& n, const Token& keyword, const char* clo
     }
     first = false;
   }
-  if (!valued(n.pattern) && !plain_normal_)
+  if (uv && n.pattern.pattern == Pigment::Pattern::ImageMap)
+    fail(keyword, "a uv-mapped bump_map" + std::string(outside_subset()));
+  if (!valued(n.pattern) && n.pattern.pattern != Pigment::Pattern::ImageMap && !plain_normal_)
     fail(keyword, "a 'normal' needs a pattern (bumps, dents, wrinkles, ...)");
   if (uv) n.pattern.uv_mapping = true;
 }
@@ -536,9 +556,12 @@ void Parser::parse_color_map(std::vector<ColorMapEntry>& map, const Token& keywo
   if (map.empty()) fail(keyword, "a '" + keyword.text + "' needs at least one entry");
 }
 
-// image_map { [png|jpeg|tga|ppm|pgm|tiff|exr|hdr] "file" [map_type 0] [once] [interpolate n]
-//             [filter all F] [transmit all T] [gamma g] }
-void Parser::parse_image_map(Pigment& p, const Token& keyword) {
+// image_map { [png|jpeg|tga|ppm|pgm|tiff|exr|hdr] "file" [map_type 0/1/2/5] [once]
+//             [interpolate n] [use_color|use_index] [filter all F] [transmit all T] [gamma g] }
+// bump_map { [type] "file" [map_type n] [once] [interpolate n] [use_color|use_index]
+//            [bump_size B] }: the same image, read without gamma (POV-Ray reads a bump map's
+// file values as they are).
+void Parser::parse_image_map(Pigment& p, const Token& keyword, Normal* bump) {
   expect_symbol("{", keyword);
   p.pattern = Pigment::Pattern::ImageMap;
   Token t = peek();
@@ -556,14 +579,20 @@ void Parser::parse_image_map(Pigment& p, const Token& keyword) {
   const Token at = peek();
   const std::string name = parse_string_expression();
   std::optional<double> gamma;
+  bool use_index = false;
   for (;;) {
     const Token m = next();
     if (m.kind == TokenKind::End) unterminated(keyword);
     if (m.is("}")) break;
     if (m.is("map_type")) {
       const Token v = peek();
-      if (parse_float() != 0)
-        fail(v, "image_map map_type other than 0 (planar)" + std::string(outside_subset()));
+      const double type = parse_float();
+      const int i = clamp_to_int(type, -1, 8);
+      if (type != i || !(i == 0 || i == 1 || i == 2 || i == 5))
+        fail(v, fmt::format("'map_type {}' is not one of POV-Ray 3.7's image map types (0 "
+                            "planar, 1 spherical, 2 cylindrical, 5 torus)",
+                            type));
+      p.map_type = i;
     } else if (m.is("once")) {
       p.once = true;
     } else if (m.is("interpolate")) {
@@ -572,19 +601,26 @@ void Parser::parse_image_map(Pigment& p, const Token& keyword) {
       if (i != 0 && i != 2 && i != 4)
         fail(v, fmt::format("interpolate {}{} (0, 2 and 4 are in it)", i, outside_subset()));
       p.interpolate = i;
-    } else if (m.is("filter") || m.is("transmit")) {
+    } else if (m.is("use_color") || m.is("use_colour") || m.is("use_index")) {
+      // Only a bump map's heights depend on it; a pigment shows the colours either way.
+      use_index = m.is("use_index");
+    } else if (bump && m.is("bump_size")) {
+      bump->amount = parse_float();
+    } else if (!bump && (m.is("filter") || m.is("transmit"))) {
       const Token a = next();
       if (!a.is("all"))
         fail(a, "'" + m.text + "' for single palette entries" + std::string(outside_subset()) +
                     " (use '" + m.text + " all')");
       (m.is("filter") ? p.image_filter_all : p.image_transmit_all) = parse_float();
-    } else if (m.is("gamma")) {
+    } else if (!bump && m.is("gamma")) {
       const Token v = peek();
       const double g = parse_float();
       if (!(g > 0)) fail(v, "an image 'gamma' must be positive");
       gamma = g;
+    } else if (bump && m.is("gamma")) {
+      fail(m, "'gamma' in a bump_map" + std::string(outside_subset()));
     } else {
-      unexpected(m, "in 'image_map'");
+      unexpected(m, "in '" + keyword.text + "'");
     }
   }
   // Found like an include file.
@@ -592,6 +628,22 @@ void Parser::parse_image_map(Pigment& p, const Token& keyword) {
   if (!files) p.image = load_image_map(name, search_dirs(), gamma, error);
   if (!p.image) fail(at, error);
   files_read_.push_back(p.image->path);
+  if (bump && use_index) {
+    // POV-Ray's use_index: a palette image's heights are its indices (other images keep
+    // their grey).
+    HeightImage indexed;
+    std::string why;
+    const std::filesystem::path path(p.image->path);
+    std::string ext = path.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (ext == ".png" && read_height_png(path, indexed, why) && indexed.palette) {
+      auto indices = std::make_shared<std::vector<int>>(indexed.heights.size());
+      for (std::size_t i = 0; i < indexed.heights.size(); ++i)
+        (*indices)[i] = static_cast<int>(indexed.heights[i] / 256);
+      bump->palette_indices = std::move(indices);
+    }
+  }
 }
 
 void Parser::parse_finish(Finish& f, const Token& keyword) {
@@ -687,6 +739,22 @@ void Parser::parse_finish(Finish& f, const Token& keyword) {
       f.reflection_exponent = 1 / e;
     } else if (t.is("conserve_energy")) {
       f.conserve_energy = true;
+    } else if (t.is("irid")) {
+      // irid { amount [thickness T] [turbulence t] }
+      expect_symbol("{", t);
+      f.irid = parse_float();
+      for (;;) {
+        const Token m = next();
+        if (m.kind == TokenKind::End) unterminated(t);
+        if (m.is("}")) break;
+        if (m.is("thickness")) {
+          f.irid_thickness = parse_float();
+        } else if (m.is("turbulence")) {
+          f.irid_turbulence = parse_float();
+        } else {
+          unexpected(m, "in 'irid'");
+        }
+      }
     } else if (t.is("crand")) {
       const Token at = peek();
       f.crand = parse_float();
