@@ -627,7 +627,7 @@ const Example kExamples[] = {
     {"textures/pigments/interp.pov", 1.0,
      "measured 0.000: spherical image maps, bilinear and by normalised distance, exact"},
     {"advanced/mtmand.pov", 2.5,
-     "measured 1.329: a bump map by normalised distance on a sphere, its planet's "
+     "measured 1.329 to 1.357: a bump map by normalised distance on a sphere, its planet's "
      "mandel pigment"},
     {"lights/parallel_lights.pov", 1.0, "measured 0.000: a parallel light's shadows, exact"},
     {"advanced/infinitybox.pov", 1.5, "measured 0.375: mirrors seen through an interior_texture"},
