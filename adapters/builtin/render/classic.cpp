@@ -448,10 +448,17 @@ Color Tracer::area_subset(const Light& light, Vec3 point, const Interiors& inter
   return (corner[0] + corner[1] + corner[2] + corner[3]) * 0.25;
 }
 
+// The mirror direction about the shading normal n; where a tilted normal would send it under
+// the surface, POV-Ray's fix (ComputeReflection): a ray that also leaves n's side is mirrored
+// about the true normal instead, one still on n's side is mirrored back through the surface.
 Color Tracer::reflect(const Ray& ray, const Hit& hit, Vec3 n, const Interiors& interiors,
                       double weight, int level) {
-  const Vec3 d = normalize(ray.d + n * (-2 * dot(ray.d, n)));
-  return trace(Ray{hit.point, d}, interiors, weight, level, false, kNoReflection);
+  const Vec3 raw = dot(hit.normal, ray.d) > 0 ? -hit.normal : hit.normal;
+  Vec3 d = ray.d + n * (-2 * dot(ray.d, n));
+  if (const double under = dot(d, raw); under < 0) {
+    d = dot(d, n) < 0 ? ray.d + raw * (-2 * dot(ray.d, raw)) : d + raw * (-2 * under);
+  }
+  return trace(Ray{hit.point, normalize(d)}, interiors, weight, level, false, kNoReflection);
 }
 
 // POV-Ray's ComputeRefraction: the ratio of iors from the interiors the ray leaves and

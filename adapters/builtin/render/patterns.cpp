@@ -32,9 +32,11 @@ constexpr Vec3 kTetrahedron[4] = {{2 * kRoot2 / 3, -1.0 / 3, 0},
                                   {-kRoot2 / 3, -1.0 / 3, -kRoot6 / 3},
                                   {0, 1, 0}};
 
-// POV-Ray's wave step for every pattern value: fmod(v, 1.00001), negatives wrapped into [0, 1).
-double wrap_value(double v) {
-  v = std::fmod(v, 1.00001);
+// POV-Ray's wave step for a pattern's value: fmod(v f + phase, 1.00001) for a frequency f
+// other than 0 (quilted has 0 unless given one: its value is used as it is), and negatives
+// wrapped into [0, 1).
+double wrap_value(double v, double frequency, double phase) {
+  if (frequency != 0) v = std::fmod(v * frequency + phase, 1.00001);
   if (v < 0) v -= std::floor(v);
   return v;
 }
@@ -272,16 +274,24 @@ double ripples(Vec3 p, bool waves) {
   return std::clamp(0.5 + 0.5 * sum / weights, 0.0, 1.0);
 }
 
-// Quilted (POV-Ray's documented form): in each unit cube the offset v from its centre is
-// scaled by the cubic through 0, control0, control1, 1 at t = |v|, and the value is the mean
-// of |v|'s coordinates, scaled so that a corner of the cube would read 1 with the identity
-// curve (2 / sqrt(3)).
-double quilted(Vec3 p, double c0, double c1) {
+// Quilted (POV-Ray's form): in each unit cube the offset v from its centre, and the cubic
+// through 0, control0, control1, 1 at t = |v|, scaled by 2 / sqrt(3) (so that a corner of the
+// cube would read 1 with the identity curve).
+struct Quilt {
+  Vec3 offset;
+  double cubic;
+};
+Quilt quilt(Vec3 p, double c0, double c1) {
   const Vec3 v(p.x - std::floor(p.x) - 0.5, p.y - std::floor(p.y) - 0.5,
                p.z - std::floor(p.z) - 0.5);
   const double t = length(v), it = 1 - t;
-  const double f = t * t * t + 3 * t * it * it * c0 + 3 * t * t * it * c1;
-  return (std::abs(v.x) + std::abs(v.y) + std::abs(v.z)) * f * (2 / (3 * std::sqrt(3.0)));
+  return {v, (t * t * t + 3 * t * it * it * c0 + 3 * t * t * it * c1) * (2 / std::sqrt(3.0))};
+}
+
+// The quilted value: the mean of |v|'s coordinates times the cubic.
+double quilted(Vec3 p, double c0, double c1) {
+  const Quilt q = quilt(p, c0, c1);
+  return (std::abs(q.offset.x) + std::abs(q.offset.y) + std::abs(q.offset.z)) / 3 * q.cubic;
 }
 
 // Mandel and julia: z <- z^exponent + c from z = (x, y); the value is the iteration (from 0)
@@ -408,7 +418,7 @@ double pattern_value(const Pigment& pg, Vec3 p) {
   const Vec3 q = turbulent(pg, p);
   double v = raw_value(pg, q);
   if (pg.pattern == P::Gradient && v > 1) v = std::fmod(v, 1.0);
-  v = wrap_value(v * pg.frequency + pg.phase);
+  v = wrap_value(v, pg.frequency, pg.phase);
   return apply_wave(pg, v);
 }
 
@@ -536,14 +546,16 @@ Vec3 transpose_times(const Matrix34& m, Vec3 v) {
 
 namespace {
 
-// A slope_map's height at value v: the Hermite cubic between the entries around it.
+// A slope_map's height at value v: the Hermite cubic between the entries around it, in the
+// weight t from 0 to 1 between them, its slopes per unit of t (POV-Ray's: not per unit of the
+// value, so the same slopes are steeper between entries closer together).
 double slope_height(const std::vector<Normal::SlopeEntry>& map, double v) {
   const auto [i, w] = map_place(map, v);
   if (w >= 1 || i == 0) return map[i].height;
   const Normal::SlopeEntry &a = map[i - 1], &b = map[i];
-  const double d = b.value - a.value, t = w, t2 = t * t, t3 = t2 * t;
-  return (2 * t3 - 3 * t2 + 1) * a.height + (t3 - 2 * t2 + t) * d * a.slope +
-         (-2 * t3 + 3 * t2) * b.height + (t3 - t2) * d * b.slope;
+  const double t = w, t2 = t * t, t3 = t2 * t;
+  return (2 * t3 - 3 * t2 + 1) * a.height + (t3 - 2 * t2 + t) * a.slope +
+         (-2 * t3 + 3 * t2) * b.height + (t3 - t2) * b.slope;
 }
 
 // The slope of a pattern's value around `p`: its values at p + h s over the tetrahedron's
@@ -558,6 +570,20 @@ Vec3 pattern_slope(const Normal& normal, At&& at, Vec3 p) {
     sum = sum + s * (normal.slope_map.empty() ? v : slope_height(normal.slope_map, v));
   }
   return sum * (3 / (4 * h));
+}
+
+// What a normal pattern adds to the unit normal at `p` (pattern space, through `at`): the
+// slope of the value, against which the normal leans by 2/15 of the bump size; quilted has a
+// lean of its own in POV-Ray (normal.cpp, not from its value): the offset from its cube's
+// centre times the cubic, times the bump size, so the normal bulges out of every cube.
+template <class At>
+Vec3 pattern_lean(const Normal& normal, At&& at, Vec3 p) {
+  if (normal.pattern.pattern == Pigment::Pattern::Quilted) {
+    const Pigment& pg = normal.pattern;
+    const Quilt q = quilt(turbulent(pg, at(p)), pg.control0, pg.control1);
+    return q.offset * (q.cubic * normal.amount);
+  }
+  return pattern_slope(normal, at, p) * -(normal.amount * kSlopeScale);
 }
 
 }  // namespace
@@ -578,12 +604,12 @@ Vec3 perturbed_normal(const Normal& normal, const Transform& space, Vec3 point, 
   }
   // As POV-Ray does, the normal is tilted in pattern space, so a scaled pattern gives bumps
   // of the same steepness: the normal goes into pattern space, leans against the slope of
-  // the pattern's value there (pattern_slope), and comes back.
+  // the pattern's value there (pattern_lean), and comes back.
   const Vec3 q = space.inv.point(point);
   const Vec3 np = normalize(transpose_times(space.fwd, n));
-  const Vec3 g = pattern_slope(
+  const Vec3 lean = pattern_lean(
       normal, [](Vec3 x) { return x; }, q);
-  const Vec3 tilted = transpose_times(space.inv, np - g * (normal.amount * kSlopeScale));
+  const Vec3 tilted = transpose_times(space.inv, np + lean);
   const double len = length(tilted);
   return len > 0 && std::isfinite(len) ? tilted / len : n;
 }
@@ -603,8 +629,7 @@ Vec3 perturbed_normal_along(const Normal& normal, const std::function<Vec3(Vec3)
     const double len = length(sum);
     return len > 0 && std::isfinite(len) ? sum / len : n;
   }
-  const Vec3 g = pattern_slope(normal, to_pattern, point);
-  const Vec3 tilted = n - g * (normal.amount * kSlopeScale);
+  const Vec3 tilted = n + pattern_lean(normal, to_pattern, point);
   const double len = length(tilted);
   return len > 0 && std::isfinite(len) ? tilted / len : n;
 }

@@ -88,8 +88,8 @@ struct Pigment {
   std::vector<Pigment> checker;
   Vec3 brick_size{8, 3, 4.5};
   double mortar = 0.5;
-  // Quilted: the cubic's control points.
-  double control0 = 0, control1 = 1;
+  // Quilted: the cubic's control points (POV-Ray's defaults, both 1).
+  double control0 = 1, control1 = 1;
   // Mandel and Julia: the most iterations, the power of z, and Julia's constant.
   int max_iterations = 0;
   int fractal_exponent = 2;

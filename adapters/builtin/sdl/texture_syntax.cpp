@@ -183,6 +183,7 @@ bool Parser::parse_pattern_item(const Token& t, Pigment& p) {
     next();
     Pigment c;
     c.pattern = Pigment::Pattern::Quilted;
+    c.frequency = 0;  // POV-Ray's: the value is not wrapped unless a frequency is given
     c.transform = p.transform;
     p = c;
   } else if (t.is("control0") || t.is("control1")) {
