@@ -32,6 +32,7 @@ TEST(BuiltinPatterns, ClosedFormPatternsHavePovRaysValues) {
 
   const Pigment onion = pattern_of("onion");
   EXPECT_NEAR(pattern_value(onion, Vec3(0.3, 0.4, 0)), 0.5, 1e-12);
+  EXPECT_EQ(pattern_value(onion, Vec3(0, 1, 0)), 0);  // wraps at 1 itself, as POV-Ray's
   EXPECT_NEAR(pattern_value(onion, Vec3(0, 1.25, 0)), 0.25, 1e-4);  // wraps: fmod 1.00001
 
   // radial turns about y: 0 at +x, 0.25 at -z, 0.5 at -x, 0.75 at +z (POV-Ray's documentation).
@@ -173,6 +174,12 @@ TEST(BuiltinPatterns, BrickHexagonQuiltedAndFractalsHavePovRaysValues) {
   EXPECT_EQ(small.brick_size.y, 1);
   EXPECT_EQ(at(small, {0.5, 0.95, 0.2}), 0u);
   EXPECT_EQ(at(small, {0.5, 0.85, 0.2}), 1u);
+  // Each joint is closed and ends 1e-10 before the multiple of the size (POV-Ray moves the
+  // point on by the mortar and 1e-10): a box face at x = 7.5 in a joint's edge is mortar
+  // however the hit point rounds.
+  EXPECT_EQ(at(brick, {7.5 - 1e-13, 1, 1}), 0u);
+  EXPECT_EQ(at(brick, {8 - 2e-10, 1, 1}), 0u);
+  EXPECT_EQ(at(brick, {8 - 1e-11, 1, 1}), 1u);
   // POV-Ray's default colours: grey mortar, red brick.
   const Pigment plain = pattern_of("brick");
   ASSERT_EQ(plain.checker.size(), 2u);
@@ -201,6 +208,18 @@ TEST(BuiltinPatterns, BrickHexagonQuiltedAndFractalsHavePovRaysValues) {
   const double f = t * t * t + 3 * t * (1 - t) * (1 - t) * 0.3 + 3 * t * t * (1 - t) * 0.7;
   EXPECT_NEAR(pattern_value(q, p),
               (std::abs(v.x) + std::abs(v.y) + std::abs(v.z)) * f * 2 / (3 * s3), 1e-12);
+  // POV-Ray's defaults are control0 = control1 = 1, and its value is not wrapped (frequency 0)
+  // unless a frequency is given.
+  const Pigment dq = pattern_of("quilted");
+  EXPECT_EQ(dq.control0, 1);
+  EXPECT_EQ(dq.control1, 1);
+  EXPECT_EQ(dq.frequency, 0);
+  const Pigment big = pattern_of("quilted control0 3 control1 3");
+  const Vec3 corner(0.95, 0.95, 0.95), w(0.45, 0.45, 0.45);
+  const double tc = length(w);
+  const double fc = tc * tc * tc + 9 * tc * (1 - tc) * (1 - tc) + 9 * tc * tc * (1 - tc);
+  EXPECT_GT(pattern_value(big, corner), 1);
+  EXPECT_NEAR(pattern_value(big, corner), 1.35 / 3 * fc * 2 / s3, 1e-12);
 
   // mandel: z <- z^2 + c from z = c = (x, y); the iteration (from 0) after which |z| > 2,
   // over the most; 1 inside the set.
@@ -280,14 +299,20 @@ TEST(BuiltinPatterns, TexturePatternsHoldTheirEntries) {
 }
 
 // normal_map: the two entries around the value tilt the normal on their own, and the normals
-// are blended by the weights; slope_map: the value read as a height through the Hermite cubic.
+// are blended by the weights; slope_map: the value read as a height through the Hermite cubic,
+// its slopes per unit of the weight between two entries, not of the value (POV-Ray's: the
+// same entries half as far apart make a ramp twice as steep). Quilted leans by its own
+// formula, not its value's slope: the offset v from the cube's centre times the cubic at |v|
+// (by 2 / sqrt(3)) times the bump size, added to the unit normal.
 TEST(BuiltinPatterns, NormalMapsBlendNormalsAndSlopeMapsShapeTheBumps) {
   Parser p;
   const Scene s = p.parse_string(
       "plane { y, 0 normal { gradient z normal_map { [0 gradient x 1] [1 gradient x, -1] } } }\n"
-      "plane { y, 0 normal { gradient x 1 slope_map { [0 <0, 0>] [1 <1, 0>] } } }\n",
+      "plane { y, 0 normal { gradient x 1 slope_map { [0 <0, 0>] [1 <1, 0>] } } }\n"
+      "plane { y, 0 normal { gradient x 1 slope_map { [0 <0, 1>] [0.5 <0.5, 1>] } } }\n"
+      "plane { y, 0 normal { quilted 0.8 control0 0.2 control1 0.6 } }\n",
       "scene.pov");
-  ASSERT_EQ(s.objects.size(), 2u);
+  ASSERT_EQ(s.objects.size(), 4u);
   const Normal& n = *s.objects[0].texture->normal;
   ASSERT_EQ(n.normal_map.size(), 2u);
   EXPECT_EQ(n.normal_map[1].normal.amount, -1);
@@ -308,6 +333,23 @@ TEST(BuiltinPatterns, NormalMapsBlendNormalsAndSlopeMapsShapeTheBumps) {
   const Vec3 end = perturbed_normal(sl, sl.pattern.transform, {0.05, 0, 0}, up);
   EXPECT_NEAR(mid.x / mid.y, -1.5 * 2 / 15, 1e-3);
   EXPECT_GT(end.x / end.y, -0.5 * 2 / 15);
+  // Heights 0 to 0.5 over values 0 to 0.5 (the weight w = 2v), both slopes 1 per unit of w.
+  const Normal& half = *s.objects[2].texture->normal;
+  // h(w) = w^3 (1 + 1 - 1) - w^2 (2 + 1 - 1.5) + w = w^3 - 1.5 w^2 + w; dh/dv = 2 h'(w), 0.5
+  // at w = 0.5 (where h'' = 0, so the tetrahedron leaves only a third-order error); with
+  // the slopes per unit of the value it would be the straight ramp's 1.
+  const Vec3 ramp = perturbed_normal(half, half.pattern.transform, {0.25, 0, 0}, up);
+  EXPECT_NEAR(ramp.x / ramp.y, -0.5 * 2 / 15, 1e-3);
+  const Normal& qn = *s.objects[3].texture->normal;
+  const Vec3 at(0.7, 0.1, 0.35), v(0.2, 0.1 - 0.5, 0.35 - 0.5);
+  const double t = length(v);
+  const double f = (t * t * t + 3 * t * (1 - t) * (1 - t) * 0.2 + 3 * t * t * (1 - t) * 0.6) * 2 /
+                   std::sqrt(3.0);
+  const Vec3 want = normalize(up + v * (f * 0.8));
+  const Vec3 quilt = perturbed_normal(qn, qn.pattern.transform, at, up);
+  EXPECT_NEAR(quilt.x, want.x, 1e-12);
+  EXPECT_NEAR(quilt.y, want.y, 1e-12);
+  EXPECT_NEAR(quilt.z, want.z, 1e-12);
 }
 
 TEST(BuiltinPatterns, WhatStaysOutsideIsRefusedWithItsPlace) {

@@ -509,6 +509,21 @@ struct Agreement : DispatcherTest {
     if (b.result.code != 0) return failed;
     return compare(dir / (name + ".povray.png"), dir / (name + ".builtin.png"));
   }
+  // For each item, the scene scene_of(item) rendered w x h by both engines: its RMSE printed
+  // beside the item and held to `bound`.
+  template <class SceneOf>
+  void each_within(const std::string& prefix, const std::vector<std::string>& items,
+                   SceneOf&& scene_of, int w, int h, double bound) {
+    int i = 0;
+    for (const std::string& item : items) {
+      const std::string name = prefix + std::to_string(i++);
+      write(name + ".pov", scene_of(item));
+      const Comparison c = side_by_side(name, w, h);
+      ASSERT_TRUE(c.ok) << item << ": " << c.error;
+      std::printf("%-90s RMSE %.3f/255\n", item.c_str(), c.rmse);
+      EXPECT_LE(c.rmse, bound) << item;
+    }
+  }
   Timed builtin(const std::string& scene, const std::string& out, int w, int h, int np = 0) {
     return timed([&] {
       return render(np, {scene, "--engine", "builtin", "--set", "builtin.model=classic", "--spp",
@@ -622,6 +637,18 @@ const Example kExamples[] = {
      "measured 0.121: a quartic with a radial normal (POV-Ray's slope estimate)"},
     {"incdemo/circletext.pov", 5.0,
      "measured 4.066: text placed by max_extent; the edges of small flattened glyphs"},
+    {"textures/patterns/quilted.pov", 1.0,
+     "measured 0.000: quilted pigments and POV-Ray's own quilted normal, exact"},
+    {"textures/patterns/quilt2.pov", 1.0,
+     "measured 0.520: quilted normals of nine control points (bump size 5), reflecting; a few "
+     "pixels on the cubes' edges, where the normal turns over"},
+    {"textures/patterns/brick.pov", 1.0,
+     "measured 0.000: brick pigments and normals, box faces on the joints' edges"},
+    {"textures/patterns/gradient.pov", 1.0,
+     "measured 0.000: steep gradient normals whose reflections POV-Ray mirrors back up"},
+    {"textures/normals/slopemap.pov", 1.0, "measured 0.000: slope_maps on an onion normal"},
+    {"interior/iortest.pov", 1.0,
+     "measured 0.000: glass boxes standing on a plane, their bottoms in it (the plane shows)"},
     {"objects/isosurfaces.pov", 8.0,
      "measured 6.371: twelve isosurfaces, exact but the one displaced by f_noise3d (our own "
      "noise)"},
@@ -823,33 +850,107 @@ TEST_F(Agreement, ClosedFormPatternsAreTheSameImage) {
 // and steep.
 TEST_F(Agreement, PatternNormalsAreTheSameImage) {
   if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
-  const char* const normals[] = {
-      "gradient x, 1 scale 0.3",
-      "gradient <1, 1, 0>, 3 scale 0.5",
-      "onion, 2 scale 0.4",
-      "leopard, 4 scale 0.05",
-      "radial, 1 frequency 6",
-      "spiral1 3, 1 scale 0.5 rotate x*90",
-      "marble, 2 scale 0.5 rotate y*30",
-      "gradient y, 8 scale 0.2",
+  each_within(
+      "normal",
+      {"gradient x, 1 scale 0.3", "gradient <1, 1, 0>, 3 scale 0.5", "onion, 2 scale 0.4",
+       "leopard, 4 scale 0.05", "radial, 1 frequency 6", "spiral1 3, 1 scale 0.5 rotate x*90",
+       "marble, 2 scale 0.5 rotate y*30", "gradient y, 8 scale 0.2"},
+      [](const std::string& normal) {
+        return "global_settings { assumed_gamma 1.0 }\n"
+               "camera { location <0, 2, -4> look_at <0, 0.3, 0> angle 50 }\n"
+               "light_source { <-4, 6, -3> color rgb 1 }\n"
+               "plane { y, -1 pigment { rgb 0.8 } normal { " +
+               normal +
+               " } finish { ambient 0.1 diffuse 0.9 } }\n"
+               "sphere { <0, 0.2, 0>, 1.1 pigment { rgb <1, 0.6, 0.3> } normal { " +
+               normal + " } finish { ambient 0.1 diffuse 0.9 phong 0.5 } }\n";
+      },
+      64, 48, 0.1);
+}
+
+// The normals POV-Ray computes apart from their pattern's slope (quilted: the offset from the
+// cube's centre times its cubic, with the default control points and a bump size over 1),
+// slope_maps whose entries lie closer than 1 apart (their slopes are per unit of the weight
+// between two entries), and reflections of steep normals that would point under the surface
+// (POV-Ray mirrors them back). Measured: RMSE 0 to 0.01/255 at 64x48.
+TEST_F(Agreement, OwnNormalsSlopeMapsAndTheirReflectionsAreTheSameImage) {
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
+  each_within(
+      "own",
+      {"quilted 0.6 scale 0.4", "quilted 3 control0 0 control1 0.5 scale 0.3 rotate <20, 30, 0>",
+       "quilted 1 control0 0.8 control1 -0.3 scale 0.5 translate 0.2",
+       "gradient x slope_map { [0 <0, 1>] [0.5 <1, 1>] [0.5 <1, -1>] [1 <0, -1>] } scale 0.4",
+       "onion slope_map { [0 <0, 3>] [0.2 <1, 0>] [0.7 <0, -3>] [0.7 <0.5, 0>] } scale 0.5",
+       "gradient y, 6 scale 0.15"},
+      [](const std::string& normal) {
+        return "global_settings { assumed_gamma 1.0 }\n"
+               "camera { location <0, 2, -4> look_at <0, 0.3, 0> angle 50 }\n"
+               "light_source { <-4, 6, -3> color rgb 1 }\n"
+               "background { rgb <0.2, 0.3, 0.5> }\n"
+               "plane { y, -1 pigment { checker rgb 0.8 rgb 0.3 } normal { " +
+               normal +
+               " } finish { ambient 0.1 diffuse 0.9 reflection 0.3 } }\n"
+               "sphere { <0, 0.2, 0>, 1.1 pigment { rgb <1, 0.6, 0.3> } normal { " +
+               normal + " } finish { ambient 0.1 diffuse 0.6 phong 0.5 reflection 0.4 } }\n";
+      },
+      64, 48, 0.1);
+}
+
+// The camera's items: since #version 3.5 POV-Ray takes them in a fixed order (angle, look_at,
+// then the transforms, whatever the order written); before it, each where it is written (a
+// transform before look_at moves only the location, an angle before right sizes by the
+// default right, a second location after look_at no longer aims, orthographic sizes itself
+// by the look_at of that moment). Measured: RMSE 0 to 0.01/255 at 64x48.
+TEST_F(Agreement, CameraItemsTakeTheirOrderAsInPovray) {
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
+  const char* const cameras[] = {
+      "location <0, 2, -10> translate x*3 look_at <0, 0, 0>",
+      "angle 30 right x*2 location <0, 3, -8> look_at 0",
+      "location <1, 5, -6> look_at <0, 0, 0> location <0, 2, -10>",
+      "location <0, 2, -10> scale <1, 2, 1> look_at <0, 0, 0> sky <0.3, 1, 0>",
+      "orthographic location <0, 4, -10> look_at 0",
+      "location <0, 2, -10> matrix <1, 0, 0, 0, 1, 0, 0.2, 0, 1, 1, 0, 0> look_at 0 rotate z*10",
   };
-  int i = 0;
-  for (const char* normal : normals) {
-    const std::string name = "normal" + std::to_string(i++);
-    write(name + ".pov",
-          "global_settings { assumed_gamma 1.0 }\n"
-          "camera { location <0, 2, -4> look_at <0, 0.3, 0> angle 50 }\n"
-          "light_source { <-4, 6, -3> color rgb 1 }\n"
-          "plane { y, -1 pigment { rgb 0.8 } normal { " +
-              std::string(normal) +
-              " } finish { ambient 0.1 diffuse 0.9 } }\n"
-              "sphere { <0, 0.2, 0>, 1.1 pigment { rgb <1, 0.6, 0.3> } normal { " +
-              std::string(normal) + " } finish { ambient 0.1 diffuse 0.9 phong 0.5 } }\n");
-    const Comparison c = side_by_side(name, 64, 48);
-    ASSERT_TRUE(c.ok) << normal << ": " << c.error;
-    std::printf("normal { %-40s } RMSE %.3f/255\n", normal, c.rmse);
-    EXPECT_LE(c.rmse, 0.1) << normal;
-  }
+  std::vector<std::string> items;
+  for (const char* version : {"3.1", "3.7"})
+    for (const char* camera : cameras)
+      items.push_back("#version " + std::string(version) + "; camera { " + camera + " }");
+  each_within(
+      "camera", items,
+      [](const std::string& camera) {
+        return camera +
+               "\nglobal_settings { assumed_gamma 1.0 }\n"
+               "light_source { <10, 20, -30> color rgb 1 }\n"
+               "sphere { 0, 1 pigment { rgb <1, 0, 0> } }\n"
+               "sphere { <3, 0, 0>, 1 pigment { rgb <0, 1, 0> } }\n"
+               "box { <-3, -0.9, -1>, <-1.5, 2, 1> pigment { rgb <0.3, 0.3, 1> } }\n"
+               "plane { y, -1 pigment { checker rgb 1 rgb 0.5 } }\n";
+      },
+      64, 48, 0.1);
+}
+
+// Surfaces that meet the ray at the same point: a glass box and an opaque one standing on a
+// plane, their bottom faces in it (POV-Ray tests the plane first, and its box and plane
+// crossings are the same arithmetic, so the plane shows), and a box whose faces lie on the
+// edges of brick joints (POV-Ray's joints end 1e-10 before their place). Measured: RMSE
+// 0.000/255 at 128x96 (11.2/255 before).
+TEST_F(Agreement, CoincidentFacesAndJointEdgesAreTheSameImage) {
+  if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
+  write("coincident.pov", R"(#version 3.7;
+global_settings { assumed_gamma 1.0 max_trace_level 10 }
+camera { location <0, 3, -7> look_at <0, 0.2, 0> angle 50 right x*image_width/image_height }
+light_source { <-4, 8, -5> color rgb 1 }
+background { rgb <0.2, 0.3, 0.5> }
+plane { y, -1 pigment { checker rgb <0.9, 0.8, 0.6> rgb <0.2, 0.3, 0.2> } }
+box { -1, 1 rotate y*35 translate <-2.2, 0, 0> pigment { rgbf <1, 1, 1, 0.8> } finish { phong 0.5 } interior { ior 1.5 } }
+box { <-0.8, -1, -0.8>, <0.8, 0.3, 0.8> rotate y*-20 pigment { rgb <1, 0.3, 0.2> } }
+box { -0.75, 0.75 pigment { brick rgb 1, rgb <0.5, 0.1, 0> scale 0.1 } rotate <-30, 30, 0> translate <2.2, 0.3, 0> }
+)");
+  const Comparison c = side_by_side("coincident", kWidth, kHeight);
+  ASSERT_TRUE(c.ok) << c.error;
+  std::printf("coincident faces against povray: RMSE %.3f/255, %.3f%% of pixels over 4/255\n",
+              c.rmse, 100 * c.over);
+  EXPECT_LE(c.rmse, 0.1);
 }
 
 // brick, hexagon, quilted and mandel pigments, and patterned textures: a checker of two

@@ -445,11 +445,10 @@ SurfacePoint box_point(Vec3 lo, Vec3 hi, const Ray& r, double t) {
   Vec3 p = q;
   int face = -1;
   for (int i = 0; i < 3 && face < 0; ++i) {
-    const double inv = 1 / r.d[i];
-    if ((lo[i] - r.o[i]) * inv == t) {
+    if (slab_t(lo[i], r.o[i], r.d[i]) == t) {
       p[i] = lo[i];
       face = i;
-    } else if ((hi[i] - r.o[i]) * inv == t) {
+    } else if (slab_t(hi[i], r.o[i], r.d[i]) == t) {
       p[i] = hi[i];
       face = i;
     }

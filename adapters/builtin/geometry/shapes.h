@@ -163,12 +163,16 @@ inline double intersect_sphere(Vec3 center, double radius, Vec3 o, Vec3 d, doubl
   return kInfinity;
 }
 
+// Where a ray meets the plane coordinate i = `bound`, computed as POV-Ray computes both a
+// box's faces and a plane's crossing, so a face that lies in a plane meets the ray at the
+// very same t (and the plane, tested first as in POV-Ray, shows where they coincide).
+inline double slab_t(double bound, double o, double d) { return (bound - o) / d; }
+
 // Slab test; a zero direction component gives ±inf or NaN, which the comparisons ignore.
 inline double intersect_box(Vec3 lo, Vec3 hi, Vec3 o, Vec3 d, double tmin, double tmax) {
   double t0 = -kInfinity, t1 = kInfinity;
   for (int i = 0; i < 3; ++i) {
-    const double inv = 1 / d[i];
-    double tn = (lo[i] - o[i]) * inv, tf = (hi[i] - o[i]) * inv;
+    double tn = slab_t(lo[i], o[i], d[i]), tf = slab_t(hi[i], o[i], d[i]);
     if (tn > tf) std::swap(tn, tf);
     if (tn > t0) t0 = tn;
     if (tf < t1) t1 = tf;

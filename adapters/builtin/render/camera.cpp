@@ -8,9 +8,71 @@
 
 namespace dispatcher::builtin {
 
-Camera::Camera(const CameraSpec& spec, int width, int height) : width_(width), height_(height) {
-  Vec3 loc = spec.location, dir = spec.direction, up = spec.up, right = spec.right;
-  if (length(dir) == 0 || length(up) == 0 || length(right) == 0) {
+void set_camera_angle(CameraSpec& c, double angle) {
+  const double half = angle * std::numbers::pi / 360;
+  c.direction = normalize(c.direction) * (0.5 * length(c.right) / std::tan(half));
+}
+
+void aim_camera(CameraSpec& c, Vec3 target) {
+  const double dl = length(c.direction), ul = length(c.up), rl = length(c.right);
+  const double handedness = dot(cross(c.up, c.direction), c.right);
+  const Vec3 view = target - c.location;
+  if (length(view) == 0)
+    throw Error(c.loc.prefix() + "camera: look_at is the same point as location");
+  const Vec3 dir = normalize(view);
+  Vec3 r = cross(c.sky, dir);
+  if (length(r) < 1e-12 * length(c.sky)) {
+    // Looking along the sky: POV-Ray keeps the supplied (or default) right vector as it is
+    // (and then turns it over like any other when the given vectors were not left-handed:
+    // a top-down `location <0, 10, 0> look_at 0 up z right x` shows +z up, +x to the left,
+    // measured against povray).
+    r = c.right - dir * dot(c.right, dir);
+    if (length(r) < 1e-12 * rl)
+      throw Error(c.loc.prefix() +
+                  "camera: the sky and right vectors are both parallel to the viewing direction "
+                  "(look_at)");
+  }
+  const Vec3 right = normalize(r);
+  c.up = normalize(cross(dir, right)) * ul;
+  c.direction = dir * dl;
+  c.right = right * (handedness > 0 ? rl : -rl);
+}
+
+void size_orthographic(CameraSpec& c, Vec3 look_at) {
+  const double k1 = length(look_at - c.location), k2 = length(c.direction);
+  if (k1 > 1e-10 && k2 > 1e-10) {
+    c.right = c.right * (k1 / k2);
+    c.up = c.up * (k1 / k2);
+  }
+}
+
+void move_camera(CameraSpec& c, const Transform& t) {
+  c.location = t.point(c.location);
+  c.direction = t.vector(c.direction);
+  c.up = t.vector(c.up);
+  c.right = t.vector(c.right);
+  if (c.focal_point) c.focal_point = t.point(*c.focal_point);
+}
+
+void settle_camera(CameraSpec& c) {
+  if (c.in_order) return;
+  const bool perspective = c.type == CameraSpec::Type::Perspective;
+  const bool orthographic = c.type == CameraSpec::Type::Orthographic;
+  if (c.angle && (perspective || orthographic)) set_camera_angle(c, *c.angle);
+  if (c.look_at) aim_camera(c, *c.look_at);
+  // An orthographic camera given no up and no right, or given an angle, shows what the
+  // perspective camera would at the distance of look_at (POV-Ray's rule; look_at defaults to
+  // <0, 0, 1>).
+  if (orthographic && ((!c.up_given && !c.right_given) || c.angle))
+    size_orthographic(c, c.look_at.value_or(Vec3(0, 0, 1)));
+  move_camera(c, c.transform);
+  c.transform = Transform();
+  c.in_order = true;
+}
+
+Camera::Camera(const CameraSpec& given, int width, int height) : width_(width), height_(height) {
+  CameraSpec spec = given;
+  if (length(spec.direction) == 0 || length(spec.up) == 0 || length(spec.right) == 0) {
     throw Error(spec.loc.prefix() + "camera: direction, up and right must not be zero vectors");
   }
   type_ = spec.type;
@@ -29,51 +91,11 @@ Camera::Camera(const CameraSpec& spec, int width, int height) : width_(width), h
     angle_ = spec.angle.value_or(spec.type == CameraSpec::Type::Spherical ? 360 : 90);
     v_angle_ = spec.v_angle.value_or(spec.type == CameraSpec::Type::Spherical ? angle_ / 2 : 180);
   }
-  if (spec.angle && (perspective || orthographic_)) {
-    const double half = *spec.angle * std::numbers::pi / 360;
-    dir = normalize(dir) * (0.5 * length(right) / std::tan(half));
-  }
-  // look_at turns the camera, keeping the vectors' lengths and handedness (POV-Ray's rule).
-  if (spec.look_at) {
-    const double dl = length(dir), ul = length(up), rl = length(right);
-    const double handedness = dot(cross(up, dir), right);
-    const Vec3 view = *spec.look_at - loc;
-    if (length(view) == 0)
-      throw Error(spec.loc.prefix() + "camera: look_at is the same point as location");
-    dir = normalize(view);
-    Vec3 r = cross(spec.sky, dir);
-    if (length(r) < 1e-12 * length(spec.sky)) {
-      // Looking along the sky: POV-Ray keeps the supplied (or default) right vector as it is
-      // (and then turns it over like any other when the given vectors were not left-handed:
-      // a top-down `location <0, 10, 0> look_at 0 up z right x` shows +z up, +x to the left,
-      // measured against povray).
-      r = right - dir * dot(right, dir);
-      if (length(r) < 1e-12 * rl)
-        throw Error(spec.loc.prefix() +
-                    "camera: the sky and right vectors are both parallel to the viewing direction "
-                    "(look_at)");
-    }
-    right = normalize(r);
-    up = normalize(cross(dir, right));
-    dir = dir * dl;
-    right = right * (handedness > 0 ? rl : -rl);
-    up = up * ul;
-  }
-  // An orthographic camera given no up and no right, or given an angle, shows what the
-  // perspective camera would at the distance of look_at (POV-Ray's rule; look_at defaults to
-  // <0, 0, 1>).
-  if (orthographic_ && ((!spec.up_given && !spec.right_given) || spec.angle)) {
-    const double k1 = length(spec.look_at.value_or(Vec3(0, 0, 1)) - loc), k2 = length(dir);
-    if (k1 > 1e-10 && k2 > 1e-10) {
-      right = right * (k1 / k2);
-      up = up * (k1 / k2);
-    }
-  }
-  const Transform& t = spec.transform;
-  location_ = t.point(loc);
-  direction_ = t.vector(dir);
-  right_ = t.vector(right);
-  up_ = t.vector(up);
+  settle_camera(spec);
+  location_ = spec.location;
+  direction_ = spec.direction;
+  right_ = spec.right;
+  up_ = spec.up;
   forward_ = normalize(direction_);
   // POV-Ray's aspect ratio per projection, from the vectors' lengths; most projections then
   // use the vectors' directions only.
@@ -108,7 +130,7 @@ Camera::Camera(const CameraSpec& spec, int width, int height) : width_(width), h
   }
   if (spec.aperture > 0) {
     lens_radius_ = spec.aperture / 2;
-    const Vec3 focus = t.point(spec.focal_point.value_or(Vec3(0, 0, 0)));
+    const Vec3 focus = spec.focal_point.value_or(Vec3(0, 0, 0));
     focal_distance_ = dot(focus - location_, forward_);
     if (!(focal_distance_ > 0)) {
       throw Error(spec.loc.prefix() + "camera: focal_point must lie in front of the camera");

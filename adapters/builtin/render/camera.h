@@ -11,6 +11,24 @@
 
 namespace dispatcher::builtin {
 
+// POV-Ray's camera steps on a spec's vectors. The camera takes them in POV-Ray 3.5's fixed
+// order (angle, look_at, the orthographic size, then the transforms); in a scene of #version
+// below 3.5 the parser takes each where it is written (CameraSpec::in_order).
+// angle: the direction's length so that right spans `angle` degrees.
+void set_camera_angle(CameraSpec& c, double angle);
+// look_at: direction, up and right turned to look from the location at `target` with the
+// sky up, keeping their lengths and handedness. Throws dispatcher::Error when it cannot.
+void aim_camera(CameraSpec& c, Vec3 target);
+// orthographic: right and up scaled to show what the perspective camera would at the
+// distance of `look_at`.
+void size_orthographic(CameraSpec& c, Vec3 look_at);
+// A transform: the location, direction, up, right and focal point (not the sky, as in
+// POV-Ray).
+void move_camera(CameraSpec& c, const Transform& t);
+// All of them in POV-Ray 3.5's order, the vectors then as they end (c.in_order); nothing for
+// a spec already in order.
+void settle_camera(CameraSpec& c);
+
 class Camera {
 public:
   Camera() = default;

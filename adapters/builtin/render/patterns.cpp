@@ -363,8 +363,8 @@ double raw_value(const Pigment& pg, Vec3 p) {
       return ripples(p, false);
     case P::Waves:
       return ripples(p, true);
-    case P::Onion:
-      return length(p);
+    case P::Onion:  // POV-Ray's wraps at 1 itself, so a sphere of radius 1 reads 0 or 1
+      return std::fmod(length(p), 1.0);
     case P::Spherical:
       return std::max(0.0, 1 - length(p));
     case P::Cylindrical:
@@ -426,16 +426,20 @@ namespace {
 
 // Brick: rows of brick_size.y along y, the bricks of even rows offset by half a brick along
 // z and those of odd rows by half a brick along x; the last `mortar` of each brick along
-// each axis is mortar (entry 0).
+// each axis is mortar (entry 0). As in POV-Ray every coordinate is first moved on by the
+// mortar and 1e-10, so each joint is closed and ends 1e-10 before the multiple of the size
+// (a face that lies on a joint's edge, as a box's often does, shows what POV-Ray shows).
 std::size_t brick_index(const Pigment& pg, Vec3 p) {
   const Vec3 size = pg.brick_size;
-  auto in_mortar = [&](double v, double extent, double shift) {
-    const double u = v / extent - shift;
-    return u - std::floor(u) >= 1 - pg.mortar / extent;
+  const double m = pg.mortar, shift = m + kSmallTolerance;
+  const Vec3 q(p.x + shift, p.y + shift, p.z + shift);
+  auto frac = [](double v) { return v - std::floor(v); };
+  auto in_mortar = [&](double v, double extent, double offset) {
+    return frac(v / extent + offset) <= m / extent;
   };
-  if (in_mortar(p.y, size.y, 0)) return 0;
-  const bool even = (static_cast<long long>(std::floor(p.y / size.y)) & 1) == 0;
-  if (in_mortar(p.x, size.x, even ? 0 : 0.5) || in_mortar(p.z, size.z, even ? 0.5 : 0)) return 0;
+  if (in_mortar(q.y, size.y, 0)) return 0;
+  const bool even = frac(q.y / size.y * 0.5) <= 0.5;
+  if (in_mortar(q.x, size.x, even ? 0 : 0.5) || in_mortar(q.z, size.z, even ? 0.5 : 0)) return 0;
   return 1;
 }
 

@@ -1090,6 +1090,17 @@ bool World::leaf_shape(const ObjectNode& o, const Transform& xf, Primitive& p) {
 bool World::intersect(const Ray& ray, double tmin, double tmax, Hit& hit, std::uint8_t skip) const {
   double best = tmax;
   const Primitive* found = nullptr;
+  // The infinite planes first, as POV-Ray tests them (its bounding tree queues them ahead of
+  // every box): a bounded surface in the same plane, met at the same t, leaves the plane seen.
+  for (const Primitive& p : unbounded_) {
+    if (p.flags & skip) continue;
+    const Primitive* leaf = nullptr;
+    const double t = builtin::intersect(p, geometry_, ray, tmin, best, &leaf);
+    if (t < best) {
+      best = t;
+      found = leaf;
+    }
+  }
   if (!meshes_.empty()) {
     const std::int64_t i = meshes_.nearest(ray, tmin, best, skip);
     if (i >= 0) found = &primitives_[meshes_from_ + static_cast<std::size_t>(i)];
@@ -1104,15 +1115,6 @@ bool World::intersect(const Ray& ray, double tmin, double tmax, Hit& hit, std::u
     }
     return false;
   });
-  for (const Primitive& p : unbounded_) {
-    if (p.flags & skip) continue;
-    const Primitive* leaf = nullptr;
-    const double t = builtin::intersect(p, geometry_, ray, tmin, best, &leaf);
-    if (t < best) {
-      best = t;
-      found = leaf;
-    }
-  }
   if (!found) return false;
   hit = make_hit(*found, geometry_, ray, best);
   return true;

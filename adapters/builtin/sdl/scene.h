@@ -366,6 +366,11 @@ struct CameraSpec {
   std::optional<Vec3> focal_point;
   int blur_samples = 0;  // accepted; the job's spp decides how many lens samples there are
   Transform transform;
+  // #version below 3.5: POV-Ray's old camera syntax takes each item where it is written (a
+  // transform before look_at moves the location that look_at then aims from); the parser has
+  // set the vectors as they end and the camera takes them as they are (angle only as the
+  // field of view of the projections other than perspective).
+  bool in_order = false;
   SourceLocation loc;  // of the camera statement, for errors found when it is set up
 };
 

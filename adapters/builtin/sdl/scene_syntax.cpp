@@ -1,6 +1,7 @@
 // Scene syntax: the top level, camera, lights, sky, global settings and transforms. Objects
 // are in object_syntax.cpp, textures in texture_syntax.cpp, expressions in expressions.cpp,
 // directives in parser.cpp.
+#include "adapters/builtin/render/camera.h"
 #include "adapters/builtin/sdl/font.h"
 #include "adapters/builtin/sdl/keywords.h"
 #include "adapters/builtin/sdl/parser.h"
@@ -229,12 +230,17 @@ std::optional<CameraSpec::Type> camera_type(const Token& t) {
 
 void Parser::parse_camera(CameraSpec& c, const Token& keyword) {
   expect_symbol("{", keyword);
+  // Before #version 3.5 POV-Ray takes each item where it is written (CameraSpec::in_order).
+  const bool old_syntax = version_ < 3.5;
+  if (old_syntax) c.in_order = true;
+  Transform moved;
   for (;;) {
     const Token t = next();
     if (t.kind == TokenKind::End) unterminated(keyword);
     if (t.is("}")) return;
     if (const Value* v = find_of_kind(t, Value::Kind::Camera)) {
       c = v->camera;
+      if (old_syntax && !c.in_order) settle_camera(c);  // its vectors as they end, then on
     } else if (t.is("cylinder")) {
       const Token at = peek();
       const double n = parse_float();
@@ -244,10 +250,13 @@ void Parser::parse_camera(CameraSpec& c, const Token& keyword) {
                                              static_cast<int>(n) - 1);
     } else if (const auto type = camera_type(t)) {
       c.type = *type;
+      if (c.in_order && c.type == CameraSpec::Type::Orthographic)
+        size_orthographic(c, c.look_at.value_or(Vec3(0, 0, 1)));
     } else if (t.is("location")) {
       c.location = parse_vector();
     } else if (t.is("look_at")) {
       c.look_at = parse_vector();
+      if (c.in_order) aim_camera(c, *c.look_at);
     } else if (t.is("right")) {
       c.right = parse_vector();
       c.right_given = true;
@@ -267,6 +276,7 @@ void Parser::parse_camera(CameraSpec& c, const Token& keyword) {
         fail(at, "the camera 'angle' must be between 0 and 360 degrees");
       }
       c.angle = a;
+      if (c.in_order && c.type == CameraSpec::Type::Perspective) set_camera_angle(c, a);
       if (c.type == CameraSpec::Type::Spherical && peek().is(",")) {
         next();
         c.v_angle = parse_float();
@@ -283,8 +293,13 @@ void Parser::parse_camera(CameraSpec& c, const Token& keyword) {
         next();
         parse_float();
       }
-    } else if (parse_transform_item(t, c.transform)) {
+    } else if (parse_transform_item(t, c.in_order ? moved : c.transform)) {
       // translate, rotate, scale, matrix, transform: applied to the camera once it is set up
+      // (before #version 3.5 at once)
+      if (c.in_order) {
+        move_camera(c, moved);
+        moved = Transform();
+      }
     } else {
       unexpected(t, "in 'camera'");
     }
