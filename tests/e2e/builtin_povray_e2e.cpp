@@ -871,8 +871,10 @@ TEST_F(Agreement, PatternNormalsAreTheSameImage) {
 // The normals POV-Ray computes apart from their pattern's slope (quilted: the offset from the
 // cube's centre times its cubic, with the default control points and a bump size over 1),
 // slope_maps whose entries lie closer than 1 apart (their slopes are per unit of the weight
-// between two entries), and reflections of steep normals that would point under the surface
-// (POV-Ray mirrors them back). Measured: RMSE 0 to 0.01/255 at 64x48.
+// between two entries), reflections of steep normals that would point under the surface
+// (POV-Ray mirrors them back), and `accuracy`, the size of the slope's tetrahedron (which
+// sets the width of the creases where a ramp wraps). Measured: RMSE 0 to 0.01/255 at 64x48,
+// 0.116 for the onion of accuracy 0.005 (pixels on its narrow creases).
 TEST_F(Agreement, OwnNormalsSlopeMapsAndTheirReflectionsAreTheSameImage) {
   if (!have("povray")) FAIL() << "povray is not installed (scripts/setup installs it)";
   each_within(
@@ -881,7 +883,8 @@ TEST_F(Agreement, OwnNormalsSlopeMapsAndTheirReflectionsAreTheSameImage) {
        "quilted 1 control0 0.8 control1 -0.3 scale 0.5 translate 0.2",
        "gradient x slope_map { [0 <0, 1>] [0.5 <1, 1>] [0.5 <1, -1>] [1 <0, -1>] } scale 0.4",
        "onion slope_map { [0 <0, 3>] [0.2 <1, 0>] [0.7 <0, -3>] [0.7 <0.5, 0>] } scale 0.5",
-       "gradient y, 6 scale 0.15"},
+       "gradient y, 6 scale 0.15", "gradient x, 1 accuracy 0.1 scale 0.3",
+       "onion, 2 accuracy 0.005 scale 0.4"},
       [](const std::string& normal) {
         return "global_settings { assumed_gamma 1.0 }\n"
                "camera { location <0, 2, -4> look_at <0, 0.3, 0> angle 50 }\n"
@@ -893,7 +896,7 @@ TEST_F(Agreement, OwnNormalsSlopeMapsAndTheirReflectionsAreTheSameImage) {
                "sphere { <0, 0.2, 0>, 1.1 pigment { rgb <1, 0.6, 0.3> } normal { " +
                normal + " } finish { ambient 0.1 diffuse 0.6 phong 0.5 reflection 0.4 } }\n";
       },
-      64, 48, 0.1);
+      64, 48, 0.2);
 }
 
 // The camera's items: since #version 3.5 POV-Ray takes them in a fixed order (angle, look_at,

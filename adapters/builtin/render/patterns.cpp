@@ -16,7 +16,7 @@ namespace {
 // colours of y = 0, one at -2e-10 swaps them).
 constexpr double kSmallTolerance = 1e-10;
 // normal { }: the slope is estimated as POV-Ray does, from the pattern's values at the four
-// corners of a regular tetrahedron of radius `accuracy` (its documented default 0.02) around
+// corners of a regular tetrahedron of radius `accuracy` (the normal's; default 0.02) around
 // the point in pattern space, and the normal leans against it by 2/15 of the bump size.
 // Measured from POV-Ray's linear (16-bit) images of a flat `gradient x` normal lit from above
 // and from the side: the lean's tangent is 0.1333 times the bump size for sizes from 0.5 to 10
@@ -24,7 +24,6 @@ constexpr double kSmallTolerance = 1e-10;
 // over for 0.0189 before the wrap and leans the other way, by 46.6 degrees, for 0.0094 after
 // it: so one corner lies 0.0189 ahead along +x (and 1/3 down), two 0.0094 behind (and 1/3
 // down), the fourth straight up, and the whole sum, across the surface or not, tilts it.
-constexpr double kSlopeAccuracy = 0.02;
 constexpr double kSlopeScale = 2.0 / 15.0;
 constexpr double kRoot2 = 1.4142135623730951, kRoot6 = 2.449489742783178;
 constexpr Vec3 kTetrahedron[4] = {{2 * kRoot2 / 3, -1.0 / 3, 0},
@@ -567,7 +566,7 @@ double slope_height(const std::vector<Normal::SlopeEntry>& map, double v) {
 // value the sum is 4h/3 times its gradient, so it is scaled by 3 / 4h.
 template <class At>
 Vec3 pattern_slope(const Normal& normal, At&& at, Vec3 p) {
-  const double h = kSlopeAccuracy;
+  const double h = normal.accuracy;
   Vec3 sum;
   for (const Vec3& s : kTetrahedron) {
     const double v = pattern_value(normal.pattern, at(p + s * h));

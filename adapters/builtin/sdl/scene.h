@@ -138,6 +138,7 @@ struct NormalMapEntry;
 struct Normal {
   Pigment pattern;  // the pattern, its modifiers and its transform; colours unused
   double amount = 0.5;
+  double accuracy = 0.02;  // how far from the point the slope is sampled (POV-Ray's default)
   // normal_map { [v normal] ... }: the normals of the two entries around the pattern's value
   // blended (each entry in this one's pattern space, as a pigment_map's pigments are).
   std::vector<NormalMapEntry> normal_map;

@@ -416,7 +416,7 @@ void Parser::parse_pigment_map(Pigment& p, const Token& keyword) {
   p.color_map.clear();
 }
 
-// normal { [Identifier] pattern [amount] [bump_size B] modifiers... }
+// normal { [Identifier] pattern [amount] [bump_size B] [accuracy A] modifiers... }
 void Parser::parse_normal(Normal& n, const Token& keyword) {
   expect_symbol("{", keyword);
   parse_normal_items(n, keyword, "}");
@@ -438,6 +438,11 @@ void Parser::parse_normal_items(Normal& n, const Token& keyword, const char* clo
     } else if (t.is("bump_size")) {
       next();
       n.amount = parse_float();
+    } else if (t.is("accuracy")) {
+      next();
+      const Token at = peek();
+      n.accuracy = parse_float();
+      if (!(n.accuracy > 0)) fail(at, "a normal's 'accuracy' must be greater than 0");
     } else if (t.is("uv_mapping")) {
       next();
       uv = true;
