@@ -605,10 +605,10 @@ const Example kExamples[] = {
     {"advanced/bwstripe.pov", 3.0,
      "measured 2.122: a gradient pigment behind a transmitting sphere"},
     {"textures/patterns/leopard.pov", 1.0,
-     "measured 0.564: leopard pigments and normals (POV-Ray's slope estimate)"},
-    {"textures/patterns/onion.pov", 2.5,
-     "measured 1.813: onion pigments and normals, their one-sided creases where the value "
-     "wraps"},
+     "measured 0.000: leopard pigments and normals (POV-Ray's slope estimate), reflecting"},
+    {"textures/patterns/onion.pov", 1.0,
+     "measured 0.000: onion pigments and normals, their one-sided creases where the value "
+     "wraps, reflecting"},
     {"objects/quartic/piriform.pov", 1.0, "measured 0.000: a quartic surface, exact"},
     {"objects/quartic/helix.pov", 1.0, "measured 0.000: quartics in CSG, exact"},
     {"objects/ttf1.pov", 1.0, "measured 0.098: text, its curves flattened into straight pieces"},
@@ -630,7 +630,7 @@ const Example kExamples[] = {
     {"templates/Basic_Scenes/Squared_XZ_righthand_y_up.pov", 1.0,
      "measured 0.008: a checker of two textures, exact"},
     {"textures/patterns/fractals3.pov", 1.0, "measured 0.000: mandel pigments, exact"},
-    {"textures/patterns/mandel.pov", 1.0, "measured 0.242: a mandel pigment and a mandel normal"},
+    {"textures/patterns/mandel.pov", 1.0, "measured 0.000: a mandel pigment and a mandel normal"},
     {"objects/quartic/hyptorus.pov", 1.0,
      "measured 0.000: a quartic that leaves its bounded_by sphere, cut at its outline"},
     {"objects/quartic/witch.pov", 1.0,

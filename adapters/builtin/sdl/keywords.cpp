@@ -8,7 +8,7 @@ namespace dispatcher::builtin {
 
 namespace {
 // Sorted, so a binary search finds a word.
-constexpr std::array<std::string_view, 483> kKeywords = {"aa_level",
+constexpr std::array<std::string_view, 484> kKeywords = {"aa_level",
                                                          "aa_threshold",
                                                          "abs",
                                                          "absorption",
@@ -435,6 +435,7 @@ constexpr std::array<std::string_view, 483> kKeywords = {"aa_level",
                                                          "tightness",
                                                          "tile2",
                                                          "tiles",
+                                                         "tiling",
                                                          "tolerance",
                                                          "toroidal",
                                                          "torus",
