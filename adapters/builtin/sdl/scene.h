@@ -89,8 +89,8 @@ struct Pigment {
   std::vector<Pigment> checker;
   Vec3 brick_size{8, 3, 4.5};
   double mortar = 0.5;
-  // Quilted: the cubic's control points.
-  double control0 = 0, control1 = 1;
+  // Quilted: the cubic's control points (POV-Ray's defaults, both 1).
+  double control0 = 1, control1 = 1;
   // Mandel and Julia: the most iterations, the power of z, and Julia's constant.
   int max_iterations = 0;
   int fractal_exponent = 2;
@@ -144,6 +144,7 @@ struct NormalMapEntry;
 struct Normal {
   Pigment pattern;  // the pattern, its modifiers and its transform; colours unused
   double amount = 0.5;
+  double accuracy = 0.02;  // how far from the point the slope is sampled (POV-Ray's default)
   // normal_map { [v normal] ... }: the normals of the two entries around the pattern's value
   // blended (each entry in this one's pattern space, as a pigment_map's pigments are).
   std::vector<NormalMapEntry> normal_map;
@@ -403,6 +404,11 @@ struct CameraSpec {
   std::optional<Vec3> focal_point;
   int blur_samples = 0;  // accepted; the job's spp decides how many lens samples there are
   Transform transform;
+  // #version below 3.5: POV-Ray's old camera syntax takes each item where it is written (a
+  // transform before look_at moves the location that look_at then aims from); the parser has
+  // set the vectors as they end and the camera takes them as they are (angle only as the
+  // field of view of the projections other than perspective).
+  bool in_order = false;
   SourceLocation loc;  // of the camera statement, for errors found when it is set up
 };
 

@@ -189,6 +189,7 @@ bool Parser::parse_pattern_item(const Token& t, Pigment& p) {
     next();
     Pigment c;
     c.pattern = Pigment::Pattern::Quilted;
+    c.frequency = 0;  // POV-Ray's: the value is not wrapped unless a frequency is given
     c.transform = p.transform;
     p = c;
   } else if (t.is("control0") || t.is("control1")) {
@@ -427,7 +428,7 @@ void Parser::parse_pigment_map(Pigment& p, const Token& keyword) {
   p.color_map.clear();
 }
 
-// normal { [Identifier] pattern [amount] [bump_size B] modifiers... }
+// normal { [Identifier] pattern [amount] [bump_size B] [accuracy A] modifiers... }
 void Parser::parse_normal(Normal& n, const Token& keyword) {
   expect_symbol("{", keyword);
   parse_normal_items(n, keyword, "}");
@@ -449,6 +450,11 @@ void Parser::parse_normal_items(Normal& n, const Token& keyword, const char* clo
     } else if (t.is("bump_size")) {
       next();
       n.amount = parse_float();
+    } else if (t.is("accuracy")) {
+      next();
+      const Token at = peek();
+      n.accuracy = parse_float();
+      if (!(n.accuracy > 0)) fail(at, "a normal's 'accuracy' must be greater than 0");
     } else if (t.is("uv_mapping")) {
       next();
       uv = true;
