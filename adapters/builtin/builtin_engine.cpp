@@ -306,10 +306,10 @@ void BuiltinEngine::load_frame(int frame) {
   }
   if (!classic_) {
     std::string unmodelled;
-    for (const char* f : {"metallic", "fresnel_reflection", "variable_reflection",
-                          "reflection_exponent", "caustics", "interior_fade", "normal_patterns",
-                          "layered_textures", "crand", "fog", "media", "irid",
-                          "interior_texture"}) {
+    for (const char* f :
+         {"metallic", "fresnel_reflection", "variable_reflection", "reflection_exponent",
+          "caustics", "interior_fade", "normal_patterns", "layered_textures", "crand", "fog",
+          "media", "irid", "interior_texture"}) {
       if (features_.count(f)) unmodelled += std::string(unmodelled.empty() ? "" : ", ") + f;
     }
     if (!unmodelled.empty()) {
