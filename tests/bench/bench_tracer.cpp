@@ -243,6 +243,7 @@ int main(int argc, char** argv) {
   const Vec3 light(-30, 14, 8);
   struct ShadowRay {
     Vec3 from, to;
+    const Primitive* leaving;  // the triangle it starts on, which it need not test
   };
   std::vector<ShadowRay> shadow_rays;
   std::vector<Ray> diffuse_rays;
@@ -250,31 +251,34 @@ int main(int argc, char** argv) {
     if (!camera_hit[i]) continue;
     const Hit& h = camera_hits[i];
     const Vec3 n = dot(h.normal, camera_rays[i].d) < 0 ? h.normal : -h.normal;  // facing the eye
-    shadow_rays.push_back({spawn_origin(h, light - h.point), light});
+    const Vec3 from = spawn_origin(h, light - h.point);
+    shadow_rays.push_back({from, light, left_behind(h, light - h.point, light - from)});
     const std::uint32_t x = static_cast<std::uint32_t>(i % opt.width),
                         y = static_cast<std::uint32_t>(i / opt.width);
     const Vec3 w =
         sample_cosine_hemisphere(n, sample_uniform(x, y, 0, 0, 7), sample_uniform(x, y, 0, 1, 7));
-    diffuse_rays.push_back({spawn_origin(h, w), w});
+    diffuse_rays.push_back(spawn_ray(h, w, w));
   }
 
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
 
-  std::printf("\n%-8s %8s %8s | %14s %14s %6s | %14s %14s %6s | %7s | %14s %6s\n", "rays", "count",
-              "agree", "ours 1 thread", "Embree 1 thr", "ratio", "ours all", "Embree all", "ratio",
-              "scaling", "own BVH 1 thr", "ratio");
-  auto report = [&](const char* name, std::size_t count, double agree,
-                    const std::function<bool(std::size_t)>& ours,
-                    const std::function<bool(std::size_t)>& embree,
-                    const std::function<bool(std::size_t)>& own_bvh) {
-    // [ours, Embree, our own BVH][1 thread, all cores]: the best of `repeat` runs, taken in
-    // turns so that all see the same load from elsewhere (the own BVH on one thread only).
-    double rate[3][2] = {{0, 0}, {0, 0}, {0, 0}};
-    const std::function<bool(std::size_t)>* bodies[3] = {&ours, &embree, &own_bvh};
+  std::printf("\n%-8s %8s %8s | %14s %14s %6s | %14s %14s %6s | %7s | %14s %6s | %14s %6s\n",
+              "rays", "count", "agree", "ours 1 thread", "Embree 1 thr", "ratio", "ours all",
+              "Embree all", "ratio", "scaling", "own BVH 1 thr", "ratio", "Embree+hit 1 t",
+              "ratio");
+  using Body = std::function<bool(std::size_t)>;
+  auto report = [&](const char* name, std::size_t count, double agree, const Body& ours,
+                    const Body& embree, const Body& own_bvh, const Body* embree_hit) {
+    // [ours, Embree, our own BVH, Embree with a hit record][1 thread, all cores]: the best of
+    // `repeat` runs, taken in turns so that all see the same load from elsewhere (the last
+    // two on one thread only).
+    double rate[4][2] = {{0, 0}, {0, 0}, {0, 0}, {0, 0}};
+    const Body* bodies[4] = {&ours, &embree, &own_bvh, embree_hit};
     for (int r = 0; r < opt.repeat; ++r) {
       for (int c = 0; c < 2; ++c) {
-        for (int who = 0; who < (c == 0 ? 3 : 2); ++who) {
+        for (int who = 0; who < (c == 0 ? 4 : 2); ++who) {
+          if (bodies[who] == nullptr) continue;
           const double s = run(c == 0 ? 1 : cores, count, *bodies[who]);
           rate[who][c] = std::max(rate[who][c], count / s * 1e-6);
         }
@@ -282,10 +286,29 @@ int main(int argc, char** argv) {
     }
     std::printf(
         "%-8s %8zu %7.3f%% | %9.2f Mr/s %9.2f Mr/s %5.2fx | %9.2f Mr/s %9.2f Mr/s %5.2fx | %6.2fx "
-        "| %9.2f Mr/s %5.2fx\n",
+        "| %9.2f Mr/s %5.2fx | ",
         name, count, 100 * agree, rate[0][0], rate[1][0], rate[0][0] / rate[1][0], rate[0][1],
         rate[1][1], rate[0][1] / rate[1][1], rate[0][1] / rate[0][0], rate[2][0],
         rate[2][0] / rate[1][0]);
+    if (embree_hit) {
+      std::printf("%9.2f Mr/s %5.2fx\n", rate[3][0], rate[0][0] / rate[3][0]);
+    } else {
+      std::printf("%14s %6s\n", "(no record)", "");
+    }
+  };
+
+  // What a renderer reads after rtcIntersect1 for its hit record (as Cycles does): the hit
+  // triangle's indices and vertices, for the point and the unit geometric normal.
+  double record_sink = 0;
+  auto embree_hit_record = [&](const RTCRayHit& rh) {
+    const unsigned* t = indices + 3 * rh.hit.primID;
+    const Vec3 v0(vertices[3 * t[0]], vertices[3 * t[0] + 1], vertices[3 * t[0] + 2]);
+    const Vec3 v1(vertices[3 * t[1]], vertices[3 * t[1] + 1], vertices[3 * t[1] + 2]);
+    const Vec3 v2(vertices[3 * t[2]], vertices[3 * t[2] + 1], vertices[3 * t[2] + 2]);
+    const double u = rh.hit.u, v = rh.hit.v;
+    const Vec3 p = v0 * (1 - u - v) + v1 * u + v2 * v;
+    const Vec3 n = normalize(cross(v1 - v0, v2 - v0));
+    record_sink += p.x + n.y;  // kept, so that the reads are not optimised away
   };
 
   // Nearest-hit rays: agreement on hit or miss, and on the distance to 1e-4 relative.
@@ -304,6 +327,15 @@ int main(int argc, char** argv) {
         agree += std::abs(ours_t[i] - embree_t[i]) <= 1e-4 * std::max(1.0, ours_t[i]);
       }
     }
+    const Body embree_with_record = [&](std::size_t i) {
+      RTCIntersectContext ctx;
+      rtcInitIntersectContext(&ctx);
+      RTCRayHit rh = embree_ray(rays[i], kInfinity);
+      rtcIntersect1(escene, &ctx, &rh);
+      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+      embree_hit_record(rh);
+      return true;
+    };
     report(
         name, rays.size(), static_cast<double>(agree) / rays.size(),
         [&](std::size_t i) {
@@ -320,7 +352,8 @@ int main(int argc, char** argv) {
         [&](std::size_t i) {
           Hit h;
           return own.intersect(rays[i], kInfinity, h);
-        });
+        },
+        &embree_with_record);
   };
 
   nearest("camera", camera_rays);
@@ -335,14 +368,15 @@ int main(int argc, char** argv) {
   };
   std::size_t shadow_agree = 0, blocked = 0;
   for (const ShadowRay& s : shadow_rays) {
-    const bool ours = world.visibility(s.from, s.to).is_black();
+    const bool ours = world.visibility(s.from, s.to, false, s.leaving).is_black();
     shadow_agree += ours == embree_shadow(s, context);
     blocked += ours;
   }
   report(
       "shadow", shadow_rays.size(), static_cast<double>(shadow_agree) / shadow_rays.size(),
       [&](std::size_t i) {
-        return world.visibility(shadow_rays[i].from, shadow_rays[i].to).is_black();
+        const ShadowRay& s = shadow_rays[i];
+        return world.visibility(s.from, s.to, false, s.leaving).is_black();
       },
       [&](std::size_t i) {
         RTCIntersectContext ctx;
@@ -351,7 +385,8 @@ int main(int argc, char** argv) {
       },
       [&](std::size_t i) {
         return own.visibility(shadow_rays[i].from, shadow_rays[i].to).is_black();
-      });
+      },
+      nullptr);
 
   nearest("diffuse", diffuse_rays);
   std::printf(
@@ -364,6 +399,7 @@ int main(int argc, char** argv) {
       "ours: the engine's World (Embree proposes, the double-precision test decides); own BVH: "
       "the same World with MeshTracing::OwnBvh; ratios against Embree\n");
 
+  if (record_sink == 42) std::printf(" ");
   rtcReleaseScene(escene);
   rtcReleaseDevice(device);
   return 0;

@@ -294,12 +294,21 @@ void world_mesh_matches_brute_force(int n) {
     p.c = mesh.vertices[t.v[2]];
     tris.push_back(p);
   }
+  EmbreeTriangles::check_fast_decisions(true);
   std::mt19937_64 rng(9);
   std::uniform_real_distribution<double> u(-1, 1);
   int hits = 0, shadowed = 0;
-  for (int i = 0; i < 3000; ++i) {
-    const Ray ray{{u(rng) * 1.2, 1 + u(rng) * 0.5, u(rng) * 1.2 - 1.5},
-                  normalize(Vec3(u(rng) * 0.5, -0.6 + 0.3 * u(rng), 1))};
+  for (int i = 0; i < 6000; ++i) {
+    Ray ray{{u(rng) * 1.2, 1 + u(rng) * 0.5, u(rng) * 1.2 - 1.5},
+            normalize(Vec3(u(rng) * 0.5, -0.6 + 0.3 * u(rng), 1))};
+    if (i % 2 == 1) {
+      // Grazing, 1e-3 to 1 radian below the horizontal, through a point of the surface.
+      const double t = brute_force(tris, ray);
+      if (t == kInfinity) continue;
+      const double phi = 3.2 * u(rng), slope = std::pow(10.0, -1.5 + 1.5 * u(rng));
+      const Vec3 d = normalize(Vec3(std::cos(phi), -slope, std::sin(phi)));
+      ray = {ray.o + ray.d * t - d * 0.5, d};
+    }
     const double brute = brute_force(tris, ray);
     Hit h;
     const bool hit = world.intersect(ray, kInfinity, h);
@@ -311,12 +320,18 @@ void world_mesh_matches_brute_force(int n) {
     // the surface always crosses it.
     const Vec3 above = h.point + Vec3(0, 0.01, 0);
     EXPECT_TRUE(world.visibility(above, Vec3(h.point.x, -5, h.point.z)).is_black()) << "ray " << i;
-    const Vec3 from = spawn_origin(h, Vec3(4, 0.3, 0.2) - h.point);
-    shadowed += world.visibility(from, Vec3(4, 0.3, 0.2)).is_black();  // a low light
+    const Vec3 light(4, 0.3, 0.2), from = spawn_origin(h, light - h.point);  // a low light
+    shadowed += world.visibility(from, light, false, left_behind(h, light - h.point, light - from))
+                    .is_black();
   }
-  EXPECT_GT(hits, 1000);
+  const EmbreeTriangles::FastChecks checks = EmbreeTriangles::fast_checks();
+  EmbreeTriangles::check_fast_decisions(false);
+  EXPECT_GT(hits, 2000);
   EXPECT_GT(shadowed, 0);  // the bumps shade some of the surface from the low light
   EXPECT_LT(shadowed, hits);
+  // Embree's float hits decided no candidate other than the double test would.
+  EXPECT_EQ(checks.wrong, 0u);
+  if (world.embree_traces_triangles()) EXPECT_GT(checks.fast, 1000u);
 }
 
 TEST(BuiltinBVH, WorldMeshMatchesBruteForce) { world_mesh_matches_brute_force(24); }

@@ -420,6 +420,9 @@ TEST_P(ClosedMesh, RaysFromInsideNeverEscape) {
   ASSERT_EQ(world.primitive_count(), faces.size());
   ASSERT_EQ(world.embree_traces_triangles(), GetParam() == MeshTracing::Auto);
 
+  // Every decision the Embree filter takes from Embree's float hit alone is checked against
+  // the double test.
+  EmbreeTriangles::check_fast_decisions(true);
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(0, 1);
   const int rays = 1000000;
@@ -452,13 +455,20 @@ TEST_P(ClosedMesh, RaysFromInsideNeverEscape) {
     const double r = length(hit.point);
     if (r > 1 + 1e-12 || r < 0.999) ++off_surface;  // an inscribed facet is within 0.1 %
   }
+  const EmbreeTriangles::FastChecks checks = EmbreeTriangles::fast_checks();
+  EmbreeTriangles::check_fast_decisions(false);
   std::printf(
       "  watertight (%s): %d rays from inside a %zu-triangle icosphere (1/3 through "
-      "vertices, 1/3 through edges): %d escaped, %d hit off the surface\n",
+      "vertices, 1/3 through edges): %d escaped, %d hit off the surface; %llu candidates "
+      "decided from Embree's hit alone, %llu of them wrongly\n",
       world.embree_traces_triangles() ? "Embree" : "own BVH", rays, faces.size(), escapes,
-      off_surface);
+      off_surface, static_cast<unsigned long long>(checks.fast),
+      static_cast<unsigned long long>(checks.wrong));
   EXPECT_EQ(escapes, 0);
   EXPECT_EQ(off_surface, 0);
+  EXPECT_EQ(checks.wrong, 0u);
+  // The rays through vertices and edges are decided by the double test.
+  if (world.embree_traces_triangles()) EXPECT_GT(checks.fast, rays / 4u);
 }
 
 // Rays spawned where rays from outside met a closed mesh, at every scale and far from the
@@ -486,6 +496,7 @@ TEST_P(ClosedMesh, SpawnedRaysLeaveItAtAnyScale) {
       std::mt19937_64 rng(77 + e);
       std::uniform_real_distribution<double> u(-0.5, 0.5);
       long long spawned = 0, outward_hits = 0, inward_misses = 0, self_hits = 0;
+      EmbreeTriangles::check_fast_decisions(true);
       while (spawned < 40000) {
         const Vec3 o = centre + uniform_sphere(rng) * (3 * scale);
         const Vec3 target = centre + Vec3(u(rng), u(rng), u(rng)) * scale;
@@ -495,7 +506,9 @@ TEST_P(ClosedMesh, SpawnedRaysLeaveItAtAnyScale) {
           Vec3 w = uniform_sphere(rng);
           if ((dot(w, hit.geometric_normal) > 0) != (side == 0)) w = -w;
           Hit next;
-          const bool again = world.intersect(Ray{spawn_origin(hit, w), w}, 0, kInfinity, next);
+          // As the renderer spawns them: the triangle left behind is passed over untested
+          // (checked against the double test, below).
+          const bool again = world.intersect(spawn_ray(hit, w, w), 0, kInfinity, next);
           if (side == 0) {
             outward_hits += again;
           } else if (!again) {
@@ -505,10 +518,16 @@ TEST_P(ClosedMesh, SpawnedRaysLeaveItAtAnyScale) {
           }
         }
       }
+      const EmbreeTriangles::FastChecks checks = EmbreeTriangles::fast_checks();
+      EmbreeTriangles::check_fast_decisions(false);
       std::printf(
-          "  spawned (%s) scale 1e%d, %g sizes away: %lld rays, %lld re-hits, %lld escapes\n",
+          "  spawned (%s) scale 1e%d, %g sizes away: %lld rays, %lld re-hits, %lld escapes; "
+          "%llu decided from Embree's hit alone, %llu wrongly\n",
           world.embree_traces_triangles() ? "Embree" : "own BVH", e, away, spawned,
-          outward_hits + self_hits, inward_misses);
+          outward_hits + self_hits, inward_misses, static_cast<unsigned long long>(checks.fast),
+          static_cast<unsigned long long>(checks.wrong));
+      EXPECT_EQ(checks.wrong, 0u) << "scale 1e" << e << ", " << away << " sizes away";
+      if (world.embree_traces_triangles()) EXPECT_GT(checks.fast, 0u);
       EXPECT_EQ(outward_hits, 0) << "scale 1e" << e << ", " << away << " sizes away";
       EXPECT_EQ(inward_misses, 0) << "scale 1e" << e << ", " << away << " sizes away";
       EXPECT_EQ(self_hits, 0) << "scale 1e" << e << ", " << away << " sizes away";

@@ -24,8 +24,13 @@
 
 namespace dispatcher::builtin {
 
+struct Primitive;
+
 struct Ray {
   Vec3 o, d;  // d is unit length for world-space rays
+  // A triangle this ray cannot meet: the one it leaves, when it goes away from its plane
+  // (world.h, spawn_ray). The tracer may pass over it without a test.
+  const Primitive* leaving = nullptr;
 };
 
 struct Bounds {

@@ -211,9 +211,12 @@ void PathIntegrator::sample_direct_light(const Vertex& v, const PixelSampler& sa
     // A point light gives irradiance pi * I * cos(theta) (the light convention).
     if (v.rough) f += rough_lobes(v, l).f * (kPi * std::abs(cos_theta));
     if (f.is_black()) continue;
-    const Vec3 from = behind ? spawn_origin(v.hit, -v.n) : v.above;
-    const Color seen =
-        light.shadowless ? Color(1) : world_.visibility(from, target, v.refractors_block);
+    const Vec3 side = behind ? -v.n : v.n;
+    const Vec3 from = behind ? spawn_origin(v.hit, side) : v.above;
+    const Color seen = light.shadowless
+                           ? Color(1)
+                           : world_.visibility(from, target, v.refractors_block,
+                                               left_behind(v.hit, side, target - from));
     if (seen.is_black()) continue;
     radiance += throughput * f * light.color * seen * att;
   }
@@ -245,8 +248,10 @@ void PathIntegrator::sample_emitter(const Vertex& v, const PixelSampler& sampler
   // Stop just short of the emitter, so that it does not shadow itself: by more than the
   // sampled point's rounding, and a hair of the distance (scale-free).
   const Vec3 end = s.point - l * (rounding_gamma(16) * max_abs(s.point) + 1e-9 * dist);
+  const Vec3 side = behind ? -v.n : v.n;
+  const Vec3 from = behind ? spawn_origin(v.hit, side) : v.above;
   const Color seen =
-      world_.visibility(behind ? spawn_origin(v.hit, -v.n) : v.above, end, v.refractors_block);
+      world_.visibility(from, end, v.refractors_block, left_behind(v.hit, side, end - from));
   if (seen.is_black()) return;
   if (!v.rough) {
     radiance += throughput * v.m.diffuse * s.emission * seen * (cos_theta / kPi * weight / pl);
@@ -298,7 +303,7 @@ bool PathIntegrator::sample_rough(const Vertex& v, bool transmission, const Pixe
     path.skip = kNoReflection;
   }
   const Vec3 d = frame.world(s.wi);
-  path.ray = {s.wi.z > 0 ? v.above : spawn_origin(v.hit, -v.n), d};
+  path.ray = s.wi.z > 0 ? Ray{v.above, d, left_behind(v.hit, v.n, d)} : spawn_ray(v.hit, -v.n, d);
   path.bounce_pdf = bounce_pdf(v, d);
   path.bounce_from = v.hit.point;
   path.scattered = kNoRadiosity;
@@ -319,7 +324,9 @@ bool PathIntegrator::sample_bounce(const Vertex& v, const PixelSampler& sampler,
     case Lobe::Diffuse:
       // Cosine sampling: BRDF * cos / pdf = diffuse.
       path.throughput *= m.diffuse / m.p_diffuse;
-      ray = {v.above, sample_cosine_hemisphere(v.n, sampler.get(dim), sampler.get(dim + 1))};
+      ray.o = v.above;
+      ray.d = sample_cosine_hemisphere(v.n, sampler.get(dim), sampler.get(dim + 1));
+      ray.leaving = left_behind(v.hit, v.n, ray.d);
       path.bounce_pdf = bounce_pdf(v, ray.d);
       path.bounce_from = v.hit.point;
       path.skip = 0;
@@ -329,6 +336,7 @@ bool PathIntegrator::sample_bounce(const Vertex& v, const PixelSampler& sampler,
       if (v.rough) return sample_rough(v, false, sampler, dim, path);
       path.throughput *= m.mirror / m.p_mirror;
       ray = {v.above, reflect(v.wi, v.n)};
+      ray.leaving = left_behind(v.hit, v.n, ray.d);
       path.skip = kNoReflection;
       return true;
     case Lobe::Transmission: {
@@ -336,15 +344,16 @@ bool PathIntegrator::sample_bounce(const Vertex& v, const PixelSampler& sampler,
       if (v.rough_refraction) return sample_rough(v, true, sampler, dim, path);
       path.throughput *= m.transmission / m.p_transmission;
       if (m.ior == 1) {  // filter/transmit without refraction: the ray goes straight on
-        ray.o = spawn_origin(v.hit, -v.n);
+        ray = spawn_ray(v.hit, -v.n, ray.d);
         return true;
       }
       path.skip = 0;
       const Refraction r = refract_dielectric(v.wi, v.n, v.outside ? 1 / m.ior : m.ior);
       if (sampler.get(dim + 3) < r.reflectance) {
         ray = {v.above, reflect(v.wi, v.n)};
+        ray.leaving = left_behind(v.hit, v.n, ray.d);
       } else {
-        ray = {spawn_origin(v.hit, -v.n), r.refracted};
+        ray = spawn_ray(v.hit, -v.n, r.refracted);
       }
       return true;
     }

@@ -220,19 +220,19 @@ void Shooter::shoot(long long index, std::vector<Photon>& out) const {
       case Lobe::Mirror:
         if (m.alpha > 0) return;  // a rough surface ends photons (see specular_strength)
         throughput *= m.mirror / m.p_mirror;
-        ray = {spawn_origin(hit, n), reflect(ray.d, n)};
+        ray = spawn_ray(hit, n, reflect(ray.d, n));
         ++specular;
         break;
       case Lobe::Transmission: {
         throughput *= m.transmission / m.p_transmission;
         if (m.ior == 1) {  // straight through, tinted: shadow rays carry that light already
-          ray.o = spawn_origin(hit, ray.d);
+          ray = spawn_ray(hit, ray.d, ray.d);
           break;
         }
         if (m.alpha > 0) return;
         const Refraction r = refract_dielectric(ray.d, n, outside ? 1 / m.ior : m.ior);
         const Vec3 next = rng.get(dim + 1) < r.reflectance ? reflect(ray.d, n) : r.refracted;
-        ray = {spawn_origin(hit, next), next};
+        ray = spawn_ray(hit, next, next);
         ++specular;
         break;
       }

@@ -1199,10 +1199,10 @@ Hit make_hit(const Primitive& leaf, const Geometry& g, const Ray& r, double t) {
   return hit;
 }
 
-Color World::visibility(Vec3 from, Vec3 to, bool refractors_block) const {
+Color World::visibility(Vec3 from, Vec3 to, bool refractors_block, const Primitive* leaving) const {
   const Vec3 d = to - from;
   const double length_to = length(d);
-  const Ray ray{from, d / length_to};
+  const Ray ray{from, d / length_to, leaving};
   // Stop short of the target by the rounding of reaching it along the ray (the unit
   // direction, t, and o + d t: a few roundings of |to| and the distance), so a surface that
   // passes through the target itself does not shadow it.

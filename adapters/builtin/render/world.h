@@ -162,6 +162,23 @@ inline Vec3 spawn_origin(const Hit& hit, Vec3 w) {
   return offset_ray_origin(hit.point, hit.error, hit.geometric_normal, w);
 }
 
+// The triangle that a ray from spawn_origin(hit, side) in direction d cannot meet again: the
+// hit's, when d goes away from its plane on that side (a plane is crossed once, and the
+// origin lies off it on that side), else none.
+inline const Primitive* left_behind(const Hit& hit, Vec3 side, Vec3 d) {
+  if (hit.primitive == nullptr || (hit.primitive->type != ShapeType::Triangle &&
+                                   hit.primitive->type != ShapeType::SmoothTriangle)) {
+    return nullptr;
+  }
+  const double a = dot(side, hit.geometric_normal), b = dot(d, hit.geometric_normal);
+  return (a > 0 && b > 0) || (a < 0 && b < 0) ? hit.primitive : nullptr;
+}
+
+// A ray leaving the surface at `hit` in direction d, starting on side's side of it.
+inline Ray spawn_ray(const Hit& hit, Vec3 side, Vec3 d) {
+  return {spawn_origin(hit, side), d, left_behind(hit, side, d)};
+}
+
 // Who traces a scene's top-level triangles: Embree when there are many of them and this
 // Embree can (embree_triangles.h), or always the engine's own BVH (for tests and benchmarks
 // that compare the two).
@@ -196,8 +213,10 @@ public:
   // `to` in the path model: 0 or 1 for opaque occluders; filter/transmit surfaces let light
   // through, tinted, without refraction (POV-Ray's shadows); no_shadow objects are skipped.
   // With `refractors_block` surfaces of ior != 1 stop the light too: a photon map carries
-  // what passes them (as caustics), and it must not arrive twice.
-  Color visibility(Vec3 from, Vec3 to, bool refractors_block = false) const;
+  // what passes them (as caustics), and it must not arrive twice. `leaving`: the ray's
+  // (Ray::leaving), from left_behind().
+  Color visibility(Vec3 from, Vec3 to, bool refractors_block = false,
+                   const Primitive* leaving = nullptr) const;
 
   const Camera& camera() const { return camera_; }
   const std::vector<Light>& lights() const { return lights_; }
