@@ -42,9 +42,7 @@ struct Query {
   // Embree's distances (along its ray, from r.o + r.d s) at which a hit is certainly within
   // (tmin, tmax): `behind` inside either end, far more than Embree's rounding of them.
   float sure_from = 0, sure_to = 0;
-  bool exact = false;           // decide every candidate with the double test (the fallback)
-  double accepted = kInfinity;  // the engine's distance of the last candidate kept, or NaN when
-                                // it was kept from Embree's float hit alone
+  bool exact = false;  // decide every candidate with the double test (the fallback)
 };
 
 // The engine's own answer for triangle p: its distance, or kInfinity (not hit in
@@ -94,19 +92,13 @@ void filter(const RTCFilterFunctionNArguments* args) {
       // Kept without reading the triangle: start loading it for the hit record.
       __builtin_prefetch(&p);
       __builtin_prefetch(reinterpret_cast<const char*>(&p) + 64);
-      q.accepted = std::numeric_limits<double>::quiet_NaN();
       if (checking.load(std::memory_order_relaxed)) {
         ++checked_fast;
         if (decide(p, q) == kInfinity) ++checked_wrong;
       }
       continue;
     }
-    const double t = decide(p, q);
-    if (t == kInfinity) {
-      args->valid[i] = 0;
-    } else {
-      q.accepted = t;
-    }
+    if (decide(p, q) == kInfinity) args->valid[i] = 0;
   }
 }
 
@@ -264,7 +256,10 @@ EmbreeTriangles::FastChecks EmbreeTriangles::fast_checks() {
 
 bool EmbreeTriangles::window(const Ray& r, double tmin, double tmax, Window& w) const {
   double t0 = tmin, t1 = tmax;
-  for (int a = 0; a < 3; ++a) {
+  // From inside the box (camera and spawned rays in a mesh's scene) the ray starts at tmin.
+  const bool inside = r.o.x >= box_.lo.x && r.o.x <= box_.hi.x && r.o.y >= box_.lo.y &&
+                      r.o.y <= box_.hi.y && r.o.z >= box_.lo.z && r.o.z <= box_.hi.z;
+  for (int a = 0; a < 3 && !inside; ++a) {
     if (r.d[a] == 0) {
       if (r.o[a] < box_.lo[a] || r.o[a] > box_.hi[a]) return false;
       continue;
@@ -308,7 +303,7 @@ RTCRay embree_ray(const Ray& r, double s, double tnear, double tfar) {
 }  // namespace
 
 std::int64_t EmbreeTriangles::nearest(const Ray& r, double tmin, double& tmax, std::uint8_t skip,
-                                      std::uint8_t need) const {
+                                      std::uint8_t need, TriangleCrossing& crossing) const {
   Window w;
   if (!window(r, tmin, tmax, w)) return -1;
   Query q{{}, triangles_, groups_.data(), r, tmin, tmax, skip, need, w.sure_from, w.sure_to};
@@ -320,13 +315,17 @@ std::int64_t EmbreeTriangles::nearest(const Ray& r, double tmin, double& tmax, s
     rtcIntersect1(static_cast<RTCScene>(scene_), &q.context, &rh);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return -1;
     const std::size_t i = groups_[rh.hit.geomID].first + rh.hit.primID;
-    if (std::isnan(q.accepted)) q.accepted = decide(triangles_[i], q);
-    if (q.accepted != kInfinity) {
-      tmax = q.accepted;
+    // The double test of the hit Embree returns, once more for its crossing (the triangle is
+    // in the cache now): the hit record is made from it.
+    const Primitive& p = triangles_[i];
+    if (cross_triangle(p.a, p.b, p.c, r.o, r.d, crossing) &&
+        triangle_hit_in(crossing, tmin, tmax)) {
+      tmax = crossing.t;
       return static_cast<std::int64_t>(i);
     }
     // Embree's float hit misled the filter (its margins make that not expected): again, with
     // the double test deciding every candidate.
+    if (q.exact) return -1;
     q.exact = true;
   }
 }

@@ -67,9 +67,15 @@ public:
   bool empty() const { return scene_ == nullptr; }
 
   // The nearest triangle hit in (tmin, tmax) among those that have none of the `skip` flags
-  // and all of the `need` flags: its index with tmax lowered to its distance, or -1.
+  // and all of the `need` flags: its index with tmax lowered to its distance and its crossing
+  // (from cross_triangle) in `crossing`, or -1.
   std::int64_t nearest(const Ray& r, double tmin, double& tmax, std::uint8_t skip,
-                       std::uint8_t need = 0) const;
+                       std::uint8_t need, TriangleCrossing& crossing) const;
+  std::int64_t nearest(const Ray& r, double tmin, double& tmax, std::uint8_t skip,
+                       std::uint8_t need = 0) const {
+    TriangleCrossing x;
+    return nearest(r, tmin, tmax, skip, need, x);
+  }
   // Whether any such triangle is hit in (tmin, tmax).
   bool any(const Ray& r, double tmin, double tmax, std::uint8_t skip, std::uint8_t need = 0) const;
 

@@ -560,12 +560,8 @@ SurfacePoint surface_point(const Primitive& p, const Geometry& g, const Ray& r, 
       return box_point(p.a, p.b, r, t);
     case ShapeType::Triangle:
     case ShapeType::SmoothTriangle: {
-      // The barycentric interpolation of the vertices: gamma(7) of its terms (pbrt-v4).
       TriangleCrossing x;
-      if (cross_triangle(p.a, p.b, p.c, r.o, r.d, x)) {
-        const Vec3 t0 = p.a * x.b0, t1 = p.b * x.b1, t2 = p.c * x.b2;
-        return {t0 + t1 + t2, (vabs(t0) + vabs(t1) + vabs(t2)) * rounding_gamma(7)};
-      }
+      if (cross_triangle(p.a, p.b, p.c, r.o, r.d, x)) return triangle_point(p, x);
       break;
     }
     case ShapeType::TransformedSphere: {

@@ -246,11 +246,16 @@ inline bool cross_triangle(Vec3 p0, Vec3 p1, Vec3 p2, Vec3 o, Vec3 d, TriangleCr
   return true;
 }
 
+// Whether crossing x (from cross_triangle) is a hit in (tmin, tmax): beyond its own error.
+inline bool triangle_hit_in(const TriangleCrossing& x, double tmin, double tmax) {
+  return x.t > tmin && x.t > x.t_error && x.t < tmax;
+}
+
 inline double intersect_triangle(Vec3 p0, Vec3 p1, Vec3 p2, Vec3 o, Vec3 d, double tmin,
                                  double tmax) {
   TriangleCrossing x;
   if (!cross_triangle(p0, p1, p2, o, d, x)) return kInfinity;
-  return x.t > tmin && x.t > x.t_error && x.t < tmax ? x.t : kInfinity;
+  return triangle_hit_in(x, tmin, tmax) ? x.t : kInfinity;
 }
 
 inline double intersect_plane(Vec3 n, double dist, Vec3 o, Vec3 d, double tmin, double tmax) {
@@ -285,6 +290,13 @@ inline double intersect(const Primitive& p, const Geometry& g, const Ray& r, dou
 struct SurfacePoint {
   Vec3 point, error;
 };
+
+// The point of triangle p at crossing x: the barycentric interpolation of its vertices, with
+// an error of gamma(7) of its terms (pbrt-v4).
+inline SurfacePoint triangle_point(const Primitive& p, const TriangleCrossing& x) {
+  const Vec3 t0 = p.a * x.b0, t1 = p.b * x.b1, t2 = p.c * x.b2;
+  return {t0 + t1 + t2, (vabs(t0) + vabs(t1) + vabs(t2)) * rounding_gamma(7)};
+}
 
 // The point where ray r meets `leaf` at parameter t (found by intersect), refined onto the
 // surface where the shape allows it, with its error bound (SUBSET.md, "Numerical

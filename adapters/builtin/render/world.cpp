@@ -1163,9 +1163,11 @@ bool World::intersect(const Ray& ray, double tmin, double tmax, Hit& hit, std::u
       found = leaf;
     }
   }
+  TriangleCrossing crossing;
+  const Primitive* mesh_hit = nullptr;  // with that crossing
   if (!meshes_.empty()) {
-    const std::int64_t i = meshes_.nearest(ray, tmin, best, skip);
-    if (i >= 0) found = &primitives_[meshes_from_ + static_cast<std::size_t>(i)];
+    const std::int64_t i = meshes_.nearest(ray, tmin, best, skip, 0, crossing);
+    if (i >= 0) found = mesh_hit = &primitives_[meshes_from_ + static_cast<std::size_t>(i)];
   }
   bvh_.traverse(ray, best, [&](std::uint32_t i, double& limit) {
     if (bvh_.flags(i) & skip) return false;
@@ -1178,15 +1180,19 @@ bool World::intersect(const Ray& ray, double tmin, double tmax, Hit& hit, std::u
     return false;
   });
   if (!found) return false;
-  hit = make_hit(*found, geometry_, ray, best);
+  hit = found == mesh_hit ? make_hit(*found, geometry_, best, triangle_point(*found, crossing))
+                          : make_hit(*found, geometry_, ray, best);
   return true;
 }
 
 Hit make_hit(const Primitive& leaf, const Geometry& g, const Ray& r, double t) {
+  return make_hit(leaf, g, t, surface_point(leaf, g, r, t));
+}
+
+Hit make_hit(const Primitive& leaf, const Geometry& g, double t, const SurfacePoint& sp) {
   Hit hit;
   hit.t = t;
   hit.primitive = &leaf;
-  const SurfacePoint sp = surface_point(leaf, g, r, t);
   hit.point = sp.point;
   hit.error = sp.error;
   hit.normal = surface_normal(leaf, g, hit.point);

@@ -141,6 +141,8 @@ struct Hit {
 // The hit record of ray r meeting `leaf` at t: the point refined onto the surface with its
 // error bound, and the normals. World::intersect and shadow_hits fill their hits with it.
 Hit make_hit(const Primitive& leaf, const Geometry& g, const Ray& r, double t);
+// The same from the point found already (triangle_point of the tracer's crossing).
+Hit make_hit(const Primitive& leaf, const Geometry& g, double t, const SurfacePoint& sp);
 
 // pbrt-v4's OffsetRayOrigin: p moved along the geometric normal n to w's side by the extent
 // of its error box along n, then each moved coordinate one more double away from the
