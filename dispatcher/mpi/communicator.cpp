@@ -11,6 +11,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
 #include <mutex>
 #include <thread>
 
@@ -131,6 +132,7 @@ public:
   ~MpiPort() override { silence(); }
   std::optional<Order> receive(bool wait) override {
     for (;;) {
+      progress();
       int flag = 0;
       MPI_Status st;
       MPI_Iprobe(0, MPI_ANY_TAG, comm_, &flag, &st);
@@ -144,12 +146,37 @@ public:
       backoff_.idle();
     }
   }
+  // A result leaves while the next bucket renders: a message larger than the eager limit
+  // cannot leave before rank 0 posts its receive, up to a backoff's sleep later, and a
+  // worker waiting for that would idle for it on every bucket.
   void send(const Message& m) override {
-    if (m.kind == Message::Kind::Bye) silence();  // the farewell is the last message
+    if (m.kind != Message::Kind::Bye) {
+      leaving_.push_back({encode(m), MPI_REQUEST_NULL});
+      Leaving& l = leaving_.back();
+      MPI_Isend(l.bytes.data(), int(l.bytes.size()), MPI_BYTE, 0, kWireTag, comm_, &l.request);
+      progress();
+      return;
+    }
+    silence();  // the farewell is the last message
+    for (Leaving& l : leaving_) wait(l.request);
+    leaving_.clear();
     send_bytes(encode(m), 0, comm_);
+  }
+  bool progress() override {
+    while (!leaving_.empty()) {
+      int done = 0;
+      MPI_Test(&leaving_.front().request, &done, MPI_STATUS_IGNORE);
+      if (!done) break;
+      leaving_.pop_front();
+    }
+    return !leaving_.empty();
   }
 
 private:
+  struct Leaving {
+    std::vector<std::uint8_t> bytes;  // kept until the send completes
+    MPI_Request request;
+  };
   void silence() {
     {
       std::lock_guard lock(mutex_);
@@ -164,6 +191,7 @@ private:
   bool stopping_ = false;
   std::thread heartbeat_;
   Backoff backoff_;
+  std::deque<Leaving> leaving_;  // sends posted, oldest first
 };
 
 }  // namespace

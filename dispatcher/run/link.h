@@ -76,7 +76,11 @@ public:
   // The next order; with `wait`, waits for one (without spinning), else nothing when none is
   // queued.
   virtual std::optional<Order> receive(bool wait) = 0;
+  // Sends in order; may return before the message has left (a result the master has not come
+  // round to take), which progress() then moves on. The farewell (Bye) leaves after all.
   virtual void send(const Message& message) = 0;
+  // Moves messages still leaving on; true while some are.
+  virtual bool progress() { return false; }
 };
 
 }  // namespace dispatcher

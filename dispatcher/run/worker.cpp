@@ -119,7 +119,8 @@ bool run_worker(Engine& engine, const EngineJob& job, const Resources& resources
     auto result = std::async(std::launch::async, [&] {
       return render_bucket(engine, bucket, rank, epoch, pacing, &unwanted);
     });
-    while (result.wait_for(std::chrono::milliseconds(unwanted ? 1 : 10)) !=
+    // Every 10 ms, or every millisecond while it is unwanted or a result is still leaving.
+    while (result.wait_for(std::chrono::milliseconds(unwanted || port.progress() ? 1 : 10)) !=
            std::future_status::ready) {
       bool more = false;
       while (auto order = port.receive(false)) {

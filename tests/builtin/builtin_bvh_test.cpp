@@ -331,7 +331,9 @@ void world_mesh_matches_brute_force(int n) {
   EXPECT_LT(shadowed, hits);
   // Embree's float hits decided no candidate other than the double test would.
   EXPECT_EQ(checks.wrong, 0u);
-  if (world.embree_traces_triangles()) EXPECT_GT(checks.fast, 1000u);
+  if (world.embree_traces_triangles()) {
+    EXPECT_GT(checks.fast, 1000u);
+  }
 }
 
 TEST(BuiltinBVH, WorldMeshMatchesBruteForce) { world_mesh_matches_brute_force(24); }

@@ -468,7 +468,9 @@ TEST_P(ClosedMesh, RaysFromInsideNeverEscape) {
   EXPECT_EQ(off_surface, 0);
   EXPECT_EQ(checks.wrong, 0u);
   // The rays through vertices and edges are decided by the double test.
-  if (world.embree_traces_triangles()) EXPECT_GT(checks.fast, rays / 4u);
+  if (world.embree_traces_triangles()) {
+    EXPECT_GT(checks.fast, rays / 4u);
+  }
 }
 
 // Rays spawned where rays from outside met a closed mesh, at every scale and far from the
@@ -527,7 +529,9 @@ TEST_P(ClosedMesh, SpawnedRaysLeaveItAtAnyScale) {
           outward_hits + self_hits, inward_misses, static_cast<unsigned long long>(checks.fast),
           static_cast<unsigned long long>(checks.wrong));
       EXPECT_EQ(checks.wrong, 0u) << "scale 1e" << e << ", " << away << " sizes away";
-      if (world.embree_traces_triangles()) EXPECT_GT(checks.fast, 0u);
+      if (world.embree_traces_triangles()) {
+        EXPECT_GT(checks.fast, 0u);
+      }
       EXPECT_EQ(outward_hits, 0) << "scale 1e" << e << ", " << away << " sizes away";
       EXPECT_EQ(inward_misses, 0) << "scale 1e" << e << ", " << away << " sizes away";
       EXPECT_EQ(self_hits, 0) << "scale 1e" << e << ", " << away << " sizes away";
