@@ -299,7 +299,7 @@ int main(int argc, char** argv) {
 
   // What a renderer reads after rtcIntersect1 for its hit record (as Cycles does): the hit
   // triangle's indices and vertices, for the point and the unit geometric normal.
-  double record_sink = 0;
+  volatile double record_sink = 0;  // kept, so that the reads are not optimised away
   auto embree_hit_record = [&](const RTCRayHit& rh) {
     const unsigned* t = indices + 3 * rh.hit.primID;
     const Vec3 v0(vertices[3 * t[0]], vertices[3 * t[0] + 1], vertices[3 * t[0] + 2]);
@@ -308,7 +308,7 @@ int main(int argc, char** argv) {
     const double u = rh.hit.u, v = rh.hit.v;
     const Vec3 p = v0 * (1 - u - v) + v1 * u + v2 * v;
     const Vec3 n = normalize(cross(v1 - v0, v2 - v0));
-    record_sink += p.x + n.y;  // kept, so that the reads are not optimised away
+    record_sink = record_sink + p.x + n.y;
   };
 
   // Nearest-hit rays: agreement on hit or miss, and on the distance to 1e-4 relative.
@@ -399,7 +399,6 @@ int main(int argc, char** argv) {
       "ours: the engine's World (Embree proposes, the double-precision test decides); own BVH: "
       "the same World with MeshTracing::OwnBvh; ratios against Embree\n");
 
-  if (record_sink == 42) std::printf(" ");
   rtcReleaseScene(escene);
   rtcReleaseDevice(device);
   return 0;

@@ -64,6 +64,14 @@ bool surely_hit(const Query& q, const EmbreeGroup& g, float t, float u, float v,
   return 64 * c * c >= dot(n, n) * dot(q.ray.d, q.ray.d);
 }
 
+// With checking on: counts a decision taken without the double test (`hit`: whether it kept
+// the candidate), and counts it wrong when the double test says otherwise.
+void check(const Primitive& p, const Query& q, bool hit) {
+  if (!checking.load(std::memory_order_relaxed)) return;
+  ++checked_fast;
+  if ((decide(p, q) != kInfinity) != hit) ++checked_wrong;
+}
+
 // Embree proposes a candidate only nearer than the one it keeps, so the last one kept is
 // the hit it returns.
 void filter(const RTCFilterFunctionNArguments* args) {
@@ -78,10 +86,7 @@ void filter(const RTCFilterFunctionNArguments* args) {
     const Primitive& p = q.triangles[g.first + RTCHitN_primID(args->hit, args->N, i)];
     if (&p == q.ray.leaving) {  // the triangle the ray leaves, away from its plane
       args->valid[i] = 0;
-      if (checking.load(std::memory_order_relaxed)) {
-        ++checked_fast;
-        if (decide(p, q) != kInfinity) ++checked_wrong;
-      }
+      check(p, q, false);
       continue;
     }
     const Vec3 n(RTCHitN_Ng_x(args->hit, args->N, i), RTCHitN_Ng_y(args->hit, args->N, i),
@@ -89,13 +94,7 @@ void filter(const RTCFilterFunctionNArguments* args) {
     if (!q.exact &&
         surely_hit(q, g, RTCRayN_tfar(args->ray, args->N, i), RTCHitN_u(args->hit, args->N, i),
                    RTCHitN_v(args->hit, args->N, i), n)) {
-      // Kept without reading the triangle: start loading it for the hit record.
-      __builtin_prefetch(&p);
-      __builtin_prefetch(reinterpret_cast<const char*>(&p) + 64);
-      if (checking.load(std::memory_order_relaxed)) {
-        ++checked_fast;
-        if (decide(p, q) == kInfinity) ++checked_wrong;
-      }
+      check(p, q, true);  // kept without reading the triangle
       continue;
     }
     if (decide(p, q) == kInfinity) args->valid[i] = 0;

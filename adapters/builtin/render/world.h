@@ -397,9 +397,12 @@ void World::shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&
         leaf = l;
       }
     };
+    TriangleCrossing crossing;
+    const Primitive* mesh_hit = nullptr;  // with that crossing
     if (!meshes_.empty()) {
-      const std::int64_t i = meshes_.nearest(ray, from, best, 0, kCastsShadow);
-      if (i >= 0) found = leaf = &primitives_[meshes_from_ + static_cast<std::size_t>(i)];
+      const std::int64_t i = meshes_.nearest(ray, from, best, 0, kCastsShadow, crossing);
+      if (i >= 0)
+        found = leaf = mesh_hit = &primitives_[meshes_from_ + static_cast<std::size_t>(i)];
     }
     bvh_.traverse(ray, best, [&](std::uint32_t i, double& limit) {
       if (!(bvh_.flags(i) & kCastsShadow)) return false;
@@ -414,7 +417,8 @@ void World::shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&
     });
     for (const Primitive& p : unbounded_) consider(p, best);
     if (!found) return;
-    h = make_hit(*leaf, geometry_, ray, best);
+    h = leaf == mesh_hit ? make_hit(*leaf, geometry_, best, triangle_point(*leaf, crossing))
+                         : make_hit(*leaf, geometry_, ray, best);
     if (!on_hit(h)) return;
     from = best + gap;
   }
