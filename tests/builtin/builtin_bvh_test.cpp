@@ -89,6 +89,44 @@ WideNode node_with(const Bounds& box) {
   return n;
 }
 
+// round_up is the smallest float at or above x (round_down the largest at or below), also at
+// zero, in the subnormals, beyond the float range and for infinities; NaN stays NaN.
+TEST(BuiltinBVH, RoundingToFloatIsDirected) {
+  auto expect_directed = [](double x) {
+    const float up = round_up(x), down = round_down(x);
+    if (std::isnan(x)) {
+      EXPECT_TRUE(std::isnan(up) && std::isnan(down));
+      return;
+    }
+    EXPECT_GE(static_cast<double>(up), x) << x;
+    EXPECT_LE(static_cast<double>(down), x) << x;
+    if (std::isinf(x)) return;
+    EXPECT_LT(static_cast<double>(std::nextafter(up, -INFINITY)), x) << x;
+    EXPECT_GT(static_cast<double>(std::nextafter(down, INFINITY)), x) << x;
+  };
+  const double special[] = {0.0,     -0.0,     1.0,      -1.0,      1e-300,   -1e-300,
+                            1e-45,   -1e-45,   FLT_MIN,  -FLT_MIN,  FLT_MAX,  -FLT_MAX,
+                            1e39,    -1e39,    INFINITY, -INFINITY, NAN,      DBL_MAX,
+                            DBL_MIN, -DBL_MIN, 0x1p-149, -0x1p-149, 0x1p-150, -0x1p-150};
+  for (const double x : special) {
+    expect_directed(x);
+    expect_directed(std::nextafter(x, INFINITY));
+    expect_directed(std::nextafter(x, -INFINITY));
+  }
+  std::mt19937_64 rng(5);
+  for (int i = 0; i < 200000; ++i) {
+    const double x = std::ldexp(std::uniform_real_distribution<double>(-1, 1)(rng),
+                                std::uniform_int_distribution<int>(-160, 140)(rng));
+    expect_directed(x);
+    expect_directed(static_cast<float>(x));  // exactly a float: both give it back
+    EXPECT_EQ(round_up(static_cast<float>(x)), static_cast<float>(x));
+  }
+  EXPECT_EQ(round_up(0.0), 0.0f);
+  EXPECT_EQ(round_up(1e-300), 0x1p-149f);
+  EXPECT_EQ(round_up(-1e39), -FLT_MAX);
+  EXPECT_EQ(round_up(1e39), INFINITY);
+}
+
 TEST(BuiltinBVH, FloatBoxTestKeepsWhatTheDoubleTestKeeps) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-1, 1);

@@ -231,9 +231,12 @@ RayBoxTest::RayBoxTest(const Ray& ray) {
     // direction the near plane is lo and the origin rounded up makes (lo - o) smaller.
     const bool negative = std::signbit(ray.d[a]);  // that of the inverse; no wait for it
     near_plane[a] = negative ? 1 : 0;
-    const float up = round_up(ray.o[a]), down = round_down(ray.o[a]);
-    near_origin[a] = _mm_set1_ps(negative ? down : up);
-    far_origin[a] = _mm_set1_ps(negative ? up : down);
+    // Selected by masks: a ray's direction signs are as unpredictable as its rounding.
+    const std::uint32_t up = std::bit_cast<std::uint32_t>(round_up(ray.o[a]));
+    const std::uint32_t down = std::bit_cast<std::uint32_t>(round_down(ray.o[a]));
+    const std::uint32_t mask = 0u - static_cast<std::uint32_t>(negative);
+    near_origin[a] = _mm_set1_ps(std::bit_cast<float>((down & mask) | (up & ~mask)));
+    far_origin[a] = _mm_set1_ps(std::bit_cast<float>((up & mask) | (down & ~mask)));
   }
 }
 

@@ -61,14 +61,16 @@ struct RayBoxTest {
 
 // The nearest float at or above x, and at or below x: boxes and distances rounded outwards.
 // (The next float is one step of the bit pattern; inline, as the traversal calls it often.)
-// Written as selects, not branches: the traversal rounds six of these per ray, and whether a
+// Written as masks, not branches: the traversal rounds six of these per ray, and whether a
 // value rounds up or down is a coin toss the branch predictor loses.
 inline float round_up(double x) {
   const float f = static_cast<float>(x);
   const std::uint32_t bits = std::bit_cast<std::uint32_t>(f);
-  const std::uint32_t step = f > 0 ? bits + 1 : f < 0 ? bits - 1 : 1u;  // 1u: denorm_min
-  const float next = std::bit_cast<float>(step);
-  return f < x ? next : f;  // f also for NaN
+  // One step towards +inf: +1 for a positive float, -1 for a negative one, ±0 to denorm_min.
+  const std::uint32_t zero = 0u - static_cast<std::uint32_t>((bits << 1) == 0);
+  const std::uint32_t step = ((bits + 1 - ((bits >> 31) << 1)) & ~zero) | (1u & zero);
+  const std::uint32_t below = 0u - static_cast<std::uint32_t>(f < x);  // false for NaN
+  return std::bit_cast<float>((step & below) | (bits & ~below));
 }
 inline float round_down(double x) { return -round_up(-x); }
 
