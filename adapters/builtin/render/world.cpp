@@ -1227,23 +1227,30 @@ Color World::visibility(Vec3 from, Vec3 to, bool refractors_block, const Primiti
     }
     return Color(1);
   }
-  // Walk through the surfaces between the two points, attenuating at each.
+  // Walk through the surfaces between the two points, attenuating at each; one that stops
+  // the light ends the walk before its hit record is made.
   Color through(1);
-  shadow_hits(ray, 0, dist, 0, [&](const Hit& h) {
-    const TextureRecord& t = textures_[h.primitive->texture];
+  auto stops = [&](const Primitive& leaf) {
+    const TextureRecord& t = textures_[leaf.texture];
     // A rough refractor passes light by its lobes only (paths through it sample the lights).
-    const bool refracts = interiors_[h.primitive->interior].ior != 1;
-    if (t.opaque || (refracts && (refractors_block || microfacet_alpha(t.finish) > 0))) {
-      through = Color(0);
+    const bool refracts = interiors_[leaf.interior].ior != 1;
+    if (!(t.opaque || (refracts && (refractors_block || microfacet_alpha(t.finish) > 0))))
       return false;
-    }
-    const RGBFT c = pigment_at(*h.primitive, h.point);
-    const Color rgb = linear(c.rgb);
-    const double f = std::clamp(c.filter, 0.0, 1.0);
-    const double tr = std::clamp(c.transmit, 0.0, 1.0 - f);
-    through *= (rgb * f + Color(tr)) * (Color(1) - clamp01(t.finish.reflection));
-    return !through.is_black();
-  });
+    through = Color(0);
+    return true;
+  };
+  shadow_hits(
+      ray, 0, dist, 0,
+      [&](const Hit& h) {
+        const TextureRecord& t = textures_[h.primitive->texture];
+        const RGBFT c = pigment_at(*h.primitive, h.point);
+        const Color rgb = linear(c.rgb);
+        const double f = std::clamp(c.filter, 0.0, 1.0);
+        const double tr = std::clamp(c.transmit, 0.0, 1.0 - f);
+        through *= (rgb * f + Color(tr)) * (Color(1) - clamp01(t.finish.reflection));
+        return !through.is_black();
+      },
+      stops);
   return through;
 }
 

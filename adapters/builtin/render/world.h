@@ -207,9 +207,15 @@ public:
   }
   // The hits of primitives that cast shadows in (tmin, tmax), nearest first, each at least
   // `gap` beyond the one before (POV-Ray moves its shadow ray to each hit and ignores what is
-  // nearer than its tolerance); `on_hit` returns false to stop.
+  // nearer than its tolerance); `on_hit` returns false to stop. `stops(leaf)`, asked first,
+  // may end the walk at a hit on `leaf` before its hit record is made (an opaque surface).
+  template <class F, class Stops>
+  void shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&& on_hit,
+                   Stops&& stops) const;
   template <class F>
-  void shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&& on_hit) const;
+  void shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&& on_hit) const {
+    shadow_hits(ray, tmin, tmax, gap, on_hit, [](const Primitive&) { return false; });
+  }
 
   // Fraction of a light's power that reaches `from` (already offset off its surface) from
   // `to` in the path model: 0 or 1 for opaque occluders; filter/transmit surfaces let light
@@ -377,8 +383,9 @@ private:
   World world_;
 };
 
-template <class F>
-void World::shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&& on_hit) const {
+template <class F, class Stops>
+void World::shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&& on_hit,
+                        Stops&& stops) const {
   // Successive nearest hits: a shadow ray rarely crosses more than a few surfaces.
   double from = tmin;
   for (int crossings = 0; crossings < 256; ++crossings) {
@@ -416,7 +423,7 @@ void World::shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&
       return false;
     });
     for (const Primitive& p : unbounded_) consider(p, best);
-    if (!found) return;
+    if (!found || stops(*leaf)) return;
     h = leaf == mesh_hit ? make_hit(*leaf, geometry_, best, triangle_point(*leaf, crossing))
                          : make_hit(*leaf, geometry_, ray, best);
     if (!on_hit(h)) return;
