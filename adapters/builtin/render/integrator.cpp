@@ -186,8 +186,11 @@ void PathIntegrator::sample_direct_light(const Vertex& v, const PixelSampler& sa
     const double cos_theta = dot(v.n, l);
     const bool behind = cos_theta <= 0;  // only a rough dielectric lets that light in
     if (behind && !v.rough_refraction) continue;
-    // POV-Ray aims the light from its centre unless each point illuminates on its own.
-    const double att = light.area_illumination
+    // POV-Ray aims the light from its centre unless each point illuminates on its own (l
+    // is that direction already when the target is the centre: the same division).
+    const bool centre = target.x == light.position.x && target.y == light.position.y &&
+                        target.z == light.position.z;
+    const double att = light.area_illumination || centre
                            ? light.attenuation(l, dist)
                            : light.attenuation(normalize(light.position - v.hit.point), dist);
     if (att <= 0) continue;
