@@ -87,6 +87,9 @@ struct PathIntegrator::Vertex {
   bool refractors_block;  // light through refractors arrives here as caustics instead
   bool rough;             // the material has GGX lobes
   bool rough_refraction;  // ... and a rough dielectric, which lets light in from behind
+
+  // A ray leaving on n's side in direction d: spawn_ray(hit, n, d), its origin made once.
+  Ray ray_above(Vec3 d) const { return {above, d, left_behind(hit, n, d)}; }
 };
 
 Color PathIntegrator::radiance(Ray ray, const PixelSampler& sampler) const {
@@ -214,12 +217,7 @@ void PathIntegrator::sample_direct_light(const Vertex& v, const PixelSampler& sa
     // A point light gives irradiance pi * I * cos(theta) (the light convention).
     if (v.rough) f += rough_lobes(v, l).f * (kPi * std::abs(cos_theta));
     if (f.is_black()) continue;
-    const Vec3 side = behind ? -v.n : v.n;
-    const Vec3 from = behind ? spawn_origin(v.hit, side) : v.above;
-    const Color seen = light.shadowless
-                           ? Color(1)
-                           : world_.visibility(from, target, v.refractors_block,
-                                               left_behind(v.hit, side, target - from));
+    const Color seen = light.shadowless ? Color(1) : light_seen(v, behind, target);
     if (seen.is_black()) continue;
     radiance += throughput * f * light.color * seen * att;
   }
@@ -228,6 +226,12 @@ void PathIntegrator::sample_direct_light(const Vertex& v, const PixelSampler& sa
       sample_emitter(v, sampler, throughput, radiance);
     }
   }
+}
+
+Color PathIntegrator::light_seen(const Vertex& v, bool behind, Vec3 to) const {
+  const Vec3 side = behind ? -v.n : v.n;
+  const Vec3 from = behind ? spawn_origin(v.hit, side) : v.above;
+  return world_.visibility(from, to, v.refractors_block, left_behind(v.hit, side, to - from));
 }
 
 void PathIntegrator::sample_emitter(const Vertex& v, const PixelSampler& sampler,
@@ -251,10 +255,7 @@ void PathIntegrator::sample_emitter(const Vertex& v, const PixelSampler& sampler
   // Stop just short of the emitter, so that it does not shadow itself: by more than the
   // sampled point's rounding, and a hair of the distance (scale-free).
   const Vec3 end = s.point - l * (rounding_gamma(16) * max_abs(s.point) + 1e-9 * dist);
-  const Vec3 side = behind ? -v.n : v.n;
-  const Vec3 from = behind ? spawn_origin(v.hit, side) : v.above;
-  const Color seen =
-      world_.visibility(from, end, v.refractors_block, left_behind(v.hit, side, end - from));
+  const Color seen = light_seen(v, behind, end);
   if (seen.is_black()) return;
   if (!v.rough) {
     radiance += throughput * v.m.diffuse * s.emission * seen * (cos_theta / kPi * weight / pl);
@@ -306,7 +307,7 @@ bool PathIntegrator::sample_rough(const Vertex& v, bool transmission, const Pixe
     path.skip = kNoReflection;
   }
   const Vec3 d = frame.world(s.wi);
-  path.ray = s.wi.z > 0 ? Ray{v.above, d, left_behind(v.hit, v.n, d)} : spawn_ray(v.hit, -v.n, d);
+  path.ray = s.wi.z > 0 ? v.ray_above(d) : spawn_ray(v.hit, -v.n, d);
   path.bounce_pdf = bounce_pdf(v, d);
   path.bounce_from = v.hit.point;
   path.scattered = kNoRadiosity;
@@ -327,9 +328,7 @@ bool PathIntegrator::sample_bounce(const Vertex& v, const PixelSampler& sampler,
     case Lobe::Diffuse:
       // Cosine sampling: BRDF * cos / pdf = diffuse.
       path.throughput *= m.diffuse / m.p_diffuse;
-      ray.o = v.above;
-      ray.d = sample_cosine_hemisphere(v.n, sampler.get(dim), sampler.get(dim + 1));
-      ray.leaving = left_behind(v.hit, v.n, ray.d);
+      ray = v.ray_above(sample_cosine_hemisphere(v.n, sampler.get(dim), sampler.get(dim + 1)));
       path.bounce_pdf = bounce_pdf(v, ray.d);
       path.bounce_from = v.hit.point;
       path.skip = 0;
@@ -338,8 +337,7 @@ bool PathIntegrator::sample_bounce(const Vertex& v, const PixelSampler& sampler,
     case Lobe::Mirror:
       if (v.rough) return sample_rough(v, false, sampler, dim, path);
       path.throughput *= m.mirror / m.p_mirror;
-      ray = {v.above, reflect(v.wi, v.n)};
-      ray.leaving = left_behind(v.hit, v.n, ray.d);
+      ray = v.ray_above(reflect(v.wi, v.n));
       path.skip = kNoReflection;
       return true;
     case Lobe::Transmission: {
@@ -353,8 +351,7 @@ bool PathIntegrator::sample_bounce(const Vertex& v, const PixelSampler& sampler,
       path.skip = 0;
       const Refraction r = refract_dielectric(v.wi, v.n, v.outside ? 1 / m.ior : m.ior);
       if (sampler.get(dim + 3) < r.reflectance) {
-        ray = {v.above, reflect(v.wi, v.n)};
-        ray.leaving = left_behind(v.hit, v.n, ray.d);
+        ray = v.ray_above(reflect(v.wi, v.n));
       } else {
         ray = spawn_ray(v.hit, -v.n, r.refracted);
       }

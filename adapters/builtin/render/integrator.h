@@ -75,6 +75,9 @@ private:
   void sample_emitter(const Vertex& v, const PixelSampler& sampler, const Color& throughput,
                       Color& radiance) const;
   void gather_caustics(const Vertex& v, const Color& throughput, Color& radiance) const;
+  // What of the light leaving point `to` reaches v: the shadow ray from v's side facing n
+  // (the other side, `behind`: light a rough dielectric lets in).
+  Color light_seen(const Vertex& v, bool behind, Vec3 to) const;
   // The next ray of the path from the lobe that scatters it; false when the surface absorbs it.
   bool sample_bounce(const Vertex& v, const PixelSampler& sampler, std::uint32_t dim,
                      Path& path) const;
