@@ -255,8 +255,9 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
 
-  // Rank 0's side is in the OpenImageIO module: its load overlaps the steps every rank takes.
-  if (rank == 0) preload_oiio_module();
+  // Simulate and compare are in the OpenImageIO module: its load overlaps what comes first (a
+  // render loads it only when the job needs it, run/rank_zero.h).
+  if (rank == 0 && !cmd->parsed()) preload_oiio_module();
   int rc = 0;
   try {
     if (cmd->parsed()) {
@@ -291,14 +292,14 @@ int main(int argc, char** argv) {
         advise.base = simulate_options;
       }
       rc = rank != 0  ? 0
-           : advising ? rank_zero().advise(advise)
-                      : rank_zero().simulate(simulate_options);
+           : advising ? oiio_side().advise(advise)
+                      : oiio_side().simulate(simulate_options);
     } else {
       compare.input = compare_input;
       compare.dir = dir;
       compare.settings = compare_options.settings();
       compare.engines = split_list(engines);
-      rc = rank_zero().compare(compare, world);
+      rc = oiio_side().compare(compare, world);
     }
   } catch (const Error& e) {  // the same on every rank: the command line is the same
     if (rank == 0) std::fprintf(stderr, "dispatcher: error: %s\n", e.what());

@@ -1,14 +1,19 @@
 #include "dispatcher/run/film.h"
 
 #include "dispatcher/core/files.h"
-#include "dispatcher/run/display.h"
+#include "dispatcher/core/oiio_module.h"
 
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 
+#include <png.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <csetjmp>
+#include <cstdio>
+#include <cstring>
+#include <string>
 
 namespace dispatcher {
 namespace fs = std::filesystem;
@@ -103,64 +108,128 @@ float srgb_encode(float v) {
   return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.f / 2.4f) - 0.055f;
 }
 
+namespace {
+
+// A film value as an integer of `max` (255 or 65535): the nearest, halves away from zero, as
+// OpenImageIO converts floats to integers (`simd::round`); clamped, NaN to 0. The files hold
+// the values they held when OpenImageIO wrote every PNG.
+std::uint16_t to_integer(float v, float max) {
+  const float s = std::round(v * max);
+  if (!(s > 0.f)) return 0;
+  return static_cast<std::uint16_t>(std::min(s, max));
+}
+
+struct PngWriter {
+  png_structp png = nullptr;
+  png_infop info = nullptr;
+  std::string message, warnings;  // libpng says what it found wrong in its warnings
+  std::string* memory = nullptr;  // the bytes go here, or to a file
+  ~PngWriter() { png_destroy_write_struct(&png, info ? &info : nullptr); }
+};
+
+void png_write_failed(png_structp png, png_const_charp message) {
+  static_cast<PngWriter*>(png_get_error_ptr(png))->message = message;
+  png_longjmp(png, 1);
+}
+void png_write_warned(png_structp png, png_const_charp message) {
+  std::string& w = static_cast<PngWriter*>(png_get_error_ptr(png))->warnings;
+  w += (w.empty() ? "" : "; ") + std::string(message);
+}
+void png_to_memory(png_structp png, png_bytep data, png_size_t size) {
+  static_cast<PngWriter*>(png_get_io_ptr(png))->memory->append(reinterpret_cast<char*>(data), size);
+}
+void png_flush_memory(png_structp) {}
+
+// Integers of `bits` (8 or 16), RGB, rows from the top, as a PNG marked sRGB (sRGB, gAMA and
+// cHRM chunks, as OpenImageIO marks its sRGB files): to `file`, or to `memory` when that is
+// given. Throws Error saying what libpng refused.
+void encode_png(int width, int height, int bits, const std::vector<std::uint16_t>& values,
+                int level, std::FILE* file, std::string* memory, const std::string& what) {
+  const int bytes_per_value = bits / 8;
+  const size_t stride = size_t(width) * 3 * bytes_per_value;
+  std::vector<png_byte> bytes(stride * size_t(height));
+  for (size_t i = 0; i < values.size(); ++i) {
+    if (bits == 16) {
+      bytes[2 * i] = png_byte(values[i] >> 8);  // PNG is big-endian
+      bytes[2 * i + 1] = png_byte(values[i] & 0xff);
+    } else {
+      bytes[i] = png_byte(values[i]);
+    }
+  }
+  std::vector<png_bytep> rows(static_cast<size_t>(height));
+  for (int y = 0; y < height; ++y) rows[size_t(y)] = bytes.data() + stride * size_t(y);
+  PngWriter w;
+  w.memory = memory;
+  w.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &w, png_write_failed, png_write_warned);
+  if (w.png) w.info = png_create_info_struct(w.png);
+  if (!w.png || !w.info) throw Error(what + ": cannot encode the PNG: out of memory");
+  if (setjmp(png_jmpbuf(w.png)))
+    throw Error(what + ": cannot encode the PNG: " + w.message +
+                (w.warnings.empty() ? "" : " (" + w.warnings + ")"));
+  if (memory) {
+    png_set_write_fn(w.png, &w, png_to_memory, png_flush_memory);
+  } else {
+    png_init_io(w.png, file);
+  }
+  png_set_compression_level(w.png, level);
+  png_set_IHDR(w.png, w.info, png_uint_32(width), png_uint_32(height), bits, PNG_COLOR_TYPE_RGB,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_sRGB_gAMA_and_cHRM(w.png, w.info, PNG_sRGB_INTENT_ABSOLUTE);
+  png_write_info(w.png, w.info);
+  png_write_image(w.png, rows.data());
+  png_write_end(w.png, nullptr);
+}
+
+// PNG of RGB pixels, the case write_image writes itself.
+void write_png(const fs::path& path, int width, int height, const std::vector<float>& pixels,
+               int bit_depth, Encoding encoding) {
+  const int bits = bit_depth == 16 ? 16 : 8;
+  const float max = bits == 16 ? 65535.f : 255.f;
+  std::vector<std::uint16_t> values(pixels.size());
+  for (size_t i = 0; i < pixels.size(); ++i)
+    values[i] = to_integer(encoding == Encoding::Linear ? srgb_encode(pixels[i]) : pixels[i], max);
+  write_atomically(path, [&](const fs::path& tmp) {
+    std::FILE* file = std::fopen(tmp.c_str(), "wb");
+    if (!file) throw Error(path.string() + ": cannot write the image: " + std::strerror(errno));
+    try {
+      encode_png(width, height, bits, values, 6, file, nullptr, path.string());
+    } catch (...) {
+      std::fclose(file);
+      throw;
+    }
+    if (std::ferror(file) || std::fclose(file) != 0)
+      throw Error(path.string() + ": writing the image failed (disk full?)");
+  });
+}
+
+}  // namespace
+
 std::string png_bytes(int width, int height, const std::vector<unsigned char>& rgb) {
-  OIIO::Filesystem::IOVecOutput out;
-  auto png = OIIO::ImageOutput::create("png");
-  OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
-  spec.attribute("png:compressionLevel", 3);  // fast: the live page asks a few times a second
-  if (!png || !png->set_ioproxy(&out) || !png->open("page.png", spec) ||
-      !png->write_image(OIIO::TypeDesc::UINT8, rgb.data()) || !png->close())
-    throw Error("cannot encode a PNG for the page: " + OIIO::geterror());
-  return std::string(out.buffer().begin(), out.buffer().end());
+  std::string out;
+  // Fast compression: the live page asks a few times a second.
+  encode_png(width, height, 8, std::vector<std::uint16_t>(rgb.begin(), rgb.end()), 3, nullptr, &out,
+             "a PNG for the page");
+  return out;
 }
 
 void write_image(const fs::path& path, int width, int height, int channels,
                  const std::vector<float>& pixels, int bit_depth, Encoding encoding,
                  const DisplayTransform* display) {
-  using namespace OIIO;
-  std::string ext = lower_extension(path);
-  bool is_float = ext == ".exr";
-  TypeDesc type =
-      is_float ? TypeDesc::FLOAT : (bit_depth == 16 ? TypeDesc::UINT16 : TypeDesc::UINT8);
-  ImageSpec spec(width, height, channels, type);
-  if (channels == 4) spec.alpha_channel = 3;
-  std::vector<float> data = pixels;
-  // Through the scene's view transform: integers as Blender writes them, passed unchanged.
-  std::vector<std::uint16_t> encoded;
-  const bool managed = !is_float && encoding == Encoding::Linear && display;
-  if (managed) {
-    EncodedImage img = encode_display(*display, width, height, channels, pixels,
-                                      bit_depth == 16 ? 16 : 8, ext == ".tif" || ext == ".tiff");
-    encoded = std::move(img.values);
-    // OIIO would otherwise divide the colour by alpha (PNG) or mark it associated (TIFF).
-    if (channels == 4 && !img.associated_alpha) spec.attribute("oiio:UnassociatedAlpha", 1);
-  } else if (!is_float && encoding == Encoding::Linear) {
-    for (size_t i = 0; i < data.size(); ++i)
-      data[i] =
-          (channels == 4 && i % 4 == 3) ? std::clamp(data[i], 0.f, 1.f) : srgb_encode(data[i]);
+  if (!writes_without_oiio(path, channels, encoding, display)) {
+    using Writer = void (*)(const fs::path&, int, int, int, const std::vector<float>&, int,
+                            Encoding, const DisplayTransform*);
+    static const auto writer =
+        reinterpret_cast<Writer>(oiio_module_entry("dispatcher_write_image_with_oiio"));
+    writer(path, width, height, channels, pixels, bit_depth, encoding, display);
+    return;
   }
-  if (!is_float) {
-    spec.attribute("oiio:ColorSpace", "sRGB");
-  } else {
-    spec.attribute("oiio:ColorSpace", "Linear");
-    spec.attribute("compression", "zip");
-  }
-  write_atomically(path, [&](const fs::path& tmp) {
-    auto out = ImageOutput::create(tmp.string());
-    if (!out) throw Error(path.string() + ": cannot write this format: " + OIIO::geterror());
-    // Float -> integer conversion in OIIO rounds to nearest, which is what we want.
-    bool ok = out->open(tmp.string(), spec);
-    if (ok && managed && bit_depth == 16)
-      ok = out->write_image(TypeDesc::UINT16, encoded.data());
-    else if (ok && managed) {
-      std::vector<std::uint8_t> bytes(encoded.begin(), encoded.end());
-      ok = out->write_image(TypeDesc::UINT8, bytes.data());
-    } else if (ok) {
-      ok = out->write_image(TypeDesc::FLOAT, data.data());
-    }
-    ok = ok && out->close();
-    if (!ok) throw Error(path.string() + ": writing the image failed: " + out->geterror());
-  });
+  write_png(path, width, height, pixels, bit_depth, encoding);
+}
+
+bool writes_without_oiio(const fs::path& path, int channels, Encoding encoding,
+                         const DisplayTransform* display) {
+  return lower_extension(path) == ".png" && channels == 3 &&
+         !(encoding == Encoding::Linear && display);
 }
 
 }  // namespace dispatcher

@@ -56,11 +56,22 @@ private:
 // Writes RGB(A) pixels: EXR as 32-bit float, PNG/TIFF at `bit_depth`, sRGB-encoded unless the
 // pixels are already encoded for the file (Encoding::Display), or through `display` (linear
 // pixels: the scene's colour management, see display.h) when it is given.
-// Written to a temporary file beside `path` and renamed, so a failure never leaves a broken
-// file nor destroys an earlier one. Throws Error.
+// An RGB PNG without colour management is written here with libpng; every other image through
+// the OpenImageIO module (core/oiio_module.h), which rank 0 then loads. Both write the same
+// values. Written to a temporary file beside `path` and renamed, so a failure never leaves a
+// broken file nor destroys an earlier one. Throws Error.
 void write_image(const std::filesystem::path& path, int width, int height, int channels,
                  const std::vector<float>& pixels, int bit_depth,
                  Encoding encoding = Encoding::Linear, const DisplayTransform* display = nullptr);
+// Whether write_image writes such an image without the OpenImageIO module.
+bool writes_without_oiio(const std::filesystem::path& path, int channels, Encoding encoding,
+                         const DisplayTransform* display);
+// The module's writer, for the images write_image leaves to it.
+extern "C" void dispatcher_write_image_with_oiio(const std::filesystem::path& path, int width,
+                                                 int height, int channels,
+                                                 const std::vector<float>& pixels, int bit_depth,
+                                                 Encoding encoding,
+                                                 const DisplayTransform* display);
 
 // An 8-bit RGB image (row-major, top row first) as PNG bytes, in memory: for pages. Throws Error.
 std::string png_bytes(int width, int height, const std::vector<unsigned char>& rgb);

@@ -1,52 +1,19 @@
 #include "dispatcher/run/rank_zero.h"
 
-#include "dispatcher/compare/compare.h"
 #include "dispatcher/core/files.h"
-#include "dispatcher/run/display.h"
+#include "dispatcher/core/oiio_module.h"
 #include "dispatcher/run/film.h"
-#include "dispatcher/run/live_server.h"
 #include "dispatcher/run/local_link.h"
 #include "dispatcher/run/master.h"
-#include "dispatcher/simulate/simulate.h"
 
+#include <algorithm>
 #include <cstdio>
 
 namespace dispatcher {
 
-namespace {
-
-// The live page and its server, which serves it from threads of its own.
-struct LiveSession {
-  LiveView view;
-  LiveServer server;
-  LiveSession(const Job& job, const Partition& partition, int ranks)
-      : view(job, partition, ranks), server(view, job.serve_host, job.serve_port) {}
-};
-
-class Side final : public RankZero {
-public:
-  RenderOutcome master(const RenderRequest& request, const Communicator& comm, RenderSetup& s,
-                       const Resources& resources, double epoch,
-                       double resource_cpu) const override;
-
-  std::shared_ptr<LiveView> serve(const Job& job, const Partition& partition,
-                                  int ranks) const override {
-    auto session = std::make_shared<LiveSession>(job, partition, ranks);
-    std::fprintf(stderr, "dispatcher: watch the render at %s\n", session->server.url().c_str());
-    return std::shared_ptr<LiveView>(session, &session->view);
-  }
-
-  void check_display(const DisplayTransform& t) const override { check_display_transform(t); }
-
-  int compare(const CompareOptions& options, const Communicator& comm) const override {
-    return run_compare(options, comm);
-  }
-  int simulate(const SimulateOptions& options) const override { return run_simulate(options); }
-  int advise(const AdviseOptions& options) const override { return run_advise(options); }
-};
-
-RenderOutcome Side::master(const RenderRequest& request, const Communicator& comm, RenderSetup& s,
-                           const Resources& resources, double epoch, double resource_cpu) const {
+RenderOutcome master_on_rank0(const RenderRequest& request, const Communicator& comm,
+                              RenderSetup& s, const Resources& resources, double epoch,
+                              double resource_cpu) {
   RenderOutcome out;
   bool resuming = false;  // the journal holds an earlier run's buckets: it stays
   FrameTap tap;
@@ -78,7 +45,7 @@ RenderOutcome Side::master(const RenderRequest& request, const Communicator& com
     if (request.verbose) {
       for (auto& o : out.report->outputs) std::printf("image: %s\n", display_path(o).c_str());
       if (s.job.report) {
-        const auto files = write_report(*out.report);  // the JSON first, the page last
+        const auto files = oiio_side().write_report(*out.report);  // the JSON first, the page last
         std::printf("report: %s\n", display_path(files.front()).c_str());
         std::printf("page: %s\n", display_path(files.back()).c_str());
       }
@@ -98,11 +65,16 @@ RenderOutcome Side::master(const RenderRequest& request, const Communicator& com
   return out;
 }
 
-}  // namespace
+bool job_needs_oiio(const Job& job, int channels) {
+  return job.report || job.serve_port >= 0 || job.display ||
+         !writes_without_oiio(job.output, channels, Encoding::Linear, nullptr);
+}
+
+const OiioSide& oiio_side() {
+  using Entry = const OiioSide* (*)();
+  static const OiioSide* side =
+      reinterpret_cast<Entry>(oiio_module_entry("dispatcher_oiio_side"))();
+  return *side;
+}
 
 }  // namespace dispatcher
-
-extern "C" const dispatcher::RankZero* dispatcher_rank_zero() {
-  static const dispatcher::Side side;
-  return &side;
-}

@@ -1,7 +1,9 @@
-// Rank 0's side of the program, in the OpenImageIO module (dispatcher/core/oiio_module.h): the
-// master with its frames and report, the live page, compare and simulate. The collective steps
-// of a render (render_run.cpp) run on every rank; rank 0 then hands over to this side, which a
-// worker rank never loads.
+// Rank 0's side of the program. The collective steps of a render (render_run.cpp) run on every
+// rank; rank 0 then runs the master, which writes the frames (an RGB PNG with libpng, any other
+// image through the OpenImageIO module, film.h). What needs OpenImageIO throughout, the report,
+// the live page, colour management, compare and simulate, is OiioSide, in the module
+// (dispatcher/core/oiio_module.h): rank 0 loads it only for a job or command that uses it, a
+// worker rank never.
 #pragma once
 
 #include "dispatcher/run/journal.h"
@@ -9,6 +11,7 @@
 #include "dispatcher/run/worker.h"
 
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace dispatcher {
@@ -29,16 +32,22 @@ struct RenderSetup {
   std::vector<Message> resumed;      // rank 0: from the journal of an earlier run
   std::vector<int> frames_done;      // rank 0: frames that run wrote
   Pacing pacing;                     // emulated node speed of this rank
+  int channels = 3;                  // of the frames (the engine's capabilities)
 };
 
-class RankZero {
+// The master over the workers' link (or a worker thread of its own when alone); writes the
+// frames and, when asked, the report. Never throws: the outcome says what failed.
+RenderOutcome master_on_rank0(const RenderRequest& request, const Communicator& comm,
+                              RenderSetup& s, const Resources& resources, double epoch,
+                              double resource_cpu);
+
+// Whether rank 0 needs the OpenImageIO module for this job (its frames' format and channels,
+// the report, the live page, colour management).
+bool job_needs_oiio(const Job& job, int channels);
+
+class OiioSide {
 public:
-  virtual ~RankZero() = default;
-  // The master over the workers' link (or a worker thread of its own when alone); writes the
-  // frames and, when asked, the report. Never throws: the outcome says what failed.
-  virtual RenderOutcome master(const RenderRequest& request, const Communicator& comm,
-                               RenderSetup& s, const Resources& resources, double epoch,
-                               double resource_cpu) const = 0;
+  virtual ~OiioSide() = default;
   // The live page for --serve, its server started. Throws Error.
   virtual std::shared_ptr<LiveView> serve(const Job& job, const Partition& partition,
                                           int ranks) const = 0;
@@ -48,9 +57,11 @@ public:
   virtual int compare(const CompareOptions& options, const Communicator& comm) const = 0;
   virtual int simulate(const SimulateOptions& options) const = 0;
   virtual int advise(const AdviseOptions& options) const = 0;
+  // report.h's write_report: the files written, the page last. Throws Error.
+  virtual std::vector<std::string> write_report(const RunReport& report) const = 0;
 };
 
-// Throws Error when the module cannot be loaded.
-const RankZero& rank_zero();
+// The module's side, loaded on first use. Throws Error when the module cannot be loaded.
+const OiioSide& oiio_side();
 
 }  // namespace dispatcher

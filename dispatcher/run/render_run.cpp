@@ -117,8 +117,12 @@ std::optional<RenderOutcome> load_everywhere(const RenderRequest& request, const
     s.engine = make_engine(s.job.engine);
     s.pacing = emulation(s.job, comm);
     if (s.pacing.factor > 0 && s.job.threads == 0) s.job.threads = 1;  // one core's cost
-    if (comm.rank() == 0)
+    if (comm.rank() == 0) {
       for (int f : s.job.frames) check_output(s.job.output_for_frame(f), "output");
+      // Loading OpenImageIO overlaps the next steps when the job surely needs it (step 4
+      // knows the frames' channels and colour management, and loads it if they need it).
+      if (job_needs_oiio(s.job, 3)) preload_oiio_module();
+    }
   } catch (const std::exception& e) {
     error = e.what();
   }
@@ -164,6 +168,7 @@ std::optional<RenderOutcome> partition_everywhere(const RenderRequest& request,
       }
     }
     const Capabilities caps = s.engine->capabilities(s.engine_job);
+    s.channels = caps.channels;
     s.partition = request.prefix_samples.empty()
                       ? partition(s.job, caps)
                       : prefix_partition(s.job, caps, request.prefix_samples);
@@ -173,16 +178,16 @@ std::optional<RenderOutcome> partition_everywhere(const RenderRequest& request,
   return std::nullopt;
 }
 
-// Step 4: rank 0 has its side of the program (rank_zero.h), checks the scene's colour
-// management, opens the journal (reading an earlier run's under --resume) and starts the live
-// page; a refusal stops every rank.
+// Step 4: rank 0 loads the OpenImageIO module if the job needs it (rank_zero.h), checks the
+// scene's colour management, opens the journal (reading an earlier run's under --resume) and
+// starts the live page; a refusal stops every rank.
 std::optional<RenderOutcome> open_on_rank0(const Communicator& comm, RenderSetup& s) {
   std::string error;
   if (comm.rank() == 0) try {
-      const RankZero& side = rank_zero();  // loaded by now, or the run stops here
-      if (s.job.display) side.check_display(*s.job.display);
+      if (job_needs_oiio(s.job, s.channels)) oiio_side();  // loaded by now, or the run stops here
+      if (s.job.display) oiio_side().check_display(*s.job.display);
       if (s.job.journal) open_journal(s);
-      if (s.job.serve_port >= 0) s.live = side.serve(s.job, s.partition, comm.size());
+      if (s.job.serve_port >= 0) s.live = oiio_side().serve(s.job, s.partition, comm.size());
     } catch (const std::exception& e) {
       error = e.what();
     }
@@ -256,7 +261,7 @@ RenderOutcome render_on_ranks(RenderRequest request, const Communicator& comm) {
   const double resource_cpu = share_resources(comm, s, resources);
   RenderOutcome out;
   if (comm.rank() == 0) {
-    out = rank_zero().master(request, comm, s, resources, epoch, resource_cpu);
+    out = master_on_rank0(request, comm, s, resources, epoch, resource_cpu);
   } else {
     auto port = comm.worker_port();
     out.abandon_mpi =
@@ -268,13 +273,6 @@ RenderOutcome render_on_ranks(RenderRequest request, const Communicator& comm) {
 }
 
 }  // namespace
-
-const RankZero& rank_zero() {
-  using Entry = const RankZero* (*)();
-  static const RankZero* side =
-      reinterpret_cast<Entry>(oiio_module_entry("dispatcher_rank_zero"))();
-  return *side;
-}
 
 std::string rank_error(const Communicator& comm, const std::string& error) {
   std::string first;

@@ -180,29 +180,42 @@ TEST_F(Render, BadInputsFailClearlyAndTouchNothing) {
     EXPECT_EQ(e.path().filename().string().find(".partial"), std::string::npos) << e.path();
 }
 
-// OpenImageIO (271 shared libraries) is in a module that rank 0 loads; the worker ranks read
-// the engines' images with libpng and OpenEXR. The loader's own log says who loaded what.
-TEST_F(Render, OnlyRankZeroLoadsOpenImageIO) {
-  const fs::path logs = dir / "loader";
-  fs::create_directories(logs);
-  auto r = render(3, small("out.png"),
-                  {{"LD_DEBUG", "files"}, {"LD_DEBUG_OUTPUT", (logs / "ld").string()}});
-  ASSERT_EQ(r.code, 0) << r.err;
-  int dispatchers = 0, loading = 0;
-  for (const auto& e : fs::directory_iterator(logs)) {
-    const std::string log = slurp(e.path());
-    if (log.find("initialize program: " + kBinary.string()) == std::string::npos)
-      continue;  // mpirun and its daemon
-    ++dispatchers;
-    const bool module = log.find("dispatcher_oiio.so") != std::string::npos;
-    EXPECT_EQ(module, log.find("libOpenImageIO.so") != std::string::npos) << e.path();
-    loading += module;
+// OpenImageIO (271 shared libraries) is in a module that rank 0 loads when the job needs it
+// (here the report; a TIFF frame); the worker ranks read the engines' images with libpng and
+// OpenEXR, and an RGB PNG without a report is written with libpng: then no rank loads it. The
+// loader's own log says who loaded what.
+TEST_F(Render, OnlyRankZeroLoadsOpenImageIOAndOnlyWhenTheJobNeedsIt) {
+  struct Case {
+    std::string out;
+    std::vector<std::string> more;
+    int loading;
+  };
+  for (const Case& c : {Case{"out.png", {}, 1}, Case{"out.tif", {"--no-report"}, 1},
+                        Case{"out.png", {"--no-report"}, 0}}) {
+    const fs::path logs = dir / "loader";
+    fs::remove_all(logs);
+    fs::create_directories(logs);
+    auto r = render(3, small(c.out) + c.more,
+                    {{"LD_DEBUG", "files"}, {"LD_DEBUG_OUTPUT", (logs / "ld").string()}});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(fs::exists(dir / c.out));
+    int dispatchers = 0, loading = 0;
+    for (const auto& e : fs::directory_iterator(logs)) {
+      const std::string log = slurp(e.path());
+      if (log.find("initialize program: " + kBinary.string()) == std::string::npos)
+        continue;  // mpirun and its daemon
+      ++dispatchers;
+      const bool module = log.find("dispatcher_oiio.so") != std::string::npos;
+      EXPECT_EQ(module, log.find("libOpenImageIO.so") != std::string::npos) << e.path();
+      loading += module;
+    }
+    EXPECT_EQ(dispatchers, 3);
+    EXPECT_EQ(loading, c.loading) << c.out << (c.more.empty() ? "" : " " + c.more[0]);
   }
-  EXPECT_EQ(dispatchers, 3);
-  EXPECT_EQ(loading, 1) << "rank 0 alone loads the OpenImageIO module";
 }
 
-// A binary without its module (copied alone) says what is missing, and no rank waits forever.
+// A binary without its module (copied alone) says what is missing when the job needs the module,
+// and no rank waits forever.
 TEST_F(Render, AMissingOpenImageIOModuleIsNamedAndStopsEveryRank) {
   const fs::path alone = dir / "bin" / "dispatcher";
   fs::create_directories(alone.parent_path());
@@ -215,4 +228,10 @@ TEST_F(Render, AMissingOpenImageIOModuleIsNamedAndStopsEveryRank) {
       std::string::npos)
       << r.err;
   EXPECT_FALSE(fs::exists(dir / "out.png"));
+  // A job that needs nothing of it renders without it.
+  r = run(mpirun(2) + std::vector<std::string>{alone.string(), "render"} + small("out.png") +
+              std::vector<std::string>{"--no-report"},
+          dir);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "out.png"));
 }

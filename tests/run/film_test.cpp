@@ -124,6 +124,91 @@ TEST(Film, WritesPngAndExrAndNeverLeavesAPartialFile) {
   fs::remove_all(dir);
 }
 
+// An RGB PNG is written with libpng, everything else by OpenImageIO: libpng's file holds the
+// nearest integer to each value (halves away from zero, as OpenImageIO's SIMD conversion), and
+// OpenImageIO's file the same. (OpenImageIO's scalar conversion of the values left over from
+// its groups of four adds 0.5 and truncates instead: that differs for a float just below a
+// half step, which the comparison leaves to the first rule.) At 8 and 16 bits, linear
+// (sRGB-encoded here) and display-encoded, at every rounding boundary and beyond the range.
+TEST(Film, PngWithoutOpenImageIOHoldsTheSameValues) {
+  auto dir = temp_dir();
+  std::vector<float> px;
+  for (float max : {255.f, 65535.f})
+    for (int k = 0; k <= 256; ++k)
+      for (float edge : {float(k), k + 0.5f}) {
+        const float v = edge / max;
+        px.insert(px.end(), {std::nextafter(v, -1.f), v, std::nextafter(v, 2.f)});
+      }
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-0.1f, 1.1f);
+  for (int i = 0; i < 3000; ++i) px.push_back(u(rng));
+  px.insert(px.end(), {-0.f, 1e-30f, -1e30f, 1e30f, std::nanf(""), INFINITY, -INFINITY, 1, 0});
+  while (px.size() % (3 * 7)) px.push_back(std::nextafter(0.5f / 255, 0.f));
+  const int w = 7, h = int(px.size() / (3 * 7));
+  for (int bits : {8, 16})
+    for (Encoding e : {Encoding::Linear, Encoding::Display}) {
+      ASSERT_TRUE(writes_without_oiio(dir / "a.png", 3, e, nullptr));
+      write_image(dir / "a.png", w, h, 3, px, bits, e);
+      dispatcher_write_image_with_oiio(dir / "b.png", w, h, 3, px, bits, e, nullptr);
+      std::vector<std::uint16_t> a(px.size()), b(px.size());
+      for (auto [name, out] : {std::pair{"a.png", &a}, std::pair{"b.png", &b}}) {
+        auto in = OIIO::ImageInput::open((dir / name).string());
+        ASSERT_TRUE(in) << name;
+        EXPECT_EQ(in->spec().format, bits == 16 ? OIIO::TypeDesc::UINT16 : OIIO::TypeDesc::UINT8);
+        EXPECT_EQ(in->spec().get_string_attribute("oiio:ColorSpace"), "sRGB") << name;
+        ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT16, out->data()));
+      }
+      const float max = bits == 16 ? 65535.f : 255.f;
+      const int unit = bits == 16 ? 1 : 257;  // read back as 16 bits
+      int boundary = 0;
+      for (size_t i = 0; i < px.size(); ++i) {
+        const float v = e == Encoding::Linear ? srgb_encode(px[i]) : px[i];
+        const float nearest = std::round(v * max);
+        const int want = !(nearest > 0) ? 0 : int(std::min(nearest, max));
+        ASSERT_EQ(a[i], want * unit) << bits << " bits, value " << px[i];
+        const float truncated = v * max + 0.5f;
+        if ((!(truncated > 0) ? 0 : int(std::min(truncated, max))) != want) {
+          ++boundary;
+          continue;
+        }
+        ASSERT_EQ(a[i], b[i]) << bits << " bits, value " << px[i];
+      }
+      EXPECT_LT(boundary, 40);
+    }
+  // Alpha, TIFF and EXR are OpenImageIO's.
+  EXPECT_FALSE(writes_without_oiio(dir / "a.png", 4, Encoding::Linear, nullptr));
+  EXPECT_FALSE(writes_without_oiio(dir / "a.tif", 3, Encoding::Linear, nullptr));
+  EXPECT_FALSE(writes_without_oiio(dir / "a.exr", 3, Encoding::Linear, nullptr));
+  const DisplayTransform filmic{};
+  EXPECT_FALSE(writes_without_oiio(dir / "a.png", 3, Encoding::Linear, &filmic));
+  EXPECT_TRUE(writes_without_oiio(dir / "a.PNG", 3, Encoding::Display, &filmic));
+  fs::remove_all(dir);
+}
+
+// A PNG that libpng refuses (here no pixels) says which file and why, and leaves the good file
+// that was there and no temporary.
+TEST(Film, ARefusedPngIsNamedAndLeavesTheEarlierFile) {
+  auto dir = temp_dir();
+  { std::ofstream(dir / "keep.png") << "an earlier good image"; }
+  try {
+    write_image(dir / "keep.png", 0, 0, 3, {}, 8);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find((dir / "keep.png").string() + ": cannot encode the PNG: "),
+              std::string::npos)
+        << what;
+    EXPECT_NE(what.find("width"), std::string::npos) << what;
+  }
+  std::ifstream in(dir / "keep.png");
+  std::string kept((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_EQ(kept, "an earlier good image");
+  int files = 0;
+  for (auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1);
+  fs::remove_all(dir);
+}
+
 TEST(Film, CheckOutputNamesTheProblem) {
   auto dir = temp_dir();
   try {
