@@ -8,8 +8,10 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cfloat>
 #include <cmath>
+#include <iterator>
 #include <random>
 
 namespace dispatcher::builtin {
@@ -125,6 +127,39 @@ TEST(BuiltinBVH, RoundingToFloatIsDirected) {
   EXPECT_EQ(round_up(1e-300), 0x1p-149f);
   EXPECT_EQ(round_up(-1e39), -FLT_MAX);
   EXPECT_EQ(round_up(1e39), INFINITY);
+}
+
+// The box test's per-ray constants, made for all three axes at once, are round_up's and
+// round_down's floats and the float of 1 / d, lane by lane, for any origin and direction.
+TEST(BuiltinBVH, RayBoxTestRoundsEachAxisAsTheScalarFunctions) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const double special[] = {0.0,   -0.0,    1e-300,   -1e-300,  1e-45,     -1e-45,   1e39,
+                            -1e39, FLT_MAX, -FLT_MAX, INFINITY, -INFINITY, 0x1p-149, 1.0 / 3};
+  auto lane = [](__m128 v) { return _mm_cvtss_f32(v); };
+  auto same = [](float a, float b) {
+    return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b);
+  };
+  for (int i = 0; i < 300000; ++i) {
+    Ray r;
+    for (int a = 0; a < 3; ++a) {
+      const int k = static_cast<int>(rng() % 20);
+      r.o[a] =
+          k < int(std::size(special)) ? special[k] : u(rng) * std::pow(10.0, int(rng() % 40) - 20);
+      r.d[a] = rng() % 9 == 0 ? special[rng() % std::size(special)] : u(rng);
+    }
+    const RayBoxTest t(r);
+    for (int a = 0; a < 3; ++a) {
+      const bool negative = std::signbit(static_cast<float>(1 / r.d[a]));
+      const float up = round_up(r.o[a]), down = round_down(r.o[a]);
+      ASSERT_TRUE(same(lane(t.near_origin[a]), negative ? down : up)) << r.o[a];
+      ASSERT_TRUE(same(lane(t.far_origin[a]), negative ? up : down)) << r.o[a];
+      ASSERT_TRUE(same(lane(t.inv[a]), static_cast<float>(1 / r.d[a])) ||
+                  std::isnan(lane(t.inv[a])))
+          << r.d[a];
+      ASSERT_EQ(t.near_plane[a], negative ? 1 : 0) << r.d[a];
+    }
+  }
 }
 
 TEST(BuiltinBVH, FloatBoxTestKeepsWhatTheDoubleTestKeeps) {

@@ -223,21 +223,65 @@ void BVH::store_primitives(std::span<const Primitive> leaf_order) {
   }
 }
 
+namespace {
+
+// The three lanes x, y, z of two double vectors (x, y) and (z, z) as floats, the fourth a copy
+// of z; and a comparison's 64-bit lane masks packed the same way.
+__m128 to_floats(__m128d xy, __m128d zz) {
+  return _mm_movelh_ps(_mm_cvtpd_ps(xy), _mm_cvtpd_ps(zz));
+}
+__m128i packed(__m128d xy, __m128d zz) {
+  return _mm_castps_si128(
+      _mm_shuffle_ps(_mm_castpd_ps(xy), _mm_castpd_ps(zz), _MM_SHUFFLE(2, 0, 2, 0)));
+}
+__m128i select(__m128i mask, __m128i a, __m128i b) {  // mask ? a : b, lane by lane
+  return _mm_or_si128(_mm_and_si128(mask, a), _mm_andnot_si128(mask, b));
+}
+
+}  // namespace
+
 RayBoxTest::RayBoxTest(const Ray& ray) {
-  for (int a = 0; a < 3; ++a) {
-    const double inverse = 1 / ray.d[a];
-    inv[a] = _mm_set1_ps(static_cast<float>(inverse));
-    // The entry distance must not come out late nor the exit early: with a positive
-    // direction the near plane is lo and the origin rounded up makes (lo - o) smaller.
-    const bool negative = std::signbit(ray.d[a]);  // that of the inverse; no wait for it
-    near_plane[a] = negative ? 1 : 0;
-    // Selected by masks: a ray's direction signs are as unpredictable as its rounding.
-    const std::uint32_t up = std::bit_cast<std::uint32_t>(round_up(ray.o[a]));
-    const std::uint32_t down = std::bit_cast<std::uint32_t>(round_down(ray.o[a]));
-    const std::uint32_t mask = 0u - static_cast<std::uint32_t>(negative);
-    near_origin[a] = _mm_set1_ps(std::bit_cast<float>((down & mask) | (up & ~mask)));
-    far_origin[a] = _mm_set1_ps(std::bit_cast<float>((up & mask) | (down & ~mask)));
-  }
+  // All three axes at once, with round_up's and round_down's arithmetic (bvh.h): the same
+  // floats, without a branch or a loop.
+  const __m128d o_xy = _mm_setr_pd(ray.o.x, ray.o.y), o_zz = _mm_set1_pd(ray.o.z);
+  const __m128d d_xy = _mm_setr_pd(ray.d.x, ray.d.y), d_zz = _mm_set1_pd(ray.d.z);
+  const __m128d one = _mm_set1_pd(1);
+  const __m128 inverse = to_floats(_mm_div_pd(one, d_xy), _mm_div_pd(one, d_zz));
+  inv[0] = _mm_shuffle_ps(inverse, inverse, _MM_SHUFFLE(0, 0, 0, 0));
+  inv[1] = _mm_shuffle_ps(inverse, inverse, _MM_SHUFFLE(1, 1, 1, 1));
+  inv[2] = _mm_shuffle_ps(inverse, inverse, _MM_SHUFFLE(2, 2, 2, 2));
+
+  // The origin to the nearest floats f, and whether each came out below or above it (false
+  // for NaN); one step of the bit pattern up (towards +inf) or down, ±0 to ±denorm_min.
+  const __m128 f = to_floats(o_xy, o_zz);
+  const __m128d f_xy = _mm_cvtps_pd(f), f_zz = _mm_cvtps_pd(_mm_movehl_ps(f, f));
+  const __m128i below = packed(_mm_cmplt_pd(f_xy, o_xy), _mm_cmplt_pd(f_zz, o_zz));
+  const __m128i above = packed(_mm_cmpgt_pd(f_xy, o_xy), _mm_cmpgt_pd(f_zz, o_zz));
+  const __m128i bits = _mm_castps_si128(f);
+  const __m128i zero = _mm_cmpeq_epi32(_mm_slli_epi32(bits, 1), _mm_setzero_si128());
+  // +1 for a positive float, -1 for a negative one: 1 | (sign << 1).
+  const __m128i step = _mm_or_si128(_mm_set1_epi32(1), _mm_slli_epi32(_mm_srai_epi32(bits, 31), 1));
+  const __m128i up = select(zero, _mm_set1_epi32(1), _mm_add_epi32(bits, step));
+  const __m128i down =
+      select(zero, _mm_set1_epi32(static_cast<int>(0x80000001u)), _mm_sub_epi32(bits, step));
+  const __m128i rounded_up = select(below, up, bits), rounded_down = select(above, down, bits);
+
+  // The entry distance must not come out late nor the exit early: with a positive direction
+  // the near plane is lo and the origin rounded up makes (lo - o) smaller. The direction's
+  // signs are those of the inverse.
+  const __m128i negative = _mm_srai_epi32(_mm_castps_si128(inverse), 31);
+  const __m128 near = _mm_castsi128_ps(select(negative, rounded_down, rounded_up));
+  const __m128 far = _mm_castsi128_ps(select(negative, rounded_up, rounded_down));
+  near_origin[0] = _mm_shuffle_ps(near, near, _MM_SHUFFLE(0, 0, 0, 0));
+  near_origin[1] = _mm_shuffle_ps(near, near, _MM_SHUFFLE(1, 1, 1, 1));
+  near_origin[2] = _mm_shuffle_ps(near, near, _MM_SHUFFLE(2, 2, 2, 2));
+  far_origin[0] = _mm_shuffle_ps(far, far, _MM_SHUFFLE(0, 0, 0, 0));
+  far_origin[1] = _mm_shuffle_ps(far, far, _MM_SHUFFLE(1, 1, 1, 1));
+  far_origin[2] = _mm_shuffle_ps(far, far, _MM_SHUFFLE(2, 2, 2, 2));
+  const int signs = _mm_movemask_ps(_mm_castsi128_ps(negative));
+  near_plane[0] = signs & 1;
+  near_plane[1] = (signs >> 1) & 1;
+  near_plane[2] = (signs >> 2) & 1;
 }
 
 }  // namespace dispatcher::builtin
