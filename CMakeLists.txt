@@ -55,6 +55,7 @@ endif()
 # (dispatcher/core/oiio_module.h).
 include(GNUInstallDirs)
 find_package(PNG REQUIRED)
+find_package(Freetype REQUIRED)  # the report's labels (dispatcher/core/labels.h)
 find_package(OpenEXR REQUIRED)
 add_library(dispatcher_base STATIC dispatcher/core/core.cpp dispatcher/core/memory.cpp
   dispatcher/core/image_read.cpp dispatcher/core/oiio_module.cpp)

@@ -2,26 +2,27 @@
 # report), mpi (the only code that speaks MPI), compare (engine comparison), simulate.
 
 # What every rank runs: the job, the partition, the schedule, the wire, the journal, the worker
-# and the collective steps of a render; and rank 0's master, its films and PNG frames. No
-# OpenImageIO here (core/oiio_module.h says why).
+# and the collective steps of a render; and rank 0's master, its films and PNG frames, and the
+# report (labels drawn with FreeType). No OpenImageIO here (core/oiio_module.h says why).
 add_library(dispatcher_core STATIC
   run/job.cpp run/partition.cpp run/schedule.cpp run/costs.cpp run/scene_defaults.cpp
   run/wire.cpp run/journal.cpp run/local_link.cpp run/worker.cpp run/render_run.cpp
   run/staging.cpp run/rank_zero.cpp run/master.cpp run/frame_assembler.cpp run/film.cpp
-  run/progress.cpp run/live_view.cpp run/report_colours.cpp
+  run/progress.cpp run/live_view.cpp run/report_colours.cpp run/report.cpp run/report_charts.cpp
+  run/report_page.cpp core/labels.cpp core/html.cpp
   mpi/communicator.cpp mpi/launch_check.cpp compare/compare_plan.cpp)
 target_include_directories(dispatcher_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dispatcher_core PUBLIC
   dispatcher_base dispatcher_adapters MPI::MPI_CXX tomlplusplus::tomlplusplus
-  nlohmann_json::nlohmann_json Threads::Threads)
+  nlohmann_json::nlohmann_json Threads::Threads Freetype::Freetype)
 
-# Everything built on OpenImageIO (run/rank_zero.h's OiioSide, other images than RGB PNG): the
+# Everything built on OpenImageIO (run/rank_zero.h's OiioSide: other images than RGB PNG, colour
+# management, the live page, compare, simulate): the
 # OpenImageIO module, dispatcher_oiio.so beside the binary, which resolves the rest from the
 # binary.
 set(oiio_sources
-  core/image_read_oiio.cpp core/labels.cpp core/html.cpp
-  run/oiio_side.cpp run/film_oiio.cpp run/display.cpp
-  run/report.cpp run/report_charts.cpp run/report_page.cpp run/live_server.cpp run/live_page.cpp
+  core/image_read_oiio.cpp run/oiio_side.cpp run/film_oiio.cpp run/display.cpp
+  run/live_server.cpp run/live_page.cpp
   simulate/simulated_link.cpp simulate/simulate.cpp simulate/advise.cpp
   compare/metrics.cpp compare/compare.cpp
   compare/compare_report.cpp compare/compare_plot.cpp)

@@ -6,6 +6,9 @@
 #include "dispatcher/run/film.h"
 #include "dispatcher/run/report.h"
 
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -165,7 +168,7 @@ void write_plot_png(const CompareResult& result, const fs::path& path, const fs:
   };
   PlotFrame f = plot_frame(result);
   if (f.empty()) {
-    draw_label(img, 20, 20,
+    draw_label(pixels, W, 20, 20,
                "No run has a non-zero error against its own reference: nothing to plot.", size,
                black, font);
     write_image(path, W, H, 3, pixels, 8, Encoding::Display);
@@ -176,30 +179,30 @@ void write_plot_png(const CompareResult& result, const fs::path& path, const fs:
   for (int e = int(f.x0); e <= int(f.x1); ++e) {
     const double x = X(std::pow(10.0, e));
     line(x, T, x, H - B, grey);
-    draw_label(img, int(std::lround(x)), H - B + 6, decade_label(e), size, black, font,
+    draw_label(pixels, W, int(std::lround(x)), H - B + 6, decade_label(e), size, black, font,
                TextAlignX::Center);
   }
   for (int e = int(f.y0); e <= int(f.y1); ++e) {
     const double y = Y(std::pow(10.0, e));
     line(L, y, W - R, y, grey);
-    draw_label(img, L - 6, int(std::lround(y)), decade_label(e), size, black, font,
+    draw_label(pixels, W, L - 6, int(std::lround(y)), decade_label(e), size, black, font,
                TextAlignX::Right, TextAlignY::Center);
   }
   const double ty = Y(result.target_rmse);
   if (ty >= T && ty <= H - B) {
     for (int x = L; x < W - R; x += 8) line(x, ty, x + 4, ty, dark);
-    draw_label(img, W - R - 4, int(ty) - 3, "target", size, dark, font, TextAlignX::Right,
+    draw_label(pixels, W, W - R - 4, int(ty) - 3, "target", size, dark, font, TextAlignX::Right,
                TextAlignY::Bottom);
   }
   box(L, T, W - R, H - B, black, false);
-  draw_label(img, (L + W - R) / 2, H - 6, "wall seconds (log)", size, black, font,
+  draw_label(pixels, W, (L + W - R) / 2, H - 6, "wall seconds (log)", size, black, font,
              TextAlignX::Center, TextAlignY::Bottom);
   {  // the y axis' title runs upwards beside it, as on the page
     const std::string title = "RMSE against own reference (log)";
     const int tw = label_width(title, size, font) + 4, th = size + 6;
     std::vector<float> strip(size_t(tw) * th * 3, 1.f);
     OIIO::ImageBuf across = wrap(strip, tw, th);
-    draw_label(across, 2, 2, title, size, black, font);
+    draw_label(strip, tw, 2, 2, title, size, black, font);
     const OIIO::ImageBuf up = IBA::rotate270(across);
     check(IBA::paste(img, 8, (T + H - B - up.spec().height) / 2, 0, 0, up), img, path);
   }
@@ -223,14 +226,14 @@ void write_plot_png(const CompareResult& result, const fs::path& path, const fs:
     }
     const int ly = T + 10 + 18 * int(e);
     box(W - R + 12, ly, W - R + 22, ly + 10, c, true);
-    draw_label(img, W - R + 28, ly + 5, result.engines[e], size, black, font, TextAlignX::Left,
-               TextAlignY::Center);
+    draw_label(pixels, W, W - R + 28, ly + 5, result.engines[e], size, black, font,
+               TextAlignX::Left, TextAlignY::Center);
   }
   const int ly = T + 10 + 18 * int(result.engines.size());
   box(W - R + 11, ly - 1, W - R + 23, ly + 11, black, false);
   box(W - R + 12, ly, W - R + 22, ly + 10, black, false);
-  draw_label(img, W - R + 28, ly + 5, "Pareto front (ringed)", size, black, font, TextAlignX::Left,
-             TextAlignY::Center);
+  draw_label(pixels, W, W - R + 28, ly + 5, "Pareto front (ringed)", size, black, font,
+             TextAlignX::Left, TextAlignY::Center);
   write_image(path, W, H, 3, pixels, 8, Encoding::Display);
 }
 
@@ -269,10 +272,10 @@ void write_sheet_png(const CompareResult& result, const fs::path& dir, const fs:
     std::string error = rows[i]->own ? "RMSE " + fixed(rows[i]->own->rmse * 255, 2) + "/255" : "";
     if (rows[i]->own_reference) error = "own reference";
     const int ty = y0 + 2 * ih + 2 + 4, fits = cell_w - pad;
-    draw_label(sheet, x0, ty, fit_label(rows[i]->engine, fits, size, font), size, white, font);
-    draw_label(sheet, x0, ty + line, fit_label(rows[i]->settings, fits, size, font), size, white,
-               font);
-    draw_label(sheet, x0, ty + 2 * line, fit_label(error, fits, size, font), size, white, font);
+    draw_label(pixels, W, x0, ty, fit_label(rows[i]->engine, fits, size, font), size, white, font);
+    draw_label(pixels, W, x0, ty + line, fit_label(rows[i]->settings, fits, size, font), size,
+               white, font);
+    draw_label(pixels, W, x0, ty + 2 * line, fit_label(error, fits, size, font), size, white, font);
   }
   write_image(path, W, H, 3, pixels, 8, Encoding::Display);
 }

@@ -2,9 +2,10 @@
 
 #include "dispatcher/core/errors.h"
 
-#include <OpenImageIO/strutil.h>
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
 
@@ -36,8 +37,22 @@ std::string html_escape(const std::string& text) {
 
 std::string fixed(double v, int digits) { return fmt::format("{:.{}f}", v, digits); }
 
+std::string base64(const std::string& bytes) {
+  static const char digits[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    const size_t n = std::min<size_t>(3, bytes.size() - i);
+    std::uint32_t v = 0;
+    for (size_t k = 0; k < 3; ++k)
+      v = v << 8 | (k < n ? static_cast<unsigned char>(bytes[i + k]) : 0u);
+    for (size_t k = 0; k < 4; ++k) out += k <= n ? digits[(v >> (18 - 6 * k)) & 63] : '=';
+  }
+  return out;
+}
+
 std::string data_uri(const std::string& bytes, const std::string& mime) {
-  return "data:" + mime + ";base64," + OIIO::Strutil::base64_encode(bytes);
+  return "data:" + mime + ";base64," + base64(bytes);
 }
 
 std::string data_uri_of_file(const std::filesystem::path& path) {

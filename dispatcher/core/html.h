@@ -12,6 +12,8 @@ std::string html_escape(const std::string& text);
 // `v` with `digits` decimals, as the pages print numbers ("inf" for infinity).
 std::string fixed(double v, int digits);
 
+// `bytes` in base64 (RFC 4648, padded with '=').
+std::string base64(const std::string& bytes);
 // "data:MIME;base64,..." of `bytes`.
 std::string data_uri(const std::string& bytes, const std::string& mime = "image/png");
 // The same of a file's contents. Throws Error naming the file when it cannot be read.

@@ -1,7 +1,7 @@
 // Everything built on OpenImageIO is a module of its own, dispatcher_oiio.so beside the binary:
 // Debian's OpenImageIO pulls in 271 shared libraries, 0.3-0.45 s of CPU per process to load,
 // which a rank would pay for nothing. Rank 0 loads it for a job or command that uses it (the
-// report, the live page, colour management, frames other than RGB PNG, compare and simulate:
+// live page, colour management, frames other than RGB PNG, compare and simulate:
 // dispatcher/run/rank_zero.h); a worker only for an image that image_read.h leaves to it. A program
 // that links the module's code in (the tests) finds the entry points in itself and loads nothing.
 #pragma once

@@ -3,7 +3,6 @@
 #include "dispatcher/run/display.h"
 #include "dispatcher/run/live_server.h"
 #include "dispatcher/run/rank_zero.h"
-#include "dispatcher/run/report.h"
 #include "dispatcher/simulate/simulate.h"
 
 #include <cstdio>
@@ -36,9 +35,6 @@ public:
   }
   int simulate(const SimulateOptions& options) const override { return run_simulate(options); }
   int advise(const AdviseOptions& options) const override { return run_advise(options); }
-  std::vector<std::string> write_report(const RunReport& report) const override {
-    return dispatcher::write_report(report);
-  }
 };
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include "dispatcher/run/film.h"
 #include "dispatcher/run/local_link.h"
 #include "dispatcher/run/master.h"
+#include "dispatcher/run/report.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -45,7 +46,7 @@ RenderOutcome master_on_rank0(const RenderRequest& request, const Communicator& 
     if (request.verbose) {
       for (auto& o : out.report->outputs) std::printf("image: %s\n", display_path(o).c_str());
       if (s.job.report) {
-        const auto files = oiio_side().write_report(*out.report);  // the JSON first, the page last
+        const auto files = write_report(*out.report);  // the JSON first, the page last
         std::printf("report: %s\n", display_path(files.front()).c_str());
         std::printf("page: %s\n", display_path(files.back()).c_str());
       }
@@ -66,7 +67,7 @@ RenderOutcome master_on_rank0(const RenderRequest& request, const Communicator& 
 }
 
 bool job_needs_oiio(const Job& job, int channels) {
-  return job.report || job.serve_port >= 0 || job.display ||
+  return job.serve_port >= 0 || job.display ||
          !writes_without_oiio(job.output, channels, Encoding::Linear, nullptr);
 }
 

@@ -1,9 +1,9 @@
 // Rank 0's side of the program. The collective steps of a render (render_run.cpp) run on every
 // rank; rank 0 then runs the master, which writes the frames (an RGB PNG with libpng, any other
-// image through the OpenImageIO module, film.h). What needs OpenImageIO throughout, the report,
-// the live page, colour management, compare and simulate, is OiioSide, in the module
-// (dispatcher/core/oiio_module.h): rank 0 loads it only for a job or command that uses it, a
-// worker rank never.
+// image through the OpenImageIO module, film.h) and the report. What needs OpenImageIO
+// throughout, the live page, colour management, compare and simulate, is OiioSide, in the
+// module (dispatcher/core/oiio_module.h): rank 0 loads it only for a job or command that uses
+// it, a worker rank never.
 #pragma once
 
 #include "dispatcher/run/journal.h"
@@ -42,7 +42,7 @@ RenderOutcome master_on_rank0(const RenderRequest& request, const Communicator& 
                               double resource_cpu);
 
 // Whether rank 0 needs the OpenImageIO module for this job (its frames' format and channels,
-// the report, the live page, colour management).
+// the live page, colour management).
 bool job_needs_oiio(const Job& job, int channels);
 
 class OiioSide {
@@ -57,8 +57,6 @@ public:
   virtual int compare(const CompareOptions& options, const Communicator& comm) const = 0;
   virtual int simulate(const SimulateOptions& options) const = 0;
   virtual int advise(const AdviseOptions& options) const = 0;
-  // report.h's write_report: the files written, the page last. Throws Error.
-  virtual std::vector<std::string> write_report(const RunReport& report) const = 0;
 };
 
 // The module's side, loaded on first use. Throws Error when the module cannot be loaded.

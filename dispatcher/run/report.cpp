@@ -213,15 +213,14 @@ std::vector<std::string> write_report(const RunReport& rr) {
   for (size_t p = 0; p < colour_weight.size(); ++p)
     for (int k = 0; k < 3; ++k)
       nodes[p * 3 + k] = colour_weight[p] > 0 ? float(colour[p * 3 + k] / colour_weight[p]) : 0.f;
-  OIIO::ImageBuf legend(OIIO::ImageSpec(w, H, 3, OIIO::TypeDesc::FLOAT), nodes.data());
   for (size_t i = 0; i < ranks.size(); ++i) {
     int x = int(i % per_row) * entry_w + 4, y = h + 4 + int(i / per_row) * row_h;
     float c[3];
     rank_colour(ranks[i], c);
     const int top = y + (row_h - swatch) / 2;
-    OIIO::ImageBufAlgo::render_box(legend, x, top, x + swatch - 1, top + swatch - 1, {c, 3}, true);
+    fill_box(nodes, w, x, top, x + swatch - 1, top + swatch - 1, c);
     const float white[3] = {1.f, 1.f, 1.f};
-    draw_label(legend, x + swatch + 4, y + row_h / 2, labels[ranks[i]], text, white, kLabelFont,
+    draw_label(nodes, w, x + swatch + 4, y + row_h / 2, labels[ranks[i]], text, white, kLabelFont,
                TextAlignX::Left, TextAlignY::Center);
   }
   write_display_png(nodes_path, w, H, nodes);

@@ -31,26 +31,30 @@ std::vector<int> ranks_of(const RunReport& r) {
 }  // namespace
 
 Picture::Picture(int width, int height)
-    : w(width),
-      h(height),
-      pixels(size_t(width) * height * 3, 0.08f),
-      buf(OIIO::ImageSpec(width, height, 3, OIIO::TypeDesc::FLOAT), pixels.data()) {}
+    : w(width), h(height), pixels(size_t(width) * height * 3, 0.08f) {}
 
 void Picture::box(int x0, int y0, int x1, int y1, const float c[3]) {
-  x0 = std::clamp(x0, 0, w - 1), x1 = std::clamp(x1, 0, w - 1);
-  y0 = std::clamp(y0, 0, h - 1), y1 = std::clamp(y1, 0, h - 1);
-  if (x1 < x0 || y1 < y0) return;
-  OIIO::ImageBufAlgo::render_box(buf, x0, y0, x1, y1, {c, 3}, true);
+  fill_box(pixels, w, x0, y0, x1, y1, c);
 }
 
 void Picture::line(int x0, int y0, int x1, int y1, const float c[3]) {
-  OIIO::ImageBufAlgo::render_line(buf, x0, y0, x1, y1, {c, 3});
+  // Bresenham's: every pixel the line passes nearest, both ends drawn.
+  const int dx = std::abs(x1 - x0), dy = -std::abs(y1 - y0);
+  const int sx = x0 < x1 ? 1 : -1, sy = y0 < y1 ? 1 : -1;
+  for (int err = dx + dy;;) {
+    if (x0 >= 0 && x0 < w && y0 >= 0 && y0 < h)
+      std::copy_n(c, 3, &pixels[(size_t(y0) * w + x0) * 3]);
+    if (x0 == x1 && y0 == y1) return;
+    const int e2 = 2 * err;
+    if (e2 >= dy) err += dy, x0 += sx;
+    if (e2 <= dx) err += dx, y0 += sy;
+  }
 }
 
 void Picture::text(int x, int y, const std::string& s, TextAlignX ax, TextAlignY ay,
                    const float* colour) {
   static const float white[3] = {1.f, 1.f, 1.f};
-  draw_label(buf, x, y, s, 12, colour ? colour : white, kLabelFont, ax, ay);
+  draw_label(pixels, w, x, y, s, 12, colour ? colour : white, kLabelFont, ax, ay);
 }
 
 void Picture::write(const fs::path& path) const { write_display_png(path, w, h, pixels); }

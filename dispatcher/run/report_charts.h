@@ -1,5 +1,5 @@
 // The report's charts of where the time went: a timeline (one row per rank, one box per
-// bucket) and the buckets each rank rendered (the paper's bar chart). Drawn with OpenImageIO.
+// bucket) and the buckets each rank rendered (the paper's bar chart).
 #pragma once
 
 #include "dispatcher/core/labels.h"
@@ -27,7 +27,6 @@ struct Picture {
   void write(const std::filesystem::path& path) const;
   int w, h;
   std::vector<float> pixels;
-  OIIO::ImageBuf buf;
 };
 
 // A round step (1, 2 or 5 times a power of ten) for about `ticks` ticks over `span`.

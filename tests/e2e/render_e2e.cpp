@@ -181,8 +181,8 @@ TEST_F(Render, BadInputsFailClearlyAndTouchNothing) {
 }
 
 // OpenImageIO (271 shared libraries) is in a module that rank 0 loads when the job needs it
-// (here the report; a TIFF frame); the worker ranks read the engines' images with libpng and
-// OpenEXR, and an RGB PNG without a report is written with libpng: then no rank loads it. The
+// (here a TIFF frame); the worker ranks read the engines' images with libpng and OpenEXR, and
+// an RGB PNG and the report are written with libpng and FreeType: then no rank loads it. The
 // loader's own log says who loaded what.
 TEST_F(Render, OnlyRankZeroLoadsOpenImageIOAndOnlyWhenTheJobNeedsIt) {
   struct Case {
@@ -190,7 +190,7 @@ TEST_F(Render, OnlyRankZeroLoadsOpenImageIOAndOnlyWhenTheJobNeedsIt) {
     std::vector<std::string> more;
     int loading;
   };
-  for (const Case& c : {Case{"out.png", {}, 1}, Case{"out.tif", {"--no-report"}, 1},
+  for (const Case& c : {Case{"out.tif", {"--no-report"}, 1}, Case{"out.png", {}, 0},
                         Case{"out.png", {"--no-report"}, 0}}) {
     const fs::path logs = dir / "loader";
     fs::remove_all(logs);
@@ -199,6 +199,7 @@ TEST_F(Render, OnlyRankZeroLoadsOpenImageIOAndOnlyWhenTheJobNeedsIt) {
                     {{"LD_DEBUG", "files"}, {"LD_DEBUG_OUTPUT", (logs / "ld").string()}});
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_TRUE(fs::exists(dir / c.out));
+    if (c.more.empty()) EXPECT_TRUE(fs::exists(dir / (c.out + ".report.html")));
     int dispatchers = 0, loading = 0;
     for (const auto& e : fs::directory_iterator(logs)) {
       const std::string log = slurp(e.path());
@@ -221,17 +222,16 @@ TEST_F(Render, AMissingOpenImageIOModuleIsNamedAndStopsEveryRank) {
   fs::create_directories(alone.parent_path());
   fs::copy_file(kBinary, alone);
   auto r =
-      run(mpirun(2) + std::vector<std::string>{alone.string(), "render"} + small("out.png"), dir);
+      run(mpirun(2) + std::vector<std::string>{alone.string(), "render"} + small("out.tif"), dir);
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(
       r.err.find("dispatcher_oiio.so is not installed (looked at " + alone.parent_path().string()),
       std::string::npos)
       << r.err;
-  EXPECT_FALSE(fs::exists(dir / "out.png"));
-  // A job that needs nothing of it renders without it.
-  r = run(mpirun(2) + std::vector<std::string>{alone.string(), "render"} + small("out.png") +
-              std::vector<std::string>{"--no-report"},
-          dir);
+  EXPECT_FALSE(fs::exists(dir / "out.tif"));
+  // A job that needs nothing of it (an RGB PNG and its report) renders without it.
+  r = run(mpirun(2) + std::vector<std::string>{alone.string(), "render"} + small("out.png"), dir);
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir / "out.png"));
+  EXPECT_TRUE(fs::exists(dir / "out.png.report.html"));
 }
