@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <random>
 #include <set>
 #include <vector>
 
@@ -56,6 +57,15 @@ TEST(BuiltinSampling, ScramblingTheOrderKeepsAlignedBlocks) {
   EXPECT_EQ(sobol_1(1), 1u << 31);
   EXPECT_EQ(sobol_0(2), 1u << 30);
   EXPECT_EQ(sobol_1(2), 3u << 30);
+  // Dimension 0 is the radical inverse in base 2: the index's bits reversed, bit by bit.
+  std::mt19937 rng(3);
+  for (int i = 0; i < 100000; ++i) {
+    const std::uint32_t v =
+        i < 64 ? ~0u >> (i % 32) << (i / 32) : static_cast<std::uint32_t>(rng());
+    std::uint32_t reversed = 0;
+    for (int b = 0; b < 32; ++b) reversed |= ((v >> b) & 1u) << (31 - b);
+    ASSERT_EQ(sobol_0(v), reversed) << v;
+  }
 }
 
 double correlation(const std::vector<double>& a, const std::vector<double>& b) {
