@@ -111,8 +111,9 @@ float srgb_encode(float v) {
 namespace {
 
 // A film value as an integer of `max` (255 or 65535): the nearest, halves away from zero, as
-// OpenImageIO converts floats to integers (`simd::round`); clamped, NaN to 0. The files hold
-// the values they held when OpenImageIO wrote every PNG.
+// OpenImageIO converts floats to integers in groups of four (`simd::round`); clamped, NaN to 0.
+// (Its few leftover values it rounds up from v x max + 0.5, which differs just below a half
+// step: tests/run/film_test.cpp compares the two writers.)
 std::uint16_t to_integer(float v, float max) {
   const float s = std::round(v * max);
   if (!(s > 0.f)) return 0;
@@ -140,13 +141,35 @@ void png_to_memory(png_structp png, png_bytep data, png_size_t size) {
 }
 void png_flush_memory(png_structp) {}
 
+// libpng's calls for the image in `rows`; false when libpng refused (w.message says why). Kept
+// apart so that nothing but these calls lies between setjmp and libpng's longjmp.
+bool write_rows(PngWriter& w, int width, int height, int bits, png_bytep* rows, int level,
+                std::FILE* file) {
+  if (setjmp(png_jmpbuf(w.png))) return false;
+  if (w.memory) {
+    png_set_write_fn(w.png, &w, png_to_memory, png_flush_memory);
+  } else {
+    png_init_io(w.png, file);
+  }
+  png_set_compression_level(w.png, level);
+  png_set_IHDR(w.png, w.info, png_uint_32(width), png_uint_32(height), bits, PNG_COLOR_TYPE_RGB,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_sRGB_gAMA_and_cHRM(w.png, w.info, PNG_sRGB_INTENT_ABSOLUTE);
+  png_write_info(w.png, w.info);
+  png_write_image(w.png, rows);
+  png_write_end(w.png, nullptr);
+  return true;
+}
+
 // Integers of `bits` (8 or 16), RGB, rows from the top, as a PNG marked sRGB (sRGB, gAMA and
 // cHRM chunks, as OpenImageIO marks its sRGB files): to `file`, or to `memory` when that is
 // given. Throws Error saying what libpng refused.
 void encode_png(int width, int height, int bits, const std::vector<std::uint16_t>& values,
                 int level, std::FILE* file, std::string* memory, const std::string& what) {
-  const int bytes_per_value = bits / 8;
-  const size_t stride = size_t(width) * 3 * bytes_per_value;
+  if (width < 0 || height < 0 || values.size() != size_t(width) * height * 3)
+    throw Error(fmt::format("internal: {}: {} values for a {}x{} RGB image", what, values.size(),
+                            width, height));
+  const size_t stride = size_t(width) * 3 * (bits / 8);
   std::vector<png_byte> bytes(stride * size_t(height));
   for (size_t i = 0; i < values.size(); ++i) {
     if (bits == 16) {
@@ -163,21 +186,9 @@ void encode_png(int width, int height, int bits, const std::vector<std::uint16_t
   w.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &w, png_write_failed, png_write_warned);
   if (w.png) w.info = png_create_info_struct(w.png);
   if (!w.png || !w.info) throw Error(what + ": cannot encode the PNG: out of memory");
-  if (setjmp(png_jmpbuf(w.png)))
+  if (!write_rows(w, width, height, bits, rows.data(), level, file))
     throw Error(what + ": cannot encode the PNG: " + w.message +
                 (w.warnings.empty() ? "" : " (" + w.warnings + ")"));
-  if (memory) {
-    png_set_write_fn(w.png, &w, png_to_memory, png_flush_memory);
-  } else {
-    png_init_io(w.png, file);
-  }
-  png_set_compression_level(w.png, level);
-  png_set_IHDR(w.png, w.info, png_uint_32(width), png_uint_32(height), bits, PNG_COLOR_TYPE_RGB,
-               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  png_set_sRGB_gAMA_and_cHRM(w.png, w.info, PNG_sRGB_INTENT_ABSOLUTE);
-  png_write_info(w.png, w.info);
-  png_write_image(w.png, rows.data());
-  png_write_end(w.png, nullptr);
 }
 
 // PNG of RGB pixels, the case write_image writes itself.
@@ -197,7 +208,8 @@ void write_png(const fs::path& path, int width, int height, const std::vector<fl
       std::fclose(file);
       throw;
     }
-    if (std::ferror(file) || std::fclose(file) != 0)
+    const bool failed = std::ferror(file) != 0;
+    if (std::fclose(file) != 0 || failed)
       throw Error(path.string() + ": writing the image failed (disk full?)");
   });
 }
