@@ -8,7 +8,7 @@ add_library(dispatcher_core STATIC
   run/job.cpp run/partition.cpp run/schedule.cpp run/costs.cpp run/scene_defaults.cpp
   run/wire.cpp run/journal.cpp run/local_link.cpp run/worker.cpp run/render_run.cpp
   run/staging.cpp run/rank_zero.cpp run/master.cpp run/frame_assembler.cpp run/film.cpp
-  run/progress.cpp run/live_view.cpp run/report_colours.cpp run/report.cpp run/report_charts.cpp
+  run/progress.cpp run/live_view.cpp run/report.cpp run/report_charts.cpp
   run/report_page.cpp core/labels.cpp core/html.cpp
   mpi/communicator.cpp mpi/launch_check.cpp compare/compare_plan.cpp)
 target_include_directories(dispatcher_core PUBLIC ${PROJECT_SOURCE_DIR})
