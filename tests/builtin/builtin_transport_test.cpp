@@ -15,7 +15,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <numbers>
+#include <random>
 
 namespace dispatcher::builtin {
 namespace {
@@ -231,6 +233,80 @@ TEST(PhotonMap, IdenticalWhateverTheThreads) {
   EXPECT_TRUE(other.photons().size() != first.size() ||
               std::memcmp(other.photons().data(), first.data(), first.size() * sizeof(Photon)) !=
                   0);
+}
+
+// The lookup the renderer makes, against a search of every photon: the estimate of the
+// nearest photon that arrived on n's side within the widest estimate's disc, if p lies within
+// its own disc. Photons cluster, share coordinates (a floor: every y the same), repeat
+// exactly, arrive from both sides, and one has no position; queries fall on photons, on
+// their coordinates and between them.
+TEST(PhotonMap, IrradianceIsTheNearestPhotonsEstimateOnItsSide) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Photon> photons;
+  auto add = [&](double x, double y, double z) {
+    Photon ph{};
+    ph.position[0] = x;
+    ph.position[1] = y;
+    ph.position[2] = z;
+    const float side = u(rng) < 0.8 ? 1.0f : -1.0f;
+    ph.normal[1] = side;
+    for (float& e : ph.irradiance) e = static_cast<float>(u(rng));
+    ph.reach = static_cast<float>(0.01 + 0.3 * u(rng) * u(rng));
+    photons.push_back(ph);
+  };
+  for (int i = 0; i < 3000; ++i) add(4 * u(rng) - 2, 0, 4 * u(rng) - 2);  // a floor
+  for (int i = 0; i < 1500; ++i) {                                        // a tight caustic
+    add(0.5 + 0.02 * u(rng), 0, -0.3 + 0.02 * u(rng));
+  }
+  for (int i = 0; i < 500; ++i) add(u(rng), 0.3 + u(rng), u(rng));  // on a sphere, roughly
+  for (int i = 0; i < 200; ++i) photons.push_back(photons[static_cast<std::size_t>(i * 7)]);
+  photons.push_back(photons[0]);
+  photons.back().position[1] = std::numeric_limits<double>::quiet_NaN();
+  std::shuffle(photons.begin(), photons.end(), rng);
+  const double radius = 0.25;
+  const PhotonMap map(photons, radius);
+
+  double reach = 0;
+  for (const Photon& ph : photons) reach = std::max(reach, static_cast<double>(ph.reach));
+  reach = std::min(reach, radius);
+  auto brute_force = [&](Vec3 p, Vec3 n) {
+    const Photon* nearest = nullptr;
+    double best = reach * reach;
+    for (const Photon& ph : photons) {
+      const Vec3 d = Vec3(ph.position[0], ph.position[1], ph.position[2]) - p;
+      if (dot(d, d) < best && ph.normal[1] * n.y > 0) {
+        best = dot(d, d);
+        nearest = &ph;
+      }
+    }
+    if (!nearest || best >= static_cast<double>(nearest->reach) * nearest->reach) return Color(0);
+    return Color(nearest->irradiance[0], nearest->irradiance[1], nearest->irradiance[2]);
+  };
+  int lit = 0, queries = 0;
+  for (int i = 0; i < 20000; ++i) {
+    Vec3 p;
+    if (i % 4 == 0) {  // on a photon
+      const Photon& ph = photons[static_cast<std::size_t>(i) % photons.size()];
+      p = Vec3(ph.position[0], ph.position[1], ph.position[2]);
+      if (!std::isfinite(p.y)) continue;
+    } else if (i % 4 == 1) {  // in the caustic
+      p = Vec3(0.49 + 0.04 * u(rng), 0, -0.31 + 0.04 * u(rng));
+    } else {
+      p = Vec3(5 * u(rng) - 2.5, i % 4 == 2 ? 0 : 2 * u(rng) - 0.5, 5 * u(rng) - 2.5);
+    }
+    for (const Vec3 n : {Vec3(0, 1, 0), Vec3(0, -1, 0)}) {
+      const Color want = brute_force(p, n), got = map.irradiance(p, n);
+      ++queries;
+      lit += !want.is_black();
+      ASSERT_TRUE(got.r == want.r && got.g == want.g && got.b == want.b)
+          << "at (" << p.x << ", " << p.y << ", " << p.z << ") facing " << n.y;
+    }
+  }
+  std::printf("%d of %d lookups lit\n", lit, queries);
+  EXPECT_GT(lit, queries / 4);
+  EXPECT_LT(lit, queries * 9 / 10);
+  EXPECT_EQ(PhotonMap({}, radius).irradiance(Vec3(0, 0, 0), Vec3(0, 1, 0)).r, 0);
 }
 
 // The caustic map built once and adopted by the other ranks (Engine::build_resource): a rank

@@ -329,8 +329,10 @@ bool PathIntegrator::sample_bounce(const Vertex& v, const PixelSampler& sampler,
       // Cosine sampling: BRDF * cos / pdf = diffuse.
       path.throughput *= m.diffuse / m.p_diffuse;
       ray = v.ray_above(sample_cosine_hemisphere(v.n, sampler.get(dim), sampler.get(dim + 1)));
-      path.bounce_pdf = bounce_pdf(v, ray.d);
-      path.bounce_from = v.hit.point;
+      if (features_.emitter_sampling) {  // only emitters' hits weigh the bounce's density
+        path.bounce_pdf = bounce_pdf(v, ray.d);
+        path.bounce_from = v.hit.point;
+      }
       path.skip = 0;
       path.scattered = kNoRadiosity;
       return true;

@@ -328,17 +328,68 @@ PhotonMap::PhotonMap(std::vector<Photon> tree, double radius)
 }
 
 void PhotonMap::index_for_lookups() {
-  nodes_.resize(photons_.size());
   reach_ = 0;
+  std::vector<std::uint32_t> order;
   for (std::size_t i = 0; i < photons_.size(); ++i) {
     const Photon& ph = photons_[i];
-    Node& nd = nodes_[i];
-    std::copy(ph.position, ph.position + 3, nd.position);
-    std::copy(ph.normal, ph.normal + 3, nd.normal);
-    nd.axis = ph.axis;
     if (std::isfinite(ph.reach)) reach_ = std::max(reach_, static_cast<double>(ph.reach));
+    // A photon somewhere no distance can be measured from stands for no point.
+    if (std::isfinite(ph.position[0]) && std::isfinite(ph.position[1]) &&
+        std::isfinite(ph.position[2]))
+      order.push_back(static_cast<std::uint32_t>(i));
   }
   reach_ = std::min(reach_, radius_);
+  lookup_.clear();
+  leaves_ = {};
+  if (!order.empty()) build_lookup(order, 0, order.size());
+  for (const std::uint32_t i : order) {
+    const Photon& ph = photons_[i];
+    leaves_.x.push_back(ph.position[0]);
+    leaves_.y.push_back(ph.position[1]);
+    leaves_.z.push_back(ph.position[2]);
+    leaves_.nx.push_back(ph.normal[0]);
+    leaves_.ny.push_back(ph.normal[1]);
+    leaves_.nz.push_back(ph.normal[2]);
+    leaves_.photon.push_back(i);
+  }
+}
+
+std::uint32_t PhotonMap::build_lookup(std::vector<std::uint32_t>& order, std::size_t lo,
+                                      std::size_t hi) {
+  const auto at = static_cast<std::uint32_t>(lookup_.size());
+  lookup_.emplace_back();
+  if (hi - lo <= kLeafPhotons) {
+    lookup_[at].index = static_cast<std::uint32_t>(lo);
+    lookup_[at].count = static_cast<std::uint8_t>(hi - lo);
+    return at;
+  }
+  // The median of the widest axis, as the photon tree splits.
+  double mn[3], mx[3];
+  for (int a = 0; a < 3; ++a) mn[a] = mx[a] = photons_[order[lo]].position[a];
+  for (std::size_t i = lo; i < hi; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      mn[a] = std::min(mn[a], photons_[order[i]].position[a]);
+      mx[a] = std::max(mx[a], photons_[order[i]].position[a]);
+    }
+  }
+  int axis = 0;
+  for (int a = 1; a < 3; ++a) {
+    if (mx[a] - mn[a] > mx[axis] - mn[axis]) axis = a;
+  }
+  const std::size_t mid = lo + (hi - lo) / 2;
+  std::nth_element(order.begin() + static_cast<std::ptrdiff_t>(lo),
+                   order.begin() + static_cast<std::ptrdiff_t>(mid),
+                   order.begin() + static_cast<std::ptrdiff_t>(hi),
+                   [&](std::uint32_t x, std::uint32_t y) {
+                     return photons_[x].position[axis] < photons_[y].position[axis];
+                   });
+  const double split = photons_[order[mid]].position[axis];
+  build_lookup(order, lo, mid);
+  const std::uint32_t second = build_lookup(order, mid, hi);
+  lookup_[at].split = split;
+  lookup_[at].index = second;
+  lookup_[at].axis = static_cast<std::uint8_t>(axis);
+  return at;
 }
 
 std::vector<std::uint8_t> PhotonMap::to_bytes() const {
@@ -419,46 +470,49 @@ bool same_side(const Photon& ph, Vec3 n) {
 Color PhotonMap::irradiance(Vec3 p, Vec3 n) const {
   // The nearest photon that arrived on n's side, searched no wider than the widest estimate's
   // disc (a photon farther than that stands for no point here): the near side of each split
-  // first, the node itself before both, the far sides kept on a stack with their distance.
+  // first, the far sides kept on a stack with their distance.
+  if (lookup_.empty()) return Color(0);
+  const double q[3] = {p.x, p.y, p.z};
   double r2 = reach_ * reach_;
-  std::size_t nearest = nodes_.size();
+  std::size_t nearest = leaves_.photon.size();
   struct Far {
-    std::size_t lo, hi;
+    std::uint32_t node;
     double d2;  // squared distance from p to the split plane
   };
   Far stack[64];  // one per level of a balanced tree
   int top = 0;
-  std::size_t lo = 0, hi = nodes_.size();
+  std::uint32_t at = 0;
   for (;;) {
-    while (lo < hi) {
-      const std::size_t mid = lo + (hi - lo) / 2;
-      const Node& nd = nodes_[mid];
-      const Vec3 d = Vec3(nd.position[0], nd.position[1], nd.position[2]) - p;
-      const double d2 = dot(d, d);
-      if (d2 < r2 && nd.normal[0] * n.x + nd.normal[1] * n.y + nd.normal[2] * n.z > 0) {
-        r2 = d2;
-        nearest = mid;
-      }
-      const double delta = -d[static_cast<int>(nd.axis)];
+    while (lookup_[at].count == 0) {
+      const LookupNode& nd = lookup_[at];
+      const double delta = q[nd.axis] - nd.split;
       if (delta < 0) {
-        stack[top++] = {mid + 1, hi, delta * delta};
-        hi = mid;
+        stack[top++] = {nd.index, delta * delta};
+        at = at + 1;
       } else {
-        stack[top++] = {lo, mid, delta * delta};
-        lo = mid + 1;
+        stack[top++] = {at + 1, delta * delta};
+        at = nd.index;
+      }
+    }
+    const LookupNode& leaf = lookup_[at];
+    for (std::size_t i = leaf.index; i < leaf.index + leaf.count; ++i) {
+      const double dx = leaves_.x[i] - p.x, dy = leaves_.y[i] - p.y, dz = leaves_.z[i] - p.z;
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      if (d2 < r2 && leaves_.nx[i] * n.x + leaves_.ny[i] * n.y + leaves_.nz[i] * n.z > 0) {
+        r2 = d2;
+        nearest = i;
       }
     }
     do {
       if (top == 0) {
-        if (nearest == nodes_.size()) return Color(0);
-        const Photon& ph = photons_[nearest];
+        if (nearest == leaves_.photon.size()) return Color(0);
+        const Photon& ph = photons_[leaves_.photon[nearest]];
         if (r2 >= static_cast<double>(ph.reach) * ph.reach) return Color(0);
         return {ph.irradiance[0], ph.irradiance[1], ph.irradiance[2]};
       }
       --top;
     } while (!(stack[top].d2 < r2));
-    lo = stack[top].lo;
-    hi = stack[top].hi;
+    at = stack[top].node;
   }
 }
 

@@ -77,19 +77,30 @@ private:
   void visit(std::size_t lo, std::size_t hi, Vec3 p, double& r2, F&& f) const;
   void build_tree(std::size_t lo, std::size_t hi);
   void estimate_at_photons(int threads);
-  void index_for_lookups();  // fills nodes_ and reach_ from the finished photons_
+  void index_for_lookups();  // builds the lookup tree from the finished photons_
+  std::uint32_t build_lookup(std::vector<std::uint32_t>& order, std::size_t lo, std::size_t hi);
 
-  // What irradiance() reads of each photon, in the same kd-tree order: 40 bytes instead of 72,
-  // so that a lookup touches fewer cache lines.
-  struct Node {
-    double position[3];
-    float normal[3];
-    std::uint32_t axis;
+  // What irradiance() searches: a kd-tree of its own over the photons with up to
+  // kLeafPhotons in a leaf, so that a lookup scans a few neighbouring photons where the
+  // photon tree would branch at every one. An interior node's first child follows it.
+  static constexpr std::size_t kLeafPhotons = 8;
+  struct LookupNode {
+    double split = 0;         // interior: photons of the first child lie at or below it
+    std::uint32_t index = 0;  // interior: the second child; leaf: its first photon below
+    std::uint8_t axis = 0;    // interior: the axis split
+    std::uint8_t count = 0;   // 0: interior; otherwise a leaf of that many photons
+  };
+  // The photons in the lookup tree's leaf order, one array per coordinate.
+  struct LookupPhotons {
+    std::vector<double> x, y, z;        // position
+    std::vector<float> nx, ny, nz;      // normal
+    std::vector<std::uint32_t> photon;  // its index in photons_
   };
 
   std::vector<Photon> photons_;  // a balanced kd-tree: the median of [lo, hi) at its middle
   double radius_ = 0;
-  std::vector<Node> nodes_;
+  std::vector<LookupNode> lookup_;
+  LookupPhotons leaves_;
   double reach_ = 0;  // the widest disc any photon's estimate covers (and at most radius_)
 };
 

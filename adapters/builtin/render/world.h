@@ -411,6 +411,9 @@ void World::shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&
       if (i >= 0)
         found = leaf = mesh_hit = &primitives_[meshes_from_ + static_cast<std::size_t>(i)];
     }
+    // A surface that stops the light ends the walk wherever it lies on the segment: the
+    // traversal need not look for anything nearer.
+    bool stopped = false;
     bvh_.traverse(ray, best, [&](std::uint32_t i, double& limit) {
       if (!(bvh_.flags(i) & kCastsShadow)) return false;
       const Primitive* l = nullptr;
@@ -419,9 +422,11 @@ void World::shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&
         limit = t;
         found = &primitives_[i];
         leaf = l;
+        stopped = stops(*l);
       }
-      return false;
+      return stopped;
     });
+    if (stopped) return;
     for (const Primitive& p : unbounded_) consider(p, best);
     if (!found || stops(*leaf)) return;
     h = leaf == mesh_hit ? make_hit(*leaf, geometry_, best, triangle_point(*leaf, crossing))
