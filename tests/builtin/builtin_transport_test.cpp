@@ -238,8 +238,8 @@ TEST(PhotonMap, IdenticalWhateverTheThreads) {
 // The lookup the renderer makes, against a search of every photon: the estimate of the
 // nearest photon that arrived on n's side within the widest estimate's disc, if p lies within
 // its own disc. Photons cluster, share coordinates (a floor: every y the same), repeat
-// exactly, arrive from both sides, and one has no position; queries fall on photons, on
-// their coordinates and between them.
+// exactly (more of one than a leaf holds), arrive from both sides, and one has no position;
+// queries fall on photons, on their coordinates and between them.
 TEST(PhotonMap, IrradianceIsTheNearestPhotonsEstimateOnItsSide) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(0, 1);
@@ -261,6 +261,7 @@ TEST(PhotonMap, IrradianceIsTheNearestPhotonsEstimateOnItsSide) {
   }
   for (int i = 0; i < 500; ++i) add(u(rng), 0.3 + u(rng), u(rng));  // on a sphere, roughly
   for (int i = 0; i < 200; ++i) photons.push_back(photons[static_cast<std::size_t>(i * 7)]);
+  for (int i = 0; i < 40; ++i) photons.push_back(photons[1]);  // more than a leaf, all alike
   photons.push_back(photons[0]);
   photons.back().position[1] = std::numeric_limits<double>::quiet_NaN();
   std::shuffle(photons.begin(), photons.end(), rng);

@@ -363,7 +363,11 @@ std::uint32_t PhotonMap::build_lookup(std::vector<std::uint32_t>& order, std::si
     lookup_[at].count = static_cast<std::uint8_t>(hi - lo);
     return at;
   }
-  // The median of the widest axis, as the photon tree splits.
+  // At the median of the widest axis, with every photon at the median's coordinate on its
+  // second side: photons on a plane (a floor: every y the same) then stay together, on the
+  // side where a lookup in that plane looks first. An axis where those ties leave the first
+  // side under a third of the photons is passed over for the next widest (the tree's depth
+  // stays within log base 3/2 of the photons); where every axis is so, the plain median.
   double mn[3], mx[3];
   for (int a = 0; a < 3; ++a) mn[a] = mx[a] = photons_[order[lo]].position[a];
   for (std::size_t i = lo; i < hi; ++i) {
@@ -372,18 +376,37 @@ std::uint32_t PhotonMap::build_lookup(std::vector<std::uint32_t>& order, std::si
       mx[a] = std::max(mx[a], photons_[order[i]].position[a]);
     }
   }
-  int axis = 0;
-  for (int a = 1; a < 3; ++a) {
-    if (mx[a] - mn[a] > mx[axis] - mn[axis]) axis = a;
+  int axes[3] = {0, 1, 2};
+  std::stable_sort(axes, axes + 3, [&](int x, int y) { return mx[x] - mn[x] > mx[y] - mn[y]; });
+  const auto first = order.begin() + static_cast<std::ptrdiff_t>(lo);
+  const auto last = order.begin() + static_cast<std::ptrdiff_t>(hi);
+  std::size_t mid = lo + (hi - lo) / 2;
+  int axis = axes[0];
+  double split = 0;
+  for (int k = 0;; ++k) {
+    const int a = k < 3 ? axes[k] : axes[0];
+    auto below = [&](std::uint32_t x, std::uint32_t y) {
+      return photons_[x].position[a] < photons_[y].position[a];
+    };
+    const std::size_t half = lo + (hi - lo) / 2;
+    std::nth_element(first, order.begin() + static_cast<std::ptrdiff_t>(half), last, below);
+    const double v = photons_[order[half]].position[a];
+    if (k == 3) {  // no axis separates: the plain median, ties on both sides
+      axis = a;
+      split = v;
+      mid = half;
+      break;
+    }
+    const auto ties = std::partition(first, order.begin() + static_cast<std::ptrdiff_t>(half),
+                                     [&](std::uint32_t x) { return photons_[x].position[a] < v; });
+    const auto lower = static_cast<std::size_t>(ties - first);
+    if (3 * lower >= hi - lo) {
+      axis = a;
+      split = v;
+      mid = lo + lower;
+      break;
+    }
   }
-  const std::size_t mid = lo + (hi - lo) / 2;
-  std::nth_element(order.begin() + static_cast<std::ptrdiff_t>(lo),
-                   order.begin() + static_cast<std::ptrdiff_t>(mid),
-                   order.begin() + static_cast<std::ptrdiff_t>(hi),
-                   [&](std::uint32_t x, std::uint32_t y) {
-                     return photons_[x].position[axis] < photons_[y].position[axis];
-                   });
-  const double split = photons_[order[mid]].position[axis];
   build_lookup(order, lo, mid);
   const std::uint32_t second = build_lookup(order, mid, hi);
   lookup_[at].split = split;
@@ -479,7 +502,7 @@ Color PhotonMap::irradiance(Vec3 p, Vec3 n) const {
     std::uint32_t node;
     double d2;  // squared distance from p to the split plane
   };
-  Far stack[64];  // one per level of a balanced tree
+  Far stack[64];  // one per level: the tree is at most ~50 deep (build_lookup)
   int top = 0;
   std::uint32_t at = 0;
   for (;;) {
