@@ -239,7 +239,8 @@ TEST(PhotonMap, IdenticalWhateverTheThreads) {
 // nearest photon that arrived on n's side within the widest estimate's disc, if p lies within
 // its own disc. Photons cluster, share coordinates (a floor: every y the same), repeat
 // exactly (more of one than a leaf holds), arrive from both sides, and one has no position;
-// queries fall on photons, on their coordinates and between them.
+// queries fall on photons, on their coordinates and between them. And the density estimate
+// the map is built from, against the same search.
 TEST(PhotonMap, IrradianceIsTheNearestPhotonsEstimateOnItsSide) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(0, 1);
@@ -252,6 +253,7 @@ TEST(PhotonMap, IrradianceIsTheNearestPhotonsEstimateOnItsSide) {
     const float side = u(rng) < 0.8 ? 1.0f : -1.0f;
     ph.normal[1] = side;
     for (float& e : ph.irradiance) e = static_cast<float>(u(rng));
+    for (float& e : ph.power) e = static_cast<float>(u(rng));
     ph.reach = static_cast<float>(0.01 + 0.3 * u(rng) * u(rng));
     photons.push_back(ph);
   };
@@ -308,6 +310,38 @@ TEST(PhotonMap, IrradianceIsTheNearestPhotonsEstimateOnItsSide) {
   EXPECT_GT(lit, queries / 4);
   EXPECT_LT(lit, queries * 9 / 10);
   EXPECT_EQ(PhotonMap({}, radius).irradiance(Vec3(0, 0, 0), Vec3(0, 1, 0)).r, 0);
+
+  // The density estimate: the k nearest photons on n's side within the radius (all of those
+  // within it when there are fewer), cone filtered over the disc out to the k-th, summed
+  // nearest first: the same bits as a search of every photon.
+  for (int i = 0; i < 600; ++i) {
+    const Vec3 p = i % 2 ? Vec3(0.49 + 0.04 * u(rng), 0, -0.31 + 0.04 * u(rng))
+                         : Vec3(4 * u(rng) - 2, 0, 4 * u(rng) - 2);
+    const Vec3 n(0, i % 3 ? 1 : -1, 0);
+    const std::size_t k = i % 4 == 0 ? 1 : i % 4 == 1 ? 5 : kGatherPhotons;
+    std::vector<std::pair<double, const Photon*>> near;
+    for (const Photon& ph : photons) {
+      const Vec3 d = Vec3(ph.position[0], ph.position[1], ph.position[2]) - p;
+      if (dot(d, d) < radius * radius && ph.normal[1] * n.y > 0) near.push_back({dot(d, d), &ph});
+    }
+    std::sort(near.begin(), near.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    Color want(0);
+    double want_reach = 0;
+    if (!near.empty()) {
+      if (near.size() > k) near.resize(k);
+      const double r2 = near.size() == k ? near.back().first : radius * radius;
+      want_reach = std::sqrt(r2);
+      for (const auto& [d2, ph] : near) {
+        want += Color(ph->power[0], ph->power[1], ph->power[2]) * (1 - std::sqrt(d2) / want_reach);
+      }
+      want = want * (3 / (std::numbers::pi * r2));
+    }
+    double got_reach = -1;
+    const Color got = map.estimate(p, n, k, &got_reach);
+    ASSERT_TRUE(got.r == want.r && got.g == want.g && got.b == want.b && got_reach == want_reach)
+        << "k " << k << " at (" << p.x << ", " << p.z << "): " << got.r << " against " << want.r;
+  }
 }
 
 // The caustic map built once and adopted by the other ranks (Engine::build_resource): a rank

@@ -208,7 +208,6 @@ void Shooter::shoot(long long index, std::vector<Photon>& out) const {
         p.normal[2] = static_cast<float>(n.z);
         p.irradiance[0] = p.irradiance[1] = p.irradiance[2] = 0;
         p.reach = 0;
-        p.axis = 0;
         out.push_back(p);
       }
     }
@@ -244,8 +243,6 @@ void Shooter::shoot(long long index, std::vector<Photon>& out) const {
     }
   }
 }
-
-double component(const Photon& p, std::uint32_t axis) { return p.position[axis]; }
 
 // The largest gather radius, from the photons' spread: 1/50 of the diagonal of the box that
 // holds the middle 98 % of them along each axis (a few photons fly far along a plane).
@@ -317,31 +314,29 @@ PhotonMap::PhotonMap(const World& world, const PhotonSettings& settings) {
   });
   for (const auto& part : parts) photons_.insert(photons_.end(), part.begin(), part.end());
   radius_ = settings.radius > 0 ? settings.radius : auto_radius(photons_);
-  build_tree(0, photons_.size());
+  index_photons();
   estimate_at_photons(threads);
-  index_for_lookups();
+  find_reach();
 }
 
-PhotonMap::PhotonMap(std::vector<Photon> tree, double radius)
-    : photons_(std::move(tree)), radius_(radius) {
-  index_for_lookups();
+PhotonMap::PhotonMap(std::vector<Photon> photons, double radius)
+    : photons_(std::move(photons)), radius_(radius) {
+  index_photons();
+  find_reach();
 }
 
-void PhotonMap::index_for_lookups() {
-  reach_ = 0;
+void PhotonMap::index_photons() {
   std::vector<std::uint32_t> order;
   for (std::size_t i = 0; i < photons_.size(); ++i) {
-    const Photon& ph = photons_[i];
-    if (std::isfinite(ph.reach)) reach_ = std::max(reach_, static_cast<double>(ph.reach));
     // A photon somewhere no distance can be measured from stands for no point.
+    const Photon& ph = photons_[i];
     if (std::isfinite(ph.position[0]) && std::isfinite(ph.position[1]) &&
         std::isfinite(ph.position[2]))
       order.push_back(static_cast<std::uint32_t>(i));
   }
-  reach_ = std::min(reach_, radius_);
-  lookup_.clear();
+  nodes_.clear();
   leaves_ = {};
-  if (!order.empty()) build_lookup(order, 0, order.size());
+  if (!order.empty()) build_tree(order, 0, order.size());
   for (const std::uint32_t i : order) {
     const Photon& ph = photons_[i];
     leaves_.x.push_back(ph.position[0]);
@@ -354,13 +349,21 @@ void PhotonMap::index_for_lookups() {
   }
 }
 
-std::uint32_t PhotonMap::build_lookup(std::vector<std::uint32_t>& order, std::size_t lo,
-                                      std::size_t hi) {
-  const auto at = static_cast<std::uint32_t>(lookup_.size());
-  lookup_.emplace_back();
+void PhotonMap::find_reach() {
+  reach_ = 0;
+  for (const Photon& ph : photons_) {
+    if (std::isfinite(ph.reach)) reach_ = std::max(reach_, static_cast<double>(ph.reach));
+  }
+  reach_ = std::min(reach_, radius_);
+}
+
+std::uint32_t PhotonMap::build_tree(std::vector<std::uint32_t>& order, std::size_t lo,
+                                    std::size_t hi) {
+  const auto at = static_cast<std::uint32_t>(nodes_.size());
+  nodes_.emplace_back();
   if (hi - lo <= kLeafPhotons) {
-    lookup_[at].index = static_cast<std::uint32_t>(lo);
-    lookup_[at].count = static_cast<std::uint8_t>(hi - lo);
+    nodes_[at].index = static_cast<std::uint32_t>(lo);
+    nodes_[at].count = static_cast<std::uint8_t>(hi - lo);
     return at;
   }
   // At the median of the widest axis, with every photon at the median's coordinate on its
@@ -407,11 +410,11 @@ std::uint32_t PhotonMap::build_lookup(std::vector<std::uint32_t>& order, std::si
       break;
     }
   }
-  build_lookup(order, lo, mid);
-  const std::uint32_t second = build_lookup(order, mid, hi);
-  lookup_[at].split = split;
-  lookup_[at].index = second;
-  lookup_[at].axis = static_cast<std::uint8_t>(axis);
+  build_tree(order, lo, mid);
+  const std::uint32_t second = build_tree(order, mid, hi);
+  nodes_[at].split = split;
+  nodes_[at].index = second;
+  nodes_[at].axis = static_cast<std::uint8_t>(axis);
   return at;
 }
 
@@ -440,74 +443,20 @@ PhotonMap PhotonMap::from_bytes(const std::vector<std::uint8_t>& bytes) {
   return PhotonMap(std::move(tree), radius);
 }
 
-void PhotonMap::build_tree(std::size_t lo, std::size_t hi) {
-  if (hi - lo <= 1) return;
-  double mn[3] = {photons_[lo].position[0], photons_[lo].position[1], photons_[lo].position[2]};
-  double mx[3] = {mn[0], mn[1], mn[2]};
-  for (std::size_t i = lo; i < hi; ++i) {
-    for (int a = 0; a < 3; ++a) {
-      mn[a] = std::min(mn[a], photons_[i].position[a]);
-      mx[a] = std::max(mx[a], photons_[i].position[a]);
-    }
-  }
-  std::uint32_t axis = 0;
-  for (std::uint32_t a = 1; a < 3; ++a) {
-    if (mx[a] - mn[a] > mx[axis] - mn[axis]) axis = a;
-  }
-  const std::size_t mid = lo + (hi - lo) / 2;
-  std::nth_element(
-      photons_.begin() + lo, photons_.begin() + mid, photons_.begin() + hi,
-      [axis](const Photon& a, const Photon& b) { return component(a, axis) < component(b, axis); });
-  photons_[mid].axis = axis;
-  build_tree(lo, mid);
-  build_tree(mid + 1, hi);
-}
-
 template <class F>
-void PhotonMap::visit(std::size_t lo, std::size_t hi, Vec3 p, double& r2, F&& f) const {
-  if (hi <= lo) return;
-  const std::size_t mid = lo + (hi - lo) / 2;
-  const Photon& ph = photons_[mid];
-  const Vec3 q(ph.position[0], ph.position[1], ph.position[2]);
-  const double delta = p[static_cast<int>(ph.axis)] - q[static_cast<int>(ph.axis)];
-  // The near side first: the search may shrink before the far side is looked at.
-  if (delta < 0) {
-    visit(lo, mid, p, r2, f);
-    if (delta * delta < r2) visit(mid + 1, hi, p, r2, f);
-  } else {
-    visit(mid + 1, hi, p, r2, f);
-    if (delta * delta < r2) visit(lo, mid, p, r2, f);
-  }
-  const Vec3 d = q - p;
-  if (dot(d, d) < r2) f(ph, dot(d, d));
-}
-
-namespace {
-
-bool same_side(const Photon& ph, Vec3 n) {
-  return ph.normal[0] * n.x + ph.normal[1] * n.y + ph.normal[2] * n.z > 0;
-}
-
-}  // namespace
-
-Color PhotonMap::irradiance(Vec3 p, Vec3 n) const {
-  // The nearest photon that arrived on n's side, searched no wider than the widest estimate's
-  // disc (a photon farther than that stands for no point here): the near side of each split
-  // first, the far sides kept on a stack with their distance.
-  if (lookup_.empty()) return Color(0);
+void PhotonMap::search(Vec3 p, double& r2, F&& f) const {
+  if (nodes_.empty()) return;
   const double q[3] = {p.x, p.y, p.z};
-  double r2 = reach_ * reach_;
-  std::size_t nearest = leaves_.photon.size();
   struct Far {
     std::uint32_t node;
     double d2;  // squared distance from p to the split plane
   };
-  Far stack[64];  // one per level: the tree is at most ~50 deep (build_lookup)
+  Far stack[64];  // one per level: the tree is at most ~50 deep (build_tree)
   int top = 0;
   std::uint32_t at = 0;
   for (;;) {
-    while (lookup_[at].count == 0) {
-      const LookupNode& nd = lookup_[at];
+    while (nodes_[at].count == 0) {
+      const Node& nd = nodes_[at];
       const double delta = q[nd.axis] - nd.split;
       if (delta < 0) {
         stack[top++] = {nd.index, delta * delta};
@@ -517,26 +466,34 @@ Color PhotonMap::irradiance(Vec3 p, Vec3 n) const {
         at = nd.index;
       }
     }
-    const LookupNode& leaf = lookup_[at];
+    const Node& leaf = nodes_[at];
     for (std::size_t i = leaf.index; i < leaf.index + leaf.count; ++i) {
       const double dx = leaves_.x[i] - p.x, dy = leaves_.y[i] - p.y, dz = leaves_.z[i] - p.z;
       const double d2 = dx * dx + dy * dy + dz * dz;
-      if (d2 < r2 && leaves_.nx[i] * n.x + leaves_.ny[i] * n.y + leaves_.nz[i] * n.z > 0) {
-        r2 = d2;
-        nearest = i;
-      }
+      if (d2 < r2) f(i, d2);
     }
     do {
-      if (top == 0) {
-        if (nearest == leaves_.photon.size()) return Color(0);
-        const Photon& ph = photons_[leaves_.photon[nearest]];
-        if (r2 >= static_cast<double>(ph.reach) * ph.reach) return Color(0);
-        return {ph.irradiance[0], ph.irradiance[1], ph.irradiance[2]};
-      }
+      if (top == 0) return;
       --top;
     } while (!(stack[top].d2 < r2));
     at = stack[top].node;
   }
+}
+
+Color PhotonMap::irradiance(Vec3 p, Vec3 n) const {
+  // The nearest photon that arrived on n's side, searched no wider than the widest estimate's
+  // disc (a photon farther than that stands for no point here).
+  double r2 = reach_ * reach_;
+  std::size_t nearest = leaves_.photon.size();
+  search(p, r2, [&](std::size_t i, double d2) {
+    if (!faces(i, n)) return;
+    r2 = d2;
+    nearest = i;
+  });
+  if (nearest == leaves_.photon.size()) return Color(0);
+  const Photon& ph = photons_[leaves_.photon[nearest]];
+  if (r2 >= static_cast<double>(ph.reach) * ph.reach) return Color(0);
+  return {ph.irradiance[0], ph.irradiance[1], ph.irradiance[2]};
 }
 
 void PhotonMap::estimate_at_photons(int threads) {
@@ -577,8 +534,9 @@ Color PhotonMap::estimate(Vec3 p, Vec3 n, std::size_t k, double* reach) const {
   for (double trial = radius_ / 64;; trial = std::min(2 * trial, radius_)) {
     count = 0;
     r2 = trial * trial;
-    visit(0, photons_.size(), p, r2, [&](const Photon& ph, double d2) {
-      if (!same_side(ph, n)) return;  // arrived on the other side
+    search(p, r2, [&](std::size_t i, double d2) {
+      if (!faces(i, n)) return;  // arrived on the other side
+      const Photon& ph = photons_[leaves_.photon[i]];
       if (count < k) {
         heap[count++] = {d2, &ph};
         std::push_heap(heap.begin(), heap.begin() + count);
@@ -595,7 +553,7 @@ Color PhotonMap::estimate(Vec3 p, Vec3 n, std::size_t k, double* reach) const {
   const double r = std::sqrt(r2);
   if (reach) *reach = r;
   Color sum(0);
-  // In a fixed order (nearest last), so that the sum does not depend on the search.
+  // In a fixed order (nearest first), so that the sum does not depend on the search.
   std::sort_heap(heap.begin(), heap.begin() + count);
   for (std::size_t i = 0; i < count; ++i) {
     const Photon& ph = *heap[i].photon;

@@ -22,13 +22,12 @@
 namespace dispatcher::builtin {
 
 struct Photon {
-  double position[3];        // double: a caustic far from the origin keeps its shape
-  float power[3];            // flux (linear colour)
-  float normal[3];           // of the surface, on the side the photon arrived from
-  float irradiance[3];       // estimated from the photon's neighbours when the map is built
-  float reach;               // the radius of that estimate: the photon stands for no point farther
-  std::uint32_t axis;        // kd-tree split axis of this node
-  std::uint32_t unused = 0;  // no padding: maps compare and travel as plain bytes
+  double position[3];   // double: a caustic far from the origin keeps its shape
+  float power[3];       // flux (linear colour)
+  float normal[3];      // of the surface, on the side the photon arrived from
+  float irradiance[3];  // estimated from the photon's neighbours when the map is built
+  float reach;          // the radius of that estimate: the photon stands for no point farther
+  std::uint32_t unused[2] = {};  // no padding: maps compare and travel as plain bytes
 };
 static_assert(sizeof(Photon) == 72);
 
@@ -52,9 +51,9 @@ class PhotonMap {
 public:
   PhotonMap() = default;
   PhotonMap(const World& world, const PhotonSettings& settings);
-  // A map received as bytes (the photons in kd-tree order, as photons() gives them).
-  PhotonMap(std::vector<Photon> tree, double radius);
-  // The map as plain bytes (the radius, then the kd-tree), and back: how it travels from the
+  // A map received as bytes (the photons as photons() gives them).
+  PhotonMap(std::vector<Photon> photons, double radius);
+  // The map as plain bytes (the radius, then the photons), and back: how it travels from the
   // rank that built it to the others. from_bytes throws Error on bytes that are no map.
   std::vector<std::uint8_t> to_bytes() const;
   static PhotonMap from_bytes(const std::vector<std::uint8_t>& bytes);
@@ -72,35 +71,39 @@ public:
   const std::vector<Photon>& photons() const { return photons_; }
 
 private:
-  // Calls f(photon, squared distance) for photons nearer than sqrt(r2); f may shrink r2.
+  // Calls f(i, squared distance) for each photon nearer to p than sqrt(r2), i its place in
+  // leaves_ (leaf order); f may shrink r2. Near sides of splits first.
   template <class F>
-  void visit(std::size_t lo, std::size_t hi, Vec3 p, double& r2, F&& f) const;
-  void build_tree(std::size_t lo, std::size_t hi);
+  void search(Vec3 p, double& r2, F&& f) const;
+  bool faces(std::size_t i, Vec3 n) const {  // leaves_ photon i arrived on n's side
+    return leaves_.nx[i] * n.x + leaves_.ny[i] * n.y + leaves_.nz[i] * n.z > 0;
+  }
   void estimate_at_photons(int threads);
-  void index_for_lookups();  // builds the lookup tree from the finished photons_
-  std::uint32_t build_lookup(std::vector<std::uint32_t>& order, std::size_t lo, std::size_t hi);
+  void index_photons();  // builds the search tree over photons_' positions
+  std::uint32_t build_tree(std::vector<std::uint32_t>& order, std::size_t lo, std::size_t hi);
+  void find_reach();  // reach_ from the photons' estimates
 
-  // What irradiance() searches: a kd-tree of its own over the photons with up to
-  // kLeafPhotons in a leaf, so that a lookup scans a few neighbouring photons where the
-  // photon tree would branch at every one. An interior node's first child follows it.
+  // A kd-tree over the photons with up to kLeafPhotons in a leaf, so that a search scans a
+  // few neighbouring photons where a tree of single photons would branch at every one. An
+  // interior node's first child follows it.
   static constexpr std::size_t kLeafPhotons = 8;
-  struct LookupNode {
+  struct Node {
     double split = 0;         // interior: photons of the first child lie at or below it
     std::uint32_t index = 0;  // interior: the second child; leaf: its first photon below
     std::uint8_t axis = 0;    // interior: the axis split
     std::uint8_t count = 0;   // 0: interior; otherwise a leaf of that many photons
   };
-  // The photons in the lookup tree's leaf order, one array per coordinate.
-  struct LookupPhotons {
+  // The photons in the tree's leaf order, one array per coordinate.
+  struct LeafPhotons {
     std::vector<double> x, y, z;        // position
     std::vector<float> nx, ny, nz;      // normal
     std::vector<std::uint32_t> photon;  // its index in photons_
   };
 
-  std::vector<Photon> photons_;  // a balanced kd-tree: the median of [lo, hi) at its middle
+  std::vector<Photon> photons_;  // in the order they were shot
   double radius_ = 0;
-  std::vector<LookupNode> lookup_;
-  LookupPhotons leaves_;
+  std::vector<Node> nodes_;
+  LeafPhotons leaves_;
   double reach_ = 0;  // the widest disc any photon's estimate covers (and at most radius_)
 };
 
