@@ -173,6 +173,47 @@ TEST(PhotonMap, SlabCausticIsTheDirectLightTimesFresnelTransmission) {
   EXPECT_GT(world.visibility(floor, light, false).r, 0.9);
 }
 
+// Shadow rays where refractors block them (a path's first diffuse vertex): glass stops the
+// light, a filter without refraction tints it, nothing in the way lets it all through, with
+// or without a tinting surface elsewhere in the scene (which decides how visibility walks).
+TEST(Visibility, RefractorsBlockShadowRaysAndFiltersTintThem) {
+  const std::string glass = R"(
+    global_settings { assumed_gamma 1.0 }
+    camera { location <0, 3, -6> look_at <0, 0, 0> }
+    light_source { <0, 10, 0> color rgb 1 }
+    plane { y, 0 pigment { color rgb 0.8 } finish { ambient 0 diffuse 1 } }
+    sphere { <0, 2, 0>, 0.5 pigment { color rgbf <1, 1, 1, 0.9> } interior { ior 1.5 } }
+    sphere { <3, 2, 0>, 0.5 pigment { color rgb 0.5 } }
+  )";
+  const std::string filter = glass + R"(
+    sphere { <-3, 2, 0>, 0.5 pigment { color rgbf <1, 0.5, 1, 0.9> } }
+  )";
+  const Vec3 light(0, 10, 0);
+  for (const std::string& scene : {glass, filter}) {
+    const World world = world_of(scene);
+    for (const bool block : {true, false}) {
+      // Under the glass sphere: stopped where refractors block, tinted where they do not.
+      const double under_glass = world.visibility(Vec3(0, 1e-6, 0), light, block).g;
+      if (block) {
+        EXPECT_EQ(under_glass, 0);
+      } else {
+        EXPECT_GT(under_glass, 0.5);
+      }
+      // Under the opaque sphere, a light straight above it: nothing either way.
+      EXPECT_EQ(world.visibility(Vec3(3, 1e-6, 0), Vec3(3, 10, 0), block).g, 0);
+      // Nothing in the way.
+      EXPECT_EQ(world.visibility(Vec3(1.5, 1e-6, 2), light, block).g, 1);
+    }
+  }
+  // Through the filter: its green halved, whether refractors block or not.
+  const World world = world_of(filter);
+  for (const bool block : {true, false}) {
+    const Color seen = world.visibility(Vec3(-3, 1e-6, 0), Vec3(-3, 10, 0), block);
+    EXPECT_GT(seen.r, 0.5);
+    EXPECT_LT(seen.g, 0.75 * seen.r);
+  }
+}
+
 // A point light over a mirror floor (half reflecting, no diffuse) and a small matte sphere: the
 // sphere's underside is lit by the light's mirror image.
 const char* kMirrorFloorScene = R"(

@@ -387,6 +387,8 @@ World::World(const Scene& scene, int width, int height, MeshTracing tracing)
     const Finish& f = t.finish;
     if (!p.casts_shadow()) features.insert("no_shadow");
     if (!p.casts_shadow() || !t.opaque) opaque_shadows_ = false;
+    if (!p.casts_shadow() || !(t.opaque || interiors_[p.interior].ior != 1))
+      refractive_shadows_ = false;
     if (t.inside >= 0) {
       features.insert("interior_texture");
       if (!textures_[t.inside].opaque) opaque_shadows_ = false;
@@ -1213,7 +1215,9 @@ Color World::visibility(Vec3 from, Vec3 to, bool refractors_block, const Primiti
   // direction, t, and o + d t: a few roundings of |to| and the distance), so a surface that
   // passes through the target itself does not shadow it.
   const double dist = length_to - rounding_gamma(6) * (length_to + max_abs(to));
-  if (opaque_shadows_) {
+  // Where every surface stops the light (opaque, or refracting while refractors block it),
+  // any hit ends it: the first one the tree gives will do.
+  if (opaque_shadows_ || (refractors_block && refractive_shadows_)) {
     if (!meshes_.empty() && meshes_.any(ray, 0, dist, 0)) return Color(0);
     bool blocked = false;
     double limit = dist;

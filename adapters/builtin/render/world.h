@@ -364,6 +364,9 @@ private:
   double extent_ = 1;
   bool has_normals_ = false;    // some texture has a normal { }
   bool opaque_shadows_ = true;  // no filter/transmit/no_shadow: any hit blocks the light
+  // Every surface casts shadows and is opaque or refracts: any hit blocks the light where
+  // refractors block it (visibility's refractors_block).
+  bool refractive_shadows_ = true;
   std::vector<std::uint32_t> camera_interiors_;
   std::vector<std::string> features_;
   std::set<std::string> own_noise_;
