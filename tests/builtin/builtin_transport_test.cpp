@@ -382,6 +382,13 @@ TEST(PhotonMap, IrradianceIsTheNearestPhotonsEstimateOnItsSide) {
     const Color got = map.estimate(p, n, k, &got_reach);
     ASSERT_TRUE(got.r == want.r && got.g == want.g && got.b == want.b && got_reach == want_reach)
         << "k " << k << " at (" << p.x << ", " << p.z << "): " << got.r << " against " << want.r;
+    // The same from whatever radius the search starts at.
+    for (const double start : {1e-9, 0.5 * want_reach, 1.25 * want_reach, 3 * radius}) {
+      double r = -1;
+      const Color c = map.estimate(p, n, k, &r, start);
+      ASSERT_TRUE(c.r == want.r && c.g == want.g && c.b == want.b && r == want_reach)
+          << "k " << k << " started at " << start;
+    }
   }
 }
 

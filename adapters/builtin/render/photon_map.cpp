@@ -497,16 +497,22 @@ Color PhotonMap::irradiance(Vec3 p, Vec3 n) const {
 }
 
 void PhotonMap::estimate_at_photons(int threads) {
+  // In the tree's leaf order, neighbours one after the other, so that each estimate's search
+  // can start from the disc of the one before. A photon with no position keeps no estimate.
   std::vector<Color> e(photons_.size());
   std::vector<double> reach(photons_.size());
-  const std::size_t chunk = static_cast<std::size_t>(kChunk);
-  const auto chunks = static_cast<long long>((photons_.size() + chunk - 1) / chunk);
+  const std::size_t chunk = static_cast<std::size_t>(kChunk), n = leaves_.photon.size();
+  const auto chunks = static_cast<long long>((n + chunk - 1) / chunk);
   parallel_for(chunks, threads, [&](long long c, int) {
     const std::size_t begin = static_cast<std::size_t>(c) * chunk;
-    for (std::size_t i = begin; i < std::min(photons_.size(), begin + chunk); ++i) {
-      const Photon& ph = photons_[i];
-      e[i] = estimate(Vec3(ph.position[0], ph.position[1], ph.position[2]),
-                      Vec3(ph.normal[0], ph.normal[1], ph.normal[2]), kGatherPhotons, &reach[i]);
+    double start = 0;
+    for (std::size_t i = begin; i < std::min(n, begin + chunk); ++i) {
+      const std::size_t k = leaves_.photon[i];
+      const Photon& ph = photons_[k];
+      e[k] = estimate(Vec3(ph.position[0], ph.position[1], ph.position[2]),
+                      Vec3(ph.normal[0], ph.normal[1], ph.normal[2]), kGatherPhotons, &reach[k],
+                      1.25 * start);  // a little wider: one search mostly does
+      start = reach[k];
     }
   });
   for (std::size_t i = 0; i < photons_.size(); ++i) {
@@ -517,7 +523,7 @@ void PhotonMap::estimate_at_photons(int threads) {
   }
 }
 
-Color PhotonMap::estimate(Vec3 p, Vec3 n, std::size_t k, double* reach) const {
+Color PhotonMap::estimate(Vec3 p, Vec3 n, std::size_t k, double* reach, double start) const {
   if (reach) *reach = 0;
   if (photons_.empty() || k == 0) return Color(0);
   // The nearest photons in a max-heap on distance; once it is full, the search shrinks to it.
@@ -531,7 +537,8 @@ Color PhotonMap::estimate(Vec3 p, Vec3 n, std::size_t k, double* reach) const {
   double r2 = 0;
   // A wide first search would look at far too many photons before the heap is full: start
   // small and widen until k are found or the radius is reached. The k nearest are the same.
-  for (double trial = radius_ / 64;; trial = std::min(2 * trial, radius_)) {
+  for (double trial = start > 0 ? std::min(start, radius_) : radius_ / 64;;
+       trial = std::min(2 * trial, radius_)) {
     count = 0;
     r2 = trial * trial;
     search(p, r2, [&](std::size_t i, double d2) {

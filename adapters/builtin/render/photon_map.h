@@ -62,9 +62,11 @@ public:
   // that side, if p lies within the disc that estimate covered (0 outside every caustic).
   Color irradiance(Vec3 p, Vec3 n) const;
   // The density estimate itself: the k nearest photons within radius() that arrived on n's
-  // side, cone filtered.
-  // `reach` receives the radius of the disc used.
-  Color estimate(Vec3 p, Vec3 n, std::size_t k = kGatherPhotons, double* reach = nullptr) const;
+  // side, cone filtered. `reach` receives the radius of the disc used. The search starts at
+  // the radius `start` (0: radius() / 64) and doubles until it holds k photons; the estimate
+  // is the same from any start, a good guess (a neighbour's reach) only makes it cheaper.
+  Color estimate(Vec3 p, Vec3 n, std::size_t k = kGatherPhotons, double* reach = nullptr,
+                 double start = 0) const;
 
   double radius() const { return radius_; }
   std::size_t size() const { return photons_.size(); }
