@@ -207,8 +207,9 @@ public:
   }
   // The hits of primitives that cast shadows in (tmin, tmax), nearest first, each at least
   // `gap` beyond the one before (POV-Ray moves its shadow ray to each hit and ignores what is
-  // nearer than its tolerance); `on_hit` returns false to stop. `stops(leaf)`, asked first,
-  // may end the walk at a hit on `leaf` before its hit record is made (an opaque surface).
+  // nearer than its tolerance); `on_hit` returns false to stop. `stops(leaf)` may end the
+  // walk at a surface before its hit record is made, even at one the tree meets before the
+  // nearest (an opaque surface stops the light wherever it lies on the segment).
   template <class F, class Stops>
   void shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&& on_hit,
                    Stops&& stops) const;
