@@ -278,14 +278,14 @@ void BuiltinEngine::load_frame(int frame) {
     throw FatalError(e.what());  // a bad scene stays bad on every retry
   }
   if (!classic_ && job_.memory_limit > 0) {
-    // The photon map: the photons shot store at most one each, gathered in parts and then
-    // balanced into one tree (two copies); a map received is its bytes and the tree. Checked
-    // before this frame replaces the last one, which stays whole when the check fails.
+    // The photon map: the photons shot store at most one each; a map received holds as many
+    // as its bytes (PhotonMap::bytes_for). Checked before this frame replaces the last one,
+    // which stays whole when the check fails.
     std::uint64_t photons = 0;
     if (given_map_)
-      photons = 2 * given_map_->size();
+      photons = PhotonMap::bytes_for(given_map_->size() / sizeof(Photon));
     else if (transport_.photons > 0 && scene_has_caustics(*world))
-      photons = 2 * std::uint64_t(transport_.photons) * sizeof(Photon);
+      photons = PhotonMap::bytes_for(static_cast<std::uint64_t>(transport_.photons));
     check_memory(need, photons);
   }
   max_depth_ = option_max_depth_;

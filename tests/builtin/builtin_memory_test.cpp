@@ -97,9 +97,11 @@ TEST(BuiltinMemory, ThePhotonMapCountsToo) {
   BuiltinEngine engine;
   engine.prepare(job);
   const std::string error = render_error(engine, whole(job));
-  // 200000 photons of 72 bytes, gathered in parts and then balanced: two copies.
+  // 200000 photons of 72 bytes, twice while they are gathered, and the search tree and the
+  // estimates beside them.
   EXPECT_NE(error.find("out of memory (limit 8 MiB)"), std::string::npos) << error;
-  EXPECT_NE(error.find("photon map " + format_bytes(2 * 200000 * sizeof(Photon))),
+  EXPECT_EQ(PhotonMap::bytes_for(200000), 200000u * 236);
+  EXPECT_NE(error.find("photon map " + format_bytes(PhotonMap::bytes_for(200000))),
             std::string::npos)
       << error;
   job.options.values["photons"] = 20000LL;  // a tenth fits
@@ -123,6 +125,30 @@ TEST(BuiltinMemory, TheCountBoundsWhatTheWorldHolds) {
               (unsigned long long)(need.geometry + need.bvh), held);
   EXPECT_GE(need.geometry + need.bvh, held);
   EXPECT_LE(need.geometry + need.bvh, 4 * held);
+#endif
+}
+
+// The same for the photon map: what PhotonMap::bytes_for counts for the photons it stored
+// bounds what the map keeps once built, which is not far below it (the count adds the
+// build's second copy and scratch).
+TEST(BuiltinMemory, TheCountBoundsWhatThePhotonMapHolds) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer's allocator does not keep glibc's statistics";
+#else
+  Parser parser;
+  parser.set_image_size(32, 24);
+  const World world(parser.parse_file(fs::path(DISPATCHER_SOURCE_DIR) / "jobs/scenes/caustic.pov"),
+                    32, 24);
+  PhotonSettings settings;
+  settings.count = 200000;
+  const std::size_t before = mallinfo2().uordblks;
+  auto map = std::make_unique<PhotonMap>(world, settings);
+  const std::size_t held = mallinfo2().uordblks - before;
+  const std::uint64_t counted = PhotonMap::bytes_for(map->size());
+  std::printf("photon map of %zu photons: counted %llu bytes, holds %zu\n", map->size(),
+              (unsigned long long)counted, held);
+  EXPECT_GE(counted, held);
+  EXPECT_LE(counted, 3 * held);
 #endif
 }
 

@@ -312,7 +312,11 @@ PhotonMap::PhotonMap(const World& world, const PhotonSettings& settings) {
       shooter.shoot(i, out);
     }
   });
+  std::size_t stored = 0;
+  for (const auto& part : parts) stored += part.size();
+  photons_.reserve(stored);
   for (const auto& part : parts) photons_.insert(photons_.end(), part.begin(), part.end());
+  std::vector<std::vector<Photon>>().swap(parts);  // one copy from here on
   radius_ = settings.radius > 0 ? settings.radius : auto_radius(photons_);
   index_photons();
   estimate_at_photons(threads);
@@ -337,6 +341,9 @@ void PhotonMap::index_photons() {
   nodes_.clear();
   leaves_ = {};
   if (!order.empty()) build_tree(order, 0, order.size());
+  for (auto* v : {&leaves_.x, &leaves_.y, &leaves_.z}) v->reserve(order.size());
+  for (auto* v : {&leaves_.nx, &leaves_.ny, &leaves_.nz}) v->reserve(order.size());
+  leaves_.photon.reserve(order.size());
   for (const std::uint32_t i : order) {
     const Photon& ph = photons_[i];
     leaves_.x.push_back(ph.position[0]);

@@ -68,6 +68,17 @@ public:
   Color estimate(Vec3 p, Vec3 n, std::size_t k = kGatherPhotons, double* reach = nullptr,
                  double start = 0) const;
 
+  // The most memory a map of n photons (shot, or received) takes while it is built: the
+  // photons twice (gathered in parts, or received as bytes, then the map's own), the search
+  // tree (its copy of positions and normals, its nodes, the order it sorts) and the
+  // estimates' scratch. What the engine's memory limit counts for the map.
+  static constexpr std::uint64_t bytes_for(std::uint64_t n) {
+    constexpr std::uint64_t tree = 3 * sizeof(double) + 3 * sizeof(float) +
+                                   2 * sizeof(std::uint32_t) + 16;  // a node per photon, at most
+    constexpr std::uint64_t estimates = 3 * sizeof(double) + sizeof(double);
+    return n * (2 * sizeof(Photon) + tree + estimates);
+  }
+
   double radius() const { return radius_; }
   std::size_t size() const { return photons_.size(); }
   const std::vector<Photon>& photons() const { return photons_; }
