@@ -135,7 +135,7 @@ TEST_F(Memory, OneRanksEngineOverTheLimitIsRetriedElsewhereAndBlocklisted) {
 }
 
 TEST_F(Memory, ABuiltinScenePastTheLimitIsRefusedAndUnderItRendersTheSame) {
-  // 200000 photons take 27.5 MiB in the map alone.
+  // 200000 photons take 45.0 MiB in the map alone.
   json rep = over_and_under(kSource / "jobs/scenes/caustic.pov", "16", "16M",
                             "builtin: out of memory (limit 16 MiB): the scene needs", "1G");
   expect_peaks(rep, "builtin", 0);
