@@ -4,6 +4,7 @@
 // validation of the [builtin] transport keys.
 #include "adapters/builtin/builtin_engine.h"
 #include "adapters/builtin/render/integrator.h"
+#include "adapters/builtin/render/scattering.h"
 #include "adapters/builtin/render/world.h"
 #include "adapters/builtin/sdl/parser.h"
 #include "dispatcher/run/job.h"
@@ -136,6 +137,27 @@ const char* kSlabScene = R"(
   box { <-0.5, 1, -0.5>, <0.5, 1.01, 0.5>
     pigment { color rgbt <1, 1, 1, 1> } finish { ambient 0 diffuse 0 } interior { ior 1.5 } }
 )";
+
+// A material of one lobe is that lobe whatever the draw (so the path makes no draw for it);
+// of two, the draw decides.
+TEST(Lobes, OneLobeNeedsNoDraw) {
+  const double draws[] = {0, 1e-17, 0.3, 0.5, 0.999999, 1};
+  for (int lobe = 0; lobe < 4; ++lobe) {
+    Material m;
+    m.p_diffuse = lobe == 0 ? 1 : 0;
+    m.p_mirror = lobe == 1 ? 0.4 : 0;  // below 1, and still the only lobe
+    m.p_transmission = lobe == 2 ? 1 : 0;
+    ASSERT_TRUE(one_lobe(m)) << lobe;
+    for (const double u : draws)
+      EXPECT_EQ(choose_lobe(m, u), choose_lobe(m, 0)) << lobe << " " << u;
+  }
+  Material two;
+  two.p_diffuse = 0.5;
+  two.p_mirror = 0.5;
+  EXPECT_FALSE(one_lobe(two));
+  EXPECT_EQ(choose_lobe(two, 0.2), Lobe::Diffuse);
+  EXPECT_EQ(choose_lobe(two, 0.7), Lobe::Mirror);
+}
 
 TEST(PhotonMap, SlabCausticIsTheDirectLightTimesFresnelTransmission) {
   const World world = world_of(kSlabScene);

@@ -324,7 +324,7 @@ bool PathIntegrator::sample_bounce(const Vertex& v, const PixelSampler& sampler,
   const Material& m = v.m;
   Ray& ray = path.ray;
   path.bounce_pdf = 0;
-  switch (choose_lobe(m, sampler.get(dim + 2))) {
+  switch (choose_lobe(m, one_lobe(m) ? 0 : sampler.get(dim + 2))) {  // a draw only to choose
     case Lobe::Diffuse:
       // Cosine sampling: BRDF * cos / pdf = diffuse.
       path.throughput *= m.diffuse / m.p_diffuse;

@@ -19,6 +19,11 @@ inline double fresnel_dielectric(double cos_i, double cos_t, double eta) {
 
 enum class Lobe { Diffuse, Mirror, Transmission, None };
 
+// Whether choose_lobe's answer needs u at all: not for a material of one lobe (or none).
+inline bool one_lobe(const Material& m) {
+  return (m.p_diffuse > 0) + (m.p_mirror > 0) + (m.p_transmission > 0) <= 1;
+}
+
 // Picks a lobe with the material's probabilities; rounding never selects an empty lobe.
 inline Lobe choose_lobe(const Material& m, double u) {
   if (m.p_diffuse > 0 && (u < m.p_diffuse || (m.p_mirror == 0 && m.p_transmission == 0))) {
