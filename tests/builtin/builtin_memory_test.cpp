@@ -141,9 +141,15 @@ TEST(BuiltinMemory, TheCountBoundsWhatThePhotonMapHolds) {
                     32, 24);
   PhotonSettings settings;
   settings.count = 200000;
-  const std::size_t before = mallinfo2().uordblks;
+  // In use from the heap and in chunks of their own (glibc maps large blocks, until a freed
+  // one raises its threshold).
+  auto in_use = [] {
+    const auto m = mallinfo2();
+    return m.uordblks + m.hblkhd;
+  };
+  const std::size_t before = in_use();
   auto map = std::make_unique<PhotonMap>(world, settings);
-  const std::size_t held = mallinfo2().uordblks - before;
+  const std::size_t held = in_use() - before;
   const std::uint64_t counted = PhotonMap::bytes_for(map->size());
   std::printf("photon map of %zu photons: counted %llu bytes, holds %zu\n", map->size(),
               (unsigned long long)counted, held);
