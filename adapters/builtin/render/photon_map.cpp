@@ -389,33 +389,32 @@ std::uint32_t PhotonMap::build_tree(std::vector<std::uint32_t>& order, std::size
   int axes[3] = {0, 1, 2};
   std::stable_sort(axes, axes + 3, [&](int x, int y) { return mx[x] - mn[x] > mx[y] - mn[y]; });
   const auto first = order.begin() + static_cast<std::ptrdiff_t>(lo);
-  const auto last = order.begin() + static_cast<std::ptrdiff_t>(hi);
-  std::size_t mid = lo + (hi - lo) / 2;
-  int axis = axes[0];
+  const auto half = order.begin() + static_cast<std::ptrdiff_t>(lo + (hi - lo) / 2);
+  auto median = [&](int a) {  // the median photon's coordinate a, [lo, half) at or below it
+    std::nth_element(first, half, order.begin() + static_cast<std::ptrdiff_t>(hi),
+                     [a, this](std::uint32_t x, std::uint32_t y) {
+                       return photons_[x].position[a] < photons_[y].position[a];
+                     });
+    return photons_[*half].position[a];
+  };
+  int axis = -1;
   double split = 0;
-  for (int k = 0;; ++k) {
-    const int a = k < 3 ? axes[k] : axes[0];
-    auto below = [&](std::uint32_t x, std::uint32_t y) {
-      return photons_[x].position[a] < photons_[y].position[a];
-    };
-    const std::size_t half = lo + (hi - lo) / 2;
-    std::nth_element(first, order.begin() + static_cast<std::ptrdiff_t>(half), last, below);
-    const double v = photons_[order[half]].position[a];
-    if (k == 3) {  // no axis separates: the plain median, ties on both sides
+  std::size_t mid = 0;
+  for (const int a : axes) {
+    const double v = median(a);
+    const auto ties =
+        std::partition(first, half, [&](std::uint32_t x) { return photons_[x].position[a] < v; });
+    if (3 * static_cast<std::size_t>(ties - first) >= hi - lo) {
       axis = a;
       split = v;
-      mid = half;
+      mid = static_cast<std::size_t>(ties - order.begin());
       break;
     }
-    const auto ties = std::partition(first, order.begin() + static_cast<std::ptrdiff_t>(half),
-                                     [&](std::uint32_t x) { return photons_[x].position[a] < v; });
-    const auto lower = static_cast<std::size_t>(ties - first);
-    if (3 * lower >= hi - lo) {
-      axis = a;
-      split = v;
-      mid = lo + lower;
-      break;
-    }
+  }
+  if (axis < 0) {  // no axis separates: the plain median, ties on both sides
+    axis = axes[0];
+    split = median(axis);
+    mid = static_cast<std::size_t>(half - order.begin());
   }
   build_tree(order, lo, mid);
   const std::uint32_t second = build_tree(order, mid, hi);

@@ -102,7 +102,7 @@ private:
   static constexpr std::size_t kLeafPhotons = 8;
   struct Node {
     double split = 0;         // interior: photons of the first child lie at or below it
-    std::uint32_t index = 0;  // interior: the second child; leaf: its first photon below
+    std::uint32_t index = 0;  // interior: the second child; leaf: its first in leaves_
     std::uint8_t axis = 0;    // interior: the axis split
     std::uint8_t count = 0;   // 0: interior; otherwise a leaf of that many photons
   };

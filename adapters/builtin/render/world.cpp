@@ -387,8 +387,7 @@ World::World(const Scene& scene, int width, int height, MeshTracing tracing)
     const Finish& f = t.finish;
     if (!p.casts_shadow()) features.insert("no_shadow");
     if (!p.casts_shadow() || !t.opaque) opaque_shadows_ = false;
-    if (!p.casts_shadow() || !(t.opaque || interiors_[p.interior].ior != 1))
-      refractive_shadows_ = false;
+    if (!p.casts_shadow() || !stops_light(p, true)) refractive_shadows_ = false;
     if (t.inside >= 0) {
       features.insert("interior_texture");
       if (!textures_[t.inside].opaque) opaque_shadows_ = false;
@@ -1207,6 +1206,13 @@ Hit make_hit(const Primitive& leaf, const Geometry& g, double t, const SurfacePo
   return hit;
 }
 
+bool World::stops_light(const Primitive& leaf, bool refractors_block) const {
+  const TextureRecord& t = textures_[leaf.texture];
+  // A rough refractor passes light by its lobes only (paths through it sample the lights).
+  const bool refracts = interiors_[leaf.interior].ior != 1;
+  return t.opaque || (refracts && (refractors_block || microfacet_alpha(t.finish) > 0));
+}
+
 Color World::visibility(Vec3 from, Vec3 to, bool refractors_block, const Primitive* leaving) const {
   const Vec3 d = to - from;
   const double length_to = length(d);
@@ -1235,11 +1241,7 @@ Color World::visibility(Vec3 from, Vec3 to, bool refractors_block, const Primiti
   // the light ends the walk before its hit record is made.
   Color through(1);
   auto stops = [&](const Primitive& leaf) {
-    const TextureRecord& t = textures_[leaf.texture];
-    // A rough refractor passes light by its lobes only (paths through it sample the lights).
-    const bool refracts = interiors_[leaf.interior].ior != 1;
-    if (!(t.opaque || (refracts && (refractors_block || microfacet_alpha(t.finish) > 0))))
-      return false;
+    if (!stops_light(leaf, refractors_block)) return false;
     through = Color(0);
     return true;
   };

@@ -226,6 +226,9 @@ public:
   // (Ray::leaving), from left_behind().
   Color visibility(Vec3 from, Vec3 to, bool refractors_block = false,
                    const Primitive* leaving = nullptr) const;
+  // Whether a surface on `leaf` stops a shadow ray of visibility() instead of tinting it:
+  // opaque, or refracting where refractors block (or rough, whose light paths sample).
+  bool stops_light(const Primitive& leaf, bool refractors_block) const;
 
   const Camera& camera() const { return camera_; }
   const std::vector<Light>& lights() const { return lights_; }
@@ -365,7 +368,7 @@ private:
   double extent_ = 1;
   bool has_normals_ = false;    // some texture has a normal { }
   bool opaque_shadows_ = true;  // no filter/transmit/no_shadow: any hit blocks the light
-  // Every surface casts shadows and is opaque or refracts: any hit blocks the light where
+  // Every surface casts shadows and stops_light(leaf, true): any hit blocks the light where
   // refractors block it (visibility's refractors_block).
   bool refractive_shadows_ = true;
   std::vector<std::uint32_t> camera_interiors_;
