@@ -87,6 +87,10 @@ RTCRayHit embree_ray(const Ray& r, double tmax) {
   return rh;
 }
 
+// Where the hit record's numbers go, so that its reads are not optimised away: one per thread,
+// since a shared one would make the threads wait for each other's writes.
+thread_local volatile double record_sink = 0;
+
 double thread_cpu_seconds() {
   timespec t{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
@@ -187,27 +191,40 @@ int main(int argc, char** argv) {
                  rtcGetDeviceError(nullptr));
     return 1;
   }
+  // The same vertices (in float) and indices in a scene of Embree's, default build quality;
+  // `flags` RTC_SCENE_FLAG_ROBUST for its watertight mode (what the engine's tracing uses).
+  float* vertices = nullptr;
+  unsigned* indices = nullptr;
+  auto embree_scene = [&](RTCSceneFlags flags) {
+    RTCScene scene = rtcNewScene(device);
+    rtcSetSceneFlags(scene, flags);
+    RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                           RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                           mesh->vertices.size()));
+    for (std::size_t i = 0; i < mesh->vertices.size(); ++i) {
+      vertices[3 * i] = static_cast<float>(mesh->vertices[i].x);
+      vertices[3 * i + 1] = static_cast<float>(mesh->vertices[i].y);
+      vertices[3 * i + 2] = static_cast<float>(mesh->vertices[i].z);
+    }
+    indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0,
+                                                             RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+                                                             mesh->triangles.size()));
+    for (std::size_t i = 0; i < mesh->triangles.size(); ++i) {
+      for (int k = 0; k < 3; ++k)
+        indices[3 * i + k] = static_cast<unsigned>(mesh->triangles[i].v[k]);
+    }
+    rtcCommitGeometry(geometry);
+    rtcAttachGeometry(scene, geometry);
+    rtcReleaseGeometry(geometry);
+    rtcCommitScene(scene);
+    return scene;
+  };
+  // The robust scene first: the hit record reads the buffers of the last one made, which hold
+  // the same numbers.
+  RTCScene robust = embree_scene(RTC_SCENE_FLAG_ROBUST);
   t0 = now();
-  RTCScene escene = rtcNewScene(device);
-  RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                               RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                               mesh->vertices.size()));
-  for (std::size_t i = 0; i < mesh->vertices.size(); ++i) {
-    vertices[3 * i] = static_cast<float>(mesh->vertices[i].x);
-    vertices[3 * i + 1] = static_cast<float>(mesh->vertices[i].y);
-    vertices[3 * i + 2] = static_cast<float>(mesh->vertices[i].z);
-  }
-  auto* indices = static_cast<unsigned*>(
-      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                              3 * sizeof(unsigned), mesh->triangles.size()));
-  for (std::size_t i = 0; i < mesh->triangles.size(); ++i) {
-    for (int k = 0; k < 3; ++k) indices[3 * i + k] = static_cast<unsigned>(mesh->triangles[i].v[k]);
-  }
-  rtcCommitGeometry(geometry);
-  rtcAttachGeometry(escene, geometry);
-  rtcReleaseGeometry(geometry);
-  rtcCommitScene(escene);
+  RTCScene escene = embree_scene(RTC_SCENE_FLAG_NONE);
   const double embree_build = now() - t0;
 
   t0 = now();
@@ -268,17 +285,25 @@ int main(int argc, char** argv) {
               "Embree all", "ratio", "scaling", "own BVH 1 thr", "ratio", "Embree+hit 1 t",
               "ratio");
   using Body = std::function<bool(std::size_t)>;
+  // Each row's rates against Embree's watertight mode, printed as a second table.
+  struct RobustRow {
+    const char* name;
+    double ours[2], robust[2], robust_hit[2];  // [1 thread, all cores]; robust_hit 0: none
+  };
+  std::vector<RobustRow> robust_rows;
   auto report = [&](const char* name, std::size_t count, double agree, const Body& ours,
-                    const Body& embree, const Body& own_bvh, const Body* embree_hit) {
-    // [ours, Embree, our own BVH, Embree with a hit record][1 thread, all cores]: the best of
-    // `repeat` runs, taken in turns so that all see the same load from elsewhere (the last
-    // two on one thread only).
-    double rate[4][2] = {{0, 0}, {0, 0}, {0, 0}, {0, 0}};
-    const Body* bodies[4] = {&ours, &embree, &own_bvh, embree_hit};
+                    const Body& embree, const Body& own_bvh, const Body* embree_hit,
+                    const Body& robust_any, const Body* robust_hit) {
+    // [ours, Embree, our own BVH, Embree with a hit record, Embree robust, Embree robust with
+    // a hit record][1 thread, all cores]: the best of `repeat` runs, taken in turns so that
+    // all see the same load from elsewhere (our own BVH and Embree with a hit record on one
+    // thread only).
+    double rate[6][2] = {};
+    const Body* bodies[6] = {&ours, &embree, &own_bvh, embree_hit, &robust_any, robust_hit};
     for (int r = 0; r < opt.repeat; ++r) {
       for (int c = 0; c < 2; ++c) {
-        for (int who = 0; who < (c == 0 ? 4 : 2); ++who) {
-          if (bodies[who] == nullptr) continue;
+        for (int who = 0; who < 6; ++who) {
+          if (bodies[who] == nullptr || (c == 1 && (who == 2 || who == 3))) continue;
           const double s = run(c == 0 ? 1 : cores, count, *bodies[who]);
           rate[who][c] = std::max(rate[who][c], count / s * 1e-6);
         }
@@ -295,11 +320,33 @@ int main(int argc, char** argv) {
     } else {
       std::printf("%14s %6s\n", "(no record)", "");
     }
+    robust_rows.push_back(
+        {name, {rate[0][0], rate[0][1]}, {rate[4][0], rate[4][1]}, {rate[5][0], rate[5][1]}});
+  };
+  // Ours against Embree in its watertight mode (RTC_SCENE_FLAG_ROBUST, the mode the engine's
+  // tracing runs Embree in), without and with the hit record of the last table's column.
+  auto report_robust = [&] {
+    std::printf("\nagainst Embree's watertight mode (RTC_SCENE_FLAG_ROBUST):\n");
+    std::printf("%-8s | %14s %14s %6s | %14s %6s | %14s %14s %6s | %14s %6s\n", "rays",
+                "ours 1 thread", "robust 1 thr", "ratio", "robust+hit 1 t", "ratio", "ours all",
+                "robust all", "ratio", "robust+hit all", "ratio");
+    for (const RobustRow& row : robust_rows) {
+      std::printf("%-8s |", row.name);
+      for (int c = 0; c < 2; ++c) {
+        std::printf(" %9.2f Mr/s %9.2f Mr/s %5.2fx |", row.ours[c], row.robust[c],
+                    row.ours[c] / row.robust[c]);
+        if (row.robust_hit[c] > 0) {
+          std::printf(" %9.2f Mr/s %5.2fx%s", row.robust_hit[c], row.ours[c] / row.robust_hit[c],
+                      c == 0 ? " |" : "\n");
+        } else {
+          std::printf(" %14s %6s%s", "(no record)", "", c == 0 ? " |" : "\n");
+        }
+      }
+    }
   };
 
   // What a renderer reads after rtcIntersect1 for its hit record (as Cycles does): the hit
   // triangle's indices and vertices, for the point and the unit geometric normal.
-  volatile double record_sink = 0;  // kept, so that the reads are not optimised away
   auto embree_hit_record = [&](const RTCRayHit& rh) {
     const unsigned* t = indices + 3 * rh.hit.primID;
     const Vec3 v0(vertices[3 * t[0]], vertices[3 * t[0] + 1], vertices[3 * t[0] + 2]);
@@ -327,43 +374,41 @@ int main(int argc, char** argv) {
         agree += std::abs(ours_t[i] - embree_t[i]) <= 1e-4 * std::max(1.0, ours_t[i]);
       }
     }
-    const Body embree_with_record = [&](std::size_t i) {
-      RTCIntersectContext ctx;
-      rtcInitIntersectContext(&ctx);
-      RTCRayHit rh = embree_ray(rays[i], kInfinity);
-      rtcIntersect1(escene, &ctx, &rh);
-      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
-      embree_hit_record(rh);
-      return true;
+    auto embree_nearest = [&](RTCScene scene, bool record) -> Body {
+      return [&, scene, record](std::size_t i) {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        RTCRayHit rh = embree_ray(rays[i], kInfinity);
+        rtcIntersect1(scene, &ctx, &rh);
+        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+        if (record) embree_hit_record(rh);
+        return true;
+      };
     };
+    const Body embree_with_record = embree_nearest(escene, true);
+    const Body robust_with_record = embree_nearest(robust, true);
     report(
         name, rays.size(), static_cast<double>(agree) / rays.size(),
         [&](std::size_t i) {
           Hit h;
           return world.intersect(rays[i], kInfinity, h);
         },
-        [&](std::size_t i) {
-          RTCIntersectContext ctx;
-          rtcInitIntersectContext(&ctx);
-          RTCRayHit rh = embree_ray(rays[i], kInfinity);
-          rtcIntersect1(escene, &ctx, &rh);
-          return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-        },
+        embree_nearest(escene, false),
         [&](std::size_t i) {
           Hit h;
           return own.intersect(rays[i], kInfinity, h);
         },
-        &embree_with_record);
+        &embree_with_record, embree_nearest(robust, false), &robust_with_record);
   };
 
   nearest("camera", camera_rays);
 
   // Shadow rays: World::visibility (any hit up to the light) against rtcOccluded1.
-  auto embree_shadow = [&](const ShadowRay& s, RTCIntersectContext& ctx) {
+  auto embree_shadow = [&](const ShadowRay& s, RTCIntersectContext& ctx, RTCScene scene = nullptr) {
     const Vec3 d = s.to - s.from;
     const double dist = length(d);
     RTCRayHit rh = embree_ray({s.from, d / dist}, dist);
-    rtcOccluded1(escene, &ctx, &rh.ray);
+    rtcOccluded1(scene ? scene : escene, &ctx, &rh.ray);
     return rh.ray.tfar < 0;  // Embree sets tfar to -inf on an occluded ray
   };
   std::size_t shadow_agree = 0, blocked = 0;
@@ -386,9 +431,16 @@ int main(int argc, char** argv) {
       [&](std::size_t i) {
         return own.visibility(shadow_rays[i].from, shadow_rays[i].to).is_black();
       },
+      nullptr,
+      [&](std::size_t i) {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        return embree_shadow(shadow_rays[i], ctx, robust);
+      },
       nullptr);
 
   nearest("diffuse", diffuse_rays);
+  report_robust();
   std::printf(
       "\nshadow rays blocked: %.1f%%; ratio = ours / Embree (Mrays/s), scaling = ours all cores / "
       "1 thread\n",
@@ -398,8 +450,12 @@ int main(int argc, char** argv) {
   std::printf(
       "ours: the engine's World (Embree proposes, the double-precision test decides); own BVH: "
       "the same World with MeshTracing::OwnBvh; ratios against Embree\n");
+  std::printf(
+      "robust: Embree's watertight mode (RTC_SCENE_FLAG_ROBUST, which the engine's tracing "
+      "uses), without and with the hit record; ratios ours / that\n");
 
   rtcReleaseScene(escene);
+  rtcReleaseScene(robust);
   rtcReleaseDevice(device);
   return 0;
 }
