@@ -5,10 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
 #include <set>
+#include <thread>
 #include <vector>
 
 namespace dispatcher::builtin {
@@ -103,6 +105,45 @@ TEST(BuiltinSampling, PairsAndPixelsAreDecorrelated) {
     b.push_back(sample_uniform(x + 1, 9, 3, 0, 5));
   }
   EXPECT_LT(std::abs(correlation(a, b)), 0.1);
+}
+
+TEST(BuiltinSampling, ADrawIsTheSameWhateverWasDrawnBefore) {
+  // Each thread keeps the seeds of the pixel it last drew for (sampling.cpp): a draw must not
+  // depend on what that thread drew before it. The reference draws each value right after a
+  // draw for another pixel; the others draw pixel by pixel, as tiles do, in a shuffled order,
+  // and on another thread, over pairs the cache keeps and pairs beyond it.
+  struct Draw {
+    std::uint32_t x, y, sample, dimension;
+    std::uint64_t seed;
+  };
+  std::vector<Draw> draws;
+  for (std::uint32_t y = 0; y < 3; ++y)
+    for (std::uint32_t x = 0; x < 4; ++x)
+      for (std::uint32_t s = 0; s < 6; ++s)
+        for (std::uint32_t d : {0u, 1u, 2u, 5u, 9u, 30u, 62u, 63u, 64u, 65u, 90u, 1u << 20})
+          draws.push_back({x, y, s, d, y == 2 ? 7u : 3u});
+  std::vector<double> reference;
+  for (const Draw& d : draws) {
+    (void)sample_uniform(d.x + 1000, d.y, 0, 0, d.seed);  // another pixel's seeds in between
+    reference.push_back(sample_uniform(d.x, d.y, d.sample, d.dimension, d.seed));
+  }
+  auto draw_all = [&](const std::vector<std::size_t>& order) {
+    std::vector<double> got(draws.size());
+    for (const std::size_t i : order) {
+      const Draw& d = draws[i];
+      got[i] = PixelSampler(d.x, d.y, d.sample, d.seed).get(d.dimension);
+    }
+    return got;
+  };
+  std::vector<std::size_t> order(draws.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  EXPECT_EQ(draw_all(order), reference) << "pixel by pixel";
+  std::mt19937 rng(11);
+  std::shuffle(order.begin(), order.end(), rng);
+  EXPECT_EQ(draw_all(order), reference) << "shuffled";
+  std::vector<double> other;
+  std::thread([&] { other = draw_all(order); }).join();
+  EXPECT_EQ(other, reference) << "on another thread";
 }
 
 TEST(BuiltinSampling, SmoothIntegrandsConvergeFasterThanIndependentSamples) {

@@ -84,12 +84,47 @@ PixelSampler::PixelSampler(std::uint32_t x, std::uint32_t y, std::uint32_t sampl
     : pixel_(mix64(mix64(seed + 0x9e3779b97f4a7c15ULL) ^ ((std::uint64_t{x} << 32) | y))),
       reversed_sample_(reverse_bits(sample)) {}
 
+namespace {
+
+// A pair's seeds depend on the pixel and the pair alone, and a pixel's samples are drawn one
+// after another: each thread keeps the seeds of the first pairs of the pixel it draws for.
+// Only a cache: the seeds are the same without it.
+struct PairSeeds {
+  static constexpr std::uint32_t kPairs = 32;  // a path of 8 bounces uses pairs 0 to 27
+  std::uint64_t pixel = 0;                     // whose seeds these are
+  std::uint32_t known = 0;                     // bit k: pair k's are filled in
+  std::uint64_t order[kPairs], values[kPairs];
+};
+thread_local PairSeeds t_seeds;
+
+std::uint64_t order_seed(std::uint64_t pixel, std::uint32_t pair) {
+  return mix64(pixel ^ ((pair + 1ULL) * 0xd1b54a32d192ed03ULL));
+}
+
+}  // namespace
+
 double PixelSampler::get(std::uint32_t dimension) const {
   const std::uint32_t pair = dimension / 2;
   if (pair != pair_) {  // draws come in pairs: the second one reuses the first's work
     // Three 32-bit seeds per pair: the sample order and each value's scramble.
-    const std::uint64_t order = mix64(pixel_ ^ ((pair + 1ULL) * 0xd1b54a32d192ed03ULL));
-    values_ = mix64(order);
+    std::uint64_t order;
+    if (pair < PairSeeds::kPairs) {
+      PairSeeds& seeds = t_seeds;
+      if (seeds.pixel != pixel_) {
+        seeds.pixel = pixel_;
+        seeds.known = 0;
+      }
+      if (!(seeds.known >> pair & 1u)) {
+        seeds.order[pair] = order_seed(pixel_, pair);
+        seeds.values[pair] = mix64(seeds.order[pair]);
+        seeds.known |= 1u << pair;
+      }
+      order = seeds.order[pair];
+      values_ = seeds.values[pair];
+    } else {
+      order = order_seed(pixel_, pair);
+      values_ = mix64(order);
+    }
     // The pair's index j = owen_scramble(sample), here still reversed.
     j_reversed_ = scramble_reversed(reversed_sample_, static_cast<std::uint32_t>(order));
     pair_ = pair;
