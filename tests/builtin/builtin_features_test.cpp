@@ -251,5 +251,29 @@ TEST(BuiltinLights, ParallelLightsShineAlongOneDirection) {
   EXPECT_EQ(l.shadow_target(Vec3(1, 2, 3)).y, 10);
 }
 
+// POV-Ray's Attenuate_Light: 1 for a light with neither a cone nor fading, the cone's
+// cos^tightness for a spotlight, 2 / (1 + (d / fade_distance)^fade_power) for fading, and no
+// fading unless both fade values are set.
+TEST(BuiltinLights, AttenuationIsTheConeTimesTheFading) {
+  Light l;
+  const Vec3 down(0, -1, 0);
+  EXPECT_EQ(l.attenuation(Vec3(0, 1, 0), 7), 1);
+  l.fade_power = 2;  // without a distance: no fading
+  EXPECT_EQ(l.attenuation(Vec3(0, 1, 0), 7), 1);
+  l.fade_distance = 2;
+  EXPECT_DOUBLE_EQ(l.attenuation(Vec3(0, 1, 0), 4), 2 / (1 + 4.0));
+  l.fade_power = 0;  // without a power: none either
+  EXPECT_EQ(l.attenuation(Vec3(0, 1, 0), 4), 1);
+  l.spotlight = true;
+  l.direction = down;  // shining down: the lit point sees the light above it
+  l.tightness = 3;
+  l.cos_radius = 0;  // no falloff band
+  const Vec3 slant = normalize(Vec3(1, 1, 0));
+  EXPECT_DOUBLE_EQ(l.attenuation(slant, 4), std::pow(std::sqrt(0.5), 3));
+  EXPECT_EQ(l.attenuation(Vec3(0, -1, 0), 4), 0);  // behind the spotlight
+  l.fade_power = 2;
+  EXPECT_DOUBLE_EQ(l.attenuation(slant, 4), std::pow(std::sqrt(0.5), 3) * (2 / (1 + 4.0)));
+}
+
 }  // namespace
 }  // namespace dispatcher::builtin

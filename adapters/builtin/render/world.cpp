@@ -51,7 +51,7 @@ double cubic_spline(double low, double high, double pos) {
 
 }  // namespace
 
-double Light::attenuation(Vec3 to_light, double d) const {
+double Light::shaped_attenuation(Vec3 to_light, double d) const {
   double a = 1;
   if (spotlight) {
     const double c = -dot(to_light, direction);

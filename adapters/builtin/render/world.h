@@ -117,8 +117,12 @@ struct Light {
   bool area_illumination = false;  // each point of the area aims and attenuates its own light
   bool media_interaction = true, media_attenuation = false;
   // POV-Ray's Attenuate_Light: spotlight cone (to_light is the unit vector from the lit point
-  // to the light) times distance fading.
-  double attenuation(Vec3 to_light, double d) const;
+  // to the light) times distance fading. (Inline: most lights have neither, and every shadow
+  // ray of the path model asks.)
+  double attenuation(Vec3 to_light, double d) const {
+    return spotlight || fade_power > 0 ? shaped_attenuation(to_light, d) : 1;
+  }
+  double shaped_attenuation(Vec3 to_light, double d) const;
   // The unit vector from `point` towards the light, and the distance to it (a parallel
   // light's: to the plane through its position across its rays, negative beyond it).
   Vec3 toward(Vec3 point, double& dist) const;
