@@ -308,8 +308,10 @@ bool PathIntegrator::sample_rough(const Vertex& v, bool transmission, const Pixe
   }
   const Vec3 d = frame.world(s.wi);
   path.ray = s.wi.z > 0 ? v.ray_above(d) : spawn_ray(v.hit, -v.n, d);
-  path.bounce_pdf = bounce_pdf(v, d);
-  path.bounce_from = v.hit.point;
+  if (features_.emitter_sampling) {  // as for a diffuse bounce: only emitters' hits weigh it
+    path.bounce_pdf = bounce_pdf(v, d);
+    path.bounce_from = v.hit.point;
+  }
   path.scattered = kNoRadiosity;
   return true;
 }
