@@ -236,6 +236,30 @@ TEST(Visibility, RefractorsBlockShadowRaysAndFiltersTintThem) {
   }
 }
 
+// A filter whose colour varies over it tints each shadow ray by the colour where the ray
+// crosses it (the walk makes that crossing's hit record for its pigment): a box filtering
+// green on its left half and red on its right, a light straight above each half.
+TEST(Visibility, APatternedFilterTintsByWhereTheRayCrossesIt) {
+  const World world = world_of(R"(
+    global_settings { assumed_gamma 1.0 }
+    camera { location <0, 3, -6> look_at <0, 0, 0> }
+    light_source { <0, 10, 0> color rgb 1 }
+    plane { y, 0 pigment { color rgb 0.8 } }
+    box { <-2, 2, -1>, <2, 2.5, 1>
+      pigment { gradient x color_map { [0 rgbf <1, 0, 1, 1>] [0.5 rgbf <1, 0, 1, 1>]
+                                       [0.5 rgbf <0, 1, 1, 1>] [1 rgbf <0, 1, 1, 1>] }
+                scale 4 translate <-2, 0, 0> } }
+  )");
+  for (const bool block : {true, false}) {
+    const Color left = world.visibility(Vec3(-1, 1e-6, 0), Vec3(-1, 10, 0), block);
+    const Color right = world.visibility(Vec3(1, 1e-6, 0), Vec3(1, 10, 0), block);
+    EXPECT_GT(left.r, 0.5);
+    EXPECT_EQ(left.g, 0);
+    EXPECT_EQ(right.r, 0);
+    EXPECT_GT(right.g, 0.5);
+  }
+}
+
 // A point light over a mirror floor (half reflecting, no diffuse) and a small matte sphere: the
 // sphere's underside is lit by the light's mirror image.
 const char* kMirrorFloorScene = R"(

@@ -1247,9 +1247,11 @@ Color World::visibility(Vec3 from, Vec3 to, bool refractors_block, const Primiti
   };
   shadow_hits(
       ray, 0, dist, 0,
-      [&](const Hit& h) {
-        const TextureRecord& t = textures_[h.primitive->texture];
-        const RGBFT c = pigment_at(*h.primitive, h.point);
+      [&](const ShadowCrossing& x) {
+        const TextureRecord& t = textures_[x.leaf().texture];
+        // A texture of one colour needs no point (and so no hit record) for its pigment.
+        const bool uniform = t.solid && t.map.empty() && t.below < 0;
+        const RGBFT c = pigment_at(x.leaf(), uniform ? Vec3() : x.hit().point);
         const Color rgb = linear(c.rgb);
         const double f = std::clamp(c.filter, 0.0, 1.0);
         const double tr = std::clamp(c.transmit, 0.0, 1.0 - f);

@@ -148,6 +148,33 @@ Hit make_hit(const Primitive& leaf, const Geometry& g, const Ray& r, double t);
 // The same from the point found already (triangle_point of the tracer's crossing).
 Hit make_hit(const Primitive& leaf, const Geometry& g, double t, const SurfacePoint& sp);
 
+// A surface a shadow ray crosses (World::shadow_hits): its leaf and ray parameter, and its
+// hit record, made when first asked for (a walk through filters of one colour needs none).
+class ShadowCrossing {
+public:
+  ShadowCrossing(const Primitive& leaf, double t, const Geometry& g, const Ray& ray,
+                 const TriangleCrossing* crossing)
+      : leaf_(leaf), t_(t), geometry_(g), ray_(ray), crossing_(crossing) {}
+  const Primitive& leaf() const { return leaf_; }
+  const Hit& hit() const {
+    if (!made_) {
+      hit_ = crossing_ ? make_hit(leaf_, geometry_, t_, triangle_point(leaf_, *crossing_))
+                       : make_hit(leaf_, geometry_, ray_, t_);
+      made_ = true;
+    }
+    return hit_;
+  }
+
+private:
+  const Primitive& leaf_;
+  double t_;
+  const Geometry& geometry_;
+  const Ray& ray_;
+  const TriangleCrossing* crossing_;  // a mesh triangle's, from the tracer
+  mutable Hit hit_;
+  mutable bool made_ = false;
+};
+
 // pbrt-v4's OffsetRayOrigin: p moved along the geometric normal n to w's side by the extent
 // of its error box along n, then each moved coordinate one more double away from the
 // surface, so that the offset itself cannot round back into the error box.
@@ -211,9 +238,10 @@ public:
   }
   // The hits of primitives that cast shadows in (tmin, tmax), nearest first, each at least
   // `gap` beyond the one before (POV-Ray moves its shadow ray to each hit and ignores what is
-  // nearer than its tolerance); `on_hit` returns false to stop. `stops(leaf)` may end the
-  // walk at a surface before its hit record is made, even at one the tree meets before the
-  // nearest (an opaque surface stops the light wherever it lies on the segment).
+  // nearer than its tolerance); `on_hit(const ShadowCrossing&)` returns false to stop.
+  // `stops(leaf)` may end the walk at a surface before its hit record is made, even at one
+  // the tree meets before the nearest (an opaque surface stops the light wherever it lies on
+  // the segment).
   template <class F, class Stops>
   void shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&& on_hit,
                    Stops&& stops) const;
@@ -400,7 +428,6 @@ void World::shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&
   // Successive nearest hits: a shadow ray rarely crosses more than a few surfaces.
   double from = tmin;
   for (int crossings = 0; crossings < 256; ++crossings) {
-    Hit h;
     double best = tmax;
     const Primitive* found = nullptr;
     const Primitive* leaf = nullptr;
@@ -440,9 +467,9 @@ void World::shadow_hits(const Ray& ray, double tmin, double tmax, double gap, F&
     if (stopped) return;
     for (const Primitive& p : unbounded_) consider(p, best);
     if (!found || stops(*leaf)) return;
-    h = leaf == mesh_hit ? make_hit(*leaf, geometry_, best, triangle_point(*leaf, crossing))
-                         : make_hit(*leaf, geometry_, ray, best);
-    if (!on_hit(h)) return;
+    if (!on_hit(
+            ShadowCrossing(*leaf, best, geometry_, ray, leaf == mesh_hit ? &crossing : nullptr)))
+      return;
     from = best + gap;
   }
 }
