@@ -404,17 +404,24 @@ int main(int argc, char** argv) {
   nearest("camera", camera_rays);
 
   // Shadow rays: World::visibility (any hit up to the light) against rtcOccluded1.
-  auto embree_shadow = [&](const ShadowRay& s, RTCIntersectContext& ctx, RTCScene scene = nullptr) {
+  auto embree_shadow = [&](RTCScene scene, const ShadowRay& s, RTCIntersectContext& ctx) {
     const Vec3 d = s.to - s.from;
     const double dist = length(d);
     RTCRayHit rh = embree_ray({s.from, d / dist}, dist);
-    rtcOccluded1(scene ? scene : escene, &ctx, &rh.ray);
+    rtcOccluded1(scene, &ctx, &rh.ray);
     return rh.ray.tfar < 0;  // Embree sets tfar to -inf on an occluded ray
+  };
+  auto embree_occluded = [&](RTCScene scene) -> Body {
+    return [&, scene](std::size_t i) {
+      RTCIntersectContext ctx;
+      rtcInitIntersectContext(&ctx);
+      return embree_shadow(scene, shadow_rays[i], ctx);
+    };
   };
   std::size_t shadow_agree = 0, blocked = 0;
   for (const ShadowRay& s : shadow_rays) {
     const bool ours = world.visibility(s.from, s.to, false, s.leaving).is_black();
-    shadow_agree += ours == embree_shadow(s, context);
+    shadow_agree += ours == embree_shadow(escene, s, context);
     blocked += ours;
   }
   report(
@@ -423,21 +430,11 @@ int main(int argc, char** argv) {
         const ShadowRay& s = shadow_rays[i];
         return world.visibility(s.from, s.to, false, s.leaving).is_black();
       },
-      [&](std::size_t i) {
-        RTCIntersectContext ctx;
-        rtcInitIntersectContext(&ctx);
-        return embree_shadow(shadow_rays[i], ctx);
-      },
+      embree_occluded(escene),
       [&](std::size_t i) {
         return own.visibility(shadow_rays[i].from, shadow_rays[i].to).is_black();
       },
-      nullptr,
-      [&](std::size_t i) {
-        RTCIntersectContext ctx;
-        rtcInitIntersectContext(&ctx);
-        return embree_shadow(shadow_rays[i], ctx, robust);
-      },
-      nullptr);
+      nullptr, embree_occluded(robust), nullptr);
 
   nearest("diffuse", diffuse_rays);
   report_robust();

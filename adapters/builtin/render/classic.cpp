@@ -423,40 +423,37 @@ void Tracer::point_shadow(const Light& light, Vec3 from, Vec3 to, Interiors inte
   double last = 0;  // where the previous surface was: fading counts from there
   // Whether media or (for a light with media_attenuation) fogs dim the light on its way.
   const bool dimmed = world_.has_media() || (light.media_attenuation && world_.has_fog());
-  world_.shadow_hits(ray, shadow_tolerance_, dist - shadow_tolerance_, shadow_tolerance_,
-                     [&](const ShadowCrossing& x) {
-                       const Hit& h = x.hit();
-                       const TextureRecord& t =
-                           world_.texture_seen(*h.primitive, dot(h.normal, d) > 0);
-                       if (t.opaque) {
-                         colour = Color(0);
-                         return false;
-                       }
-                       const std::uint32_t interior = h.primitive->interior;
-                       const InteriorRecord& in = world_.interior(interior);
-                       Color f = shadow_filter(t, h, d, in.caustics);
-                       if (interiors.contains(interior)) f *= in.fade(h.t - last, true);
-                       const double start = last;
-                       Interiors before;  // the interiors of the stretch up to this surface
-                       if (dimmed) before = interiors;
-                       last = h.t;
-                       // Entering or leaving the object, for the fading at its far side.
-                       if (interiors.empty() || !interiors.remove(interior))
-                         interiors.append(interior);
-                       if ((std::abs(f.r) + std::abs(f.g) + std::abs(f.b)) / 3 < adc_) {
-                         colour = Color(0);
-                         return true;  // POV-Ray goes on looking; the light stays black
-                       }
-                       colour *= f;
-                       // The media between the last surface and this one dim the light.
-                       if (dimmed) {
-                         const Ray segment{from + d * start, d};
-                         if (hollow(before))
-                           colour = interior_media(segment, h.t - start, before, colour, 0, true);
-                         attenuate(light, segment, h.t - start, before, colour);
-                       }
-                       return true;
-                     });
+  auto cross = [&](const ShadowCrossing& x) {
+    const Hit& h = x.hit();
+    const TextureRecord& t = world_.texture_seen(*h.primitive, dot(h.normal, d) > 0);
+    if (t.opaque) {
+      colour = Color(0);
+      return false;
+    }
+    const std::uint32_t interior = h.primitive->interior;
+    const InteriorRecord& in = world_.interior(interior);
+    Color f = shadow_filter(t, h, d, in.caustics);
+    if (interiors.contains(interior)) f *= in.fade(h.t - last, true);
+    const double start = last;
+    Interiors before;  // the interiors of the stretch up to this surface
+    if (dimmed) before = interiors;
+    last = h.t;
+    // Entering or leaving the object, for the fading at its far side.
+    if (interiors.empty() || !interiors.remove(interior)) interiors.append(interior);
+    if ((std::abs(f.r) + std::abs(f.g) + std::abs(f.b)) / 3 < adc_) {
+      colour = Color(0);
+      return true;  // POV-Ray goes on looking; the light stays black
+    }
+    colour *= f;
+    // The media between the last surface and this one dim the light.
+    if (dimmed) {
+      const Ray segment{from + d * start, d};
+      if (hollow(before)) colour = interior_media(segment, h.t - start, before, colour, 0, true);
+      attenuate(light, segment, h.t - start, before, colour);
+    }
+    return true;
+  };
+  world_.shadow_hits(ray, shadow_tolerance_, dist - shadow_tolerance_, shadow_tolerance_, cross);
   if (dimmed && dist - last > shadow_tolerance_ && hollow(interiors))
     attenuate(light, Ray{from + d * last, d}, dist - last, interiors, colour);
 }

@@ -440,13 +440,13 @@ PhotonMap PhotonMap::from_bytes(const std::vector<std::uint8_t>& bytes) {
         "builtin: a shared photon map of {} bytes is not a whole number of photons", bytes.size()));
   }
   std::memcpy(&radius, bytes.data(), sizeof radius);
-  std::vector<Photon> tree((bytes.size() - sizeof radius) / sizeof(Photon));
-  if (!tree.empty())
-    std::memcpy(tree.data(), bytes.data() + sizeof radius, bytes.size() - sizeof radius);
+  std::vector<Photon> photons((bytes.size() - sizeof radius) / sizeof(Photon));
+  if (!photons.empty())
+    std::memcpy(photons.data(), bytes.data() + sizeof radius, bytes.size() - sizeof radius);
   if (!(radius > 0) || !std::isfinite(radius)) {
     throw Error(fmt::format("builtin: a shared photon map has the gather radius {}", radius));
   }
-  return PhotonMap(std::move(tree), radius);
+  return PhotonMap(std::move(photons), radius);
 }
 
 template <class F>

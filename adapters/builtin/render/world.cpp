@@ -1249,9 +1249,9 @@ Color World::visibility(Vec3 from, Vec3 to, bool refractors_block, const Primiti
       ray, 0, dist, 0,
       [&](const ShadowCrossing& x) {
         const TextureRecord& t = textures_[x.leaf().texture];
-        // A texture of one colour needs no point (and so no hit record) for its pigment.
-        const bool uniform = t.solid && t.map.empty() && t.below < 0;
-        const RGBFT c = pigment_at(x.leaf(), uniform ? Vec3() : x.hit().point);
+        // A texture of one colour (solid: neither layered nor patterned) needs no point, and
+        // so no hit record, for its pigment.
+        const RGBFT c = pigment_at(x.leaf(), t.solid ? Vec3() : x.hit().point);
         const Color rgb = linear(c.rgb);
         const double f = std::clamp(c.filter, 0.0, 1.0);
         const double tr = std::clamp(c.transmit, 0.0, 1.0 - f);
